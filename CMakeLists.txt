@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(voxflow VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(VOXFLOW_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(VOXFLOW_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+find_package(Threads REQUIRED)
+find_package(glm REQUIRED)
+find_package(yaml-cpp REQUIRED)
+# Debian 12's OpenImageIO CMake package names /usr/include/opencv4 in its interface, which does
+# not exist without OpenCV; its pkg-config file is clean, so use that.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(TBB REQUIRED)
+find_package(ZLIB REQUIRED)
+# Debian's python3-glad generates the GL loader; use the system interpreter, which has it.
+find_program(VOXFLOW_GLAD_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+
+# Warnings for voxflow's own targets (generated code is compiled without them).
+add_library(voxflow_warnings INTERFACE)
+target_compile_options(voxflow_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual
+  # GCC 12 reports false -Wrestrict positives inside std::string at -O3 (GCC bug 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>
+  $<$<BOOL:${VOXFLOW_WARNINGS_AS_ERRORS}>:-Werror>)
+
+# Where shaders are found at run time (overridable with the VOXFLOW_GLSL_DIR environment variable).
+set(VOXFLOW_GLSL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/glsl")
+
+add_subdirectory(modules/core)
+add_subdirectory(modules/gl)
+add_subdirectory(modules/io)
+add_subdirectory(processors)
+add_subdirectory(apps/voxflow)
+
+if(VOXFLOW_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,310 @@
+#include "cli.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <new>
+#include <sstream>
+
+#include "output/image_export.hpp"
+#include "register_processors.hpp"
+#include "voxflow/core/evaluator.hpp"
+#include "voxflow/core/registry.hpp"
+#include "voxflow/core/workspace.hpp"
+#include "voxflow/gl/context.hpp"
+#include "voxflow/gl/objects.hpp"
+#include "voxflow/gl/shader.hpp"
+
+namespace voxflow::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kMainHelp =
+    "usage: voxflow <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  run WORKSPACE       evaluate a workspace headless and write its exports\n"
+    "  describe [TYPE]     list processors with their ports and properties\n"
+    "  validate WORKSPACE  check a workspace without rendering\n"
+    "\n"
+    "Run 'voxflow <command> --help' for a command's options.\n"
+    "Exit codes: 0 success, 1 bad input, 2 bad command line, 3 no GL backend or GL failure,\n"
+    "4 output not writable.\n";
+
+const char* kRunHelp =
+    "usage: voxflow run WORKSPACE [-o OUT] [--set proc.prop=value ...] [--gl auto|egl|osmesa]\n"
+    "                   [--quiet]\n"
+    "\n"
+    "Evaluates WORKSPACE headless: runs only the processors that feed an export, writes the\n"
+    "exports and prints each processor's wall and GPU time.\n"
+    "\n"
+    "  -o, --output OUT   output file of the workspace's single ImageExport; with several\n"
+    "                     exports, a folder that receives each export's file name\n"
+    "  --set P.PROP=VAL   set a property before running (VAL in YAML syntax, e.g.\n"
+    "                     --set raycaster.samplingRate=4 --set eep.imageSize=[256,256]);\n"
+    "                     relative file paths are relative to the current folder\n"
+    "  --gl BACKEND       auto (EGL, else OSMesa; default), egl or osmesa\n"
+    "  -q, --quiet        print nothing but errors\n";
+
+const char* kDescribeHelp =
+    "usage: voxflow describe [TYPE] [--markdown-dir DIR]\n"
+    "\n"
+    "Prints every processor type (or TYPE) with its ports and its properties: type, default,\n"
+    "valid range or options, invalidation level and help.\n"
+    "\n"
+    "  --markdown-dir DIR  write one Markdown page per processor and an index (README.md) to DIR\n";
+
+const char* kValidateHelp =
+    "usage: voxflow validate WORKSPACE [--set proc.prop=value ...]\n"
+    "\n"
+    "Loads WORKSPACE and checks it without rendering: processor types, properties and values,\n"
+    "connections, required inports, input files present and output folders writable. Prints\n"
+    "the processors a run would execute.\n";
+
+int exitCodeFor(ErrorKind k) {
+  switch (k) {
+    case ErrorKind::Input: return kInputError;
+    case ErrorKind::Usage: return kUsageError;
+    case ErrorKind::Backend: return kBackendError;
+    case ErrorKind::Output: return kOutputError;
+  }
+  return kInputError;
+}
+
+Error usage(const std::string& msg) { return Error(msg, {}, ErrorKind::Usage); }
+
+struct Options {
+  std::vector<std::string> positional;
+  std::vector<std::string> sets;
+  std::string output;
+  std::string gl = "auto";
+  std::string markdownDir;
+  bool quiet = false;
+  bool help = false;
+};
+
+Options parse(const std::vector<std::string>& args, std::size_t first, bool allowRun,
+              bool allowDescribe) {
+  Options o;
+  for (std::size_t i = first; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](const char* name) -> std::string {
+      const auto eq = a.find('=');
+      if (a.rfind("--", 0) == 0 && eq != std::string::npos) return a.substr(eq + 1);
+      if (i + 1 >= args.size()) throw usage(std::string(name) + " needs a value");
+      return args[++i];
+    };
+    auto is = [&](const char* name) { return a == name || a.rfind(std::string(name) + "=", 0) == 0; };
+    if (a == "-h" || a == "--help") {
+      o.help = true;
+    } else if (is("--set")) {
+      o.sets.push_back(value("--set"));
+    } else if (allowRun && (a == "-o" || is("--output"))) {
+      o.output = value("--output");
+    } else if (allowRun && is("--gl")) {
+      o.gl = value("--gl");
+    } else if (allowRun && (a == "-q" || a == "--quiet")) {
+      o.quiet = true;
+    } else if (allowRun && a == "--times") {
+      // accepted for compatibility: times are printed unless --quiet
+    } else if (allowDescribe && is("--markdown-dir")) {
+      o.markdownDir = value("--markdown-dir");
+    } else if (!a.empty() && a[0] == '-') {
+      throw usage("unknown option '" + a + "'");
+    } else {
+      o.positional.push_back(a);
+    }
+  }
+  return o;
+}
+
+std::vector<ImageExport*> exports(Network& net) {
+  std::vector<ImageExport*> out;
+  for (const auto& p : net.processors()) {
+    if (auto* e = dynamic_cast<ImageExport*>(p.get())) out.push_back(e);
+  }
+  return out;
+}
+
+std::unique_ptr<Network> loadWithSets(const Options& o) {
+  if (o.positional.size() != 1) throw usage("expected exactly one WORKSPACE argument");
+  auto net = loadWorkspace(o.positional[0]);
+  for (const std::string& s : o.sets) applyPropertyAssignment(*net, s);
+  return net;
+}
+
+void applyOutput(Network& net, const std::string& output) {
+  if (output.empty()) return;
+  auto ex = exports(net);
+  if (ex.empty()) throw usage("-o given but the workspace has no ImageExport");
+  if (ex.size() == 1) {
+    applyPropertyAssignment(net, ex[0]->identifier() + ".file=\"" + output + "\"");
+    return;
+  }
+  for (ImageExport* e : ex) {
+    const std::string name = fs::path(e->file.get()).filename().string();
+    applyPropertyAssignment(net, e->identifier() + ".file=\"" + (fs::path(output) / name).string() + "\"");
+  }
+}
+
+void printTimes(const EvaluationRecord& rec, std::ostream& out) {
+  out << std::left << std::setw(18) << "processor" << std::setw(20) << "type" << std::setw(5)
+      << "ran" << std::right << std::setw(11) << "wall ms" << std::setw(11) << "gpu ms" << "\n";
+  for (const ProcessorRecord& r : rec.processors) {
+    out << std::left << std::setw(18) << r.identifier << std::setw(20) << r.classIdentifier
+        << std::setw(5) << (r.ran ? "yes" : "no") << std::right << std::fixed
+        << std::setprecision(2) << std::setw(11) << r.wallMs;
+    if (r.gpuMs >= 0.0) {
+      out << std::setw(11) << r.gpuMs;
+    } else {
+      out << std::setw(11) << "-";
+    }
+    out << "\n";
+  }
+  out << std::left << std::setw(43) << "total" << std::right << std::setw(11) << rec.wallMs
+      << "\n";
+}
+
+int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
+  if (o.help) {
+    out << kRunHelp;
+    return kOk;
+  }
+  const gl::Backend backend = gl::backendFromString(o.gl);
+  auto net = loadWithSets(o);
+  applyOutput(*net, o.output);
+
+  EvaluationContext ctx;
+  std::shared_ptr<gl::Context> glContext;
+  ctx.provide<gl::Context>([&] {
+    glContext = gl::Context::create(backend);
+    if (!o.quiet) out << "GL: " << glContext->description() << "\n";
+    return glContext;
+  });
+  ctx.provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
+  if (!o.quiet) ctx.log = [&err](const std::string& m) { err << "voxflow: " << m << "\n"; };
+
+  Evaluator evaluator(*net);
+  evaluator.setGpuTimerFactory([&ctx](const Processor& p) -> std::unique_ptr<GpuTimer> {
+    if (!p.info().usesGpu) return nullptr;
+    ctx.get<gl::Context>().makeCurrent();
+    return std::make_unique<gl::TimerQuery>();
+  });
+  const EvaluationRecord rec = evaluator.evaluate(ctx);
+  if (!o.quiet) printTimes(rec, out);
+  return kOk;
+}
+
+int cmdValidate(const Options& o, std::ostream& out) {
+  if (o.help) {
+    out << kValidateHelp;
+    return kOk;
+  }
+  auto net = loadWithSets(o);
+  Evaluator evaluator(*net);
+  const auto schedule = evaluator.schedule();
+  if (schedule.empty()) throw Error("the workspace has no export, so a run would do nothing",
+                                    ErrorContext{o.positional[0], 0, {}, {}});
+  for (Processor* p : schedule) {
+    ErrorContext where;
+    where.processor = p->identifier();
+    for (Inport* in : p->inports()) {
+      if (!in->isOptional() && !in->isConnected()) {
+        throw Error("inport '" + in->identifier() + "' (" + in->dataTypeName() +
+                        ") is not connected",
+                    where);
+      }
+    }
+    for (Property* prop : p->properties()) {
+      auto* fp = dynamic_cast<FilePathProperty*>(prop);
+      if (!fp || fp->get().empty()) continue;
+      if (fp->mode() == FilePathProperty::Mode::Input && !fs::exists(fp->path())) {
+        // Only an error when the processor would read it (VolumeSource in file mode).
+        Property* mode = p->property("mode");
+        if (mode && mode->toYaml().Scalar() != "file") continue;
+        throw Error("input file '" + fp->get() + "' not found", fp->errorContext());
+      }
+      if (fp->mode() == FilePathProperty::Mode::Output) {
+        try {
+          checkWritable(fp->path());
+        } catch (const Error& e) {
+          throw e.nestedIn(fp->errorContext());
+        }
+      }
+    }
+  }
+  out << o.positional[0] << ": ok (" << net->processors().size() << " processors, "
+      << net->connections().size() << " connections, " << net->links().size()
+      << " links); a run executes:";
+  for (Processor* p : schedule) out << " " << p->identifier();
+  out << "\n";
+  return kOk;
+}
+
+int cmdDescribe(const Options& o, std::ostream& out) {
+  if (o.help) {
+    out << kDescribeHelp;
+    return kOk;
+  }
+  std::vector<std::string> types;
+  if (o.positional.size() > 1) throw usage("describe takes at most one TYPE");
+  if (o.positional.size() == 1) {
+    if (!ProcessorRegistry::instance().contains(o.positional[0])) {
+      ProcessorRegistry::instance().create(o.positional[0]);  // throws with the known types
+    }
+    types.push_back(o.positional[0]);
+  } else {
+    for (const auto& info : ProcessorRegistry::instance().list()) types.push_back(info.classIdentifier);
+  }
+  if (!o.markdownDir.empty()) {
+    fs::create_directories(o.markdownDir);
+    for (const auto& t : types) {
+      writeFileAtomically(fs::path(o.markdownDir) / (t + ".md"), describeMarkdown(t));
+    }
+    writeFileAtomically(fs::path(o.markdownDir) / "README.md", describeMarkdownIndex());
+    out << "wrote " << types.size() << " processor pages to " << o.markdownDir << "\n";
+    return kOk;
+  }
+  for (std::size_t i = 0; i < types.size(); ++i) out << (i ? "\n" : "") << describeText(types[i]);
+  return kOk;
+}
+
+}  // namespace
+
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  registerBuiltinProcessors();
+  try {
+    if (args.empty()) {
+      err << kMainHelp;
+      return kUsageError;
+    }
+    const std::string& cmd = args[0];
+    if (cmd == "-h" || cmd == "--help" || cmd == "help") {
+      out << kMainHelp;
+      return kOk;
+    }
+    if (cmd == "--version") {
+      out << "voxflow 0.1.0 (workspace format " << kWorkspaceFormatVersion << ")\n";
+      return kOk;
+    }
+    if (cmd == "run") return cmdRun(parse(args, 1, true, false), out, err);
+    if (cmd == "validate") return cmdValidate(parse(args, 1, false, false), out);
+    if (cmd == "describe") return cmdDescribe(parse(args, 1, false, true), out);
+    throw usage("unknown command '" + cmd + "' (commands: run, describe, validate)");
+  } catch (const Error& e) {
+    err << "voxflow: error: " << e.what() << "\n";
+    if (e.kind() == ErrorKind::Usage) err << "(see 'voxflow --help')\n";
+    return exitCodeFor(e.kind());
+  } catch (const std::bad_alloc&) {
+    err << "voxflow: error: out of memory\n";
+    return kInputError;
+  } catch (const std::exception& e) {
+    err << "voxflow: error: " << e.what() << "\n";
+    return kInputError;
+  }
+}
+
+}  // namespace voxflow::cli

@@ -1,0 +1,21 @@
+#pragma once
+// The `voxflow` command line: run, describe, validate. Kept in a library so tests can drive it
+// in-process; main() only forwards argv.
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace voxflow::cli {
+
+// Exit codes (docs/user-guide.md): 0 success, 1 bad input (workspace, data, values),
+// 2 bad command line, 3 no usable GL backend or a GL failure, 4 output not writable.
+enum ExitCode { kOk = 0, kInputError = 1, kUsageError = 2, kBackendError = 3, kOutputError = 4 };
+
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+// Markdown page of one processor type / index of all (used by `describe --markdown-dir`).
+std::string describeText(const std::string& type);
+std::string describeMarkdown(const std::string& type);
+std::string describeMarkdownIndex();
+
+}  // namespace voxflow::cli

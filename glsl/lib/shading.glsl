@@ -1,0 +1,26 @@
+// Blinn-Phong with a headlight and central-difference gradients. Included only when the ray
+// caster is built with SHADING, so unshaded programs carry none of it.
+uniform vec3 voxelStep;          // one voxel in texture space per axis
+uniform mat3 gradientToWorld;    // inverse-transpose of the texture-to-world linear part
+uniform vec4 lightCoefficients;  // ambient, diffuse, specular, shininess
+
+float sampleNormalised(vec3 p);  // provided by the ray caster
+
+vec3 gradientAt(vec3 p) {
+  vec3 g;
+  g.x = sampleNormalised(p + vec3(voxelStep.x, 0, 0)) - sampleNormalised(p - vec3(voxelStep.x, 0, 0));
+  g.y = sampleNormalised(p + vec3(0, voxelStep.y, 0)) - sampleNormalised(p - vec3(0, voxelStep.y, 0));
+  g.z = sampleNormalised(p + vec3(0, 0, voxelStep.z)) - sampleNormalised(p - vec3(0, 0, voxelStep.z));
+  return gradientToWorld * (g / (2.0 * voxelStep));
+}
+
+// `toEye` is the unit direction from the sample to the eye. A zero (or NaN) gradient shades as
+// unlit: the colour is returned unchanged, never NaN.
+vec3 shade(vec3 color, vec3 gradient, vec3 toEye) {
+  float len = length(gradient);
+  if (!(len > 1e-6)) return color;
+  vec3 n = -gradient / len;
+  float ndotl = abs(dot(n, toEye));  // two-sided: the light sits at the eye
+  float spec = pow(ndotl, lightCoefficients.w);
+  return color * (lightCoefficients.x + lightCoefficients.y * ndotl) + lightCoefficients.z * spec;
+}

@@ -1,0 +1,60 @@
+#version 450 core
+// Brute-force ray caster (DESIGN §5): global sample phase, exact opacity correction,
+// front-to-back premultiplied compositing, early ray termination; shading only with SHADING.
+layout(local_size_x = 8, local_size_y = 8) in;
+
+#include "lib/compositing.glsl"
+#include "lib/transfer_function.glsl"
+
+layout(binding = 0) uniform sampler2D entryPoints;
+layout(binding = 1) uniform sampler2D exitPoints;
+layout(binding = 2) uniform sampler3D volumeData;
+layout(binding = 0, rgba32f) uniform writeonly image2D outputImage;
+
+uniform vec2 valueMap;      // normalised value = texel * valueMap.x + valueMap.y
+uniform float stepSize;     // dt in world units
+uniform float stepRatio;    // dt / reference length
+uniform float ertThreshold;
+uniform vec4 background;    // premultiplied
+
+float sampleNormalised(vec3 p) { return texture(volumeData, p).r * valueMap.x + valueMap.y; }
+
+#ifdef SHADING
+#include "lib/shading.glsl"
+uniform mat4 textureToWorld;
+uniform vec3 eyePosition;
+uniform int orthographic;
+uniform vec3 viewForward;
+#endif
+
+void main() {
+  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  ivec2 size = imageSize(outputImage);
+  if (any(greaterThanEqual(px, size))) return;
+  vec4 entry = texelFetch(entryPoints, px, 0);
+  vec4 exit = texelFetch(exitPoints, px, 0);
+  vec4 acc = vec4(0.0);
+  if (entry.w >= 0.0 && exit.w > entry.w) {
+    vec3 dirTex = (exit.xyz - entry.xyz) / (exit.w - entry.w);
+    int kEnd = lastSampleIndex(exit.w, stepSize);
+    for (int k = firstSampleIndex(entry.w, stepSize); k <= kEnd; ++k) {
+      float t = float(k) * stepSize;
+      vec3 p = entry.xyz + (t - entry.w) * dirTex;
+      float v = sampleNormalised(p);
+      if (isnan(v)) continue;  // NaN voxels are transparent
+      vec4 tf = classify(v);
+      if (tf.a <= 0.0) continue;
+      float alpha = sampleAlpha(tf.a, stepRatio);
+      vec3 color = tf.rgb;
+#ifdef SHADING
+      vec3 pw = (textureToWorld * vec4(p, 1.0)).xyz;
+      vec3 toEye = orthographic == 1 ? -viewForward : normalize(eyePosition - pw);
+      color = shade(color, gradientAt(p), toEye);
+#endif
+      compositeFrontToBack(acc, color, alpha);
+      if (acc.a >= ertThreshold) break;
+    }
+  }
+  acc += (1.0 - acc.a) * background;
+  imageStore(outputImage, px, acc);
+}

@@ -1,0 +1,41 @@
+#pragma once
+// Perspective or orthographic camera (DESIGN §2). Rays start at the eye (perspective) or on the
+// near plane (orthographic); that start is the origin of the global sample phase (DESIGN §5).
+#include <glm/glm.hpp>
+
+namespace voxflow {
+
+enum class Projection { Perspective, Orthographic };
+
+struct Camera {
+  Projection projection = Projection::Perspective;
+  glm::dvec3 lookFrom{0.0, 0.0, 3.0};
+  glm::dvec3 lookTo{0.0, 0.0, 0.0};
+  glm::dvec3 up{0.0, 1.0, 0.0};
+  double fovY = 38.0;        // degrees, perspective only
+  double orthoHeight = 1.5;  // world-space height of the view, orthographic only
+  double nearPlane = 0.01;
+  double farPlane = 100.0;
+
+  bool operator==(const Camera&) const = default;
+
+  // Throws voxflow::Error for a degenerate camera (lookFrom == lookTo, up parallel to the view
+  // direction, fov outside (0,180), near <= 0 or far <= near, non-finite values).
+  void validate() const;
+
+  glm::dmat4 viewMatrix() const;
+  glm::dmat4 projectionMatrix(double aspect) const;
+  glm::dvec3 forward() const { return glm::normalize(lookTo - lookFrom); }
+
+  // The ray through normalised device coordinates (x, y in [-1,1]); `origin` is where the
+  // sample phase starts, `direction` is unit length in world space.
+  struct Ray {
+    glm::dvec3 origin;
+    glm::dvec3 direction;
+    double tNear;  // distance along the ray to the near plane (0 for orthographic)
+    double tFar;   // distance along the ray to the far plane
+  };
+  Ray ray(double ndcX, double ndcY, double aspect) const;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,50 @@
+#pragma once
+// An RGBA image, optionally with depth (DESIGN §2). Colour is linear, premultiplied RGBA;
+// rows are stored bottom-up (OpenGL order). An image rendered on the GPU keeps its pixels there
+// until a consumer asks for them on the CPU.
+#include <functional>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "voxflow/core/representations.hpp"
+
+namespace voxflow {
+
+enum class PixelFormat { RGBA8, RGBA32F };
+
+class Image {
+ public:
+  Image(glm::ivec2 size, PixelFormat format);
+
+  glm::ivec2 size() const { return size_; }
+  PixelFormat format() const { return format_; }
+  std::size_t pixelCount() const { return static_cast<std::size_t>(size_.x) * size_.y; }
+
+  // 4 floats per pixel. Fetched from the GPU on first call when the image lives there.
+  const std::vector<float>& color() const;
+  void setColor(std::vector<float> rgba);
+  bool hasDepth() const { return hasDepth_; }
+  const std::vector<float>& depth() const;
+  void setDepth(std::vector<float> depth);
+
+  // Makes the CPU pixels come from `fetchColor` (and `fetchDepth`, if given) when first asked.
+  void setDeferredPixels(std::function<std::vector<float>()> fetchColor,
+                         std::function<std::vector<float>()> fetchDepth = {});
+
+  glm::vec4 pixel(int x, int y) const;
+
+  const RepresentationCache& representations() const { return reps_; }
+
+ private:
+  glm::ivec2 size_;
+  PixelFormat format_;
+  bool hasDepth_ = false;
+  mutable std::vector<float> color_;
+  mutable std::vector<float> depth_;
+  mutable std::function<std::vector<float>()> fetchColor_;
+  mutable std::function<std::vector<float>()> fetchDepth_;
+  RepresentationCache reps_;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,41 @@
+#pragma once
+// 1D piecewise-linear RGBA transfer function over normalised value [0,1] (DESIGN §2, §5).
+// Alpha is opacity per reference length (one voxel of the smallest spacing).
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace voxflow {
+
+struct TFPoint {
+  double value = 0.0;      // position in [0,1]
+  glm::dvec4 color{0.0};   // straight (not premultiplied) RGB and alpha, each in [0,1]
+  bool operator==(const TFPoint&) const = default;
+};
+
+class TransferFunction {
+ public:
+  TransferFunction() = default;
+  // Points are sorted by value; throws voxflow::Error if a value or colour is outside [0,1] or
+  // not finite.
+  explicit TransferFunction(std::vector<TFPoint> points);
+
+  const std::vector<TFPoint>& points() const { return points_; }
+  // Colour and alpha at normalised value v (constant beyond the first and last point; zero
+  // everywhere if there are no points).
+  glm::dvec4 evaluate(double v) const;
+  // LUT of `size` entries at values i / (size - 1), so both ends are exact. RGB is the colour; A is the optical depth per reference length, -ln(1 - alpha),
+  // computed in double and capped at kOpaqueDepth for alpha = 1 (DESIGN §5: never sigma*dt).
+  std::vector<glm::vec4> opticalDepthLut(int size) const;
+  // True where alpha > 0 anywhere in [lo, hi] of normalised value.
+  bool contributes(double lo, double hi) const;
+
+  static constexpr float kOpaqueDepth = 1.0e30f;
+
+  bool operator==(const TransferFunction&) const = default;
+
+ private:
+  std::vector<TFPoint> points_;
+};
+
+}  // namespace voxflow

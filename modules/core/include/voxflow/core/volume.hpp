@@ -1,0 +1,90 @@
+#pragma once
+// A scalar volume on a regular grid (DESIGN §2). Texture space is [0,1]^3 with voxel centres at
+// (i + 0.5) / dim; `textureToWorld()` maps it to world space.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "voxflow/core/representations.hpp"
+
+namespace voxflow {
+
+enum class VoxelFormat { U8, U16, I16, F32 };
+
+std::size_t bytesPerVoxel(VoxelFormat f);
+std::string toString(VoxelFormat f);
+VoxelFormat voxelFormatFromString(const std::string& s);  // "u8", "u16", "i16", "f32"
+
+struct ValueRange {
+  double min = 0.0;
+  double max = 1.0;
+  bool operator==(const ValueRange&) const = default;
+};
+
+// Number of voxels for `dims`, with every dimension >= 1 and no overflow of the byte count for
+// `format`; throws voxflow::Error naming `what` otherwise.
+std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format, const std::string& what);
+
+class Volume {
+ public:
+  // Takes ownership of `data`, which must hold exactly dims.x*dims.y*dims.z voxels of `format`.
+  Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data);
+
+  glm::ivec3 dimensions() const { return dims_; }
+  VoxelFormat format() const { return format_; }
+  std::size_t voxelCount() const;
+  const std::byte* data() const { return data_.data(); }
+  // For the producer only, before the volume is published.
+  std::byte* mutableData() { return data_.data(); }
+  std::size_t byteSize() const { return data_.size(); }
+
+  // World units per voxel along each axis (before `modelMatrix`).
+  glm::dvec3 spacing() const { return spacing_; }
+  void setSpacing(glm::dvec3 spacing);
+  // Places the volume's box (origin at its corner, extent dims*spacing) in world space.
+  // Default: a translation that centres the box on the world origin.
+  glm::dmat4 modelMatrix() const { return model_; }
+  void setModelMatrix(const glm::dmat4& m) { model_ = m; }
+  glm::dvec3 extent() const { return glm::dvec3(dims_) * spacing_; }
+  glm::dmat4 textureToWorld() const;
+  // Smallest world-space distance between neighbouring voxel centres: the reference length of
+  // transfer-function opacity and the base of the ray-casting step (DESIGN §5).
+  double referenceLength() const;
+
+  // Range of the finite values actually present.
+  ValueRange dataRange() const { return dataRange_; }
+  void setDataRange(ValueRange r) { dataRange_ = r; }
+  // Range mapped to the transfer function's [0,1] (defaults to the data range).
+  ValueRange valueRange() const { return valueRange_; }
+  void setValueRange(ValueRange r) { valueRange_ = r; }
+  // Count of NaN / Inf voxels (f32 only), found when the data range is computed.
+  std::size_t nonFiniteCount() const { return nonFinite_; }
+
+  // Computes data range and non-finite count from the voxels (multithreaded); also sets the
+  // value range to the data range.
+  void computeRanges();
+
+  double voxelAsDouble(std::size_t index) const;
+  double voxelAsDouble(int x, int y, int z) const {
+    return voxelAsDouble((static_cast<std::size_t>(z) * dims_.y + y) * dims_.x + x);
+  }
+
+  const RepresentationCache& representations() const { return reps_; }
+
+ private:
+  glm::ivec3 dims_;
+  VoxelFormat format_;
+  std::vector<std::byte> data_;
+  glm::dvec3 spacing_{1.0};
+  glm::dmat4 model_;
+  ValueRange dataRange_;
+  ValueRange valueRange_;
+  std::size_t nonFinite_ = 0;
+  RepresentationCache reps_;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,72 @@
+#include "voxflow/core/camera.hpp"
+
+#include <cmath>
+#include <string>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow {
+
+namespace {
+bool finite(const glm::dvec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+}  // namespace
+
+void Camera::validate() const {
+  if (!finite(lookFrom) || !finite(lookTo) || !finite(up)) {
+    throw Error("camera vectors must be finite");
+  }
+  const glm::dvec3 d = lookTo - lookFrom;
+  if (glm::length(d) <= 1e-12) throw Error("camera lookFrom and lookTo coincide");
+  if (glm::length(glm::cross(glm::normalize(d), up)) <= 1e-9) {
+    throw Error("camera up vector is zero or parallel to the view direction");
+  }
+  if (projection == Projection::Perspective && !(fovY > 0.0 && fovY < 180.0)) {
+    throw Error("camera fovY must lie in (0, 180) degrees, got " + std::to_string(fovY));
+  }
+  if (projection == Projection::Orthographic && !(orthoHeight > 0.0 && std::isfinite(orthoHeight))) {
+    throw Error("camera orthoHeight must be positive, got " + std::to_string(orthoHeight));
+  }
+  if (!(nearPlane > 0.0) || !(farPlane > nearPlane) || !std::isfinite(farPlane)) {
+    throw Error("camera needs 0 < near < far, got near " + std::to_string(nearPlane) +
+                ", far " + std::to_string(farPlane));
+  }
+}
+
+glm::dmat4 Camera::viewMatrix() const { return glm::lookAt(lookFrom, lookTo, up); }
+
+glm::dmat4 Camera::projectionMatrix(double aspect) const {
+  if (projection == Projection::Perspective) {
+    return glm::perspective(glm::radians(fovY), aspect, nearPlane, farPlane);
+  }
+  const double h = 0.5 * orthoHeight;
+  return glm::ortho(-h * aspect, h * aspect, -h, h, nearPlane, farPlane);
+}
+
+Camera::Ray Camera::ray(double ndcX, double ndcY, double aspect) const {
+  const glm::dvec3 f = forward();
+  const glm::dvec3 r = glm::normalize(glm::cross(f, up));
+  const glm::dvec3 u = glm::cross(r, f);
+  Ray out;
+  if (projection == Projection::Perspective) {
+    const double h = std::tan(0.5 * glm::radians(fovY));
+    const glm::dvec3 d = f + r * (ndcX * h * aspect) + u * (ndcY * h);
+    out.origin = lookFrom;
+    out.direction = glm::normalize(d);
+    const double cosAngle = glm::dot(out.direction, f);
+    out.tNear = nearPlane / cosAngle;
+    out.tFar = farPlane / cosAngle;
+  } else {
+    const double h = 0.5 * orthoHeight;
+    out.origin = lookFrom + r * (ndcX * h * aspect) + u * (ndcY * h) + f * nearPlane;
+    out.direction = f;
+    out.tNear = 0.0;
+    out.tFar = farPlane - nearPlane;
+  }
+  return out;
+}
+
+}  // namespace voxflow

@@ -1,0 +1,323 @@
+#include "voxflow/core/property.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "voxflow/core/processor.hpp"
+
+namespace voxflow {
+
+std::string toString(InvalidationLevel level) {
+  switch (level) {
+    case InvalidationLevel::Valid: return "valid";
+    case InvalidationLevel::Output: return "output";
+    case InvalidationLevel::Resources: return "resources";
+  }
+  return "?";
+}
+
+int yamlLine(const YAML::Node& n) {
+  if (!n.IsDefined()) return 0;
+  const YAML::Mark m = n.Mark();
+  return m.line >= 0 ? m.line + 1 : 0;
+}
+
+std::string describeYaml(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return "nothing";
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list of " + std::to_string(n.size());
+  return "a map";
+}
+
+Property::Property(std::string identifier, std::string displayName, std::string help,
+                   InvalidationLevel level)
+    : identifier_(std::move(identifier)),
+      displayName_(std::move(displayName)),
+      help_(std::move(help)),
+      level_(level) {}
+
+void Property::copyFrom(const Property& other) {
+  if (other.typeName() != typeName()) {
+    throw Error("cannot copy a " + other.typeName() + " property into a " + typeName() +
+                " property");
+  }
+  fromYaml(other.toYaml());
+}
+
+ErrorContext Property::errorContext() const {
+  ErrorContext c = origin_;
+  c.processor = owner_ ? owner_->identifier() : std::string();
+  c.property = identifier_;
+  return c;
+}
+
+void Property::recordOrigin(const YAML::Node& node, const SerializationContext& ctx) {
+  origin_ = {};
+  if (ctx.file.empty()) return;
+  origin_.file = ctx.file;
+  origin_.line = ctx.file == "--set" ? 0 : yamlLine(node);
+}
+
+void Property::notifyChanged() {
+  if (owner_) owner_->invalidate(level_);
+  if (changeHook_) changeHook_(*this);
+}
+
+void Property::fail(const std::string& message, const YAML::Node& node,
+                    const SerializationContext& ctx) const {
+  ErrorContext c;
+  c.file = ctx.file;
+  c.line = yamlLine(node);
+  c.property = identifier_;
+  throw Error(message, c);
+}
+
+// ---- ordinal --------------------------------------------------------------------------------
+
+namespace {
+template <class T>
+std::string valueText(const T& v) {
+  YAML::Emitter e;
+  e << YAML::Flow << ValueCodec<T>::encode(v);
+  return e.c_str();
+}
+template <class T>
+bool withinRange(const T& v, const T& lo, const T& hi) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return v >= lo && v <= hi;  // false for NaN
+  } else {
+    for (glm::length_t i = 0; i < T::length(); ++i) {
+      if (!(v[i] >= lo[i] && v[i] <= hi[i])) return false;
+    }
+    return true;
+  }
+}
+}  // namespace
+
+template <class T>
+std::string OrdinalProperty<T>::constraints() const {
+  return "[" + valueText(min_) + ", " + valueText(max_) + "]";
+}
+
+template <class T>
+void OrdinalProperty<T>::validate(const T& v) const {
+  if (!withinRange(v, min_, max_)) {
+    throw Error("value " + valueText(v) + " is out of range " + constraints());
+  }
+}
+
+template class OrdinalProperty<int>;
+template class OrdinalProperty<double>;
+template class OrdinalProperty<glm::ivec2>;
+template class OrdinalProperty<glm::ivec3>;
+template class OrdinalProperty<glm::dvec2>;
+template class OrdinalProperty<glm::dvec3>;
+template class OrdinalProperty<glm::dvec4>;
+
+// ---- option ---------------------------------------------------------------------------------
+
+OptionProperty::OptionProperty(std::string identifier, std::string displayName,
+                               std::vector<Option> options, std::string defaultValue,
+                               std::string help, InvalidationLevel level)
+    : TypedProperty(std::move(identifier), std::move(displayName), std::move(defaultValue),
+                    std::move(help), level),
+      options_(std::move(options)) {}
+
+std::string OptionProperty::constraints() const {
+  std::string s = "one of: ";
+  for (std::size_t i = 0; i < options_.size(); ++i) s += (i ? ", " : "") + options_[i].value;
+  return s;
+}
+
+void OptionProperty::validate(const std::string& v) const {
+  for (const Option& o : options_) {
+    if (o.value == v) return;
+  }
+  throw Error("'" + v + "' is not an option (" + constraints() + ")");
+}
+
+// ---- file path ------------------------------------------------------------------------------
+
+FilePathProperty::FilePathProperty(std::string identifier, std::string displayName, Mode mode,
+                                   std::vector<std::string> extensions, std::string help,
+                                   InvalidationLevel level)
+    : TypedProperty(std::move(identifier), std::move(displayName), std::string(), std::move(help),
+                    level),
+      mode_(mode),
+      extensions_(std::move(extensions)) {}
+
+std::string FilePathProperty::constraints() const {
+  std::string s = mode_ == Mode::Input ? "input file" : "output file";
+  if (!extensions_.empty()) {
+    s += "; extensions:";
+    for (const auto& e : extensions_) s += " " + e;
+  }
+  return s;
+}
+
+void FilePathProperty::validate(const std::string& v) const {
+  if (v.empty() || extensions_.empty()) return;
+  std::string lower = v;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const auto& e : extensions_) {
+    if (lower.size() >= e.size() && lower.compare(lower.size() - e.size(), e.size(), e) == 0) {
+      return;
+    }
+  }
+  throw Error("'" + v + "' does not have a supported extension (" + constraints() + ")");
+}
+
+YAML::Node FilePathProperty::toYaml(const SerializationContext& ctx) const {
+  if (get().empty() || ctx.baseDir.empty()) return YAML::Node(get());
+  return YAML::Node(std::filesystem::path(get()).lexically_relative(ctx.baseDir).generic_string());
+}
+
+void FilePathProperty::fromYaml(const YAML::Node& node, const SerializationContext& ctx) {
+  std::string v;
+  try {
+    v = ValueCodec<std::string>::decode(node);
+  } catch (const std::exception& e) {
+    fail(std::string("expected a file path: ") + e.what(), node, ctx);
+  }
+  if (!v.empty()) {
+    std::filesystem::path p(v);
+    if (p.is_relative()) {
+      p = (ctx.baseDir.empty() ? std::filesystem::current_path() : ctx.baseDir) / p;
+    }
+    v = p.lexically_normal().string();
+  }
+  try {
+    set(v);
+  } catch (const Error& e) {
+    fail(e.message(), node, ctx);
+  }
+  recordOrigin(node, ctx);
+}
+
+// ---- codecs ---------------------------------------------------------------------------------
+
+namespace {
+void requireScalar(const YAML::Node& n) {
+  if (!n.IsScalar()) throw std::runtime_error("got " + describeYaml(n));
+}
+}  // namespace
+
+bool ValueCodec<bool>::decode(const YAML::Node& n) {
+  requireScalar(n);
+  bool v;
+  if (!YAML::convert<bool>::decode(n, v)) throw std::runtime_error("got " + describeYaml(n));
+  return v;
+}
+
+int ValueCodec<int>::decode(const YAML::Node& n) {
+  requireScalar(n);
+  int v;
+  if (!YAML::convert<int>::decode(n, v)) throw std::runtime_error("got " + describeYaml(n));
+  return v;
+}
+
+double ValueCodec<double>::decode(const YAML::Node& n) {
+  requireScalar(n);
+  double v;
+  if (!YAML::convert<double>::decode(n, v)) throw std::runtime_error("got " + describeYaml(n));
+  return v;
+}
+
+std::string ValueCodec<std::string>::decode(const YAML::Node& n) {
+  if (n.IsNull()) return {};
+  requireScalar(n);
+  return n.Scalar();
+}
+
+YAML::Node ValueCodec<TransferFunction>::encode(const TransferFunction& tf) {
+  YAML::Node list(YAML::NodeType::Sequence);
+  for (const TFPoint& p : tf.points()) {
+    YAML::Node point(YAML::NodeType::Map);
+    point["value"] = p.value;
+    point["color"] = ValueCodec<glm::dvec4>::encode(p.color);
+    point.SetStyle(YAML::EmitterStyle::Flow);
+    list.push_back(point);
+  }
+  return list;
+}
+
+TransferFunction ValueCodec<TransferFunction>::decode(const YAML::Node& n) {
+  if (!n.IsSequence()) throw std::runtime_error("got " + describeYaml(n));
+  std::vector<TFPoint> points;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node p = n[i];
+    if (!p.IsMap() || !p["value"] || !p["color"]) {
+      throw std::runtime_error("point " + std::to_string(i) + " (line " +
+                               std::to_string(yamlLine(p)) + ") needs 'value' and 'color'");
+    }
+    for (const auto& kv : p) {
+      const std::string key = kv.first.Scalar();
+      if (key != "value" && key != "color") {
+        throw std::runtime_error("point " + std::to_string(i) + " has unknown key '" + key + "'");
+      }
+    }
+    try {
+      points.push_back({ValueCodec<double>::decode(p["value"]),
+                        ValueCodec<glm::dvec4>::decode(p["color"])});
+    } catch (const std::exception& e) {
+      throw std::runtime_error("point " + std::to_string(i) + ": " + e.what());
+    }
+  }
+  return TransferFunction(std::move(points));  // validates ranges (throws voxflow::Error)
+}
+
+YAML::Node ValueCodec<Camera>::encode(const Camera& c) {
+  YAML::Node n(YAML::NodeType::Map);
+  n["projection"] = c.projection == Projection::Perspective ? "perspective" : "orthographic";
+  n["lookFrom"] = ValueCodec<glm::dvec3>::encode(c.lookFrom);
+  n["lookTo"] = ValueCodec<glm::dvec3>::encode(c.lookTo);
+  n["up"] = ValueCodec<glm::dvec3>::encode(c.up);
+  n["fovY"] = c.fovY;
+  n["orthoHeight"] = c.orthoHeight;
+  n["near"] = c.nearPlane;
+  n["far"] = c.farPlane;
+  return n;
+}
+
+Camera ValueCodec<Camera>::decode(const YAML::Node& n) {
+  if (!n.IsMap()) throw std::runtime_error("got " + describeYaml(n));
+  Camera c;
+  for (const auto& kv : n) {
+    const std::string key = kv.first.Scalar();
+    const YAML::Node& v = kv.second;
+    try {
+      if (key == "projection") {
+        const std::string p = ValueCodec<std::string>::decode(v);
+        if (p == "perspective") {
+          c.projection = Projection::Perspective;
+        } else if (p == "orthographic") {
+          c.projection = Projection::Orthographic;
+        } else {
+          throw std::runtime_error("'" + p + "' is not perspective or orthographic");
+        }
+      } else if (key == "lookFrom") {
+        c.lookFrom = ValueCodec<glm::dvec3>::decode(v);
+      } else if (key == "lookTo") {
+        c.lookTo = ValueCodec<glm::dvec3>::decode(v);
+      } else if (key == "up") {
+        c.up = ValueCodec<glm::dvec3>::decode(v);
+      } else if (key == "fovY") {
+        c.fovY = ValueCodec<double>::decode(v);
+      } else if (key == "orthoHeight") {
+        c.orthoHeight = ValueCodec<double>::decode(v);
+      } else if (key == "near") {
+        c.nearPlane = ValueCodec<double>::decode(v);
+      } else if (key == "far") {
+        c.farPlane = ValueCodec<double>::decode(v);
+      } else {
+        throw std::runtime_error("unknown key");
+      }
+    } catch (const std::exception& e) {
+      throw std::runtime_error("camera '" + key + "' (line " + std::to_string(yamlLine(v)) +
+                               "): " + e.what());
+    }
+  }
+  return c;
+}
+
+}  // namespace voxflow

@@ -1,0 +1,170 @@
+#include "voxflow/core/volume.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <tbb/parallel_reduce.h>
+#include <tbb/blocked_range.h>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow {
+
+std::size_t bytesPerVoxel(VoxelFormat f) {
+  switch (f) {
+    case VoxelFormat::U8: return 1;
+    case VoxelFormat::U16:
+    case VoxelFormat::I16: return 2;
+    case VoxelFormat::F32: return 4;
+  }
+  return 1;
+}
+
+std::string toString(VoxelFormat f) {
+  switch (f) {
+    case VoxelFormat::U8: return "u8";
+    case VoxelFormat::U16: return "u16";
+    case VoxelFormat::I16: return "i16";
+    case VoxelFormat::F32: return "f32";
+  }
+  return "?";
+}
+
+VoxelFormat voxelFormatFromString(const std::string& s) {
+  if (s == "u8") return VoxelFormat::U8;
+  if (s == "u16") return VoxelFormat::U16;
+  if (s == "i16") return VoxelFormat::I16;
+  if (s == "f32") return VoxelFormat::F32;
+  throw Error("unknown voxel format '" + s + "' (expected u8, u16, i16 or f32)");
+}
+
+std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format,
+                              const std::string& what) {
+  for (int i = 0; i < 3; ++i) {
+    if (dims[i] <= 0) {
+      throw Error(what + ": dimensions must be positive, got " + std::to_string(dims.x) + " x " +
+                  std::to_string(dims.y) + " x " + std::to_string(dims.z));
+    }
+  }
+  std::size_t count = 1;
+  std::size_t bytes = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (__builtin_mul_overflow(count, static_cast<std::size_t>(dims[i]), &count)) count = 0;
+  }
+  if (count == 0 || __builtin_mul_overflow(count, bytesPerVoxel(format), &bytes) ||
+      bytes > (std::numeric_limits<std::size_t>::max() >> 1)) {
+    throw Error(what + ": dimensions " + std::to_string(dims.x) + " x " +
+                std::to_string(dims.y) + " x " + std::to_string(dims.z) +
+                " overflow the addressable size");
+  }
+  // Texture coordinates and shader indices are 32-bit: keep each axis within int range.
+  for (int i = 0; i < 3; ++i) {
+    if (dims[i] > std::numeric_limits<int>::max()) {
+      throw Error(what + ": dimension " + std::to_string(dims[i]) + " exceeds 2^31-1");
+    }
+  }
+  return count;
+}
+
+Volume::Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data)
+    : dims_(dims), format_(format), data_(std::move(data)) {
+  const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "volume");
+  if (data_.size() != count * bytesPerVoxel(format)) {
+    throw Error("volume data holds " + std::to_string(data_.size()) + " bytes, expected " +
+                std::to_string(count * bytesPerVoxel(format)));
+  }
+  model_ = glm::translate(glm::dmat4(1.0), -0.5 * extent());
+}
+
+std::size_t Volume::voxelCount() const {
+  return static_cast<std::size_t>(dims_.x) * dims_.y * dims_.z;
+}
+
+void Volume::setSpacing(glm::dvec3 spacing) {
+  for (int i = 0; i < 3; ++i) {
+    if (!(spacing[i] > 0.0) || !std::isfinite(spacing[i])) {
+      throw Error("voxel spacing must be positive and finite, got (" +
+                  std::to_string(spacing.x) + ", " + std::to_string(spacing.y) + ", " +
+                  std::to_string(spacing.z) + ")");
+    }
+  }
+  const glm::dvec3 oldCentre = -0.5 * extent();
+  const bool centred = model_ == glm::translate(glm::dmat4(1.0), oldCentre);
+  spacing_ = spacing;
+  if (centred) model_ = glm::translate(glm::dmat4(1.0), -0.5 * extent());
+}
+
+glm::dmat4 Volume::textureToWorld() const {
+  return model_ * glm::scale(glm::dmat4(1.0), extent());
+}
+
+double Volume::referenceLength() const {
+  const glm::dmat4 m = textureToWorld();
+  double len = std::numeric_limits<double>::max();
+  for (int i = 0; i < 3; ++i) {
+    len = std::min(len, glm::length(glm::dvec3(m[i])) / dims_[i]);
+  }
+  return len;
+}
+
+double Volume::voxelAsDouble(std::size_t i) const {
+  const std::byte* p = data_.data();
+  switch (format_) {
+    case VoxelFormat::U8: return static_cast<double>(std::to_integer<std::uint8_t>(p[i]));
+    case VoxelFormat::U16: {
+      std::uint16_t v;
+      std::memcpy(&v, p + 2 * i, 2);
+      return v;
+    }
+    case VoxelFormat::I16: {
+      std::int16_t v;
+      std::memcpy(&v, p + 2 * i, 2);
+      return v;
+    }
+    case VoxelFormat::F32: {
+      float v;
+      std::memcpy(&v, p + 4 * i, 4);
+      return v;
+    }
+  }
+  return 0.0;
+}
+
+void Volume::computeRanges() {
+  struct Acc {
+    double lo = std::numeric_limits<double>::infinity();
+    double hi = -std::numeric_limits<double>::infinity();
+    std::size_t nonFinite = 0;
+  };
+  const Acc acc = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, voxelCount(), 1 << 16), Acc{},
+      [&](const tbb::blocked_range<std::size_t>& r, Acc a) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const double v = voxelAsDouble(i);
+          if (!std::isfinite(v)) {
+            ++a.nonFinite;
+            continue;
+          }
+          a.lo = std::min(a.lo, v);
+          a.hi = std::max(a.hi, v);
+        }
+        return a;
+      },
+      [](Acc a, const Acc& b) {
+        a.lo = std::min(a.lo, b.lo);
+        a.hi = std::max(a.hi, b.hi);
+        a.nonFinite += b.nonFinite;
+        return a;
+      });
+  nonFinite_ = acc.nonFinite;
+  if (acc.lo > acc.hi) {  // no finite voxel at all
+    dataRange_ = {0.0, 1.0};
+  } else {
+    dataRange_ = {acc.lo, acc.hi};
+  }
+  valueRange_ = dataRange_;
+}
+
+}  // namespace voxflow

@@ -1,0 +1,297 @@
+#include "voxflow/core/workspace.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "voxflow/core/registry.hpp"
+
+namespace voxflow {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+ErrorContext at(const std::string& file, const YAML::Node& n, const std::string& proc = {},
+                const std::string& prop = {}) {
+  ErrorContext c;
+  c.file = file;
+  c.line = yamlLine(n);
+  c.processor = proc;
+  c.property = prop;
+  return c;
+}
+
+// Splits "a.b -> c.d" (or "<->" for links) into its two sides.
+std::pair<std::string, std::string> splitArrow(const std::string& s, const std::string& arrow) {
+  const auto pos = s.find(arrow);
+  if (pos == std::string::npos) return {};
+  auto trim = [](std::string t) {
+    const auto b = t.find_first_not_of(" \t");
+    const auto e = t.find_last_not_of(" \t");
+    return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+  };
+  return {trim(s.substr(0, pos)), trim(s.substr(pos + arrow.size()))};
+}
+
+void checkKeys(const YAML::Node& map, std::initializer_list<const char*> allowed,
+               const std::string& file, const std::string& where, const std::string& proc = {}) {
+  for (const auto& kv : map) {
+    const std::string key = kv.first.Scalar();
+    bool ok = false;
+    std::string list;
+    for (const char* a : allowed) {
+      ok = ok || key == a;
+      list += (list.empty() ? "" : ", ") + std::string(a);
+    }
+    if (!ok) {
+      throw Error("unknown key '" + key + "' in " + where + " (allowed: " + list + ")",
+                  at(file, kv.first, proc));
+    }
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path& path) {
+  const std::string file = path.string();
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    ErrorContext c;
+    c.file = file;
+    c.line = e.mark.line >= 0 ? e.mark.line + 1 : 0;
+    throw Error("not valid YAML: " + e.msg, c);
+  }
+  if (!root.IsMap()) throw Error("a workspace must be a YAML map", at(file, root));
+  checkKeys(root, {"voxflow", "description", "processors", "connections", "links"}, file,
+            "the workspace");
+  if (!root["voxflow"]) {
+    throw Error("missing 'voxflow: " + std::to_string(kWorkspaceFormatVersion) +
+                    "' (the workspace format version)",
+                at(file, root));
+  }
+  int version = 0;
+  try {
+    version = ValueCodec<int>::decode(root["voxflow"]);
+  } catch (const std::exception&) {
+    throw Error("'voxflow' must be the integer format version", at(file, root["voxflow"]));
+  }
+  if (version < 1 || version > kWorkspaceFormatVersion) {
+    throw Error("workspace format version " + std::to_string(version) +
+                    " is not supported (this voxflow reads version " +
+                    std::to_string(kWorkspaceFormatVersion) + ")",
+                at(file, root["voxflow"]));
+  }
+
+  auto network = std::make_unique<Network>();
+  SerializationContext sctx{path.has_parent_path() ? fs::absolute(path).parent_path()
+                                                   : fs::current_path(),
+                            file};
+
+  const YAML::Node procs = root["processors"];
+  if (procs && !procs.IsNull()) {
+    if (!procs.IsMap()) {
+      throw Error("'processors' must be a map of identifier to processor", at(file, procs));
+    }
+    for (const auto& kv : procs) {
+      const std::string id = kv.first.Scalar();
+      const YAML::Node def = kv.second;
+      withErrorContext(at(file, kv.first, id), [&] {
+        if (!def.IsMap() || !def["type"]) {
+          throw Error("a processor needs a map with a 'type'", at(file, def, id));
+        }
+        checkKeys(def, {"type", "properties"}, file, "a processor", id);
+        std::unique_ptr<Processor> p;
+        withErrorContext(at(file, def["type"], id), [&] {
+          p = ProcessorRegistry::instance().create(def["type"].Scalar());
+        });
+        Processor& proc = network->add(id, std::move(p));
+        const YAML::Node props = def["properties"];
+        if (props && !props.IsNull()) {
+          if (!props.IsMap()) throw Error("'properties' must be a map", at(file, props, id));
+          for (const auto& pv : props) {
+            const std::string pid = pv.first.Scalar();
+            Property* prop = proc.property(pid);
+            if (!prop) {
+              std::string known;
+              for (const Property* q : proc.properties()) {
+                known += (known.empty() ? "" : ", ") + q->identifier();
+              }
+              throw Error("unknown property of " + proc.info().classIdentifier +
+                              " (properties: " + known + ")",
+                          at(file, pv.first, id, pid));
+            }
+            withErrorContext(at(file, pv.second, id, pid),
+                             [&] { prop->fromYaml(pv.second, sctx); });
+          }
+        }
+      });
+    }
+  }
+
+  const YAML::Node conns = root["connections"];
+  if (conns && !conns.IsNull()) {
+    if (!conns.IsSequence()) {
+      throw Error("'connections' must be a list of 'a.port -> b.port'", at(file, conns));
+    }
+    for (const YAML::Node& c : conns) {
+      const auto [from, to] = c.IsScalar() ? splitArrow(c.Scalar(), "->")
+                                           : std::pair<std::string, std::string>{};
+      if (from.empty() || to.empty()) {
+        throw Error("a connection must read 'processor.outport -> processor.inport', got " +
+                        describeYaml(c),
+                    at(file, c));
+      }
+      withErrorContext(at(file, c), [&] { network->connect(from, to); });
+    }
+  }
+
+  const YAML::Node links = root["links"];
+  if (links && !links.IsNull()) {
+    if (!links.IsSequence()) {
+      throw Error("'links' must be a list of 'a.property <-> b.property'", at(file, links));
+    }
+    for (const YAML::Node& l : links) {
+      const auto [a, b] = l.IsScalar() ? splitArrow(l.Scalar(), "<->")
+                                       : std::pair<std::string, std::string>{};
+      if (a.empty() || b.empty()) {
+        throw Error("a link must read 'processor.property <-> processor.property', got " +
+                        describeYaml(l),
+                    at(file, l));
+      }
+      withErrorContext(at(file, l), [&] { network->link(a, b); });
+    }
+  }
+  return network;
+}
+
+std::unique_ptr<Network> loadWorkspace(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    ErrorContext c;
+    c.file = file.string();
+    throw Error(fs::exists(file) ? "cannot read the workspace file" : "workspace file not found",
+                c);
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parseWorkspace(ss.str(), file);
+}
+
+std::string serializeWorkspace(const Network& network, const fs::path& baseDir) {
+  SerializationContext sctx{baseDir, {}};
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  out << YAML::Key << "voxflow" << YAML::Value << kWorkspaceFormatVersion;
+  out << YAML::Key << "processors" << YAML::Value << YAML::BeginMap;
+  for (const auto& p : network.processors()) {
+    out << YAML::Key << p->identifier() << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "type" << YAML::Value << p->info().classIdentifier;
+    bool any = false;
+    for (const Property* prop : p->properties()) {
+      if (prop->isDefault()) continue;
+      if (!any) out << YAML::Key << "properties" << YAML::Value << YAML::BeginMap;
+      any = true;
+      out << YAML::Key << prop->identifier() << YAML::Value << prop->toYaml(sctx);
+    }
+    if (any) out << YAML::EndMap;
+    out << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+  if (!network.connections().empty()) {
+    out << YAML::Key << "connections" << YAML::Value << YAML::BeginSeq;
+    for (const Connection& c : network.connections()) {
+      out << c.from->path() + " -> " + c.to->path();
+    }
+    out << YAML::EndSeq;
+  }
+  if (!network.links().empty()) {
+    out << YAML::Key << "links" << YAML::Value << YAML::BeginSeq;
+    for (const PropertyLink& l : network.links()) {
+      out << l.a->owner()->identifier() + "." + l.a->identifier() + " <-> " +
+                 l.b->owner()->identifier() + "." + l.b->identifier();
+    }
+    out << YAML::EndSeq;
+  }
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+void saveWorkspace(const Network& network, const fs::path& file) {
+  const fs::path abs = fs::absolute(file);
+  writeFileAtomically(abs, serializeWorkspace(network, abs.parent_path()));
+}
+
+void applyPropertyAssignment(Network& network, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos) {
+    throw Error("'" + assignment + "' is not of the form processor.property=value",
+                ErrorContext{}, ErrorKind::Usage);
+  }
+  const std::string path = assignment.substr(0, eq);
+  const std::string value = assignment.substr(eq + 1);
+  Property& prop = network.property(path);
+  ErrorContext c;
+  c.processor = prop.owner()->identifier();
+  c.property = prop.identifier();
+  c.file = "--set";
+  YAML::Node node;
+  try {
+    node = YAML::Load(value);
+  } catch (const YAML::Exception& e) {
+    throw Error("value '" + value + "' is not valid YAML: " + e.msg, c);
+  }
+  withErrorContext(c, [&] { prop.fromYaml(node, SerializationContext{fs::current_path(), "--set"}); });
+}
+
+void checkWritable(const fs::path& file) {
+  ErrorContext c;
+  c.file = file.string();
+  const fs::path dir = fs::absolute(file).parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    throw Error("cannot write: the folder '" + dir.string() + "' does not exist", c,
+                ErrorKind::Output);
+  }
+  if (::access(dir.c_str(), W_OK) != 0) {
+    throw Error("cannot write: the folder '" + dir.string() + "' is not writable", c,
+                ErrorKind::Output);
+  }
+  if (fs::is_directory(file, ec)) {
+    throw Error("cannot write: it is a folder", c, ErrorKind::Output);
+  }
+}
+
+void writeFileAtomically(const fs::path& file, const std::string& bytes) {
+  checkWritable(file);
+  ErrorContext c;
+  c.file = file.string();
+  std::random_device rd;
+  const fs::path tmp = file.parent_path() /
+                       ("." + file.filename().string() + ".tmp" + std::to_string(rd() % 1000000));
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw Error("writing failed", c, ErrorKind::Output);
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw Error("cannot rename the temporary file into place: " + ec.message(), c,
+                ErrorKind::Output);
+  }
+}
+
+}  // namespace voxflow

@@ -1,0 +1,90 @@
+#pragma once
+// GLSL programs from files under glsl/ (DESIGN §4, §6): `#include "lib/x.glsl"` is expanded,
+// `#define`s are inserted after `#version`, and each (files, defines) permutation is compiled
+// once and cached. Compile errors are reported against the original file and line.
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "voxflow/gl/objects.hpp"
+
+namespace voxflow::gl {
+
+using ShaderDefines = std::map<std::string, std::string>;
+
+struct SourceLine {
+  std::string file;  // path relative to the shader root, or "<defines>"
+  int line;          // 1-based
+};
+
+struct ExpandedSource {
+  std::string text;
+  std::vector<SourceLine> lines;  // lines[i] is where line i+1 of `text` came from
+  // "file:line" for a line of the expanded text (1-based), or "?" when out of range.
+  std::string locate(int expandedLine) const;
+};
+
+// Reads `file` (relative to `root`) and expands includes (each file once) and defines.
+ExpandedSource expandShaderSource(const std::filesystem::path& root, const std::string& file,
+                                  const ShaderDefines& defines);
+
+// Maps "0:12(5): error: ..." (Mesa) or "0(12) : error ..." (NVIDIA) lines of a GL info log to
+// "file:line: error: ...".
+std::string mapInfoLog(const std::string& log, const ExpandedSource& source);
+
+class Program : public Object {
+ public:
+  struct Stage {
+    GLenum type;       // GL_COMPUTE_SHADER, GL_VERTEX_SHADER, GL_FRAGMENT_SHADER
+    std::string file;  // relative to the shader root
+  };
+  // Throws voxflow::Error (context.file and line set to the first error's origin).
+  Program(const std::filesystem::path& root, const std::vector<Stage>& stages,
+          const ShaderDefines& defines);
+  ~Program();
+
+  void use() const { glUseProgram(id_); }
+  GLint location(const char* name) const { return glGetUniformLocation(id_, name); }
+  void set(const char* name, int v) const { glProgramUniform1i(id_, location(name), v); }
+  void set(const char* name, float v) const { glProgramUniform1f(id_, location(name), v); }
+  void set(const char* name, glm::ivec2 v) const;
+  void set(const char* name, glm::vec2 v) const;
+  void set(const char* name, glm::vec3 v) const;
+  void set(const char* name, glm::vec4 v) const;
+  void set(const char* name, const glm::mat3& m) const;
+  void set(const char* name, const glm::mat4& m) const;
+
+  // Dispatches enough 2D work groups of `localSize` to cover `size` pixels (z = layers).
+  void dispatchCovering(glm::ivec3 size, glm::ivec3 localSize) const;
+  const std::string& label() const { return label_; }
+
+ private:
+  std::string label_;
+};
+
+class ShaderCache {
+ public:
+  // Root of the glsl/ tree: $VOXFLOW_GLSL_DIR, else the source tree's glsl/.
+  static std::filesystem::path defaultRoot();
+  explicit ShaderCache(std::filesystem::path root = defaultRoot()) : root_(std::move(root)) {}
+
+  std::shared_ptr<Program> get(const std::vector<Program::Stage>& stages,
+                               const ShaderDefines& defines = {});
+  std::shared_ptr<Program> compute(const std::string& file, const ShaderDefines& defines = {}) {
+    return get({{GL_COMPUTE_SHADER, file}}, defines);
+  }
+  std::size_t size() const { return programs_.size(); }
+  std::size_t compileCount() const { return compiles_; }
+  const std::filesystem::path& root() const { return root_; }
+
+ private:
+  std::filesystem::path root_;
+  std::map<std::string, std::shared_ptr<Program>> programs_;
+  std::size_t compiles_ = 0;
+};
+
+}  // namespace voxflow::gl

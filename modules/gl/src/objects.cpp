@@ -1,0 +1,148 @@
+#include "voxflow/gl/objects.hpp"
+
+#include <string>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow::gl {
+
+namespace {
+std::size_t bytesPerTexel(GLenum internalFormat) {
+  switch (internalFormat) {
+    case GL_R8: return 1;
+    case GL_R16:
+    case GL_R16_SNORM:
+    case GL_R16F: return 2;
+    case GL_R32F:
+    case GL_RGBA8:
+    case GL_DEPTH_COMPONENT32F:
+    case GL_DEPTH24_STENCIL8: return 4;
+    case GL_RGBA16F: return 8;
+    case GL_RGBA32F: return 16;
+    default: return 4;
+  }
+}
+}  // namespace
+
+
+Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum filter, GLenum wrap)
+    : target_(target), internalFormat_(internalFormat), size_(size) {
+  glCreateTextures(target, 1, &id_);
+  switch (target) {
+    case GL_TEXTURE_1D: glTextureStorage1D(id_, 1, internalFormat, size.x); break;
+    case GL_TEXTURE_2D: glTextureStorage2D(id_, 1, internalFormat, size.x, size.y); break;
+    case GL_TEXTURE_2D_ARRAY:
+    case GL_TEXTURE_3D:
+      glTextureStorage3D(id_, 1, internalFormat, size.x, size.y, size.z);
+      break;
+    default: throw Error("unsupported texture target", {}, ErrorKind::Backend);
+  }
+  glTextureParameteri(id_, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(filter));
+  glTextureParameteri(id_, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(filter));
+  glTextureParameteri(id_, GL_TEXTURE_WRAP_S, static_cast<GLint>(wrap));
+  glTextureParameteri(id_, GL_TEXTURE_WRAP_T, static_cast<GLint>(wrap));
+  glTextureParameteri(id_, GL_TEXTURE_WRAP_R, static_cast<GLint>(wrap));
+  checkError("creating a " + std::to_string(size.x) + " x " + std::to_string(size.y) + " x " +
+             std::to_string(size.z) + " texture");
+}
+
+Texture::~Texture() {
+  if (contextAlive() && id_) glDeleteTextures(1, &id_);
+}
+
+std::size_t Texture::byteSize() const {
+  return static_cast<std::size_t>(size_.x) * size_.y * size_.z * bytesPerTexel(internalFormat_);
+}
+
+void Texture::upload(GLenum format, GLenum type, const void* data) {
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  switch (target_) {
+    case GL_TEXTURE_1D: glTextureSubImage1D(id_, 0, 0, size_.x, format, type, data); break;
+    case GL_TEXTURE_2D:
+      glTextureSubImage2D(id_, 0, 0, 0, size_.x, size_.y, format, type, data);
+      break;
+    default:
+      glTextureSubImage3D(id_, 0, 0, 0, 0, size_.x, size_.y, size_.z, format, type, data);
+  }
+  checkError("uploading a texture");
+}
+
+void Texture::download(GLenum format, GLenum type, std::vector<float>& out) const {
+  const std::size_t components = format == GL_RGBA ? 4 : 1;
+  out.resize(static_cast<std::size_t>(size_.x) * size_.y * size_.z * components);
+  if (type != GL_FLOAT) throw Error("Texture::download reads floats only", {}, ErrorKind::Backend);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glGetTextureImage(id_, 0, format, type, static_cast<GLsizei>(out.size() * sizeof(float)),
+                    out.data());
+  checkError("reading a texture back");
+}
+
+void Texture::bindImage(GLuint unit, GLenum access, GLint layer) const {
+  glBindImageTexture(unit, id_, 0, layer < 0 ? GL_TRUE : GL_FALSE, layer < 0 ? 0 : layer, access,
+                     internalFormat_);
+}
+
+Framebuffer::Framebuffer() { glCreateFramebuffers(1, &id_); }
+Framebuffer::~Framebuffer() {
+  if (contextAlive() && id_) glDeleteFramebuffers(1, &id_);
+}
+
+void Framebuffer::attachColor(int index, const Texture& t, GLint layer) {
+  const GLenum att = GL_COLOR_ATTACHMENT0 + static_cast<GLenum>(index);
+  if (layer >= 0) {
+    glNamedFramebufferTextureLayer(id_, att, t.id(), 0, layer);
+  } else {
+    glNamedFramebufferTexture(id_, att, t.id(), 0);
+  }
+}
+
+void Framebuffer::attachDepth(const Texture& t) {
+  glNamedFramebufferTexture(id_, GL_DEPTH_ATTACHMENT, t.id(), 0);
+}
+
+void Framebuffer::checkComplete() const {
+  const GLenum s = glCheckNamedFramebufferStatus(id_, GL_FRAMEBUFFER);
+  if (s != GL_FRAMEBUFFER_COMPLETE) {
+    throw Error("framebuffer incomplete (status 0x" + std::to_string(s) + ")", {},
+                ErrorKind::Backend);
+  }
+}
+
+Buffer::Buffer(std::size_t bytes, const void* data, GLbitfield flags) : bytes_(bytes) {
+  glCreateBuffers(1, &id_);
+  glNamedBufferStorage(id_, static_cast<GLsizeiptr>(bytes), data, flags);
+  checkError("allocating a buffer of " + std::to_string(bytes) + " bytes");
+}
+Buffer::~Buffer() {
+  if (contextAlive() && id_) glDeleteBuffers(1, &id_);
+}
+void Buffer::upload(std::size_t offset, std::size_t bytes, const void* data) {
+  glNamedBufferSubData(id_, static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), data);
+  checkError("uploading to a buffer");
+}
+void Buffer::download(std::size_t offset, std::size_t bytes, void* out) const {
+  glGetNamedBufferSubData(id_, static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), out);
+  checkError("reading a buffer back");
+}
+
+TimerQuery::TimerQuery() { glCreateQueries(GL_TIME_ELAPSED, 1, &id_); }
+TimerQuery::~TimerQuery() {
+  if (contextAlive() && id_) glDeleteQueries(1, &id_);
+}
+void TimerQuery::begin() {
+  glBeginQuery(GL_TIME_ELAPSED, id_);
+  started_ = true;
+}
+void TimerQuery::end() {
+  if (!started_) return;
+  glEndQuery(GL_TIME_ELAPSED);
+  ended_ = true;
+}
+double TimerQuery::resultMs() {
+  if (!ended_ || !contextAlive()) return -1.0;
+  GLuint64 ns = 0;
+  glGetQueryObjectui64v(id_, GL_QUERY_RESULT, &ns);
+  return static_cast<double>(ns) * 1e-6;
+}
+
+}  // namespace voxflow::gl

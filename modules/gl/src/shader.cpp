@@ -1,0 +1,212 @@
+#include "voxflow/gl/shader.hpp"
+
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow::gl {
+
+namespace fs = std::filesystem;
+
+std::string ExpandedSource::locate(int expandedLine) const {
+  if (expandedLine < 1 || expandedLine > static_cast<int>(lines.size())) return "?";
+  const SourceLine& l = lines[static_cast<std::size_t>(expandedLine - 1)];
+  return l.file + ":" + std::to_string(l.line);
+}
+
+namespace {
+
+void expandInto(const fs::path& root, const std::string& file, ExpandedSource& out,
+                std::set<std::string>& included, const ShaderDefines* defines,
+                const SourceLine* includedFrom) {
+  std::ifstream in(root / file);
+  if (!in) {
+    ErrorContext c;
+    if (includedFrom) {
+      c.file = (root / includedFrom->file).string();
+      c.line = includedFrom->line;
+    } else {
+      c.file = (root / file).string();
+    }
+    throw Error("shader file '" + (root / file).string() + "' not found", c, ErrorKind::Backend);
+  }
+  included.insert(file);
+  static const std::regex includeRe(R"(^\s*#\s*include\s+"([^"]+)\"\s*$)");
+  static const std::regex versionRe(R"(^\s*#\s*version\b.*)");
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    std::smatch m;
+    if (std::regex_match(line, m, includeRe)) {
+      const std::string inc = m[1].str();
+      const SourceLine here{file, n};
+      if (!included.count(inc)) expandInto(root, inc, out, included, nullptr, &here);
+      out.text += "\n";  // keep a line for the directive itself
+      out.lines.push_back(here);
+      continue;
+    }
+    out.text += line + "\n";
+    out.lines.push_back({file, n});
+    if (defines && std::regex_match(line, versionRe)) {
+      for (const auto& [k, v] : *defines) {
+        out.text += "#define " + k + (v.empty() ? "" : " " + v) + "\n";
+        out.lines.push_back({"<defines>", 0});
+      }
+      defines = nullptr;
+    }
+  }
+}
+
+}  // namespace
+
+ExpandedSource expandShaderSource(const fs::path& root, const std::string& file,
+                                  const ShaderDefines& defines) {
+  ExpandedSource out;
+  std::set<std::string> included;
+  expandInto(root, file, out, included, &defines, nullptr);
+  return out;
+}
+
+std::string mapInfoLog(const std::string& log, const ExpandedSource& source) {
+  static const std::regex mesa(R"(^\s*\d+:(\d+)\(\d+\):\s*(.*)$)");
+  static const std::regex nvidia(R"(^\s*\d+\((\d+)\)\s*:\s*(.*)$)");
+  std::istringstream in(log);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (std::regex_match(line, m, mesa) || std::regex_match(line, m, nvidia)) {
+      out += source.locate(std::stoi(m[1].str())) + ": " + m[2].str() + "\n";
+    } else if (!line.empty()) {
+      out += line + "\n";
+    }
+  }
+  return out;
+}
+
+namespace {
+ErrorContext firstErrorLocation(const std::string& log, const ExpandedSource& source,
+                                const fs::path& root) {
+  static const std::regex lineRe(R"(^\s*\d+[:(](\d+)\)?)");
+  std::istringstream in(log);
+  std::string line;
+  ErrorContext c;
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (std::regex_search(line, m, lineRe)) {
+      const int l = std::stoi(m[1].str());
+      if (l >= 1 && l <= static_cast<int>(source.lines.size())) {
+        const SourceLine& s = source.lines[static_cast<std::size_t>(l - 1)];
+        c.file = (root / s.file).string();
+        c.line = s.line;
+        return c;
+      }
+    }
+  }
+  return c;
+}
+}  // namespace
+
+Program::Program(const fs::path& root, const std::vector<Stage>& stages,
+                 const ShaderDefines& defines) {
+  for (const Stage& s : stages) label_ += (label_.empty() ? "" : "+") + s.file;
+  id_ = glCreateProgram();
+  std::vector<GLuint> shaders;
+  auto cleanup = [&] {
+    for (GLuint s : shaders) glDeleteShader(s);
+  };
+  for (const Stage& stage : stages) {
+    const ExpandedSource src = expandShaderSource(root, stage.file, defines);
+    const GLuint sh = glCreateShader(stage.type);
+    shaders.push_back(sh);
+    const char* text = src.text.c_str();
+    glShaderSource(sh, 1, &text, nullptr);
+    glCompileShader(sh);
+    GLint ok = 0;
+    glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+      GLint len = 0;
+      glGetShaderiv(sh, GL_INFO_LOG_LENGTH, &len);
+      std::string log(static_cast<std::size_t>(std::max(len, 1)), '\0');
+      glGetShaderInfoLog(sh, len, nullptr, log.data());
+      cleanup();
+      glDeleteProgram(id_);
+      id_ = 0;
+      ErrorContext c = firstErrorLocation(log, src, root);
+      throw Error("GLSL compile error in " + stage.file + ":\n" + mapInfoLog(log, src), c,
+                  ErrorKind::Backend);
+    }
+    glAttachShader(id_, sh);
+  }
+  glLinkProgram(id_);
+  cleanup();
+  GLint ok = 0;
+  glGetProgramiv(id_, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    GLint len = 0;
+    glGetProgramiv(id_, GL_INFO_LOG_LENGTH, &len);
+    std::string log(static_cast<std::size_t>(std::max(len, 1)), '\0');
+    glGetProgramInfoLog(id_, len, nullptr, log.data());
+    glDeleteProgram(id_);
+    id_ = 0;
+    throw Error("GLSL link error in " + label_ + ": " + log, {}, ErrorKind::Backend);
+  }
+  checkError("building program " + label_);
+}
+
+Program::~Program() {
+  if (contextAlive() && id_) glDeleteProgram(id_);
+}
+
+void Program::set(const char* name, glm::ivec2 v) const {
+  glProgramUniform2i(id_, location(name), v.x, v.y);
+}
+void Program::set(const char* name, glm::vec2 v) const {
+  glProgramUniform2f(id_, location(name), v.x, v.y);
+}
+void Program::set(const char* name, glm::vec3 v) const {
+  glProgramUniform3f(id_, location(name), v.x, v.y, v.z);
+}
+void Program::set(const char* name, glm::vec4 v) const {
+  glProgramUniform4f(id_, location(name), v.x, v.y, v.z, v.w);
+}
+void Program::set(const char* name, const glm::mat3& m) const {
+  glProgramUniformMatrix3fv(id_, location(name), 1, GL_FALSE, glm::value_ptr(m));
+}
+void Program::set(const char* name, const glm::mat4& m) const {
+  glProgramUniformMatrix4fv(id_, location(name), 1, GL_FALSE, glm::value_ptr(m));
+}
+
+void Program::dispatchCovering(glm::ivec3 size, glm::ivec3 localSize) const {
+  use();
+  const glm::ivec3 groups = (size + localSize - 1) / localSize;
+  glDispatchCompute(static_cast<GLuint>(groups.x), static_cast<GLuint>(groups.y),
+                    static_cast<GLuint>(groups.z));
+  checkError("dispatching " + label_);
+}
+
+fs::path ShaderCache::defaultRoot() {
+  if (const char* env = std::getenv("VOXFLOW_GLSL_DIR"); env && *env) return env;
+  return VOXFLOW_GLSL_DIR;
+}
+
+std::shared_ptr<Program> ShaderCache::get(const std::vector<Program::Stage>& stages,
+                                          const ShaderDefines& defines) {
+  std::string key;
+  for (const auto& s : stages) key += std::to_string(s.type) + ":" + s.file + ";";
+  for (const auto& [k, v] : defines) key += k + "=" + v + ";";
+  auto it = programs_.find(key);
+  if (it != programs_.end()) return it->second;
+  auto program = std::make_shared<Program>(root_, stages, defines);
+  ++compiles_;
+  programs_[key] = program;
+  return program;
+}
+
+}  // namespace voxflow::gl

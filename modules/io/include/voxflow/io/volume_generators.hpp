@@ -1,0 +1,31 @@
+#pragma once
+// Deterministic synthetic volumes of any size, mimicking the characters of the thesis's data
+// sets: a sphere shell, smooth noise turbulence, thin branching strands (like a micro-CT of a
+// flower) and a dense supernova-like blob. Same parameters and seed give the same voxels on
+// every machine (no std:: distributions, whose output is implementation-defined).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "voxflow/core/volume.hpp"
+
+namespace voxflow::io {
+
+enum class VolumeGenerator { SphereShell, Noise, Strands, Blob };
+
+std::string toString(VolumeGenerator g);
+VolumeGenerator volumeGeneratorFromString(const std::string& s);
+const std::vector<std::string>& volumeGeneratorNames();
+
+// Values lie in [0,1] before quantisation to `format` (u8: 0..255, u16: 0..65535,
+// i16: 0..32767, f32: 0..1). The value range is set to that full nominal range, so a transfer
+// function means the same at every size.
+std::shared_ptr<Volume> generateVolume(VolumeGenerator generator, glm::ivec3 dims,
+                                       VoxelFormat format, std::uint32_t seed = 1);
+
+// The generator's value in [0,1] at normalised position p in [-1,1]^3 (Strands excluded: it is
+// defined by rasterised segments). Exposed for tests.
+double generatorValue(VolumeGenerator generator, glm::dvec3 p, std::uint32_t seed);
+
+}  // namespace voxflow::io

@@ -1,0 +1,99 @@
+#include "voxflow/io/image_io.hpp"
+
+#include <random>
+
+#include <OpenImageIO/imageio.h>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/core/workspace.hpp"
+
+namespace voxflow::io {
+
+namespace fs = std::filesystem;
+namespace OIIO = OIIO_NAMESPACE;
+
+const std::vector<std::string>& imageWriteExtensions() {
+  static const std::vector<std::string> e{".png", ".exr", ".tif", ".tiff"};
+  return e;
+}
+
+void writeImage(const Image& image, const fs::path& file) {
+  ErrorContext c;
+  c.file = file.string();
+  std::string ext = file.extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  OIIO::TypeDesc type;
+  if (ext == ".png") {
+    type = OIIO::TypeDesc::UINT8;
+  } else if (ext == ".exr" || ext == ".tif" || ext == ".tiff") {
+    type = OIIO::TypeDesc::FLOAT;
+  } else {
+    throw Error("unsupported image extension '" + ext + "' (supported: .png, .exr, .tif, .tiff)",
+                c, ErrorKind::Output);
+  }
+  checkWritable(file);
+  auto out = OIIO::ImageOutput::create(file.string());
+  if (!out) {
+    throw Error("OpenImageIO cannot write this format: " + OIIO::geterror(), c, ErrorKind::Output);
+  }
+  const glm::ivec2 size = image.size();
+  OIIO::ImageSpec spec(size.x, size.y, 4, type);
+  spec.attribute("Software", "voxflow");
+  if (ext == ".exr") spec.attribute("compression", "zip");
+  std::random_device rd;
+  const fs::path tmp =
+      file.parent_path() / ("." + file.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + ext);
+  auto failWith = [&](const std::string& why) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error("writing failed: " + why, c, ErrorKind::Output);
+  };
+  if (!out->open(tmp.string(), spec)) failWith(out->geterror());
+  const std::vector<float>& px = image.color();
+  const auto rowBytes = static_cast<OIIO::stride_t>(size.x) * 4 * sizeof(float);
+  // Rows are stored bottom-up; image files are top-down: start at the last row, stride back.
+  const float* last = px.data() + static_cast<std::size_t>(size.y - 1) * size.x * 4;
+  if (!out->write_image(OIIO::TypeDesc::FLOAT, last, OIIO::AutoStride, -rowBytes)) {
+    failWith(out->geterror());
+  }
+  if (!out->close()) failWith(out->geterror());
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) failWith("cannot rename the temporary file into place: " + ec.message());
+}
+
+std::shared_ptr<Image> readImage(const fs::path& file) {
+  ErrorContext c;
+  c.file = file.string();
+  auto in = OIIO::ImageInput::open(file.string());
+  if (!in) {
+    throw Error(fs::exists(file) ? "cannot read image: " + OIIO::geterror() : "image not found", c);
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  const int channels = spec.nchannels;
+  std::vector<float> raw(static_cast<std::size_t>(spec.width) * spec.height * channels);
+  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data())) {
+    throw Error("cannot read image: " + in->geterror(), c);
+  }
+  auto image = std::make_shared<Image>(glm::ivec2(spec.width, spec.height), PixelFormat::RGBA32F);
+  std::vector<float> rgba(static_cast<std::size_t>(spec.width) * spec.height * 4, 1.0f);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      const std::size_t src = (static_cast<std::size_t>(y) * spec.width + x) * channels;
+      const std::size_t dst =
+          (static_cast<std::size_t>(spec.height - 1 - y) * spec.width + x) * 4;
+      for (int k = 0; k < 4; ++k) {
+        if (k < channels && (channels != 2 || k == 0)) {
+          rgba[dst + k] = raw[src + k];
+        } else if (k < 3) {
+          rgba[dst + k] = raw[src];  // grey
+        }
+      }
+      if (channels == 2) rgba[dst + 3] = raw[src + 1];
+    }
+  }
+  image->setColor(std::move(rgba));
+  return image;
+}
+
+}  // namespace voxflow::io

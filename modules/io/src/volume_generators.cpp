@@ -1,0 +1,244 @@
+#include "voxflow/io/volume_generators.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <tbb/parallel_for.h>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow::io {
+
+namespace {
+
+// 32-bit integer hash (lowbias32 by Chris Wellons), deterministic everywhere.
+std::uint32_t hash32(std::uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352dU;
+  x ^= x >> 15;
+  x *= 0x846ca68bU;
+  x ^= x >> 16;
+  return x;
+}
+
+double latticeValue(int x, int y, int z, std::uint32_t seed) {
+  std::uint32_t h = hash32(static_cast<std::uint32_t>(x) * 0x8da6b343U ^
+                           static_cast<std::uint32_t>(y) * 0xd8163841U ^
+                           static_cast<std::uint32_t>(z) * 0xcb1ab31fU ^ hash32(seed));
+  return static_cast<double>(h >> 8) * (2.0 / 16777216.0) - 1.0;  // [-1, 1)
+}
+
+double quintic(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
+
+// Smooth value noise in [-1, 1].
+double valueNoise(glm::dvec3 p, std::uint32_t seed) {
+  const glm::dvec3 f = glm::floor(p);
+  const glm::ivec3 i(f);
+  const glm::dvec3 t = p - f;
+  const glm::dvec3 w(quintic(t.x), quintic(t.y), quintic(t.z));
+  double c[2][2][2];
+  for (int dz = 0; dz < 2; ++dz)
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) c[dz][dy][dx] = latticeValue(i.x + dx, i.y + dy, i.z + dz, seed);
+  auto lerp = [](double a, double b, double s) { return a + (b - a) * s; };
+  const double x00 = lerp(c[0][0][0], c[0][0][1], w.x), x10 = lerp(c[0][1][0], c[0][1][1], w.x);
+  const double x01 = lerp(c[1][0][0], c[1][0][1], w.x), x11 = lerp(c[1][1][0], c[1][1][1], w.x);
+  return lerp(lerp(x00, x10, w.y), lerp(x01, x11, w.y), w.z);
+}
+
+// Turbulence: sum of |noise| over octaves, roughly in [0, 1].
+double turbulence(glm::dvec3 p, std::uint32_t seed, int octaves) {
+  double sum = 0.0, amp = 0.5, norm = 0.0;
+  for (int o = 0; o < octaves; ++o) {
+    sum += amp * std::abs(valueNoise(p, seed + static_cast<std::uint32_t>(o) * 101U));
+    norm += amp;
+    p *= 2.03;
+    amp *= 0.5;
+  }
+  return sum / norm;
+}
+
+double fbm(glm::dvec3 p, std::uint32_t seed, int octaves) {
+  double sum = 0.0, amp = 0.5, norm = 0.0;
+  for (int o = 0; o < octaves; ++o) {
+    sum += amp * valueNoise(p, seed + static_cast<std::uint32_t>(o) * 131U);
+    norm += amp;
+    p *= 2.01;
+    amp *= 0.5;
+  }
+  return sum / norm;  // [-1, 1]
+}
+
+struct Rng {  // xorshift-style generator over hash32: deterministic
+  std::uint32_t state;
+  double next() {
+    state = hash32(state + 0x9e3779b9U);
+    return static_cast<double>(state >> 8) / 16777216.0;  // [0, 1)
+  }
+};
+
+struct Segment {
+  glm::dvec3 a, b;
+  double radius;
+};
+
+std::vector<Segment> strandSegments(std::uint32_t seed) {
+  std::vector<Segment> segs;
+  Rng rng{hash32(seed * 7919U + 17U)};
+  struct Tip {
+    glm::dvec3 p, dir;
+    double radius;
+    int depth;
+  };
+  std::vector<Tip> tips;
+  const int stems = 7;
+  for (int s = 0; s < stems; ++s) {
+    const double a = 2.0 * 3.14159265358979 * (s + 0.3 * rng.next()) / stems;
+    const glm::dvec3 start(0.25 * std::cos(a), -0.9, 0.25 * std::sin(a));
+    tips.push_back({start, glm::normalize(glm::dvec3(0.3 * std::cos(a), 1.0, 0.3 * std::sin(a))),
+                    0.018, 0});
+  }
+  while (!tips.empty() && segs.size() < 4000) {
+    Tip t = tips.back();
+    tips.pop_back();
+    const int steps = 10 + static_cast<int>(rng.next() * 10);
+    for (int i = 0; i < steps; ++i) {
+      glm::dvec3 jitter(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+      t.dir = glm::normalize(t.dir + 0.35 * jitter);
+      const glm::dvec3 next = t.p + 0.045 * t.dir;
+      if (glm::any(glm::greaterThan(glm::abs(next), glm::dvec3(0.95)))) break;
+      segs.push_back({t.p, next, t.radius});
+      t.p = next;
+      if (t.depth < 5 && rng.next() < 0.12) {
+        glm::dvec3 side(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+        tips.push_back({t.p, glm::normalize(t.dir + 1.2 * side), t.radius * 0.8, t.depth + 1});
+      }
+    }
+  }
+  return segs;
+}
+
+double segmentDistance(const glm::dvec3& p, const Segment& s) {
+  const glm::dvec3 ab = s.b - s.a;
+  const double t = std::clamp(glm::dot(p - s.a, ab) / glm::dot(ab, ab), 0.0, 1.0);
+  return glm::length(p - (s.a + t * ab));
+}
+
+template <class T>
+void store(std::byte* out, std::size_t i, double v, double scale) {
+  const T q = static_cast<T>(std::lround(std::clamp(v, 0.0, 1.0) * scale));
+  std::memcpy(out + i * sizeof(T), &q, sizeof(T));
+}
+
+}  // namespace
+
+std::string toString(VolumeGenerator g) {
+  switch (g) {
+    case VolumeGenerator::SphereShell: return "sphereShell";
+    case VolumeGenerator::Noise: return "noise";
+    case VolumeGenerator::Strands: return "strands";
+    case VolumeGenerator::Blob: return "blob";
+  }
+  return "?";
+}
+
+const std::vector<std::string>& volumeGeneratorNames() {
+  static const std::vector<std::string> names{"sphereShell", "noise", "strands", "blob"};
+  return names;
+}
+
+VolumeGenerator volumeGeneratorFromString(const std::string& s) {
+  if (s == "sphereShell") return VolumeGenerator::SphereShell;
+  if (s == "noise") return VolumeGenerator::Noise;
+  if (s == "strands") return VolumeGenerator::Strands;
+  if (s == "blob") return VolumeGenerator::Blob;
+  throw Error("unknown generator '" + s + "' (expected sphereShell, noise, strands or blob)");
+}
+
+double generatorValue(VolumeGenerator g, glm::dvec3 p, std::uint32_t seed) {
+  switch (g) {
+    case VolumeGenerator::SphereShell: {
+      const double r = glm::length(p);
+      const double d = (r - 0.6) / 0.08;
+      return std::exp(-d * d);
+    }
+    case VolumeGenerator::Noise:
+      return std::clamp(1.6 * turbulence(p * 3.0 + 10.0, seed, 5), 0.0, 1.0);
+    case VolumeGenerator::Blob: {
+      // Dense, turbulent blob: a distorted radial profile with small-scale structure.
+      const double r = glm::length(p) + 0.22 * fbm(p * 2.5, seed, 4);
+      const double core = std::clamp(1.0 - r / 0.8, 0.0, 1.0);
+      const double detail = 0.55 + 0.45 * turbulence(p * 6.0, seed + 7U, 4);
+      return std::clamp(std::pow(core, 0.6) * detail, 0.0, 1.0);
+    }
+    case VolumeGenerator::Strands: return 0.0;
+  }
+  return 0.0;
+}
+
+std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, VoxelFormat format,
+                                       std::uint32_t seed) {
+  const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "generator");
+  std::vector<std::byte> data(count * bytesPerVoxel(format));
+  double scale = 1.0;
+  switch (format) {
+    case VoxelFormat::U8: scale = 255.0; break;
+    case VoxelFormat::U16: scale = 65535.0; break;
+    case VoxelFormat::I16: scale = 32767.0; break;
+    case VoxelFormat::F32: scale = 1.0; break;
+  }
+  std::vector<Segment> segs;
+  if (g == VolumeGenerator::Strands) segs = strandSegments(seed);
+  const glm::dvec3 inv = 2.0 / glm::dvec3(dims);
+  // Strand profile width grows to at least ~0.7 voxel so strands stay visible at low resolution.
+  const double voxel = 2.0 / std::max({dims.x, dims.y, dims.z});
+
+  tbb::parallel_for(0, dims.z, [&](int z) {
+    std::vector<const Segment*> slab;
+    const double pz = (z + 0.5) * inv.z - 1.0;
+    if (!segs.empty()) {
+      for (const Segment& s : segs) {
+        const double reach = 3.0 * std::max(s.radius, 0.7 * voxel);
+        if (pz >= std::min(s.a.z, s.b.z) - reach && pz <= std::max(s.a.z, s.b.z) + reach) {
+          slab.push_back(&s);
+        }
+      }
+    }
+    for (int y = 0; y < dims.y; ++y) {
+      const double py = (y + 0.5) * inv.y - 1.0;
+      for (int x = 0; x < dims.x; ++x) {
+        const glm::dvec3 p((x + 0.5) * inv.x - 1.0, py, pz);
+        double v = 0.0;
+        if (g == VolumeGenerator::Strands) {
+          for (const Segment* s : slab) {
+            const double r = std::max(s->radius, 0.7 * voxel);
+            const double d = segmentDistance(p, *s) / r;
+            if (d < 3.0) v = std::max(v, std::exp(-d * d));
+          }
+        } else {
+          v = generatorValue(g, p, seed);
+        }
+        const std::size_t i = (static_cast<std::size_t>(z) * dims.y + y) * dims.x + x;
+        switch (format) {
+          case VoxelFormat::U8: store<std::uint8_t>(data.data(), i, v, scale); break;
+          case VoxelFormat::U16: store<std::uint16_t>(data.data(), i, v, scale); break;
+          case VoxelFormat::I16: store<std::int16_t>(data.data(), i, v, scale); break;
+          case VoxelFormat::F32: {
+            const float f = static_cast<float>(std::clamp(v, 0.0, 1.0));
+            std::memcpy(data.data() + i * 4, &f, 4);
+            break;
+          }
+        }
+      }
+    }
+  });
+  auto volume = std::make_shared<Volume>(dims, format, std::move(data));
+  // Isotropic voxels in a box of longest side 1 world unit.
+  volume->setSpacing(glm::dvec3(1.0 / std::max({dims.x, dims.y, dims.z})));
+  volume->computeRanges();
+  volume->setValueRange({0.0, scale});
+  return volume;
+}
+
+}  // namespace voxflow::io

@@ -1,0 +1,500 @@
+#include "voxflow/io/volume_readers.hpp"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/core/workspace.hpp"
+
+namespace voxflow::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+ErrorContext fileAt(const fs::path& file, int line = 0) {
+  ErrorContext c;
+  c.file = file.string();
+  c.line = line;
+  return c;
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  const auto e = s.find_last_not_of(" \t\r");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+std::vector<std::byte> readBytes(const fs::path& file, const fs::path& referencedBy) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw Error("data file '" + file.string() + "' " +
+                    (fs::exists(file) ? "cannot be read" : "not found"),
+                fileAt(referencedBy));
+  }
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<std::size_t>(in.tellg());
+  in.seekg(0);
+  std::vector<std::byte> bytes(size);
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
+  if (!in) throw Error("reading '" + file.string() + "' failed", fileAt(referencedBy));
+  return bytes;
+}
+
+void swapBytes(std::vector<std::byte>& data, std::size_t width) {
+  if (width < 2) return;
+  for (std::size_t i = 0; i + width <= data.size(); i += width) {
+    std::reverse(data.begin() + static_cast<std::ptrdiff_t>(i),
+                 data.begin() + static_cast<std::ptrdiff_t>(i + width));
+  }
+}
+
+std::vector<std::byte> gunzip(const std::byte* data, std::size_t size, std::size_t expected,
+                              const fs::path& file) {
+  std::vector<std::byte> out(expected);
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw Error("zlib initialisation failed", fileAt(file));
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(data));
+  std::size_t produced = 0;
+  std::size_t consumed = 0;
+  int rc = Z_OK;
+  // zlib counts in uInt: feed and drain in chunks so huge volumes work.
+  constexpr std::size_t kChunk = 1u << 30;
+  while (rc != Z_STREAM_END) {
+    if (zs.avail_in == 0 && consumed < size) {
+      zs.avail_in = static_cast<uInt>(std::min(kChunk, size - consumed));
+      consumed += zs.avail_in;
+    }
+    if (produced >= expected) {
+      // Output full: any further data means the file holds more than the header says.
+      std::byte probe;
+      zs.next_out = reinterpret_cast<Bytef*>(&probe);
+      zs.avail_out = 1;
+      rc = inflate(&zs, Z_NO_FLUSH);
+      if (rc == Z_STREAM_END && zs.avail_out == 1) break;
+      inflateEnd(&zs);
+      throw Error("gzip data holds more than the " + std::to_string(expected) +
+                      " bytes the header says",
+                  fileAt(file));
+    }
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
+    zs.avail_out = static_cast<uInt>(std::min(kChunk, expected - produced));
+    const uInt before = zs.avail_out;
+    rc = inflate(&zs, Z_NO_FLUSH);
+    produced += before - zs.avail_out;
+    if (rc == Z_BUF_ERROR && zs.avail_in == 0 && consumed >= size) break;
+    if (rc != Z_OK && rc != Z_STREAM_END) {
+      inflateEnd(&zs);
+      throw Error("gzip data is corrupt (" + std::string(zs.msg ? zs.msg : "zlib error") + ")",
+                  fileAt(file));
+    }
+  }
+  inflateEnd(&zs);
+  if (produced != expected) {
+    throw Error("gzip data holds " + std::to_string(produced) + " bytes but the header says " +
+                    std::to_string(expected),
+                fileAt(file));
+  }
+  return out;
+}
+
+std::string dimsText(const glm::i64vec3& d) {
+  return std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z);
+}
+
+std::shared_ptr<Volume> makeVolume(const glm::i64vec3& dims, VoxelFormat format,
+                                   std::vector<std::byte> bytes, const fs::path& dataFile,
+                                   const fs::path& header) {
+  const std::size_t expected =
+      checkedVoxelCount(dims, format, header.string()) * bytesPerVoxel(format);
+  if (bytes.size() != expected) {
+    throw Error("'" + dataFile.filename().string() + "' holds " + std::to_string(bytes.size()) +
+                    " bytes but the header says " + dimsText(dims) + " voxels of " +
+                    toString(format) + " = " + std::to_string(expected) + " bytes",
+                fileAt(header));
+  }
+  return std::make_shared<Volume>(glm::ivec3(dims), format, std::move(bytes));
+}
+
+std::vector<double> parseNumbers(const std::string& s, const fs::path& file, int line,
+                                 const std::string& field) {
+  std::vector<double> out;
+  std::string token;
+  std::istringstream in(s);
+  while (in >> token) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(token, &used));
+      if (used != token.size()) throw std::invalid_argument(token);
+    } catch (const std::exception&) {
+      throw Error("'" + field + "': '" + token + "' is not a number", fileAt(file, line));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::shared_ptr<Volume> readVolume(const fs::path& file) {
+  const std::string ext = lower(file.extension().string());
+  if (ext == ".dat") return readDatVolume(file);
+  if (ext == ".nrrd" || ext == ".nhdr") return readNrrdVolume(file);
+  throw Error("unsupported volume file extension '" + ext + "' (supported: .dat, .nrrd, .nhdr)",
+              fileAt(file));
+}
+
+// ---- Inviwo .dat ----------------------------------------------------------------------------
+
+std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) {
+    throw Error(fs::exists(file) ? "cannot be read" : "volume file not found", fileAt(file));
+  }
+  std::map<std::string, std::pair<std::string, int>> fields;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const auto colon = t.find(':');
+    if (colon == std::string::npos) {
+      throw Error("expected 'Key: value', got '" + t + "'", fileAt(file, n));
+    }
+    fields[lower(trim(t.substr(0, colon)))] = {trim(t.substr(colon + 1)), n};
+  }
+  auto need = [&](const char* key) -> std::pair<std::string, int> {
+    auto it = fields.find(key);
+    if (it == fields.end()) throw Error(std::string("missing '") + key + "'", fileAt(file));
+    return it->second;
+  };
+  const auto [rawName, rawLine] = need("rawfile");
+  const auto [resText, resLine] = need("resolution");
+  const auto [fmtText, fmtLine] = need("format");
+
+  const auto res = parseNumbers(resText, file, resLine, "Resolution");
+  if (res.size() != 3) throw Error("'Resolution' needs three numbers", fileAt(file, resLine));
+  glm::i64vec3 dims;
+  for (int i = 0; i < 3; ++i) {
+    if (res[static_cast<std::size_t>(i)] != std::floor(res[static_cast<std::size_t>(i)]) ||
+        std::abs(res[static_cast<std::size_t>(i)]) > 9.0e18) {
+      throw Error("'Resolution' must be integers", fileAt(file, resLine));
+    }
+    dims[i] = static_cast<std::int64_t>(res[static_cast<std::size_t>(i)]);
+  }
+  {
+    ErrorContext c = fileAt(file, resLine);
+    withErrorContext(c, [&] { checkedVoxelCount(dims, VoxelFormat::U8, "'Resolution'"); });
+  }
+
+  const std::string fmt = lower(fmtText);
+  VoxelFormat format;
+  if (fmt == "uchar" || fmt == "uint8") {
+    format = VoxelFormat::U8;
+  } else if (fmt == "ushort" || fmt == "uint16") {
+    format = VoxelFormat::U16;
+  } else if (fmt == "short" || fmt == "int16") {
+    format = VoxelFormat::I16;
+  } else if (fmt == "float" || fmt == "float32") {
+    format = VoxelFormat::F32;
+  } else {
+    throw Error("unsupported 'Format: " + fmtText + "' (supported: UCHAR, USHORT, SHORT, FLOAT)",
+                fileAt(file, fmtLine));
+  }
+
+  const fs::path raw = file.parent_path() / rawName;
+  std::vector<std::byte> bytes = readBytes(raw, file);
+  if (auto it = fields.find("byteorder"); it != fields.end()) {
+    const std::string order = lower(it->second.first);
+    if (order == "bigendian") {
+      swapBytes(bytes, bytesPerVoxel(format));
+    } else if (order != "littleendian") {
+      throw Error("'ByteOrder' must be LittleEndian or BigEndian", fileAt(file, it->second.second));
+    }
+  }
+  auto volume = makeVolume(dims, format, std::move(bytes), raw, file);
+
+  std::string spacingKey = fields.count("spacing") ? "spacing" : "slicethickness";
+  if (auto it = fields.find(spacingKey); it != fields.end()) {
+    const auto s = parseNumbers(it->second.first, file, it->second.second, "Spacing");
+    if (s.size() != 3) throw Error("'Spacing' needs three numbers", fileAt(file, it->second.second));
+    withErrorContext(fileAt(file, it->second.second),
+                     [&] { volume->setSpacing({s[0], s[1], s[2]}); });
+  }
+  volume->computeRanges();
+  for (const char* key : {"datarange", "valuerange"}) {
+    if (auto it = fields.find(key); it != fields.end()) {
+      const auto r = parseNumbers(it->second.first, file, it->second.second, key);
+      if (r.size() != 2 || !(r[1] > r[0])) {
+        throw Error(std::string("'") + key + "' needs two numbers, min < max",
+                    fileAt(file, it->second.second));
+      }
+      if (std::string(key) == "datarange") {
+        volume->setDataRange({r[0], r[1]});
+        volume->setValueRange({r[0], r[1]});
+      } else {
+        volume->setValueRange({r[0], r[1]});
+      }
+    }
+  }
+  return volume;
+}
+
+// ---- NRRD -----------------------------------------------------------------------------------
+
+std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw Error(fs::exists(file) ? "cannot be read" : "volume file not found", fileAt(file));
+  }
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("NRRD000", 0) != 0) {
+    throw Error("not a NRRD file (no 'NRRD000x' magic line)", fileAt(file, 1));
+  }
+  std::map<std::string, std::pair<std::string, int>> fields;
+  int n = 1;
+  bool sawBlank = false;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) {
+      sawBlank = true;
+      break;
+    }
+    if (line[0] == '#') continue;
+    if (line.find(":=") != std::string::npos) continue;  // key/value pairs carry no geometry
+    const auto colon = line.find(": ");
+    if (colon == std::string::npos) {
+      throw Error("expected 'field: value', got '" + line + "'", fileAt(file, n));
+    }
+    fields[lower(trim(line.substr(0, colon)))] = {trim(line.substr(colon + 2)), n};
+  }
+  const std::streamoff dataStart = in.tellg();
+  auto need = [&](const char* key) -> std::pair<std::string, int> {
+    auto it = fields.find(key);
+    if (it == fields.end()) throw Error(std::string("missing NRRD field '") + key + "'", fileAt(file));
+    return it->second;
+  };
+
+  const auto [typeText, typeLine] = need("type");
+  const std::string type = lower(typeText);
+  VoxelFormat format;
+  if (type == "uchar" || type == "unsigned char" || type == "uint8" || type == "uint8_t") {
+    format = VoxelFormat::U8;
+  } else if (type == "ushort" || type == "unsigned short" || type == "unsigned short int" ||
+             type == "uint16" || type == "uint16_t") {
+    format = VoxelFormat::U16;
+  } else if (type == "short" || type == "short int" || type == "signed short" ||
+             type == "signed short int" || type == "int16" || type == "int16_t") {
+    format = VoxelFormat::I16;
+  } else if (type == "float") {
+    format = VoxelFormat::F32;
+  } else {
+    throw Error("unsupported NRRD type '" + typeText + "' (supported: uchar, ushort, short, float)",
+                fileAt(file, typeLine));
+  }
+
+  const auto [dimText, dimLine] = need("dimension");
+  const auto [sizesText, sizesLine] = need("sizes");
+  const auto sizes = parseNumbers(sizesText, file, sizesLine, "sizes");
+  const int dimension = static_cast<int>(parseNumbers(dimText, file, dimLine, "dimension").at(0));
+  if (static_cast<int>(sizes.size()) != dimension) {
+    throw Error("'sizes' has " + std::to_string(sizes.size()) + " entries but 'dimension' is " +
+                    std::to_string(dimension),
+                fileAt(file, sizesLine));
+  }
+  // A leading axis of size 1 (a one-component "vector" axis) is allowed.
+  std::vector<double> spatial = sizes;
+  if (dimension == 4 && sizes[0] == 1.0) spatial.erase(spatial.begin());
+  if (spatial.size() != 3) {
+    throw Error("only 3D scalar volumes are supported, this file has dimension " +
+                    std::to_string(dimension),
+                fileAt(file, dimLine));
+  }
+  glm::i64vec3 dims;
+  for (int i = 0; i < 3; ++i) {
+    const double s = spatial[static_cast<std::size_t>(i)];
+    if (s != std::floor(s) || std::abs(s) > 9.0e18) {
+      throw Error("'sizes' must be integers", fileAt(file, sizesLine));
+    }
+    dims[i] = static_cast<std::int64_t>(s);
+  }
+  withErrorContext(fileAt(file, sizesLine),
+                   [&] { checkedVoxelCount(dims, format, "'sizes'"); });
+  const std::size_t expected =
+      checkedVoxelCount(dims, format, file.string()) * bytesPerVoxel(format);
+
+  std::string encoding = "raw";
+  if (auto it = fields.find("encoding"); it != fields.end()) encoding = lower(it->second.first);
+  if (encoding == "gz") encoding = "gzip";
+  if (encoding != "raw" && encoding != "gzip") {
+    throw Error("unsupported NRRD encoding '" + encoding + "' (supported: raw, gzip)",
+                fileAt(file, fields["encoding"].second));
+  }
+
+  // The data: attached after the blank line, or in a detached file.
+  std::vector<std::byte> stored;
+  fs::path dataFile = file;
+  std::string dataKey = fields.count("data file") ? "data file" : "datafile";
+  if (auto it = fields.find(dataKey); it != fields.end()) {
+    const std::string name = it->second.first;
+    if (name.rfind("LIST", 0) == 0 || name.find('%') != std::string::npos) {
+      throw Error("multi-file NRRD data ('" + name + "') is not supported",
+                  fileAt(file, it->second.second));
+    }
+    dataFile = fs::path(name).is_absolute() ? fs::path(name) : file.parent_path() / name;
+    stored = readBytes(dataFile, file);
+  } else {
+    if (!sawBlank) throw Error("the header does not end with a blank line", fileAt(file, n));
+    std::vector<std::byte> all = readBytes(file, file);
+    stored.assign(all.begin() + dataStart, all.end());
+  }
+  long long byteSkip = 0;
+  if (auto it = fields.find("byte skip"); it != fields.end()) {
+    byteSkip = static_cast<long long>(parseNumbers(it->second.first, file, it->second.second,
+                                                   "byte skip").at(0));
+  }
+
+  std::vector<std::byte> bytes;
+  if (encoding == "raw") {
+    if (byteSkip == -1) byteSkip = static_cast<long long>(stored.size()) - static_cast<long long>(expected);
+    if (byteSkip < 0 || static_cast<std::size_t>(byteSkip) > stored.size()) {
+      throw Error("'" + dataFile.filename().string() + "' holds " + std::to_string(stored.size()) +
+                      " bytes but the header says " + dimsText(dims) + " voxels of " +
+                      toString(format) + " = " + std::to_string(expected) + " bytes",
+                  fileAt(file));
+    }
+    bytes.assign(stored.begin() + byteSkip, stored.end());
+  } else {
+    if (byteSkip < 0) throw Error("'byte skip: -1' is not allowed with gzip", fileAt(file));
+    std::vector<std::byte> all = gunzip(stored.data(), stored.size(),
+                                        expected + static_cast<std::size_t>(byteSkip), dataFile);
+    bytes.assign(all.begin() + byteSkip, all.end());
+  }
+
+  if (bytesPerVoxel(format) > 1) {
+    std::string endian = "little";
+    if (auto it = fields.find("endian"); it != fields.end()) endian = lower(it->second.first);
+    if (endian == "big") {
+      swapBytes(bytes, bytesPerVoxel(format));
+    } else if (endian != "little") {
+      throw Error("'endian' must be little or big", fileAt(file, fields["endian"].second));
+    }
+  }
+  auto volume = makeVolume(dims, format, std::move(bytes), dataFile, file);
+
+  // Geometry: space directions (+ space origin), else spacings.
+  if (auto it = fields.find("space directions"); it != fields.end()) {
+    std::string s = it->second.first;
+    std::vector<glm::dvec3> dirs;
+    std::size_t pos = 0;
+    while ((pos = s.find('(', pos)) != std::string::npos) {
+      const auto end = s.find(')', pos);
+      if (end == std::string::npos) break;
+      std::string inner = s.substr(pos + 1, end - pos - 1);
+      std::replace(inner.begin(), inner.end(), ',', ' ');
+      const auto v = parseNumbers(inner, file, it->second.second, "space directions");
+      if (v.size() != 3) {
+        throw Error("'space directions' vectors need three components",
+                    fileAt(file, it->second.second));
+      }
+      dirs.emplace_back(v[0], v[1], v[2]);
+      pos = end + 1;
+    }
+    if (dirs.size() != 3) {
+      throw Error("'space directions' needs three vectors", fileAt(file, it->second.second));
+    }
+    glm::dvec3 spacing;
+    glm::dmat4 model(1.0);
+    for (int i = 0; i < 3; ++i) {
+      spacing[i] = glm::length(dirs[static_cast<std::size_t>(i)]);
+      if (!(spacing[i] > 0.0)) {
+        throw Error("'space directions' has a zero vector", fileAt(file, it->second.second));
+      }
+      model[i] = glm::dvec4(dirs[static_cast<std::size_t>(i)] / spacing[i], 0.0);
+    }
+    withErrorContext(fileAt(file, it->second.second), [&] { volume->setSpacing(spacing); });
+    glm::dvec3 origin(0.0);
+    bool hasOrigin = false;
+    if (auto o = fields.find("space origin"); o != fields.end()) {
+      std::string inner = o->second.first;
+      std::replace(inner.begin(), inner.end(), ',', ' ');
+      std::replace(inner.begin(), inner.end(), '(', ' ');
+      std::replace(inner.begin(), inner.end(), ')', ' ');
+      const auto v = parseNumbers(inner, file, o->second.second, "space origin");
+      if (v.size() != 3) throw Error("'space origin' needs three numbers", fileAt(file, o->second.second));
+      origin = {v[0], v[1], v[2]};
+      hasOrigin = true;
+    }
+    // NRRD's origin is the centre of the first voxel; voxflow's model matrix places the corner.
+    glm::dvec3 corner = origin - 0.5 * (dirs[0] + dirs[1] + dirs[2]);
+    if (!hasOrigin) corner = -0.5 * (dirs[0] * double(dims.x) + dirs[1] * double(dims.y) + dirs[2] * double(dims.z));
+    model[3] = glm::dvec4(corner, 1.0);
+    volume->setModelMatrix(model);
+  } else if (auto sp = fields.find("spacings"); sp != fields.end()) {
+    auto s = parseNumbers(sp->second.first, file, sp->second.second, "spacings");
+    if (dimension == 4 && s.size() == 4) s.erase(s.begin());
+    if (s.size() != 3) throw Error("'spacings' needs three numbers", fileAt(file, sp->second.second));
+    withErrorContext(fileAt(file, sp->second.second),
+                     [&] { volume->setSpacing({s[0], s[1], s[2]}); });
+  }
+  volume->computeRanges();
+  return volume;
+}
+
+void writeNrrdVolume(const Volume& volume, const fs::path& file, bool gzip) {
+  const glm::ivec3 d = volume.dimensions();
+  const glm::dmat4 m = volume.modelMatrix();
+  const glm::dvec3 s = volume.spacing();
+  std::ostringstream h;
+  h.precision(17);
+  const char* type = "uchar";
+  switch (volume.format()) {
+    case VoxelFormat::U8: type = "uchar"; break;
+    case VoxelFormat::U16: type = "ushort"; break;
+    case VoxelFormat::I16: type = "short"; break;
+    case VoxelFormat::F32: type = "float"; break;
+  }
+  h << "NRRD0004\n# written by voxflow\ntype: " << type << "\ndimension: 3\nsizes: " << d.x << " "
+    << d.y << " " << d.z << "\nspace: 3D-right-handed\nspace directions:";
+  glm::dvec3 dirs[3];
+  for (int i = 0; i < 3; ++i) {
+    dirs[i] = glm::dvec3(m[i]) * s[i];
+    h << " (" << dirs[i].x << "," << dirs[i].y << "," << dirs[i].z << ")";
+  }
+  const glm::dvec3 origin = glm::dvec3(m[3]) + 0.5 * (dirs[0] + dirs[1] + dirs[2]);
+  h << "\nspace origin: (" << origin.x << "," << origin.y << "," << origin.z << ")\n";
+  h << "endian: little\nencoding: " << (gzip ? "gzip" : "raw") << "\n\n";
+  std::string out = h.str();
+  if (gzip) {
+    uLongf bound = compressBound(static_cast<uLong>(volume.byteSize()));
+    std::vector<Bytef> buf(bound + 32);
+    z_stream zs{};
+    deflateInit2(&zs, 9, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(volume.data()));
+    zs.avail_in = static_cast<uInt>(volume.byteSize());
+    zs.next_out = buf.data();
+    zs.avail_out = static_cast<uInt>(buf.size());
+    deflate(&zs, Z_FINISH);
+    out.append(reinterpret_cast<const char*>(buf.data()), zs.total_out);
+    deflateEnd(&zs);
+  } else {
+    out.append(reinterpret_cast<const char*>(volume.data()), volume.byteSize());
+  }
+  writeFileAtomically(file, out);
+}
+
+}  // namespace voxflow::io

@@ -1,0 +1,10 @@
+add_library(voxflow_processors
+  register_processors.cpp
+  sources/volume_source.cpp
+  raycasting/entry_exit_points.cpp
+  raycasting/volume_raycaster.cpp
+  output/image_export.cpp)
+add_library(voxflow::processors ALIAS voxflow_processors)
+target_include_directories(voxflow_processors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io
+                      PRIVATE voxflow_warnings)

@@ -1,0 +1,20 @@
+#pragma once
+#include "voxflow/core/image.hpp"
+#include "voxflow/core/processor.hpp"
+
+namespace voxflow {
+
+// Writes an image file (PNG 8-bit, EXR or TIFF float) atomically. A sink.
+class ImageExport : public Processor {
+ public:
+  ImageExport();
+  static const ProcessorInfo& processorInfo();
+  const ProcessorInfo& info() const override { return processorInfo(); }
+  void process(EvaluationContext& ctx) override;
+
+  DataInport<Image> image{"image", "The image to write."};
+  FilePathProperty file;
+  BoolProperty overwrite;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,26 @@
+#pragma once
+#include "voxflow/core/image.hpp"
+#include "voxflow/core/processor.hpp"
+#include "voxflow/core/volume.hpp"
+
+namespace voxflow {
+
+// Entry and exit points of the volume's bounding box for one camera view.
+class EntryExitPoints : public Processor {
+ public:
+  EntryExitPoints();
+  static const ProcessorInfo& processorInfo();
+  const ProcessorInfo& info() const override { return processorInfo(); }
+  void process(EvaluationContext& ctx) override;
+
+  DataInport<Volume> volume{"volume", "Volume whose bounding box is intersected."};
+  DataOutport<Image> entry{"entry",
+                           "RGBA32F: texture-space entry position (xyz) and ray distance t (w); "
+                           "w = -1 where the ray misses."};
+  DataOutport<Image> exit{"exit", "RGBA32F: texture-space exit position (xyz) and ray distance t (w)."};
+
+  CameraProperty camera;
+  IntVec2Property imageSize;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,125 @@
+#include "raycasting/volume_raycaster.hpp"
+
+#include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/image_texture.hpp"
+#include "voxflow/gl/shader.hpp"
+#include "voxflow/gl/volume_texture.hpp"
+
+namespace voxflow {
+
+const ProcessorInfo& VolumeRaycaster::processorInfo() {
+  static const ProcessorInfo info{
+      "VolumeRaycaster", "Volume Raycaster", "raycasting",
+      "Brute-force direct volume rendering: marches each ray from its entry to its exit point "
+      "with samples at t_k = k * dt from the ray origin (the global sample phase, dt = smallest "
+      "voxel spacing / samplingRate), trilinear sampling, exact opacity correction "
+      "alpha = 1 - exp(-sigma * dt), front-to-back premultiplied compositing and early ray "
+      "termination. Optional Blinn-Phong shading with a headlight and central-difference "
+      "gradients is compiled in only when enabled; a zero gradient shades as unlit. NaN voxels "
+      "are transparent. The reference all accelerated ray casters must match.",
+      false, true};
+  return info;
+}
+
+namespace {
+TransferFunction defaultTransferFunction() {
+  return TransferFunction({{0.0, {0.0, 0.0, 0.0, 0.0}},
+                           {0.25, {0.1, 0.3, 0.9, 0.0}},
+                           {0.5, {0.9, 0.6, 0.2, 0.15}},
+                           {1.0, {1.0, 1.0, 0.9, 0.6}}});
+}
+}  // namespace
+
+VolumeRaycaster::VolumeRaycaster()
+    : transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
+                       "Colour and opacity over normalised value; alpha is opacity per voxel "
+                       "length (the smallest spacing)."),
+      samplingRate("samplingRate", "Sampling rate", 2.0, 0.01, 100.0,
+                   "Samples per voxel length: dt = smallest voxel spacing / samplingRate."),
+      ertThreshold("ertThreshold", "Early termination", 0.99, 0.01, 1.0,
+                   "Stop a ray once its accumulated opacity reaches this; 1 disables early "
+                   "termination in practice."),
+      shading("shading", "Shading", false,
+              "Blinn-Phong shading with a headlight (compiles a shader variant).",
+              InvalidationLevel::Resources),
+      ambient("ambient", "Ambient", 0.3, 0.0, 1.0, "Ambient light coefficient (shading)."),
+      diffuse("diffuse", "Diffuse", 0.7, 0.0, 4.0, "Diffuse light coefficient (shading)."),
+      specular("specular", "Specular", 0.2, 0.0, 4.0, "Specular light coefficient (shading)."),
+      shininess("shininess", "Shininess", 20.0, 1.0, 512.0, "Specular exponent (shading)."),
+      background("background", "Background", glm::dvec4(0.0, 0.0, 0.0, 1.0),
+                 "Colour (straight RGBA) composited behind the volume."),
+      camera("camera", "Camera", Camera{},
+             "The view, used for shading; link it to EntryExitPoints' camera."),
+      transferFunctionResolution("transferFunctionResolution", "TF resolution", 1024, 2, 65536,
+                                 "Entries of the transfer-function lookup table.") {
+  addPort(volume);
+  addPort(entry);
+  addPort(exit);
+  addPort(image);
+  for (Property* p : std::initializer_list<Property*>{
+           &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse,
+           &specular, &shininess, &background, &camera, &transferFunctionResolution}) {
+    addProperty(*p);
+  }
+}
+
+void VolumeRaycaster::process(EvaluationContext& ctx) {
+  auto vol = volume.require();
+  auto entryImg = entry.require();
+  auto exitImg = exit.require();
+  if (entryImg->size() != exitImg->size()) {
+    throw Error("entry and exit images differ in size");
+  }
+  auto& glctx = ctx.get<gl::Context>();
+  glctx.makeCurrent();
+  gl::ShaderDefines defines;
+  if (shading.get()) defines["SHADING"] = "1";
+  auto program = ctx.get<gl::ShaderCache>().compute("volume_raycaster.comp", defines);
+  takeResourcesInvalid();
+
+  const glm::ivec2 size = entryImg->size();
+  const int lutSize = transferFunctionResolution.get();
+  const auto lutData = transferFunction.get().opticalDepthLut(lutSize);
+  if (!lut_ || lut_->size().x != lutSize || !gl::Context::isAlive(glctx.token())) {
+    lut_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
+                                         GL_LINEAR);
+  }
+  lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
+
+  auto volTex = gl::volumeTexture(*vol, glctx);
+  auto out = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1),
+                                           GL_LINEAR);
+  const double refLength = vol->referenceLength();
+  const double dt = refLength / samplingRate.get();
+  const glm::dvec4 bg = background.get();
+
+  program->set("valueMap", volTex->valueMap);
+  program->set("stepSize", static_cast<float>(dt));
+  program->set("stepRatio", static_cast<float>(1.0 / samplingRate.get()));
+  program->set("ertThreshold", static_cast<float>(ertThreshold.get()));
+  program->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
+  program->set("transferFunctionSize", lutSize);
+  if (shading.get()) {
+    const glm::dmat4 t2w = vol->textureToWorld();
+    const Camera& cam = camera.get();
+    program->set("voxelStep", glm::vec3(1.0 / glm::dvec3(vol->dimensions())));
+    program->set("gradientToWorld", glm::mat3(glm::transpose(glm::inverse(glm::dmat3(t2w)))));
+    program->set("lightCoefficients", glm::vec4(ambient.get(), diffuse.get(), specular.get(),
+                                                shininess.get()));
+    program->set("textureToWorld", glm::mat4(t2w));
+    program->set("eyePosition", glm::vec3(cam.lookFrom));
+    program->set("orthographic", cam.projection == Projection::Orthographic ? 1 : 0);
+    program->set("viewForward", glm::vec3(cam.forward()));
+  }
+  gl::imageTexture(*entryImg)->bind(0);
+  gl::imageTexture(*exitImg)->bind(1);
+  volTex->texture->bind(2);
+  lut_->bind(3);
+  out->bindImage(0, GL_WRITE_ONLY);
+  program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));
+  glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
+                  GL_TEXTURE_UPDATE_BARRIER_BIT);
+  image.setData(gl::imageFromTexture(out, PixelFormat::RGBA32F));
+}
+
+}  // namespace voxflow

@@ -1,0 +1,115 @@
+#include "sources/volume_source.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "voxflow/core/evaluator.hpp"
+#include "voxflow/io/volume_generators.hpp"
+#include "voxflow/io/volume_readers.hpp"
+
+namespace voxflow {
+
+const ProcessorInfo& VolumeSource::processorInfo() {
+  static const ProcessorInfo info{
+      "VolumeSource", "Volume Source", "sources",
+      "Reads a volume from an Inviwo-style .dat + .raw pair or a NRRD file (.nrrd with attached "
+      "data, .nhdr with a detached data file; raw or gzip encoding), or generates a "
+      "deterministic synthetic volume of any size: a sphere shell, smooth noise turbulence, thin "
+      "branching strands (like a micro-CT of a flower) or a dense supernova-like blob. Spacing "
+      "and orientation from the file become the volume's model matrix; the data range is "
+      "computed from the voxels.",
+      false, false};
+  return info;
+}
+
+namespace {
+std::vector<OptionProperty::Option> generatorOptions() {
+  return {{"sphereShell", "a thin spherical shell (mostly empty space)"},
+          {"noise", "smooth noise turbulence filling the box"},
+          {"strands", "thin branching strands, ~96% empty (micro-CT of a flower)"},
+          {"blob", "a dense turbulent supernova-like blob"}};
+}
+}  // namespace
+
+VolumeSource::VolumeSource()
+    : mode("mode", "Mode",
+           {{"generator", "generate a synthetic volume"}, {"file", "read the volume file 'file'"}},
+           "generator", "Where the volume comes from."),
+      file("file", "File", FilePathProperty::Mode::Input, {".dat", ".nrrd", ".nhdr"},
+           "Volume file, relative to the workspace (mode: file)."),
+      generator("generator", "Generator", generatorOptions(), "sphereShell",
+                "Synthetic volume to generate (mode: generator)."),
+      dimensions("dimensions", "Dimensions", glm::ivec3(128), glm::ivec3(1), glm::ivec3(8192),
+                 "Voxels per axis of the generated volume (mode: generator)."),
+      format("format", "Voxel format",
+             {{"u8", "8-bit unsigned"},
+              {"u16", "16-bit unsigned"},
+              {"i16", "16-bit signed"},
+              {"f32", "32-bit float"}},
+             "u8", "Voxel format of the generated volume (mode: generator)."),
+      seed("seed", "Seed", 1, 0, std::numeric_limits<int>::max(),
+           "Seed of the generator's pseudo-random structure (mode: generator)."),
+      overrideValueRange("overrideValueRange", "Override value range", false,
+                         "Use 'valueRange' instead of the range from the file or generator."),
+      valueRange("valueRange", "Value range", glm::dvec2(0.0, 1.0),
+                 glm::dvec2(-std::numeric_limits<double>::max()),
+                 glm::dvec2(std::numeric_limits<double>::max()),
+                 "Data values mapped to the transfer function's 0 and 1 (with "
+                 "overrideValueRange)."),
+      nonFinite("nonFinite", "Non-finite voxels",
+                {{"error", "stop with an error naming the count"},
+                 {"transparent", "render NaN/Inf voxels as empty space"}},
+                "error", "What to do with NaN or infinite voxels (f32 data).") {
+  addPort(volume);
+  for (Property* p : std::initializer_list<Property*>{&mode, &file, &generator, &dimensions,
+                                                       &format, &seed, &overrideValueRange,
+                                                       &valueRange, &nonFinite}) {
+    addProperty(*p);
+  }
+}
+
+void VolumeSource::process(EvaluationContext& ctx) {
+  std::shared_ptr<Volume> v;
+  if (mode.get() == "file") {
+    if (file.get().empty()) throw Error("mode is 'file' but no file is set", file.errorContext());
+    try {
+      if (ctx.log) ctx.log("reading " + file.get());
+      v = io::readVolume(file.path());
+    } catch (const Error& e) {
+      throw e.nestedIn(file.errorContext());
+    }
+  } else {
+    try {
+      v = io::generateVolume(io::volumeGeneratorFromString(generator.get()), dimensions.get(),
+                             voxelFormatFromString(format.get()),
+                             static_cast<std::uint32_t>(seed.get()));
+    } catch (const Error& e) {
+      throw e.nestedIn(dimensions.errorContext());
+    }
+  }
+  if (v->nonFiniteCount() > 0) {
+    if (nonFinite.get() == "error") {
+      throw Error(std::to_string(v->nonFiniteCount()) +
+                      " voxels are NaN or infinite; set nonFinite: transparent to render them "
+                      "as empty space",
+                  nonFinite.errorContext());
+    }
+    // Infinite voxels become NaN so the ray casters skip them like NaN.
+    if (v->format() == VoxelFormat::F32) {
+      auto* f = reinterpret_cast<float*>(v->mutableData());
+      for (std::size_t i = 0; i < v->voxelCount(); ++i) {
+        if (std::isinf(f[i])) f[i] = std::numeric_limits<float>::quiet_NaN();
+      }
+    }
+  }
+  if (overrideValueRange.get()) {
+    const glm::dvec2 r = valueRange.get();
+    if (!(r.y > r.x)) {
+      throw Error("value range needs min < max", valueRange.errorContext());
+    }
+    v->setValueRange({r.x, r.y});
+  }
+  volume.setData(std::move(v));
+}
+
+}  // namespace voxflow

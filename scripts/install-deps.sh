@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages voxflow needs to build, run and test.
+# Idempotent: when everything is present it checks with dpkg-query and exits quietly.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git python3
+  libgtest-dev libgmock-dev
+  libglm-dev libyaml-cpp-dev libopenimageio-dev openimageio-tools libtbb-dev zlib1g-dev
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1 libosmesa6-dev
+  python3-glad
+  clang-format
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$p")
+done
+[[ ${#missing[@]} -eq 0 ]] && exit 0
+
+echo "voxflow: installing Debian packages: ${missing[*]}" >&2
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then
+  command -v sudo >/dev/null || { echo "voxflow: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  SUDO=sudo
+fi
+export DEBIAN_FRONTEND=noninteractive
+# Update the package lists only when an install is needed (keeps the all-present path fast).
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "voxflow: packages installed" >&2

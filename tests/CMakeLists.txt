@@ -1,0 +1,8 @@
+include(GoogleTest)
+# Tests run from the source tree so workspaces and data resolve as a user's would.
+add_executable(voxflow_tests
+  test_main.cpp)
+target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors GTest::gtest
+                      voxflow_warnings)
+target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(voxflow_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
