@@ -1,7 +1,8 @@
 include(GoogleTest)
 # Tests run from the source tree so workspaces and data resolve as a user's would.
-add_executable(voxflow_tests
-  test_main.cpp)
+file(GLOB VOXFLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+add_executable(voxflow_tests test_main.cpp ${VOXFLOW_TEST_SOURCES})
+target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors GTest::gtest
                       voxflow_warnings)
 target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

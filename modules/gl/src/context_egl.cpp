@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -57,11 +58,18 @@ struct EglApi {
   }
 };
 
+std::string eglLibraryName() {
+  const char* env = std::getenv("VOXFLOW_EGL_LIBRARY");
+  return env && *env ? env : "libEGL.so.1";
+}
+
+// Loaded once per library name ($VOXFLOW_EGL_LIBRARY may name another one).
 const EglApi& eglApi() {
-  static EglApi api = [] {
+  static std::map<std::string, EglApi> cache;
+  const std::string name = eglLibraryName();
+  if (auto it = cache.find(name); it != cache.end()) return it->second;
+  EglApi api = [&] {
     EglApi a;
-    const char* env = std::getenv("VOXFLOW_EGL_LIBRARY");
-    const std::string name = env && *env ? env : "libEGL.so.1";
     a.lib = dlopen(name.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!a.lib) return a;
     auto sym = [&](auto& fn, const char* n) { fn = reinterpret_cast<std::decay_t<decltype(fn)>>(dlsym(a.lib, n)); };
@@ -83,7 +91,7 @@ const EglApi& eglApi() {
     }
     return a;
   }();
-  return api;
+  return cache.emplace(name, api).first->second;
 }
 
 EglApi const* g_api = nullptr;
@@ -158,11 +166,7 @@ std::shared_ptr<Context> contextOn(const EglApi& api, EGLDisplay dpy, const std:
 
 std::shared_ptr<Context> createEglContext() {
   const EglApi& api = eglApi();
-  if (!api.lib) {
-    const char* env = std::getenv("VOXFLOW_EGL_LIBRARY");
-    fail(std::string("cannot load ") + (env && *env ? env : "libEGL.so.1") + " (" +
-         (dlerror() ? "not found" : "not found") + ")");
-  }
+  if (!api.lib) fail("cannot load " + eglLibraryName() + " (not found)");
   if (!api.getProcAddress || !api.initialize || !api.createContext) {
     fail("the EGL library lacks core entry points");
   }

@@ -4,6 +4,7 @@
 #include <GL/osmesa.h>
 
 #include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -25,10 +26,14 @@ struct OSMesaApi {
   OSMESAproc (*getProcAddress)(const char*) = nullptr;
 };
 
+// Loaded once per library choice ($VOXFLOW_OSMESA_LIBRARY may name another one).
 const OSMesaApi& osmesaApi() {
-  static OSMesaApi api = [] {
+  static std::map<std::string, OSMesaApi> cache;
+  const char* env = std::getenv("VOXFLOW_OSMESA_LIBRARY");
+  const std::string key = env ? env : "";
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  OSMesaApi api = [&] {
     OSMesaApi a;
-    const char* env = std::getenv("VOXFLOW_OSMESA_LIBRARY");
     std::vector<std::string> names;
     if (env && *env) {
       names = {env};
@@ -49,32 +54,34 @@ const OSMesaApi& osmesaApi() {
     sym(a.getProcAddress, "OSMesaGetProcAddress");
     return a;
   }();
-  return api;
+  return cache.emplace(key, api).first->second;
 }
 
-void* osmesaLoader(const char* name) {
-  return reinterpret_cast<void*>(osmesaApi().getProcAddress(name));
-}
+const OSMesaApi* g_api = nullptr;
+void* osmesaLoader(const char* name) { return reinterpret_cast<void*>(g_api->getProcAddress(name)); }
 
 class OSMesaGLContext final : public Context {
  public:
-  explicit OSMesaGLContext(OSMesaContext ctx) : Context(Backend::OSMesa), ctx_(ctx) {
+  OSMesaGLContext(const OSMesaApi& api, OSMesaContext ctx)
+      : Context(Backend::OSMesa), api_(api), ctx_(ctx) {
+    g_api = &api_;
     makeCurrentImpl();
     loadFunctions(&osmesaLoader, "OSMesa");
   }
   ~OSMesaGLContext() override {
     releaseObjects();
-    osmesaApi().destroyContext(ctx_);
+    api_.destroyContext(ctx_);
   }
   void makeCurrentImpl() override {
     // OSMesa needs a colour buffer to be current; rendering goes to framebuffer objects, so a
     // single pixel suffices.
-    if (!osmesaApi().makeCurrent(ctx_, pixel_, GL_UNSIGNED_BYTE, 1, 1)) {
+    if (!api_.makeCurrent(ctx_, pixel_, GL_UNSIGNED_BYTE, 1, 1)) {
       fail("OSMesaMakeCurrent failed");
     }
   }
 
  private:
+  const OSMesaApi& api_;
   OSMesaContext ctx_;
   unsigned char pixel_[4] = {0, 0, 0, 0};
 };
@@ -93,7 +100,7 @@ std::shared_ptr<Context> createOSMesaContext() {
   OSMesaContext ctx = api.createContextAttribs(attribs, nullptr);
   if (!ctx) fail("cannot create an OpenGL 4.5 core context with " + api.libName);
   try {
-    return std::make_shared<OSMesaGLContext>(ctx);
+    return std::make_shared<OSMesaGLContext>(api, ctx);
   } catch (...) {
     api.destroyContext(ctx);
     throw;

@@ -125,24 +125,32 @@ void Buffer::download(std::size_t offset, std::size_t bytes, void* out) const {
   checkError("reading a buffer back");
 }
 
-TimerQuery::TimerQuery() { glCreateQueries(GL_TIME_ELAPSED, 1, &id_); }
+TimerQuery::TimerQuery() {
+  glCreateQueries(GL_TIMESTAMP, 1, &id_);
+  glCreateQueries(GL_TIMESTAMP, 1, &end_);
+}
 TimerQuery::~TimerQuery() {
-  if (contextAlive() && id_) glDeleteQueries(1, &id_);
+  if (contextAlive() && id_) {
+    glDeleteQueries(1, &id_);
+    glDeleteQueries(1, &end_);
+  }
 }
 void TimerQuery::begin() {
-  glBeginQuery(GL_TIME_ELAPSED, id_);
+  glQueryCounter(id_, GL_TIMESTAMP);
   started_ = true;
 }
 void TimerQuery::end() {
   if (!started_) return;
-  glEndQuery(GL_TIME_ELAPSED);
+  glQueryCounter(end_, GL_TIMESTAMP);
+  glFinish();
   ended_ = true;
 }
 double TimerQuery::resultMs() {
   if (!ended_ || !contextAlive()) return -1.0;
-  GLuint64 ns = 0;
-  glGetQueryObjectui64v(id_, GL_QUERY_RESULT, &ns);
-  return static_cast<double>(ns) * 1e-6;
+  GLuint64 t0 = 0, t1 = 0;
+  glGetQueryObjectui64v(id_, GL_QUERY_RESULT, &t0);
+  glGetQueryObjectui64v(end_, GL_QUERY_RESULT, &t1);
+  return t1 >= t0 ? static_cast<double>(t1 - t0) * 1e-6 : -1.0;
 }
 
 }  // namespace voxflow::gl

@@ -79,7 +79,9 @@ class Buffer : public Object {
   std::size_t bytes_;
 };
 
-// GPU time of a stretch of work with a GL_TIME_ELAPSED query.
+// GPU time of a stretch of work from two GL_TIMESTAMP queries (they nest and overlap freely,
+// unlike GL_TIME_ELAPSED). end() also waits for the GPU (glFinish) so that the caller's wall
+// time includes the GPU work it started.
 class TimerQuery : public Object, public voxflow::GpuTimer {
  public:
   TimerQuery();
@@ -89,6 +91,7 @@ class TimerQuery : public Object, public voxflow::GpuTimer {
   double resultMs() override;
 
  private:
+  GLuint end_ = 0;
   bool started_ = false;
   bool ended_ = false;
 };

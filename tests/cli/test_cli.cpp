@@ -1,0 +1,189 @@
+// The command line as a user meets it: successful runs, and every kind of bad input ending
+// in one clear message, a non-zero exit, no crash and no partial output file.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "test_util.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+
+struct BadInput {
+  const char* name;
+  std::string workspace;       // full workspace text
+  std::vector<std::string> mustMention;  // substrings of the message
+  int exitCode;
+  std::vector<std::pair<std::string, std::string>> files = {};  // extra files to write
+};
+
+std::string withProps(const std::string& ws, const std::string& anchor, const std::string& add) {
+  std::string s = ws;
+  const auto pos = s.find(anchor);
+  EXPECT_NE(pos, std::string::npos) << anchor;
+  s.insert(pos + anchor.size(), add);
+  return s;
+}
+
+std::string replaced(std::string s, const std::string& from, const std::string& to) {
+  const auto pos = s.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  s.replace(pos, from.size(), to);
+  return s;
+}
+
+}  // namespace
+
+TEST(Cli, RunWritesTheImageAndPrintsTimes) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("render.png"));
+  const auto r = runCli({"run", (dir / "w.vfw").string(), "-o", (dir / "out.png").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "render.png"));  // -o replaced it
+  for (const char* s : {"raycaster", "VolumeRaycaster", "wall ms", "gpu ms", "total", "GL: "}) {
+    EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+  }
+}
+
+TEST(Cli, SetOverridesAndBackendChoice) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("render.png"));
+  const auto r = runCli({"run", (dir / "w.vfw").string(), "--gl", "osmesa", "--set",
+                         "raycaster.samplingRate=4", "--set", "eep.imageSize=[20, 10]", "-q"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_TRUE(std::filesystem::exists(dir / "render.png"));
+  const auto bad = runCli({"run", (dir / "w.vfw").string(), "--set", "raycaster.samplingRate=0"});
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("processor 'raycaster', property 'samplingRate'"), std::string::npos)
+      << bad.err;
+  EXPECT_EQ(runCli({"run", (dir / "w.vfw").string(), "--gl", "vulkan"}).code, 2);
+}
+
+TEST(Cli, ValidateDescribeAndHelp) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("render.png"));
+  auto r = runCli({"validate", (dir / "w.vfw").string()});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("a run executes: source eep raycaster export"), std::string::npos) << r.out;
+  r = runCli({"describe"});
+  EXPECT_EQ(r.code, 0);
+  for (const char* t : {"VolumeSource", "EntryExitPoints", "VolumeRaycaster", "ImageExport",
+                        "samplingRate : float = 2  [0.01, 100]"}) {
+    EXPECT_NE(r.out.find(t), std::string::npos) << t;
+  }
+  EXPECT_EQ(runCli({"describe", "Nope"}).code, 1);
+  for (const char* cmd : {"run", "describe", "validate"}) {
+    r = runCli({cmd, "--help"});
+    EXPECT_EQ(r.code, 0);
+    EXPECT_NE(r.out.find(std::string("usage: voxflow ") + cmd), std::string::npos);
+  }
+  EXPECT_EQ(runCli({}).code, 2);
+  EXPECT_EQ(runCli({"frobnicate"}).code, 2);
+  EXPECT_EQ(runCli({"run"}).code, 2);
+  EXPECT_EQ(runCli({"run", "a.vfw", "--bogus"}).code, 2);
+  EXPECT_EQ(runCli({"--version"}).code, 0);
+}
+
+TEST(Cli, DescribeWritesMarkdownPages) {
+  TempDir dir;
+  const auto r = runCli({"describe", "--markdown-dir", dir.path().string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "VolumeRaycaster.md"));
+  EXPECT_NE(readFile(dir / "README.md").find("[VolumeSource](VolumeSource.md)"), std::string::npos);
+}
+
+class CliBadInput : public ::testing::TestWithParam<int> {};
+
+namespace {
+std::vector<BadInput> badInputs() {
+  const std::string ws = smallWorkspace("out.png");
+  const std::string srcProps = "    properties:\n";
+  std::vector<BadInput> v;
+  v.push_back({"unknown processor type", replaced(ws, "type: VolumeRaycaster", "type: VolumeRaycastr"),
+               {"w.vfw:15", "processor 'raycaster'", "unknown processor type 'VolumeRaycastr'"}, 1});
+  v.push_back({"unknown property", withProps(ws, "      generator: blob\n", "      generatr: noise\n"),
+               {"w.vfw:7", "processor 'source'", "property 'generatr'", "unknown property"}, 1});
+  v.push_back({"wrong value type", replaced(ws, "dimensions: [24, 24, 24]", "dimensions: big"),
+               {"w.vfw:7", "processor 'source'", "property 'dimensions'", "expected a list of 3 integers"}, 1});
+  v.push_back({"value out of range", replaced(ws, "imageSize: [48, 48]", "imageSize: [48, 0]"),
+               {"w.vfw:12", "processor 'eep'", "property 'imageSize'", "out of range"}, 1});
+  v.push_back({"option not offered", replaced(ws, "generator: blob", "generator: cube"),
+               {"w.vfw:6", "processor 'source'", "property 'generator'", "'cube' is not an option"}, 1});
+  v.push_back({"connection to a missing port", replaced(ws, "eep.entry -> raycaster.entry", "eep.entri -> raycaster.entry"),
+               {"w.vfw:23", "processor 'eep'", "no outport 'entri'"}, 1});
+  v.push_back({"mismatched port types", replaced(ws, "eep.entry -> raycaster.entry", "eep.entry -> raycaster.volume"),
+               {"w.vfw:23", "(Image)", "(Volume)", "port types differ"}, 1});
+  v.push_back({"a cycle", withProps(ws, "  - raycaster.image -> export.image\n", "  - raycaster.image -> raycaster.entry\n"),
+               {"w.vfw:26", "cycle"}, 1});
+  v.push_back({"missing data file", replaced(ws, "      generator: blob\n", "      mode: file\n      file: gone.nrrd\n"),
+               {"w.vfw:7", "processor 'source'", "property 'file'", "gone.nrrd", "not found"}, 1});
+  v.push_back({"raw shorter than the header", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
+               {"w.vfw:7", "processor 'source'", "property 'file'", "'v.raw' holds 10 bytes but the header says 4 x 4 x 4"}, 1,
+               {{"v.dat", "RawFile: v.raw\nResolution: 4 4 4\nFormat: UCHAR\n"}, {"v.raw", std::string(10, 'x')}}});
+  v.push_back({"dimensions overflow", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
+               {"w.vfw:7", "property 'file'", "v.dat:2", "overflow"}, 1,
+               {{"v.dat", "RawFile: v.raw\nResolution: 3000000000 3000000000 3000000000\nFormat: FLOAT\n"}, {"v.raw", "x"}}});
+  v.push_back({"zero dimensions", replaced(ws, "dimensions: [24, 24, 24]", "dimensions: [24, 0, 24]"),
+               {"w.vfw:7", "property 'dimensions'", "out of range"}, 1});
+  v.push_back({"negative dimensions in a file", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.nrrd\n"),
+               {"w.vfw:7", "property 'file'", "v.nrrd:4", "must be positive"}, 1,
+               {{"v.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 -4 4\nencoding: raw\n\n"}}});
+  v.push_back({"zero spacing", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
+               {"w.vfw:7", "property 'file'", "v.dat:4", "spacing must be positive"}, 1,
+               {{"v.dat", "RawFile: v.raw\nResolution: 2 2 2\nFormat: UCHAR\nSpacing: 1 0 1\n"}, {"v.raw", std::string(8, 'x')}}});
+  v.push_back({"negative spacing", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.nrrd\n"),
+               {"w.vfw:7", "property 'file'", "spacing must be positive"}, 1,
+               {{"v.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 1 -2\nencoding: raw\n\n" + std::string(8, 'x')}}});
+  v.push_back({"unwritable output path", replaced(ws, "file: out.png", "file: no/such/folder/out.png"),
+               {"w.vfw:19", "processor 'export'", "property 'file'", "does not exist"}, 4});
+  v.push_back({"cannot parse", ws + "  - [\n", {"w.vfw:", "not valid YAML"}, 1});
+  return v;
+}
+}  // namespace
+
+TEST_P(CliBadInput, OneClearMessageNonZeroExitNoPartialOutput) {
+  const BadInput b = badInputs()[static_cast<std::size_t>(GetParam())];
+  TempDir dir;
+  writeFile(dir / "w.vfw", b.workspace);
+  for (const auto& [name, text] : b.files) writeFile(dir / name, text);
+  for (const char* cmd : {"run", "validate"}) {
+    const auto r = runCli({cmd, (dir / "w.vfw").string()});
+    if (std::string(cmd) == "validate" && r.code == 0) continue;  // data errors show only in a run
+    EXPECT_EQ(r.code, b.exitCode) << b.name << " (" << cmd << "): " << r.err;
+    for (const auto& s : b.mustMention) {
+      EXPECT_NE(r.err.find(s), std::string::npos) << b.name << " (" << cmd << "): '" << s
+                                                  << "' missing from:\n" << r.err;
+    }
+    // One message: a single "error:" line.
+    EXPECT_EQ(r.err.find("error:"), r.err.rfind("error:")) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out.png")) << b.name;
+    EXPECT_TRUE(filesContaining(dir.path(), ".tmp").empty()) << b.name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, CliBadInput, ::testing::Range(0, static_cast<int>(badInputs().size())),
+                         [](const ::testing::TestParamInfo<int>& p) {
+                           std::string n = badInputs()[static_cast<std::size_t>(p.param)].name;
+                           for (char& c : n) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return n;
+                         });
+
+TEST(CliNoBackend, ExitsWithCode3AndNamesBothBackends) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("out.png"));
+  setenv("VOXFLOW_EGL_LIBRARY", "/nonexistent/libEGL.so.1", 1);
+  setenv("VOXFLOW_OSMESA_LIBRARY", "/nonexistent/libOSMesa.so.8", 1);
+  const auto r = runCli({"run", (dir / "w.vfw").string()});
+  unsetenv("VOXFLOW_EGL_LIBRARY");
+  unsetenv("VOXFLOW_OSMESA_LIBRARY");
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("processor 'eep'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no OpenGL 4.5 backend is available"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("EGL: cannot load"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("OSMesa: cannot load"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
+}

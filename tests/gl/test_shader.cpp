@@ -1,0 +1,91 @@
+#include <gtest/gtest.h>
+
+#include "voxflow/core/error.hpp"
+#include "gl/gl_test_util.hpp"
+#include "test_util.hpp"
+#include "voxflow/gl/shader.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+void writeShaders(const TempDir& dir) {
+  std::filesystem::create_directories(dir / "lib");
+  writeFile(dir / "lib" / "util.glsl", "// util\nfloat twice(float x) { return 2.0 * x; }\n");
+  writeFile(dir / "lib" / "broken.glsl", "// line 1\n// line 2\nfloat bad() { return undefinedThing; }\n");
+  writeFile(dir / "good.comp",
+            "#version 450 core\nlayout(local_size_x = 1) in;\n#include \"lib/util.glsl\"\n"
+            "layout(std430, binding = 0) buffer B { float v[]; };\n"
+            "void main() {\n#ifdef SCALE\n  v[0] = twice(v[0]) * SCALE;\n#else\n  v[0] = twice(v[0]);\n#endif\n}\n");
+  writeFile(dir / "bad.comp",
+            "#version 450 core\nlayout(local_size_x = 1) in;\n#include \"lib/broken.glsl\"\nvoid main() {}\n");
+}
+}  // namespace
+
+TEST(ShaderSource, IncludesAndDefinesKeepALineMap) {
+  TempDir dir;
+  writeShaders(dir);
+  const auto src = gl::expandShaderSource(dir.path(), "good.comp", {{"SCALE", "3.0"}});
+  EXPECT_NE(src.text.find("#define SCALE 3.0"), std::string::npos);
+  EXPECT_NE(src.text.find("float twice"), std::string::npos);
+  EXPECT_EQ(src.locate(1), "good.comp:1");
+  EXPECT_EQ(src.locate(2), "<defines>:0");
+  EXPECT_EQ(src.locate(5), "lib/util.glsl:2");
+  EXPECT_THROW(gl::expandShaderSource(dir.path(), "missing.comp", {}), Error);
+}
+
+TEST(ShaderSource, InfoLogsMapToOriginalLines) {
+  gl::ExpandedSource src;
+  src.lines = {{"a.comp", 1}, {"lib/x.glsl", 7}};
+  EXPECT_EQ(gl::mapInfoLog("0:2(5): error: oops\n", src), "lib/x.glsl:7: error: oops\n");
+  EXPECT_EQ(gl::mapInfoLog("0(2) : error C1: oops\n", src), "lib/x.glsl:7: error C1: oops\n");
+}
+
+class Shaders : public BothBackends {
+ protected:
+  void SetUp() override { ctx_ = gl::Context::create(GetParam()); }
+  std::shared_ptr<gl::Context> ctx_;
+};
+
+TEST_P(Shaders, CompileErrorsNameTheOriginalFileAndLine) {
+  TempDir dir;
+  writeShaders(dir);
+  gl::ShaderCache cache(dir.path());
+  try {
+    cache.compute("bad.comp");
+    FAIL() << "expected a compile error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().file, (dir / "lib" / "broken.glsl").string());
+    EXPECT_EQ(e.context().line, 3);
+    EXPECT_NE(std::string(e.what()).find("lib/broken.glsl:3"), std::string::npos) << e.what();
+  }
+}
+
+TEST_P(Shaders, PermutationsAreCachedAndRun) {
+  TempDir dir;
+  writeShaders(dir);
+  gl::ShaderCache cache(dir.path());
+  auto a = cache.compute("good.comp");
+  auto b = cache.compute("good.comp");
+  auto c = cache.compute("good.comp", {{"SCALE", "3.0"}});
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  EXPECT_EQ(cache.compileCount(), 2u);
+  const float one = 1.0f;
+  gl::Buffer buf(sizeof(float), &one);
+  buf.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  c->dispatchCovering({1, 1, 1}, {1, 1, 1});
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  float out = 0.0f;
+  buf.download(0, sizeof(float), &out);
+  EXPECT_FLOAT_EQ(out, 6.0f);
+}
+
+TEST_P(Shaders, ShippedShadersCompileInEveryVariant) {
+  gl::ShaderCache cache;
+  EXPECT_NO_THROW(cache.compute("entry_exit_points.comp"));
+  EXPECT_NO_THROW(cache.compute("volume_raycaster.comp"));
+  EXPECT_NO_THROW(cache.compute("volume_raycaster.comp", {{"SHADING", "1"}}));
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(Shaders);

@@ -1,0 +1,96 @@
+#include "voxflow/core/error.hpp"
+#include "gl/gl_test_util.hpp"
+#include "processors/processor_test_util.hpp"
+#include "raycasting/entry_exit_points.hpp"
+#include "voxflow/io/volume_generators.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+class FixedVolume : public Processor {
+ public:
+  explicit FixedVolume(std::shared_ptr<Volume> v) : v_(std::move(v)) { addPort(out); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"FixedVolume", "", "test", "", false, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { out.setData(v_); }
+  DataOutport<Volume> out{"volume", ""};
+
+ private:
+  std::shared_ptr<Volume> v_;
+};
+class KeepTwo : public Processor {
+ public:
+  KeepTwo() {
+    addPort(entry);
+    addPort(exit);
+  }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"KeepTwo", "", "test", "", true, false};
+    return i;
+  }
+  void process(EvaluationContext&) override {}
+  DataInport<Image> entry{"entry", ""};
+  DataInport<Image> exit{"exit", ""};
+};
+}  // namespace
+
+class EntryExitPointsTest : public BothBackends {};
+
+TEST_P(EntryExitPointsTest, MatchesCpuRayBoxIntersection) {
+  auto ctx = glEvaluationContext(GetParam());
+  auto vol = io::generateVolume(io::VolumeGenerator::SphereShell, {10, 20, 30}, VoxelFormat::U8, 1);
+  for (const glm::dvec3& eye : {glm::dvec3(0.8, 0.5, 2.0), glm::dvec3(0.05, -0.1, 0.2)}) {
+    Network net;
+    net.add("src", std::make_unique<FixedVolume>(vol));
+    auto& eep = static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
+    auto& keep = static_cast<KeepTwo&>(net.add("keep", std::make_unique<KeepTwo>()));
+    net.connect("src.volume", "eep.volume");
+    net.connect("eep.entry", "keep.entry");
+    net.connect("eep.exit", "keep.exit");
+    Camera cam;
+    cam.lookFrom = eye;
+    eep.camera.set(cam);
+    eep.imageSize.set({33, 17});
+    Evaluator(net).evaluate(*ctx);
+    const glm::dmat4 w2t = glm::inverse(vol->textureToWorld());
+    int hits = 0, misses = 0;
+    for (int y = 0; y < 17; ++y) {
+      for (int x = 0; x < 33; ++x) {
+        const auto ray = cam.ray((x + 0.5) / 33 * 2 - 1, (y + 0.5) / 17 * 2 - 1, 33.0 / 17.0);
+        const glm::dvec3 o(w2t * glm::dvec4(ray.origin, 1)), d(w2t * glm::dvec4(ray.direction, 0));
+        double t0 = ray.tNear, t1 = ray.tFar;
+        for (int a = 0; a < 3; ++a) {
+          const double ta = -o[a] / d[a], tb = (1 - o[a]) / d[a];
+          t0 = std::max(t0, std::min(ta, tb));
+          t1 = std::min(t1, std::max(ta, tb));
+        }
+        const glm::vec4 en = keep.entry.data()->pixel(x, y);
+        const glm::vec4 ex = keep.exit.data()->pixel(x, y);
+        if (t1 > t0 + 1e-4) {
+          ++hits;
+          EXPECT_NEAR(en.w, t0, 1e-4);
+          EXPECT_NEAR(ex.w, t1, 1e-4);
+          const glm::dvec3 pe = o + t0 * d;
+          EXPECT_NEAR(en.x, pe.x, 1e-4);
+          EXPECT_NEAR(en.z, pe.z, 1e-4);
+        } else if (t1 < t0 - 1e-4) {
+          ++misses;
+          EXPECT_LT(en.w, 0.0f);
+        }
+      }
+    }
+    EXPECT_GT(hits, 0);
+    if (eye.z > 1.0) {
+      EXPECT_GT(misses, 0);
+    } else {
+      // Camera inside the volume: every ray enters on the near plane.
+      EXPECT_EQ(misses, 0);
+      EXPECT_NEAR(keep.entry.data()->pixel(16, 8).w, cam.ray((16.5 / 33) * 2 - 1, (8.5 / 17) * 2 - 1, 33.0 / 17.0).tNear, 1e-5);
+    }
+  }
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(EntryExitPointsTest);

@@ -1,0 +1,216 @@
+#include <cstring>
+#include <limits>
+
+#include "voxflow/core/error.hpp"
+#include "gl/gl_test_util.hpp"
+#include "processors/cpu_reference.hpp"
+#include "processors/processor_test_util.hpp"
+#include "raycasting/entry_exit_points.hpp"
+#include "raycasting/volume_raycaster.hpp"
+#include "sources/volume_source.hpp"
+#include "voxflow/io/volume_generators.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+
+// A source that publishes a given volume (for hand-made test volumes).
+class FixedVolume : public Processor {
+ public:
+  explicit FixedVolume(std::shared_ptr<Volume> v) : v_(std::move(v)) { addPort(out); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"FixedVolume", "", "test", "", false, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { out.setData(v_); }
+  DataOutport<Volume> out{"volume", ""};
+
+ private:
+  std::shared_ptr<Volume> v_;
+};
+
+// A sink that keeps the ray caster's image.
+class Keep : public Processor {
+ public:
+  Keep() { addPort(in); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"Keep", "", "test", "", true, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { image = in.require(); }
+  DataInport<Image> in{"image", ""};
+  std::shared_ptr<const Image> image;
+};
+
+struct Rig {
+  Network net;
+  EntryExitPoints* eep;
+  VolumeRaycaster* rc;
+  Keep* keep;
+  explicit Rig(std::shared_ptr<Volume> v) {
+    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
+    eep = static_cast<EntryExitPoints*>(&net.add("eep", std::make_unique<EntryExitPoints>()));
+    rc = static_cast<VolumeRaycaster*>(&net.add("raycaster", std::make_unique<VolumeRaycaster>()));
+    keep = static_cast<Keep*>(&net.add("keep", std::make_unique<Keep>()));
+    net.connect("source.volume", "eep.volume");
+    net.connect("source.volume", "raycaster.volume");
+    net.connect("eep.entry", "raycaster.entry");
+    net.connect("eep.exit", "raycaster.exit");
+    net.connect("raycaster.image", "keep.image");
+    net.link("eep.camera", "raycaster.camera");
+  }
+  const std::vector<float>& render(EvaluationContext& ctx) {
+    Evaluator(net).evaluate(ctx);
+    return keep->image->color();
+  }
+};
+
+std::shared_ptr<Volume> constantVolume(glm::ivec3 dims, float value) {
+  std::vector<float> f(static_cast<std::size_t>(dims.x) * dims.y * dims.z, value);
+  std::vector<std::byte> bytes(f.size() * 4);
+  std::memcpy(bytes.data(), f.data(), bytes.size());
+  auto v = std::make_shared<Volume>(dims, VoxelFormat::F32, std::move(bytes));
+  v->setSpacing(glm::dvec3(1.0 / std::max({dims.x, dims.y, dims.z})));
+  v->setValueRange({0.0, 1.0});
+  return v;
+}
+
+Camera orbitCamera() {
+  Camera c;
+  c.lookFrom = {0.9, 0.6, 1.4};
+  return c;
+}
+
+}  // namespace
+
+class VolumeRaycasterTest : public BothBackends {
+ protected:
+  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
+  std::unique_ptr<EvaluationContext> ctx_;
+};
+
+TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
+  for (bool ortho : {false, true}) {
+    auto vol = io::generateVolume(io::VolumeGenerator::Blob, {24, 20, 16}, VoxelFormat::U8, 2);
+    Rig rig(vol);
+    Camera cam = orbitCamera();
+    if (ortho) cam.projection = Projection::Orthographic;
+    rig.eep->camera.set(cam);
+    rig.eep->imageSize.set({40, 32});
+    const auto& px = rig.render(*ctx_);
+    ReferenceSettings s;
+    const auto ref = referenceRender(*vol, rig.rc->transferFunction.get(), cam, {40, 32}, s);
+    const ImageStats st = compare(px, ref);
+    EXPECT_FALSE(st.anyNaN);
+    EXPECT_LE(st.maxAbs, 2.0 / 255.0) << (ortho ? "orthographic" : "perspective");
+  }
+}
+
+TEST_P(VolumeRaycasterTest, HomogeneousSlabMatchesTheClosedForm) {
+  // A constant medium seen head-on by an orthographic camera: alpha = 1 - exp(-sigma * L).
+  auto vol = constantVolume({8, 8, 8}, 1.0f);
+  Rig rig(vol);
+  Camera cam;
+  cam.projection = Projection::Orthographic;
+  cam.lookFrom = {0, 0, 3};
+  cam.orthoHeight = 0.5;  // the whole view sees the box's front face
+  rig.eep->camera.set(cam);
+  rig.eep->imageSize.set({8, 8});
+  const double a = 0.05;  // opacity per voxel length
+  rig.rc->transferFunction.set(TransferFunction({{0.0, {1, 1, 1, a}}, {1.0, {1, 1, 1, a}}}));
+  rig.rc->samplingRate.set(16.0);
+  rig.rc->ertThreshold.set(1.0);
+  rig.rc->background.set(glm::dvec4(0.0));
+  const auto& px = rig.render(*ctx_);
+  const double sigma = -std::log(1 - a) / vol->referenceLength();
+  const double expected = 1 - std::exp(-sigma * 1.0);  // L = box depth = 1
+  const double dt = vol->referenceLength() / 16.0;
+  for (std::size_t i = 0; i < px.size(); i += 4) {
+    // The quadrature has one more or one fewer step of dt at most.
+    EXPECT_NEAR(px[i + 3], expected, sigma * dt * 1.01);
+  }
+}
+
+TEST_P(VolumeRaycasterTest, StiffMediaAndExtremeStepsStayBounded) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Noise, {16, 16, 16}, VoxelFormat::U16, 1);
+  Rig rig(vol);
+  rig.eep->camera.set(orbitCamera());
+  rig.eep->imageSize.set({24, 24});
+  for (double alpha : {1.0, 0.999999, 1e-6}) {
+    for (double rate : {0.01, 1.0, 100.0}) {
+      rig.rc->transferFunction.set(TransferFunction({{0.0, {1, 0.5, 0.2, alpha}}, {1.0, {0.2, 0.5, 1, alpha}}}));
+      rig.rc->samplingRate.set(rate);
+      rig.rc->background.set(glm::dvec4(0.0));
+      const auto& px = rig.render(*ctx_);
+      for (float v : px) {
+        ASSERT_FALSE(std::isnan(v)) << "alpha " << alpha << " rate " << rate;
+        ASSERT_GE(v, 0.0f);
+        ASSERT_LE(v, 1.0f + 1e-5f);
+      }
+      if (alpha == 1.0 && rate >= 1.0) {
+        // Fully opaque medium: every ray that hits the volume is opaque.
+        const float centre = px[(12 * 24 + 12) * 4 + 3];
+        EXPECT_FLOAT_EQ(centre, 1.0f);
+      }
+    }
+  }
+}
+
+TEST_P(VolumeRaycasterTest, NaNVoxelsNeverMakeNaNPixels) {
+  auto vol = constantVolume({6, 6, 6}, 0.5f);
+  auto* f = reinterpret_cast<float*>(vol->mutableData());
+  for (std::size_t i = 0; i < vol->voxelCount(); i += 3) f[i] = std::numeric_limits<float>::quiet_NaN();
+  Rig rig(vol);
+  rig.eep->camera.set(orbitCamera());
+  rig.eep->imageSize.set({16, 16});
+  rig.rc->shading.set(true);
+  for (float v : rig.render(*ctx_)) ASSERT_FALSE(std::isnan(v));
+}
+
+TEST_P(VolumeRaycasterTest, ZeroGradientShadesAsUnlit) {
+  auto vol = constantVolume({6, 6, 6}, 0.7f);
+  Rig rig(vol);
+  rig.eep->camera.set(orbitCamera());
+  rig.eep->imageSize.set({16, 16});
+  const std::vector<float> unshaded = rig.render(*ctx_);
+  rig.rc->shading.set(true);
+  const std::vector<float> shaded = rig.render(*ctx_);
+  EXPECT_LE(compare(shaded, unshaded).maxAbs, 1e-6);
+  EXPECT_FALSE(compare(shaded, unshaded).anyNaN);
+}
+
+TEST_P(VolumeRaycasterTest, DegenerateVolumesAndCameraInside) {
+  auto one = constantVolume({1, 1, 1}, 1.0f);
+  Rig rig(one);
+  rig.eep->imageSize.set({8, 8});
+  Camera inside;
+  inside.lookFrom = {0.1, 0.05, 0.2};  // inside the unit box
+  rig.eep->camera.set(inside);
+  rig.rc->transferFunction.set(TransferFunction({{0.0, {1, 1, 1, 0.3}}, {1.0, {1, 1, 1, 0.3}}}));
+  rig.rc->background.set(glm::dvec4(0.0));
+  const auto& px = rig.render(*ctx_);
+  for (std::size_t i = 0; i < px.size(); i += 4) {
+    ASSERT_FALSE(std::isnan(px[i + 3]));
+    EXPECT_GT(px[i + 3], 0.0f);  // every ray starts inside the medium
+  }
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(VolumeRaycasterTest);
+
+TEST(VolumeRaycasterBackends, EglAndOSMesaAgreeWithin1Over255) {
+  const auto file = sourceDir() / "workspaces" / "default.vfw";
+  std::vector<float> images[2];
+  int i = 0;
+  for (gl::Backend b : {gl::Backend::Egl, gl::Backend::OSMesa}) {
+    auto net = loadWorkspace(file);
+    applyPropertyAssignment(*net, "eep.imageSize=[160,160]");
+    net->remove("export");
+    auto& keep = static_cast<Keep&>(net->add("keep", std::make_unique<Keep>()));
+    net->connect("raycaster.image", "keep.image");
+    auto ctx = glEvaluationContext(b);
+    Evaluator(*net).evaluate(*ctx);
+    images[i++] = keep.image->color();
+  }
+  EXPECT_LE(compare(images[0], images[1]).maxAbs, 1.0 / 255.0);
+}

@@ -1,0 +1,92 @@
+#include <cstring>
+#include <limits>
+
+#include "voxflow/core/error.hpp"
+#include "processors/processor_test_util.hpp"
+#include "sources/volume_source.hpp"
+#include "voxflow/io/volume_readers.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+std::shared_ptr<const Volume> runSource(VolumeSource& s) {
+  EvaluationContext ctx;
+  s.process(ctx);
+  return s.volume.data();
+}
+}  // namespace
+
+TEST(VolumeSource, GeneratesTheRequestedVolume) {
+  VolumeSource s;
+  s.generator.set("strands");
+  s.dimensions.set({20, 10, 5});
+  s.format.set("f32");
+  auto v = runSource(s);
+  EXPECT_EQ(v->dimensions(), glm::ivec3(20, 10, 5));
+  EXPECT_EQ(v->format(), VoxelFormat::F32);
+  EXPECT_THROW(s.dimensions.set({0, 10, 5}), Error);
+  EXPECT_THROW(s.generator.set("cube"), Error);
+}
+
+TEST(VolumeSource, ReadsFilesRelativeToTheWorkspace) {
+  TempDir dir;
+  writeFile(dir / "w.vfw",
+            "voxflow: 1\nprocessors:\n  src:\n    type: VolumeSource\n    properties:\n"
+            "      mode: file\n      file: " + (sourceDir() / "data" / "torus.nrrd").lexically_relative(dir.path()).string() + "\n");
+  auto net = loadWorkspace(dir / "w.vfw");
+  auto v = runSource(static_cast<VolumeSource&>(net->get("src")));
+  EXPECT_EQ(v->dimensions(), glm::ivec3(64, 64, 40));
+}
+
+TEST(VolumeSource, MissingFileNamesWorkspaceLineProcessorAndProperty) {
+  TempDir dir;
+  writeFile(dir / "w.vfw",
+            "voxflow: 1\nprocessors:\n  src:\n    type: VolumeSource\n    properties:\n"
+            "      mode: file\n      file: nothere.nrrd\n");
+  auto net = loadWorkspace(dir / "w.vfw");
+  try {
+    runSource(static_cast<VolumeSource&>(net->get("src")));
+    FAIL();
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((dir / "w.vfw").string() + ":7"), std::string::npos) << m;
+    EXPECT_NE(m.find("processor 'src'"), std::string::npos) << m;
+    EXPECT_NE(m.find("property 'file'"), std::string::npos) << m;
+    EXPECT_NE(m.find("not found"), std::string::npos) << m;
+  }
+}
+
+TEST(VolumeSource, NonFiniteVoxelsAreAnErrorOrTransparent) {
+  TempDir dir;
+  std::vector<float> f(8, 1.0f);
+  f[2] = std::numeric_limits<float>::quiet_NaN();
+  f[5] = -std::numeric_limits<float>::infinity();
+  std::vector<std::byte> bytes(32);
+  std::memcpy(bytes.data(), f.data(), 32);
+  io::writeNrrdVolume(Volume({2, 2, 2}, VoxelFormat::F32, bytes), dir / "n.nrrd", false);
+  VolumeSource s;
+  s.mode.set("file");
+  s.file.set((dir / "n.nrrd").string());
+  try {
+    runSource(s);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("2 voxels are NaN or infinite"), std::string::npos);
+    EXPECT_EQ(e.context().property, "nonFinite");
+  }
+  s.nonFinite.set("transparent");
+  auto v = runSource(s);
+  EXPECT_TRUE(std::isnan(v->voxelAsDouble(5)));  // Inf became NaN: skipped like NaN
+  EXPECT_DOUBLE_EQ(v->dataRange().max, 1.0);
+}
+
+TEST(VolumeSource, ValueRangeOverride) {
+  VolumeSource s;
+  s.dimensions.set({4, 4, 4});
+  s.overrideValueRange.set(true);
+  s.valueRange.set({10.0, 20.0});
+  EXPECT_DOUBLE_EQ(runSource(s)->valueRange().min, 10.0);
+  s.valueRange.set({20.0, 10.0});
+  EXPECT_THROW(runSource(s), Error);
+}
