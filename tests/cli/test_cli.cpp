@@ -104,21 +104,21 @@ std::vector<BadInput> badInputs() {
   const std::string srcProps = "    properties:\n";
   std::vector<BadInput> v;
   v.push_back({"unknown processor type", replaced(ws, "type: VolumeRaycaster", "type: VolumeRaycastr"),
-               {"w.vfw:15", "processor 'raycaster'", "unknown processor type 'VolumeRaycastr'"}, 1});
+               {"w.vfw:13", "processor 'raycaster'", "unknown processor type 'VolumeRaycastr'"}, 1});
   v.push_back({"unknown property", withProps(ws, "      generator: blob\n", "      generatr: noise\n"),
                {"w.vfw:7", "processor 'source'", "property 'generatr'", "unknown property"}, 1});
   v.push_back({"wrong value type", replaced(ws, "dimensions: [24, 24, 24]", "dimensions: big"),
                {"w.vfw:7", "processor 'source'", "property 'dimensions'", "expected a list of 3 integers"}, 1});
   v.push_back({"value out of range", replaced(ws, "imageSize: [48, 48]", "imageSize: [48, 0]"),
-               {"w.vfw:12", "processor 'eep'", "property 'imageSize'", "out of range"}, 1});
+               {"w.vfw:11", "processor 'eep'", "property 'imageSize'", "out of range"}, 1});
   v.push_back({"option not offered", replaced(ws, "generator: blob", "generator: cube"),
                {"w.vfw:6", "processor 'source'", "property 'generator'", "'cube' is not an option"}, 1});
   v.push_back({"connection to a missing port", replaced(ws, "eep.entry -> raycaster.entry", "eep.entri -> raycaster.entry"),
-               {"w.vfw:23", "processor 'eep'", "no outport 'entri'"}, 1});
+               {"w.vfw:21", "processor 'eep'", "no outport 'entri'"}, 1});
   v.push_back({"mismatched port types", replaced(ws, "eep.entry -> raycaster.entry", "eep.entry -> raycaster.volume"),
-               {"w.vfw:23", "(Image)", "(Volume)", "port types differ"}, 1});
-  v.push_back({"a cycle", withProps(ws, "  - raycaster.image -> export.image\n", "  - raycaster.image -> raycaster.entry\n"),
-               {"w.vfw:26", "cycle"}, 1});
+               {"w.vfw:21", "(Image)", "(Volume)", "port types differ"}, 1});
+  v.push_back({"a cycle", replaced(ws, "  - eep.exit -> raycaster.exit\n", "  - raycaster.image -> raycaster.exit\n"),
+               {"w.vfw:22", "'raycaster.image' to 'raycaster.exit' would create a cycle"}, 1});
   v.push_back({"missing data file", replaced(ws, "      generator: blob\n", "      mode: file\n      file: gone.nrrd\n"),
                {"w.vfw:7", "processor 'source'", "property 'file'", "gone.nrrd", "not found"}, 1});
   v.push_back({"raw shorter than the header", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
@@ -139,7 +139,7 @@ std::vector<BadInput> badInputs() {
                {"w.vfw:7", "property 'file'", "spacing must be positive"}, 1,
                {{"v.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 1 -2\nencoding: raw\n\n" + std::string(8, 'x')}}});
   v.push_back({"unwritable output path", replaced(ws, "file: out.png", "file: no/such/folder/out.png"),
-               {"w.vfw:19", "processor 'export'", "property 'file'", "does not exist"}, 4});
+               {"w.vfw:17", "processor 'export'", "property 'file'", "does not exist"}, 4});
   v.push_back({"cannot parse", ws + "  - [\n", {"w.vfw:", "not valid YAML"}, 1});
   return v;
 }

@@ -113,5 +113,6 @@ TEST(Properties, FilePathsAreRelativeToTheWorkspace) {
   EXPECT_EQ(f.toYaml({"/tmp/ws", ""}).Scalar(), "data/x.nrrd");
   EXPECT_EQ(f.toYaml({"/tmp/other", ""}).Scalar(), "../ws/data/x.nrrd");
   EXPECT_THROW(f.fromYaml(YAML::Load("x.png")), Error);  // wrong extension
-  EXPECT_EQ(f.origin().line, 0);
+  EXPECT_EQ(f.origin().file, "/tmp/ws/a.vfw");
+  EXPECT_EQ(f.origin().line, 1);
 }

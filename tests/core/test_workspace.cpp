@@ -96,9 +96,24 @@ TEST_F(Workspace, ShippedWorkspacesRoundTrip) {
   for (const char* name : {"default.vfw", "nrrd.vfw"}) {
     const auto file = sourceDir() / "workspaces" / name;
     const std::string text = readFile(file);
+    // Hand-written workspaces may spell out defaults, which save() leaves out: compare what
+    // they mean (every property's value, the connections and links) and the fixed point.
     auto net = parseWorkspace(text, file);
     const std::string saved = serializeWorkspace(*net, file.parent_path());
-    EXPECT_TRUE(sameYaml(YAML::Load(text), YAML::Load(saved))) << name << ":\n" << saved;
+    auto again = parseWorkspace(saved, file);
+    ASSERT_EQ(again->processors().size(), net->processors().size());
+    for (std::size_t i = 0; i < net->processors().size(); ++i) {
+      const Processor& a = *net->processors()[i];
+      const Processor& b = *again->processors()[i];
+      EXPECT_EQ(a.identifier(), b.identifier());
+      for (const Property* p : a.properties()) {
+        EXPECT_TRUE(sameYaml(p->toYaml(), b.property(p->identifier())->toYaml()))
+            << name << ": " << a.identifier() << "." << p->identifier();
+      }
+    }
+    EXPECT_EQ(again->connections().size(), net->connections().size());
+    EXPECT_EQ(again->links().size(), net->links().size());
+    EXPECT_EQ(serializeWorkspace(*again, file.parent_path()), saved) << name;
   }
 }
 

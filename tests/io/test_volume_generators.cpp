@@ -52,6 +52,16 @@ TEST(VolumeGenerators, CharactersMatchTheirDescription) {
   EXPECT_LT(emptyFraction(*strands, 10), 0.995);  // ... but not empty
   auto blob = io::generateVolume(io::VolumeGenerator::Blob, {48, 48, 48}, VoxelFormat::U8, 1);
   EXPECT_LT(emptyFraction(*blob, 10), 0.7);  // dense
+  std::size_t inner = 0, innerFull = 0;  // and solid inside
+  for (int z = 0; z < 48; ++z)
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 48; ++x) {
+        const glm::dvec3 p = (glm::dvec3(x, y, z) + 0.5) / 24.0 - 1.0;
+        if (glm::length(p) > 0.4) continue;
+        ++inner;
+        innerFull += blob->voxelAsDouble(x, y, z) > 10;
+      }
+  EXPECT_GT(static_cast<double>(innerFull) / static_cast<double>(inner), 0.99);
   auto shell = io::generateVolume(io::VolumeGenerator::SphereShell, {48, 48, 48}, VoxelFormat::U8, 1);
   EXPECT_GT(emptyFraction(*shell, 10), 0.6);
   EXPECT_DOUBLE_EQ(shell->valueRange().max, 255.0);  // nominal range, size-independent TF

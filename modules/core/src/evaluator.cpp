@@ -83,9 +83,11 @@ EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx) {
       inputChanged = inputChanged || in->hasChanged();
     }
     if (p->invalidationLevel() != InvalidationLevel::Valid || inputChanged) {
-      std::unique_ptr<GpuTimer> timer = gpuTimerFactory_ ? gpuTimerFactory_(*p) : nullptr;
+      std::unique_ptr<GpuTimer> timer;
       const auto t0 = Clock::now();
       withErrorContext(where, [&] {
+        // Inside the processor's context: making the timer may create the GL context.
+        if (gpuTimerFactory_) timer = gpuTimerFactory_(*p);
         if (timer) timer->begin();
         p->process(ctx);
         if (timer) timer->end();

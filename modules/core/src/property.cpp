@@ -1,5 +1,6 @@
 #include "voxflow/core/property.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
@@ -216,6 +217,15 @@ int ValueCodec<int>::decode(const YAML::Node& n) {
   return v;
 }
 
+YAML::Node ValueCodec<double>::encode(double v) {
+  // Shortest text that reads back as the same double (0.1, not 0.10000000000000001).
+  if (std::isnan(v)) return YAML::Node(".nan");
+  if (std::isinf(v)) return YAML::Node(v > 0 ? ".inf" : "-.inf");
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return YAML::Node(std::string(buf, res.ptr));
+}
+
 double ValueCodec<double>::decode(const YAML::Node& n) {
   requireScalar(n);
   double v;
@@ -233,7 +243,7 @@ YAML::Node ValueCodec<TransferFunction>::encode(const TransferFunction& tf) {
   YAML::Node list(YAML::NodeType::Sequence);
   for (const TFPoint& p : tf.points()) {
     YAML::Node point(YAML::NodeType::Map);
-    point["value"] = p.value;
+    point["value"] = ValueCodec<double>::encode(p.value);
     point["color"] = ValueCodec<glm::dvec4>::encode(p.color);
     point.SetStyle(YAML::EmitterStyle::Flow);
     list.push_back(point);
@@ -272,10 +282,10 @@ YAML::Node ValueCodec<Camera>::encode(const Camera& c) {
   n["lookFrom"] = ValueCodec<glm::dvec3>::encode(c.lookFrom);
   n["lookTo"] = ValueCodec<glm::dvec3>::encode(c.lookTo);
   n["up"] = ValueCodec<glm::dvec3>::encode(c.up);
-  n["fovY"] = c.fovY;
-  n["orthoHeight"] = c.orthoHeight;
-  n["near"] = c.nearPlane;
-  n["far"] = c.farPlane;
+  n["fovY"] = ValueCodec<double>::encode(c.fovY);
+  n["orthoHeight"] = ValueCodec<double>::encode(c.orthoHeight);
+  n["near"] = ValueCodec<double>::encode(c.nearPlane);
+  n["far"] = ValueCodec<double>::encode(c.farPlane);
   return n;
 }
 

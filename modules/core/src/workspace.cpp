@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "voxflow/core/registry.hpp"
@@ -186,16 +187,19 @@ std::unique_ptr<Network> loadWorkspace(const fs::path& file) {
 std::string serializeWorkspace(const Network& network, const fs::path& baseDir) {
   SerializationContext sctx{baseDir, {}};
   YAML::Emitter out;
-  out.SetDoublePrecision(17);
   out << YAML::BeginMap;
   out << YAML::Key << "voxflow" << YAML::Value << kWorkspaceFormatVersion;
+  // A property on the second side of a link takes its value from the first side when the
+  // workspace is loaded, so writing it would say nothing.
+  std::set<const Property*> followers;
+  for (const PropertyLink& l : network.links()) followers.insert(l.b);
   out << YAML::Key << "processors" << YAML::Value << YAML::BeginMap;
   for (const auto& p : network.processors()) {
     out << YAML::Key << p->identifier() << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "type" << YAML::Value << p->info().classIdentifier;
     bool any = false;
     for (const Property* prop : p->properties()) {
-      if (prop->isDefault()) continue;
+      if (prop->isDefault() || followers.count(prop)) continue;
       if (!any) out << YAML::Key << "properties" << YAML::Value << YAML::BeginMap;
       any = true;
       out << YAML::Key << prop->identifier() << YAML::Value << prop->toYaml(sctx);

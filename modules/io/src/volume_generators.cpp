@@ -168,7 +168,7 @@ double generatorValue(VolumeGenerator g, glm::dvec3 p, std::uint32_t seed) {
     case VolumeGenerator::Blob: {
       // Dense, turbulent blob: a distorted radial profile with small-scale structure.
       const double r = glm::length(p) + 0.22 * fbm(p * 2.5, seed, 4);
-      const double core = std::clamp(1.0 - r / 0.8, 0.0, 1.0);
+      const double core = std::clamp(1.0 - r / 0.92, 0.0, 1.0);
       const double detail = 0.55 + 0.45 * turbulence(p * 6.0, seed + 7U, 4);
       return std::clamp(std::pow(core, 0.6) * detail, 0.0, 1.0);
     }

@@ -269,7 +269,7 @@ template <>
 struct ValueCodec<double> {
   static std::string typeName() { return "float"; }
   static const char* typeDescription() { return "a number"; }
-  static YAML::Node encode(double v) { return YAML::Node(v); }
+  static YAML::Node encode(double v);
   static double decode(const YAML::Node& n);
 };
 template <>
@@ -291,7 +291,13 @@ struct ValueCodec<glm::vec<N, S>> {
   }
   static YAML::Node encode(const glm::vec<N, S>& v) {
     YAML::Node n(YAML::NodeType::Sequence);
-    for (glm::length_t i = 0; i < N; ++i) n.push_back(v[i]);
+    for (glm::length_t i = 0; i < N; ++i) {
+      if constexpr (std::is_integral_v<S>) {
+        n.push_back(v[i]);
+      } else {
+        n.push_back(ValueCodec<double>::encode(v[i]));
+      }
+    }
     n.SetStyle(YAML::EmitterStyle::Flow);
     return n;
   }
