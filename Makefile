@@ -6,11 +6,11 @@ BUILD  := build/$(PRESET)
 VOXFLOW := $(BUILD)/apps/voxflow/voxflow
 GL ?= auto
 
-.PHONY: run test deps configure build docs format clean
+.PHONY: run test deps configure build build-app docs format bench clean
 
-run: build
+run: build-app
 	@mkdir -p out
-	$(VOXFLOW) run workspaces/default.vfw -o out/default.png --gl $(GL) --times
+	$(VOXFLOW) run workspaces/default.vfw -o out/default.png --gl $(GL)
 
 test: build
 	ctest --preset $(PRESET)
@@ -21,11 +21,19 @@ deps:
 configure: deps
 	@test -f $(BUILD)/build.ninja || cmake --preset $(PRESET) >/dev/null
 
+# `run` needs only the program; `test` builds everything.
+build-app: configure
+	@cmake --build $(BUILD) -j2 --target voxflow
+
 build: configure
 	@cmake --build $(BUILD) -j2
 
+# Render time of each shipped workspace on every GL backend, side by side (bench/README.md).
+bench: build-app
+	python3 bench/backend_times.py --voxflow $(VOXFLOW) --out out/bench
+
 # Regenerates docs/processors/ from the registry (voxflow describe --markdown).
-docs: build
+docs: build-app
 	$(VOXFLOW) describe --markdown-dir docs/processors
 
 format:

@@ -108,8 +108,6 @@ Options parse(const std::vector<std::string>& args, std::size_t first, bool allo
       o.gl = value("--gl");
     } else if (allowRun && (a == "-q" || a == "--quiet")) {
       o.quiet = true;
-    } else if (allowRun && a == "--times") {
-      // accepted for compatibility: times are printed unless --quiet
     } else if (allowDescribe && is("--markdown-dir")) {
       o.markdownDir = value("--markdown-dir");
     } else if (!a.empty() && a[0] == '-') {
@@ -262,7 +260,7 @@ int cmdDescribe(const Options& o, std::ostream& out) {
   if (!o.markdownDir.empty()) {
     fs::create_directories(o.markdownDir);
     for (const auto& t : types) {
-      writeFileAtomically(fs::path(o.markdownDir) / (t + ".md"), describeMarkdown(t));
+      writeFileAtomically(fs::path(o.markdownDir) / (snakeCase(t) + ".md"), describeMarkdown(t));
     }
     writeFileAtomically(fs::path(o.markdownDir) / "README.md", describeMarkdownIndex());
     out << "wrote " << types.size() << " processor pages to " << o.markdownDir << "\n";

@@ -17,5 +17,7 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
 std::string describeText(const std::string& type);
 std::string describeMarkdown(const std::string& type);
 std::string describeMarkdownIndex();
+// "VolumeRaycaster" -> "volume_raycaster": the name its files share (.hpp/.cpp, shader, test, doc).
+std::string snakeCase(const std::string& classIdentifier);
 
 }  // namespace voxflow::cli

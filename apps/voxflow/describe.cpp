@@ -1,3 +1,4 @@
+#include <cctype>
 #include <sstream>
 
 #include "cli.hpp"
@@ -22,6 +23,20 @@ std::string mdEscape(std::string s) {
   return out;
 }
 }  // namespace
+
+std::string snakeCase(const std::string& id) {
+  std::string out;
+  for (std::size_t i = 0; i < id.size(); ++i) {
+    const char c = id[i];
+    if (std::isupper(static_cast<unsigned char>(c))) {
+      if (i > 0) out += '_';
+      out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
 
 std::string describeText(const std::string& type) {
   auto p = ProcessorRegistry::instance().create(type);
@@ -100,7 +115,7 @@ std::string describeMarkdownIndex() {
   o << "# Processors\n\n| processor | category | summary |\n|---|---|---|\n";
   for (const ProcessorInfo& info : ProcessorRegistry::instance().list()) {
     std::string summary = info.description.substr(0, info.description.find(". ") + 1);
-    o << "| [" << info.classIdentifier << "](" << info.classIdentifier << ".md) | "
+    o << "| [" << info.classIdentifier << "](" << snakeCase(info.classIdentifier) << ".md) | "
       << info.category << " | " << mdEscape(summary) << " |\n";
   }
   return o.str();

@@ -2,6 +2,7 @@
 // in one clear message, a non-zero exit, no crash and no partial output file.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cstdlib>
 
 #include "test_util.hpp"
@@ -92,8 +93,19 @@ TEST(Cli, DescribeWritesMarkdownPages) {
   TempDir dir;
   const auto r = runCli({"describe", "--markdown-dir", dir.path().string()});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_TRUE(std::filesystem::exists(dir / "VolumeRaycaster.md"));
-  EXPECT_NE(readFile(dir / "README.md").find("[VolumeSource](VolumeSource.md)"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "volume_raycaster.md"));
+  EXPECT_NE(readFile(dir / "README.md").find("[VolumeSource](volume_source.md)"), std::string::npos);
+}
+
+TEST(Cli, ProcessorDocsAreUpToDateWithTheRegistry) {
+  // docs/processors/ is generated (make docs); a stale page fails here.
+  int pages = 0;
+  for (const char* type : {"VolumeSource", "EntryExitPoints", "VolumeRaycaster", "ImageExport"}) {
+    const auto page = sourceDir() / "docs" / "processors" / (cli::snakeCase(type) + ".md");
+    EXPECT_EQ(readFile(page), cli::describeMarkdown(type)) << page << " is stale: run make docs";
+    ++pages;
+  }
+  EXPECT_EQ(pages, 4);
 }
 
 class CliBadInput : public ::testing::TestWithParam<int> {};
