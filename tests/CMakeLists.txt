@@ -6,4 +6,5 @@ target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors GTest::gtest
                       voxflow_warnings)
 target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(voxflow_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(voxflow_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                     NO_PRETTY_VALUES)

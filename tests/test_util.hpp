@@ -54,7 +54,9 @@ inline CliResult runCli(const std::vector<std::string>& args) {
   return {code, out.str(), err.str()};
 }
 
-inline std::filesystem::path sourceDir() { return VOXFLOW_SOURCE_DIR; }
+inline std::filesystem::path sourceDir() {
+  return VOXFLOW_SOURCE_DIR;
+}
 
 // Files in `dir` whose name contains `part` (to look for left-over temporaries).
 inline std::vector<std::string> filesContaining(const std::filesystem::path& dir,
@@ -81,13 +83,17 @@ inline std::string smallWorkspace(const std::string& exportFile, int size = 48,
          "  eep:\n"
          "    type: EntryExitPoints\n"
          "    properties:\n"
-         "      imageSize: [" + std::to_string(size) + ", " + std::to_string(size) + "]\n"
+         "      imageSize: [" +
+         std::to_string(size) + ", " + std::to_string(size) +
+         "]\n"
          "  raycaster:\n"
          "    type: VolumeRaycaster\n"
          "  export:\n"
          "    type: ImageExport\n"
          "    properties:\n"
-         "      file: " + exportFile + "\n"
+         "      file: " +
+         exportFile +
+         "\n"
          "connections:\n"
          "  - source.volume -> eep.volume\n"
          "  - source.volume -> raycaster.volume\n"

@@ -66,15 +66,21 @@ const char* kValidateHelp =
 
 int exitCodeFor(ErrorKind k) {
   switch (k) {
-    case ErrorKind::Input: return kInputError;
-    case ErrorKind::Usage: return kUsageError;
-    case ErrorKind::Backend: return kBackendError;
-    case ErrorKind::Output: return kOutputError;
+    case ErrorKind::Input:
+      return kInputError;
+    case ErrorKind::Usage:
+      return kUsageError;
+    case ErrorKind::Backend:
+      return kBackendError;
+    case ErrorKind::Output:
+      return kOutputError;
   }
   return kInputError;
 }
 
-Error usage(const std::string& msg) { return Error(msg, {}, ErrorKind::Usage); }
+Error usage(const std::string& msg) {
+  return Error(msg, {}, ErrorKind::Usage);
+}
 
 struct Options {
   std::vector<std::string> positional;
@@ -97,7 +103,9 @@ Options parse(const std::vector<std::string>& args, std::size_t first, bool allo
       if (i + 1 >= args.size()) throw usage(std::string(name) + " needs a value");
       return args[++i];
     };
-    auto is = [&](const char* name) { return a == name || a.rfind(std::string(name) + "=", 0) == 0; };
+    auto is = [&](const char* name) {
+      return a == name || a.rfind(std::string(name) + "=", 0) == 0;
+    };
     if (a == "-h" || a == "--help") {
       o.help = true;
     } else if (is("--set")) {
@@ -144,13 +152,15 @@ void applyOutput(Network& net, const std::string& output) {
   }
   for (ImageExport* e : ex) {
     const std::string name = fs::path(e->file.get()).filename().string();
-    applyPropertyAssignment(net, e->identifier() + ".file=\"" + (fs::path(output) / name).string() + "\"");
+    applyPropertyAssignment(
+        net, e->identifier() + ".file=\"" + (fs::path(output) / name).string() + "\"");
   }
 }
 
 void printTimes(const EvaluationRecord& rec, std::ostream& out) {
   out << std::left << std::setw(18) << "processor" << std::setw(20) << "type" << std::setw(5)
-      << "ran" << std::right << std::setw(11) << "wall ms" << std::setw(11) << "gpu ms" << "\n";
+      << "ran" << std::right << std::setw(11) << "wall ms" << std::setw(11) << "gpu ms"
+      << "\n";
   for (const ProcessorRecord& r : rec.processors) {
     out << std::left << std::setw(18) << r.identifier << std::setw(20) << r.classIdentifier
         << std::setw(5) << (r.ran ? "yes" : "no") << std::right << std::fixed
@@ -162,8 +172,7 @@ void printTimes(const EvaluationRecord& rec, std::ostream& out) {
     }
     out << "\n";
   }
-  out << std::left << std::setw(43) << "total" << std::right << std::setw(11) << rec.wallMs
-      << "\n";
+  out << std::left << std::setw(43) << "total" << std::right << std::setw(11) << rec.wallMs << "\n";
 }
 
 int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
@@ -204,16 +213,17 @@ int cmdValidate(const Options& o, std::ostream& out) {
   auto net = loadWithSets(o);
   Evaluator evaluator(*net);
   const auto schedule = evaluator.schedule();
-  if (schedule.empty()) throw Error("the workspace has no export, so a run would do nothing",
-                                    ErrorContext{o.positional[0], 0, {}, {}});
+  if (schedule.empty())
+    throw Error("the workspace has no export, so a run would do nothing",
+                ErrorContext{o.positional[0], 0, {}, {}});
   for (Processor* p : schedule) {
     ErrorContext where;
     where.processor = p->identifier();
     for (Inport* in : p->inports()) {
       if (!in->isOptional() && !in->isConnected()) {
-        throw Error("inport '" + in->identifier() + "' (" + in->dataTypeName() +
-                        ") is not connected",
-                    where);
+        throw Error(
+            "inport '" + in->identifier() + "' (" + in->dataTypeName() + ") is not connected",
+            where);
       }
     }
     for (Property* prop : p->properties()) {
@@ -255,7 +265,8 @@ int cmdDescribe(const Options& o, std::ostream& out) {
     }
     types.push_back(o.positional[0]);
   } else {
-    for (const auto& info : ProcessorRegistry::instance().list()) types.push_back(info.classIdentifier);
+    for (const auto& info : ProcessorRegistry::instance().list())
+      types.push_back(info.classIdentifier);
   }
   if (!o.markdownDir.empty()) {
     fs::create_directories(o.markdownDir);

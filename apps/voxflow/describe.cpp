@@ -16,9 +16,12 @@ std::string yamlText(const YAML::Node& n) {
 std::string mdEscape(std::string s) {
   std::string out;
   for (char c : s) {
-    if (c == '|') out += "\\|";
-    else if (c == '\n') out += ' ';
-    else out += c;
+    if (c == '|')
+      out += "\\|";
+    else if (c == '\n')
+      out += ' ';
+    else
+      out += c;
   }
   return out;
 }
@@ -58,8 +61,8 @@ std::string describeText(const std::string& type) {
   }
   if (!p->properties().empty()) o << "  properties:\n";
   for (const Property* prop : p->properties()) {
-    o << "    " << prop->identifier() << " : " << prop->typeName()
-      << " = " << yamlText(prop->defaultYaml());
+    o << "    " << prop->identifier() << " : " << prop->typeName() << " = "
+      << yamlText(prop->defaultYaml());
     if (!prop->constraints().empty()) o << "  " << prop->constraints();
     o << "  [invalidates: " << toString(prop->invalidationLevel()) << "]\n";
     o << "        " << prop->help() << "\n";
@@ -98,7 +101,8 @@ std::string describeMarkdown(const std::string& type) {
     for (const Property* prop : p->properties()) {
       std::string help = prop->help();
       if (const auto* opt = dynamic_cast<const OptionProperty*>(prop)) {
-        for (const auto& option : opt->options()) help += " `" + option.value + "`: " + option.help + ".";
+        for (const auto& option : opt->options())
+          help += " `" + option.value + "`: " + option.help + ".";
       }
       o << "| `" << prop->identifier() << "` | " << prop->typeName() << " | `"
         << mdEscape(yamlText(prop->defaultYaml())) << "` | " << mdEscape(prop->constraints())

@@ -9,12 +9,15 @@ namespace voxflow {
 
 const ProcessorInfo& ImageExport::processorInfo() {
   static const ProcessorInfo info{
-      "ImageExport", "Image Export", "output",
+      "ImageExport",
+      "Image Export",
+      "output",
       "Writes its input image to a file: PNG (8-bit, straight alpha), OpenEXR or TIFF (32-bit "
       "float, premultiplied alpha), chosen by the extension. The file is written to a temporary "
       "name and renamed into place, so a failure never leaves a partial file. Evaluation runs "
       "only the processors that feed an export.",
-      true, false};
+      true,
+      false};
   return info;
 }
 

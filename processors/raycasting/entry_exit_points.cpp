@@ -9,13 +9,16 @@ namespace voxflow {
 
 const ProcessorInfo& EntryExitPoints::processorInfo() {
   static const ProcessorInfo info{
-      "EntryExitPoints", "Entry Exit Points", "raycasting",
+      "EntryExitPoints",
+      "Entry Exit Points",
+      "raycasting",
       "Computes, per pixel, where the camera ray enters and leaves the volume's bounding box: "
       "texture-space positions plus the ray distance t from the ray origin (the eye, or the near "
       "plane for orthographic cameras), which fixes the global sample phase. The box is "
       "intersected analytically in a compute shader, so a camera inside the volume is handled "
       "exactly: rays then enter on the near plane.",
-      false, true};
+      false,
+      true};
   return info;
 }
 
@@ -36,10 +39,10 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
   auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp");
   const glm::ivec2 size = imageSize.get();
   const double aspect = static_cast<double>(size.x) / size.y;
-  auto entryTex = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1),
-                                                GL_NEAREST);
-  auto exitTex = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1),
-                                               GL_NEAREST);
+  auto entryTex =
+      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
+  auto exitTex =
+      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
   gl::setCameraUniforms(*program, camera.get(), aspect);
   program->set("worldToTexture", glm::mat4(glm::inverse(vol->textureToWorld())));
   entryTex->bindImage(0, GL_WRITE_ONLY);

@@ -17,7 +17,8 @@ class EntryExitPoints : public Processor {
   DataOutport<Image> entry{"entry",
                            "RGBA32F: texture-space entry position (xyz) and ray distance t (w); "
                            "w = -1 where the ray misses."};
-  DataOutport<Image> exit{"exit", "RGBA32F: texture-space exit position (xyz) and ray distance t (w)."};
+  DataOutport<Image> exit{"exit",
+                          "RGBA32F: texture-space exit position (xyz) and ray distance t (w)."};
 
   CameraProperty camera;
   IntVec2Property imageSize;

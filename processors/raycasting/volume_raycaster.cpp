@@ -9,7 +9,9 @@ namespace voxflow {
 
 const ProcessorInfo& VolumeRaycaster::processorInfo() {
   static const ProcessorInfo info{
-      "VolumeRaycaster", "Volume Raycaster", "raycasting",
+      "VolumeRaycaster",
+      "Volume Raycaster",
+      "raycasting",
       "Brute-force direct volume rendering: marches each ray from its entry to its exit point "
       "with samples at t_k = k * dt from the ray origin (the global sample phase, dt = smallest "
       "voxel spacing / samplingRate), trilinear sampling, exact opacity correction "
@@ -17,7 +19,8 @@ const ProcessorInfo& VolumeRaycaster::processorInfo() {
       "termination. Optional Blinn-Phong shading with a headlight and central-difference "
       "gradients is compiled in only when enabled; a zero gradient shades as unlit. NaN voxels "
       "are transparent. The reference all accelerated ray casters must match.",
-      false, true};
+      false,
+      true};
   return info;
 }
 
@@ -57,8 +60,8 @@ VolumeRaycaster::VolumeRaycaster()
   addPort(exit);
   addPort(image);
   for (Property* p : std::initializer_list<Property*>{
-           &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse,
-           &specular, &shininess, &background, &camera, &transferFunctionResolution}) {
+           &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
+           &shininess, &background, &camera, &transferFunctionResolution}) {
     addProperty(*p);
   }
 }
@@ -87,8 +90,8 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
 
   auto volTex = gl::volumeTexture(*vol, glctx);
-  auto out = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1),
-                                           GL_LINEAR);
+  auto out =
+      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_LINEAR);
   const double refLength = vol->referenceLength();
   const double dt = refLength / samplingRate.get();
   const glm::dvec4 bg = background.get();
@@ -104,8 +107,8 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
     const Camera& cam = camera.get();
     program->set("voxelStep", glm::vec3(1.0 / glm::dvec3(vol->dimensions())));
     program->set("gradientToWorld", glm::mat3(glm::transpose(glm::inverse(glm::dmat3(t2w)))));
-    program->set("lightCoefficients", glm::vec4(ambient.get(), diffuse.get(), specular.get(),
-                                                shininess.get()));
+    program->set("lightCoefficients",
+                 glm::vec4(ambient.get(), diffuse.get(), specular.get(), shininess.get()));
     program->set("textureToWorld", glm::mat4(t2w));
     program->set("eyePosition", glm::vec3(cam.lookFrom));
     program->set("orthographic", cam.projection == Projection::Orthographic ? 1 : 0);

@@ -11,14 +11,17 @@ namespace voxflow {
 
 const ProcessorInfo& VolumeSource::processorInfo() {
   static const ProcessorInfo info{
-      "VolumeSource", "Volume Source", "sources",
+      "VolumeSource",
+      "Volume Source",
+      "sources",
       "Reads a volume from an Inviwo-style .dat + .raw pair or a NRRD file (.nrrd with attached "
       "data, .nhdr with a detached data file; raw or gzip encoding), or generates a "
       "deterministic synthetic volume of any size: a sphere shell, smooth noise turbulence, thin "
       "branching strands (like a micro-CT of a flower) or a dense supernova-like blob. Spacing "
       "and orientation from the file become the volume's model matrix; the data range is "
       "computed from the voxels.",
-      false, false};
+      false,
+      false};
   return info;
 }
 
@@ -61,9 +64,9 @@ VolumeSource::VolumeSource()
                  {"transparent", "render NaN/Inf voxels as empty space"}},
                 "error", "What to do with NaN or infinite voxels (f32 data).") {
   addPort(volume);
-  for (Property* p : std::initializer_list<Property*>{&mode, &file, &generator, &dimensions,
-                                                       &format, &seed, &overrideValueRange,
-                                                       &valueRange, &nonFinite}) {
+  for (Property* p :
+       std::initializer_list<Property*>{&mode, &file, &generator, &dimensions, &format, &seed,
+                                        &overrideValueRange, &valueRange, &nonFinite}) {
     addProperty(*p);
   }
 }
@@ -80,6 +83,11 @@ void VolumeSource::process(EvaluationContext& ctx) {
     }
   } else {
     try {
+      const glm::ivec3 d = dimensions.get();
+      if (ctx.log && static_cast<double>(d.x) * d.y * d.z > 64.0 * 1024 * 1024) {
+        ctx.log("generating " + generator.get() + " " + std::to_string(d.x) + " x " +
+                std::to_string(d.y) + " x " + std::to_string(d.z));
+      }
       v = io::generateVolume(io::volumeGeneratorFromString(generator.get()), dimensions.get(),
                              voxelFormatFromString(format.get()),
                              static_cast<std::uint32_t>(seed.get()));

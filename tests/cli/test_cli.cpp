@@ -14,7 +14,7 @@ namespace {
 
 struct BadInput {
   const char* name;
-  std::string workspace;       // full workspace text
+  std::string workspace;                 // full workspace text
   std::vector<std::string> mustMention;  // substrings of the message
   int exitCode;
   std::vector<std::pair<std::string, std::string>> files = {};  // extra files to write
@@ -94,7 +94,8 @@ TEST(Cli, DescribeWritesMarkdownPages) {
   const auto r = runCli({"describe", "--markdown-dir", dir.path().string()});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir / "volume_raycaster.md"));
-  EXPECT_NE(readFile(dir / "README.md").find("[VolumeSource](volume_source.md)"), std::string::npos);
+  EXPECT_NE(readFile(dir / "README.md").find("[VolumeSource](volume_source.md)"),
+            std::string::npos);
 }
 
 TEST(Cli, ProcessorDocsAreUpToDateWithTheRegistry) {
@@ -115,43 +116,86 @@ std::vector<BadInput> badInputs() {
   const std::string ws = smallWorkspace("out.png");
   const std::string srcProps = "    properties:\n";
   std::vector<BadInput> v;
-  v.push_back({"unknown processor type", replaced(ws, "type: VolumeRaycaster", "type: VolumeRaycastr"),
-               {"w.vfw:13", "processor 'raycaster'", "unknown processor type 'VolumeRaycastr'"}, 1});
-  v.push_back({"unknown property", withProps(ws, "      generator: blob\n", "      generatr: noise\n"),
-               {"w.vfw:7", "processor 'source'", "property 'generatr'", "unknown property"}, 1});
-  v.push_back({"wrong value type", replaced(ws, "dimensions: [24, 24, 24]", "dimensions: big"),
-               {"w.vfw:7", "processor 'source'", "property 'dimensions'", "expected a list of 3 integers"}, 1});
-  v.push_back({"value out of range", replaced(ws, "imageSize: [48, 48]", "imageSize: [48, 0]"),
-               {"w.vfw:11", "processor 'eep'", "property 'imageSize'", "out of range"}, 1});
-  v.push_back({"option not offered", replaced(ws, "generator: blob", "generator: cube"),
-               {"w.vfw:6", "processor 'source'", "property 'generator'", "'cube' is not an option"}, 1});
-  v.push_back({"connection to a missing port", replaced(ws, "eep.entry -> raycaster.entry", "eep.entri -> raycaster.entry"),
-               {"w.vfw:21", "processor 'eep'", "no outport 'entri'"}, 1});
-  v.push_back({"mismatched port types", replaced(ws, "eep.entry -> raycaster.entry", "eep.entry -> raycaster.volume"),
-               {"w.vfw:21", "(Image)", "(Volume)", "port types differ"}, 1});
-  v.push_back({"a cycle", replaced(ws, "  - eep.exit -> raycaster.exit\n", "  - raycaster.image -> raycaster.exit\n"),
-               {"w.vfw:22", "'raycaster.image' to 'raycaster.exit' would create a cycle"}, 1});
-  v.push_back({"missing data file", replaced(ws, "      generator: blob\n", "      mode: file\n      file: gone.nrrd\n"),
-               {"w.vfw:7", "processor 'source'", "property 'file'", "gone.nrrd", "not found"}, 1});
-  v.push_back({"raw shorter than the header", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
-               {"w.vfw:7", "processor 'source'", "property 'file'", "'v.raw' holds 10 bytes but the header says 4 x 4 x 4"}, 1,
-               {{"v.dat", "RawFile: v.raw\nResolution: 4 4 4\nFormat: UCHAR\n"}, {"v.raw", std::string(10, 'x')}}});
-  v.push_back({"dimensions overflow", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
-               {"w.vfw:7", "property 'file'", "v.dat:2", "overflow"}, 1,
-               {{"v.dat", "RawFile: v.raw\nResolution: 3000000000 3000000000 3000000000\nFormat: FLOAT\n"}, {"v.raw", "x"}}});
-  v.push_back({"zero dimensions", replaced(ws, "dimensions: [24, 24, 24]", "dimensions: [24, 0, 24]"),
-               {"w.vfw:7", "property 'dimensions'", "out of range"}, 1});
-  v.push_back({"negative dimensions in a file", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.nrrd\n"),
-               {"w.vfw:7", "property 'file'", "v.nrrd:4", "must be positive"}, 1,
-               {{"v.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 -4 4\nencoding: raw\n\n"}}});
-  v.push_back({"zero spacing", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
-               {"w.vfw:7", "property 'file'", "v.dat:4", "spacing must be positive"}, 1,
-               {{"v.dat", "RawFile: v.raw\nResolution: 2 2 2\nFormat: UCHAR\nSpacing: 1 0 1\n"}, {"v.raw", std::string(8, 'x')}}});
-  v.push_back({"negative spacing", replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.nrrd\n"),
-               {"w.vfw:7", "property 'file'", "spacing must be positive"}, 1,
-               {{"v.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 1 -2\nencoding: raw\n\n" + std::string(8, 'x')}}});
-  v.push_back({"unwritable output path", replaced(ws, "file: out.png", "file: no/such/folder/out.png"),
-               {"w.vfw:17", "processor 'export'", "property 'file'", "does not exist"}, 4});
+  v.push_back({"unknown processor type",
+               replaced(ws, "type: VolumeRaycaster", "type: VolumeRaycastr"),
+               {"w.vfw:13", "processor 'raycaster'", "unknown processor type 'VolumeRaycastr'"},
+               1});
+  v.push_back({"unknown property",
+               withProps(ws, "      generator: blob\n", "      generatr: noise\n"),
+               {"w.vfw:7", "processor 'source'", "property 'generatr'", "unknown property"},
+               1});
+  v.push_back(
+      {"wrong value type",
+       replaced(ws, "dimensions: [24, 24, 24]", "dimensions: big"),
+       {"w.vfw:7", "processor 'source'", "property 'dimensions'", "expected a list of 3 integers"},
+       1});
+  v.push_back({"value out of range",
+               replaced(ws, "imageSize: [48, 48]", "imageSize: [48, 0]"),
+               {"w.vfw:11", "processor 'eep'", "property 'imageSize'", "out of range"},
+               1});
+  v.push_back({"option not offered",
+               replaced(ws, "generator: blob", "generator: cube"),
+               {"w.vfw:6", "processor 'source'", "property 'generator'", "'cube' is not an option"},
+               1});
+  v.push_back({"connection to a missing port",
+               replaced(ws, "eep.entry -> raycaster.entry", "eep.entri -> raycaster.entry"),
+               {"w.vfw:21", "processor 'eep'", "no outport 'entri'"},
+               1});
+  v.push_back({"mismatched port types",
+               replaced(ws, "eep.entry -> raycaster.entry", "eep.entry -> raycaster.volume"),
+               {"w.vfw:21", "(Image)", "(Volume)", "port types differ"},
+               1});
+  v.push_back(
+      {"a cycle",
+       replaced(ws, "  - eep.exit -> raycaster.exit\n", "  - raycaster.image -> raycaster.exit\n"),
+       {"w.vfw:22", "'raycaster.image' to 'raycaster.exit' would create a cycle"},
+       1});
+  v.push_back({"missing data file",
+               replaced(ws, "      generator: blob\n", "      mode: file\n      file: gone.nrrd\n"),
+               {"w.vfw:7", "processor 'source'", "property 'file'", "gone.nrrd", "not found"},
+               1});
+  v.push_back({"raw shorter than the header",
+               replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
+               {"w.vfw:7", "processor 'source'", "property 'file'",
+                "'v.raw' holds 10 bytes but the header says 4 x 4 x 4"},
+               1,
+               {{"v.dat", "RawFile: v.raw\nResolution: 4 4 4\nFormat: UCHAR\n"},
+                {"v.raw", std::string(10, 'x')}}});
+  v.push_back(
+      {"dimensions overflow",
+       replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
+       {"w.vfw:7", "property 'file'", "v.dat:2", "overflow"},
+       1,
+       {{"v.dat", "RawFile: v.raw\nResolution: 3000000000 3000000000 3000000000\nFormat: FLOAT\n"},
+        {"v.raw", "x"}}});
+  v.push_back({"zero dimensions",
+               replaced(ws, "dimensions: [24, 24, 24]", "dimensions: [24, 0, 24]"),
+               {"w.vfw:7", "property 'dimensions'", "out of range"},
+               1});
+  v.push_back(
+      {"negative dimensions in a file",
+       replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.nrrd\n"),
+       {"w.vfw:7", "property 'file'", "v.nrrd:4", "must be positive"},
+       1,
+       {{"v.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 -4 4\nencoding: raw\n\n"}}});
+  v.push_back({"zero spacing",
+               replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.dat\n"),
+               {"w.vfw:7", "property 'file'", "v.dat:4", "spacing must be positive"},
+               1,
+               {{"v.dat", "RawFile: v.raw\nResolution: 2 2 2\nFormat: UCHAR\nSpacing: 1 0 1\n"},
+                {"v.raw", std::string(8, 'x')}}});
+  v.push_back(
+      {"negative spacing",
+       replaced(ws, "      generator: blob\n", "      mode: file\n      file: v.nrrd\n"),
+       {"w.vfw:7", "property 'file'", "spacing must be positive"},
+       1,
+       {{"v.nrrd",
+         "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 1 -2\nencoding: raw\n\n" +
+             std::string(8, 'x')}}});
+  v.push_back({"unwritable output path",
+               replaced(ws, "file: out.png", "file: no/such/folder/out.png"),
+               {"w.vfw:17", "processor 'export'", "property 'file'", "does not exist"},
+               4});
   v.push_back({"cannot parse", ws + "  - [\n", {"w.vfw:", "not valid YAML"}, 1});
   return v;
 }
@@ -167,8 +211,9 @@ TEST_P(CliBadInput, OneClearMessageNonZeroExitNoPartialOutput) {
     if (std::string(cmd) == "validate" && r.code == 0) continue;  // data errors show only in a run
     EXPECT_EQ(r.code, b.exitCode) << b.name << " (" << cmd << "): " << r.err;
     for (const auto& s : b.mustMention) {
-      EXPECT_NE(r.err.find(s), std::string::npos) << b.name << " (" << cmd << "): '" << s
-                                                  << "' missing from:\n" << r.err;
+      EXPECT_NE(r.err.find(s), std::string::npos)
+          << b.name << " (" << cmd << "): '" << s << "' missing from:\n"
+          << r.err;
     }
     // One message: a single "error:" line.
     EXPECT_EQ(r.err.find("error:"), r.err.rfind("error:")) << r.err;
@@ -177,10 +222,12 @@ TEST_P(CliBadInput, OneClearMessageNonZeroExitNoPartialOutput) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Cases, CliBadInput, ::testing::Range(0, static_cast<int>(badInputs().size())),
+INSTANTIATE_TEST_SUITE_P(Cases, CliBadInput,
+                         ::testing::Range(0, static_cast<int>(badInputs().size())),
                          [](const ::testing::TestParamInfo<int>& p) {
                            std::string n = badInputs()[static_cast<std::size_t>(p.param)].name;
-                           for (char& c : n) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           for (char& c : n)
+                             c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
                            return n;
                          });
 

@@ -20,7 +20,8 @@ class MockSource : public Processor {
     addProperty(label);
   }
   static const ProcessorInfo& processorInfo() {
-    static ProcessorInfo i{"TestSource", "Test Source", "test", "Makes a 1-voxel volume.", false, false};
+    static ProcessorInfo i{"TestSource", "Test Source", "test", "Makes a 1-voxel volume.",
+                           false,        false};
     return i;
   }
   const ProcessorInfo& info() const override { return processorInfo(); }
@@ -43,7 +44,8 @@ class MockFilter : public Processor {
     addProperty(gain);
   }
   static const ProcessorInfo& processorInfo() {
-    static ProcessorInfo i{"TestFilter", "Test Filter", "test", "Passes a volume on.", false, false};
+    static ProcessorInfo i{"TestFilter",          "Test Filter", "test",
+                           "Passes a volume on.", false,         false};
     return i;
   }
   const ProcessorInfo& info() const override { return processorInfo(); }
@@ -83,7 +85,8 @@ class MockImageSink : public Processor {
  public:
   MockImageSink() { addPort(in); }
   static const ProcessorInfo& processorInfo() {
-    static ProcessorInfo i{"TestImageSink", "Test Image Sink", "test", "Consumes an image.", true, false};
+    static ProcessorInfo i{
+        "TestImageSink", "Test Image Sink", "test", "Consumes an image.", true, false};
     return i;
   }
   const ProcessorInfo& info() const override { return processorInfo(); }

@@ -30,8 +30,9 @@ TEST(Network, MissingPortsAndProcessorsAreNamed) {
   Network net;
   net.add("src", std::make_unique<MockSource>());
   net.add("f", std::make_unique<MockFilter>());
-  EXPECT_NE(errorOf([&] { net.connect("src.nope", "f.in"); }).find("no outport 'nope' (outports: out)"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf([&] { net.connect("src.nope", "f.in"); }).find("no outport 'nope' (outports: out)"),
+      std::string::npos);
   EXPECT_NE(errorOf([&] { net.connect("src.out", "g.in"); }).find("no processor named 'g'"),
             std::string::npos);
   EXPECT_NE(errorOf([&] { net.connect("src.out", "f.nope"); }).find("no inport 'nope'"),

@@ -18,7 +18,8 @@ class Dummy : public Processor {
   const ProcessorInfo& info() const override { return processorInfo(); }
   void process(EvaluationContext&) override {}
   IntProperty count{"count", "Count", 3, 1, 10, "help"};
-  OptionProperty opt{"opt", "Opt", {{"a", ""}, {"b", ""}}, "a", "help", InvalidationLevel::Resources};
+  OptionProperty opt{"opt", "Opt",  {{"a", ""}, {"b", ""}},
+                     "a",   "help", InvalidationLevel::Resources};
 };
 }  // namespace
 

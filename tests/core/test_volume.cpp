@@ -36,8 +36,10 @@ TEST(Volume, SpacingAndGeometry) {
 }
 
 TEST(Volume, RangesSkipNonFiniteValues) {
-  std::vector<float> f{1.0f, std::numeric_limits<float>::quiet_NaN(), -3.0f,
-                       std::numeric_limits<float>::infinity(), 2.0f, 0.0f, 0.5f, 0.25f};
+  std::vector<float> f{1.0f,  std::numeric_limits<float>::quiet_NaN(),
+                       -3.0f, std::numeric_limits<float>::infinity(),
+                       2.0f,  0.0f,
+                       0.5f,  0.25f};
   std::vector<std::byte> bytes(f.size() * 4);
   std::memcpy(bytes.data(), f.data(), bytes.size());
   Volume v({2, 2, 2}, VoxelFormat::F32, std::move(bytes));
@@ -58,7 +60,7 @@ TEST(TransferFunction, EvaluatesAndBuildsOpticalDepthLut) {
   const auto lut = tf.opticalDepthLut(5);
   ASSERT_EQ(lut.size(), 5u);
   EXPECT_FLOAT_EQ(lut[0].a, 0.0f);
-  EXPECT_NEAR(lut[2].a, -std::log(0.5), 1e-6);        // alpha 0.5
+  EXPECT_NEAR(lut[2].a, -std::log(0.5), 1e-6);          // alpha 0.5
   EXPECT_EQ(lut[4].a, TransferFunction::kOpaqueDepth);  // alpha 1: opaque, finite
   EXPECT_TRUE(tf.contributes(0.1, 0.2));
   EXPECT_FALSE(TransferFunction({{0.0, {1, 1, 1, 0}}, {0.5, {1, 1, 1, 0}}, {0.6, {1, 1, 1, 1}}})
@@ -74,8 +76,8 @@ TEST(Camera, RaysMatchTheProjection) {
   EXPECT_NEAR(centre.tNear, c.nearPlane, 1e-12);
   // A ray through NDC (1, 1) projects back to (1, 1).
   const auto r = c.ray(1.0, 1.0, 2.0);
-  const glm::dvec4 p = c.projectionMatrix(2.0) * c.viewMatrix() *
-                       glm::dvec4(r.origin + 3.0 * r.direction, 1.0);
+  const glm::dvec4 p =
+      c.projectionMatrix(2.0) * c.viewMatrix() * glm::dvec4(r.origin + 3.0 * r.direction, 1.0);
   EXPECT_NEAR(p.x / p.w, 1.0, 1e-9);
   EXPECT_NEAR(p.y / p.w, 1.0, 1e-9);
   c.projection = Projection::Orthographic;

@@ -160,8 +160,7 @@ TEST_F(Workspace, BadConnectionsAndCycles) {
   EXPECT_EQ(e.context().line, 11);
   EXPECT_NE(std::string(e.what()).find("cycle"), std::string::npos) << e.what();
   e = loadError(procs + "  - a.out => b.in\n");
-  EXPECT_NE(std::string(e.what()).find("processor.outport -> processor.inport"),
-            std::string::npos);
+  EXPECT_NE(std::string(e.what()).find("processor.outport -> processor.inport"), std::string::npos);
 }
 
 TEST_F(Workspace, VersionAndSyntax) {
@@ -171,8 +170,9 @@ TEST_F(Workspace, VersionAndSyntax) {
   const Error e = loadError("voxflow: 1\nprocessors:\n  a: [\n");
   EXPECT_GT(e.context().line, 0);
   EXPECT_NE(std::string(e.what()).find("not valid YAML"), std::string::npos);
-  EXPECT_NE(std::string(loadError("voxflow: 1\nprocesors: {}\n").what()).find("unknown key 'procesors'"),
-            std::string::npos);
+  EXPECT_NE(
+      std::string(loadError("voxflow: 1\nprocesors: {}\n").what()).find("unknown key 'procesors'"),
+      std::string::npos);
 }
 
 TEST_F(Workspace, PropertyAssignments) {

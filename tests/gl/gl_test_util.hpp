@@ -12,10 +12,9 @@ inline std::string backendName(const ::testing::TestParamInfo<gl::Backend>& p) {
   return gl::toString(p.param);
 }
 
-#define VOXFLOW_INSTANTIATE_BACKENDS(Suite)                                                  \
-  INSTANTIATE_TEST_SUITE_P(Backends, Suite,                                                  \
-                           ::testing::Values(voxflow::gl::Backend::Egl,                      \
-                                             voxflow::gl::Backend::OSMesa),                  \
-                           voxflow::test::backendName)
+#define VOXFLOW_INSTANTIATE_BACKENDS(Suite)                                                        \
+  INSTANTIATE_TEST_SUITE_P(                                                                        \
+      Backends, Suite, ::testing::Values(voxflow::gl::Backend::Egl, voxflow::gl::Backend::OSMesa), \
+      voxflow::test::backendName)
 
 }  // namespace voxflow::test

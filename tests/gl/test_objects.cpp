@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "voxflow/core/error.hpp"
 #include "gl/gl_test_util.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/gl/objects.hpp"
 
 using namespace voxflow;

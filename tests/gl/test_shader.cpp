@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "voxflow/core/error.hpp"
 #include "gl/gl_test_util.hpp"
 #include "test_util.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/gl/shader.hpp"
 
 using namespace voxflow;
@@ -12,13 +12,16 @@ namespace {
 void writeShaders(const TempDir& dir) {
   std::filesystem::create_directories(dir / "lib");
   writeFile(dir / "lib" / "util.glsl", "// util\nfloat twice(float x) { return 2.0 * x; }\n");
-  writeFile(dir / "lib" / "broken.glsl", "// line 1\n// line 2\nfloat bad() { return undefinedThing; }\n");
+  writeFile(dir / "lib" / "broken.glsl",
+            "// line 1\n// line 2\nfloat bad() { return undefinedThing; }\n");
   writeFile(dir / "good.comp",
             "#version 450 core\nlayout(local_size_x = 1) in;\n#include \"lib/util.glsl\"\n"
             "layout(std430, binding = 0) buffer B { float v[]; };\n"
-            "void main() {\n#ifdef SCALE\n  v[0] = twice(v[0]) * SCALE;\n#else\n  v[0] = twice(v[0]);\n#endif\n}\n");
+            "void main() {\n#ifdef SCALE\n  v[0] = twice(v[0]) * SCALE;\n#else\n  v[0] = "
+            "twice(v[0]);\n#endif\n}\n");
   writeFile(dir / "bad.comp",
-            "#version 450 core\nlayout(local_size_x = 1) in;\n#include \"lib/broken.glsl\"\nvoid main() {}\n");
+            "#version 450 core\nlayout(local_size_x = 1) in;\n#include \"lib/broken.glsl\"\nvoid "
+            "main() {}\n");
 }
 }  // namespace
 

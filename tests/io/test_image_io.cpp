@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "voxflow/core/error.hpp"
 #include "test_util.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/io/image_io.hpp"
 
 using namespace voxflow;

@@ -43,16 +43,17 @@ TEST(VolumeGenerators, AnySizeAndFormat) {
   }
   auto one = io::generateVolume(io::VolumeGenerator::Strands, {1, 1, 1}, VoxelFormat::U8, 1);
   EXPECT_EQ(one->voxelCount(), 1u);
-  EXPECT_THROW(io::generateVolume(io::VolumeGenerator::Noise, {0, 4, 4}, VoxelFormat::U8, 1), Error);
+  EXPECT_THROW(io::generateVolume(io::VolumeGenerator::Noise, {0, 4, 4}, VoxelFormat::U8, 1),
+               Error);
 }
 
 TEST(VolumeGenerators, CharactersMatchTheirDescription) {
   auto strands = io::generateVolume(io::VolumeGenerator::Strands, {96, 96, 96}, VoxelFormat::U8, 1);
-  EXPECT_GT(emptyFraction(*strands, 10), 0.9);   // thin strands: mostly empty
+  EXPECT_GT(emptyFraction(*strands, 10), 0.9);    // thin strands: mostly empty
   EXPECT_LT(emptyFraction(*strands, 10), 0.995);  // ... but not empty
   auto blob = io::generateVolume(io::VolumeGenerator::Blob, {48, 48, 48}, VoxelFormat::U8, 1);
   EXPECT_LT(emptyFraction(*blob, 10), 0.7);  // dense
-  std::size_t inner = 0, innerFull = 0;  // and solid inside
+  std::size_t inner = 0, innerFull = 0;      // and solid inside
   for (int z = 0; z < 48; ++z)
     for (int y = 0; y < 48; ++y)
       for (int x = 0; x < 48; ++x) {
@@ -62,7 +63,8 @@ TEST(VolumeGenerators, CharactersMatchTheirDescription) {
         innerFull += blob->voxelAsDouble(x, y, z) > 10;
       }
   EXPECT_GT(static_cast<double>(innerFull) / static_cast<double>(inner), 0.99);
-  auto shell = io::generateVolume(io::VolumeGenerator::SphereShell, {48, 48, 48}, VoxelFormat::U8, 1);
+  auto shell =
+      io::generateVolume(io::VolumeGenerator::SphereShell, {48, 48, 48}, VoxelFormat::U8, 1);
   EXPECT_GT(emptyFraction(*shell, 10), 0.6);
   EXPECT_DOUBLE_EQ(shell->valueRange().max, 255.0);  // nominal range, size-independent TF
   EXPECT_GT(shell->dataRange().max, 200.0);

@@ -2,8 +2,8 @@
 
 #include <cstring>
 
-#include "voxflow/core/error.hpp"
 #include "test_util.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -78,8 +78,9 @@ TEST(VolumeReaders, RawShorterThanTheHeaderSays) {
   writeRaw(dir / "v.raw", 100);
   writeFile(dir / "v.dat", "RawFile: v.raw\nResolution: 8 8 8\nFormat: UCHAR\n");
   const std::string m = messageOf([&] { io::readVolume(dir / "v.dat"); });
-  EXPECT_NE(m.find("'v.raw' holds 100 bytes but the header says 8 x 8 x 8 voxels of u8 = 512 bytes"),
-            std::string::npos)
+  EXPECT_NE(
+      m.find("'v.raw' holds 100 bytes but the header says 8 x 8 x 8 voxels of u8 = 512 bytes"),
+      std::string::npos)
       << m;
   EXPECT_NE(m.find((dir / "v.dat").string()), std::string::npos) << m;
 }
@@ -95,7 +96,8 @@ TEST(VolumeReaders, OverflowingZeroAndNegativeDimensions) {
   writeFile(dir / "zero.dat", "RawFile: v.raw\nResolution: 8 0 1\nFormat: UCHAR\n");
   m = messageOf([&] { io::readVolume(dir / "zero.dat"); });
   EXPECT_NE(m.find("must be positive"), std::string::npos) << m;
-  writeFile(dir / "neg.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 -2 2\nencoding: raw\n\n");
+  writeFile(dir / "neg.nrrd",
+            "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 -2 2\nencoding: raw\n\n");
   m = messageOf([&] { io::readVolume(dir / "neg.nrrd"); });
   EXPECT_NE(m.find("must be positive"), std::string::npos) << m;
   EXPECT_NE(m.find("neg.nrrd:4"), std::string::npos) << m;
@@ -110,7 +112,8 @@ TEST(VolumeReaders, ZeroOrNegativeSpacing) {
   EXPECT_NE(m.find("v.dat:4"), std::string::npos) << m;
   writeFile(dir / "n.nrrd",
             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 -1 1\n"
-            "encoding: raw\n\n" + std::string(8, 'x'));
+            "encoding: raw\n\n" +
+                std::string(8, 'x'));
   m = messageOf([&] { io::readVolume(dir / "n.nrrd"); });
   EXPECT_NE(m.find("spacing must be positive"), std::string::npos) << m;
 }

@@ -23,7 +23,8 @@ inline double trilinear(const Volume& v, glm::dvec3 p) {
   double r = 0.0;
   for (int c = 0; c < 8; ++c) {
     const glm::ivec3 idx((c & 1) ? i1.x : i0.x, (c & 2) ? i1.y : i0.y, (c & 4) ? i1.z : i0.z);
-    const double w = ((c & 1) ? f.x : 1 - f.x) * ((c & 2) ? f.y : 1 - f.y) * ((c & 4) ? f.z : 1 - f.z);
+    const double w =
+        ((c & 1) ? f.x : 1 - f.x) * ((c & 2) ? f.y : 1 - f.y) * ((c & 4) ? f.z : 1 - f.z);
     if (w == 0.0) continue;
     r += w * v.voxelAsDouble(idx.x, idx.y, idx.z);
   }

@@ -1,7 +1,7 @@
-#include "voxflow/core/error.hpp"
 #include "gl/gl_test_util.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/entry_exit_points.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_generators.hpp"
 
 using namespace voxflow;
@@ -88,7 +88,8 @@ TEST_P(EntryExitPointsTest, MatchesCpuRayBoxIntersection) {
     } else {
       // Camera inside the volume: every ray enters on the near plane.
       EXPECT_EQ(misses, 0);
-      EXPECT_NEAR(keep.entry.data()->pixel(16, 8).w, cam.ray((16.5 / 33) * 2 - 1, (8.5 / 17) * 2 - 1, 33.0 / 17.0).tNear, 1e-5);
+      EXPECT_NEAR(keep.entry.data()->pixel(16, 8).w,
+                  cam.ray((16.5 / 33) * 2 - 1, (8.5 / 17) * 2 - 1, 33.0 / 17.0).tNear, 1e-5);
     }
   }
 }

@@ -1,7 +1,7 @@
 // The evaluator's record on a real rendering network (DESIGN §4).
-#include "voxflow/core/error.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/volume_raycaster.hpp"
+#include "voxflow/core/error.hpp"
 
 using namespace voxflow;
 using namespace voxflow::test;
@@ -30,7 +30,8 @@ TEST(Evaluation, AnExportNotFedByTheRayCasterDoesNotRunIt) {
   TempDir dir;
   std::string ws = smallWorkspace("out.png");
   ws.replace(ws.find("  - raycaster.image -> export.image\n"),
-             std::string("  - raycaster.image -> export.image\n").size(), "  - eep.entry -> export.image\n");
+             std::string("  - raycaster.image -> export.image\n").size(),
+             "  - eep.entry -> export.image\n");
   writeFile(dir / "w.vfw", ws);
   auto net = loadWorkspace(dir / "w.vfw");
   auto ctx = glEvaluationContext(gl::Backend::Auto);

@@ -1,6 +1,6 @@
-#include "voxflow/core/error.hpp"
 #include "output/image_export.hpp"
 #include "processors/processor_test_util.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/io/image_io.hpp"
 
 using namespace voxflow;

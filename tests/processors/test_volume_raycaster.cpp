@@ -1,13 +1,13 @@
 #include <cstring>
 #include <limits>
 
-#include "voxflow/core/error.hpp"
 #include "gl/gl_test_util.hpp"
 #include "processors/cpu_reference.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
 #include "sources/volume_source.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_generators.hpp"
 
 using namespace voxflow;
@@ -139,7 +139,8 @@ TEST_P(VolumeRaycasterTest, StiffMediaAndExtremeStepsStayBounded) {
   rig.eep->imageSize.set({24, 24});
   for (double alpha : {1.0, 0.999999, 1e-6}) {
     for (double rate : {0.01, 1.0, 100.0}) {
-      rig.rc->transferFunction.set(TransferFunction({{0.0, {1, 0.5, 0.2, alpha}}, {1.0, {0.2, 0.5, 1, alpha}}}));
+      rig.rc->transferFunction.set(
+          TransferFunction({{0.0, {1, 0.5, 0.2, alpha}}, {1.0, {0.2, 0.5, 1, alpha}}}));
       rig.rc->samplingRate.set(rate);
       rig.rc->background.set(glm::dvec4(0.0));
       const auto& px = rig.render(*ctx_);
@@ -160,7 +161,8 @@ TEST_P(VolumeRaycasterTest, StiffMediaAndExtremeStepsStayBounded) {
 TEST_P(VolumeRaycasterTest, NaNVoxelsNeverMakeNaNPixels) {
   auto vol = constantVolume({6, 6, 6}, 0.5f);
   auto* f = reinterpret_cast<float*>(vol->mutableData());
-  for (std::size_t i = 0; i < vol->voxelCount(); i += 3) f[i] = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i < vol->voxelCount(); i += 3)
+    f[i] = std::numeric_limits<float>::quiet_NaN();
   Rig rig(vol);
   rig.eep->camera.set(orbitCamera());
   rig.eep->imageSize.set({16, 16});

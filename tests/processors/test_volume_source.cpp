@@ -1,9 +1,9 @@
 #include <cstring>
 #include <limits>
 
-#include "voxflow/core/error.hpp"
 #include "processors/processor_test_util.hpp"
 #include "sources/volume_source.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 using namespace voxflow;
@@ -33,7 +33,9 @@ TEST(VolumeSource, ReadsFilesRelativeToTheWorkspace) {
   TempDir dir;
   writeFile(dir / "w.vfw",
             "voxflow: 1\nprocessors:\n  src:\n    type: VolumeSource\n    properties:\n"
-            "      mode: file\n      file: " + (sourceDir() / "data" / "torus.nrrd").lexically_relative(dir.path()).string() + "\n");
+            "      mode: file\n      file: " +
+                (sourceDir() / "data" / "torus.nrrd").lexically_relative(dir.path()).string() +
+                "\n");
   auto net = loadWorkspace(dir / "w.vfw");
   auto v = runSource(static_cast<VolumeSource&>(net->get("src")));
   EXPECT_EQ(v->dimensions(), glm::ivec3(64, 64, 40));

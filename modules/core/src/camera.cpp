@@ -27,16 +27,19 @@ void Camera::validate() const {
   if (projection == Projection::Perspective && !(fovY > 0.0 && fovY < 180.0)) {
     throw Error("camera fovY must lie in (0, 180) degrees, got " + std::to_string(fovY));
   }
-  if (projection == Projection::Orthographic && !(orthoHeight > 0.0 && std::isfinite(orthoHeight))) {
+  if (projection == Projection::Orthographic &&
+      !(orthoHeight > 0.0 && std::isfinite(orthoHeight))) {
     throw Error("camera orthoHeight must be positive, got " + std::to_string(orthoHeight));
   }
   if (!(nearPlane > 0.0) || !(farPlane > nearPlane) || !std::isfinite(farPlane)) {
-    throw Error("camera needs 0 < near < far, got near " + std::to_string(nearPlane) +
-                ", far " + std::to_string(farPlane));
+    throw Error("camera needs 0 < near < far, got near " + std::to_string(nearPlane) + ", far " +
+                std::to_string(farPlane));
   }
 }
 
-glm::dmat4 Camera::viewMatrix() const { return glm::lookAt(lookFrom, lookTo, up); }
+glm::dmat4 Camera::viewMatrix() const {
+  return glm::lookAt(lookFrom, lookTo, up);
+}
 
 glm::dmat4 Camera::projectionMatrix(double aspect) const {
   if (projection == Projection::Perspective) {

@@ -76,9 +76,9 @@ EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx) {
     bool inputChanged = false;
     for (Inport* in : p->inports()) {
       if (!in->isOptional() && !in->isConnected()) {
-        throw Error("inport '" + in->identifier() + "' (" + in->dataTypeName() +
-                        ") is not connected",
-                    where);
+        throw Error(
+            "inport '" + in->identifier() + "' (" + in->dataTypeName() + ") is not connected",
+            where);
       }
       inputChanged = inputChanged || in->hasChanged();
     }

@@ -6,8 +6,8 @@ namespace voxflow {
 
 Image::Image(glm::ivec2 size, PixelFormat format) : size_(size), format_(format) {
   if (size.x <= 0 || size.y <= 0 || size.x > 65536 || size.y > 65536) {
-    throw Error("image size must be within 1..65536 on each side, got " +
-                std::to_string(size.x) + " x " + std::to_string(size.y));
+    throw Error("image size must be within 1..65536 on each side, got " + std::to_string(size.x) +
+                " x " + std::to_string(size.y));
   }
   color_.assign(pixelCount() * 4, 0.0f);
 }

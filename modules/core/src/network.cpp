@@ -10,8 +10,9 @@ namespace voxflow {
 namespace {
 bool validIdentifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  return std::all_of(s.begin(), s.end(),
-                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+  });
 }
 
 std::pair<std::string, std::string> splitPath(const std::string& path, const char* what) {
@@ -56,9 +57,8 @@ void Network::remove(const std::string& id) {
     if (touches) c.to->removeConnection(c.from);
     return touches;
   });
-  std::erase_if(links_, [&](const PropertyLink& l) {
-    return l.a->owner() == &p || l.b->owner() == &p;
-  });
+  std::erase_if(links_,
+                [&](const PropertyLink& l) { return l.a->owner() == &p || l.b->owner() == &p; });
   std::erase_if(processors_, [&](const auto& q) { return q.get() == &p; });
 }
 
@@ -138,8 +138,7 @@ void Network::connect(Outport& from, Inport& to) {
     throw Error("inport '" + to.path() + "' takes one connection and already has one");
   }
   if (reaches(*to.owner(), *from.owner())) {
-    throw Error("connecting '" + from.path() + "' to '" + to.path() +
-                "' would create a cycle");
+    throw Error("connecting '" + from.path() + "' to '" + to.path() + "' would create a cycle");
   }
   connections_.push_back({&from, &to});
   to.addConnection(&from);
@@ -209,8 +208,7 @@ void Network::propagate(Property& changed) {
 std::vector<Processor*> Network::predecessors(const Processor& p) const {
   std::vector<Processor*> out;
   for (const Connection& c : connections_) {
-    if (c.to->owner() == &p &&
-        std::find(out.begin(), out.end(), c.from->owner()) == out.end()) {
+    if (c.to->owner() == &p && std::find(out.begin(), out.end(), c.from->owner()) == out.end()) {
       out.push_back(c.from->owner());
     }
   }

@@ -55,7 +55,9 @@ void Processor::invalidate(InvalidationLevel level) {
   if (level == InvalidationLevel::Resources) resourcesInvalid_ = true;
 }
 
-void Processor::setValid() { invalidation_ = InvalidationLevel::Valid; }
+void Processor::setValid() {
+  invalidation_ = InvalidationLevel::Valid;
+}
 
 void Processor::addPort(Inport& port) {
   port.setOwner(this);

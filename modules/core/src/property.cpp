@@ -10,9 +10,12 @@ namespace voxflow {
 
 std::string toString(InvalidationLevel level) {
   switch (level) {
-    case InvalidationLevel::Valid: return "valid";
-    case InvalidationLevel::Output: return "output";
-    case InvalidationLevel::Resources: return "resources";
+    case InvalidationLevel::Valid:
+      return "valid";
+    case InvalidationLevel::Output:
+      return "output";
+    case InvalidationLevel::Resources:
+      return "resources";
   }
   return "?";
 }
@@ -267,8 +270,8 @@ TransferFunction ValueCodec<TransferFunction>::decode(const YAML::Node& n) {
       }
     }
     try {
-      points.push_back({ValueCodec<double>::decode(p["value"]),
-                        ValueCodec<glm::dvec4>::decode(p["color"])});
+      points.push_back(
+          {ValueCodec<double>::decode(p["value"]), ValueCodec<glm::dvec4>::decode(p["color"])});
     } catch (const std::exception& e) {
       throw std::runtime_error("point " + std::to_string(i) + ": " + e.what());
     }

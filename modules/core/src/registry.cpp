@@ -11,7 +11,9 @@ void ProcessorRegistry::add(const ProcessorInfo& info, Factory factory) {
   entries_[info.classIdentifier] = {info, std::move(factory)};
 }
 
-bool ProcessorRegistry::contains(const std::string& id) const { return entries_.count(id) > 0; }
+bool ProcessorRegistry::contains(const std::string& id) const {
+  return entries_.count(id) > 0;
+}
 
 std::unique_ptr<Processor> ProcessorRegistry::create(const std::string& id) const {
   auto it = entries_.find(id);

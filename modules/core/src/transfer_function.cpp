@@ -9,7 +9,9 @@
 namespace voxflow {
 
 namespace {
-bool inUnit(double v) { return std::isfinite(v) && v >= 0.0 && v <= 1.0; }
+bool inUnit(double v) {
+  return std::isfinite(v) && v >= 0.0 && v <= 1.0;
+}
 }  // namespace
 
 TransferFunction::TransferFunction(std::vector<TFPoint> points) : points_(std::move(points)) {
@@ -22,8 +24,7 @@ TransferFunction::TransferFunction(std::vector<TFPoint> points) : points_(std::m
     for (int c = 0; c < 4; ++c) {
       if (!inUnit(p.color[c])) {
         throw Error("transfer function point " + std::to_string(i) + ": colour component " +
-                    std::to_string(c) + " = " + std::to_string(p.color[c]) +
-                    " is outside [0, 1]");
+                    std::to_string(c) + " = " + std::to_string(p.color[c]) + " is outside [0, 1]");
       }
     }
   }

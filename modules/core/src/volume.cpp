@@ -4,9 +4,9 @@
 #include <cstring>
 #include <limits>
 
-#include <glm/gtc/matrix_transform.hpp>
-#include <tbb/parallel_reduce.h>
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "voxflow/core/error.hpp"
 
@@ -14,20 +14,27 @@ namespace voxflow {
 
 std::size_t bytesPerVoxel(VoxelFormat f) {
   switch (f) {
-    case VoxelFormat::U8: return 1;
+    case VoxelFormat::U8:
+      return 1;
     case VoxelFormat::U16:
-    case VoxelFormat::I16: return 2;
-    case VoxelFormat::F32: return 4;
+    case VoxelFormat::I16:
+      return 2;
+    case VoxelFormat::F32:
+      return 4;
   }
   return 1;
 }
 
 std::string toString(VoxelFormat f) {
   switch (f) {
-    case VoxelFormat::U8: return "u8";
-    case VoxelFormat::U16: return "u16";
-    case VoxelFormat::I16: return "i16";
-    case VoxelFormat::F32: return "f32";
+    case VoxelFormat::U8:
+      return "u8";
+    case VoxelFormat::U16:
+      return "u16";
+    case VoxelFormat::I16:
+      return "i16";
+    case VoxelFormat::F32:
+      return "f32";
   }
   return "?";
 }
@@ -55,9 +62,8 @@ std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format,
   }
   if (count == 0 || __builtin_mul_overflow(count, bytesPerVoxel(format), &bytes) ||
       bytes > (std::numeric_limits<std::size_t>::max() >> 1)) {
-    throw Error(what + ": dimensions " + std::to_string(dims.x) + " x " +
-                std::to_string(dims.y) + " x " + std::to_string(dims.z) +
-                " overflow the addressable size");
+    throw Error(what + ": dimensions " + std::to_string(dims.x) + " x " + std::to_string(dims.y) +
+                " x " + std::to_string(dims.z) + " overflow the addressable size");
   }
   // Texture coordinates and shader indices are 32-bit: keep each axis within int range.
   for (int i = 0; i < 3; ++i) {
@@ -85,9 +91,8 @@ std::size_t Volume::voxelCount() const {
 void Volume::setSpacing(glm::dvec3 spacing) {
   for (int i = 0; i < 3; ++i) {
     if (!(spacing[i] > 0.0) || !std::isfinite(spacing[i])) {
-      throw Error("voxel spacing must be positive and finite, got (" +
-                  std::to_string(spacing.x) + ", " + std::to_string(spacing.y) + ", " +
-                  std::to_string(spacing.z) + ")");
+      throw Error("voxel spacing must be positive and finite, got (" + std::to_string(spacing.x) +
+                  ", " + std::to_string(spacing.y) + ", " + std::to_string(spacing.z) + ")");
     }
   }
   const glm::dvec3 oldCentre = -0.5 * extent();
@@ -112,7 +117,8 @@ double Volume::referenceLength() const {
 double Volume::voxelAsDouble(std::size_t i) const {
   const std::byte* p = data_.data();
   switch (format_) {
-    case VoxelFormat::U8: return static_cast<double>(std::to_integer<std::uint8_t>(p[i]));
+    case VoxelFormat::U8:
+      return static_cast<double>(std::to_integer<std::uint8_t>(p[i]));
     case VoxelFormat::U16: {
       std::uint16_t v;
       std::memcpy(&v, p + 2 * i, 2);

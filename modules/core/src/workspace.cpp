@@ -90,9 +90,8 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
   }
 
   auto network = std::make_unique<Network>();
-  SerializationContext sctx{path.has_parent_path() ? fs::absolute(path).parent_path()
-                                                   : fs::current_path(),
-                            file};
+  SerializationContext sctx{
+      path.has_parent_path() ? fs::absolute(path).parent_path() : fs::current_path(), file};
 
   const YAML::Node procs = root["processors"];
   if (procs && !procs.IsNull()) {
@@ -108,9 +107,8 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
         }
         checkKeys(def, {"type", "properties"}, file, "a processor", id);
         std::unique_ptr<Processor> p;
-        withErrorContext(at(file, def["type"], id), [&] {
-          p = ProcessorRegistry::instance().create(def["type"].Scalar());
-        });
+        withErrorContext(at(file, def["type"], id),
+                         [&] { p = ProcessorRegistry::instance().create(def["type"].Scalar()); });
         Processor& proc = network->add(id, std::move(p));
         const YAML::Node props = def["properties"];
         if (props && !props.IsNull()) {
@@ -141,8 +139,8 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
       throw Error("'connections' must be a list of 'a.port -> b.port'", at(file, conns));
     }
     for (const YAML::Node& c : conns) {
-      const auto [from, to] = c.IsScalar() ? splitArrow(c.Scalar(), "->")
-                                           : std::pair<std::string, std::string>{};
+      const auto [from, to] =
+          c.IsScalar() ? splitArrow(c.Scalar(), "->") : std::pair<std::string, std::string>{};
       if (from.empty() || to.empty()) {
         throw Error("a connection must read 'processor.outport -> processor.inport', got " +
                         describeYaml(c),
@@ -158,12 +156,12 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
       throw Error("'links' must be a list of 'a.property <-> b.property'", at(file, links));
     }
     for (const YAML::Node& l : links) {
-      const auto [a, b] = l.IsScalar() ? splitArrow(l.Scalar(), "<->")
-                                       : std::pair<std::string, std::string>{};
+      const auto [a, b] =
+          l.IsScalar() ? splitArrow(l.Scalar(), "<->") : std::pair<std::string, std::string>{};
       if (a.empty() || b.empty()) {
-        throw Error("a link must read 'processor.property <-> processor.property', got " +
-                        describeYaml(l),
-                    at(file, l));
+        throw Error(
+            "a link must read 'processor.property <-> processor.property', got " + describeYaml(l),
+            at(file, l));
       }
       withErrorContext(at(file, l), [&] { network->link(a, b); });
     }
@@ -235,8 +233,8 @@ void saveWorkspace(const Network& network, const fs::path& file) {
 void applyPropertyAssignment(Network& network, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos) {
-    throw Error("'" + assignment + "' is not of the form processor.property=value",
-                ErrorContext{}, ErrorKind::Usage);
+    throw Error("'" + assignment + "' is not of the form processor.property=value", ErrorContext{},
+                ErrorKind::Usage);
   }
   const std::string path = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
@@ -251,7 +249,9 @@ void applyPropertyAssignment(Network& network, const std::string& assignment) {
   } catch (const YAML::Exception& e) {
     throw Error("value '" + value + "' is not valid YAML: " + e.msg, c);
   }
-  withErrorContext(c, [&] { prop.fromYaml(node, SerializationContext{fs::current_path(), "--set"}); });
+  withErrorContext(c, [&] {
+    prop.fromYaml(node, SerializationContext{fs::current_path(), "--set"});
+  });
 }
 
 void checkWritable(const fs::path& file) {

@@ -7,10 +7,14 @@ namespace voxflow::gl {
 
 std::string toString(Backend b) {
   switch (b) {
-    case Backend::Auto: return "auto";
-    case Backend::Egl: return "egl";
-    case Backend::OSMesa: return "osmesa";
-    case Backend::Adopted: return "adopted";
+    case Backend::Auto:
+      return "auto";
+    case Backend::Egl:
+      return "egl";
+    case Backend::OSMesa:
+      return "osmesa";
+    case Backend::Adopted:
+      return "adopted";
   }
   return "?";
 }
@@ -28,12 +32,23 @@ void checkError(const std::string& what) {
   if (e == GL_NO_ERROR) return;
   std::string name;
   switch (e) {
-    case GL_INVALID_ENUM: name = "GL_INVALID_ENUM"; break;
-    case GL_INVALID_VALUE: name = "GL_INVALID_VALUE"; break;
-    case GL_INVALID_OPERATION: name = "GL_INVALID_OPERATION"; break;
-    case GL_INVALID_FRAMEBUFFER_OPERATION: name = "GL_INVALID_FRAMEBUFFER_OPERATION"; break;
-    case GL_OUT_OF_MEMORY: name = "GL_OUT_OF_MEMORY (the GPU ran out of memory)"; break;
-    default: name = "GL error " + std::to_string(e);
+    case GL_INVALID_ENUM:
+      name = "GL_INVALID_ENUM";
+      break;
+    case GL_INVALID_VALUE:
+      name = "GL_INVALID_VALUE";
+      break;
+    case GL_INVALID_OPERATION:
+      name = "GL_INVALID_OPERATION";
+      break;
+    case GL_INVALID_FRAMEBUFFER_OPERATION:
+      name = "GL_INVALID_FRAMEBUFFER_OPERATION";
+      break;
+    case GL_OUT_OF_MEMORY:
+      name = "GL_OUT_OF_MEMORY (the GPU ran out of memory)";
+      break;
+    default:
+      name = "GL error " + std::to_string(e);
   }
   while (glGetError() != GL_NO_ERROR) {
   }
@@ -62,9 +77,13 @@ void Context::makeCurrent() {
   markCurrent();
 }
 
-void Context::markCurrent() { g_currentToken = token_; }
+void Context::markCurrent() {
+  g_currentToken = token_;
+}
 
-std::weak_ptr<ContextToken> Context::currentToken() { return g_currentToken; }
+std::weak_ptr<ContextToken> Context::currentToken() {
+  return g_currentToken;
+}
 
 void Context::loadFunctions(GetProcAddressFn getProcAddress, const std::string& platform) {
   markCurrent();
@@ -91,11 +110,14 @@ void Context::loadFunctions(GetProcAddressFn getProcAddress, const std::string& 
 
 std::shared_ptr<Context> Context::create(Backend backend) {
   switch (backend) {
-    case Backend::Egl: return detail::createEglContext();
-    case Backend::OSMesa: return detail::createOSMesaContext();
+    case Backend::Egl:
+      return detail::createEglContext();
+    case Backend::OSMesa:
+      return detail::createOSMesaContext();
     case Backend::Adopted:
       throw Error("an adopted context is made with Context::adopt", {}, ErrorKind::Usage);
-    case Backend::Auto: break;
+    case Backend::Auto:
+      break;
   }
   std::string reasons;
   try {

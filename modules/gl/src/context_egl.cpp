@@ -22,7 +22,9 @@ namespace voxflow::gl::detail {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& msg) { throw Error(msg, {}, ErrorKind::Backend); }
+[[noreturn]] void fail(const std::string& msg) {
+  throw Error(msg, {}, ErrorKind::Backend);
+}
 
 bool hasExtension(const char* list, const char* name) {
   if (!list) return false;
@@ -50,11 +52,13 @@ struct EglApi {
   PFNEGLQUERYDEVICESTRINGEXTPROC queryDeviceString = nullptr;
 
   std::string errorText() const {
-    return getError ? "EGL error 0x" + [](EGLint e) {
-      char b[16];
-      std::snprintf(b, sizeof b, "%04X", static_cast<unsigned>(e));
-      return std::string(b);
-    }(getError()) : std::string("EGL error");
+    return getError ? "EGL error 0x" +
+                          [](EGLint e) {
+                            char b[16];
+                            std::snprintf(b, sizeof b, "%04X", static_cast<unsigned>(e));
+                            return std::string(b);
+                          }(getError())
+                    : std::string("EGL error");
   }
 };
 
@@ -72,7 +76,9 @@ const EglApi& eglApi() {
     EglApi a;
     a.lib = dlopen(name.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!a.lib) return a;
-    auto sym = [&](auto& fn, const char* n) { fn = reinterpret_cast<std::decay_t<decltype(fn)>>(dlsym(a.lib, n)); };
+    auto sym = [&](auto& fn, const char* n) {
+      fn = reinterpret_cast<std::decay_t<decltype(fn)>>(dlsym(a.lib, n));
+    };
     sym(a.getProcAddress, "eglGetProcAddress");
     sym(a.getError, "eglGetError");
     sym(a.queryString, "eglQueryString");
@@ -84,7 +90,9 @@ const EglApi& eglApi() {
     sym(a.destroyContext, "eglDestroyContext");
     sym(a.makeCurrent, "eglMakeCurrent");
     if (a.getProcAddress) {
-      auto ext = [&](auto& fn, const char* n) { fn = reinterpret_cast<std::decay_t<decltype(fn)>>(a.getProcAddress(n)); };
+      auto ext = [&](auto& fn, const char* n) {
+        fn = reinterpret_cast<std::decay_t<decltype(fn)>>(a.getProcAddress(n));
+      };
       ext(a.getPlatformDisplay, "eglGetPlatformDisplayEXT");
       ext(a.queryDevices, "eglQueryDevicesEXT");
       ext(a.queryDeviceString, "eglQueryDeviceStringEXT");
@@ -146,9 +154,13 @@ std::shared_ptr<Context> contextOn(const EglApi& api, EGLDisplay dpy, const std:
       fail(platform + ": no OpenGL-capable EGL config");
     }
   }
-  const EGLint ctxAttribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+  const EGLint ctxAttribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                               4,
+                               EGL_CONTEXT_MINOR_VERSION,
+                               5,
                                EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                               EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                               EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                               EGL_NONE};
   EGLContext ctx = api.createContext(dpy, config, EGL_NO_CONTEXT, ctxAttribs);
   if (ctx == EGL_NO_CONTEXT) {
     fail(platform + ": cannot create an OpenGL 4.5 core context (" + api.errorText() + ")");
@@ -157,9 +169,8 @@ std::shared_ptr<Context> contextOn(const EglApi& api, EGLDisplay dpy, const std:
     api.destroyContext(dpy, ctx);
     fail(platform + ": eglMakeCurrent failed (" + api.errorText() + ")");
   }
-  return std::make_shared<EglContext>(api, dpy, ctx,
-                                      platform + ", EGL " + std::to_string(major) + "." +
-                                          std::to_string(minor));
+  return std::make_shared<EglContext>(
+      api, dpy, ctx, platform + ", EGL " + std::to_string(major) + "." + std::to_string(minor));
 }
 
 }  // namespace

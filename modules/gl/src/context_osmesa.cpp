@@ -15,7 +15,9 @@ namespace voxflow::gl::detail {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& msg) { throw Error(msg, {}, ErrorKind::Backend); }
+[[noreturn]] void fail(const std::string& msg) {
+  throw Error(msg, {}, ErrorKind::Backend);
+}
 
 struct OSMesaApi {
   void* lib = nullptr;
@@ -58,7 +60,9 @@ const OSMesaApi& osmesaApi() {
 }
 
 const OSMesaApi* g_api = nullptr;
-void* osmesaLoader(const char* name) { return reinterpret_cast<void*>(g_api->getProcAddress(name)); }
+void* osmesaLoader(const char* name) {
+  return reinterpret_cast<void*>(g_api->getProcAddress(name));
+}
 
 class OSMesaGLContext final : public Context {
  public:
@@ -94,9 +98,17 @@ std::shared_ptr<Context> createOSMesaContext() {
   if (!api.createContextAttribs || !api.makeCurrent || !api.getProcAddress) {
     fail(api.libName + " lacks OSMesaCreateContextAttribs (Mesa 11.2 or newer is needed)");
   }
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24,
-                         OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 4,
-                         OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         24,
+                         OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE,
+                         OSMESA_CONTEXT_MAJOR_VERSION,
+                         4,
+                         OSMESA_CONTEXT_MINOR_VERSION,
+                         5,
+                         0};
   OSMesaContext ctx = api.createContextAttribs(attribs, nullptr);
   if (!ctx) fail("cannot create an OpenGL 4.5 core context with " + api.libName);
   try {

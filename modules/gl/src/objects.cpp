@@ -9,33 +9,43 @@ namespace voxflow::gl {
 namespace {
 std::size_t bytesPerTexel(GLenum internalFormat) {
   switch (internalFormat) {
-    case GL_R8: return 1;
+    case GL_R8:
+      return 1;
     case GL_R16:
     case GL_R16_SNORM:
-    case GL_R16F: return 2;
+    case GL_R16F:
+      return 2;
     case GL_R32F:
     case GL_RGBA8:
     case GL_DEPTH_COMPONENT32F:
-    case GL_DEPTH24_STENCIL8: return 4;
-    case GL_RGBA16F: return 8;
-    case GL_RGBA32F: return 16;
-    default: return 4;
+    case GL_DEPTH24_STENCIL8:
+      return 4;
+    case GL_RGBA16F:
+      return 8;
+    case GL_RGBA32F:
+      return 16;
+    default:
+      return 4;
   }
 }
 }  // namespace
-
 
 Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum filter, GLenum wrap)
     : target_(target), internalFormat_(internalFormat), size_(size) {
   glCreateTextures(target, 1, &id_);
   switch (target) {
-    case GL_TEXTURE_1D: glTextureStorage1D(id_, 1, internalFormat, size.x); break;
-    case GL_TEXTURE_2D: glTextureStorage2D(id_, 1, internalFormat, size.x, size.y); break;
+    case GL_TEXTURE_1D:
+      glTextureStorage1D(id_, 1, internalFormat, size.x);
+      break;
+    case GL_TEXTURE_2D:
+      glTextureStorage2D(id_, 1, internalFormat, size.x, size.y);
+      break;
     case GL_TEXTURE_2D_ARRAY:
     case GL_TEXTURE_3D:
       glTextureStorage3D(id_, 1, internalFormat, size.x, size.y, size.z);
       break;
-    default: throw Error("unsupported texture target", {}, ErrorKind::Backend);
+    default:
+      throw Error("unsupported texture target", {}, ErrorKind::Backend);
   }
   glTextureParameteri(id_, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(filter));
   glTextureParameteri(id_, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(filter));
@@ -57,7 +67,9 @@ std::size_t Texture::byteSize() const {
 void Texture::upload(GLenum format, GLenum type, const void* data) {
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   switch (target_) {
-    case GL_TEXTURE_1D: glTextureSubImage1D(id_, 0, 0, size_.x, format, type, data); break;
+    case GL_TEXTURE_1D:
+      glTextureSubImage1D(id_, 0, 0, size_.x, format, type, data);
+      break;
     case GL_TEXTURE_2D:
       glTextureSubImage2D(id_, 0, 0, 0, size_.x, size_.y, format, type, data);
       break;
@@ -82,7 +94,9 @@ void Texture::bindImage(GLuint unit, GLenum access, GLint layer) const {
                      internalFormat_);
 }
 
-Framebuffer::Framebuffer() { glCreateFramebuffers(1, &id_); }
+Framebuffer::Framebuffer() {
+  glCreateFramebuffers(1, &id_);
+}
 Framebuffer::~Framebuffer() {
   if (contextAlive() && id_) glDeleteFramebuffers(1, &id_);
 }

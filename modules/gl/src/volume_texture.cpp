@@ -10,10 +10,18 @@ glm::dvec2 normalisedValueMap(const Volume& volume) {
   // Texel value -> data value, per upload format (UNORM/SNORM normalise on sampling).
   double scale = 1.0;
   switch (volume.format()) {
-    case VoxelFormat::U8: scale = 255.0; break;
-    case VoxelFormat::U16: scale = 65535.0; break;
-    case VoxelFormat::I16: scale = 32767.0; break;
-    case VoxelFormat::F32: scale = 1.0; break;
+    case VoxelFormat::U8:
+      scale = 255.0;
+      break;
+    case VoxelFormat::U16:
+      scale = 65535.0;
+      break;
+    case VoxelFormat::I16:
+      scale = 32767.0;
+      break;
+    case VoxelFormat::F32:
+      scale = 1.0;
+      break;
   }
   const ValueRange r = volume.valueRange();
   const double width = r.max > r.min ? r.max - r.min : 1.0;
@@ -35,10 +43,22 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
   }
   GLenum internal = GL_R8, type = GL_UNSIGNED_BYTE;
   switch (volume.format()) {
-    case VoxelFormat::U8: internal = GL_R8; type = GL_UNSIGNED_BYTE; break;
-    case VoxelFormat::U16: internal = GL_R16; type = GL_UNSIGNED_SHORT; break;
-    case VoxelFormat::I16: internal = GL_R16_SNORM; type = GL_SHORT; break;
-    case VoxelFormat::F32: internal = GL_R32F; type = GL_FLOAT; break;
+    case VoxelFormat::U8:
+      internal = GL_R8;
+      type = GL_UNSIGNED_BYTE;
+      break;
+    case VoxelFormat::U16:
+      internal = GL_R16;
+      type = GL_UNSIGNED_SHORT;
+      break;
+    case VoxelFormat::I16:
+      internal = GL_R16_SNORM;
+      type = GL_SHORT;
+      break;
+    case VoxelFormat::F32:
+      internal = GL_R32F;
+      type = GL_FLOAT;
+      break;
   }
   auto rep = std::make_shared<VolumeTexture>();
   rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, internal, d, GL_LINEAR);

@@ -28,8 +28,8 @@ void writeImage(const Image& image, const fs::path& file) {
   } else if (ext == ".exr" || ext == ".tif" || ext == ".tiff") {
     type = OIIO::TypeDesc::FLOAT;
   } else {
-    throw Error("unsupported image extension '" + ext + "' (supported: .png, .exr, .tif, .tiff)",
-                c, ErrorKind::Output);
+    throw Error("unsupported image extension '" + ext + "' (supported: .png, .exr, .tif, .tiff)", c,
+                ErrorKind::Output);
   }
   checkWritable(file);
   auto out = OIIO::ImageOutput::create(file.string());
@@ -41,8 +41,8 @@ void writeImage(const Image& image, const fs::path& file) {
   spec.attribute("Software", "voxflow");
   if (ext == ".exr") spec.attribute("compression", "zip");
   std::random_device rd;
-  const fs::path tmp =
-      file.parent_path() / ("." + file.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + ext);
+  const fs::path tmp = file.parent_path() /
+                       ("." + file.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + ext);
   auto failWith = [&](const std::string& why) {
     std::error_code ec;
     fs::remove(tmp, ec);
@@ -80,8 +80,7 @@ std::shared_ptr<Image> readImage(const fs::path& file) {
   for (int y = 0; y < spec.height; ++y) {
     for (int x = 0; x < spec.width; ++x) {
       const std::size_t src = (static_cast<std::size_t>(y) * spec.width + x) * channels;
-      const std::size_t dst =
-          (static_cast<std::size_t>(spec.height - 1 - y) * spec.width + x) * 4;
+      const std::size_t dst = (static_cast<std::size_t>(spec.height - 1 - y) * spec.width + x) * 4;
       for (int k = 0; k < 4; ++k) {
         if (k < channels && (channels != 2 || k == 0)) {
           rgba[dst + k] = raw[src + k];

@@ -29,7 +29,9 @@ double latticeValue(int x, int y, int z, std::uint32_t seed) {
   return static_cast<double>(h >> 8) * (2.0 / 16777216.0) - 1.0;  // [-1, 1)
 }
 
-double quintic(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
+double quintic(double t) {
+  return t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+}
 
 // Smooth value noise in [-1, 1].
 double valueNoise(glm::dvec3 p, std::uint32_t seed) {
@@ -40,7 +42,8 @@ double valueNoise(glm::dvec3 p, std::uint32_t seed) {
   double c[2][2][2];
   for (int dz = 0; dz < 2; ++dz)
     for (int dy = 0; dy < 2; ++dy)
-      for (int dx = 0; dx < 2; ++dx) c[dz][dy][dx] = latticeValue(i.x + dx, i.y + dy, i.z + dz, seed);
+      for (int dx = 0; dx < 2; ++dx)
+        c[dz][dy][dx] = latticeValue(i.x + dx, i.y + dy, i.z + dz, seed);
   auto lerp = [](double a, double b, double s) { return a + (b - a) * s; };
   const double x00 = lerp(c[0][0][0], c[0][0][1], w.x), x10 = lerp(c[0][1][0], c[0][1][1], w.x);
   const double x01 = lerp(c[1][0][0], c[1][0][1], w.x), x11 = lerp(c[1][1][0], c[1][1][1], w.x);
@@ -96,8 +99,8 @@ std::vector<Segment> strandSegments(std::uint32_t seed) {
   for (int s = 0; s < stems; ++s) {
     const double a = 2.0 * 3.14159265358979 * (s + 0.3 * rng.next()) / stems;
     const glm::dvec3 start(0.25 * std::cos(a), -0.9, 0.25 * std::sin(a));
-    tips.push_back({start, glm::normalize(glm::dvec3(0.3 * std::cos(a), 1.0, 0.3 * std::sin(a))),
-                    0.018, 0});
+    tips.push_back(
+        {start, glm::normalize(glm::dvec3(0.3 * std::cos(a), 1.0, 0.3 * std::sin(a))), 0.018, 0});
   }
   while (!tips.empty() && segs.size() < 4000) {
     Tip t = tips.back();
@@ -135,10 +138,14 @@ void store(std::byte* out, std::size_t i, double v, double scale) {
 
 std::string toString(VolumeGenerator g) {
   switch (g) {
-    case VolumeGenerator::SphereShell: return "sphereShell";
-    case VolumeGenerator::Noise: return "noise";
-    case VolumeGenerator::Strands: return "strands";
-    case VolumeGenerator::Blob: return "blob";
+    case VolumeGenerator::SphereShell:
+      return "sphereShell";
+    case VolumeGenerator::Noise:
+      return "noise";
+    case VolumeGenerator::Strands:
+      return "strands";
+    case VolumeGenerator::Blob:
+      return "blob";
   }
   return "?";
 }
@@ -172,7 +179,8 @@ double generatorValue(VolumeGenerator g, glm::dvec3 p, std::uint32_t seed) {
       const double detail = 0.55 + 0.45 * turbulence(p * 6.0, seed + 7U, 4);
       return std::clamp(std::pow(core, 0.6) * detail, 0.0, 1.0);
     }
-    case VolumeGenerator::Strands: return 0.0;
+    case VolumeGenerator::Strands:
+      return 0.0;
   }
   return 0.0;
 }
@@ -183,10 +191,18 @@ std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, Voxel
   std::vector<std::byte> data(count * bytesPerVoxel(format));
   double scale = 1.0;
   switch (format) {
-    case VoxelFormat::U8: scale = 255.0; break;
-    case VoxelFormat::U16: scale = 65535.0; break;
-    case VoxelFormat::I16: scale = 32767.0; break;
-    case VoxelFormat::F32: scale = 1.0; break;
+    case VoxelFormat::U8:
+      scale = 255.0;
+      break;
+    case VoxelFormat::U16:
+      scale = 65535.0;
+      break;
+    case VoxelFormat::I16:
+      scale = 32767.0;
+      break;
+    case VoxelFormat::F32:
+      scale = 1.0;
+      break;
   }
   std::vector<Segment> segs;
   if (g == VolumeGenerator::Strands) segs = strandSegments(seed);
@@ -221,9 +237,15 @@ std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, Voxel
         }
         const std::size_t i = (static_cast<std::size_t>(z) * dims.y + y) * dims.x + x;
         switch (format) {
-          case VoxelFormat::U8: store<std::uint8_t>(data.data(), i, v, scale); break;
-          case VoxelFormat::U16: store<std::uint16_t>(data.data(), i, v, scale); break;
-          case VoxelFormat::I16: store<std::int16_t>(data.data(), i, v, scale); break;
+          case VoxelFormat::U8:
+            store<std::uint8_t>(data.data(), i, v, scale);
+            break;
+          case VoxelFormat::U16:
+            store<std::uint16_t>(data.data(), i, v, scale);
+            break;
+          case VoxelFormat::I16:
+            store<std::int16_t>(data.data(), i, v, scale);
+            break;
           case VoxelFormat::F32: {
             const float f = static_cast<float>(std::clamp(v, 0.0, 1.0));
             std::memcpy(data.data() + i * 4, &f, 4);

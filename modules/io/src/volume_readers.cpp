@@ -41,9 +41,9 @@ std::string trim(const std::string& s) {
 std::vector<std::byte> readBytes(const fs::path& file, const fs::path& referencedBy) {
   std::ifstream in(file, std::ios::binary);
   if (!in) {
-    throw Error("data file '" + file.string() + "' " +
-                    (fs::exists(file) ? "cannot be read" : "not found"),
-                fileAt(referencedBy));
+    throw Error(
+        "data file '" + file.string() + "' " + (fs::exists(file) ? "cannot be read" : "not found"),
+        fileAt(referencedBy));
   }
   in.seekg(0, std::ios::end);
   const auto size = static_cast<std::size_t>(in.tellg());
@@ -86,9 +86,9 @@ std::vector<std::byte> gunzip(const std::byte* data, std::size_t size, std::size
       rc = inflate(&zs, Z_NO_FLUSH);
       if (rc == Z_STREAM_END && zs.avail_out == 1) break;
       inflateEnd(&zs);
-      throw Error("gzip data holds more than the " + std::to_string(expected) +
-                      " bytes the header says",
-                  fileAt(file));
+      throw Error(
+          "gzip data holds more than the " + std::to_string(expected) + " bytes the header says",
+          fileAt(file));
     }
     zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
     zs.avail_out = static_cast<uInt>(std::min(kChunk, expected - produced));
@@ -230,9 +230,11 @@ std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
   std::string spacingKey = fields.count("spacing") ? "spacing" : "slicethickness";
   if (auto it = fields.find(spacingKey); it != fields.end()) {
     const auto s = parseNumbers(it->second.first, file, it->second.second, "Spacing");
-    if (s.size() != 3) throw Error("'Spacing' needs three numbers", fileAt(file, it->second.second));
-    withErrorContext(fileAt(file, it->second.second),
-                     [&] { volume->setSpacing({s[0], s[1], s[2]}); });
+    if (s.size() != 3)
+      throw Error("'Spacing' needs three numbers", fileAt(file, it->second.second));
+    withErrorContext(fileAt(file, it->second.second), [&] {
+      volume->setSpacing({s[0], s[1], s[2]});
+    });
   }
   volume->computeRanges();
   for (const char* key : {"datarange", "valuerange"}) {
@@ -285,7 +287,8 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   const std::streamoff dataStart = in.tellg();
   auto need = [&](const char* key) -> std::pair<std::string, int> {
     auto it = fields.find(key);
-    if (it == fields.end()) throw Error(std::string("missing NRRD field '") + key + "'", fileAt(file));
+    if (it == fields.end())
+      throw Error(std::string("missing NRRD field '") + key + "'", fileAt(file));
     return it->second;
   };
 
@@ -332,8 +335,7 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
     }
     dims[i] = static_cast<std::int64_t>(s);
   }
-  withErrorContext(fileAt(file, sizesLine),
-                   [&] { checkedVoxelCount(dims, format, "'sizes'"); });
+  withErrorContext(fileAt(file, sizesLine), [&] { checkedVoxelCount(dims, format, "'sizes'"); });
   const std::size_t expected =
       checkedVoxelCount(dims, format, file.string()) * bytesPerVoxel(format);
 
@@ -364,13 +366,14 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   }
   long long byteSkip = 0;
   if (auto it = fields.find("byte skip"); it != fields.end()) {
-    byteSkip = static_cast<long long>(parseNumbers(it->second.first, file, it->second.second,
-                                                   "byte skip").at(0));
+    byteSkip = static_cast<long long>(
+        parseNumbers(it->second.first, file, it->second.second, "byte skip").at(0));
   }
 
   std::vector<std::byte> bytes;
   if (encoding == "raw") {
-    if (byteSkip == -1) byteSkip = static_cast<long long>(stored.size()) - static_cast<long long>(expected);
+    if (byteSkip == -1)
+      byteSkip = static_cast<long long>(stored.size()) - static_cast<long long>(expected);
     if (byteSkip < 0 || static_cast<std::size_t>(byteSkip) > stored.size()) {
       throw Error("'" + dataFile.filename().string() + "' holds " + std::to_string(stored.size()) +
                       " bytes but the header says " + dimsText(dims) + " voxels of " +
@@ -435,21 +438,26 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
       std::replace(inner.begin(), inner.end(), '(', ' ');
       std::replace(inner.begin(), inner.end(), ')', ' ');
       const auto v = parseNumbers(inner, file, o->second.second, "space origin");
-      if (v.size() != 3) throw Error("'space origin' needs three numbers", fileAt(file, o->second.second));
+      if (v.size() != 3)
+        throw Error("'space origin' needs three numbers", fileAt(file, o->second.second));
       origin = {v[0], v[1], v[2]};
       hasOrigin = true;
     }
     // NRRD's origin is the centre of the first voxel; voxflow's model matrix places the corner.
     glm::dvec3 corner = origin - 0.5 * (dirs[0] + dirs[1] + dirs[2]);
-    if (!hasOrigin) corner = -0.5 * (dirs[0] * double(dims.x) + dirs[1] * double(dims.y) + dirs[2] * double(dims.z));
+    if (!hasOrigin)
+      corner =
+          -0.5 * (dirs[0] * double(dims.x) + dirs[1] * double(dims.y) + dirs[2] * double(dims.z));
     model[3] = glm::dvec4(corner, 1.0);
     volume->setModelMatrix(model);
   } else if (auto sp = fields.find("spacings"); sp != fields.end()) {
     auto s = parseNumbers(sp->second.first, file, sp->second.second, "spacings");
     if (dimension == 4 && s.size() == 4) s.erase(s.begin());
-    if (s.size() != 3) throw Error("'spacings' needs three numbers", fileAt(file, sp->second.second));
-    withErrorContext(fileAt(file, sp->second.second),
-                     [&] { volume->setSpacing({s[0], s[1], s[2]}); });
+    if (s.size() != 3)
+      throw Error("'spacings' needs three numbers", fileAt(file, sp->second.second));
+    withErrorContext(fileAt(file, sp->second.second), [&] {
+      volume->setSpacing({s[0], s[1], s[2]});
+    });
   }
   volume->computeRanges();
   return volume;
@@ -463,10 +471,18 @@ void writeNrrdVolume(const Volume& volume, const fs::path& file, bool gzip) {
   h.precision(17);
   const char* type = "uchar";
   switch (volume.format()) {
-    case VoxelFormat::U8: type = "uchar"; break;
-    case VoxelFormat::U16: type = "ushort"; break;
-    case VoxelFormat::I16: type = "short"; break;
-    case VoxelFormat::F32: type = "float"; break;
+    case VoxelFormat::U8:
+      type = "uchar";
+      break;
+    case VoxelFormat::U16:
+      type = "ushort";
+      break;
+    case VoxelFormat::I16:
+      type = "short";
+      break;
+    case VoxelFormat::F32:
+      type = "float";
+      break;
   }
   h << "NRRD0004\n# written by voxflow\ntype: " << type << "\ndimension: 3\nsizes: " << d.x << " "
     << d.y << " " << d.z << "\nspace: 3D-right-handed\nspace directions:";

@@ -26,8 +26,7 @@ enum class ErrorKind {
 
 class Error : public std::runtime_error {
  public:
-  explicit Error(std::string message, ErrorContext context = {},
-                 ErrorKind kind = ErrorKind::Input);
+  explicit Error(std::string message, ErrorContext context = {}, ErrorKind kind = ErrorKind::Input);
 
   const std::string& message() const { return message_; }
   const ErrorContext& context() const { return context_; }

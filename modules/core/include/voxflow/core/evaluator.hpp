@@ -92,9 +92,7 @@ class Evaluator {
   // Optional GPU timing; `factory` makes one timer per processor run (or returns null when that
   // processor does no GPU work).
   using GpuTimerFactory = std::function<std::unique_ptr<GpuTimer>(const Processor&)>;
-  void setGpuTimerFactory(GpuTimerFactory factory) {
-    gpuTimerFactory_ = std::move(factory);
-  }
+  void setGpuTimerFactory(GpuTimerFactory factory) { gpuTimerFactory_ = std::move(factory); }
 
   // The processors that feed a sink, in topological order (network order among equals).
   std::vector<Processor*> schedule() const;

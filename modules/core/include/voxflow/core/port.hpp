@@ -129,8 +129,9 @@ class DataInport : public Inport {
   std::shared_ptr<const T> require() const {
     auto d = data();
     if (!d) {
-      throw Error(std::string("inport '") + identifier() + "' has no " + DataTypeName<T>::value +
-                  (isConnected() ? " (the connected processor produced none)" : " (not connected)"));
+      throw Error(
+          std::string("inport '") + identifier() + "' has no " + DataTypeName<T>::value +
+          (isConnected() ? " (the connected processor produced none)" : " (not connected)"));
     }
     return d;
   }

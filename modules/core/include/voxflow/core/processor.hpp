@@ -17,7 +17,7 @@ struct ProcessorInfo {
   std::string displayName;
   std::string category;  // "sources", "raycasting", "output", ...
   std::string description;
-  bool isSink = false;  // sinks (exports, canvases) are what evaluation runs towards
+  bool isSink = false;   // sinks (exports, canvases) are what evaluation runs towards
   bool usesGpu = false;  // needs an OpenGL context in process()
 };
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include <glm/glm.hpp>
 #include <yaml-cpp/yaml.h>
+#include <glm/glm.hpp>
 
 #include "voxflow/core/camera.hpp"
 #include "voxflow/core/error.hpp"
@@ -153,8 +153,7 @@ template <class T>
 class OrdinalProperty : public TypedProperty<T> {
  public:
   OrdinalProperty(std::string identifier, std::string displayName, T defaultValue, T minValue,
-                  T maxValue, std::string help,
-                  InvalidationLevel level = InvalidationLevel::Output)
+                  T maxValue, std::string help, InvalidationLevel level = InvalidationLevel::Output)
       : TypedProperty<T>(std::move(identifier), std::move(displayName), defaultValue,
                          std::move(help), level),
         min_(minValue),
@@ -285,8 +284,8 @@ struct ValueCodec<glm::vec<N, S>> {
     return std::string(std::is_integral_v<S> ? "ivec" : "vec") + std::to_string(N);
   }
   static const char* typeDescription() {
-    static const std::string d = "a list of " + std::to_string(N) +
-                                 (std::is_integral_v<S> ? " integers" : " numbers");
+    static const std::string d =
+        "a list of " + std::to_string(N) + (std::is_integral_v<S> ? " integers" : " numbers");
     return d.c_str();
   }
   static YAML::Node encode(const glm::vec<N, S>& v) {
@@ -306,7 +305,9 @@ struct ValueCodec<glm::vec<N, S>> {
       throw std::runtime_error("got " + describe(n));
     }
     glm::vec<N, S> v;
-    for (glm::length_t i = 0; i < N; ++i) v[i] = ValueCodec<std::conditional_t<std::is_integral_v<S>, int, double>>::decode(n[static_cast<std::size_t>(i)]);
+    for (glm::length_t i = 0; i < N; ++i)
+      v[i] = ValueCodec<std::conditional_t<std::is_integral_v<S>, int, double>>::decode(
+          n[static_cast<std::size_t>(i)]);
     return v;
   }
   static std::string describe(const YAML::Node& n);

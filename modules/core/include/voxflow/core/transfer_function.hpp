@@ -8,8 +8,8 @@
 namespace voxflow {
 
 struct TFPoint {
-  double value = 0.0;      // position in [0,1]
-  glm::dvec4 color{0.0};   // straight (not premultiplied) RGB and alpha, each in [0,1]
+  double value = 0.0;     // position in [0,1]
+  glm::dvec4 color{0.0};  // straight (not premultiplied) RGB and alpha, each in [0,1]
   bool operator==(const TFPoint&) const = default;
 };
 
@@ -24,8 +24,9 @@ class TransferFunction {
   // Colour and alpha at normalised value v (constant beyond the first and last point; zero
   // everywhere if there are no points).
   glm::dvec4 evaluate(double v) const;
-  // LUT of `size` entries at values i / (size - 1), so both ends are exact. RGB is the colour; A is the optical depth per reference length, -ln(1 - alpha),
-  // computed in double and capped at kOpaqueDepth for alpha = 1 (DESIGN §5: never sigma*dt).
+  // LUT of `size` entries at values i / (size - 1), so both ends are exact. RGB is the colour; A is
+  // the optical depth per reference length, -ln(1 - alpha), computed in double and capped at
+  // kOpaqueDepth for alpha = 1 (DESIGN §5: never sigma*dt).
   std::vector<glm::vec4> opticalDepthLut(int size) const;
   // True where alpha > 0 anywhere in [lo, hi] of normalised value.
   bool contributes(double lo, double hi) const;

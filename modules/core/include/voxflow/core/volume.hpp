@@ -27,7 +27,8 @@ struct ValueRange {
 
 // Number of voxels for `dims`, with every dimension >= 1 and no overflow of the byte count for
 // `format`; throws voxflow::Error naming `what` otherwise.
-std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format, const std::string& what);
+std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format,
+                              const std::string& what);
 
 class Volume {
  public:
