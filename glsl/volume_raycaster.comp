@@ -9,7 +9,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(binding = 0) uniform sampler2D entryPoints;
 layout(binding = 1) uniform sampler2D exitPoints;
 layout(binding = 2) uniform sampler3D volumeData;
-layout(binding = 0, rgba32f) uniform writeonly image2D outputImage;
+layout(binding = 0, OUTPUT_FORMAT) uniform writeonly image2D outputImage;  // rgba32f or rgba8
 
 uniform vec2 valueMap;      // normalised value = texel * valueMap.x + valueMap.y
 uniform float stepSize;     // dt in world units

@@ -29,6 +29,7 @@ const char* kMainHelp =
     "  run WORKSPACE       evaluate a workspace headless and write its exports\n"
     "  describe [TYPE]     list processors with their ports and properties\n"
     "  validate WORKSPACE  check a workspace without rendering\n"
+    "  save WORKSPACE -o OUT  write WORKSPACE (after --set) in canonical form to OUT\n"
     "\n"
     "Run 'voxflow <command> --help' for a command's options.\n"
     "Exit codes: 0 success, 1 bad input, 2 bad command line, 3 no GL backend or GL failure,\n"
@@ -64,6 +65,13 @@ const char* kValidateHelp =
     "connections, required inports, input files present and output folders writable. Prints\n"
     "the processors a run would execute.\n";
 
+const char* kSaveHelp =
+    "usage: voxflow save WORKSPACE -o OUT [--set proc.prop=value ...]\n"
+    "\n"
+    "Loads WORKSPACE, applies the --set assignments and writes the result to OUT in canonical\n"
+    "form: non-default values only, shortest exact numbers, file paths relative to OUT's folder.\n"
+    "OUT may be WORKSPACE itself.\n";
+
 int exitCodeFor(ErrorKind k) {
   switch (k) {
     case ErrorKind::Input:
@@ -92,8 +100,10 @@ struct Options {
   bool help = false;
 };
 
-Options parse(const std::vector<std::string>& args, std::size_t first, bool allowRun,
-              bool allowDescribe) {
+// Which options a command accepts (each command rejects the others).
+enum OptionSet : unsigned { kSet = 1, kOutput = 2, kBackend = 4, kQuiet = 8, kMarkdown = 16 };
+
+Options parse(const std::vector<std::string>& args, std::size_t first, unsigned allowed) {
   Options o;
   for (std::size_t i = first; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -108,15 +118,15 @@ Options parse(const std::vector<std::string>& args, std::size_t first, bool allo
     };
     if (a == "-h" || a == "--help") {
       o.help = true;
-    } else if (is("--set")) {
+    } else if ((allowed & kSet) && is("--set")) {
       o.sets.push_back(value("--set"));
-    } else if (allowRun && (a == "-o" || is("--output"))) {
+    } else if ((allowed & kOutput) && (a == "-o" || is("--output"))) {
       o.output = value("--output");
-    } else if (allowRun && is("--gl")) {
+    } else if ((allowed & kBackend) && is("--gl")) {
       o.gl = value("--gl");
-    } else if (allowRun && (a == "-q" || a == "--quiet")) {
+    } else if ((allowed & kQuiet) && (a == "-q" || a == "--quiet")) {
       o.quiet = true;
-    } else if (allowDescribe && is("--markdown-dir")) {
+    } else if ((allowed & kMarkdown) && is("--markdown-dir")) {
       o.markdownDir = value("--markdown-dir");
     } else if (!a.empty() && a[0] == '-') {
       throw usage("unknown option '" + a + "'");
@@ -197,8 +207,10 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
   Evaluator evaluator(*net);
   evaluator.setGpuTimerFactory([&ctx](const Processor& p) -> std::unique_ptr<GpuTimer> {
     if (!p.info().usesGpu) return nullptr;
-    ctx.get<gl::Context>().makeCurrent();
-    return std::make_unique<gl::TimerQuery>();
+    auto& glc = ctx.get<gl::Context>();
+    glc.makeCurrent();
+    // OSMesa's llvmpipe timestamps are not meaningful: report wall time only there.
+    return std::make_unique<gl::TimerQuery>(glc.backend() != gl::Backend::OSMesa);
   });
   const EvaluationRecord rec = evaluator.evaluate(ctx);
   if (!o.quiet) printTimes(rec, out);
@@ -252,6 +264,18 @@ int cmdValidate(const Options& o, std::ostream& out) {
   return kOk;
 }
 
+int cmdSave(const Options& o, std::ostream& out) {
+  if (o.help) {
+    out << kSaveHelp;
+    return kOk;
+  }
+  if (o.output.empty()) throw usage("save needs -o OUT");
+  auto net = loadWithSets(o);
+  saveWorkspace(*net, o.output);
+  out << "wrote " << o.output << "\n";
+  return kOk;
+}
+
 int cmdDescribe(const Options& o, std::ostream& out) {
   if (o.help) {
     out << kDescribeHelp;
@@ -299,10 +323,11 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       out << "voxflow 0.1.0 (workspace format " << kWorkspaceFormatVersion << ")\n";
       return kOk;
     }
-    if (cmd == "run") return cmdRun(parse(args, 1, true, false), out, err);
-    if (cmd == "validate") return cmdValidate(parse(args, 1, false, false), out);
-    if (cmd == "describe") return cmdDescribe(parse(args, 1, false, true), out);
-    throw usage("unknown command '" + cmd + "' (commands: run, describe, validate)");
+    if (cmd == "run") return cmdRun(parse(args, 1, kSet | kOutput | kBackend | kQuiet), out, err);
+    if (cmd == "validate") return cmdValidate(parse(args, 1, kSet), out);
+    if (cmd == "describe") return cmdDescribe(parse(args, 1, kMarkdown), out);
+    if (cmd == "save") return cmdSave(parse(args, 1, kSet | kOutput), out);
+    throw usage("unknown command '" + cmd + "' (commands: run, describe, validate, save)");
   } catch (const Error& e) {
     err << "voxflow: error: " << e.what() << "\n";
     if (e.kind() == ErrorKind::Usage) err << "(see 'voxflow --help')\n";

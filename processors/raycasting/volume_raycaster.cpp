@@ -54,14 +54,18 @@ VolumeRaycaster::VolumeRaycaster()
       camera("camera", "Camera", Camera{},
              "The view, used for shading; link it to EntryExitPoints' camera."),
       transferFunctionResolution("transferFunctionResolution", "TF resolution", 1024, 2, 65536,
-                                 "Entries of the transfer-function lookup table.") {
+                                 "Entries of the transfer-function lookup table."),
+      outputFormat("outputFormat", "Output format",
+                   {{"rgba32f", "32-bit float per channel"},
+                    {"rgba8", "8 bits per channel (a quarter of the memory)"}},
+                   "rgba32f", "Storage of the rendered image.", InvalidationLevel::Resources) {
   addPort(volume);
   addPort(entry);
   addPort(exit);
   addPort(image);
   for (Property* p : std::initializer_list<Property*>{
            &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
-           &shininess, &background, &camera, &transferFunctionResolution}) {
+           &shininess, &background, &camera, &transferFunctionResolution, &outputFormat}) {
     addProperty(*p);
   }
 }
@@ -77,6 +81,8 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   glctx.makeCurrent();
   gl::ShaderDefines defines;
   if (shading.get()) defines["SHADING"] = "1";
+  const bool rgba8 = outputFormat.get() == "rgba8";
+  defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
   auto program = ctx.get<gl::ShaderCache>().compute("volume_raycaster.comp", defines);
   takeResourcesInvalid();
 
@@ -90,8 +96,8 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
 
   auto volTex = gl::volumeTexture(*vol, glctx);
-  auto out =
-      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_LINEAR);
+  auto out = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
+                                           glm::ivec3(size, 1), GL_LINEAR);
   const double refLength = vol->referenceLength();
   const double dt = refLength / samplingRate.get();
   const glm::dvec4 bg = background.get();
@@ -122,7 +128,7 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);
-  image.setData(gl::imageFromTexture(out, PixelFormat::RGBA32F));
+  image.setData(gl::imageFromTexture(out, rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F));
 }
 
 }  // namespace voxflow

@@ -21,7 +21,7 @@ class VolumeRaycaster : public Processor {
   DataInport<Volume> volume{"volume", "The volume to render."};
   DataInport<Image> entry{"entry", "Entry points (from EntryExitPoints)."};
   DataInport<Image> exit{"exit", "Exit points (from EntryExitPoints)."};
-  DataOutport<Image> image{"image", "Premultiplied linear RGBA rendering (RGBA32F)."};
+  DataOutport<Image> image{"image", "Premultiplied linear RGBA rendering (RGBA32F or RGBA8)."};
 
   TransferFunctionProperty transferFunction;
   FloatProperty samplingRate;
@@ -34,6 +34,7 @@ class VolumeRaycaster : public Processor {
   ColorProperty background;
   CameraProperty camera;
   IntProperty transferFunctionResolution;
+  OptionProperty outputFormat;
 
  private:
   std::shared_ptr<gl::Texture> lut_;

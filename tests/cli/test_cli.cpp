@@ -77,7 +77,7 @@ TEST(Cli, ValidateDescribeAndHelp) {
     EXPECT_NE(r.out.find(t), std::string::npos) << t;
   }
   EXPECT_EQ(runCli({"describe", "Nope"}).code, 1);
-  for (const char* cmd : {"run", "describe", "validate"}) {
+  for (const char* cmd : {"run", "describe", "validate", "save"}) {
     r = runCli({cmd, "--help"});
     EXPECT_EQ(r.code, 0);
     EXPECT_NE(r.out.find(std::string("usage: voxflow ") + cmd), std::string::npos);
@@ -87,6 +87,20 @@ TEST(Cli, ValidateDescribeAndHelp) {
   EXPECT_EQ(runCli({"run"}).code, 2);
   EXPECT_EQ(runCli({"run", "a.vfw", "--bogus"}).code, 2);
   EXPECT_EQ(runCli({"--version"}).code, 0);
+}
+
+TEST(Cli, SaveWritesTheCanonicalWorkspace) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("render.png"));
+  auto r = runCli({"save", (dir / "w.vfw").string(), "--set", "raycaster.samplingRate=3.5", "-o",
+                   (dir / "saved.vfw").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string saved = readFile(dir / "saved.vfw");
+  EXPECT_NE(saved.find("samplingRate: 3.5"), std::string::npos) << saved;
+  EXPECT_NE(saved.find("file: render.png"), std::string::npos) << saved;
+  EXPECT_EQ(runCli({"validate", (dir / "saved.vfw").string()}).code, 0);
+  EXPECT_EQ(runCli({"save", (dir / "w.vfw").string()}).code, 2);  // no -o
+  EXPECT_EQ(runCli({"save", "--help"}).code, 0);
 }
 
 TEST(Cli, DescribeWritesMarkdownPages) {

@@ -90,3 +90,61 @@ TEST(GLContextErrors, GlErrorsBecomeExceptions) {
   EXPECT_NO_THROW(gl::checkError("after"));  // the error was consumed
   EXPECT_THROW(gl::backendFromString("vulkan"), Error);
 }
+
+#include "processors/processor_test_util.hpp"
+#include "voxflow/gl/state_guard.hpp"
+
+TEST(GLContextAdopt, RenderingInAHostContextLeavesItsStateAsFound) {
+  auto host = gl::Context::create(gl::Backend::Egl);
+  // The host's own state: a program, a framebuffer, textures, an image unit, a viewport.
+  gl::Texture hostTex(GL_TEXTURE_2D, GL_RGBA8, {4, 4, 1});
+  gl::Texture hostTex3(GL_TEXTURE_3D, GL_R8, {2, 2, 2});
+  gl::Framebuffer hostFbo;
+  hostFbo.attachColor(0, hostTex);
+  gl::ShaderCache hostShaders;  // stands in for the host's own program
+  auto hostProgramObject = hostShaders.compute("entry_exit_points.comp");
+  const GLuint hostProgram = hostProgramObject->id();
+  glUseProgram(hostProgram);
+  hostFbo.bind();
+  glViewport(1, 2, 3, 4);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D, hostTex.id());
+  glBindTexture(GL_TEXTURE_3D, hostTex3.id());
+  glActiveTexture(GL_TEXTURE5);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 8);
+
+  auto adopted = gl::Context::adopt(&hostGetProcAddress, "test host");
+  {
+    gl::StateGuard guard;
+    TempDir dir;
+    writeFile(dir / "w.vfw", smallWorkspace("out.png", 16));
+    auto net = loadWorkspace(dir / "w.vfw");
+    EvaluationContext ctx;
+    ctx.provideInstance<gl::Context>(adopted);
+    ctx.provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
+    Evaluator(*net).evaluate(ctx);
+    EXPECT_TRUE(std::filesystem::exists(dir / "out.png"));
+  }
+  GLint v = 0, vp[4];
+  glGetIntegerv(GL_CURRENT_PROGRAM, &v);
+  EXPECT_EQ(static_cast<GLuint>(v), hostProgram);
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &v);
+  EXPECT_EQ(static_cast<GLuint>(v), hostFbo.id());
+  glGetIntegerv(GL_VIEWPORT, vp);
+  EXPECT_EQ(vp[2], 3);
+  glGetIntegerv(GL_ACTIVE_TEXTURE, &v);
+  EXPECT_EQ(v, GL_TEXTURE5);
+  glActiveTexture(GL_TEXTURE2);
+  glGetIntegerv(GL_TEXTURE_BINDING_2D, &v);
+  EXPECT_EQ(static_cast<GLuint>(v), hostTex.id());
+  glGetIntegerv(GL_TEXTURE_BINDING_3D, &v);
+  EXPECT_EQ(static_cast<GLuint>(v), hostTex3.id());
+  glActiveTexture(GL_TEXTURE0);
+  glGetIntegerv(GL_TEXTURE_BINDING_3D, &v);
+  EXPECT_EQ(v, 0);  // voxflow used unit 0 for entry points; the host had nothing there
+  glGetIntegerv(GL_UNPACK_ALIGNMENT, &v);
+  EXPECT_EQ(v, 8);
+  glGetIntegeri_v(GL_IMAGE_BINDING_NAME, 0, &v);
+  EXPECT_EQ(v, 0);
+  EXPECT_NO_THROW(gl::checkError("after restoring"));
+}

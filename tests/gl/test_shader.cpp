@@ -87,8 +87,11 @@ TEST_P(Shaders, PermutationsAreCachedAndRun) {
 TEST_P(Shaders, ShippedShadersCompileInEveryVariant) {
   gl::ShaderCache cache;
   EXPECT_NO_THROW(cache.compute("entry_exit_points.comp"));
-  EXPECT_NO_THROW(cache.compute("volume_raycaster.comp"));
-  EXPECT_NO_THROW(cache.compute("volume_raycaster.comp", {{"SHADING", "1"}}));
+  for (const char* format : {"rgba32f", "rgba8"}) {
+    EXPECT_NO_THROW(cache.compute("volume_raycaster.comp", {{"OUTPUT_FORMAT", format}}));
+    EXPECT_NO_THROW(
+        cache.compute("volume_raycaster.comp", {{"OUTPUT_FORMAT", format}, {"SHADING", "1"}}));
+  }
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(Shaders);

@@ -198,6 +198,19 @@ TEST_P(VolumeRaycasterTest, DegenerateVolumesAndCameraInside) {
   }
 }
 
+TEST_P(VolumeRaycasterTest, Rgba8OutputIsTheQuantisedFloatImage) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {16, 16, 16}, VoxelFormat::U8, 1);
+  Rig rig(vol);
+  rig.eep->camera.set(orbitCamera());
+  rig.eep->imageSize.set({24, 24});
+  const std::vector<float> full = rig.render(*ctx_);
+  rig.rc->outputFormat.set("rgba8");
+  const std::vector<float> eight = rig.render(*ctx_);
+  EXPECT_EQ(rig.keep->image->format(), PixelFormat::RGBA8);
+  EXPECT_LE(compare(eight, full).maxAbs, 0.5 / 255.0 + 1e-6);
+  for (float v : eight) EXPECT_NEAR(v * 255.0f, std::round(v * 255.0f), 1e-3f);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(VolumeRaycasterTest);
 
 TEST(VolumeRaycasterBackends, EglAndOSMesaAgreeWithin1Over255) {
@@ -215,4 +228,13 @@ TEST(VolumeRaycasterBackends, EglAndOSMesaAgreeWithin1Over255) {
     images[i++] = keep.image->color();
   }
   EXPECT_LE(compare(images[0], images[1]).maxAbs, 1.0 / 255.0);
+  // And the default workspace shows something: neither blank nor one flat colour.
+  double mean = 0.0, sq = 0.0;
+  const std::size_t n = images[0].size() / 4;
+  for (std::size_t p = 0; p < n; ++p) {
+    const double lum = images[0][p * 4] + images[0][p * 4 + 1] + images[0][p * 4 + 2];
+    mean += lum / static_cast<double>(n);
+    sq += lum * lum / static_cast<double>(n);
+  }
+  EXPECT_GT(std::sqrt(sq - mean * mean), 0.1);
 }

@@ -1,5 +1,8 @@
 #include "voxflow/core/image.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "voxflow/core/error.hpp"
 
 namespace voxflow {
@@ -20,8 +23,15 @@ const std::vector<float>& Image::color() const {
   return color_;
 }
 
+std::string toString(PixelFormat f) {
+  return f == PixelFormat::RGBA8 ? "rgba8" : "rgba32f";
+}
+
 void Image::setColor(std::vector<float> rgba) {
   if (rgba.size() != pixelCount() * 4) throw Error("image colour buffer has the wrong size");
+  if (format_ == PixelFormat::RGBA8) {
+    for (float& v : rgba) v = std::round(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f;
+  }
   color_ = std::move(rgba);
   fetchColor_ = {};
 }

@@ -105,7 +105,8 @@ void Context::loadFunctions(GetProcAddressFn getProcAddress, const std::string& 
   }
   glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3DTextureSize_);
   description_ = platform + " - " + renderer_ + ", OpenGL " + str(GL_VERSION);
-  checkError("context set-up");
+  // A host's pending GL error is the host's, not ours: only check contexts voxflow made.
+  if (backend_ != Backend::Adopted) checkError("context set-up");
 }
 
 std::shared_ptr<Context> Context::create(Backend backend) {

@@ -139,7 +139,8 @@ void Buffer::download(std::size_t offset, std::size_t bytes, void* out) const {
   checkError("reading a buffer back");
 }
 
-TimerQuery::TimerQuery() {
+TimerQuery::TimerQuery(bool timestamps) : timestamps_(timestamps) {
+  if (!timestamps_) return;
   glCreateQueries(GL_TIMESTAMP, 1, &id_);
   glCreateQueries(GL_TIMESTAMP, 1, &end_);
 }
@@ -150,17 +151,17 @@ TimerQuery::~TimerQuery() {
   }
 }
 void TimerQuery::begin() {
-  glQueryCounter(id_, GL_TIMESTAMP);
+  if (timestamps_) glQueryCounter(id_, GL_TIMESTAMP);
   started_ = true;
 }
 void TimerQuery::end() {
   if (!started_) return;
-  glQueryCounter(end_, GL_TIMESTAMP);
+  if (timestamps_) glQueryCounter(end_, GL_TIMESTAMP);
   glFinish();
   ended_ = true;
 }
 double TimerQuery::resultMs() {
-  if (!ended_ || !contextAlive()) return -1.0;
+  if (!ended_ || !timestamps_ || !contextAlive()) return -1.0;
   GLuint64 t0 = 0, t1 = 0;
   glGetQueryObjectui64v(id_, GL_QUERY_RESULT, &t0);
   glGetQueryObjectui64v(end_, GL_QUERY_RESULT, &t1);

@@ -3,6 +3,7 @@
 // rows are stored bottom-up (OpenGL order). An image rendered on the GPU keeps its pixels there
 // until a consumer asks for them on the CPU.
 #include <functional>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -11,7 +12,10 @@
 
 namespace voxflow {
 
+// Storage precision. RGBA8 images hold values quantised to k/255 (on the GPU: GL_RGBA8);
+// the CPU side is float for both, so consumers need one code path.
 enum class PixelFormat { RGBA8, RGBA32F };
+std::string toString(PixelFormat f);
 
 class Image {
  public:
@@ -23,6 +27,7 @@ class Image {
 
   // 4 floats per pixel. Fetched from the GPU on first call when the image lives there.
   const std::vector<float>& color() const;
+  // Takes 4 floats per pixel; an RGBA8 image clamps to [0,1] and rounds to k/255.
   void setColor(std::vector<float> rgba);
   bool hasDepth() const { return hasDepth_; }
   const std::vector<float>& depth() const;

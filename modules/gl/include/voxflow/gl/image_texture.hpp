@@ -11,9 +11,11 @@ struct ImageTexture {
   std::shared_ptr<Texture> color;
 };
 
-// Wraps `color` (GL_RGBA32F, 2D) as an Image; its CPU pixels are downloaded on first use.
+// Wraps `color` (a 2D GL_RGBA32F or GL_RGBA8 texture) as an Image of `format`; its CPU pixels
+// are downloaded (as float) on first use.
 std::shared_ptr<Image> imageFromTexture(std::shared_ptr<Texture> color, PixelFormat format);
-// The RGBA32F texture of `image`, uploading its CPU pixels if it has none yet.
+// The GPU texture of `image` (GL_RGBA8 or GL_RGBA32F by its format), uploading its CPU pixels if
+// it has none yet.
 std::shared_ptr<Texture> imageTexture(const Image& image);
 
 }  // namespace voxflow::gl

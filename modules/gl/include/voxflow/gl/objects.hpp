@@ -84,7 +84,9 @@ class Buffer : public Object {
 // time includes the GPU work it started.
 class TimerQuery : public Object, public voxflow::GpuTimer {
  public:
-  TimerQuery();
+  // With `timestamps` false (a backend whose timestamps mean nothing, like OSMesa), only the
+  // wait at end() remains and resultMs() reports "not measured".
+  explicit TimerQuery(bool timestamps = true);
   ~TimerQuery() override;
   void begin() override;
   void end() override;
@@ -92,6 +94,7 @@ class TimerQuery : public Object, public voxflow::GpuTimer {
 
  private:
   GLuint end_ = 0;
+  bool timestamps_;
   bool started_ = false;
   bool ended_ = false;
 };
