@@ -74,6 +74,7 @@ class OSMesaGLContext final : public Context {
   }
   ~OSMesaGLContext() override {
     releaseObjects();
+    api_.makeCurrent(nullptr, nullptr, 0, 0, 0);  // release the context before destroying it
     api_.destroyContext(ctx_);
   }
   void makeCurrentImpl() override {
