@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "voxflow/core/error.hpp"
 
 namespace voxflow::test {
 
@@ -52,6 +53,17 @@ inline CliResult runCli(const std::vector<std::string>& args) {
   std::ostringstream out, err;
   const int code = cli::run(args, out, err);
   return {code, out.str(), err.str()};
+}
+
+// The message of the voxflow::Error `f` throws, or "" when it throws none.
+template <class Fn>
+std::string errorMessage(Fn&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 inline std::filesystem::path sourceDir() {

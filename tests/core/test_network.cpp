@@ -1,27 +1,17 @@
 #include <gtest/gtest.h>
 
 #include "core/mock_processors.hpp"
+#include "test_util.hpp"
 #include "voxflow/core/network.hpp"
 
 using namespace voxflow;
 using namespace voxflow::test;
 
-namespace {
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-}  // namespace
-
 TEST(Network, ConnectChecksTypesAndNamesBothPorts) {
   Network net;
   net.add("src", std::make_unique<MockSource>());
   net.add("img", std::make_unique<MockImageSink>());
-  const std::string e = errorOf([&] { net.connect("src.out", "img.in"); });
+  const std::string e = errorMessage([&] { net.connect("src.out", "img.in"); });
   EXPECT_NE(e.find("'src.out' (Volume)"), std::string::npos) << e;
   EXPECT_NE(e.find("'img.in' (Image)"), std::string::npos) << e;
 }
@@ -30,14 +20,15 @@ TEST(Network, MissingPortsAndProcessorsAreNamed) {
   Network net;
   net.add("src", std::make_unique<MockSource>());
   net.add("f", std::make_unique<MockFilter>());
-  EXPECT_NE(
-      errorOf([&] { net.connect("src.nope", "f.in"); }).find("no outport 'nope' (outports: out)"),
-      std::string::npos);
-  EXPECT_NE(errorOf([&] { net.connect("src.out", "g.in"); }).find("no processor named 'g'"),
+  EXPECT_NE(errorMessage([&] {
+              net.connect("src.nope", "f.in");
+            }).find("no outport 'nope' (outports: out)"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { net.connect("src.out", "f.nope"); }).find("no inport 'nope'"),
+  EXPECT_NE(errorMessage([&] { net.connect("src.out", "g.in"); }).find("no processor named 'g'"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { net.connect("srcout", "f.in"); }).find("not a port path"),
+  EXPECT_NE(errorMessage([&] { net.connect("src.out", "f.nope"); }).find("no inport 'nope'"),
+            std::string::npos);
+  EXPECT_NE(errorMessage([&] { net.connect("srcout", "f.in"); }).find("not a port path"),
             std::string::npos);
   EXPECT_THROW(net.add("src", std::make_unique<MockSource>()), Error);
   EXPECT_THROW(net.add("9bad", std::make_unique<MockSource>()), Error);
@@ -49,10 +40,10 @@ TEST(Network, RejectsCyclesAndDoubleConnections) {
   net.add("b", std::make_unique<MockFilter>());
   net.add("src", std::make_unique<MockSource>());
   net.connect("a.out", "b.in");
-  EXPECT_NE(errorOf([&] { net.connect("b.out", "a.in"); }).find("cycle"), std::string::npos);
-  EXPECT_NE(errorOf([&] { net.connect("src.out", "b.in"); }).find("already has one"),
+  EXPECT_NE(errorMessage([&] { net.connect("b.out", "a.in"); }).find("cycle"), std::string::npos);
+  EXPECT_NE(errorMessage([&] { net.connect("src.out", "b.in"); }).find("already has one"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { net.connect("a.out", "a.in"); }).find("cycle"), std::string::npos);
+  EXPECT_NE(errorMessage([&] { net.connect("a.out", "a.in"); }).find("cycle"), std::string::npos);
 }
 
 TEST(Network, MultiInportsTakeSeveralConnections) {
@@ -78,9 +69,9 @@ TEST(Network, LinksKeepPropertiesEqualBothWays) {
   f.gain.set(4.0);
   EXPECT_DOUBLE_EQ(s.gain.get(), 4.0);
   net.add("src", std::make_unique<MockSource>());
-  EXPECT_NE(errorOf([&] { net.link("f.gain", "src.value"); }).find("property types differ"),
+  EXPECT_NE(errorMessage([&] { net.link("f.gain", "src.value"); }).find("property types differ"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { net.link("f.gain", "f.nope"); }).find("unknown property"),
+  EXPECT_NE(errorMessage([&] { net.link("f.gain", "f.nope"); }).find("unknown property"),
             std::string::npos);
 }
 

@@ -11,14 +11,6 @@ using namespace voxflow;
 using namespace voxflow::test;
 
 namespace {
-std::string messageOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void writeRaw(const std::filesystem::path& p, std::size_t bytes) {
   std::string data(bytes, '\0');
@@ -77,7 +69,7 @@ TEST(VolumeReaders, RawShorterThanTheHeaderSays) {
   TempDir dir;
   writeRaw(dir / "v.raw", 100);
   writeFile(dir / "v.dat", "RawFile: v.raw\nResolution: 8 8 8\nFormat: UCHAR\n");
-  const std::string m = messageOf([&] { io::readVolume(dir / "v.dat"); });
+  const std::string m = errorMessage([&] { io::readVolume(dir / "v.dat"); });
   EXPECT_NE(
       m.find("'v.raw' holds 100 bytes but the header says 8 x 8 x 8 voxels of u8 = 512 bytes"),
       std::string::npos)
@@ -90,15 +82,15 @@ TEST(VolumeReaders, OverflowingZeroAndNegativeDimensions) {
   writeRaw(dir / "v.raw", 8);
   writeFile(dir / "big.dat",
             "RawFile: v.raw\nResolution: 4000000000 4000000000 4000000000\nFormat: FLOAT\n");
-  std::string m = messageOf([&] { io::readVolume(dir / "big.dat"); });
+  std::string m = errorMessage([&] { io::readVolume(dir / "big.dat"); });
   EXPECT_NE(m.find("overflow"), std::string::npos) << m;
   EXPECT_NE(m.find("big.dat:2"), std::string::npos) << m;
   writeFile(dir / "zero.dat", "RawFile: v.raw\nResolution: 8 0 1\nFormat: UCHAR\n");
-  m = messageOf([&] { io::readVolume(dir / "zero.dat"); });
+  m = errorMessage([&] { io::readVolume(dir / "zero.dat"); });
   EXPECT_NE(m.find("must be positive"), std::string::npos) << m;
   writeFile(dir / "neg.nrrd",
             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 -2 2\nencoding: raw\n\n");
-  m = messageOf([&] { io::readVolume(dir / "neg.nrrd"); });
+  m = errorMessage([&] { io::readVolume(dir / "neg.nrrd"); });
   EXPECT_NE(m.find("must be positive"), std::string::npos) << m;
   EXPECT_NE(m.find("neg.nrrd:4"), std::string::npos) << m;
 }
@@ -107,39 +99,39 @@ TEST(VolumeReaders, ZeroOrNegativeSpacing) {
   TempDir dir;
   writeRaw(dir / "v.raw", 8);
   writeFile(dir / "v.dat", "RawFile: v.raw\nResolution: 2 2 2\nFormat: UCHAR\nSpacing: 1 0 1\n");
-  std::string m = messageOf([&] { io::readVolume(dir / "v.dat"); });
+  std::string m = errorMessage([&] { io::readVolume(dir / "v.dat"); });
   EXPECT_NE(m.find("spacing must be positive"), std::string::npos) << m;
   EXPECT_NE(m.find("v.dat:4"), std::string::npos) << m;
   writeFile(dir / "n.nrrd",
             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 -1 1\n"
             "encoding: raw\n\n" +
                 std::string(8, 'x'));
-  m = messageOf([&] { io::readVolume(dir / "n.nrrd"); });
+  m = errorMessage([&] { io::readVolume(dir / "n.nrrd"); });
   EXPECT_NE(m.find("spacing must be positive"), std::string::npos) << m;
 }
 
 TEST(VolumeReaders, MissingAndMalformedFiles) {
   TempDir dir;
-  EXPECT_NE(messageOf([&] { io::readVolume(dir / "none.nrrd"); }).find("not found"),
+  EXPECT_NE(errorMessage([&] { io::readVolume(dir / "none.nrrd"); }).find("not found"),
             std::string::npos);
   writeFile(dir / "v.dat", "RawFile: gone.raw\nResolution: 2 2 2\nFormat: UCHAR\n");
-  EXPECT_NE(messageOf([&] { io::readVolume(dir / "v.dat"); }).find("gone.raw' not found"),
+  EXPECT_NE(errorMessage([&] { io::readVolume(dir / "v.dat"); }).find("gone.raw' not found"),
             std::string::npos);
   writeFile(dir / "bad.nrrd", "hello\n");
-  EXPECT_NE(messageOf([&] { io::readVolume(dir / "bad.nrrd"); }).find("not a NRRD file"),
+  EXPECT_NE(errorMessage([&] { io::readVolume(dir / "bad.nrrd"); }).find("not a NRRD file"),
             std::string::npos);
   writeFile(dir / "t.nrrd", "NRRD0004\ntype: double\ndimension: 3\nsizes: 1 1 1\n\n");
-  EXPECT_NE(messageOf([&] { io::readVolume(dir / "t.nrrd"); }).find("unsupported NRRD type"),
+  EXPECT_NE(errorMessage([&] { io::readVolume(dir / "t.nrrd"); }).find("unsupported NRRD type"),
             std::string::npos);
   writeFile(dir / "x.vol", "");
-  EXPECT_NE(messageOf([&] { io::readVolume(dir / "x.vol"); }).find("unsupported volume file"),
+  EXPECT_NE(errorMessage([&] { io::readVolume(dir / "x.vol"); }).find("unsupported volume file"),
             std::string::npos);
   // Truncated gzip data.
   auto v = io::generateVolume(io::VolumeGenerator::Noise, {16, 16, 16}, VoxelFormat::U8, 1);
   io::writeNrrdVolume(*v, dir / "g.nrrd", true);
   std::string text = readFile(dir / "g.nrrd");
   writeFile(dir / "g.nrrd", text.substr(0, text.size() - 200));
-  EXPECT_NE(messageOf([&] { io::readVolume(dir / "g.nrrd"); }).find("gzip data"),
+  EXPECT_NE(errorMessage([&] { io::readVolume(dir / "g.nrrd"); }).find("gzip data"),
             std::string::npos);
 }
 

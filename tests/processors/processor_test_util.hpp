@@ -6,12 +6,28 @@
 
 #include "test_util.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/core/volume.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
 
 namespace voxflow::test {
+
+// A source that publishes a given volume (for hand-made test volumes).
+class FixedVolume : public Processor {
+ public:
+  explicit FixedVolume(std::shared_ptr<Volume> v) : v_(std::move(v)) { addPort(out); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"FixedVolume", "", "test", "", false, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { out.setData(v_); }
+  DataOutport<Volume> out{"volume", ""};
+
+ private:
+  std::shared_ptr<Volume> v_;
+};
 
 // An evaluation context on one GL backend (created on first use, like the CLI does).
 inline std::unique_ptr<EvaluationContext> glEvaluationContext(gl::Backend backend) {

@@ -8,19 +8,6 @@ using namespace voxflow;
 using namespace voxflow::test;
 
 namespace {
-class FixedVolume : public Processor {
- public:
-  explicit FixedVolume(std::shared_ptr<Volume> v) : v_(std::move(v)) { addPort(out); }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"FixedVolume", "", "test", "", false, false};
-    return i;
-  }
-  void process(EvaluationContext&) override { out.setData(v_); }
-  DataOutport<Volume> out{"volume", ""};
-
- private:
-  std::shared_ptr<Volume> v_;
-};
 class KeepTwo : public Processor {
  public:
   KeepTwo() {

@@ -15,21 +15,6 @@ using namespace voxflow::test;
 
 namespace {
 
-// A source that publishes a given volume (for hand-made test volumes).
-class FixedVolume : public Processor {
- public:
-  explicit FixedVolume(std::shared_ptr<Volume> v) : v_(std::move(v)) { addPort(out); }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"FixedVolume", "", "test", "", false, false};
-    return i;
-  }
-  void process(EvaluationContext&) override { out.setData(v_); }
-  DataOutport<Volume> out{"volume", ""};
-
- private:
-  std::shared_ptr<Volume> v_;
-};
-
 // A sink that keeps the ray caster's image.
 class Keep : public Processor {
  public:

@@ -25,6 +25,20 @@ std::size_t bytesPerVoxel(VoxelFormat f) {
   return 1;
 }
 
+double fullScaleValue(VoxelFormat f) {
+  switch (f) {
+    case VoxelFormat::U8:
+      return 255.0;
+    case VoxelFormat::U16:
+      return 65535.0;
+    case VoxelFormat::I16:
+      return 32767.0;
+    case VoxelFormat::F32:
+      return 1.0;
+  }
+  return 1.0;
+}
+
 std::string toString(VoxelFormat f) {
   switch (f) {
     case VoxelFormat::U8:

@@ -8,21 +8,7 @@ namespace voxflow::gl {
 
 glm::dvec2 normalisedValueMap(const Volume& volume) {
   // Texel value -> data value, per upload format (UNORM/SNORM normalise on sampling).
-  double scale = 1.0;
-  switch (volume.format()) {
-    case VoxelFormat::U8:
-      scale = 255.0;
-      break;
-    case VoxelFormat::U16:
-      scale = 65535.0;
-      break;
-    case VoxelFormat::I16:
-      scale = 32767.0;
-      break;
-    case VoxelFormat::F32:
-      scale = 1.0;
-      break;
-  }
+  const double scale = fullScaleValue(volume.format());
   const ValueRange r = volume.valueRange();
   const double width = r.max > r.min ? r.max - r.min : 1.0;
   return {scale / width, -r.min / width};

@@ -189,21 +189,7 @@ std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, Voxel
                                        std::uint32_t seed) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "generator");
   std::vector<std::byte> data(count * bytesPerVoxel(format));
-  double scale = 1.0;
-  switch (format) {
-    case VoxelFormat::U8:
-      scale = 255.0;
-      break;
-    case VoxelFormat::U16:
-      scale = 65535.0;
-      break;
-    case VoxelFormat::I16:
-      scale = 32767.0;
-      break;
-    case VoxelFormat::F32:
-      scale = 1.0;
-      break;
-  }
+  const double scale = fullScaleValue(format);
   std::vector<Segment> segs;
   if (g == VolumeGenerator::Strands) segs = strandSegments(seed);
   const glm::dvec3 inv = 2.0 / glm::dvec3(dims);

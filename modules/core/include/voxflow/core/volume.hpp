@@ -16,6 +16,9 @@ namespace voxflow {
 enum class VoxelFormat { U8, U16, I16, F32 };
 
 std::size_t bytesPerVoxel(VoxelFormat f);
+// Full-scale value: 255 (u8), 65535 (u16), 32767 (i16), 1 (f32). GPU UNORM/SNORM textures map it
+// to 1, and the generators quantise [0,1] to [0, full scale].
+double fullScaleValue(VoxelFormat f);
 std::string toString(VoxelFormat f);
 VoxelFormat voxelFormatFromString(const std::string& s);  // "u8", "u16", "i16", "f32"
 
