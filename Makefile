@@ -29,8 +29,15 @@ build: configure
 	@cmake --build $(BUILD) -j2
 
 # Render time of each shipped workspace on every GL backend, side by side (bench/README.md).
-bench: build-app
-	python3 bench/backend_times.py --voxflow $(VOXFLOW) --out out/bench
+BENCH_VENV := build/bench-venv
+bench: build-app $(BENCH_VENV)/.ready
+	$(BENCH_VENV)/bin/python bench/backend_times.py --voxflow $(VOXFLOW) --out out/bench
+
+# Plotting lives in a virtual environment of its own (pinned in bench/requirements.txt).
+$(BENCH_VENV)/.ready: bench/requirements.txt
+	python3 -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/pip install -q -r bench/requirements.txt
+	@touch $@
 
 # Regenerates docs/processors/ from the registry (voxflow describe --markdown).
 docs: build-app

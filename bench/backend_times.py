@@ -4,7 +4,8 @@
 For each workspace, runs `voxflow run` REPEATS times per backend, alternating backends run by run
 (so drift of a noisy machine hits both alike), parses the times table `run` prints, and writes
 out/bench/backend_times.csv and .json with median, min and max wall and GPU milliseconds per
-processor, plus the EGL/OSMesa ratio of each median. Standard library only.
+processor, plus the EGL/OSMesa ratio of each median, and a bar chart (backend_times.png) when
+matplotlib is importable (`make bench` runs it from a virtual environment that has it).
 
     python3 bench/backend_times.py --voxflow build/release/apps/voxflow/voxflow --repeats 5
 """
@@ -41,6 +42,38 @@ def run_once(voxflow, workspace, backend, sets):
         elif parts and parts[0] == "total":
             rows["total"] = ("", float(parts[1]), None)
     return gl_line, rows
+
+
+def plot(results, config, path):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib not found: no plot (make bench sets up a venv with it)", file=sys.stderr)
+        return
+    workspaces = sorted({r["workspace"] for r in results})
+    fig, axes = plt.subplots(1, len(workspaces), figsize=(5.5 * len(workspaces), 4), squeeze=False)
+    for ax, ws in zip(axes[0], workspaces):
+        procs = [r["processor"] for r in results if r["workspace"] == ws and r["backend"] == BACKENDS[0]
+                 and r["processor"] != "total"]
+        width = 0.8 / len(BACKENDS)
+        for i, backend in enumerate(BACKENDS):
+            rows = {r["processor"]: r for r in results if r["workspace"] == ws and r["backend"] == backend}
+            med = [rows[p]["wall_median_ms"] for p in procs]
+            lo = [rows[p]["wall_median_ms"] - rows[p]["wall_min_ms"] for p in procs]
+            hi = [rows[p]["wall_max_ms"] - rows[p]["wall_median_ms"] for p in procs]
+            ax.bar([x + i * width for x in range(len(procs))], med, width, yerr=[lo, hi], capsize=3,
+                   label=backend)
+        ax.set_xticks([x + width * (len(BACKENDS) - 1) / 2 for x in range(len(procs))], procs)
+        ax.set_ylabel("wall time, ms (median, min-max)")
+        ax.set_title(os.path.basename(ws))
+        ax.legend()
+    fig.suptitle(f"voxflow per-processor time by GL backend ({config['repeats']} runs, "
+                 f"{config['cpus']} CPUs)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}", file=sys.stderr)
 
 
 def main():
@@ -93,6 +126,7 @@ def main():
         for r in results:
             w.writerow(r)
 
+    plot(results, config, os.path.join(args.out, "backend_times.png"))
     print(json.dumps(config, indent=2))
     print(f"{'workspace':24} {'processor':12} {'egl ms':>10} {'osmesa ms':>10} {'ratio':>7}")
     for r in results:

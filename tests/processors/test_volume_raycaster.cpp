@@ -1,4 +1,5 @@
 #include <cstring>
+#include <iostream>
 #include <limits>
 
 #include "gl/gl_test_util.hpp"
@@ -87,6 +88,8 @@ TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
     ReferenceSettings s;
     const auto ref = referenceRender(*vol, rig.rc->transferFunction.get(), cam, {40, 32}, s);
     const ImageStats st = compare(px, ref);
+    std::cout << (ortho ? "orthographic" : "perspective")
+              << ": max |GL - CPU reference| = " << st.maxAbs * 255.0 << " / 255\n";
     EXPECT_FALSE(st.anyNaN);
     EXPECT_LE(st.maxAbs, 2.0 / 255.0) << (ortho ? "orthographic" : "perspective");
   }
