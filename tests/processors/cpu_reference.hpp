@@ -35,6 +35,8 @@ struct ReferenceSettings {
   double samplingRate = 2.0;
   double ertThreshold = 0.99;
   glm::dvec4 background{0.0, 0.0, 0.0, 1.0};  // straight RGBA
+  bool shading = false;
+  glm::dvec4 light{0.3, 0.7, 0.2, 20.0};  // ambient, diffuse, specular, shininess
 };
 
 // Premultiplied RGBA, rows bottom-up, like voxflow::Image.
@@ -70,8 +72,30 @@ inline std::vector<double> referenceRender(const Volume& vol, const TransferFunc
           const glm::dvec3 p = o + (static_cast<double>(k) * dt) * d;
           const double v = (trilinear(vol, p) - vr.min) / width;
           if (std::isnan(v)) continue;
-          const glm::dvec4 c = tf.evaluate(v);
+          glm::dvec4 c = tf.evaluate(v);
           if (c.a <= 0) continue;
+          if (s.shading) {
+            // Central differences of the normalised value, one voxel apart, in world space.
+            const glm::dvec3 h = 1.0 / glm::dvec3(vol.dimensions());
+            glm::dvec3 g;
+            for (int a = 0; a < 3; ++a) {
+              glm::dvec3 e(0.0);
+              e[a] = h[a];
+              g[a] = (trilinear(vol, p + e) - trilinear(vol, p - e)) / width / (2 * h[a]);
+            }
+            g = glm::transpose(glm::inverse(glm::dmat3(vol.textureToWorld()))) * g;
+            const double len = glm::length(g);
+            if (len > 1e-6) {
+              const glm::dvec3 pw(vol.textureToWorld() * glm::dvec4(p, 1.0));
+              const glm::dvec3 toEye = cam.projection == Projection::Orthographic
+                                           ? -cam.forward()
+                                           : glm::normalize(cam.lookFrom - pw);
+              const double ndotl = std::abs(glm::dot(-g / len, toEye));
+              const glm::dvec3 lit = glm::dvec3(c) * (s.light.x + s.light.y * ndotl) +
+                                     s.light.z * std::pow(ndotl, s.light.w);
+              c = glm::dvec4(lit, c.a);
+            }
+          }
           const double alpha = c.a >= 1 ? 1.0 : 1.0 - std::exp(std::log1p(-c.a) / s.samplingRate);
           const double wgt = (1 - acc.a) * alpha;
           acc += glm::dvec4(glm::dvec3(c) * wgt, wgt);

@@ -77,22 +77,35 @@ class VolumeRaycasterTest : public BothBackends {
 };
 
 TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
-  for (bool ortho : {false, true}) {
-    auto vol = io::generateVolume(io::VolumeGenerator::Blob, {24, 20, 16}, VoxelFormat::U8, 2);
-    Rig rig(vol);
-    Camera cam = orbitCamera();
-    if (ortho) cam.projection = Projection::Orthographic;
-    rig.eep->camera.set(cam);
-    rig.eep->imageSize.set({40, 32});
-    const auto& px = rig.render(*ctx_);
-    ReferenceSettings s;
-    const auto ref = referenceRender(*vol, rig.rc->transferFunction.get(), cam, {40, 32}, s);
-    const ImageStats st = compare(px, ref);
-    std::cout << (ortho ? "orthographic" : "perspective")
-              << ": max |GL - CPU reference| = " << st.maxAbs * 255.0 << " / 255\n";
-    EXPECT_FALSE(st.anyNaN);
-    EXPECT_LE(st.maxAbs, 2.0 / 255.0) << (ortho ? "orthographic" : "perspective");
+  // Every generator, both projections, with and without shading.
+  double worst[2] = {0.0, 0.0};  // unshaded, shaded
+  for (const std::string& gen : io::volumeGeneratorNames()) {
+    auto vol = io::generateVolume(io::volumeGeneratorFromString(gen), {24, 20, 16},
+                                  VoxelFormat::U8, 2);
+    for (bool ortho : {false, true}) {
+      for (bool shading : {false, true}) {
+        Rig rig(vol);
+        Camera cam = orbitCamera();
+        if (ortho) cam.projection = Projection::Orthographic;
+        rig.eep->camera.set(cam);
+        rig.eep->imageSize.set({40, 32});
+        rig.rc->shading.set(shading);
+        const auto& px = rig.render(*ctx_);
+        ReferenceSettings s;
+        s.shading = shading;
+        const auto ref = referenceRender(*vol, rig.rc->transferFunction.get(), cam, {40, 32}, s);
+        const ImageStats st = compare(px, ref);
+        worst[shading] = std::max(worst[shading], st.maxAbs);
+        EXPECT_FALSE(st.anyNaN);
+        // Shading differentiates trilinear samples; GPU filtering weights have 8 fractional bits
+        // (llvmpipe, like most GPUs), and central differences amplify that rounding.
+        EXPECT_LE(st.maxAbs, (shading ? 5.0 : 1.5) / 255.0)
+            << gen << (ortho ? " orthographic" : " perspective") << (shading ? " shaded" : "");
+      }
+    }
   }
+  std::cout << "max |GL - CPU reference|: unshaded " << worst[0] * 255.0 << " / 255, shaded "
+            << worst[1] * 255.0 << " / 255\n";
 }
 
 TEST_P(VolumeRaycasterTest, HomogeneousSlabMatchesTheClosedForm) {
