@@ -35,6 +35,7 @@ set(VOXFLOW_GLSL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/glsl")
 add_subdirectory(modules/core)
 add_subdirectory(modules/gl)
 add_subdirectory(modules/io)
+add_subdirectory(modules/reference)
 add_subdirectory(processors)
 add_subdirectory(apps/voxflow)
 

@@ -1,6 +1,6 @@
 add_library(voxflow_cli STATIC cli.cpp describe.cpp)
 target_include_directories(voxflow_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_cli PUBLIC voxflow::processors PRIVATE voxflow_warnings)
+target_link_libraries(voxflow_cli PUBLIC voxflow::processors voxflow::reference PRIVATE voxflow_warnings)
 
 add_executable(voxflow main.cpp)
 target_link_libraries(voxflow PRIVATE voxflow_cli voxflow_warnings)

@@ -70,6 +70,19 @@ VolumeRaycaster::VolumeRaycaster()
   }
 }
 
+RenderDescription VolumeRaycaster::renderDescription() const {
+  RenderDescription d;
+  d.volume = volume.data();
+  if (auto e = entry.data()) d.imageSize = e->size();
+  d.transferFunction = transferFunction.get();
+  d.camera = camera.get();
+  d.samplingRate = samplingRate.get();
+  d.ertThreshold = ertThreshold.get();
+  d.background = background.get();
+  d.shading = {shading.get(), ambient.get(), diffuse.get(), specular.get(), shininess.get()};
+  return d;
+}
+
 void VolumeRaycaster::process(EvaluationContext& ctx) {
   auto vol = volume.require();
   auto entryImg = entry.require();

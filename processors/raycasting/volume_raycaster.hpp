@@ -3,6 +3,7 @@
 
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/processor.hpp"
+#include "voxflow/core/render_description.hpp"
 #include "voxflow/core/volume.hpp"
 
 namespace voxflow {
@@ -11,12 +12,13 @@ class Texture;
 }
 
 // The brute-force ray caster of DESIGN §5: marches every ray from entry to exit.
-class VolumeRaycaster : public Processor {
+class VolumeRaycaster : public Processor, public ReferenceComparable {
  public:
   VolumeRaycaster();
   static const ProcessorInfo& processorInfo();
   const ProcessorInfo& info() const override { return processorInfo(); }
   void process(EvaluationContext& ctx) override;
+  RenderDescription renderDescription() const override;
 
   DataInport<Volume> volume{"volume", "The volume to render."};
   DataInport<Image> entry{"entry", "Entry points (from EntryExitPoints)."};

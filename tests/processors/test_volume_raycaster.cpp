@@ -3,13 +3,13 @@
 #include <limits>
 
 #include "gl/gl_test_util.hpp"
-#include "processors/cpu_reference.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
 #include "sources/volume_source.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_generators.hpp"
+#include "voxflow/reference/reference_renderer.hpp"
 
 using namespace voxflow;
 using namespace voxflow::test;
@@ -80,8 +80,8 @@ TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
   // Every generator, both projections, with and without shading.
   double worst[2] = {0.0, 0.0};  // unshaded, shaded
   for (const std::string& gen : io::volumeGeneratorNames()) {
-    auto vol = io::generateVolume(io::volumeGeneratorFromString(gen), {24, 20, 16},
-                                  VoxelFormat::U8, 2);
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {24, 20, 16}, VoxelFormat::U8, 2);
     for (bool ortho : {false, true}) {
       for (bool shading : {false, true}) {
         Rig rig(vol);
@@ -91,9 +91,13 @@ TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
         rig.eep->imageSize.set({40, 32});
         rig.rc->shading.set(shading);
         const auto& px = rig.render(*ctx_);
-        ReferenceSettings s;
-        s.shading = shading;
-        const auto ref = referenceRender(*vol, rig.rc->transferFunction.get(), cam, {40, 32}, s);
+        // The reference at the ray caster's own sampling rate and early termination: what is
+        // left is the GPU's arithmetic and filtering precision.
+        const RenderDescription scene = rig.rc->renderDescription();
+        reference::ReferenceOptions opt;
+        opt.samplingRate = scene.samplingRate;
+        opt.ertThreshold = scene.ertThreshold;
+        const auto ref = reference::renderReference(scene, opt);
         const ImageStats st = compare(px, ref);
         worst[shading] = std::max(worst[shading], st.maxAbs);
         EXPECT_FALSE(st.anyNaN);

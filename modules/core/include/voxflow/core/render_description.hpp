@@ -1,0 +1,42 @@
+#pragma once
+// What a ray caster renders, in renderer-independent terms, so the reference renderer (and
+// benchmarks and regression renders) can render the same scene and measure the difference.
+// Ray casters implement ReferenceComparable; modules never need to know processor classes.
+#include <memory>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "voxflow/core/camera.hpp"
+#include "voxflow/core/transfer_function.hpp"
+#include "voxflow/core/volume.hpp"
+
+namespace voxflow {
+
+struct ShadingParameters {
+  bool enabled = false;
+  double ambient = 0.3;
+  double diffuse = 0.7;
+  double specular = 0.2;
+  double shininess = 20.0;
+};
+
+struct RenderDescription {
+  std::shared_ptr<const Volume> volume;
+  TransferFunction transferFunction;
+  Camera camera;
+  glm::ivec2 imageSize{1, 1};
+  double samplingRate = 2.0;          // the ray caster's (the reference uses its own)
+  double ertThreshold = 0.99;         // the ray caster's
+  glm::dvec4 background{0, 0, 0, 1};  // straight RGBA
+  ShadingParameters shading;
+};
+
+class ReferenceComparable {
+ public:
+  virtual ~ReferenceComparable() = default;
+  // Valid after the processor has run (it needs its input volume).
+  virtual RenderDescription renderDescription() const = 0;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,39 @@
+#pragma once
+// The reference renderer: a CPU evaluation of the volume rendering integral of DESIGN §5,
+// independent of the GLSL code, in double precision, multithreaded with oneTBB. It is what
+// every GL ray caster's error is measured against.
+//
+// Model: samples at t_k = k * dt from the ray origin (the global sample phase), trilinear
+// interpolation on voxel centres, the transfer function evaluated exactly (no LUT), extinction
+// sigma = -ln(1 - a) / ds0 applied exactly per step (alpha = 1 - exp(-sigma * dt)),
+// front-to-back premultiplied compositing, optional Blinn-Phong headlight shading with
+// central-difference gradients, and — unlike the GL ray casters by default — no early ray
+// termination and much finer steps.
+#include <functional>
+#include <vector>
+
+#include "voxflow/core/image.hpp"
+#include "voxflow/core/render_description.hpp"
+
+namespace voxflow::reference {
+
+struct ReferenceOptions {
+  double samplingRate = 16.0;  // samples per voxel length (GL ray casters default to 2)
+  double ertThreshold = 1.0;   // 1: no early termination
+  // Called with the fraction done (0..1) from time to time, from worker threads (so it must be
+  // thread-safe); may be empty.
+  std::function<void(double)> progress;
+};
+
+// Premultiplied linear RGBA in double, rows bottom-up (like voxflow::Image), 4 per pixel.
+std::vector<double> renderReference(const RenderDescription& scene, const ReferenceOptions& opt);
+
+// The same as an RGBA32F Image.
+std::shared_ptr<Image> renderReferenceImage(const RenderDescription& scene,
+                                            const ReferenceOptions& opt);
+
+// Trilinear interpolation of `volume` at texture coordinate p (voxel centres at (i+0.5)/dim,
+// clamped at the borders), in data units.
+double sampleTrilinear(const Volume& volume, const glm::dvec3& p);
+
+}  // namespace voxflow::reference

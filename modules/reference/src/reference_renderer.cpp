@@ -1,0 +1,158 @@
+#include "voxflow/reference/reference_renderer.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow::reference {
+
+double sampleTrilinear(const Volume& v, const glm::dvec3& p) {
+  const glm::ivec3 d = v.dimensions();
+  glm::dvec3 x = p * glm::dvec3(d) - 0.5;
+  x = glm::clamp(x, glm::dvec3(0.0), glm::dvec3(d - 1));
+  const glm::ivec3 i0 = glm::ivec3(glm::floor(x));
+  const glm::ivec3 i1 = glm::min(i0 + 1, d - 1);
+  const glm::dvec3 f = x - glm::dvec3(i0);
+  double r = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const double w =
+        ((c & 1) ? f.x : 1 - f.x) * ((c & 2) ? f.y : 1 - f.y) * ((c & 4) ? f.z : 1 - f.z);
+    if (w == 0.0) continue;
+    r += w * v.voxelAsDouble((c & 1) ? i1.x : i0.x, (c & 2) ? i1.y : i0.y, (c & 4) ? i1.z : i0.z);
+  }
+  return r;
+}
+
+namespace {
+
+struct Scene {
+  const Volume& vol;
+  const RenderDescription& desc;
+  glm::dmat4 worldToTexture;
+  glm::dmat4 textureToWorld;
+  glm::dmat3 gradientToWorld;
+  glm::dvec3 voxelStep;
+  double dt;
+  double stepRatio;
+  double valueMin;
+  double valueWidth;
+  double aspect;
+};
+
+double normalised(const Scene& s, const glm::dvec3& p) {
+  return (sampleTrilinear(s.vol, p) - s.valueMin) / s.valueWidth;
+}
+
+glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p) {
+  glm::dvec3 g;
+  for (int a = 0; a < 3; ++a) {
+    glm::dvec3 e(0.0);
+    e[a] = s.voxelStep[a];
+    g[a] = (normalised(s, p + e) - normalised(s, p - e)) / (2.0 * s.voxelStep[a]);
+  }
+  g = s.gradientToWorld * g;
+  const double len = glm::length(g);
+  if (!(len > 1e-6)) return color;  // zero (or NaN) gradient: unlit
+  const Camera& cam = s.desc.camera;
+  const glm::dvec3 pw(s.textureToWorld * glm::dvec4(p, 1.0));
+  const glm::dvec3 toEye = cam.projection == Projection::Orthographic
+                               ? -cam.forward()
+                               : glm::normalize(cam.lookFrom - pw);
+  const double ndotl = std::abs(glm::dot(-g / len, toEye));
+  const ShadingParameters& sh = s.desc.shading;
+  return color * (sh.ambient + sh.diffuse * ndotl) + sh.specular * std::pow(ndotl, sh.shininess);
+}
+
+glm::dvec4 renderPixel(const Scene& s, int x, int y, const ReferenceOptions& opt) {
+  const glm::ivec2 size = s.desc.imageSize;
+  const auto ray =
+      s.desc.camera.ray((x + 0.5) / size.x * 2.0 - 1.0, (y + 0.5) / size.y * 2.0 - 1.0, s.aspect);
+  const glm::dvec3 o(s.worldToTexture * glm::dvec4(ray.origin, 1.0));
+  const glm::dvec3 d(s.worldToTexture * glm::dvec4(ray.direction, 0.0));
+  double t0 = ray.tNear, t1 = ray.tFar;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0) {
+      if (o[a] < 0.0 || o[a] > 1.0) t1 = -1.0;
+    } else {
+      const double ta = -o[a] / d[a], tb = (1.0 - o[a]) / d[a];
+      t0 = std::max(t0, std::min(ta, tb));
+      t1 = std::min(t1, std::max(ta, tb));
+    }
+  }
+  glm::dvec4 acc(0.0);
+  if (t1 > t0 && t1 > 0.0) {
+    const double kFirst = std::ceil(t0 / s.dt);
+    const double kLast = std::floor(t1 / s.dt);
+    for (double k = kFirst; k <= kLast; k += 1.0) {
+      const glm::dvec3 p = o + (k * s.dt) * d;
+      const double v = normalised(s, p);
+      if (std::isnan(v)) continue;
+      glm::dvec4 c = s.desc.transferFunction.evaluate(v);
+      if (c.a <= 0.0) continue;
+      const double alpha = c.a >= 1.0 ? 1.0 : -std::expm1(std::log1p(-c.a) * s.stepRatio);
+      glm::dvec3 color(c);
+      if (s.desc.shading.enabled) color = shade(s, color, p);
+      const double w = (1.0 - acc.a) * alpha;
+      acc += glm::dvec4(color * w, w);
+      if (acc.a >= opt.ertThreshold) break;
+    }
+  }
+  const glm::dvec4 bg = s.desc.background;
+  acc += (1.0 - acc.a) * glm::dvec4(glm::dvec3(bg) * bg.a, bg.a);
+  return acc;
+}
+
+}  // namespace
+
+std::vector<double> renderReference(const RenderDescription& desc, const ReferenceOptions& opt) {
+  if (!desc.volume) throw Error("the reference renderer needs a volume");
+  if (!(opt.samplingRate > 0.0) || !std::isfinite(opt.samplingRate)) {
+    throw Error("reference sampling rate must be positive");
+  }
+  desc.camera.validate();
+  const Volume& vol = *desc.volume;
+  const ValueRange vr = vol.valueRange();
+  Scene s{vol,
+          desc,
+          glm::inverse(vol.textureToWorld()),
+          vol.textureToWorld(),
+          glm::transpose(glm::inverse(glm::dmat3(vol.textureToWorld()))),
+          1.0 / glm::dvec3(vol.dimensions()),
+          vol.referenceLength() / opt.samplingRate,
+          1.0 / opt.samplingRate,
+          vr.min,
+          vr.max > vr.min ? vr.max - vr.min : 1.0,
+          static_cast<double>(desc.imageSize.x) / desc.imageSize.y};
+  const glm::ivec2 size = desc.imageSize;
+  std::vector<double> out(static_cast<std::size_t>(size.x) * size.y * 4);
+  std::atomic<int> rowsDone{0};
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.y), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y != r.end(); ++y) {
+      for (int x = 0; x < size.x; ++x) {
+        const glm::dvec4 c = renderPixel(s, x, y, opt);
+        double* px = &out[(static_cast<std::size_t>(y) * size.x + x) * 4];
+        for (int k = 0; k < 4; ++k) px[k] = c[k];
+      }
+      const int done = ++rowsDone;
+      if (opt.progress && (done % 16 == 0 || done == size.y)) {
+        opt.progress(static_cast<double>(done) / size.y);
+      }
+    }
+  });
+  return out;
+}
+
+std::shared_ptr<Image> renderReferenceImage(const RenderDescription& desc,
+                                            const ReferenceOptions& opt) {
+  const std::vector<double> px = renderReference(desc, opt);
+  auto image = std::make_shared<Image>(desc.imageSize, PixelFormat::RGBA32F);
+  image->setColor(std::vector<float>(px.begin(), px.end()));
+  return image;
+}
+
+}  // namespace voxflow::reference
