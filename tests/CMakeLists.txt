@@ -8,3 +8,9 @@ target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors GTes
 target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(voxflow_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      NO_PRETTY_VALUES)
+
+# Regression renders of the shipped workspaces against regression/*.png (voxflow regress).
+add_test(NAME regression.renders
+         COMMAND voxflow regress -o ${CMAKE_BINARY_DIR}/regression-report -q
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(regression.renders PROPERTIES LABELS regression TIMEOUT 300)

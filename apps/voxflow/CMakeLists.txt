@@ -1,4 +1,4 @@
-add_library(voxflow_cli STATIC cli.cpp describe.cpp)
+add_library(voxflow_cli STATIC cli.cpp describe.cpp quality.cpp)
 target_include_directories(voxflow_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_cli PUBLIC voxflow::processors voxflow::reference PRIVATE voxflow_warnings)
 

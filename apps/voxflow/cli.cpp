@@ -1,5 +1,8 @@
 #include "cli.hpp"
+#include "cli_internal.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -30,10 +33,12 @@ const char* kMainHelp =
     "  describe [TYPE]     list processors with their ports and properties\n"
     "  validate WORKSPACE  check a workspace without rendering\n"
     "  save WORKSPACE -o OUT  write WORKSPACE (after --set) in canonical form to OUT\n"
+    "  compare A B         image metrics (RMSE, PSNR, max error, failing pixels) and a diff\n"
+    "  regress             render the regression cases and compare them with references\n"
     "\n"
     "Run 'voxflow <command> --help' for a command's options.\n"
     "Exit codes: 0 success, 1 bad input, 2 bad command line, 3 no GL backend or GL failure,\n"
-    "4 output not writable.\n";
+    "4 output not writable, 5 images differ beyond the tolerance.\n";
 
 const char* kRunHelp =
     "usage: voxflow run WORKSPACE [-o OUT] [--set proc.prop=value ...] [--gl auto|egl|osmesa]\n"
@@ -86,24 +91,10 @@ int exitCodeFor(ErrorKind k) {
   return kInputError;
 }
 
-Error usage(const std::string& msg) {
-  return Error(msg, {}, ErrorKind::Usage);
-}
+}  // namespace
 
-struct Options {
-  std::vector<std::string> positional;
-  std::vector<std::string> sets;
-  std::string output;
-  std::string gl = "auto";
-  std::string markdownDir;
-  bool quiet = false;
-  bool help = false;
-};
-
-// Which options a command accepts (each command rejects the others).
-enum OptionSet : unsigned { kSet = 1, kOutput = 2, kBackend = 4, kQuiet = 8, kMarkdown = 16 };
-
-Options parse(const std::vector<std::string>& args, std::size_t first, unsigned allowed) {
+Options parse(const std::vector<std::string>& args, std::size_t first, unsigned allowed,
+              const std::vector<std::string>& valueOptions, const std::vector<std::string>& flags) {
   Options o;
   for (std::size_t i = first; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -113,9 +104,7 @@ Options parse(const std::vector<std::string>& args, std::size_t first, unsigned 
       if (i + 1 >= args.size()) throw usage(std::string(name) + " needs a value");
       return args[++i];
     };
-    auto is = [&](const char* name) {
-      return a == name || a.rfind(std::string(name) + "=", 0) == 0;
-    };
+    auto is = [&](const std::string& name) { return a == name || a.rfind(name + "=", 0) == 0; };
     if (a == "-h" || a == "--help") {
       o.help = true;
     } else if ((allowed & kSet) && is("--set")) {
@@ -128,6 +117,11 @@ Options parse(const std::vector<std::string>& args, std::size_t first, unsigned 
       o.quiet = true;
     } else if ((allowed & kMarkdown) && is("--markdown-dir")) {
       o.markdownDir = value("--markdown-dir");
+    } else if (auto v = std::find_if(valueOptions.begin(), valueOptions.end(), is);
+               v != valueOptions.end()) {
+      o.values[*v].push_back(value(v->c_str()));
+    } else if (std::find(flags.begin(), flags.end(), a) != flags.end()) {
+      o.flags.insert(a);
     } else if (!a.empty() && a[0] == '-') {
       throw usage("unknown option '" + a + "'");
     } else {
@@ -167,6 +161,54 @@ void applyOutput(Network& net, const std::string& output) {
   }
 }
 
+std::unique_ptr<EvaluationContext> makeEvaluationContext(const std::string& backendName, bool quiet,
+                                                         std::ostream& out, std::ostream& err) {
+  const gl::Backend backend = gl::backendFromString(backendName);
+  auto ctx = std::make_unique<EvaluationContext>();
+  ctx->provide<gl::Context>([backend, quiet, &out] {
+    auto glContext = gl::Context::create(backend);
+    if (!quiet) out << "GL: " << glContext->description() << "\n";
+    return glContext;
+  });
+  ctx->provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
+  if (!quiet) ctx->log = [&err](const std::string& m) { err << "voxflow: " << m << "\n"; };
+  return ctx;
+}
+
+Evaluator::GpuTimerFactory gpuTimers(EvaluationContext& ctx) {
+  return [&ctx](const Processor& p) -> std::unique_ptr<GpuTimer> {
+    if (!p.info().usesGpu) return nullptr;
+    auto& glc = ctx.get<gl::Context>();
+    glc.makeCurrent();
+    // OSMesa's llvmpipe timestamps are not meaningful: report wall time only there.
+    return std::make_unique<gl::TimerQuery>(glc.backend() != gl::Backend::OSMesa);
+  };
+}
+
+double parseFraction(const std::string& text, const std::string& what) {
+  try {
+    std::size_t used = 0;
+    const auto slash = text.find('/');
+    double v;
+    if (slash == std::string::npos) {
+      v = std::stod(text, &used);
+      if (used != text.size()) throw std::invalid_argument(text);
+    } else {
+      const double num = std::stod(text.substr(0, slash), &used);
+      if (used != slash) throw std::invalid_argument(text);
+      const std::string den = text.substr(slash + 1);
+      v = num / std::stod(den, &used);
+      if (used != den.size()) throw std::invalid_argument(text);
+    }
+    if (!(v >= 0.0) || !std::isfinite(v)) throw std::invalid_argument(text);
+    return v;
+  } catch (const std::exception&) {
+    throw usage(what + " must be a non-negative number or fraction like 1/255, got '" + text + "'");
+  }
+}
+
+namespace {
+
 void printTimes(const EvaluationRecord& rec, std::ostream& out) {
   out << std::left << std::setw(18) << "processor" << std::setw(20) << "type" << std::setw(5)
       << "ran" << std::right << std::setw(11) << "wall ms" << std::setw(11) << "gpu ms"
@@ -190,29 +232,12 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
     out << kRunHelp;
     return kOk;
   }
-  const gl::Backend backend = gl::backendFromString(o.gl);
+  auto ctx = makeEvaluationContext(o.gl, o.quiet, out, err);  // checks --gl first
   auto net = loadWithSets(o);
   applyOutput(*net, o.output);
-
-  EvaluationContext ctx;
-  std::shared_ptr<gl::Context> glContext;
-  ctx.provide<gl::Context>([&] {
-    glContext = gl::Context::create(backend);
-    if (!o.quiet) out << "GL: " << glContext->description() << "\n";
-    return glContext;
-  });
-  ctx.provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
-  if (!o.quiet) ctx.log = [&err](const std::string& m) { err << "voxflow: " << m << "\n"; };
-
   Evaluator evaluator(*net);
-  evaluator.setGpuTimerFactory([&ctx](const Processor& p) -> std::unique_ptr<GpuTimer> {
-    if (!p.info().usesGpu) return nullptr;
-    auto& glc = ctx.get<gl::Context>();
-    glc.makeCurrent();
-    // OSMesa's llvmpipe timestamps are not meaningful: report wall time only there.
-    return std::make_unique<gl::TimerQuery>(glc.backend() != gl::Backend::OSMesa);
-  });
-  const EvaluationRecord rec = evaluator.evaluate(ctx);
+  evaluator.setGpuTimerFactory(gpuTimers(*ctx));
+  const EvaluationRecord rec = evaluator.evaluate(*ctx);
   if (!o.quiet) printTimes(rec, out);
   return kOk;
 }
@@ -327,7 +352,17 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (cmd == "validate") return cmdValidate(parse(args, 1, kSet), out);
     if (cmd == "describe") return cmdDescribe(parse(args, 1, kMarkdown), out);
     if (cmd == "save") return cmdSave(parse(args, 1, kSet | kOutput), out);
-    throw usage("unknown command '" + cmd + "' (commands: run, describe, validate, save)");
+    if (cmd == "compare") {
+      return cmdCompare(
+          parse(args, 1, 0, {"--threshold", "--max-fail-fraction", "--diff", "--amplify"}), out,
+          err);
+    }
+    if (cmd == "regress") {
+      return cmdRegress(parse(args, 1, kOutput | kBackend | kQuiet, {"--config"}, {"--update"}),
+                        out, err);
+    }
+    throw usage("unknown command '" + cmd +
+                "' (commands: run, describe, validate, save, compare, regress)");
   } catch (const Error& e) {
     err << "voxflow: error: " << e.what() << "\n";
     if (e.kind() == ErrorKind::Usage) err << "(see 'voxflow --help')\n";

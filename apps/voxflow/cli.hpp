@@ -8,8 +8,16 @@
 namespace voxflow::cli {
 
 // Exit codes (docs/user-guide.md): 0 success, 1 bad input (workspace, data, values),
-// 2 bad command line, 3 no usable GL backend or a GL failure, 4 output not writable.
-enum ExitCode { kOk = 0, kInputError = 1, kUsageError = 2, kBackendError = 3, kOutputError = 4 };
+// 2 bad command line, 3 no usable GL backend or a GL failure, 4 output not writable,
+// 5 images differ beyond the tolerance (compare, regress).
+enum ExitCode {
+  kOk = 0,
+  kInputError = 1,
+  kUsageError = 2,
+  kBackendError = 3,
+  kOutputError = 4,
+  kCompareFailed = 5
+};
 
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 

@@ -1,0 +1,23 @@
+# voxflow regress: every case's workspace is rendered headless, all in one process, and its
+# export is compared with regression/<name>.png (small checked-in references). A case passes
+# when at most maxFailFraction of the pixels have a channel differing by more than threshold.
+# `voxflow regress --update` rewrites the references from a run, on purpose.
+#
+# The sizes are reduced with `set` so the suite stays fast on two CPU cores; the tolerance
+# leaves room for GPU drivers whose filtering and arithmetic differ slightly from llvmpipe's.
+cases:
+  - name: default
+    workspace: ../workspaces/default.vfw
+    set: ["eep.imageSize=[192, 192]"]
+    threshold: 3/255
+    maxFailFraction: 0.002
+  - name: nrrd
+    workspace: ../workspaces/nrrd.vfw
+    set: ["eep.imageSize=[160, 160]"]
+    threshold: 3/255
+    maxFailFraction: 0.002
+  - name: strands_orthographic
+    workspace: ../workspaces/strands.vfw
+    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
+    threshold: 3/255
+    maxFailFraction: 0.002

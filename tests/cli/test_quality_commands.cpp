@@ -1,0 +1,86 @@
+// voxflow compare and voxflow regress as a user meets them.
+#include <gtest/gtest.h>
+
+#include "test_util.hpp"
+#include "voxflow/io/image_io.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+void writeFlat(const std::filesystem::path& p, float value, int changed = 0) {
+  Image img({8, 8}, PixelFormat::RGBA32F);
+  std::vector<float> px(8 * 8 * 4, value);
+  for (int i = 0; i < changed; ++i) px[static_cast<std::size_t>(i) * 4] = value + 0.1f;
+  for (std::size_t i = 3; i < px.size(); i += 4) px[i] = 1.0f;
+  img.setColor(px);
+  io::writeImage(img, p);
+}
+}  // namespace
+
+TEST(CliCompare, PrintsMetricsWritesADiffAndFailsBeyondTheTolerance) {
+  TempDir dir;
+  writeFlat(dir / "a.exr", 0.5f);
+  writeFlat(dir / "b.exr", 0.5f, 4);  // 4 of 64 pixels differ by 0.1
+  auto r = runCli({"compare", (dir / "a.exr").string(), (dir / "b.exr").string()});
+  EXPECT_EQ(r.code, 5) << r.out << r.err;
+  EXPECT_NE(r.out.find("fail_fraction 0.0625 (4 of 64"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("max_abs 0.1"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "a.diff.png"));
+  r = runCli({"compare", (dir / "a.exr").string(), (dir / "b.exr").string(), "--max-fail-fraction",
+              "0.1", "--diff", (dir / "d.png").string()});
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "d.png"));
+  r = runCli(
+      {"compare", (dir / "a.exr").string(), (dir / "b.exr").string(), "--threshold", "30/255"});
+  EXPECT_EQ(r.code, 0) << r.out;  // 0.1 < 30/255
+  EXPECT_EQ(runCli({"compare", (dir / "a.exr").string()}).code, 2);
+  EXPECT_EQ(
+      runCli({"compare", (dir / "a.exr").string(), (dir / "b.exr").string(), "--threshold", "-1"})
+          .code,
+      2);
+  EXPECT_EQ(runCli({"compare", (dir / "a.exr").string(), (dir / "none.exr").string()}).code, 1);
+}
+
+TEST(CliRegress, PassesFailsAndUpdatesWithAReport) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("x.png", 24));
+  writeFile(dir / "cases.yaml",
+            "cases:\n  - name: small\n    workspace: w.vfw\n    threshold: 2/255\n"
+            "    maxFailFraction: 0\n");
+  const std::string out = (dir / "report").string();
+  // No reference yet: a failure that says how to make one.
+  auto r = runCli({"regress", "--config", (dir / "cases.yaml").string(), "-o", out, "-q"});
+  EXPECT_EQ(r.code, 5);
+  EXPECT_NE(r.out.find("regress --update"), std::string::npos) << r.out;
+  // --update writes it; then the same render passes.
+  EXPECT_EQ(
+      runCli({"regress", "--config", (dir / "cases.yaml").string(), "-o", out, "-q", "--update"})
+          .code,
+      0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "small.png"));
+  r = runCli({"regress", "--config", (dir / "cases.yaml").string(), "-o", out, "-q"});
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("pass"), std::string::npos);
+  const std::string html = readFile(dir / "report" / "index.html");
+  for (const char* s : {"small.png", "small.reference.png", "small.diff.png", "1 passed"}) {
+    EXPECT_NE(html.find(s), std::string::npos) << s;
+  }
+  // A changed rendering fails.
+  writeFile(dir / "cases.yaml",
+            "cases:\n  - name: small\n    workspace: w.vfw\n    set: "
+            "[\"raycaster.background=[1,0,0,1]\"]\n"
+            "    threshold: 2/255\n    maxFailFraction: 0\n");
+  r = runCli({"regress", "--config", (dir / "cases.yaml").string(), "-o", out, "-q"});
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("FAIL"), std::string::npos);
+  // A broken case is an error naming the config line; the run goes on and fails.
+  writeFile(dir / "cases.yaml", "cases:\n  - name: broken\n    workspace: missing.vfw\n");
+  r = runCli({"regress", "--config", (dir / "cases.yaml").string(), "-o", out, "-q"});
+  EXPECT_EQ(r.code, 5);
+  EXPECT_NE(r.out.find("cases.yaml:2"), std::string::npos) << r.out;
+  writeFile(dir / "cases.yaml", "cases:\n  - name: x\n    workspace: w.vfw\n    tolerance: 1\n");
+  r = runCli({"regress", "--config", (dir / "cases.yaml").string(), "-o", out, "-q"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("unknown key 'tolerance'"), std::string::npos) << r.err;
+}
