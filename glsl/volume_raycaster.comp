@@ -12,7 +12,8 @@ layout(binding = 2) uniform sampler3D volumeData;
 layout(binding = 0, OUTPUT_FORMAT) uniform writeonly image2D outputImage;  // rgba32f or rgba8
 
 uniform vec2 valueMap;      // normalised value = texel * valueMap.x + valueMap.y
-uniform float stepSize;     // dt in world units
+uniform double stepSize;    // dt in world units
+uniform mat3 textureToWorldLinear;  // turns texture-space segments into world lengths
 uniform float stepRatio;    // dt / reference length
 uniform float ertThreshold;
 uniform vec4 background;    // premultiplied
@@ -34,12 +35,17 @@ void main() {
   vec4 entry = texelFetch(entryPoints, px, 0);
   vec4 exit = texelFetch(exitPoints, px, 0);
   vec4 acc = vec4(0.0);
-  if (entry.w >= 0.0 && exit.w > entry.w) {
-    vec3 dirTex = (exit.xyz - entry.xyz) / (exit.w - entry.w);
-    int kEnd = lastSampleIndex(exit.w, stepSize);
-    for (int k = firstSampleIndex(entry.w, stepSize); k <= kEnd; ++k) {
-      float t = float(k) * stepSize;
-      vec3 p = entry.xyz + (t - entry.w) * dirTex;
+  // The segment's world length comes from its texture-space end points, not from exit.w -
+  // entry.w, which loses all precision for far cameras.
+  vec3 segment = exit.xyz - entry.xyz;
+  float len = length(textureToWorldLinear * segment);
+  if (entry.w >= 0.0 && len > 0.0) {
+    vec3 dirTex = segment / len;
+    float dt = float(stepSize);
+    float s0 = firstSampleOffset(entry.w, stepSize);
+    int n = sampleCount(s0, len, dt);
+    for (int j = 0; j < n; ++j) {
+      vec3 p = entry.xyz + (s0 + float(j) * dt) * dirTex;
       float v = sampleNormalised(p);
       if (isnan(v)) continue;  // NaN voxels are transparent
       vec4 tf = classify(v);

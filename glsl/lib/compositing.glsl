@@ -2,8 +2,16 @@
 
 // Global sample phase: samples lie at t_k = k * dt from the ray origin; a segment starting at
 // tEntry begins with the first k whose t_k >= tEntry, so skipping never moves a sample.
-int firstSampleIndex(float tEntry, float dt) { return int(ceil(tEntry / dt)); }
-int lastSampleIndex(float tExit, float dt) { return int(floor(tExit / dt)); }
+// The offset of that sample from the segment start is computed in double (k can exceed 2^24,
+// and tEntry can be 1e6 while dt is 1e-3); positions then step from the segment start in float.
+float firstSampleOffset(float tEntry, double dt) {
+  double t = double(tEntry);
+  return float(ceil(t / dt) * dt - t);
+}
+// Samples at offsets s0 + j * dt that lie within [0, len].
+int sampleCount(float s0, float len, float dt) {
+  return s0 > len ? 0 : int(floor((len - s0) / dt)) + 1;
+}
 
 // Opacity of one sample from the optical depth per reference length (the LUT's alpha channel,
 // -ln(1 - a)) and stepRatio = dt / reference length: 1 - exp(-sigma * dt), in [0,1] for any depth.

@@ -44,7 +44,9 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
   auto exitTex =
       std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
   gl::setCameraUniforms(*program, camera.get(), aspect);
-  program->set("worldToTexture", glm::mat4(glm::inverse(vol->textureToWorld())));
+  const glm::dmat4 worldToTexture = glm::inverse(vol->textureToWorld());
+  glProgramUniformMatrix4dv(program->id(), program->location("worldToTexture"), 1, GL_FALSE,
+                            &worldToTexture[0][0]);
   entryTex->bindImage(0, GL_WRITE_ONLY);
   exitTex->bindImage(1, GL_WRITE_ONLY);
   program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));

@@ -116,7 +116,8 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   const glm::dvec4 bg = background.get();
 
   program->set("valueMap", volTex->valueMap);
-  program->set("stepSize", static_cast<float>(dt));
+  glProgramUniform1d(program->id(), program->location("stepSize"), dt);
+  program->set("textureToWorldLinear", glm::mat3(glm::dmat3(vol->textureToWorld())));
   program->set("stepRatio", static_cast<float>(1.0 / samplingRate.get()));
   program->set("ertThreshold", static_cast<float>(ertThreshold.get()));
   program->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));

@@ -16,14 +16,18 @@ void setCameraUniforms(const Program& program, const Camera& camera, double aspe
     const double h = 0.5 * camera.orthoHeight;
     half = {h * aspect, h};
   }
-  program.set("cameraPosition", glm::vec3(camera.lookFrom));
-  program.set("cameraForward", glm::vec3(f));
-  program.set("cameraRight", glm::vec3(r));
-  program.set("cameraUp", glm::vec3(u));
-  program.set("cameraHalfExtent", glm::vec2(half));
+  const GLuint id = program.id();
+  auto set3 = [&](const char* name, const glm::dvec3& v) {
+    glProgramUniform3d(id, program.location(name), v.x, v.y, v.z);
+  };
+  set3("cameraPosition", camera.lookFrom);
+  set3("cameraForward", f);
+  set3("cameraRight", r);
+  set3("cameraUp", u);
+  glProgramUniform2d(id, program.location("cameraHalfExtent"), half.x, half.y);
   program.set("cameraOrthographic", camera.projection == Projection::Orthographic ? 1 : 0);
-  program.set("cameraNear", static_cast<float>(camera.nearPlane));
-  program.set("cameraFar", static_cast<float>(camera.farPlane));
+  glProgramUniform1d(id, program.location("cameraNear"), camera.nearPlane);
+  glProgramUniform1d(id, program.location("cameraFar"), camera.farPlane);
 }
 
 }  // namespace voxflow::gl
