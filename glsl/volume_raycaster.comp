@@ -18,7 +18,18 @@ uniform float stepRatio;    // dt / reference length
 uniform float ertThreshold;
 uniform vec4 background;    // premultiplied
 
+#ifdef INVALID_VOXELS
+// R: value (0 where invalid), G: validity. A sample leaning on invalid voxels by more than half
+// an 8-bit filtering weight is NaN (skipped); a lighter touch is renormalised over the valid ones
+// (the reference renderer does the same).
+float sampleNormalised(vec3 p) {
+  vec2 s = texture(volumeData, p).rg;
+  if (s.g < 1.0 - 1.0 / 512.0) return uintBitsToFloat(0x7fc00000u);
+  return (s.r / s.g) * valueMap.x + valueMap.y;
+}
+#else
 float sampleNormalised(vec3 p) { return texture(volumeData, p).r * valueMap.x + valueMap.y; }
+#endif
 
 #ifdef SHADING
 #include "lib/shading.glsl"
@@ -47,7 +58,7 @@ void main() {
     for (int j = 0; j < n; ++j) {
       vec3 p = entry.xyz + (s0 + float(j) * dt) * dirTex;
       float v = sampleNormalised(p);
-      if (isnan(v)) continue;  // NaN voxels are transparent
+      if (isNaNBits(v)) continue;  // NaN voxels are transparent
       vec4 tf = classify(v);
       if (tf.a <= 0.0) continue;
       float alpha = sampleAlpha(tf.a, stepRatio);

@@ -1,6 +1,7 @@
 include(GoogleTest)
 # Tests run from the source tree so workspaces and data resolve as a user's would.
 file(GLOB VOXFLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/stiff/")
 add_executable(voxflow_tests test_main.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors GTest::gtest
@@ -14,3 +15,12 @@ add_test(NAME regression.renders
          COMMAND voxflow regress -o ${CMAKE_BINARY_DIR}/regression-report -q
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(regression.renders PROPERTIES LABELS regression TIMEOUT 300)
+
+# The stiff and extreme case suite, its own executable so ctest can label it (ctest -L stiff).
+add_executable(voxflow_stiff_tests test_main.cpp stiff/test_stiff_cases.cpp)
+target_include_directories(voxflow_stiff_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(voxflow_stiff_tests PRIVATE voxflow_cli voxflow::processors GTest::gtest
+                      voxflow_warnings)
+target_compile_definitions(voxflow_stiff_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(voxflow_stiff_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS stiff)

@@ -13,6 +13,10 @@ int sampleCount(float s0, float len, float dt) {
   return s0 > len ? 0 : int(floor((len - s0) / dt)) + 1;
 }
 
+// NaN test on the bits: compilers may fold isnan(x) (x != x) to false under relaxed float rules,
+// and a NaN that slips through would clamp to a transfer-function end and be rendered.
+bool isNaNBits(float x) { return (floatBitsToUint(x) & 0x7fffffffu) > 0x7f800000u; }
+
 // Opacity of one sample from the optical depth per reference length (the LUT's alpha channel,
 // -ln(1 - a)) and stepRatio = dt / reference length: 1 - exp(-sigma * dt), in [0,1] for any depth.
 float sampleAlpha(float opticalDepth, float stepRatio) {

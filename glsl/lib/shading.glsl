@@ -18,7 +18,7 @@ vec3 gradientAt(vec3 p) {
 // unlit: the colour is returned unchanged, never NaN.
 vec3 shade(vec3 color, vec3 gradient, vec3 toEye) {
   float len = length(gradient);
-  if (!(len > 1e-6)) return color;
+  if (isNaNBits(len) || !(len > 1e-6)) return color;
   vec3 n = -gradient / len;
   float ndotl = abs(dot(n, toEye));  // two-sided: the light sits at the eye
   float spec = pow(ndotl, lightCoefficients.w);

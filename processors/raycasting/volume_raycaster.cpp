@@ -37,8 +37,9 @@ VolumeRaycaster::VolumeRaycaster()
     : transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
                        "Colour and opacity over normalised value; alpha is opacity per voxel "
                        "length (the smallest spacing)."),
-      samplingRate("samplingRate", "Sampling rate", 2.0, 0.01, 100.0,
-                   "Samples per voxel length: dt = smallest voxel spacing / samplingRate."),
+      samplingRate("samplingRate", "Sampling rate", 2.0, 0.001, 1000.0,
+                   "Samples per voxel length: dt = smallest voxel spacing / samplingRate. Below 1 "
+                   "steps skip voxels; very high rates cost time in proportion."),
       ertThreshold("ertThreshold", "Early termination", 0.99, 0.01, 1.0,
                    "Stop a ray once its accumulated opacity reaches this; 1 disables early "
                    "termination in practice."),
@@ -96,6 +97,8 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   if (shading.get()) defines["SHADING"] = "1";
   const bool rgba8 = outputFormat.get() == "rgba8";
   defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
+  auto volTex = gl::volumeTexture(*vol, glctx);
+  if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
   auto program = ctx.get<gl::ShaderCache>().compute("volume_raycaster.comp", defines);
   takeResourcesInvalid();
 
@@ -108,7 +111,6 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   }
   lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
 
-  auto volTex = gl::volumeTexture(*vol, glctx);
   auto out = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
                                            glm::ivec3(size, 1), GL_LINEAR);
   const double refLength = vol->referenceLength();

@@ -73,7 +73,7 @@ TEST(Cli, ValidateDescribeAndHelp) {
   r = runCli({"describe"});
   EXPECT_EQ(r.code, 0);
   for (const char* t : {"VolumeSource", "EntryExitPoints", "VolumeRaycaster", "ImageExport",
-                        "samplingRate : float = 2  [0.01, 100]"}) {
+                        "samplingRate : float = 2  [0.001, 1000]"}) {
     EXPECT_NE(r.out.find(t), std::string::npos) << t;
   }
   EXPECT_EQ(runCli({"describe", "Nope"}).code, 1);

@@ -1,6 +1,8 @@
 #include "voxflow/gl/volume_texture.hpp"
 
+#include <cmath>
 #include <string>
+#include <vector>
 
 #include "voxflow/core/error.hpp"
 
@@ -47,8 +49,21 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
       break;
   }
   auto rep = std::make_shared<VolumeTexture>();
-  rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, internal, d, GL_LINEAR);
-  rep->texture->upload(GL_RED, type, volume.data());
+  if (volume.format() == VoxelFormat::F32 && volume.nonFiniteCount() > 0) {
+    std::vector<float> rg(volume.voxelCount() * 2);
+    const auto* f = reinterpret_cast<const float*>(volume.data());
+    for (std::size_t i = 0; i < volume.voxelCount(); ++i) {
+      const bool valid = std::isfinite(f[i]);
+      rg[2 * i] = valid ? f[i] : 0.0f;
+      rg[2 * i + 1] = valid ? 1.0f : 0.0f;
+    }
+    rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RG32F, d, GL_LINEAR);
+    rep->texture->upload(GL_RG, GL_FLOAT, rg.data());
+    rep->hasInvalidVoxels = true;
+  } else {
+    rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, internal, d, GL_LINEAR);
+    rep->texture->upload(GL_RED, type, volume.data());
+  }
   rep->valueMap = glm::vec2(normalisedValueMap(volume));
   rep->token = ctx.token();
   volume.representations().set<VolumeTexture>(rep);

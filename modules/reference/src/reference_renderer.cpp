@@ -18,14 +18,24 @@ double sampleTrilinear(const Volume& v, const glm::dvec3& p) {
   const glm::ivec3 i0 = glm::ivec3(glm::floor(x));
   const glm::ivec3 i1 = glm::min(i0 + 1, d - 1);
   const glm::dvec3 f = x - glm::dvec3(i0);
-  double r = 0.0;
+  double r = 0.0, invalid = 0.0;
   for (int c = 0; c < 8; ++c) {
     const double w =
         ((c & 1) ? f.x : 1 - f.x) * ((c & 2) ? f.y : 1 - f.y) * ((c & 4) ? f.z : 1 - f.z);
     if (w == 0.0) continue;
-    r += w * v.voxelAsDouble((c & 1) ? i1.x : i0.x, (c & 2) ? i1.y : i0.y, (c & 4) ? i1.z : i0.z);
+    const double value =
+        v.voxelAsDouble((c & 1) ? i1.x : i0.x, (c & 2) ? i1.y : i0.y, (c & 4) ? i1.z : i0.z);
+    if (!std::isfinite(value)) {
+      invalid += w;
+      continue;
+    }
+    r += w * value;
   }
-  return r;
+  // Non-finite voxels are transparent: a sample that leans on them by more than half an 8-bit
+  // filtering weight is skipped (NaN); a lighter touch renormalises over the valid voxels. The
+  // GL ray casters do the same with a validity channel (see gl::VolumeTexture).
+  if (invalid > kInvalidWeightLimit) return std::numeric_limits<double>::quiet_NaN();
+  return invalid > 0.0 ? r / (1.0 - invalid) : r;
 }
 
 namespace {

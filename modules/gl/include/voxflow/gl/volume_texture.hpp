@@ -11,6 +11,11 @@ struct VolumeTexture {
   std::shared_ptr<Texture> texture;
   // normalised value (the transfer function's [0,1]) = texel * valueMap.x + valueMap.y
   glm::vec2 valueMap{1.0f, 0.0f};
+  // True for f32 volumes with NaN/Inf voxels: the texture is then RG32F, R the value (0 where
+  // invalid) and G the validity (1 or 0), because GPU filtering spreads NaN unpredictably
+  // (llvmpipe returns NaN for samples whose footprint does not even touch the NaN voxel).
+  // A sample whose interpolated validity is below 1 touches an invalid voxel and is skipped.
+  bool hasInvalidVoxels = false;
   std::weak_ptr<ContextToken> token;
 };
 

@@ -33,7 +33,9 @@ std::shared_ptr<Image> renderReferenceImage(const RenderDescription& scene,
                                             const ReferenceOptions& opt);
 
 // Trilinear interpolation of `volume` at texture coordinate p (voxel centres at (i+0.5)/dim,
-// clamped at the borders), in data units.
+// clamped at the borders), in data units. Non-finite voxels are transparent: NaN when they
+// carry more than kInvalidWeightLimit of the weight, else the valid voxels renormalised.
 double sampleTrilinear(const Volume& volume, const glm::dvec3& p);
+inline constexpr double kInvalidWeightLimit = 1.0 / 512.0;
 
 }  // namespace voxflow::reference
