@@ -28,9 +28,14 @@ build-app: configure
 build: configure
 	@cmake --build $(BUILD) -j2
 
-# Render time of each shipped workspace on every GL backend, side by side (bench/README.md).
+# Error against run time of the brute-force ray caster on two generated volumes, then render
+# times per GL backend side by side (bench/README.md). Results and plots go to out/bench/.
 BENCH_VENV := build/bench-venv
 bench: build-app $(BENCH_VENV)/.ready
+	$(VOXFLOW) bench workspaces/default.vfw --sweep raycaster.samplingRate=0.25,0.5,1,2,4,8 \
+	    --sweep raycaster.ertThreshold=0.99,1 --set eep.imageSize=[256,256] --frames 3
+	$(VOXFLOW) bench workspaces/strands.vfw --sweep raycaster.samplingRate=0.25,0.5,1,2,4,8 \
+	    --sweep raycaster.ertThreshold=0.99,1 --set eep.imageSize=[256,256] --frames 3
 	$(BENCH_VENV)/bin/python bench/backend_times.py --voxflow $(VOXFLOW) --out out/bench
 
 # Plotting lives in a virtual environment of its own (pinned in bench/requirements.txt).

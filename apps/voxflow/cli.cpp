@@ -35,6 +35,7 @@ const char* kMainHelp =
     "  save WORKSPACE -o OUT  write WORKSPACE (after --set) in canonical form to OUT\n"
     "  compare A B         image metrics (RMSE, PSNR, max error, failing pixels) and a diff\n"
     "  regress             render the regression cases and compare them with references\n"
+    "  bench WORKSPACE     error against run time over sweeps and camera orbits\n"
     "\n"
     "Run 'voxflow <command> --help' for a command's options.\n"
     "Exit codes: 0 success, 1 bad input, 2 bad command line, 3 no GL backend or GL failure,\n"
@@ -357,12 +358,17 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
           parse(args, 1, 0, {"--threshold", "--max-fail-fraction", "--diff", "--amplify"}), out,
           err);
     }
+    if (cmd == "bench") {
+      return cmdBench(parse(args, 1, kSet | kOutput | kBackend | kQuiet,
+                            {"--sweep", "--orbit", "--frames", "--reference-rate"}),
+                      out, err);
+    }
     if (cmd == "regress") {
       return cmdRegress(parse(args, 1, kOutput | kBackend | kQuiet, {"--config"}, {"--update"}),
                         out, err);
     }
     throw usage("unknown command '" + cmd +
-                "' (commands: run, describe, validate, save, compare, regress)");
+                "' (commands: run, describe, validate, save, compare, regress, bench)");
   } catch (const Error& e) {
     err << "voxflow: error: " << e.what() << "\n";
     if (e.kind() == ErrorKind::Usage) err << "(see 'voxflow --help')\n";

@@ -62,5 +62,6 @@ double parseFraction(const std::string& text, const std::string& what);
 
 int cmdCompare(const Options& o, std::ostream& out, std::ostream& err);
 int cmdRegress(const Options& o, std::ostream& out, std::ostream& err);
+int cmdBench(const Options& o, std::ostream& out, std::ostream& err);
 
 }  // namespace voxflow::cli

@@ -1,7 +1,9 @@
 // voxflow compare and voxflow regress as a user meets them.
 #include <gtest/gtest.h>
 
+#include <yaml-cpp/yaml.h>
 #include "test_util.hpp"
+
 #include "voxflow/io/image_io.hpp"
 
 using namespace voxflow;
@@ -83,4 +85,31 @@ TEST(CliRegress, PassesFailsAndUpdatesWithAReport) {
   r = runCli({"regress", "--config", (dir / "cases.yaml").string(), "-o", out, "-q"});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("unknown key 'tolerance'"), std::string::npos) << r.err;
+}
+
+TEST(CliBench, WritesCsvJsonForEverySweepPointAndView) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("never-written.png", 16));
+  const auto r =
+      runCli({"bench", (dir / "w.vfw").string(), "--sweep", "raycaster.samplingRate=0.5,2",
+              "--sweep", "eep.imageSize=[16,16],[12,8]", "--orbit", "2", "--frames", "2",
+              "--reference-rate", "4", "-o", (dir / "b").string(), "-q"});
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  const std::string csv = readFile(dir / "b" / "bench.csv");
+  std::size_t lines = 0;
+  for (char c : csv) lines += c == '\n';
+  EXPECT_EQ(lines, 1u + 4u);  // header + 2 x 2 configurations
+  EXPECT_NE(csv.find("raycaster.samplingRate=0.5 eep.imageSize=[12,8]"), std::string::npos) << csv;
+  const YAML::Node json = YAML::LoadFile((dir / "b" / "bench.json").string());  // JSON is YAML
+  ASSERT_EQ(json["results"].size(), 4u);
+  const YAML::Node first = json["results"][0];
+  EXPECT_GT(first["wall_ms"]["median"].as<double>(), 0.0);
+  EXPECT_GT(first["rmse"].as<double>(), 0.0);
+  EXPECT_GT(first["gpu_bytes"].as<double>(), 0.0);
+  EXPECT_EQ(json["config"]["views"].as<int>(), 2);
+  // Finer sampling is closer to the reference.
+  EXPECT_LT(json["results"][2]["rmse"].as<double>(), json["results"][0]["rmse"].as<double>());
+  EXPECT_FALSE(std::filesystem::exists(dir / "never-written.png"));  // exports are not run
+  EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--sweep", "nope.rate=1"}).code, 1);
+  EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--frames", "0"}).code, 2);
 }

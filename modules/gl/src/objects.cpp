@@ -1,5 +1,6 @@
 #include "voxflow/gl/objects.hpp"
 
+#include <algorithm>
 #include <string>
 
 #include "voxflow/core/error.hpp"
@@ -7,6 +8,13 @@
 namespace voxflow::gl {
 
 namespace {
+std::size_t g_live = 0;  // GL objects are made on the thread that owns the context
+std::size_t g_peak = 0;
+void account(std::size_t add, std::size_t remove) {
+  g_live = g_live + add - remove;
+  g_peak = std::max(g_peak, g_live);
+}
+
 std::size_t bytesPerTexel(GLenum internalFormat) {
   switch (internalFormat) {
     case GL_R8:
@@ -29,6 +37,16 @@ std::size_t bytesPerTexel(GLenum internalFormat) {
   }
 }
 }  // namespace
+
+std::size_t gpuBytesLive() {
+  return g_live;
+}
+std::size_t gpuBytesPeak() {
+  return g_peak;
+}
+void resetGpuBytesPeak() {
+  g_peak = g_live;
+}
 
 Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum filter, GLenum wrap)
     : target_(target), internalFormat_(internalFormat), size_(size) {
@@ -54,9 +72,12 @@ Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum f
   glTextureParameteri(id_, GL_TEXTURE_WRAP_R, static_cast<GLint>(wrap));
   checkError("creating a " + std::to_string(size.x) + " x " + std::to_string(size.y) + " x " +
              std::to_string(size.z) + " texture");
+  accounted_ = byteSize();
+  account(accounted_, 0);
 }
 
 Texture::~Texture() {
+  account(0, accounted_);
   if (contextAlive() && id_) glDeleteTextures(1, &id_);
 }
 
@@ -126,8 +147,10 @@ Buffer::Buffer(std::size_t bytes, const void* data, GLbitfield flags) : bytes_(b
   glCreateBuffers(1, &id_);
   glNamedBufferStorage(id_, static_cast<GLsizeiptr>(bytes), data, flags);
   checkError("allocating a buffer of " + std::to_string(bytes) + " bytes");
+  account(bytes_, 0);
 }
 Buffer::~Buffer() {
+  account(0, bytes_);
   if (contextAlive() && id_) glDeleteBuffers(1, &id_);
 }
 void Buffer::upload(std::size_t offset, std::size_t bytes, const void* data) {

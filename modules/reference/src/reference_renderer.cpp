@@ -2,7 +2,9 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -11,23 +13,39 @@
 
 namespace voxflow::reference {
 
-double sampleTrilinear(const Volume& v, const glm::dvec3& p) {
+namespace {
+template <class T>
+double voxelAt(const std::byte* data, std::size_t i) {
+  T value;
+  std::memcpy(&value, data + i * sizeof(T), sizeof(T));
+  return static_cast<double>(value);
+}
+
+template <class T>
+double trilinearTyped(const Volume& v, const glm::dvec3& p) {
   const glm::ivec3 d = v.dimensions();
   glm::dvec3 x = p * glm::dvec3(d) - 0.5;
   x = glm::clamp(x, glm::dvec3(0.0), glm::dvec3(d - 1));
   const glm::ivec3 i0 = glm::ivec3(glm::floor(x));
   const glm::ivec3 i1 = glm::min(i0 + 1, d - 1);
   const glm::dvec3 f = x - glm::dvec3(i0);
+  const std::size_t sx = 1, sy = static_cast<std::size_t>(d.x),
+                    sz = sy * static_cast<std::size_t>(d.y);
+  const std::byte* data = v.data();
   double r = 0.0, invalid = 0.0;
   for (int c = 0; c < 8; ++c) {
     const double w =
         ((c & 1) ? f.x : 1 - f.x) * ((c & 2) ? f.y : 1 - f.y) * ((c & 4) ? f.z : 1 - f.z);
     if (w == 0.0) continue;
-    const double value =
-        v.voxelAsDouble((c & 1) ? i1.x : i0.x, (c & 2) ? i1.y : i0.y, (c & 4) ? i1.z : i0.z);
-    if (!std::isfinite(value)) {
-      invalid += w;
-      continue;
+    const std::size_t index = sx * static_cast<std::size_t>((c & 1) ? i1.x : i0.x) +
+                              sy * static_cast<std::size_t>((c & 2) ? i1.y : i0.y) +
+                              sz * static_cast<std::size_t>((c & 4) ? i1.z : i0.z);
+    const double value = voxelAt<T>(data, index);
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value)) {
+        invalid += w;
+        continue;
+      }
     }
     r += w * value;
   }
@@ -36,6 +54,21 @@ double sampleTrilinear(const Volume& v, const glm::dvec3& p) {
   // GL ray casters do the same with a validity channel (see gl::VolumeTexture).
   if (invalid > kInvalidWeightLimit) return std::numeric_limits<double>::quiet_NaN();
   return invalid > 0.0 ? r / (1.0 - invalid) : r;
+}
+}  // namespace
+
+double sampleTrilinear(const Volume& v, const glm::dvec3& p) {
+  switch (v.format()) {
+    case VoxelFormat::U8:
+      return trilinearTyped<std::uint8_t>(v, p);
+    case VoxelFormat::U16:
+      return trilinearTyped<std::uint16_t>(v, p);
+    case VoxelFormat::I16:
+      return trilinearTyped<std::int16_t>(v, p);
+    case VoxelFormat::F32:
+      return trilinearTyped<float>(v, p);
+  }
+  return 0.0;
 }
 
 namespace {

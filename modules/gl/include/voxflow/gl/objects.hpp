@@ -13,6 +13,11 @@
 
 namespace voxflow::gl {
 
+// Bytes of texture and buffer storage voxflow holds on the GPU (all contexts), for benchmarks.
+std::size_t gpuBytesLive();
+std::size_t gpuBytesPeak();
+void resetGpuBytesPeak();  // the peak restarts from the live count
+
 class Object {
  public:
   Object(const Object&) = delete;
@@ -52,6 +57,7 @@ class Texture : public Object {
   GLenum target_;
   GLenum internalFormat_;
   glm::ivec3 size_;
+  std::size_t accounted_ = 0;
 };
 
 class Framebuffer : public Object {

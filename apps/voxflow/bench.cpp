@@ -1,0 +1,355 @@
+// `voxflow bench`: error against run time for every ray caster of a workspace, over parameter
+// sweeps and camera orbits, with CSV, JSON and (through bench/plot_bench.py) a plot.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "cli.hpp"
+#include "cli_internal.hpp"
+#include "voxflow/core/render_description.hpp"
+#include "voxflow/core/workspace.hpp"
+#include "voxflow/gl/objects.hpp"
+#include "voxflow/reference/image_metrics.hpp"
+#include "voxflow/reference/reference_renderer.hpp"
+
+namespace voxflow::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kBenchHelp =
+    "usage: voxflow bench WORKSPACE [--sweep proc.prop=v1,v2,...] [--orbit N] [--frames N]\n"
+    "                     [--set proc.prop=value ...] [--reference-rate R] [-o DIR]\n"
+    "                     [--gl auto|egl|osmesa] [-q]\n"
+    "\n"
+    "For every configuration (the product of all --sweep lists) and every camera of an orbit\n"
+    "of N views around the look-at point (default 1: the workspace's camera), renders N frames\n"
+    "(default 5, after one warm-up) and records each ray caster's wall and GPU time (median,\n"
+    "min, max), the peak CPU memory and the GPU texture/buffer bytes, and its error against the\n"
+    "reference renderer (R samples per voxel, default 16, no early termination). Writes\n"
+    "bench.csv, bench.json and, when Python with matplotlib is found ($VOXFLOW_BENCH_PYTHON, or\n"
+    "build/bench-venv made by 'make bench'), an error-against-time plot bench.png with the\n"
+    "Pareto front marked, to DIR (default out/bench/<workspace name>/).\n";
+
+// Splits "a,b,[1,2],c" at commas outside brackets and braces.
+std::vector<std::string> splitValues(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  int depth = 0;
+  for (char c : s) {
+    if (c == '[' || c == '{') ++depth;
+    if (c == ']' || c == '}') --depth;
+    if (c == ',' && depth == 0) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+struct Sweep {
+  std::string path;  // proc.prop
+  std::vector<std::string> values;
+};
+
+struct Stats {
+  double median = 0, min = 0, max = 0;
+};
+Stats stats(std::vector<double> v) {
+  if (v.empty()) return {-1, -1, -1};
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return {n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front(), v.back()};
+}
+
+double peakRssMiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux reports KiB
+}
+
+std::string sceneKey(const RenderDescription& d) {
+  // Everything the reference image depends on (not the sampling rate or ERT).
+  std::ostringstream k;
+  k.precision(17);
+  k << d.volume.get() << "|" << YAML::Dump(ValueCodec<TransferFunction>::encode(d.transferFunction))
+    << "|" << YAML::Dump(ValueCodec<Camera>::encode(d.camera)) << "|" << d.imageSize.x << "x"
+    << d.imageSize.y << "|" << d.background.r << "," << d.background.g << "," << d.background.b
+    << "," << d.background.a << "|" << d.shading.enabled << d.shading.ambient << d.shading.diffuse
+    << d.shading.specular << d.shading.shininess;
+  return k.str();
+}
+
+Camera orbitCamera(const Camera& c, int i, int n) {
+  if (n <= 1) return c;
+  const double angle = 2.0 * 3.14159265358979323846 * i / n;
+  const glm::dmat4 rot = glm::rotate(glm::dmat4(1.0), angle, glm::normalize(c.up));
+  Camera o = c;
+  o.lookFrom = c.lookTo + glm::dvec3(rot * glm::dvec4(c.lookFrom - c.lookTo, 0.0));
+  return o;
+}
+
+std::string jsonEscape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o;
+}
+
+// Takes a ray caster's image so the evaluator renders it, without writing files.
+class BenchSink : public Processor {
+ public:
+  BenchSink() { addPort(image); }
+  const ProcessorInfo& info() const override {
+    static const ProcessorInfo i{"BenchSink",       "Bench Sink", "bench",
+                                 "Keeps an image.", true,         false};
+    return i;
+  }
+  void process(EvaluationContext&) override {}
+  DataInport<Image> image{"image", "The ray caster's image."};
+};
+
+struct Row {
+  std::string raycaster, type, config;
+  std::vector<std::string> assignments;  // one per sweep, in --sweep order
+  int views = 0, frames = 0;
+  Stats wall, gpu;
+  double rmse = 0, psnr = 0, maxAbs = 0, failFraction = 0;
+  double peakRssMiB = 0;
+  std::size_t gpuBytes = 0;
+};
+
+}  // namespace
+
+int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
+  if (o.help) {
+    out << kBenchHelp;
+    return kOk;
+  }
+  if (o.positional.size() != 1) throw usage("bench needs one WORKSPACE");
+  const int orbit = static_cast<int>(parseFraction(o.value("--orbit", "1"), "--orbit"));
+  const int frames = static_cast<int>(parseFraction(o.value("--frames", "5"), "--frames"));
+  if (orbit < 1 || frames < 1) throw usage("--orbit and --frames must be at least 1");
+  reference::ReferenceOptions refOpt;
+  refOpt.samplingRate = parseFraction(o.value("--reference-rate", "16"), "--reference-rate");
+  if (!(refOpt.samplingRate > 0.0)) throw usage("--reference-rate must be positive");
+  std::vector<Sweep> sweeps;
+  if (auto it = o.values.find("--sweep"); it != o.values.end()) {
+    for (const std::string& s : it->second) {
+      const auto eq = s.find('=');
+      if (eq == std::string::npos) throw usage("--sweep needs proc.prop=v1,v2,...: '" + s + "'");
+      sweeps.push_back({s.substr(0, eq), splitValues(s.substr(eq + 1))});
+    }
+  }
+  const fs::path workspace = o.positional[0];
+  const fs::path dir =
+      o.output.empty() ? fs::path("out/bench") / workspace.stem() : fs::path(o.output);
+  fs::create_directories(dir);
+
+  auto net = loadWithSets(o);
+  for (const Sweep& s : sweeps) net->property(s.path);  // fail early on a bad path
+  std::vector<Processor*> casters;
+  for (const auto& p : net->processors()) {
+    if (dynamic_cast<ReferenceComparable*>(p.get())) casters.push_back(p.get());
+  }
+  if (casters.empty()) {
+    throw Error("the workspace has no ray caster to benchmark", {workspace.string(), 0, {}, {}});
+  }
+  // Benchmarks write no exports: each ray caster feeds a sink of its own instead.
+  for (ImageExport* e : exports(*net)) net->remove(e->identifier());
+  for (Processor* p : casters) {
+    auto* port = p->outport("image");
+    if (!port) throw Error("ray caster '" + p->identifier() + "' has no 'image' outport");
+    Processor& sink = net->add("bench_sink_" + p->identifier(), std::make_unique<BenchSink>());
+    net->connect(*port, *sink.inport("image"));
+  }
+  std::vector<CameraProperty*> cameras;
+  for (const auto& p : net->processors()) {
+    for (Property* prop : p->properties()) {
+      if (auto* c = dynamic_cast<CameraProperty*>(prop)) cameras.push_back(c);
+    }
+  }
+  const Camera baseCamera = cameras.empty() ? Camera{} : cameras.front()->get();
+
+  // Configurations: the product of the sweeps.
+  std::vector<std::vector<std::string>> configs{{}};
+  for (const Sweep& s : sweeps) {
+    std::vector<std::vector<std::string>> next;
+    for (const auto& c : configs) {
+      for (const auto& v : s.values) {
+        auto d = c;
+        d.push_back(s.path + "=" + v);
+        next.push_back(d);
+      }
+    }
+    configs = next;
+  }
+
+  auto ctx = makeEvaluationContext(o.gl, o.quiet, out, err);
+  Evaluator evaluator(*net);
+  evaluator.setGpuTimerFactory(gpuTimers(*ctx));
+  std::map<std::string, std::shared_ptr<Image>> references;
+  std::vector<Row> rows;
+  const std::size_t totalSteps = configs.size() * static_cast<std::size_t>(orbit);
+  std::size_t step = 0;
+  auto progress = [&](const std::string& what) {
+    if (o.quiet) return;
+    const int width = 30;
+    const int filled = static_cast<int>(width * step / std::max<std::size_t>(totalSteps, 1));
+    err << "\r[" << std::string(static_cast<std::size_t>(filled), '=')
+        << std::string(static_cast<std::size_t>(width - filled), ' ') << "] " << step << "/"
+        << totalSteps << " " << what << "          " << std::flush;
+  };
+
+  for (const auto& config : configs) {
+    for (const std::string& a : config) applyPropertyAssignment(*net, a);
+    std::string configText;
+    for (const auto& a : config) configText += (configText.empty() ? "" : " ") + a;
+    std::map<Processor*, std::vector<double>> wall, gpu;
+    std::map<Processor*, std::vector<reference::ImageMetrics>> errors;
+    std::size_t gpuBytes = 0;
+    gl::resetGpuBytesPeak();
+    for (int view = 0; view < orbit; ++view) {
+      const Camera cam = orbitCamera(baseCamera, view, orbit);
+      for (CameraProperty* c : cameras) c->set(cam);
+      progress(configText.empty() ? "render" : configText);
+      evaluator.evaluate(*ctx);  // warm-up: uploads, shader compiles
+      for (int f = 0; f < frames; ++f) {
+        for (Processor* p : casters) p->invalidate(InvalidationLevel::Output);
+        const EvaluationRecord rec = evaluator.evaluate(*ctx);
+        for (Processor* p : casters) {
+          if (const ProcessorRecord* r = rec.find(p->identifier()); r && r->ran) {
+            wall[p].push_back(r->wallMs);
+            if (r->gpuMs >= 0) gpu[p].push_back(r->gpuMs);
+          }
+        }
+      }
+      gpuBytes = std::max(gpuBytes, gl::gpuBytesPeak());
+      for (Processor* p : casters) {
+        const RenderDescription scene = dynamic_cast<ReferenceComparable*>(p)->renderDescription();
+        const std::string key = sceneKey(scene);
+        if (!references.count(key)) {
+          progress("reference");
+          references[key] = reference::renderReferenceImage(scene, refOpt);
+        }
+        auto* port = dynamic_cast<DataOutport<Image>*>(p->outport("image"));
+        if (!port || !port->data())
+          throw Error("ray caster '" + p->identifier() + "' has no image output");
+        errors[p].push_back(reference::compareImages(*port->data(), *references[key]));
+      }
+      ++step;
+    }
+    for (Processor* p : casters) {
+      Row r;
+      r.raycaster = p->identifier();
+      r.type = p->info().classIdentifier;
+      r.config = configText;
+      r.assignments = config;
+      r.views = orbit;
+      r.frames = frames;
+      r.wall = stats(wall[p]);
+      r.gpu = stats(gpu[p]);
+      for (const auto& m : errors[p]) {
+        r.rmse += m.rmse / static_cast<double>(errors[p].size());
+        r.maxAbs = std::max(r.maxAbs, m.maxAbs);
+        r.failFraction += m.failFraction() / static_cast<double>(errors[p].size());
+      }
+      r.psnr = r.rmse > 0 ? 20.0 * std::log10(1.0 / r.rmse) : INFINITY;
+      r.peakRssMiB = peakRssMiB();
+      r.gpuBytes = gpuBytes;
+      rows.push_back(r);
+    }
+  }
+  if (!o.quiet) err << "\n";
+
+  // CSV and JSON.
+  std::ostringstream csv, json;
+  csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
+         "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,fail_fraction_1_255,"
+         "peak_rss_mib,gpu_bytes\n";
+  json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
+       << "\"views\": " << orbit << ", \"frames\": " << frames
+       << ", \"reference_rate\": " << refOpt.samplingRate << ", \"gl\": \""
+       << jsonEscape(ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "")
+       << "\", \"sets\": [";
+  for (std::size_t i = 0; i < o.sets.size(); ++i)
+    json << (i ? ", " : "") << "\"" << jsonEscape(o.sets[i]) << "\"";
+  json << "]},\n  \"results\": [\n";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const Row& r = rows[i];
+    csv << r.raycaster << "," << r.type << ",\"" << r.config << "\"," << r.views << "," << r.frames
+        << "," << r.wall.median << "," << r.wall.min << "," << r.wall.max << "," << r.gpu.median
+        << "," << r.gpu.min << "," << r.gpu.max << "," << r.rmse << "," << r.psnr << "," << r.maxAbs
+        << "," << r.failFraction << "," << r.peakRssMiB << "," << r.gpuBytes << "\n";
+    json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
+         << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
+    for (std::size_t k = 0; k < r.assignments.size(); ++k) {
+      json << (k ? ", " : "") << "\"" << jsonEscape(r.assignments[k]) << "\"";
+    }
+    json << "], \"wall_ms\": {\"median\": " << r.wall.median << ", \"min\": " << r.wall.min
+         << ", \"max\": " << r.wall.max << "}, \"gpu_ms\": {\"median\": " << r.gpu.median
+         << ", \"min\": " << r.gpu.min << ", \"max\": " << r.gpu.max << "}, \"rmse\": " << r.rmse
+         << ", \"psnr_db\": " << (std::isinf(r.psnr) ? 999.0 : r.psnr)
+         << ", \"max_abs\": " << r.maxAbs << ", \"fail_fraction\": " << r.failFraction
+         << ", \"peak_rss_mib\": " << r.peakRssMiB << ", \"gpu_bytes\": " << r.gpuBytes << "}"
+         << (i + 1 < rows.size() ? "," : "") << "\n";
+  }
+  json << "  ]\n}\n";
+  writeFileAtomically(dir / "bench.csv", csv.str());
+  writeFileAtomically(dir / "bench.json", json.str());
+
+  out << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
+      << std::setw(10) << "wall ms" << std::setw(10) << "gpu ms" << std::setw(11) << "RMSE"
+      << std::setw(9) << "PSNR" << std::setw(10) << "max/255"
+      << "\n";
+  for (const Row& r : rows) {
+    out << std::left << std::setw(14) << r.raycaster << std::setw(34)
+        << (r.config.empty() ? "(as shipped)" : r.config) << std::right << std::fixed
+        << std::setprecision(2) << std::setw(10) << r.wall.median << std::setw(10) << r.gpu.median
+        << std::setprecision(6) << std::setw(11) << r.rmse << std::setprecision(1) << std::setw(9)
+        << r.psnr << std::setw(10) << r.maxAbs * 255.0 << "\n";
+  }
+  out << "wrote " << (dir / "bench.csv").string() << " and bench.json\n";
+
+  // The plot, through Python and matplotlib when available.
+  std::string python;
+  if (const char* env = std::getenv("VOXFLOW_BENCH_PYTHON"); env && *env) {
+    python = env;
+  } else if (fs::exists("build/bench-venv/bin/python")) {
+    python = "build/bench-venv/bin/python";
+  }
+  const fs::path script = fs::path(VOXFLOW_SOURCE_DIR) / "bench" / "plot_bench.py";
+  if (python.empty()) {
+    out << "no plot: run 'make bench' once to set up Python with matplotlib (or set "
+           "VOXFLOW_BENCH_PYTHON)\n";
+  } else {
+    const std::string cmd = "'" + python + "' '" + script.string() + "' '" +
+                            (dir / "bench.json").string() + "' '" + (dir / "bench.png").string() +
+                            "'";
+    if (std::system(cmd.c_str()) != 0) {
+      err << "voxflow: warning: the plot script failed (" << cmd << ")\n";
+    } else {
+      out << "wrote " << (dir / "bench.png").string() << "\n";
+    }
+  }
+  return kOk;
+}
+
+}  // namespace voxflow::cli
