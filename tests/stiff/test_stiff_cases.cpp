@@ -156,7 +156,7 @@ std::vector<StiffCase> stiffCases() {
              return generated(G::Blob, {16, 16, 16});
            },
        .samplingRate = 0.035,
-       .maxAbs = 1.0,
+       .maxAbs = 0.25,
        .failFraction = 0.1,
        .note = "at most one sample per ray: whether a ray gets it depends on rounding at the box"});
   // Rays along faces, edges, diagonals and through corners.
@@ -167,9 +167,8 @@ std::vector<StiffCase> stiffCases() {
            },
        .camera = orthographicAlongZ(2.0),
        .size = {2, 2},
-       .maxAbs = 1.0,
-       .failFraction = 1.0,
-       .note = "every ray lies exactly on two faces of the box: inside or outside is a tie"});
+       .note = "every ray lies exactly on two faces of the box: both renderers count the "
+               "boundary as inside"});
   add({.name = "rays_parallel_to_faces",
        .volume =
            [] {
@@ -413,7 +412,9 @@ TEST_P(StiffSuite, NoNonFinitePixelsAndBoundedError) {
   EXPECT_FALSE(o.nonFinite) << c.name;
   std::cout << "[stiff] " << rc.name << " " << c.name << ": " << o.metrics.summary()
             << "  volume covers " << std::fixed << std::setprecision(1) << o.coverage * 100.0
-            << "% of the image\n";
+            << "% of the image | bound: max " << std::setprecision(2) << c.maxAbs * 255.0
+            << "/255, " << std::setprecision(1) << c.failFraction * 100.0 << "% | " << c.note
+            << "\n";
   EXPECT_LE(o.metrics.maxAbs, c.maxAbs) << c.name << ": " << c.note;
   EXPECT_LE(o.metrics.failFraction(), c.failFraction) << c.name << ": " << c.note;
 }
