@@ -36,6 +36,7 @@ add_subdirectory(modules/core)
 add_subdirectory(modules/gl)
 add_subdirectory(modules/io)
 add_subdirectory(modules/reference)
+add_subdirectory(modules/ess)
 add_subdirectory(processors)
 add_subdirectory(apps/voxflow)
 

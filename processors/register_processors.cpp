@@ -1,5 +1,6 @@
 #include "register_processors.hpp"
 
+#include "ess/ess_info_generator.hpp"
 #include "output/image_export.hpp"
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
@@ -14,6 +15,7 @@ void registerBuiltinProcessors() {
   r.add<EntryExitPoints>();
   r.add<VolumeRaycaster>();
   r.add<ImageExport>();
+  r.add<ESSInfoGenerator>();
 }
 
 }  // namespace voxflow

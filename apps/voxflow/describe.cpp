@@ -32,7 +32,13 @@ std::string snakeCase(const std::string& id) {
   for (std::size_t i = 0; i < id.size(); ++i) {
     const char c = id[i];
     if (std::isupper(static_cast<unsigned char>(c))) {
-      if (i > 0) out += '_';
+      // A word starts at an upper-case letter after a lower-case one, or at the last capital of
+      // an acronym ("ESSInfo" -> "ess_info").
+      const bool prevLower = i > 0 && std::islower(static_cast<unsigned char>(id[i - 1]));
+      const bool acronymEnd = i > 0 && std::isupper(static_cast<unsigned char>(id[i - 1])) &&
+                              i + 1 < id.size() &&
+                              std::islower(static_cast<unsigned char>(id[i + 1]));
+      if (prevLower || acronymEnd) out += '_';
       out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     } else {
       out += c;

@@ -112,15 +112,22 @@ TEST(Cli, DescribeWritesMarkdownPages) {
             std::string::npos);
 }
 
+TEST(Cli, SnakeCaseNamesMatchTheFiles) {
+  EXPECT_EQ(cli::snakeCase("VolumeRaycaster"), "volume_raycaster");
+  EXPECT_EQ(cli::snakeCase("ESSInfoGenerator"), "ess_info_generator");
+  EXPECT_EQ(cli::snakeCase("BvhRaycaster"), "bvh_raycaster");
+}
+
 TEST(Cli, ProcessorDocsAreUpToDateWithTheRegistry) {
   // docs/processors/ is generated (make docs); a stale page fails here.
   int pages = 0;
-  for (const char* type : {"VolumeSource", "EntryExitPoints", "VolumeRaycaster", "ImageExport"}) {
+  for (const char* type :
+       {"VolumeSource", "EntryExitPoints", "VolumeRaycaster", "ImageExport", "ESSInfoGenerator"}) {
     const auto page = sourceDir() / "docs" / "processors" / (cli::snakeCase(type) + ".md");
     EXPECT_EQ(readFile(page), cli::describeMarkdown(type)) << page << " is stale: run make docs";
     ++pages;
   }
-  EXPECT_EQ(pages, 4);
+  EXPECT_EQ(pages, 5);
 }
 
 class CliBadInput : public ::testing::TestWithParam<int> {};

@@ -1,0 +1,78 @@
+#pragma once
+// Empty-space-skipping information (thesis §5.3, Figure 5.5): the volume split into bricks, and
+// per brick the range and a bitmask of the normalised values its samples can take. A transfer
+// function gives a "contributes" bitmask; a brick is active when the two share a bit.
+//
+// Conservative by construction: a trilinear sample inside a brick reads the voxels of one cell
+// (2x2x2 voxels) in the brick or its one-voxel apron, and can take any value between that cell's
+// minimum and maximum. So each cell sets every bin from its minimum's to its maximum's, and a
+// brick is never inactive if any sample inside it could see a contributing value.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "voxflow/core/transfer_function.hpp"
+#include "voxflow/core/volume.hpp"
+
+namespace voxflow::ess {
+
+// Voxel-derived statistics: computed once per volume, brick size and bin count.
+struct BrickStatistics {
+  glm::ivec3 volumeDims{0};
+  int brickSize = 0;
+  glm::ivec3 gridDims{0};  // bricks per axis; the far bricks may be partial
+  int bins = 0;            // a multiple of 64
+  int wordsPerBrick = 0;   // bins / 64
+  // Per brick, over the samples its region can take (apron included), normalised values.
+  std::vector<float> minValue;
+  std::vector<float> maxValue;
+  std::vector<std::uint64_t> masks;  // wordsPerBrick words per brick; bit b: bin b possible
+
+  std::size_t brickCount() const { return minValue.size(); }
+  std::size_t index(glm::ivec3 b) const {
+    return (static_cast<std::size_t>(b.z) * gridDims.y + b.y) * gridDims.x + b.x;
+  }
+  glm::ivec3 coord(std::size_t i) const;
+  // Voxel range [first, last] of brick b (without apron), clamped to the volume.
+  glm::ivec3 firstVoxel(glm::ivec3 b) const { return b * brickSize; }
+  glm::ivec3 lastVoxel(glm::ivec3 b) const { return glm::min((b + 1) * brickSize, volumeDims) - 1; }
+  const std::uint64_t* mask(std::size_t brick) const {
+    return masks.data() + brick * static_cast<std::size_t>(wordsPerBrick);
+  }
+};
+
+// One multithreaded pass over the voxels. Throws voxflow::Error for a brick size outside
+// [4, 256] or bins that are not a positive multiple of 64. Non-finite voxels (f32) are skipped:
+// the ray casters treat them as empty.
+std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volume, int brickSize,
+                                                              int bins = 64);
+
+// Bins (over [0,1] normalised value) in which `tf` can give alpha > 0, as the GL ray casters see
+// it: through a LUT of `lutSize` entries, whose linear filtering reaches half a texel further
+// than the transfer function itself (so each bin is widened by one LUT texel on each side).
+std::vector<std::uint64_t> contributesMask(const TransferFunction& tf, int bins,
+                                           int lutSize = 1024);
+
+// Active flag per brick (1: some sample in it may contribute). Parallel; touches no voxel.
+std::vector<std::uint8_t> activeBricks(const BrickStatistics& stats,
+                                       const std::vector<std::uint64_t>& tfMask);
+
+// What flows between processors: the statistics plus the active flags for one transfer function.
+struct BrickInfo {
+  std::shared_ptr<const BrickStatistics> stats;
+  std::vector<std::uint8_t> active;
+  std::size_t activeCount = 0;
+};
+
+}  // namespace voxflow::ess
+
+namespace voxflow {
+template <class T>
+struct DataTypeName;
+template <>
+struct DataTypeName<ess::BrickInfo> {
+  static constexpr const char* value = "BrickInfo";
+};
+}  // namespace voxflow

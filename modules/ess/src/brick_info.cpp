@@ -1,0 +1,195 @@
+#include "voxflow/ess/brick_info.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow::ess {
+
+glm::ivec3 BrickStatistics::coord(std::size_t i) const {
+  const std::size_t xy = static_cast<std::size_t>(gridDims.x) * gridDims.y;
+  return {static_cast<int>(i % gridDims.x), static_cast<int>((i / gridDims.x) % gridDims.y),
+          static_cast<int>(i / xy)};
+}
+
+namespace {
+
+// Bits lo..hi (inclusive) of a multi-word mask.
+void setBits(std::uint64_t* mask, int lo, int hi) {
+  for (int w = lo >> 6; w <= (hi >> 6); ++w) {
+    const int a = std::max(lo, w * 64) - w * 64;
+    const int b = std::min(hi, w * 64 + 63) - w * 64;
+    const std::uint64_t upper = b == 63 ? ~std::uint64_t{0} : ((std::uint64_t{1} << (b + 1)) - 1);
+    mask[w] |= upper & ~((std::uint64_t{1} << a) - 1);
+  }
+}
+
+template <class T>
+void brickPass(const Volume& volume, BrickStatistics& s, const std::vector<int>* binOfRaw,
+               double scale, double offset) {
+  const glm::ivec3 d = volume.dimensions();
+  const T* data = reinterpret_cast<const T*>(volume.data());
+  const std::size_t sy = static_cast<std::size_t>(d.x);
+  const std::size_t sz = sy * static_cast<std::size_t>(d.y);
+  const float inf = std::numeric_limits<float>::infinity();
+  const int bins = s.bins;
+
+  auto binOf = [&](double raw) {
+    if constexpr (std::is_integral_v<T>) {
+      return (*binOfRaw)[static_cast<std::size_t>(
+          static_cast<long long>(raw) - static_cast<long long>(std::numeric_limits<T>::min()))];
+    } else {
+      const double n = raw * scale + offset;
+      return static_cast<int>(std::clamp(std::floor(n * bins), 0.0, static_cast<double>(bins - 1)));
+    }
+  };
+
+  tbb::parallel_for(std::size_t{0}, s.brickCount(), [&](std::size_t bi) {
+    const glm::ivec3 b = s.coord(bi);
+    // Cells whose samples can lie in the brick: voxel pairs (i, i+1) with i from one before the
+    // brick to its last voxel (the apron), clamped to the volume (a border sample is clamped).
+    const glm::ivec3 lo = glm::max(s.firstVoxel(b) - 1, glm::ivec3(0));
+    const glm::ivec3 hi = s.lastVoxel(b);
+    std::uint64_t* mask = s.masks.data() + bi * static_cast<std::size_t>(s.wordsPerBrick);
+    double bmin = inf, bmax = -inf;
+    for (int z = lo.z; z <= hi.z; ++z) {
+      const int z1 = std::min(z + 1, d.z - 1);
+      for (int y = lo.y; y <= hi.y; ++y) {
+        const int y1 = std::min(y + 1, d.y - 1);
+        const T* r00 = data + z * sz + y * sy;
+        const T* r01 = data + z * sz + y1 * sy;
+        const T* r10 = data + z1 * sz + y * sy;
+        const T* r11 = data + z1 * sz + y1 * sy;
+        for (int x = lo.x; x <= hi.x; ++x) {
+          const int x1 = std::min(x + 1, d.x - 1);
+          const T v[8] = {r00[x], r00[x1], r01[x], r01[x1], r10[x], r10[x1], r11[x], r11[x1]};
+          T cmin = v[0], cmax = v[0];
+          bool finite = true;
+          for (int k = 0; k < 8; ++k) {
+            if constexpr (std::is_floating_point_v<T>) {
+              if (!std::isfinite(v[k])) {
+                finite = false;
+                continue;
+              }
+              if (!std::isfinite(cmin)) cmin = cmax = v[k];
+            }
+            cmin = std::min(cmin, v[k]);
+            cmax = std::max(cmax, v[k]);
+          }
+          if constexpr (std::is_floating_point_v<T>) {
+            if (!finite && !std::isfinite(cmin)) continue;  // all invalid: nothing to see
+          }
+          (void)finite;
+          const int blo = binOf(static_cast<double>(cmin));
+          const int bhi = binOf(static_cast<double>(cmax));
+          if (s.wordsPerBrick == 1) {
+            const std::uint64_t upper =
+                bhi == 63 ? ~std::uint64_t{0} : ((std::uint64_t{1} << (bhi + 1)) - 1);
+            mask[0] |= upper & ~((std::uint64_t{1} << blo) - 1);
+          } else {
+            setBits(mask, blo, bhi);
+          }
+          bmin = std::min(bmin, static_cast<double>(cmin));
+          bmax = std::max(bmax, static_cast<double>(cmax));
+        }
+      }
+    }
+    s.minValue[bi] = bmin > bmax ? inf : static_cast<float>(bmin * scale + offset);
+    s.maxValue[bi] = bmin > bmax ? -inf : static_cast<float>(bmax * scale + offset);
+  });
+}
+
+}  // namespace
+
+std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volume, int brickSize,
+                                                              int bins) {
+  if (brickSize < 4 || brickSize > 256) {
+    throw Error("brick size must lie in [4, 256], got " + std::to_string(brickSize));
+  }
+  if (bins < 64 || bins % 64 != 0) {
+    throw Error("bins must be a positive multiple of 64, got " + std::to_string(bins));
+  }
+  auto s = std::make_shared<BrickStatistics>();
+  s->volumeDims = volume.dimensions();
+  s->brickSize = brickSize;
+  s->gridDims = (s->volumeDims + brickSize - 1) / brickSize;
+  s->bins = bins;
+  s->wordsPerBrick = bins / 64;
+  const std::size_t n = static_cast<std::size_t>(s->gridDims.x) * s->gridDims.y * s->gridDims.z;
+  s->minValue.assign(n, 0.0f);
+  s->maxValue.assign(n, 0.0f);
+  s->masks.assign(n * static_cast<std::size_t>(s->wordsPerBrick), 0);
+
+  // Raw value -> normalised value, as the ray casters map it.
+  const ValueRange r = volume.valueRange();
+  const double width = r.max > r.min ? r.max - r.min : 1.0;
+  const double scale = 1.0 / width, offset = -r.min / width;
+  auto bin = [&](double raw) {
+    return static_cast<int>(
+        std::clamp(std::floor((raw * scale + offset) * bins), 0.0, static_cast<double>(bins - 1)));
+  };
+  std::vector<int> binOfRaw;
+  switch (volume.format()) {
+    case VoxelFormat::U8:
+      for (int v = 0; v < 256; ++v) binOfRaw.push_back(bin(v));
+      brickPass<std::uint8_t>(volume, *s, &binOfRaw, scale, offset);
+      break;
+    case VoxelFormat::U16:
+      for (int v = 0; v < 65536; ++v) binOfRaw.push_back(bin(v));
+      brickPass<std::uint16_t>(volume, *s, &binOfRaw, scale, offset);
+      break;
+    case VoxelFormat::I16:
+      for (int v = -32768; v < 32768; ++v) binOfRaw.push_back(bin(v));
+      brickPass<std::int16_t>(volume, *s, &binOfRaw, scale, offset);
+      break;
+    case VoxelFormat::F32:
+      brickPass<float>(volume, *s, nullptr, scale, offset);
+      break;
+  }
+  return s;
+}
+
+std::vector<std::uint64_t> contributesMask(const TransferFunction& tf, int bins, int lutSize) {
+  if (bins < 64 || bins % 64 != 0) {
+    throw Error("bins must be a positive multiple of 64, got " + std::to_string(bins));
+  }
+  std::vector<std::uint64_t> mask(static_cast<std::size_t>(bins / 64), 0);
+  const double texel = 1.0 / std::max(lutSize - 1, 1);
+  for (int b = 0; b < bins; ++b) {
+    const double lo = std::max(0.0, static_cast<double>(b) / bins - texel);
+    const double hi = std::min(1.0, static_cast<double>(b + 1) / bins + texel);
+    if (tf.contributes(lo, hi))
+      mask[static_cast<std::size_t>(b / 64)] |= std::uint64_t{1} << (b % 64);
+  }
+  return mask;
+}
+
+std::vector<std::uint8_t> activeBricks(const BrickStatistics& s,
+                                       const std::vector<std::uint64_t>& tfMask) {
+  if (tfMask.size() != static_cast<std::size_t>(s.wordsPerBrick)) {
+    throw Error("transfer-function mask has " + std::to_string(tfMask.size() * 64) +
+                " bins, the brick statistics " + std::to_string(s.bins));
+  }
+  std::vector<std::uint8_t> active(s.brickCount(), 0);
+  const int words = s.wordsPerBrick;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.brickCount(), 1 << 14),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        const std::uint64_t* m = s.mask(i);
+                        std::uint64_t any = 0;
+                        for (int w = 0; w < words; ++w)
+                          any |= m[w] & tfMask[static_cast<std::size_t>(w)];
+                        active[i] = any != 0;
+                      }
+                    });
+  return active;
+}
+
+}  // namespace voxflow::ess

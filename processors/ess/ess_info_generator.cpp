@@ -1,0 +1,92 @@
+#include "ess/ess_info_generator.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+#include "voxflow/core/evaluator.hpp"
+
+namespace voxflow {
+
+const ProcessorInfo& ESSInfoGenerator::processorInfo() {
+  static const ProcessorInfo info{
+      "ESSInfoGenerator",
+      "ESS Info Generator",
+      "ess",
+      "Splits the volume into bricks (any volume size; the far bricks may be partial) and "
+      "computes per brick the range and a bitmask of the normalised values its trilinear "
+      "samples can take, in one multithreaded pass over the voxels. Each 2x2x2 cell a sample "
+      "inside the brick can read (the brick plus a one-voxel apron) sets every bin between its "
+      "minimum and maximum, so the test is conservative. The transfer function gives a "
+      "'contributes' bitmask (bins with alpha > 0, widened by one LUT texel as the GL ray "
+      "casters sample it); a brick is active when the two share a bit. Changing only the "
+      "transfer function recomputes the active flags without touching a voxel.",
+      false,
+      false};
+  return info;
+}
+
+namespace {
+TransferFunction defaultTransferFunction() {
+  return TransferFunction({{0.0, {0.0, 0.0, 0.0, 0.0}},
+                           {0.25, {0.1, 0.3, 0.9, 0.0}},
+                           {0.5, {0.9, 0.6, 0.2, 0.15}},
+                           {1.0, {1.0, 1.0, 0.9, 0.6}}});
+}
+}  // namespace
+
+ESSInfoGenerator::ESSInfoGenerator()
+    : brickSize("brickSize", "Brick size", 32, 4, 256,
+                "Voxels per brick side (the thesis found 32-64 best for light fields)."),
+      bins("bins", "Value bins", 64, 64, 4096,
+           "Bins of the per-brick value bitmask over the normalised range; a multiple of 64."),
+      transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
+                       "The ray caster's transfer function (link it)."),
+      transferFunctionResolution("transferFunctionResolution", "TF resolution", 1024, 2, 65536,
+                                 "The ray caster's LUT size (link it): the contributes test "
+                                 "widens each bin by one LUT texel.") {
+  addPort(volume);
+  addPort(brickInfo);
+  addProperty(brickSize);
+  addProperty(bins);
+  addProperty(transferFunction);
+  addProperty(transferFunctionResolution);
+}
+
+void ESSInfoGenerator::process(EvaluationContext& ctx) {
+  using Clock = std::chrono::steady_clock;
+  auto vol = volume.require();
+  if (bins.get() % 64 != 0) {
+    throw Error("bins must be a multiple of 64, got " + std::to_string(bins.get()),
+                bins.errorContext());
+  }
+  if (!stats_ || statsVolume_ != vol.get() || stats_->brickSize != brickSize.get() ||
+      stats_->bins != bins.get()) {
+    const auto t0 = Clock::now();
+    stats_ = ess::computeBrickStatistics(*vol, brickSize.get(), bins.get());
+    voxelPassMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    statsVolume_ = vol.get();
+    keepVolume_ = vol;  // keeps the pointer identity meaningful
+    ++voxelPasses_;
+  }
+  const auto t1 = Clock::now();
+  auto info = std::make_shared<ess::BrickInfo>();
+  info->stats = stats_;
+  info->active = ess::activeBricks(*stats_, ess::contributesMask(transferFunction.get(), bins.get(),
+                                                                 transferFunctionResolution.get()));
+  for (std::uint8_t a : info->active) info->activeCount += a;
+  activeMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+  if (ctx.log) {
+    char buf[200];
+    std::snprintf(
+        buf, sizeof buf,
+        "ESS: %zu bricks of %d^3, %zu active (%.1f%%); voxel pass %.1f ms, TF test %.2f ms",
+        stats_->brickCount(), stats_->brickSize, info->activeCount,
+        100.0 * static_cast<double>(info->activeCount) /
+            static_cast<double>(std::max<std::size_t>(stats_->brickCount(), 1)),
+        voxelPassMs_, activeMs_);
+    ctx.log(buf);
+  }
+  brickInfo.setData(info);
+}
+
+}  // namespace voxflow

@@ -1,0 +1,42 @@
+#pragma once
+#include <memory>
+
+#include "voxflow/core/processor.hpp"
+#include "voxflow/core/volume.hpp"
+#include "voxflow/ess/brick_info.hpp"
+
+namespace voxflow {
+
+// Bricks a volume and flags the bricks a transfer function can see (ESS info, thesis §5.3).
+class ESSInfoGenerator : public Processor {
+ public:
+  ESSInfoGenerator();
+  static const ProcessorInfo& processorInfo();
+  const ProcessorInfo& info() const override { return processorInfo(); }
+  void process(EvaluationContext& ctx) override;
+
+  DataInport<Volume> volume{"volume", "The volume to brick."};
+  DataOutport<ess::BrickInfo> brickInfo{
+      "brickInfo",
+      "Per-brick value ranges and bitmasks, and the active flags for the transfer function."};
+
+  IntProperty brickSize;
+  IntProperty bins;
+  TransferFunctionProperty transferFunction;
+  IntProperty transferFunctionResolution;
+
+  // How often the voxels were read (a transfer-function change must not read them).
+  int voxelPasses() const { return voxelPasses_; }
+  double lastVoxelPassMs() const { return voxelPassMs_; }
+  double lastActiveFlagsMs() const { return activeMs_; }
+
+ private:
+  std::shared_ptr<const ess::BrickStatistics> stats_;
+  const Volume* statsVolume_ = nullptr;
+  std::shared_ptr<const Volume> keepVolume_;
+  int voxelPasses_ = 0;
+  double voxelPassMs_ = 0.0;
+  double activeMs_ = 0.0;
+};
+
+}  // namespace voxflow
