@@ -45,3 +45,7 @@ if(VOXFLOW_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# Benchmark drivers (bench/README.md).
+add_executable(voxflow_ess_bench bench/ess_bench.cpp)
+target_link_libraries(voxflow_ess_bench PRIVATE voxflow::ess voxflow::io voxflow_warnings)
