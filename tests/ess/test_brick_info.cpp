@@ -163,3 +163,31 @@ TEST(BrickInfo, NonFiniteVoxelsAreSkipped) {
   EXPECT_EQ(s->mask(0)[0], 1u);  // only bin 0 (value 0)
   EXPECT_FLOAT_EQ(s->maxValue[0], 0.0f);
 }
+
+TEST(BrickInfo, SeparablePassMatchesThePerCellPass) {
+  // A volume without non-finite voxels takes the separable pass; the same volume with one NaN
+  // voxel in its last brick takes the per-cell pass. Bricks away from the NaN must agree.
+  Rng rng{777};
+  for (int trial = 0; trial < 6; ++trial) {
+    auto clean = randomVolume(rng, true);
+    std::vector<std::byte> bytes(clean->data(), clean->data() + clean->byteSize());
+    const glm::ivec3 d = clean->dimensions();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    std::memcpy(bytes.data() + (clean->voxelCount() - 1) * 4, &nan, 4);
+    Volume dirty(d, VoxelFormat::F32, std::move(bytes));
+    dirty.computeRanges();
+    dirty.setValueRange(clean->valueRange());
+    const int brick = rng.range(4, 9);
+    auto a = computeBrickStatistics(*clean, brick);
+    auto b = computeBrickStatistics(dirty, brick);
+    const glm::ivec3 nanBrick = (d - 1) / brick;
+    for (std::size_t i = 0; i < a->brickCount(); ++i) {
+      const glm::ivec3 c = a->coord(i);
+      // The NaN voxel is read by its own brick and by neighbours whose apron reaches it.
+      if (glm::all(glm::greaterThanEqual(c, nanBrick - 1))) continue;
+      EXPECT_EQ(a->mask(i)[0], b->mask(i)[0]) << "trial " << trial << " brick " << i;
+      EXPECT_FLOAT_EQ(a->minValue[i], b->minValue[i]);
+      EXPECT_FLOAT_EQ(a->maxValue[i], b->maxValue[i]);
+    }
+  }
+}

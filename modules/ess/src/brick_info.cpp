@@ -106,6 +106,113 @@ void brickPass(const Volume& volume, BrickStatistics& s, const std::vector<int>*
   });
 }
 
+// The same result as brickPass for volumes without non-finite voxels, computed separably: the
+// cell minima and maxima come from pairwise min/max along x, then y, then z over the brick's
+// block (vectorisable loops), then each cell ORs its bin range into the mask.
+template <class T>
+void brickPassSeparable(const Volume& volume, BrickStatistics& s, const std::vector<int>* binOfRaw,
+                        double scale, double offset) {
+  const glm::ivec3 d = volume.dimensions();
+  const T* data = reinterpret_cast<const T*>(volume.data());
+  const std::size_t sy = static_cast<std::size_t>(d.x);
+  const std::size_t sz = sy * static_cast<std::size_t>(d.y);
+  const int bins = s.bins;
+  auto binOf = [&](T raw) {
+    if constexpr (std::is_integral_v<T>) {
+      return (*binOfRaw)[static_cast<std::size_t>(
+          static_cast<long long>(raw) - static_cast<long long>(std::numeric_limits<T>::min()))];
+    } else {
+      const double v = static_cast<double>(raw) * scale + offset;
+      return static_cast<int>(std::clamp(std::floor(v * bins), 0.0, static_cast<double>(bins - 1)));
+    }
+  };
+  tbb::parallel_for(std::size_t{0}, s.brickCount(), [&](std::size_t bi) {
+    const glm::ivec3 b = s.coord(bi);
+    const glm::ivec3 lo = glm::max(s.firstVoxel(b) - 1, glm::ivec3(0));
+    const glm::ivec3 hi = s.lastVoxel(b);
+    const glm::ivec3 n = hi - lo + 1;  // cells per axis
+    const std::size_t nx = static_cast<std::size_t>(n.x);
+    const std::size_t ny = static_cast<std::size_t>(n.y);
+    const std::size_t nz = static_cast<std::size_t>(n.z);
+    // x pass over (ny + 1) x (nz + 1) voxel rows: pairwise min/max of x neighbours.
+    std::vector<T> mn((ny + 1) * (nz + 1) * nx), mx((ny + 1) * (nz + 1) * nx);
+    for (std::size_t zz = 0; zz <= nz; ++zz) {
+      const auto z = static_cast<std::size_t>(std::min(lo.z + static_cast<int>(zz), d.z - 1));
+      for (std::size_t yy = 0; yy <= ny; ++yy) {
+        const auto y = static_cast<std::size_t>(std::min(lo.y + static_cast<int>(yy), d.y - 1));
+        const T* row = data + z * sz + y * sy + lo.x;
+        T* omn = &mn[(zz * (ny + 1) + yy) * nx];
+        T* omx = &mx[(zz * (ny + 1) + yy) * nx];
+        for (std::size_t i = 0; i + 1 < nx; ++i) {
+          omn[i] = std::min(row[i], row[i + 1]);
+          omx[i] = std::max(row[i], row[i + 1]);
+        }
+        // The last cell's right neighbour is clamped at the volume's edge.
+        const T right = row[std::min(nx, static_cast<std::size_t>(d.x - 1 - lo.x))];
+        omn[nx - 1] = std::min(row[nx - 1], right);
+        omx[nx - 1] = std::max(row[nx - 1], right);
+      }
+    }
+    // y pass: row (zz, yy) <- min(row (zz, yy), row (zz, yy + 1)) for yy < ny.
+    for (std::size_t zz = 0; zz <= nz; ++zz) {
+      for (std::size_t yy = 0; yy < ny; ++yy) {
+        T* a = &mn[(zz * (ny + 1) + yy) * nx];
+        const T* c = a + nx;
+        T* ax = &mx[(zz * (ny + 1) + yy) * nx];
+        const T* cx = ax + nx;
+        for (std::size_t i = 0; i < nx; ++i) {
+          a[i] = std::min(a[i], c[i]);
+          ax[i] = std::max(ax[i], cx[i]);
+        }
+      }
+    }
+    // z pass: plane zz <- min(plane zz, plane zz + 1) for zz < nz (rows yy < ny only).
+    const std::size_t planeStride = (ny + 1) * nx;
+    for (std::size_t zz = 0; zz < nz; ++zz) {
+      T* a = &mn[zz * planeStride];
+      const T* c = a + planeStride;
+      T* ax = &mx[zz * planeStride];
+      const T* cx = ax + planeStride;
+      for (std::size_t i = 0; i < ny * nx; ++i) {
+        a[i] = std::min(a[i], c[i]);
+        ax[i] = std::max(ax[i], cx[i]);
+      }
+    }
+    std::uint64_t* mask = s.masks.data() + bi * static_cast<std::size_t>(s.wordsPerBrick);
+    T bmin = mn[0], bmax = mx[0];
+    for (std::size_t zz = 0; zz < nz; ++zz) {
+      const T* pmn = &mn[zz * planeStride];
+      const T* pmx = &mx[zz * planeStride];
+      for (std::size_t i = 0; i < ny * nx; ++i) {
+        bmin = std::min(bmin, pmn[i]);
+        bmax = std::max(bmax, pmx[i]);
+      }
+      if (s.wordsPerBrick == 1) {
+        std::uint64_t m = 0;
+        T lastMn = pmn[0], lastMx = pmx[0];
+        bool first = true;
+        for (std::size_t i = 0; i < ny * nx; ++i) {
+          // Runs of equal cells (empty space above all) need one lookup.
+          if (!first && pmn[i] == lastMn && pmx[i] == lastMx) continue;
+          first = false;
+          lastMn = pmn[i];
+          lastMx = pmx[i];
+          const int blo = binOf(pmn[i]);
+          const int bhi = binOf(pmx[i]);
+          const std::uint64_t upper =
+              bhi == 63 ? ~std::uint64_t{0} : ((std::uint64_t{1} << (bhi + 1)) - 1);
+          m |= upper & ~((std::uint64_t{1} << blo) - 1);
+        }
+        mask[0] |= m;
+      } else {
+        for (std::size_t i = 0; i < ny * nx; ++i) setBits(mask, binOf(pmn[i]), binOf(pmx[i]));
+      }
+    }
+    s.minValue[bi] = static_cast<float>(static_cast<double>(bmin) * scale + offset);
+    s.maxValue[bi] = static_cast<float>(static_cast<double>(bmax) * scale + offset);
+  });
+}
+
 }  // namespace
 
 std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volume, int brickSize,
@@ -139,18 +246,23 @@ std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volu
   switch (volume.format()) {
     case VoxelFormat::U8:
       for (int v = 0; v < 256; ++v) binOfRaw.push_back(bin(v));
-      brickPass<std::uint8_t>(volume, *s, &binOfRaw, scale, offset);
+      brickPassSeparable<std::uint8_t>(volume, *s, &binOfRaw, scale, offset);
       break;
     case VoxelFormat::U16:
       for (int v = 0; v < 65536; ++v) binOfRaw.push_back(bin(v));
-      brickPass<std::uint16_t>(volume, *s, &binOfRaw, scale, offset);
+      brickPassSeparable<std::uint16_t>(volume, *s, &binOfRaw, scale, offset);
       break;
     case VoxelFormat::I16:
       for (int v = -32768; v < 32768; ++v) binOfRaw.push_back(bin(v));
-      brickPass<std::int16_t>(volume, *s, &binOfRaw, scale, offset);
+      brickPassSeparable<std::int16_t>(volume, *s, &binOfRaw, scale, offset);
       break;
     case VoxelFormat::F32:
-      brickPass<float>(volume, *s, nullptr, scale, offset);
+      // Non-finite voxels need the per-cell path, which skips them.
+      if (volume.nonFiniteCount() > 0) {
+        brickPass<float>(volume, *s, nullptr, scale, offset);
+      } else {
+        brickPassSeparable<float>(volume, *s, nullptr, scale, offset);
+      }
       break;
   }
   return s;
@@ -177,8 +289,23 @@ std::vector<std::uint8_t> activeBricks(const BrickStatistics& s,
     throw Error("transfer-function mask has " + std::to_string(tfMask.size() * 64) +
                 " bins, the brick statistics " + std::to_string(s.bins));
   }
-  std::vector<std::uint8_t> active(s.brickCount(), 0);
+  // Uninitialised storage: every entry is written below (saves a 16 MB zero fill on 16 M bricks).
+  std::vector<std::uint8_t> active;
+  active.reserve(s.brickCount());
+  active.resize(s.brickCount());
   const int words = s.wordsPerBrick;
+  if (words == 1) {
+    const std::uint64_t m = tfMask[0];
+    const std::uint64_t* masks = s.masks.data();
+    std::uint8_t* out = active.data();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.brickCount(), 1 << 16),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          out[i] = (masks[i] & m) != 0;
+                        }
+                      });
+    return active;
+  }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.brickCount(), 1 << 14),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i) {
