@@ -25,15 +25,6 @@ const ProcessorInfo& ESSInfoGenerator::processorInfo() {
   return info;
 }
 
-namespace {
-TransferFunction defaultTransferFunction() {
-  return TransferFunction({{0.0, {0.0, 0.0, 0.0, 0.0}},
-                           {0.25, {0.1, 0.3, 0.9, 0.0}},
-                           {0.5, {0.9, 0.6, 0.2, 0.15}},
-                           {1.0, {1.0, 1.0, 0.9, 0.6}}});
-}
-}  // namespace
-
 ESSInfoGenerator::ESSInfoGenerator()
     : brickSize("brickSize", "Brick size", 32, 4, 256,
                 "Voxels per brick side (the thesis found 32-64 best for light fields)."),

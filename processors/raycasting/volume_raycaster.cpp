@@ -24,15 +24,6 @@ const ProcessorInfo& VolumeRaycaster::processorInfo() {
   return info;
 }
 
-namespace {
-TransferFunction defaultTransferFunction() {
-  return TransferFunction({{0.0, {0.0, 0.0, 0.0, 0.0}},
-                           {0.25, {0.1, 0.3, 0.9, 0.0}},
-                           {0.5, {0.9, 0.6, 0.2, 0.15}},
-                           {1.0, {1.0, 1.0, 0.9, 0.6}}});
-}
-}  // namespace
-
 VolumeRaycaster::VolumeRaycaster()
     : transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
                        "Colour and opacity over normalised value; alpha is opacity per voxel "

@@ -1,11 +1,14 @@
 #pragma once
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include "test_util.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/core/image.hpp"
 #include "voxflow/core/volume.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/context.hpp"
@@ -35,6 +38,41 @@ inline std::unique_ptr<EvaluationContext> glEvaluationContext(gl::Backend backen
   ctx->provide<gl::Context>([backend] { return gl::Context::create(backend); });
   ctx->provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
   return ctx;
+}
+
+// A sink that keeps the image it is given.
+class KeepImage : public Processor {
+ public:
+  KeepImage() { addPort(in); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"KeepImage", "", "test", "", true, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { image = in.require(); }
+  DataInport<Image> in{"image", ""};
+  std::shared_ptr<const Image> image;
+};
+
+// An f32 volume of one value, longest side 1 world unit, value range [0, 1].
+inline std::shared_ptr<Volume> constantVolume(glm::ivec3 dims, float value) {
+  std::vector<float> f(static_cast<std::size_t>(dims.x) * dims.y * dims.z, value);
+  std::vector<std::byte> bytes(f.size() * 4);
+  std::memcpy(bytes.data(), f.data(), bytes.size());
+  auto v = std::make_shared<Volume>(dims, VoxelFormat::F32, std::move(bytes));
+  v->setSpacing(glm::dvec3(1.0 / std::max({dims.x, dims.y, dims.z})));
+  v->setValueRange({0.0, 1.0});
+  return v;
+}
+
+// Connects processors named source, eep, raycaster and keep into the usual chain, with the
+// camera linked between entry/exit points and ray caster.
+inline void connectRayCastingChain(Network& net) {
+  net.connect("source.volume", "eep.volume");
+  net.connect("source.volume", "raycaster.volume");
+  net.connect("eep.entry", "raycaster.entry");
+  net.connect("eep.exit", "raycaster.exit");
+  net.connect("raycaster.image", "keep.image");
+  net.link("eep.camera", "raycaster.camera");
 }
 
 struct ImageStats {

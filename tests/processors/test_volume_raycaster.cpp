@@ -16,51 +16,23 @@ using namespace voxflow::test;
 
 namespace {
 
-// A sink that keeps the ray caster's image.
-class Keep : public Processor {
- public:
-  Keep() { addPort(in); }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"Keep", "", "test", "", true, false};
-    return i;
-  }
-  void process(EvaluationContext&) override { image = in.require(); }
-  DataInport<Image> in{"image", ""};
-  std::shared_ptr<const Image> image;
-};
-
 struct Rig {
   Network net;
   EntryExitPoints* eep;
   VolumeRaycaster* rc;
-  Keep* keep;
+  KeepImage* keep;
   explicit Rig(std::shared_ptr<Volume> v) {
     net.add("source", std::make_unique<FixedVolume>(std::move(v)));
     eep = static_cast<EntryExitPoints*>(&net.add("eep", std::make_unique<EntryExitPoints>()));
     rc = static_cast<VolumeRaycaster*>(&net.add("raycaster", std::make_unique<VolumeRaycaster>()));
-    keep = static_cast<Keep*>(&net.add("keep", std::make_unique<Keep>()));
-    net.connect("source.volume", "eep.volume");
-    net.connect("source.volume", "raycaster.volume");
-    net.connect("eep.entry", "raycaster.entry");
-    net.connect("eep.exit", "raycaster.exit");
-    net.connect("raycaster.image", "keep.image");
-    net.link("eep.camera", "raycaster.camera");
+    keep = static_cast<KeepImage*>(&net.add("keep", std::make_unique<KeepImage>()));
+    connectRayCastingChain(net);
   }
   const std::vector<float>& render(EvaluationContext& ctx) {
     Evaluator(net).evaluate(ctx);
     return keep->image->color();
   }
 };
-
-std::shared_ptr<Volume> constantVolume(glm::ivec3 dims, float value) {
-  std::vector<float> f(static_cast<std::size_t>(dims.x) * dims.y * dims.z, value);
-  std::vector<std::byte> bytes(f.size() * 4);
-  std::memcpy(bytes.data(), f.data(), bytes.size());
-  auto v = std::make_shared<Volume>(dims, VoxelFormat::F32, std::move(bytes));
-  v->setSpacing(glm::dvec3(1.0 / std::max({dims.x, dims.y, dims.z})));
-  v->setValueRange({0.0, 1.0});
-  return v;
-}
 
 Camera orbitCamera() {
   Camera c;
@@ -226,7 +198,7 @@ TEST(VolumeRaycasterBackends, EglAndOSMesaAgreeWithin1Over255) {
     auto net = loadWorkspace(file);
     applyPropertyAssignment(*net, "eep.imageSize=[160,160]");
     net->remove("export");
-    auto& keep = static_cast<Keep&>(net->add("keep", std::make_unique<Keep>()));
+    auto& keep = static_cast<KeepImage&>(net->add("keep", std::make_unique<KeepImage>()));
     net->connect("raycaster.image", "keep.image");
     auto ctx = glEvaluationContext(b);
     Evaluator(*net).evaluate(*ctx);

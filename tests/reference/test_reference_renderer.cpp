@@ -5,6 +5,7 @@
 #include <cstring>
 #include <iostream>
 
+#include "processors/processor_test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/reference/image_metrics.hpp"
@@ -12,18 +13,9 @@
 
 using namespace voxflow;
 using namespace voxflow::reference;
+using voxflow::test::constantVolume;
 
 namespace {
-std::shared_ptr<Volume> constantVolume(glm::ivec3 dims, float value) {
-  std::vector<float> f(static_cast<std::size_t>(dims.x) * dims.y * dims.z, value);
-  std::vector<std::byte> bytes(f.size() * 4);
-  std::memcpy(bytes.data(), f.data(), bytes.size());
-  auto v = std::make_shared<Volume>(dims, VoxelFormat::F32, std::move(bytes));
-  v->setSpacing(glm::dvec3(1.0 / std::max({dims.x, dims.y, dims.z})));
-  v->setValueRange({0.0, 1.0});
-  return v;
-}
-
 RenderDescription constantScene(std::shared_ptr<Volume> v, double a) {
   RenderDescription d;
   d.volume = std::move(v);

@@ -333,16 +333,26 @@ std::vector<StiffCase> stiffCases() {
   return c;
 }
 
-class Keep : public Processor {
- public:
-  Keep() { addPort(in); }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"Keep", "", "test", "", true, false};
-    return i;
+// source -> entry/exit points -> ray caster -> sink, with the camera linked, set up for `c`.
+struct Rig {
+  Network net;
+  Processor* caster = nullptr;
+  KeepImage* keep = nullptr;
+  Rig(const StiffCase& c, const RayCasterEntry& rc) {
+    net.add("source", std::make_unique<FixedVolume>(c.volume()));
+    auto& eep = static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
+    caster = &net.add("raycaster", rc.make());
+    keep = static_cast<KeepImage*>(&net.add("keep", std::make_unique<KeepImage>()));
+    connectRayCastingChain(net);
+    eep.camera.set(c.camera);
+    eep.imageSize.set(c.size);
+    static_cast<TransferFunctionProperty&>(net.property("raycaster.transferFunction")).set(c.tf);
+    static_cast<FloatProperty&>(net.property("raycaster.samplingRate")).set(c.samplingRate);
+    static_cast<BoolProperty&>(net.property("raycaster.shading")).set(c.shading);
   }
-  void process(EvaluationContext&) override { image = in.require(); }
-  DataInport<Image> in{"image", ""};
-  std::shared_ptr<const Image> image;
+  RenderDescription scene() const {
+    return dynamic_cast<ReferenceComparable&>(*caster).renderDescription();
+  }
 };
 
 struct Outcome {
@@ -354,41 +364,26 @@ struct Outcome {
 };
 
 Outcome runCase(const StiffCase& c, const RayCasterEntry& rc, EvaluationContext& ctx) {
-  Network net;
-  net.add("source", std::make_unique<FixedVolume>(c.volume()));
-  auto& eep = static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
-  Processor& caster = net.add("raycaster", rc.make());
-  auto& keep = static_cast<Keep&>(net.add("keep", std::make_unique<Keep>()));
-  net.connect("source.volume", "eep.volume");
-  net.connect("source.volume", "raycaster.volume");
-  net.connect("eep.entry", "raycaster.entry");
-  net.connect("eep.exit", "raycaster.exit");
-  net.connect("raycaster.image", "keep.image");
-  net.link("eep.camera", "raycaster.camera");
-  eep.camera.set(c.camera);
-  eep.imageSize.set(c.size);
-  static_cast<TransferFunctionProperty&>(net.property("raycaster.transferFunction")).set(c.tf);
-  static_cast<FloatProperty&>(net.property("raycaster.samplingRate")).set(c.samplingRate);
-  static_cast<BoolProperty&>(net.property("raycaster.shading")).set(c.shading);
+  Rig rig(c, rc);
   Outcome o;
   try {
-    Evaluator(net).evaluate(ctx);
+    Evaluator(rig.net).evaluate(ctx);
   } catch (const Error& e) {
     o.error = e.what();
     return o;
   }
   o.rendered = true;
-  const auto& px = keep.image->color();
+  const auto& px = rig.keep->image->color();
   for (float v : px) o.nonFinite = o.nonFinite || !std::isfinite(v);
   std::size_t covered = 0;
   for (std::size_t i = 0; i < px.size(); i += 4) covered += px[i] + px[i + 1] + px[i + 2] > 1e-4f;
   o.coverage = static_cast<double>(covered) / static_cast<double>(px.size() / 4);
-  const RenderDescription scene = dynamic_cast<ReferenceComparable&>(caster).renderDescription();
+  const RenderDescription scene = rig.scene();
   reference::ReferenceOptions opt;
   opt.samplingRate = scene.samplingRate;
   opt.ertThreshold = scene.ertThreshold;
   const auto ref = reference::renderReferenceImage(scene, opt);
-  o.metrics = reference::compareImages(*keep.image, *ref, 2.0 / 255.0);
+  o.metrics = reference::compareImages(*rig.keep->image, *ref, 2.0 / 255.0);
   return o;
 }
 
@@ -440,26 +435,11 @@ TEST(StiffStepSweep, ErrorFallsAsTheStepShrinks) {
     std::vector<double> errors;
     for (double rate : {0.25, 0.5, 1.0, 2.0, 4.0, 8.0}) {
       c.samplingRate = rate;
-      Network net;
-      net.add("source", std::make_unique<FixedVolume>(c.volume()));
-      auto& eep =
-          static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
-      Processor& caster = net.add("raycaster", rc.make());
-      auto& keep = static_cast<Keep&>(net.add("keep", std::make_unique<Keep>()));
-      net.connect("source.volume", "eep.volume");
-      net.connect("source.volume", "raycaster.volume");
-      net.connect("eep.entry", "raycaster.entry");
-      net.connect("eep.exit", "raycaster.exit");
-      net.connect("raycaster.image", "keep.image");
-      net.link("eep.camera", "raycaster.camera");
-      eep.camera.set(c.camera);
-      eep.imageSize.set(c.size);
-      static_cast<FloatProperty&>(net.property("raycaster.samplingRate")).set(rate);
-      static_cast<FloatProperty&>(net.property("raycaster.ertThreshold")).set(1.0);
-      Evaluator(net).evaluate(*ctx);
-      RenderDescription scene = dynamic_cast<ReferenceComparable&>(caster).renderDescription();
-      const auto ref = reference::renderReferenceImage(scene, {});
-      errors.push_back(reference::compareImages(*keep.image, *ref).rmse);
+      Rig rig(c, rc);
+      static_cast<FloatProperty&>(rig.net.property("raycaster.ertThreshold")).set(1.0);
+      Evaluator(rig.net).evaluate(*ctx);
+      const auto ref = reference::renderReferenceImage(rig.scene(), {});
+      errors.push_back(reference::compareImages(*rig.keep->image, *ref).rmse);
       std::cout << "[stiff] " << rc.name << " rate " << rate << ": RMSE " << errors.back() << "\n";
     }
     for (std::size_t i = 1; i < errors.size(); ++i) EXPECT_LE(errors[i], errors[i - 1] * 1.1);

@@ -64,4 +64,11 @@ bool TransferFunction::contributes(double lo, double hi) const {
   return false;
 }
 
+TransferFunction defaultTransferFunction() {
+  return TransferFunction({{0.0, {0.0, 0.0, 0.0, 0.0}},
+                           {0.25, {0.1, 0.3, 0.9, 0.0}},
+                           {0.5, {0.9, 0.6, 0.2, 0.15}},
+                           {1.0, {1.0, 1.0, 0.9, 0.6}}});
+}
+
 }  // namespace voxflow

@@ -39,4 +39,8 @@ class TransferFunction {
   std::vector<TFPoint> points_;
 };
 
+// The default of the processors' transfer-function properties: transparent below 0.25, then
+// blue to orange to white with rising opacity.
+TransferFunction defaultTransferFunction();
+
 }  // namespace voxflow
