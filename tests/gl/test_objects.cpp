@@ -58,12 +58,18 @@ TEST_P(GLObjects, FramebufferAndBuffers) {
 }
 
 TEST_P(GLObjects, TimerQueriesMeasure) {
-  gl::TimerQuery q;
+  // As the CLI does: OSMesa's timestamps are not meaningful, so it measures wall time only.
+  const bool timestamps = GetParam() != gl::Backend::OSMesa;
+  gl::TimerQuery q(timestamps);
   EXPECT_LT(q.resultMs(), 0.0);  // not run yet
   q.begin();
   glClear(GL_COLOR_BUFFER_BIT);
   q.end();
-  EXPECT_GE(q.resultMs(), 0.0);
+  if (timestamps) {
+    EXPECT_GE(q.resultMs(), 0.0);
+  } else {
+    EXPECT_LT(q.resultMs(), 0.0);  // "not measured", never a made-up number
+  }
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(GLObjects);

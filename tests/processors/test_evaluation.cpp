@@ -45,7 +45,8 @@ TEST(Evaluation, GpuProcessorsAreTimed) {
   TempDir dir;
   writeFile(dir / "w.vfw", smallWorkspace("out.png"));
   auto net = loadWorkspace(dir / "w.vfw");
-  auto ctx = glEvaluationContext(gl::Backend::Auto);
+  // EGL: its timestamps are meaningful on llvmpipe and on GPUs (OSMesa's are not).
+  auto ctx = glEvaluationContext(gl::Backend::Egl);
   Evaluator ev(*net);
   ev.setGpuTimerFactory([&](const Processor& p) -> std::unique_ptr<GpuTimer> {
     if (!p.info().usesGpu) return nullptr;
