@@ -143,7 +143,7 @@ void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,
   for (const auto& r : results) failed += r.status == "FAIL" || r.status == "ERROR";
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>voxflow regression</title>\n"
        "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
-       "td,th{border:1px solid #ccc;padding:6px;vertical-align:top}img{width:256px;"
+       "td,th{border:1px solid #ccc;padding:6px;vertical-align:top}td:nth-child(2){min-width:16em}img{width:256px;"
        "image-rendering:pixelated;background:#888}.pass{color:#070}.FAIL,.ERROR{color:#b00;"
        "font-weight:bold}.updated{color:#05a}</style></head><body>\n";
   h << "<h1>voxflow regression renders</h1>\n<p>" << results.size() << " cases from <code>"
@@ -157,7 +157,8 @@ void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,
     h << "<tr><td><b>" << htmlEscape(c.name) << "</b><br><code>"
       << htmlEscape(c.workspace.filename().string()) << "</code>";
     for (const auto& s : c.sets) h << "<br><code>--set " << htmlEscape(s) << "</code>";
-    h << "<br>threshold " << std::setprecision(3) << c.threshold * 255.0 << "/255, allowed "
+    h << std::defaultfloat << "<br>threshold " << std::setprecision(3) << c.threshold * 255.0
+      << "/255, allowed "
       << c.maxFailFraction * 100.0 << "%</td><td class=\"" << r.status << "\">" << r.status
       << "<br>" << std::fixed << std::setprecision(1) << r.wallMs << " ms";
     if (r.compared) h << "<br>" << htmlEscape(r.metrics.summary());
