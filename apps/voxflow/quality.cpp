@@ -147,7 +147,7 @@ void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,
        "image-rendering:pixelated;background:#888}.pass{color:#070}.FAIL,.ERROR{color:#b00;"
        "font-weight:bold}.updated{color:#05a}</style></head><body>\n";
   h << "<h1>voxflow regression renders</h1>\n<p>" << results.size() << " cases from <code>"
-    << htmlEscape(config.string()) << "</code>: " << (results.size() - failed) << " passed, "
+    << htmlEscape(fs::relative(config).string()) << "</code>: " << (results.size() - failed) << " passed, "
     << failed
     << " failed.</p>\n<table><tr><th>case</th><th>status</th><th>output</th>"
        "<th>reference</th><th>|diff| &times; 10</th></tr>\n";
