@@ -103,15 +103,24 @@ int main(int argc, char** argv) {
       x ^= x << 17;
       m = (x & 7) == 0 ? x : 1;  // ~1 in 8 bricks with mixed values, the rest empty
     }
+    ess::buildCoarseMasks(s);
     std::size_t active = 0;
+    // A fresh output per change (what an immutable BrickInfo gets) and a reused one.
     const double ms = medianMs(std::max(repeats, 5), [&] {
       const auto flags = ess::activeBricks(s, ess::contributesMask(tf, 64));
       active = static_cast<std::size_t>(std::count(flags.begin(), flags.end(), 1));
     });
+    std::vector<std::uint8_t> reused;
+    ess::activeBricks(s, ess::contributesMask(tf, 64), reused);
+    const double msReused = medianMs(
+        std::max(repeats, 5), [&] { ess::activeBricks(s, ess::contributesMask(tf, 64), reused); });
     const double thesis = grid == 128 ? 7.48 : 27.7;
-    std::printf("  %9zu bricks: %7.2f ms (%zu active); thesis %.2f ms -> %.1fx faster\n", n, ms,
-                active, thesis, thesis / ms);
-    row("tf_update", "-", n, ms, 0.0);
+    std::printf(
+        "  %9zu bricks: %7.2f ms fresh, %7.2f ms reused (%zu active); thesis %.2f ms -> %.1fx / "
+        "%.1fx\n",
+        n, ms, msReused, active, thesis, thesis / ms, thesis / msReused);
+    row("tf_update_fresh", "-", n, ms, 0.0);
+    row("tf_update_reused", "-", n, msReused, 0.0);
   }
   json << "\n  ]\n}\n";
   std::printf("wrote %s/ess_bench.csv and .json\n", out.c_str());

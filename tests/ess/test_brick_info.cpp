@@ -191,3 +191,22 @@ TEST(BrickInfo, SeparablePassMatchesThePerCellPass) {
     }
   }
 }
+
+TEST(BrickInfo, CoarseSummaryGivesTheSameActiveFlags) {
+  Rng rng{4242};
+  for (int trial = 0; trial < 20; ++trial) {
+    auto vol = randomVolume(rng, trial % 2 == 0);
+    const int bins = trial % 3 == 0 ? 128 : 64;
+    auto stats = computeBrickStatistics(*vol, rng.range(4, 8), bins);
+    ASSERT_EQ(stats->coarse.size(), stats->brickCount());
+    BrickStatistics fineOnly = *stats;
+    fineOnly.coarse.clear();
+    const auto mask = contributesMask(randomTf(rng), bins);
+    EXPECT_EQ(activeBricks(*stats, mask), activeBricks(fineOnly, mask)) << "trial " << trial;
+  }
+  // A transfer function covering everything makes every non-empty brick active via the groups.
+  auto vol = randomVolume(rng, false);
+  auto stats = computeBrickStatistics(*vol, 4);
+  const auto all = activeBricks(*stats, std::vector<std::uint64_t>{~std::uint64_t{0}});
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(all[i], stats->mask(i)[0] != 0);
+}

@@ -265,7 +265,29 @@ std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volu
       }
       break;
   }
+  buildCoarseMasks(*s);
   return s;
+}
+
+void buildCoarseMasks(BrickStatistics& s) {
+  s.coarse.assign(s.brickCount(), 0);
+  const int perGroup = s.bins / 16;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.brickCount(), 1 << 14),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        const std::uint64_t* m = s.mask(i);
+                        std::uint16_t c = 0;
+                        for (int g = 0; g < 16; ++g) {
+                          for (int b = g * perGroup; b < (g + 1) * perGroup; ++b) {
+                            if ((m[b >> 6] >> (b & 63)) & 1) {
+                              c = static_cast<std::uint16_t>(c | (1u << g));
+                              break;
+                            }
+                          }
+                        }
+                        s.coarse[i] = c;
+                      }
+                    });
 }
 
 std::vector<std::uint64_t> contributesMask(const TransferFunction& tf, int bins, int lutSize) {
@@ -285,15 +307,52 @@ std::vector<std::uint64_t> contributesMask(const TransferFunction& tf, int bins,
 
 std::vector<std::uint8_t> activeBricks(const BrickStatistics& s,
                                        const std::vector<std::uint64_t>& tfMask) {
+  std::vector<std::uint8_t> active;
+  activeBricks(s, tfMask, active);
+  return active;
+}
+
+void activeBricks(const BrickStatistics& s, const std::vector<std::uint64_t>& tfMask,
+                  std::vector<std::uint8_t>& active) {
   if (tfMask.size() != static_cast<std::size_t>(s.wordsPerBrick)) {
     throw Error("transfer-function mask has " + std::to_string(tfMask.size() * 64) +
                 " bins, the brick statistics " + std::to_string(s.bins));
   }
-  // Uninitialised storage: every entry is written below (saves a 16 MB zero fill on 16 M bricks).
-  std::vector<std::uint8_t> active;
-  active.reserve(s.brickCount());
   active.resize(s.brickCount());
   const int words = s.wordsPerBrick;
+  if (s.coarse.size() == s.brickCount()) {
+    // Groups the TF touches at all, and groups it covers completely: a brick with a bit in a
+    // fully covered group is active without reading its mask.
+    const int perGroup = s.bins / 16;
+    std::uint16_t touched = 0, full = 0;
+    for (int g = 0; g < 16; ++g) {
+      int set = 0;
+      for (int b = g * perGroup; b < (g + 1) * perGroup; ++b) {
+        set += static_cast<int>((tfMask[static_cast<std::size_t>(b >> 6)] >> (b & 63)) & 1);
+      }
+      if (set > 0) touched = static_cast<std::uint16_t>(touched | (1u << g));
+      if (set == perGroup) full = static_cast<std::uint16_t>(full | (1u << g));
+    }
+    const std::uint16_t* coarse = s.coarse.data();
+    std::uint8_t* out = active.data();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.brickCount(), 1 << 16),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        const std::uint16_t partial = static_cast<std::uint16_t>(touched & ~full);
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          const std::uint16_t c = coarse[i];
+                          const bool certain = (c & full) != 0;  // branch-free for the common cases
+                          out[i] = certain;
+                          if (!certain && (c & partial) != 0) {  // rare: a partly covered group
+                            const std::uint64_t* m = s.mask(i);
+                            std::uint64_t any = 0;
+                            for (int w = 0; w < words; ++w)
+                              any |= m[w] & tfMask[static_cast<std::size_t>(w)];
+                            out[i] = any != 0;
+                          }
+                        }
+                      });
+    return;
+  }
   if (words == 1) {
     const std::uint64_t m = tfMask[0];
     const std::uint64_t* masks = s.masks.data();
@@ -304,7 +363,7 @@ std::vector<std::uint8_t> activeBricks(const BrickStatistics& s,
                           out[i] = (masks[i] & m) != 0;
                         }
                       });
-    return active;
+    return;
   }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.brickCount(), 1 << 14),
                     [&](const tbb::blocked_range<std::size_t>& r) {
@@ -316,7 +375,6 @@ std::vector<std::uint8_t> activeBricks(const BrickStatistics& s,
                         active[i] = any != 0;
                       }
                     });
-  return active;
 }
 
 }  // namespace voxflow::ess

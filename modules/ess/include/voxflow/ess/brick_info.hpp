@@ -29,6 +29,10 @@ struct BrickStatistics {
   std::vector<float> minValue;
   std::vector<float> maxValue;
   std::vector<std::uint64_t> masks;  // wordsPerBrick words per brick; bit b: bin b possible
+  // Per brick, 16 bits: bit g is set when any bin of group g (bins g*bins/16 ...) is. The
+  // active test reads these 2 bytes first and the full mask only where a group is partly
+  // covered by the transfer function, so a TF change reads a fraction of the memory.
+  std::vector<std::uint16_t> coarse;
 
   std::size_t brickCount() const { return minValue.size(); }
   std::size_t index(glm::ivec3 b) const {
@@ -49,6 +53,9 @@ struct BrickStatistics {
 std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volume, int brickSize,
                                                               int bins = 64);
 
+// Fills stats.coarse from stats.masks (computeBrickStatistics does this).
+void buildCoarseMasks(BrickStatistics& stats);
+
 // Bins (over [0,1] normalised value) in which `tf` can give alpha > 0, as the GL ray casters see
 // it: through a LUT of `lutSize` entries, whose linear filtering reaches half a texel further
 // than the transfer function itself (so each bin is widened by one LUT texel on each side).
@@ -58,6 +65,10 @@ std::vector<std::uint64_t> contributesMask(const TransferFunction& tf, int bins,
 // Active flag per brick (1: some sample in it may contribute). Parallel; touches no voxel.
 std::vector<std::uint8_t> activeBricks(const BrickStatistics& stats,
                                        const std::vector<std::uint64_t>& tfMask);
+// The same into `out`, resized to the brick count: reusing `out` across TF changes saves the
+// page faults of a fresh allocation (most of the cost on 16 M bricks).
+void activeBricks(const BrickStatistics& stats, const std::vector<std::uint64_t>& tfMask,
+                  std::vector<std::uint8_t>& out);
 
 // What flows between processors: the statistics plus the active flags for one transfer function.
 struct BrickInfo {
