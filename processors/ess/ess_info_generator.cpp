@@ -62,8 +62,15 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   const auto t1 = Clock::now();
   auto info = std::make_shared<ess::BrickInfo>();
   info->stats = stats_;
-  info->active = ess::activeBricks(*stats_, ess::contributesMask(transferFunction.get(), bins.get(),
-                                                                 transferFunctionResolution.get()));
+  // When only this processor and its outport still hold the previous flags, their buffer is
+  // reused (a fresh 16 M-entry buffer costs more in page faults than the test itself).
+  if (last_ && last_.use_count() == 2 && last_->active.size() == stats_->brickCount()) {
+    info->active = std::move(last_->active);
+  }
+  ess::activeBricks(
+      *stats_,
+      ess::contributesMask(transferFunction.get(), bins.get(), transferFunctionResolution.get()),
+      info->active);
   for (std::uint8_t a : info->active) info->activeCount += a;
   activeMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
   if (ctx.log) {
@@ -77,6 +84,7 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
         voxelPassMs_, activeMs_);
     ctx.log(buf);
   }
+  last_ = info;
   brickInfo.setData(info);
 }
 

@@ -34,6 +34,7 @@ class ESSInfoGenerator : public Processor {
   std::shared_ptr<const ess::BrickStatistics> stats_;
   const Volume* statsVolume_ = nullptr;
   std::shared_ptr<const Volume> keepVolume_;
+  std::shared_ptr<ess::BrickInfo> last_;  // what the outport publishes
   int voxelPasses_ = 0;
   double voxelPassMs_ = 0.0;
   double activeMs_ = 0.0;

@@ -67,3 +67,44 @@ TEST(ESSInfoGenerator, RejectsBinsThatAreNotAMultipleOf64) {
   }
   EXPECT_THROW(ess.brickSize.set(2), Error);
 }
+
+namespace {
+// Reads the flags without keeping the BrickInfo, as a consumer that uploads them would.
+class PeekBricks : public Processor {
+ public:
+  PeekBricks() { addPort(in); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"PeekBricks", "", "test", "", true, false};
+    return i;
+  }
+  void process(EvaluationContext&) override {
+    auto b = in.require();
+    buffer = b->active.data();
+    flags = b->active;
+  }
+  DataInport<ess::BrickInfo> in{"brickInfo", ""};
+  const void* buffer = nullptr;
+  std::vector<std::uint8_t> flags;
+};
+}  // namespace
+
+TEST(ESSInfoGenerator, ReusesTheFlagBufferWhenNobodyHoldsTheOldFlags) {
+  Network net;
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {48, 48, 48}, VoxelFormat::U8, 1);
+  net.add("source", std::make_unique<FixedVolume>(vol));
+  auto& ess = static_cast<ESSInfoGenerator&>(net.add("ess", std::make_unique<ESSInfoGenerator>()));
+  auto& peek = static_cast<PeekBricks&>(net.add("peek", std::make_unique<PeekBricks>()));
+  net.connect("source.volume", "ess.volume");
+  net.connect("ess.brickInfo", "peek.brickInfo");
+  ess.brickSize.set(4);
+  EvaluationContext ctx;
+  Evaluator ev(net);
+  ev.evaluate(ctx);
+  const void* first = peek.buffer;
+  const TransferFunction narrow({{0.0, {1, 1, 1, 0}}, {0.8, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 1}}});
+  ess.transferFunction.set(narrow);
+  ev.evaluate(ctx);
+  EXPECT_EQ(peek.buffer, first);  // same storage, new contents
+  const auto stats = ess::computeBrickStatistics(*vol, 4);
+  EXPECT_EQ(peek.flags, ess::activeBricks(*stats, ess::contributesMask(narrow, 64)));
+}
