@@ -33,10 +33,10 @@ target_compile_options(voxflow_warnings INTERFACE
 set(VOXFLOW_GLSL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/glsl")
 
 add_subdirectory(modules/core)
+add_subdirectory(modules/ess)
 add_subdirectory(modules/gl)
 add_subdirectory(modules/io)
 add_subdirectory(modules/reference)
-add_subdirectory(modules/ess)
 add_subdirectory(processors)
 add_subdirectory(apps/voxflow)
 

@@ -28,6 +28,7 @@ std::size_t bytesPerTexel(GLenum internalFormat) {
     case GL_DEPTH_COMPONENT32F:
     case GL_DEPTH24_STENCIL8:
       return 4;
+    case GL_RGBA16I:
     case GL_RGBA16F:
       return 8;
     case GL_RGBA32F:

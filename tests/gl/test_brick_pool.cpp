@@ -1,0 +1,128 @@
+// The brick pool returns what the dense texture returns, for resident bricks; NaN otherwise.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+
+#include "gl/gl_test_util.hpp"
+#include "voxflow/core/error.hpp"
+#include "voxflow/gl/brick_pool.hpp"
+#include "voxflow/gl/volume_texture.hpp"
+#include "voxflow/io/volume_generators.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+struct Probe {
+  std::vector<float> dense, pool;
+};
+
+Probe probe(const Volume& vol, const gl::BrickPool& pool, const std::vector<glm::vec4>& positions,
+            gl::Context& ctx) {
+  gl::ShaderCache cache;
+  auto program = cache.compute("tests/brick_pool_probe.comp");
+  auto dense = gl::volumeTexture(vol, ctx);
+  gl::Buffer in(positions.size() * sizeof(glm::vec4), positions.data());
+  gl::Buffer out(positions.size() * 2 * sizeof(float));
+  in.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  out.bindBase(GL_SHADER_STORAGE_BUFFER, 1);
+  dense->texture->bind(2);
+  pool.bind(*program, 3, 4);
+  program->set("denseVolume", 2);
+  program->set("denseValueMap", dense->valueMap);
+  program->set("count", static_cast<int>(positions.size()));
+  program->dispatchCovering({static_cast<int>(positions.size()), 1, 1}, {64, 1, 1});
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  std::vector<float> v(positions.size() * 2);
+  out.download(0, v.size() * sizeof(float), v.data());
+  Probe p;
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    p.dense.push_back(v[2 * i]);
+    p.pool.push_back(v[2 * i + 1]);
+  }
+  return p;
+}
+
+std::vector<glm::vec4> positionsFor(glm::ivec3 dims, int brick) {
+  std::vector<glm::vec4> p;
+  std::uint32_t s = 99;
+  auto next = [&] {
+    s ^= s << 13;
+    s ^= s >> 17;
+    s ^= s << 5;
+    return (s >> 8) / 16777216.0f;
+  };
+  for (int i = 0; i < 4000; ++i) p.emplace_back(next(), next(), next(), 0.0f);
+  // Positions right at brick boundaries and the volume's faces, where the apron matters.
+  for (int k = 0; k <= dims.x; k += brick) {
+    for (float off : {-0.51f, -0.5f, -0.25f, 0.0f, 0.25f, 0.5f, 0.51f}) {
+      const float x = (static_cast<float>(k) + off) / static_cast<float>(dims.x);
+      p.emplace_back(x, next(), next(), 0.0f);
+      p.emplace_back(next(), (static_cast<float>(k) + off) / static_cast<float>(dims.y), next(),
+                     0.0f);
+    }
+  }
+  p.emplace_back(0.0f, 0.0f, 0.0f, 0.0f);
+  p.emplace_back(1.0f, 1.0f, 1.0f, 0.0f);
+  return p;
+}
+}  // namespace
+
+class BrickPoolTest : public BothBackends {};
+
+TEST_P(BrickPoolTest, SamplesMatchTheDenseTexture) {
+  auto ctx = gl::Context::create(GetParam());
+  for (VoxelFormat f : {VoxelFormat::U8, VoxelFormat::U16, VoxelFormat::F32}) {
+    // Partial far bricks on every axis.
+    auto vol = io::generateVolume(io::VolumeGenerator::Noise, {37, 29, 21}, f, 4);
+    auto stats = ess::computeBrickStatistics(*vol, 8);
+    std::vector<std::uint8_t> all(stats->brickCount(), 1);
+    gl::BrickPool pool(*vol, *stats, all, *ctx);
+    EXPECT_EQ(pool.residentBricks(), stats->brickCount());
+    const auto positions = positionsFor(vol->dimensions(), 8);
+    const Probe p = probe(*vol, pool, positions, *ctx);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+      ASSERT_FALSE(std::isnan(p.pool[i])) << i;
+      worst = std::max(worst, static_cast<double>(std::abs(p.pool[i] - p.dense[i])));
+    }
+    // Both filter the same texels with the same weights: equal up to float rounding of the
+    // coordinate transform (weights have 8 fractional bits on llvmpipe).
+    EXPECT_LE(worst, 1.0 / 255.0 * 0.02 + 1e-5) << toString(f);
+  }
+}
+
+TEST_P(BrickPoolTest, OnlyActiveBricksAreResident) {
+  auto ctx = gl::Context::create(GetParam());
+  auto vol = io::generateVolume(io::VolumeGenerator::Strands, {48, 48, 48}, VoxelFormat::U8, 2);
+  auto stats = ess::computeBrickStatistics(*vol, 8);
+  const TransferFunction tf({{0.0, {1, 1, 1, 0}}, {0.3, {1, 1, 1, 0}}, {0.5, {1, 1, 1, 0.5}}});
+  const auto active = ess::activeBricks(*stats, ess::contributesMask(tf, 64));
+  gl::BrickPool pool(*vol, *stats, active, *ctx);
+  std::size_t count = 0;
+  for (auto a : active) count += a;
+  ASSERT_GT(count, 0u);
+  ASSERT_LT(count, stats->brickCount());
+  EXPECT_EQ(pool.residentBricks(), count);
+  // Pool bytes: the resident slots (bricks with aprons) plus the page table (8 bytes a brick).
+  EXPECT_EQ(pool.poolBytes(), count * 10 * 10 * 10 + stats->brickCount() * 8);
+  std::cout << count << " of " << stats->brickCount() << " bricks resident: pool "
+            << pool.poolBytes() << " bytes, dense " << vol->byteSize() << " bytes\n";
+  const auto positions = positionsFor(vol->dimensions(), 8);
+  const Probe p = probe(*vol, pool, positions, *ctx);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const glm::ivec3 lower =
+        glm::min(glm::ivec3(glm::floor(glm::clamp(glm::vec3(positions[i]) * 48.0f - 0.5f,
+                                                  glm::vec3(0.0f), glm::vec3(47.0f)))),
+                 glm::ivec3(47));
+    const bool resident = active[stats->index(lower / 8)] != 0;
+    if (resident) {
+      EXPECT_NEAR(p.pool[i], p.dense[i], 1e-4) << i;
+    } else {
+      EXPECT_TRUE(std::isnan(p.pool[i])) << i;  // not resident: transparent
+    }
+  }
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(BrickPoolTest);
