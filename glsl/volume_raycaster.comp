@@ -8,7 +8,9 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(binding = 0) uniform sampler2D entryPoints;
 layout(binding = 1) uniform sampler2D exitPoints;
+#ifndef VOLUME_POOL
 layout(binding = 2) uniform sampler3D volumeData;
+#endif
 layout(binding = 0, OUTPUT_FORMAT) uniform writeonly image2D outputImage;  // rgba32f or rgba8
 
 uniform vec2 valueMap;      // normalised value = texel * valueMap.x + valueMap.y
@@ -18,7 +20,11 @@ uniform float stepRatio;    // dt / reference length
 uniform float ertThreshold;
 uniform vec4 background;    // premultiplied
 
-#ifdef INVALID_VOXELS
+#if defined(VOLUME_POOL)
+// Through the brick pool: only resident bricks; others are transparent (NaN).
+#include "lib/brick_pool.glsl"
+float sampleNormalised(vec3 p) { return samplePoolNormalised(p); }
+#elif defined(INVALID_VOXELS)
 // R: value (0 where invalid), G: validity. A sample leaning on invalid voxels by more than half
 // an 8-bit filtering weight is NaN (skipped); a lighter touch is renormalised over the valid ones
 // (the reference renderer does the same).

@@ -1,6 +1,9 @@
 #include "raycasting/volume_raycaster.hpp"
 
+#include <algorithm>
 #include "voxflow/core/evaluator.hpp"
+
+#include "voxflow/gl/brick_pool.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/shader.hpp"
 #include "voxflow/gl/volume_texture.hpp"
@@ -50,14 +53,25 @@ VolumeRaycaster::VolumeRaycaster()
       outputFormat("outputFormat", "Output format",
                    {{"rgba32f", "32-bit float per channel"},
                     {"rgba8", "8 bits per channel (a quarter of the memory)"}},
-                   "rgba32f", "Storage of the rendered image.", InvalidationLevel::Resources) {
+                   "rgba32f", "Storage of the rendered image.", InvalidationLevel::Resources),
+      volumeSampling("volumeSampling", "Volume sampling",
+                     {{"dense", "one 3D texture of the whole volume"},
+                      {"pool",
+                       "a brick pool with a page table: only active bricks on the GPU; "
+                       "volumes beyond the 3D-texture limit fit"}},
+                     "dense", "How the volume is stored on the GPU.", InvalidationLevel::Resources),
+      poolBrickSize("poolBrickSize", "Pool brick size", 32, 4, 256,
+                    "Brick size of the pool when no brickInfo is connected (then every brick is "
+                    "resident).") {
   addPort(volume);
   addPort(entry);
   addPort(exit);
+  addPort(brickInfo);
   addPort(image);
   for (Property* p : std::initializer_list<Property*>{
            &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
-           &shininess, &background, &camera, &transferFunctionResolution, &outputFormat}) {
+           &shininess, &background, &camera, &transferFunctionResolution, &outputFormat,
+           &volumeSampling, &poolBrickSize}) {
     addProperty(*p);
   }
 }
@@ -88,8 +102,45 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   if (shading.get()) defines["SHADING"] = "1";
   const bool rgba8 = outputFormat.get() == "rgba8";
   defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
-  auto volTex = gl::volumeTexture(*vol, glctx);
-  if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
+  const bool usePool = volumeSampling.get() == "pool";
+  std::shared_ptr<const gl::VolumeTexture> volTex;
+  if (usePool) {
+    auto info = brickInfo.data();
+    const void* key[3] = {vol.get(), info.get(), glctx.token().lock().get()};
+    const int size = info ? info->stats->brickSize : poolBrickSize.get();
+    if (!pool_ || !std::equal(key, key + 3, poolKey_) || size != poolBrickSizeUsed_) {
+      if (info && info->stats->volumeDims != vol->dimensions()) {
+        throw Error("brickInfo's brick grid was computed for a volume of another size");
+      }
+      std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
+      std::vector<std::uint8_t> all;
+      if (!stats) {
+        // No ESS info: every brick resident; only the grid is needed.
+        auto grid = std::make_shared<ess::BrickStatistics>();
+        grid->volumeDims = vol->dimensions();
+        grid->brickSize = size;
+        grid->gridDims = (grid->volumeDims + size - 1) / size;
+        grid->bins = 64;
+        grid->wordsPerBrick = 1;
+        const std::size_t n =
+            static_cast<std::size_t>(grid->gridDims.x) * grid->gridDims.y * grid->gridDims.z;
+        grid->minValue.assign(n, 0.0f);
+        grid->maxValue.assign(n, 1.0f);
+        grid->masks.assign(n, ~std::uint64_t{0});
+        all.assign(n, 1);
+        stats = grid;
+      }
+      pool_ = std::make_shared<gl::BrickPool>(*vol, *stats, info ? info->active : all, glctx);
+      std::copy(key, key + 3, poolKey_);
+      poolBrickSizeUsed_ = size;
+    }
+    defines["VOLUME_POOL"] = "1";
+    if (pool_->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";
+  } else {
+    pool_.reset();
+    volTex = gl::volumeTexture(*vol, glctx);
+    if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
+  }
   auto program = ctx.get<gl::ShaderCache>().compute("volume_raycaster.comp", defines);
   takeResourcesInvalid();
 
@@ -108,7 +159,7 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   const double dt = refLength / samplingRate.get();
   const glm::dvec4 bg = background.get();
 
-  program->set("valueMap", volTex->valueMap);
+  if (volTex) program->set("valueMap", volTex->valueMap);
   glProgramUniform1d(program->id(), program->location("stepSize"), dt);
   program->set("textureToWorldLinear", glm::mat3(glm::dmat3(vol->textureToWorld())));
   program->set("stepRatio", static_cast<float>(1.0 / samplingRate.get()));
@@ -129,7 +180,11 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   }
   gl::imageTexture(*entryImg)->bind(0);
   gl::imageTexture(*exitImg)->bind(1);
-  volTex->texture->bind(2);
+  if (usePool) {
+    pool_->bind(*program, 2, 4);
+  } else {
+    volTex->texture->bind(2);
+  }
   lut_->bind(3);
   out->bindImage(0, GL_WRITE_ONLY);
   program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));

@@ -188,6 +188,42 @@ TEST_P(VolumeRaycasterTest, Rgba8OutputIsTheQuantisedFloatImage) {
   for (float v : eight) EXPECT_NEAR(v * 255.0f, std::round(v * 255.0f), 1e-3f);
 }
 
+TEST_P(VolumeRaycasterTest, BrickPoolSamplingMatchesDenseSampling) {
+  for (const std::string& gen : {std::string("blob"), std::string("strands")}) {
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {40, 36, 28}, VoxelFormat::U8, 5);
+    Rig rig(vol);
+    rig.eep->camera.set(orbitCamera());
+    rig.eep->imageSize.set({32, 32});
+    rig.rc->shading.set(true);
+    const std::vector<float> dense = rig.render(*ctx_);
+    rig.rc->volumeSampling.set("pool");
+    rig.rc->poolBrickSize.set(8);
+    const std::vector<float> pooled = rig.render(*ctx_);
+    EXPECT_LE(compare(pooled, dense).maxAbs, 1.0 / 255.0) << gen;
+    EXPECT_FALSE(compare(pooled, dense).anyNaN);
+  }
+}
+
+TEST_P(VolumeRaycasterTest, ThePoolRendersVolumesBeyondTheTextureLimit) {
+  // 4096 voxels along x: more than llvmpipe's 2048 3D-texture limit.
+  auto vol = io::generateVolume(io::VolumeGenerator::Noise, {4096, 4, 4}, VoxelFormat::U8, 1);
+  Rig rig(vol);
+  rig.eep->camera.set(orbitCamera());
+  rig.eep->imageSize.set({24, 24});
+  EXPECT_THROW(rig.render(*ctx_), Error);  // dense: a clear error
+  rig.rc->volumeSampling.set("pool");
+  const auto& px = rig.render(*ctx_);
+  const RenderDescription scene = rig.rc->renderDescription();
+  reference::ReferenceOptions opt;
+  opt.samplingRate = scene.samplingRate;
+  opt.ertThreshold = scene.ertThreshold;
+  const auto ref = reference::renderReference(scene, opt);
+  const ImageStats st = compare(px, ref);
+  EXPECT_FALSE(st.anyNaN);
+  EXPECT_LE(st.maxAbs, 2.0 / 255.0);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(VolumeRaycasterTest);
 
 TEST(VolumeRaycasterBackends, EglAndOSMesaAgreeWithin1Over255) {

@@ -94,7 +94,8 @@ struct StiffCase {
   // pixels may differ by more than 2/255, and none by more than `maxAbs`.
   double maxAbs = 2.0 / 255.0;
   double failFraction = 0.0;
-  std::string note;  // why the bound is what it is
+  std::string note;                      // why the bound is what it is
+  std::string volumeSampling = "dense";  // "pool": through the brick pool
 };
 
 std::vector<StiffCase> stiffCases() {
@@ -262,8 +263,19 @@ std::vector<StiffCase> stiffCases() {
            [] {
              return generated(G::Noise, {4096, 4, 4});
            },
-       .note = "beyond Mesa's 2048 3D-texture limit: a clear error until the brick pool (ESS "
-               "issue) renders it"});
+       .camera =
+           [] {
+             // The box is a needle 1 x 1/1024 x 1/1024: look at it from close by.
+             Camera cam = lookingFrom({0.1, 0.0015, 0.003}, 40.0);
+             cam.lookTo = {0.1, 0.0, 0.0};
+             cam.nearPlane = 1e-5;
+             return cam;
+           }(),
+       .maxAbs = 3.0 / 255.0,
+       .failFraction = 0.005,
+       .note = "beyond llvmpipe's 2048 3D-texture limit: rendered through the brick pool; rays "
+               "graze a needle four voxels thick",
+       .volumeSampling = "pool"});
   add({.name = "spacing_1_1_20",
        .volume =
            [] {
@@ -349,6 +361,9 @@ struct Rig {
     static_cast<TransferFunctionProperty&>(net.property("raycaster.transferFunction")).set(c.tf);
     static_cast<FloatProperty&>(net.property("raycaster.samplingRate")).set(c.samplingRate);
     static_cast<BoolProperty&>(net.property("raycaster.shading")).set(c.shading);
+    if (Property* p = caster->property("volumeSampling")) {
+      static_cast<OptionProperty&>(*p).set(c.volumeSampling);
+    }
   }
   RenderDescription scene() const {
     return dynamic_cast<ReferenceComparable&>(*caster).renderDescription();
@@ -396,13 +411,6 @@ TEST_P(StiffSuite, NoNonFinitePixelsAndBoundedError) {
   const RayCasterEntry& rc = kRayCasters[static_cast<std::size_t>(std::get<1>(GetParam()))];
   auto ctx = glEvaluationContext(gl::Backend::Auto);
   const Outcome o = runCase(c, rc, *ctx);
-  if (c.name == "volume_4096x4x4") {
-    // Until the brick pool exists: a clear error, not a crash.
-    EXPECT_FALSE(o.rendered);
-    EXPECT_NE(o.error.find("3D texture limit"), std::string::npos) << o.error;
-    std::cout << "[stiff] " << rc.name << " " << c.name << ": clear error (" << o.error << ")\n";
-    return;
-  }
   ASSERT_TRUE(o.rendered) << o.error;
   EXPECT_FALSE(o.nonFinite) << c.name;
   std::cout << "[stiff] " << rc.name << " " << c.name << ": " << o.metrics.summary()
