@@ -161,8 +161,6 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   const fs::path workspace = o.positional[0];
   const fs::path dir =
       o.output.empty() ? fs::path("out/bench") / workspace.stem() : fs::path(o.output);
-  fs::create_directories(dir);
-
   auto net = loadWithSets(o);
   for (const Sweep& s : sweeps) net->property(s.path);  // fail early on a bad path
   std::vector<Processor*> casters;
@@ -312,6 +310,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
          << (i + 1 < rows.size() ? "," : "") << "\n";
   }
   json << "  ]\n}\n";
+  fs::create_directories(dir);  // only now: a failed run leaves no empty folder behind
   writeFileAtomically(dir / "bench.csv", csv.str());
   writeFileAtomically(dir / "bench.json", json.str());
 
