@@ -32,33 +32,12 @@ BrickPool::BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
                     std::to_string(limit) + " per side",
                 {}, ErrorKind::Backend);
   }
-  invalid_ = volume.format() == VoxelFormat::F32 && volume.nonFiniteCount() > 0;
+  const TexelLayout layout = texelLayout(volume);
+  invalid_ = layout.invalidVoxels;
   valueMap_ = glm::vec2(normalisedValueMap(volume));
-
-  GLenum internal = GL_R8, format = GL_RED, type = GL_UNSIGNED_BYTE;
-  std::size_t texelBytes = bytesPerVoxel(volume.format());
-  switch (volume.format()) {
-    case VoxelFormat::U8:
-      break;
-    case VoxelFormat::U16:
-      internal = GL_R16;
-      type = GL_UNSIGNED_SHORT;
-      break;
-    case VoxelFormat::I16:
-      internal = GL_R16_SNORM;
-      type = GL_SHORT;
-      break;
-    case VoxelFormat::F32:
-      internal = GL_R32F;
-      type = GL_FLOAT;
-      break;
-  }
-  if (invalid_) {
-    internal = GL_RG32F;
-    format = GL_RG;
-    texelBytes = 8;
-  }
-  pool_ = std::make_shared<Texture>(GL_TEXTURE_3D, internal, slots_ * slotSide, GL_LINEAR);
+  const std::size_t texelBytes = layout.texelBytes;
+  pool_ =
+      std::make_shared<Texture>(GL_TEXTURE_3D, layout.internalFormat, slots_ * slotSide, GL_LINEAR);
   pageTable_ = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA16I, stats.gridDims, GL_NEAREST);
 
   // Page table: slot coordinates of each brick, w = 1 when resident.
@@ -66,8 +45,6 @@ BrickPool::BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
   std::vector<std::byte> staging(static_cast<std::size_t>(slotSide) * slotSide * slotSide *
                                  texelBytes);
   const glm::ivec3 d = volumeDims_;
-  const std::byte* src = volume.data();
-  const std::size_t rawBytes = bytesPerVoxel(volume.format());
   std::size_t slot = 0;
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   for (std::size_t i = 0; i < stats.brickCount(); ++i) {
@@ -90,20 +67,13 @@ BrickPool::BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
         for (int x = 0; x < slotSide; ++x) {
           const int vx = std::clamp(origin.x + x, 0, d.x - 1);
           const std::size_t v = (static_cast<std::size_t>(vz) * d.y + vy) * d.x + vx;
-          if (invalid_) {
-            float f;
-            std::memcpy(&f, src + v * 4, 4);
-            const float rg[2] = {std::isfinite(f) ? f : 0.0f, std::isfinite(f) ? 1.0f : 0.0f};
-            std::memcpy(dst, rg, 8);
-          } else {
-            std::memcpy(dst, src + v * rawBytes, rawBytes);
-          }
+          writeTexel(volume, layout, v, dst);
           dst += texelBytes;
         }
       }
     }
     glTextureSubImage3D(pool_->id(), 0, s.x * slotSide, s.y * slotSide, s.z * slotSide, slotSide,
-                        slotSide, slotSide, format, type, staging.data());
+                        slotSide, slotSide, layout.format, layout.type, staging.data());
     ++slot;
   }
   checkError("uploading the brick pool");

@@ -1,6 +1,7 @@
 #include "voxflow/gl/volume_texture.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,35 @@ glm::dvec2 normalisedValueMap(const Volume& volume) {
   return {scale / width, -r.min / width};
 }
 
+TexelLayout texelLayout(const Volume& volume) {
+  switch (volume.format()) {
+    case VoxelFormat::U8:
+      return {GL_R8, GL_RED, GL_UNSIGNED_BYTE, 1, false};
+    case VoxelFormat::U16:
+      return {GL_R16, GL_RED, GL_UNSIGNED_SHORT, 2, false};
+    case VoxelFormat::I16:
+      return {GL_R16_SNORM, GL_RED, GL_SHORT, 2, false};
+    case VoxelFormat::F32:
+      break;
+  }
+  if (volume.nonFiniteCount() > 0) return {GL_RG32F, GL_RG, GL_FLOAT, 8, true};
+  return {GL_R32F, GL_RED, GL_FLOAT, 4, false};
+}
+
+void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t index,
+                std::byte* dst) {
+  const std::size_t raw = bytesPerVoxel(volume.format());
+  if (!layout.invalidVoxels) {
+    std::memcpy(dst, volume.data() + index * raw, raw);
+    return;
+  }
+  float f;
+  std::memcpy(&f, volume.data() + index * 4, 4);
+  const bool valid = std::isfinite(f);
+  const float rg[2] = {valid ? f : 0.0f, valid ? 1.0f : 0.0f};
+  std::memcpy(dst, rg, 8);
+}
+
 std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx) {
   if (auto rep = volume.representations().get<VolumeTexture>();
       rep && !rep->token.expired() && rep->token.lock() == ctx.token().lock()) {
@@ -29,41 +59,19 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
                     std::to_string(limit) + " per side",
                 {}, ErrorKind::Backend);
   }
-  GLenum internal = GL_R8, type = GL_UNSIGNED_BYTE;
-  switch (volume.format()) {
-    case VoxelFormat::U8:
-      internal = GL_R8;
-      type = GL_UNSIGNED_BYTE;
-      break;
-    case VoxelFormat::U16:
-      internal = GL_R16;
-      type = GL_UNSIGNED_SHORT;
-      break;
-    case VoxelFormat::I16:
-      internal = GL_R16_SNORM;
-      type = GL_SHORT;
-      break;
-    case VoxelFormat::F32:
-      internal = GL_R32F;
-      type = GL_FLOAT;
-      break;
-  }
+  const TexelLayout layout = texelLayout(volume);
   auto rep = std::make_shared<VolumeTexture>();
-  if (volume.format() == VoxelFormat::F32 && volume.nonFiniteCount() > 0) {
-    std::vector<float> rg(volume.voxelCount() * 2);
-    const auto* f = reinterpret_cast<const float*>(volume.data());
+  rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, layout.internalFormat, d, GL_LINEAR);
+  if (layout.invalidVoxels) {
+    std::vector<std::byte> texels(volume.voxelCount() * layout.texelBytes);
     for (std::size_t i = 0; i < volume.voxelCount(); ++i) {
-      const bool valid = std::isfinite(f[i]);
-      rg[2 * i] = valid ? f[i] : 0.0f;
-      rg[2 * i + 1] = valid ? 1.0f : 0.0f;
+      writeTexel(volume, layout, i, texels.data() + i * layout.texelBytes);
     }
-    rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RG32F, d, GL_LINEAR);
-    rep->texture->upload(GL_RG, GL_FLOAT, rg.data());
-    rep->hasInvalidVoxels = true;
+    rep->texture->upload(layout.format, layout.type, texels.data());
   } else {
-    rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, internal, d, GL_LINEAR);
-    rep->texture->upload(GL_RED, type, volume.data());
+    rep->texture->upload(layout.format, layout.type, volume.data());  // no copy
   }
+  rep->hasInvalidVoxels = layout.invalidVoxels;
   rep->valueMap = glm::vec2(normalisedValueMap(volume));
   rep->token = ctx.token();
   volume.representations().set<VolumeTexture>(rep);

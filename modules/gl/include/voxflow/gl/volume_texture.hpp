@@ -19,6 +19,19 @@ struct VolumeTexture {
   std::weak_ptr<ContextToken> token;
 };
 
+// How a volume's voxels go to a GL texture: the internal format and the upload format and
+// type; f32 volumes with non-finite voxels become RG32F (value, validity) texels of 8 bytes.
+struct TexelLayout {
+  GLenum internalFormat;
+  GLenum format;
+  GLenum type;
+  std::size_t texelBytes;
+  bool invalidVoxels;
+};
+TexelLayout texelLayout(const Volume& volume);
+// Writes voxel `index` of `volume` as one texel of `layout` to `dst`.
+void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t index, std::byte* dst);
+
 // Throws a Backend-kind voxflow::Error when the volume exceeds the 3D texture limit.
 std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx);
 
