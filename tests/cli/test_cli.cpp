@@ -135,7 +135,6 @@ class CliBadInput : public ::testing::TestWithParam<int> {};
 namespace {
 std::vector<BadInput> badInputs() {
   const std::string ws = smallWorkspace("out.png");
-  const std::string srcProps = "    properties:\n";
   std::vector<BadInput> v;
   v.push_back({"unknown processor type",
                replaced(ws, "type: VolumeRaycaster", "type: VolumeRaycastr"),

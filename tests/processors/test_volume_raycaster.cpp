@@ -66,10 +66,7 @@ TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
         // The reference at the ray caster's own sampling rate and early termination: what is
         // left is the GPU's arithmetic and filtering precision.
         const RenderDescription scene = rig.rc->renderDescription();
-        reference::ReferenceOptions opt;
-        opt.samplingRate = scene.samplingRate;
-        opt.ertThreshold = scene.ertThreshold;
-        const auto ref = reference::renderReference(scene, opt);
+        const auto ref = reference::renderReference(scene, reference::optionsMatching(scene));
         const ImageStats st = compare(px, ref);
         worst[shading] = std::max(worst[shading], st.maxAbs);
         EXPECT_FALSE(st.anyNaN);
@@ -215,10 +212,7 @@ TEST_P(VolumeRaycasterTest, ThePoolRendersVolumesBeyondTheTextureLimit) {
   rig.rc->volumeSampling.set("pool");
   const auto& px = rig.render(*ctx_);
   const RenderDescription scene = rig.rc->renderDescription();
-  reference::ReferenceOptions opt;
-  opt.samplingRate = scene.samplingRate;
-  opt.ertThreshold = scene.ertThreshold;
-  const auto ref = reference::renderReference(scene, opt);
+  const auto ref = reference::renderReference(scene, reference::optionsMatching(scene));
   const ImageStats st = compare(px, ref);
   EXPECT_FALSE(st.anyNaN);
   EXPECT_LE(st.maxAbs, 2.0 / 255.0);

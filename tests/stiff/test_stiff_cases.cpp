@@ -394,10 +394,7 @@ Outcome runCase(const StiffCase& c, const RayCasterEntry& rc, EvaluationContext&
   for (std::size_t i = 0; i < px.size(); i += 4) covered += px[i] + px[i + 1] + px[i + 2] > 1e-4f;
   o.coverage = static_cast<double>(covered) / static_cast<double>(px.size() / 4);
   const RenderDescription scene = rig.scene();
-  reference::ReferenceOptions opt;
-  opt.samplingRate = scene.samplingRate;
-  opt.ertThreshold = scene.ertThreshold;
-  const auto ref = reference::renderReferenceImage(scene, opt);
+  const auto ref = reference::renderReferenceImage(scene, reference::optionsMatching(scene));
   o.metrics = reference::compareImages(*rig.keep->image, *ref, 2.0 / 255.0);
   return o;
 }

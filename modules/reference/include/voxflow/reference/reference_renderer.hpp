@@ -25,6 +25,15 @@ struct ReferenceOptions {
   std::function<void(double)> progress;
 };
 
+// Options that reproduce a ray caster's own sampling rate and early termination, so that a
+// comparison isolates precision from quadrature error.
+inline ReferenceOptions optionsMatching(const RenderDescription& scene) {
+  ReferenceOptions opt;
+  opt.samplingRate = scene.samplingRate;
+  opt.ertThreshold = scene.ertThreshold;
+  return opt;
+}
+
 // Premultiplied linear RGBA in double, rows bottom-up (like voxflow::Image), 4 per pixel.
 std::vector<double> renderReference(const RenderDescription& scene, const ReferenceOptions& opt);
 
