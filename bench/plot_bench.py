@@ -18,6 +18,9 @@ def main(src, dst):
     with open(src) as f:
         data = json.load(f)
     results = data["results"]
+    if all(r["rmse"] is None for r in results):
+        return plot_times(data, dst)
+    results = [r for r in results if r["rmse"] is not None]
     fig, ax = plt.subplots(figsize=(7.5, 5))
     # One curve per ray caster and per setting of the second and later sweeps; points along a
     # curve are the first sweep's values.
@@ -49,6 +52,35 @@ def main(src, dst):
     cfg = data["config"]
     ax.set_title(f"{data['workspace']}: {cfg['views']} view(s) x {cfg['frames']} frames, "
                  f"reference at {cfg['reference_rate']} samples/voxel", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.text(0.01, 0.01, cfg.get("gl", ""), fontsize=6, alpha=0.7)
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+
+
+def plot_times(data, dst):
+    """Without reference errors (--no-reference): median wall time per configuration, one line
+    per ray caster, with the speed-up over the baseline written at each point."""
+    results = data["results"]
+    configs = list(dict.fromkeys(r["config"] or "as shipped" for r in results))
+    fig, ax = plt.subplots(figsize=(max(7.5, 0.9 * len(configs) + 2), 5))
+    for caster in dict.fromkeys(r["raycaster"] for r in results):
+        rows = [r for r in results if r["raycaster"] == caster]
+        xs = [configs.index(r["config"] or "as shipped") for r in rows]
+        ys = [r["wall_ms"]["median"] for r in rows]
+        ax.plot(xs, ys, "o-", label=caster)
+        for x, y, r in zip(xs, ys, rows):
+            if r.get("speedup_vs_baseline") is not None and caster != data["config"].get("baseline"):
+                ax.annotate(f"{r['speedup_vs_baseline']:.2f}x", (x, y), fontsize=7,
+                            textcoords="offset points", xytext=(4, 4))
+    ax.set_xticks(range(len(configs)))
+    ax.set_xticklabels(configs, rotation=30, ha="right", fontsize=7)
+    ax.set_ylabel("render time, ms (median wall)")
+    ax.set_yscale("log")
+    cfg = data["config"]
+    ax.set_title(f"{data['workspace']}: {cfg['views']} view(s) x {cfg['frames']} frames; "
+                 f"labels: speed-up over {cfg.get('baseline') or '-'}", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.text(0.01, 0.01, cfg.get("gl", ""), fontsize=6, alpha=0.7)

@@ -3,9 +3,10 @@ add_library(voxflow_processors
   sources/volume_source.cpp
   raycasting/entry_exit_points.cpp
   raycasting/volume_raycaster.cpp
+  octree/octree_raycaster.cpp
   output/image_export.cpp
   ess/ess_info_generator.cpp)
 add_library(voxflow::processors ALIAS voxflow_processors)
 target_include_directories(voxflow_processors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess
+target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting
                       PRIVATE voxflow_warnings)

@@ -1,6 +1,7 @@
 #include "register_processors.hpp"
 
 #include "ess/ess_info_generator.hpp"
+#include "octree/octree_raycaster.hpp"
 #include "output/image_export.hpp"
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
@@ -16,6 +17,7 @@ void registerBuiltinProcessors() {
   r.add<VolumeRaycaster>();
   r.add<ImageExport>();
   r.add<ESSInfoGenerator>();
+  r.add<OctreeRaycaster>();
 }
 
 }  // namespace voxflow

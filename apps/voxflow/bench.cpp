@@ -31,8 +31,8 @@ namespace {
 
 const char* kBenchHelp =
     "usage: voxflow bench WORKSPACE [--sweep proc.prop=v1,v2,...] [--orbit N] [--frames N]\n"
-    "                     [--set proc.prop=value ...] [--reference-rate R] [-o DIR]\n"
-    "                     [--gl auto|egl|osmesa] [-q]\n"
+    "                     [--set proc.prop=value ...] [--reference-rate R] [--no-reference]\n"
+    "                     [--baseline RAYCASTER] [-o DIR] [--gl auto|egl|osmesa] [-q]\n"
     "\n"
     "For every configuration (the product of all --sweep lists) and every camera of an orbit\n"
     "of N views around the look-at point (default 1: the workspace's camera), renders N frames\n"
@@ -41,7 +41,12 @@ const char* kBenchHelp =
     "reference renderer (R samples per voxel, default 16, no early termination). Writes\n"
     "bench.csv, bench.json and, when Python with matplotlib is found ($VOXFLOW_BENCH_PYTHON, or\n"
     "build/bench-venv made by 'make bench'), an error-against-time plot bench.png with the\n"
-    "Pareto front marked, to DIR (default out/bench/<workspace name>/).\n";
+    "Pareto front marked, to DIR (default out/bench/<workspace name>/).\n"
+    "\n"
+    "--baseline RAYCASTER compares every ray caster with that one, side by side in the same run:\n"
+    "the speed-up (its median wall time over theirs) and the largest per-channel difference of\n"
+    "their images over all views. --no-reference skips the reference renderer (minutes per view\n"
+    "on large images); the error columns are then left empty.\n";
 
 // Splits "a,b,[1,2],c" at commas outside brackets and braces.
 std::vector<std::string> splitValues(const std::string& s) {
@@ -104,6 +109,17 @@ Camera orbitCamera(const Camera& c, int i, int n) {
   return o;
 }
 
+// Numbers that may be missing (NaN): an empty CSV field, a JSON null.
+std::string csvNumber(double v) {
+  if (std::isnan(v)) return "";
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+std::string jsonNumber(double v) {
+  return std::isnan(v) ? "null" : csvNumber(v);
+}
+
 std::string jsonEscape(const std::string& s) {
   std::string o;
   for (char c : s) {
@@ -132,6 +148,8 @@ struct Row {
   int views = 0, frames = 0;
   Stats wall, gpu;
   double rmse = 0, psnr = 0, maxAbs = 0, failFraction = 0;
+  double speedup = NAN;           // baseline median wall time / this one's
+  double maxAbsVsBaseline = NAN;  // largest per-channel difference to the baseline's image
   double peakRssMiB = 0;
   std::size_t gpuBytes = 0;
 };
@@ -150,6 +168,8 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   reference::ReferenceOptions refOpt;
   refOpt.samplingRate = parseFraction(o.value("--reference-rate", "16"), "--reference-rate");
   if (!(refOpt.samplingRate > 0.0)) throw usage("--reference-rate must be positive");
+  const bool withReference = !o.flag("--no-reference");
+  const std::string baselineId = o.value("--baseline", "");
   std::vector<Sweep> sweeps;
   if (auto it = o.values.find("--sweep"); it != o.values.end()) {
     for (const std::string& s : it->second) {
@@ -169,6 +189,16 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   }
   if (casters.empty()) {
     throw Error("the workspace has no ray caster to benchmark", {workspace.string(), 0, {}, {}});
+  }
+  Processor* baseline = nullptr;
+  if (!baselineId.empty()) {
+    std::string known;
+    for (Processor* p : casters) {
+      if (p->identifier() == baselineId) baseline = p;
+      known += (known.empty() ? "" : ", ") + p->identifier();
+    }
+    if (!baseline)
+      throw usage("--baseline '" + baselineId + "' is none of the ray casters (" + known + ")");
   }
   // Benchmarks write no exports: each ray caster feeds a sink of its own instead.
   for (ImageExport* e : exports(*net)) net->remove(e->identifier());
@@ -222,6 +252,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     for (const auto& a : config) configText += (configText.empty() ? "" : " ") + a;
     std::map<Processor*, std::vector<double>> wall, gpu;
     std::map<Processor*, std::vector<reference::ImageMetrics>> errors;
+    std::map<Processor*, double> maxVsBaseline;
     std::size_t gpuBytes = 0;
     gl::resetGpuBytesPeak();
     for (int view = 0; view < orbit; ++view) {
@@ -240,17 +271,25 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         }
       }
       gpuBytes = std::max(gpuBytes, gl::gpuBytesPeak());
+      auto imageOf = [](Processor* p) {
+        auto* port = dynamic_cast<DataOutport<Image>*>(p->outport("image"));
+        if (!port || !port->data())
+          throw Error("ray caster '" + p->identifier() + "' has no image output");
+        return port->data();
+      };
       for (Processor* p : casters) {
+        if (baseline) {
+          const double d = reference::compareImages(*imageOf(p), *imageOf(baseline)).maxAbs;
+          maxVsBaseline[p] = std::max(maxVsBaseline[p], d);
+        }
+        if (!withReference) continue;
         const RenderDescription scene = dynamic_cast<ReferenceComparable*>(p)->renderDescription();
         const std::string key = sceneKey(scene);
         if (!references.count(key)) {
           progress("reference");
           references[key] = reference::renderReferenceImage(scene, refOpt);
         }
-        auto* port = dynamic_cast<DataOutport<Image>*>(p->outport("image"));
-        if (!port || !port->data())
-          throw Error("ray caster '" + p->identifier() + "' has no image output");
-        errors[p].push_back(reference::compareImages(*port->data(), *references[key]));
+        errors[p].push_back(reference::compareImages(*imageOf(p), *references[key]));
       }
       ++step;
     }
@@ -270,6 +309,11 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         r.failFraction += m.failFraction() / static_cast<double>(errors[p].size());
       }
       r.psnr = r.rmse > 0 ? 20.0 * std::log10(1.0 / r.rmse) : INFINITY;
+      if (!withReference) r.rmse = r.psnr = r.maxAbs = r.failFraction = NAN;
+      if (baseline) {
+        r.speedup = stats(wall[baseline]).median / r.wall.median;
+        r.maxAbsVsBaseline = maxVsBaseline[p];
+      }
       r.peakRssMiB = peakRssMiB();
       r.gpuBytes = gpuBytes;
       rows.push_back(r);
@@ -281,10 +325,11 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   std::ostringstream csv, json;
   csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
          "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,fail_fraction_1_255,"
-         "peak_rss_mib,gpu_bytes\n";
+         "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline\n";
   json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
        << "\"views\": " << orbit << ", \"frames\": " << frames
-       << ", \"reference_rate\": " << refOpt.samplingRate << ", \"gl\": \""
+       << ", \"reference_rate\": " << (withReference ? refOpt.samplingRate : 0.0)
+       << ", \"baseline\": \"" << jsonEscape(baselineId) << "\", \"gl\": \""
        << jsonEscape(ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "")
        << "\", \"sets\": [";
   for (std::size_t i = 0; i < o.sets.size(); ++i)
@@ -294,8 +339,10 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     const Row& r = rows[i];
     csv << r.raycaster << "," << r.type << ",\"" << r.config << "\"," << r.views << "," << r.frames
         << "," << r.wall.median << "," << r.wall.min << "," << r.wall.max << "," << r.gpu.median
-        << "," << r.gpu.min << "," << r.gpu.max << "," << r.rmse << "," << r.psnr << "," << r.maxAbs
-        << "," << r.failFraction << "," << r.peakRssMiB << "," << r.gpuBytes << "\n";
+        << "," << r.gpu.min << "," << r.gpu.max << "," << csvNumber(r.rmse) << ","
+        << csvNumber(r.psnr) << "," << csvNumber(r.maxAbs) << "," << csvNumber(r.failFraction)
+        << "," << r.peakRssMiB << "," << r.gpuBytes << "," << csvNumber(r.speedup) << ","
+        << csvNumber(r.maxAbsVsBaseline) << "\n";
     json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
          << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
     for (std::size_t k = 0; k < r.assignments.size(); ++k) {
@@ -303,10 +350,14 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     }
     json << "], \"wall_ms\": {\"median\": " << r.wall.median << ", \"min\": " << r.wall.min
          << ", \"max\": " << r.wall.max << "}, \"gpu_ms\": {\"median\": " << r.gpu.median
-         << ", \"min\": " << r.gpu.min << ", \"max\": " << r.gpu.max << "}, \"rmse\": " << r.rmse
-         << ", \"psnr_db\": " << (std::isinf(r.psnr) ? 999.0 : r.psnr)
-         << ", \"max_abs\": " << r.maxAbs << ", \"fail_fraction\": " << r.failFraction
-         << ", \"peak_rss_mib\": " << r.peakRssMiB << ", \"gpu_bytes\": " << r.gpuBytes << "}"
+         << ", \"min\": " << r.gpu.min << ", \"max\": " << r.gpu.max
+         << "}, \"rmse\": " << jsonNumber(r.rmse)
+         << ", \"psnr_db\": " << jsonNumber(std::isinf(r.psnr) ? 999.0 : r.psnr)
+         << ", \"max_abs\": " << jsonNumber(r.maxAbs)
+         << ", \"fail_fraction\": " << jsonNumber(r.failFraction)
+         << ", \"peak_rss_mib\": " << r.peakRssMiB << ", \"gpu_bytes\": " << r.gpuBytes
+         << ", \"speedup_vs_baseline\": " << jsonNumber(r.speedup)
+         << ", \"max_abs_vs_baseline\": " << jsonNumber(r.maxAbsVsBaseline) << "}"
          << (i + 1 < rows.size() ? "," : "") << "\n";
   }
   json << "  ]\n}\n";
@@ -316,14 +367,20 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
 
   out << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
       << std::setw(10) << "wall ms" << std::setw(10) << "gpu ms" << std::setw(11) << "RMSE"
-      << std::setw(9) << "PSNR" << std::setw(10) << "max/255"
-      << "\n";
+      << std::setw(9) << "PSNR" << std::setw(10) << "max/255";
+  if (baseline) out << std::setw(10) << "speed-up" << std::setw(14) << "vs base /255";
+  out << "\n";
   for (const Row& r : rows) {
     out << std::left << std::setw(14) << r.raycaster << std::setw(34)
         << (r.config.empty() ? "(as shipped)" : r.config) << std::right << std::fixed
         << std::setprecision(2) << std::setw(10) << r.wall.median << std::setw(10) << r.gpu.median
         << std::setprecision(6) << std::setw(11) << r.rmse << std::setprecision(1) << std::setw(9)
-        << r.psnr << std::setw(10) << r.maxAbs * 255.0 << "\n";
+        << r.psnr << std::setw(10) << r.maxAbs * 255.0;
+    if (baseline) {
+      out << std::setprecision(2) << std::setw(10) << r.speedup << std::setprecision(3)
+          << std::setw(14) << r.maxAbsVsBaseline * 255.0;
+    }
+    out << "\n";
   }
   out << "wrote " << (dir / "bench.csv").string() << " and bench.json\n";
 

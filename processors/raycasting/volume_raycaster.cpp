@@ -1,13 +1,5 @@
 #include "raycasting/volume_raycaster.hpp"
 
-#include <algorithm>
-#include "voxflow/core/evaluator.hpp"
-
-#include "voxflow/gl/brick_pool.hpp"
-#include "voxflow/gl/image_texture.hpp"
-#include "voxflow/gl/shader.hpp"
-#include "voxflow/gl/volume_texture.hpp"
-
 namespace voxflow {
 
 const ProcessorInfo& VolumeRaycaster::processorInfo() {
@@ -27,170 +19,12 @@ const ProcessorInfo& VolumeRaycaster::processorInfo() {
   return info;
 }
 
-VolumeRaycaster::VolumeRaycaster()
-    : transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
-                       "Colour and opacity over normalised value; alpha is opacity per voxel "
-                       "length (the smallest spacing)."),
-      samplingRate("samplingRate", "Sampling rate", 2.0, 0.001, 1000.0,
-                   "Samples per voxel length: dt = smallest voxel spacing / samplingRate. Below 1 "
-                   "steps skip voxels; very high rates cost time in proportion."),
-      ertThreshold("ertThreshold", "Early termination", 0.99, 0.01, 1.0,
-                   "Stop a ray once its accumulated opacity reaches this; 1 disables early "
-                   "termination in practice."),
-      shading("shading", "Shading", false,
-              "Blinn-Phong shading with a headlight (compiles a shader variant).",
-              InvalidationLevel::Resources),
-      ambient("ambient", "Ambient", 0.3, 0.0, 1.0, "Ambient light coefficient (shading)."),
-      diffuse("diffuse", "Diffuse", 0.7, 0.0, 4.0, "Diffuse light coefficient (shading)."),
-      specular("specular", "Specular", 0.2, 0.0, 4.0, "Specular light coefficient (shading)."),
-      shininess("shininess", "Shininess", 20.0, 1.0, 512.0, "Specular exponent (shading)."),
-      background("background", "Background", glm::dvec4(0.0, 0.0, 0.0, 1.0),
-                 "Colour (straight RGBA) composited behind the volume."),
-      camera("camera", "Camera", Camera{},
-             "The view, used for shading; link it to EntryExitPoints' camera."),
-      transferFunctionResolution("transferFunctionResolution", "TF resolution", 1024, 2, 65536,
-                                 "Entries of the transfer-function lookup table."),
-      outputFormat("outputFormat", "Output format",
-                   {{"rgba32f", "32-bit float per channel"},
-                    {"rgba8", "8 bits per channel (a quarter of the memory)"}},
-                   "rgba32f", "Storage of the rendered image.", InvalidationLevel::Resources),
-      volumeSampling("volumeSampling", "Volume sampling",
-                     {{"dense", "one 3D texture of the whole volume"},
-                      {"pool",
-                       "a brick pool with a page table: only active bricks on the GPU; "
-                       "volumes beyond the 3D-texture limit fit"}},
-                     "dense", "How the volume is stored on the GPU.", InvalidationLevel::Resources),
-      poolBrickSize("poolBrickSize", "Pool brick size", 32, 4, 256,
-                    "Brick size of the pool when no brickInfo is connected (then every brick is "
-                    "resident).") {
-  addPort(volume);
-  addPort(entry);
-  addPort(exit);
+VolumeRaycaster::VolumeRaycaster() {
   addPort(brickInfo);
-  addPort(image);
-  for (Property* p : std::initializer_list<Property*>{
-           &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
-           &shininess, &background, &camera, &transferFunctionResolution, &outputFormat,
-           &volumeSampling, &poolBrickSize}) {
-    addProperty(*p);
-  }
-}
-
-RenderDescription VolumeRaycaster::renderDescription() const {
-  RenderDescription d;
-  d.volume = volume.data();
-  if (auto e = entry.data()) d.imageSize = e->size();
-  d.transferFunction = transferFunction.get();
-  d.camera = camera.get();
-  d.samplingRate = samplingRate.get();
-  d.ertThreshold = ertThreshold.get();
-  d.background = background.get();
-  d.shading = {shading.get(), ambient.get(), diffuse.get(), specular.get(), shininess.get()};
-  return d;
 }
 
 void VolumeRaycaster::process(EvaluationContext& ctx) {
-  auto vol = volume.require();
-  auto entryImg = entry.require();
-  auto exitImg = exit.require();
-  if (entryImg->size() != exitImg->size()) {
-    throw Error("entry and exit images differ in size");
-  }
-  auto& glctx = ctx.get<gl::Context>();
-  glctx.makeCurrent();
-  gl::ShaderDefines defines;
-  if (shading.get()) defines["SHADING"] = "1";
-  const bool rgba8 = outputFormat.get() == "rgba8";
-  defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
-  const bool usePool = volumeSampling.get() == "pool";
-  std::shared_ptr<const gl::VolumeTexture> volTex;
-  if (usePool) {
-    auto info = brickInfo.data();
-    const void* key[3] = {vol.get(), info.get(), glctx.token().lock().get()};
-    const int size = info ? info->stats->brickSize : poolBrickSize.get();
-    if (!pool_ || !std::equal(key, key + 3, poolKey_) || size != poolBrickSizeUsed_) {
-      if (info && info->stats->volumeDims != vol->dimensions()) {
-        throw Error("brickInfo's brick grid was computed for a volume of another size");
-      }
-      std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
-      std::vector<std::uint8_t> all;
-      if (!stats) {
-        // No ESS info: every brick resident; only the grid is needed.
-        auto grid = std::make_shared<ess::BrickStatistics>();
-        grid->volumeDims = vol->dimensions();
-        grid->brickSize = size;
-        grid->gridDims = (grid->volumeDims + size - 1) / size;
-        grid->bins = 64;
-        grid->wordsPerBrick = 1;
-        const std::size_t n =
-            static_cast<std::size_t>(grid->gridDims.x) * grid->gridDims.y * grid->gridDims.z;
-        grid->minValue.assign(n, 0.0f);
-        grid->maxValue.assign(n, 1.0f);
-        grid->masks.assign(n, ~std::uint64_t{0});
-        all.assign(n, 1);
-        stats = grid;
-      }
-      pool_ = std::make_shared<gl::BrickPool>(*vol, *stats, info ? info->active : all, glctx);
-      std::copy(key, key + 3, poolKey_);
-      poolBrickSizeUsed_ = size;
-    }
-    defines["VOLUME_POOL"] = "1";
-    if (pool_->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";
-  } else {
-    pool_.reset();
-    volTex = gl::volumeTexture(*vol, glctx);
-    if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
-  }
-  auto program = ctx.get<gl::ShaderCache>().compute("volume_raycaster.comp", defines);
-  takeResourcesInvalid();
-
-  const glm::ivec2 size = entryImg->size();
-  const int lutSize = transferFunctionResolution.get();
-  const auto lutData = transferFunction.get().opticalDepthLut(lutSize);
-  if (!lut_ || lut_->size().x != lutSize || !gl::Context::isAlive(glctx.token())) {
-    lut_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
-                                         GL_LINEAR);
-  }
-  lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
-
-  auto out = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
-                                           glm::ivec3(size, 1), GL_LINEAR);
-  const double refLength = vol->referenceLength();
-  const double dt = refLength / samplingRate.get();
-  const glm::dvec4 bg = background.get();
-
-  if (volTex) program->set("valueMap", volTex->valueMap);
-  glProgramUniform1d(program->id(), program->location("stepSize"), dt);
-  program->set("textureToWorldLinear", glm::mat3(glm::dmat3(vol->textureToWorld())));
-  program->set("stepRatio", static_cast<float>(1.0 / samplingRate.get()));
-  program->set("ertThreshold", static_cast<float>(ertThreshold.get()));
-  program->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
-  program->set("transferFunctionSize", lutSize);
-  if (shading.get()) {
-    const glm::dmat4 t2w = vol->textureToWorld();
-    const Camera& cam = camera.get();
-    program->set("voxelStep", glm::vec3(1.0 / glm::dvec3(vol->dimensions())));
-    program->set("gradientToWorld", glm::mat3(glm::transpose(glm::inverse(glm::dmat3(t2w)))));
-    program->set("lightCoefficients",
-                 glm::vec4(ambient.get(), diffuse.get(), specular.get(), shininess.get()));
-    program->set("textureToWorld", glm::mat4(t2w));
-    program->set("eyePosition", glm::vec3(cam.lookFrom));
-    program->set("orthographic", cam.projection == Projection::Orthographic ? 1 : 0);
-    program->set("viewForward", glm::vec3(cam.forward()));
-  }
-  gl::imageTexture(*entryImg)->bind(0);
-  gl::imageTexture(*exitImg)->bind(1);
-  if (usePool) {
-    pool_->bind(*program, 2, 4);
-  } else {
-    volTex->texture->bind(2);
-  }
-  lut_->bind(3);
-  out->bindImage(0, GL_WRITE_ONLY);
-  program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));
-  glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
-                  GL_TEXTURE_UPDATE_BARRIER_BIT);
-  image.setData(gl::imageFromTexture(out, rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F));
+  finishDispatch(prepareDispatch(ctx, "volume_raycaster.comp", {}, brickInfo.data()));
 }
 
 }  // namespace voxflow

@@ -163,6 +163,22 @@ TEST_F(Workspace, BadConnectionsAndCycles) {
   EXPECT_NE(std::string(e.what()).find("processor.outport -> processor.inport"), std::string::npos);
 }
 
+TEST_F(Workspace, ALinkFollowerSetInTheFileIsAnError) {
+  // The second side of a link takes the first side's value; a value written for it would be
+  // silently lost.
+  const std::string ws =
+      "voxflow: 1\nprocessors:\n  a:\n    type: TestFilter\n    properties:\n      gain: 2\n"
+      "  b:\n    type: TestFilter\nlinks:\n";
+  const Error e = loadError(ws + "  - b.gain <-> a.gain\n");
+  EXPECT_EQ(e.context().line, 10);
+  EXPECT_NE(std::string(e.what()).find("'a.gain' is set in the workspace"), std::string::npos)
+      << e.what();
+  EXPECT_NE(std::string(e.what()).find("swap the sides"), std::string::npos);
+  // The set property on the first side is what links are for.
+  auto net = parseWorkspace(ws + "  - a.gain <-> b.gain\n", "/ws/x.vfw");
+  EXPECT_EQ(static_cast<FloatProperty&>(net->property("b.gain")).get(), 2.0);
+}
+
 TEST_F(Workspace, VersionAndSyntax) {
   EXPECT_NE(std::string(loadError("processors: {}\n").what()).find("missing 'voxflow: 1'"),
             std::string::npos);

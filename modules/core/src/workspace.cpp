@@ -93,6 +93,7 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
   SerializationContext sctx{
       path.has_parent_path() ? fs::absolute(path).parent_path() : fs::current_path(), file};
 
+  std::set<const Property*> setInFile;  // a link's second side must not be among these
   const YAML::Node procs = root["processors"];
   if (procs && !procs.IsNull()) {
     if (!procs.IsMap()) {
@@ -127,6 +128,7 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
             }
             withErrorContext(at(file, pv.second, id, pid),
                              [&] { prop->fromYaml(pv.second, sctx); });
+            setInFile.insert(prop);
           }
         }
       });
@@ -163,7 +165,17 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
             "a link must read 'processor.property <-> processor.property', got " + describeYaml(l),
             at(file, l));
       }
-      withErrorContext(at(file, l), [&] { network->link(a, b); });
+      withErrorContext(at(file, l), [&] {
+        // The second side takes the first side's value: a value written for it would be lost
+        // without a word, so it is an error.
+        if (setInFile.count(&network->property(b)) != 0) {
+          throw Error("'" + b +
+                      "' is set in the workspace, but as the second side of this link "
+                      "it takes its value from '" +
+                      a + "'; set '" + a + "' instead, or swap the sides");
+        }
+        network->link(a, b);
+      });
     }
   }
   return network;

@@ -1,0 +1,99 @@
+#version 450 core
+// Octree empty-space-skipping ray caster (thesis §5.3): a hierarchical DDA over the active
+// flags of an octree whose leaves are the ESS bricks. Inactive nodes are stepped over whole;
+// active leaves are marched with the global sample phase, so the samples taken are the
+// brute-force ray caster's own (same index j, same position formula) minus those in inactive
+// bricks, which the conservative ESS test guarantees are transparent.
+layout(local_size_x = 8, local_size_y = 8) in;
+
+#include "lib/raycasting.glsl"
+
+// Node n's flag: bit n % 32 of word n / 32 (voxflow::ess::octreeActiveBits).
+layout(std430, binding = 0) readonly buffer OctreeNodes { uint octreeBits[]; };
+uniform ivec3 octreeLevelDims[16];  // level 0: the brick grid
+uniform int octreeLevelOffset[16];
+uniform int octreeLevels;
+uniform int octreeMaxVisits;
+uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volume dims / brick)
+
+#ifdef TRAVERSAL_STATISTICS
+layout(binding = 1, rgba32f) uniform writeonly image2D statisticsImage;
+#endif
+
+bool nodeActive(int level, ivec3 cell) {
+  ivec3 d = octreeLevelDims[level];
+  int n = octreeLevelOffset[level] + (cell.z * d.y + cell.y) * d.x + cell.x;
+  return ((octreeBits[n >> 5] >> uint(n & 31)) & 1u) != 0u;
+}
+
+// Where along the segment the ray leaves the box [lo, hi) of brick-grid space.
+float boxExit(vec3 g0, vec3 gd, vec3 lo, vec3 hi) {
+  vec3 bound = mix(lo, hi, greaterThan(gd, vec3(0.0)));
+  vec3 t = (bound - g0) / gd;
+  t = mix(vec3(3.0e38), t, notEqual(gd, vec3(0.0)));  // axes the ray does not move along
+  return min(min(t.x, t.y), t.z);
+}
+
+void main() {
+  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
+  vec4 acc = vec4(0.0);
+  int visits = 0, samplesTaken = 0, leaves = 0;
+  RaySegment seg;
+  if (raySegment(px, seg) && seg.samples > 0) {
+    // The segment in brick-grid coordinates: g(s) = g0 + s * gd, s the world distance from the
+    // entry point. Leaf b covers [b, b + 1); a node of level l covers 2^l leaves a side.
+    vec3 g0 = seg.start * gridScale;
+    vec3 gd = seg.dirTex * gridScale;
+    // Which node holds g(s) is decided a thousandth of a brick ahead along the ray, so a
+    // position on a face belongs to the node being entered. Half a voxel of error is harmless:
+    // a brick's bitmask covers the cells of its one-voxel apron.
+    vec3 ahead = sign(gd) * 1.0e-3;
+    ivec3 leafMax = octreeLevelDims[0] - 1;
+    int top = octreeLevels - 1;
+    int level = top;
+    float s = 0.0;
+    int j = 0;  // next sample index: every index is taken at most once, in order
+    bool done = false;
+    while (!done && s < seg.len && j < seg.samples) {
+      ++visits;
+      ivec3 leaf = clamp(ivec3(floor(g0 + s * gd + ahead)), ivec3(0), leafMax);
+      ivec3 cell = leaf >> level;
+      bool occupied = nodeActive(level, cell);
+      if (occupied && level > 0) {
+        --level;
+        continue;
+      }
+      float sx = boxExit(g0, gd, vec3(cell << level), vec3((cell + 1) << level));
+      // No progress (rounding at a corner, or the clamp at the far side), or a ray that has
+      // used up its visits: march one step (or the rest) as brute force does. Never wrong,
+      // only slower.
+      if (visits > octreeMaxVisits) {
+        sx = seg.len;
+        occupied = true;
+      } else if (!(sx > s)) {
+        sx = s + seg.dt;
+        occupied = true;
+      }
+      if (occupied) {
+        ++leaves;
+        j = max(j, int(ceil((s - seg.s0) / seg.dt)));
+        for (; j < seg.samples; ++j) {
+          if (seg.s0 + float(j) * seg.dt >= sx) break;
+          ++samplesTaken;
+          if (integrateSample(acc, samplePosition(seg, j))) {
+            done = true;
+            break;
+          }
+        }
+      } else {
+        level = min(level + 1, top);
+      }
+      s = sx;
+    }
+  }
+#ifdef TRAVERSAL_STATISTICS
+  imageStore(statisticsImage, px, vec4(float(visits), float(samplesTaken), float(leaves), 1.0));
+#endif
+  storePixel(px, acc);
+}

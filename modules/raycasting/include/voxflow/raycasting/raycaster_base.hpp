@@ -1,0 +1,78 @@
+#pragma once
+// What every ray caster shares (DESIGN §5): its ports for volume and entry/exit points, the
+// properties that define the rendered image (transfer function, sampling rate, early
+// termination, shading, background, output format, volume storage), the description the
+// reference renderer and `voxflow compare` read, and the GL set-up of a ray-casting dispatch:
+// volume storage (dense texture or brick pool), transfer-function LUT, common uniforms and
+// bindings. A ray caster adds its own ports, properties and shader on top.
+//
+// GLSL side: glsl/lib/raycasting.glsl declares what prepareDispatch() binds and sets.
+#include <memory>
+#include <string>
+
+#include "voxflow/core/image.hpp"
+#include "voxflow/core/processor.hpp"
+#include "voxflow/core/render_description.hpp"
+#include "voxflow/core/volume.hpp"
+#include "voxflow/ess/brick_info.hpp"
+#include "voxflow/gl/shader.hpp"
+
+namespace voxflow {
+namespace gl {
+class Texture;
+class BrickPool;
+}  // namespace gl
+
+class RaycasterBase : public Processor, public ReferenceComparable {
+ public:
+  RenderDescription renderDescription() const override;
+
+  DataInport<Volume> volume{"volume", "The volume to render."};
+  DataInport<Image> entry{"entry", "Entry points (from EntryExitPoints)."};
+  DataInport<Image> exit{"exit", "Exit points (from EntryExitPoints)."};
+  DataOutport<Image> image{"image", "Premultiplied linear RGBA rendering (RGBA32F or RGBA8)."};
+
+  TransferFunctionProperty transferFunction;
+  FloatProperty samplingRate;
+  FloatProperty ertThreshold;
+  BoolProperty shading;
+  FloatProperty ambient;
+  FloatProperty diffuse;
+  FloatProperty specular;
+  FloatProperty shininess;
+  ColorProperty background;
+  CameraProperty camera;
+  IntProperty transferFunctionResolution;
+  OptionProperty outputFormat;
+  OptionProperty volumeSampling;
+  IntProperty poolBrickSize;
+
+ protected:
+  // Adds the shared ports (volume, entry, exit, image) and properties, in that order.
+  RaycasterBase();
+
+  struct Dispatch {
+    std::shared_ptr<gl::Program> program;
+    std::shared_ptr<gl::Texture> output;
+    glm::ivec2 size{0};
+    PixelFormat format = PixelFormat::RGBA32F;
+  };
+  // Prepares `shader` (extra `defines` on top of the shared ones) for a dispatch over the entry
+  // image: uploads the volume (dense, or through a brick pool holding the bricks `info` marks
+  // active; every brick without `info`) and the LUT, sets the shared uniforms, binds texture
+  // units 0-4 and image unit 0. Texture unit 5 and up, image unit 1 and up and every buffer
+  // binding are free for the caller.
+  Dispatch prepareDispatch(EvaluationContext& ctx, const std::string& shader,
+                           gl::ShaderDefines defines,
+                           const std::shared_ptr<const ess::BrickInfo>& info);
+  // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
+  void finishDispatch(const Dispatch& d);
+
+ private:
+  std::shared_ptr<gl::Texture> lut_;
+  std::shared_ptr<gl::BrickPool> pool_;
+  const void* poolKey_[3] = {nullptr, nullptr, nullptr};  // volume, brick info, context
+  int poolBrickSizeUsed_ = 0;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,101 @@
+#include "octree/octree_raycaster.hpp"
+
+#include <string>
+
+#include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/context.hpp"
+#include "voxflow/gl/image_texture.hpp"
+#include "voxflow/gl/objects.hpp"
+
+namespace voxflow {
+
+namespace {
+// Matches the uniform arrays of glsl/octree_raycaster.comp; 16 levels cover 32768 bricks a side.
+constexpr int kMaxOctreeLevels = 16;
+}  // namespace
+
+const ProcessorInfo& OctreeRaycaster::processorInfo() {
+  static const ProcessorInfo info{
+      "OctreeRaycaster",
+      "Octree Raycaster",
+      "raycasting",
+      "Empty-space-skipping ray caster (thesis §5.3). An octree over the ESS brick grid holds "
+      "one active flag per node (a leaf is a brick; an inner node is active when a child is). "
+      "Each ray walks it front to back as a hierarchical DDA: it descends into active nodes, "
+      "steps over inactive ones whole and climbs one level after each, and marches every active "
+      "leaf with the global sample phase t_k = k * dt, so its samples are exactly those of "
+      "VolumeRaycaster minus samples that cannot contribute, and the images agree. Samples the "
+      "dense texture or the brick pool (only active bricks resident). With traversalStatistics, "
+      "a second image counts nodes visited, samples and leaves per pixel.",
+      false,
+      true};
+  return info;
+}
+
+OctreeRaycaster::OctreeRaycaster()
+    : traversalStatistics("traversalStatistics", "Traversal statistics", false,
+                          "Also write the statistics image (compiles a shader variant that "
+                          "counts; off, the shader carries no counters).",
+                          InvalidationLevel::Resources) {
+  addPort(brickInfo);
+  addPort(statistics);
+  addProperty(traversalStatistics);
+}
+
+void OctreeRaycaster::process(EvaluationContext& ctx) {
+  auto info = brickInfo.require();
+  const bool stats = traversalStatistics.get();
+  gl::ShaderDefines defines;
+  if (stats) defines["TRAVERSAL_STATISTICS"] = "1";
+  Dispatch d = prepareDispatch(ctx, "octree_raycaster.comp", defines, info);
+
+  auto& glctx = ctx.get<gl::Context>();
+  const void* key[2] = {info.get(), glctx.token().lock().get()};
+  if (!nodes_ || key[0] != nodesKey_[0] || key[1] != nodesKey_[1]) {
+    layout_ = ess::octreeLayout(info->stats->gridDims);
+    if (layout_.levels() > kMaxOctreeLevels) {
+      throw Error("the brick grid needs " + std::to_string(layout_.levels()) +
+                  " octree levels, more than the " + std::to_string(kMaxOctreeLevels) +
+                  " supported; use larger bricks");
+    }
+    const auto bits = ess::octreeActiveBits(layout_, info->active);
+    nodes_ = std::make_shared<gl::Buffer>(bits.size() * sizeof(std::uint32_t), bits.data());
+    nodesKey_[0] = key[0];
+    nodesKey_[1] = key[1];
+  }
+  const gl::Program& program = *d.program;
+  std::vector<glm::ivec3> dims(kMaxOctreeLevels, glm::ivec3(1));
+  std::vector<GLint> offsets(kMaxOctreeLevels, 0);
+  for (int l = 0; l < layout_.levels(); ++l) {
+    dims[static_cast<std::size_t>(l)] = layout_.levelDims[static_cast<std::size_t>(l)];
+    offsets[static_cast<std::size_t>(l)] =
+        static_cast<GLint>(layout_.levelOffset[static_cast<std::size_t>(l)]);
+  }
+  glProgramUniform3iv(program.id(), program.location("octreeLevelDims"), kMaxOctreeLevels,
+                      &dims[0].x);
+  glProgramUniform1iv(program.id(), program.location("octreeLevelOffset"), kMaxOctreeLevels,
+                      offsets.data());
+  program.set("octreeLevels", layout_.levels());
+  const glm::ivec3 g = layout_.levelDims.front();
+  // Enough for any ray: each leaf crossing costs at most a climb and a descent per level.
+  program.set("octreeMaxVisits", (g.x + g.y + g.z + 3) * (2 * layout_.levels() + 2));
+  const auto vol = volume.require();
+  program.set("gridScale", glm::vec3(glm::dvec3(vol->dimensions()) /
+                                     static_cast<double>(info->stats->brickSize)));
+  nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+
+  std::shared_ptr<gl::Texture> statsTex;
+  if (stats) {
+    statsTex =
+        std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(d.size, 1), GL_NEAREST);
+    statsTex->bindImage(1, GL_WRITE_ONLY);
+  }
+  finishDispatch(d);
+  if (stats) {
+    statistics.setData(gl::imageFromTexture(statsTex, PixelFormat::RGBA32F));
+  } else {
+    statistics.clear();
+  }
+}
+
+}  // namespace voxflow
