@@ -13,6 +13,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "ess/ess_info_generator.hpp"
+#include "octree/octree_raycaster.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
@@ -34,9 +36,13 @@ namespace {
 struct RayCasterEntry {
   const char* name;
   std::function<std::unique_ptr<Processor>()> make;
+  bool needsBrickInfo = false;     // fed by an ESSInfoGenerator with bricks of 4 (many levels)
+  const char* sampling = nullptr;  // forces volumeSampling; else the case's own
 };
 const std::vector<RayCasterEntry> kRayCasters = {
     {"VolumeRaycaster", [] { return std::make_unique<VolumeRaycaster>(); }},
+    {"OctreeRaycaster", [] { return std::make_unique<OctreeRaycaster>(); }, true},
+    {"OctreeRaycasterPool", [] { return std::make_unique<OctreeRaycaster>(); }, true, "pool"},
 };
 
 // ---- cases ----------------------------------------------------------------------------------
@@ -356,13 +362,22 @@ struct Rig {
     caster = &net.add("raycaster", rc.make());
     keep = static_cast<KeepImage*>(&net.add("keep", std::make_unique<KeepImage>()));
     connectRayCastingChain(net);
+    if (rc.needsBrickInfo) {
+      auto& ess =
+          static_cast<ESSInfoGenerator&>(net.add("ess", std::make_unique<ESSInfoGenerator>()));
+      ess.brickSize.set(4);
+      net.connect("source.volume", "ess.volume");
+      net.connect("ess.brickInfo", "raycaster.brickInfo");
+      net.link("raycaster.transferFunction", "ess.transferFunction");
+      net.link("raycaster.transferFunctionResolution", "ess.transferFunctionResolution");
+    }
     eep.camera.set(c.camera);
     eep.imageSize.set(c.size);
     static_cast<TransferFunctionProperty&>(net.property("raycaster.transferFunction")).set(c.tf);
     static_cast<FloatProperty&>(net.property("raycaster.samplingRate")).set(c.samplingRate);
     static_cast<BoolProperty&>(net.property("raycaster.shading")).set(c.shading);
     if (Property* p = caster->property("volumeSampling")) {
-      static_cast<OptionProperty&>(*p).set(c.volumeSampling);
+      static_cast<OptionProperty&>(*p).set(rc.sampling ? rc.sampling : c.volumeSampling.c_str());
     }
   }
   RenderDescription scene() const {
@@ -376,9 +391,11 @@ struct Outcome {
   reference::ImageMetrics metrics;
   bool nonFinite = false;
   double coverage = 0.0;  // fraction of pixels the volume changed from the background
+  std::shared_ptr<const Image> image;
 };
 
-Outcome runCase(const StiffCase& c, const RayCasterEntry& rc, EvaluationContext& ctx) {
+Outcome runCase(const StiffCase& c, const RayCasterEntry& rc, EvaluationContext& ctx,
+                bool againstReference = true) {
   Rig rig(c, rc);
   Outcome o;
   try {
@@ -388,6 +405,8 @@ Outcome runCase(const StiffCase& c, const RayCasterEntry& rc, EvaluationContext&
     return o;
   }
   o.rendered = true;
+  o.image = rig.keep->image;
+  if (!againstReference) return o;
   const auto& px = rig.keep->image->color();
   for (float v : px) o.nonFinite = o.nonFinite || !std::isfinite(v);
   std::size_t covered = 0;
@@ -417,6 +436,19 @@ TEST_P(StiffSuite, NoNonFinitePixelsAndBoundedError) {
             << "\n";
   EXPECT_LE(o.metrics.maxAbs, c.maxAbs) << c.name << ": " << c.note;
   EXPECT_LE(o.metrics.failFraction(), c.failFraction) << c.name << ": " << c.note;
+  if (rc.needsBrickInfo) {
+    // Empty-space skipping must not change the image: the brute-force ray caster on the same
+    // volume storage (dense texture, or a pool of the same bricks), within 1/255.
+    RayCasterEntry brute = kRayCasters.front();
+    brute.sampling = rc.sampling;
+    brute.needsBrickInfo = true;  // through the pool: the same bricks in the same slots
+    const Outcome b = runCase(c, brute, *ctx, false);
+    ASSERT_TRUE(b.rendered) << b.error;
+    const double d = compare(o.image->color(), b.image->color()).maxAbs;
+    std::cout << "[stiff] " << rc.name << " " << c.name << ": max |" << rc.name
+              << " - VolumeRaycaster| " << d * 255.0 << "/255\n";
+    EXPECT_LE(d, 1.0 / 255.0) << c.name;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(

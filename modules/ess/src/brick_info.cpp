@@ -377,4 +377,27 @@ void activeBricks(const BrickStatistics& s, const std::vector<std::uint64_t>& tf
                     });
 }
 
+std::vector<std::uint8_t> dilateBricks(glm::ivec3 g, const std::vector<std::uint8_t>& flags) {
+  const std::size_t n = static_cast<std::size_t>(g.x) * g.y * g.z;
+  if (flags.size() != n) {
+    throw Error("dilateBricks: " + std::to_string(flags.size()) + " flags for a grid of " +
+                std::to_string(n) + " bricks");
+  }
+  std::vector<std::uint8_t> a = flags, b(n);
+  const std::size_t stride[3] = {1, static_cast<std::size_t>(g.x),
+                                 static_cast<std::size_t>(g.x) * g.y};
+  for (int axis = 0; axis < 3; ++axis) {
+    const int len = g[axis];
+    tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
+      const int c = static_cast<int>((i / stride[axis]) % static_cast<std::size_t>(len));
+      std::uint8_t v = a[i];
+      if (c > 0) v |= a[i - stride[axis]];
+      if (c + 1 < len) v |= a[i + stride[axis]];
+      b[i] = v != 0;
+    });
+    std::swap(a, b);
+  }
+  return a;
+}
+
 }  // namespace voxflow::ess

@@ -92,7 +92,8 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (usePool) {
     const void* key[3] = {vol.get(), info.get(), glctx.token().lock().get()};
     const int size = info ? info->stats->brickSize : poolBrickSize.get();
-    if (!pool_ || !std::equal(key, key + 3, poolKey_) || size != poolBrickSizeUsed_) {
+    if (!pool_ || !std::equal(key, key + 3, poolKey_) || size != poolBrickSizeUsed_ ||
+        shading.get() != poolShaded_) {
       std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
       std::vector<std::uint8_t> all;
       if (!stats) {
@@ -111,9 +112,16 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
         all.assign(n, 1);
         stats = grid;
       }
-      pool_ = std::make_shared<gl::BrickPool>(*vol, *stats, info ? info->active : all, glctx);
+      // Shaded, the gradient of a sample near an active brick's face reads one voxel into the
+      // neighbour, so the neighbours of active bricks are resident too.
+      const std::vector<std::uint8_t>& resident =
+          !info ? all
+                : (shading.get() ? (all = ess::dilateBricks(stats->gridDims, info->active))
+                                 : info->active);
+      pool_ = std::make_shared<gl::BrickPool>(*vol, *stats, resident, glctx);
       std::copy(key, key + 3, poolKey_);
       poolBrickSizeUsed_ = size;
+      poolShaded_ = shading.get();
     }
     defines["VOLUME_POOL"] = "1";
     if (pool_->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";

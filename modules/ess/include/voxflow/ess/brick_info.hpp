@@ -70,6 +70,11 @@ std::vector<std::uint8_t> activeBricks(const BrickStatistics& stats,
 void activeBricks(const BrickStatistics& stats, const std::vector<std::uint64_t>& tfMask,
                   std::vector<std::uint8_t>& out);
 
+// The flags grown by one brick in every direction (the 26-neighbourhood): the bricks a shaded
+// ray caster reads through a brick pool, since its central-difference gradient at a sample
+// near a brick's face reaches one voxel into the neighbour. Separable, three passes.
+std::vector<std::uint8_t> dilateBricks(glm::ivec3 gridDims, const std::vector<std::uint8_t>& flags);
+
 // What flows between processors: the statistics plus the active flags for one transfer function.
 struct BrickInfo {
   std::shared_ptr<const BrickStatistics> stats;

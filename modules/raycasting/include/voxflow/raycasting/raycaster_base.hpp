@@ -73,6 +73,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   std::shared_ptr<gl::BrickPool> pool_;
   const void* poolKey_[3] = {nullptr, nullptr, nullptr};  // volume, brick info, context
   int poolBrickSizeUsed_ = 0;
+  bool poolShaded_ = false;  // the pool holds the active bricks' neighbours too
 };
 
 }  // namespace voxflow

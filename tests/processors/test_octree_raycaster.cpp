@@ -1,0 +1,214 @@
+// OctreeRaycaster against the brute-force VolumeRaycaster at the same sampling rate: both are fed
+// by one entry/exit-point pass and linked transfer function, rate, shading and background, so
+// the only difference left is the samples the octree skips.
+#include <numeric>
+
+#include "ess/ess_info_generator.hpp"
+#include "gl/gl_test_util.hpp"
+#include "octree/octree_raycaster.hpp"
+#include "processors/processor_test_util.hpp"
+#include "raycasting/entry_exit_points.hpp"
+#include "raycasting/volume_raycaster.hpp"
+#include "voxflow/core/error.hpp"
+#include "voxflow/io/volume_generators.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+
+struct Rig {
+  Network net;
+  EntryExitPoints* eep;
+  ESSInfoGenerator* ess;
+  VolumeRaycaster* brute;
+  OctreeRaycaster* octree;
+  KeepImage* bruteImage;
+  KeepImage* octreeImage;
+  explicit Rig(std::shared_ptr<Volume> v) {
+    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
+    eep = &add<EntryExitPoints>("eep");
+    ess = &add<ESSInfoGenerator>("ess");
+    brute = &add<VolumeRaycaster>("brute");
+    octree = &add<OctreeRaycaster>("octree");
+    bruteImage = &add<KeepImage>("bruteImage");
+    octreeImage = &add<KeepImage>("octreeImage");
+    for (const char* to : {"eep", "ess", "brute", "octree"}) {
+      net.connect("source.volume", std::string(to) + ".volume");
+    }
+    for (const char* rc : {"brute", "octree"}) {
+      net.connect("eep.entry", std::string(rc) + ".entry");
+      net.connect("eep.exit", std::string(rc) + ".exit");
+      net.link("eep.camera", std::string(rc) + ".camera");
+    }
+    // The brute-force ray caster reads the same brick pool when volumeSampling is pool.
+    net.connect("ess.brickInfo", "octree.brickInfo");
+    net.connect("ess.brickInfo", "brute.brickInfo");
+    net.connect("brute.image", "bruteImage.image");
+    net.connect("octree.image", "octreeImage.image");
+    for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
+                          "background", "transferFunctionResolution", "volumeSampling"}) {
+      net.link(std::string("brute.") + p, std::string("octree.") + p);
+    }
+    net.link("brute.transferFunction", "ess.transferFunction");
+    net.link("brute.transferFunctionResolution", "ess.transferFunctionResolution");
+    Camera c;
+    c.lookFrom = {0.9, 0.6, 1.4};
+    eep->camera.set(c);
+    eep->imageSize.set({48, 48});
+  }
+  template <class P>
+  P& add(const char* id) {
+    return static_cast<P&>(net.add(id, std::make_unique<P>()));
+  }
+  // Largest per-channel difference between the two images.
+  double render(EvaluationContext& ctx) {
+    Evaluator(net).evaluate(ctx);
+    return compare(octreeImage->image->color(), bruteImage->image->color()).maxAbs;
+  }
+};
+
+TransferFunction sparseTf() {
+  // Only the upper part of the value range is visible: most bricks are inactive.
+  return TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
+                           {0.55, {0.2, 0.6, 1.0, 0.0}},
+                           {0.7, {1.0, 0.6, 0.2, 0.6}},
+                           {1.0, {1.0, 1.0, 0.8, 1.0}}});
+}
+
+}  // namespace
+
+class OctreeRaycasterTest : public BothBackends {
+ protected:
+  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
+  std::unique_ptr<EvaluationContext> ctx_;
+};
+
+TEST_P(OctreeRaycasterTest, MatchesBruteForceOnEveryGenerator) {
+  double worst = 0.0;
+  for (const std::string& gen : io::volumeGeneratorNames()) {
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {40, 36, 30}, VoxelFormat::U8, 3);
+    Rig rig(vol);
+    rig.brute->transferFunction.set(sparseTf());
+    for (int brick : {4, 8}) {
+      for (const char* sampling : {"dense", "pool"}) {
+        for (bool shading : {false, true}) {
+          rig.ess->brickSize.set(brick);
+          rig.brute->volumeSampling.set(sampling);
+          rig.brute->shading.set(shading);
+          const double d = rig.render(*ctx_);
+          worst = std::max(worst, d);
+          EXPECT_LE(d, 1.0 / 255.0)
+              << gen << " bricks of " << brick << ", " << sampling << (shading ? ", shaded" : "");
+          const auto& px = rig.octreeImage->image->color();
+          EXPECT_TRUE(std::none_of(px.begin(), px.end(), [](float v) { return std::isnan(v); }));
+        }
+      }
+    }
+  }
+  std::cout << "max |octree - brute force| over all generators: " << worst * 255.0 << " / 255\n";
+}
+
+TEST_P(OctreeRaycasterTest, ShadedPoolSamplingHoldsTheNeighboursGradientsRead) {
+  // Only active bricks (and, shaded, their neighbours) live in the pool; without the neighbours
+  // a gradient at an active brick's face would read a missing brick and shade as unlit.
+  double worst = 0.0;
+  for (const std::string& gen : {std::string("strands"), std::string("noise")}) {
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {40, 36, 30}, VoxelFormat::U8, 3);
+    Rig rig(vol);
+    rig.brute->transferFunction.set(sparseTf());
+    rig.brute->shading.set(true);
+    rig.ess->brickSize.set(4);
+    rig.render(*ctx_);
+    const std::vector<float> dense = rig.octreeImage->image->color();
+    rig.brute->volumeSampling.set("pool");
+    rig.render(*ctx_);
+    const double d = compare(rig.octreeImage->image->color(), dense).maxAbs;
+    worst = std::max(worst, d);
+    // Pool and dense texture filter with 8-bit weights from differently rounded coordinates
+    // (docs/accuracy.md): up to about 1.5/255 under this steep transfer function.
+    EXPECT_LE(d, 2.0 / 255.0) << gen;
+  }
+  std::cout << "max |pool - dense|, shaded, only active bricks and neighbours resident: "
+            << worst * 255.0 << " / 255\n";
+}
+
+TEST_P(OctreeRaycasterTest, FollowsTransferFunctionChangesWithoutReadingVoxels) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Noise, {32, 32, 32}, VoxelFormat::U16, 4);
+  Rig rig(vol);
+  rig.ess->brickSize.set(4);
+  const TransferFunction tfs[] = {
+      sparseTf(),
+      TransferFunction({{0.0, {1, 1, 1, 0}}, {0.2, {1, 0.5, 0, 0.8}}, {0.3, {1, 1, 1, 0}}}),
+      TransferFunction({{0.0, {0.3, 0.3, 1, 0.05}}, {1.0, {1, 1, 1, 0.05}}})};
+  for (const TransferFunction& tf : tfs) {
+    rig.brute->transferFunction.set(tf);
+    EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
+  }
+  EXPECT_EQ(rig.ess->voxelPasses(), 1);
+}
+
+TEST_P(OctreeRaycasterTest, TraversalStatisticsCountTheWorkSkipped) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Strands, {48, 48, 48}, VoxelFormat::U8, 7);
+  Rig rig(vol);
+  auto& stats = rig.add<KeepImage>("stats");
+  rig.net.connect("octree.statistics", "stats.image");
+  rig.octree->traversalStatistics.set(true);
+  rig.ess->brickSize.set(4);
+  auto samplesTaken = [&] {
+    const auto& px = stats.image->color();
+    double sum = 0.0;
+    for (std::size_t i = 1; i < px.size(); i += 4) sum += px[i];
+    return sum;
+  };
+  // Everything visible: every brick active, so the octree takes brute force's samples.
+  rig.brute->transferFunction.set(
+      TransferFunction({{0.0, {1, 1, 1, 0.001}}, {1.0, {1, 1, 1, 0.001}}}));
+  rig.brute->ertThreshold.set(1.0);
+  EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
+  const double all = samplesTaken();
+  EXPECT_GT(all, 0.0);
+  // Pixels whose ray misses the volume visit nothing.
+  const auto& corner = stats.image->color();
+  EXPECT_EQ(corner[0], 0.0f);
+  EXPECT_EQ(corner[3], 1.0f);
+  // The strands' own transfer function: a fraction of the samples.
+  rig.brute->transferFunction.set(sparseTf());
+  EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
+  const double sparse = samplesTaken();
+  EXPECT_LT(sparse, 0.5 * all);
+  EXPECT_GT(sparse, 0.0);
+  // Nothing visible: no samples at all, and the background.
+  rig.brute->transferFunction.set(TransferFunction({{0.0, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0}}}));
+  EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
+  EXPECT_EQ(samplesTaken(), 0.0);
+  std::cout << "samples taken: all bricks active " << all << ", strands TF " << sparse << "\n";
+  // Statistics off: the port carries nothing and a consumer says so.
+  rig.octree->traversalStatistics.set(false);
+  EXPECT_THROW(rig.render(*ctx_), Error);
+}
+
+TEST_P(OctreeRaycasterTest, BrickInfoOfAnotherVolumeIsAnError) {
+  Network net;
+  auto a = io::generateVolume(io::VolumeGenerator::Blob, {16, 16, 16}, VoxelFormat::U8, 1);
+  auto b = io::generateVolume(io::VolumeGenerator::Blob, {20, 16, 16}, VoxelFormat::U8, 1);
+  net.add("source", std::make_unique<FixedVolume>(a));
+  net.add("other", std::make_unique<FixedVolume>(b));
+  net.add("eep", std::make_unique<EntryExitPoints>());
+  net.add("ess", std::make_unique<ESSInfoGenerator>());
+  net.add("raycaster", std::make_unique<OctreeRaycaster>());
+  net.add("keep", std::make_unique<KeepImage>());
+  connectRayCastingChain(net);
+  net.connect("other.volume", "ess.volume");
+  net.connect("ess.brickInfo", "raycaster.brickInfo");
+  try {
+    Evaluator(net).evaluate(*ctx_);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("volume of another size"), std::string::npos) << e.what();
+  }
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(OctreeRaycasterTest);
