@@ -21,3 +21,10 @@ cases:
     set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
     threshold: 3/255
     maxFailFraction: 0.002
+  # The octree ray caster on the same view: its reference is a copy of strands_orthographic.png,
+  # the brute-force image, since empty-space skipping must not change the picture.
+  - name: strands_octree_orthographic
+    workspace: ../workspaces/strands_octree.vfw
+    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
+    threshold: 3/255
+    maxFailFraction: 0.002

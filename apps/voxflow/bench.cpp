@@ -32,7 +32,8 @@ namespace {
 const char* kBenchHelp =
     "usage: voxflow bench WORKSPACE [--sweep proc.prop=v1,v2,...] [--orbit N] [--frames N]\n"
     "                     [--set proc.prop=value ...] [--reference-rate R] [--no-reference]\n"
-    "                     [--baseline RAYCASTER] [-o DIR] [--gl auto|egl|osmesa] [-q]\n"
+    "                     [--baseline RAYCASTER] [--warm-up-once] [-o DIR]\n"
+    "                     [--gl auto|egl|osmesa] [-q]\n"
     "\n"
     "For every configuration (the product of all --sweep lists) and every camera of an orbit\n"
     "of N views around the look-at point (default 1: the workspace's camera), renders N frames\n"
@@ -46,7 +47,8 @@ const char* kBenchHelp =
     "--baseline RAYCASTER compares every ray caster with that one, side by side in the same run:\n"
     "the speed-up (its median wall time over theirs) and the largest per-channel difference of\n"
     "their images over all views. --no-reference skips the reference renderer (minutes per view\n"
-    "on large images); the error columns are then left empty.\n";
+    "on large images); the error columns are then left empty. --warm-up-once warms up on the\n"
+    "first view of each configuration only (later views differ only in the camera).\n";
 
 // Splits "a,b,[1,2],c" at commas outside brackets and braces.
 std::vector<std::string> splitValues(const std::string& s) {
@@ -169,6 +171,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   refOpt.samplingRate = parseFraction(o.value("--reference-rate", "16"), "--reference-rate");
   if (!(refOpt.samplingRate > 0.0)) throw usage("--reference-rate must be positive");
   const bool withReference = !o.flag("--no-reference");
+  const bool warmUpOnce = o.flag("--warm-up-once");
   const std::string baselineId = o.value("--baseline", "");
   std::vector<Sweep> sweeps;
   if (auto it = o.values.find("--sweep"); it != o.values.end()) {
@@ -259,7 +262,9 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
       const Camera cam = orbitCamera(baseCamera, view, orbit);
       for (CameraProperty* c : cameras) c->set(cam);
       progress(configText.empty() ? "render" : configText);
-      evaluator.evaluate(*ctx);  // warm-up: uploads, shader compiles
+      // Warm-up: uploads, shader compiles. After the first view only a camera moved, and the ray
+      // casters' own times do not include the entry/exit points that follow it.
+      if (view == 0 || !warmUpOnce) evaluator.evaluate(*ctx);
       for (int f = 0; f < frames; ++f) {
         for (Processor* p : casters) p->invalidate(InvalidationLevel::Output);
         const EvaluationRecord rec = evaluator.evaluate(*ctx);

@@ -361,7 +361,7 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (cmd == "bench") {
       return cmdBench(parse(args, 1, kSet | kOutput | kBackend | kQuiet,
                             {"--sweep", "--orbit", "--frames", "--reference-rate", "--baseline"},
-                            {"--no-reference"}),
+                            {"--no-reference", "--warm-up-once"}),
                       out, err);
     }
     if (cmd == "regress") {

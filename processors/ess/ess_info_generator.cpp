@@ -18,7 +18,9 @@ const ProcessorInfo& ESSInfoGenerator::processorInfo() {
       "inside the brick can read (the brick plus a one-voxel apron) sets every bin between its "
       "minimum and maximum, so the test is conservative. The transfer function gives a "
       "'contributes' bitmask (bins with alpha > 0, widened by one LUT texel as the GL ray "
-      "casters sample it); a brick is active when the two share a bit. Changing only the "
+      "casters sample it); a brick is active when the two share a bit. A new volume of the "
+      "same size, format and value range (the next frame of a sequence) re-reads only the "
+      "bricks whose voxels changed, and BrickInfo lists them. Changing only the "
       "transfer function recomputes the active flags without touching a voxel.",
       false,
       false};
@@ -50,18 +52,38 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
     throw Error("bins must be a multiple of 64, got " + std::to_string(bins.get()),
                 bins.errorContext());
   }
+  std::vector<std::uint32_t> changed;
+  bool allChanged = false;
   if (!stats_ || statsVolume_ != vol.get() || stats_->brickSize != brickSize.get() ||
       stats_->bins != bins.get()) {
     const auto t0 = Clock::now();
-    stats_ = ess::computeBrickStatistics(*vol, brickSize.get(), bins.get());
+    const bool sameLayout = stats_ && keepVolume_ && stats_->brickSize == brickSize.get() &&
+                            stats_->bins == bins.get() &&
+                            keepVolume_->dimensions() == vol->dimensions() &&
+                            keepVolume_->format() == vol->format() &&
+                            keepVolume_->valueRange().min == vol->valueRange().min &&
+                            keepVolume_->valueRange().max == vol->valueRange().max;
+    if (sameLayout) {
+      // A new frame of a sequence (or any new volume of the same layout): only the bricks
+      // whose voxels changed are re-read, and consumers learn which they are.
+      stats_ = ess::updateBrickStatistics(*keepVolume_, *stats_, *vol, changed);
+    } else {
+      stats_ = ess::computeBrickStatistics(*vol, brickSize.get(), bins.get());
+      allChanged = true;
+    }
     voxelPassMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     statsVolume_ = vol.get();
     keepVolume_ = vol;  // keeps the pointer identity meaningful
     ++voxelPasses_;
+    changedBricks_ = allChanged ? stats_->brickCount() : changed.size();
+  } else {
+    changedBricks_ = 0;
   }
   const auto t1 = Clock::now();
   auto info = std::make_shared<ess::BrickInfo>();
   info->stats = stats_;
+  info->changedBricks = std::move(changed);
+  info->allChanged = allChanged;
   // When only this processor and its outport still hold the previous flags, their buffer is
   // reused (a fresh 16 M-entry buffer costs more in page faults than the test itself).
   if (last_ && last_.use_count() == 2 && last_->active.size() == stats_->brickCount()) {
@@ -77,11 +99,12 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
     char buf[200];
     std::snprintf(
         buf, sizeof buf,
-        "ESS: %zu bricks of %d^3, %zu active (%.1f%%); voxel pass %.1f ms, TF test %.2f ms",
+        "ESS: %zu bricks of %d^3, %zu active (%.1f%%), %zu changed; voxel pass %.1f ms, TF test "
+        "%.2f ms",
         stats_->brickCount(), stats_->brickSize, info->activeCount,
         100.0 * static_cast<double>(info->activeCount) /
             static_cast<double>(std::max<std::size_t>(stats_->brickCount(), 1)),
-        voxelPassMs_, activeMs_);
+        changedBricks_, voxelPassMs_, activeMs_);
     ctx.log(buf);
   }
   last_ = info;

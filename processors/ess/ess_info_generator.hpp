@@ -29,6 +29,8 @@ class ESSInfoGenerator : public Processor {
   int voxelPasses() const { return voxelPasses_; }
   double lastVoxelPassMs() const { return voxelPassMs_; }
   double lastActiveFlagsMs() const { return activeMs_; }
+  // Bricks whose voxels the last process() found changed (all of them for a first volume).
+  std::size_t lastChangedBricks() const { return changedBricks_; }
 
  private:
   std::shared_ptr<const ess::BrickStatistics> stats_;
@@ -38,6 +40,7 @@ class ESSInfoGenerator : public Processor {
   int voxelPasses_ = 0;
   double voxelPassMs_ = 0.0;
   double activeMs_ = 0.0;
+  std::size_t changedBricks_ = 0;
 };
 
 }  // namespace voxflow

@@ -210,3 +210,93 @@ TEST(BrickInfo, CoarseSummaryGivesTheSameActiveFlags) {
   const auto all = activeBricks(*stats, std::vector<std::uint64_t>{~std::uint64_t{0}});
   for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(all[i], stats->mask(i)[0] != 0);
 }
+
+namespace {
+// A copy of `v` with `count` random voxels set to random values.
+std::shared_ptr<Volume> perturbed(const Volume& v, Rng& rng, int count,
+                                  std::vector<glm::ivec3>& where) {
+  auto out = std::make_shared<Volume>(v.dimensions(), v.format(),
+                                      std::vector<std::byte>(v.data(), v.data() + v.byteSize()));
+  const glm::ivec3 d = v.dimensions();
+  const std::size_t bytes = bytesPerVoxel(v.format());
+  for (int k = 0; k < count; ++k) {
+    const glm::ivec3 p(rng.range(0, d.x - 1), rng.range(0, d.y - 1), rng.range(0, d.z - 1));
+    const std::size_t i = (static_cast<std::size_t>(p.z) * d.y + p.y) * d.x + p.x;
+    std::byte* dst = out->mutableData() + i * bytes;
+    if (v.format() == VoxelFormat::F32) {
+      const float f =
+          k % 7 == 3 ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(rng.uniform());
+      std::memcpy(dst, &f, 4);
+    } else {
+      // Always a different value, so the voxel really changes.
+      dst[0] = std::byte{static_cast<std::uint8_t>(static_cast<int>(dst[0]) + 1 + k % 200)};
+    }
+    where.push_back(p);
+  }
+  out->setSpacing(v.spacing());
+  out->computeRanges();
+  out->setValueRange(v.valueRange());
+  return out;
+}
+}  // namespace
+
+TEST(BrickInfo, ChangedBricksAreThoseWhoseFootprintChanged) {
+  Rng rng{99};
+  for (int trial = 0; trial < 12; ++trial) {
+    auto a = randomVolume(rng, trial % 2 == 1);
+    const int brick = 4 + 4 * (trial % 3);
+    auto grid = computeBrickStatistics(*a, brick);
+    std::vector<glm::ivec3> where;
+    auto b = perturbed(*a, rng, trial % 4 == 0 ? 0 : rng.range(1, 6), where);
+    const auto changed = changedBricks(*a, *b, *grid);
+    // Expected: every brick whose footprint (the brick and its one-voxel apron) holds a change.
+    std::vector<std::uint32_t> expected;
+    for (std::size_t bi = 0; bi < grid->brickCount(); ++bi) {
+      const glm::ivec3 c = grid->coord(bi);
+      const glm::ivec3 lo = grid->firstVoxel(c) - 1, hi = grid->lastVoxel(c) + 1;
+      for (const glm::ivec3& p : where) {
+        if (glm::all(glm::greaterThanEqual(p, lo)) && glm::all(glm::lessThanEqual(p, hi))) {
+          expected.push_back(static_cast<std::uint32_t>(bi));
+          break;
+        }
+      }
+    }
+    EXPECT_EQ(changed, expected) << "trial " << trial;
+  }
+  auto a = randomVolume(rng, false);
+  auto other = std::make_shared<Volume>(
+      a->dimensions() + glm::ivec3(1, 0, 0), VoxelFormat::U8,
+      std::vector<std::byte>(a->voxelCount() +
+                             static_cast<std::size_t>(a->dimensions().y) * a->dimensions().z));
+  EXPECT_THROW(changedBricks(*a, *other, *computeBrickStatistics(*a, 8)), Error);
+}
+
+TEST(BrickInfo, UpdatedStatisticsEqualAFreshPass) {
+  Rng rng{7};
+  for (int trial = 0; trial < 10; ++trial) {
+    auto a = randomVolume(rng, trial % 2 == 1);
+    auto statsA = computeBrickStatistics(*a, 4 + 2 * (trial % 3), trial % 3 == 2 ? 128 : 64);
+    std::vector<glm::ivec3> where;
+    auto b = perturbed(*a, rng, rng.range(0, 20), where);
+    std::vector<std::uint32_t> changed;
+    auto updated = updateBrickStatistics(*a, *statsA, *b, changed);
+    auto fresh = computeBrickStatistics(*b, statsA->brickSize, statsA->bins);
+    EXPECT_EQ(updated->masks, fresh->masks) << "trial " << trial;
+    EXPECT_EQ(updated->coarse, fresh->coarse);
+    for (std::size_t i = 0; i < fresh->brickCount(); ++i) {
+      // Empty bricks hold +inf/-inf; compare the bits.
+      EXPECT_EQ(std::memcmp(&updated->minValue[i], &fresh->minValue[i], 4), 0) << i;
+      EXPECT_EQ(std::memcmp(&updated->maxValue[i], &fresh->maxValue[i], 4), 0) << i;
+    }
+    EXPECT_LE(changed.size(), where.size() * 8);  // a voxel lies in at most 8 footprints
+  }
+  // Another value range renormalises every brick: all are listed.
+  auto a = randomVolume(rng, false);
+  auto statsA = computeBrickStatistics(*a, 8);
+  auto b = std::make_shared<Volume>(a->dimensions(), a->format(),
+                                    std::vector<std::byte>(a->data(), a->data() + a->byteSize()));
+  b->setValueRange({0.0, 128.0});
+  std::vector<std::uint32_t> changed;
+  updateBrickStatistics(*a, *statsA, *b, changed);
+  EXPECT_EQ(changed.size(), statsA->brickCount());
+}

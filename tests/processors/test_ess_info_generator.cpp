@@ -108,3 +108,67 @@ TEST(ESSInfoGenerator, ReusesTheFlagBufferWhenNobodyHoldsTheOldFlags) {
   const auto stats = ess::computeBrickStatistics(*vol, 4);
   EXPECT_EQ(peek.flags, ess::activeBricks(*stats, ess::contributesMask(narrow, 64)));
 }
+
+namespace {
+// A source whose volume the test replaces between evaluations, like frames of a sequence.
+class FrameSource : public Processor {
+ public:
+  FrameSource() { addPort(out); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"FrameSource", "", "test", "", false, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { out.setData(frame); }
+  void show(std::shared_ptr<Volume> v) {
+    frame = std::move(v);
+    invalidate(InvalidationLevel::Output);
+  }
+  DataOutport<Volume> out{"volume", ""};
+  std::shared_ptr<Volume> frame;
+};
+}  // namespace
+
+TEST(ESSInfoGenerator, SequenceFramesListTheBricksThatChanged) {
+  Network net;
+  auto& source = static_cast<FrameSource&>(net.add("source", std::make_unique<FrameSource>()));
+  auto& ess = static_cast<ESSInfoGenerator&>(net.add("ess", std::make_unique<ESSInfoGenerator>()));
+  auto& keep = static_cast<KeepBricks&>(net.add("keep", std::make_unique<KeepBricks>()));
+  net.connect("source.volume", "ess.volume");
+  net.connect("ess.brickInfo", "keep.brickInfo");
+  ess.brickSize.set(8);
+  EvaluationContext ctx;
+  Evaluator ev(net);
+  auto frame0 = io::generateVolume(io::VolumeGenerator::Blob, {40, 40, 40}, VoxelFormat::U8, 2);
+  source.show(frame0);
+  ev.evaluate(ctx);
+  EXPECT_TRUE(keep.info_->allChanged);  // the first frame: everything is new
+  EXPECT_EQ(ess.lastChangedBricks(), 125u);
+  // The next frame differs in one voxel inside brick (2, 2, 2), away from its faces.
+  auto frame1 = std::make_shared<Volume>(
+      frame0->dimensions(), frame0->format(),
+      std::vector<std::byte>(frame0->data(), frame0->data() + frame0->byteSize()));
+  frame1->setSpacing(frame0->spacing());
+  frame1->setValueRange(frame0->valueRange());
+  const std::size_t voxel = (20u * 40u + 20u) * 40u + 20u;
+  frame1->mutableData()[voxel] = std::byte{255};
+  source.show(frame1);
+  ev.evaluate(ctx);
+  EXPECT_FALSE(keep.info_->allChanged);
+  EXPECT_EQ(keep.info_->changedBricks, (std::vector<std::uint32_t>{2u + 5u * (2u + 5u * 2u)}));
+  EXPECT_EQ(ess.voxelPasses(), 2);
+  // Its statistics and flags are those of a fresh pass over the new frame.
+  auto fresh = ess::computeBrickStatistics(*frame1, 8);
+  EXPECT_EQ(keep.info_->stats->masks, fresh->masks);
+  EXPECT_EQ(keep.info_->active,
+            ess::activeBricks(*fresh, ess::contributesMask(ess.transferFunction.get(), 64)));
+  // A transfer-function change alone lists no changed bricks.
+  ess.transferFunction.set(
+      TransferFunction({{0.0, {1, 1, 1, 0}}, {0.5, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 1}}}));
+  ev.evaluate(ctx);
+  EXPECT_TRUE(keep.info_->changedBricks.empty());
+  EXPECT_FALSE(keep.info_->allChanged);
+  // A frame of another size starts over.
+  source.show(io::generateVolume(io::VolumeGenerator::Blob, {24, 40, 40}, VoxelFormat::U8, 2));
+  ev.evaluate(ctx);
+  EXPECT_TRUE(keep.info_->allChanged);
+}

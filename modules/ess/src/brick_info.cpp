@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <string>
 
 #include <tbb/blocked_range.h>
@@ -31,9 +32,19 @@ void setBits(std::uint64_t* mask, int lo, int hi) {
   }
 }
 
+// Runs fn(brick index) in parallel over `only`, or over every brick when it is null.
+template <class Fn>
+void forBricks(const BrickStatistics& s, const std::vector<std::uint32_t>* only, Fn&& fn) {
+  if (only) {
+    tbb::parallel_for(std::size_t{0}, only->size(), [&](std::size_t i) { fn((*only)[i]); });
+  } else {
+    tbb::parallel_for(std::size_t{0}, s.brickCount(), fn);
+  }
+}
+
 template <class T>
 void brickPass(const Volume& volume, BrickStatistics& s, const std::vector<int>* binOfRaw,
-               double scale, double offset) {
+               double scale, double offset, const std::vector<std::uint32_t>* only) {
   const glm::ivec3 d = volume.dimensions();
   const T* data = reinterpret_cast<const T*>(volume.data());
   const std::size_t sy = static_cast<std::size_t>(d.x);
@@ -51,7 +62,7 @@ void brickPass(const Volume& volume, BrickStatistics& s, const std::vector<int>*
     }
   };
 
-  tbb::parallel_for(std::size_t{0}, s.brickCount(), [&](std::size_t bi) {
+  forBricks(s, only, [&](std::size_t bi) {
     const glm::ivec3 b = s.coord(bi);
     // Cells whose samples can lie in the brick: voxel pairs (i, i+1) with i from one before the
     // brick to its last voxel (the apron), clamped to the volume (a border sample is clamped).
@@ -111,7 +122,7 @@ void brickPass(const Volume& volume, BrickStatistics& s, const std::vector<int>*
 // block (vectorisable loops), then each cell ORs its bin range into the mask.
 template <class T>
 void brickPassSeparable(const Volume& volume, BrickStatistics& s, const std::vector<int>* binOfRaw,
-                        double scale, double offset) {
+                        double scale, double offset, const std::vector<std::uint32_t>* only) {
   const glm::ivec3 d = volume.dimensions();
   const T* data = reinterpret_cast<const T*>(volume.data());
   const std::size_t sy = static_cast<std::size_t>(d.x);
@@ -126,7 +137,7 @@ void brickPassSeparable(const Volume& volume, BrickStatistics& s, const std::vec
       return static_cast<int>(std::clamp(std::floor(v * bins), 0.0, static_cast<double>(bins - 1)));
     }
   };
-  tbb::parallel_for(std::size_t{0}, s.brickCount(), [&](std::size_t bi) {
+  forBricks(s, only, [&](std::size_t bi) {
     const glm::ivec3 b = s.coord(bi);
     const glm::ivec3 lo = glm::max(s.firstVoxel(b) - 1, glm::ivec3(0));
     const glm::ivec3 hi = s.lastVoxel(b);
@@ -215,25 +226,22 @@ void brickPassSeparable(const Volume& volume, BrickStatistics& s, const std::vec
 
 }  // namespace
 
-std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volume, int brickSize,
-                                                              int bins) {
+namespace {
+
+void checkBrickParameters(int brickSize, int bins) {
   if (brickSize < 4 || brickSize > 256) {
     throw Error("brick size must lie in [4, 256], got " + std::to_string(brickSize));
   }
   if (bins < 64 || bins % 64 != 0) {
     throw Error("bins must be a positive multiple of 64, got " + std::to_string(bins));
   }
-  auto s = std::make_shared<BrickStatistics>();
-  s->volumeDims = volume.dimensions();
-  s->brickSize = brickSize;
-  s->gridDims = (s->volumeDims + brickSize - 1) / brickSize;
-  s->bins = bins;
-  s->wordsPerBrick = bins / 64;
-  const std::size_t n = static_cast<std::size_t>(s->gridDims.x) * s->gridDims.y * s->gridDims.z;
-  s->minValue.assign(n, 0.0f);
-  s->maxValue.assign(n, 0.0f);
-  s->masks.assign(n * static_cast<std::size_t>(s->wordsPerBrick), 0);
+}
 
+// The voxel pass over the bricks `only` lists (every brick when null), whose masks are zero.
+void runBrickPass(const Volume& volume, BrickStatistics& stats,
+                  const std::vector<std::uint32_t>* only) {
+  BrickStatistics* s = &stats;
+  const int bins = s->bins;
   // Raw value -> normalised value, as the ray casters map it.
   const ValueRange r = volume.valueRange();
   const double width = r.max > r.min ? r.max - r.min : 1.0;
@@ -246,25 +254,108 @@ std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volu
   switch (volume.format()) {
     case VoxelFormat::U8:
       for (int v = 0; v < 256; ++v) binOfRaw.push_back(bin(v));
-      brickPassSeparable<std::uint8_t>(volume, *s, &binOfRaw, scale, offset);
+      brickPassSeparable<std::uint8_t>(volume, *s, &binOfRaw, scale, offset, only);
       break;
     case VoxelFormat::U16:
       for (int v = 0; v < 65536; ++v) binOfRaw.push_back(bin(v));
-      brickPassSeparable<std::uint16_t>(volume, *s, &binOfRaw, scale, offset);
+      brickPassSeparable<std::uint16_t>(volume, *s, &binOfRaw, scale, offset, only);
       break;
     case VoxelFormat::I16:
       for (int v = -32768; v < 32768; ++v) binOfRaw.push_back(bin(v));
-      brickPassSeparable<std::int16_t>(volume, *s, &binOfRaw, scale, offset);
+      brickPassSeparable<std::int16_t>(volume, *s, &binOfRaw, scale, offset, only);
       break;
     case VoxelFormat::F32:
       // Non-finite voxels need the per-cell path, which skips them.
       if (volume.nonFiniteCount() > 0) {
-        brickPass<float>(volume, *s, nullptr, scale, offset);
+        brickPass<float>(volume, *s, nullptr, scale, offset, only);
       } else {
-        brickPassSeparable<float>(volume, *s, nullptr, scale, offset);
+        brickPassSeparable<float>(volume, *s, nullptr, scale, offset, only);
       }
       break;
   }
+}
+
+}  // namespace
+
+std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volume, int brickSize,
+                                                              int bins) {
+  checkBrickParameters(brickSize, bins);
+  auto s = std::make_shared<BrickStatistics>();
+  s->volumeDims = volume.dimensions();
+  s->brickSize = brickSize;
+  s->gridDims = (s->volumeDims + brickSize - 1) / brickSize;
+  s->bins = bins;
+  s->wordsPerBrick = bins / 64;
+  const std::size_t n = static_cast<std::size_t>(s->gridDims.x) * s->gridDims.y * s->gridDims.z;
+  s->minValue.assign(n, 0.0f);
+  s->maxValue.assign(n, 0.0f);
+  s->masks.assign(n * static_cast<std::size_t>(s->wordsPerBrick), 0);
+
+  runBrickPass(volume, *s, nullptr);
+  buildCoarseMasks(*s);
+  return s;
+}
+
+std::vector<std::uint32_t> changedBricks(const Volume& previous, const Volume& next,
+                                         const BrickStatistics& grid) {
+  if (previous.dimensions() != next.dimensions() || previous.format() != next.format() ||
+      next.dimensions() != grid.volumeDims) {
+    throw Error(
+        "changedBricks: the volumes differ in size or voxel format, or the brick grid "
+        "is another volume's");
+  }
+  const glm::ivec3 d = next.dimensions();
+  const std::size_t bytes = bytesPerVoxel(next.format());
+  const std::size_t sy = static_cast<std::size_t>(d.x) * bytes;
+  const std::size_t sz = sy * static_cast<std::size_t>(d.y);
+  const auto* a = reinterpret_cast<const unsigned char*>(previous.data());
+  const auto* b = reinterpret_cast<const unsigned char*>(next.data());
+  std::vector<std::uint8_t> changed(grid.brickCount(), 0);
+  tbb::parallel_for(std::size_t{0}, grid.brickCount(), [&](std::size_t bi) {
+    // The voxels the brick's cells read: the brick and a one-voxel apron on every side.
+    const glm::ivec3 c = grid.coord(bi);
+    const glm::ivec3 lo = glm::max(grid.firstVoxel(c) - 1, glm::ivec3(0));
+    const glm::ivec3 hi = glm::min(grid.lastVoxel(c) + 1, d - 1);
+    const std::size_t rowBytes = static_cast<std::size_t>(hi.x - lo.x + 1) * bytes;
+    for (int z = lo.z; z <= hi.z; ++z) {
+      for (int y = lo.y; y <= hi.y; ++y) {
+        const std::size_t at = static_cast<std::size_t>(z) * sz + static_cast<std::size_t>(y) * sy +
+                               static_cast<std::size_t>(lo.x) * bytes;
+        if (std::memcmp(a + at, b + at, rowBytes) != 0) {
+          changed[bi] = 1;
+          return;
+        }
+      }
+    }
+  });
+  std::vector<std::uint32_t> list;
+  for (std::size_t i = 0; i < changed.size(); ++i) {
+    if (changed[i]) list.push_back(static_cast<std::uint32_t>(i));
+  }
+  return list;
+}
+
+std::shared_ptr<const BrickStatistics> updateBrickStatistics(const Volume& previous,
+                                                             const BrickStatistics& previousStats,
+                                                             const Volume& next,
+                                                             std::vector<std::uint32_t>& changed) {
+  const bool comparable = previous.dimensions() == next.dimensions() &&
+                          previous.format() == next.format() &&
+                          previousStats.volumeDims == next.dimensions() &&
+                          previous.valueRange().min == next.valueRange().min &&
+                          previous.valueRange().max == next.valueRange().max;
+  if (!comparable) {
+    // Another size, format or normalisation: every brick is new.
+    auto s = computeBrickStatistics(next, previousStats.brickSize, previousStats.bins);
+    changed.resize(s->brickCount());
+    std::iota(changed.begin(), changed.end(), std::uint32_t{0});
+    return s;
+  }
+  changed = changedBricks(previous, next, previousStats);
+  auto s = std::make_shared<BrickStatistics>(previousStats);
+  const auto words = static_cast<std::size_t>(s->wordsPerBrick);
+  for (std::uint32_t bi : changed) std::fill_n(s->masks.begin() + bi * words, words, 0);
+  runBrickPass(next, *s, &changed);
   buildCoarseMasks(*s);
   return s;
 }

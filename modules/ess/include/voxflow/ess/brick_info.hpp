@@ -53,6 +53,21 @@ struct BrickStatistics {
 std::shared_ptr<const BrickStatistics> computeBrickStatistics(const Volume& volume, int brickSize,
                                                               int bins = 64);
 
+// Bricks (indices, ascending) whose footprint - the brick and its one-voxel apron, the voxels its
+// cells read - differs between two volumes of one size and format: what a brick pool must
+// re-upload between frames of a sequence. Throws voxflow::Error for volumes that differ in
+// size or format. Parallel; reads each footprint row until the first difference.
+std::vector<std::uint32_t> changedBricks(const Volume& previous, const Volume& next,
+                                         const BrickStatistics& grid);
+
+// Statistics of `next` from those of `previous`, re-reading only the changed bricks (listed in
+// `changed`). When the volumes differ in size, format or value range, everything is recomputed
+// and every brick is listed.
+std::shared_ptr<const BrickStatistics> updateBrickStatistics(const Volume& previous,
+                                                             const BrickStatistics& previousStats,
+                                                             const Volume& next,
+                                                             std::vector<std::uint32_t>& changed);
+
 // Fills stats.coarse from stats.masks (computeBrickStatistics does this).
 void buildCoarseMasks(BrickStatistics& stats);
 
@@ -80,6 +95,11 @@ struct BrickInfo {
   std::shared_ptr<const BrickStatistics> stats;
   std::vector<std::uint8_t> active;
   std::size_t activeCount = 0;
+  // Bricks whose voxels changed since the generator's previous BrickInfo (frames of a sequence);
+  // empty after a transfer-function-only change. When allChanged is set (the first volume, or
+  // one of another size, format or value range) every brick counts as changed.
+  std::vector<std::uint32_t> changedBricks;
+  bool allChanged = true;
 };
 
 }  // namespace voxflow::ess
