@@ -2,7 +2,8 @@
 // Entry and exit points of the volume's box along each camera ray, as texture-space positions
 // (xyz) and the ray distance t (w); a miss has w = -1. Computed analytically per pixel, in
 // double precision, so the camera-inside case needs no capping geometry (entry is then on the
-// near plane) and far cameras keep exact positions.
+// near plane) and far cameras keep exact positions. With MULTI_VIEW the image is a quilt of
+// tiles, one per light-field view, all computed in this one dispatch.
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "lib/camera_ray.glsl"
@@ -11,12 +12,31 @@ layout(binding = 0, rgba32f) uniform writeonly image2D entryImage;
 layout(binding = 1, rgba32f) uniform writeonly image2D exitImage;
 uniform dmat4 worldToTexture;
 
+#ifdef MULTI_VIEW
+// Per view, five dvec4: eye (xyz) and near, forward and far, right, up, half extent and shift
+// (voxflow::MultiViewEntryExitPoints).
+layout(std430, binding = 0) readonly buffer ViewCameras { dvec4 viewCameras[]; };
+uniform ivec2 tiles;
+uniform ivec2 tileSize;
+#endif
+
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   ivec2 size = imageSize(entryImage);
   if (any(greaterThanEqual(px, size))) return;
+#ifdef MULTI_VIEW
+  ivec2 tile = px / tileSize;
+  int v = tile.y * tiles.x + tile.x;
+  dvec2 ndc = (dvec2(px - tile * tileSize) + 0.5) / dvec2(tileSize) * 2.0 - 1.0;
+  dvec4 eye = viewCameras[5 * v], fwd = viewCameras[5 * v + 1];
+  dvec4 right = viewCameras[5 * v + 2], up = viewCameras[5 * v + 3];
+  dvec4 lens = viewCameras[5 * v + 4];
+  CameraRay ray = perspectiveRay(eye.xyz, fwd.xyz, right.xyz, up.xyz, lens.xy, lens.zw, eye.w,
+                                 fwd.w, ndc);
+#else
   dvec2 ndc = (dvec2(px) + 0.5) / dvec2(size) * 2.0 - 1.0;
   CameraRay ray = cameraRay(ndc);
+#endif
   // An affine map keeps the ray parameter, so t stays a world-space distance.
   dvec3 o = (worldToTexture * dvec4(ray.origin, 1.0)).xyz;
   dvec3 d = (worldToTexture * dvec4(ray.direction, 0.0)).xyz;

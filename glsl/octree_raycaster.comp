@@ -81,7 +81,7 @@ void main() {
         for (; j < seg.samples; ++j) {
           if (seg.s0 + float(j) * seg.dt >= sx) break;
           ++samplesTaken;
-          if (integrateSample(acc, samplePosition(seg, j))) {
+          if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) {
             done = true;
             break;
           }

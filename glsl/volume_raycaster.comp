@@ -12,7 +12,7 @@ void main() {
   RaySegment seg;
   if (raySegment(px, seg)) {
     for (int j = 0; j < seg.samples; ++j) {
-      if (integrateSample(acc, samplePosition(seg, j))) break;
+      if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) break;
     }
   }
   storePixel(px, acc);

@@ -4,6 +4,7 @@
 #include "octree/octree_raycaster.hpp"
 #include "output/image_export.hpp"
 #include "raycasting/entry_exit_points.hpp"
+#include "raycasting/multi_view_entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
 #include "sources/volume_source.hpp"
 #include "voxflow/core/registry.hpp"
@@ -14,6 +15,7 @@ void registerBuiltinProcessors() {
   auto& r = ProcessorRegistry::instance();
   r.add<VolumeSource>();
   r.add<EntryExitPoints>();
+  r.add<MultiViewEntryExitPoints>();
   r.add<VolumeRaycaster>();
   r.add<ImageExport>();
   r.add<ESSInfoGenerator>();

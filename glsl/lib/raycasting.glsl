@@ -38,10 +38,6 @@ float sampleNormalised(vec3 p) { return texture(volumeData, p).r * valueMap.x + 
 
 #ifdef SHADING
 #include "lib/shading.glsl"
-uniform mat4 textureToWorld;
-uniform vec3 eyePosition;
-uniform int orthographic;
-uniform vec3 viewForward;
 #endif
 
 // The ray's segment through the volume: texture-space start and direction per world unit, its
@@ -53,6 +49,7 @@ struct RaySegment {
   float dt;
   float s0;
   int samples;  // sample j lies at start + (s0 + j * dt) * dirTex, j < samples
+  vec3 toEye;   // world space, back along the ray: the headlight of every kind of view
 };
 
 // False where the pixel's ray misses the volume.
@@ -69,6 +66,7 @@ bool raySegment(ivec2 px, out RaySegment seg) {
   seg.dt = float(stepSize);
   seg.s0 = firstSampleOffset(entry.w, stepSize);
   seg.samples = sampleCount(seg.s0, seg.len, seg.dt);
+  seg.toEye = -normalize(textureToWorldLinear * seg.dirTex);
   return true;
 }
 
@@ -78,7 +76,7 @@ vec3 samplePosition(RaySegment seg, int j) {
 
 // Classifies, shades and composites the sample at p into acc; true once the ray is opaque
 // enough to stop (early ray termination).
-bool integrateSample(inout vec4 acc, vec3 p) {
+bool integrateSample(inout vec4 acc, vec3 p, vec3 toEye) {
   float v = sampleNormalised(p);
   if (isNaNBits(v)) return false;  // NaN voxels are transparent
   vec4 tf = classify(v);
@@ -86,8 +84,6 @@ bool integrateSample(inout vec4 acc, vec3 p) {
   float alpha = sampleAlpha(tf.a, stepRatio);
   vec3 color = tf.rgb;
 #ifdef SHADING
-  vec3 pw = (textureToWorld * vec4(p, 1.0)).xyz;
-  vec3 toEye = orthographic == 1 ? -viewForward : normalize(eyePosition - pw);
   color = shade(color, gradientAt(p), toEye);
 #endif
   compositeFrontToBack(acc, color, alpha);

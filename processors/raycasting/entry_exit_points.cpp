@@ -51,8 +51,15 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
   exitTex->bindImage(1, GL_WRITE_ONLY);
   program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
-  entry.setData(gl::imageFromTexture(entryTex, PixelFormat::RGBA32F));
-  exit.setData(gl::imageFromTexture(exitTex, PixelFormat::RGBA32F));
+  auto layout = std::make_shared<ViewLayout>();
+  layout->tileSize = size;
+  layout->cameras = {camera.get()};
+  auto entryImg = gl::imageFromTexture(entryTex, PixelFormat::RGBA32F);
+  auto exitImg = gl::imageFromTexture(exitTex, PixelFormat::RGBA32F);
+  entryImg->setViewLayout(layout);
+  exitImg->setViewLayout(layout);
+  entry.setData(entryImg);
+  exit.setData(exitImg);
 }
 
 }  // namespace voxflow

@@ -31,6 +31,11 @@ void Camera::validate() const {
       !(orthoHeight > 0.0 && std::isfinite(orthoHeight))) {
     throw Error("camera orthoHeight must be positive, got " + std::to_string(orthoHeight));
   }
+  if (!std::isfinite(shift.x) || !std::isfinite(shift.y))
+    throw Error("camera shift must be finite");
+  if (projection == Projection::Orthographic && shift != glm::dvec2(0.0)) {
+    throw Error("camera shift applies to perspective cameras only");
+  }
   if (!(nearPlane > 0.0) || !(farPlane > nearPlane) || !std::isfinite(farPlane)) {
     throw Error("camera needs 0 < near < far, got near " + std::to_string(nearPlane) + ", far " +
                 std::to_string(farPlane));
@@ -43,7 +48,11 @@ glm::dmat4 Camera::viewMatrix() const {
 
 glm::dmat4 Camera::projectionMatrix(double aspect) const {
   if (projection == Projection::Perspective) {
-    return glm::perspective(glm::radians(fovY), aspect, nearPlane, farPlane);
+    // The off-axis frustum through the near plane's window, shifted by `shift`.
+    const double h = std::tan(0.5 * glm::radians(fovY));
+    const double n = nearPlane;
+    return glm::frustum(n * (shift.x - h * aspect), n * (shift.x + h * aspect), n * (shift.y - h),
+                        n * (shift.y + h), n, farPlane);
   }
   const double h = 0.5 * orthoHeight;
   return glm::ortho(-h * aspect, h * aspect, -h, h, nearPlane, farPlane);
@@ -56,7 +65,7 @@ Camera::Ray Camera::ray(double ndcX, double ndcY, double aspect) const {
   Ray out;
   if (projection == Projection::Perspective) {
     const double h = std::tan(0.5 * glm::radians(fovY));
-    const glm::dvec3 d = f + r * (ndcX * h * aspect) + u * (ndcY * h);
+    const glm::dvec3 d = f + r * (ndcX * h * aspect + shift.x) + u * (ndcY * h + shift.y);
     out.origin = lookFrom;
     out.direction = glm::normalize(d);
     const double cosAngle = glm::dot(out.direction, f);

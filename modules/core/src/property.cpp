@@ -279,6 +279,52 @@ TransferFunction ValueCodec<TransferFunction>::decode(const YAML::Node& n) {
   return TransferFunction(std::move(points));  // validates ranges (throws voxflow::Error)
 }
 
+YAML::Node ValueCodec<LightFieldCamera>::encode(const LightFieldCamera& c) {
+  YAML::Node n(YAML::NodeType::Map);
+  n["camera"] = ValueCodec<Camera>::encode(c.centre);
+  n["views"] = ValueCodec<glm::ivec2>::encode({c.cols, c.rows});
+  n["parallax"] = c.parallax == Parallax::Horizontal ? "horizontal" : "full";
+  n["spread"] = c.spread == ViewSpread::Baseline ? "baseline" : "viewCone";
+  n["baseline"] = ValueCodec<double>::encode(c.baseline);
+  n["viewCone"] = ValueCodec<double>::encode(c.viewCone);
+  n["focalDistance"] = ValueCodec<double>::encode(c.focalDistance);
+  return n;
+}
+
+LightFieldCamera ValueCodec<LightFieldCamera>::decode(const YAML::Node& n) {
+  if (!n.IsMap()) throw std::runtime_error("got " + describeYaml(n));
+  LightFieldCamera c;
+  for (const auto& kv : n) {
+    const std::string key = kv.first.Scalar();
+    const YAML::Node& v = kv.second;
+    try {
+      if (key == "camera") {
+        c.centre = ValueCodec<Camera>::decode(v);
+      } else if (key == "views") {
+        const glm::ivec2 views = ValueCodec<glm::ivec2>::decode(v);
+        c.cols = views.x;
+        c.rows = views.y;
+      } else if (key == "parallax") {
+        c.parallax = parallaxFromString(ValueCodec<std::string>::decode(v));
+      } else if (key == "spread") {
+        c.spread = viewSpreadFromString(ValueCodec<std::string>::decode(v));
+      } else if (key == "baseline") {
+        c.baseline = ValueCodec<double>::decode(v);
+      } else if (key == "viewCone") {
+        c.viewCone = ValueCodec<double>::decode(v);
+      } else if (key == "focalDistance") {
+        c.focalDistance = ValueCodec<double>::decode(v);
+      } else {
+        throw std::runtime_error("unknown key");
+      }
+    } catch (const std::exception& e) {
+      throw std::runtime_error("light-field camera '" + key + "' (line " +
+                               std::to_string(yamlLine(v)) + "): " + e.what());
+    }
+  }
+  return c;
+}
+
 YAML::Node ValueCodec<Camera>::encode(const Camera& c) {
   YAML::Node n(YAML::NodeType::Map);
   n["projection"] = c.projection == Projection::Perspective ? "perspective" : "orthographic";
@@ -289,6 +335,7 @@ YAML::Node ValueCodec<Camera>::encode(const Camera& c) {
   n["orthoHeight"] = ValueCodec<double>::encode(c.orthoHeight);
   n["near"] = ValueCodec<double>::encode(c.nearPlane);
   n["far"] = ValueCodec<double>::encode(c.farPlane);
+  if (c.shift != glm::dvec2(0.0)) n["shift"] = ValueCodec<glm::dvec2>::encode(c.shift);
   return n;
 }
 
@@ -322,6 +369,8 @@ Camera ValueCodec<Camera>::decode(const YAML::Node& n) {
         c.nearPlane = ValueCodec<double>::decode(v);
       } else if (key == "far") {
         c.farPlane = ValueCodec<double>::decode(v);
+      } else if (key == "shift") {
+        c.shift = ValueCodec<glm::dvec2>::decode(v);
       } else {
         throw std::runtime_error("unknown key");
       }

@@ -120,9 +120,17 @@ void brickPass(const Volume& volume, BrickStatistics& s, const std::vector<int>*
 // The same result as brickPass for volumes without non-finite voxels, computed separably: the
 // cell minima and maxima come from pairwise min/max along x, then y, then z over the brick's
 // block (vectorisable loops), then each cell ORs its bin range into the mask.
+// For 8-bit voxels and 64 bins: per raw value, the bins at or above its bin and those at or
+// below, so a cell's bin range is atLeast[min] & atMost[max].
+struct ByteMaskTables {
+  std::uint64_t atLeast[256];
+  std::uint64_t atMost[256];
+};
+
 template <class T>
 void brickPassSeparable(const Volume& volume, BrickStatistics& s, const std::vector<int>* binOfRaw,
-                        double scale, double offset, const std::vector<std::uint32_t>* only) {
+                        double scale, double offset, const std::vector<std::uint32_t>* only,
+                        const ByteMaskTables* masksOf = nullptr) {
   const glm::ivec3 d = volume.dimensions();
   const T* data = reinterpret_cast<const T*>(volume.data());
   const std::size_t sy = static_cast<std::size_t>(d.x);
@@ -198,7 +206,24 @@ void brickPassSeparable(const Volume& volume, BrickStatistics& s, const std::vec
         bmin = std::min(bmin, pmn[i]);
         bmax = std::max(bmax, pmx[i]);
       }
-      if (s.wordsPerBrick == 1) {
+      bool tabled = false;
+      if constexpr (std::is_same_v<T, std::uint8_t>) {
+        tabled = masksOf != nullptr;
+      }
+      if (tabled) {
+        // One table load per end and an AND: no branch, no shift (dense data has no runs).
+        if constexpr (std::is_same_v<T, std::uint8_t>) {
+          std::uint64_t m0 = 0, m1 = 0;
+          const std::size_t cells = ny * nx;
+          std::size_t i = 0;
+          for (; i + 1 < cells; i += 2) {
+            m0 |= masksOf->atLeast[pmn[i]] & masksOf->atMost[pmx[i]];
+            m1 |= masksOf->atLeast[pmn[i + 1]] & masksOf->atMost[pmx[i + 1]];
+          }
+          if (i < cells) m0 |= masksOf->atLeast[pmn[i]] & masksOf->atMost[pmx[i]];
+          mask[0] |= m0 | m1;
+        }
+      } else if (s.wordsPerBrick == 1) {
         std::uint64_t m = 0;
         T lastMn = pmn[0], lastMx = pmx[0];
         bool first = true;
@@ -254,7 +279,17 @@ void runBrickPass(const Volume& volume, BrickStatistics& stats,
   switch (volume.format()) {
     case VoxelFormat::U8:
       for (int v = 0; v < 256; ++v) binOfRaw.push_back(bin(v));
-      brickPassSeparable<std::uint8_t>(volume, *s, &binOfRaw, scale, offset, only);
+      if (bins == 64) {
+        ByteMaskTables t;
+        for (int v = 0; v < 256; ++v) {
+          const int b = binOfRaw[static_cast<std::size_t>(v)];
+          t.atLeast[v] = ~std::uint64_t{0} << b;
+          t.atMost[v] = b == 63 ? ~std::uint64_t{0} : ((std::uint64_t{1} << (b + 1)) - 1);
+        }
+        brickPassSeparable<std::uint8_t>(volume, *s, &binOfRaw, scale, offset, only, &t);
+      } else {
+        brickPassSeparable<std::uint8_t>(volume, *s, &binOfRaw, scale, offset, only);
+      }
       break;
     case VoxelFormat::U16:
       for (int v = 0; v < 65536; ++v) binOfRaw.push_back(bin(v));

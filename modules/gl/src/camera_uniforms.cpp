@@ -25,6 +25,7 @@ void setCameraUniforms(const Program& program, const Camera& camera, double aspe
   set3("cameraRight", r);
   set3("cameraUp", u);
   glProgramUniform2d(id, program.location("cameraHalfExtent"), half.x, half.y);
+  glProgramUniform2d(id, program.location("cameraShift"), camera.shift.x, camera.shift.y);
   program.set("cameraOrthographic", camera.projection == Projection::Orthographic ? 1 : 0);
   glProgramUniform1d(id, program.location("cameraNear"), camera.nearPlane);
   glProgramUniform1d(id, program.location("cameraFar"), camera.farPlane);

@@ -60,9 +60,17 @@ RaycasterBase::RaycasterBase()
 RenderDescription RaycasterBase::renderDescription() const {
   RenderDescription d;
   d.volume = volume.data();
-  if (auto e = entry.data()) d.imageSize = e->size();
   d.transferFunction = transferFunction.get();
   d.camera = camera.get();
+  if (auto e = entry.data()) {
+    d.imageSize = e->size();
+    // Entry points say which camera made each pixel; that, not the camera property, is what
+    // was rendered. Several views: the reference renders each tile with its own camera.
+    if (const auto& layout = e->viewLayout(); layout && !layout->cameras.empty()) {
+      d.camera = layout->cameras.front();
+      if (layout->viewCount() > 1) d.views = layout;
+    }
+  }
   d.samplingRate = samplingRate.get();
   d.ertThreshold = ertThreshold.get();
   d.background = background.get();
@@ -159,16 +167,13 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   program.set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
   program.set("transferFunctionSize", lutSize);
   if (shading.get()) {
+    // The headlight needs no camera: it shines back along each ray (glsl/lib/raycasting.glsl),
+    // so one dispatch shades every view of a quilt.
     const glm::dmat4 t2w = vol->textureToWorld();
-    const Camera& cam = camera.get();
     program.set("voxelStep", glm::vec3(1.0 / glm::dvec3(vol->dimensions())));
     program.set("gradientToWorld", glm::mat3(glm::transpose(glm::inverse(glm::dmat3(t2w)))));
     program.set("lightCoefficients",
                 glm::vec4(ambient.get(), diffuse.get(), specular.get(), shininess.get()));
-    program.set("textureToWorld", glm::mat4(t2w));
-    program.set("eyePosition", glm::vec3(cam.lookFrom));
-    program.set("orthographic", cam.projection == Projection::Orthographic ? 1 : 0);
-    program.set("viewForward", glm::vec3(cam.forward()));
   }
   gl::imageTexture(*entryImg)->bind(0);
   gl::imageTexture(*exitImg)->bind(1);

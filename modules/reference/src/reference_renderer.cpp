@@ -91,7 +91,8 @@ double normalised(const Scene& s, const glm::dvec3& p) {
   return (sampleTrilinear(s.vol, p) - s.valueMin) / s.valueWidth;
 }
 
-glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p) {
+glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p,
+                 const glm::dvec3& toEye) {
   glm::dvec3 g;
   for (int a = 0; a < 3; ++a) {
     glm::dvec3 e(0.0);
@@ -101,20 +102,29 @@ glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p) {
   g = s.gradientToWorld * g;
   const double len = glm::length(g);
   if (!(len > 1e-6)) return color;  // zero (or NaN) gradient: unlit
-  const Camera& cam = s.desc.camera;
-  const glm::dvec3 pw(s.textureToWorld * glm::dvec4(p, 1.0));
-  const glm::dvec3 toEye = cam.projection == Projection::Orthographic
-                               ? -cam.forward()
-                               : glm::normalize(cam.lookFrom - pw);
+  // The headlight sits at the ray's origin: towards the eye is back along the ray, which holds
+  // for perspective, orthographic and sheared light-field views alike.
   const double ndotl = std::abs(glm::dot(-g / len, toEye));
   const ShadingParameters& sh = s.desc.shading;
   return color * (sh.ambient + sh.diffuse * ndotl) + sh.specular * std::pow(ndotl, sh.shininess);
 }
 
 glm::dvec4 renderPixel(const Scene& s, int x, int y, const ReferenceOptions& opt) {
-  const glm::ivec2 size = s.desc.imageSize;
-  const auto ray =
-      s.desc.camera.ray((x + 0.5) / size.x * 2.0 - 1.0, (y + 0.5) / size.y * 2.0 - 1.0, s.aspect);
+  // The pixel's view: the whole image, or its tile of a multi-view layout.
+  const Camera* cam = &s.desc.camera;
+  glm::ivec2 size = s.desc.imageSize;
+  double aspect = s.aspect;
+  if (const ViewLayout* l = s.desc.views.get()) {
+    const int v = l->viewAt({x, y});
+    cam = &l->cameras[static_cast<std::size_t>(v)];
+    const glm::ivec2 origin = l->tileOrigin(v);
+    x -= origin.x;
+    y -= origin.y;
+    size = l->tileSize;
+    aspect = l->aspect();
+  }
+  const auto ray = cam->ray((x + 0.5) / size.x * 2.0 - 1.0, (y + 0.5) / size.y * 2.0 - 1.0, aspect);
+  const glm::dvec3 toEye = -ray.direction;
   const glm::dvec3 o(s.worldToTexture * glm::dvec4(ray.origin, 1.0));
   const glm::dvec3 d(s.worldToTexture * glm::dvec4(ray.direction, 0.0));
   double t0 = ray.tNear, t1 = ray.tFar;
@@ -139,7 +149,7 @@ glm::dvec4 renderPixel(const Scene& s, int x, int y, const ReferenceOptions& opt
       if (c.a <= 0.0) continue;
       const double alpha = c.a >= 1.0 ? 1.0 : -std::expm1(std::log1p(-c.a) * s.stepRatio);
       glm::dvec3 color(c);
-      if (s.desc.shading.enabled) color = shade(s, color, p);
+      if (s.desc.shading.enabled) color = shade(s, color, p, toEye);
       const double w = (1.0 - acc.a) * alpha;
       acc += glm::dvec4(color * w, w);
       if (acc.a >= opt.ertThreshold) break;
@@ -158,6 +168,13 @@ std::vector<double> renderReference(const RenderDescription& desc, const Referen
     throw Error("reference sampling rate must be positive");
   }
   desc.camera.validate();
+  if (const ViewLayout* l = desc.views.get()) {
+    if (l->imageSize() != desc.imageSize ||
+        l->cameras.size() != static_cast<std::size_t>(l->viewCount())) {
+      throw Error("the reference renderer's view layout does not match its image");
+    }
+    for (const Camera& c : l->cameras) c.validate();
+  }
   const Volume& vol = *desc.volume;
   const ValueRange vr = vol.valueRange();
   Scene s{vol,

@@ -16,11 +16,17 @@ struct Camera {
   double orthoHeight = 1.5;  // world-space height of the view, orthographic only
   double nearPlane = 0.01;
   double farPlane = 100.0;
+  // Off-axis lens shift (perspective only): the view window's centre moves by shift.x * the
+  // distance along `right` and shift.y along `up` per unit distance along the view direction,
+  // so the frustum is sheared, not rotated. Light-field views use it to share one focal-plane
+  // window (DESIGN §5); 0 is an ordinary symmetric frustum.
+  glm::dvec2 shift{0.0, 0.0};
 
   bool operator==(const Camera&) const = default;
 
   // Throws voxflow::Error for a degenerate camera (lookFrom == lookTo, up parallel to the view
-  // direction, fov outside (0,180), near <= 0 or far <= near, non-finite values).
+  // direction, fov outside (0,180), near <= 0 or far <= near, non-finite values, a shift on an
+  // orthographic camera).
   void validate() const;
 
   glm::dmat4 viewMatrix() const;

@@ -3,12 +3,14 @@
 // rows are stored bottom-up (OpenGL order). An image rendered on the GPU keeps its pixels there
 // until a consumer asks for them on the CPU.
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "voxflow/core/representations.hpp"
+#include "voxflow/core/view_layout.hpp"
 
 namespace voxflow {
 
@@ -41,6 +43,10 @@ class Image {
 
   const RepresentationCache& representations() const { return reps_; }
 
+  // The views the image holds, when its producer says (entry/exit points do); null otherwise.
+  const std::shared_ptr<const ViewLayout>& viewLayout() const { return layout_; }
+  void setViewLayout(std::shared_ptr<const ViewLayout> layout) { layout_ = std::move(layout); }
+
  private:
   glm::ivec2 size_;
   PixelFormat format_;
@@ -50,6 +56,7 @@ class Image {
   mutable std::function<std::vector<float>()> fetchColor_;
   mutable std::function<std::vector<float>()> fetchDepth_;
   RepresentationCache reps_;
+  std::shared_ptr<const ViewLayout> layout_;
 };
 
 }  // namespace voxflow

@@ -13,6 +13,7 @@
 
 #include "voxflow/core/camera.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/light_field_camera.hpp"
 #include "voxflow/core/transfer_function.hpp"
 
 namespace voxflow {
@@ -248,6 +249,14 @@ class CameraProperty : public TypedProperty<Camera> {
   void validate(const Camera& c) const override { c.validate(); }
 };
 
+class LightFieldCameraProperty : public TypedProperty<LightFieldCamera> {
+ public:
+  using TypedProperty::TypedProperty;
+
+ protected:
+  void validate(const LightFieldCamera& c) const override { c.validate(); }
+};
+
 // ---- codecs ---------------------------------------------------------------------------------
 
 template <>
@@ -329,6 +338,16 @@ struct ValueCodec<Camera> {
   }
   static YAML::Node encode(const Camera& c);
   static Camera decode(const YAML::Node& n);
+};
+template <>
+struct ValueCodec<LightFieldCamera> {
+  static std::string typeName() { return "light-field camera"; }
+  static const char* typeDescription() {
+    return "a light-field camera (a map of camera, views [cols, rows], parallax horizontal|full, "
+           "spread baseline|viewCone, baseline, viewCone, focalDistance)";
+  }
+  static YAML::Node encode(const LightFieldCamera& c);
+  static LightFieldCamera decode(const YAML::Node& n);
 };
 
 // Short description of a YAML node for messages ("'abc'", "a list of 2", "a map").

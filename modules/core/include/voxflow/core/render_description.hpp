@@ -24,8 +24,11 @@ struct ShadingParameters {
 struct RenderDescription {
   std::shared_ptr<const Volume> volume;
   TransferFunction transferFunction;
-  Camera camera;
+  Camera camera;  // the single view's (with `views`: view 0's)
   glm::ivec2 imageSize{1, 1};
+  // Several views in one image (a quilt): each tile rendered with its own camera. Null: one
+  // view of `camera` over the whole image.
+  std::shared_ptr<const ViewLayout> views;
   double samplingRate = 2.0;          // the ray caster's (the reference uses its own)
   double ertThreshold = 0.99;         // the ray caster's
   glm::dvec4 background{0, 0, 0, 1};  // straight RGBA

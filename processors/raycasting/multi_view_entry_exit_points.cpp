@@ -1,0 +1,99 @@
+#include "raycasting/multi_view_entry_exit_points.hpp"
+
+#include <cmath>
+
+#include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/image_texture.hpp"
+#include "voxflow/gl/objects.hpp"
+#include "voxflow/gl/shader.hpp"
+
+namespace voxflow {
+
+const ProcessorInfo& MultiViewEntryExitPoints::processorInfo() {
+  static const ProcessorInfo info{
+      "MultiViewEntryExitPoints",
+      "Multi-View Entry Exit Points",
+      "raycasting",
+      "Entry and exit points of the volume's bounding box for all views of a light-field camera "
+      "in one compute dispatch, written straight into a quilt: cols x rows tiles of tileSize, "
+      "tile (col, row) holding view row * cols + col, row 0 at the bottom (DESIGN §5). Each view "
+      "has its own eye on the baseline and an off-axis frustum sheared to the shared "
+      "focal-plane window. As for EntryExitPoints, the box is intersected analytically in double "
+      "precision, so eyes inside the volume are handled exactly (rays enter on the near plane), "
+      "and w is the distance from the view's own eye, the origin of its global sample phase. "
+      "Any ray caster fed with these images renders the whole quilt in one dispatch.",
+      false,
+      true};
+  return info;
+}
+
+MultiViewEntryExitPoints::MultiViewEntryExitPoints()
+    : lightFieldCamera("lightFieldCamera", "Light-field camera", LightFieldCamera{},
+                       "Centre camera, views (cols x rows), parallax, spread and focal distance."),
+      tileSize("tileSize", "Tile size", glm::ivec2(256), glm::ivec2(1), glm::ivec2(8192),
+               "Width and height of one view's tile; the quilt is cols x rows tiles.") {
+  addPort(volume);
+  addPort(entry);
+  addPort(exit);
+  addProperty(lightFieldCamera);
+  addProperty(tileSize);
+}
+
+void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
+  auto vol = volume.require();
+  const LightFieldCamera& lf = lightFieldCamera.get();
+  const glm::ivec2 tile = tileSize.get();
+  auto layout = std::make_shared<ViewLayout>();
+  layout->tiles = {lf.cols, lf.rows};
+  layout->tileSize = tile;
+  const glm::ivec2 size = layout->imageSize();
+  if (size.x > 16384 || size.y > 16384) {
+    throw Error("the quilt would be " + std::to_string(size.x) + " x " + std::to_string(size.y) +
+                    " pixels, more than 16384 a side; use smaller tiles or fewer views",
+                tileSize.errorContext());
+  }
+  // Per view: eye and near, forward and far, right, up, half extent and shift (the shader's
+  // ViewCameras layout).
+  std::vector<double> params;
+  params.reserve(static_cast<std::size_t>(lf.viewCount()) * 20);
+  const double aspect = layout->aspect();
+  for (int v = 0; v < lf.viewCount(); ++v) {
+    const Camera c = lf.view(v);
+    layout->cameras.push_back(c);
+    const glm::dvec3 f = c.forward();
+    const glm::dvec3 r = glm::normalize(glm::cross(f, c.up));
+    const glm::dvec3 u = glm::cross(r, f);
+    const double h = std::tan(0.5 * glm::radians(c.fovY));
+    const double p[20] = {c.lookFrom.x, c.lookFrom.y, c.lookFrom.z, c.nearPlane, f.x,        f.y,
+                          f.z,          c.farPlane,   r.x,          r.y,         r.z,        0.0,
+                          u.x,          u.y,          u.z,          0.0,         h * aspect, h,
+                          c.shift.x,    c.shift.y};
+    params.insert(params.end(), p, p + 20);
+  }
+  ctx.get<gl::Context>().makeCurrent();
+  auto program =
+      ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", {{"MULTI_VIEW", "1"}});
+  gl::Buffer cameras(params.size() * sizeof(double), params.data());
+  cameras.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  program->set("tiles", layout->tiles);
+  program->set("tileSize", tile);
+  const glm::dmat4 worldToTexture = glm::inverse(vol->textureToWorld());
+  glProgramUniformMatrix4dv(program->id(), program->location("worldToTexture"), 1, GL_FALSE,
+                            &worldToTexture[0][0]);
+  auto entryTex =
+      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
+  auto exitTex =
+      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
+  entryTex->bindImage(0, GL_WRITE_ONLY);
+  exitTex->bindImage(1, GL_WRITE_ONLY);
+  program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));
+  glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+  auto entryImg = gl::imageFromTexture(entryTex, PixelFormat::RGBA32F);
+  auto exitImg = gl::imageFromTexture(exitTex, PixelFormat::RGBA32F);
+  entryImg->setViewLayout(layout);
+  exitImg->setViewLayout(layout);
+  entry.setData(entryImg);
+  exit.setData(exitImg);
+}
+
+}  // namespace voxflow

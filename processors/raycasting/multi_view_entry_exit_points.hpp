@@ -1,0 +1,26 @@
+#pragma once
+#include "voxflow/core/image.hpp"
+#include "voxflow/core/processor.hpp"
+#include "voxflow/core/volume.hpp"
+
+namespace voxflow {
+
+// Entry and exit points for every view of a light-field camera in one dispatch, as a quilt.
+class MultiViewEntryExitPoints : public Processor {
+ public:
+  MultiViewEntryExitPoints();
+  static const ProcessorInfo& processorInfo();
+  const ProcessorInfo& info() const override { return processorInfo(); }
+  void process(EvaluationContext& ctx) override;
+
+  DataInport<Volume> volume{"volume", "Volume whose bounding box is intersected."};
+  DataOutport<Image> entry{"entry",
+                           "RGBA32F quilt: per view's tile, texture-space entry position (xyz) "
+                           "and ray distance t from that view's eye (w); w = -1 on a miss."};
+  DataOutport<Image> exit{"exit", "RGBA32F quilt: texture-space exit position and ray distance."};
+
+  LightFieldCameraProperty lightFieldCamera;
+  IntVec2Property tileSize;
+};
+
+}  // namespace voxflow
