@@ -28,3 +28,9 @@ cases:
     set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
     threshold: 3/255
     maxFailFraction: 0.002
+  # A light-field quilt (8 x 6 views in one dispatch, octree ray caster), small tiles.
+  - name: lightfield_quilt
+    workspace: ../workspaces/lightfield_quilt.vfw
+    set: ["eep.tileSize=[40, 52]"]
+    threshold: 3/255
+    maxFailFraction: 0.002

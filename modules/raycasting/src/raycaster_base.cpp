@@ -29,7 +29,8 @@ RaycasterBase::RaycasterBase()
       background("background", "Background", glm::dvec4(0.0, 0.0, 0.0, 1.0),
                  "Colour (straight RGBA) composited behind the volume."),
       camera("camera", "Camera", Camera{},
-             "The view, used for shading; link it to EntryExitPoints' camera."),
+             "Only a fall-back: the reference comparison uses the cameras the entry points say made "
+             "them (voxflow's always do), and the headlight shines back along each ray."),
       transferFunctionResolution("transferFunctionResolution", "TF resolution", 1024, 2, 65536,
                                  "Entries of the transfer-function lookup table."),
       outputFormat("outputFormat", "Output format",
