@@ -1,6 +1,7 @@
 add_library(voxflow_processors
   register_processors.cpp
   sources/volume_source.cpp
+  sources/volume_sequence_source.cpp
   raycasting/entry_exit_points.cpp
   raycasting/multi_view_entry_exit_points.cpp
   raycasting/volume_raycaster.cpp

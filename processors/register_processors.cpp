@@ -6,6 +6,7 @@
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/multi_view_entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
+#include "sources/volume_sequence_source.hpp"
 #include "sources/volume_source.hpp"
 #include "voxflow/core/registry.hpp"
 
@@ -14,6 +15,7 @@ namespace voxflow {
 void registerBuiltinProcessors() {
   auto& r = ProcessorRegistry::instance();
   r.add<VolumeSource>();
+  r.add<VolumeSequenceSource>();
   r.add<EntryExitPoints>();
   r.add<MultiViewEntryExitPoints>();
   r.add<VolumeRaycaster>();

@@ -12,6 +12,7 @@
 
 #include "output/image_export.hpp"
 #include "register_processors.hpp"
+#include "sources/volume_sequence_source.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/registry.hpp"
 #include "voxflow/core/workspace.hpp"
@@ -43,7 +44,7 @@ const char* kMainHelp =
 
 const char* kRunHelp =
     "usage: voxflow run WORKSPACE [-o OUT] [--set proc.prop=value ...] [--gl auto|egl|osmesa]\n"
-    "                   [--quiet]\n"
+    "                   [--frames A:B] [--quiet]\n"
     "\n"
     "Evaluates WORKSPACE headless: runs only the processors that feed an export, writes the\n"
     "exports and prints each processor's wall and GPU time.\n"
@@ -54,6 +55,8 @@ const char* kRunHelp =
     "                     --set raycaster.samplingRate=4 --set eep.imageSize=[256,256]);\n"
     "                     relative file paths are relative to the current folder\n"
     "  --gl BACKEND       auto (EGL, else OSMesa; default), egl or osmesa\n"
+    "  --frames A:B       render frames A to B (0-based, inclusive) of every\n"
+    "                     VolumeSequenceSource; each export writes NAME_NNNN.EXT per frame\n"
     "  -q, --quiet        print nothing but errors\n";
 
 const char* kDescribeHelp =
@@ -238,8 +241,53 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
   applyOutput(*net, o.output);
   Evaluator evaluator(*net);
   evaluator.setGpuTimerFactory(gpuTimers(*ctx));
-  const EvaluationRecord rec = evaluator.evaluate(*ctx);
-  if (!o.quiet) printTimes(rec, out);
+  if (!o.values.count("--frames")) {
+    const EvaluationRecord rec = evaluator.evaluate(*ctx);
+    if (!o.quiet) printTimes(rec, out);
+    return kOk;
+  }
+  // A sequence: every VolumeSequenceSource steps through frames A to B; each export writes
+  // name_NNNN.ext (the frame number, four digits or more).
+  const std::string range = o.value("--frames", "");
+  const std::size_t colon = range.find(':');
+  int first = 0, last = -1;
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no colon");
+    first = std::stoi(range.substr(0, colon));
+    last = std::stoi(range.substr(colon + 1));
+  } catch (const std::exception&) {
+    throw usage("--frames needs A:B (first and last frame, 0-based, inclusive), got '" + range +
+                "'");
+  }
+  if (first < 0 || last < first) throw usage("--frames A:B needs 0 <= A <= B, got " + range);
+  std::vector<VolumeSequenceSource*> sources;
+  for (const auto& p : net->processors()) {
+    if (auto* s = dynamic_cast<VolumeSequenceSource*>(p.get())) sources.push_back(s);
+  }
+  if (sources.empty()) throw usage("--frames given but the workspace has no VolumeSequenceSource");
+  for (VolumeSequenceSource* s : sources) {
+    if (last >= s->frames()) {
+      throw Error("--frames " + range + " asks for frame " + std::to_string(last) + " but '" +
+                      s->identifier() + "' has " + std::to_string(s->frames()) + " frames",
+                  s->frame.errorContext());
+    }
+  }
+  std::vector<std::pair<ImageExport*, fs::path>> outputs;
+  for (ImageExport* e : exports(*net)) outputs.emplace_back(e, e->file.path());
+  for (int f = first; f <= last; ++f) {
+    for (VolumeSequenceSource* s : sources) s->frame.set(f);
+    char number[32];
+    std::snprintf(number, sizeof number, "_%04d", f);
+    for (auto& [e, base] : outputs) {
+      e->file.set((base.parent_path() / (base.stem().string() + number + base.extension().string()))
+                      .string());
+    }
+    const EvaluationRecord rec = evaluator.evaluate(*ctx);
+    if (!o.quiet) {
+      out << "frame " << f << " (" << (f - first + 1) << " of " << (last - first + 1) << ")\n";
+      printTimes(rec, out);
+    }
+  }
   return kOk;
 }
 
@@ -349,7 +397,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       out << "voxflow 0.1.0 (workspace format " << kWorkspaceFormatVersion << ")\n";
       return kOk;
     }
-    if (cmd == "run") return cmdRun(parse(args, 1, kSet | kOutput | kBackend | kQuiet), out, err);
+    if (cmd == "run") {
+      return cmdRun(parse(args, 1, kSet | kOutput | kBackend | kQuiet, {"--frames"}), out, err);
+    }
     if (cmd == "validate") return cmdValidate(parse(args, 1, kSet), out);
     if (cmd == "describe") return cmdDescribe(parse(args, 1, kMarkdown), out);
     if (cmd == "save") return cmdSave(parse(args, 1, kSet | kOutput), out);

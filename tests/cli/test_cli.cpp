@@ -266,3 +266,46 @@ TEST(CliNoBackend, ExitsWithCode3AndNamesBothBackends) {
   EXPECT_NE(r.err.find("OSMesa: cannot load"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
 }
+
+TEST(Cli, RunFramesWritesNumberedOutputs) {
+  TempDir dir;
+  const std::string ws = R"(voxflow: 1
+processors:
+  source:
+    type: VolumeSequenceSource
+    properties:
+      frameCount: 4
+      dimensions: [16, 16, 16]
+  eep:
+    type: EntryExitPoints
+    properties:
+      imageSize: [24, 24]
+  raycaster:
+    type: VolumeRaycaster
+  export:
+    type: ImageExport
+    properties:
+      file: seq.png
+connections:
+  - source.volume -> eep.volume
+  - source.volume -> raycaster.volume
+  - eep.entry -> raycaster.entry
+  - eep.exit -> raycaster.exit
+  - raycaster.image -> export.image
+)";
+  writeFile(dir / "w.vfw", ws);
+  const auto r = runCli({"run", (dir / "w.vfw").string(), "--frames", "1:3", "-q"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"seq_0001.png", "seq_0002.png", "seq_0003.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "seq_0000.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "seq.png"));
+  // Bad ranges are usage errors; a frame past the end names the source.
+  EXPECT_EQ(runCli({"run", (dir / "w.vfw").string(), "--frames", "3"}).code, 2);
+  EXPECT_EQ(runCli({"run", (dir / "w.vfw").string(), "--frames", "2:1"}).code, 2);
+  const auto past = runCli({"run", (dir / "w.vfw").string(), "--frames", "0:4", "-q"});
+  EXPECT_NE(past.code, 0);
+  EXPECT_NE(past.err.find("has 4 frames"), std::string::npos) << past.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "seq_0000.png"));  // checked before rendering
+}

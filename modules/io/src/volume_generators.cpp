@@ -185,42 +185,25 @@ double generatorValue(VolumeGenerator g, glm::dvec3 p, std::uint32_t seed) {
   return 0.0;
 }
 
-std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, VoxelFormat format,
-                                       std::uint32_t seed) {
+namespace {
+
+// Samples a value in [0,1] at every voxel centre (normalised position p in [-1,1]^3), slab by
+// slab in parallel, quantises it to `format` and sets isotropic spacing (longest side 1 world
+// unit) and the full nominal value range. `slabSampler(pz)` returns the sampler for slab z, so a
+// generator can prepare per slab (strands keep only the segments near it).
+template <class SlabSampler>
+std::shared_ptr<Volume> rasterise(glm::ivec3 dims, VoxelFormat format, SlabSampler&& slabSampler) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "generator");
   std::vector<std::byte> data(count * bytesPerVoxel(format));
   const double scale = fullScaleValue(format);
-  std::vector<Segment> segs;
-  if (g == VolumeGenerator::Strands) segs = strandSegments(seed);
   const glm::dvec3 inv = 2.0 / glm::dvec3(dims);
-  // Strand profile width grows to at least ~0.7 voxel so strands stay visible at low resolution.
-  const double voxel = 2.0 / std::max({dims.x, dims.y, dims.z});
-
   tbb::parallel_for(0, dims.z, [&](int z) {
-    std::vector<const Segment*> slab;
     const double pz = (z + 0.5) * inv.z - 1.0;
-    if (!segs.empty()) {
-      for (const Segment& s : segs) {
-        const double reach = 3.0 * std::max(s.radius, 0.7 * voxel);
-        if (pz >= std::min(s.a.z, s.b.z) - reach && pz <= std::max(s.a.z, s.b.z) + reach) {
-          slab.push_back(&s);
-        }
-      }
-    }
+    auto valueAt = slabSampler(pz);
     for (int y = 0; y < dims.y; ++y) {
       const double py = (y + 0.5) * inv.y - 1.0;
       for (int x = 0; x < dims.x; ++x) {
-        const glm::dvec3 p((x + 0.5) * inv.x - 1.0, py, pz);
-        double v = 0.0;
-        if (g == VolumeGenerator::Strands) {
-          for (const Segment* s : slab) {
-            const double r = std::max(s->radius, 0.7 * voxel);
-            const double d = segmentDistance(p, *s) / r;
-            if (d < 3.0) v = std::max(v, std::exp(-d * d));
-          }
-        } else {
-          v = generatorValue(g, p, seed);
-        }
+        const double v = valueAt(glm::dvec3((x + 0.5) * inv.x - 1.0, py, pz));
         const std::size_t i = (static_cast<std::size_t>(z) * dims.y + y) * dims.x + x;
         switch (format) {
           case VoxelFormat::U8:
@@ -242,11 +225,79 @@ std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, Voxel
     }
   });
   auto volume = std::make_shared<Volume>(dims, format, std::move(data));
-  // Isotropic voxels in a box of longest side 1 world unit.
   volume->setSpacing(glm::dvec3(1.0 / std::max({dims.x, dims.y, dims.z})));
   volume->computeRanges();
   volume->setValueRange({0.0, scale});
   return volume;
+}
+
+}  // namespace
+
+std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, VoxelFormat format,
+                                       std::uint32_t seed) {
+  if (g != VolumeGenerator::Strands) {
+    return rasterise(dims, format, [&](double) {
+      return [&](const glm::dvec3& p) { return generatorValue(g, p, seed); };
+    });
+  }
+  const std::vector<Segment> segs = strandSegments(seed);
+  // Strand profile width grows to at least ~0.7 voxel so strands stay visible at low resolution.
+  const double voxel = 2.0 / std::max({dims.x, dims.y, dims.z});
+  return rasterise(dims, format, [&](double pz) {
+    std::vector<const Segment*> slab;
+    for (const Segment& s : segs) {
+      const double reach = 3.0 * std::max(s.radius, 0.7 * voxel);
+      if (pz >= std::min(s.a.z, s.b.z) - reach && pz <= std::max(s.a.z, s.b.z) + reach) {
+        slab.push_back(&s);
+      }
+    }
+    return [slab = std::move(slab), voxel](const glm::dvec3& p) {
+      double v = 0.0;
+      for (const Segment* s : slab) {
+        const double r = std::max(s->radius, 0.7 * voxel);
+        const double d = segmentDistance(p, *s) / r;
+        if (d < 3.0) v = std::max(v, std::exp(-d * d));
+      }
+      return v;
+    };
+  });
+}
+
+std::shared_ptr<Volume> generateSequenceFrame(SequenceGenerator g, glm::ivec3 dims,
+                                              VoxelFormat format, int frame, int frameCount,
+                                              std::uint32_t seed) {
+  if (frameCount < 1 || frame < 0 || frame >= frameCount) {
+    throw Error("frame " + std::to_string(frame) + " of a sequence of " +
+                std::to_string(frameCount) + " frames");
+  }
+  switch (g) {
+    case SequenceGenerator::ExpandingBlob: {
+      // A turbulent blob whose radius grows linearly from 0.25 to 0.8 (of the half box) over
+      // the sequence; outside its reach the volume stays empty, so the bricks there never
+      // change and only those the front sweeps through do.
+      const double t = frameCount > 1 ? static_cast<double>(frame) / (frameCount - 1) : 0.0;
+      const double radius = 0.25 + 0.55 * t;
+      return rasterise(dims, format, [&](double) {
+        return [&](const glm::dvec3& p) {
+          const double r = glm::length(p);
+          if (r > radius + 0.2) return 0.0;
+          const double n = turbulence(p * 4.0 + 3.0 * t, seed, 4);
+          const double edge = std::clamp((radius + 0.2 * (n - 0.5) - r) / 0.08, 0.0, 1.0);
+          return edge * (0.45 + 0.55 * std::clamp(1.4 * n, 0.0, 1.0));
+        };
+      });
+    }
+  }
+  throw Error("unknown sequence generator");
+}
+
+std::string toString(SequenceGenerator) {
+  return "expandingBlob";
+}
+
+SequenceGenerator sequenceGeneratorFromString(const std::string& s) {
+  if (s == "expandingBlob") return SequenceGenerator::ExpandingBlob;
+  throw Error("unknown sequence generator '" + s + "' (known: expandingBlob)");
 }
 
 }  // namespace voxflow::io

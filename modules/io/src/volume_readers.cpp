@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -511,6 +512,68 @@ void writeNrrdVolume(const Volume& volume, const fs::path& file, bool gzip) {
     out.append(reinterpret_cast<const char*>(volume.data()), volume.byteSize());
   }
   writeFileAtomically(file, out);
+}
+
+}  // namespace voxflow::io
+
+namespace voxflow::io {
+
+std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::path& spec) {
+  namespace fs = std::filesystem;
+  auto isVolumeFile = [](const fs::path& p) {
+    std::string e = p.extension().string();
+    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e == ".dat" || e == ".nrrd" || e == ".nhdr";
+  };
+  std::vector<fs::path> frames;
+  std::error_code ec;
+  if (fs::is_directory(spec, ec)) {
+    for (const auto& entry : fs::directory_iterator(spec)) {
+      if (entry.is_regular_file() && isVolumeFile(entry.path())) frames.push_back(entry.path());
+    }
+    std::sort(frames.begin(), frames.end());
+    if (frames.empty()) {
+      throw Error("no volume files (.dat, .nrrd, .nhdr) in the folder " + spec.string());
+    }
+    return frames;
+  }
+  // A pattern: prefix, one %d or %0Nd field, suffix (in the file name only).
+  const std::string name = spec.filename().string();
+  const std::size_t pct = name.find('%');
+  std::size_t end = pct;
+  if (pct != std::string::npos) {
+    end = pct + 1;
+    while (end < name.size() && std::isdigit(static_cast<unsigned char>(name[end]))) ++end;
+  }
+  if (pct == std::string::npos || end >= name.size() || name[end] != 'd' ||
+      name.find('%', end) != std::string::npos) {
+    throw Error("'" + spec.string() +
+                "' is neither a folder nor a file pattern with one frame-number field (%d or "
+                "%03d)");
+  }
+  const std::string prefix = name.substr(0, pct), suffix = name.substr(end + 1);
+  const fs::path folder = spec.has_parent_path() ? spec.parent_path() : fs::path(".");
+  std::vector<std::pair<long long, fs::path>> numbered;
+  if (fs::is_directory(folder, ec)) {
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      const std::string f = entry.path().filename().string();
+      if (f.size() <= prefix.size() + suffix.size() || f.compare(0, prefix.size(), prefix) != 0 ||
+          f.compare(f.size() - suffix.size(), suffix.size(), suffix) != 0) {
+        continue;
+      }
+      const std::string digits = f.substr(prefix.size(), f.size() - prefix.size() - suffix.size());
+      if (digits.empty() || digits.size() > 12 ||
+          !std::all_of(digits.begin(), digits.end(),
+                       [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })) {
+        continue;
+      }
+      numbered.emplace_back(std::stoll(digits), entry.path());
+    }
+  }
+  std::sort(numbered.begin(), numbered.end());
+  if (numbered.empty()) throw Error("no file matches the frame pattern " + spec.string());
+  for (auto& [n, p] : numbered) frames.push_back(p);
+  return frames;
 }
 
 }  // namespace voxflow::io

@@ -24,6 +24,16 @@ const std::vector<std::string>& volumeGeneratorNames();
 std::shared_ptr<Volume> generateVolume(VolumeGenerator generator, glm::ivec3 dims,
                                        VoxelFormat format, std::uint32_t seed = 1);
 
+// Time-varying synthetic volumes, one frame at a time.
+enum class SequenceGenerator { ExpandingBlob };
+std::string toString(SequenceGenerator g);
+SequenceGenerator sequenceGeneratorFromString(const std::string& s);
+// Frame `frame` (0-based) of `frameCount`, quantised like generateVolume. Throws voxflow::Error
+// for a frame outside the sequence.
+std::shared_ptr<Volume> generateSequenceFrame(SequenceGenerator generator, glm::ivec3 dims,
+                                              VoxelFormat format, int frame, int frameCount,
+                                              std::uint32_t seed = 1);
+
 // The generator's value in [0,1] at normalised position p in [-1,1]^3 (Strands excluded: it is
 // defined by rasterised segments). Exposed for tests.
 double generatorValue(VolumeGenerator generator, glm::dvec3 p, std::uint32_t seed);
