@@ -38,6 +38,7 @@ add_subdirectory(modules/gl)
 add_subdirectory(modules/io)
 add_subdirectory(modules/reference)
 add_subdirectory(modules/raycasting)
+add_subdirectory(modules/lightfield)
 add_subdirectory(processors)
 add_subdirectory(apps/voxflow)
 

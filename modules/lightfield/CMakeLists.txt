@@ -1,0 +1,5 @@
+add_library(voxflow_lightfield src/brick_schedule.cpp)
+add_library(voxflow::lightfield ALIAS voxflow_lightfield)
+target_include_directories(voxflow_lightfield PUBLIC include)
+target_link_libraries(voxflow_lightfield PUBLIC voxflow::core voxflow::ess
+                      PRIVATE TBB::tbb voxflow_warnings)

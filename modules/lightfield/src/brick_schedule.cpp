@@ -1,0 +1,216 @@
+#include "voxflow/lightfield/brick_schedule.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include <tbb/parallel_for.h>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow::lightfield {
+
+std::size_t BrickSchedule::subBufferCount() const {
+  std::size_t n = 0;
+  for (const ViewSchedule& v : views) n += v.subBuffers.size();
+  return n;
+}
+
+std::size_t BrickSchedule::listedBricks() const {
+  std::size_t n = 0;
+  for (const ViewSchedule& v : views) n += v.bricks.size();
+  return n;
+}
+
+std::size_t BrickSchedule::subBufferPixels() const {
+  std::size_t n = 0;
+  for (const ViewSchedule& v : views) {
+    for (const SubBuffer& s : v.subBuffers) {
+      n += static_cast<std::size_t>(s.rect.hi.x - s.rect.lo.x) * (s.rect.hi.y - s.rect.lo.y);
+    }
+  }
+  return n;
+}
+
+namespace {
+
+// The brick's box in texture coordinates (clipped to the volume: partial far bricks).
+void brickBox(const ess::BrickStatistics& g, std::size_t brick, glm::dvec3& lo, glm::dvec3& hi) {
+  const glm::ivec3 b = g.coord(brick);
+  const glm::dvec3 dims(g.volumeDims);
+  lo = glm::dvec3(b * g.brickSize) / dims;
+  hi = glm::dvec3(glm::min((b + 1) * g.brickSize, g.volumeDims)) / dims;
+}
+
+// World position to brick-grid coordinates (bricks are unit cubes there).
+glm::dvec3 toGrid(const ess::BrickStatistics& g, const glm::dmat4& worldToTexture,
+                  const glm::dvec3& world) {
+  return glm::dvec3(worldToTexture * glm::dvec4(world, 1.0)) * glm::dvec3(g.volumeDims) /
+         static_cast<double>(g.brickSize);
+}
+
+double gridDistance2(const ess::BrickStatistics& g, std::size_t brick, const glm::dvec3& eye) {
+  // (Used for the overall order; per-view lists come from the grid's visibility relation.)
+  const glm::dvec3 c = glm::dvec3(g.coord(brick)) + 0.5;
+  const glm::dvec3 d = c - eye;
+  return glm::dot(d, d);
+}
+
+}  // namespace
+
+PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
+                       const glm::dmat4& textureToWorld, const ViewLayout& layout, int view) {
+  const Camera& cam = layout.cameras[static_cast<std::size_t>(view)];
+  const glm::ivec2 tile = layout.tileSize;
+  const PixelRect whole{glm::ivec2(0), tile};
+  glm::dvec3 lo, hi;
+  brickBox(grid, brick, lo, hi);
+  const glm::dmat4 viewM = cam.viewMatrix();
+  const glm::dmat4 proj = cam.projectionMatrix(layout.aspect());
+  glm::dvec2 pmin(std::numeric_limits<double>::max()), pmax(-std::numeric_limits<double>::max());
+  for (int k = 0; k < 8; ++k) {
+    const glm::dvec3 t((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z);
+    const glm::dvec4 v = viewM * textureToWorld * glm::dvec4(t, 1.0);
+    if (cam.projection == Projection::Perspective && -v.z <= cam.nearPlane) {
+      return whole;  // reaches behind the near plane: the projection is unbounded
+    }
+    const glm::dvec4 clip = proj * v;
+    const glm::dvec2 ndc = glm::dvec2(clip) / clip.w;
+    // Pixel-centre coordinates: pixel x's ray passes through ndc (x + 0.5) / w * 2 - 1.
+    const glm::dvec2 p = (ndc + 1.0) * 0.5 * glm::dvec2(tile) - 0.5;
+    pmin = glm::min(pmin, p);
+    pmax = glm::max(pmax, p);
+  }
+  // Pixels whose centres lie within the projected hull's bounds, widened by a pixel (rounding,
+  // and rays that graze the box between centres); clipped to the tile.
+  const glm::dvec2 lo2 = glm::floor(pmin) - 1.0, hi2 = glm::ceil(pmax) + 2.0;
+  PixelRect r;
+  r.lo = glm::ivec2(glm::clamp(lo2, glm::dvec2(0.0), glm::dvec2(tile)));
+  r.hi = glm::ivec2(glm::clamp(hi2, glm::dvec2(0.0), glm::dvec2(tile)));
+  if (r.empty()) return PixelRect{};
+  return r;
+}
+
+BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
+                             const std::vector<std::uint8_t>& active,
+                             const glm::dmat4& textureToWorld, const ViewLayout& layout) {
+  if (active.size() != grid.brickCount()) {
+    throw Error("scheduleBricks: " + std::to_string(active.size()) + " flags for " +
+                std::to_string(grid.brickCount()) + " bricks");
+  }
+  if (layout.cameras.size() != static_cast<std::size_t>(layout.viewCount())) {
+    throw Error("scheduleBricks: the view layout has no camera per view");
+  }
+  const glm::dmat4 worldToTexture = glm::inverse(textureToWorld);
+  BrickSchedule s;
+  // The overall order: by distance from the camera plane's centre, the mean of the eyes.
+  glm::dvec3 centre(0.0);
+  for (const Camera& c : layout.cameras) centre += c.lookFrom;
+  centre /= static_cast<double>(layout.cameras.size());
+  const glm::dvec3 centreGrid = toGrid(grid, worldToTexture, centre);
+  for (std::size_t i = 0; i < active.size(); ++i) {
+    if (active[i]) s.renderOrder.push_back(static_cast<std::uint32_t>(i));
+  }
+  std::vector<double> key(grid.brickCount(), 0.0);
+  for (std::uint32_t b : s.renderOrder) key[b] = gridDistance2(grid, b, centreGrid);
+  std::stable_sort(s.renderOrder.begin(), s.renderOrder.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+  s.renderIndex.assign(grid.brickCount(), ~0u);
+  for (std::size_t i = 0; i < s.renderOrder.size(); ++i) {
+    s.renderIndex[s.renderOrder[i]] = static_cast<std::uint32_t>(i);
+  }
+
+  s.views.resize(static_cast<std::size_t>(layout.viewCount()));
+  tbb::parallel_for(0, layout.viewCount(), [&](int v) {
+    ViewSchedule& vs = s.views[static_cast<std::size_t>(v)];
+    const glm::dvec3 eye =
+        toGrid(grid, worldToTexture, layout.cameras[static_cast<std::size_t>(v)].lookFrom);
+    // Render list: the on-screen active bricks in a front-to-back order for this eye that
+    // follows the overall render order wherever visibility allows (so that sub-buffers can be
+    // long runs). Visibility between face neighbours of the grid: the one nearer the eye along
+    // their common axis comes first; any topological order of that relation over all bricks
+    // (inactive and off-screen ones pass through) is a visibility order. Kahn's algorithm with
+    // the ready bricks taken by overall render index gives the one closest to renderOrder.
+    const glm::ivec3 gd = grid.gridDims;
+    const std::size_t n = grid.brickCount();
+    std::vector<PixelRect> rect(n);
+    std::vector<std::uint8_t> listedHere(n, 0);
+    for (std::uint32_t b : s.renderOrder) {
+      rect[b] = projectBrick(grid, b, textureToWorld, layout, v);
+      listedHere[b] = !rect[b].empty();
+    }
+    auto axisDistance = [&](int c, int k) { return std::abs(c + 0.5 - eye[k]); };
+    std::vector<std::uint8_t> waiting(n, 0);  // predecessors not yet emitted
+    const std::size_t stride[3] = {1, static_cast<std::size_t>(gd.x),
+                                   static_cast<std::size_t>(gd.x) * gd.y};
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::ivec3 c = grid.coord(i);
+      for (int k = 0; k < 3; ++k) {
+        for (int step : {-1, 1}) {
+          const int nc = c[k] + step;
+          if (nc >= 0 && nc < gd[k] && axisDistance(nc, k) < axisDistance(c[k], k)) ++waiting[i];
+        }
+      }
+    }
+    // Ready bricks: pass-through ones first (their order does not matter), then by render index.
+    auto priority = [&](std::size_t i) -> std::int64_t {
+      return listedHere[i] ? static_cast<std::int64_t>(s.renderIndex[i]) : -1;
+    };
+    auto later = [&](std::size_t a, std::size_t b) { return priority(a) > priority(b); };
+    std::vector<std::size_t> heap;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (waiting[i] == 0) heap.push_back(i);
+    }
+    std::make_heap(heap.begin(), heap.end(), later);
+    while (!heap.empty()) {
+      std::pop_heap(heap.begin(), heap.end(), later);
+      const std::size_t i = heap.back();
+      heap.pop_back();
+      if (listedHere[i]) {
+        vs.bricks.push_back(static_cast<std::uint32_t>(i));
+        vs.rects.push_back(rect[i]);
+      }
+      const glm::ivec3 c = grid.coord(i);
+      for (int k = 0; k < 3; ++k) {
+        for (int step : {-1, 1}) {
+          const int nc = c[k] + step;
+          if (nc < 0 || nc >= gd[k] || !(axisDistance(nc, k) > axisDistance(c[k], k))) continue;
+          const std::size_t j = step > 0 ? i + stride[k] : i - stride[k];
+          if (--waiting[j] == 0) {
+            heap.push_back(j);
+            std::push_heap(heap.begin(), heap.end(), later);
+          }
+        }
+      }
+    }
+    // Sub-buffers: runs of the render list. The GPU renders bricks in renderOrder and each one
+    // composites behind what its sub-buffer already holds, so a brick may join the current run
+    // only if it comes after, in renderOrder, every member whose projection it overlaps; then
+    // every pixel of the run sees its bricks in this view's front-to-back order, and the runs,
+    // composited in list order, give the brick-by-brick result.
+    std::uint32_t runMaxIndex = 0;
+    for (std::uint32_t i = 0; i < vs.bricks.size(); ++i) {
+      const std::uint32_t ri = s.renderIndex[vs.bricks[i]];
+      bool join = !vs.subBuffers.empty();
+      if (join && ri < runMaxIndex) {
+        const SubBuffer& run = vs.subBuffers.back();
+        for (std::uint32_t m = run.first; m < run.first + run.count && join; ++m) {
+          if (s.renderIndex[vs.bricks[m]] > ri && vs.rects[m].overlaps(vs.rects[i])) join = false;
+        }
+      }
+      if (join) {
+        SubBuffer& run = vs.subBuffers.back();
+        ++run.count;
+        run.rect.grow(vs.rects[i]);
+        runMaxIndex = std::max(runMaxIndex, ri);
+      } else {
+        vs.subBuffers.push_back(SubBuffer{vs.rects[i], i, 1});
+        runMaxIndex = ri;
+      }
+    }
+  });
+  return s;
+}
+
+}  // namespace voxflow::lightfield

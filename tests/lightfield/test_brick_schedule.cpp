@@ -1,0 +1,212 @@
+#include <gtest/gtest.h>
+
+#include <iostream>
+#include <random>
+
+#include "voxflow/core/light_field_camera.hpp"
+#include "voxflow/lightfield/brick_schedule.hpp"
+
+using namespace voxflow;
+using namespace voxflow::lightfield;
+
+namespace {
+
+// A brick grid without voxels (scheduling needs only its shape).
+ess::BrickStatistics gridOf(glm::ivec3 volumeDims, int brick) {
+  ess::BrickStatistics g;
+  g.volumeDims = volumeDims;
+  g.brickSize = brick;
+  g.gridDims = (volumeDims + brick - 1) / brick;
+  const std::size_t n = static_cast<std::size_t>(g.gridDims.x) * g.gridDims.y * g.gridDims.z;
+  g.minValue.assign(n, 0.0f);
+  g.maxValue.assign(n, 1.0f);
+  return g;
+}
+
+ViewLayout layoutOf(const LightFieldCamera& lf, glm::ivec2 tile) {
+  ViewLayout l;
+  l.tiles = {lf.cols, lf.rows};
+  l.tileSize = tile;
+  for (int v = 0; v < lf.viewCount(); ++v) l.cameras.push_back(lf.view(v));
+  return l;
+}
+
+// A volume of longest side 1 centred on the origin, like the generators make.
+glm::dmat4 textureToWorld(glm::ivec3 dims) {
+  const glm::dvec3 extent =
+      glm::dvec3(dims) / static_cast<double>(std::max({dims.x, dims.y, dims.z}));
+  glm::dmat4 m(1.0);
+  m[0][0] = extent.x;
+  m[1][1] = extent.y;
+  m[2][2] = extent.z;
+  m[3] = glm::dvec4(-0.5 * extent, 1.0);
+  return m;
+}
+
+struct RandomCase {
+  ess::BrickStatistics grid;
+  std::vector<std::uint8_t> active;
+  LightFieldCamera lf;
+  ViewLayout layout;
+  glm::dmat4 t2w;
+};
+
+RandomCase randomCase(std::mt19937& rng, int trial) {
+  std::uniform_int_distribution<int> dim(8, 70), brick(4, 16);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  RandomCase c;
+  const glm::ivec3 dims(dim(rng), dim(rng), dim(rng));
+  c.grid = gridOf(dims, brick(rng));
+  std::bernoulli_distribution on(trial % 3 == 0 ? 0.9 : 0.3);
+  for (std::size_t i = 0; i < c.grid.brickCount(); ++i) c.active.push_back(on(rng));
+  c.t2w = textureToWorld(dims);
+  c.lf.cols = 1 + trial % 4;
+  c.lf.rows = 1 + (trial / 4) % 3;
+  c.lf.parallax = trial % 2 ? Parallax::Full : Parallax::Horizontal;
+  c.lf.centre.fovY = 40.0;
+  // Eyes outside at various distances, or inside the box (every fourth case).
+  const double dist = trial % 4 == 3 ? 0.15 : 1.2 + 2.0 * (u(rng) + 1.0);
+  glm::dvec3 dir(u(rng), u(rng), u(rng));
+  if (glm::length(dir) < 0.1) dir = {0.3, 0.2, 1.0};
+  c.lf.centre.lookFrom = glm::normalize(dir) * dist;
+  c.lf.centre.lookTo = glm::dvec3(0.05 * u(rng), 0.05 * u(rng), 0.05 * u(rng));
+  if (glm::length(c.lf.centre.lookTo - c.lf.centre.lookFrom) < 0.05)
+    c.lf.centre.lookTo = {0.3, 0, 0};
+  c.lf.viewCone = trial % 4 == 3 ? 8.0 : 35.0;
+  c.layout = layoutOf(c.lf, {17 + trial % 5, 13 + trial % 7});
+  return c;
+}
+
+}  // namespace
+
+TEST(BrickSchedule, RenderListsAreVisibilityOrdersAndProjectionsAreConservative) {
+  // Rays marched finely through the volume meet their active bricks in list order, and each
+  // brick's rectangle holds the pixel.
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 40; ++trial) {
+    const RandomCase c = randomCase(rng, trial);
+    const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout);
+    const glm::dmat4 w2t = glm::inverse(c.t2w);
+    for (int v = 0; v < c.layout.viewCount(); ++v) {
+      const ViewSchedule& vs = s.views[static_cast<std::size_t>(v)];
+      std::vector<int> place(c.grid.brickCount(), -1);
+      for (std::size_t i = 0; i < vs.bricks.size(); ++i) place[vs.bricks[i]] = static_cast<int>(i);
+      const Camera& cam = c.layout.cameras[static_cast<std::size_t>(v)];
+      for (int y = 0; y < c.layout.tileSize.y; y += 3) {
+        for (int x = 0; x < c.layout.tileSize.x; x += 3) {
+          const auto ray = cam.ray((x + 0.5) / c.layout.tileSize.x * 2 - 1,
+                                   (y + 0.5) / c.layout.tileSize.y * 2 - 1, c.layout.aspect());
+          int last = -1;
+          std::size_t lastBrick = ~std::size_t{0};
+          for (double t = ray.tNear; t < std::min(ray.tFar, 12.0); t += 0.004) {
+            const glm::dvec3 p(w2t * glm::dvec4(ray.origin + t * ray.direction, 1.0));
+            if (glm::any(glm::lessThan(p, glm::dvec3(0.0))) ||
+                glm::any(glm::greaterThanEqual(p, glm::dvec3(1.0)))) {
+              continue;
+            }
+            const glm::ivec3 b = glm::ivec3(p * glm::dvec3(c.grid.volumeDims)) / c.grid.brickSize;
+            const std::size_t bi = c.grid.index(glm::min(b, c.grid.gridDims - 1));
+            if (bi == lastBrick || !c.active[bi]) continue;
+            lastBrick = bi;
+            ASSERT_GE(place[bi], 0) << "trial " << trial << " view " << v << ": a brick the ray "
+                                    << "crosses is missing from the list";
+            const PixelRect& r = vs.rects[static_cast<std::size_t>(place[bi])];
+            ASSERT_TRUE(x >= r.lo.x && x < r.hi.x && y >= r.lo.y && y < r.hi.y)
+                << "trial " << trial << " view " << v << " pixel " << x << "," << y;
+            ASSERT_GT(place[bi], last) << "trial " << trial << " view " << v << ": out of order";
+            last = place[bi];
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
+  // Each brick gets a random premultiplied colour over its rectangle. Compositing brick by
+  // brick in the view's list order must equal what the GPU does: bricks in render order, each
+  // behind what its sub-buffer holds, then the sub-buffers in order.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  std::size_t listed = 0, subBuffers = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const RandomCase c = randomCase(rng, trial);
+    const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout);
+    std::vector<glm::vec4> colour(c.grid.brickCount());
+    for (auto& col : colour) {
+      const float a = u01(rng);
+      col = glm::vec4(u01(rng) * a, u01(rng) * a, u01(rng) * a, a);
+    }
+    auto under = [](glm::vec4& acc, const glm::vec4& add) { acc += (1.0f - acc.a) * add; };
+    const glm::ivec2 tile = c.layout.tileSize;
+    for (int v = 0; v < c.layout.viewCount(); ++v) {
+      const ViewSchedule& vs = s.views[static_cast<std::size_t>(v)];
+      listed += vs.bricks.size();
+      subBuffers += vs.subBuffers.size();
+      std::vector<glm::vec4> expected(static_cast<std::size_t>(tile.x * tile.y), glm::vec4(0.0f));
+      for (std::size_t i = 0; i < vs.bricks.size(); ++i) {
+        const PixelRect& r = vs.rects[i];
+        for (int y = r.lo.y; y < r.hi.y; ++y)
+          for (int x = r.lo.x; x < r.hi.x; ++x)
+            under(expected[static_cast<std::size_t>(y * tile.x + x)], colour[vs.bricks[i]]);
+      }
+      // The GPU's way.
+      std::vector<std::uint32_t> runOf(vs.bricks.size());
+      for (std::uint32_t k = 0; k < vs.subBuffers.size(); ++k) {
+        const SubBuffer& sb = vs.subBuffers[k];
+        ASSERT_EQ(sb.first, k == 0 ? 0u : vs.subBuffers[k - 1].first + vs.subBuffers[k - 1].count);
+        for (std::uint32_t i = sb.first; i < sb.first + sb.count; ++i) {
+          runOf[i] = k;
+          ASSERT_TRUE(sb.rect.lo.x <= vs.rects[i].lo.x && sb.rect.hi.x >= vs.rects[i].hi.x &&
+                      sb.rect.lo.y <= vs.rects[i].lo.y && sb.rect.hi.y >= vs.rects[i].hi.y);
+        }
+      }
+      std::vector<std::vector<glm::vec4>> buffers(
+          vs.subBuffers.size(),
+          std::vector<glm::vec4>(static_cast<std::size_t>(tile.x * tile.y), glm::vec4(0.0f)));
+      std::vector<std::size_t> listIndex(c.grid.brickCount(), ~std::size_t{0});
+      for (std::size_t i = 0; i < vs.bricks.size(); ++i) listIndex[vs.bricks[i]] = i;
+      for (std::uint32_t b : s.renderOrder) {
+        const std::size_t i = listIndex[b];
+        if (i == ~std::size_t{0}) continue;  // off screen in this view
+        const PixelRect& r = vs.rects[i];
+        for (int y = r.lo.y; y < r.hi.y; ++y)
+          for (int x = r.lo.x; x < r.hi.x; ++x)
+            under(buffers[runOf[i]][static_cast<std::size_t>(y * tile.x + x)], colour[b]);
+      }
+      for (std::size_t p = 0; p < expected.size(); ++p) {
+        glm::vec4 got(0.0f);
+        for (const auto& buf : buffers) under(got, buf[p]);
+        ASSERT_NEAR(glm::length(got - expected[p]), 0.0f, 1e-5f)
+            << "trial " << trial << " view " << v << " pixel " << p;
+      }
+    }
+  }
+  EXPECT_LT(subBuffers, listed);
+  std::cout << "sub-buffers: " << subBuffers << " for " << listed << " listed bricks\n";
+}
+
+TEST(BrickSchedule, APlanarCameraArraySharesSubBuffers) {
+  // Thesis Figure 5.4's situation: a dense 4x4x4 grid seen by a horizontal light field. The
+  // centre view of an odd array sees the overall order itself, so one sub-buffer holds all its
+  // bricks; the others need more, never one per brick.
+  const glm::ivec3 dims(128);
+  const ess::BrickStatistics grid = gridOf(dims, 32);
+  LightFieldCamera lf;
+  lf.centre.lookFrom = {0.3, 0.4, 3.0};
+  lf.centre.fovY = 30.0;
+  lf.cols = 9;
+  lf.rows = 1;
+  const BrickSchedule s = scheduleBricks(grid, std::vector<std::uint8_t>(64, 1),
+                                         textureToWorld(dims), layoutOf(lf, {64, 80}));
+  std::size_t worst = 0;
+  for (const ViewSchedule& v : s.views) {
+    EXPECT_EQ(v.bricks.size(), 64u);
+    worst = std::max(worst, v.subBuffers.size());
+  }
+  EXPECT_EQ(s.views[4].subBuffers.size(), 1u);
+  EXPECT_LT(s.subBufferCount(), s.listedBricks() / 2);
+  std::cout << "9x1 views, 64 bricks: " << s.subBufferCount() << " sub-buffers in all ("
+            << static_cast<double>(s.subBufferCount()) / 9.0 << " per view, at most " << worst
+            << "), against " << s.listedBricks() << " brick projections\n";
+}
