@@ -6,6 +6,7 @@ add_library(voxflow_processors
   raycasting/multi_view_entry_exit_points.cpp
   raycasting/volume_raycaster.cpp
   octree/octree_raycaster.cpp
+  lightfield/brick_light_field_raycaster.cpp
   output/image_export.cpp
   ess/ess_info_generator.cpp)
 add_library(voxflow::processors ALIAS voxflow_processors)

@@ -1,6 +1,7 @@
 #include "register_processors.hpp"
 
 #include "ess/ess_info_generator.hpp"
+#include "lightfield/brick_light_field_raycaster.hpp"
 #include "octree/octree_raycaster.hpp"
 #include "output/image_export.hpp"
 #include "raycasting/entry_exit_points.hpp"
@@ -22,6 +23,7 @@ void registerBuiltinProcessors() {
   r.add<ImageExport>();
   r.add<ESSInfoGenerator>();
   r.add<OctreeRaycaster>();
+  r.add<BrickLightFieldRaycaster>();
 }
 
 }  // namespace voxflow

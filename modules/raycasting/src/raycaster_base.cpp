@@ -28,9 +28,10 @@ RaycasterBase::RaycasterBase()
       shininess("shininess", "Shininess", 20.0, 1.0, 512.0, "Specular exponent (shading)."),
       background("background", "Background", glm::dvec4(0.0, 0.0, 0.0, 1.0),
                  "Colour (straight RGBA) composited behind the volume."),
-      camera("camera", "Camera", Camera{},
-             "Only a fall-back: the reference comparison uses the cameras the entry points say made "
-             "them (voxflow's always do), and the headlight shines back along each ray."),
+      camera(
+          "camera", "Camera", Camera{},
+          "Only a fall-back: the reference comparison uses the cameras the entry points say made "
+          "them (voxflow's always do), and the headlight shines back along each ray."),
       transferFunctionResolution("transferFunctionResolution", "TF resolution", 1024, 2, 65536,
                                  "Entries of the transfer-function lookup table."),
       outputFormat("outputFormat", "Output format",
@@ -190,6 +191,10 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
 
 void RaycasterBase::finishDispatch(const Dispatch& d) {
   d.program->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
+  publishOutput(d);
+}
+
+void RaycasterBase::publishOutput(const Dispatch& d) {
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);
   image.setData(gl::imageFromTexture(d.output, d.format));

@@ -67,6 +67,8 @@ class RaycasterBase : public Processor, public ReferenceComparable {
                            const std::shared_ptr<const ess::BrickInfo>& info);
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
   void finishDispatch(const Dispatch& d);
+  // Publishes d.output on `image` (for ray casters that fill it their own way).
+  void publishOutput(const Dispatch& d);
 
  private:
   std::shared_ptr<gl::Texture> lut_;

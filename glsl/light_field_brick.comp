@@ -1,0 +1,56 @@
+#version 450 core
+// One brick of the brick-based light-field ray caster (thesis §5.3 step 5): the brick is ray
+// cast into every view it shows in, before the next brick, each pixel compositing behind what
+// its sub-buffer already holds. A sample belongs to the brick its position falls in (the same
+// float arithmetic in every brick's pass), so the bricks partition each ray's samples exactly:
+// brute force's samples, indices and positions, split by brick.
+layout(local_size_x = 8, local_size_y = 8) in;
+
+#include "lib/raycasting.glsl"
+
+// Per job (one view of this brick), three ivec4: (view, rect lo x, rect lo y, -),
+// (rect width, rect height, sub-buffer offset, sub-buffer width),
+// (sub-buffer lo x, sub-buffer lo y, tile origin x, tile origin y).
+layout(std430, binding = 0) readonly buffer Jobs { ivec4 jobs[]; };
+layout(std430, binding = 1) buffer SubBuffers { vec4 subBufferPixels[]; };
+uniform int jobOffset;
+uniform ivec3 brick;
+uniform ivec3 gridDims;
+uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates
+
+void main() {
+  int job = jobOffset + int(gl_WorkGroupID.z);
+  ivec4 a = jobs[3 * job], b = jobs[3 * job + 1], c = jobs[3 * job + 2];
+  ivec2 local = ivec2(gl_GlobalInvocationID.xy);
+  if (local.x >= b.x || local.y >= b.y) return;
+  ivec2 tilePixel = a.yz + local;
+  RaySegment seg;
+  if (!raySegment(c.zw + tilePixel, seg) || seg.samples == 0) return;
+  // The ray's stretch through the brick's box (a little wider, for rounding), in s.
+  vec3 g0 = seg.start * gridScale;
+  vec3 gd = seg.dirTex * gridScale;
+  vec3 lo = vec3(brick) - 1.0e-3, hi = vec3(brick + 1) + 1.0e-3;
+  float sa = 0.0, sb = seg.len;
+  for (int k = 0; k < 3; ++k) {
+    if (gd[k] == 0.0) {
+      if (g0[k] < lo[k] || g0[k] > hi[k]) return;
+    } else {
+      float t0 = (lo[k] - g0[k]) / gd[k], t1 = (hi[k] - g0[k]) / gd[k];
+      sa = max(sa, min(t0, t1));
+      sb = min(sb, max(t0, t1));
+    }
+  }
+  if (sb < sa) return;
+  int j0 = max(0, int(floor((sa - seg.s0) / seg.dt)) - 1);
+  int j1 = min(seg.samples - 1, int(ceil((sb - seg.s0) / seg.dt)) + 1);
+  int at = b.z + (tilePixel.y - c.y) * b.w + (tilePixel.x - c.x);
+  vec4 acc = subBufferPixels[at];
+  if (acc.a >= ertThreshold) return;  // early termination within the sub-buffer
+  for (int j = j0; j <= j1; ++j) {
+    vec3 p = samplePosition(seg, j);
+    ivec3 owner = clamp(ivec3(floor(p * gridScale)), ivec3(0), gridDims - 1);
+    if (owner != brick) continue;
+    if (integrateSample(acc, p, seg.toEye)) break;
+  }
+  subBufferPixels[at] = acc;
+}

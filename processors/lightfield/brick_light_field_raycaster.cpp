@@ -1,0 +1,173 @@
+#include "lightfield/brick_light_field_raycaster.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+#include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/context.hpp"
+#include "voxflow/gl/objects.hpp"
+#include "voxflow/gl/shader.hpp"
+
+namespace voxflow {
+
+namespace {
+// A sub-buffer atlas beyond this many pixels (16 bytes each) is refused with an error.
+constexpr std::size_t kMaxSubBufferPixels = std::size_t{64} << 20;
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+}  // namespace
+
+const ProcessorInfo& BrickLightFieldRaycaster::processorInfo() {
+  static const ProcessorInfo info{
+      "BrickLightFieldRaycaster",
+      "Brick Light-Field Raycaster",
+      "raycasting",
+      "The brick-based light-field ray caster (thesis §5.3). The CPU orders the active bricks "
+      "once (by distance from the camera plane's centre), makes per view a front-to-back "
+      "render list with screen rectangles, and groups each list into sub-buffers that keep the "
+      "compositing order (modules/lightfield). The GPU then ray casts one brick into all views "
+      "it shows in before the next brick, each sample going to the brick its position falls "
+      "in, so a brick is read once for all views and the samples are exactly brute force's; a "
+      "last pass composites each view's sub-buffers front to back. Early ray termination acts "
+      "within a sub-buffer only (a later sub-buffer cannot know what lies in front of it), so "
+      "it may composite up to 1 - ertThreshold more light than brute force. Needs entry points "
+      "that carry their views (MultiViewEntryExitPoints, or EntryExitPoints for one view).",
+      false,
+      true};
+  return info;
+}
+
+BrickLightFieldRaycaster::BrickLightFieldRaycaster() {
+  addPort(brickInfo);
+}
+
+void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
+  auto info = brickInfo.require();
+  auto vol = volume.require();
+  auto entryImg = entry.require();
+  const auto layout = entryImg->viewLayout();
+  if (!layout || layout->cameras.size() != static_cast<std::size_t>(layout->viewCount()) ||
+      layout->imageSize() != entryImg->size()) {
+    throw Error(
+        "the entry points do not say which views they hold; feed this ray caster from "
+        "MultiViewEntryExitPoints or EntryExitPoints");
+  }
+  Dispatch d = prepareDispatch(ctx, "light_field_brick.comp", {}, info);
+  const ess::BrickStatistics& grid = *info->stats;
+
+  // CPU: render order, per-view lists, sub-buffers.
+  const auto t0 = Clock::now();
+  const lightfield::BrickSchedule schedule =
+      lightfield::scheduleBricks(grid, info->active, vol->textureToWorld(), *layout);
+  // Sub-buffer table and atlas offsets; per brick, its jobs (one per view it shows in).
+  std::vector<glm::ivec4> table;
+  std::vector<glm::ivec2> viewRanges;
+  std::vector<std::vector<glm::ivec4>> jobsOf(schedule.renderOrder.size());
+  std::vector<glm::ivec2> largest(schedule.renderOrder.size(), glm::ivec2(0));
+  std::size_t pixels = 0, perBrickPixels = 0;
+  for (int v = 0; v < layout->viewCount(); ++v) {
+    const lightfield::ViewSchedule& vs = schedule.views[static_cast<std::size_t>(v)];
+    viewRanges.emplace_back(static_cast<int>(table.size() / 2),
+                            static_cast<int>(vs.subBuffers.size()));
+    const glm::ivec2 origin = layout->tileOrigin(v);
+    for (const lightfield::SubBuffer& sb : vs.subBuffers) {
+      const glm::ivec2 size = sb.rect.hi - sb.rect.lo;
+      table.emplace_back(sb.rect.lo, size);
+      table.emplace_back(static_cast<int>(pixels), 0, 0, 0);
+      for (std::uint32_t i = sb.first; i < sb.first + sb.count; ++i) {
+        const lightfield::PixelRect& r = vs.rects[i];
+        const std::uint32_t order = schedule.renderIndex[vs.bricks[i]];
+        auto& jobs = jobsOf[order];
+        jobs.emplace_back(v, r.lo, 0);
+        jobs.emplace_back(r.hi - r.lo, static_cast<int>(pixels), size.x);
+        jobs.emplace_back(sb.rect.lo, origin);
+        largest[order] = glm::max(largest[order], r.hi - r.lo);
+        perBrickPixels += static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
+      }
+      pixels += static_cast<std::size_t>(size.x) * size.y;
+      if (pixels > kMaxSubBufferPixels) {
+        throw Error("the sub-buffers would need more than " +
+                    std::to_string(kMaxSubBufferPixels >> 20) +
+                    " M pixels; use larger bricks, smaller tiles or fewer views");
+      }
+    }
+  }
+  std::vector<glm::ivec4> jobs;
+  std::vector<std::pair<int, int>> jobRange(jobsOf.size());
+  for (std::size_t o = 0; o < jobsOf.size(); ++o) {
+    jobRange[o] = {static_cast<int>(jobs.size() / 3), static_cast<int>(jobsOf[o].size() / 3)};
+    jobs.insert(jobs.end(), jobsOf[o].begin(), jobsOf[o].end());
+  }
+  stats_ = {};
+  stats_.views = layout->viewCount();
+  stats_.activeBricks = schedule.renderOrder.size();
+  stats_.brickProjections = schedule.listedBricks();
+  stats_.subBuffers = schedule.subBufferCount();
+  stats_.subBufferBytes = pixels * 16;
+  stats_.oneBufferPerBrickBytes = perBrickPixels * 16;
+  stats_.scheduleMs = msSince(t0);
+
+  // GPU: the per-brick passes, in render order, each after the previous one's writes.
+  const auto t1 = Clock::now();
+  const gl::Program& program = *d.program;
+  gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());
+  gl::Buffer atlas(std::max<std::size_t>(pixels, 1) * 16);
+  glClearNamedBufferData(atlas.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, nullptr);
+  jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  atlas.bindBase(GL_SHADER_STORAGE_BUFFER, 1);
+  program.set("gridScale",
+              glm::vec3(glm::dvec3(grid.volumeDims) / static_cast<double>(grid.brickSize)));
+  glProgramUniform3i(program.id(), program.location("gridDims"), grid.gridDims.x, grid.gridDims.y,
+                     grid.gridDims.z);
+  for (std::size_t o = 0; o < schedule.renderOrder.size(); ++o) {
+    const auto [first, count] = jobRange[o];
+    if (count == 0) continue;
+    const glm::ivec3 b = grid.coord(schedule.renderOrder[o]);
+    glProgramUniform3i(program.id(), program.location("brick"), b.x, b.y, b.z);
+    program.set("jobOffset", first);
+    program.use();
+    glDispatchCompute(static_cast<GLuint>((largest[o].x + 7) / 8),
+                      static_cast<GLuint>((largest[o].y + 7) / 8), static_cast<GLuint>(count));
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  }
+  glFinish();
+  stats_.bricksMs = msSince(t1);
+
+  // GPU: compositing.
+  const auto t2 = Clock::now();
+  gl::ShaderDefines defines;
+  defines["OUTPUT_FORMAT"] = d.format == PixelFormat::RGBA8 ? "rgba8" : "rgba32f";
+  auto composite = ctx.get<gl::ShaderCache>().compute("light_field_composite.comp", defines);
+  gl::Buffer tableBuffer(std::max<std::size_t>(table.size(), 1) * sizeof(glm::ivec4), table.data());
+  gl::Buffer rangeBuffer(viewRanges.size() * sizeof(glm::ivec2), viewRanges.data());
+  tableBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  atlas.bindBase(GL_SHADER_STORAGE_BUFFER, 1);
+  rangeBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 2);
+  composite->set("tiles", layout->tiles);
+  composite->set("tileSize", layout->tileSize);
+  const glm::dvec4 bg = background.get();
+  composite->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
+  d.output->bindImage(0, GL_WRITE_ONLY);
+  composite->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
+  publishOutput(d);
+  glFinish();
+  stats_.compositeMs = msSince(t2);
+  if (ctx.log) {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "LFDVR: %d views, %zu active bricks, %.1f on screen and %.1f sub-buffers per "
+                  "view; atlas %.1f MB (one buffer per brick: %.1f MB); schedule %.1f ms, bricks "
+                  "%.1f ms, composite %.1f ms",
+                  stats_.views, stats_.activeBricks,
+                  static_cast<double>(stats_.brickProjections) / stats_.views,
+                  static_cast<double>(stats_.subBuffers) / stats_.views,
+                  static_cast<double>(stats_.subBufferBytes) / 1e6,
+                  static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, stats_.scheduleMs,
+                  stats_.bricksMs, stats_.compositeMs);
+    ctx.log(buf);
+  }
+}
+
+}  // namespace voxflow

@@ -1,0 +1,42 @@
+#pragma once
+#include <memory>
+
+#include "voxflow/lightfield/brick_schedule.hpp"
+#include "voxflow/raycasting/raycaster_base.hpp"
+
+namespace voxflow {
+
+// The brick-based light-field ray caster (the thesis's LFDVR, §5.3): one brick at a time is ray
+// cast into all views before the next, into per-view sub-buffers that are composited front to
+// back at the end.
+class BrickLightFieldRaycaster : public RaycasterBase {
+ public:
+  BrickLightFieldRaycaster();
+  static const ProcessorInfo& processorInfo();
+  const ProcessorInfo& info() const override { return processorInfo(); }
+  void process(EvaluationContext& ctx) override;
+
+  DataInport<ess::BrickInfo> brickInfo{
+      "brickInfo",
+      "ESS info (from ESSInfoGenerator, with the same transfer function): its active bricks are "
+      "the units of work."};
+
+  // Of the last process().
+  struct Statistics {
+    int views = 0;
+    std::size_t activeBricks = 0;
+    std::size_t brickProjections = 0;        // bricks on screen, summed over views
+    std::size_t subBuffers = 0;              // summed over views
+    std::size_t subBufferBytes = 0;          // the sub-buffer atlas
+    std::size_t oneBufferPerBrickBytes = 0;  // what one sub-buffer per brick projection would take
+    double scheduleMs = 0;                   // CPU: render lists and sub-buffers
+    double bricksMs = 0;                     // GPU (waited for): the per-brick passes
+    double compositeMs = 0;
+  };
+  const Statistics& statistics() const { return stats_; }
+
+ private:
+  Statistics stats_;
+};
+
+}  // namespace voxflow

@@ -1,0 +1,155 @@
+// BrickLightFieldRaycaster (LFDVR) against the brute-force ray caster on the same multi-view
+// entry points: the bricks partition brute force's samples, so with early termination off the
+// quilts agree to float rounding.
+#include "ess/ess_info_generator.hpp"
+#include "gl/gl_test_util.hpp"
+#include "lightfield/brick_light_field_raycaster.hpp"
+#include "processors/processor_test_util.hpp"
+#include "raycasting/entry_exit_points.hpp"
+#include "raycasting/multi_view_entry_exit_points.hpp"
+#include "raycasting/volume_raycaster.hpp"
+#include "voxflow/io/volume_generators.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+
+struct Rig {
+  Network net;
+  MultiViewEntryExitPoints* eep;
+  ESSInfoGenerator* ess;
+  VolumeRaycaster* brute;
+  BrickLightFieldRaycaster* lfdvr;
+  KeepImage* bruteImage;
+  KeepImage* lfdvrImage;
+  explicit Rig(std::shared_ptr<Volume> v) {
+    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
+    eep = &add<MultiViewEntryExitPoints>("eep");
+    ess = &add<ESSInfoGenerator>("ess");
+    brute = &add<VolumeRaycaster>("brute");
+    lfdvr = &add<BrickLightFieldRaycaster>("lfdvr");
+    bruteImage = &add<KeepImage>("bruteImage");
+    lfdvrImage = &add<KeepImage>("lfdvrImage");
+    for (const char* to : {"eep", "ess", "brute", "lfdvr"}) {
+      net.connect("source.volume", std::string(to) + ".volume");
+    }
+    for (const char* rc : {"brute", "lfdvr"}) {
+      net.connect("eep.entry", std::string(rc) + ".entry");
+      net.connect("eep.exit", std::string(rc) + ".exit");
+    }
+    net.connect("ess.brickInfo", "lfdvr.brickInfo");
+    net.connect("brute.image", "bruteImage.image");
+    net.connect("lfdvr.image", "lfdvrImage.image");
+    for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
+                          "background", "transferFunctionResolution", "volumeSampling"}) {
+      net.link(std::string("brute.") + p, std::string("lfdvr.") + p);
+    }
+    net.link("brute.transferFunction", "ess.transferFunction");
+    net.link("brute.transferFunctionResolution", "ess.transferFunctionResolution");
+    brute->ertThreshold.set(1.0);  // early termination acts per sub-buffer in LFDVR
+    brute->transferFunction.set(TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
+                                                  {0.4, {0.2, 0.6, 1.0, 0.0}},
+                                                  {0.7, {1.0, 0.6, 0.2, 0.5}},
+                                                  {1.0, {1.0, 1.0, 0.8, 0.9}}}));
+  }
+  template <class P>
+  P& add(const char* id) {
+    return static_cast<P&>(net.add(id, std::make_unique<P>()));
+  }
+  double render(EvaluationContext& ctx) {
+    Evaluator(net).evaluate(ctx);
+    return compare(lfdvrImage->image->color(), bruteImage->image->color()).maxAbs;
+  }
+};
+
+LightFieldCamera lightField(int cols, int rows, bool inside) {
+  LightFieldCamera lf;
+  lf.centre.lookFrom = inside ? glm::dvec3(0.1, 0.05, 0.15) : glm::dvec3(0.6, 0.4, 2.0);
+  lf.centre.fovY = inside ? 70.0 : 32.0;
+  lf.cols = cols;
+  lf.rows = rows;
+  lf.parallax = rows > 1 && cols == rows ? Parallax::Full : Parallax::Horizontal;
+  lf.viewCone = inside ? 10.0 : 30.0;
+  if (inside) lf.focalDistance = 0.3;
+  return lf;
+}
+
+}  // namespace
+
+class BrickLightFieldRaycasterTest : public BothBackends {
+ protected:
+  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
+  std::unique_ptr<EvaluationContext> ctx_;
+};
+
+TEST_P(BrickLightFieldRaycasterTest, MatchesMultiViewBruteForce) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Noise, {40, 36, 32}, VoxelFormat::U8, 5);
+  Rig rig(vol);
+  double worst = 0.0;
+  const glm::ivec2 views[] = {{1, 1}, {2, 2}, {4, 4}, {8, 6}, {16, 16}};
+  for (const glm::ivec2 n : views) {
+    for (bool inside : {false, true}) {
+      rig.eep->lightFieldCamera.set(lightField(n.x, n.y, inside));
+      const int tile = n.x >= 8 ? 6 : 14;
+      rig.eep->tileSize.set({tile, tile + 2});
+      for (int brick : {8, 16, 32, 128}) {
+        rig.ess->brickSize.set(brick);
+        const double d = rig.render(*ctx_);
+        worst = std::max(worst, d);
+        EXPECT_LE(d, 1.0 / 255.0) << n.x << "x" << n.y << " views, bricks of " << brick
+                                  << (inside ? ", eyes inside" : "");
+      }
+    }
+  }
+  // Shaded, through the pool.
+  rig.eep->lightFieldCamera.set(lightField(4, 4, false));
+  rig.ess->brickSize.set(8);
+  rig.brute->shading.set(true);
+  rig.brute->volumeSampling.set("pool");
+  rig.net.connect("ess.brickInfo", "brute.brickInfo");
+  const double shaded = rig.render(*ctx_);
+  EXPECT_LE(shaded, 1.0 / 255.0);
+  worst = std::max(worst, shaded);
+  const auto& st = rig.lfdvr->statistics();
+  EXPECT_EQ(st.views, 16);
+  EXPECT_GT(st.activeBricks, 0u);
+  EXPECT_LE(st.subBuffers, st.brickProjections);
+  std::cout << "max |LFDVR - brute force| " << worst * 255.0
+            << "/255; 4x4 views, bricks of 8: " << st.activeBricks << " active, "
+            << st.subBuffers / 16.0 << " sub-buffers and " << st.brickProjections / 16.0
+            << " bricks per view\n";
+}
+
+TEST_P(BrickLightFieldRaycasterTest, RendersASingleViewFromEntryExitPoints) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {16, 16, 16}, VoxelFormat::U8, 1);
+  Network net;
+  net.add("source", std::make_unique<FixedVolume>(vol));
+  auto& eep = static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
+  net.add("ess", std::make_unique<ESSInfoGenerator>());
+  net.add("raycaster", std::make_unique<BrickLightFieldRaycaster>());
+  net.add("keep", std::make_unique<KeepImage>());
+  connectRayCastingChain(net);
+  net.connect("source.volume", "ess.volume");
+  net.connect("ess.brickInfo", "raycaster.brickInfo");
+  eep.imageSize.set({16, 16});
+  // A single view from EntryExitPoints works (its images carry a 1x1 layout), and equals the
+  // brute-force ray caster with early termination off.
+  auto& rc = static_cast<BrickLightFieldRaycaster&>(net.get("raycaster"));
+  rc.ertThreshold.set(1.0);
+  Evaluator(net).evaluate(*ctx_);
+  const std::vector<float> lfdvr = static_cast<KeepImage&>(net.get("keep")).image->color();
+  EXPECT_EQ(rc.statistics().views, 1);
+  net.remove("raycaster");
+  net.add("raycaster", std::make_unique<VolumeRaycaster>());
+  net.connect("source.volume", "raycaster.volume");
+  net.connect("eep.entry", "raycaster.entry");
+  net.connect("eep.exit", "raycaster.exit");
+  net.connect("raycaster.image", "keep.image");
+  static_cast<VolumeRaycaster&>(net.get("raycaster")).ertThreshold.set(1.0);
+  Evaluator(net).evaluate(*ctx_);
+  EXPECT_LE(compare(lfdvr, static_cast<KeepImage&>(net.get("keep")).image->color()).maxAbs,
+            1.0 / 255.0);
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(BrickLightFieldRaycasterTest);
