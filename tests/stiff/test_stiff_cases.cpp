@@ -14,6 +14,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "ess/ess_info_generator.hpp"
+#include "lightfield/brick_light_field_raycaster.hpp"
 #include "octree/octree_raycaster.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/entry_exit_points.hpp"
@@ -43,6 +44,7 @@ const std::vector<RayCasterEntry> kRayCasters = {
     {"VolumeRaycaster", [] { return std::make_unique<VolumeRaycaster>(); }},
     {"OctreeRaycaster", [] { return std::make_unique<OctreeRaycaster>(); }, true},
     {"OctreeRaycasterPool", [] { return std::make_unique<OctreeRaycaster>(); }, true, "pool"},
+    {"BrickLightFieldRaycaster", [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true},
 };
 
 // ---- cases ----------------------------------------------------------------------------------
