@@ -28,8 +28,10 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   RenderDescription renderDescription() const override;
 
   DataInport<Volume> volume{"volume", "The volume to render."};
-  DataInport<Image> entry{"entry", "Entry points (from EntryExitPoints)."};
-  DataInport<Image> exit{"exit", "Exit points (from EntryExitPoints)."};
+  DataInport<Image> entry{"entry",
+                          "Entry points (from EntryExitPoints, or MultiViewEntryExitPoints for a "
+                          "quilt of views)."};
+  DataInport<Image> exit{"exit", "Exit points (from the same processor as the entry points)."};
   DataOutport<Image> image{"image", "Premultiplied linear RGBA rendering (RGBA32F or RGBA8)."};
 
   TransferFunctionProperty transferFunction;
