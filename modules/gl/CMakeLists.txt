@@ -14,7 +14,7 @@ set_target_properties(voxflow_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(voxflow_gl
   src/context.cpp src/context_egl.cpp src/context_osmesa.cpp src/shader.cpp src/objects.cpp
   src/volume_texture.cpp src/image_texture.cpp src/camera_uniforms.cpp src/state_guard.cpp
-  src/brick_pool.cpp)
+  src/brick_pool.cpp src/entry_exit.cpp)
 add_library(voxflow::gl ALIAS voxflow_gl)
 target_include_directories(voxflow_gl PUBLIC include)
 target_link_libraries(voxflow_gl PUBLIC voxflow::core voxflow::ess voxflow_glad PRIVATE voxflow_warnings ${CMAKE_DL_LIBS})

@@ -2,6 +2,7 @@
 
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/camera_uniforms.hpp"
+#include "voxflow/gl/entry_exit.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/shader.hpp"
 
@@ -39,27 +40,13 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
   auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp");
   const glm::ivec2 size = imageSize.get();
   const double aspect = static_cast<double>(size.x) / size.y;
-  auto entryTex =
-      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
-  auto exitTex =
-      std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
   gl::setCameraUniforms(*program, camera.get(), aspect);
-  const glm::dmat4 worldToTexture = glm::inverse(vol->textureToWorld());
-  glProgramUniformMatrix4dv(program->id(), program->location("worldToTexture"), 1, GL_FALSE,
-                            &worldToTexture[0][0]);
-  entryTex->bindImage(0, GL_WRITE_ONLY);
-  exitTex->bindImage(1, GL_WRITE_ONLY);
-  program->dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));
-  glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
   auto layout = std::make_shared<ViewLayout>();
   layout->tileSize = size;
   layout->cameras = {camera.get()};
-  auto entryImg = gl::imageFromTexture(entryTex, PixelFormat::RGBA32F);
-  auto exitImg = gl::imageFromTexture(exitTex, PixelFormat::RGBA32F);
-  entryImg->setViewLayout(layout);
-  exitImg->setViewLayout(layout);
-  entry.setData(entryImg);
-  exit.setData(exitImg);
+  auto images = gl::dispatchEntryExitPoints(*program, *vol, size, std::move(layout));
+  entry.setData(images.entry);
+  exit.setData(images.exit);
 }
 
 }  // namespace voxflow

@@ -53,6 +53,26 @@ class KeepImage : public Processor {
   std::shared_ptr<const Image> image;
 };
 
+// A sink that keeps a pair of entry/exit images.
+class KeepEntryExit : public Processor {
+ public:
+  KeepEntryExit() {
+    addPort(entry);
+    addPort(exit);
+  }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"KeepEntryExit", "", "test", "", true, false};
+    return i;
+  }
+  void process(EvaluationContext&) override {
+    entryImage = entry.require();
+    exitImage = exit.require();
+  }
+  DataInport<Image> entry{"entry", ""};
+  DataInport<Image> exit{"exit", ""};
+  std::shared_ptr<const Image> entryImage, exitImage;
+};
+
 // An f32 volume of one value, longest side 1 world unit, value range [0, 1].
 inline std::shared_ptr<Volume> constantVolume(glm::ivec3 dims, float value) {
   std::vector<float> f(static_cast<std::size_t>(dims.x) * dims.y * dims.z, value);

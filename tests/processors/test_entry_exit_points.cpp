@@ -7,23 +7,6 @@
 using namespace voxflow;
 using namespace voxflow::test;
 
-namespace {
-class KeepTwo : public Processor {
- public:
-  KeepTwo() {
-    addPort(entry);
-    addPort(exit);
-  }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"KeepTwo", "", "test", "", true, false};
-    return i;
-  }
-  void process(EvaluationContext&) override {}
-  DataInport<Image> entry{"entry", ""};
-  DataInport<Image> exit{"exit", ""};
-};
-}  // namespace
-
 class EntryExitPointsTest : public BothBackends {};
 
 TEST_P(EntryExitPointsTest, MatchesCpuRayBoxIntersection) {
@@ -33,7 +16,7 @@ TEST_P(EntryExitPointsTest, MatchesCpuRayBoxIntersection) {
     Network net;
     net.add("src", std::make_unique<FixedVolume>(vol));
     auto& eep = static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
-    auto& keep = static_cast<KeepTwo&>(net.add("keep", std::make_unique<KeepTwo>()));
+    auto& keep = static_cast<KeepEntryExit&>(net.add("keep", std::make_unique<KeepEntryExit>()));
     net.connect("src.volume", "eep.volume");
     net.connect("eep.entry", "keep.entry");
     net.connect("eep.exit", "keep.exit");

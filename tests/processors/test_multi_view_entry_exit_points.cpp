@@ -13,25 +13,6 @@ using namespace voxflow::test;
 
 namespace {
 
-class KeepTwo : public Processor {
- public:
-  KeepTwo() {
-    addPort(entry);
-    addPort(exit);
-  }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"KeepTwo", "", "test", "", true, false};
-    return i;
-  }
-  void process(EvaluationContext&) override {
-    entryImage = entry.require();
-    exitImage = exit.require();
-  }
-  DataInport<Image> entry{"entry", ""};
-  DataInport<Image> exit{"exit", ""};
-  std::shared_ptr<const Image> entryImage, exitImage;
-};
-
 LightFieldCamera lightField(int cols, int rows, Parallax parallax) {
   LightFieldCamera lf;
   lf.centre.lookFrom = {0.4, 0.3, 2.2};
@@ -61,8 +42,10 @@ TEST_P(MultiViewEntryExitPointsTest, EachTileIsItsViewsSingleViewEntryExitPoints
         net.add("mv", std::make_unique<MultiViewEntryExitPoints>()));
     auto& single =
         static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
-    auto& keepMv = static_cast<KeepTwo&>(net.add("keepMv", std::make_unique<KeepTwo>()));
-    auto& keepOne = static_cast<KeepTwo&>(net.add("keepOne", std::make_unique<KeepTwo>()));
+    auto& keepMv =
+        static_cast<KeepEntryExit&>(net.add("keepMv", std::make_unique<KeepEntryExit>()));
+    auto& keepOne =
+        static_cast<KeepEntryExit&>(net.add("keepOne", std::make_unique<KeepEntryExit>()));
     net.connect("source.volume", "mv.volume");
     net.connect("source.volume", "eep.volume");
     net.connect("mv.entry", "keepMv.entry");
