@@ -6,6 +6,8 @@
 #include <cstring>
 #include <memory>
 
+#include "ess/ess_info_generator.hpp"
+#include "gl/gl_test_util.hpp"
 #include "test_util.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/image.hpp"
@@ -38,6 +40,25 @@ inline std::unique_ptr<EvaluationContext> glEvaluationContext(gl::Backend backen
   ctx->provide<gl::Context>([backend] { return gl::Context::create(backend); });
   ctx->provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
   return ctx;
+}
+
+// A test suite run once per headless backend, with an evaluation context on it.
+class BackendTest : public BothBackends {
+ protected:
+  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
+  std::unique_ptr<EvaluationContext> ctx_;
+};
+
+// Adds an ESSInfoGenerator "ess" with bricks of `brickSize`, fed by "source" and feeding
+// `caster`'s brickInfo, its transfer function (and LUT size) following the ray caster's.
+inline ESSInfoGenerator& addEssInfoFor(Network& net, const std::string& caster, int brickSize) {
+  auto& ess = static_cast<ESSInfoGenerator&>(net.add("ess", std::make_unique<ESSInfoGenerator>()));
+  ess.brickSize.set(brickSize);
+  net.connect("source.volume", "ess.volume");
+  net.connect("ess.brickInfo", caster + ".brickInfo");
+  net.link(caster + ".transferFunction", "ess.transferFunction");
+  net.link(caster + ".transferFunctionResolution", "ess.transferFunctionResolution");
+  return ess;
 }
 
 // A sink that keeps the image it is given.

@@ -77,11 +77,7 @@ LightFieldCamera lightField(int cols, int rows, bool inside) {
 
 }  // namespace
 
-class BrickLightFieldRaycasterTest : public BothBackends {
- protected:
-  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
-  std::unique_ptr<EvaluationContext> ctx_;
-};
+class BrickLightFieldRaycasterTest : public BackendTest {};
 
 TEST_P(BrickLightFieldRaycasterTest, MatchesMultiViewBruteForce) {
   auto vol = io::generateVolume(io::VolumeGenerator::Noise, {40, 36, 32}, VoxelFormat::U8, 5);

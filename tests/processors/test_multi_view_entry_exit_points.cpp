@@ -26,11 +26,7 @@ LightFieldCamera lightField(int cols, int rows, Parallax parallax) {
 
 }  // namespace
 
-class MultiViewEntryExitPointsTest : public BothBackends {
- protected:
-  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
-  std::unique_ptr<EvaluationContext> ctx_;
-};
+class MultiViewEntryExitPointsTest : public BackendTest {};
 
 TEST_P(MultiViewEntryExitPointsTest, EachTileIsItsViewsSingleViewEntryExitPoints) {
   auto vol = io::generateVolume(io::VolumeGenerator::Blob, {16, 12, 10}, VoxelFormat::U8, 1);
@@ -97,12 +93,7 @@ TEST_P(MultiViewEntryExitPointsTest, RayCastersRenderTheWholeQuiltAsTheReference
         if (octree) {
           rc = static_cast<RaycasterBase*>(
               &net.add("raycaster", std::make_unique<OctreeRaycaster>()));
-          auto& ess =
-              static_cast<ESSInfoGenerator&>(net.add("ess", std::make_unique<ESSInfoGenerator>()));
-          ess.brickSize.set(4);
-          net.connect("source.volume", "ess.volume");
-          net.connect("ess.brickInfo", "raycaster.brickInfo");
-          net.link("raycaster.transferFunction", "ess.transferFunction");
+          addEssInfoFor(net, "raycaster", 4);
         } else {
           rc = static_cast<RaycasterBase*>(
               &net.add("raycaster", std::make_unique<VolumeRaycaster>()));

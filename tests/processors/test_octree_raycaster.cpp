@@ -78,11 +78,7 @@ TransferFunction sparseTf() {
 
 }  // namespace
 
-class OctreeRaycasterTest : public BothBackends {
- protected:
-  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
-  std::unique_ptr<EvaluationContext> ctx_;
-};
+class OctreeRaycasterTest : public BackendTest {};
 
 TEST_P(OctreeRaycasterTest, MatchesBruteForceOnEveryGenerator) {
   double worst = 0.0;

@@ -42,11 +42,7 @@ Camera orbitCamera() {
 
 }  // namespace
 
-class VolumeRaycasterTest : public BothBackends {
- protected:
-  void SetUp() override { ctx_ = glEvaluationContext(GetParam()); }
-  std::unique_ptr<EvaluationContext> ctx_;
-};
+class VolumeRaycasterTest : public BackendTest {};
 
 TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
   // Every generator, both projections, with and without shading.

@@ -365,13 +365,7 @@ struct Rig {
     keep = static_cast<KeepImage*>(&net.add("keep", std::make_unique<KeepImage>()));
     connectRayCastingChain(net);
     if (rc.needsBrickInfo) {
-      auto& ess =
-          static_cast<ESSInfoGenerator&>(net.add("ess", std::make_unique<ESSInfoGenerator>()));
-      ess.brickSize.set(4);
-      net.connect("source.volume", "ess.volume");
-      net.connect("ess.brickInfo", "raycaster.brickInfo");
-      net.link("raycaster.transferFunction", "ess.transferFunction");
-      net.link("raycaster.transferFunctionResolution", "ess.transferFunctionResolution");
+      addEssInfoFor(net, "raycaster", 4);
     }
     eep.camera.set(c.camera);
     eep.imageSize.set(c.size);
