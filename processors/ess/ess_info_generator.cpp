@@ -54,6 +54,7 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   }
   std::vector<std::uint32_t> changed;
   bool allChanged = false;
+  std::weak_ptr<const Volume> changedSince = keepVolume_;
   if (!stats_ || statsVolume_ != vol.get() || stats_->brickSize != brickSize.get() ||
       stats_->bins != bins.get()) {
     const auto t0 = Clock::now();
@@ -84,6 +85,8 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   info->stats = stats_;
   info->changedBricks = std::move(changed);
   info->allChanged = allChanged;
+  info->volume = vol;
+  if (!allChanged) info->changedSince = changedSince;
   // When only this processor and its outport still hold the previous flags, their buffer is
   // reused (a fresh 16 M-entry buffer costs more in page faults than the test itself).
   if (last_ && last_.use_count() == 2 && last_->active.size() == stats_->brickCount()) {

@@ -101,6 +101,11 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
     jobs.insert(jobs.end(), jobsOf[o].begin(), jobsOf[o].end());
   }
   stats_ = {};
+  stats_.residentBricks = poolUpload().resident;
+  stats_.uploadedBricks = poolUpload().bricks;
+  stats_.uploadedBytes = poolUpload().bytes;
+  stats_.streamed = poolUpload().streamed;
+  stats_.uploadMs = poolUpload().ms;
   stats_.views = layout->viewCount();
   stats_.activeBricks = schedule.renderOrder.size();
   stats_.brickProjections = schedule.listedBricks();
@@ -155,17 +160,23 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   glFinish();
   stats_.compositeMs = msSince(t2);
   if (ctx.log) {
-    char buf[320];
+    char upload[96] = "";
+    if (volumeSampling.get() == "pool") {
+      std::snprintf(upload, sizeof upload, "%zu bricks %s (%.1f MB, %.1f ms), ",
+                    stats_.uploadedBricks, stats_.streamed ? "streamed" : "uploaded",
+                    static_cast<double>(stats_.uploadedBytes) / 1e6, stats_.uploadMs);
+    }
+    char buf[420];
     std::snprintf(buf, sizeof buf,
                   "LFDVR: %d views, %zu active bricks, %.1f on screen and %.1f sub-buffers per "
-                  "view; atlas %.1f MB (one buffer per brick: %.1f MB); schedule %.1f ms, bricks "
-                  "%.1f ms, composite %.1f ms",
+                  "view; atlas %.1f MB (one buffer per brick: %.1f MB); %sschedule %.1f ms, "
+                  "bricks %.1f ms, composite %.1f ms",
                   stats_.views, stats_.activeBricks,
                   static_cast<double>(stats_.brickProjections) / stats_.views,
                   static_cast<double>(stats_.subBuffers) / stats_.views,
                   static_cast<double>(stats_.subBufferBytes) / 1e6,
-                  static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, stats_.scheduleMs,
-                  stats_.bricksMs, stats_.compositeMs);
+                  static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, upload,
+                  stats_.scheduleMs, stats_.bricksMs, stats_.compositeMs);
     ctx.log(buf);
   }
 }

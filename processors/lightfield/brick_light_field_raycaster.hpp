@@ -29,8 +29,13 @@ class BrickLightFieldRaycaster : public RaycasterBase {
     std::size_t subBuffers = 0;              // summed over views
     std::size_t subBufferBytes = 0;          // the sub-buffer atlas
     std::size_t oneBufferPerBrickBytes = 0;  // what one sub-buffer per brick projection would take
-    double scheduleMs = 0;                   // CPU: render lists and sub-buffers
-    double bricksMs = 0;                     // GPU (waited for): the per-brick passes
+    std::size_t residentBricks = 0;          // in the brick pool (volumeSampling: pool)
+    std::size_t uploadedBricks = 0;          // sent to the brick pool this frame
+    std::size_t uploadedBytes = 0;
+    bool streamed = false;  // only changed and newly resident bricks
+    double uploadMs = 0;    // CPU: filling and issuing the brick uploads
+    double scheduleMs = 0;  // CPU: render lists and sub-buffers
+    double bricksMs = 0;    // GPU (waited for): the per-brick passes
     double compositeMs = 0;
   };
   const Statistics& statistics() const { return stats_; }

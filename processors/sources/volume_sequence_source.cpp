@@ -1,5 +1,7 @@
 #include "sources/volume_sequence_source.hpp"
 
+#include <chrono>
+#include <cstdio>
 #include <limits>
 
 #include "voxflow/core/evaluator.hpp"
@@ -48,10 +50,16 @@ VolumeSequenceSource::VolumeSequenceSource()
              "u8", "Voxel format of the generated frames (mode: generator)."),
       seed("seed", "Seed", 1, 0, std::numeric_limits<int>::max(),
            "Seed of the generator's turbulence (mode: generator)."),
-      frame("frame", "Frame", 0, 0, 100000, "The frame to publish, 0-based.") {
+      frame("frame", "Frame", 0, 0, 100000, "The frame to publish, 0-based."),
+      prefetch("prefetch", "Prefetch", true,
+               "After publishing a frame, read or generate the next one on a background thread "
+               "while the rest of the network renders this one (the streaming pipeline's first "
+               "stage). Starts once frames are asked for in order (frame f right after f-1), so "
+               "a single render never produces a frame it does not show.") {
   addPort(volume);
-  for (Property* p : std::initializer_list<Property*>{&mode, &files, &generator, &frameCount,
-                                                      &dimensions, &format, &seed, &frame}) {
+  for (Property* p :
+       std::initializer_list<Property*>{&mode, &files, &generator, &frameCount, &dimensions,
+                                        &format, &seed, &frame, &prefetch}) {
     addProperty(*p);
   }
 }
@@ -71,6 +79,41 @@ int VolumeSequenceSource::frames() {
   return static_cast<int>(paths_.size());
 }
 
+VolumeSequenceSource::~VolumeSequenceSource() {
+  if (next_.valid()) next_.wait();
+}
+
+std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, int count) const {
+  // Copies of the settings only: the function may run on another thread.
+  if (mode.get() == "files") {
+    return [path = paths_[static_cast<std::size_t>(f)], context = files.errorContext()] {
+      try {
+        return io::readVolume(path);
+      } catch (const Error& e) {
+        throw e.nestedIn(context);
+      }
+    };
+  }
+  return [gen = io::sequenceGeneratorFromString(generator.get()), dims = dimensions.get(),
+          fmt = voxelFormatFromString(format.get()), f, count,
+          s = static_cast<std::uint32_t>(seed.get()), context = dimensions.errorContext()] {
+    try {
+      return io::generateSequenceFrame(gen, dims, fmt, f, count, s);
+    } catch (const Error& e) {
+      throw e.nestedIn(context);
+    }
+  };
+}
+
+std::string VolumeSequenceSource::settingsKey() const {
+  std::string key = mode.get() + '|' + files.get() + '|' + generator.get() + '|' +
+                    std::to_string(frameCount.get()) + '|' + format.get() + '|' +
+                    std::to_string(seed.get());
+  const glm::ivec3 d = dimensions.get();
+  for (int k = 0; k < 3; ++k) key += '|' + std::to_string(d[k]);
+  return key;
+}
+
 void VolumeSequenceSource::process(EvaluationContext& ctx) {
   const int count = frames();
   const int f = frame.get();
@@ -79,23 +122,40 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
                     std::to_string(count - 1) + ")",
                 frame.errorContext());
   }
+  const std::string key = settingsKey();
   std::shared_ptr<Volume> v;
-  if (mode.get() == "files") {
-    const auto& path = paths_[static_cast<std::size_t>(f)];
-    if (ctx.log) ctx.log("frame " + std::to_string(f) + ": reading " + path.string());
-    try {
-      v = io::readVolume(path);
-    } catch (const Error& e) {
-      throw e.nestedIn(files.errorContext());
+  if (next_.valid()) {
+    const bool usable = nextFrame_ == f && nextKey_ == key;
+    const auto t0 = std::chrono::steady_clock::now();
+    std::shared_ptr<Volume> fetched = next_.get();  // rethrows the background thread's error
+    lastWaitMs_ =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (usable) v = std::move(fetched);
+  }
+  prefetched_ = v != nullptr;
+  if (prefetched_) {
+    if (ctx.log) {
+      char buf[120];
+      std::snprintf(buf, sizeof buf, "frame %d: prefetched (waited %.1f ms)", f, lastWaitMs_);
+      ctx.log(buf);
     }
   } else {
-    try {
-      v = io::generateSequenceFrame(io::sequenceGeneratorFromString(generator.get()),
-                                    dimensions.get(), voxelFormatFromString(format.get()), f, count,
-                                    static_cast<std::uint32_t>(seed.get()));
-    } catch (const Error& e) {
-      throw e.nestedIn(dimensions.errorContext());
+    lastWaitMs_ = 0;
+    if (ctx.log && mode.get() == "files") {
+      ctx.log("frame " + std::to_string(f) + ": reading " +
+              paths_[static_cast<std::size_t>(f)].string());
     }
+    v = producer(f, count)();
+  }
+  // Only once frames are being stepped in order: a single render must not pay for a frame it
+  // never shows.
+  const bool stepping = lastFrame_ == f - 1 && lastKey_ == key;
+  lastFrame_ = f;
+  lastKey_ = key;
+  if (prefetch.get() && stepping && f + 1 < count) {
+    nextFrame_ = f + 1;
+    nextKey_ = key;
+    next_ = std::async(std::launch::async, producer(f + 1, count));
   }
   volume.setData(std::move(v));
 }

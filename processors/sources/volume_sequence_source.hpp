@@ -1,5 +1,8 @@
 #pragma once
 #include <filesystem>
+#include <functional>
+#include <future>
+#include <string>
 #include <vector>
 
 #include "voxflow/core/processor.hpp"
@@ -12,6 +15,7 @@ namespace voxflow {
 class VolumeSequenceSource : public Processor {
  public:
   VolumeSequenceSource();
+  ~VolumeSequenceSource() override;
   static const ProcessorInfo& processorInfo();
   const ProcessorInfo& info() const override { return processorInfo(); }
   void process(EvaluationContext& ctx) override;
@@ -26,13 +30,27 @@ class VolumeSequenceSource : public Processor {
   OptionProperty format;
   IntProperty seed;
   IntProperty frame;
+  BoolProperty prefetch;
 
   // Frames in the sequence (files found, or frameCount); lists the files when needed.
   int frames();
+  // Of the last process(): whether the frame came from the background thread, and how long
+  // process() waited for it.
+  bool lastFrameWasPrefetched() const { return prefetched_; }
+  double lastPrefetchWaitMs() const { return lastWaitMs_; }
 
  private:
   std::vector<std::filesystem::path> paths_;
   std::string pathsFor_;  // the `files` value paths_ were listed for
+  std::function<std::shared_ptr<Volume>()> producer(int frame, int count) const;
+  std::string settingsKey() const;  // every setting but `frame` and `prefetch`
+  std::future<std::shared_ptr<Volume>> next_;
+  int nextFrame_ = -1;
+  int lastFrame_ = -2;
+  std::string lastKey_;
+  std::string nextKey_;
+  bool prefetched_ = false;
+  double lastWaitMs_ = 0;
 };
 
 }  // namespace voxflow

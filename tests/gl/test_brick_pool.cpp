@@ -125,4 +125,65 @@ TEST_P(BrickPoolTest, OnlyActiveBricksAreResident) {
   }
 }
 
+// Streaming: a pool moved through frames and resident sets by update() samples exactly like a
+// pool built fresh for each state, while uploading only changed and newly resident bricks.
+TEST_P(BrickPoolTest, StreamedUpdatesEqualFreshPools) {
+  auto ctx = gl::Context::create(GetParam());
+  const glm::ivec3 dims(40, 33, 26);
+  auto prev = io::generateVolume(io::VolumeGenerator::Noise, dims, VoxelFormat::U16, 7);
+  auto stats = ess::computeBrickStatistics(*prev, 8);
+  std::uint32_t s = 12345;
+  auto next = [&] {
+    s ^= s << 13;
+    s ^= s >> 17;
+    s ^= s << 5;
+    return s;
+  };
+  auto randomResident = [&](unsigned percent) {
+    std::vector<std::uint8_t> r(stats->brickCount());
+    for (auto& x : r) x = next() % 100 < percent;
+    return r;
+  };
+  auto resident = randomResident(50);
+  gl::BrickPool pool(*prev, *stats, resident, *ctx, stats->brickCount());
+  const auto positions = positionsFor(dims, 8);
+  for (int step = 0; step < 6; ++step) {
+    // A new frame: a few random voxels change (and so the bricks whose footprint holds them).
+    auto vol = std::make_shared<Volume>(*prev);
+    auto* voxels = reinterpret_cast<std::uint16_t*>(vol->mutableData());
+    for (int k = 0; k < 30; ++k)
+      voxels[next() % vol->voxelCount()] = static_cast<std::uint16_t>(next());
+    vol->setValueRange(prev->valueRange());
+    std::vector<std::uint32_t> changed;
+    auto newStats = ess::updateBrickStatistics(*prev, *stats, *vol, changed);
+    const auto newResident = randomResident(step % 2 ? 30u : 70u);
+    std::size_t expected = 0;
+    std::vector<std::uint8_t> isChanged(stats->brickCount(), 0);
+    for (auto b : changed) isChanged[b] = 1;
+    for (std::size_t i = 0; i < newResident.size(); ++i)
+      expected += newResident[i] && (isChanged[i] || !resident[i]);
+    ASSERT_TRUE(pool.update(*vol, *newStats, newResident, changed));
+    EXPECT_EQ(pool.uploadedBricks(), expected) << step;
+    gl::BrickPool fresh(*vol, *newStats, newResident, *ctx);
+    const Probe a = probe(*vol, pool, positions, *ctx);
+    const Probe b = probe(*vol, fresh, positions, *ctx);
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+      ASSERT_EQ(std::isnan(a.pool[i]), std::isnan(b.pool[i])) << step << " " << i;
+      // The same texels; the slots differ, so the filter weights may round differently.
+      if (!std::isnan(a.pool[i])) {
+        ASSERT_NEAR(a.pool[i], b.pool[i], 1.0 / 255.0 * 0.02 + 1e-5) << step << " " << i;
+      }
+    }
+    prev = vol;
+    stats = newStats;
+    resident = newResident;
+  }
+  // More resident bricks than slots, or another value map: the pool says it cannot stream.
+  gl::BrickPool tight(*prev, *stats, randomResident(20), *ctx);
+  EXPECT_FALSE(tight.update(*prev, *stats, std::vector<std::uint8_t>(stats->brickCount(), 1), {}));
+  auto rescaled = std::make_shared<Volume>(*prev);
+  rescaled->setValueRange({0.0, 1000.0});
+  EXPECT_FALSE(pool.update(*rescaled, *stats, resident, {}));
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(BrickPoolTest);

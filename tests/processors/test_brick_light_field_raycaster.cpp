@@ -8,6 +8,7 @@
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/multi_view_entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
+#include "sources/volume_sequence_source.hpp"
 #include "voxflow/io/volume_generators.hpp"
 
 using namespace voxflow;
@@ -146,6 +147,111 @@ TEST_P(BrickLightFieldRaycasterTest, RendersASingleViewFromEntryExitPoints) {
   Evaluator(net).evaluate(*ctx_);
   EXPECT_LE(compare(lfdvr, static_cast<KeepImage&>(net.get("keep")).image->color()).maxAbs,
             1.0 / 255.0);
+}
+
+namespace {
+// A sequence source feeding multi-view entry points, ESS info and LFDVR through the pool.
+struct SequenceRig {
+  Network net;
+  VolumeSequenceSource* source;
+  BrickLightFieldRaycaster* lfdvr;
+  KeepImage* keep;
+  explicit SequenceRig(bool shaded) {
+    source = &add<VolumeSequenceSource>("source");
+    auto& eep = add<MultiViewEntryExitPoints>("eep");
+    lfdvr = &add<BrickLightFieldRaycaster>("raycaster");
+    keep = &add<KeepImage>("keep");
+    net.connect("source.volume", "eep.volume");
+    net.connect("source.volume", "raycaster.volume");
+    net.connect("eep.entry", "raycaster.entry");
+    net.connect("eep.exit", "raycaster.exit");
+    net.connect("raycaster.image", "keep.image");
+    addEssInfoFor(net, "raycaster", 8);
+    source->dimensions.set(glm::ivec3(64));
+    source->frameCount.set(24);
+    eep.lightFieldCamera.set(lightField(2, 2, false));
+    eep.tileSize.set({24, 20});
+    lfdvr->volumeSampling.set("pool");
+    lfdvr->shading.set(shaded);
+    lfdvr->transferFunction.set(TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
+                                                  {0.3, {0.2, 0.6, 1.0, 0.0}},
+                                                  {0.6, {1.0, 0.6, 0.2, 0.4}},
+                                                  {1.0, {1.0, 1.0, 0.8, 0.9}}}));
+  }
+  template <class P>
+  P& add(const char* id) {
+    return static_cast<P&>(net.add(id, std::make_unique<P>()));
+  }
+  std::vector<float> render(EvaluationContext& ctx, int frame) {
+    source->frame.set(frame);
+    Evaluator(net).evaluate(ctx);
+    return keep->image->color();
+  }
+};
+}  // namespace
+
+// The streaming path (one network stepping through the frames: the next frame prefetched on a
+// background thread, only changed and newly resident bricks streamed into the pool) gives the
+// same frames as rendering each frame from scratch.
+TEST_P(BrickLightFieldRaycasterTest, StreamedSequenceEqualsFramesRenderedFromScratch) {
+  for (bool shaded : {false, true}) {
+    SequenceRig streamed(shaded);
+    std::size_t uploaded = 0, resident = 0;
+    int streamedFrames = 0;
+    std::vector<float> previous;
+    for (int f = 0; f < 6; ++f) {
+      const std::vector<float> a = streamed.render(*ctx_, f);
+      const auto& st = streamed.lfdvr->statistics();
+      if (f > 0) {
+        streamedFrames += st.streamed;
+        if (st.streamed) {
+          uploaded += st.uploadedBricks;
+          resident += st.residentBricks;
+        }
+      }
+      if (f > 1) {
+        EXPECT_TRUE(streamed.source->lastFrameWasPrefetched()) << f;
+      }
+      SequenceRig fresh(shaded);
+      fresh.source->prefetch.set(false);
+      const std::vector<float> b = fresh.render(*ctx_, f);
+      EXPECT_FALSE(fresh.lfdvr->statistics().streamed);
+      // Equal up to the pool's filter-weight rounding (bricks sit in other slots); a stale
+      // brick would show as a frame-to-frame difference, which is far larger.
+      EXPECT_LE(compare(a, b).maxAbs, 1.0 / 255.0) << "frame " << f << (shaded ? ", shaded" : "");
+      if (!previous.empty()) {
+        EXPECT_GT(compare(previous, b).maxAbs, 8.0 / 255.0) << f;
+      }
+      previous = b;
+    }
+    // Streaming stops only when the growing blob outgrows the pool's slots (then it is rebuilt
+    // with room to spare).
+    EXPECT_GE(streamedFrames, 3) << (shaded ? "shaded" : "");
+    std::cout << (shaded ? "shaded: " : "unshaded: ") << uploaded << " bricks streamed for "
+              << resident << " resident brick-frames (frames 1-5)\n";
+    // Shaded, the pool also holds the active bricks' empty neighbours, which never change.
+    if (shaded) {
+      EXPECT_LT(uploaded, resident / 2);
+    }
+    EXPECT_LE(uploaded, resident);
+
+    // A transfer function that shows more: no voxel changed, so only the newly resident bricks
+    // are streamed, and the frame equals one rendered from scratch.
+    const std::size_t before = streamed.lfdvr->statistics().residentBricks;
+    const TransferFunction wider({{0.0, {0.1, 0.2, 0.9, 0.0}},
+                                  {0.1, {0.2, 0.6, 1.0, 0.0}},
+                                  {0.6, {1.0, 0.6, 0.2, 0.4}},
+                                  {1.0, {1.0, 1.0, 0.8, 0.9}}});
+    streamed.lfdvr->transferFunction.set(wider);
+    const std::vector<float> a = streamed.render(*ctx_, 5);
+    const auto& st = streamed.lfdvr->statistics();
+    ASSERT_TRUE(st.streamed);
+    EXPECT_GT(st.residentBricks, before);
+    EXPECT_EQ(st.uploadedBricks, st.residentBricks - before);
+    SequenceRig fresh(shaded);
+    fresh.lfdvr->transferFunction.set(wider);
+    EXPECT_LE(compare(a, fresh.render(*ctx_, 5)).maxAbs, 1.0 / 255.0);
+  }
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(BrickLightFieldRaycasterTest);

@@ -1,84 +1,231 @@
 #include "voxflow/gl/brick_pool.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
 
 #include "voxflow/core/error.hpp"
-#include "voxflow/gl/volume_texture.hpp"
 
 namespace voxflow::gl {
 
+// A persistently mapped, coherent upload buffer cut into segments, each guarded by a fence: the
+// CPU fills one segment while the GPU copies out of the others, and waits only when it comes
+// round to a segment whose copies have not finished.
+class StagingRing {
+ public:
+  StagingRing(std::size_t segmentBytes, int segments)
+      : segmentBytes_(segmentBytes), fences_(static_cast<std::size_t>(segments), nullptr) {
+    const std::size_t bytes = segmentBytes * static_cast<std::size_t>(segments);
+    constexpr GLbitfield flags = GL_MAP_WRITE_BIT | GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT;
+    buffer_ = std::make_unique<Buffer>(bytes, nullptr, flags);
+    mapped_ = static_cast<std::byte*>(
+        glMapNamedBufferRange(buffer_->id(), 0, static_cast<GLsizeiptr>(bytes), flags));
+    if (!mapped_)
+      throw Error("brick pool: mapping the staging buffer failed", {}, ErrorKind::Backend);
+  }
+  ~StagingRing() {
+    for (GLsync f : fences_)
+      if (f) glDeleteSync(f);
+    glUnmapNamedBuffer(buffer_->id());
+  }
+  StagingRing(const StagingRing&) = delete;
+  StagingRing& operator=(const StagingRing&) = delete;
+
+  // Space for `bytes` (at most one segment): returns its offset in the buffer.
+  std::size_t allocate(std::size_t bytes) {
+    if (used_ + bytes > segmentBytes_) {
+      // Close this segment behind the copies issued from it, move on, and wait for the next
+      // segment's earlier copies.
+      fences_[current_] = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
+      current_ = (current_ + 1) % fences_.size();
+      if (GLsync f = fences_[current_]) {
+        while (glClientWaitSync(f, GL_SYNC_FLUSH_COMMANDS_BIT, 1'000'000'000) ==
+               GL_TIMEOUT_EXPIRED) {
+        }
+        glDeleteSync(f);
+        fences_[current_] = nullptr;
+      }
+      used_ = 0;
+    }
+    const std::size_t offset = current_ * segmentBytes_ + used_;
+    used_ += bytes;
+    return offset;
+  }
+  std::byte* at(std::size_t offset) const { return mapped_ + offset; }
+  GLuint id() const { return buffer_->id(); }
+
+ private:
+  std::unique_ptr<Buffer> buffer_;
+  std::byte* mapped_ = nullptr;
+  std::size_t segmentBytes_;
+  std::vector<GLsync> fences_;
+  std::size_t current_ = 0;
+  std::size_t used_ = 0;
+};
+
+namespace {
+constexpr std::size_t kStagingSegmentBytes = std::size_t{4} << 20;
+constexpr int kStagingSegments = 3;
+}  // namespace
+
 BrickPool::BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
-                     const std::vector<std::uint8_t>& active, const Context& ctx)
-    : volumeDims_(volume.dimensions()), brickSize_(stats.brickSize) {
-  if (stats.volumeDims != volume.dimensions() || active.size() != stats.brickCount()) {
+                     const std::vector<std::uint8_t>& resident, const Context& ctx,
+                     std::size_t minSlots)
+    : volumeDims_(volume.dimensions()), gridDims_(stats.gridDims), brickSize_(stats.brickSize) {
+  if (stats.volumeDims != volume.dimensions() || resident.size() != stats.brickCount()) {
     throw Error("brick pool: the brick statistics do not belong to this volume");
   }
-  for (std::uint8_t a : active) resident_ += a != 0;
+  std::size_t count = 0;
+  for (std::uint8_t a : resident) count += a != 0;
   const int slotSide = brickSize_ + 2;  // brick plus a one-voxel apron on each side
   const int limit = ctx.max3DTextureSize();
   const int perAxis = std::max(1, limit / slotSide);
   // Slots fill x first, then y, then z; keep the pool as small as the resident count allows.
-  const std::size_t needed = std::max<std::size_t>(resident_, 1);
+  const std::size_t needed = std::max<std::size_t>({count, minSlots, 1});
   slots_.x = static_cast<int>(std::min<std::size_t>(needed, static_cast<std::size_t>(perAxis)));
   slots_.y = static_cast<int>(
       std::min<std::size_t>((needed + slots_.x - 1) / slots_.x, static_cast<std::size_t>(perAxis)));
   slots_.z = static_cast<int>((needed + static_cast<std::size_t>(slots_.x) * slots_.y - 1) /
                               (static_cast<std::size_t>(slots_.x) * slots_.y));
   if (slots_.z > perAxis) {
-    throw Error("brick pool: " + std::to_string(resident_) + " active bricks of " +
+    throw Error("brick pool: " + std::to_string(count) + " active bricks of " +
                     std::to_string(brickSize_) + "^3 do not fit into 3D textures of " +
                     std::to_string(limit) + " per side",
                 {}, ErrorKind::Backend);
   }
-  const TexelLayout layout = texelLayout(volume);
-  invalid_ = layout.invalidVoxels;
+  layout_ = texelLayout(volume);
   valueMap_ = glm::vec2(normalisedValueMap(volume));
-  const std::size_t texelBytes = layout.texelBytes;
-  pool_ =
-      std::make_shared<Texture>(GL_TEXTURE_3D, layout.internalFormat, slots_ * slotSide, GL_LINEAR);
+  pool_ = std::make_shared<Texture>(GL_TEXTURE_3D, layout_.internalFormat, slots_ * slotSide,
+                                    GL_LINEAR);
   pageTable_ = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA16I, stats.gridDims, GL_NEAREST);
+  staging_ =
+      std::make_unique<StagingRing>(std::max(kStagingSegmentBytes, slotBytes()), kStagingSegments);
 
-  // Page table: slot coordinates of each brick, w = 1 when resident.
-  std::vector<std::int16_t> table(stats.brickCount() * 4, -1);
-  std::vector<std::byte> staging(static_cast<std::size_t>(slotSide) * slotSide * slotSide *
-                                 texelBytes);
-  const glm::ivec3 d = volumeDims_;
-  std::size_t slot = 0;
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  slotOf_.assign(stats.brickCount(), -1);
+  for (std::int32_t s = static_cast<std::int32_t>(slotCount()); s-- > 0;) freeSlots_.push_back(s);
   for (std::size_t i = 0; i < stats.brickCount(); ++i) {
-    if (!active[i]) continue;
-    const glm::ivec3 b = stats.coord(i);
-    const glm::ivec3 s(static_cast<int>(slot % static_cast<std::size_t>(slots_.x)),
-                       static_cast<int>((slot / static_cast<std::size_t>(slots_.x)) %
-                                        static_cast<std::size_t>(slots_.y)),
-                       static_cast<int>(slot / (static_cast<std::size_t>(slots_.x) * slots_.y)));
+    if (!resident[i]) continue;
+    slotOf_[i] = freeSlots_.back();
+    freeSlots_.pop_back();
+    uploadBrick(volume, i, slotOf_[i]);
+  }
+  resident_ = count;
+  uploadedBricks_ = count;
+  checkError("uploading the brick pool");
+  uploadPageTable();
+}
+
+BrickPool::~BrickPool() = default;
+
+bool BrickPool::update(const Volume& volume, const ess::BrickStatistics& stats,
+                       const std::vector<std::uint8_t>& resident,
+                       const std::vector<std::uint32_t>& changed) {
+  if (stats.volumeDims != volume.dimensions() || resident.size() != stats.brickCount()) {
+    throw Error("brick pool: the brick statistics do not belong to this volume");
+  }
+  const TexelLayout layout = texelLayout(volume);
+  if (volume.dimensions() != volumeDims_ || stats.gridDims != gridDims_ ||
+      stats.brickSize != brickSize_ || layout.internalFormat != layout_.internalFormat ||
+      layout.invalidVoxels != layout_.invalidVoxels ||
+      glm::vec2(normalisedValueMap(volume)) != valueMap_) {
+    return false;
+  }
+  std::size_t count = 0;
+  for (std::uint8_t a : resident) count += a != 0;
+  if (count > slotCount()) return false;
+
+  // Free the slots of bricks that left, then upload changed resident and newly resident ones.
+  for (std::size_t i = 0; i < slotOf_.size(); ++i) {
+    if (!resident[i] && slotOf_[i] >= 0) {
+      freeSlots_.push_back(slotOf_[i]);
+      slotOf_[i] = -1;
+    }
+  }
+  std::vector<std::uint8_t> isChanged(slotOf_.size(), 0);
+  for (std::uint32_t b : changed) {
+    if (b >= isChanged.size()) throw Error("brick pool: a changed brick index is out of range");
+    isChanged[b] = 1;
+  }
+  uploadedBricks_ = 0;
+  bool tableChanged = false;
+  for (std::size_t i = 0; i < slotOf_.size(); ++i) {
+    if (!resident[i]) continue;
+    if (slotOf_[i] < 0) {
+      slotOf_[i] = freeSlots_.back();
+      freeSlots_.pop_back();
+      tableChanged = true;
+    } else if (!isChanged[i]) {
+      continue;
+    }
+    uploadBrick(volume, i, slotOf_[i]);
+    ++uploadedBricks_;
+  }
+  tableChanged = tableChanged || count != resident_;
+  resident_ = count;
+  checkError("streaming bricks into the pool");
+  if (tableChanged) uploadPageTable();
+  return true;
+}
+
+std::size_t BrickPool::slotBytes() const {
+  const std::size_t side = static_cast<std::size_t>(brickSize_) + 2;
+  return side * side * side * layout_.texelBytes;
+}
+
+glm::ivec3 BrickPool::slotCoord(std::int32_t slot) const {
+  const auto s = static_cast<std::size_t>(slot);
+  const auto sx = static_cast<std::size_t>(slots_.x);
+  const auto sy = static_cast<std::size_t>(slots_.y);
+  return {static_cast<int>(s % sx), static_cast<int>((s / sx) % sy),
+          static_cast<int>(s / (sx * sy))};
+}
+
+void BrickPool::uploadBrick(const Volume& volume, std::size_t brick, std::int32_t slot) {
+  const int slotSide = brickSize_ + 2;
+  const std::size_t offset = staging_->allocate(slotBytes());
+  // Copy the brick with its apron, clamping at the volume's faces like CLAMP_TO_EDGE.
+  const glm::ivec3 b(
+      static_cast<int>(brick % static_cast<std::size_t>(gridDims_.x)),
+      static_cast<int>((brick / static_cast<std::size_t>(gridDims_.x)) %
+                       static_cast<std::size_t>(gridDims_.y)),
+      static_cast<int>(brick / (static_cast<std::size_t>(gridDims_.x) * gridDims_.y)));
+  const glm::ivec3 origin = b * brickSize_ - 1;
+  const glm::ivec3 d = volumeDims_;
+  std::byte* dst = staging_->at(offset);
+  for (int z = 0; z < slotSide; ++z) {
+    const int vz = std::clamp(origin.z + z, 0, d.z - 1);
+    for (int y = 0; y < slotSide; ++y) {
+      const int vy = std::clamp(origin.y + y, 0, d.y - 1);
+      for (int x = 0; x < slotSide; ++x) {
+        const int vx = std::clamp(origin.x + x, 0, d.x - 1);
+        const std::size_t v = (static_cast<std::size_t>(vz) * d.y + vy) * d.x + vx;
+        writeTexel(volume, layout_, v, dst);
+        dst += layout_.texelBytes;
+      }
+    }
+  }
+  const glm::ivec3 s = slotCoord(slot) * slotSide;
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, staging_->id());
+  glTextureSubImage3D(pool_->id(), 0, s.x, s.y, s.z, slotSide, slotSide, slotSide, layout_.format,
+                      layout_.type, reinterpret_cast<const void*>(offset));
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+}
+
+void BrickPool::uploadPageTable() {
+  // Page table: slot coordinates of each brick, w = 1 when resident.
+  std::vector<std::int16_t> table(slotOf_.size() * 4, -1);
+  for (std::size_t i = 0; i < slotOf_.size(); ++i) {
+    if (slotOf_[i] < 0) continue;
+    const glm::ivec3 s = slotCoord(slotOf_[i]);
     for (int k = 0; k < 3; ++k)
       table[i * 4 + static_cast<std::size_t>(k)] = static_cast<std::int16_t>(s[k]);
     table[i * 4 + 3] = 1;
-    // Copy the brick with its apron, clamping at the volume's faces like CLAMP_TO_EDGE.
-    const glm::ivec3 origin = b * brickSize_ - 1;
-    std::byte* dst = staging.data();
-    for (int z = 0; z < slotSide; ++z) {
-      const int vz = std::clamp(origin.z + z, 0, d.z - 1);
-      for (int y = 0; y < slotSide; ++y) {
-        const int vy = std::clamp(origin.y + y, 0, d.y - 1);
-        for (int x = 0; x < slotSide; ++x) {
-          const int vx = std::clamp(origin.x + x, 0, d.x - 1);
-          const std::size_t v = (static_cast<std::size_t>(vz) * d.y + vy) * d.x + vx;
-          writeTexel(volume, layout, v, dst);
-          dst += texelBytes;
-        }
-      }
-    }
-    glTextureSubImage3D(pool_->id(), 0, s.x * slotSide, s.y * slotSide, s.z * slotSide, slotSide,
-                        slotSide, slotSide, layout.format, layout.type, staging.data());
-    ++slot;
   }
-  checkError("uploading the brick pool");
-  glTextureSubImage3D(pageTable_->id(), 0, 0, 0, 0, stats.gridDims.x, stats.gridDims.y,
-                      stats.gridDims.z, GL_RGBA_INTEGER, GL_SHORT, table.data());
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(pageTable_->id(), 0, 0, 0, 0, gridDims_.x, gridDims_.y, gridDims_.z,
+                      GL_RGBA_INTEGER, GL_SHORT, table.data());
   checkError("uploading the page table");
 }
 

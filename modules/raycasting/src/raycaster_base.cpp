@@ -1,6 +1,7 @@
 #include "voxflow/raycasting/raycaster_base.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/brick_pool.hpp"
@@ -100,10 +101,18 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   const bool usePool = volumeSampling.get() == "pool";
   std::shared_ptr<const gl::VolumeTexture> volTex;
   if (usePool) {
-    const void* key[3] = {vol.get(), info.get(), glctx.token().lock().get()};
     const int size = info ? info->stats->brickSize : poolBrickSize.get();
-    if (!pool_ || !std::equal(key, key + 3, poolKey_) || size != poolBrickSizeUsed_ ||
-        shading.get() != poolShaded_) {
+    const auto sameOwner = [](const auto& weak, const auto& other) {
+      return !weak.owner_before(other) && !other.owner_before(weak);
+    };
+    const bool sameSetup = pool_ && !poolContext_.owner_before(glctx.token()) &&
+                           !glctx.token().owner_before(poolContext_) &&
+                           gl::Context::isAlive(glctx.token()) && size == poolBrickSizeUsed_ &&
+                           shading.get() == poolShaded_ && poolFromInfo_ == (info != nullptr);
+    const bool current =
+        sameSetup && sameOwner(poolVolume_, vol) && (info ? sameOwner(poolInfo_, info) : true);
+    poolUpload_ = {};
+    if (!current) {
       std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
       std::vector<std::uint8_t> all;
       if (!stats) {
@@ -128,8 +137,30 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
           !info ? all
                 : (shading.get() ? (all = ess::dilateBricks(stats->gridDims, info->active))
                                  : info->active);
-      pool_ = std::make_shared<gl::BrickPool>(*vol, *stats, resident, glctx);
-      std::copy(key, key + 3, poolKey_);
+      // A new frame or transfer function whose ESS info says which bricks changed since the
+      // volume the pool holds: stream only those (and the newly resident ones).
+      const auto t0 = std::chrono::steady_clock::now();
+      bool streamed = false;
+      if (sameSetup && info && !info->allChanged && sameOwner(info->changedSince, poolVolume_)) {
+        streamed = pool_->update(*vol, *stats, resident, info->changedBricks);
+      }
+      if (!streamed) {
+        // Rebuilt while streaming (the resident set outgrew the slots): leave room to grow.
+        std::size_t minSlots = 0;
+        if (sameSetup && info) {
+          std::size_t count = 0;
+          for (std::uint8_t r : resident) count += r;
+          minSlots = count + count / 2;
+        }
+        pool_ = std::make_shared<gl::BrickPool>(*vol, *stats, resident, glctx, minSlots);
+      }
+      poolUpload_ = {
+          pool_->uploadedBricks(), pool_->uploadedBytes(), pool_->residentBricks(), streamed,
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()};
+      poolVolume_ = vol;
+      poolInfo_ = info;
+      poolContext_ = glctx.token();
+      poolFromInfo_ = info != nullptr;
       poolBrickSizeUsed_ = size;
       poolShaded_ = shading.get();
     }

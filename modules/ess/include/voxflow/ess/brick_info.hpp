@@ -100,6 +100,11 @@ struct BrickInfo {
   // one of another size, format or value range) every brick counts as changed.
   std::vector<std::uint32_t> changedBricks;
   bool allChanged = true;
+  // The volume these statistics describe, and the one changedBricks is relative to (the same
+  // volume after a transfer-function-only change). A consumer holding the bricks of
+  // `changedSince` may stream just the changed ones (gl::BrickPool::update).
+  std::weak_ptr<const Volume> volume;
+  std::weak_ptr<const Volume> changedSince;
 };
 
 }  // namespace voxflow::ess

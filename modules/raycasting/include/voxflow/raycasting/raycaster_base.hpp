@@ -21,6 +21,7 @@ namespace voxflow {
 namespace gl {
 class Texture;
 class BrickPool;
+struct ContextToken;
 }  // namespace gl
 
 class RaycasterBase : public Processor, public ReferenceComparable {
@@ -67,6 +68,15 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   Dispatch prepareDispatch(EvaluationContext& ctx, const std::string& shader,
                            gl::ShaderDefines defines,
                            const std::shared_ptr<const ess::BrickInfo>& info);
+  // What the last prepareDispatch() sent to the brick pool (nothing when the pool was current).
+  struct PoolUpload {
+    std::size_t bricks = 0;
+    std::size_t bytes = 0;
+    std::size_t resident = 0;  // bricks the pool holds after the upload
+    bool streamed = false;  // only changed and newly resident bricks (BrickPool::update)
+    double ms = 0;          // CPU time of the upload calls
+  };
+  const PoolUpload& poolUpload() const { return poolUpload_; }
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
   void finishDispatch(const Dispatch& d);
   // Publishes d.output on `image` (for ray casters that fill it their own way).
@@ -75,7 +85,13 @@ class RaycasterBase : public Processor, public ReferenceComparable {
  private:
   std::shared_ptr<gl::Texture> lut_;
   std::shared_ptr<gl::BrickPool> pool_;
-  const void* poolKey_[3] = {nullptr, nullptr, nullptr};  // volume, brick info, context
+  // What the pool holds: weak references, so they neither keep data alive nor mistake a new
+  // object at a freed one's address for the old one.
+  std::weak_ptr<const Volume> poolVolume_;
+  std::weak_ptr<const ess::BrickInfo> poolInfo_;
+  std::weak_ptr<gl::ContextToken> poolContext_;
+  bool poolFromInfo_ = false;
+  PoolUpload poolUpload_;
   int poolBrickSizeUsed_ = 0;
   bool poolShaded_ = false;  // the pool holds the active bricks' neighbours too
 };
