@@ -214,11 +214,11 @@ double parseFraction(const std::string& text, const std::string& what) {
 namespace {
 
 void printTimes(const EvaluationRecord& rec, std::ostream& out) {
-  out << std::left << std::setw(18) << "processor" << std::setw(20) << "type" << std::setw(5)
+  out << std::left << std::setw(18) << "processor" << std::setw(26) << "type" << std::setw(5)
       << "ran" << std::right << std::setw(11) << "wall ms" << std::setw(11) << "gpu ms"
       << "\n";
   for (const ProcessorRecord& r : rec.processors) {
-    out << std::left << std::setw(18) << r.identifier << std::setw(20) << r.classIdentifier
+    out << std::left << std::setw(18) << r.identifier << std::setw(26) << r.classIdentifier
         << std::setw(5) << (r.ran ? "yes" : "no") << std::right << std::fixed
         << std::setprecision(2) << std::setw(11) << r.wallMs;
     if (r.gpuMs >= 0.0) {
@@ -228,7 +228,7 @@ void printTimes(const EvaluationRecord& rec, std::ostream& out) {
     }
     out << "\n";
   }
-  out << std::left << std::setw(43) << "total" << std::right << std::setw(11) << rec.wallMs << "\n";
+  out << std::left << std::setw(49) << "total" << std::right << std::setw(11) << rec.wallMs << "\n";
 }
 
 int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {

@@ -39,8 +39,14 @@ const ProcessorInfo& BrickLightFieldRaycaster::processorInfo() {
   return info;
 }
 
-BrickLightFieldRaycaster::BrickLightFieldRaycaster() {
+BrickLightFieldRaycaster::BrickLightFieldRaycaster()
+    : subBufferGrowth("subBufferGrowth", "Sub-buffer growth", 2.0, 1.0, 1e9,
+                      "A brick shares a sub-buffer only while the grown buffer stays within this "
+                      "many times the area of the two it replaces. 1: the atlas never exceeds one "
+                      "buffer per brick projection; large: fewest sub-buffers (less compositing, "
+                      "more memory).") {
   addPort(brickInfo);
+  addProperty(subBufferGrowth);
 }
 
 void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
@@ -59,8 +65,8 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 
   // CPU: render order, per-view lists, sub-buffers.
   const auto t0 = Clock::now();
-  const lightfield::BrickSchedule schedule =
-      lightfield::scheduleBricks(grid, info->active, vol->textureToWorld(), *layout);
+  const lightfield::BrickSchedule schedule = lightfield::scheduleBricks(
+      grid, info->active, vol->textureToWorld(), *layout, subBufferGrowth.get());
   // Sub-buffer table and atlas offsets; per brick, its jobs (one per view it shows in).
   std::vector<glm::ivec4> table;
   std::vector<glm::ivec2> viewRanges;

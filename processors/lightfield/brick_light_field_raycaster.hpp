@@ -16,6 +16,8 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   const ProcessorInfo& info() const override { return processorInfo(); }
   void process(EvaluationContext& ctx) override;
 
+  FloatProperty subBufferGrowth;
+
   DataInport<ess::BrickInfo> brickInfo{
       "brickInfo",
       "ESS info (from ESSInfoGenerator, with the same transfer function): its active bricks are "

@@ -131,7 +131,9 @@ TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
   std::size_t listed = 0, subBuffers = 0;
   for (int trial = 0; trial < 60; ++trial) {
     const RandomCase c = randomCase(rng, trial);
-    const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout);
+    // Every growth limit keeps the order (it only forbids joins).
+    const double growth[] = {1.0, 2.0, 1e30};
+    const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout, growth[trial % 3]);
     std::vector<glm::vec4> colour(c.grid.brickCount());
     for (auto& col : colour) {
       const float a = u01(rng);
@@ -197,8 +199,26 @@ TEST(BrickSchedule, APlanarCameraArraySharesSubBuffers) {
   lf.centre.fovY = 30.0;
   lf.cols = 9;
   lf.rows = 1;
-  const BrickSchedule s = scheduleBricks(grid, std::vector<std::uint8_t>(64, 1),
-                                         textureToWorld(dims), layoutOf(lf, {64, 80}));
+  const auto schedule = [&](double growth) {
+    return scheduleBricks(grid, std::vector<std::uint8_t>(64, 1), textureToWorld(dims),
+                          layoutOf(lf, {64, 80}), growth);
+  };
+  const BrickSchedule s = schedule(1e30);  // joins whenever the order allows
+  // Growth limits trade sub-buffers for memory: 1 keeps the atlas within one buffer per brick.
+  const BrickSchedule tight = schedule(1.0), usual = schedule(2.0);
+  std::size_t perBrick = 0;
+  for (const ViewSchedule& v : tight.views) {
+    for (const PixelRect& r : v.rects) {
+      perBrick += static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
+    }
+  }
+  EXPECT_LE(tight.subBufferPixels(), perBrick);
+  EXPECT_LE(s.subBufferCount(), usual.subBufferCount());
+  EXPECT_LE(usual.subBufferCount(), tight.subBufferCount());
+  std::cout << "growth 1 / 2 / unlimited: " << tight.subBufferCount() << " / "
+            << usual.subBufferCount() << " / " << s.subBufferCount() << " sub-buffers, "
+            << tight.subBufferPixels() << " / " << usual.subBufferPixels() << " / "
+            << s.subBufferPixels() << " pixels (one per brick: " << perBrick << ")\n";
   std::size_t worst = 0;
   for (const ViewSchedule& v : s.views) {
     EXPECT_EQ(v.bricks.size(), 64u);

@@ -50,6 +50,10 @@ glm::dvec3 toGrid(const ess::BrickStatistics& g, const glm::dmat4& worldToTextur
          static_cast<double>(g.brickSize);
 }
 
+std::size_t area(const PixelRect& r) {
+  return r.empty() ? 0 : static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
+}
+
 double gridDistance2(const ess::BrickStatistics& g, std::size_t brick, const glm::dvec3& eye) {
   // (Used for the overall order; per-view lists come from the grid's visibility relation.)
   const glm::dvec3 c = glm::dvec3(g.coord(brick)) + 0.5;
@@ -94,7 +98,12 @@ PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
 
 BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
                              const std::vector<std::uint8_t>& active,
-                             const glm::dmat4& textureToWorld, const ViewLayout& layout) {
+                             const glm::dmat4& textureToWorld, const ViewLayout& layout,
+                             double maxGrowth) {
+  if (!(maxGrowth >= 1.0)) {
+    throw Error("scheduleBricks: the sub-buffer growth limit must be at least 1, got " +
+                std::to_string(maxGrowth));
+  }
   if (active.size() != grid.brickCount()) {
     throw Error("scheduleBricks: " + std::to_string(active.size()) + " flags for " +
                 std::to_string(grid.brickCount()) + " bricks");
@@ -193,6 +202,15 @@ BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
     for (std::uint32_t i = 0; i < vs.bricks.size(); ++i) {
       const std::uint32_t ri = s.renderIndex[vs.bricks[i]];
       bool join = !vs.subBuffers.empty();
+      if (join) {
+        // Memory: join only while the grown buffer stays within maxGrowth times the two
+        // buffers it replaces (1: the atlas never exceeds one buffer per brick projection).
+        const SubBuffer& run = vs.subBuffers.back();
+        PixelRect grown = run.rect;
+        grown.grow(vs.rects[i]);
+        join = static_cast<double>(area(grown)) <=
+               maxGrowth * static_cast<double>(area(run.rect) + area(vs.rects[i]));
+      }
       if (join && ri < runMaxIndex) {
         const SubBuffer& run = vs.subBuffers.back();
         for (std::uint32_t m = run.first; m < run.first + run.count && join; ++m) {

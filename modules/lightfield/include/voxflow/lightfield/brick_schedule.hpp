@@ -67,9 +67,13 @@ PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
                        const glm::dmat4& textureToWorld, const ViewLayout& layout, int view);
 
 // Scheduling for all views of `layout` (parallel over views). Only bricks flagged in `active`
-// are listed; bricks off screen in a view are left out of its list.
+// are listed; bricks off screen in a view are left out of its list. A brick joins a sub-buffer
+// only while the grown buffer stays within `maxGrowth` times the area of the two it replaces:
+// 1 keeps the atlas within one buffer per brick projection, infinity joins whenever the order
+// allows (fewest sub-buffers).
 BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
                              const std::vector<std::uint8_t>& active,
-                             const glm::dmat4& textureToWorld, const ViewLayout& layout);
+                             const glm::dmat4& textureToWorld, const ViewLayout& layout,
+                             double maxGrowth = 2.0);
 
 }  // namespace voxflow::lightfield
