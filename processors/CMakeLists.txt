@@ -11,5 +11,5 @@ add_library(voxflow_processors
   ess/ess_info_generator.cpp)
 add_library(voxflow::processors ALIAS voxflow_processors)
 target_include_directories(voxflow_processors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield
-                      PRIVATE voxflow_warnings)
+target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield voxflow::bvh
+                      PRIVATE TBB::tbb voxflow_warnings)

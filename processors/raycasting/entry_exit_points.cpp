@@ -36,15 +36,22 @@ EntryExitPoints::EntryExitPoints()
 
 void EntryExitPoints::process(EvaluationContext& ctx) {
   auto vol = volume.require();
-  ctx.get<gl::Context>().makeCurrent();
-  auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp");
+  auto& glctx = ctx.get<gl::Context>();
   const glm::ivec2 size = imageSize.get();
-  const double aspect = static_cast<double>(size.x) / size.y;
-  gl::setCameraUniforms(*program, camera.get(), aspect);
   auto layout = std::make_shared<ViewLayout>();
   layout->tileSize = size;
   layout->cameras = {camera.get()};
-  auto images = gl::dispatchEntryExitPoints(*program, *vol, size, std::move(layout));
+  if (const gl::EntryExitImages* same = cache_.find(*vol, *layout, glctx)) {
+    entry.setData(same->entry);
+    exit.setData(same->exit);
+    return;
+  }
+  glctx.makeCurrent();
+  auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp");
+  const double aspect = static_cast<double>(size.x) / size.y;
+  gl::setCameraUniforms(*program, camera.get(), aspect);
+  auto images = gl::dispatchEntryExitPoints(*program, *vol, size, layout);
+  cache_.store(*vol, *layout, glctx, images);
   entry.setData(images.entry);
   exit.setData(images.exit);
 }

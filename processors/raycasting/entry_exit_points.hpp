@@ -2,6 +2,7 @@
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/processor.hpp"
 #include "voxflow/core/volume.hpp"
+#include "voxflow/gl/entry_exit.hpp"
 
 namespace voxflow {
 
@@ -22,6 +23,9 @@ class EntryExitPoints : public Processor {
 
   CameraProperty camera;
   IntVec2Property imageSize;
+
+ private:
+  gl::EntryExitCache cache_;  // a new frame with the same box republishes the last images
 };
 
 }  // namespace voxflow

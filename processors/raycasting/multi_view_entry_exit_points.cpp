@@ -70,14 +70,21 @@ void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
                           c.shift.x,    c.shift.y};
     params.insert(params.end(), p, p + 20);
   }
-  ctx.get<gl::Context>().makeCurrent();
+  auto& glctx = ctx.get<gl::Context>();
+  if (const gl::EntryExitImages* same = cache_.find(*vol, *layout, glctx)) {
+    entry.setData(same->entry);
+    exit.setData(same->exit);
+    return;
+  }
+  glctx.makeCurrent();
   auto program =
       ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", {{"MULTI_VIEW", "1"}});
   gl::Buffer cameras(params.size() * sizeof(double), params.data());
   cameras.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
   program->set("tiles", layout->tiles);
   program->set("tileSize", tile);
-  auto images = gl::dispatchEntryExitPoints(*program, *vol, size, std::move(layout));
+  auto images = gl::dispatchEntryExitPoints(*program, *vol, size, layout);
+  cache_.store(*vol, *layout, glctx, images);
   entry.setData(images.entry);
   exit.setData(images.exit);
 }

@@ -2,6 +2,7 @@
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/processor.hpp"
 #include "voxflow/core/volume.hpp"
+#include "voxflow/gl/entry_exit.hpp"
 
 namespace voxflow {
 
@@ -21,6 +22,9 @@ class MultiViewEntryExitPoints : public Processor {
 
   LightFieldCameraProperty lightFieldCamera;
   IntVec2Property tileSize;
+
+ private:
+  gl::EntryExitCache cache_;  // a new frame with the same box republishes the last images
 };
 
 }  // namespace voxflow

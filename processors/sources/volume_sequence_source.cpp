@@ -4,6 +4,14 @@
 #include <cstdio>
 #include <limits>
 
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
+
+#include <tbb/task_arena.h>
+
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -78,6 +86,15 @@ int VolumeSequenceSource::frames() {
   }
   return static_cast<int>(paths_.size());
 }
+
+namespace {
+void lowerThisThreadsPriority() {
+#ifdef __linux__
+  // Linux nice values are per thread: 19 is the lowest priority.
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
+#endif
+}
+}  // namespace
 
 VolumeSequenceSource::~VolumeSequenceSource() {
   if (next_.valid()) next_.wait();
@@ -155,7 +172,13 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
   if (prefetch.get() && stepping && f + 1 < count) {
     nextFrame_ = f + 1;
     nextKey_ = key;
-    next_ = std::async(std::launch::async, producer(f + 1, count));
+    next_ = std::async(std::launch::async, [produce = producer(f + 1, count)] {
+      // In the background: on cores the renderer leaves idle, serially, so that it never slows
+      // the frame being rendered (with a CPU GL driver the renderer itself needs every core).
+      lowerThisThreadsPriority();
+      tbb::task_arena serial(1);
+      return serial.execute(produce);
+    });
   }
   volume.setData(std::move(v));
 }

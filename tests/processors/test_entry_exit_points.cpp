@@ -64,4 +64,52 @@ TEST_P(EntryExitPointsTest, MatchesCpuRayBoxIntersection) {
   }
 }
 
+namespace {
+// A source whose volume the test swaps between evaluations.
+class SwappableVolume : public Processor {
+ public:
+  SwappableVolume() { addPort(out); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"SwappableVolume", "", "test", "", false, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { out.setData(volume); }
+  DataOutport<Volume> out{"volume", ""};
+  std::shared_ptr<Volume> volume;
+};
+}  // namespace
+
+// A new volume with the same box (a sequence frame) republishes the same images; another box or
+// camera recomputes them.
+TEST_P(EntryExitPointsTest, ANewVolumeWithTheSameBoxReusesTheImages) {
+  auto ctx = glEvaluationContext(GetParam());
+  Network net;
+  auto& src = static_cast<SwappableVolume&>(net.add("src", std::make_unique<SwappableVolume>()));
+  auto& eep = static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
+  auto& keep = static_cast<KeepEntryExit&>(net.add("keep", std::make_unique<KeepEntryExit>()));
+  net.connect("src.volume", "eep.volume");
+  net.connect("eep.entry", "keep.entry");
+  net.connect("eep.exit", "keep.exit");
+  eep.imageSize.set({24, 16});
+  src.volume = io::generateVolume(io::VolumeGenerator::Blob, {16, 16, 16}, VoxelFormat::U8, 1);
+  Evaluator(net).evaluate(*ctx);
+  const auto first = keep.entryImage;
+  src.volume = io::generateVolume(io::VolumeGenerator::Noise, {16, 16, 16}, VoxelFormat::U8, 2);
+  net.get("src").invalidate(InvalidationLevel::Output);
+  Evaluator(net).evaluate(*ctx);
+  EXPECT_EQ(keep.entryImage, first);  // same box, same camera: the same images
+  auto stretched = io::generateVolume(io::VolumeGenerator::Noise, {16, 16, 16}, VoxelFormat::U8, 2);
+  stretched->setSpacing({0.1, 0.05, 0.05});
+  src.volume = stretched;
+  net.get("src").invalidate(InvalidationLevel::Output);
+  Evaluator(net).evaluate(*ctx);
+  EXPECT_NE(keep.entryImage, first);
+  const auto second = keep.entryImage;
+  Camera cam = eep.camera.get();
+  cam.lookFrom.x += 0.1;
+  eep.camera.set(cam);
+  Evaluator(net).evaluate(*ctx);
+  EXPECT_NE(keep.entryImage, second);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(EntryExitPointsTest);

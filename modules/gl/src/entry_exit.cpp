@@ -5,6 +5,26 @@
 
 namespace voxflow::gl {
 
+const EntryExitImages* EntryExitCache::find(const Volume& volume, const ViewLayout& layout,
+                                            const Context& ctx) const {
+  const auto token = ctx.token();
+  const bool sameContext =
+      !context_.expired() && !context_.owner_before(token) && !token.owner_before(context_);
+  if (!images_.entry || !sameContext || volume.textureToWorld() != textureToWorld_ ||
+      !(layout == layout_)) {
+    return nullptr;
+  }
+  return &images_;
+}
+
+void EntryExitCache::store(const Volume& volume, const ViewLayout& layout, const Context& ctx,
+                           EntryExitImages images) {
+  context_ = ctx.token();
+  textureToWorld_ = volume.textureToWorld();
+  layout_ = layout;
+  images_ = std::move(images);
+}
+
 EntryExitImages dispatchEntryExitPoints(const Program& program, const Volume& volume,
                                         glm::ivec2 size, std::shared_ptr<const ViewLayout> layout) {
   const glm::dmat4 worldToTexture = glm::inverse(volume.textureToWorld());

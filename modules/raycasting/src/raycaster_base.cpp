@@ -47,7 +47,11 @@ RaycasterBase::RaycasterBase()
                      "dense", "How the volume is stored on the GPU.", InvalidationLevel::Resources),
       poolBrickSize("poolBrickSize", "Pool brick size", 32, 4, 256,
                     "Brick size of the pool when no brickInfo is connected (then every brick is "
-                    "resident).") {
+                    "resident)."),
+      poolStreaming("poolStreaming", "Pool streaming", true,
+                    "When a new frame or transfer function comes with ESS info saying which "
+                    "bricks changed, upload only those and the newly resident ones into the "
+                    "existing pool; off: rebuild the pool (for comparison).") {
   addPort(volume);
   addPort(entry);
   addPort(exit);
@@ -55,7 +59,7 @@ RaycasterBase::RaycasterBase()
   for (Property* p : std::initializer_list<Property*>{
            &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
            &shininess, &background, &camera, &transferFunctionResolution, &outputFormat,
-           &volumeSampling, &poolBrickSize}) {
+           &volumeSampling, &poolBrickSize, &poolStreaming}) {
     addProperty(*p);
   }
 }
@@ -141,7 +145,8 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
       // volume the pool holds: stream only those (and the newly resident ones).
       const auto t0 = std::chrono::steady_clock::now();
       bool streamed = false;
-      if (sameSetup && info && !info->allChanged && sameOwner(info->changedSince, poolVolume_)) {
+      if (poolStreaming.get() && sameSetup && info && !info->allChanged &&
+          sameOwner(info->changedSince, poolVolume_)) {
         streamed = pool_->update(*vol, *stats, resident, info->changedBricks);
       }
       if (!streamed) {

@@ -6,6 +6,7 @@
 
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/volume.hpp"
+#include "voxflow/gl/context.hpp"
 #include "voxflow/gl/shader.hpp"
 
 namespace voxflow::gl {
@@ -13,6 +14,24 @@ namespace voxflow::gl {
 struct EntryExitImages {
   std::shared_ptr<Image> entry;
   std::shared_ptr<Image> exit;
+};
+
+// The last images an entry/exit-point processor made and what made them. A new volume with the
+// same box in the world (a frame of a sequence) seen by the same views gives the same images, so
+// they are published again instead of recomputed.
+class EntryExitCache {
+ public:
+  // The cached images when they were made on `ctx` for `volume`'s box and `layout`; else null.
+  const EntryExitImages* find(const Volume& volume, const ViewLayout& layout,
+                              const Context& ctx) const;
+  void store(const Volume& volume, const ViewLayout& layout, const Context& ctx,
+             EntryExitImages images);
+
+ private:
+  std::weak_ptr<ContextToken> context_;
+  glm::dmat4 textureToWorld_{0.0};
+  ViewLayout layout_;
+  EntryExitImages images_;
 };
 
 EntryExitImages dispatchEntryExitPoints(const Program& program, const Volume& volume,

@@ -49,6 +49,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   OptionProperty outputFormat;
   OptionProperty volumeSampling;
   IntProperty poolBrickSize;
+  BoolProperty poolStreaming;
 
  protected:
   // Adds the shared ports (volume, entry, exit, image) and properties, in that order.
