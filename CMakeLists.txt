@@ -52,3 +52,5 @@ endif()
 # Benchmark drivers (bench/README.md).
 add_executable(voxflow_ess_bench bench/ess_bench.cpp)
 target_link_libraries(voxflow_ess_bench PRIVATE voxflow::ess voxflow::io voxflow_warnings)
+add_executable(voxflow_bvh_bench bench/bvh_bench.cpp)
+target_link_libraries(voxflow_bvh_bench PRIVATE voxflow::bvh voxflow::ess voxflow::io voxflow_warnings)

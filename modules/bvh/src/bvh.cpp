@@ -1,8 +1,10 @@
 #include "voxflow/bvh/bvh.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <limits>
 
 #include <tbb/task_group.h>
@@ -13,50 +15,76 @@ namespace voxflow::bvh {
 
 namespace {
 
+// Four-float vectors (GCC/Clang vector extension): bounds grow with one min and one max
+// instruction instead of three each, which matters in the binning loop. Lane 3 is unused.
+using Float4 = float __attribute__((vector_size(16)));
+
+Float4 vmin(Float4 a, Float4 b) {
+  return a < b ? a : b;
+}
+Float4 vmax(Float4 a, Float4 b) {
+  return a > b ? a : b;
+}
+
 struct Bounds {
-  glm::vec3 lo{std::numeric_limits<float>::max()};
-  glm::vec3 hi{-std::numeric_limits<float>::max()};
-  void grow(const glm::vec3& l, const glm::vec3& h) {
-    lo = glm::min(lo, l);
-    hi = glm::max(hi, h);
+  static constexpr float kBig = std::numeric_limits<float>::max();
+  Float4 lo = {kBig, kBig, kBig, 0.0f};
+  Float4 hi = {-kBig, -kBig, -kBig, 0.0f};
+  void grow(Float4 l, Float4 h) {
+    lo = vmin(lo, l);
+    hi = vmax(hi, h);
   }
   void grow(const Bounds& b) { grow(b.lo, b.hi); }
   float area() const {
-    const glm::vec3 e = glm::max(hi - lo, glm::vec3(0.0f));
-    return e.x * e.y + e.y * e.z + e.z * e.x;
+    const Float4 e = vmax(hi - lo, Float4{0.0f, 0.0f, 0.0f, 0.0f});
+    return e[0] * e[1] + e[1] * e[2] + e[2] * e[0];
   }
+  glm::vec3 low() const { return {lo[0], lo[1], lo[2]}; }
+  glm::vec3 high() const { return {hi[0], hi[1], hi[2]}; }
 };
 
 // Subtrees of at least this many boxes are built as parallel tasks.
 constexpr std::size_t kParallelBoxes = 4096;
+constexpr int kMaxBins = 32;
+
+// A box as the builder sees it: 32 bytes, contiguous, partitioned in place (no index
+// indirection). Its index rides in lane 3 of `lo` as a bit pattern (a denormal or zero as a
+// float, so the min/max of bounds never meets a NaN; bounds ignore lane 3).
+struct Prim {
+  Float4 lo, hi;
+  float centre(int axis) const { return lo[axis] + hi[axis]; }  // twice the centre
+  std::uint32_t index() const {
+    const float f = lo[3];
+    std::uint32_t i;
+    std::memcpy(&i, &f, sizeof i);
+    return i;
+  }
+};
 
 class Builder {
  public:
-  Builder(std::vector<CellBox>& boxes, const BvhBuildOptions& o)
-      : boxes_(boxes), options_(o), nodes_(std::max<std::size_t>(2 * boxes.size(), 1)) {
-    lo_.resize(boxes.size());
-    hi_.resize(boxes.size());
-    centre_.resize(boxes.size());
-    order_.resize(boxes.size());
+  Builder(const std::vector<CellBox>& boxes, const BvhBuildOptions& o)
+      : options_(o), nodes_(std::max<std::size_t>(2 * boxes.size(), 1)), prims_(boxes.size()) {
     for (std::size_t i = 0; i < boxes.size(); ++i) {
-      lo_[i] = glm::vec3(boxes[i].lo);
-      hi_[i] = glm::vec3(boxes[i].hi);
-      centre_[i] = 0.5f * (lo_[i] + hi_[i]);
-      order_[i] = static_cast<std::uint32_t>(i);
+      const glm::vec3 lo(boxes[i].lo), hi(boxes[i].hi);
+      const auto index = static_cast<std::uint32_t>(i);
+      float bits;
+      std::memcpy(&bits, &index, sizeof bits);
+      prims_[i] = {Float4{lo.x, lo.y, lo.z, bits}, Float4{hi.x, hi.y, hi.z, 0.0f}};
     }
   }
 
-  Bvh run() {
+  Bvh run(const std::vector<CellBox>& boxes) {
     Bvh out;
-    if (!boxes_.empty()) {
-      next_ = 1;
+    if (!prims_.empty()) {
+      Range all{0, prims_.size(), {}};
+      measure(all);
       tbb::task_group tasks;
-      build(0, 0, boxes_.size(), 1, tasks);
+      build(0, all, 1, tasks);
       tasks.wait();
       nodes_.resize(next_.load());
-      std::vector<CellBox> sorted(boxes_.size());
-      for (std::size_t i = 0; i < order_.size(); ++i) sorted[i] = boxes_[order_[i]];
-      out.boxes = std::move(sorted);
+      out.boxes.resize(prims_.size());
+      for (std::size_t i = 0; i < prims_.size(); ++i) out.boxes[i] = boxes[prims_[i].index()];
       out.nodes = std::move(nodes_);
       out.depth = depth_.load();
     }
@@ -64,89 +92,109 @@ class Builder {
   }
 
  private:
-  void build(std::size_t node, std::size_t begin, std::size_t end, int depth,
-             tbb::task_group& tasks) {
-    Bounds bounds, centres;
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::uint32_t p = order_[i];
-      bounds.grow(lo_[p], hi_[p]);
-      centres.grow(centre_[p], centre_[p]);
-    }
+  // Boxes [begin, end) with their bounds.
+  struct Range {
+    std::size_t begin, end;
+    Bounds bounds;
+    std::size_t count() const { return end - begin; }
+  };
+
+  void measure(Range& r) const {
+    r.bounds = {};
+    for (std::size_t i = r.begin; i < r.end; ++i) r.bounds.grow(prims_[i].lo, prims_[i].hi);
+  }
+
+  void build(std::size_t node, const Range& r, int depth, tbb::task_group& tasks) {
     BvhNode& n = nodes_[node];
-    n.lo = bounds.lo;
-    n.hi = bounds.hi;
-    const std::size_t count = end - begin;
-    const std::size_t split = count > 1 ? chooseSplit(begin, end, bounds, centres) : begin;
-    if (split == begin || split == end) {
-      n.leftOrFirst = static_cast<std::int32_t>(begin);
-      n.count = static_cast<std::int32_t>(count);
+    n.lo = r.bounds.low();
+    n.hi = r.bounds.high();
+    Range left, right;
+    if (r.count() < 2 || !split(r, left, right)) {
+      n.leftOrFirst = static_cast<std::int32_t>(r.begin);
+      n.count = static_cast<std::int32_t>(r.count());
       int d = depth_.load();
       while (depth > d && !depth_.compare_exchange_weak(d, depth)) {
       }
       return;
     }
-    const std::size_t left = next_.fetch_add(2);
-    n.leftOrFirst = static_cast<std::int32_t>(left);
+    const std::size_t child = next_.fetch_add(2);
+    n.leftOrFirst = static_cast<std::int32_t>(child);
     n.count = 0;
-    auto buildLeft = [=, this, &tasks] { build(left, begin, split, depth + 1, tasks); };
-    if (split - begin >= kParallelBoxes) {
-      tasks.run(buildLeft);
+    if (left.count() >= kParallelBoxes && right.count() >= kParallelBoxes) {
+      tasks.run([=, this, &tasks] { build(child, left, depth + 1, tasks); });
     } else {
-      buildLeft();
+      build(child, left, depth + 1, tasks);
     }
-    build(left + 1, split, end, depth + 1, tasks);
+    build(child + 1, right, depth + 1, tasks);
   }
 
-  // Binned SAH over the widest centroid axis; returns the partition point, or begin/end for a
-  // leaf. Ranges above maxLeafBoxes are always split (by the median when centres coincide).
-  std::size_t chooseSplit(std::size_t begin, std::size_t end, const Bounds& bounds,
-                          const Bounds& centres) {
-    const std::size_t count = end - begin;
+  // Binned SAH over the widest axis, bins spread over the bounds (not the centres' bounds:
+  // one pass less per level). False: make `r` a leaf. Ranges above maxLeafBoxes are always
+  // split (by the median when their centres fall in one bin). The children's bounds come from
+  // the bins, so each level reads its boxes twice (bin, partition).
+  bool split(const Range& r, Range& left, Range& right) {
+    const std::size_t count = r.count();
     const bool mustSplit = count > static_cast<std::size_t>(options_.maxLeafBoxes);
-    const glm::vec3 extent = centres.hi - centres.lo;
+    const glm::vec3 extent = r.bounds.high() - r.bounds.low();
     const int axis =
         extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
-    const auto first = order_.begin() + static_cast<std::ptrdiff_t>(begin);
-    const auto last = order_.begin() + static_cast<std::ptrdiff_t>(end);
     if (!(extent[axis] > 0.0f)) {
-      if (!mustSplit) return begin;
-      return begin + count / 2;  // identical centres cannot happen for disjoint boxes, but be safe
+      // Identical centres cannot happen for disjoint boxes, but be safe.
+      if (!mustSplit) return false;
+      left = {r.begin, r.begin + count / 2, {}};
+      right = {left.end, r.end, {}};
+      measure(left);
+      measure(right);
+      return true;
     }
-    const int bins = std::max(2, options_.bins);
-    std::vector<Bounds> binBounds(static_cast<std::size_t>(bins));
-    std::vector<std::size_t> binCount(static_cast<std::size_t>(bins), 0);
-    const float scale = static_cast<float>(bins) / extent[axis] * (1.0f - 1e-6f);
-    auto binOf = [&](std::uint32_t p) {
-      return std::min(bins - 1, static_cast<int>((centre_[p][axis] - centres.lo[axis]) * scale));
+    // Few boxes need few bins; and only the bins used are initialised (per-node set-up of all
+    // 32 would cost more than binning the small ranges near the leaves).
+    const int bins = std::clamp(
+        static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options_.bins), 2 * count)),
+        2, kMaxBins);
+    Float4 binLo[kMaxBins], binHi[kMaxBins];  // no initialisers: only `bins` are set
+    std::uint32_t binCount[kMaxBins];
+    for (int b = 0; b < bins; ++b) {
+      binLo[b] = Bounds{}.lo;
+      binHi[b] = Bounds{}.hi;
+      binCount[b] = 0;
+    }
+    const float lo = 2.0f * r.bounds.lo[axis];  // Prim::centre is doubled
+    const float scale = static_cast<float>(bins) / (2.0f * extent[axis]) * (1.0f - 1e-6f);
+    auto binOf = [&](const Prim& p) {
+      return std::min(bins - 1, static_cast<int>((p.centre(axis) - lo) * scale));
     };
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::uint32_t p = order_[i];
+    for (std::size_t i = r.begin; i < r.end; ++i) {
+      const Prim& p = prims_[i];
       const auto b = static_cast<std::size_t>(binOf(p));
-      binBounds[b].grow(lo_[p], hi_[p]);
+      binLo[b] = vmin(binLo[b], p.lo);
+      binHi[b] = vmax(binHi[b], p.hi);
       ++binCount[b];
     }
     // Sweep from the right for suffix areas, then from the left for the cost of each plane.
-    std::vector<float> rightArea(static_cast<std::size_t>(bins), 0.0f);
-    std::vector<std::size_t> rightCount(static_cast<std::size_t>(bins), 0);
+    std::array<float, kMaxBins> rightArea;
+    std::array<std::uint32_t, kMaxBins> rightCount;
+    rightArea[0] = 0.0f;
+    rightCount[0] = 0;
     Bounds acc;
-    std::size_t accCount = 0;
+    std::uint32_t accCount = 0;
     for (int b = bins - 1; b > 0; --b) {
-      acc.grow(binBounds[static_cast<std::size_t>(b)]);
+      acc.grow(binLo[b], binHi[b]);
       accCount += binCount[static_cast<std::size_t>(b)];
       rightArea[static_cast<std::size_t>(b)] = acc.area();
       rightCount[static_cast<std::size_t>(b)] = accCount;
     }
     Bounds leftBounds;
-    std::size_t leftCount = 0;
+    std::uint32_t leftCount = 0;
     float bestCost = std::numeric_limits<float>::max();
     int bestPlane = -1;
     for (int b = 1; b < bins; ++b) {
-      leftBounds.grow(binBounds[static_cast<std::size_t>(b - 1)]);
+      leftBounds.grow(binLo[b - 1], binHi[b - 1]);
       leftCount += binCount[static_cast<std::size_t>(b - 1)];
-      if (leftCount == 0 || rightCount[static_cast<std::size_t>(b)] == 0) continue;
+      const std::uint32_t rc = rightCount[static_cast<std::size_t>(b)];
+      if (leftCount == 0 || rc == 0) continue;
       const float cost = static_cast<float>(leftCount) * leftBounds.area() +
-                         static_cast<float>(rightCount[static_cast<std::size_t>(b)]) *
-                             rightArea[static_cast<std::size_t>(b)];
+                         static_cast<float>(rc) * rightArea[static_cast<std::size_t>(b)];
       if (cost < bestCost) {
         bestCost = cost;
         bestPlane = b;
@@ -154,32 +202,48 @@ class Builder {
     }
     // A leaf tests every box; a split costs one node visit (taken as one box test) plus its
     // children's expected tests.
-    const float leafCost = static_cast<float>(count) * bounds.area();
-    if (bestPlane < 0) return mustSplit ? begin + count / 2 : begin;
-    if (!mustSplit && bestCost + bounds.area() >= leafCost) return begin;
-    const auto mid =
-        std::partition(first, last, [&](std::uint32_t p) { return binOf(p) < bestPlane; });
-    return begin + static_cast<std::size_t>(mid - first);
+    const float area = r.bounds.area();
+    if (bestPlane < 0) {
+      if (!mustSplit) return false;
+      left = {r.begin, r.begin + count / 2, {}};
+      right = {left.end, r.end, {}};
+      measure(left);
+      measure(right);
+      return true;
+    }
+    if (!mustSplit && bestCost + area >= static_cast<float>(count) * area) return false;
+    const auto first = prims_.begin() + static_cast<std::ptrdiff_t>(r.begin);
+    const auto mid = std::partition(first, prims_.begin() + static_cast<std::ptrdiff_t>(r.end),
+                                    [&](const Prim& p) { return binOf(p) < bestPlane; });
+    left = {r.begin, r.begin + static_cast<std::size_t>(mid - first), {}};
+    right = {left.end, r.end, {}};
+    for (int b = 0; b < bins; ++b) {
+      Range& side = b < bestPlane ? left : right;
+      side.bounds.grow(binLo[b], binHi[b]);
+    }
+    return true;
   }
 
-  std::vector<CellBox>& boxes_;
   BvhBuildOptions options_;
   std::vector<BvhNode> nodes_;
-  std::vector<glm::vec3> lo_, hi_, centre_;
-  std::vector<std::uint32_t> order_;
+  std::vector<Prim> prims_;
   std::atomic<std::size_t> next_{1};
   std::atomic<int> depth_{0};
 };
 
 }  // namespace
 
-Bvh buildBvh(std::vector<CellBox> boxes, const BvhBuildOptions& options) {
-  if (options.maxLeafBoxes < 1 || options.bins < 2) {
-    throw Error("BVH build: maxLeafBoxes must be at least 1 and bins at least 2");
+Bvh buildBvh(const std::vector<CellBox>& boxes, const BvhBuildOptions& options) {
+  if (options.maxLeafBoxes < 1 || options.bins < 2 || options.bins > kMaxBins) {
+    throw Error("BVH build: maxLeafBoxes must be at least 1 and bins between 2 and " +
+                std::to_string(kMaxBins));
+  }
+  if (boxes.size() >= 0x7F800000u) {  // the index must stay a finite float's bit pattern
+    throw Error("BVH build: " + std::to_string(boxes.size()) + " boxes are too many");
   }
   const auto t0 = std::chrono::steady_clock::now();
   Builder builder(boxes, options);
-  Bvh bvh = builder.run();
+  Bvh bvh = builder.run(boxes);
   bvh.buildMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return bvh;

@@ -395,6 +395,47 @@ std::shared_ptr<const BrickStatistics> updateBrickStatistics(const Volume& previ
   return s;
 }
 
+std::shared_ptr<const BrickStatistics> statisticsFromRanges(glm::ivec3 volumeDims, int brickSize,
+                                                            std::vector<float> minValue,
+                                                            std::vector<float> maxValue, int bins) {
+  if (bins < 64 || bins % 64 != 0) {
+    throw Error("bins must be a positive multiple of 64, got " + std::to_string(bins));
+  }
+  if (brickSize < 1 || glm::any(glm::lessThan(volumeDims, glm::ivec3(1)))) {
+    throw Error("statistics from ranges: bad volume size or brick size");
+  }
+  auto s = std::make_shared<BrickStatistics>();
+  s->volumeDims = volumeDims;
+  s->brickSize = brickSize;
+  s->gridDims = (volumeDims + brickSize - 1) / brickSize;
+  s->bins = bins;
+  s->wordsPerBrick = bins / 64;
+  const std::size_t n = static_cast<std::size_t>(s->gridDims.x) * s->gridDims.y * s->gridDims.z;
+  if (minValue.size() != n || maxValue.size() != n) {
+    throw Error("statistics from ranges: " + std::to_string(minValue.size()) + " and " +
+                std::to_string(maxValue.size()) + " ranges for " + std::to_string(n) + " bricks");
+  }
+  s->minValue = std::move(minValue);
+  s->maxValue = std::move(maxValue);
+  s->masks.assign(n * static_cast<std::size_t>(s->wordsPerBrick), 0);
+  auto bin = [bins](float v) {
+    return static_cast<int>(
+        std::clamp(std::floor(static_cast<double>(v) * bins), 0.0, static_cast<double>(bins - 1)));
+  };
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        if (!(s->minValue[i] <= s->maxValue[i])) continue;  // empty brick
+                        std::uint64_t* m = s->masks.data() + i * s->wordsPerBrick;
+                        for (int b = bin(s->minValue[i]); b <= bin(s->maxValue[i]); ++b) {
+                          m[b >> 6] |= std::uint64_t{1} << (b & 63);
+                        }
+                      }
+                    });
+  buildCoarseMasks(*s);
+  return s;
+}
+
 void buildCoarseMasks(BrickStatistics& s) {
   s.coarse.assign(s.brickCount(), 0);
   const int perGroup = s.bins / 16;

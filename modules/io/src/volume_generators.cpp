@@ -263,6 +263,65 @@ std::shared_ptr<Volume> generateVolume(VolumeGenerator g, glm::ivec3 dims, Voxel
   });
 }
 
+LeafRanges generatorLeafRanges(VolumeGenerator g, glm::ivec3 volumeDims, int leafSize,
+                               std::uint32_t seed, double margin) {
+  if (leafSize < 1 || glm::any(glm::lessThan(volumeDims, glm::ivec3(1)))) {
+    throw Error("leaf ranges: bad volume size or leaf size");
+  }
+  LeafRanges out;
+  const glm::ivec3 gd = (volumeDims + leafSize - 1) / leafSize;
+  out.gridDims = gd;
+  const std::size_t n = static_cast<std::size_t>(gd.x) * gd.y * gd.z;
+  const glm::dvec3 voxelSize = 2.0 / glm::dvec3(volumeDims);  // normalised [-1, 1] coordinates
+  auto leafLo = [&](glm::ivec3 l) { return glm::dvec3(l * leafSize) * voxelSize - 1.0; };
+  auto leafHi = [&](glm::ivec3 l) {
+    return glm::dvec3(glm::min((l + 1) * leafSize, volumeDims)) * voxelSize - 1.0;
+  };
+  if (g == VolumeGenerator::Strands) {
+    out.minValue.assign(n, 0.0f);
+    out.maxValue.assign(n, 0.0f);
+    const double voxel = 2.0 / std::max({volumeDims.x, volumeDims.y, volumeDims.z});
+    // Serial over segments (a leaf can take several), cheap: each touches few leaves.
+    for (const Segment& s : strandSegments(seed)) {
+      const double r = std::max(s.radius, 0.7 * voxel);
+      const double reach = 3.0 * r;
+      const glm::dvec3 lo = glm::min(s.a, s.b) - reach, hi = glm::max(s.a, s.b) + reach;
+      const glm::ivec3 l0 = glm::clamp(glm::ivec3(glm::floor((lo + 1.0) / voxelSize)) / leafSize,
+                                       glm::ivec3(0), gd - 1);
+      const glm::ivec3 l1 = glm::clamp(glm::ivec3(glm::floor((hi + 1.0) / voxelSize)) / leafSize,
+                                       glm::ivec3(0), gd - 1);
+      for (int z = l0.z; z <= l1.z; ++z)
+        for (int y = l0.y; y <= l1.y; ++y)
+          for (int x = l0.x; x <= l1.x; ++x) {
+            const glm::ivec3 l(x, y, z);
+            const glm::dvec3 bl = leafLo(l), bh = leafHi(l);
+            // Distance from the segment to the box, bounded below by the centre's distance
+            // minus the half diagonal (with the apron's half voxel).
+            const double d = std::max(
+                0.0, segmentDistance(0.5 * (bl + bh), s) - 0.5 * glm::length(bh - bl + voxelSize));
+            if (d >= reach) continue;
+            const float v = static_cast<float>(std::exp(-(d / r) * (d / r)));
+            float& m = out.maxValue[(static_cast<std::size_t>(z) * gd.y + y) * gd.x + x];
+            m = std::max(m, v);
+          }
+    }
+    return out;
+  }
+  out.minValue.resize(n);
+  out.maxValue.resize(n);
+  tbb::parallel_for(0, gd.z, [&](int z) {
+    for (int y = 0; y < gd.y; ++y)
+      for (int x = 0; x < gd.x; ++x) {
+        const glm::ivec3 l(x, y, z);
+        const double v = generatorValue(g, 0.5 * (leafLo(l) + leafHi(l)), seed);
+        const std::size_t i = (static_cast<std::size_t>(z) * gd.y + y) * gd.x + x;
+        out.minValue[i] = static_cast<float>(std::max(0.0, v - margin));
+        out.maxValue[i] = static_cast<float>(std::min(1.0, v + margin));
+      }
+  });
+  return out;
+}
+
 std::shared_ptr<Volume> generateSequenceFrame(SequenceGenerator g, glm::ivec3 dims,
                                               VoxelFormat format, int frame, int frameCount,
                                               std::uint32_t seed) {
@@ -281,7 +340,9 @@ std::shared_ptr<Volume> generateSequenceFrame(SequenceGenerator g, glm::ivec3 di
         return [&](const glm::dvec3& p) {
           const double r = glm::length(p);
           if (r > radius + 0.2) return 0.0;
-          const double n = turbulence(p * 4.0 + 3.0 * t, seed, 4);
+          // The turbulence is fixed in space, so once the front has passed a region its voxels
+          // stay as they are.
+          const double n = turbulence(p * 4.0, seed, 4);
           const double edge = std::clamp((radius + 0.2 * (n - 0.5) - r) / 0.08, 0.0, 1.0);
           return edge * (0.45 + 0.55 * std::clamp(1.4 * n, 0.0, 1.0));
         };

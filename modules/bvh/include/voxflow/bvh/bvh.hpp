@@ -29,11 +29,11 @@ struct Bvh {
 
 struct BvhBuildOptions {
   int maxLeafBoxes = 2;  // a leaf holds at most this many boxes
-  int bins = 16;         // SAH candidates per axis
+  int bins = 16;         // SAH candidates per axis (2 to 32)
 };
 
-// Builds over `boxes` (any count, 0 included; moved in).
-Bvh buildBvh(std::vector<CellBox> boxes, const BvhBuildOptions& options = {});
+// Builds over `boxes` (any count, 0 included). Throws voxflow::Error for bad options.
+Bvh buildBvh(const std::vector<CellBox>& boxes, const BvhBuildOptions& options = {});
 
 // Empty when `bvh` is valid: every box in exactly one leaf, reachable once from the root, every
 // node's bounds containing its children's (or its boxes'); else what is wrong.

@@ -68,6 +68,14 @@ std::shared_ptr<const BrickStatistics> updateBrickStatistics(const Volume& previ
                                                              const Volume& next,
                                                              std::vector<std::uint32_t>& changed);
 
+// Statistics from per-brick value ranges [minValue, maxValue] (normalised) instead of voxels:
+// every bin the range touches is possible. For grids known without their voxels (sparse
+// formats, analytic occupancy). Throws voxflow::Error on mismatched sizes or bad bins.
+std::shared_ptr<const BrickStatistics> statisticsFromRanges(glm::ivec3 volumeDims, int brickSize,
+                                                            std::vector<float> minValue,
+                                                            std::vector<float> maxValue,
+                                                            int bins = 64);
+
 // Fills stats.coarse from stats.masks (computeBrickStatistics does this).
 void buildCoarseMasks(BrickStatistics& stats);
 

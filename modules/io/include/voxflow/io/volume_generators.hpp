@@ -34,6 +34,18 @@ std::shared_ptr<Volume> generateSequenceFrame(SequenceGenerator generator, glm::
                                               VoxelFormat format, int frame, int frameCount,
                                               std::uint32_t seed = 1);
 
+// Per-leaf value ranges of a generated volume of `volumeDims` voxels cut into leaves of
+// `leafSize` voxels, computed without the voxels (so grids of 2048^3 and beyond are cheap), in
+// the layout of ess::statisticsFromRanges. Strands: an upper bound from the distance of each
+// leaf's box to each segment (min 0). Other generators: the value at the leaf's centre +/-
+// `margin` (an estimate). For benchmarks of what consumes occupancy (clustering, BVH builds).
+struct LeafRanges {
+  glm::ivec3 gridDims{0};
+  std::vector<float> minValue, maxValue;
+};
+LeafRanges generatorLeafRanges(VolumeGenerator generator, glm::ivec3 volumeDims, int leafSize,
+                               std::uint32_t seed = 1, double margin = 0.05);
+
 // The generator's value in [0,1] at normalised position p in [-1,1]^3 (Strands excluded: it is
 // defined by rasterised segments). Exposed for tests.
 double generatorValue(VolumeGenerator generator, glm::dvec3 p, std::uint32_t seed);
