@@ -7,6 +7,7 @@ add_library(voxflow_processors
   raycasting/volume_raycaster.cpp
   octree/octree_raycaster.cpp
   lightfield/brick_light_field_raycaster.cpp
+  bvh/bvh_raycaster.cpp
   output/image_export.cpp
   ess/ess_info_generator.cpp)
 add_library(voxflow::processors ALIAS voxflow_processors)

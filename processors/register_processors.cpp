@@ -1,5 +1,6 @@
 #include "register_processors.hpp"
 
+#include "bvh/bvh_raycaster.hpp"
 #include "ess/ess_info_generator.hpp"
 #include "lightfield/brick_light_field_raycaster.hpp"
 #include "octree/octree_raycaster.hpp"
@@ -24,6 +25,7 @@ void registerBuiltinProcessors() {
   r.add<ESSInfoGenerator>();
   r.add<OctreeRaycaster>();
   r.add<BrickLightFieldRaycaster>();
+  r.add<BvhRaycaster>();
 }
 
 }  // namespace voxflow

@@ -8,6 +8,8 @@
 
 #include "ess/ess_info_generator.hpp"
 #include "gl/gl_test_util.hpp"
+#include "raycasting/entry_exit_points.hpp"
+#include "raycasting/volume_raycaster.hpp"
 #include "test_util.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/image.hpp"
@@ -133,5 +135,61 @@ inline ImageStats compare(const std::vector<float>& a, const std::vector<double>
 inline ImageStats compare(const std::vector<float>& a, const std::vector<float>& b) {
   return compare(a, std::vector<double>(b.begin(), b.end()));
 }
+
+// One entry/exit-point pass feeding the brute-force VolumeRaycaster "brute" and an ESS ray
+// caster "caster" with linked transfer function, rate, termination, shading, background, LUT
+// size and volume sampling, both fed by one ESSInfoGenerator "ess" (brute force reads the same
+// brick pool when volumeSampling is pool): the only difference left is what the caster skips.
+template <class Caster>
+struct CasterAgainstBruteForce {
+  Network net;
+  EntryExitPoints* eep;
+  ESSInfoGenerator* ess;
+  VolumeRaycaster* brute;
+  Caster* caster;
+  KeepImage* bruteImage;
+  KeepImage* casterImage;
+  explicit CasterAgainstBruteForce(std::shared_ptr<Volume> v) {
+    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
+    eep = &add<EntryExitPoints>("eep");
+    ess = &add<ESSInfoGenerator>("ess");
+    brute = &add<VolumeRaycaster>("brute");
+    caster = &add<Caster>("caster");
+    bruteImage = &add<KeepImage>("bruteImage");
+    casterImage = &add<KeepImage>("casterImage");
+    for (const char* to : {"eep", "ess", "brute", "caster"}) {
+      net.connect("source.volume", std::string(to) + ".volume");
+    }
+    for (const char* rc : {"brute", "caster"}) {
+      net.connect("eep.entry", std::string(rc) + ".entry");
+      net.connect("eep.exit", std::string(rc) + ".exit");
+      net.link("eep.camera", std::string(rc) + ".camera");
+    }
+    net.connect("ess.brickInfo", "caster.brickInfo");
+    net.connect("ess.brickInfo", "brute.brickInfo");
+    net.connect("brute.image", "bruteImage.image");
+    net.connect("caster.image", "casterImage.image");
+    brute->volumeSampling.set(caster->volumeSampling.get());
+    for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
+                          "background", "transferFunctionResolution", "volumeSampling"}) {
+      net.link(std::string("brute.") + p, std::string("caster.") + p);
+    }
+    net.link("brute.transferFunction", "ess.transferFunction");
+    net.link("brute.transferFunctionResolution", "ess.transferFunctionResolution");
+    Camera c;
+    c.lookFrom = {0.9, 0.6, 1.4};
+    eep->camera.set(c);
+    eep->imageSize.set({48, 48});
+  }
+  template <class P>
+  P& add(const char* id) {
+    return static_cast<P&>(net.add(id, std::make_unique<P>()));
+  }
+  // Largest per-channel difference between the two images.
+  double render(EvaluationContext& ctx) {
+    Evaluator(net).evaluate(ctx);
+    return compare(casterImage->image->color(), bruteImage->image->color()).maxAbs;
+  }
+};
 
 }  // namespace voxflow::test

@@ -17,56 +17,7 @@ using namespace voxflow::test;
 
 namespace {
 
-struct Rig {
-  Network net;
-  EntryExitPoints* eep;
-  ESSInfoGenerator* ess;
-  VolumeRaycaster* brute;
-  OctreeRaycaster* octree;
-  KeepImage* bruteImage;
-  KeepImage* octreeImage;
-  explicit Rig(std::shared_ptr<Volume> v) {
-    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
-    eep = &add<EntryExitPoints>("eep");
-    ess = &add<ESSInfoGenerator>("ess");
-    brute = &add<VolumeRaycaster>("brute");
-    octree = &add<OctreeRaycaster>("octree");
-    bruteImage = &add<KeepImage>("bruteImage");
-    octreeImage = &add<KeepImage>("octreeImage");
-    for (const char* to : {"eep", "ess", "brute", "octree"}) {
-      net.connect("source.volume", std::string(to) + ".volume");
-    }
-    for (const char* rc : {"brute", "octree"}) {
-      net.connect("eep.entry", std::string(rc) + ".entry");
-      net.connect("eep.exit", std::string(rc) + ".exit");
-      net.link("eep.camera", std::string(rc) + ".camera");
-    }
-    // The brute-force ray caster reads the same brick pool when volumeSampling is pool.
-    net.connect("ess.brickInfo", "octree.brickInfo");
-    net.connect("ess.brickInfo", "brute.brickInfo");
-    net.connect("brute.image", "bruteImage.image");
-    net.connect("octree.image", "octreeImage.image");
-    for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
-                          "background", "transferFunctionResolution", "volumeSampling"}) {
-      net.link(std::string("brute.") + p, std::string("octree.") + p);
-    }
-    net.link("brute.transferFunction", "ess.transferFunction");
-    net.link("brute.transferFunctionResolution", "ess.transferFunctionResolution");
-    Camera c;
-    c.lookFrom = {0.9, 0.6, 1.4};
-    eep->camera.set(c);
-    eep->imageSize.set({48, 48});
-  }
-  template <class P>
-  P& add(const char* id) {
-    return static_cast<P&>(net.add(id, std::make_unique<P>()));
-  }
-  // Largest per-channel difference between the two images.
-  double render(EvaluationContext& ctx) {
-    Evaluator(net).evaluate(ctx);
-    return compare(octreeImage->image->color(), bruteImage->image->color()).maxAbs;
-  }
-};
+using Rig = CasterAgainstBruteForce<OctreeRaycaster>;
 
 TransferFunction sparseTf() {
   // Only the upper part of the value range is visible: most bricks are inactive.
@@ -97,7 +48,7 @@ TEST_P(OctreeRaycasterTest, MatchesBruteForceOnEveryGenerator) {
           worst = std::max(worst, d);
           EXPECT_LE(d, 1.0 / 255.0)
               << gen << " bricks of " << brick << ", " << sampling << (shading ? ", shaded" : "");
-          const auto& px = rig.octreeImage->image->color();
+          const auto& px = rig.casterImage->image->color();
           EXPECT_TRUE(std::none_of(px.begin(), px.end(), [](float v) { return std::isnan(v); }));
         }
       }
@@ -118,10 +69,10 @@ TEST_P(OctreeRaycasterTest, ShadedPoolSamplingHoldsTheNeighboursGradientsRead) {
     rig.brute->shading.set(true);
     rig.ess->brickSize.set(4);
     rig.render(*ctx_);
-    const std::vector<float> dense = rig.octreeImage->image->color();
+    const std::vector<float> dense = rig.casterImage->image->color();
     rig.brute->volumeSampling.set("pool");
     rig.render(*ctx_);
-    const double d = compare(rig.octreeImage->image->color(), dense).maxAbs;
+    const double d = compare(rig.casterImage->image->color(), dense).maxAbs;
     worst = std::max(worst, d);
     // Pool and dense texture filter with 8-bit weights from differently rounded coordinates
     // (docs/accuracy.md): up to about 1.5/255 under this steep transfer function.
@@ -150,8 +101,8 @@ TEST_P(OctreeRaycasterTest, TraversalStatisticsCountTheWorkSkipped) {
   auto vol = io::generateVolume(io::VolumeGenerator::Strands, {48, 48, 48}, VoxelFormat::U8, 7);
   Rig rig(vol);
   auto& stats = rig.add<KeepImage>("stats");
-  rig.net.connect("octree.statistics", "stats.image");
-  rig.octree->traversalStatistics.set(true);
+  rig.net.connect("caster.statistics", "stats.image");
+  rig.caster->traversalStatistics.set(true);
   rig.ess->brickSize.set(4);
   auto samplesTaken = [&] {
     const auto& px = stats.image->color();
@@ -182,7 +133,7 @@ TEST_P(OctreeRaycasterTest, TraversalStatisticsCountTheWorkSkipped) {
   EXPECT_EQ(samplesTaken(), 0.0);
   std::cout << "samples taken: all bricks active " << all << ", strands TF " << sparse << "\n";
   // Statistics off: the port carries nothing and a consumer says so.
-  rig.octree->traversalStatistics.set(false);
+  rig.caster->traversalStatistics.set(false);
   EXPECT_THROW(rig.render(*ctx_), Error);
 }
 

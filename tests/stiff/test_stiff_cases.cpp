@@ -14,6 +14,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "ess/ess_info_generator.hpp"
+#include "bvh/bvh_raycaster.hpp"
 #include "lightfield/brick_light_field_raycaster.hpp"
 #include "octree/octree_raycaster.hpp"
 #include "processors/processor_test_util.hpp"
@@ -45,6 +46,7 @@ const std::vector<RayCasterEntry> kRayCasters = {
     {"OctreeRaycaster", [] { return std::make_unique<OctreeRaycaster>(); }, true},
     {"OctreeRaycasterPool", [] { return std::make_unique<OctreeRaycaster>(); }, true, "pool"},
     {"BrickLightFieldRaycaster", [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true},
+    {"BvhRaycaster", [] { return std::make_unique<BvhRaycaster>(); }, true, "pool"},
 };
 
 // ---- cases ----------------------------------------------------------------------------------

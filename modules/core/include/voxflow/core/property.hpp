@@ -138,6 +138,11 @@ class TypedProperty : public Property {
     }
     recordOrigin(node, ctx);
   }
+  // For a processor that shares a property with others but wants another default.
+  void setDefault(T v) {
+    default_ = v;
+    set(std::move(v));
+  }
   bool isDefault() const override { return value_ == default_; }
   void resetToDefault() override { set(default_); }
 

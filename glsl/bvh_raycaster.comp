@@ -1,0 +1,150 @@
+#version 450 core
+// Clustered-BVH empty-space-skipping ray caster (thesis chapter 6): the active bricks are
+// clustered into disjoint boxes with a BVH over them. Each ray asks the BVH for the next box
+// it enters after the distance it has reached ("next box after s", as the thesis did with
+// OptiX), marches the samples inside that box with the global sample phase, and continues from
+// the box's exit. Samples are brute force's own (same index j, same position formula) minus
+// those outside every box, which lie in inactive bricks and are transparent.
+layout(local_size_x = 8, local_size_y = 8) in;
+
+#include "lib/raycasting.glsl"
+
+// voxflow::bvh::BvhNode: (lo, leftOrFirst) and (hi, count) in cell (brick-grid) space.
+struct BvhNode {
+  vec4 loFirst;
+  vec4 hiCount;
+};
+layout(std430, binding = 0) readonly buffer BvhNodes { BvhNode bvhNodes[]; };
+layout(std430, binding = 1) readonly buffer BvhBoxes { vec4 bvhBoxes[]; };  // lo, hi per box
+uniform int bvhBoxCount;
+uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volume dims / brick)
+uniform vec3 gridLimit;  // just inside the grid's far faces
+
+#ifdef TRAVERSAL_STATISTICS
+layout(binding = 1, rgba32f) uniform writeonly image2D statisticsImage;
+#endif
+
+const float kFar = 3.0e38;
+const int kStackSize = 64;
+
+// Where g(s) = g0 + s * gd is inside the box [lo, hi]: (enter, leave), empty when leave <=
+// enter. Each plane's distance is the same expression in every box that has the plane, so
+// neighbouring boxes meet at exactly the same s.
+vec2 slab(vec3 g0, vec3 gd, vec3 lo, vec3 hi) {
+  float enter = -kFar, leave = kFar;
+  for (int a = 0; a < 3; ++a) {
+    if (gd[a] != 0.0) {
+      float t1 = (lo[a] - g0[a]) / gd[a];
+      float t2 = (hi[a] - g0[a]) / gd[a];
+      enter = max(enter, min(t1, t2));
+      leave = min(leave, max(t1, t2));
+    } else if (g0[a] < lo[a] || g0[a] >= hi[a]) {
+      return vec2(1.0, 0.0);
+    }
+  }
+  return vec2(enter, leave);
+}
+
+// Whether interval iv, cut to start at s, still holds something before `best`.
+bool worthVisiting(vec2 iv, float s, float best) {
+  return iv.y > s && iv.y > iv.x && max(iv.x, s) < best;
+}
+
+// The box the ray enters first after s (within the segment, length len): its enter (at least
+// s) and leave distances. Boxes are disjoint, so successive queries visit them in order.
+bool nextBox(vec3 g0, vec3 gd, float s, float len, out vec2 found, inout int visits) {
+  float best = len;  // nothing beyond the segment's end counts
+  found = vec2(kFar);
+  int stack[kStackSize];
+  int sp = 0;
+  int node = 0;
+  if (!worthVisiting(slab(g0, gd, bvhNodes[0].loFirst.xyz, bvhNodes[0].hiCount.xyz), s, best)) {
+    return false;
+  }
+  while (true) {
+    ++visits;
+    BvhNode n = bvhNodes[node];
+    int first = floatBitsToInt(n.loFirst.w);
+    int count = floatBitsToInt(n.hiCount.w);
+    if (count > 0) {
+      for (int k = 0; k < count; ++k) {
+        int b = 2 * (first + k);
+        vec2 iv = slab(g0, gd, bvhBoxes[b].xyz, bvhBoxes[b + 1].xyz);
+        if (worthVisiting(iv, s, best)) {
+          best = max(iv.x, s);
+          found = vec2(best, iv.y);
+        }
+      }
+    } else {
+      vec2 a = slab(g0, gd, bvhNodes[first].loFirst.xyz, bvhNodes[first].hiCount.xyz);
+      vec2 c = slab(g0, gd, bvhNodes[first + 1].loFirst.xyz, bvhNodes[first + 1].hiCount.xyz);
+      bool hitA = worthVisiting(a, s, best);
+      bool hitC = worthVisiting(c, s, best);
+      if (hitA && hitC) {
+        // Nearer child first; the other waits on the stack with its enter distance.
+        bool aFirst = max(a.x, s) <= max(c.x, s);
+        if (sp < kStackSize) stack[sp++] = aFirst ? first + 1 : first;
+        node = aFirst ? first : first + 1;
+        continue;
+      }
+      if (hitA || hitC) {
+        node = hitA ? first : first + 1;
+        continue;
+      }
+    }
+    // Pop the next waiting node that can still hold something nearer than best.
+    bool next = false;
+    while (sp > 0 && !next) {
+      node = stack[--sp];
+      next = worthVisiting(slab(g0, gd, bvhNodes[node].loFirst.xyz, bvhNodes[node].hiCount.xyz),
+                           s, best);
+    }
+    if (!next) break;
+  }
+  return found.x < kFar;
+}
+
+void main() {
+  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
+  vec4 acc = vec4(0.0);
+  int visits = 0, boxesEntered = 0, samplesTaken = 0;
+  RaySegment seg;
+  if (bvhBoxCount > 0 && raySegment(px, seg) && seg.samples > 0) {
+    vec3 g0 = seg.start * gridScale;
+    vec3 gd = seg.dirTex * gridScale;
+    // A ray lying in the volume's far face (brute force samples it there) belongs to the last
+    // cells: the boxes are half-open.
+    g0 = mix(g0, min(g0, gridLimit), equal(gd, vec3(0.0)));
+    float s = 0.0;
+    int j = 0;  // next sample index: every index is taken at most once, in order
+    bool done = false;
+    while (!done && j < seg.samples) {
+      vec2 box;
+      if (boxesEntered >= bvhBoxCount) {
+        box = vec2(s, seg.len);  // cannot happen (each box is entered once); never wrong
+      } else if (!nextBox(g0, gd, s, seg.len, box, visits)) {
+        break;
+      }
+      ++boxesEntered;
+      // The samples whose position lies in [enter, leave), by the same expression at both
+      // ends, so that boxes sharing a face split the samples between them exactly.
+      j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
+      while (j < seg.samples && seg.s0 + float(j) * seg.dt < box.x) ++j;
+      for (; j < seg.samples; ++j) {
+        if (seg.s0 + float(j) * seg.dt >= box.y) break;
+        ++samplesTaken;
+        if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) {
+          done = true;
+          break;
+        }
+      }
+      s = box.y;
+    }
+  }
+#ifdef TRAVERSAL_STATISTICS
+  imageStore(statisticsImage, px,
+             vec4(float(boxesEntered), float(visits), float(samplesTaken), 1.0));
+#endif
+  storePixel(px, acc);
+}

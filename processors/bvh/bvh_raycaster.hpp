@@ -1,0 +1,54 @@
+#pragma once
+#include <memory>
+
+#include "voxflow/bvh/bvh.hpp"
+#include "voxflow/raycasting/raycaster_base.hpp"
+
+namespace voxflow {
+namespace gl {
+class Buffer;
+}
+
+// Empty-space skipping with a clustered BVH (thesis chapter 6): the active bricks of the ESS
+// info are clustered into disjoint boxes, a binned-SAH BVH is built over them, and each ray
+// marches only inside the boxes it crosses, front to back, sampling through the brick pool.
+class BvhRaycaster : public RaycasterBase {
+ public:
+  BvhRaycaster();
+  static const ProcessorInfo& processorInfo();
+  const ProcessorInfo& info() const override { return processorInfo(); }
+  void process(EvaluationContext& ctx) override;
+
+  DataInport<ess::BrickInfo> brickInfo{
+      "brickInfo",
+      "ESS info (from ESSInfoGenerator, with the same transfer function): its active bricks are "
+      "the BVH's leaves."};
+  DataOutport<Image> statistics{
+      "statistics",
+      "With traversalStatistics on: per pixel, R = boxes entered, G = BVH nodes visited, B = "
+      "samples taken, A = 1 (RGBA32F; export as EXR to keep the counts)."};
+
+  OptionProperty clustering;
+  IntProperty maxLeafBoxes;
+  BoolProperty traversalStatistics;
+
+  // Of the last rebuild (a new brick info or clustering setting).
+  struct Statistics {
+    std::size_t activeBricks = 0;
+    std::size_t boxes = 0;
+    std::size_t nodes = 0;
+    int depth = 0;
+    double clusterMs = 0;
+    double buildMs = 0;
+  };
+  const Statistics& bvhStatistics() const { return stats_; }
+
+ private:
+  Statistics stats_;
+  std::shared_ptr<gl::Buffer> nodes_, boxes_;
+  std::weak_ptr<const ess::BrickInfo> builtFor_;
+  std::weak_ptr<gl::ContextToken> builtOn_;
+  std::string builtWith_;  // clustering and leaf size
+};
+
+}  // namespace voxflow

@@ -1,0 +1,137 @@
+// BvhRaycaster against the brute-force VolumeRaycaster on the same entry/exit points and linked
+// settings: the boxes cover exactly the active bricks, so the only samples it skips are
+// transparent ones.
+#include "bvh/bvh_raycaster.hpp"
+#include "gl/gl_test_util.hpp"
+#include "processors/processor_test_util.hpp"
+#include "raycasting/multi_view_entry_exit_points.hpp"
+#include "voxflow/io/volume_generators.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+using Rig = CasterAgainstBruteForce<BvhRaycaster>;
+
+TransferFunction sparseTf() {
+  return TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
+                           {0.55, {0.2, 0.6, 1.0, 0.0}},
+                           {0.7, {1.0, 0.6, 0.2, 0.6}},
+                           {1.0, {1.0, 1.0, 0.8, 1.0}}});
+}
+}  // namespace
+
+class BvhRaycasterTest : public BackendTest {};
+
+TEST_P(BvhRaycasterTest, MatchesBruteForceOnEveryGenerator) {
+  double worst = 0.0;
+  for (const std::string& gen : io::volumeGeneratorNames()) {
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {40, 36, 30}, VoxelFormat::U8, 3);
+    Rig rig(vol);
+    rig.brute->transferFunction.set(sparseTf());
+    for (int brick : {4, 8}) {
+      for (const char* sampling : {"pool", "dense"}) {
+        for (bool shading : {false, true}) {
+          for (const char* clustering : {"runs", "greedyCubes", "off"}) {
+            if (std::string(clustering) != "runs" && (shading || brick == 8)) continue;
+            rig.ess->brickSize.set(brick);
+            rig.brute->volumeSampling.set(sampling);
+            rig.brute->shading.set(shading);
+            rig.caster->clustering.set(clustering);
+            const double d = rig.render(*ctx_);
+            worst = std::max(worst, d);
+            EXPECT_LE(d, 1.0 / 255.0) << gen << " bricks of " << brick << ", " << sampling
+                                      << (shading ? ", shaded, " : ", ") << clustering;
+            const auto& px = rig.casterImage->image->color();
+            EXPECT_TRUE(std::none_of(px.begin(), px.end(), [](float v) { return std::isnan(v); }));
+          }
+        }
+      }
+    }
+  }
+  std::cout << "max |BVH - brute force| over all generators: " << worst * 255.0 << " / 255\n";
+}
+
+TEST_P(BvhRaycasterTest, ClusteringCutsTheBoxesAndTheHeatMapCountsThem) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Strands, {64, 64, 64}, VoxelFormat::U8, 7);
+  Rig rig(vol);
+  rig.brute->transferFunction.set(sparseTf());
+  rig.ess->brickSize.set(4);
+  auto& stats = rig.add<KeepImage>("stats");
+  rig.net.connect("caster.statistics", "stats.image");
+  rig.caster->traversalStatistics.set(true);
+  double entered[2] = {0, 0};
+  std::size_t boxes[2] = {0, 0};
+  const char* modes[2] = {"off", "runs"};
+  for (int m = 0; m < 2; ++m) {
+    rig.caster->clustering.set(modes[m]);
+    EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0) << modes[m];
+    boxes[m] = rig.caster->bvhStatistics().boxes;
+    const Image& img = *stats.image;
+    int hits = 0;
+    for (int y = 0; y < img.size().y; ++y) {
+      for (int x = 0; x < img.size().x; ++x) {
+        const glm::vec4 s = img.pixel(x, y);
+        entered[m] += s.r;
+        hits += s.r > 0.0f;
+        EXPECT_GE(s.g, s.r > 0.0f ? 1.0f : 0.0f);  // a box entered took a node visit
+      }
+    }
+    EXPECT_GT(hits, 0) << modes[m];
+  }
+  EXPECT_EQ(boxes[0], rig.caster->bvhStatistics().activeBricks);  // off: one box per brick
+  EXPECT_LT(boxes[1], boxes[0] / 2);
+  EXPECT_LT(entered[1], entered[0]);  // rays enter fewer, larger boxes
+  std::cout << "boxes: " << boxes[0] << " unclustered, " << boxes[1] << " clustered; boxes "
+            << "entered over the image " << entered[0] << " -> " << entered[1] << "\n";
+  // Off, the statistics port is cleared and the shader variant has no counters.
+  rig.caster->traversalStatistics.set(false);
+  rig.net.remove("stats");
+  rig.render(*ctx_);
+  EXPECT_FALSE(rig.caster->statistics.hasData());
+}
+
+TEST_P(BvhRaycasterTest, FollowsTransferFunctionChangesAndEmptySelections) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {32, 32, 32}, VoxelFormat::U8, 2);
+  Rig rig(vol);
+  rig.ess->brickSize.set(8);
+  rig.brute->transferFunction.set(sparseTf());
+  EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
+  const std::size_t before = rig.caster->bvhStatistics().activeBricks;
+  // A transfer function showing more: more active bricks, a new BVH, still brute force's image.
+  rig.brute->transferFunction.set(TransferFunction({{0.0, {1, 1, 1, 0}},
+                                                    {0.2, {1, 1, 1, 0}},
+                                                    {0.4, {0.8, 0.5, 0.2, 0.3}},
+                                                    {1.0, {1, 1, 1, 0.8}}}));
+  EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
+  EXPECT_GT(rig.caster->bvhStatistics().activeBricks, before);
+  // Nothing visible: no boxes, the background only.
+  rig.brute->transferFunction.set(TransferFunction({{0.0, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0}}}));
+  EXPECT_EQ(rig.render(*ctx_), 0.0);
+  EXPECT_EQ(rig.caster->bvhStatistics().boxes, 0u);
+}
+
+TEST_P(BvhRaycasterTest, RendersAQuiltOfViewsLikeBruteForce) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Noise, {36, 32, 28}, VoxelFormat::U8, 4);
+  Rig rig(vol);
+  rig.brute->transferFunction.set(sparseTf());
+  rig.ess->brickSize.set(4);
+  rig.net.remove("eep");
+  auto& mv = rig.add<MultiViewEntryExitPoints>("eep");
+  rig.net.connect("source.volume", "eep.volume");
+  for (const char* rc : {"brute", "caster"}) {
+    rig.net.connect("eep.entry", std::string(rc) + ".entry");
+    rig.net.connect("eep.exit", std::string(rc) + ".exit");
+  }
+  LightFieldCamera lf;
+  lf.centre.lookFrom = {0.5, 0.4, 2.2};
+  lf.cols = 4;
+  lf.rows = 2;
+  mv.lightFieldCamera.set(lf);
+  mv.tileSize.set({20, 24});
+  EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
+  EXPECT_EQ(rig.casterImage->image->size(), glm::ivec2(80, 48));
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(BvhRaycasterTest);
