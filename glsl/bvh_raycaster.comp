@@ -50,30 +50,45 @@ bool worthVisiting(vec2 iv, float s, float best) {
   return iv.y > s && iv.y > iv.x && max(iv.x, s) < best;
 }
 
-// The box the ray enters first after s (within the segment, length len): its enter (at least
-// s) and leave distances. Boxes are disjoint, so successive queries visit them in order.
-bool nextBox(vec3 g0, vec3 gd, float s, float len, out vec2 found, inout int visits) {
-  float best = len;  // nothing beyond the segment's end counts
-  found = vec2(kFar);
+// How many boxes one traversal collects: the next kBatch boxes along the ray, in order.
+#ifndef BVH_BATCH
+#define BVH_BATCH 4
+#endif
+const int kBatch = BVH_BATCH;
+
+// The boxes the ray enters first after s (within the segment, length len), nearest first: their
+// enter (at least s) and leave distances, `count` of them. Boxes are disjoint, so their
+// intervals along the ray are too, and the kBatch smallest enter distances are the next kBatch
+// boxes in order.
+int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inout int visits) {
+  int count = 0;
+  float best = len;  // enter distance a box must beat: the segment's end, then the batch's last
   int stack[kStackSize];
   int sp = 0;
   int node = 0;
   if (!worthVisiting(slab(g0, gd, bvhNodes[0].loFirst.xyz, bvhNodes[0].hiCount.xyz), s, best)) {
-    return false;
+    return 0;
   }
   while (true) {
     ++visits;
     BvhNode n = bvhNodes[node];
     int first = floatBitsToInt(n.loFirst.w);
-    int count = floatBitsToInt(n.hiCount.w);
-    if (count > 0) {
-      for (int k = 0; k < count; ++k) {
+    int boxes = floatBitsToInt(n.hiCount.w);
+    if (boxes > 0) {
+      for (int k = 0; k < boxes; ++k) {
         int b = 2 * (first + k);
         vec2 iv = slab(g0, gd, bvhBoxes[b].xyz, bvhBoxes[b + 1].xyz);
-        if (worthVisiting(iv, s, best)) {
-          best = max(iv.x, s);
-          found = vec2(best, iv.y);
+        if (!worthVisiting(iv, s, best)) continue;
+        iv.x = max(iv.x, s);
+        // Insertion into the sorted batch (dropping the last when full).
+        int i = min(count, kBatch - 1);
+        while (i > 0 && found[i - 1].x > iv.x) {
+          found[i] = found[i - 1];
+          --i;
         }
+        found[i] = iv;
+        count = min(count + 1, kBatch);
+        if (count == kBatch) best = found[kBatch - 1].x;
       }
     } else {
       vec2 a = slab(g0, gd, bvhNodes[first].loFirst.xyz, bvhNodes[first].hiCount.xyz);
@@ -81,7 +96,7 @@ bool nextBox(vec3 g0, vec3 gd, float s, float len, out vec2 found, inout int vis
       bool hitA = worthVisiting(a, s, best);
       bool hitC = worthVisiting(c, s, best);
       if (hitA && hitC) {
-        // Nearer child first; the other waits on the stack with its enter distance.
+        // Nearer child first; the other waits on the stack.
         bool aFirst = max(a.x, s) <= max(c.x, s);
         if (sp < kStackSize) stack[sp++] = aFirst ? first + 1 : first;
         node = aFirst ? first : first + 1;
@@ -101,7 +116,7 @@ bool nextBox(vec3 g0, vec3 gd, float s, float len, out vec2 found, inout int vis
     }
     if (!next) break;
   }
-  return found.x < kFar;
+  return count;
 }
 
 void main() {
@@ -119,27 +134,27 @@ void main() {
     float s = 0.0;
     int j = 0;  // next sample index: every index is taken at most once, in order
     bool done = false;
-    while (!done && j < seg.samples) {
-      vec2 box;
-      if (boxesEntered >= bvhBoxCount) {
-        box = vec2(s, seg.len);  // cannot happen (each box is entered once); never wrong
-      } else if (!nextBox(g0, gd, s, seg.len, box, visits)) {
-        break;
-      }
-      ++boxesEntered;
-      // The samples whose position lies in [enter, leave), by the same expression at both
-      // ends, so that boxes sharing a face split the samples between them exactly.
-      j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
-      while (j < seg.samples && seg.s0 + float(j) * seg.dt < box.x) ++j;
-      for (; j < seg.samples; ++j) {
-        if (seg.s0 + float(j) * seg.dt >= box.y) break;
-        ++samplesTaken;
-        if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) {
-          done = true;
-          break;
+    vec2 batch[kBatch];
+    while (!done && j < seg.samples && boxesEntered < bvhBoxCount) {
+      int count = nextBoxes(g0, gd, s, seg.len, batch, visits);
+      if (count == 0) break;
+      for (int k = 0; k < count && !done; ++k) {
+        vec2 box = batch[k];
+        ++boxesEntered;
+        // The samples whose position lies in [enter, leave), by the same expression at both
+        // ends, so that boxes sharing a face split the samples between them exactly.
+        j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
+        while (j < seg.samples && seg.s0 + float(j) * seg.dt < box.x) ++j;
+        for (; j < seg.samples; ++j) {
+          if (seg.s0 + float(j) * seg.dt >= box.y) break;
+          ++samplesTaken;
+          if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) {
+            done = true;
+            break;
+          }
         }
+        s = box.y;
       }
-      s = box.y;
     }
   }
 #ifdef TRAVERSAL_STATISTICS
