@@ -28,6 +28,13 @@ cases:
     set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
     threshold: 3/255
     maxFailFraction: 0.002
+  # The clustered-BVH ray caster on the same view, sampling through the brick pool: its
+  # reference is the brute-force image too.
+  - name: strands_bvh_orthographic
+    workspace: ../workspaces/strands_bvh.vfw
+    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
+    threshold: 3/255
+    maxFailFraction: 0.002
   # A light-field quilt (8 x 6 views in one dispatch, octree ray caster), small tiles.
   - name: lightfield_quilt
     workspace: ../workspaces/lightfield_quilt.vfw
