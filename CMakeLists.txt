@@ -40,6 +40,7 @@ add_subdirectory(modules/reference)
 add_subdirectory(modules/raycasting)
 add_subdirectory(modules/lightfield)
 add_subdirectory(modules/bvh)
+add_subdirectory(modules/lookingglass)
 add_subdirectory(processors)
 add_subdirectory(apps/voxflow)
 

@@ -8,9 +8,11 @@ add_library(voxflow_processors
   octree/octree_raycaster.cpp
   lightfield/brick_light_field_raycaster.cpp
   bvh/bvh_raycaster.cpp
+  lookingglass/looking_glass_swizzler.cpp
+  lookingglass/quilt_source.cpp
   output/image_export.cpp
   ess/ess_info_generator.cpp)
 add_library(voxflow::processors ALIAS voxflow_processors)
 target_include_directories(voxflow_processors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield voxflow::bvh
+target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield voxflow::bvh voxflow::lookingglass
                       PRIVATE TBB::tbb voxflow_warnings)

@@ -3,6 +3,8 @@
 #include "bvh/bvh_raycaster.hpp"
 #include "ess/ess_info_generator.hpp"
 #include "lightfield/brick_light_field_raycaster.hpp"
+#include "lookingglass/looking_glass_swizzler.hpp"
+#include "lookingglass/quilt_source.hpp"
 #include "octree/octree_raycaster.hpp"
 #include "output/image_export.hpp"
 #include "raycasting/entry_exit_points.hpp"
@@ -26,6 +28,8 @@ void registerBuiltinProcessors() {
   r.add<OctreeRaycaster>();
   r.add<BrickLightFieldRaycaster>();
   r.add<BvhRaycaster>();
+  r.add<QuiltSource>();
+  r.add<LookingGlassSwizzler>();
 }
 
 }  // namespace voxflow

@@ -41,3 +41,13 @@ cases:
     set: ["eep.tileSize=[40, 52]"]
     threshold: 3/255
     maxFailFraction: 0.002
+  # The Looking Glass Portrait workspace: LFDVR into a small 8 x 6 quilt, swizzled for a
+  # Portrait's lens on a 192 x 256 panel (regression/lookingglass_small_panel.json), so the
+  # reference stays small; the panel image is compared.
+  - name: lookingglass_portrait
+    workspace: ../workspaces/lookingglass_portrait.vfw
+    export: panelExport
+    set: ["eep.quiltScale=0.1", "swizzler.device=file",
+          "swizzler.calibrationFile=regression/lookingglass_small_panel.json"]
+    threshold: 3/255
+    maxFailFraction: 0.002

@@ -4,7 +4,7 @@ file(GLOB VOXFLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/t
 list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/stiff/")
 add_executable(voxflow_tests test_main.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors GTest::gtest
+target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors voxflow::lookingglass GTest::gtest
                       voxflow_warnings)
 target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(voxflow_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60

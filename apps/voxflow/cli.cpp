@@ -19,6 +19,7 @@
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
+#include "voxflow/lookingglass/calibration.hpp"
 
 namespace voxflow::cli {
 
@@ -37,6 +38,8 @@ const char* kMainHelp =
     "  compare A B         image metrics (RMSE, PSNR, max error, failing pixels) and a diff\n"
     "  regress             render the regression cases and compare them with references\n"
     "  bench WORKSPACE     error against run time over sweeps and camera orbits\n"
+    "  calibration [FILE]  a Looking Glass calibration (a visual.json or a preset) and the\n"
+    "                      values the swizzler derives from it\n"
     "\n"
     "Run 'voxflow <command> --help' for a command's options.\n"
     "Exit codes: 0 success, 1 bad input, 2 bad command line, 3 no GL backend or GL failure,\n"
@@ -66,6 +69,14 @@ const char* kDescribeHelp =
     "valid range or options, invalidation level and help.\n"
     "\n"
     "  --markdown-dir DIR  write one Markdown page per processor and an index (README.md) to DIR\n";
+
+const char* kCalibrationHelp =
+    "usage: voxflow calibration [visual.json | --preset ID] [--json] | --list\n"
+    "\n"
+    "Reads a Looking Glass calibration (a panel's visual.json, or a built-in preset) and prints\n"
+    "it with the values the LookingGlassSwizzler derives from it (pitchU, tiltU, subp, centerU,\n"
+    "sub-pixel order, display aspect) and, for presets, the standard quilt. --json prints the\n"
+    "same as JSON; --list lists the presets.\n";
 
 const char* kValidateHelp =
     "usage: voxflow validate WORKSPACE [--set proc.prop=value ...]\n"
@@ -291,6 +302,66 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
   return kOk;
 }
 
+int cmdCalibration(const Options& o, std::ostream& out) {
+  namespace lg = lookingglass;
+  if (o.help) {
+    out << kCalibrationHelp;
+    return kOk;
+  }
+  if (o.flag("--list")) {
+    for (const lg::DevicePreset& p : lg::devicePresets()) {
+      out << std::left << std::setw(10) << p.id << p.name << ": " << p.calibration.screenW << "x"
+          << p.calibration.screenH << ", quilt " << p.quilt.cols << "x" << p.quilt.rows << " at "
+          << p.quilt.width << "x" << p.quilt.height << "\n";
+    }
+    return kOk;
+  }
+  const std::string preset = o.value("--preset");
+  if (preset.empty() == o.positional.empty()) {
+    throw usage("calibration needs a visual.json or --preset ID (not both)");
+  }
+  const lg::DevicePreset* dp = preset.empty() ? nullptr : &lg::devicePreset(preset);
+  const lg::Calibration c =
+      dp ? dp->calibration : lg::readCalibration(fs::path(o.positional.front()));
+  const lg::DerivedUniforms u = lg::deriveUniforms(c);
+  std::ostringstream d;
+  d << std::setprecision(10);
+  if (o.flag("--json")) {
+    d << "{\n  \"calibration\": " << lg::calibrationJson(c)
+      << ",\n  \"derived\": {\"pitchU\": " << u.pitchU << ", \"tiltU\": " << u.tiltU
+      << ", \"subp\": " << u.subp << ", \"centerU\": " << u.centerU << ", \"ri\": " << u.ri
+      << ", \"bi\": " << u.bi << ", \"displayAspect\": " << u.displayAspect << "}";
+    if (dp) {
+      d << ",\n  \"quilt\": {\"width\": " << dp->quilt.width << ", \"height\": " << dp->quilt.height
+        << ", \"cols\": " << dp->quilt.cols << ", \"rows\": " << dp->quilt.rows
+        << ", \"aspect\": " << dp->quilt.aspect << ", \"fovY\": " << dp->fovY << "}";
+    }
+    d << "\n}\n";
+    out << d.str();
+    return kOk;
+  }
+  d << (dp ? dp->name + " (preset '" + dp->id + "', nominal values)" : o.positional.front())
+    << "\n  serial " << (c.serial.empty() ? "-" : c.serial) << ", screen " << c.screenW << " x "
+    << c.screenH << " at " << c.dpi << " DPI\n  pitch " << c.pitch << ", slope " << c.slope
+    << ", center " << c.center << ", view cone " << c.viewCone << " degrees\n  invView "
+    << c.invView << ", flipImageX " << c.flipImageX << ", flipImageY " << c.flipImageY
+    << ", flipSubp " << c.flipSubp << ", CellPatternMode " << c.cellPatternMode << " ("
+    << c.subpixelCells.size() << " sub-pixel cells)\n"
+    << "derived:\n  pitchU " << u.pitchU << "\n  tiltU " << u.tiltU << "\n  subp " << u.subp
+    << "\n  centerU " << u.centerU << "\n  sub-pixel order " << (u.ri == 0 ? "RGB" : "BGR")
+    << " (ri " << u.ri << ", bi " << u.bi << ")\n  display aspect " << u.displayAspect << "\n";
+  if (dp) {
+    const glm::ivec2 t = dp->quilt.tileSize();
+    d << "quilt: " << dp->quilt.cols << " x " << dp->quilt.rows << " views at " << dp->quilt.width
+      << " x " << dp->quilt.height << " (tiles " << t.x << " x " << t.y << ", aspect "
+      << dp->quilt.aspect << ", file suffix "
+      << lg::quiltSuffix(dp->quilt.cols, dp->quilt.rows, dp->quilt.aspect)
+      << "), vertical field of view " << dp->fovY << " degrees\n";
+  }
+  out << d.str();
+  return kOk;
+}
+
 int cmdValidate(const Options& o, std::ostream& out) {
   if (o.help) {
     out << kValidateHelp;
@@ -418,8 +489,12 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       return cmdRegress(parse(args, 1, kOutput | kBackend | kQuiet, {"--config"}, {"--update"}),
                         out, err);
     }
+    if (cmd == "calibration") {
+      return cmdCalibration(parse(args, 1, 0, {"--preset"}, {"--json", "--list"}), out);
+    }
     throw usage("unknown command '" + cmd +
-                "' (commands: run, describe, validate, save, compare, regress, bench)");
+                "' (commands: run, describe, validate, save, compare, regress, bench, "
+                "calibration)");
   } catch (const Error& e) {
     err << "voxflow: error: " << e.what() << "\n";
     if (e.kind() == ErrorKind::Usage) err << "(see 'voxflow --help')\n";

@@ -65,6 +65,7 @@ struct RegressionCase {
   std::vector<std::string> sets;
   double threshold = 2.0 / 255.0;
   double maxFailFraction = 0.001;
+  std::string exportId;  // which ImageExport to compare when the workspace has several
   int line = 0;
 };
 
@@ -93,14 +94,15 @@ std::vector<RegressionCase> loadRegressionConfig(const fs::path& file) {
     for (const auto& kv : c) {
       const std::string k = kv.first.Scalar();
       if (k != "name" && k != "workspace" && k != "set" && k != "threshold" &&
-          k != "maxFailFraction") {
-        throw Error(
-            "unknown key '" + k + "' (allowed: name, workspace, set, threshold, maxFailFraction)",
-            where);
+          k != "maxFailFraction" && k != "export") {
+        throw Error("unknown key '" + k +
+                        "' (allowed: name, workspace, set, threshold, maxFailFraction, export)",
+                    where);
       }
     }
     rc.name = c["name"].Scalar();
     rc.workspace = (file.parent_path() / c["workspace"].Scalar()).lexically_normal();
+    if (c["export"]) rc.exportId = c["export"].Scalar();
     if (c["set"]) {
       for (const YAML::Node& s : c["set"]) rc.sets.push_back(s.Scalar());
     }
@@ -143,12 +145,13 @@ void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,
   for (const auto& r : results) failed += r.status == "FAIL" || r.status == "ERROR";
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>voxflow regression</title>\n"
        "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
-       "td,th{border:1px solid #ccc;padding:6px;vertical-align:top}td:nth-child(2){min-width:16em}img{width:256px;"
+       "td,th{border:1px solid "
+       "#ccc;padding:6px;vertical-align:top}td:nth-child(2){min-width:16em}img{width:256px;"
        "image-rendering:pixelated;background:#888}.pass{color:#070}.FAIL,.ERROR{color:#b00;"
        "font-weight:bold}.updated{color:#05a}</style></head><body>\n";
   h << "<h1>voxflow regression renders</h1>\n<p>" << results.size() << " cases from <code>"
-    << htmlEscape(fs::relative(config).string()) << "</code>: " << (results.size() - failed) << " passed, "
-    << failed
+    << htmlEscape(fs::relative(config).string()) << "</code>: " << (results.size() - failed)
+    << " passed, " << failed
     << " failed.</p>\n<table><tr><th>case</th><th>status</th><th>output</th>"
        "<th>reference</th><th>|diff| &times; 10</th></tr>\n";
   for (std::size_t i = 0; i < cases.size(); ++i) {
@@ -158,9 +161,8 @@ void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,
       << htmlEscape(c.workspace.filename().string()) << "</code>";
     for (const auto& s : c.sets) h << "<br><code>--set " << htmlEscape(s) << "</code>";
     h << std::defaultfloat << "<br>threshold " << std::setprecision(3) << c.threshold * 255.0
-      << "/255, allowed "
-      << c.maxFailFraction * 100.0 << "%</td><td class=\"" << r.status << "\">" << r.status
-      << "<br>" << std::fixed << std::setprecision(1) << r.wallMs << " ms";
+      << "/255, allowed " << c.maxFailFraction * 100.0 << "%</td><td class=\"" << r.status << "\">"
+      << r.status << "<br>" << std::fixed << std::setprecision(1) << r.wallMs << " ms";
     if (r.compared) h << "<br>" << htmlEscape(r.metrics.summary());
     if (!r.detail.empty()) h << "<br>" << htmlEscape(r.detail);
     h << "</td>";
@@ -235,11 +237,27 @@ int cmdRegress(const Options& o, std::ostream& out, std::ostream& err) {
       wo.sets = c.sets;
       auto net = loadWithSets(wo);
       auto ex = exports(*net);
+      if (!c.exportId.empty()) {
+        // Only the named export runs (the others are removed, so nothing feeds only them).
+        ImageExport* chosen = nullptr;
+        for (ImageExport* e : ex) {
+          if (e->identifier() == c.exportId) {
+            chosen = e;
+          } else {
+            net->remove(e->identifier());
+          }
+        }
+        if (!chosen) throw Error("the workspace has no ImageExport '" + c.exportId + "'");
+        ex = {chosen};
+      }
       if (ex.size() != 1) {
-        throw Error("a regression workspace needs exactly one ImageExport, it has " +
-                    std::to_string(ex.size()));
+        throw Error(
+            "a regression workspace needs exactly one ImageExport (or 'export: ID'), it "
+            "has " +
+            std::to_string(ex.size()));
       }
       ex[0]->file.set(output.string());
+      ex[0]->quiltName.set(false);  // the case's own name, whatever the image holds
       Evaluator evaluator(*net);
       evaluator.setGpuTimerFactory(gpuTimers(*ctx));
       r.wallMs = evaluator.evaluate(*ctx).wallMs;

@@ -1,4 +1,6 @@
 #pragma once
+#include <filesystem>
+
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/processor.hpp"
 
@@ -15,6 +17,13 @@ class ImageExport : public Processor {
   DataInport<Image> image{"image", "The image to write."};
   FilePathProperty file;
   BoolProperty overwrite;
+  BoolProperty quiltName;
+
+  // The file the last process() wrote (the quilt suffix included).
+  const std::filesystem::path& writtenFile() const { return written_; }
+
+ private:
+  std::filesystem::path written_;
 };
 
 }  // namespace voxflow

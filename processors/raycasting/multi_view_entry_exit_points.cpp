@@ -6,6 +6,7 @@
 #include "voxflow/gl/entry_exit.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
+#include "voxflow/lookingglass/calibration.hpp"
 
 namespace voxflow {
 
@@ -31,18 +32,47 @@ MultiViewEntryExitPoints::MultiViewEntryExitPoints()
     : lightFieldCamera("lightFieldCamera", "Light-field camera", LightFieldCamera{},
                        "Centre camera, views (cols x rows), parallax, spread and focal distance."),
       tileSize("tileSize", "Tile size", glm::ivec2(256), glm::ivec2(1), glm::ivec2(8192),
-               "Width and height of one view's tile; the quilt is cols x rows tiles.") {
+               "Width and height of one view's tile; the quilt is cols x rows tiles."),
+      device(
+          "device", "Looking Glass device",
+          [] {
+            std::vector<OptionProperty::Option> o{
+                {"custom", "lightFieldCamera and tileSize as given"}};
+            for (const auto& p : lookingglass::devicePresets()) o.push_back({p.id, p.name});
+            return o;
+          }(),
+          "custom",
+          "Render for a Looking Glass panel: its view count (a horizontal array), view cone, "
+          "vertical field of view (14 degrees) and quilt tiles replace those of "
+          "lightFieldCamera and tileSize; the centre camera's position and focal point stay."),
+      quiltScale("quiltScale", "Quilt scale", 1.0, 0.01, 4.0,
+                 "With a device: its standard tile size times this (for previews).") {
   addPort(volume);
   addPort(entry);
   addPort(exit);
   addProperty(lightFieldCamera);
   addProperty(tileSize);
+  addProperty(device);
+  addProperty(quiltScale);
+}
+
+LightFieldCamera MultiViewEntryExitPoints::effectiveCamera() const {
+  if (device.get() == "custom") return lightFieldCamera.get();
+  return lookingglass::deviceCamera(lookingglass::devicePreset(device.get()),
+                                    lightFieldCamera.get().centre);
+}
+
+glm::ivec2 MultiViewEntryExitPoints::effectiveTileSize() const {
+  if (device.get() == "custom") return tileSize.get();
+  const glm::dvec2 t =
+      glm::dvec2(lookingglass::devicePreset(device.get()).quilt.tileSize()) * quiltScale.get();
+  return glm::max(glm::ivec2(glm::round(t)), glm::ivec2(1));
 }
 
 void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
   auto vol = volume.require();
-  const LightFieldCamera& lf = lightFieldCamera.get();
-  const glm::ivec2 tile = tileSize.get();
+  const LightFieldCamera lf = effectiveCamera();
+  const glm::ivec2 tile = effectiveTileSize();
   auto layout = std::make_shared<ViewLayout>();
   layout->tiles = {lf.cols, lf.rows};
   layout->tileSize = tile;

@@ -22,6 +22,13 @@ class MultiViewEntryExitPoints : public Processor {
 
   LightFieldCameraProperty lightFieldCamera;
   IntVec2Property tileSize;
+  OptionProperty device;
+  FloatProperty quiltScale;
+
+  // The light-field camera and tile size the settings give (a device preset replaces the
+  // camera's views, cone and field of view, and the tile size).
+  LightFieldCamera effectiveCamera() const;
+  glm::ivec2 effectiveTileSize() const;
 
  private:
   gl::EntryExitCache cache_;  // a new frame with the same box republishes the last images

@@ -233,7 +233,10 @@ void RaycasterBase::finishDispatch(const Dispatch& d) {
 void RaycasterBase::publishOutput(const Dispatch& d) {
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);
-  image.setData(gl::imageFromTexture(d.output, d.format));
+  auto out = gl::imageFromTexture(d.output, d.format);
+  // The rendering holds the views its entry points hold (a quilt stays a quilt downstream).
+  if (auto e = entry.data()) out->setViewLayout(e->viewLayout());
+  image.setData(std::move(out));
 }
 
 }  // namespace voxflow
