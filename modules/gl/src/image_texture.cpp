@@ -17,8 +17,10 @@ std::shared_ptr<Image> imageFromTexture(std::shared_ptr<Texture> color, PixelFor
 
 std::shared_ptr<Texture> imageTexture(const Image& image) {
   if (auto rep = image.representations().get<ImageTexture>()) return rep->color;
+  // An 8-bit image stays 8-bit on the GPU: a quarter of the memory and of the traffic.
+  const GLenum internal = image.format() == PixelFormat::RGBA8 ? GL_RGBA8 : GL_RGBA32F;
   auto tex =
-      std::make_shared<Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(image.size(), 1), GL_LINEAR);
+      std::make_shared<Texture>(GL_TEXTURE_2D, internal, glm::ivec3(image.size(), 1), GL_LINEAR);
   tex->upload(GL_RGBA, GL_FLOAT, image.color().data());
   auto rep = std::make_shared<ImageTexture>();
   rep->color = tex;

@@ -75,7 +75,10 @@ std::shared_ptr<Image> readImage(const fs::path& file) {
   if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data())) {
     throw Error("cannot read image: " + in->geterror(), c);
   }
-  auto image = std::make_shared<Image>(glm::ivec2(spec.width, spec.height), PixelFormat::RGBA32F);
+  // An 8-bit file stays an 8-bit image (its values are k/255 either way).
+  const PixelFormat format =
+      spec.format == OIIO::TypeDesc::UINT8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
+  auto image = std::make_shared<Image>(glm::ivec2(spec.width, spec.height), format);
   std::vector<float> rgba(static_cast<std::size_t>(spec.width) * spec.height * 4, 1.0f);
   for (int y = 0; y < spec.height; ++y) {
     for (int x = 0; x < spec.width; ++x) {
