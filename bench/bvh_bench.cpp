@@ -185,8 +185,8 @@ int main(int argc, char** argv) {
   json << "{\n  \"config\": {\"strands\": " << strandsSize << ", \"blob\": " << blobSize
        << ", \"max_cube\": " << maxCube << ", \"repeats\": " << repeats
        << ", \"threads\": " << std::thread::hardware_concurrency()
-       << "},\n  \"bvh_100k\": {\"boxes\": " << boxes.size() << ", \"ms\": " << ms100k
-       << "},\n  \"rows\": [\n";
+       << "},\n  \"bvh_100k\": {\"boxes\": " << boxes.size() << ", \"median_ms\": " << ms100k
+       << ", \"min_ms\": " << min100k << "},\n  \"rows\": [\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const Row& r = rows[i];
     csv << r.volume << ',' << r.size << ',' << r.leaf << ',' << r.leaves << ',' << r.active << ','
