@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config git python3
+  build-essential cmake ninja-build pkg-config git python3 python3-pip python3-venv
   libgtest-dev libgmock-dev
   libglm-dev libyaml-cpp-dev libopenimageio-dev openimageio-tools libtbb-dev zlib1g-dev
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1 libosmesa6-dev

@@ -24,8 +24,9 @@ const ProcessorInfo& VolumeSequenceSource::processorInfo() {
       "Volume Sequence Source",
       "sources",
       "One frame of a time-varying volume. In 'files' mode the frames are the files matching a "
-      "pattern with one frame-number field ('frames/t_%03d.nrrd', sorted by number) or the "
-      "volume files (.dat, .nrrd, .nhdr) of a folder, sorted by name; in 'generator' mode a "
+      "pattern with one frame-number field ('frames/t_%03d.nrrd', sorted by number), the "
+      "volume files of a folder sorted by name, or the frames of one 4D NIfTI file; in 'generator' "
+      "mode a "
       "deterministic expanding turbulent blob of frameCount frames whose front sweeps outwards, "
       "so only the bricks it passes change from frame to frame (an ESSInfoGenerator downstream "
       "re-reads only those and lists them). 'frame' picks the frame (0-based); "
@@ -76,6 +77,20 @@ int VolumeSequenceSource::frames() {
   if (mode.get() == "generator") return frameCount.get();
   if (files.get().empty())
     throw Error("mode is 'files' but 'files' is not set", files.errorContext());
+  // One 4D NIfTI file: its frames (read and decompressed once).
+  if (io::isNiftiFile(files.path()) && std::filesystem::is_regular_file(files.path())) {
+    if (!nifti_ || pathsFor_ != files.get()) {
+      try {
+        nifti_ = std::make_shared<io::NiftiSequence>(files.path());
+      } catch (const Error& e) {
+        throw e.nestedIn(files.errorContext());
+      }
+      paths_.clear();
+      pathsFor_ = files.get();
+    }
+    return nifti_->frames();
+  }
+  nifti_.reset();
   if (paths_.empty() || pathsFor_ != files.get()) {
     try {
       paths_ = io::sequenceFramePaths(files.path());
@@ -102,6 +117,15 @@ VolumeSequenceSource::~VolumeSequenceSource() {
 
 std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, int count) const {
   // Copies of the settings only: the function may run on another thread.
+  if (mode.get() == "files" && nifti_) {
+    return [sequence = nifti_, f, context = files.errorContext()] {
+      try {
+        return sequence->frame(f);
+      } catch (const Error& e) {
+        throw e.nestedIn(context);
+      }
+    };
+  }
   if (mode.get() == "files") {
     return [path = paths_[static_cast<std::size_t>(f)], context = files.errorContext()] {
       try {
@@ -158,7 +182,7 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
     }
   } else {
     lastWaitMs_ = 0;
-    if (ctx.log && mode.get() == "files") {
+    if (ctx.log && mode.get() == "files" && !nifti_) {
       ctx.log("frame " + std::to_string(f) + ": reading " +
               paths_[static_cast<std::size_t>(f)].string());
     }

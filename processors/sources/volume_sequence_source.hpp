@@ -7,6 +7,7 @@
 
 #include "voxflow/core/processor.hpp"
 #include "voxflow/core/volume.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow {
 
@@ -41,7 +42,8 @@ class VolumeSequenceSource : public Processor {
 
  private:
   std::vector<std::filesystem::path> paths_;
-  std::string pathsFor_;  // the `files` value paths_ were listed for
+  std::string pathsFor_;  // the `files` value paths_ (or nifti_) were made for
+  std::shared_ptr<const io::NiftiSequence> nifti_;  // files: one 4D NIfTI file
   std::function<std::shared_ptr<Volume>()> producer(int frame, int count) const;
   std::string settingsKey() const;  // every setting but `frame` and `prefetch`
   std::future<std::shared_ptr<Volume>> next_;

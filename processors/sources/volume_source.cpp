@@ -38,7 +38,7 @@ VolumeSource::VolumeSource()
     : mode("mode", "Mode",
            {{"generator", "generate a synthetic volume"}, {"file", "read the volume file 'file'"}},
            "generator", "Where the volume comes from."),
-      file("file", "File", FilePathProperty::Mode::Input, {".dat", ".nrrd", ".nhdr"},
+      file("file", "File", FilePathProperty::Mode::Input, {".dat", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".ccp4", ".map", ".mrc"},
            "Volume file, relative to the workspace (mode: file)."),
       generator("generator", "Generator", generatorOptions(), "sphereShell",
                 "Synthetic volume to generate (mode: generator)."),

@@ -153,7 +153,10 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
   const std::string ext = lower(file.extension().string());
   if (ext == ".dat") return readDatVolume(file);
   if (ext == ".nrrd" || ext == ".nhdr") return readNrrdVolume(file);
-  throw Error("unsupported volume file extension '" + ext + "' (supported: .dat, .nrrd, .nhdr)",
+  if (isNiftiFile(file)) return readNiftiVolume(file);
+  if (isCcp4File(file)) return readCcp4Volume(file);
+  throw Error("unsupported volume file extension '" + ext +
+                  "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc)",
               fileAt(file));
 }
 
@@ -523,7 +526,7 @@ std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::pat
   auto isVolumeFile = [](const fs::path& p) {
     std::string e = p.extension().string();
     for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return e == ".dat" || e == ".nrrd" || e == ".nhdr";
+    return e == ".dat" || e == ".nrrd" || e == ".nhdr" || isNiftiFile(p) || isCcp4File(p);
   };
   std::vector<fs::path> frames;
   std::error_code ec;
@@ -533,7 +536,9 @@ std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::pat
     }
     std::sort(frames.begin(), frames.end());
     if (frames.empty()) {
-      throw Error("no volume files (.dat, .nrrd, .nhdr) in the folder " + spec.string());
+      throw Error(
+          "no volume files (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc) in the folder " +
+          spec.string());
     }
     return frames;
   }

@@ -9,10 +9,37 @@
 
 namespace voxflow::io {
 
-// Chooses the reader by extension (.dat, .nrrd, .nhdr).
+// Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc).
 std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file);
+
+// NIfTI-1 and NIfTI-2 (.nii, .nii.gz; single-file, either byte order): the sform (else the
+// qform, else the spacings) becomes spacing and model matrix, in the file's world (mm, RAS);
+// scl_slope/scl_inter and data types voxflow does not store (int8, int32, uint32, float64) give
+// f32 voxels. A 4D file holds frames: `frame` picks one (0 for VolumeSource).
+bool isNiftiFile(const std::filesystem::path& file);
+std::shared_ptr<Volume> readNiftiVolume(const std::filesystem::path& file, int frame = 0);
+int niftiFrameCount(const std::filesystem::path& file);
+// A 4D NIfTI file read (and decompressed) once, its frames handed out on demand.
+class NiftiSequence {
+ public:
+  explicit NiftiSequence(const std::filesystem::path& file);
+  int frames() const { return frames_; }
+  std::shared_ptr<Volume> frame(int f) const;
+
+ private:
+  std::filesystem::path file_;
+  int frames_ = 0;
+  std::shared_ptr<const void> data_;
+};
+
+// CCP4 / MRC maps (.ccp4, .map, .mrc; modes 0 int8, 1 int16, 2 float32, 6 uint16; either byte
+// order): columns, rows and sections reordered to x, y, z by MAPC/MAPR/MAPS; spacing = cell
+// edge / sampling (Angstrom); the unit cell's angles give the axes (triclinic cells too); the
+// start indices place the box.
+bool isCcp4File(const std::filesystem::path& file);
+std::shared_ptr<Volume> readCcp4Volume(const std::filesystem::path& file);
 
 // Writes `volume` as NRRD (raw or gzip encoding) with spacing and the model matrix as space
 // directions and origin; used to make test and example data.

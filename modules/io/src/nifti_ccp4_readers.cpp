@@ -1,0 +1,555 @@
+// NIfTI-1/2 and CCP4/MRC readers (issue 8). Both are binary headers with fixed offsets; every
+// field used is read through one accessor that knows the file's byte order, and every error
+// names the file.
+#include <zlib.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+#include <glm/gtc/quaternion.hpp>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/io/volume_readers.hpp"
+
+namespace voxflow::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+ErrorContext at(const fs::path& file) {
+  ErrorContext c;
+  c.file = file.string();
+  return c;
+}
+
+std::string lowerName(const fs::path& p) {
+  std::string s = p.filename().string();
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+bool endsWith(const std::string& s, const std::string& e) {
+  return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
+}
+
+std::vector<std::byte> fileBytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw Error(fs::exists(file) ? "cannot be read" : "not found", at(file));
+  std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::byte> bytes(raw.size());
+  std::memcpy(bytes.data(), raw.data(), raw.size());
+  return bytes;
+}
+
+// Whole gzip stream of unknown size (the trailer's size is only modulo 2^32).
+std::vector<std::byte> inflateAll(const std::vector<std::byte>& in, const fs::path& file) {
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw Error("zlib initialisation failed", at(file));
+  std::vector<std::byte> out(std::max<std::size_t>(in.size() * 4, 1 << 16));
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
+  zs.avail_in =
+      static_cast<uInt>(std::min<std::size_t>(in.size(), std::numeric_limits<uInt>::max()));
+  std::size_t produced = 0;
+  int rc = Z_OK;
+  while (rc != Z_STREAM_END) {
+    if (produced == out.size()) out.resize(out.size() * 2);
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
+    zs.avail_out = static_cast<uInt>(std::min<std::size_t>(out.size() - produced, 1u << 30));
+    const uInt before = zs.avail_out;
+    rc = inflate(&zs, Z_NO_FLUSH);
+    produced += before - zs.avail_out;
+    if (rc != Z_OK && rc != Z_STREAM_END) {
+      const std::string msg = zs.msg ? zs.msg : "truncated or corrupt";
+      inflateEnd(&zs);
+      throw Error("gzip data is corrupt (" + msg + ")", at(file));
+    }
+    if (rc == Z_OK && zs.avail_in == 0 && zs.avail_out != 0) {
+      inflateEnd(&zs);
+      throw Error("gzip data ends early (truncated file)", at(file));
+    }
+  }
+  inflateEnd(&zs);
+  out.resize(produced);
+  return out;
+}
+
+// Reads little- or big-endian fields at byte offsets, with bounds checks.
+class Fields {
+ public:
+  Fields(const std::vector<std::byte>& b, bool swap, const fs::path& file)
+      : b_(b), swap_(swap), file_(file) {}
+  template <class T>
+  T get(std::size_t offset) const {
+    if (offset + sizeof(T) > b_.size()) throw Error("the header is truncated", at(file_));
+    std::byte tmp[sizeof(T)];
+    std::memcpy(tmp, b_.data() + offset, sizeof(T));
+    if (swap_) std::reverse(tmp, tmp + sizeof(T));
+    T v;
+    std::memcpy(&v, tmp, sizeof(T));
+    return v;
+  }
+
+ private:
+  const std::vector<std::byte>& b_;
+  bool swap_;
+  const fs::path& file_;
+};
+
+// Converts `count` voxels of `type` (a NIfTI datatype code, or CCP4's mapped to one) starting
+// at `src` into a voxflow volume's voxels: u8, i16, u16 and f32 kept, others (and any
+// scaling) to f32.
+struct Converted {
+  VoxelFormat format;
+  std::vector<std::byte> bytes;
+};
+
+enum NiftiType : int {
+  kUInt8 = 2,
+  kInt16 = 4,
+  kInt32 = 8,
+  kFloat32 = 16,
+  kFloat64 = 64,
+  kInt8 = 256,
+  kUInt16 = 512,
+  kUInt32 = 768
+};
+
+std::size_t typeBytes(int type) {
+  switch (type) {
+    case kUInt8:
+    case kInt8:
+      return 1;
+    case kInt16:
+    case kUInt16:
+      return 2;
+    case kInt32:
+    case kUInt32:
+    case kFloat32:
+      return 4;
+    case kFloat64:
+      return 8;
+    default:
+      return 0;
+  }
+}
+
+Converted convert(const std::byte* src, std::size_t count, int type, bool swap, double slope,
+                  double inter) {
+  const std::size_t w = typeBytes(type);
+  const bool scaled = slope != 0.0 && (slope != 1.0 || inter != 0.0);
+  auto value = [&](std::size_t i) -> double {
+    std::byte tmp[8];
+    std::memcpy(tmp, src + i * w, w);
+    if (swap) std::reverse(tmp, tmp + w);
+    switch (type) {
+      case kUInt8: {
+        std::uint8_t v;
+        std::memcpy(&v, tmp, 1);
+        return v;
+      }
+      case kInt8: {
+        std::int8_t v;
+        std::memcpy(&v, tmp, 1);
+        return v;
+      }
+      case kInt16: {
+        std::int16_t v;
+        std::memcpy(&v, tmp, 2);
+        return v;
+      }
+      case kUInt16: {
+        std::uint16_t v;
+        std::memcpy(&v, tmp, 2);
+        return v;
+      }
+      case kInt32: {
+        std::int32_t v;
+        std::memcpy(&v, tmp, 4);
+        return v;
+      }
+      case kUInt32: {
+        std::uint32_t v;
+        std::memcpy(&v, tmp, 4);
+        return v;
+      }
+      case kFloat32: {
+        float v;
+        std::memcpy(&v, tmp, 4);
+        return v;
+      }
+      default: {
+        double v;
+        std::memcpy(&v, tmp, 8);
+        return v;
+      }
+    }
+  };
+  Converted c;
+  const bool keep =
+      !scaled && (type == kUInt8 || type == kInt16 || type == kUInt16 || type == kFloat32);
+  if (keep) {
+    c.format = type == kUInt8    ? VoxelFormat::U8
+               : type == kInt16  ? VoxelFormat::I16
+               : type == kUInt16 ? VoxelFormat::U16
+                                 : VoxelFormat::F32;
+    c.bytes.assign(src, src + count * w);
+    if (swap && w > 1) {
+      for (std::size_t i = 0; i < count; ++i) {
+        std::reverse(c.bytes.begin() + static_cast<std::ptrdiff_t>(i * w),
+                     c.bytes.begin() + static_cast<std::ptrdiff_t>((i + 1) * w));
+      }
+    }
+    return c;
+  }
+  c.format = VoxelFormat::F32;
+  c.bytes.resize(count * 4);
+  for (std::size_t i = 0; i < count; ++i) {
+    const float f = static_cast<float>(scaled ? value(i) * slope + inter : value(i));
+    std::memcpy(c.bytes.data() + i * 4, &f, 4);
+  }
+  return c;
+}
+
+// ---- NIfTI --------------------------------------------------------------------------------
+
+struct NiftiHeader {
+  std::int64_t dims[8] = {};
+  double pixdim[8] = {};
+  int type = 0;
+  std::int64_t voxOffset = 0;
+  double slope = 0.0, inter = 0.0;
+  int qformCode = 0, sformCode = 0;
+  double quatern[3] = {}, qoffset[3] = {};
+  double srow[3][4] = {};
+  bool swap = false;
+};
+
+NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& file) {
+  if (b.size() < 348)
+    throw Error("too small for a NIfTI header (" + std::to_string(b.size()) + " bytes)", at(file));
+  std::int32_t size;
+  std::memcpy(&size, b.data(), 4);
+  std::int32_t swapped = size;
+  {
+    std::byte t[4];
+    std::memcpy(t, &size, 4);
+    std::reverse(t, t + 4);
+    std::memcpy(&swapped, t, 4);
+  }
+  NiftiHeader h;
+  const bool v1 = size == 348 || swapped == 348;
+  const bool v2 = size == 540 || swapped == 540;
+  if (!v1 && !v2)
+    throw Error("not a NIfTI file (header size " + std::to_string(size) + ")", at(file));
+  h.swap = (v1 && size != 348) || (v2 && size != 540);
+  const Fields f(b, h.swap, file);
+  if (v1) {
+    const char* m = reinterpret_cast<const char*>(b.data() + 344);
+    if (std::memcmp(m, "n+1\0", 4) != 0 && std::memcmp(m, "ni1\0", 4) != 0) {
+      throw Error("NIfTI-1 magic is neither 'n+1' nor 'ni1'", at(file));
+    }
+    if (m[1] == 'i')
+      throw Error(
+          "a NIfTI-1 header-only file (.hdr/.img pair) is not supported; convert it to .nii",
+          at(file));
+    for (int i = 0; i < 8; ++i)
+      h.dims[i] = f.get<std::int16_t>(40 + 2 * static_cast<std::size_t>(i));
+    h.type = f.get<std::int16_t>(70);
+    for (int i = 0; i < 8; ++i) h.pixdim[i] = f.get<float>(76 + 4 * static_cast<std::size_t>(i));
+    h.voxOffset = static_cast<std::int64_t>(f.get<float>(108));
+    h.slope = f.get<float>(112);
+    h.inter = f.get<float>(116);
+    h.qformCode = f.get<std::int16_t>(252);
+    h.sformCode = f.get<std::int16_t>(254);
+    for (int i = 0; i < 3; ++i) {
+      h.quatern[i] = f.get<float>(256 + 4 * static_cast<std::size_t>(i));
+      h.qoffset[i] = f.get<float>(268 + 4 * static_cast<std::size_t>(i));
+      for (int j = 0; j < 4; ++j)
+        h.srow[i][j] =
+            f.get<float>(280 + 16 * static_cast<std::size_t>(i) + 4 * static_cast<std::size_t>(j));
+    }
+  } else {
+    if (b.size() < 540) throw Error("too small for a NIfTI-2 header", at(file));
+    const char* m = reinterpret_cast<const char*>(b.data() + 4);
+    if (std::memcmp(m, "n+2\0", 4) != 0) throw Error("NIfTI-2 magic is not 'n+2'", at(file));
+    h.type = f.get<std::int16_t>(12);
+    for (int i = 0; i < 8; ++i)
+      h.dims[i] = f.get<std::int64_t>(16 + 8 * static_cast<std::size_t>(i));
+    for (int i = 0; i < 8; ++i) h.pixdim[i] = f.get<double>(104 + 8 * static_cast<std::size_t>(i));
+    h.voxOffset = f.get<std::int64_t>(168);
+    h.slope = f.get<double>(176);
+    h.inter = f.get<double>(184);
+    h.qformCode = f.get<std::int32_t>(344);
+    h.sformCode = f.get<std::int32_t>(348);
+    for (int i = 0; i < 3; ++i) {
+      h.quatern[i] = f.get<double>(352 + 8 * static_cast<std::size_t>(i));
+      h.qoffset[i] = f.get<double>(376 + 8 * static_cast<std::size_t>(i));
+      for (int j = 0; j < 4; ++j)
+        h.srow[i][j] =
+            f.get<double>(400 + 32 * static_cast<std::size_t>(i) + 8 * static_cast<std::size_t>(j));
+    }
+  }
+  if (h.dims[0] < 1 || h.dims[0] > 7)
+    throw Error("dim[0] = " + std::to_string(h.dims[0]) + " is not 1 to 7", at(file));
+  for (int i = 1; i <= 7; ++i) {
+    if (i > h.dims[0]) h.dims[i] = 1;
+    if (h.dims[i] < 1)
+      throw Error(
+          "dim[" + std::to_string(i) + "] = " + std::to_string(h.dims[i]) + " is not positive",
+          at(file));
+  }
+  for (int i = 5; i <= 7; ++i) {
+    if (h.dims[i] != 1)
+      throw Error("5D to 7D NIfTI data is not supported (dim[" + std::to_string(i) +
+                      "] = " + std::to_string(h.dims[i]) + ")",
+                  at(file));
+  }
+  if (typeBytes(h.type) == 0) {
+    throw Error("NIfTI datatype " + std::to_string(h.type) +
+                    " is not supported (supported: uint8, int8, int16, uint16, int32, uint32, "
+                    "float32, float64)",
+                at(file));
+  }
+  if (h.voxOffset < (v1 ? 348 : 540))
+    throw Error("vox_offset " + std::to_string(h.voxOffset) + " lies inside the header", at(file));
+  return h;
+}
+
+// Voxel (i, j, k) to world (mm): the sform, else the qform, else the spacings.
+glm::dmat4 niftiIndexToWorld(const NiftiHeader& h) {
+  glm::dmat4 m(1.0);
+  if (h.sformCode > 0) {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) m[c][r] = h.srow[r][c];
+    return m;
+  }
+  const glm::dvec3 spacing(std::abs(h.pixdim[1]), std::abs(h.pixdim[2]), std::abs(h.pixdim[3]));
+  if (h.qformCode > 0) {
+    const double b = h.quatern[0], c = h.quatern[1], d = h.quatern[2];
+    const double a = std::sqrt(std::max(0.0, 1.0 - (b * b + c * c + d * d)));
+    const glm::dmat3 r = glm::mat3_cast(glm::dquat(a, b, c, d));
+    const double qfac = h.pixdim[0] < 0.0 ? -1.0 : 1.0;
+    for (int col = 0; col < 3; ++col) {
+      m[col] = glm::dvec4(r[col] * spacing[col] * (col == 2 ? qfac : 1.0), 0.0);
+    }
+    m[3] = glm::dvec4(h.qoffset[0], h.qoffset[1], h.qoffset[2], 1.0);
+    return m;
+  }
+  for (int col = 0; col < 3; ++col) m[col][col] = spacing[col] > 0.0 ? spacing[col] : 1.0;
+  return m;
+}
+
+struct NiftiFile {
+  NiftiHeader header;
+  std::vector<std::byte> bytes;  // the whole (decompressed) file
+};
+
+NiftiFile loadNifti(const fs::path& file) {
+  NiftiFile n;
+  n.bytes = fileBytes(file);
+  if (n.bytes.size() >= 2 && n.bytes[0] == std::byte{0x1f} && n.bytes[1] == std::byte{0x8b}) {
+    n.bytes = inflateAll(n.bytes, file);
+  }
+  n.header = parseNiftiHeader(n.bytes, file);
+  const NiftiHeader& h = n.header;
+  const std::size_t frameVoxels = static_cast<std::size_t>(h.dims[1] * h.dims[2] * h.dims[3]);
+  const std::size_t need = static_cast<std::size_t>(h.voxOffset) +
+                           frameVoxels * static_cast<std::size_t>(h.dims[4]) * typeBytes(h.type);
+  if (n.bytes.size() < need) {
+    throw Error("holds " + std::to_string(n.bytes.size()) + " bytes, the header needs " +
+                    std::to_string(need) + " (" + std::to_string(h.dims[1]) + " x " +
+                    std::to_string(h.dims[2]) + " x " + std::to_string(h.dims[3]) + " x " +
+                    std::to_string(h.dims[4]) + " voxels)",
+                at(file));
+  }
+  return n;
+}
+
+std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path& file) {
+  const NiftiHeader& h = n.header;
+  if (frame < 0 || frame >= h.dims[4]) {
+    throw Error("frame " + std::to_string(frame) + " of " + std::to_string(h.dims[4]), at(file));
+  }
+  const glm::i64vec3 dims(h.dims[1], h.dims[2], h.dims[3]);
+  if (glm::any(glm::greaterThan(dims, glm::i64vec3(std::numeric_limits<int>::max())))) {
+    throw Error("dimensions too large", at(file));
+  }
+  const std::size_t count = checkedVoxelCount(dims, VoxelFormat::F32, file.string());
+  const std::byte* src =
+      n.bytes.data() + h.voxOffset + static_cast<std::size_t>(frame) * count * typeBytes(h.type);
+  Converted c = convert(src, count, h.type, h.swap, h.slope, h.inter);
+  auto volume = std::make_shared<Volume>(glm::ivec3(dims), c.format, std::move(c.bytes));
+  // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
+  // columns the unit axis directions, the spacings their lengths.
+  const glm::dmat4 a = niftiIndexToWorld(h);
+  glm::dvec3 spacing;
+  glm::dmat4 model(1.0);
+  for (int i = 0; i < 3; ++i) {
+    spacing[i] = glm::length(glm::dvec3(a[i]));
+    if (!(spacing[i] > 0.0) || !std::isfinite(spacing[i])) {
+      throw Error("the orientation matrix has a zero or invalid axis", at(file));
+    }
+    model[i] = glm::dvec4(glm::dvec3(a[i]) / spacing[i], 0.0);
+  }
+  volume->setSpacing(spacing);
+  model[3] = glm::dvec4(
+      glm::dvec3(a[3]) - 0.5 * (glm::dvec3(a[0]) + glm::dvec3(a[1]) + glm::dvec3(a[2])), 1.0);
+  volume->setModelMatrix(model);
+  volume->computeRanges();
+  return volume;
+}
+
+}  // namespace
+
+bool isNiftiFile(const fs::path& file) {
+  const std::string n = lowerName(file);
+  return endsWith(n, ".nii") || endsWith(n, ".nii.gz");
+}
+
+std::shared_ptr<Volume> readNiftiVolume(const fs::path& file, int frame) {
+  return niftiFrame(loadNifti(file), frame, file);
+}
+
+int niftiFrameCount(const fs::path& file) {
+  return static_cast<int>(loadNifti(file).header.dims[4]);
+}
+
+NiftiSequence::NiftiSequence(const fs::path& file) : file_(file) {
+  auto n = std::make_shared<NiftiFile>(loadNifti(file));
+  frames_ = static_cast<int>(n->header.dims[4]);
+  data_ = std::move(n);
+}
+
+std::shared_ptr<Volume> NiftiSequence::frame(int f) const {
+  return niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_);
+}
+
+// ---- CCP4 / MRC ---------------------------------------------------------------------------
+
+bool isCcp4File(const fs::path& file) {
+  const std::string n = lowerName(file);
+  return endsWith(n, ".ccp4") || endsWith(n, ".map") || endsWith(n, ".mrc");
+}
+
+std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
+  const std::vector<std::byte> b = fileBytes(file);
+  if (b.size() < 1024)
+    throw Error("too small for a CCP4/MRC header (" + std::to_string(b.size()) + " bytes)",
+                at(file));
+  // Byte order: the machine stamp (word 53), else whether the mode word is plausible.
+  const auto stamp = std::to_integer<unsigned>(b[212]);
+  bool swap = false;
+  if (stamp == 0x11) {
+    swap = true;  // big-endian file
+  } else if (stamp != 0x44 && stamp != 0x4) {
+    std::int32_t mode;
+    std::memcpy(&mode, b.data() + 12, 4);
+    swap = mode < 0 || mode > 16;
+  }
+  if constexpr (std::endian::native == std::endian::big) swap = !swap;
+  const Fields f(b, swap, file);
+  if (std::memcmp(b.data() + 208, "MAP ", 4) != 0) {
+    throw Error("not a CCP4/MRC map (no 'MAP ' at byte 208)", at(file));
+  }
+  const glm::ivec3 n(f.get<std::int32_t>(0), f.get<std::int32_t>(4), f.get<std::int32_t>(8));
+  const int mode = f.get<std::int32_t>(12);
+  const glm::ivec3 start(f.get<std::int32_t>(16), f.get<std::int32_t>(20), f.get<std::int32_t>(24));
+  const glm::ivec3 sampling(f.get<std::int32_t>(28), f.get<std::int32_t>(32),
+                            f.get<std::int32_t>(36));
+  const glm::dvec3 cell(f.get<float>(40), f.get<float>(44), f.get<float>(48));
+  const glm::dvec3 angles(f.get<float>(52), f.get<float>(56), f.get<float>(60));
+  const glm::ivec3 axes(f.get<std::int32_t>(64), f.get<std::int32_t>(68), f.get<std::int32_t>(72));
+  const std::int32_t symBytes = f.get<std::int32_t>(92);
+  if (glm::any(glm::lessThan(n, glm::ivec3(1)))) {
+    throw Error("NC, NR, NS must be positive, got " + std::to_string(n.x) + ", " +
+                    std::to_string(n.y) + ", " + std::to_string(n.z),
+                at(file));
+  }
+  glm::ivec3 sorted = axes;
+  std::sort(&sorted.x, &sorted.x + 3);
+  if (sorted != glm::ivec3(1, 2, 3)) {
+    throw Error("MAPC, MAPR, MAPS must be a permutation of 1, 2, 3, got " + std::to_string(axes.x) +
+                    ", " + std::to_string(axes.y) + ", " + std::to_string(axes.z),
+                at(file));
+  }
+  int type = 0;
+  switch (mode) {
+    case 0:
+      type = kInt8;
+      break;
+    case 1:
+      type = kInt16;
+      break;
+    case 2:
+      type = kFloat32;
+      break;
+    case 6:
+      type = kUInt16;
+      break;
+    default:
+      throw Error("CCP4/MRC mode " + std::to_string(mode) +
+                      " is not supported (supported: 0 int8, 1 int16, 2 float32, 6 uint16)",
+                  at(file));
+  }
+  if (symBytes < 0) throw Error("negative extended header size", at(file));
+  const std::size_t count = static_cast<std::size_t>(n.x) * n.y * n.z;
+  const std::size_t offset = 1024 + static_cast<std::size_t>(symBytes);
+  if (b.size() < offset + count * typeBytes(type)) {
+    throw Error("holds " + std::to_string(b.size()) + " bytes, the header needs " +
+                    std::to_string(offset + count * typeBytes(type)),
+                at(file));
+  }
+  Converted c = convert(b.data() + offset, count, type, swap, 0.0, 0.0);
+  // Reorder columns/rows/sections to x fastest, then y, then z.
+  glm::ivec3 dims;
+  dims[axes.x - 1] = n.x;
+  dims[axes.y - 1] = n.y;
+  dims[axes.z - 1] = n.z;
+  const std::size_t w = bytesPerVoxel(c.format);
+  std::vector<std::byte> xyz(c.bytes.size());
+  for (int s = 0; s < n.z; ++s)
+    for (int r = 0; r < n.y; ++r)
+      for (int col = 0; col < n.x; ++col) {
+        glm::ivec3 p;
+        p[axes.x - 1] = col;
+        p[axes.y - 1] = r;
+        p[axes.z - 1] = s;
+        const std::size_t from = (static_cast<std::size_t>(s) * n.y + r) * n.x + col;
+        const std::size_t to = (static_cast<std::size_t>(p.z) * dims.y + p.y) * dims.x + p.x;
+        std::memcpy(xyz.data() + to * w, c.bytes.data() + from * w, w);
+      }
+  auto volume = std::make_shared<Volume>(dims, c.format, std::move(xyz));
+  // Spacing: cell edge / sampling (Angstrom); axes: the unit cell's (triclinic in general).
+  glm::dvec3 spacing;
+  for (int i = 0; i < 3; ++i) {
+    const int m = sampling[i] > 0 ? sampling[i] : dims[i];
+    spacing[i] = cell[i] > 0.0 ? cell[i] / m : 1.0;
+  }
+  volume->setSpacing(spacing);
+  const glm::dvec3 rad = glm::radians(angles.x > 0.0 ? angles : glm::dvec3(90.0));
+  const glm::dvec3 ax(1.0, 0.0, 0.0);
+  const glm::dvec3 bx(std::cos(rad.z), std::sin(rad.z), 0.0);
+  const double cx = std::cos(rad.y);
+  const double cy = (std::cos(rad.x) - std::cos(rad.y) * std::cos(rad.z)) / std::sin(rad.z);
+  const glm::dvec3 cxv(cx, cy, std::sqrt(std::max(0.0, 1.0 - cx * cx - cy * cy)));
+  glm::dmat4 model(1.0);
+  model[0] = glm::dvec4(ax, 0.0);
+  model[1] = glm::dvec4(bx, 0.0);
+  model[2] = glm::dvec4(cxv, 0.0);
+  glm::dvec3 first;  // the first voxel's grid index along x, y, z
+  first[axes.x - 1] = start.x;
+  first[axes.y - 1] = start.y;
+  first[axes.z - 1] = start.z;
+  const glm::dvec3 corner = (first - 0.5) * spacing;
+  model[3] = glm::dvec4(glm::dmat3(model) * corner, 1.0);
+  volume->setModelMatrix(model);
+  volume->computeRanges();
+  return volume;
+}
+
+}  // namespace voxflow::io

@@ -1,0 +1,330 @@
+// NIfTI-1/2 and CCP4/MRC readers on files the tests write byte by byte, and on the real data
+// sets when `make data` has fetched them (skipped otherwise).
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/io/volume_readers.hpp"
+
+using namespace voxflow;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path tmpDir() {
+  const fs::path d = fs::temp_directory_path() / "voxflow_reader_tests";
+  fs::create_directories(d);
+  return d;
+}
+
+struct Bytes {
+  std::vector<std::byte> b;
+  bool swap = false;
+  explicit Bytes(std::size_t n, bool swapped = false) : b(n), swap(swapped) {}
+  template <class T>
+  void put(std::size_t at, T v) {
+    std::byte t[sizeof(T)];
+    std::memcpy(t, &v, sizeof(T));
+    if (swap) std::reverse(t, t + sizeof(T));
+    std::memcpy(b.data() + at, t, sizeof(T));
+  }
+  void text(std::size_t at, const char* s, std::size_t n) { std::memcpy(b.data() + at, s, n); }
+};
+
+void writeFile(const fs::path& p, const std::vector<std::byte>& b, bool gz = false) {
+  if (gz) {
+    gzFile f = gzopen(p.string().c_str(), "wb");
+    gzwrite(f, b.data(), static_cast<unsigned>(b.size()));
+    gzclose(f);
+    return;
+  }
+  std::ofstream o(p, std::ios::binary);
+  o.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+struct NiftiSpec {
+  int version = 1;
+  std::int64_t dims[5] = {3, 4, 3, 2, 1};  // dim[0..4]
+  int type = 2;                            // uint8
+  int bitpix = 8;
+  float slope = 0.0f, inter = 0.0f;
+  int sform = 1, qform = 0;
+  double srow[3][4] = {{2, 0, 0, -10}, {0, 3, 0, 5}, {0, 0, 4, 1}};
+  double quatern[3] = {0, 0, 0}, qoffset[3] = {0, 0, 0};
+  double pixdim[4] = {1, 1, 1, 1};
+  bool swap = false;
+};
+
+// A single-file NIfTI of `spec` with `data` after the header (vox_offset 352 or 544).
+std::vector<std::byte> nifti(const NiftiSpec& s, const std::vector<std::byte>& data) {
+  const std::size_t header = s.version == 1 ? 348 : 540;
+  const std::size_t offset = header + 4;
+  Bytes b(offset + data.size(), s.swap);
+  if (s.version == 1) {
+    b.put<std::int32_t>(0, 348);
+    for (int i = 0; i < 5; ++i)
+      b.put<std::int16_t>(40 + 2 * i, static_cast<std::int16_t>(s.dims[i]));
+    b.put<std::int16_t>(70, static_cast<std::int16_t>(s.type));
+    b.put<std::int16_t>(72, static_cast<std::int16_t>(s.bitpix));
+    for (int i = 0; i < 4; ++i) b.put<float>(76 + 4 * i, static_cast<float>(s.pixdim[i]));
+    b.put<float>(108, static_cast<float>(offset));
+    b.put<float>(112, s.slope);
+    b.put<float>(116, s.inter);
+    b.put<std::int16_t>(252, static_cast<std::int16_t>(s.qform));
+    b.put<std::int16_t>(254, static_cast<std::int16_t>(s.sform));
+    for (int i = 0; i < 3; ++i) {
+      b.put<float>(256 + 4 * i, static_cast<float>(s.quatern[i]));
+      b.put<float>(268 + 4 * i, static_cast<float>(s.qoffset[i]));
+      for (int j = 0; j < 4; ++j)
+        b.put<float>(280 + 16 * i + 4 * j, static_cast<float>(s.srow[i][j]));
+    }
+    b.text(344, "n+1\0", 4);
+  } else {
+    b.put<std::int32_t>(0, 540);
+    b.text(4, "n+2\0\r\n\032\n", 8);
+    b.put<std::int16_t>(12, static_cast<std::int16_t>(s.type));
+    b.put<std::int16_t>(14, static_cast<std::int16_t>(s.bitpix));
+    for (int i = 0; i < 5; ++i) b.put<std::int64_t>(16 + 8 * i, s.dims[i]);
+    for (int i = 0; i < 4; ++i) b.put<double>(104 + 8 * i, s.pixdim[i]);
+    b.put<std::int64_t>(168, static_cast<std::int64_t>(offset));
+    b.put<double>(176, s.slope);
+    b.put<double>(184, s.inter);
+    b.put<std::int32_t>(344, s.qform);
+    b.put<std::int32_t>(348, s.sform);
+    for (int i = 0; i < 3; ++i) {
+      b.put<double>(352 + 8 * i, s.quatern[i]);
+      b.put<double>(376 + 8 * i, s.qoffset[i]);
+      for (int j = 0; j < 4; ++j) b.put<double>(400 + 32 * i + 8 * j, s.srow[i][j]);
+    }
+  }
+  std::memcpy(b.b.data() + offset, data.data(), data.size());
+  return b.b;
+}
+
+template <class T>
+std::vector<std::byte> values(std::size_t n, bool swap = false, double scale = 1.0) {
+  std::vector<std::byte> out(n * sizeof(T));
+  for (std::size_t i = 0; i < n; ++i) {
+    T v = static_cast<T>(static_cast<double>(i % 100) * scale);
+    std::byte t[sizeof(T)];
+    std::memcpy(t, &v, sizeof(T));
+    if (swap) std::reverse(t, t + sizeof(T));
+    std::memcpy(out.data() + i * sizeof(T), t, sizeof(T));
+  }
+  return out;
+}
+
+// World position of voxel (i, j, k)'s centre through the volume's texture-to-world matrix.
+glm::dvec3 voxelWorld(const Volume& v, glm::ivec3 i) {
+  const glm::dvec3 t = (glm::dvec3(i) + 0.5) / glm::dvec3(v.dimensions());
+  return glm::dvec3(v.textureToWorld() * glm::dvec4(t, 1.0));
+}
+
+}  // namespace
+
+TEST(NiftiReader, ReadsVoxelsAndPlacesThemByTheSform) {
+  const fs::path dir = tmpDir();
+  NiftiSpec s;
+  const auto file = dir / "sform.nii";
+  writeFile(file, nifti(s, values<std::uint8_t>(24)));
+  auto v = io::readVolume(file);
+  EXPECT_EQ(v->dimensions(), glm::ivec3(4, 3, 2));
+  EXPECT_EQ(v->format(), VoxelFormat::U8);
+  EXPECT_EQ(v->voxelAsDouble(3, 2, 1), 23.0);
+  EXPECT_EQ(v->spacing(), glm::dvec3(2, 3, 4));
+  for (const glm::ivec3 i : {glm::ivec3(0), glm::ivec3(3, 2, 1), glm::ivec3(1, 0, 1)}) {
+    const glm::dvec3 expected(2.0 * i.x - 10, 3.0 * i.y + 5, 4.0 * i.z + 1);
+    EXPECT_NEAR(glm::length(voxelWorld(*v, i) - expected), 0.0, 1e-9);
+  }
+  // The same file gzip-compressed reads the same.
+  writeFile(dir / "sform.nii.gz", nifti(s, values<std::uint8_t>(24)), true);
+  auto z = io::readVolume(dir / "sform.nii.gz");
+  EXPECT_EQ(std::memcmp(z->data(), v->data(), v->byteSize()), 0);
+}
+
+TEST(NiftiReader, Nifti2BigEndian4DFramesAndScaling) {
+  const fs::path dir = tmpDir();
+  NiftiSpec s;
+  s.version = 2;
+  s.swap = true;
+  s.dims[0] = 4;
+  s.dims[4] = 2;
+  s.type = 4;  // int16
+  s.bitpix = 16;
+  const auto file = dir / "four.nii";
+  writeFile(file, nifti(s, values<std::int16_t>(48, true)));
+  EXPECT_EQ(io::niftiFrameCount(file), 2);
+  io::NiftiSequence seq(file);
+  ASSERT_EQ(seq.frames(), 2);
+  auto f1 = seq.frame(1);
+  EXPECT_EQ(f1->format(), VoxelFormat::I16);
+  EXPECT_EQ(f1->voxelAsDouble(0, 0, 0), 24.0);  // the second frame's first voxel
+  EXPECT_THROW(seq.frame(2), Error);
+  // scl_slope 2, scl_inter 1: real values, stored as f32.
+  s = NiftiSpec{};
+  s.type = 4;
+  s.bitpix = 16;
+  s.slope = 2.0f;
+  s.inter = 1.0f;
+  writeFile(dir / "scaled.nii", nifti(s, values<std::int16_t>(24)));
+  auto sc = io::readVolume(dir / "scaled.nii");
+  EXPECT_EQ(sc->format(), VoxelFormat::F32);
+  EXPECT_EQ(sc->voxelAsDouble(2, 0, 0), 5.0);
+  // float64 data: converted to f32.
+  s = NiftiSpec{};
+  s.type = 64;
+  s.bitpix = 64;
+  writeFile(dir / "double.nii", nifti(s, values<double>(24, false, 0.5)));
+  EXPECT_EQ(io::readVolume(dir / "double.nii")->voxelAsDouble(3, 0, 0), 1.5);
+}
+
+TEST(NiftiReader, QformRotationAndFlip) {
+  const fs::path dir = tmpDir();
+  NiftiSpec s;
+  s.sform = 0;
+  s.qform = 1;
+  // 90 degrees about z: quaternion (cos 45, 0, 0, sin 45); qfac -1 flips the third axis.
+  s.quatern[2] = std::sqrt(0.5);
+  s.qoffset[0] = 7;
+  s.pixdim[0] = -1;
+  s.pixdim[1] = 2;
+  s.pixdim[2] = 3;
+  s.pixdim[3] = 4;
+  writeFile(dir / "qform.nii", nifti(s, values<std::uint8_t>(24)));
+  auto v = io::readVolume(dir / "qform.nii");
+  // i along +y (rotated x), j along -x (rotated y), k along -z (flipped).
+  const glm::dvec3 w = voxelWorld(*v, {1, 1, 1});
+  EXPECT_NEAR(w.x, 7.0 - 3.0, 1e-5);
+  EXPECT_NEAR(w.y, 2.0, 1e-5);
+  EXPECT_NEAR(w.z, -4.0, 1e-5);
+}
+
+TEST(NiftiReader, RejectsMalformedFilesWithTheirName) {
+  const fs::path dir = tmpDir();
+  auto fails = [&](const std::string& name, const std::vector<std::byte>& bytes,
+                   const std::string& needle, bool gz = false) {
+    writeFile(dir / name, bytes, gz);
+    try {
+      io::readVolume(dir / name);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const Error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(needle), std::string::npos) << what;
+      EXPECT_NE(what.find(name), std::string::npos) << what;
+    }
+  };
+  NiftiSpec s;
+  auto good = nifti(s, values<std::uint8_t>(24));
+  fails("short.nii", std::vector<std::byte>(good.begin(), good.end() - 5), "the header needs");
+  auto magic = good;
+  std::memcpy(magic.data() + 344, "abc\0", 4);
+  fails("magic.nii", magic, "magic");
+  NiftiSpec t = s;
+  t.type = 128;  // RGB24
+  fails("rgb.nii", nifti(t, values<std::uint8_t>(72)), "datatype 128");
+  t = s;
+  t.dims[0] = 0;
+  fails("nodims.nii", nifti(t, values<std::uint8_t>(24)), "dim[0]");
+  fails("tiny.nii", std::vector<std::byte>(100), "too small");
+  auto corrupt = nifti(s, values<std::uint8_t>(24));
+  writeFile(dir / "ok.nii.gz", corrupt, true);
+  std::vector<std::byte> gz;
+  {
+    std::ifstream in(dir / "ok.nii.gz", std::ios::binary);
+    std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    gz.resize(raw.size() / 2);
+    std::memcpy(gz.data(), raw.data(), gz.size());
+  }
+  fails("cut.nii.gz", gz, "gzip");
+}
+
+namespace {
+// A CCP4 map: `n` columns/rows/sections along the axes `axes` (MAPC, MAPR, MAPS), mode 2.
+std::vector<std::byte> ccp4(glm::ivec3 n, glm::ivec3 axes, int mode, glm::dvec3 angles,
+                            bool bigEndian, const std::vector<std::byte>& data) {
+  Bytes b(1024 + data.size(), bigEndian);
+  for (int i = 0; i < 3; ++i) b.put<std::int32_t>(4 * i, n[i]);
+  b.put<std::int32_t>(12, mode);
+  for (int i = 0; i < 3; ++i) b.put<std::int32_t>(16 + 4 * i, 0);  // start
+  glm::ivec3 xyz;
+  xyz[axes.x - 1] = n.x;
+  xyz[axes.y - 1] = n.y;
+  xyz[axes.z - 1] = n.z;
+  for (int i = 0; i < 3; ++i) b.put<std::int32_t>(28 + 4 * i, xyz[i]);  // sampling
+  for (int i = 0; i < 3; ++i) b.put<float>(40 + 4 * i, static_cast<float>(xyz[i] * 0.5));
+  for (int i = 0; i < 3; ++i) b.put<float>(52 + 4 * i, static_cast<float>(angles[i]));
+  for (int i = 0; i < 3; ++i) b.put<std::int32_t>(64 + 4 * i, axes[i]);
+  b.text(208, "MAP ", 4);
+  const unsigned char stamp[4] = {static_cast<unsigned char>(bigEndian ? 0x11 : 0x44),
+                                  static_cast<unsigned char>(bigEndian ? 0x11 : 0x41), 0, 0};
+  std::memcpy(b.b.data() + 212, stamp, 4);
+  std::memcpy(b.b.data() + 1024, data.data(), data.size());
+  return b.b;
+}
+}  // namespace
+
+TEST(Ccp4Reader, ReordersAxesHandlesByteOrderAndTriclinicCells) {
+  const fs::path dir = tmpDir();
+  const glm::ivec3 n(4, 3, 2);  // columns along y, rows along x, sections along z
+  for (bool big : {false, true}) {
+    const auto file = dir / (big ? "big.ccp4" : "little.map");
+    writeFile(file, ccp4(n, {2, 1, 3}, 2, glm::dvec3(90.0), big, values<float>(24, big)));
+    auto v = io::readVolume(file);
+    EXPECT_EQ(v->dimensions(), glm::ivec3(3, 4, 2));
+    EXPECT_EQ(v->format(), VoxelFormat::F32);
+    // File voxel (column c, row r, section s) = value (s*3 + r)*4 + c, at x = r, y = c, z = s.
+    EXPECT_EQ(v->voxelAsDouble(2, 1, 0), 9.0);  // r 2, c 1
+    EXPECT_EQ(v->voxelAsDouble(0, 3, 1), 15.0);
+    EXPECT_NEAR(v->spacing().x, 0.5, 1e-12);
+  }
+  // Mode 0 (int8) and a cell with gamma = 120 degrees: the second axis leans.
+  writeFile(dir / "tri.mrc",
+            ccp4(n, {1, 2, 3}, 0, {90.0, 90.0, 120.0}, false, values<std::int8_t>(24)));
+  auto t = io::readVolume(dir / "tri.mrc");
+  EXPECT_EQ(t->format(), VoxelFormat::F32);  // int8 is not a voxflow format: f32
+  const glm::dmat4 m = t->modelMatrix();
+  EXPECT_NEAR(m[1].x, -0.5, 1e-6);
+  EXPECT_NEAR(m[1].y, std::sqrt(3.0) / 2.0, 1e-6);
+  // Errors name the file.
+  auto bad = ccp4(n, {1, 2, 3}, 5, glm::dvec3(90.0), false, values<float>(24));
+  writeFile(dir / "mode5.ccp4", bad);
+  EXPECT_THROW(io::readVolume(dir / "mode5.ccp4"), Error);
+  auto noMap = ccp4(n, {1, 2, 3}, 2, glm::dvec3(90.0), false, values<float>(24));
+  std::memcpy(noMap.data() + 208, "XXXX", 4);
+  writeFile(dir / "nomap.ccp4", noMap);
+  EXPECT_THROW(io::readVolume(dir / "nomap.ccp4"), Error);
+  auto axes = ccp4(n, {1, 1, 3}, 2, glm::dvec3(90.0), false, values<float>(24));
+  writeFile(dir / "axes.ccp4", axes);
+  EXPECT_THROW(io::readVolume(dir / "axes.ccp4"), Error);
+  auto shortData = ccp4(n, {1, 2, 3}, 2, glm::dvec3(90.0), false, values<float>(20));
+  writeFile(dir / "short.ccp4", shortData);
+  try {
+    io::readVolume(dir / "short.ccp4");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("short.ccp4"), std::string::npos);
+  }
+}
+
+TEST(RealData, FetchedFilesReadAsTheirPackagesDescribe) {
+  const char* env = std::getenv("VOXFLOW_DATA");
+  const fs::path data =
+      env ? fs::path(env)
+          : fs::path(std::getenv("HOME") ? std::getenv("HOME") : "/") / ".cache/voxflow/data";
+  if (!fs::exists(data / "ch2.nii.gz")) GTEST_SKIP() << "no data in " << data << " (make data)";
+  auto ch2 = io::readVolume(data / "ch2.nii.gz");
+  EXPECT_EQ(ch2->dimensions(), glm::ivec3(181, 217, 181));
+  EXPECT_EQ(ch2->format(), VoxelFormat::U8);
+  auto density = io::readVolume(data / "1jzv.ccp4");
+  EXPECT_EQ(density->format(), VoxelFormat::F32);
+  EXPECT_EQ(density->voxelCount(), 70u * 76u * 96u);
+  io::NiftiSequence fmri(data / "example4d.nii.gz");
+  EXPECT_EQ(fmri.frames(), 2);
+  EXPECT_EQ(fmri.frame(1)->dimensions(), glm::ivec3(128, 96, 24));
+  EXPECT_EQ(fmri.frame(1)->format(), VoxelFormat::I16);
+}
