@@ -51,3 +51,22 @@ cases:
           "swizzler.calibrationFile=regression/lookingglass_small_panel.json"]
     threshold: 3/255
     maxFailFraction: 0.002
+  # Real data (`make data`); skipped when the data sets have not been fetched.
+  - name: mri_head
+    workspace: ../workspaces/mri_head.vfw
+    needs: [data:ch2.nii.gz]
+    set: ["eep.imageSize=[160, 160]"]
+    threshold: 3/255
+    maxFailFraction: 0.002
+  - name: density_1jzv
+    workspace: ../workspaces/density_1jzv.vfw
+    needs: [data:1jzv.ccp4]
+    set: ["eep.imageSize=[160, 160]"]
+    threshold: 3/255
+    maxFailFraction: 0.002
+  - name: fmri_sequence
+    workspace: ../workspaces/fmri_sequence.vfw
+    needs: [data:example4d.nii.gz]
+    set: ["eep.imageSize=[160, 160]", "source.frame=1"]
+    threshold: 3/255
+    maxFailFraction: 0.002

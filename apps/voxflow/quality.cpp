@@ -65,7 +65,8 @@ struct RegressionCase {
   std::vector<std::string> sets;
   double threshold = 2.0 / 255.0;
   double maxFailFraction = 0.001;
-  std::string exportId;  // which ImageExport to compare when the workspace has several
+  std::string exportId;            // which ImageExport to compare when the workspace has several
+  std::vector<std::string> needs;  // files ("data:NAME" for `make data`'s) the case needs
   int line = 0;
 };
 
@@ -94,15 +95,19 @@ std::vector<RegressionCase> loadRegressionConfig(const fs::path& file) {
     for (const auto& kv : c) {
       const std::string k = kv.first.Scalar();
       if (k != "name" && k != "workspace" && k != "set" && k != "threshold" &&
-          k != "maxFailFraction" && k != "export") {
-        throw Error("unknown key '" + k +
-                        "' (allowed: name, workspace, set, threshold, maxFailFraction, export)",
-                    where);
+          k != "maxFailFraction" && k != "export" && k != "needs") {
+        throw Error(
+            "unknown key '" + k +
+                "' (allowed: name, workspace, set, threshold, maxFailFraction, export, needs)",
+            where);
       }
     }
     rc.name = c["name"].Scalar();
     rc.workspace = (file.parent_path() / c["workspace"].Scalar()).lexically_normal();
     if (c["export"]) rc.exportId = c["export"].Scalar();
+    if (c["needs"]) {
+      for (const YAML::Node& n : c["needs"]) rc.needs.push_back(n.Scalar());
+    }
     if (c["set"]) {
       for (const YAML::Node& s : c["set"]) rc.sets.push_back(s.Scalar());
     }
@@ -142,7 +147,11 @@ void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,
                  const std::vector<CaseResult>& results, const fs::path& config) {
   std::ostringstream h;
   int failed = 0;
-  for (const auto& r : results) failed += r.status == "FAIL" || r.status == "ERROR";
+  int skipped = 0;
+  for (const auto& r : results) {
+    failed += r.status == "FAIL" || r.status == "ERROR";
+    skipped += r.status == "skip";
+  }
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>voxflow regression</title>\n"
        "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
        "td,th{border:1px solid "
@@ -150,9 +159,10 @@ void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,
        "image-rendering:pixelated;background:#888}.pass{color:#070}.FAIL,.ERROR{color:#b00;"
        "font-weight:bold}.updated{color:#05a}</style></head><body>\n";
   h << "<h1>voxflow regression renders</h1>\n<p>" << results.size() << " cases from <code>"
-    << htmlEscape(fs::relative(config).string()) << "</code>: " << (results.size() - failed)
-    << " passed, " << failed
-    << " failed.</p>\n<table><tr><th>case</th><th>status</th><th>output</th>"
+    << htmlEscape(fs::relative(config).string())
+    << "</code>: " << (results.size() - static_cast<std::size_t>(failed + skipped)) << " passed, "
+    << failed << " failed, " << skipped
+    << " skipped (data not fetched).</p>\n<table><tr><th>case</th><th>status</th><th>output</th>"
        "<th>reference</th><th>|diff| &times; 10</th></tr>\n";
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const auto& c = cases[i];
@@ -222,6 +232,7 @@ int cmdRegress(const Options& o, std::ostream& out, std::ostream& err) {
   auto ctx = makeEvaluationContext(o.gl, o.quiet, out, err);
 
   std::vector<CaseResult> results;
+  int skipped = 0;
   int failed = 0;
   for (const RegressionCase& c : cases) {
     CaseResult r;
@@ -230,6 +241,20 @@ int cmdRegress(const Options& o, std::ostream& out, std::ostream& err) {
     for (const char* suffix : {".png", ".reference.png", ".diff.png"}) {
       std::error_code ec;
       fs::remove(dir / (c.name + suffix), ec);
+    }
+    std::string missing;
+    for (const std::string& n : c.needs) {
+      const fs::path p =
+          n.rfind("data:", 0) == 0 ? dataDirectory() / n.substr(5) : config.parent_path() / n;
+      if (!fs::exists(p)) missing += (missing.empty() ? "" : ", ") + p.string();
+    }
+    if (!missing.empty()) {
+      r.status = "skip";
+      r.detail = "needs " + missing + " (make data)";
+      ++skipped;
+      out << std::left << std::setw(8) << r.status << std::setw(20) << c.name << r.detail << "\n";
+      results.push_back(r);
+      continue;
     }
     try {
       Options wo;
@@ -305,8 +330,8 @@ int cmdRegress(const Options& o, std::ostream& out, std::ostream& err) {
     results.push_back(r);
   }
   writeReport(dir, cases, results, config);
-  out << cases.size() - static_cast<std::size_t>(failed) << " passed, " << failed
-      << " failed; report: " << (dir / "index.html").string() << "\n";
+  out << cases.size() - static_cast<std::size_t>(failed + skipped) << " passed, " << failed
+      << " failed, " << skipped << " skipped; report: " << (dir / "index.html").string() << "\n";
   return failed ? kCompareFailed : kOk;
 }
 

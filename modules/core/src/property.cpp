@@ -1,5 +1,7 @@
 #include "voxflow/core/property.hpp"
 
+#include <cstdlib>
+
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -176,6 +178,12 @@ YAML::Node FilePathProperty::toYaml(const SerializationContext& ctx) const {
   return YAML::Node(std::filesystem::path(get()).lexically_relative(ctx.baseDir).generic_string());
 }
 
+std::filesystem::path dataDirectory() {
+  if (const char* env = std::getenv("VOXFLOW_DATA"); env && *env) return env;
+  const char* home = std::getenv("HOME");
+  return std::filesystem::path(home && *home ? home : ".") / ".cache" / "voxflow" / "data";
+}
+
 void FilePathProperty::fromYaml(const YAML::Node& node, const SerializationContext& ctx) {
   std::string v;
   try {
@@ -183,7 +191,10 @@ void FilePathProperty::fromYaml(const YAML::Node& node, const SerializationConte
   } catch (const std::exception& e) {
     fail(std::string("expected a file path: ") + e.what(), node, ctx);
   }
-  if (!v.empty()) {
+  if (v.rfind("data:", 0) == 0) {
+    // The data cache of `make data` (data/README.md), wherever it lies on this machine.
+    v = (dataDirectory() / v.substr(5)).lexically_normal().string();
+  } else if (!v.empty()) {
     std::filesystem::path p(v);
     if (p.is_relative()) {
       p = (ctx.baseDir.empty() ? std::filesystem::current_path() : ctx.baseDir) / p;

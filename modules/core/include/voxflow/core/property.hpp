@@ -219,6 +219,10 @@ class OptionProperty : public TypedProperty<std::string> {
 
 // A file path; relative paths in a workspace are relative to the workspace file. The value is
 // held absolute (or empty) and written relative to the file it is saved in.
+// Where `make data` puts the real data sets: $VOXFLOW_DATA, else ~/.cache/voxflow/data. A file
+// path written "data:NAME" in a workspace (or --set) means dataDirectory() / NAME.
+std::filesystem::path dataDirectory();
+
 class FilePathProperty : public TypedProperty<std::string> {
  public:
   enum class Mode { Input, Output };
