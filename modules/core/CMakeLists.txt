@@ -1,4 +1,5 @@
 add_library(voxflow_core
+  src/background.cpp
   src/error.cpp src/volume.cpp src/transfer_function.cpp src/camera.cpp src/light_field_camera.cpp src/image.cpp
   src/property.cpp src/processor.cpp src/registry.cpp src/network.cpp src/evaluator.cpp
   src/workspace.cpp)

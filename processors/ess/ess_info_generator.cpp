@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "voxflow/core/background.hpp"
 #include "voxflow/core/evaluator.hpp"
 
 namespace voxflow {
@@ -52,6 +53,36 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
     throw Error("bins must be a multiple of 64, got " + std::to_string(bins.get()),
                 bins.errorContext());
   }
+  const auto mask =
+      ess::contributesMask(transferFunction.get(), bins.get(), transferFunctionResolution.get());
+  // A frame whose info the lookahead made while the previous frame rendered.
+  if (lookahead_.valid()) {
+    std::shared_ptr<ess::BrickInfo> ahead = lookahead_.get();
+    lookahead_ = {};
+    if (ahead && ahead->volume.lock() == vol && lookaheadMask_ == mask &&
+        ahead->stats->brickSize == brickSize.get() && ahead->stats->bins == bins.get()) {
+      stats_ = ahead->stats;
+      statsVolume_ = vol.get();
+      keepVolume_ = vol;
+      ++voxelPasses_;
+      ++lookaheadHits_;
+      changedBricks_ = ahead->allChanged ? stats_->brickCount() : ahead->changedBricks.size();
+      voxelPassMs_ = 0.0;
+      activeMs_ = 0.0;
+      if (ctx.log) {
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "ESS: %zu bricks of %d^3, %zu active, %zu changed; computed while the "
+                      "previous frame rendered",
+                      stats_->brickCount(), stats_->brickSize, ahead->activeCount, changedBricks_);
+        ctx.log(buf);
+      }
+      startLookahead(vol, mask, *ahead);
+      last_ = ahead;
+      brickInfo.setData(ahead);
+      return;
+    }
+  }
   std::vector<std::uint32_t> changed;
   bool allChanged = false;
   std::weak_ptr<const Volume> changedSince = keepVolume_;
@@ -92,10 +123,7 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   if (last_ && last_.use_count() == 2 && last_->active.size() == stats_->brickCount()) {
     info->active = std::move(last_->active);
   }
-  ess::activeBricks(
-      *stats_,
-      ess::contributesMask(transferFunction.get(), bins.get(), transferFunctionResolution.get()),
-      info->active);
+  ess::activeBricks(*stats_, mask, info->active);
   for (std::uint8_t a : info->active) info->activeCount += a;
   activeMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
   if (ctx.log) {
@@ -110,8 +138,48 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
         changedBricks_, voxelPassMs_, activeMs_);
     ctx.log(buf);
   }
+  startLookahead(vol, mask, *info);
   last_ = info;
   brickInfo.setData(info);
+}
+
+void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
+                                      const std::vector<std::uint64_t>& mask,
+                                      ess::BrickInfo& info) {
+  const auto promised = vol->representations().get<NextFrame>();
+  if (!promised) return;
+  // The next frame's statistics (only its changed bricks re-read) and flags, in the
+  // background; the next process() takes them when that frame and this transfer function
+  // arrive.
+  lookaheadMask_ = mask;
+  lookahead_ = runInBackground<std::shared_ptr<ess::BrickInfo>>(
+      [future = promised->volume, previous = vol, stats = stats_, mask, size = brickSize.get(),
+       bins = bins.get()]() -> std::shared_ptr<ess::BrickInfo> {
+        std::shared_ptr<Volume> next;
+        try {
+          next = future.get();
+        } catch (...) {
+          return nullptr;  // the source reports its own error when that frame is asked for
+        }
+        auto ahead = std::make_shared<ess::BrickInfo>();
+        const bool sameLayout = next->dimensions() == previous->dimensions() &&
+                                next->format() == previous->format() &&
+                                next->valueRange().min == previous->valueRange().min &&
+                                next->valueRange().max == previous->valueRange().max;
+        if (sameLayout) {
+          ahead->stats = ess::updateBrickStatistics(*previous, *stats, *next, ahead->changedBricks);
+          ahead->allChanged = false;
+          ahead->changedSince = previous;
+        } else {
+          ahead->stats = ess::computeBrickStatistics(*next, size, bins);
+          ahead->allChanged = true;
+        }
+        ahead->volume = next;
+        ess::activeBricks(*ahead->stats, mask, ahead->active);
+        for (std::uint8_t a : ahead->active) ahead->activeCount += a;
+        return ahead;
+      });
+  info.next = lookahead_;
 }
 
 }  // namespace voxflow

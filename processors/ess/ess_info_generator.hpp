@@ -1,4 +1,5 @@
 #pragma once
+#include <future>
 #include <memory>
 
 #include "voxflow/core/processor.hpp"
@@ -31,6 +32,8 @@ class ESSInfoGenerator : public Processor {
   double lastActiveFlagsMs() const { return activeMs_; }
   // Bricks whose voxels the last process() found changed (all of them for a first volume).
   std::size_t lastChangedBricks() const { return changedBricks_; }
+  // Frames whose info was computed ahead, while the previous frame rendered.
+  int lookaheadHits() const { return lookaheadHits_; }
 
  private:
   std::shared_ptr<const ess::BrickStatistics> stats_;
@@ -41,6 +44,11 @@ class ESSInfoGenerator : public Processor {
   double voxelPassMs_ = 0.0;
   double activeMs_ = 0.0;
   std::size_t changedBricks_ = 0;
+  void startLookahead(const std::shared_ptr<const Volume>& vol,
+                      const std::vector<std::uint64_t>& mask, ess::BrickInfo& info);
+  std::shared_future<std::shared_ptr<ess::BrickInfo>> lookahead_;
+  std::vector<std::uint64_t> lookaheadMask_;
+  int lookaheadHits_ = 0;
 };
 
 }  // namespace voxflow

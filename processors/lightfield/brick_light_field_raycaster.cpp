@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "voxflow/core/background.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -63,10 +64,46 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   Dispatch d = prepareDispatch(ctx, "light_field_brick.comp", {}, info);
   const ess::BrickStatistics& grid = *info->stats;
 
-  // CPU: render order, per-view lists, sub-buffers.
+  // CPU: render order, per-view lists, sub-buffers; made while the previous frame rendered
+  // when that frame's ESS info promised this one.
   const auto t0 = Clock::now();
-  const lightfield::BrickSchedule schedule = lightfield::scheduleBricks(
-      grid, info->active, vol->textureToWorld(), *layout, subBufferGrowth.get());
+  std::shared_ptr<const lightfield::BrickSchedule> ahead;
+  if (lookahead_.valid()) {
+    const std::shared_ptr<const Lookahead> l = lookahead_.get();
+    lookahead_ = {};
+    if (l && l->info == info && l->textureToWorld == vol->textureToWorld() &&
+        l->layout == *layout && l->growth == subBufferGrowth.get()) {
+      ahead = l->schedule;
+    }
+  }
+  const bool scheduledAhead = ahead != nullptr;
+  if (!ahead) {
+    ahead = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
+        grid, info->active, vol->textureToWorld(), *layout, subBufferGrowth.get()));
+  }
+  const lightfield::BrickSchedule& schedule = *ahead;
+  // The next frame's schedule, in the background, when its ESS info is on its way.
+  if (info->next.valid()) {
+    lookahead_ = runInBackground<std::shared_ptr<const Lookahead>>(
+        [next = info->next, t2w = vol->textureToWorld(), lay = *layout,
+         growth = subBufferGrowth.get()]() -> std::shared_ptr<const Lookahead> {
+          std::shared_ptr<ess::BrickInfo> n;
+          try {
+            n = next.get();
+          } catch (...) {
+            return nullptr;
+          }
+          if (!n) return nullptr;
+          auto l = std::make_shared<Lookahead>();
+          l->info = n;
+          l->textureToWorld = t2w;
+          l->layout = lay;
+          l->growth = growth;
+          l->schedule = std::make_shared<const lightfield::BrickSchedule>(
+              lightfield::scheduleBricks(*n->stats, n->active, t2w, lay, growth));
+          return l;
+        });
+  }
   // Sub-buffer table and atlas offsets; per brick, its jobs (one per view it shows in).
   std::vector<glm::ivec4> table;
   std::vector<glm::ivec2> viewRanges;
@@ -119,6 +156,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   stats_.subBufferBytes = pixels * 16;
   stats_.oneBufferPerBrickBytes = perBrickPixels * 16;
   stats_.scheduleMs = msSince(t0);
+  stats_.scheduledAhead = scheduledAhead;
 
   // GPU: the per-brick passes, in render order, each after the previous one's writes.
   const auto t1 = Clock::now();

@@ -1,4 +1,5 @@
 #pragma once
+#include <future>
 #include <memory>
 
 #include "voxflow/lightfield/brick_schedule.hpp"
@@ -34,16 +35,25 @@ class BrickLightFieldRaycaster : public RaycasterBase {
     std::size_t residentBricks = 0;          // in the brick pool (volumeSampling: pool)
     std::size_t uploadedBricks = 0;          // sent to the brick pool this frame
     std::size_t uploadedBytes = 0;
-    bool streamed = false;  // only changed and newly resident bricks
-    double uploadMs = 0;    // CPU: filling and issuing the brick uploads
-    double scheduleMs = 0;  // CPU: render lists and sub-buffers
-    double bricksMs = 0;    // GPU (waited for): the per-brick passes
+    bool streamed = false;        // only changed and newly resident bricks
+    double uploadMs = 0;          // CPU: filling and issuing the brick uploads
+    double scheduleMs = 0;        // CPU: render lists and sub-buffers
+    bool scheduledAhead = false;  // made while the previous frame rendered
+    double bricksMs = 0;          // GPU (waited for): the per-brick passes
     double compositeMs = 0;
   };
   const Statistics& statistics() const { return stats_; }
 
  private:
   Statistics stats_;
+  struct Lookahead {
+    std::shared_ptr<const ess::BrickInfo> info;  // the frame it was made for
+    glm::dmat4 textureToWorld{1.0};
+    ViewLayout layout;
+    double growth = 0.0;
+    std::shared_ptr<const lightfield::BrickSchedule> schedule;
+  };
+  std::shared_future<std::shared_ptr<const Lookahead>> lookahead_;
 };
 
 }  // namespace voxflow

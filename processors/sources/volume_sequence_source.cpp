@@ -4,14 +4,7 @@
 #include <cstdio>
 #include <limits>
 
-#ifdef __linux__
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-#endif
-
-#include <tbb/task_arena.h>
-
+#include "voxflow/core/background.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -102,15 +95,6 @@ int VolumeSequenceSource::frames() {
   return static_cast<int>(paths_.size());
 }
 
-namespace {
-void lowerThisThreadsPriority() {
-#ifdef __linux__
-  // Linux nice values are per thread: 19 is the lowest priority.
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
-#endif
-}
-}  // namespace
-
 VolumeSequenceSource::~VolumeSequenceSource() {
   if (next_.valid()) next_.wait();
 }
@@ -169,6 +153,7 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
     const bool usable = nextFrame_ == f && nextKey_ == key;
     const auto t0 = std::chrono::steady_clock::now();
     std::shared_ptr<Volume> fetched = next_.get();  // rethrows the background thread's error
+    next_ = {};
     lastWaitMs_ =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (usable) v = std::move(fetched);
@@ -196,13 +181,13 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
   if (prefetch.get() && stepping && f + 1 < count) {
     nextFrame_ = f + 1;
     nextKey_ = key;
-    next_ = std::async(std::launch::async, [produce = producer(f + 1, count)] {
-      // In the background: on cores the renderer leaves idle, serially, so that it never slows
-      // the frame being rendered (with a CPU GL driver the renderer itself needs every core).
-      lowerThisThreadsPriority();
-      tbb::task_arena serial(1);
-      return serial.execute(produce);
-    });
+    // In the background, on cores the renderer leaves idle. Downstream processors learn of it
+    // through the published frame and may start on frame f + 1 themselves.
+    next_ = runInBackground<std::shared_ptr<Volume>>(producer(f + 1, count));
+    auto promised = std::make_shared<NextFrame>();
+    promised->frame = f + 1;
+    promised->volume = next_;
+    v->representations().set(promised);
   }
   volume.setData(std::move(v));
 }

@@ -46,7 +46,7 @@ class VolumeSequenceSource : public Processor {
   std::shared_ptr<const io::NiftiSequence> nifti_;  // files: one 4D NIfTI file
   std::function<std::shared_ptr<Volume>()> producer(int frame, int count) const;
   std::string settingsKey() const;  // every setting but `frame` and `prefetch`
-  std::future<std::shared_ptr<Volume>> next_;
+  std::shared_future<std::shared_ptr<Volume>> next_;
   int nextFrame_ = -1;
   int lastFrame_ = -2;
   std::string lastKey_;

@@ -210,7 +210,10 @@ TEST_P(BrickLightFieldRaycasterTest, StreamedSequenceEqualsFramesRenderedFromScr
         }
       }
       if (f > 1) {
+        // The pipeline: the frame was produced, its ESS info computed and its brick schedule
+        // made while the previous frame rendered.
         EXPECT_TRUE(streamed.source->lastFrameWasPrefetched()) << f;
+        EXPECT_TRUE(st.scheduledAhead) << f;
       }
       SequenceRig fresh(shaded);
       fresh.source->prefetch.set(false);
@@ -224,6 +227,7 @@ TEST_P(BrickLightFieldRaycasterTest, StreamedSequenceEqualsFramesRenderedFromScr
       }
       previous = b;
     }
+    EXPECT_EQ(static_cast<ESSInfoGenerator&>(streamed.net.get("ess")).lookaheadHits(), 4);
     // Streaming stops only when the growing blob outgrows the pool's slots (then it is rebuilt
     // with room to spare).
     EXPECT_GE(streamedFrames, 3) << (shaded ? "shaded" : "");

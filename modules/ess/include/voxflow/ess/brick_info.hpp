@@ -8,6 +8,7 @@
 // minimum and maximum. So each cell sets every bin from its minimum's to its maximum's, and a
 // brick is never inactive if any sample inside it could see a contributing value.
 #include <cstdint>
+#include <future>
 #include <memory>
 #include <vector>
 
@@ -113,6 +114,10 @@ struct BrickInfo {
   // `changedSince` may stream just the changed ones (gl::BrickPool::update).
   std::weak_ptr<const Volume> volume;
   std::weak_ptr<const Volume> changedSince;
+  // The next frame's info, being computed in the background while this one renders (set when
+  // the volume came from a sequence source that promised its next frame); consumers may start
+  // their own work for that frame on it (LFDVR's brick schedule). Null on failure.
+  std::shared_future<std::shared_ptr<BrickInfo>> next;
 };
 
 }  // namespace voxflow::ess
