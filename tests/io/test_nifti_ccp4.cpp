@@ -311,6 +311,46 @@ TEST(Ccp4Reader, ReordersAxesHandlesByteOrderAndTriclinicCells) {
   }
 }
 
+TEST(TiffStackReader, ReadsMultiPageFilesAndFoldersOfSlices) {
+  const fs::path dir = tmpDir() / "tiff";
+  fs::create_directories(dir);
+  for (VoxelFormat f : {VoxelFormat::U8, VoxelFormat::U16, VoxelFormat::F32}) {
+    const glm::ivec3 d(7, 5, 4);
+    std::vector<std::byte> bytes(static_cast<std::size_t>(d.x) * d.y * d.z * bytesPerVoxel(f));
+    auto v = std::make_shared<Volume>(d, f, std::move(bytes));
+    for (std::size_t i = 0; i < v->voxelCount(); ++i) {
+      const auto n = static_cast<std::uint16_t>(i % 200);
+      if (f == VoxelFormat::U8) {
+        v->mutableData()[i] = static_cast<std::byte>(n);
+      } else if (f == VoxelFormat::U16) {
+        std::memcpy(v->mutableData() + 2 * i, &n, 2);
+      } else {
+        const float x = n * 0.25f;
+        std::memcpy(v->mutableData() + 4 * i, &x, 4);
+      }
+    }
+    const auto file = dir / ("stack_" + toString(f) + ".tif");
+    io::writeTiffStack(*v, file);
+    auto back = io::readVolume(file);
+    EXPECT_EQ(back->dimensions(), d);
+    EXPECT_EQ(back->format(), f);
+    ASSERT_EQ(back->byteSize(), v->byteSize());
+    EXPECT_EQ(std::memcmp(back->data(), v->data(), v->byteSize()), 0) << toString(f);
+  }
+  // A folder of single-page slices, sorted by name.
+  const fs::path slices = dir / "slices";
+  fs::create_directories(slices);
+  for (int z = 0; z < 3; ++z) {
+    std::vector<std::byte> bytes(6, static_cast<std::byte>(10 * z));
+    io::writeTiffStack(Volume({3, 2, 1}, VoxelFormat::U8, std::move(bytes)),
+                       slices / ("z" + std::to_string(z) + ".tif"));
+  }
+  auto folder = io::readTiffStack(slices);
+  EXPECT_EQ(folder->dimensions(), glm::ivec3(3, 2, 3));
+  EXPECT_EQ(folder->voxelAsDouble(1, 1, 2), 20.0);
+  EXPECT_THROW(io::readTiffStack(dir / "missing.tif"), Error);
+}
+
 TEST(RealData, FetchedFilesReadAsTheirPackagesDescribe) {
   const char* env = std::getenv("VOXFLOW_DATA");
   const fs::path data =

@@ -155,9 +155,11 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
   if (ext == ".nrrd" || ext == ".nhdr") return readNrrdVolume(file);
   if (isNiftiFile(file)) return readNiftiVolume(file);
   if (isCcp4File(file)) return readCcp4Volume(file);
-  throw Error("unsupported volume file extension '" + ext +
-                  "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc)",
-              fileAt(file));
+  if (ext == ".tif" || ext == ".tiff") return readTiffStack(file);
+  throw Error(
+      "unsupported volume file extension '" + ext +
+          "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, .tiff)",
+      fileAt(file));
 }
 
 // ---- Inviwo .dat ----------------------------------------------------------------------------

@@ -9,7 +9,8 @@
 
 namespace voxflow::io {
 
-// Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc).
+// Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif,
+// .tiff).
 std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file);
@@ -40,6 +41,15 @@ class NiftiSequence {
 // start indices place the box.
 bool isCcp4File(const std::filesystem::path& file);
 std::shared_ptr<Volume> readCcp4Volume(const std::filesystem::path& file);
+
+// TIFF stacks (OpenImageIO): a multi-page .tif/.tiff (one page per slice, the first page at
+// z = 0) or a folder of single-page slices sorted by name; the first channel; u8, u16 and i16
+// kept, other types as f32. The resolution tags give the pixel size (else 1); the slice
+// distance, which TIFF does not record, is taken as the pixel size.
+bool isTiffStack(const std::filesystem::path& path);
+std::shared_ptr<Volume> readTiffStack(const std::filesystem::path& path);
+// Writes `volume` as a multi-page TIFF (one page per slice); used to make test and example data.
+void writeTiffStack(const Volume& volume, const std::filesystem::path& file);
 
 // Writes `volume` as NRRD (raw or gzip encoding) with spacing and the model matrix as space
 // directions and origin; used to make test and example data.

@@ -1,0 +1,162 @@
+// TIFF stacks through OpenImageIO (issue 8): a multi-page TIFF (one page per slice, as
+// microscopes and ImageJ write them) or a folder of single-page TIFF slices sorted by name.
+#include <algorithm>
+#include <cstring>
+
+#include <OpenImageIO/imageio.h>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/io/volume_readers.hpp"
+
+namespace voxflow::io {
+
+namespace fs = std::filesystem;
+namespace OIIO = OIIO_NAMESPACE;
+
+namespace {
+
+ErrorContext at(const fs::path& file) {
+  ErrorContext c;
+  c.file = file.string();
+  return c;
+}
+
+bool isTiffName(const fs::path& p) {
+  std::string e = p.extension().string();
+  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e == ".tif" || e == ".tiff";
+}
+
+// The voxel format of a slice's pixel type (first channel).
+VoxelFormat formatOf(const OIIO::TypeDesc& t, const fs::path& file) {
+  if (t == OIIO::TypeDesc::UINT8) return VoxelFormat::U8;
+  if (t == OIIO::TypeDesc::UINT16) return VoxelFormat::U16;
+  if (t == OIIO::TypeDesc::INT16) return VoxelFormat::I16;
+  if (t == OIIO::TypeDesc::FLOAT || t == OIIO::TypeDesc::HALF || t == OIIO::TypeDesc::DOUBLE ||
+      t == OIIO::TypeDesc::INT32 || t == OIIO::TypeDesc::UINT32 || t == OIIO::TypeDesc::INT8) {
+    return VoxelFormat::F32;
+  }
+  throw Error(std::string("TIFF pixel type ") + t.c_str() + " is not supported", at(file));
+}
+
+OIIO::TypeDesc readType(VoxelFormat f) {
+  switch (f) {
+    case VoxelFormat::U8:
+      return OIIO::TypeDesc::UINT8;
+    case VoxelFormat::U16:
+      return OIIO::TypeDesc::UINT16;
+    case VoxelFormat::I16:
+      return OIIO::TypeDesc::INT16;
+    case VoxelFormat::F32:
+      return OIIO::TypeDesc::FLOAT;
+  }
+  return OIIO::TypeDesc::FLOAT;
+}
+
+}  // namespace
+
+bool isTiffStack(const fs::path& path) {
+  if (fs::is_directory(path)) {
+    for (const auto& e : fs::directory_iterator(path)) {
+      if (e.is_regular_file() && isTiffName(e.path())) return true;
+    }
+    return false;
+  }
+  return isTiffName(path);
+}
+
+std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
+  // The slices: (file, subimage) pairs, bottom (z = 0) first.
+  std::vector<std::pair<fs::path, int>> slices;
+  if (fs::is_directory(path)) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(path)) {
+      if (e.is_regular_file() && isTiffName(e.path())) files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) slices.emplace_back(f, 0);
+    if (slices.empty()) throw Error("no .tif or .tiff slices in the folder", at(path));
+  } else {
+    auto in = OIIO::ImageInput::open(path.string());
+    if (!in) {
+      throw Error(fs::exists(path) ? "cannot read the TIFF: " + OIIO::geterror() : "not found",
+                  at(path));
+    }
+    for (int s = 0; in->seek_subimage(s, 0); ++s) slices.emplace_back(path, s);
+  }
+  glm::ivec2 size(0);
+  VoxelFormat format = VoxelFormat::U8;
+  std::vector<std::byte> data;
+  glm::dvec2 pixelSize(1.0);
+  for (std::size_t z = 0; z < slices.size(); ++z) {
+    const auto& [file, sub] = slices[z];
+    auto in = OIIO::ImageInput::open(file.string());
+    if (!in || !in->seek_subimage(sub, 0)) {
+      throw Error("cannot read the TIFF: " + OIIO::geterror(), at(file));
+    }
+    const OIIO::ImageSpec& spec = in->spec();
+    if (z == 0) {
+      size = {spec.width, spec.height};
+      format = formatOf(spec.format, file);
+      const std::size_t bytes = static_cast<std::size_t>(size.x) * size.y * bytesPerVoxel(format);
+      data.resize(bytes * slices.size());
+      // Resolution tags (pixels per unit) give the slices' pixel size when present.
+      const float xr = spec.get_float_attribute("XResolution", 0.0f);
+      const float yr = spec.get_float_attribute("YResolution", 0.0f);
+      if (xr > 0.0f && yr > 0.0f) pixelSize = glm::dvec2(1.0 / xr, 1.0 / yr);
+    } else if (glm::ivec2(spec.width, spec.height) != size) {
+      throw Error("slice " + std::to_string(z) + " is " + std::to_string(spec.width) + " x " +
+                      std::to_string(spec.height) + ", the first one " + std::to_string(size.x) +
+                      " x " + std::to_string(size.y),
+                  at(file));
+    }
+    // First channel, rows bottom to top (voxflow's y goes up, TIFF rows go down).
+    const std::size_t row = static_cast<std::size_t>(size.x) * bytesPerVoxel(format);
+    std::vector<std::byte> slice(row * static_cast<std::size_t>(size.y));
+    if (!in->read_image(sub, 0, 0, 1, readType(format), slice.data())) {
+      throw Error("cannot read slice " + std::to_string(z) + ": " + in->geterror(), at(file));
+    }
+    std::byte* dst = data.data() + z * slice.size();
+    for (int y = 0; y < size.y; ++y) {
+      std::memcpy(dst + static_cast<std::size_t>(size.y - 1 - y) * row,
+                  slice.data() + static_cast<std::size_t>(y) * row, row);
+    }
+  }
+  auto volume = std::make_shared<Volume>(glm::ivec3(size, static_cast<int>(slices.size())), format,
+                                         std::move(data));
+  // The slice distance is unknown to TIFF: the pixels' mean size (isotropic voxels).
+  volume->setSpacing({pixelSize.x, pixelSize.y, 0.5 * (pixelSize.x + pixelSize.y)});
+  volume->computeRanges();
+  return volume;
+}
+
+void writeTiffStack(const Volume& volume, const fs::path& file) {
+  auto out = OIIO::ImageOutput::create(file.string());
+  if (!out) throw Error("cannot write TIFF: " + OIIO::geterror(), at(file), ErrorKind::Output);
+  const glm::ivec3 d = volume.dimensions();
+  const OIIO::TypeDesc type = readType(volume.format());
+  std::vector<OIIO::ImageSpec> specs(static_cast<std::size_t>(d.z),
+                                     OIIO::ImageSpec(d.x, d.y, 1, type));
+  if (!out->open(file.string(), d.z, specs.data())) {
+    throw Error("cannot write TIFF: " + out->geterror(), at(file), ErrorKind::Output);
+  }
+  const std::size_t row = static_cast<std::size_t>(d.x) * bytesPerVoxel(volume.format());
+  std::vector<std::byte> slice(row * static_cast<std::size_t>(d.y));
+  for (int z = 0; z < d.z; ++z) {
+    if (z > 0 && !out->open(file.string(), specs[static_cast<std::size_t>(z)],
+                            OIIO::ImageOutput::AppendSubimage)) {
+      throw Error("cannot append a TIFF page: " + out->geterror(), at(file), ErrorKind::Output);
+    }
+    const std::byte* src = volume.data() + static_cast<std::size_t>(z) * slice.size();
+    for (int y = 0; y < d.y; ++y) {
+      std::memcpy(slice.data() + static_cast<std::size_t>(d.y - 1 - y) * row,
+                  src + static_cast<std::size_t>(y) * row, row);
+    }
+    if (!out->write_image(type, slice.data())) {
+      throw Error("cannot write a TIFF page: " + out->geterror(), at(file), ErrorKind::Output);
+    }
+  }
+  out->close();
+}
+
+}  // namespace voxflow::io
