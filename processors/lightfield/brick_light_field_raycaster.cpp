@@ -213,14 +213,15 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
     char buf[420];
     std::snprintf(buf, sizeof buf,
                   "LFDVR: %d views, %zu active bricks, %.1f on screen and %.1f sub-buffers per "
-                  "view; atlas %.1f MB (one buffer per brick: %.1f MB); %sschedule %.1f ms, "
+                  "view; atlas %.1f MB (one buffer per brick: %.1f MB); %sschedule %.1f ms%s, "
                   "bricks %.1f ms, composite %.1f ms",
                   stats_.views, stats_.activeBricks,
                   static_cast<double>(stats_.brickProjections) / stats_.views,
                   static_cast<double>(stats_.subBuffers) / stats_.views,
                   static_cast<double>(stats_.subBufferBytes) / 1e6,
                   static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, upload,
-                  stats_.scheduleMs, stats_.bricksMs, stats_.compositeMs);
+                  stats_.scheduleMs, stats_.scheduledAhead ? " (made ahead)" : "", stats_.bricksMs,
+                  stats_.compositeMs);
     ctx.log(buf);
   }
 }
