@@ -156,9 +156,10 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
   if (isNiftiFile(file)) return readNiftiVolume(file);
   if (isCcp4File(file)) return readCcp4Volume(file);
   if (ext == ".tif" || ext == ".tiff") return readTiffStack(file);
+  if (isVtiFile(file)) return readVtiVolume(file);
   throw Error(
       "unsupported volume file extension '" + ext +
-          "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, .tiff)",
+          "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, .tiff, .vti)",
       fileAt(file));
 }
 

@@ -10,7 +10,7 @@
 namespace voxflow::io {
 
 // Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif,
-// .tiff).
+// .tiff, .vti).
 std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file);
@@ -41,6 +41,12 @@ class NiftiSequence {
 // start indices place the box.
 bool isCcp4File(const std::filesystem::path& file);
 std::shared_ptr<Volume> readCcp4Volume(const std::filesystem::path& file);
+
+// VTK XML image data (.vti; little-endian; one-component UInt8, UInt16, Int16 or Float32 point
+// scalars; inline binary, zlib-compressed or not, or ascii): spacing, origin and direction to
+// the model matrix.
+bool isVtiFile(const std::filesystem::path& file);
+std::shared_ptr<Volume> readVtiVolume(const std::filesystem::path& file);
 
 // TIFF stacks (OpenImageIO): a multi-page .tif/.tiff (one page per slice, the first page at
 // z = 0) or a folder of single-page slices sorted by name; the first channel; u8, u16 and i16
