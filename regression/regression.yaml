@@ -70,3 +70,9 @@ cases:
     set: ["eep.imageSize=[160, 160]", "source.frame=1"]
     threshold: 3/255
     maxFailFraction: 0.002
+  - name: frog_tissues
+    workspace: ../workspaces/frog_tissues.vfw
+    needs: [data:frog_tissues.vti]
+    set: ["eep.imageSize=[160, 160]"]
+    threshold: 3/255
+    maxFailFraction: 0.002

@@ -214,6 +214,36 @@ TEST_P(VolumeRaycasterTest, ThePoolRendersVolumesBeyondTheTextureLimit) {
   EXPECT_LE(st.maxAbs, 2.0 / 255.0);
 }
 
+TEST_P(VolumeRaycasterTest, NearestFilteringShowsNoLabelBetweenTwoOthers) {
+  // Labels 0 and 2 side by side; the transfer function shows only label 1. Trilinear
+  // interpolation passes through 1 at the boundary and shows it; the nearest voxel never does.
+  const glm::ivec3 d(8, 8, 8);
+  std::vector<std::byte> bytes(static_cast<std::size_t>(d.x) * d.y * d.z);
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = i % 8 < 4 ? std::byte{0} : std::byte{2};
+  auto vol = std::make_shared<Volume>(d, VoxelFormat::U8, std::move(bytes));
+  vol->setSpacing(glm::dvec3(1.0 / 8));
+  vol->computeRanges();
+  for (const char* sampling : {"dense", "pool"}) {
+    Rig rig(vol);
+    rig.eep->camera.set(orbitCamera());
+    rig.eep->imageSize.set({24, 24});
+    rig.rc->transferFunction.set(TransferFunction({{0.0, {1, 0, 0, 0}},
+                                                   {0.4, {1, 0, 0, 0}},
+                                                   {0.5, {1, 0, 0, 1}},
+                                                   {0.6, {1, 0, 0, 0}},
+                                                   {1.0, {1, 0, 0, 0}}}));
+    rig.rc->volumeSampling.set(sampling);
+    auto redOf = [](const std::vector<float>& px) {
+      double red = 0.0;
+      for (std::size_t i = 0; i < px.size(); i += 4) red += px[i];
+      return red;
+    };
+    EXPECT_GT(redOf(rig.render(*ctx_)), 1.0) << sampling;  // linear: label 1 shows
+    rig.rc->volumeFilter.set("nearest");
+    EXPECT_EQ(redOf(rig.render(*ctx_)), 0.0) << sampling;  // nearest: nothing between 0 and 2
+  }
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(VolumeRaycasterTest);
 
 TEST(VolumeRaycasterBackends, EglAndOSMesaAgreeWithin1Over255) {

@@ -116,6 +116,18 @@ void Texture::bindImage(GLuint unit, GLenum access, GLint layer) const {
                      internalFormat_);
 }
 
+Sampler::Sampler(GLenum filter) {
+  glCreateSamplers(1, &id_);
+  glSamplerParameteri(id_, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(filter));
+  glSamplerParameteri(id_, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(filter));
+  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) {
+    glSamplerParameteri(id_, wrap, GL_CLAMP_TO_EDGE);
+  }
+}
+Sampler::~Sampler() {
+  if (contextAlive() && id_) glDeleteSamplers(1, &id_);
+}
+
 Framebuffer::Framebuffer() {
   glCreateFramebuffers(1, &id_);
 }

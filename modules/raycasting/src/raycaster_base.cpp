@@ -6,6 +6,7 @@
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/brick_pool.hpp"
 #include "voxflow/gl/image_texture.hpp"
+#include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/volume_texture.hpp"
 
 namespace voxflow {
@@ -51,7 +52,13 @@ RaycasterBase::RaycasterBase()
       poolStreaming("poolStreaming", "Pool streaming", true,
                     "When a new frame or transfer function comes with ESS info saying which "
                     "bricks changed, upload only those and the newly resident ones into the "
-                    "existing pool; off: rebuild the pool (for comparison).") {
+                    "existing pool; off: rebuild the pool (for comparison)."),
+      volumeFilter("volumeFilter", "Volume filter",
+                   {{"linear", "trilinear interpolation"},
+                    {"nearest",
+                     "the nearest voxel: for label volumes, where interpolating between two "
+                     "labels would pass through the labels in between"}},
+                   "linear", "How the volume is sampled between voxels.") {
   addPort(volume);
   addPort(entry);
   addPort(exit);
@@ -59,7 +66,7 @@ RaycasterBase::RaycasterBase()
   for (Property* p : std::initializer_list<Property*>{
            &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
            &shininess, &background, &camera, &transferFunctionResolution, &outputFormat,
-           &volumeSampling, &poolBrickSize, &poolStreaming}) {
+           &volumeSampling, &poolBrickSize, &poolStreaming, &volumeFilter}) {
     addProperty(*p);
   }
 }
@@ -221,6 +228,17 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     volTex->texture->bind(2);
   }
   lut_->bind(3);
+  if (volumeFilter.get() == "nearest") {
+    // A sampler on the volume's unit overrides the texture's linear filtering (the page table
+    // on unit 4 is nearest anyway); publishOutput takes it off again.
+    const auto token = glctx.token();
+    if (!nearest_ || nearestContext_.owner_before(token) || token.owner_before(nearestContext_) ||
+        nearestContext_.expired()) {
+      nearest_ = std::make_shared<gl::Sampler>(GL_NEAREST);
+      nearestContext_ = token;
+    }
+    nearest_->bind(2);
+  }
   d.output->bindImage(0, GL_WRITE_ONLY);
   return d;
 }
@@ -233,6 +251,7 @@ void RaycasterBase::finishDispatch(const Dispatch& d) {
 void RaycasterBase::publishOutput(const Dispatch& d) {
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);
+  gl::Sampler::unbind(2);
   auto out = gl::imageFromTexture(d.output, d.format);
   // The rendering holds the views its entry points hold (a quilt stays a quilt downstream).
   if (auto e = entry.data()) out->setViewLayout(e->viewLayout());

@@ -60,6 +60,15 @@ class Texture : public Object {
   std::size_t accounted_ = 0;
 };
 
+// Sampler state that overrides a texture's own filtering on the unit it is bound to.
+class Sampler : public Object {
+ public:
+  explicit Sampler(GLenum filter);
+  ~Sampler();
+  void bind(GLuint unit) const { glBindSampler(unit, id_); }
+  static void unbind(GLuint unit) { glBindSampler(unit, 0); }
+};
+
 class Framebuffer : public Object {
  public:
   Framebuffer();

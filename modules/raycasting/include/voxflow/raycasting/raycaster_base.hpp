@@ -21,6 +21,7 @@ namespace voxflow {
 namespace gl {
 class Texture;
 class BrickPool;
+class Sampler;
 struct ContextToken;
 }  // namespace gl
 
@@ -50,6 +51,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   OptionProperty volumeSampling;
   IntProperty poolBrickSize;
   BoolProperty poolStreaming;
+  OptionProperty volumeFilter;
 
  protected:
   // Adds the shared ports (volume, entry, exit, image) and properties, in that order.
@@ -74,8 +76,8 @@ class RaycasterBase : public Processor, public ReferenceComparable {
     std::size_t bricks = 0;
     std::size_t bytes = 0;
     std::size_t resident = 0;  // bricks the pool holds after the upload
-    bool streamed = false;  // only changed and newly resident bricks (BrickPool::update)
-    double ms = 0;          // CPU time of the upload calls
+    bool streamed = false;     // only changed and newly resident bricks (BrickPool::update)
+    double ms = 0;             // CPU time of the upload calls
   };
   const PoolUpload& poolUpload() const { return poolUpload_; }
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
@@ -86,6 +88,8 @@ class RaycasterBase : public Processor, public ReferenceComparable {
  private:
   std::shared_ptr<gl::Texture> lut_;
   std::shared_ptr<gl::BrickPool> pool_;
+  std::shared_ptr<gl::Sampler> nearest_;  // volumeFilter: nearest
+  std::weak_ptr<gl::ContextToken> nearestContext_;
   // What the pool holds: weak references, so they neither keep data alive nor mistake a new
   // object at a freed one's address for the old one.
   std::weak_ptr<const Volume> poolVolume_;
