@@ -46,6 +46,15 @@ ESSInfoGenerator::ESSInfoGenerator()
   addProperty(transferFunctionResolution);
 }
 
+namespace {
+// Whether `next`'s statistics can be updated from `previous`'s (only changed bricks re-read).
+bool sameVoxelLayout(const Volume& previous, const Volume& next) {
+  return next.dimensions() == previous.dimensions() && next.format() == previous.format() &&
+         next.valueRange().min == previous.valueRange().min &&
+         next.valueRange().max == previous.valueRange().max;
+}
+}  // namespace
+
 void ESSInfoGenerator::process(EvaluationContext& ctx) {
   using Clock = std::chrono::steady_clock;
   auto vol = volume.require();
@@ -90,11 +99,7 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
       stats_->bins != bins.get()) {
     const auto t0 = Clock::now();
     const bool sameLayout = stats_ && keepVolume_ && stats_->brickSize == brickSize.get() &&
-                            stats_->bins == bins.get() &&
-                            keepVolume_->dimensions() == vol->dimensions() &&
-                            keepVolume_->format() == vol->format() &&
-                            keepVolume_->valueRange().min == vol->valueRange().min &&
-                            keepVolume_->valueRange().max == vol->valueRange().max;
+                            stats_->bins == bins.get() && sameVoxelLayout(*keepVolume_, *vol);
     if (sameLayout) {
       // A new frame of a sequence (or any new volume of the same layout): only the bricks
       // whose voxels changed are re-read, and consumers learn which they are.
@@ -162,11 +167,7 @@ void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
           return nullptr;  // the source reports its own error when that frame is asked for
         }
         auto ahead = std::make_shared<ess::BrickInfo>();
-        const bool sameLayout = next->dimensions() == previous->dimensions() &&
-                                next->format() == previous->format() &&
-                                next->valueRange().min == previous->valueRange().min &&
-                                next->valueRange().max == previous->valueRange().max;
-        if (sameLayout) {
+        if (sameVoxelLayout(*previous, *next)) {
           ahead->stats = ess::updateBrickStatistics(*previous, *stats, *next, ahead->changedBricks);
           ahead->allChanged = false;
           ahead->changedSince = previous;

@@ -118,6 +118,15 @@ inline void connectRayCastingChain(Network& net) {
   net.link("eep.camera", "raycaster.camera");
 }
 
+// Only the upper part of the value range is visible: most bricks are inactive (the ESS ray
+// casters' tests).
+inline TransferFunction sparseTf() {
+  return TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
+                           {0.55, {0.2, 0.6, 1.0, 0.0}},
+                           {0.7, {1.0, 0.6, 0.2, 0.6}},
+                           {1.0, {1.0, 1.0, 0.8, 1.0}}});
+}
+
 struct ImageStats {
   double maxAbs = 0.0;
   bool anyNaN = false;

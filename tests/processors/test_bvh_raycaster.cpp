@@ -13,12 +13,6 @@ using namespace voxflow::test;
 namespace {
 using Rig = CasterAgainstBruteForce<BvhRaycaster>;
 
-TransferFunction sparseTf() {
-  return TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
-                           {0.55, {0.2, 0.6, 1.0, 0.0}},
-                           {0.7, {1.0, 0.6, 0.2, 0.6}},
-                           {1.0, {1.0, 1.0, 0.8, 1.0}}});
-}
 }  // namespace
 
 class BvhRaycasterTest : public BackendTest {};

@@ -19,14 +19,6 @@ namespace {
 
 using Rig = CasterAgainstBruteForce<OctreeRaycaster>;
 
-TransferFunction sparseTf() {
-  // Only the upper part of the value range is visible: most bricks are inactive.
-  return TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
-                           {0.55, {0.2, 0.6, 1.0, 0.0}},
-                           {0.7, {1.0, 0.6, 0.2, 0.6}},
-                           {1.0, {1.0, 1.0, 0.8, 1.0}}});
-}
-
 }  // namespace
 
 class OctreeRaycasterTest : public BackendTest {};

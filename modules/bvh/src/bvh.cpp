@@ -128,6 +128,15 @@ class Builder {
     build(child + 1, right, depth + 1, tasks);
   }
 
+  // The fallback when no plane separates the boxes: the range's two halves.
+  bool splitInHalf(const Range& r, Range& left, Range& right) const {
+    left = {r.begin, r.begin + r.count() / 2, {}};
+    right = {left.end, r.end, {}};
+    measure(left);
+    measure(right);
+    return true;
+  }
+
   // Binned SAH over the widest axis, bins spread over the bounds (not the centres' bounds:
   // one pass less per level). False: make `r` a leaf. Ranges above maxLeafBoxes are always
   // split (by the median when their centres fall in one bin). The children's bounds come from
@@ -140,12 +149,7 @@ class Builder {
         extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
     if (!(extent[axis] > 0.0f)) {
       // Identical centres cannot happen for disjoint boxes, but be safe.
-      if (!mustSplit) return false;
-      left = {r.begin, r.begin + count / 2, {}};
-      right = {left.end, r.end, {}};
-      measure(left);
-      measure(right);
-      return true;
+      return mustSplit && splitInHalf(r, left, right);
     }
     // Few boxes need few bins; and only the bins used are initialised (per-node set-up of all
     // 32 would cost more than binning the small ranges near the leaves).
@@ -203,14 +207,7 @@ class Builder {
     // A leaf tests every box; a split costs one node visit (taken as one box test) plus its
     // children's expected tests.
     const float area = r.bounds.area();
-    if (bestPlane < 0) {
-      if (!mustSplit) return false;
-      left = {r.begin, r.begin + count / 2, {}};
-      right = {left.end, r.end, {}};
-      measure(left);
-      measure(right);
-      return true;
-    }
+    if (bestPlane < 0) return mustSplit && splitInHalf(r, left, right);
     if (!mustSplit && bestCost + area >= static_cast<float>(count) * area) return false;
     const auto first = prims_.begin() + static_cast<std::ptrdiff_t>(r.begin);
     const auto mid = std::partition(first, prims_.begin() + static_cast<std::ptrdiff_t>(r.end),

@@ -12,6 +12,7 @@
 
 #include <glm/gtc/quaternion.hpp>
 
+#include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -19,27 +20,13 @@ namespace voxflow::io {
 
 namespace fs = std::filesystem;
 
+using detail::fileAt;
+
 namespace {
-
-ErrorContext at(const fs::path& file) {
-  ErrorContext c;
-  c.file = file.string();
-  return c;
-}
-
-std::string lowerName(const fs::path& p) {
-  std::string s = p.filename().string();
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-bool endsWith(const std::string& s, const std::string& e) {
-  return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
-}
 
 std::vector<std::byte> fileBytes(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(fs::exists(file) ? "cannot be read" : "not found", at(file));
+  if (!in) throw Error(fs::exists(file) ? "cannot be read" : "not found", fileAt(file));
   std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::vector<std::byte> bytes(raw.size());
   std::memcpy(bytes.data(), raw.data(), raw.size());
@@ -49,7 +36,7 @@ std::vector<std::byte> fileBytes(const fs::path& file) {
 // Whole gzip stream of unknown size (the trailer's size is only modulo 2^32).
 std::vector<std::byte> inflateAll(const std::vector<std::byte>& in, const fs::path& file) {
   z_stream zs{};
-  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw Error("zlib initialisation failed", at(file));
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw Error("zlib initialisation failed", fileAt(file));
   std::vector<std::byte> out(std::max<std::size_t>(in.size() * 4, 1 << 16));
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
   zs.avail_in =
@@ -66,11 +53,11 @@ std::vector<std::byte> inflateAll(const std::vector<std::byte>& in, const fs::pa
     if (rc != Z_OK && rc != Z_STREAM_END) {
       const std::string msg = zs.msg ? zs.msg : "truncated or corrupt";
       inflateEnd(&zs);
-      throw Error("gzip data is corrupt (" + msg + ")", at(file));
+      throw Error("gzip data is corrupt (" + msg + ")", fileAt(file));
     }
     if (rc == Z_OK && zs.avail_in == 0 && zs.avail_out != 0) {
       inflateEnd(&zs);
-      throw Error("gzip data ends early (truncated file)", at(file));
+      throw Error("gzip data ends early (truncated file)", fileAt(file));
     }
   }
   inflateEnd(&zs);
@@ -85,7 +72,7 @@ class Fields {
       : b_(b), swap_(swap), file_(file) {}
   template <class T>
   T get(std::size_t offset) const {
-    if (offset + sizeof(T) > b_.size()) throw Error("the header is truncated", at(file_));
+    if (offset + sizeof(T) > b_.size()) throw Error("the header is truncated", fileAt(file_));
     std::byte tmp[sizeof(T)];
     std::memcpy(tmp, b_.data() + offset, sizeof(T));
     if (swap_) std::reverse(tmp, tmp + sizeof(T));
@@ -231,7 +218,8 @@ struct NiftiHeader {
 
 NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& file) {
   if (b.size() < 348)
-    throw Error("too small for a NIfTI header (" + std::to_string(b.size()) + " bytes)", at(file));
+    throw Error("too small for a NIfTI header (" + std::to_string(b.size()) + " bytes)",
+                fileAt(file));
   std::int32_t size;
   std::memcpy(&size, b.data(), 4);
   std::int32_t swapped = size;
@@ -245,18 +233,18 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
   const bool v1 = size == 348 || swapped == 348;
   const bool v2 = size == 540 || swapped == 540;
   if (!v1 && !v2)
-    throw Error("not a NIfTI file (header size " + std::to_string(size) + ")", at(file));
+    throw Error("not a NIfTI file (header size " + std::to_string(size) + ")", fileAt(file));
   h.swap = (v1 && size != 348) || (v2 && size != 540);
   const Fields f(b, h.swap, file);
   if (v1) {
     const char* m = reinterpret_cast<const char*>(b.data() + 344);
     if (std::memcmp(m, "n+1\0", 4) != 0 && std::memcmp(m, "ni1\0", 4) != 0) {
-      throw Error("NIfTI-1 magic is neither 'n+1' nor 'ni1'", at(file));
+      throw Error("NIfTI-1 magic is neither 'n+1' nor 'ni1'", fileAt(file));
     }
     if (m[1] == 'i')
       throw Error(
           "a NIfTI-1 header-only file (.hdr/.img pair) is not supported; convert it to .nii",
-          at(file));
+          fileAt(file));
     for (int i = 0; i < 8; ++i)
       h.dims[i] = f.get<std::int16_t>(40 + 2 * static_cast<std::size_t>(i));
     h.type = f.get<std::int16_t>(70);
@@ -274,9 +262,9 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
             f.get<float>(280 + 16 * static_cast<std::size_t>(i) + 4 * static_cast<std::size_t>(j));
     }
   } else {
-    if (b.size() < 540) throw Error("too small for a NIfTI-2 header", at(file));
+    if (b.size() < 540) throw Error("too small for a NIfTI-2 header", fileAt(file));
     const char* m = reinterpret_cast<const char*>(b.data() + 4);
-    if (std::memcmp(m, "n+2\0", 4) != 0) throw Error("NIfTI-2 magic is not 'n+2'", at(file));
+    if (std::memcmp(m, "n+2\0", 4) != 0) throw Error("NIfTI-2 magic is not 'n+2'", fileAt(file));
     h.type = f.get<std::int16_t>(12);
     for (int i = 0; i < 8; ++i)
       h.dims[i] = f.get<std::int64_t>(16 + 8 * static_cast<std::size_t>(i));
@@ -295,28 +283,29 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
     }
   }
   if (h.dims[0] < 1 || h.dims[0] > 7)
-    throw Error("dim[0] = " + std::to_string(h.dims[0]) + " is not 1 to 7", at(file));
+    throw Error("dim[0] = " + std::to_string(h.dims[0]) + " is not 1 to 7", fileAt(file));
   for (int i = 1; i <= 7; ++i) {
     if (i > h.dims[0]) h.dims[i] = 1;
     if (h.dims[i] < 1)
       throw Error(
           "dim[" + std::to_string(i) + "] = " + std::to_string(h.dims[i]) + " is not positive",
-          at(file));
+          fileAt(file));
   }
   for (int i = 5; i <= 7; ++i) {
     if (h.dims[i] != 1)
       throw Error("5D to 7D NIfTI data is not supported (dim[" + std::to_string(i) +
                       "] = " + std::to_string(h.dims[i]) + ")",
-                  at(file));
+                  fileAt(file));
   }
   if (typeBytes(h.type) == 0) {
     throw Error("NIfTI datatype " + std::to_string(h.type) +
                     " is not supported (supported: uint8, int8, int16, uint16, int32, uint32, "
                     "float32, float64)",
-                at(file));
+                fileAt(file));
   }
   if (h.voxOffset < (v1 ? 348 : 540))
-    throw Error("vox_offset " + std::to_string(h.voxOffset) + " lies inside the header", at(file));
+    throw Error("vox_offset " + std::to_string(h.voxOffset) + " lies inside the header",
+                fileAt(file));
   return h;
 }
 
@@ -365,7 +354,7 @@ NiftiFile loadNifti(const fs::path& file) {
                     std::to_string(need) + " (" + std::to_string(h.dims[1]) + " x " +
                     std::to_string(h.dims[2]) + " x " + std::to_string(h.dims[3]) + " x " +
                     std::to_string(h.dims[4]) + " voxels)",
-                at(file));
+                fileAt(file));
   }
   return n;
 }
@@ -373,11 +362,12 @@ NiftiFile loadNifti(const fs::path& file) {
 std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path& file) {
   const NiftiHeader& h = n.header;
   if (frame < 0 || frame >= h.dims[4]) {
-    throw Error("frame " + std::to_string(frame) + " of " + std::to_string(h.dims[4]), at(file));
+    throw Error("frame " + std::to_string(frame) + " of " + std::to_string(h.dims[4]),
+                fileAt(file));
   }
   const glm::i64vec3 dims(h.dims[1], h.dims[2], h.dims[3]);
   if (glm::any(glm::greaterThan(dims, glm::i64vec3(std::numeric_limits<int>::max())))) {
-    throw Error("dimensions too large", at(file));
+    throw Error("dimensions too large", fileAt(file));
   }
   const std::size_t count = checkedVoxelCount(dims, VoxelFormat::F32, file.string());
   const std::byte* src =
@@ -392,7 +382,7 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   for (int i = 0; i < 3; ++i) {
     spacing[i] = glm::length(glm::dvec3(a[i]));
     if (!(spacing[i] > 0.0) || !std::isfinite(spacing[i])) {
-      throw Error("the orientation matrix has a zero or invalid axis", at(file));
+      throw Error("the orientation matrix has a zero or invalid axis", fileAt(file));
     }
     model[i] = glm::dvec4(glm::dvec3(a[i]) / spacing[i], 0.0);
   }
@@ -407,8 +397,7 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
 }  // namespace
 
 bool isNiftiFile(const fs::path& file) {
-  const std::string n = lowerName(file);
-  return endsWith(n, ".nii") || endsWith(n, ".nii.gz");
+  return detail::hasSuffix(file, ".nii") || detail::hasSuffix(file, ".nii.gz");
 }
 
 std::shared_ptr<Volume> readNiftiVolume(const fs::path& file, int frame) {
@@ -432,15 +421,15 @@ std::shared_ptr<Volume> NiftiSequence::frame(int f) const {
 // ---- CCP4 / MRC ---------------------------------------------------------------------------
 
 bool isCcp4File(const fs::path& file) {
-  const std::string n = lowerName(file);
-  return endsWith(n, ".ccp4") || endsWith(n, ".map") || endsWith(n, ".mrc");
+  return detail::hasSuffix(file, ".ccp4") || detail::hasSuffix(file, ".map") ||
+         detail::hasSuffix(file, ".mrc");
 }
 
 std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   const std::vector<std::byte> b = fileBytes(file);
   if (b.size() < 1024)
     throw Error("too small for a CCP4/MRC header (" + std::to_string(b.size()) + " bytes)",
-                at(file));
+                fileAt(file));
   // Byte order: the machine stamp (word 53), else whether the mode word is plausible.
   const auto stamp = std::to_integer<unsigned>(b[212]);
   bool swap = false;
@@ -454,7 +443,7 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   if constexpr (std::endian::native == std::endian::big) swap = !swap;
   const Fields f(b, swap, file);
   if (std::memcmp(b.data() + 208, "MAP ", 4) != 0) {
-    throw Error("not a CCP4/MRC map (no 'MAP ' at byte 208)", at(file));
+    throw Error("not a CCP4/MRC map (no 'MAP ' at byte 208)", fileAt(file));
   }
   const glm::ivec3 n(f.get<std::int32_t>(0), f.get<std::int32_t>(4), f.get<std::int32_t>(8));
   const int mode = f.get<std::int32_t>(12);
@@ -468,14 +457,14 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   if (glm::any(glm::lessThan(n, glm::ivec3(1)))) {
     throw Error("NC, NR, NS must be positive, got " + std::to_string(n.x) + ", " +
                     std::to_string(n.y) + ", " + std::to_string(n.z),
-                at(file));
+                fileAt(file));
   }
   glm::ivec3 sorted = axes;
   std::sort(&sorted.x, &sorted.x + 3);
   if (sorted != glm::ivec3(1, 2, 3)) {
     throw Error("MAPC, MAPR, MAPS must be a permutation of 1, 2, 3, got " + std::to_string(axes.x) +
                     ", " + std::to_string(axes.y) + ", " + std::to_string(axes.z),
-                at(file));
+                fileAt(file));
   }
   int type = 0;
   switch (mode) {
@@ -494,15 +483,15 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
     default:
       throw Error("CCP4/MRC mode " + std::to_string(mode) +
                       " is not supported (supported: 0 int8, 1 int16, 2 float32, 6 uint16)",
-                  at(file));
+                  fileAt(file));
   }
-  if (symBytes < 0) throw Error("negative extended header size", at(file));
+  if (symBytes < 0) throw Error("negative extended header size", fileAt(file));
   const std::size_t count = static_cast<std::size_t>(n.x) * n.y * n.z;
   const std::size_t offset = 1024 + static_cast<std::size_t>(symBytes);
   if (b.size() < offset + count * typeBytes(type)) {
     throw Error("holds " + std::to_string(b.size()) + " bytes, the header needs " +
                     std::to_string(offset + count * typeBytes(type)),
-                at(file));
+                fileAt(file));
   }
   Converted c = convert(b.data() + offset, count, type, swap, 0.0, 0.0);
   // Reorder columns/rows/sections to x fastest, then y, then z.

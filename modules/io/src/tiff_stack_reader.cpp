@@ -5,26 +5,21 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io {
 
 namespace fs = std::filesystem;
+
+using detail::fileAt;
 namespace OIIO = OIIO_NAMESPACE;
 
 namespace {
 
-ErrorContext at(const fs::path& file) {
-  ErrorContext c;
-  c.file = file.string();
-  return c;
-}
-
 bool isTiffName(const fs::path& p) {
-  std::string e = p.extension().string();
-  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e == ".tif" || e == ".tiff";
+  return detail::hasSuffix(p, ".tif") || detail::hasSuffix(p, ".tiff");
 }
 
 // The voxel format of a slice's pixel type (first channel).
@@ -36,7 +31,7 @@ VoxelFormat formatOf(const OIIO::TypeDesc& t, const fs::path& file) {
       t == OIIO::TypeDesc::INT32 || t == OIIO::TypeDesc::UINT32 || t == OIIO::TypeDesc::INT8) {
     return VoxelFormat::F32;
   }
-  throw Error(std::string("TIFF pixel type ") + t.c_str() + " is not supported", at(file));
+  throw Error(std::string("TIFF pixel type ") + t.c_str() + " is not supported", fileAt(file));
 }
 
 OIIO::TypeDesc readType(VoxelFormat f) {
@@ -75,12 +70,12 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
     }
     std::sort(files.begin(), files.end());
     for (const auto& f : files) slices.emplace_back(f, 0);
-    if (slices.empty()) throw Error("no .tif or .tiff slices in the folder", at(path));
+    if (slices.empty()) throw Error("no .tif or .tiff slices in the folder", fileAt(path));
   } else {
     auto in = OIIO::ImageInput::open(path.string());
     if (!in) {
       throw Error(fs::exists(path) ? "cannot read the TIFF: " + OIIO::geterror() : "not found",
-                  at(path));
+                  fileAt(path));
     }
     for (int s = 0; in->seek_subimage(s, 0); ++s) slices.emplace_back(path, s);
   }
@@ -92,7 +87,7 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
     const auto& [file, sub] = slices[z];
     auto in = OIIO::ImageInput::open(file.string());
     if (!in || !in->seek_subimage(sub, 0)) {
-      throw Error("cannot read the TIFF: " + OIIO::geterror(), at(file));
+      throw Error("cannot read the TIFF: " + OIIO::geterror(), fileAt(file));
     }
     const OIIO::ImageSpec& spec = in->spec();
     if (z == 0) {
@@ -108,13 +103,13 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
       throw Error("slice " + std::to_string(z) + " is " + std::to_string(spec.width) + " x " +
                       std::to_string(spec.height) + ", the first one " + std::to_string(size.x) +
                       " x " + std::to_string(size.y),
-                  at(file));
+                  fileAt(file));
     }
     // First channel, rows bottom to top (voxflow's y goes up, TIFF rows go down).
     const std::size_t row = static_cast<std::size_t>(size.x) * bytesPerVoxel(format);
     std::vector<std::byte> slice(row * static_cast<std::size_t>(size.y));
     if (!in->read_image(sub, 0, 0, 1, readType(format), slice.data())) {
-      throw Error("cannot read slice " + std::to_string(z) + ": " + in->geterror(), at(file));
+      throw Error("cannot read slice " + std::to_string(z) + ": " + in->geterror(), fileAt(file));
     }
     std::byte* dst = data.data() + z * slice.size();
     for (int y = 0; y < size.y; ++y) {
@@ -132,20 +127,20 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
 
 void writeTiffStack(const Volume& volume, const fs::path& file) {
   auto out = OIIO::ImageOutput::create(file.string());
-  if (!out) throw Error("cannot write TIFF: " + OIIO::geterror(), at(file), ErrorKind::Output);
+  if (!out) throw Error("cannot write TIFF: " + OIIO::geterror(), fileAt(file), ErrorKind::Output);
   const glm::ivec3 d = volume.dimensions();
   const OIIO::TypeDesc type = readType(volume.format());
   std::vector<OIIO::ImageSpec> specs(static_cast<std::size_t>(d.z),
                                      OIIO::ImageSpec(d.x, d.y, 1, type));
   if (!out->open(file.string(), d.z, specs.data())) {
-    throw Error("cannot write TIFF: " + out->geterror(), at(file), ErrorKind::Output);
+    throw Error("cannot write TIFF: " + out->geterror(), fileAt(file), ErrorKind::Output);
   }
   const std::size_t row = static_cast<std::size_t>(d.x) * bytesPerVoxel(volume.format());
   std::vector<std::byte> slice(row * static_cast<std::size_t>(d.y));
   for (int z = 0; z < d.z; ++z) {
     if (z > 0 && !out->open(file.string(), specs[static_cast<std::size_t>(z)],
                             OIIO::ImageOutput::AppendSubimage)) {
-      throw Error("cannot append a TIFF page: " + out->geterror(), at(file), ErrorKind::Output);
+      throw Error("cannot append a TIFF page: " + out->geterror(), fileAt(file), ErrorKind::Output);
     }
     const std::byte* src = volume.data() + static_cast<std::size_t>(z) * slice.size();
     for (int y = 0; y < d.y; ++y) {
@@ -153,7 +148,7 @@ void writeTiffStack(const Volume& volume, const fs::path& file) {
                   src + static_cast<std::size_t>(y) * row, row);
     }
     if (!out->write_image(type, slice.data())) {
-      throw Error("cannot write a TIFF page: " + out->geterror(), at(file), ErrorKind::Output);
+      throw Error("cannot write a TIFF page: " + out->geterror(), fileAt(file), ErrorKind::Output);
     }
   }
   out->close();

@@ -12,26 +12,17 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/workspace.hpp"
 
 namespace voxflow::io {
 
 namespace fs = std::filesystem;
+using detail::fileAt;
+using detail::lower;
 
 namespace {
-
-ErrorContext fileAt(const fs::path& file, int line = 0) {
-  ErrorContext c;
-  c.file = file.string();
-  c.line = line;
-  return c;
-}
-
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");

@@ -8,6 +8,7 @@
 #include <regex>
 #include <sstream>
 
+#include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -15,13 +16,9 @@ namespace voxflow::io {
 
 namespace fs = std::filesystem;
 
-namespace {
+using detail::fileAt;
 
-ErrorContext at(const fs::path& file) {
-  ErrorContext c;
-  c.file = file.string();
-  return c;
-}
+namespace {
 
 std::string attribute(const std::string& tag, const std::string& name) {
   const std::regex re("\\b" + name + "=\"([^\"]*)\"");
@@ -47,7 +44,7 @@ std::vector<std::byte> base64(const std::string& s, std::size_t& pos, std::size_
   int have = 0, chars = 0;
   const std::size_t need = (bytes + 2) / 3 * 4;
   while (chars < static_cast<int>(need)) {
-    if (pos >= s.size()) throw Error("base64 data ends early", at(file));
+    if (pos >= s.size()) throw Error("base64 data ends early", fileAt(file));
     const char c = s[pos++];
     if (std::isspace(static_cast<unsigned char>(c))) continue;
     ++chars;
@@ -56,7 +53,7 @@ std::vector<std::byte> base64(const std::string& s, std::size_t& pos, std::size_
       ++have;
     } else {
       const auto k = alphabet.find(c);
-      if (k == std::string::npos) throw Error("bad base64 character", at(file));
+      if (k == std::string::npos) throw Error("bad base64 character", fileAt(file));
       acc = (acc << 6) | static_cast<std::uint32_t>(k);
       ++have;
     }
@@ -80,14 +77,12 @@ T read(const std::vector<std::byte>& b, std::size_t at) {
 }  // namespace
 
 bool isVtiFile(const fs::path& file) {
-  std::string e = file.extension().string();
-  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e == ".vti";
+  return detail::hasSuffix(file, ".vti");
 }
 
 std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(fs::exists(file) ? "cannot be read" : "not found", at(file));
+  if (!in) throw Error(fs::exists(file) ? "cannot be read" : "not found", fileAt(file));
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
@@ -98,18 +93,18 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
   };
   const std::string vtk = tagOf("VTKFile"), image = tagOf("ImageData");
   if (vtk.empty() || attribute(vtk, "type") != "ImageData" || image.empty()) {
-    throw Error("not a VTK XML ImageData file", at(file));
+    throw Error("not a VTK XML ImageData file", fileAt(file));
   }
   if (attribute(vtk, "byte_order") == "BigEndian") {
-    throw Error("big-endian .vti files are not supported", at(file));
+    throw Error("big-endian .vti files are not supported", fileAt(file));
   }
   const bool header64 = attribute(vtk, "header_type") == "UInt64";
   const std::string compressor = attribute(vtk, "compressor");
   if (!compressor.empty() && compressor != "vtkZLibDataCompressor") {
-    throw Error("compressor " + compressor + " is not supported (only zlib)", at(file));
+    throw Error("compressor " + compressor + " is not supported (only zlib)", fileAt(file));
   }
   const auto extent = numbers(attribute(image, "WholeExtent"));
-  if (extent.size() != 6) throw Error("WholeExtent needs six numbers", at(file));
+  if (extent.size() != 6) throw Error("WholeExtent needs six numbers", fileAt(file));
   const glm::ivec3 dims(static_cast<int>(extent[1] - extent[0] + 1),
                         static_cast<int>(extent[3] - extent[2] + 1),
                         static_cast<int>(extent[5] - extent[4] + 1));
@@ -121,7 +116,7 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
   if (direction.size() != 9) direction = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   // The point scalars: the PointData's Scalars array, else its first array.
   const auto pointData = text.find("<PointData");
-  if (pointData == std::string::npos) throw Error("no PointData", at(file));
+  if (pointData == std::string::npos) throw Error("no PointData", fileAt(file));
   const std::string pd = text.substr(pointData, text.find('>', pointData) - pointData + 1);
   const std::string wanted = attribute(pd, "Scalars");
   std::size_t arrayAt = text.find("<DataArray", pointData);
@@ -130,11 +125,11 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
     if (attribute(tag, "Name") == wanted) break;
     arrayAt = text.find("<DataArray", arrayAt + 1);
   }
-  if (arrayAt == std::string::npos) throw Error("no point scalars", at(file));
+  if (arrayAt == std::string::npos) throw Error("no point scalars", fileAt(file));
   const std::string tag = text.substr(arrayAt, text.find('>', arrayAt) - arrayAt + 1);
   const std::string comps = attribute(tag, "NumberOfComponents");
   if (!comps.empty() && comps != "1") {
-    throw Error("point scalars with " + comps + " components are not supported", at(file));
+    throw Error("point scalars with " + comps + " components are not supported", fileAt(file));
   }
   const std::string type = attribute(tag, "type");
   VoxelFormat format;
@@ -149,7 +144,7 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
     format = VoxelFormat::F32, width = 4;
   } else {
     throw Error("DataArray type " + type + " is not supported (UInt8, UInt16, Int16, Float32)",
-                at(file));
+                fileAt(file));
   }
   const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, file.string());
   const std::size_t bytes = count * width;
@@ -161,7 +156,7 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
     data.resize(bytes);
     for (std::size_t i = 0; i < count; ++i) {
       double v;
-      if (!(values >> v)) throw Error("ascii data holds fewer values than voxels", at(file));
+      if (!(values >> v)) throw Error("ascii data holds fewer values than voxels", fileAt(file));
       if (format == VoxelFormat::U8) data[i] = static_cast<std::byte>(static_cast<std::uint8_t>(v));
       if (format == VoxelFormat::U16) {
         const auto x = static_cast<std::uint16_t>(v);
@@ -186,7 +181,7 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
       // One base64 stream: a size word, then the data.
       const auto all = base64(text, pos, word + bytes, file);
       if (headerWord(all, 0) != bytes)
-        throw Error("the data size does not match the extent", at(file));
+        throw Error("the data size does not match the extent", fileAt(file));
       data.assign(all.begin() + static_cast<std::ptrdiff_t>(word), all.end());
     } else {
       // Two base64 streams: the block header (count, block size, last block size, compressed
@@ -203,20 +198,21 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
       std::size_t inAt = 0, outAt = 0;
       for (std::size_t k = 0; k < blocks; ++k) {
         uLongf produced = static_cast<uLongf>(k + 1 == blocks && last ? last : blockSize);
-        if (outAt + produced > bytes) throw Error("compressed blocks exceed the extent", at(file));
+        if (outAt + produced > bytes)
+          throw Error("compressed blocks exceed the extent", fileAt(file));
         const std::size_t size = headerWord(header, 3 + k);
         if (uncompress(reinterpret_cast<Bytef*>(data.data() + outAt), &produced,
                        reinterpret_cast<const Bytef*>(packed.data() + inAt),
                        static_cast<uLong>(size)) != Z_OK) {
-          throw Error("a compressed block is corrupt", at(file));
+          throw Error("a compressed block is corrupt", fileAt(file));
         }
         inAt += size;
         outAt += produced;
       }
-      if (outAt != bytes) throw Error("the data size does not match the extent", at(file));
+      if (outAt != bytes) throw Error("the data size does not match the extent", fileAt(file));
     }
   } else {
-    throw Error("DataArray format '" + fmt + "' is not supported (binary, ascii)", at(file));
+    throw Error("DataArray format '" + fmt + "' is not supported (binary, ascii)", fileAt(file));
   }
   auto volume = std::make_shared<Volume>(dims, format, std::move(data));
   volume->setSpacing({spacing[0], spacing[1], spacing[2]});

@@ -1,0 +1,30 @@
+#pragma once
+// Small helpers the volume readers share (private to modules/io).
+#include <cctype>
+#include <filesystem>
+#include <string>
+
+#include "voxflow/core/error.hpp"
+
+namespace voxflow::io::detail {
+
+inline ErrorContext fileAt(const std::filesystem::path& file, int line = 0) {
+  ErrorContext c;
+  c.file = file.string();
+  c.line = line;
+  return c;
+}
+
+inline std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// Whether the file name ends with `suffix` (lower case, e.g. ".nii.gz"), ignoring case.
+inline bool hasSuffix(const std::filesystem::path& file, const std::string& suffix) {
+  const std::string n = lower(file.filename().string());
+  return n.size() >= suffix.size() &&
+         n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace voxflow::io::detail
