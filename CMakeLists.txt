@@ -44,6 +44,29 @@ add_subdirectory(modules/lookingglass)
 add_subdirectory(processors)
 add_subdirectory(apps/voxflow)
 
+# The optional vtk module and the VTK-embedded application (docs/vtk.md), built when VTK 9 is
+# found (Debian 12: libvtk9-dev). VOXFLOW_WITH_VTK=ON makes VTK required, OFF leaves it out.
+set(VOXFLOW_WITH_VTK AUTO CACHE STRING "Build the vtk module and apps/vtk-embed (AUTO, ON, OFF)")
+set(VOXFLOW_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath IOImage
+    IOLegacy IOXML RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
+    RenderingAnnotation RenderingFreeType FiltersModeling InteractionStyle)
+set(VOXFLOW_HAVE_VTK OFF)
+if(NOT VOXFLOW_WITH_VTK STREQUAL "OFF")
+  if(VOXFLOW_WITH_VTK STREQUAL "ON")
+    find_package(VTK 9 REQUIRED COMPONENTS ${VOXFLOW_VTK_COMPONENTS})
+  else()
+    find_package(VTK 9 QUIET COMPONENTS ${VOXFLOW_VTK_COMPONENTS})
+  endif()
+  if(VTK_FOUND)
+    set(VOXFLOW_HAVE_VTK ON)
+    message(STATUS "voxflow: VTK ${VTK_VERSION} found: building the vtk module and apps/vtk-embed")
+    add_subdirectory(modules/vtk)
+    add_subdirectory(apps/vtk-embed)
+  else()
+    message(STATUS "voxflow: VTK not found: the vtk module and apps/vtk-embed are not built")
+  endif()
+endif()
+
 if(VOXFLOW_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -12,6 +12,13 @@ layout(binding = 0, rgba32f) uniform writeonly image2D entryImage;
 layout(binding = 1, rgba32f) uniform writeonly image2D exitImage;
 uniform dmat4 worldToTexture;
 
+#ifdef GEOMETRY_DEPTH
+// Window depth [0,1] of opaque geometry drawn with this camera's projection (a host's depth
+// buffer, e.g. VTK's): rays end where they reach it, so geometry inside the volume hides what
+// lies behind it. 1 is the far plane: nothing there.
+layout(binding = 0) uniform sampler2D geometryDepth;
+#endif
+
 #ifdef MULTI_VIEW
 // Per view, five dvec4: eye (xyz) and near, forward and far, right, up, half extent and shift
 // (voxflow::MultiViewEntryExitPoints).
@@ -42,6 +49,21 @@ void main() {
   dvec3 d = (worldToTexture * dvec4(ray.direction, 0.0)).xyz;
   double tEnter = ray.tNear;
   double tExit = ray.tFar;
+#ifdef GEOMETRY_DEPTH
+  double depth = double(texelFetch(geometryDepth, px, 0).r);
+  if (depth < 1.0) {
+    // Eye-space distance along the view direction of the depth buffer's value (the standard GL
+    // projections), then the distance along this ray from its origin.
+    double zn = 2.0 * depth - 1.0;
+    if (cameraOrthographic == 1) {
+      tExit = min(tExit, 0.5 * (zn + 1.0) * (cameraFar - cameraNear));
+    } else {
+      double zEye = 2.0 * cameraNear * cameraFar /
+                    ((cameraFar + cameraNear) - zn * (cameraFar - cameraNear));
+      tExit = min(tExit, zEye / dot(ray.direction, cameraForward));
+    }
+  }
+#endif
   for (int i = 0; i < 3; ++i) {
     if (d[i] == 0.0) {
       // Parallel to this slab: inside it (boundary included) or missing the box entirely.

@@ -10,6 +10,8 @@ PACKAGES=(
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1 libosmesa6-dev
   python3-glad
   clang-format
+  # The optional vtk module and apps/vtk-embed (docs/vtk.md).
+  libvtk9-dev
 )
 
 missing=()

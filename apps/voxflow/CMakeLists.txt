@@ -5,3 +5,5 @@ target_link_libraries(voxflow_cli PUBLIC voxflow::processors voxflow::reference 
 
 add_executable(voxflow main.cpp)
 target_link_libraries(voxflow PRIVATE voxflow_cli voxflow_warnings)
+# Optional modules (libvoxflow_<name>_module.so) bind to the executable's voxflow code.
+set_target_properties(voxflow PROPERTIES ENABLE_EXPORTS ON)

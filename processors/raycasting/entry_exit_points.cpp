@@ -1,9 +1,12 @@
 #include "raycasting/entry_exit_points.hpp"
 
+#include "voxflow/core/error.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/camera_uniforms.hpp"
+#include "voxflow/gl/context.hpp"
 #include "voxflow/gl/entry_exit.hpp"
 #include "voxflow/gl/image_texture.hpp"
+#include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
 
 namespace voxflow {
@@ -28,6 +31,7 @@ EntryExitPoints::EntryExitPoints()
       imageSize("imageSize", "Image size", glm::ivec2(512), glm::ivec2(1), glm::ivec2(16384),
                 "Width and height of the entry/exit images (and so of the rendering).") {
   addPort(volume);
+  addPort(geometryDepth);
   addPort(entry);
   addPort(exit);
   addProperty(camera);
@@ -41,17 +45,41 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
   auto layout = std::make_shared<ViewLayout>();
   layout->tileSize = size;
   layout->cameras = {camera.get()};
-  if (const gl::EntryExitImages* same = cache_.find(*vol, *layout, glctx)) {
-    entry.setData(same->entry);
-    exit.setData(same->exit);
-    return;
+  auto depth = geometryDepth.data();
+  if (!depth) {
+    if (const gl::EntryExitImages* same = cache_.find(*vol, *layout, glctx)) {
+      entry.setData(same->entry);
+      exit.setData(same->exit);
+      return;
+    }
+  } else if (!depth->hasDepth() || depth->size() != size) {
+    throw Error("geometryDepth must be an image of " + std::to_string(size.x) + "x" +
+                std::to_string(size.y) + " with depth, got " + std::to_string(depth->size().x) +
+                "x" + std::to_string(depth->size().y) +
+                (depth->hasDepth() ? "" : " without depth"));
   }
   glctx.makeCurrent();
-  auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp");
+  gl::ShaderDefines defines;
+  if (depth) {
+    defines["GEOMETRY_DEPTH"] = "1";
+    if (!depthTexture_ || depthContext_.lock() != glctx.token().lock() ||
+        depthTexture_->size() != glm::ivec3(size, 1)) {
+      depthContext_ = glctx.token();
+      depthTexture_ =
+          std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_R32F, glm::ivec3(size, 1), GL_NEAREST);
+    }
+    depthTexture_->upload(GL_RED, GL_FLOAT, depth->depth().data());
+    depthTexture_->bind(0);
+  }
+  auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", defines);
   const double aspect = static_cast<double>(size.x) / size.y;
   gl::setCameraUniforms(*program, camera.get(), aspect);
   auto images = gl::dispatchEntryExitPoints(*program, *vol, size, layout);
-  cache_.store(*vol, *layout, glctx, images);
+  if (depth) {
+    glBindTextureUnit(0, 0);
+  } else {
+    cache_.store(*vol, *layout, glctx, images);  // depth-limited images change with the host's
+  }
   entry.setData(images.entry);
   exit.setData(images.exit);
 }

@@ -3,6 +3,7 @@
 #include "voxflow/core/processor.hpp"
 #include "voxflow/core/volume.hpp"
 #include "voxflow/gl/entry_exit.hpp"
+#include "voxflow/gl/objects.hpp"
 
 namespace voxflow {
 
@@ -15,6 +16,11 @@ class EntryExitPoints : public Processor {
   void process(EvaluationContext& ctx) override;
 
   DataInport<Volume> volume{"volume", "Volume whose bounding box is intersected."};
+  DataInport<Image> geometryDepth{
+      "geometryDepth",
+      "Optional: an image of imageSize whose depth is the window depth [0,1] of opaque geometry "
+      "seen by this camera (a host application's depth buffer). Exit points stop at it.",
+      true};
   DataOutport<Image> entry{"entry",
                            "RGBA32F: texture-space entry position (xyz) and ray distance t (w); "
                            "w = -1 where the ray misses."};
@@ -25,6 +31,8 @@ class EntryExitPoints : public Processor {
   IntVec2Property imageSize;
 
  private:
+  std::shared_ptr<gl::Texture> depthTexture_;  // geometryDepth on the GPU
+  std::weak_ptr<gl::ContextToken> depthContext_;
   gl::EntryExitCache cache_;  // a new frame with the same box republishes the last images
 };
 

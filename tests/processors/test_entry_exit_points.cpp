@@ -113,3 +113,94 @@ TEST_P(EntryExitPointsTest, ANewVolumeWithTheSameBoxReusesTheImages) {
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(EntryExitPointsTest);
+
+namespace {
+// Publishes a fixed image (the host's depth buffer in the geometry-depth test).
+class FixedImage : public Processor {
+ public:
+  explicit FixedImage(std::shared_ptr<Image> i) : image(std::move(i)) { addPort(out); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"FixedImage", "", "test", "", false, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { out.setData(image); }
+  DataOutport<Image> out{"image", ""};
+  std::shared_ptr<Image> image;
+};
+}  // namespace
+
+TEST_P(EntryExitPointsTest, GeometryDepthEndsTheRaysWhereTheGeometryIs) {
+  // A tilted plane inside the volume drawn into a depth buffer with the camera's own projection
+  // (as a host application's geometry would be): exit points stop on it, entry points stay.
+  auto ctx = glEvaluationContext(GetParam());
+  auto vol = io::generateVolume(io::VolumeGenerator::SphereShell, {16, 16, 16}, VoxelFormat::U8, 1);
+  const glm::ivec2 size(24, 18);
+  const double aspect = double(size.x) / size.y;
+  for (Projection projection : {Projection::Perspective, Projection::Orthographic}) {
+    Camera cam;
+    cam.projection = projection;
+    cam.lookFrom = {0.3, 0.2, 2.5};
+    cam.nearPlane = 0.5;
+    cam.farPlane = 10.0;
+    const glm::dmat4 viewProj = cam.projectionMatrix(aspect) * cam.viewMatrix();
+    // The plane n.p = c, crossing the volume's middle; half the pixels see the far plane only.
+    const glm::dvec3 n = glm::normalize(glm::dvec3(0.2, 0.1, 1.0));
+    const double c = 0.05;
+    auto depthImage = std::make_shared<Image>(size, PixelFormat::RGBA32F);
+    std::vector<float> depth(std::size_t(size.x) * size.y, 1.0f);
+    std::vector<double> tPlane(depth.size(), 1e30);
+    for (int y = 0; y < size.y; ++y) {
+      for (int x = 0; x < size.x / 2; ++x) {
+        const auto ray = cam.ray((x + 0.5) / size.x * 2 - 1, (y + 0.5) / size.y * 2 - 1, aspect);
+        const double t = (c - glm::dot(n, ray.origin)) / glm::dot(n, ray.direction);
+        const glm::dvec4 clip = viewProj * glm::dvec4(ray.origin + t * ray.direction, 1.0);
+        const std::size_t i = std::size_t(y) * size.x + x;
+        depth[i] = static_cast<float>(0.5 * (clip.z / clip.w) + 0.5);
+        tPlane[i] = t;
+      }
+    }
+    depthImage->setDepth(depth);
+
+    Network net;
+    net.add("src", std::make_unique<FixedVolume>(vol));
+    net.add("depth", std::make_unique<FixedImage>(depthImage));
+    auto& eep = static_cast<EntryExitPoints&>(net.add("eep", std::make_unique<EntryExitPoints>()));
+    auto& keep = static_cast<KeepEntryExit&>(net.add("keep", std::make_unique<KeepEntryExit>()));
+    auto& plain =
+        static_cast<EntryExitPoints&>(net.add("plain", std::make_unique<EntryExitPoints>()));
+    auto& keepPlain =
+        static_cast<KeepEntryExit&>(net.add("keepPlain", std::make_unique<KeepEntryExit>()));
+    net.connect("src.volume", "eep.volume");
+    net.connect("depth.image", "eep.geometryDepth");
+    net.connect("eep.entry", "keep.entry");
+    net.connect("eep.exit", "keep.exit");
+    net.connect("src.volume", "plain.volume");
+    net.connect("plain.entry", "keepPlain.entry");
+    net.connect("plain.exit", "keepPlain.exit");
+    for (EntryExitPoints* p : {&eep, &plain}) {
+      p->camera.set(cam);
+      p->imageSize.set(size);
+    }
+    Evaluator(net).evaluate(*ctx);
+    int clipped = 0;
+    for (int y = 0; y < size.y; ++y) {
+      for (int x = 0; x < size.x; ++x) {
+        const std::size_t i = std::size_t(y) * size.x + x;
+        const glm::vec4 en = keep.entry.data()->pixel(x, y);
+        const glm::vec4 ex = keep.exit.data()->pixel(x, y);
+        const glm::vec4 en0 = keepPlain.entry.data()->pixel(x, y);
+        const glm::vec4 ex0 = keepPlain.exit.data()->pixel(x, y);
+        if (en0.w < 0) continue;  // misses the box either way
+        const double expected = std::min<double>(ex0.w, tPlane[i]);
+        if (expected <= en0.w) {
+          EXPECT_LT(en.w, 0.0f) << x << "," << y;  // the geometry is in front of the volume
+          continue;
+        }
+        EXPECT_NEAR(en.w, en0.w, 1e-6);
+        EXPECT_NEAR(ex.w, expected, 2e-4) << x << "," << y;
+        if (tPlane[i] < ex0.w - 1e-3) ++clipped;
+      }
+    }
+    EXPECT_GT(clipped, 20) << "projection " << int(projection);
+  }
+}

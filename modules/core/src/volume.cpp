@@ -89,13 +89,83 @@ std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format,
 }
 
 Volume::Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data)
-    : dims_(dims), format_(format), data_(std::move(data)) {
+    : dims_(dims), format_(format), owned_(std::move(data)) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "volume");
-  if (data_.size() != count * bytesPerVoxel(format)) {
-    throw Error("volume data holds " + std::to_string(data_.size()) + " bytes, expected " +
+  if (owned_.size() != count * bytesPerVoxel(format)) {
+    throw Error("volume data holds " + std::to_string(owned_.size()) + " bytes, expected " +
                 std::to_string(count * bytesPerVoxel(format)));
   }
+  data_ = owned_.data();
+  bytes_ = owned_.size();
   model_ = glm::translate(glm::dmat4(1.0), -0.5 * extent());
+}
+
+Volume::Volume(glm::ivec3 dims, VoxelFormat format, const std::byte* data,
+               std::shared_ptr<const void> keeper)
+    : dims_(dims), format_(format), keeper_(std::move(keeper)), data_(data) {
+  bytes_ = checkedVoxelCount(glm::i64vec3(dims), format, "volume") * bytesPerVoxel(format);
+  if (data_ == nullptr || keeper_ == nullptr) {
+    throw Error("a borrowed volume needs its data and an owner that keeps it alive");
+  }
+  model_ = glm::translate(glm::dmat4(1.0), -0.5 * extent());
+}
+
+Volume::Volume(const Volume& other)
+    : dims_(other.dims_),
+      format_(other.format_),
+      owned_(other.owned_),
+      keeper_(other.keeper_),
+      data_(other.keeper_ ? other.data_ : owned_.data()),
+      bytes_(other.bytes_),
+      spacing_(other.spacing_),
+      model_(other.model_),
+      dataRange_(other.dataRange_),
+      valueRange_(other.valueRange_),
+      nonFinite_(other.nonFinite_) {}
+
+Volume& Volume::operator=(const Volume& other) {
+  if (this != &other) *this = Volume(other);
+  return *this;
+}
+
+Volume::Volume(Volume&& other) noexcept
+    : dims_(other.dims_),
+      format_(other.format_),
+      owned_(std::move(other.owned_)),
+      keeper_(std::move(other.keeper_)),
+      data_(keeper_ ? other.data_ : owned_.data()),
+      bytes_(other.bytes_),
+      spacing_(other.spacing_),
+      model_(other.model_),
+      dataRange_(other.dataRange_),
+      valueRange_(other.valueRange_),
+      nonFinite_(other.nonFinite_) {
+  other.data_ = nullptr;
+  other.bytes_ = 0;
+}
+
+Volume& Volume::operator=(Volume&& other) noexcept {
+  if (this == &other) return *this;
+  dims_ = other.dims_;
+  format_ = other.format_;
+  owned_ = std::move(other.owned_);
+  keeper_ = std::move(other.keeper_);
+  data_ = keeper_ ? other.data_ : owned_.data();
+  bytes_ = other.bytes_;
+  spacing_ = other.spacing_;
+  model_ = other.model_;
+  dataRange_ = other.dataRange_;
+  valueRange_ = other.valueRange_;
+  nonFinite_ = other.nonFinite_;
+  reps_ = RepresentationCache();
+  other.data_ = nullptr;
+  other.bytes_ = 0;
+  return *this;
+}
+
+std::byte* Volume::mutableData() {
+  if (keeper_) throw Error("the volume borrows its data (read-only); copy it to modify voxels");
+  return owned_.data();
 }
 
 std::size_t Volume::voxelCount() const {
@@ -129,7 +199,7 @@ double Volume::referenceLength() const {
 }
 
 double Volume::voxelAsDouble(std::size_t i) const {
-  const std::byte* p = data_.data();
+  const std::byte* p = data_;
   switch (format_) {
     case VoxelFormat::U8:
       return static_cast<double>(std::to_integer<std::uint8_t>(p[i]));

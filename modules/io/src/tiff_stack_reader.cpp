@@ -51,8 +51,9 @@ OIIO::TypeDesc readType(VoxelFormat f) {
 }  // namespace
 
 bool isTiffStack(const fs::path& path) {
-  if (fs::is_directory(path)) {
-    for (const auto& e : fs::directory_iterator(path)) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    for (const auto& e : fs::directory_iterator(path, ec)) {
       if (e.is_regular_file() && isTiffName(e.path())) return true;
     }
     return false;

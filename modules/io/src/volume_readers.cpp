@@ -8,12 +8,14 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <sstream>
 
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/modules.hpp"
 #include "voxflow/core/workspace.hpp"
 
 namespace voxflow::io {
@@ -140,18 +142,70 @@ std::vector<double> parseNumbers(const std::string& s, const fs::path& file, int
 
 }  // namespace
 
+namespace {
+std::mutex& readerMutex() {
+  static std::mutex m;
+  return m;
+}
+std::vector<VolumeReader>& moduleReaders() {
+  static std::vector<VolumeReader> readers;
+  return readers;
+}
+const VolumeReader* findModuleReader(const fs::path& file) {
+  std::lock_guard lock(readerMutex());
+  for (const VolumeReader& r : moduleReaders()) {
+    if (r.accepts(file)) return &r;
+  }
+  return nullptr;
+}
+bool hasDicomPreamble(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char magic[132] = {};
+  return in.read(magic, sizeof magic) && std::string(magic + 128, 4) == "DICM";
+}
+bool isVtkModuleFormat(const fs::path& file) {
+  const std::string ext = lower(file.extension().string());
+  return ext == ".vtk" || ext == ".mha" || ext == ".mhd" || ext == ".dcm" ||
+         isDicomSeriesFolder(file);
+}
+}  // namespace
+
+void registerVolumeReader(VolumeReader reader) {
+  std::lock_guard lock(readerMutex());
+  moduleReaders().push_back(std::move(reader));
+}
+
+bool isDicomSeriesFolder(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_directory(path, ec)) return false;
+  for (const auto& entry : fs::directory_iterator(path, ec)) {
+    if (!entry.is_regular_file()) continue;
+    if (lower(entry.path().extension().string()) == ".dcm" || hasDicomPreamble(entry.path())) {
+      return true;
+    }
+  }
+  return false;
+}
+
 std::shared_ptr<Volume> readVolume(const fs::path& file) {
   const std::string ext = lower(file.extension().string());
   if (ext == ".dat") return readDatVolume(file);
   if (ext == ".nrrd" || ext == ".nhdr") return readNrrdVolume(file);
   if (isNiftiFile(file)) return readNiftiVolume(file);
   if (isCcp4File(file)) return readCcp4Volume(file);
-  if (ext == ".tif" || ext == ".tiff") return readTiffStack(file);
+  if (ext == ".tif" || ext == ".tiff" || isTiffStack(file)) return readTiffStack(file);
   if (isVtiFile(file)) return readVtiVolume(file);
-  throw Error(
-      "unsupported volume file extension '" + ext +
-          "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, .tiff, .vti)",
-      fileAt(file));
+  if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
+  if (isVtkModuleFormat(file)) {
+    std::error_code ec;
+    if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
+    loadModule("vtk", "reading " + file.string());
+    if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
+  }
+  throw Error("unsupported volume file extension '" + ext +
+                  "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, "
+                  ".tiff, .vti; with the vtk module .vtk, .mha, .mhd, .dcm and DICOM folders)",
+              fileAt(file));
 }
 
 // ---- Inviwo .dat ----------------------------------------------------------------------------

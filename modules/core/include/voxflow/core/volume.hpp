@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -37,14 +38,26 @@ class Volume {
  public:
   // Takes ownership of `data`, which must hold exactly dims.x*dims.y*dims.z voxels of `format`.
   Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data);
+  // Borrows `data` (dims.x*dims.y*dims.z voxels of `format`) without copying; `keeper` keeps it
+  // alive for as long as the volume lives (e.g. a reference to a vtkDataArray). Such a volume
+  // has no mutableData().
+  Volume(glm::ivec3 dims, VoxelFormat format, const std::byte* data,
+         std::shared_ptr<const void> keeper);
+  // A copy owns a copy of owned voxels and shares borrowed ones (with their keeper).
+  Volume(const Volume& other);
+  Volume& operator=(const Volume& other);
+  Volume(Volume&& other) noexcept;
+  Volume& operator=(Volume&& other) noexcept;
+  ~Volume() = default;
 
   glm::ivec3 dimensions() const { return dims_; }
   VoxelFormat format() const { return format_; }
   std::size_t voxelCount() const;
-  const std::byte* data() const { return data_.data(); }
-  // For the producer only, before the volume is published.
-  std::byte* mutableData() { return data_.data(); }
-  std::size_t byteSize() const { return data_.size(); }
+  const std::byte* data() const { return data_; }
+  // For the producer only, before the volume is published; throws for borrowed data.
+  std::byte* mutableData();
+  std::size_t byteSize() const { return bytes_; }
+  bool borrowsData() const { return keeper_ != nullptr; }
 
   // World units per voxel along each axis (before `modelMatrix`).
   glm::dvec3 spacing() const { return spacing_; }
@@ -82,7 +95,10 @@ class Volume {
  private:
   glm::ivec3 dims_;
   VoxelFormat format_;
-  std::vector<std::byte> data_;
+  std::vector<std::byte> owned_;
+  std::shared_ptr<const void> keeper_;  // set when the data is borrowed
+  const std::byte* data_ = nullptr;
+  std::size_t bytes_ = 0;
   glm::dvec3 spacing_{1.0};
   glm::dmat4 model_;
   ValueRange dataRange_;

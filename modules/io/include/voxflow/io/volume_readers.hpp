@@ -2,7 +2,9 @@
 // Volume file readers: Inviwo-style .dat + .raw, and NRRD (.nrrd with attached data, .nhdr with
 // a detached data file; raw and gzip encodings). Every error names the file (and header line).
 #include <filesystem>
+#include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "voxflow/core/volume.hpp"
@@ -10,8 +12,20 @@
 namespace voxflow::io {
 
 // Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif,
-// .tiff, .vti).
+// .tiff, .vti; a folder: TIFF slices or a DICOM series), then among the readers modules added.
+// Formats of the optional vtk module (legacy .vtk, MetaImage .mha/.mhd, DICOM .dcm files and
+// series folders) load that module on first use (voxflow/core/modules.hpp).
 std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
+
+// A reader an optional module adds at run time.
+struct VolumeReader {
+  std::string name;  // e.g. "MetaImage (VTK)", shown in errors and `voxflow info`
+  std::function<bool(const std::filesystem::path&)> accepts;
+  std::function<std::shared_ptr<Volume>(const std::filesystem::path&)> read;
+};
+void registerVolumeReader(VolumeReader reader);
+// Whether `path` is a folder holding DICOM files (by extension or the "DICM" preamble).
+bool isDicomSeriesFolder(const std::filesystem::path& path);
 std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file);
 

@@ -1,0 +1,169 @@
+#include "voxflow/vtk/readers.hpp"
+
+#include <cctype>
+#include <string>
+
+#include <vtkCommand.h>
+#include <vtkDICOMImageReader.h>
+#include <vtkExecutive.h>
+#include <vtkImageData.h>
+#include <vtkMatrix3x3.h>
+#include <vtkMetaImageReader.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkStructuredPoints.h>
+#include <vtkStructuredPointsReader.h>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/io/volume_readers.hpp"
+#include "voxflow/vtk/image_data.hpp"
+
+namespace voxflow::vtk {
+namespace fs = std::filesystem;
+
+namespace {
+
+ErrorContext fileAt(const fs::path& file) {
+  ErrorContext c;
+  c.file = file.string();
+  return c;
+}
+
+// Collects the messages a VTK algorithm reports, so they become one exception instead of text on
+// VTK's output window.
+class MessageCollector : public vtkCommand {
+ public:
+  static MessageCollector* New() { return new MessageCollector; }
+  void Execute(vtkObject*, unsigned long event, void* data) override {
+    if (!data) return;
+    std::string text = static_cast<const char*>(data);
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    // VTK prefixes "ERROR: In file, line N\nvtkClass (0x...): "; keep the last line.
+    if (const auto nl = text.rfind('\n'); nl != std::string::npos) text = text.substr(nl + 1);
+    if (const auto colon = text.find("): "); colon != std::string::npos) {
+      text = text.substr(colon + 3);
+    }
+    (event == vtkCommand::ErrorEvent ? errors : warnings) += (errors.empty() ? "" : "; ") + text;
+  }
+  std::string errors;
+  std::string warnings;
+};
+
+template <class Reader>
+vtkImageData* runReader(Reader* reader, const fs::path& file, const std::string& format) {
+  vtkNew<MessageCollector> messages;
+  reader->AddObserver(vtkCommand::ErrorEvent, messages);
+  reader->AddObserver(vtkCommand::WarningEvent, messages);
+  reader->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, messages);
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  if (!messages->errors.empty()) {
+    throw Error("VTK's " + format + " reader failed: " + messages->errors, fileAt(file));
+  }
+  if (!image || image->GetNumberOfPoints() == 0 || !image->GetPointData()->GetScalars()) {
+    throw Error("VTK's " + format + " reader found no image data" +
+                    (messages->warnings.empty() ? "" : " (" + messages->warnings + ")"),
+                fileAt(file));
+  }
+  return image;
+}
+
+void requireFile(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
+}
+
+std::shared_ptr<Volume> convert(vtkImageData* image, const fs::path& file) {
+  try {
+    // The volume borrows the reader's scalars; its reference keeps them after the reader is gone.
+    return volumeFromImageData(image);
+  } catch (const Error& e) {
+    throw e.nestedIn(fileAt(file));
+  }
+}
+
+}  // namespace
+
+std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
+  requireFile(file);
+  vtkNew<vtkStructuredPointsReader> reader;
+  reader->SetFileName(file.c_str());
+  if (!reader->OpenVTKFile() || !reader->ReadHeader()) {
+    reader->CloseVTKFile();
+    throw Error("not a legacy VTK file (no '# vtk DataFile' header)", fileAt(file));
+  }
+  reader->CloseVTKFile();
+  if (!reader->IsFileStructuredPoints()) {
+    throw Error("this legacy VTK file holds no image data: voxflow reads DATASET STRUCTURED_POINTS",
+                fileAt(file));
+  }
+  return convert(runReader(reader.Get(), file, "legacy VTK"), file);
+}
+
+std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
+  requireFile(file);
+  vtkNew<vtkMetaImageReader> reader;
+  if (!reader->CanReadFile(file.c_str())) {
+    throw Error("not a MetaImage file (no ObjectType/NDims header VTK recognises)", fileAt(file));
+  }
+  reader->SetFileName(file.c_str());
+  return convert(runReader(reader.Get(), file, "MetaImage"), file);
+}
+
+std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
+  requireFile(path);
+  vtkNew<vtkDICOMImageReader> reader;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    reader->SetDirectoryName(path.c_str());
+  } else {
+    reader->SetFileName(path.c_str());
+  }
+  vtkImageData* image = runReader(reader.Get(), path, "DICOM");
+  auto volume = convert(image, path);
+  // VTK's reader flips the rows so that row 0 is at the bottom, puts the first slice's
+  // ImagePositionPatient (the centre of its top-left voxel) in the origin... of the flipped
+  // image, and leaves the direction at identity. Rebuild the patient-space frame: x along the
+  // rows' direction cosine, y against the columns' (rows were flipped), z along the normal.
+  const float* o = reader->GetImageOrientationPatient();
+  const float* p = reader->GetImagePositionPatient();
+  const glm::dvec3 row(o[0], o[1], o[2]);
+  const glm::dvec3 col(o[3], o[4], o[5]);
+  if (glm::length(row) > 0.5 && glm::length(col) > 0.5) {
+    const glm::dvec3 normal = glm::normalize(glm::cross(row, col));
+    const glm::dvec3 s = volume->spacing();
+    const glm::ivec3 n = volume->dimensions();
+    glm::dmat4 model(1.0);
+    model[0] = glm::dvec4(glm::normalize(row), 0.0);
+    model[1] = glm::dvec4(-glm::normalize(col), 0.0);
+    model[2] = glm::dvec4(normal, 0.0);
+    // Voxel (0, n.y-1, 0) of the flipped image is the top-left voxel of the first slice.
+    const glm::dvec3 topLeft(p[0], p[1], p[2]);
+    const glm::dvec3 corner = topLeft - glm::dvec3(model[0]) * (0.5 * s.x) -
+                              glm::dvec3(model[1]) * ((n.y - 0.5) * s.y) -
+                              glm::dvec3(model[2]) * (0.5 * s.z);
+    model[3] = glm::dvec4(corner, 1.0);
+    volume->setModelMatrix(model);
+  }
+  return volume;
+}
+
+void registerReaders() {
+  auto ext = [](const fs::path& f) {
+    std::string e = f.extension().string();
+    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+  };
+  io::registerVolumeReader({"legacy VTK (VTK)",
+                            [ext](const fs::path& f) { return ext(f) == ".vtk"; },
+                            readLegacyVtkVolume});
+  io::registerVolumeReader(
+      {"MetaImage (VTK)", [ext](const fs::path& f) { return ext(f) == ".mha" || ext(f) == ".mhd"; },
+       readMetaImageVolume});
+  io::registerVolumeReader(
+      {"DICOM (VTK)",
+       [ext](const fs::path& f) { return ext(f) == ".dcm" || io::isDicomSeriesFolder(f); },
+       readDicomVolume});
+}
+
+}  // namespace voxflow::vtk
