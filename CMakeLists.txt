@@ -49,7 +49,7 @@ add_subdirectory(apps/voxflow)
 set(VOXFLOW_WITH_VTK AUTO CACHE STRING "Build the vtk module and apps/vtk-embed (AUTO, ON, OFF)")
 set(VOXFLOW_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath IOImage
     IOLegacy IOXML RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
-    RenderingAnnotation RenderingFreeType FiltersModeling InteractionStyle)
+    RenderingAnnotation RenderingFreeType FiltersModeling FiltersSources InteractionStyle)
 set(VOXFLOW_HAVE_VTK OFF)
 if(NOT VOXFLOW_WITH_VTK STREQUAL "OFF")
   if(VOXFLOW_WITH_VTK STREQUAL "ON")

@@ -1,7 +1,7 @@
 include(GoogleTest)
 # Tests run from the source tree so workspaces and data resolve as a user's would.
 file(GLOB VOXFLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
-list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/stiff/")
+list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/(stiff|vtk)/")
 add_executable(voxflow_tests test_main.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors voxflow::lookingglass GTest::gtest
@@ -24,3 +24,19 @@ target_link_libraries(voxflow_stiff_tests PRIVATE voxflow_cli voxflow::processor
 target_compile_definitions(voxflow_stiff_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(voxflow_stiff_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS stiff)
+
+# The optional vtk module (built with VTK only).
+if(VOXFLOW_HAVE_VTK)
+  add_executable(voxflow_vtk_tests test_main.cpp vtk/test_vtk_module.cpp)
+  target_include_directories(voxflow_vtk_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(voxflow_vtk_tests PRIVATE voxflow::vtk voxflow::reference voxflow::processors
+                        VTK::IOImage VTK::IOLegacy VTK::IOXML VTK::FiltersSources VTK::RenderingOpenGL2
+                        GTest::gtest voxflow_warnings)
+  vtk_module_autoinit(TARGETS voxflow_vtk_tests MODULES VTK::RenderingOpenGL2)
+  target_compile_definitions(voxflow_vtk_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             VOXFLOW_PROGRAM="$<TARGET_FILE:voxflow>"
+                             VOXFLOW_VTK_EMBED="$<TARGET_FILE:vtk-embed>")
+  add_dependencies(voxflow_vtk_tests voxflow voxflow_vtk_module vtk-embed)
+  gtest_discover_tests(voxflow_vtk_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                       DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS vtk)
+endif()

@@ -40,8 +40,9 @@ VolumeSource::VolumeSource()
            "generator", "Where the volume comes from."),
       file("file", "File", FilePathProperty::Mode::Input,
            {".dat", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".ccp4", ".map", ".mrc", ".tif", ".tiff",
-            ".vti"},
-           "Volume file, relative to the workspace (mode: file)."),
+            ".vti", ".vtk", ".mha", ".mhd", ".dcm", "/"},
+           "Volume file, relative to the workspace (mode: file); a folder (ending in '/') of TIFF "
+           "slices or DICOM files. .vtk, .mha, .mhd and DICOM load the optional vtk module."),
       generator("generator", "Generator", generatorOptions(), "sphereShell",
                 "Synthetic volume to generate (mode: generator)."),
       dimensions("dimensions", "Dimensions", glm::ivec3(128), glm::ivec3(1), glm::ivec3(8192),

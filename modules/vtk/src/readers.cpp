@@ -1,6 +1,9 @@
 #include "voxflow/vtk/readers.hpp"
 
 #include <cctype>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 
 #include <vtkCommand.h>
@@ -82,6 +85,71 @@ std::shared_ptr<Volume> convert(vtkImageData* image, const fs::path& file) {
   }
 }
 
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  const auto e = s.find_last_not_of(" \t\r");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+// VTK's MetaIO reader prints a message and returns a partly filled image when the data is
+// short, so the header's size is checked first: the data (local, or one detached file) must hold
+// DimSize x ElementType x channels bytes (CompressedDataSize when compressed).
+void checkMetaImageSize(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::map<std::string, std::string> header;
+  std::string line;
+  std::streamoff headerEnd = -1;
+  while (std::getline(in, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) break;
+    const std::string key = trim(line.substr(0, eq));
+    header[key] = trim(line.substr(eq + 1));
+    if (key == "ElementDataFile") {
+      headerEnd = in.tellg();
+      break;
+    }
+  }
+  if (headerEnd < 0) return;  // VTK's reader reports what is missing
+  static const std::map<std::string, std::uintmax_t> sizes = {
+      {"MET_CHAR", 1},  {"MET_UCHAR", 1},  {"MET_SHORT", 2},     {"MET_USHORT", 2},
+      {"MET_INT", 4},   {"MET_UINT", 4},   {"MET_LONG", 4},      {"MET_ULONG", 4},
+      {"MET_FLOAT", 4}, {"MET_DOUBLE", 8}, {"MET_LONG_LONG", 8}, {"MET_ULONG_LONG", 8}};
+  std::uintmax_t expected = 0;
+  if (header["CompressedData"] == "True") {
+    if (!header.count("CompressedDataSize")) return;
+    expected = std::stoull(header["CompressedDataSize"]);
+  } else {
+    const auto type = sizes.find(header["ElementType"]);
+    if (type == sizes.end()) return;
+    expected = type->second;
+    std::istringstream dims(header["DimSize"]);
+    std::uintmax_t d = 0;
+    while (dims >> d) expected *= d;
+    if (header.count("ElementNumberOfChannels")) {
+      expected *= std::stoull(header["ElementNumberOfChannels"]);
+    }
+  }
+  const std::string data = header["ElementDataFile"];
+  std::error_code ec;
+  std::uintmax_t available = 0;
+  if (data == "LOCAL") {
+    available = fs::file_size(file, ec) - static_cast<std::uintmax_t>(headerEnd);
+  } else if (data.find('%') == std::string::npos && data.rfind("LIST", 0) != 0) {
+    const fs::path dataFile = file.parent_path() / data;
+    if (!fs::exists(dataFile, ec)) {
+      throw Error("the MetaImage data file '" + data + "' is missing", fileAt(file));
+    }
+    available = fs::file_size(dataFile, ec);
+  } else {
+    return;  // slice lists and patterns: VTK's reader checks them
+  }
+  if (!ec && available < expected) {
+    throw Error("the MetaImage data is short: " + std::to_string(available) +
+                    " bytes where the header describes " + std::to_string(expected),
+                fileAt(file));
+  }
+}
+
 }  // namespace
 
 std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
@@ -106,6 +174,7 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
   if (!reader->CanReadFile(file.c_str())) {
     throw Error("not a MetaImage file (no ObjectType/NDims header VTK recognises)", fileAt(file));
   }
+  checkMetaImageSize(file);
   reader->SetFileName(file.c_str());
   return convert(runReader(reader.Get(), file, "MetaImage"), file);
 }

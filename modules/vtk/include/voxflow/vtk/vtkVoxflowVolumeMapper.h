@@ -44,6 +44,9 @@ class vtkVoxflowVolumeMapper : public vtkVolumeMapper {
   double GetLastRenderTimeMs() const;
   const char* GetLastError() const { return this->LastError.c_str(); }
 
+  // The voxflow side (its network holds the ray caster "raycaster"), for statistics and tests.
+  voxflow::vtk::HostRaycaster& GetHostRaycaster() { return *this->Raycaster; }
+
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
   // The box of the voxels (half a voxel beyond the first and last point), which is what is drawn.
   double* GetBounds() override;

@@ -1,0 +1,385 @@
+// The optional vtk module: vtkImageData conversion, the VTK readers (in-process and as the
+// run-time module the voxflow program loads), and vtkVoxflowVolumeMapper inside VTK's rendering
+// against voxflow's CPU reference renderer, with depth compositing against VTK geometry.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkDoubleArray.h>
+#include <vtkImageData.h>
+#include <vtkMetaImageWriter.h>
+#include <vtkNew.h>
+#include <vtkPNGReader.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPlaneSource.h>
+#include <vtkPointData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderer.h>
+#include <vtkStructuredPointsWriter.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+#include <vtkWindowToImageFilter.h>
+#include <vtkXMLImageDataWriter.h>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/gl/context.hpp"
+#include "voxflow/io/volume_generators.hpp"
+#include "voxflow/io/volume_readers.hpp"
+#include "voxflow/reference/reference_renderer.hpp"
+#include "voxflow/vtk/host_raycaster.hpp"
+#include "voxflow/vtk/image_data.hpp"
+#include "voxflow/vtk/offscreen_window.hpp"
+#include "voxflow/vtk/readers.hpp"
+#include "voxflow/vtk/vtkVoxflowVolumeMapper.h"
+
+using namespace voxflow;
+namespace vvtk = voxflow::vtk;  // VTK has a namespace vtk of its own
+namespace fs = std::filesystem;
+
+namespace {
+
+std::shared_ptr<Volume> orientedVolume() {
+  auto v = io::generateVolume(io::VolumeGenerator::Blob, {12, 9, 7}, VoxelFormat::U16, 3);
+  v->setSpacing({0.5, 1.0, 2.0});
+  glm::dmat4 m = glm::rotate(glm::dmat4(1.0), 0.4, glm::normalize(glm::dvec3(1, 2, 3)));
+  m[3] = glm::dvec4(3.0, -1.0, 2.5, 1.0);
+  v->setModelMatrix(m);
+  return v;
+}
+
+// World position of voxel (i, j, k)'s centre in voxflow.
+glm::dvec3 voxelCentre(const Volume& v, int i, int j, int k) {
+  const glm::dvec3 t = (glm::dvec3(i, j, k) + 0.5) / glm::dvec3(v.dimensions());
+  return glm::dvec3(v.textureToWorld() * glm::dvec4(t, 1.0));
+}
+
+void expectSameVoxelsAndGeometry(const Volume& a, const Volume& b) {
+  ASSERT_EQ(a.dimensions(), b.dimensions());
+  ASSERT_EQ(a.format(), b.format());
+  ASSERT_EQ(a.byteSize(), b.byteSize());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.byteSize()));
+  const glm::ivec3 n = a.dimensions() - 1;
+  for (const glm::ivec3 c : {glm::ivec3(0), n, glm::ivec3(n.x, 0, n.z), glm::ivec3(0, n.y, 0)}) {
+    const glm::dvec3 pa = voxelCentre(a, c.x, c.y, c.z), pb = voxelCentre(b, c.x, c.y, c.z);
+    EXPECT_NEAR(glm::length(pa - pb), 0.0, 1e-9) << c.x << " " << c.y << " " << c.z;
+  }
+}
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("voxflow_vtk_test_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(VtkImageData, BothWaysWithoutCopyingAndWithTheSameGeometry) {
+  auto volume = orientedVolume();
+  auto image = vvtk::imageDataFromVolume(volume);
+  // Borrowed: VTK's scalars are the volume's voxels.
+  EXPECT_EQ(image->GetScalarPointer(), static_cast<const void*>(volume->data()));
+  // VTK's point (i, j, k) is voxflow's voxel centre.
+  for (const glm::ivec3 c : {glm::ivec3(0), glm::ivec3(11, 8, 6), glm::ivec3(5, 0, 3)}) {
+    double ijk[3] = {double(c.x), double(c.y), double(c.z)}, xyz[3];
+    image->TransformContinuousIndexToPhysicalPoint(ijk, xyz);
+    const glm::dvec3 p = voxelCentre(*volume, c.x, c.y, c.z);
+    EXPECT_NEAR(glm::length(glm::dvec3(xyz[0], xyz[1], xyz[2]) - p), 0.0, 1e-9);
+  }
+  auto back = vvtk::volumeFromImageData(image);
+  EXPECT_TRUE(back->borrowsData());
+  EXPECT_EQ(back->data(), volume->data());
+  expectSameVoxelsAndGeometry(*volume, *back);
+  EXPECT_THROW(back->mutableData(), Error);
+  // Lifetimes: each side keeps the voxels alive for the other.
+  const std::vector<std::byte> copy(volume->data(), volume->data() + volume->byteSize());
+  volume.reset();
+  image = nullptr;
+  EXPECT_EQ(0, std::memcmp(back->data(), copy.data(), copy.size()));
+  // A copy of a borrowed volume shares the voxels and their owner.
+  Volume shared(*back);
+  EXPECT_EQ(shared.data(), back->data());
+}
+
+TEST(VtkImageData, OtherTypesAndComponentsAreConvertedAndErrorsAreClear) {
+  vtkNew<vtkImageData> image;
+  image->SetDimensions(3, 2, 2);
+  image->SetSpacing(1, 2, 3);
+  vtkNew<vtkDoubleArray> array;
+  array->SetNumberOfComponents(2);
+  array->SetNumberOfTuples(12);
+  for (int i = 0; i < 12; ++i) {
+    array->SetComponent(i, 0, i);
+    array->SetComponent(i, 1, -0.5 * i);
+  }
+  image->GetPointData()->SetScalars(array);
+  auto v = vvtk::volumeFromImageData(image, 1);
+  EXPECT_FALSE(v->borrowsData());
+  EXPECT_EQ(v->format(), VoxelFormat::F32);
+  EXPECT_FLOAT_EQ(reinterpret_cast<const float*>(v->data())[7], -3.5f);
+  EXPECT_EQ(v->spacing(), glm::dvec3(1, 2, 3));
+  EXPECT_THROW(vvtk::volumeFromImageData(image, 2), Error);
+  vtkNew<vtkImageData> empty;
+  EXPECT_THROW(vvtk::volumeFromImageData(empty), Error);
+  try {
+    vvtk::volumeFromImageData(image, 0, "density");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("density"), std::string::npos) << e.what();
+  }
+}
+
+TEST(VtkReaders, MetaImageAndLegacyVtkFilesReadBackExactly) {
+  vvtk::registerReaders();
+  const fs::path dir = tempDir("readers");
+  // MetaImage keeps origin and spacing (VTK 9.1 writes no direction): an axis-aligned volume.
+  auto volume = io::generateVolume(io::VolumeGenerator::Blob, {12, 9, 7}, VoxelFormat::U16, 3);
+  volume->setSpacing({0.5, 1.0, 2.0});
+  volume->setModelMatrix(glm::translate(glm::dmat4(1.0), glm::dvec3(3.0, -1.0, 2.5)));
+  auto image = vvtk::imageDataFromVolume(volume);
+  for (const char* name : {"v.mha", "v.mhd"}) {
+    vtkNew<vtkMetaImageWriter> writer;
+    writer->SetInputData(image);
+    writer->SetFileName((dir / name).c_str());
+    writer->SetCompression(std::string(name) == "v.mha");
+    writer->Write();
+    auto read = io::readVolume(dir / name);
+    expectSameVoxelsAndGeometry(*volume, *read);
+  }
+  vtkNew<vtkStructuredPointsWriter> legacy;
+  legacy->SetInputData(image);
+  legacy->SetFileName((dir / "v.vtk").c_str());
+  legacy->SetFileTypeToBinary();
+  legacy->Write();
+  expectSameVoxelsAndGeometry(*volume, *io::readVolume(dir / "v.vtk"));
+
+  // Malformed files: one clear error naming the file.
+  std::ofstream(dir / "bad.vtk") << "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\n";
+  std::ofstream(dir / "bad.mha") << "this is not a header\n";
+  {
+    std::ifstream in(dir / "v.mha", std::ios::binary);
+    std::string all((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(dir / "short.mha", std::ios::binary) << all.substr(0, all.size() / 2);
+  }
+  for (const char* name : {"bad.vtk", "bad.mha", "short.mha", "missing.mhd"}) {
+    try {
+      io::readVolume(dir / name);
+      ADD_FAILURE() << name << " was read";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(VtkReaders, TheVoxflowProgramLoadsTheVtkModuleWhenAWorkspaceReadsAVtkFormat) {
+  const fs::path dir = tempDir("module");
+  auto volume = io::generateVolume(io::VolumeGenerator::Blob, {24, 24, 24}, VoxelFormat::U8, 1);
+  vtkNew<vtkMetaImageWriter> writer;
+  writer->SetInputData(vvtk::imageDataFromVolume(volume));
+  writer->SetFileName((dir / "blobs.mha").c_str());
+  writer->Write();
+  const std::string command = std::string(VOXFLOW_PROGRAM) + " run " + VOXFLOW_SOURCE_DIR +
+                              "/workspaces/default.vfw --set source.mode=file --set source.file=" +
+                              (dir / "blobs.mha").string() + " --set eep.imageSize=[64,64] -q -o " +
+                              (dir / "out.png").string() + " 2>" + (dir / "err.txt").string();
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+  EXPECT_TRUE(fs::exists(dir / "out.png"));
+  std::ifstream err(dir / "err.txt");
+  std::string text((std::istreambuf_iterator<char>(err)), {});
+  EXPECT_EQ(text, "");
+}
+
+namespace {
+
+// One VTK scene on a voxflow EGL context: a volume through vtkVoxflowVolumeMapper, optionally an
+// opaque square facing the camera at height z.
+struct VtkScene {
+  std::shared_ptr<gl::Context> context = gl::Context::create(gl::Backend::Egl);
+  vtkSmartPointer<vtkGenericOpenGLRenderWindow> window;
+  vtkNew<vtkRenderer> renderer;
+  vtkNew<vtkVoxflowVolumeMapper> mapper;
+  vtkNew<vtkVolume> volume;
+  vtkNew<vtkVolumeProperty> property;
+  vtkNew<vtkPiecewiseFunction> opacity;
+  vtkNew<vtkColorTransferFunction> color;
+  vtkNew<vtkPlaneSource> plane;
+  vtkNew<vtkActor> planeActor;
+  vtkSmartPointer<vtkImageData> image;
+  static constexpr int kSize = 96;
+
+  VtkScene(std::shared_ptr<Volume> v, const std::string& caster) {
+    window = vvtk::makeOffscreenWindow(*context, {kSize, kSize});
+    image = vvtk::imageDataFromVolume(v);
+    double range[2];
+    image->GetScalarRange(range);
+    opacity->AddPoint(range[0], 0.0);
+    opacity->AddPoint(range[0] + 0.3 * (range[1] - range[0]), 0.0);
+    opacity->AddPoint(range[1], 0.5);
+    color->AddRGBPoint(range[0], 0.2, 0.4, 1.0);
+    color->AddRGBPoint(range[1], 1.0, 0.9, 0.3);
+    property->SetScalarOpacity(opacity);
+    property->SetColor(color);
+    property->SetScalarOpacityUnitDistance(0.1);
+    property->SetInterpolationTypeToLinear();  // VTK's default is nearest
+    mapper->SetVoxflowContext(context);
+    mapper->SetRaycaster(caster.c_str());
+    mapper->SetSamplingRate(4);
+    mapper->SetInputData(image);
+    volume->SetMapper(mapper);
+    volume->SetProperty(property);
+    renderer->AddVolume(volume);
+    renderer->SetBackground(0.1, 0.2, 0.3);
+    window->AddRenderer(renderer);
+    vtkCamera* cam = renderer->GetActiveCamera();
+    cam->SetPosition(0.3, 0.4, 3.0);
+    cam->SetFocalPoint(0, 0, 0);
+    cam->SetViewUp(0, 1, 0);
+    cam->SetViewAngle(35);
+    cam->SetClippingRange(0.5, 10);
+    vtkNew<vtkPolyDataMapper> planeMapper;
+    planeMapper->SetInputConnection(plane->GetOutputPort());
+    planeActor->SetMapper(planeMapper);
+    planeActor->GetProperty()->SetColor(1.0, 0.0, 0.0);
+    planeActor->GetProperty()->SetLighting(false);
+  }
+  void placePlane(double z) {
+    plane->SetOrigin(-2, -2, z);
+    plane->SetPoint1(2, -2, z);
+    plane->SetPoint2(-2, 2, z);
+    if (!renderer->HasViewProp(planeActor)) renderer->AddActor(planeActor);
+  }
+  // RGB in [0,1], rows bottom-up.
+  std::vector<glm::dvec3> render() {
+    window->Render();
+    EXPECT_STREQ(mapper->GetLastError(), "");
+    vtkNew<vtkWindowToImageFilter> grab;
+    grab->SetInput(window);
+    grab->SetInputBufferTypeToRGB();
+    grab->ReadFrontBufferOff();
+    grab->Update();
+    const auto* p = static_cast<const unsigned char*>(grab->GetOutput()->GetScalarPointer());
+    std::vector<glm::dvec3> out(kSize * kSize);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      out[i] = glm::dvec3(p[3 * i], p[3 * i + 1], p[3 * i + 2]) / 255.0;
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+class VtkMapperTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(VtkMapperTest, EqualsTheReferenceRendererAndCompositesWithVtkGeometryByDepth) {
+  auto v = io::generateVolume(io::VolumeGenerator::Blob, {32, 32, 32}, VoxelFormat::U8, 2);
+  v->setSpacing(glm::dvec3(1.0 / 32));
+  v->setModelMatrix(glm::translate(glm::dmat4(1.0), glm::dvec3(-0.5)));
+  VtkScene scene(v, GetParam());
+  const auto alone = scene.render();
+
+  // The independent reference: voxflow's CPU renderer with the ray caster's own description
+  // (camera from VTK's, transfer function from VTK's, transparent background), composited over
+  // VTK's background.
+  const auto* caster = dynamic_cast<const ReferenceComparable*>(
+      scene.mapper->GetHostRaycaster().network().find("raycaster"));
+  ASSERT_NE(caster, nullptr);
+  const RenderDescription d = caster->renderDescription();
+  ASSERT_EQ(d.imageSize, glm::ivec2(VtkScene::kSize));
+  reference::ReferenceOptions opt;
+  opt.samplingRate = 16;
+  const std::vector<double> ref = reference::renderReference(d, opt);
+  const glm::dvec3 bg(0.1, 0.2, 0.3);
+  double sum = 0, worst = 0;
+  int covered = 0;
+  for (std::size_t i = 0; i < alone.size(); ++i) {
+    const glm::dvec3 expected =
+        glm::dvec3(ref[4 * i], ref[4 * i + 1], ref[4 * i + 2]) + (1.0 - ref[4 * i + 3]) * bg;
+    const double e = glm::length(alone[i] - expected) / std::sqrt(3.0);
+    sum += e;
+    worst = std::max(worst, e);
+    covered += ref[4 * i + 3] > 0.05;
+  }
+  EXPECT_GT(covered, 500);
+  EXPECT_LT(sum / alone.size(), 1.0 / 255.0);
+  EXPECT_LT(worst, 8.0 / 255.0);
+
+  // An opaque red square in front of the volume hides it; behind it, the volume composites over
+  // red exactly as over the background; through the middle, in between.
+  scene.placePlane(0.9);
+  for (const auto& p : scene.render()) {
+    ASSERT_NEAR(glm::length(p - glm::dvec3(1, 0, 0)), 0.0, 1.5 / 255.0);
+  }
+  scene.placePlane(-0.9);
+  const auto behind = scene.render();
+  double behindWorst = 0;
+  for (std::size_t i = 0; i < behind.size(); ++i) {
+    const glm::dvec3 expected = glm::dvec3(ref[4 * i], ref[4 * i + 1], ref[4 * i + 2]) +
+                                (1.0 - ref[4 * i + 3]) * glm::dvec3(1, 0, 0);
+    behindWorst = std::max(behindWorst, glm::length(behind[i] - expected) / std::sqrt(3.0));
+  }
+  EXPECT_LT(behindWorst, 8.0 / 255.0);
+  scene.placePlane(0.0);
+  const auto middle = scene.render();
+  int between = 0;
+  for (std::size_t i = 0; i < middle.size(); ++i) {
+    // Where the volume is dense in front of the middle, less red shows than behind the volume.
+    if (ref[4 * i + 3] > 0.3 && middle[i].r > behind[i].r + 0.02) ++between;
+  }
+  EXPECT_GT(between, 50);
+}
+
+INSTANTIATE_TEST_SUITE_P(Casters, VtkMapperTest,
+                         ::testing::Values("VolumeRaycaster", "OctreeRaycaster", "BvhRaycaster"));
+
+TEST(VtkEmbed, ShowsAVtiWithOutlineAndAxesAndWritesAPng) {
+  const fs::path dir = tempDir("embed");
+  auto v = io::generateVolume(io::VolumeGenerator::Blob, {40, 32, 24}, VoxelFormat::U8, 5);
+  vtkNew<vtkXMLImageDataWriter> writer;
+  writer->SetInputData(vvtk::imageDataFromVolume(v));
+  writer->SetFileName((dir / "blobs.vti").c_str());
+  writer->Write();
+  const fs::path png = dir / "embed.png";
+  const std::string command = std::string(VOXFLOW_VTK_EMBED) + " " + (dir / "blobs.vti").string() +
+                              " -o " + png.string() + " --size 160x120 2>" +
+                              (dir / "log.txt").string();
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  vtkNew<vtkPNGReader> reader;
+  reader->SetFileName(png.c_str());
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  int dims[3];
+  image->GetDimensions(dims);
+  ASSERT_EQ(dims[0], 160);
+  ASSERT_EQ(dims[1], 120);
+  // The outline's colour (1, 0.8, 0.2), the volume's grey and the background all appear.
+  int outline = 0, volume = 0, background = 0;
+  const auto* p = static_cast<const unsigned char*>(image->GetScalarPointer());
+  const int channels = image->GetNumberOfScalarComponents();
+  for (int i = 0; i < dims[0] * dims[1]; ++i) {
+    const int r = p[channels * i], g = p[channels * i + 1], b = p[channels * i + 2];
+    outline += r > 200 && g > 150 && g < 230 && b < 90;
+    volume += std::abs(r - g) < 6 && std::abs(g - b) < 6 && r > 60;
+    background += r < 30 && g < 30 && b < 35;
+  }
+  EXPECT_GT(outline, 100);
+  EXPECT_GT(volume, 200);
+  EXPECT_GT(background, 2000);
+  std::ifstream log(dir / "log.txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), {});
+  EXPECT_NE(text.find("ms per frame"), std::string::npos) << text;
+  // A missing input is one clear error and a non-zero exit.
+  EXPECT_NE(std::system((std::string(VOXFLOW_VTK_EMBED) + " " + (dir / "none.vti").string() +
+                         " -o " + png.string() + " 2>/dev/null")
+                            .c_str()),
+            0);
+}
