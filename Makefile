@@ -6,7 +6,7 @@ BUILD  := build/$(PRESET)
 VOXFLOW := $(BUILD)/apps/voxflow/voxflow
 GL ?= auto
 
-.PHONY: run test deps configure build build-app docs format bench clean data
+.PHONY: run test deps configure build build-app docs format bench bench-peers clean data
 
 run: build-app
 	@mkdir -p out
@@ -43,6 +43,17 @@ bench: build-app $(BENCH_VENV)/.ready
 	$(VOXFLOW) bench workspaces/strands.vfw --sweep raycaster.samplingRate=0.25,0.5,1,2,4,8 \
 	    --sweep raycaster.ertThreshold=0.99,1 --set eep.imageSize=[256,256] --frames 3
 	$(BENCH_VENV)/bin/python bench/backend_times.py --voxflow $(VOXFLOW) --out out/bench
+
+# voxflow against VTK's GPU and fixed-point mappers on the frog, the MRI head and a generated
+# 256^3 volume at 512x512 (bench/peers/README.md; `make data` first for the real volumes).
+PEERS_VENV := build/peers-venv
+bench-peers: build-app $(PEERS_VENV)/.ready
+	$(PEERS_VENV)/bin/python bench/peers/peer_bench.py --voxflow $(VOXFLOW) --out out/bench/peers
+
+$(PEERS_VENV)/.ready: bench/peers/requirements.txt
+	python3 -m venv $(PEERS_VENV)
+	$(PEERS_VENV)/bin/pip install -q -r bench/peers/requirements.txt
+	@touch $@
 
 # Plotting lives in a virtual environment of its own (pinned in bench/requirements.txt).
 $(BENCH_VENV)/.ready: bench/requirements.txt

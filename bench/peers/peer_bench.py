@@ -1,0 +1,433 @@
+#!/usr/bin/env python3
+"""voxflow against VTK, side by side (bench/peers/README.md).
+
+The same volume, transfer function, camera, image size and sampling distance (one sample per
+voxel) rendered by VTK's vtkOpenGLGPUVolumeRayCastMapper (on the same Mesa, EGL),
+vtkFixedPointVolumeRayCastMapper (CPU, with its min/max space leaping) and voxflow's
+VolumeRaycaster, OctreeRaycaster and BvhRaycaster, in rounds that alternate the renderers.
+Writes peers.csv, peers.json, peers.png (time per frame) and peers_images.png (the images side
+by side) to --out, and prints the table.
+
+Needs the PyPI `vtk` wheel (bench/peers/requirements.txt; `make bench-peers` sets it up).
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+import numpy as np  # noqa: E402
+import vtk  # noqa: E402
+from vtk.util import numpy_support  # noqa: E402
+
+VOXFLOW_CASTERS = [("VolumeRaycaster", "brute"), ("OctreeRaycaster", "octree"),
+                   ("BvhRaycaster", "bvh")]
+VTK_MAPPERS = [("vtkOpenGLGPUVolumeRayCastMapper", "vtk_gpu"),
+               ("vtkFixedPointVolumeRayCastMapper", "vtk_fixed_point")]
+
+
+def log(msg):
+    print(f"peers: {msg}", file=sys.stderr, flush=True)
+
+
+# ---- volumes ------------------------------------------------------------------------------
+
+def write_vti(image, path):
+    """Inline binary, zlib: what voxflow's own .vti reader reads."""
+    w = vtk.vtkXMLImageDataWriter()
+    w.SetInputData(image)
+    w.SetFileName(str(path))
+    w.SetDataModeToBinary()
+    w.SetCompressorTypeToZLib()
+    w.SetHeaderTypeToUInt32()
+    if not w.Write():
+        raise SystemExit(f"peers: cannot write {path}")
+
+
+def image_from_array(array, spacing):
+    """A z, y, x numpy array as vtkImageData with origin 0."""
+    image = vtk.vtkImageData()
+    nz, ny, nx = array.shape
+    image.SetDimensions(nx, ny, nz)
+    image.SetSpacing(*spacing)
+    scalars = numpy_support.numpy_to_vtk(np.ascontiguousarray(array).ravel(), deep=True)
+    scalars.SetName("scalars")
+    image.GetPointData().SetScalars(scalars)
+    return image
+
+
+def generated_volume(n, seed=7):
+    """A deterministic 256^3 u8 field: a turbulent shell of smooth blobs, ~80% empty."""
+    rng = np.random.default_rng(seed)
+    ax = (np.arange(n, dtype=np.float32) + 0.5) / n * 2 - 1
+    z, y, x = np.meshgrid(ax, ax, ax, indexing="ij", sparse=True)
+    r = np.sqrt(x * x + y * y + z * z)
+    field = np.exp(-((r - 0.6) / 0.12) ** 2)
+    for _ in range(24):
+        c = rng.uniform(-0.7, 0.7, 3)
+        s = rng.uniform(0.05, 0.15)
+        field = field + 0.6 * np.exp(-((x - c[0]) ** 2 + (y - c[1]) ** 2 + (z - c[2]) ** 2) /
+                                     (2 * s * s))
+    field = np.clip(field / field.max(), 0, 1)
+    return (field * 255).astype(np.uint8)
+
+
+def prepare_volumes(args, work):
+    """(name, .vti path, transfer function in data values, extra) for each available volume."""
+    data = Path(args.data)
+    out = []
+    if "frog" in args.volumes:
+        frog = data / "frog_tissues.vti"
+        if frog.exists():
+            # Per-label windows (linear interpolation, so windows of +-0.4 around each label):
+            # blood 1, nerve 12, skeleton 13 as in workspaces/frog_tissues.vfw.
+            tf = []
+            for label, rgb, a in [(1, (0.8, 0.1, 0.1), 0.6), (12, (1.0, 0.85, 0.2), 0.8),
+                                  (13, (0.95, 0.93, 0.85), 0.35)]:
+                tf += [(label - 0.49, rgb, 0.0), (label - 0.4, rgb, a), (label + 0.4, rgb, a),
+                       (label + 0.49, rgb, 0.0)]
+            out.append(("frog", frog, tf))
+        else:
+            log(f"{frog} missing (make data): frog skipped")
+    if "mri" in args.volumes:
+        nii = data / "ch2.nii.gz"
+        if nii.exists():
+            vti = work / "ch2.vti"
+            if not vti.exists():
+                r = vtk.vtkNIFTIImageReader()
+                r.SetFileName(str(nii))
+                r.Update()
+                image = vtk.vtkImageData()
+                image.DeepCopy(r.GetOutput())
+                image.SetOrigin(0, 0, 0)
+                write_vti(image, vti)
+            tf = [(0, (0, 0, 0), 0.0), (40, (0.9, 0.7, 0.6), 0.0), (76, (0.95, 0.75, 0.65), 0.004),
+                  (128, (0.85, 0.55, 0.5), 0.008), (158, (0.8, 0.72, 0.7), 0.12),
+                  (204, (1.0, 0.98, 0.92), 0.6), (255, (1, 1, 1), 0.9)]
+            out.append(("mri_head", vti, tf))
+        else:
+            log(f"{nii} missing (make data): MRI head skipped")
+    if "generated" in args.volumes:
+        n = args.generated_size
+        vti = work / f"generated_{n}.vti"
+        if not vti.exists():
+            log(f"generating a {n}^3 volume")
+            write_vti(image_from_array(generated_volume(n), (1.0, 1.0, 1.0)), vti)
+        tf = [(0, (0.2, 0.3, 0.9), 0.0), (60, (0.2, 0.3, 0.9), 0.0), (120, (0.3, 0.6, 1.0), 0.05),
+              (200, (1.0, 0.7, 0.3), 0.3), (255, (1.0, 0.95, 0.8), 0.6)]
+        out.append((f"generated_{n}", vti, tf))
+    return out
+
+
+def read_vti(path):
+    r = vtk.vtkXMLImageDataReader()
+    r.SetFileName(str(path))
+    r.Update()
+    image = vtk.vtkImageData()
+    image.ShallowCopy(r.GetOutput())
+    return image
+
+
+def camera_for(image):
+    """Look at the box from a fixed oblique direction, the box filling most of the view."""
+    b = image.GetBounds()
+    centre = np.array([(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2])
+    radius = 0.5 * np.linalg.norm([b[1] - b[0], b[3] - b[2], b[5] - b[4]])
+    direction = np.array([0.55, -0.65, 0.52])
+    direction /= np.linalg.norm(direction)
+    fov = 30.0
+    distance = radius / np.sin(np.radians(fov / 2)) * 1.02
+    eye = centre + direction * distance
+    return dict(eye=eye.tolist(), centre=centre.tolist(), up=[0.0, 0.0, 1.0], fov=fov,
+                near=max(distance - 1.5 * radius, 1e-3 * distance), far=distance + 1.5 * radius)
+
+
+# ---- VTK ----------------------------------------------------------------------------------
+
+class VtkRenderer:
+    def __init__(self, mapper_class, image, tf, cam, size, background, min_spacing):
+        self.window = vtk.vtkRenderWindow()
+        self.window.SetOffScreenRendering(1)
+        self.window.SetSize(size, size)
+        self.window.SetMultiSamples(0)
+        self.renderer = vtk.vtkRenderer()
+        self.renderer.SetBackground(*background)
+        self.window.AddRenderer(self.renderer)
+        mapper = getattr(vtk, mapper_class)()
+        mapper.SetInputData(image)
+        mapper.SetAutoAdjustSampleDistances(0)
+        mapper.SetSampleDistance(min_spacing)  # one sample per voxel
+        if mapper_class == "vtkFixedPointVolumeRayCastMapper":
+            mapper.SetImageSampleDistance(1.0)
+            mapper.SetInteractiveSampleDistance(min_spacing)
+        self.mapper = mapper
+        prop = vtk.vtkVolumeProperty()
+        opacity = vtk.vtkPiecewiseFunction()
+        color = vtk.vtkColorTransferFunction()
+        for value, rgb, a in tf:
+            opacity.AddPoint(value, a)
+            color.AddRGBPoint(value, *rgb)
+        prop.SetScalarOpacity(opacity)
+        prop.SetColor(color)
+        prop.SetInterpolationTypeToLinear()
+        prop.ShadeOff()
+        # VTK's opacity is per unit of world distance: per voxel here, as voxflow's is.
+        prop.SetScalarOpacityUnitDistance(min_spacing)
+        volume = vtk.vtkVolume()
+        volume.SetMapper(mapper)
+        volume.SetProperty(prop)
+        self.renderer.AddVolume(volume)
+        c = self.renderer.GetActiveCamera()
+        c.SetPosition(*cam["eye"])
+        c.SetFocalPoint(*cam["centre"])
+        c.SetViewUp(*cam["up"])
+        c.SetViewAngle(cam["fov"])
+        c.SetClippingRange(cam["near"], cam["far"])
+        self.renderer.ResetCameraClippingRange = lambda *a: None
+        self.grab = vtk.vtkWindowToImageFilter()
+        self.grab.SetInput(self.window)
+        self.grab.SetInputBufferTypeToRGB()
+        self.grab.ReadFrontBufferOff()
+
+    def frames(self, n):
+        """Wall time per frame in ms (each frame finished: its pixels read back)."""
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            self.window.Render()
+            self.grab.Modified()
+            self.grab.Update()
+            times.append((time.perf_counter() - t0) * 1000.0)
+        return times
+
+    def pixels(self):
+        self.grab.Modified()
+        self.grab.Update()
+        out = self.grab.GetOutput()
+        w, h, _ = out.GetDimensions()
+        arr = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 3)
+        return arr[::-1].astype(np.float64) / 255.0  # top row first
+
+
+# ---- voxflow ------------------------------------------------------------------------------
+
+def voxflow_workspace(vti, tf, data_range, cam, size, background, path):
+    lo, hi = data_range
+    def norm(v):
+        return min(max((v - lo) / (hi - lo), 0.0), 1.0)
+    points = "\n".join(
+        f"        - {{value: {norm(v):.6f}, color: [{rgb[0]}, {rgb[1]}, {rgb[2]}, {a}]}}"
+        for v, rgb, a in tf)
+    casters = []
+    for cls, ident in VOXFLOW_CASTERS:
+        casters.append(f"""  {ident}:
+    type: {cls}
+    properties:
+      transferFunction:
+{points}
+      samplingRate: 1
+      shading: false
+      background: [{background[0]}, {background[1]}, {background[2]}, 1]
+  export_{ident}:
+    type: ImageExport
+    properties:
+      file: {ident}.png""")
+    conns = ["  - source.volume -> eep.volume", "  - source.volume -> ess.volume"]
+    links = []
+    for cls, ident in VOXFLOW_CASTERS:
+        conns += [f"  - source.volume -> {ident}.volume", f"  - eep.entry -> {ident}.entry",
+                  f"  - eep.exit -> {ident}.exit", f"  - {ident}.image -> export_{ident}.image"]
+        if cls != "VolumeRaycaster":
+            conns.append(f"  - ess.brickInfo -> {ident}.brickInfo")
+        links.append(f"  - eep.camera <-> {ident}.camera")
+    links.append("  - octree.transferFunction <-> ess.transferFunction")
+    text = f"""# Generated by bench/peers/peer_bench.py.
+voxflow: 1
+processors:
+  source:
+    type: VolumeSource
+    properties:
+      mode: file
+      file: {vti}
+  eep:
+    type: EntryExitPoints
+    properties:
+      camera:
+        lookFrom: {cam['eye']}
+        lookTo: {cam['centre']}
+        up: {cam['up']}
+        fovY: {cam['fov']}
+        near: {cam['near']}
+        far: {cam['far']}
+      imageSize: [{size}, {size}]
+  ess:
+    type: ESSInfoGenerator
+    properties:
+      brickSize: 16
+{chr(10).join(casters)}
+connections:
+{chr(10).join(conns)}
+links:
+{chr(10).join(links)}
+"""
+    path.write_text(text)
+
+
+def voxflow_frames(voxflow, workspace, frames, out_dir):
+    subprocess.run([voxflow, "bench", str(workspace), "--frames", str(frames), "--no-reference",
+                    "-q", "-o", str(out_dir)], check=True, stdout=subprocess.DEVNULL)
+    results = json.loads((out_dir / "bench.json").read_text())["results"]
+    return {r["raycaster"]: r["wall_ms"]["median"] for r in results}
+
+
+def png_pixels(path):
+    r = vtk.vtkPNGReader()
+    r.SetFileName(str(path))
+    r.Update()
+    out = r.GetOutput()
+    w, h, _ = out.GetDimensions()
+    comps = out.GetNumberOfScalarComponents()
+    arr = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, comps)
+    return arr[::-1, :, :3].astype(np.float64) / 255.0
+
+
+def differences(a, b):
+    d = np.abs(a - b)
+    mse = float(np.mean(d * d))
+    return dict(mean_abs_255=float(d.mean() * 255), max_abs_255=float(d.max() * 255),
+                psnr_db=float(10 * np.log10(1.0 / mse)) if mse > 0 else float("inf"))
+
+
+# ---- main ---------------------------------------------------------------------------------
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--voxflow", default="build/release/apps/voxflow/voxflow")
+    p.add_argument("--data", default=os.environ.get("VOXFLOW_DATA",
+                                                    str(Path.home() / ".cache/voxflow/data")))
+    p.add_argument("--volumes", default="frog,mri,generated")
+    p.add_argument("--generated-size", type=int, default=256)
+    p.add_argument("--size", type=int, default=512)
+    p.add_argument("--frames", type=int, default=5, help="timed frames per renderer and round")
+    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--out", default="out/bench/peers")
+    args = p.parse_args()
+    args.volumes = args.volumes.split(",")
+    out = Path(args.out)
+    work = out / "work"
+    work.mkdir(parents=True, exist_ok=True)
+    background = (0.0, 0.0, 0.0)
+    window = vtk.vtkRenderWindow()
+    log(f"VTK {vtk.vtkVersion.GetVTKVersion()} ({window.GetClassName()}), image {args.size}^2, "
+        f"{args.rounds} rounds x {args.frames} frames, one sample per voxel, no shading")
+    del window
+
+    rows = []
+    images = {}
+    for name, vti, tf in prepare_volumes(args, work):
+        image = read_vti(vti)
+        spacing = image.GetSpacing()
+        min_spacing = min(spacing)
+        data_range = image.GetScalarRange()
+        cam = camera_for(image)
+        dims = image.GetDimensions()
+        log(f"{name}: {dims[0]}x{dims[1]}x{dims[2]}, spacing {spacing}, range {data_range}")
+        ws = work / f"{name}.vfw"
+        voxflow_workspace(vti.resolve(), tf, data_range, cam, args.size, background, ws)
+        vtk_renderers = {ident: VtkRenderer(cls, image, tf, cam, args.size, background, min_spacing)
+                         for cls, ident in VTK_MAPPERS}
+        for r in vtk_renderers.values():
+            r.frames(1)  # warm-up: texture upload, shader compilation
+        times = {ident: [] for _, ident in VTK_MAPPERS + VOXFLOW_CASTERS}
+        for rnd in range(args.rounds):
+            # A/B alternation: VTK GPU, voxflow, VTK fixed point, in every round.
+            times["vtk_gpu"] += vtk_renderers["vtk_gpu"].frames(args.frames)
+            for ident, ms in voxflow_frames(args.voxflow, ws, args.frames,
+                                            work / f"{name}_bench").items():
+                times[ident].append(ms)
+            times["vtk_fixed_point"] += vtk_renderers["vtk_fixed_point"].frames(args.frames)
+            log(f"{name}: round {rnd + 1}/{args.rounds}: " + ", ".join(
+                f"{k} {statistics.median(v):.0f} ms" for k, v in times.items() if v))
+        # Images: voxflow's exports, VTK's read back.
+        (work / f"{name}_images").mkdir(exist_ok=True)
+        subprocess.run([args.voxflow, "run", str(ws), "-q", "-o", str(work / f"{name}_images")],
+                       check=True)
+        imgs = {ident: vtk_renderers[ident].pixels() for _, ident in VTK_MAPPERS}
+        for _, ident in VOXFLOW_CASTERS:
+            imgs[ident] = png_pixels(work / f"{name}_images" / f"{ident}.png")
+        images[name] = imgs
+        fastest_vtk = min(statistics.median(times[i]) for _, i in VTK_MAPPERS)
+        for ident, t in times.items():
+            median = statistics.median(t)
+            rows.append(dict(volume=name, renderer=ident, median_ms=median,
+                             min_ms=min(t), max_ms=max(t),
+                             speedup_vs_fastest_vtk=fastest_vtk / median,
+                             vs_voxflow_brute=differences(imgs[ident], imgs["brute"]),
+                             vs_vtk_gpu=differences(imgs[ident], imgs["vtk_gpu"])))
+        del vtk_renderers
+
+    (out / "peers.json").write_text(json.dumps(dict(
+        config=dict(size=args.size, frames=args.frames, rounds=args.rounds,
+                    vtk=vtk.vtkVersion.GetVTKVersion(), sampling="one sample per voxel",
+                    shading=False), results=rows), indent=1))
+    with open(out / "peers.csv", "w") as f:
+        f.write("volume,renderer,median_ms,min_ms,max_ms,speedup_vs_fastest_vtk,"
+                "mean_abs_vs_brute_255,max_abs_vs_brute_255,mean_abs_vs_vtk_gpu_255,"
+                "max_abs_vs_vtk_gpu_255\n")
+        for r in rows:
+            f.write(f"{r['volume']},{r['renderer']},{r['median_ms']:.2f},{r['min_ms']:.2f},"
+                    f"{r['max_ms']:.2f},{r['speedup_vs_fastest_vtk']:.3f},"
+                    f"{r['vs_voxflow_brute']['mean_abs_255']:.3f},"
+                    f"{r['vs_voxflow_brute']['max_abs_255']:.1f},"
+                    f"{r['vs_vtk_gpu']['mean_abs_255']:.3f},{r['vs_vtk_gpu']['max_abs_255']:.1f}\n")
+    print(f"{'volume':<14}{'renderer':<18}{'median ms':>10}{'vs fastest VTK':>16}"
+          f"{'mean|d| brute':>15}{'mean|d| vtk_gpu':>17}")
+    for r in rows:
+        print(f"{r['volume']:<14}{r['renderer']:<18}{r['median_ms']:>10.1f}"
+              f"{r['speedup_vs_fastest_vtk']:>15.2f}x{r['vs_voxflow_brute']['mean_abs_255']:>15.2f}"
+              f"{r['vs_vtk_gpu']['mean_abs_255']:>17.2f}")
+    plot(rows, images, out)
+    log(f"wrote {out}/peers.csv, peers.json, peers.png, peers_images.png")
+
+
+def plot(rows, images, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    volumes = list(dict.fromkeys(r["volume"] for r in rows))
+    renderers = list(dict.fromkeys(r["renderer"] for r in rows))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    width = 0.8 / len(renderers)
+    for i, rend in enumerate(renderers):
+        ys = [next(r["median_ms"] for r in rows if r["volume"] == v and r["renderer"] == rend)
+              for v in volumes]
+        ax.bar([j + i * width for j in range(len(volumes))], ys, width, label=rend)
+    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(volumes))])
+    ax.set_xticklabels(volumes)
+    ax.set_ylabel("ms per frame (median)")
+    ax.set_yscale("log")
+    ax.set_title("voxflow and VTK, same volume, TF, camera and sampling (CPU Mesa)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "peers.png", dpi=120)
+    fig, axes = plt.subplots(len(volumes), len(renderers), figsize=(2.2 * len(renderers),
+                                                                     2.3 * len(volumes)),
+                             squeeze=False)
+    for i, v in enumerate(volumes):
+        for j, rend in enumerate(renderers):
+            axes[i][j].imshow(np.clip(images[v][rend], 0, 1))
+            axes[i][j].set_xticks([])
+            axes[i][j].set_yticks([])
+            if i == 0:
+                axes[i][j].set_title(rend, fontsize=8)
+        axes[i][0].set_ylabel(v, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "peers_images.png", dpi=110)
+
+
+if __name__ == "__main__":
+    main()
