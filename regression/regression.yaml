@@ -76,3 +76,9 @@ cases:
     set: ["eep.imageSize=[160, 160]"]
     threshold: 3/255
     maxFailFraction: 0.002
+  - name: rocks_nanovdb
+    workspace: ../workspaces/rocks_nanovdb.vfw
+    needs: [data:rocks.nvdb]
+    set: ["eep.imageSize=[160, 120]"]
+    threshold: 3/255
+    maxFailFraction: 0.002

@@ -7,6 +7,12 @@ target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors voxflow::lookingglass GTest::gtest
                       voxflow_warnings)
 target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The NanoVDB reader's tests write grids with NanoVDB's own tools (header-only, zlib for ZIP).
+if(VOXFLOW_NANOVDB_INCLUDE)
+  target_include_directories(voxflow_tests SYSTEM PRIVATE ${VOXFLOW_NANOVDB_INCLUDE})
+  target_compile_definitions(voxflow_tests PRIVATE NANOVDB_USE_ZIP)
+  target_link_libraries(voxflow_tests PRIVATE ZLIB::ZLIB)
+endif()
 gtest_discover_tests(voxflow_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      NO_PRETTY_VALUES)
 

@@ -105,7 +105,10 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
       // whose voxels changed are re-read, and consumers learn which they are.
       stats_ = ess::updateBrickStatistics(*keepVolume_, *stats_, *vol, changed);
     } else {
-      stats_ = ess::computeBrickStatistics(*vol, brickSize.get(), bins.get());
+      // A sparse file's own topology gives the ranges without a pass over the voxels.
+      stats_ = ess::statisticsFromBlockRanges(*vol, brickSize.get(), bins.get());
+      fromBlockRanges_ = stats_ != nullptr;
+      if (!stats_) stats_ = ess::computeBrickStatistics(*vol, brickSize.get(), bins.get());
       allChanged = true;
     }
     voxelPassMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -133,14 +136,15 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   activeMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
   if (ctx.log) {
     char buf[200];
-    std::snprintf(
-        buf, sizeof buf,
-        "ESS: %zu bricks of %d^3, %zu active (%.1f%%), %zu changed; voxel pass %.1f ms, TF test "
-        "%.2f ms",
-        stats_->brickCount(), stats_->brickSize, info->activeCount,
-        100.0 * static_cast<double>(info->activeCount) /
-            static_cast<double>(std::max<std::size_t>(stats_->brickCount(), 1)),
-        changedBricks_, voxelPassMs_, activeMs_);
+    std::snprintf(buf, sizeof buf,
+                  "ESS: %zu bricks of %d^3, %zu active (%.1f%%), %zu changed; %s %.1f ms, TF test "
+                  "%.2f ms",
+                  stats_->brickCount(), stats_->brickSize, info->activeCount,
+                  100.0 * static_cast<double>(info->activeCount) /
+                      static_cast<double>(std::max<std::size_t>(stats_->brickCount(), 1)),
+                  changedBricks_,
+                  fromBlockRanges_ ? "ranges from the file's sparse topology" : "voxel pass",
+                  voxelPassMs_, activeMs_);
     ctx.log(buf);
   }
   startLookahead(vol, mask, *info);

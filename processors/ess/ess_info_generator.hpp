@@ -28,6 +28,8 @@ class ESSInfoGenerator : public Processor {
 
   // How often the voxels were read (a transfer-function change must not read them).
   int voxelPasses() const { return voxelPasses_; }
+  // Whether the last statistics came from the file's sparse topology (BlockRanges), not voxels.
+  bool statisticsFromFileTopology() const { return fromBlockRanges_; }
   double lastVoxelPassMs() const { return voxelPassMs_; }
   double lastActiveFlagsMs() const { return activeMs_; }
   // Bricks whose voxels the last process() found changed (all of them for a first volume).
@@ -41,6 +43,7 @@ class ESSInfoGenerator : public Processor {
   std::shared_ptr<const Volume> keepVolume_;
   std::shared_ptr<ess::BrickInfo> last_;  // what the outport publishes
   int voxelPasses_ = 0;
+  bool fromBlockRanges_ = false;
   double voxelPassMs_ = 0.0;
   double activeMs_ = 0.0;
   std::size_t changedBricks_ = 0;

@@ -1,5 +1,9 @@
 #include "voxflow/ess/brick_info.hpp"
 
+#include <limits>
+
+#include "voxflow/core/block_ranges.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -434,6 +438,53 @@ std::shared_ptr<const BrickStatistics> statisticsFromRanges(glm::ivec3 volumeDim
                     });
   buildCoarseMasks(*s);
   return s;
+}
+
+std::shared_ptr<const BrickStatistics> statisticsFromBlockRanges(const Volume& volume,
+                                                                 int brickSize, int bins) {
+  const auto blocks = volume.representations().get<BlockRanges>();
+  if (!blocks) return nullptr;
+  const glm::ivec3 dims = volume.dimensions();
+  const int bs = blocks->blockSize;
+  if (bs < 1 || glm::any(glm::lessThan(blocks->gridDims * bs, dims)) ||
+      blocks->minValue.size() !=
+          static_cast<std::size_t>(blocks->gridDims.x) * blocks->gridDims.y * blocks->gridDims.z ||
+      blocks->maxValue.size() != blocks->minValue.size()) {
+    throw Error("the volume's block ranges (" + blocks->source + ") do not cover its voxels");
+  }
+  const glm::ivec3 grid = (dims + brickSize - 1) / brickSize;
+  const std::size_t n = static_cast<std::size_t>(grid.x) * grid.y * grid.z;
+  const ValueRange vr = volume.valueRange();
+  const double scale = vr.max > vr.min ? 1.0 / (vr.max - vr.min) : 0.0;
+  std::vector<float> lo(n), hi(n);
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.z), [&](const tbb::blocked_range<int>& r) {
+    for (int bz = r.begin(); bz != r.end(); ++bz) {
+      for (int by = 0; by < grid.y; ++by) {
+        for (int bx = 0; bx < grid.x; ++bx) {
+          // The brick's voxels and the apron trilinear samples reach, clamped to the volume.
+          const glm::ivec3 b(bx, by, bz);
+          const glm::ivec3 first = glm::max(b * brickSize - 1, glm::ivec3(0));
+          const glm::ivec3 last = glm::min((b + 1) * brickSize, dims - 1);
+          const glm::ivec3 f = first / bs, l = last / bs;
+          float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+          for (int z = f.z; z <= l.z; ++z) {
+            for (int y = f.y; y <= l.y; ++y) {
+              for (int x = f.x; x <= l.x; ++x) {
+                const std::size_t i =
+                    (static_cast<std::size_t>(z) * blocks->gridDims.y + y) * blocks->gridDims.x + x;
+                mn = std::min(mn, blocks->minValue[i]);
+                mx = std::max(mx, blocks->maxValue[i]);
+              }
+            }
+          }
+          const std::size_t o = (static_cast<std::size_t>(bz) * grid.y + by) * grid.x + bx;
+          lo[o] = static_cast<float>((mn - vr.min) * scale);
+          hi[o] = static_cast<float>((mx - vr.min) * scale);
+        }
+      }
+    }
+  });
+  return statisticsFromRanges(dims, brickSize, std::move(lo), std::move(hi), bins);
 }
 
 void buildCoarseMasks(BrickStatistics& s) {

@@ -195,6 +195,7 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
   if (isCcp4File(file)) return readCcp4Volume(file);
   if (ext == ".tif" || ext == ".tiff" || isTiffStack(file)) return readTiffStack(file);
   if (isVtiFile(file)) return readVtiVolume(file);
+  if (isNanoVdbFile(file)) return readNanoVdbVolume(file);
   if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
   if (isVtkModuleFormat(file)) {
     std::error_code ec;
@@ -202,10 +203,11 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
     loadModule("vtk", "reading " + file.string());
     if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
   }
-  throw Error("unsupported volume file extension '" + ext +
-                  "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, "
-                  ".tiff, .vti; with the vtk module .vtk, .mha, .mhd, .dcm and DICOM folders)",
-              fileAt(file));
+  throw Error(
+      "unsupported volume file extension '" + ext +
+          "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, "
+          ".tiff, .vti, .nvdb; with the vtk module .vtk, .mha, .mhd, .dcm and DICOM folders)",
+      fileAt(file));
 }
 
 // ---- Inviwo .dat ----------------------------------------------------------------------------

@@ -77,6 +77,13 @@ std::shared_ptr<const BrickStatistics> statisticsFromRanges(glm::ivec3 volumeDim
                                                             std::vector<float> maxValue,
                                                             int bins = 64);
 
+// Statistics of `volume` from the block ranges its reader attached (a sparse file's leaves and
+// tiles, voxflow/core/block_ranges.hpp) instead of its voxels: each brick's range is the union
+// of the blocks its region and one-voxel apron touch, normalised by the volume's value range.
+// Null when the volume carries no block ranges.
+std::shared_ptr<const BrickStatistics> statisticsFromBlockRanges(const Volume& volume,
+                                                                 int brickSize, int bins = 64);
+
 // Fills stats.coarse from stats.masks (computeBrickStatistics does this).
 void buildCoarseMasks(BrickStatistics& stats);
 

@@ -12,8 +12,8 @@
 namespace voxflow::io {
 
 // Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif,
-// .tiff, .vti; a folder: TIFF slices or a DICOM series), then among the readers modules added.
-// Formats of the optional vtk module (legacy .vtk, MetaImage .mha/.mhd, DICOM .dcm files and
+// .tiff, .vti, .nvdb; a folder: TIFF slices or a DICOM series), then among the readers modules
+// added. Formats of the optional vtk module (legacy .vtk, MetaImage .mha/.mhd, DICOM .dcm files and
 // series folders) load that module on first use (voxflow/core/modules.hpp).
 std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
 
@@ -61,6 +61,14 @@ std::shared_ptr<Volume> readCcp4Volume(const std::filesystem::path& file);
 // the model matrix.
 bool isVtiFile(const std::filesystem::path& file);
 std::shared_ptr<Volume> readVtiVolume(const std::filesystem::path& file);
+
+// NanoVDB (.nvdb; the first grid, float; plain or ZIP-coded): densified to f32 over the
+// leaf-aligned box of the active voxels (tiles and background fill what no leaf stores), in the
+// grid's world space (its affine index-to-world map); the leaves' and tiles' value ranges are
+// attached as BlockRanges, from which ESSInfoGenerator builds its statistics without a voxel
+// pass. Throws voxflow::Error when this build has no NanoVDB (libnanovdb-dev).
+bool isNanoVdbFile(const std::filesystem::path& file);
+std::shared_ptr<Volume> readNanoVdbVolume(const std::filesystem::path& file);
 
 // TIFF stacks (OpenImageIO): a multi-page .tif/.tiff (one page per slice, the first page at
 // z = 0) or a folder of single-page slices sorted by name; the first channel; u8, u16 and i16

@@ -1,0 +1,128 @@
+// NanoVDB (.nvdb) reading: geometry from the grid's map, the narrow band's signed distances, the
+// block ranges from leaves and tiles, conservative ESS statistics from them, and clear errors.
+#if __has_include(<nanovdb/NanoVDB.h>)
+#include <gtest/gtest.h>
+#include <nanovdb/util/IO.h>
+#include <nanovdb/util/Primitives.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "voxflow/core/block_ranges.hpp"
+#include "voxflow/core/error.hpp"
+#include "voxflow/core/transfer_function.hpp"
+#include "voxflow/ess/brick_info.hpp"
+#include "voxflow/io/volume_readers.hpp"
+
+using namespace voxflow;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path tempDir() {
+  const fs::path d = fs::temp_directory_path() / "voxflow_nanovdb_test";
+  fs::create_directories(d);
+  return d;
+}
+}  // namespace
+
+TEST(NanoVdbReader, ReadsALevelSetSphereWithItsGeometryAndBlockRanges) {
+  const double voxel = 0.5, radius = 16.0;
+  const nanovdb::Vec3f centre(1.0f, 2.0f, -3.0f);
+  auto handle =
+      nanovdb::createLevelSetSphere<float>(static_cast<float>(radius), centre, voxel, 3.0);
+  const auto* grid = handle.grid<float>();
+  ASSERT_NE(grid, nullptr);
+  for (auto codec : {nanovdb::io::Codec::NONE, nanovdb::io::Codec::ZIP}) {
+    const fs::path file = tempDir() / (codec == nanovdb::io::Codec::ZIP ? "zip.nvdb" : "raw.nvdb");
+    nanovdb::io::writeGrid(file.string(), handle, codec);
+    auto v = io::readVolume(file);
+    ASSERT_EQ(v->format(), VoxelFormat::F32);
+    EXPECT_EQ(v->dimensions() % 8, glm::ivec3(0));
+    EXPECT_NEAR(v->spacing().x, voxel, 1e-12);
+    // Inside the narrow band every voxel holds its signed distance to the sphere (within the
+    // level set's discretisation); deep inside, the tiles' -background.
+    const float background = grid->tree().background();
+    const glm::ivec3 n = v->dimensions();
+    const auto* values = reinterpret_cast<const float*>(v->data());
+    int band = 0;
+    for (int z = 0; z < n.z; ++z) {
+      for (int y = 0; y < n.y; ++y) {
+        for (int x = 0; x < n.x; ++x) {
+          const glm::dvec3 t = (glm::dvec3(x, y, z) + 0.5) / glm::dvec3(n);
+          const glm::dvec3 p(v->textureToWorld() * glm::dvec4(t, 1.0));
+          const double d = glm::length(p - glm::dvec3(centre[0], centre[1], centre[2])) - radius;
+          const float value = values[(std::size_t(z) * n.y + y) * n.x + x];
+          if (std::abs(d) < 2 * voxel) {
+            ++band;
+            ASSERT_NEAR(value, d, 0.5 * voxel) << x << " " << y << " " << z;
+          } else if (d < -1.5 * background) {
+            ASSERT_FLOAT_EQ(value, -background);
+          }
+        }
+      }
+    }
+    EXPECT_GT(band, 1000);
+    // Block ranges: one stored block per leaf, every voxel inside its block's range.
+    auto blocks = v->representations().get<BlockRanges>();
+    ASSERT_NE(blocks, nullptr);
+    EXPECT_EQ(blocks->storedBlocks, grid->tree().nodeCount(0));
+    EXPECT_EQ(blocks->gridDims * 8, n);
+    for (int z = 0; z < n.z; ++z) {
+      for (int y = 0; y < n.y; ++y) {
+        for (int x = 0; x < n.x; ++x) {
+          const std::size_t b =
+              (std::size_t(z / 8) * blocks->gridDims.y + y / 8) * blocks->gridDims.x + x / 8;
+          const float value = values[(std::size_t(z) * n.y + y) * n.x + x];
+          ASSERT_GE(value, blocks->minValue[b]);
+          ASSERT_LE(value, blocks->maxValue[b]);
+        }
+      }
+    }
+    // ESS statistics from the ranges are conservative: every brick active by its voxels is
+    // active by the ranges, and the ranges do not mark everything.
+    const TransferFunction tf(
+        {{0.0, {1, 1, 1, 0}}, {0.45, {1, 1, 1, 0}}, {0.5, {1, 1, 1, 0.8}}, {0.55, {1, 1, 1, 0}}});
+    for (int brick : {8, 16}) {
+      auto fromRanges = ess::statisticsFromBlockRanges(*v, brick);
+      ASSERT_NE(fromRanges, nullptr);
+      auto fromVoxels = ess::computeBrickStatistics(*v, brick);
+      const auto mask = ess::contributesMask(tf, 64);
+      const auto a = ess::activeBricks(*fromRanges, mask);
+      const auto b = ess::activeBricks(*fromVoxels, mask);
+      std::size_t activeRanges = 0, activeVoxels = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        if (b[i]) {
+          ASSERT_TRUE(a[i]) << "brick " << i << " of " << brick;
+        }
+        activeRanges += a[i];
+        activeVoxels += b[i];
+      }
+      EXPECT_GE(activeRanges, activeVoxels);
+      EXPECT_LT(activeRanges, a.size());
+    }
+  }
+}
+
+TEST(NanoVdbReader, MalformedAndUnsupportedFilesGiveOneClearError) {
+  const fs::path dir = tempDir();
+  auto handle = nanovdb::createLevelSetSphere<float>(5.0f);
+  nanovdb::io::writeGrid((dir / "whole.nvdb").string(), handle);
+  std::ifstream in(dir / "whole.nvdb", std::ios::binary);
+  const std::string all((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(dir / "short.nvdb", std::ios::binary) << all.substr(0, all.size() / 3);
+  std::ofstream(dir / "text.nvdb") << "not a grid\n";
+  auto doubles = nanovdb::createLevelSetSphere<double>(5.0);
+  nanovdb::io::writeGrid((dir / "double.nvdb").string(), doubles);
+  for (const char* name : {"short.nvdb", "text.nvdb", "double.nvdb", "missing.nvdb"}) {
+    try {
+      io::readVolume(dir / name);
+      ADD_FAILURE() << name << " was read";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      if (std::string(name) == "double.nvdb") {
+        EXPECT_NE(std::string(e.what()).find("float grids"), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+#endif
