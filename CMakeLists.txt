@@ -67,6 +67,27 @@ if(NOT VOXFLOW_WITH_VTK STREQUAL "OFF")
   endif()
 endif()
 
+# The optional vdb module (OpenVDB; Debian: libopenvdb-dev, which also needs
+# libboost-iostreams-dev): built when OpenVDB is found. VOXFLOW_WITH_OPENVDB as VOXFLOW_WITH_VTK.
+set(VOXFLOW_WITH_OPENVDB AUTO CACHE STRING "Build the vdb module (AUTO, ON, OFF)")
+set(VOXFLOW_HAVE_OPENVDB OFF)
+if(NOT VOXFLOW_WITH_OPENVDB STREQUAL "OFF")
+  # Debian installs FindOpenVDB.cmake with the library, not in CMake's module folder.
+  list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB /usr/lib/cmake/OpenVDB)
+  if(VOXFLOW_WITH_OPENVDB STREQUAL "ON")
+    find_package(OpenVDB REQUIRED)
+  else()
+    find_package(OpenVDB QUIET)
+  endif()
+  if(OpenVDB_FOUND)
+    set(VOXFLOW_HAVE_OPENVDB ON)
+    message(STATUS "voxflow: OpenVDB ${OpenVDB_VERSION} found: building the vdb module")
+    add_subdirectory(modules/vdb)
+  else()
+    message(STATUS "voxflow: OpenVDB not found: the vdb module is not built")
+  endif()
+endif()
+
 if(VOXFLOW_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -1,7 +1,7 @@
 include(GoogleTest)
 # Tests run from the source tree so workspaces and data resolve as a user's would.
 file(GLOB VOXFLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
-list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/(stiff|vtk)/")
+list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/(stiff|vtk|vdb)/")
 add_executable(voxflow_tests test_main.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors voxflow::lookingglass GTest::gtest
@@ -45,4 +45,17 @@ if(VOXFLOW_HAVE_VTK)
   add_dependencies(voxflow_vtk_tests voxflow voxflow_vtk_module vtk-embed)
   gtest_discover_tests(voxflow_vtk_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS vtk)
+endif()
+
+# The optional vdb module (built with OpenVDB only).
+if(VOXFLOW_HAVE_OPENVDB)
+  add_executable(voxflow_vdb_tests vdb/test_openvdb_reader.cpp)
+  target_include_directories(voxflow_vdb_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(voxflow_vdb_tests PRIVATE voxflow::vdb OpenVDB::openvdb GTest::gtest_main
+                        voxflow_warnings)
+  target_compile_definitions(voxflow_vdb_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             VOXFLOW_PROGRAM="$<TARGET_FILE:voxflow>")
+  add_dependencies(voxflow_vdb_tests voxflow voxflow_vdb_module)
+  gtest_discover_tests(voxflow_vdb_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                       DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS vdb)
 endif()

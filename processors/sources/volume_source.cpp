@@ -40,7 +40,7 @@ VolumeSource::VolumeSource()
            "generator", "Where the volume comes from."),
       file("file", "File", FilePathProperty::Mode::Input,
            {".dat", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".ccp4", ".map", ".mrc", ".tif", ".tiff",
-            ".vti", ".nvdb", ".vtk", ".mha", ".mhd", ".dcm", "/"},
+            ".vti", ".nvdb", ".vdb", ".vtk", ".mha", ".mhd", ".dcm", "/"},
            "Volume file, relative to the workspace (mode: file); a folder (ending in '/') of TIFF "
            "slices or DICOM files. .vtk, .mha, .mhd and DICOM load the optional vtk module."),
       generator("generator", "Generator", generatorOptions(), "sphereShell",

@@ -8,9 +8,9 @@
 #include <limits>
 
 #include "reader_util.hpp"
-#include "sparse_volume.hpp"
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/io/sparse_volume.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io {

@@ -1,4 +1,4 @@
-#include "sparse_volume.hpp"
+#include "voxflow/io/sparse_volume.hpp"
 
 #include <tbb/parallel_for.h>
 

@@ -163,10 +163,15 @@ bool hasDicomPreamble(const fs::path& file) {
   char magic[132] = {};
   return in.read(magic, sizeof magic) && std::string(magic + 128, 4) == "DICM";
 }
-bool isVtkModuleFormat(const fs::path& file) {
+// The optional module that reads `file`'s format, or empty.
+std::string moduleFor(const fs::path& file) {
   const std::string ext = lower(file.extension().string());
-  return ext == ".vtk" || ext == ".mha" || ext == ".mhd" || ext == ".dcm" ||
-         isDicomSeriesFolder(file);
+  if (ext == ".vtk" || ext == ".mha" || ext == ".mhd" || ext == ".dcm" ||
+      isDicomSeriesFolder(file)) {
+    return "vtk";
+  }
+  if (ext == ".vdb") return "vdb";
+  return {};
 }
 }  // namespace
 
@@ -197,16 +202,17 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
   if (isVtiFile(file)) return readVtiVolume(file);
   if (isNanoVdbFile(file)) return readNanoVdbVolume(file);
   if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
-  if (isVtkModuleFormat(file)) {
+  if (const std::string module = moduleFor(file); !module.empty()) {
     std::error_code ec;
     if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
-    loadModule("vtk", "reading " + file.string());
+    loadModule(module, "reading " + file.string());
     if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
   }
   throw Error(
       "unsupported volume file extension '" + ext +
           "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, "
-          ".tiff, .vti, .nvdb; with the vtk module .vtk, .mha, .mhd, .dcm and DICOM folders)",
+          ".tiff, .vti, .nvdb; with the vtk module .vtk, .mha, .mhd, .dcm and DICOM folders; "
+          "with the vdb module .vdb)",
       fileAt(file));
 }
 

@@ -14,7 +14,8 @@ namespace voxflow::io {
 // Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif,
 // .tiff, .vti, .nvdb; a folder: TIFF slices or a DICOM series), then among the readers modules
 // added. Formats of the optional vtk module (legacy .vtk, MetaImage .mha/.mhd, DICOM .dcm files and
-// series folders) load that module on first use (voxflow/core/modules.hpp).
+// series folders) and of the optional vdb module (OpenVDB .vdb) load that module on first use
+// (voxflow/core/modules.hpp).
 std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
 
 // A reader an optional module adds at run time.

@@ -1,8 +1,8 @@
 #pragma once
-// What the sparse readers (NanoVDB here, OpenVDB in the vdb module) share: a tree's active box,
-// its index-to-world map, its 8^3 leaves with their value ranges, and a value lookup. densify()
-// makes the dense volume over the leaf-aligned active box and attaches BlockRanges built from
-// the leaves (and the tiles between them), so ESS never scans the voxels.
+// What the sparse readers (NanoVDB in io, OpenVDB in the optional vdb module) share: a tree's
+// active box, its index-to-world map, its 8^3 leaves with their value ranges, and a value lookup.
+// densify() makes the dense volume over the leaf-aligned active box and attaches BlockRanges built
+// from the leaves (and the tiles between them), so ESS never scans the voxels.
 #include <functional>
 #include <memory>
 #include <string>

@@ -1,0 +1,127 @@
+#include "voxflow/vdb/openvdb_reader.hpp"
+
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cctype>
+#include <limits>
+#include <mutex>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/io/sparse_volume.hpp"
+#include "voxflow/io/volume_readers.hpp"
+
+namespace voxflow::vdb {
+namespace fs = std::filesystem;
+
+namespace {
+ErrorContext fileAt(const fs::path& file) {
+  ErrorContext c;
+  c.file = file.string();
+  return c;
+}
+}  // namespace
+
+std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::string& gridName) {
+  static std::once_flag init;
+  std::call_once(init, [] { openvdb::initialize(); });
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
+  openvdb::GridBase::Ptr base;
+  std::string names;
+  try {
+    openvdb::io::File vdb(file.string());
+    vdb.open(false);  // no delayed loading: the whole grid is read now
+    for (auto it = vdb.beginName(); it != vdb.endName(); ++it) {
+      names += (names.empty() ? "" : ", ") + it.gridName();
+    }
+    if (gridName.empty()) {
+      // The first float grid.
+      auto grids = vdb.readAllGridMetadata();
+      for (const auto& g : *grids) {
+        if (g->isType<openvdb::FloatGrid>()) {
+          base = vdb.readGrid(g->getName());
+          break;
+        }
+      }
+      if (!base && !grids->empty()) {
+        throw Error("no float grid in the file (grids: " + names + "; the first is of type " +
+                        (*grids)[0]->type() + "); voxflow reads float grids",
+                    fileAt(file));
+      }
+    } else {
+      if (!vdb.hasGrid(gridName)) {
+        throw Error("no grid named '" + gridName + "' (grids: " + names + ")", fileAt(file));
+      }
+      base = vdb.readGrid(gridName);
+    }
+    vdb.close();
+  } catch (const openvdb::Exception& e) {
+    throw Error(std::string("not a readable OpenVDB file: ") + e.what(), fileAt(file));
+  }
+  if (!base) throw Error("the OpenVDB file holds no grid", fileAt(file));
+  auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+  if (!grid) {
+    throw Error(
+        "grid '" + base->getName() + "' is of type " + base->type() + "; voxflow reads float grids",
+        fileAt(file));
+  }
+  if (!grid->transform().isLinear()) {
+    throw Error("grid '" + grid->getName() + "' has a non-linear (frustum) transform",
+                fileAt(file));
+  }
+  const openvdb::CoordBBox bbox = grid->evalActiveVoxelBoundingBox();
+  if (bbox.empty())
+    throw Error("grid '" + grid->getName() + "' has no active voxels", fileAt(file));
+
+  io::detail::SparseGrid sparse;
+  sparse.source = "OpenVDB leaves";
+  sparse.background = grid->background();
+  sparse.indexMin = {bbox.min().x(), bbox.min().y(), bbox.min().z()};
+  sparse.indexMax = {bbox.max().x(), bbox.max().y(), bbox.max().z()};
+  const openvdb::math::Transform& xform = grid->transform();
+  const openvdb::Vec3d o = xform.indexToWorld(openvdb::Vec3d(0.0));
+  sparse.worldOfIndexZero = {o.x(), o.y(), o.z()};
+  for (int c = 0; c < 3; ++c) {
+    openvdb::Vec3d e(0.0);
+    e[c] = 1.0;
+    const openvdb::Vec3d w = xform.indexToWorld(e) - o;
+    sparse.axis[c] = {w.x(), w.y(), w.z()};
+  }
+  const openvdb::FloatTree& tree = grid->tree();
+  for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+    float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+    for (auto v = leaf->cbeginValueAll(); v; ++v) {
+      mn = std::min(mn, *v);
+      mx = std::max(mx, *v);
+    }
+    const openvdb::Coord origin = leaf->origin();
+    sparse.leaves.push_back({{origin.x(), origin.y(), origin.z()}, mn, mx});
+  }
+  sparse.makeLookup = [grid]() -> std::function<float(const glm::ivec3&)> {
+    auto acc = std::make_shared<openvdb::FloatGrid::ConstAccessor>(grid->getConstAccessor());
+    return
+        [acc](const glm::ivec3& ijk) { return acc->getValue(openvdb::Coord(ijk.x, ijk.y, ijk.z)); };
+  };
+  try {
+    return io::detail::densify(sparse);
+  } catch (const Error& e) {
+    throw e.nestedIn(fileAt(file));
+  }
+}
+
+void registerReaders() {
+  io::registerVolumeReader({"OpenVDB (vdb module)",
+                            [](const fs::path& f) {
+                              std::string e = f.extension().string();
+                              for (char& c : e)
+                                c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+                              return e == ".vdb";
+                            },
+                            [](const fs::path& f) { return readOpenVdbVolume(f); }});
+}
+
+}  // namespace voxflow::vdb

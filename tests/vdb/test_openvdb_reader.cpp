@@ -1,0 +1,121 @@
+// The optional vdb module: OpenVDB files written here read back with their geometry, signed
+// distances and block ranges; clear errors; and the voxflow program loading the module.
+#include <gtest/gtest.h>
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/LevelSetSphere.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "voxflow/core/block_ranges.hpp"
+#include "voxflow/core/error.hpp"
+#include "voxflow/io/volume_readers.hpp"
+#include "voxflow/vdb/openvdb_reader.hpp"
+
+using namespace voxflow;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path tempDir() {
+  const fs::path d = fs::temp_directory_path() / "voxflow_openvdb_test";
+  fs::create_directories(d);
+  return d;
+}
+
+constexpr float kRadius = 12.0f, kVoxel = 0.5f;
+const openvdb::Vec3f kCentre(2.0f, -1.0f, 3.0f);
+
+// An int grid first (to be skipped), then a level-set sphere.
+fs::path writeSphere(const std::string& name) {
+  openvdb::initialize();
+  auto sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(kRadius, kCentre, kVoxel);
+  sphere->setName("sphere");
+  auto labels = openvdb::Int32Grid::create(0);
+  labels->setName("labels");
+  labels->tree().setValue(openvdb::Coord(1, 2, 3), 7);
+  const fs::path file = tempDir() / name;
+  openvdb::io::File(file.string()).write({labels, sphere});
+  return file;
+}
+
+}  // namespace
+
+TEST(OpenVdbReader, ReadsTheFirstFloatGridWithItsGeometryAndBlockRanges) {
+  const fs::path file = writeSphere("sphere.vdb");
+  auto v = vdb::readOpenVdbVolume(file);
+  ASSERT_EQ(v->format(), VoxelFormat::F32);
+  EXPECT_EQ(v->dimensions() % 8, glm::ivec3(0));
+  EXPECT_NEAR(v->spacing().y, kVoxel, 1e-9);
+  const glm::ivec3 n = v->dimensions();
+  const auto* values = reinterpret_cast<const float*>(v->data());
+  int band = 0;
+  for (int z = 0; z < n.z; ++z) {
+    for (int y = 0; y < n.y; ++y) {
+      for (int x = 0; x < n.x; ++x) {
+        const glm::dvec3 t = (glm::dvec3(x, y, z) + 0.5) / glm::dvec3(n);
+        const glm::dvec3 p(v->textureToWorld() * glm::dvec4(t, 1.0));
+        const double d =
+            glm::length(p - glm::dvec3(kCentre.x(), kCentre.y(), kCentre.z())) - kRadius;
+        if (std::abs(d) < 2 * kVoxel) {
+          ++band;
+          ASSERT_NEAR(values[(std::size_t(z) * n.y + y) * n.x + x], d, 0.5 * kVoxel);
+        }
+      }
+    }
+  }
+  EXPECT_GT(band, 1000);
+  auto blocks = v->representations().get<BlockRanges>();
+  ASSERT_NE(blocks, nullptr);
+  EXPECT_GT(blocks->storedBlocks, 100u);
+  EXPECT_EQ(blocks->source, "OpenVDB leaves");
+  // By name too; a missing name lists the grids.
+  EXPECT_EQ(vdb::readOpenVdbVolume(file, "sphere")->dimensions(), n);
+  try {
+    vdb::readOpenVdbVolume(file, "density");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("labels, sphere"), std::string::npos) << e.what();
+  }
+}
+
+TEST(OpenVdbReader, FilesWithoutFloatGridsAndBrokenFilesGiveOneClearError) {
+  openvdb::initialize();
+  const fs::path dir = tempDir();
+  auto labels = openvdb::Int32Grid::create(0);
+  labels->setName("labels");
+  labels->tree().setValue(openvdb::Coord(0), 1);
+  openvdb::io::File((dir / "ints.vdb").string()).write({labels});
+  const fs::path whole = writeSphere("whole.vdb");
+  std::ifstream in(whole, std::ios::binary);
+  const std::string all((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(dir / "short.vdb", std::ios::binary) << all.substr(0, all.size() / 2);
+  std::ofstream(dir / "text.vdb") << "not a vdb file\n";
+  for (const char* name : {"ints.vdb", "short.vdb", "text.vdb", "missing.vdb"}) {
+    try {
+      vdb::readOpenVdbVolume(dir / name);
+      ADD_FAILURE() << name << " was read";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      if (std::string(name) == "ints.vdb") {
+        EXPECT_NE(std::string(e.what()).find("float grids"), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+
+TEST(OpenVdbReader, TheVoxflowProgramLoadsTheVdbModuleForAVdbFile) {
+  const fs::path file = writeSphere("program.vdb");
+  const fs::path dir = tempDir();
+  const std::string command =
+      std::string(VOXFLOW_PROGRAM) + " run " + VOXFLOW_SOURCE_DIR +
+      "/workspaces/default.vfw --set source.mode=file --set source.file=" + file.string() +
+      " --set eep.imageSize=[48,48] -q -o " + (dir / "out.png").string() + " 2>" +
+      (dir / "err.txt").string();
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+  std::ifstream err(dir / "err.txt");
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(err)), {}), "");
+  EXPECT_TRUE(fs::exists(dir / "out.png"));
+}
