@@ -383,3 +383,158 @@ TEST(VtkEmbed, ShowsAVtiWithOutlineAndAxesAndWritesAPng) {
                             .c_str()),
             0);
 }
+
+namespace {
+
+// A minimal DICOM writer (explicit VR little endian, one 16-bit monochrome slice per file),
+// enough for VTK's DICOM reader: the tests need series whose geometry they know.
+class DicomWriter {
+ public:
+  void element(std::uint16_t group, std::uint16_t elem, const char vr[2], std::string value) {
+    const bool longForm = std::string(vr, 2) == "OB" || std::string(vr, 2) == "OW";
+    if (value.size() % 2) value += (std::string(vr, 2) == "UI" ? '\0' : ' ');
+    put16(group);
+    put16(elem);
+    out_.append(vr, 2);
+    if (longForm) {
+      put16(0);
+      put32(static_cast<std::uint32_t>(value.size()));
+    } else {
+      put16(static_cast<std::uint16_t>(value.size()));
+    }
+    out_ += value;
+  }
+  void us(std::uint16_t group, std::uint16_t elem, std::uint16_t v) {
+    element(group, elem, "US", std::string(reinterpret_cast<const char*>(&v), 2));
+  }
+  void writeTo(const fs::path& file, const std::string& meta) {
+    std::ofstream f(file, std::ios::binary);
+    f << std::string(128, '\0') << "DICM" << meta << out_;
+  }
+  std::string take() { return std::exchange(out_, {}); }
+
+ private:
+  void put16(std::uint16_t v) { out_.append(reinterpret_cast<const char*>(&v), 2); }
+  void put32(std::uint32_t v) { out_.append(reinterpret_cast<const char*>(&v), 4); }
+  std::string out_;
+};
+
+std::string numbers(std::initializer_list<double> v) {
+  std::string s;
+  for (double x : v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", x);
+    s += (s.empty() ? "" : "\\") + std::string(buf);
+  }
+  return s;
+}
+
+// Slice k of a series: cols x rows voxels with value i + 3 j + 7 k (i along the row, j down the
+// column), at `position` + k * 2.5 along the normal of the given row/column directions.
+void writeDicomSlice(const fs::path& file, int k, int cols, int rows, glm::dvec3 rowDir,
+                     glm::dvec3 colDir, glm::dvec3 position) {
+  const glm::dvec3 normal = glm::cross(rowDir, colDir);
+  const glm::dvec3 p = position + normal * (2.5 * k);
+  DicomWriter meta;
+  const std::string sopClass = "1.2.840.10008.5.1.4.1.1.2";
+  const std::string instance = "1.2.3.4.5." + std::to_string(k + 1);
+  meta.element(0x0002, 0x0001, "OB", std::string("\0\1", 2));
+  meta.element(0x0002, 0x0002, "UI", sopClass);
+  meta.element(0x0002, 0x0003, "UI", instance);
+  meta.element(0x0002, 0x0010, "UI", "1.2.840.10008.1.2.1");
+  meta.element(0x0002, 0x0012, "UI", "1.2.3.4");
+  std::string body = meta.take();
+  DicomWriter group;
+  const auto length = static_cast<std::uint32_t>(body.size());
+  group.element(0x0002, 0x0000, "UL", std::string(reinterpret_cast<const char*>(&length), 4));
+  const std::string metaGroup = group.take() + body;
+  DicomWriter d;
+  d.element(0x0008, 0x0016, "UI", sopClass);
+  d.element(0x0008, 0x0018, "UI", instance);
+  d.element(0x0008, 0x0060, "CS", "CT");
+  d.element(0x0018, 0x0050, "DS", "2.5");
+  d.element(0x0020, 0x000D, "UI", "1.2.3.4.1");
+  d.element(0x0020, 0x000E, "UI", "1.2.3.4.2");
+  d.element(0x0020, 0x0013, "IS", std::to_string(k + 1));
+  d.element(0x0020, 0x0032, "DS", numbers({p.x, p.y, p.z}));
+  d.element(0x0020, 0x0037, "DS",
+            numbers({rowDir.x, rowDir.y, rowDir.z, colDir.x, colDir.y, colDir.z}));
+  d.us(0x0028, 0x0002, 1);
+  d.element(0x0028, 0x0004, "CS", "MONOCHROME2");
+  d.us(0x0028, 0x0010, static_cast<std::uint16_t>(rows));
+  d.us(0x0028, 0x0011, static_cast<std::uint16_t>(cols));
+  d.element(0x0028, 0x0030, "DS", numbers({0.6, 0.8}));  // between rows, between columns
+  d.us(0x0028, 0x0100, 16);
+  d.us(0x0028, 0x0101, 16);
+  d.us(0x0028, 0x0102, 15);
+  d.us(0x0028, 0x0103, 0);
+  std::string pixels;
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < cols; ++i) {
+      const auto v = static_cast<std::uint16_t>(i + 3 * j + 7 * k);
+      pixels.append(reinterpret_cast<const char*>(&v), 2);
+    }
+  }
+  d.element(0x7FE0, 0x0010, "OW", pixels);
+  d.writeTo(file, metaGroup);
+}
+
+}  // namespace
+
+TEST(VtkReaders, DicomSeriesKeepValuesAndPatientGeometry) {
+  vvtk::registerReaders();
+  const fs::path dir = tempDir("dicom") / "series";
+  fs::create_directories(dir);
+  const int cols = 6, rows = 5, slices = 4;
+  // An oblique series: rows along (0.8, 0.6, 0), columns along (0, 0, -1).
+  const glm::dvec3 rowDir(0.8, 0.6, 0.0), colDir(0.0, 0.0, -1.0), origin(10, -20, 30);
+  for (int k = 0; k < slices; ++k) {
+    // Written in reverse so that the reader's ordering is what puts them in place.
+    writeDicomSlice(dir / ("slice" + std::to_string(slices - k) + ".dcm"), k, cols, rows, rowDir,
+                    colDir, origin);
+  }
+  auto v = io::readVolume(dir);
+  ASSERT_EQ(v->dimensions(), glm::ivec3(cols, rows, slices));
+  EXPECT_NEAR(v->spacing().x, 0.8, 1e-6);  // PixelSpacing's second value
+  EXPECT_NEAR(v->spacing().y, 0.6, 1e-6);
+  EXPECT_NEAR(v->spacing().z, 2.5, 1e-6);
+  const glm::dvec3 normal = glm::cross(rowDir, colDir);
+  const glm::ivec3 n = v->dimensions();
+  // Every voxel: find the DICOM (i, j, k) whose patient position is the voxel's world position,
+  // and compare the values.
+  int checked = 0;
+  for (int z = 0; z < n.z; ++z) {
+    for (int y = 0; y < n.y; ++y) {
+      for (int x = 0; x < n.x; ++x) {
+        const glm::dvec3 t = (glm::dvec3(x, y, z) + 0.5) / glm::dvec3(n);
+        const glm::dvec3 p = glm::dvec3(v->textureToWorld() * glm::dvec4(t, 1.0)) - origin;
+        const double i = glm::dot(p, rowDir) / 0.8, j = glm::dot(p, colDir) / 0.6,
+                     k = glm::dot(p, normal) / 2.5;
+        ASSERT_NEAR(i, std::round(i), 1e-4);
+        ASSERT_NEAR(j, std::round(j), 1e-4);
+        ASSERT_NEAR(k, std::round(k), 1e-4);
+        ASSERT_EQ(v->voxelAsDouble(x, y, z), std::round(i) + 3 * std::round(j) + 7 * std::round(k))
+            << x << " " << y << " " << z;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, cols * rows * slices);
+  // One file reads as one slice; a folder without DICOM files is not a DICOM series.
+  EXPECT_EQ(io::readVolume(dir / "slice1.dcm")->dimensions().z, 1);
+  std::ofstream(dir / "notes.txt") << "x";
+  EXPECT_FALSE(io::isDicomSeriesFolder(tempDir("dicom_empty")));
+  // A gap in the series is an error naming the slice after it.
+  const fs::path gappy = tempDir("dicom_gap");
+  for (int k : {0, 1, 3}) {
+    writeDicomSlice(gappy / ("s" + std::to_string(k) + ".dcm"), k, cols, rows, rowDir, colDir,
+                    origin);
+  }
+  try {
+    io::readVolume(gappy);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not evenly spaced"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("s3.dcm"), std::string::npos) << e.what();
+  }
+}

@@ -1,5 +1,6 @@
 #include "voxflow/vtk/readers.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <fstream>
 #include <map>
@@ -181,39 +182,117 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
 
 std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
   requireFile(path);
-  vtkNew<vtkDICOMImageReader> reader;
+  // VTK 9.1's reader orders a folder's slices by file name or z alone, and reports one slice's
+  // position for the whole series; so each file is read on its own (pixels, position,
+  // orientation, spacing) and the slices are stacked here along their normal.
+  std::vector<fs::path> files;
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
-    reader->SetDirectoryName(path.c_str());
+    for (const auto& e : fs::directory_iterator(path, ec)) {
+      if (!e.is_regular_file()) continue;
+      std::string ext = e.path().extension().string();
+      for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      std::ifstream in(e.path(), std::ios::binary);
+      char magic[132] = {};
+      const bool preamble = in.read(magic, sizeof magic) && std::string(magic + 128, 4) == "DICM";
+      if (ext == ".dcm" || preamble) files.push_back(e.path());
+    }
+    if (files.empty()) throw Error("the folder holds no DICOM files", fileAt(path));
   } else {
-    reader->SetFileName(path.c_str());
+    files.push_back(path);
   }
-  vtkImageData* image = runReader(reader.Get(), path, "DICOM");
-  auto volume = convert(image, path);
-  // VTK's reader flips the rows so that row 0 is at the bottom, puts the first slice's
-  // ImagePositionPatient (the centre of its top-left voxel) in the origin... of the flipped
-  // image, and leaves the direction at identity. Rebuild the patient-space frame: x along the
-  // rows' direction cosine, y against the columns' (rows were flipped), z along the normal.
-  const float* o = reader->GetImageOrientationPatient();
-  const float* p = reader->GetImagePositionPatient();
-  const glm::dvec3 row(o[0], o[1], o[2]);
-  const glm::dvec3 col(o[3], o[4], o[5]);
-  if (glm::length(row) > 0.5 && glm::length(col) > 0.5) {
-    const glm::dvec3 normal = glm::normalize(glm::cross(row, col));
-    const glm::dvec3 s = volume->spacing();
-    const glm::ivec3 n = volume->dimensions();
-    glm::dmat4 model(1.0);
-    model[0] = glm::dvec4(glm::normalize(row), 0.0);
-    model[1] = glm::dvec4(-glm::normalize(col), 0.0);
-    model[2] = glm::dvec4(normal, 0.0);
-    // Voxel (0, n.y-1, 0) of the flipped image is the top-left voxel of the first slice.
-    const glm::dvec3 topLeft(p[0], p[1], p[2]);
-    const glm::dvec3 corner = topLeft - glm::dvec3(model[0]) * (0.5 * s.x) -
-                              glm::dvec3(model[1]) * ((n.y - 0.5) * s.y) -
-                              glm::dvec3(model[2]) * (0.5 * s.z);
-    model[3] = glm::dvec4(corner, 1.0);
-    volume->setModelMatrix(model);
+  struct Slice {
+    std::shared_ptr<Volume> pixels;
+    glm::dvec3 position, row, col;
+    fs::path file;
+  };
+  std::vector<Slice> slices;
+  for (const fs::path& f : files) {
+    vtkNew<vtkDICOMImageReader> reader;
+    reader->SetFileName(f.c_str());
+    vtkImageData* image = runReader(reader.Get(), f, "DICOM");
+    Slice s;
+    s.pixels = convert(image, f);
+    if (s.pixels->dimensions().z != 1) throw Error("a multi-frame DICOM file", fileAt(f));
+    const float* o = reader->GetImageOrientationPatient();
+    const float* p = reader->GetImagePositionPatient();
+    s.position = {p[0], p[1], p[2]};
+    s.row = {o[0], o[1], o[2]};
+    s.col = {o[3], o[4], o[5]};
+    if (!(glm::length(s.row) > 0.5 && glm::length(s.col) > 0.5)) {
+      s.row = {1, 0, 0};  // no ImageOrientationPatient: the identity
+      s.col = {0, 1, 0};
+    }
+    s.row = glm::normalize(s.row);
+    s.col = glm::normalize(s.col);
+    s.file = f;
+    slices.push_back(std::move(s));
   }
+  const Slice& first = slices.front();
+  const glm::ivec3 sliceDims = first.pixels->dimensions();
+  const glm::dvec3 normal = glm::normalize(glm::cross(first.row, first.col));
+  for (const Slice& s : slices) {
+    if (s.pixels->dimensions() != sliceDims || s.pixels->format() != first.pixels->format()) {
+      throw Error("its slices differ in size or pixel type from " + first.file.filename().string(),
+                  fileAt(s.file));
+    }
+    if (glm::length(s.row - first.row) > 1e-3 || glm::length(s.col - first.col) > 1e-3) {
+      throw Error("its orientation differs from " + first.file.filename().string() +
+                      "'s: more than one series in the folder?",
+                  fileAt(s.file));
+    }
+  }
+  std::sort(slices.begin(), slices.end(), [&](const Slice& a, const Slice& b) {
+    return glm::dot(a.position, normal) < glm::dot(b.position, normal);
+  });
+  // DICOM's PixelSpacing is (between rows, between columns), that is (y, x); VTK 9.1's reader
+  // takes the first value as x.
+  glm::dvec3 spacing = first.pixels->spacing();
+  std::swap(spacing.x, spacing.y);
+  const int n = static_cast<int>(slices.size());
+  if (n > 1) {
+    const double span = glm::dot(slices.back().position - slices.front().position, normal);
+    spacing.z = span / (n - 1);
+    if (!(spacing.z > 0)) {
+      throw Error("two slices lie at the same position along the normal", fileAt(path));
+    }
+    for (int k = 1; k < n; ++k) {
+      const double gap = glm::dot(slices[k].position - slices[k - 1].position, normal);
+      if (std::abs(gap - spacing.z) > 0.01 * spacing.z) {
+        throw Error("the slices are not evenly spaced (" + std::to_string(gap) + " mm before " +
+                        slices[k].file.filename().string() + ", " + std::to_string(spacing.z) +
+                        " mm on average)",
+                    fileAt(path));
+      }
+    }
+  }
+  // Stack: x along the rows, y down the columns (VTK flipped each slice's rows: undo that),
+  // z along the normal.
+  const std::size_t bpv = bytesPerVoxel(first.pixels->format());
+  const std::size_t rowBytes = static_cast<std::size_t>(sliceDims.x) * bpv;
+  const std::size_t sliceBytes = rowBytes * static_cast<std::size_t>(sliceDims.y);
+  std::vector<std::byte> bytes(sliceBytes * static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const std::byte* src = slices[k].pixels->data();
+    for (int j = 0; j < sliceDims.y; ++j) {
+      std::copy_n(src + static_cast<std::size_t>(sliceDims.y - 1 - j) * rowBytes, rowBytes,
+                  bytes.data() + k * sliceBytes + static_cast<std::size_t>(j) * rowBytes);
+    }
+  }
+  auto volume = std::make_shared<Volume>(glm::ivec3(sliceDims.x, sliceDims.y, n),
+                                         first.pixels->format(), std::move(bytes));
+  volume->setSpacing(spacing);
+  glm::dmat4 model(1.0);
+  model[0] = glm::dvec4(first.row, 0.0);
+  model[1] = glm::dvec4(first.col, 0.0);
+  model[2] = glm::dvec4(normal, 0.0);
+  // ImagePositionPatient is the centre of the first slice's top-left voxel.
+  const glm::dvec3 corner =
+      slices.front().position -
+      0.5 * (first.row * spacing.x + first.col * spacing.y + normal * spacing.z);
+  model[3] = glm::dvec4(corner, 1.0);
+  volume->setModelMatrix(model);
+  volume->computeRanges();
   return volume;
 }
 

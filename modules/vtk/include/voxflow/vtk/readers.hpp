@@ -11,9 +11,11 @@ namespace voxflow::vtk {
 
 std::shared_ptr<Volume> readLegacyVtkVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readMetaImageVolume(const std::filesystem::path& file);
-// A DICOM series: `path` is a folder (all its slices, ordered by VTK's reader along the slice
-// normal) or one file. Rows run down the image in DICOM; the model matrix keeps the patient's
-// orientation (ImageOrientationPatient) and position (ImagePositionPatient).
+// A DICOM series: `path` is a folder holding one series (every .dcm file, or file with the DICM
+// preamble) or a single file. Each file is read by VTK on its own; the slices are ordered along
+// their normal (ImagePositionPatient projected on the cross product of ImageOrientationPatient's
+// directions) and must be evenly spaced, one size, one orientation. The model matrix puts the
+// volume in patient space (mm): x along the rows, y down the columns, z along the normal.
 std::shared_ptr<Volume> readDicomVolume(const std::filesystem::path& path);
 
 // Adds the readers above to voxflow::io::readVolume.
