@@ -251,17 +251,21 @@ std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
   std::swap(spacing.x, spacing.y);
   const int n = static_cast<int>(slices.size());
   if (n > 1) {
-    const double span = glm::dot(slices.back().position - slices.front().position, normal);
-    spacing.z = span / (n - 1);
-    if (!(spacing.z > 0)) {
+    // The smallest gap is the slice distance; a larger one means missing slices.
+    std::vector<double> gaps;
+    for (int k = 1; k < n; ++k) {
+      gaps.push_back(glm::dot(slices[k].position - slices[k - 1].position, normal));
+    }
+    spacing.z = *std::min_element(gaps.begin(), gaps.end());
+    if (!(spacing.z > 1e-6)) {
       throw Error("two slices lie at the same position along the normal", fileAt(path));
     }
     for (int k = 1; k < n; ++k) {
-      const double gap = glm::dot(slices[k].position - slices[k - 1].position, normal);
-      if (std::abs(gap - spacing.z) > 0.01 * spacing.z) {
-        throw Error("the slices are not evenly spaced (" + std::to_string(gap) + " mm before " +
-                        slices[k].file.filename().string() + ", " + std::to_string(spacing.z) +
-                        " mm on average)",
+      if (gaps[static_cast<std::size_t>(k - 1)] > 1.01 * spacing.z) {
+        throw Error("the slices are not evenly spaced (" +
+                        std::to_string(gaps[static_cast<std::size_t>(k - 1)]) + " mm before " +
+                        slices[static_cast<std::size_t>(k)].file.filename().string() + ", " +
+                        std::to_string(spacing.z) + " mm elsewhere): missing slices?",
                     fileAt(path));
       }
     }
