@@ -7,7 +7,9 @@
 // Writes bvh_bench.csv and bvh_bench.json to the output folder and prints a table.
 //
 //   voxflow_bvh_bench [--strands N] [--blob N] [--leaves 8,16,...] [--max-cube C]
-//                     [--repeats R] [--out DIR]
+//                     [--file PATH[:LO,HI] ...] [--repeats R] [--out DIR]
+// --file adds a real volume (any format voxflow reads), the values in [LO, HI] of its
+// normalised range visible (default 0.1, 1).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -25,6 +27,7 @@
 #include "voxflow/core/transfer_function.hpp"
 #include "voxflow/ess/brick_info.hpp"
 #include "voxflow/io/volume_generators.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 using namespace voxflow;
 
@@ -65,6 +68,11 @@ io::LeafRanges coarsen(const io::LeafRanges& fine, int factor) {
   return c;
 }
 
+struct FileCase {
+  std::filesystem::path path;
+  double lo = 0.1, hi = 1.0;
+};
+
 struct Row {
   std::string volume;
   int size = 0, leaf = 0;
@@ -79,6 +87,7 @@ int main(int argc, char** argv) {
   int strandsSize = 1024, blobSize = 2048, repeats = 3, maxCube = 16;
   std::vector<int> leafSizes{8, 16, 32, 64, 128};
   std::string out = "out/bench/bvh";
+  std::vector<FileCase> files;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--strands") {
@@ -89,6 +98,17 @@ int main(int argc, char** argv) {
       repeats = std::stoi(argv[i + 1]);
     } else if (a == "--max-cube") {
       maxCube = std::stoi(argv[i + 1]);
+    } else if (a == "--file") {
+      // PATH or PATH:LO,HI (the visible window of the normalised value range).
+      std::string spec = argv[i + 1];
+      FileCase fc;
+      if (const auto colon = spec.rfind(':');
+          colon != std::string::npos && spec.find(',', colon) != std::string::npos) {
+        std::sscanf(spec.c_str() + colon + 1, "%lf,%lf", &fc.lo, &fc.hi);
+        spec = spec.substr(0, colon);
+      }
+      fc.path = spec;
+      files.push_back(fc);
     } else if (a == "--out") {
       out = argv[i + 1];
     } else if (a == "--leaves") {
@@ -97,7 +117,7 @@ int main(int argc, char** argv) {
       for (std::string t; std::getline(ss, t, ',');) leafSizes.push_back(std::stoi(t));
     } else {
       std::cerr << "usage: voxflow_bvh_bench [--strands N] [--blob N] [--leaves 8,16,...] "
-                   "[--max-cube C] [--repeats R] [--out DIR]\n";
+                   "[--max-cube C] [--file PATH[:LO,HI] ...] [--repeats R] [--out DIR]\n";
       return 2;
     }
   }
@@ -111,6 +131,43 @@ int main(int argc, char** argv) {
   std::printf("; greedy cubes up to %d; %u threads; median of %d\n", maxCube,
               std::thread::hardware_concurrency(), repeats);
   std::vector<Row> rows;
+  // One row per leaf size: the TF test, both clusterings and the BVH builds over `stats`.
+  auto measure = [&](const std::string& name, int size, int leaf, const TransferFunction& tf,
+                     const std::shared_ptr<const ess::BrickStatistics>& stats) {
+    const auto contributes = ess::contributesMask(tf, stats->bins);
+    std::vector<std::uint8_t> active;
+    Row r;
+    r.volume = name;
+    r.size = size;
+    r.leaf = leaf;
+    r.tfMs = medianMs(repeats, [&] { ess::activeBricks(*stats, contributes, active); });
+    bvh::ClusterStatistics cs;
+    std::vector<bvh::CellBox> runs, cubes;
+    r.runsMs = medianMs(repeats, [&] { runs = bvh::clusterRuns(stats->gridDims, active, &cs); });
+    r.leaves = cs.cells;
+    r.active = cs.activeCells;
+    r.runs = runs.size();
+    r.cubesMs =
+        timeMs([&] { cubes = bvh::clusterGreedyCubes(stats->gridDims, active, nullptr, maxCube); });
+    r.cubes = cubes.size();
+    bvh::Bvh tree;
+    r.bvhRunsMs = medianMs(repeats, [&] { tree = bvh::buildBvh(runs); });
+    r.bvhRunsDepth = tree.depth;
+    if (r.active <= 4'000'000) {
+      std::vector<bvh::CellBox> perLeaf = bvh::boxPerCell(stats->gridDims, active);
+      r.bvhLeavesMs = medianMs(repeats, [&] { tree = bvh::buildBvh(perLeaf); });
+    }
+    rows.push_back(r);
+    std::printf(
+        "  leaf %3d: %9zu leaves, %8zu active (%.1f%%); TF test %6.2f ms; greedy cubes %7zu "
+        "boxes (%.1f%% of active) in %8.1f ms; runs %7zu boxes (%.1f%%) in %6.1f ms (%.0fx "
+        "faster); BVH over runs %6.2f ms (depth %d), over leaves %7.1f ms\n",
+        leaf, r.leaves, r.active, 100.0 * r.active / std::max<std::size_t>(r.leaves, 1), r.tfMs,
+        r.cubes, 100.0 * r.cubes / std::max<std::size_t>(r.active, 1), r.cubesMs, r.runs,
+        100.0 * r.runs / std::max<std::size_t>(r.active, 1), r.runsMs,
+        r.cubesMs / std::max(r.runsMs, 1e-3), r.bvhRunsMs, r.bvhRunsDepth, r.bvhLeavesMs);
+    std::fflush(stdout);
+  };
   for (const auto& [name, gen, size, tf] :
        {std::tuple{"strands", io::VolumeGenerator::Strands, strandsSize, strandsTf},
         std::tuple{"blob", io::VolumeGenerator::Blob, blobSize, blobTf}}) {
@@ -124,40 +181,27 @@ int main(int argc, char** argv) {
     for (int leaf : leafSizes) {
       const io::LeafRanges ranges =
           leaf == leafSizes[0] ? finest : coarsen(finest, leaf / leafSizes[0]);
-      auto stats = ess::statisticsFromRanges(dims, leaf, ranges.minValue, ranges.maxValue);
-      const auto contributes = ess::contributesMask(tf, stats->bins);
-      std::vector<std::uint8_t> active;
-      Row r;
-      r.volume = name;
-      r.size = size;
-      r.leaf = leaf;
-      r.tfMs = medianMs(repeats, [&] { ess::activeBricks(*stats, contributes, active); });
-      bvh::ClusterStatistics cs;
-      std::vector<bvh::CellBox> runs, cubes;
-      r.runsMs = medianMs(repeats, [&] { runs = bvh::clusterRuns(stats->gridDims, active, &cs); });
-      r.leaves = cs.cells;
-      r.active = cs.activeCells;
-      r.runs = runs.size();
-      r.cubesMs = timeMs(
-          [&] { cubes = bvh::clusterGreedyCubes(stats->gridDims, active, nullptr, maxCube); });
-      r.cubes = cubes.size();
-      bvh::Bvh tree;
-      r.bvhRunsMs = medianMs(repeats, [&] { tree = bvh::buildBvh(runs); });
-      r.bvhRunsDepth = tree.depth;
-      if (r.active <= 4'000'000) {
-        std::vector<bvh::CellBox> perLeaf = bvh::boxPerCell(stats->gridDims, active);
-        r.bvhLeavesMs = medianMs(repeats, [&] { tree = bvh::buildBvh(perLeaf); });
-      }
-      rows.push_back(r);
-      std::printf(
-          "  leaf %3d: %9zu leaves, %8zu active (%.1f%%); TF test %6.2f ms; greedy cubes %7zu "
-          "boxes (%.1f%% of active) in %8.1f ms; runs %7zu boxes (%.1f%%) in %6.1f ms (%.0fx "
-          "faster); BVH over runs %6.2f ms (depth %d), over leaves %7.1f ms\n",
-          leaf, r.leaves, r.active, 100.0 * r.active / std::max<std::size_t>(r.leaves, 1), r.tfMs,
-          r.cubes, 100.0 * r.cubes / std::max<std::size_t>(r.active, 1), r.cubesMs, r.runs,
-          100.0 * r.runs / std::max<std::size_t>(r.active, 1), r.runsMs,
-          r.cubesMs / std::max(r.runsMs, 1e-3), r.bvhRunsMs, r.bvhRunsDepth, r.bvhLeavesMs);
-      std::fflush(stdout);
+      measure(name, size, leaf, tf,
+              ess::statisticsFromRanges(dims, leaf, ranges.minValue, ranges.maxValue));
+    }
+  }
+  // Real volumes: their own voxels (or a sparse file's block ranges), values in the window
+  // [lo, hi] of the normalised range visible.
+  for (const FileCase& fc : files) {
+    const auto volume = io::readVolume(fc.path);
+    const glm::ivec3 d = volume->dimensions();
+    const TransferFunction tf({{0.0, {1, 1, 1, 0}},
+                               {std::max(0.0, fc.lo - 1e-3), {1, 1, 1, 0}},
+                               {fc.lo, {1, 1, 1, 0.5}},
+                               {fc.hi, {1, 1, 1, 0.5}},
+                               {std::min(1.0, fc.hi + 1e-3), {1, 1, 1, 0}}});
+    const std::string name = fc.path.stem().string();
+    std::printf("%s (%dx%dx%d), visible [%.3f, %.3f] of the value range\n", name.c_str(), d.x, d.y,
+                d.z, fc.lo, fc.hi);
+    for (int leaf : leafSizes) {
+      auto stats = ess::statisticsFromBlockRanges(*volume, leaf);
+      if (!stats) stats = ess::computeBrickStatistics(*volume, leaf);
+      measure(name, std::max({d.x, d.y, d.z}), leaf, tf, stats);
     }
   }
   // The build-time target: 100 k boxes (active leaves of a random mask, unclustered).
