@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "reader_test_util.hpp"
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/transfer_function.hpp"
@@ -19,9 +20,7 @@ namespace fs = std::filesystem;
 
 namespace {
 fs::path tempDir() {
-  const fs::path d = fs::temp_directory_path() / "voxflow_nanovdb_test";
-  fs::create_directories(d);
-  return d;
+  return test::scratchDir("nanovdb_test");
 }
 }  // namespace
 
@@ -44,19 +43,16 @@ TEST(NanoVdbReader, ReadsALevelSetSphereWithItsGeometryAndBlockRanges) {
     const float background = grid->tree().background();
     const glm::ivec3 n = v->dimensions();
     const auto* values = reinterpret_cast<const float*>(v->data());
-    int band = 0;
+    const int band =
+        test::expectSignedDistanceSphere(*v, {centre[0], centre[1], centre[2]}, radius, voxel);
+    const glm::dvec3 c(centre[0], centre[1], centre[2]);
     for (int z = 0; z < n.z; ++z) {
       for (int y = 0; y < n.y; ++y) {
         for (int x = 0; x < n.x; ++x) {
           const glm::dvec3 t = (glm::dvec3(x, y, z) + 0.5) / glm::dvec3(n);
           const glm::dvec3 p(v->textureToWorld() * glm::dvec4(t, 1.0));
-          const double d = glm::length(p - glm::dvec3(centre[0], centre[1], centre[2])) - radius;
-          const float value = values[(std::size_t(z) * n.y + y) * n.x + x];
-          if (std::abs(d) < 2 * voxel) {
-            ++band;
-            ASSERT_NEAR(value, d, 0.5 * voxel) << x << " " << y << " " << z;
-          } else if (d < -1.5 * background) {
-            ASSERT_FLOAT_EQ(value, -background);
+          if (glm::length(p - c) - radius < -1.5 * background) {
+            ASSERT_FLOAT_EQ(values[(std::size_t(z) * n.y + y) * n.x + x], -background);
           }
         }
       }
@@ -107,22 +103,14 @@ TEST(NanoVdbReader, MalformedAndUnsupportedFilesGiveOneClearError) {
   const fs::path dir = tempDir();
   auto handle = nanovdb::createLevelSetSphere<float>(5.0f);
   nanovdb::io::writeGrid((dir / "whole.nvdb").string(), handle);
-  std::ifstream in(dir / "whole.nvdb", std::ios::binary);
-  const std::string all((std::istreambuf_iterator<char>(in)), {});
-  std::ofstream(dir / "short.nvdb", std::ios::binary) << all.substr(0, all.size() / 3);
+  test::writeTruncated(dir / "whole.nvdb", dir / "short.nvdb", 1.0 / 3.0);
   std::ofstream(dir / "text.nvdb") << "not a grid\n";
   auto doubles = nanovdb::createLevelSetSphere<double>(5.0);
   nanovdb::io::writeGrid((dir / "double.nvdb").string(), doubles);
-  for (const char* name : {"short.nvdb", "text.nvdb", "double.nvdb", "missing.nvdb"}) {
-    try {
-      io::readVolume(dir / name);
-      ADD_FAILURE() << name << " was read";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-      if (std::string(name) == "double.nvdb") {
-        EXPECT_NE(std::string(e.what()).find("float grids"), std::string::npos) << e.what();
-      }
-    }
+  auto read = [](const fs::path& f) { io::readVolume(f); };
+  test::expectReadErrorNamingTheFile(read, dir / "double.nvdb", "float grids");
+  for (const char* name : {"short.nvdb", "text.nvdb", "missing.nvdb"}) {
+    test::expectReadErrorNamingTheFile(read, dir / name);
   }
 }
 #endif

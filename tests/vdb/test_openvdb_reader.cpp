@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "reader_test_util.hpp"
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -20,9 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path tempDir() {
-  const fs::path d = fs::temp_directory_path() / "voxflow_openvdb_test";
-  fs::create_directories(d);
-  return d;
+  return test::scratchDir("openvdb_test");
 }
 
 constexpr float kRadius = 12.0f, kVoxel = 0.5f;
@@ -50,22 +49,8 @@ TEST(OpenVdbReader, ReadsTheFirstFloatGridWithItsGeometryAndBlockRanges) {
   EXPECT_EQ(v->dimensions() % 8, glm::ivec3(0));
   EXPECT_NEAR(v->spacing().y, kVoxel, 1e-9);
   const glm::ivec3 n = v->dimensions();
-  const auto* values = reinterpret_cast<const float*>(v->data());
-  int band = 0;
-  for (int z = 0; z < n.z; ++z) {
-    for (int y = 0; y < n.y; ++y) {
-      for (int x = 0; x < n.x; ++x) {
-        const glm::dvec3 t = (glm::dvec3(x, y, z) + 0.5) / glm::dvec3(n);
-        const glm::dvec3 p(v->textureToWorld() * glm::dvec4(t, 1.0));
-        const double d =
-            glm::length(p - glm::dvec3(kCentre.x(), kCentre.y(), kCentre.z())) - kRadius;
-        if (std::abs(d) < 2 * kVoxel) {
-          ++band;
-          ASSERT_NEAR(values[(std::size_t(z) * n.y + y) * n.x + x], d, 0.5 * kVoxel);
-        }
-      }
-    }
-  }
+  const int band = test::expectSignedDistanceSphere(*v, {kCentre.x(), kCentre.y(), kCentre.z()},
+                                                    kRadius, kVoxel);
   EXPECT_GT(band, 1000);
   auto blocks = v->representations().get<BlockRanges>();
   ASSERT_NE(blocks, nullptr);
@@ -89,20 +74,12 @@ TEST(OpenVdbReader, FilesWithoutFloatGridsAndBrokenFilesGiveOneClearError) {
   labels->tree().setValue(openvdb::Coord(0), 1);
   openvdb::io::File((dir / "ints.vdb").string()).write({labels});
   const fs::path whole = writeSphere("whole.vdb");
-  std::ifstream in(whole, std::ios::binary);
-  const std::string all((std::istreambuf_iterator<char>(in)), {});
-  std::ofstream(dir / "short.vdb", std::ios::binary) << all.substr(0, all.size() / 2);
+  test::writeTruncated(whole, dir / "short.vdb", 0.5);
   std::ofstream(dir / "text.vdb") << "not a vdb file\n";
-  for (const char* name : {"ints.vdb", "short.vdb", "text.vdb", "missing.vdb"}) {
-    try {
-      vdb::readOpenVdbVolume(dir / name);
-      ADD_FAILURE() << name << " was read";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-      if (std::string(name) == "ints.vdb") {
-        EXPECT_NE(std::string(e.what()).find("float grids"), std::string::npos) << e.what();
-      }
-    }
+  auto read = [](const fs::path& f) { vdb::readOpenVdbVolume(f); };
+  test::expectReadErrorNamingTheFile(read, dir / "ints.vdb", "float grids");
+  for (const char* name : {"short.vdb", "text.vdb", "missing.vdb"}) {
+    test::expectReadErrorNamingTheFile(read, dir / name);
   }
 }
 

@@ -31,6 +31,7 @@
 #include <vtkXMLImageDataWriter.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "reader_test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/io/volume_generators.hpp"
@@ -76,7 +77,7 @@ void expectSameVoxelsAndGeometry(const Volume& a, const Volume& b) {
 }
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("voxflow_vtk_test_" + name);
+  const fs::path d = test::scratchDir("vtk_test_" + name);
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -166,18 +167,9 @@ TEST(VtkReaders, MetaImageAndLegacyVtkFilesReadBackExactly) {
   // Malformed files: one clear error naming the file.
   std::ofstream(dir / "bad.vtk") << "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\n";
   std::ofstream(dir / "bad.mha") << "this is not a header\n";
-  {
-    std::ifstream in(dir / "v.mha", std::ios::binary);
-    std::string all((std::istreambuf_iterator<char>(in)), {});
-    std::ofstream(dir / "short.mha", std::ios::binary) << all.substr(0, all.size() / 2);
-  }
+  test::writeTruncated(dir / "v.mha", dir / "short.mha", 0.5);
   for (const char* name : {"bad.vtk", "bad.mha", "short.mha", "missing.mhd"}) {
-    try {
-      io::readVolume(dir / name);
-      ADD_FAILURE() << name << " was read";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
+    test::expectReadErrorNamingTheFile([](const fs::path& f) { io::readVolume(f); }, dir / name);
   }
 }
 

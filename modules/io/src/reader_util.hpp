@@ -9,10 +9,7 @@
 namespace voxflow::io::detail {
 
 inline ErrorContext fileAt(const std::filesystem::path& file, int line = 0) {
-  ErrorContext c;
-  c.file = file.string();
-  c.line = line;
-  return c;
+  return fileContext(file.string(), line);
 }
 
 inline std::string lower(std::string s) {

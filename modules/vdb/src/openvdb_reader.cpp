@@ -19,9 +19,7 @@ namespace fs = std::filesystem;
 
 namespace {
 ErrorContext fileAt(const fs::path& file) {
-  ErrorContext c;
-  c.file = file.string();
-  return c;
+  return fileContext(file.string());
 }
 }  // namespace
 

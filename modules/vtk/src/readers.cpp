@@ -28,9 +28,7 @@ namespace fs = std::filesystem;
 namespace {
 
 ErrorContext fileAt(const fs::path& file) {
-  ErrorContext c;
-  c.file = file.string();
-  return c;
+  return fileContext(file.string());
 }
 
 // Collects the messages a VTK algorithm reports, so they become one exception instead of text on

@@ -17,6 +17,14 @@ struct ErrorContext {
   void fillFrom(const ErrorContext& outer);
 };
 
+// The context "this file" (and line), for readers' errors.
+inline ErrorContext fileContext(const std::string& file, int line = 0) {
+  ErrorContext c;
+  c.file = file;
+  c.line = line;
+  return c;
+}
+
 enum class ErrorKind {
   Input,    // bad workspace, bad data, bad value: exit code 1
   Usage,    // bad command line: exit code 2
