@@ -36,6 +36,19 @@ class FixedVolume : public Processor {
   std::shared_ptr<Volume> v_;
 };
 
+// A source that publishes a given image (a host's depth buffer, a hand-made quilt).
+class FixedImage : public Processor {
+ public:
+  explicit FixedImage(std::shared_ptr<Image> i) : image(std::move(i)) { addPort(out); }
+  const ProcessorInfo& info() const override {
+    static ProcessorInfo i{"FixedImage", "", "test", "", false, false};
+    return i;
+  }
+  void process(EvaluationContext&) override { out.setData(image); }
+  DataOutport<Image> out{"image", ""};
+  std::shared_ptr<Image> image;
+};
+
 // An evaluation context on one GL backend (created on first use, like the CLI does).
 inline std::unique_ptr<EvaluationContext> glEvaluationContext(gl::Backend backend) {
   auto ctx = std::make_unique<EvaluationContext>();

@@ -114,20 +114,6 @@ TEST_P(EntryExitPointsTest, ANewVolumeWithTheSameBoxReusesTheImages) {
 
 VOXFLOW_INSTANTIATE_BACKENDS(EntryExitPointsTest);
 
-namespace {
-// Publishes a fixed image (the host's depth buffer in the geometry-depth test).
-class FixedImage : public Processor {
- public:
-  explicit FixedImage(std::shared_ptr<Image> i) : image(std::move(i)) { addPort(out); }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"FixedImage", "", "test", "", false, false};
-    return i;
-  }
-  void process(EvaluationContext&) override { out.setData(image); }
-  DataOutport<Image> out{"image", ""};
-  std::shared_ptr<Image> image;
-};
-}  // namespace
 
 TEST_P(EntryExitPointsTest, GeometryDepthEndsTheRaysWhereTheGeometryIs) {
   // A tilted plane inside the volume drawn into a depth buffer with the camera's own projection

@@ -7,11 +7,11 @@ using namespace voxflow;
 using namespace voxflow::test;
 
 namespace {
-class FixedImage : public Processor {
+class GreyImage : public Processor {
  public:
-  FixedImage() { addPort(out); }
+  GreyImage() { addPort(out); }
   const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"FixedImage", "", "test", "", false, false};
+    static ProcessorInfo i{"GreyImage", "", "test", "", false, false};
     return i;
   }
   void process(EvaluationContext&) override {
@@ -27,7 +27,7 @@ struct Rig {
   Network net;
   ImageExport* exporter;
   Rig() {
-    net.add("img", std::make_unique<FixedImage>());
+    net.add("img", std::make_unique<GreyImage>());
     exporter = static_cast<ImageExport*>(&net.add("export", std::make_unique<ImageExport>()));
     net.connect("img.image", "export.image");
   }

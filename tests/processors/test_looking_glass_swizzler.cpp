@@ -19,20 +19,6 @@ namespace lg = voxflow::lookingglass;
 
 namespace {
 
-class FixedImage : public Processor {
- public:
-  explicit FixedImage(std::shared_ptr<Image> i) : img_(std::move(i)) { addPort(out); }
-  const ProcessorInfo& info() const override {
-    static ProcessorInfo i{"FixedImage", "", "test", "", false, false};
-    return i;
-  }
-  void process(EvaluationContext&) override { out.setData(img_); }
-  DataOutport<Image> out{"image", ""};
-
- private:
-  std::shared_ptr<Image> img_;
-};
-
 // cols x rows tiles of `tile` pixels (plus `pad` pixels of padding right and top), tile n
 // holding n + 1 in every channel.
 std::shared_ptr<Image> viewCodedQuilt(glm::ivec2 tiles, glm::ivec2 tile, glm::ivec2 pad = {}) {
