@@ -322,6 +322,8 @@ TEST_P(VtkMapperTest, EqualsTheReferenceRendererAndCompositesWithVtkGeometryByDe
   EXPECT_LT(behindWorst, 8.0 / 255.0);
   scene.placePlane(0.0);
   const auto middle = scene.render();
+  // voxflow leaves VTK's GL state as it found it: the next frame is the same picture.
+  EXPECT_EQ(scene.render(), middle);
   int between = 0;
   for (std::size_t i = 0; i < middle.size(); ++i) {
     // Where the volume is dense in front of the middle, less red shows than behind the volume.
