@@ -77,6 +77,37 @@ TEST_P(VolumeRaycasterTest, MatchesTheCpuReference) {
             << worst[1] * 255.0 << " / 255\n";
 }
 
+TEST_P(VolumeRaycasterTest, NearestSamplingMatchesTheCpuReferenceToo) {
+  // Label-like data: a few distinct values, a transfer function with narrow windows. The
+  // reference samples the voxel each sample falls in, as the GL sampler does.
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {20, 18, 14}, VoxelFormat::U8, 3);
+  auto* v = vol->mutableData();
+  for (std::size_t i = 0; i < vol->byteSize(); ++i) {
+    v[i] = std::byte{static_cast<unsigned char>((std::to_integer<int>(v[i]) / 64) * 64)};
+  }
+  vol->computeRanges();
+  for (bool shading : {false, true}) {
+    Rig rig(vol);
+    rig.eep->camera.set(orbitCamera());
+    rig.eep->imageSize.set({40, 32});
+    rig.rc->volumeFilter.set("nearest");
+    rig.rc->shading.set(shading);
+    rig.rc->transferFunction.set(TransferFunction({{0.0, {1, 1, 1, 0}},
+                                                   {0.3, {1, 1, 1, 0}},
+                                                   {0.33, {1, 0.5, 0.2, 0.6}},
+                                                   {0.36, {1, 1, 1, 0}},
+                                                   {0.97, {1, 1, 1, 0}},
+                                                   {1.0, {0.3, 0.6, 1, 0.4}}}));
+    const auto& px = rig.render(*ctx_);
+    const RenderDescription scene = rig.rc->renderDescription();
+    ASSERT_TRUE(scene.nearestSampling);
+    const auto ref = reference::renderReference(scene, reference::optionsMatching(scene));
+    const ImageStats st = compare(px, ref);
+    EXPECT_GT(*std::max_element(ref.begin(), ref.end()), 0.1);  // something is drawn
+    EXPECT_LE(st.maxAbs, (shading ? 5.0 : 1.5) / 255.0) << (shading ? "shaded" : "unshaded");
+  }
+}
+
 TEST_P(VolumeRaycasterTest, HomogeneousSlabMatchesTheClosedForm) {
   // A constant medium seen head-on by an orthographic camera: alpha = 1 - exp(-sigma * L).
   auto vol = constantVolume({8, 8, 8}, 1.0f);

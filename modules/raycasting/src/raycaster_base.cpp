@@ -89,6 +89,7 @@ RenderDescription RaycasterBase::renderDescription() const {
   d.ertThreshold = ertThreshold.get();
   d.background = background.get();
   d.shading = {shading.get(), ambient.get(), diffuse.get(), specular.get(), shininess.get()};
+  d.nearestSampling = volumeFilter.get() == "nearest";
   return d;
 }
 

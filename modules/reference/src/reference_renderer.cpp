@@ -1,5 +1,6 @@
 #include "voxflow/reference/reference_renderer.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -71,6 +72,15 @@ double sampleTrilinear(const Volume& v, const glm::dvec3& p) {
   return 0.0;
 }
 
+double sampleNearest(const Volume& v, const glm::dvec3& p) {
+  const glm::ivec3 n = v.dimensions();
+  glm::ivec3 i;
+  for (int a = 0; a < 3; ++a) {
+    i[a] = std::clamp(static_cast<int>(std::floor(p[a] * n[a])), 0, n[a] - 1);
+  }
+  return v.voxelAsDouble(i.x, i.y, i.z);
+}
+
 namespace {
 
 struct Scene {
@@ -88,7 +98,8 @@ struct Scene {
 };
 
 double normalised(const Scene& s, const glm::dvec3& p) {
-  return (sampleTrilinear(s.vol, p) - s.valueMin) / s.valueWidth;
+  const double v = s.desc.nearestSampling ? sampleNearest(s.vol, p) : sampleTrilinear(s.vol, p);
+  return (v - s.valueMin) / s.valueWidth;
 }
 
 glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p,

@@ -33,6 +33,7 @@ struct RenderDescription {
   double ertThreshold = 0.99;         // the ray caster's
   glm::dvec4 background{0, 0, 0, 1};  // straight RGBA
   ShadingParameters shading;
+  bool nearestSampling = false;  // the voxel the sample falls in, not trilinear (label volumes)
 };
 
 class ReferenceComparable {

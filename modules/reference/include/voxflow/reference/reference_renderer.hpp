@@ -46,5 +46,8 @@ std::shared_ptr<Image> renderReferenceImage(const RenderDescription& scene,
 // carry more than kInvalidWeightLimit of the weight, else the valid voxels renormalised.
 double sampleTrilinear(const Volume& volume, const glm::dvec3& p);
 inline constexpr double kInvalidWeightLimit = 1.0 / 512.0;
+// The voxel whose cell holds texture coordinate p (clamped to the volume), in data units; NaN
+// voxels stay NaN (transparent). RenderDescription::nearestSampling selects it.
+double sampleNearest(const Volume& volume, const glm::dvec3& p);
 
 }  // namespace voxflow::reference
