@@ -324,6 +324,12 @@ TEST_P(VtkMapperTest, EqualsTheReferenceRendererAndCompositesWithVtkGeometryByDe
   const auto middle = scene.render();
   // voxflow leaves VTK's GL state as it found it: the next frame is the same picture.
   EXPECT_EQ(scene.render(), middle);
+  // Settings survive VTK releasing the graphics resources (a renderer moving windows).
+  scene.mapper->SetRaycasterProperty("ertThreshold=0.5");
+  scene.mapper->ReleaseGraphicsResources(scene.window);
+  auto* caster2 = scene.mapper->GetHostRaycaster().network().find("raycaster");
+  EXPECT_FLOAT_EQ(static_cast<FloatProperty*>(caster2->property("ertThreshold"))->get(), 0.5f);
+  EXPECT_FLOAT_EQ(static_cast<FloatProperty*>(caster2->property("samplingRate"))->get(), 4.0f);
   int between = 0;
   for (std::size_t i = 0; i < middle.size(); ++i) {
     // Where the volume is dense in front of the middle, less red shows than behind the volume.

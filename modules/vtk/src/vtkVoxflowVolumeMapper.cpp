@@ -105,6 +105,7 @@ void vtkVoxflowVolumeMapper::SetRaycasterProperty(const char* assignment) {
   try {
     this->LastError.clear();
     this->Raycaster->setProperty(assignment ? assignment : "");
+    this->Assignments.emplace_back(assignment);  // replayed when the ray caster is rebuilt
     this->Modified();
   } catch (const std::exception& e) {
     this->LastError = e.what();
@@ -117,6 +118,7 @@ void vtkVoxflowVolumeMapper::SetVoxflowContext(std::shared_ptr<voxflow::gl::Cont
   auto caster = std::make_unique<voxflow::vtk::HostRaycaster>(std::move(context));
   caster->setRaycaster(this->Raycaster->raycaster());
   caster->setProperty("samplingRate=" + number(this->SamplingRate));
+  for (const std::string& a : this->Assignments) caster->setProperty(a);
   this->Raycaster = std::move(caster);
   this->LastInput = nullptr;
   this->PropertyTime = 0;
