@@ -2,6 +2,7 @@
 // block ranges from leaves and tiles, conservative ESS statistics from them, and clear errors.
 #if __has_include(<nanovdb/NanoVDB.h>)
 #include <gtest/gtest.h>
+#include <nanovdb/util/GridBuilder.h>
 #include <nanovdb/util/IO.h>
 #include <nanovdb/util/Primitives.h>
 
@@ -97,6 +98,47 @@ TEST(NanoVdbReader, ReadsALevelSetSphereWithItsGeometryAndBlockRanges) {
       EXPECT_LT(activeRanges, a.size());
     }
   }
+}
+
+namespace {
+std::size_t residentBytes() {
+  std::ifstream statm("/proc/self/statm");
+  std::size_t size = 0, resident = 0;
+  statm >> size >> resident;
+  return resident * 4096;
+}
+}  // namespace
+
+TEST(NanoVdbReader, AFogVolumeCostsMemoryForItsLeavesOnly) {
+  // Two 8^3 cubes of density at opposite corners of a 512^3 box (512 MiB dense) with background
+  // 0: only the two leaves' pages are written, the zero tiles stay uncommitted.
+  nanovdb::GridBuilder<float> builder(0.0f);
+  auto acc = builder.getAccessor();
+  for (int base : {0, 504}) {
+    for (int z = 0; z < 8; ++z) {
+      for (int y = 0; y < 8; ++y) {
+        for (int x = 0; x < 8; ++x)
+          acc.setValue(nanovdb::Coord(base + x, base + y, base + z), 0.5f + 0.01f * x);
+      }
+    }
+  }
+  builder.setGridClass(nanovdb::GridClass::FogVolume);
+  const fs::path file = tempDir() / "fog.nvdb";
+  nanovdb::io::writeGrid(file.string(), builder.getHandle<>(0.25));
+  const std::size_t before = residentBytes();
+  auto v = io::readVolume(file);
+  const std::size_t grown = residentBytes() - std::min(residentBytes(), before);
+  ASSERT_EQ(v->dimensions(), glm::ivec3(512));
+  EXPECT_LT(grown, 64u << 20) << "the 512 MiB box was committed";
+  EXPECT_EQ(v->dataRange().min, 0.0);
+  EXPECT_NEAR(v->dataRange().max, 0.57, 1e-6);
+  EXPECT_FLOAT_EQ(static_cast<float>(v->voxelAsDouble(3, 2, 1)), 0.53f);
+  EXPECT_FLOAT_EQ(static_cast<float>(v->voxelAsDouble(507, 510, 511)), 0.53f);
+  EXPECT_EQ(v->voxelAsDouble(200, 300, 100), 0.0);
+  EXPECT_EQ(v->nonFiniteCount(), 0u);
+  auto blocks = v->representations().get<BlockRanges>();
+  ASSERT_NE(blocks, nullptr);
+  EXPECT_EQ(blocks->storedBlocks, 2u);
 }
 
 TEST(NanoVdbReader, MalformedAndUnsupportedFilesGiveOneClearError) {

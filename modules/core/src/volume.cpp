@@ -163,6 +163,12 @@ Volume& Volume::operator=(Volume&& other) noexcept {
   return *this;
 }
 
+void Volume::setRanges(ValueRange data, std::size_t nonFinite) {
+  dataRange_ = data;
+  valueRange_ = data;
+  nonFinite_ = nonFinite;
+}
+
 std::byte* Volume::mutableData() {
   if (keeper_) throw Error("the volume borrows its data (read-only); copy it to modify voxels");
   return owned_.data();

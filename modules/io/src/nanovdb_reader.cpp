@@ -66,14 +66,9 @@ std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file) {
   sparse.leaves.resize(leafCount);
   tbb::parallel_for(std::size_t{0}, leafCount, [&](std::size_t i) {
     const auto& leaf = leaves[i];
-    float mn = std::numeric_limits<float>::infinity(), mx = -mn;
-    for (std::uint32_t v = 0; v < 512; ++v) {
-      const float x = leaf.getValue(v);
-      mn = std::min(mn, x);
-      mx = std::max(mx, x);
-    }
     const auto origin = leaf.origin();
-    sparse.leaves[i] = {{origin[0], origin[1], origin[2]}, mn, mx};
+    sparse.leaves[i] = detail::leafSummary({origin[0], origin[1], origin[2]},
+                                           [&leaf](std::uint32_t v) { return leaf.getValue(v); });
   });
   try {
     return detail::densify(sparse);

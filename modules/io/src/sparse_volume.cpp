@@ -1,6 +1,11 @@
 #include "voxflow/io/sparse_volume.hpp"
 
+#include <sys/mman.h>
 #include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
@@ -13,6 +18,21 @@ int floorDiv(int a, int b) {
 }
 }  // namespace
 
+SparseLeaf leafSummary(glm::ivec3 origin, const std::function<float(std::uint32_t)>& value) {
+  SparseLeaf leaf{origin, std::numeric_limits<float>::infinity(),
+                  -std::numeric_limits<float>::infinity(), 0};
+  for (std::uint32_t v = 0; v < 512; ++v) {
+    const float x = value(v);
+    if (!std::isfinite(x)) {
+      ++leaf.nonFinite;
+      continue;
+    }
+    leaf.minValue = std::min(leaf.minValue, x);
+    leaf.maxValue = std::max(leaf.maxValue, x);
+  }
+  return leaf;
+}
+
 std::shared_ptr<Volume> densify(const SparseGrid& grid) {
   constexpr int kLeaf = 8;
   glm::ivec3 lo, hi;
@@ -23,18 +43,77 @@ std::shared_ptr<Volume> densify(const SparseGrid& grid) {
   const glm::ivec3 dims = hi - lo + 1;
   const std::size_t count =
       checkedVoxelCount(glm::i64vec3(dims), VoxelFormat::F32, "the grid's active box");
-  std::vector<std::byte> bytes(count * sizeof(float));
-  auto* out = reinterpret_cast<float*>(bytes.data());
-  tbb::parallel_for(tbb::blocked_range<int>(0, dims.z), [&](const tbb::blocked_range<int>& r) {
+  const std::size_t bytes = count * sizeof(float);
+
+  // Blocks: a tile's value (constant over each leaf-sized block) unless a leaf stores the block.
+  auto blocks = std::make_shared<BlockRanges>();
+  blocks->blockSize = kLeaf;
+  blocks->gridDims = dims / kLeaf;
+  blocks->source = grid.source;
+  const glm::ivec3 g = blocks->gridDims;
+  const std::size_t n = static_cast<std::size_t>(g.x) * g.y * g.z;
+  blocks->minValue.resize(n);
+  blocks->maxValue.resize(n);
+  std::vector<std::uint8_t> stored(n, 0);
+  std::size_t nonFinite = 0;
+  for (const SparseLeaf& leaf : grid.leaves) {
+    const glm::ivec3 b = (leaf.origin - lo) / kLeaf;
+    if (glm::any(glm::lessThan(leaf.origin, lo)) || glm::any(glm::greaterThanEqual(b, g))) continue;
+    const std::size_t i = (static_cast<std::size_t>(b.z) * g.y + b.y) * g.x + b.x;
+    blocks->minValue[i] = leaf.minValue;
+    blocks->maxValue[i] = leaf.maxValue;
+    stored[i] = 1;
+    nonFinite += leaf.nonFinite;
+    ++blocks->storedBlocks;
+  }
+  tbb::parallel_for(tbb::blocked_range<int>(0, g.z), [&](const tbb::blocked_range<int>& r) {
     const auto lookup = grid.makeLookup();
     for (int z = r.begin(); z != r.end(); ++z) {
-      for (int y = 0; y < dims.y; ++y) {
-        float* row = out + (static_cast<std::size_t>(z) * dims.y + y) * dims.x;
-        for (int x = 0; x < dims.x; ++x) row[x] = lookup(lo + glm::ivec3(x, y, z));
+      for (int y = 0; y < g.y; ++y) {
+        for (int x = 0; x < g.x; ++x) {
+          const std::size_t i = (static_cast<std::size_t>(z) * g.y + y) * g.x + x;
+          if (stored[i]) continue;
+          const float v = lookup(lo + glm::ivec3(x, y, z) * kLeaf);
+          blocks->minValue[i] = blocks->maxValue[i] = v;
+        }
       }
     }
   });
-  auto volume = std::make_shared<Volume>(dims, VoxelFormat::F32, std::move(bytes));
+
+  // The voxels, in memory committed only where written.
+  void* memory = mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
+                      MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  if (memory == MAP_FAILED) {
+    throw Error("cannot reserve " + std::to_string(bytes >> 20) + " MiB of address space for the " +
+                std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                std::to_string(dims.z) + " active box");
+  }
+  std::shared_ptr<void> keeper(memory, [bytes](void* p) { munmap(p, bytes); });
+  auto* out = static_cast<float*>(memory);
+  tbb::parallel_for(tbb::blocked_range<int>(0, g.z), [&](const tbb::blocked_range<int>& r) {
+    const auto lookup = grid.makeLookup();
+    for (int bz = r.begin(); bz != r.end(); ++bz) {
+      for (int by = 0; by < g.y; ++by) {
+        for (int bx = 0; bx < g.x; ++bx) {
+          const std::size_t i = (static_cast<std::size_t>(bz) * g.y + by) * g.x + bx;
+          const float tile = blocks->minValue[i];
+          if (!stored[i] && tile == 0.0f) continue;  // zero pages stay uncommitted
+          const glm::ivec3 b0 = glm::ivec3(bx, by, bz) * kLeaf;
+          for (int z = 0; z < kLeaf; ++z) {
+            for (int y = 0; y < kLeaf; ++y) {
+              float* row =
+                  out + (static_cast<std::size_t>(b0.z + z) * dims.y + b0.y + y) * dims.x + b0.x;
+              for (int x = 0; x < kLeaf; ++x) {
+                row[x] = stored[i] ? lookup(lo + b0 + glm::ivec3(x, y, z)) : tile;
+              }
+            }
+          }
+        }
+      }
+    }
+  });
+  auto volume = std::make_shared<Volume>(dims, VoxelFormat::F32,
+                                         static_cast<const std::byte*>(memory), std::move(keeper));
   glm::dvec3 spacing;
   glm::dmat4 model(1.0);
   for (int c = 0; c < 3; ++c) {
@@ -47,38 +126,15 @@ std::shared_ptr<Volume> densify(const SparseGrid& grid) {
   for (int c = 0; c < 3; ++c) corner += grid.axis[c] * (lo[c] - 0.5);
   model[3] = glm::dvec4(corner, 1.0);
   volume->setModelMatrix(model);
-  volume->computeRanges();
-
-  // Block ranges: tiles (constant over each leaf-sized block) unless a leaf stores the block.
-  auto blocks = std::make_shared<BlockRanges>();
-  blocks->blockSize = kLeaf;
-  blocks->gridDims = dims / kLeaf;
-  blocks->source = grid.source;
-  const std::size_t n =
-      static_cast<std::size_t>(blocks->gridDims.x) * blocks->gridDims.y * blocks->gridDims.z;
-  blocks->minValue.resize(n);
-  blocks->maxValue.resize(n);
-  const glm::ivec3 g = blocks->gridDims;
-  tbb::parallel_for(tbb::blocked_range<int>(0, g.z), [&](const tbb::blocked_range<int>& r) {
-    const auto lookup = grid.makeLookup();
-    for (int z = r.begin(); z != r.end(); ++z) {
-      for (int y = 0; y < g.y; ++y) {
-        for (int x = 0; x < g.x; ++x) {
-          const std::size_t i = (static_cast<std::size_t>(z) * g.y + y) * g.x + x;
-          const float v = lookup(lo + glm::ivec3(x, y, z) * kLeaf);
-          blocks->minValue[i] = blocks->maxValue[i] = v;
-        }
-      }
-    }
-  });
-  for (const SparseLeaf& leaf : grid.leaves) {
-    const glm::ivec3 b = (leaf.origin - lo) / kLeaf;
-    if (glm::any(glm::lessThan(leaf.origin, lo)) || glm::any(glm::greaterThanEqual(b, g))) continue;
-    const std::size_t i = (static_cast<std::size_t>(b.z) * g.y + b.y) * g.x + b.x;
-    blocks->minValue[i] = leaf.minValue;
-    blocks->maxValue[i] = leaf.maxValue;
-    ++blocks->storedBlocks;
+  ValueRange range{std::numeric_limits<double>::infinity(),
+                   -std::numeric_limits<double>::infinity()};
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(blocks->minValue[i] <= blocks->maxValue[i])) continue;  // a leaf of non-finite values
+    range.min = std::min(range.min, double(blocks->minValue[i]));
+    range.max = std::max(range.max, double(blocks->maxValue[i]));
   }
+  if (!(range.min <= range.max)) range = {0.0, 0.0};
+  volume->setRanges(range, nonFinite);
   volume->representations().set(std::shared_ptr<BlockRanges>(std::move(blocks)));
   return volume;
 }

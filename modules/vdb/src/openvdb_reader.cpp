@@ -91,13 +91,10 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
   }
   const openvdb::FloatTree& tree = grid->tree();
   for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-    float mn = std::numeric_limits<float>::infinity(), mx = -mn;
-    for (auto v = leaf->cbeginValueAll(); v; ++v) {
-      mn = std::min(mn, *v);
-      mx = std::max(mx, *v);
-    }
     const openvdb::Coord origin = leaf->origin();
-    sparse.leaves.push_back({{origin.x(), origin.y(), origin.z()}, mn, mx});
+    const auto& l = *leaf;
+    sparse.leaves.push_back(io::detail::leafSummary(
+        {origin.x(), origin.y(), origin.z()}, [&l](std::uint32_t v) { return l.getValue(v); }));
   }
   sparse.makeLookup = [grid]() -> std::function<float(const glm::ivec3&)> {
     auto acc = std::make_shared<openvdb::FloatGrid::ConstAccessor>(grid->getConstAccessor());

@@ -84,6 +84,9 @@ class Volume {
   // Computes data range and non-finite count from the voxels (multithreaded); also sets the
   // value range to the data range.
   void computeRanges();
+  // Sets what computeRanges() would find, for producers that know it without a pass over the
+  // voxels (a sparse file's leaves and tiles); also sets the value range to the data range.
+  void setRanges(ValueRange data, std::size_t nonFinite);
 
   double voxelAsDouble(std::size_t index) const;
   double voxelAsDouble(int x, int y, int z) const {

@@ -3,6 +3,7 @@
 // active box, its index-to-world map, its 8^3 leaves with their value ranges, and a value lookup.
 // densify() makes the dense volume over the leaf-aligned active box and attaches BlockRanges built
 // from the leaves (and the tiles between them), so ESS never scans the voxels.
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -15,8 +16,9 @@
 namespace voxflow::io::detail {
 
 struct SparseLeaf {
-  glm::ivec3 origin;  // index coordinates, multiples of 8
-  float minValue, maxValue;
+  glm::ivec3 origin;         // index coordinates, multiples of 8
+  float minValue, maxValue;  // over its finite values (inactive ones included)
+  std::uint32_t nonFinite = 0;
 };
 
 struct SparseGrid {
@@ -32,6 +34,14 @@ struct SparseGrid {
   std::function<std::function<float(const glm::ivec3&)>()> makeLookup;
 };
 
+// The dense volume over the leaf-aligned active box. Its voxels live in anonymous memory that is
+// only committed where written: leaves and non-zero tiles are filled, zero tiles stay untouched
+// pages, so a fog volume (background 0) costs memory for its leaves only, whatever its box, and
+// the brick pool, which reads only active bricks, never touches the rest. Data range and
+// non-finite count come from the leaves and tiles, not from a pass over the voxels.
 std::shared_ptr<Volume> densify(const SparseGrid& grid);
+
+// A leaf's range and non-finite count from its 512 values.
+SparseLeaf leafSummary(glm::ivec3 origin, const std::function<float(std::uint32_t)>& value);
 
 }  // namespace voxflow::io::detail

@@ -63,8 +63,9 @@ std::shared_ptr<Volume> readCcp4Volume(const std::filesystem::path& file);
 bool isVtiFile(const std::filesystem::path& file);
 std::shared_ptr<Volume> readVtiVolume(const std::filesystem::path& file);
 
-// NanoVDB (.nvdb; the first grid, float; plain or ZIP-coded): densified to f32 over the
-// leaf-aligned box of the active voxels (tiles and background fill what no leaf stores), in the
+// NanoVDB (.nvdb; the first grid, float; plain or ZIP-coded): f32 over the leaf-aligned box of
+// the active voxels (tiles and background fill what no leaf stores; memory is committed only
+// for leaves and non-zero tiles, voxflow/io/sparse_volume.hpp), in the
 // grid's world space (its affine index-to-world map); the leaves' and tiles' value ranges are
 // attached as BlockRanges, from which ESSInfoGenerator builds its statistics without a voxel
 // pass. Throws voxflow::Error when this build has no NanoVDB (libnanovdb-dev).
