@@ -277,11 +277,17 @@ links:
     path.write_text(text)
 
 
-def voxflow_frames(voxflow, workspace, frames, out_dir):
+def voxflow_frames(voxflow, workspace, frames, out_dir, brick_sizes):
+    """Median ms per (caster, ESS brick size); brute force does not depend on the brick size."""
     subprocess.run([voxflow, "bench", str(workspace), "--frames", str(frames), "--no-reference",
+                    "--sweep", "ess.brickSize=" + ",".join(str(b) for b in brick_sizes),
                     "-q", "-o", str(out_dir)], check=True, stdout=subprocess.DEVNULL)
     results = json.loads((out_dir / "bench.json").read_text())["results"]
-    return {r["raycaster"]: r["wall_ms"]["median"] for r in results}
+    out = {}
+    for r in results:
+        brick = int(r["config"].split("=")[1]) if "=" in r["config"] else brick_sizes[0]
+        out[(r["raycaster"], brick)] = r["wall_ms"]["median"]
+    return out
 
 
 def png_pixels(path):
@@ -314,9 +320,13 @@ def main():
     p.add_argument("--size", type=int, default=512)
     p.add_argument("--frames", type=int, default=5, help="timed frames per renderer and round")
     p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--brick-sizes", default="8,16",
+                   help="ESS brick sizes tried for the octree and BVH casters; each is reported "
+                        "at its best")
     p.add_argument("--out", default="out/bench/peers")
     args = p.parse_args()
     args.volumes = args.volumes.split(",")
+    args.brick_sizes = [int(b) for b in args.brick_sizes.split(",")]
     out = Path(args.out)
     work = out / "work"
     work.mkdir(parents=True, exist_ok=True)
@@ -342,16 +352,28 @@ def main():
                          for cls, ident in VTK_MAPPERS}
         for r in vtk_renderers.values():
             r.frames(1)  # warm-up: texture upload, shader compilation
-        times = {ident: [] for _, ident in VTK_MAPPERS + VOXFLOW_CASTERS}
+        times = {ident: [] for _, ident in VTK_MAPPERS}
+        per_brick = {}  # (caster, brick size) -> medians of the rounds
         for rnd in range(args.rounds):
             # A/B alternation: VTK GPU, voxflow, VTK fixed point, in every round.
             times["vtk_gpu"] += vtk_renderers["vtk_gpu"].frames(args.frames)
-            for ident, ms in voxflow_frames(args.voxflow, ws, args.frames,
-                                            work / f"{name}_bench").items():
-                times[ident].append(ms)
+            for key, ms in voxflow_frames(args.voxflow, ws, args.frames, work / f"{name}_bench",
+                                          args.brick_sizes).items():
+                per_brick.setdefault(key, []).append(ms)
             times["vtk_fixed_point"] += vtk_renderers["vtk_fixed_point"].frames(args.frames)
             log(f"{name}: round {rnd + 1}/{args.rounds}: " + ", ".join(
-                f"{k} {statistics.median(v):.0f} ms" for k, v in times.items() if v))
+                f"{k} {statistics.median(v):.0f} ms" for k, v in times.items() if v) + ", " +
+                ", ".join(f"{c}@{b} {statistics.median(v):.0f} ms"
+                          for (c, b), v in sorted(per_brick.items())))
+        # Each voxflow caster at its best ESS brick size on this volume.
+        best_brick = {}
+        for _, ident in VOXFLOW_CASTERS:
+            candidates = {b: v for (c, b), v in per_brick.items() if c == ident}
+            if ident == "brute":  # no ESS: one configuration, not the best of several
+                candidates = {args.brick_sizes[0]: candidates[args.brick_sizes[0]]}
+            b = min(candidates, key=lambda k: statistics.median(candidates[k]))
+            best_brick[ident] = None if ident == "brute" else b
+            times[ident] = candidates[b]
         # Images: voxflow's exports, VTK's read back.
         (work / f"{name}_images").mkdir(exist_ok=True)
         subprocess.run([args.voxflow, "run", str(ws), "-q", "-o", str(work / f"{name}_images")],
@@ -364,6 +386,7 @@ def main():
         for ident, t in times.items():
             median = statistics.median(t)
             rows.append(dict(volume=name, renderer=ident, median_ms=median,
+                             ess_brick_size=best_brick.get(ident),
                              min_ms=min(t), max_ms=max(t),
                              speedup_vs_fastest_vtk=fastest_vtk / median,
                              vs_voxflow_brute=differences(imgs[ident], imgs["brute"]),
@@ -372,14 +395,16 @@ def main():
 
     (out / "peers.json").write_text(json.dumps(dict(
         config=dict(size=args.size, frames=args.frames, rounds=args.rounds,
+                    ess_brick_sizes=args.brick_sizes,
                     vtk=vtk.vtkVersion.GetVTKVersion(), sampling="one sample per voxel",
                     shading=False), results=rows), indent=1))
     with open(out / "peers.csv", "w") as f:
-        f.write("volume,renderer,median_ms,min_ms,max_ms,speedup_vs_fastest_vtk,"
+        f.write("volume,renderer,ess_brick_size,median_ms,min_ms,max_ms,speedup_vs_fastest_vtk,"
                 "mean_abs_vs_brute_255,max_abs_vs_brute_255,mean_abs_vs_vtk_gpu_255,"
                 "max_abs_vs_vtk_gpu_255\n")
         for r in rows:
-            f.write(f"{r['volume']},{r['renderer']},{r['median_ms']:.2f},{r['min_ms']:.2f},"
+            f.write(f"{r['volume']},{r['renderer']},{r['ess_brick_size'] or ''},"
+                    f"{r['median_ms']:.2f},{r['min_ms']:.2f},"
                     f"{r['max_ms']:.2f},{r['speedup_vs_fastest_vtk']:.3f},"
                     f"{r['vs_voxflow_brute']['mean_abs_255']:.3f},"
                     f"{r['vs_voxflow_brute']['max_abs_255']:.1f},"
