@@ -155,6 +155,8 @@ void main() {
         }
         s = box.y;
       }
+      // A batch that did not fill holds every box left along the segment: no need to look again.
+      if (count < kBatch) break;
     }
   }
 #ifdef TRAVERSAL_STATISTICS
