@@ -538,3 +538,40 @@ TEST(VtkReaders, DicomSeriesKeepValuesAndPatientGeometry) {
     EXPECT_NE(std::string(e.what()).find("s3.dcm"), std::string::npos) << e.what();
   }
 }
+
+TEST(VtkReaders, MetaImageTransformMatrixOrientsTheVolume) {
+  // VTK 9.1's reader ignores TransformMatrix; voxflow applies it (axis vectors one after another,
+  // as ITK writes them) with Offset as the first voxel's centre.
+  vvtk::registerReaders();
+  const fs::path file = tempDir("mha_oriented") / "oblique.mha";
+  {
+    std::ofstream out(file, std::ios::binary);
+    out << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+           "CompressedData = False\nTransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 5 -3 2\n"
+           "ElementSpacing = 0.5 1 2\nDimSize = 4 3 2\nElementType = MET_UCHAR\n"
+           "ElementDataFile = LOCAL\n";
+    for (int v = 0; v < 24; ++v) out.put(static_cast<char>(v));
+  }
+  auto v = io::readVolume(file);
+  ASSERT_EQ(v->dimensions(), glm::ivec3(4, 3, 2));
+  const glm::dvec3 axes[3] = {{0, 1, 0}, {-1, 0, 0}, {0, 0, 1}};
+  for (int k = 0; k < 2; ++k) {
+    for (int j = 0; j < 3; ++j) {
+      for (int i = 0; i < 4; ++i) {
+        const glm::dvec3 t = (glm::dvec3(i, j, k) + 0.5) / glm::dvec3(4, 3, 2);
+        const glm::dvec3 p(v->textureToWorld() * glm::dvec4(t, 1.0));
+        const glm::dvec3 expected =
+            glm::dvec3(5, -3, 2) + axes[0] * (0.5 * i) + axes[1] * (1.0 * j) + axes[2] * (2.0 * k);
+        EXPECT_NEAR(glm::length(p - expected), 0.0, 1e-9) << i << " " << j << " " << k;
+        EXPECT_EQ(v->voxelAsDouble(i, j, k), i + 4 * j + 12 * k);
+      }
+    }
+  }
+  // A malformed matrix is one clear error (VTK's parser already refuses this one).
+  std::ofstream(file.parent_path() / "bad_matrix.mha", std::ios::binary)
+      << "ObjectType = Image\nNDims = 3\nTransformMatrix = 1 0 0\nElementSpacing = 1 1 1\n"
+         "DimSize = 1 1 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n"
+      << '\0';
+  test::expectReadErrorNamingTheFile([](const fs::path& f) { io::readVolume(f); },
+                                     file.parent_path() / "bad_matrix.mha");
+}

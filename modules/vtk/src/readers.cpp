@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <vtkCommand.h>
 #include <vtkDICOMImageReader.h>
@@ -93,11 +94,14 @@ std::string trim(const std::string& s) {
 // VTK's MetaIO reader prints a message and returns a partly filled image when the data is
 // short, so the header's size is checked first: the data (local, or one detached file) must hold
 // DimSize x ElementType x channels bytes (CompressedDataSize when compressed).
-void checkMetaImageSize(const fs::path& file) {
+// The MetaImage header's "Key = value" lines up to ElementDataFile; `headerEnd` is the offset
+// of the data after it (-1 when there is no ElementDataFile line).
+std::map<std::string, std::string> metaImageHeader(const fs::path& file,
+                                                   std::streamoff& headerEnd) {
   std::ifstream in(file, std::ios::binary);
   std::map<std::string, std::string> header;
   std::string line;
-  std::streamoff headerEnd = -1;
+  headerEnd = -1;
   while (std::getline(in, line)) {
     const auto eq = line.find('=');
     if (eq == std::string::npos) break;
@@ -108,6 +112,19 @@ void checkMetaImageSize(const fs::path& file) {
       break;
     }
   }
+  return header;
+}
+
+std::vector<double> numbersOf(const std::string& text) {
+  std::istringstream in(text);
+  std::vector<double> v;
+  double x;
+  while (in >> x) v.push_back(x);
+  return v;
+}
+
+void checkMetaImageSize(const fs::path& file, std::map<std::string, std::string> header,
+                        std::streamoff headerEnd) {
   if (headerEnd < 0) return;  // VTK's reader reports what is missing
   static const std::map<std::string, std::uintmax_t> sizes = {
       {"MET_CHAR", 1},  {"MET_UCHAR", 1},  {"MET_SHORT", 2},     {"MET_USHORT", 2},
@@ -173,9 +190,49 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
   if (!reader->CanReadFile(file.c_str())) {
     throw Error("not a MetaImage file (no ObjectType/NDims header VTK recognises)", fileAt(file));
   }
-  checkMetaImageSize(file);
+  std::streamoff headerEnd = -1;
+  const auto header = metaImageHeader(file, headerEnd);
+  checkMetaImageSize(file, header, headerEnd);
   reader->SetFileName(file.c_str());
-  return convert(runReader(reader.Get(), file, "MetaImage"), file);
+  auto volume = convert(runReader(reader.Get(), file, "MetaImage"), file);
+  // VTK 9.1's reader ignores the orientation: apply TransformMatrix (also spelled Rotation or
+  // Orientation) here. MetaIO lists the axes' direction vectors one after another (ITK writes
+  // its direction matrix transposed), and Offset (or Position, Origin) is the first voxel's
+  // centre.
+  for (const char* key : {"TransformMatrix", "Rotation", "Orientation"}) {
+    const auto it = header.find(key);
+    if (it == header.end()) continue;
+    const std::vector<double> m = numbersOf(it->second);
+    if (m.size() != 9) {
+      throw Error(
+          std::string(key) + " needs 9 numbers for a 3D image, got " + std::to_string(m.size()),
+          fileAt(file));
+    }
+    glm::dvec3 offset(0.0);
+    for (const char* o : {"Offset", "Position", "Origin"}) {
+      if (const auto oi = header.find(o); oi != header.end()) {
+        const std::vector<double> v = numbersOf(oi->second);
+        if (v.size() == 3) offset = {v[0], v[1], v[2]};
+        break;
+      }
+    }
+    glm::dmat4 model(1.0);
+    for (int c = 0; c < 3; ++c) {
+      const glm::dvec3 axis(m[3 * c], m[3 * c + 1], m[3 * c + 2]);
+      if (!(glm::length(axis) > 1e-9)) {
+        throw Error(std::string(key) + " has a zero axis", fileAt(file));
+      }
+      model[c] = glm::dvec4(glm::normalize(axis), 0.0);
+    }
+    const glm::dvec3 s = volume->spacing();
+    const glm::dvec3 corner =
+        offset - 0.5 * (glm::dvec3(model[0]) * s.x + glm::dvec3(model[1]) * s.y +
+                        glm::dvec3(model[2]) * s.z);
+    model[3] = glm::dvec4(corner, 1.0);
+    volume->setModelMatrix(model);
+    break;
+  }
+  return volume;
 }
 
 std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
