@@ -207,10 +207,7 @@ class VtkRenderer:
     def pixels(self):
         self.grab.Modified()
         self.grab.Update()
-        out = self.grab.GetOutput()
-        w, h, _ = out.GetDimensions()
-        arr = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 3)
-        return arr[::-1].astype(np.float64) / 255.0  # top row first
+        return rgb_of(self.grab.GetOutput())
 
 
 # ---- voxflow ------------------------------------------------------------------------------
@@ -290,15 +287,19 @@ def voxflow_frames(voxflow, workspace, frames, out_dir, brick_sizes):
     return out
 
 
+def rgb_of(image):
+    """An 8-bit vtkImageData's RGB as floats in [0,1], top row first."""
+    w, h, _ = image.GetDimensions()
+    comps = image.GetNumberOfScalarComponents()
+    arr = numpy_support.vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, comps)
+    return arr[::-1, :, :3].astype(np.float64) / 255.0
+
+
 def png_pixels(path):
     r = vtk.vtkPNGReader()
     r.SetFileName(str(path))
     r.Update()
-    out = r.GetOutput()
-    w, h, _ = out.GetDimensions()
-    comps = out.GetNumberOfScalarComponents()
-    arr = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, comps)
-    return arr[::-1, :, :3].astype(np.float64) / 255.0
+    return rgb_of(r.GetOutput())
 
 
 def differences(a, b):

@@ -158,11 +158,6 @@ const VolumeReader* findModuleReader(const fs::path& file) {
   }
   return nullptr;
 }
-bool hasDicomPreamble(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  char magic[132] = {};
-  return in.read(magic, sizeof magic) && std::string(magic + 128, 4) == "DICM";
-}
 // The optional module that reads `file`'s format, or empty.
 std::string moduleFor(const fs::path& file) {
   const std::string ext = lower(file.extension().string());
@@ -180,14 +175,19 @@ void registerVolumeReader(VolumeReader reader) {
   moduleReaders().push_back(std::move(reader));
 }
 
+bool isDicomFile(const fs::path& file) {
+  if (lower(file.extension().string()) == ".dcm") return true;
+  std::ifstream in(file, std::ios::binary);
+  char magic[132] = {};
+  return in.read(magic, sizeof magic) && std::string(magic + 128, 4) == "DICM";
+}
+
 bool isDicomSeriesFolder(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_directory(path, ec)) return false;
   for (const auto& entry : fs::directory_iterator(path, ec)) {
     if (!entry.is_regular_file()) continue;
-    if (lower(entry.path().extension().string()) == ".dcm" || hasDicomPreamble(entry.path())) {
-      return true;
-    }
+    if (isDicomFile(entry.path())) return true;
   }
   return false;
 }

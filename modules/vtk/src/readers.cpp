@@ -244,13 +244,7 @@ std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
     for (const auto& e : fs::directory_iterator(path, ec)) {
-      if (!e.is_regular_file()) continue;
-      std::string ext = e.path().extension().string();
-      for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      std::ifstream in(e.path(), std::ios::binary);
-      char magic[132] = {};
-      const bool preamble = in.read(magic, sizeof magic) && std::string(magic + 128, 4) == "DICM";
-      if (ext == ".dcm" || preamble) files.push_back(e.path());
+      if (e.is_regular_file() && io::isDicomFile(e.path())) files.push_back(e.path());
     }
     if (files.empty()) throw Error("the folder holds no DICOM files", fileAt(path));
   } else {

@@ -70,7 +70,9 @@ vtkStandardNewMacro(vtkVoxflowVolumeMapper)
 }  // namespace
 
 vtkVoxflowVolumeMapper::vtkVoxflowVolumeMapper()
-    : Raycaster(std::make_unique<voxflow::vtk::HostRaycaster>()) {}
+    : Raycaster(std::make_unique<voxflow::vtk::HostRaycaster>()) {
+  this->Raycaster->setProperty("samplingRate=" + number(this->SamplingRate));
+}
 
 vtkVoxflowVolumeMapper::~vtkVoxflowVolumeMapper() = default;
 
@@ -105,7 +107,6 @@ void vtkVoxflowVolumeMapper::SetRaycasterProperty(const char* assignment) {
   try {
     this->LastError.clear();
     this->Raycaster->setProperty(assignment ? assignment : "");
-    this->Assignments.emplace_back(assignment);  // replayed when the ray caster is rebuilt
     this->Modified();
   } catch (const std::exception& e) {
     this->LastError = e.what();
@@ -117,8 +118,8 @@ void vtkVoxflowVolumeMapper::SetVoxflowContext(std::shared_ptr<voxflow::gl::Cont
   this->UserContext = context;
   auto caster = std::make_unique<voxflow::vtk::HostRaycaster>(std::move(context));
   caster->setRaycaster(this->Raycaster->raycaster());
-  caster->setProperty("samplingRate=" + number(this->SamplingRate));
-  for (const std::string& a : this->Assignments) caster->setProperty(a);
+  // Every setting so far (the sampling rate among them), as the old ray caster kept them.
+  for (const std::string& a : this->Raycaster->assignments()) caster->setProperty(a);
   this->Raycaster = std::move(caster);
   this->LastInput = nullptr;
   this->PropertyTime = 0;

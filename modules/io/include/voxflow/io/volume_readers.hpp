@@ -25,7 +25,9 @@ struct VolumeReader {
   std::function<std::shared_ptr<Volume>(const std::filesystem::path&)> read;
 };
 void registerVolumeReader(VolumeReader reader);
-// Whether `path` is a folder holding DICOM files (by extension or the "DICM" preamble).
+// Whether `file` is a DICOM file (by extension or the "DICM" preamble), and whether `path` is a
+// folder holding any.
+bool isDicomFile(const std::filesystem::path& file);
 bool isDicomSeriesFolder(const std::filesystem::path& path);
 std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file);
 std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file);

@@ -7,6 +7,7 @@
 // restored before render() returns.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "voxflow/core/camera.hpp"
 #include "voxflow/core/evaluator.hpp"
@@ -38,6 +39,8 @@ class HostRaycaster {
   // "property=value" on the ray caster (workspace syntax, e.g. "samplingRate=2"), kept across
   // setRaycaster() where the new caster has the property.
   void setProperty(const std::string& assignment);
+  // The assignments made so far, the last one per property, in order.
+  const std::vector<std::string>& assignments() const { return assignments_; }
 
   struct View {
     Camera camera;

@@ -8,7 +8,6 @@
 // without multisampling (it reads VTK's depth buffer).
 #include <memory>
 #include <string>
-#include <vector>
 
 #include <vtkVolumeMapper.h>
 
@@ -65,7 +64,6 @@ class vtkVoxflowVolumeMapper : public vtkVolumeMapper {
 
   std::unique_ptr<voxflow::vtk::HostRaycaster> Raycaster;
   std::shared_ptr<voxflow::gl::Context> UserContext;
-  std::vector<std::string> Assignments;  // SetRaycasterProperty calls, in order
   std::shared_ptr<voxflow::Volume> Volume;
   double DataModel[16] = {};  // the volume's model matrix before the prop's, column-major
   vtkDataObject* LastInput = nullptr;
