@@ -212,8 +212,9 @@ TEST_P(LookingGlassSwizzlerTest, OtherQuiltAspectsAreFittedAndViewsCanBeBlended)
 }
 
 TEST_P(LookingGlassSwizzlerTest, QuiltsRoundTripThroughTheirFileNames) {
-  const auto dir = std::filesystem::temp_directory_path() / "voxflow_quilt_test";
-  std::filesystem::create_directories(dir);
+  // A folder of its own: the two backends' runs of this test may run at the same time.
+  const TempDir tmp;
+  const auto& dir = tmp.path();
   // A padded quilt (3 extra pixels right and top) written with its _qs name...
   auto quilt = viewCodedQuilt({8, 6}, {21, 28}, {3, 3});
   Network net;
