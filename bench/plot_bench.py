@@ -51,7 +51,15 @@ def main(src, dst):
     ax.set_yscale("log")
     cfg = data["config"]
     ax.set_title(f"{data['workspace']}: {cfg['views']} view(s) x {cfg['frames']} frames, "
-                 f"reference at {cfg['reference_rate']} samples/voxel", fontsize=9)
+                 f"reference converged to {255 * cfg.get('reference_tolerance', 0):.2g}/255 "
+                 f"(from {cfg.get('reference_start_rate', cfg.get('reference_rate'))} "
+                 f"samples/voxel, cap {cfg.get('reference_max_rate', '-')})", fontsize=9)
+    # Rows whose reference did not converge: their error is known only to within its estimate.
+    loose = [r for r in results if r.get("reference_converged") is False]
+    if loose:
+        ax.errorbar([r["wall_ms"]["median"] for r in loose], [max(r["rmse"], 1e-12) for r in loose],
+                    yerr=[r["reference_error_estimate"] or 0 for r in loose], fmt="x", color="red",
+                    label="reference not converged (bar: its error estimate)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.text(0.01, 0.01, cfg.get("gl", ""), fontsize=6, alpha=0.7)

@@ -122,7 +122,7 @@ int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inou
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
-  vec4 acc = vec4(0.0);
+  RayState st = startRay();
   int visits = 0, boxesEntered = 0, samplesTaken = 0;
   RaySegment seg;
   if (bvhBoxCount > 0 && raySegment(px, seg) && seg.samples > 0) {
@@ -148,11 +148,21 @@ void main() {
         for (; j < seg.samples; ++j) {
           if (seg.s0 + float(j) * seg.dt >= box.y) break;
           ++samplesTaken;
-          if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) {
+          if (integrateSample(st, seg, j)) {
             done = true;
             break;
           }
         }
+#ifdef PREINTEGRATED
+        // Pre-integrated, the stretch from the last sample here into skipped space belongs to the
+        // next sample (whatever its brick), so it is taken now: what stays skipped is only stretches
+        // that lie wholly in inactive bricks, which are transparent (docs/accuracy.md).
+        if (!done && j < seg.samples) {
+          ++samplesTaken;
+          done = integrateSample(st, seg, j);
+          ++j;
+        }
+#endif
         s = box.y;
       }
       // A batch that did not fill holds every box left along the segment: no need to look again.
@@ -163,5 +173,5 @@ void main() {
   imageStore(statisticsImage, px,
              vec4(float(boxesEntered), float(visits), float(samplesTaken), 1.0));
 #endif
-  storePixel(px, acc);
+  storePixel(px, st.acc);
 }

@@ -17,6 +17,15 @@ uniform int jobOffset;
 uniform ivec3 brick;
 uniform ivec3 gridDims;
 uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates
+#ifdef PREINTEGRATED
+// Active flag per brick, bit b % 32 of word b / 32: pre-integrated, a brick's pass also takes the
+// sample after its last one when that sample's brick is inactive (no pass of its own takes it).
+layout(std430, binding = 2) readonly buffer ActiveBricks { uint activeBits[]; };
+bool brickActive(ivec3 b) {
+  int n = (b.z * gridDims.y + b.y) * gridDims.x + b.x;
+  return ((activeBits[n >> 5] >> uint(n & 31)) & 1u) != 0u;
+}
+#endif
 
 void main() {
   int job = jobOffset + int(gl_WorkGroupID.z);
@@ -44,13 +53,27 @@ void main() {
   int j0 = max(0, int(floor((sa - seg.s0) / seg.dt)) - 1);
   int j1 = min(seg.samples - 1, int(ceil((sb - seg.s0) / seg.dt)) + 1);
   int at = b.z + (tilePixel.y - c.y) * b.w + (tilePixel.x - c.x);
-  vec4 acc = subBufferPixels[at];
-  if (acc.a >= ertThreshold) return;  // early termination within the sub-buffer
+  RayState st = startRay();
+  st.acc = subBufferPixels[at];
+  if (st.acc.a >= ertThreshold) return;  // early termination within the sub-buffer
+  int lastOwned = -1;
+  bool done = false;
   for (int j = j0; j <= j1; ++j) {
     vec3 p = samplePosition(seg, j);
     ivec3 owner = clamp(ivec3(floor(p * gridScale)), ivec3(0), gridDims - 1);
     if (owner != brick) continue;
-    if (integrateSample(acc, p, seg.toEye)) break;
+    lastOwned = j;
+    if (integrateSample(st, seg, j)) {
+      done = true;
+      break;
+    }
   }
-  subBufferPixels[at] = acc;
+#ifdef PREINTEGRATED
+  int t = lastOwned + 1;
+  if (!done && lastOwned >= 0 && t < seg.samples) {
+    ivec3 owner = clamp(ivec3(floor(samplePosition(seg, t) * gridScale)), ivec3(0), gridDims - 1);
+    if (owner != brick && !brickActive(owner)) integrateSample(st, seg, t);
+  }
+#endif
+  subBufferPixels[at] = st.acc;
 }

@@ -37,7 +37,7 @@ float boxExit(vec3 g0, vec3 gd, vec3 lo, vec3 hi) {
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
-  vec4 acc = vec4(0.0);
+  RayState st = startRay();
   int visits = 0, samplesTaken = 0, leaves = 0;
   RaySegment seg;
   if (raySegment(px, seg) && seg.samples > 0) {
@@ -81,11 +81,21 @@ void main() {
         for (; j < seg.samples; ++j) {
           if (seg.s0 + float(j) * seg.dt >= sx) break;
           ++samplesTaken;
-          if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) {
+          if (integrateSample(st, seg, j)) {
             done = true;
             break;
           }
         }
+#ifdef PREINTEGRATED
+        // Pre-integrated, the stretch from the last sample here into skipped space belongs to the
+        // next sample (whatever its brick), so it is taken now: what stays skipped is only stretches
+        // that lie wholly in inactive bricks, which are transparent (docs/accuracy.md).
+        if (!done && j < seg.samples) {
+          ++samplesTaken;
+          done = integrateSample(st, seg, j);
+          ++j;
+        }
+#endif
       } else {
         level = min(level + 1, top);
       }
@@ -95,5 +105,5 @@ void main() {
 #ifdef TRAVERSAL_STATISTICS
   imageStore(statisticsImage, px, vec4(float(visits), float(samplesTaken), float(leaves), 1.0));
 #endif
-  storePixel(px, acc);
+  storePixel(px, st.acc);
 }

@@ -8,12 +8,12 @@ layout(local_size_x = 8, local_size_y = 8) in;
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
-  vec4 acc = vec4(0.0);
+  RayState st = startRay();
   RaySegment seg;
   if (raySegment(px, seg)) {
     for (int j = 0; j < seg.samples; ++j) {
-      if (integrateSample(acc, samplePosition(seg, j), seg.toEye)) break;
+      if (integrateSample(st, seg, j)) break;
     }
   }
-  storePixel(px, acc);
+  storePixel(px, st.acc);
 }

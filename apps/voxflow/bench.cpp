@@ -20,8 +20,9 @@
 #include "voxflow/core/render_description.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/objects.hpp"
+#include "voxflow/io/image_io.hpp"
+#include "voxflow/reference/converged_reference.hpp"
 #include "voxflow/reference/image_metrics.hpp"
-#include "voxflow/reference/reference_renderer.hpp"
 
 namespace voxflow::cli {
 
@@ -31,15 +32,20 @@ namespace {
 
 const char* kBenchHelp =
     "usage: voxflow bench WORKSPACE [--sweep proc.prop=v1,v2,...] [--orbit N] [--frames N]\n"
-    "                     [--set proc.prop=value ...] [--reference-rate R] [--no-reference]\n"
-    "                     [--baseline RAYCASTER] [--warm-up-once] [-o DIR]\n"
+    "                     [--set proc.prop=value ...] [--reference-rate R]\n"
+    "                     [--reference-tolerance T] [--reference-max-rate M] [--no-reference]\n"
+    "                     [--write-reference] [--baseline RAYCASTER] [--warm-up-once] [-o DIR]\n"
     "                     [--gl auto|egl|osmesa] [-q]\n"
     "\n"
     "For every configuration (the product of all --sweep lists) and every camera of an orbit\n"
     "of N views around the look-at point (default 1: the workspace's camera), renders N frames\n"
     "(default 5, after one warm-up) and records each ray caster's wall and GPU time (median,\n"
     "min, max), the peak CPU memory and the GPU texture/buffer bytes, and its error against the\n"
-    "reference renderer (R samples per voxel, default 16, no early termination). Writes\n"
+    "reference renderer (pre-integrated, no early termination). The reference's own error is\n"
+    "estimated as the largest channel change between R and 2R samples per voxel (default R 8),\n"
+    "doubling until it is at most T (default 0.25/255) or the rate reaches M (default 128); the\n"
+    "estimate, the rate and whether it converged go into every row. --write-reference writes\n"
+    "each reference image (linear RGBA, OpenEXR) to DIR/reference/. Writes\n"
     "bench.csv, bench.json and, when Python with matplotlib is found ($VOXFLOW_BENCH_PYTHON, or\n"
     "build/bench-venv made by 'make bench'), an error-against-time plot bench.png with the\n"
     "Pareto front marked, to DIR (default out/bench/<workspace name>/).\n"
@@ -88,18 +94,6 @@ double peakRssMiB() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux reports KiB
-}
-
-std::string sceneKey(const RenderDescription& d) {
-  // Everything the reference image depends on (not the sampling rate or ERT).
-  std::ostringstream k;
-  k.precision(17);
-  k << d.volume.get() << "|" << YAML::Dump(ValueCodec<TransferFunction>::encode(d.transferFunction))
-    << "|" << YAML::Dump(ValueCodec<Camera>::encode(d.camera)) << "|" << d.imageSize.x << "x"
-    << d.imageSize.y << "|" << d.background.r << "," << d.background.g << "," << d.background.b
-    << "," << d.background.a << "|" << d.shading.enabled << d.shading.ambient << d.shading.diffuse
-    << d.shading.specular << d.shading.shininess;
-  return k.str();
 }
 
 Camera orbitCamera(const Camera& c, int i, int n) {
@@ -154,6 +148,16 @@ struct Row {
   double maxAbsVsBaseline = NAN;  // largest per-channel difference to the baseline's image
   double peakRssMiB = 0;
   std::size_t gpuBytes = 0;
+  // The references of its views: the finest rate, the largest error estimate, all converged.
+  double referenceRate = NAN, referenceError = NAN;
+  bool referenceConverged = true;
+  std::vector<std::string> referenceImages;  // with --write-reference
+};
+
+// A reference image with what is known of it, and its file when written.
+struct CachedReference {
+  reference::ConvergedReference ref;
+  std::string file;
 };
 
 }  // namespace
@@ -167,10 +171,23 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   const int orbit = static_cast<int>(parseFraction(o.value("--orbit", "1"), "--orbit"));
   const int frames = static_cast<int>(parseFraction(o.value("--frames", "5"), "--frames"));
   if (orbit < 1 || frames < 1) throw usage("--orbit and --frames must be at least 1");
-  reference::ReferenceOptions refOpt;
-  refOpt.samplingRate = parseFraction(o.value("--reference-rate", "16"), "--reference-rate");
-  if (!(refOpt.samplingRate > 0.0)) throw usage("--reference-rate must be positive");
+  reference::ConvergenceOptions refOpt;
+  refOpt.startRate = parseFraction(o.value("--reference-rate", "8"), "--reference-rate");
+  refOpt.tolerance =
+      parseFraction(o.value("--reference-tolerance", "0.25/255"), "--reference-tolerance");
+  refOpt.maxRate = parseFraction(o.value("--reference-max-rate", "128"), "--reference-max-rate");
+  if (!(refOpt.startRate > 0.0)) throw usage("--reference-rate must be positive");
+  if (!(refOpt.tolerance >= 0.0)) throw usage("--reference-tolerance must be >= 0");
+  if (!(refOpt.maxRate >= 2.0 * refOpt.startRate)) {
+    throw usage(
+        "--reference-max-rate must be at least twice --reference-rate (the estimate "
+        "needs two images)");
+  }
   const bool withReference = !o.flag("--no-reference");
+  const bool writeReference = o.flag("--write-reference");
+  if (writeReference && !withReference) {
+    throw usage("--write-reference and --no-reference exclude each other");
+  }
   const bool warmUpOnce = o.flag("--warm-up-once");
   const std::string baselineId = o.value("--baseline", "");
   std::vector<Sweep> sweeps;
@@ -236,7 +253,9 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   auto ctx = makeEvaluationContext(o.gl, o.quiet, out, err);
   Evaluator evaluator(*net);
   evaluator.setGpuTimerFactory(gpuTimers(*ctx));
-  std::map<std::string, std::shared_ptr<Image>> references;
+  // Keyed by everything a reference depends on, the volume by its identity (never its address:
+  // a sweep's next volume can land on a freed one's).
+  std::map<std::string, CachedReference> references;
   std::vector<Row> rows;
   const std::size_t totalSteps = configs.size() * static_cast<std::size_t>(orbit);
   std::size_t step = 0;
@@ -255,6 +274,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     for (const auto& a : config) configText += (configText.empty() ? "" : " ") + a;
     std::map<Processor*, std::vector<double>> wall, gpu;
     std::map<Processor*, std::vector<reference::ImageMetrics>> errors;
+    std::map<Processor*, std::vector<const CachedReference*>> usedReferences;
     std::map<Processor*, double> maxVsBaseline;
     std::size_t gpuBytes = 0;
     gl::resetGpuBytesPeak();
@@ -289,12 +309,27 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         }
         if (!withReference) continue;
         const RenderDescription scene = dynamic_cast<ReferenceComparable*>(p)->renderDescription();
-        const std::string key = sceneKey(scene);
-        if (!references.count(key)) {
-          progress("reference");
-          references[key] = reference::renderReferenceImage(scene, refOpt);
+        const std::string key = reference::referenceKey(scene, refOpt);
+        auto it = references.find(key);
+        if (it == references.end()) {
+          reference::ConvergenceOptions co = refOpt;
+          co.onRate = [&](double rate) {
+            std::ostringstream what;
+            what << "reference at " << rate << " samples/voxel";
+            progress(what.str());
+          };
+          CachedReference c{reference::renderConvergedReference(scene, co), {}};
+          if (writeReference) {
+            const fs::path file =
+                dir / "reference" / ("reference_" + std::to_string(references.size()) + ".exr");
+            fs::create_directories(file.parent_path());
+            io::writeImage(*c.ref.image, file);
+            c.file = file.string();
+          }
+          it = references.emplace(key, std::move(c)).first;
         }
-        errors[p].push_back(reference::compareImages(*imageOf(p), *references[key]));
+        usedReferences[p].push_back(&it->second);
+        errors[p].push_back(reference::compareImages(*imageOf(p), *it->second.ref.image));
       }
       ++step;
     }
@@ -315,6 +350,15 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
       }
       r.psnr = r.rmse > 0 ? 20.0 * std::log10(1.0 / r.rmse) : INFINITY;
       if (!withReference) r.rmse = r.psnr = r.maxAbs = r.failFraction = NAN;
+      for (const CachedReference* c : usedReferences[p]) {
+        r.referenceRate =
+            std::isnan(r.referenceRate) ? c->ref.rate : std::max(r.referenceRate, c->ref.rate);
+        r.referenceError = std::isnan(r.referenceError)
+                               ? c->ref.errorEstimate
+                               : std::max(r.referenceError, c->ref.errorEstimate);
+        r.referenceConverged = r.referenceConverged && c->ref.converged;
+        if (!c->file.empty()) r.referenceImages.push_back(c->file);
+      }
       if (baseline) {
         r.speedup = stats(wall[baseline]).median / r.wall.median;
         r.maxAbsVsBaseline = maxVsBaseline[p];
@@ -330,11 +374,14 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   std::ostringstream csv, json;
   csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
          "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,fail_fraction_1_255,"
-         "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline\n";
+         "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline,reference_rate,"
+         "reference_error_estimate,reference_converged\n";
   json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
        << "\"views\": " << orbit << ", \"frames\": " << frames
-       << ", \"reference_rate\": " << (withReference ? refOpt.samplingRate : 0.0)
-       << ", \"baseline\": \"" << jsonEscape(baselineId) << "\", \"gl\": \""
+       << ", \"reference_start_rate\": " << (withReference ? refOpt.startRate : 0.0)
+       << ", \"reference_tolerance\": " << refOpt.tolerance
+       << ", \"reference_max_rate\": " << refOpt.maxRate << ", \"baseline\": \""
+       << jsonEscape(baselineId) << "\", \"gl\": \""
        << jsonEscape(ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "")
        << "\", \"sets\": [";
   for (std::size_t i = 0; i < o.sets.size(); ++i)
@@ -347,7 +394,9 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         << "," << r.gpu.min << "," << r.gpu.max << "," << csvNumber(r.rmse) << ","
         << csvNumber(r.psnr) << "," << csvNumber(r.maxAbs) << "," << csvNumber(r.failFraction)
         << "," << r.peakRssMiB << "," << r.gpuBytes << "," << csvNumber(r.speedup) << ","
-        << csvNumber(r.maxAbsVsBaseline) << "\n";
+        << csvNumber(r.maxAbsVsBaseline) << "," << csvNumber(r.referenceRate) << ","
+        << csvNumber(r.referenceError) << ","
+        << (withReference ? (r.referenceConverged ? "yes" : "no") : "") << "\n";
     json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
          << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
     for (std::size_t k = 0; k < r.assignments.size(); ++k) {
@@ -362,8 +411,16 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
          << ", \"fail_fraction\": " << jsonNumber(r.failFraction)
          << ", \"peak_rss_mib\": " << r.peakRssMiB << ", \"gpu_bytes\": " << r.gpuBytes
          << ", \"speedup_vs_baseline\": " << jsonNumber(r.speedup)
-         << ", \"max_abs_vs_baseline\": " << jsonNumber(r.maxAbsVsBaseline) << "}"
-         << (i + 1 < rows.size() ? "," : "") << "\n";
+         << ", \"max_abs_vs_baseline\": " << jsonNumber(r.maxAbsVsBaseline)
+         << ", \"reference_rate\": " << jsonNumber(r.referenceRate)
+         << ", \"reference_error_estimate\": " << jsonNumber(r.referenceError)
+         << ", \"reference_converged\": "
+         << (withReference ? (r.referenceConverged ? "true" : "false") : "null")
+         << ", \"reference_images\": [";
+    for (std::size_t k = 0; k < r.referenceImages.size(); ++k) {
+      json << (k ? ", " : "") << "\"" << jsonEscape(r.referenceImages[k]) << "\"";
+    }
+    json << "]}" << (i + 1 < rows.size() ? "," : "") << "\n";
   }
   json << "  ]\n}\n";
   fs::create_directories(dir);  // only now: a failed run leaves no empty folder behind
@@ -372,7 +429,8 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
 
   out << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
       << std::setw(10) << "wall ms" << std::setw(10) << "gpu ms" << std::setw(11) << "RMSE"
-      << std::setw(9) << "PSNR" << std::setw(10) << "max/255";
+      << std::setw(9) << "PSNR" << std::setw(10) << "max/255" << std::setw(10) << "ref rate"
+      << std::setw(12) << "ref err/255";
   if (baseline) out << std::setw(10) << "speed-up" << std::setw(14) << "vs base /255";
   out << "\n";
   for (const Row& r : rows) {
@@ -380,12 +438,21 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         << (r.config.empty() ? "(as shipped)" : r.config) << std::right << std::fixed
         << std::setprecision(2) << std::setw(10) << r.wall.median << std::setw(10) << r.gpu.median
         << std::setprecision(6) << std::setw(11) << r.rmse << std::setprecision(1) << std::setw(9)
-        << r.psnr << std::setw(10) << r.maxAbs * 255.0;
+        << r.psnr << std::setw(10) << r.maxAbs * 255.0 << std::setprecision(0) << std::setw(10)
+        << r.referenceRate << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0
+        << (withReference && !r.referenceConverged ? " (not converged)" : "");
     if (baseline) {
       out << std::setprecision(2) << std::setw(10) << r.speedup << std::setprecision(3)
           << std::setw(14) << r.maxAbsVsBaseline * 255.0;
     }
     out << "\n";
+  }
+  bool allConverged = true;
+  for (const Row& r : rows) allConverged = allConverged && r.referenceConverged;
+  if (withReference && !allConverged) {
+    out << "warning: some references did not converge to " << refOpt.tolerance * 255.0 << "/255 by "
+        << refOpt.maxRate
+        << " samples per voxel: their rows' errors are known only to within 'ref err'\n";
   }
   out << "wrote " << (dir / "bench.csv").string() << " and bench.json\n";
 

@@ -481,8 +481,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     }
     if (cmd == "bench") {
       return cmdBench(parse(args, 1, kSet | kOutput | kBackend | kQuiet,
-                            {"--sweep", "--orbit", "--frames", "--reference-rate", "--baseline"},
-                            {"--no-reference", "--warm-up-once"}),
+                            {"--sweep", "--orbit", "--frames", "--reference-rate",
+                             "--reference-tolerance", "--reference-max-rate", "--baseline"},
+                            {"--no-reference", "--warm-up-once", "--write-reference"}),
                       out, err);
     }
     if (cmd == "regress") {

@@ -1,6 +1,8 @@
 // Sampling through a brick pool and its page table (voxflow::gl::BrickPool). Returns the
 // normalised value the dense texture would give at texture coordinate p, or NaN (transparent)
-// when p's brick is not resident. Define POOL_INVALID_VOXELS for RG32F pools (value, validity).
+// when p's brick is not resident. Define POOL_INVALID_VOXELS for RG32F pools (value, validity),
+// FULL_PRECISION for trilinear weights in float from texelFetch (as the dense path does), and
+// NEAREST_VOXEL (with FULL_PRECISION) for the voxel p falls in.
 uniform sampler3D brickPool;
 uniform isampler3D pageTable;
 uniform ivec3 poolVolumeDims;
@@ -8,7 +10,24 @@ uniform int poolBrickSize;
 uniform vec3 poolInvSize;
 uniform vec2 poolValueMap;
 
+float poolValue(vec2 s) {
+#ifdef POOL_INVALID_VOXELS
+  if (s.g < 1.0 - 1.0 / 512.0) return uintBitsToFloat(0x7fc00000u);
+  return (s.r / s.g) * poolValueMap.x + poolValueMap.y;
+#else
+  return s.r * poolValueMap.x + poolValueMap.y;
+#endif
+}
+
 float samplePoolNormalised(vec3 p) {
+#if defined(FULL_PRECISION) && defined(NEAREST_VOXEL)
+  ivec3 voxel = clamp(ivec3(floor(p * vec3(poolVolumeDims))), ivec3(0), poolVolumeDims - 1);
+  ivec3 brick = voxel / poolBrickSize;
+  ivec4 entry = texelFetch(pageTable, brick, 0);
+  if (entry.w <= 0) return uintBitsToFloat(0x7fc00000u);
+  ivec3 texel = entry.xyz * (poolBrickSize + 2) + voxel - (brick * poolBrickSize - 1);
+  return poolValue(texelFetch(brickPool, texel, 0).rg);
+#else
   // Voxel-centre coordinate, clamped as CLAMP_TO_EDGE clamps the dense texture.
   vec3 u = clamp(p * vec3(poolVolumeDims) - 0.5, vec3(0.0), vec3(poolVolumeDims - 1));
   // The brick of the lower voxel of the footprint: its slot's apron holds the upper one.
@@ -17,13 +36,21 @@ float samplePoolNormalised(vec3 p) {
   ivec4 entry = texelFetch(pageTable, brick, 0);
   if (entry.w <= 0) return uintBitsToFloat(0x7fc00000u);
   int side = poolBrickSize + 2;
+#ifdef FULL_PRECISION
+  ivec3 t0 = entry.xyz * side + lower - (brick * poolBrickSize - 1);
+  vec3 f = u - vec3(lower);
+  vec2 s = vec2(0.0);
+  for (int c = 0; c < 8; ++c) {
+    ivec3 o = ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+    vec3 w3 = mix(1.0 - f, f, vec3(o));
+    float w = w3.x * w3.y * w3.z;
+    if (w > 0.0) s += w * texelFetch(brickPool, t0 + o, 0).rg;
+  }
+  return poolValue(s);
+#else
   vec3 local = u - vec3(brick * poolBrickSize - 1);  // in [1, poolBrickSize + 1]
   vec3 q = (vec3(entry.xyz * side) + local + 0.5) * poolInvSize;
-#ifdef POOL_INVALID_VOXELS
-  vec2 s = texture(brickPool, q).rg;
-  if (s.g < 1.0 - 1.0 / 512.0) return uintBitsToFloat(0x7fc00000u);
-  return (s.r / s.g) * poolValueMap.x + poolValueMap.y;
-#else
-  return texture(brickPool, q).r * poolValueMap.x + poolValueMap.y;
+  return poolValue(texture(brickPool, q).rg);
+#endif
 #endif
 }

@@ -19,8 +19,12 @@ bool isNaNBits(float x) { return (floatBitsToUint(x) & 0x7fffffffu) > 0x7f800000
 
 // Opacity of one sample from the optical depth per reference length (the LUT's alpha channel,
 // -ln(1 - a)) and stepRatio = dt / reference length: 1 - exp(-sigma * dt), in [0,1] for any depth.
+// In float, 1 - exp(-x) keeps no correct digit below x ~ 1e-7 (exp(-x) rounds to 1 - ulp), so
+// small depths take the series of -expm1(-x), exact there to float precision.
 float sampleAlpha(float opticalDepth, float stepRatio) {
-  return 1.0 - exp(-opticalDepth * stepRatio);
+  float x = opticalDepth * stepRatio;
+  if (x < 1.0e-2) return x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0))));
+  return 1.0 - exp(-x);
 }
 
 // Front-to-back, premultiplied: C += (1 - A) * alpha * c; A += (1 - A) * alpha.

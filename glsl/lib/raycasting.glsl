@@ -23,17 +23,46 @@ uniform vec4 background;    // premultiplied
 // Through the brick pool: only resident bricks; others are transparent (NaN).
 #include "lib/brick_pool.glsl"
 float sampleNormalised(vec3 p) { return samplePoolNormalised(p); }
-#elif defined(INVALID_VOXELS)
-// R: value (0 where invalid), G: validity. A sample leaning on invalid voxels by more than half
-// an 8-bit filtering weight is NaN (skipped); a lighter touch is renormalised over the valid ones
-// (the reference renderer does the same).
-float sampleNormalised(vec3 p) {
-  vec2 s = texture(volumeData, p).rg;
+#else
+// R: value (0 where invalid), G: validity (INVALID_VOXELS only). A sample leaning on invalid
+// voxels by more than half an 8-bit filtering weight is NaN (skipped); a lighter touch is
+// renormalised over the valid ones (the reference renderer does the same).
+float denseValue(vec2 s) {
+#ifdef INVALID_VOXELS
   if (s.g < 1.0 - 1.0 / 512.0) return uintBitsToFloat(0x7fc00000u);
   return (s.r / s.g) * valueMap.x + valueMap.y;
+#else
+  return s.r * valueMap.x + valueMap.y;
+#endif
+}
+#ifdef FULL_PRECISION
+// Trilinear interpolation on voxel centres with float weights from texelFetch: texture
+// filtering quantises its weights to 8 bits (and llvmpipe its 8-bit results), which moves a
+// sample's value by up to 1/256 of a voxel's difference - enough to miss a narrow transfer
+// function. Positions clamp to the border voxels as CLAMP_TO_EDGE does.
+float sampleNormalised(vec3 p) {
+  ivec3 dims = textureSize(volumeData, 0);
+#ifdef NEAREST_VOXEL
+  return denseValue(texelFetch(volumeData, clamp(ivec3(floor(p * vec3(dims))), ivec3(0),
+                                                 dims - 1), 0).rg);
+#else
+  vec3 u = clamp(p * vec3(dims) - 0.5, vec3(0.0), vec3(dims - 1));
+  ivec3 i0 = min(ivec3(floor(u)), dims - 1);
+  ivec3 i1 = min(i0 + 1, dims - 1);
+  vec3 f = u - vec3(i0);
+  vec2 s = vec2(0.0);
+  for (int c = 0; c < 8; ++c) {
+    bvec3 upper = bvec3((c & 1) != 0, (c & 2) != 0, (c & 4) != 0);
+    vec3 w3 = mix(1.0 - f, f, vec3(upper));
+    float w = w3.x * w3.y * w3.z;
+    if (w > 0.0) s += w * texelFetch(volumeData, mix(i0, i1, upper), 0).rg;
+  }
+  return denseValue(s);
+#endif
 }
 #else
-float sampleNormalised(vec3 p) { return texture(volumeData, p).r * valueMap.x + valueMap.y; }
+float sampleNormalised(vec3 p) { return denseValue(texture(volumeData, p).rg); }
+#endif
 #endif
 
 #ifdef SHADING
@@ -74,20 +103,84 @@ vec3 samplePosition(RaySegment seg, int j) {
   return seg.start + (seg.s0 + float(j) * seg.dt) * seg.dirTex;
 }
 
-// Classifies, shades and composites the sample at p into acc; true once the ray is opaque
-// enough to stop (early ray termination).
-bool integrateSample(inout vec4 acc, vec3 p, vec3 toEye) {
+// What a ray carries: the premultiplied colour and opacity so far with their Kahan carry (a
+// long ray of faint samples adds increments far below the sum's last bit), and, pre-integrated,
+// the last sample's index and value (the front of the next segment).
+struct RayState {
+  vec4 acc;
+  vec4 carry;
+  int lastIndex;
+  float lastValue;
+};
+
+RayState startRay() { return RayState(vec4(0.0), vec4(0.0), -2147483647, 0.0); }
+
+void compositeCompensated(inout RayState st, vec3 color, float alpha) {
+  float w = (1.0 - st.acc.a) * alpha;
+  precise vec4 y = vec4(w * color, w) - st.carry;
+  precise vec4 t = st.acc + y;
+  st.carry = (t - st.acc) - y;
+  st.acc = t;
+}
+
+#ifdef PREINTEGRATED
+// The pre-integrated table: N x N entries at normalised values i / (N - 1), front along x and
+// back along y (voxflow::TransferFunction::preIntegratedTable).
+layout(binding = 5) uniform sampler2D preIntegrationTable;
+
+vec4 tableEntry(float front, float back) {
+  float n = float(transferFunctionSize);
+  vec2 uv = (vec2(front, back) * (n - 1.0) + 0.5) / n;
+  return texture(preIntegrationTable, uv);
+}
+
+// The segment from value `front` to `back`: the table over the part inside [0, 1], the end
+// entries' constant classification over what lies beyond (the transfer function is constant
+// there), combined by optical depth.
+vec4 classifySegment(float front, float back) {
+  float lo = min(front, back), hi = max(front, back);
+  if (lo >= 0.0 && hi <= 1.0) return tableEntry(front, back);
+  float len = hi - lo;
+  if (!(len > 0.0)) return classify(lo);
+  float below = clamp(min(hi, 0.0) - lo, 0.0, len);
+  float above = clamp(hi - max(lo, 1.0), 0.0, len);
+  float inside = max(len - below - above, 0.0);
+  vec4 mid = tableEntry(clamp(lo, 0.0, 1.0), clamp(hi, 0.0, 1.0));
+  vec4 b = classify(0.0), a = classify(1.0);
+  float weight = below * b.a + inside * mid.a + above * a.a;
+  vec3 color = weight > 0.0
+                   ? (below * b.a * b.rgb + inside * mid.a * mid.rgb + above * a.a * a.rgb) / weight
+                   : mid.rgb;
+  return vec4(color, weight / len);
+}
+#endif
+
+// Classifies, shades and composites sample j of the segment into the ray; true once the ray is
+// opaque enough to stop (early ray termination). Pre-integrated, sample j stands for the stretch
+// from sample j - 1 to j: the front value is the last sample's when that was j - 1, else it is
+// fetched (after skipped space, or at the ray's first sample, where it may lie just outside the
+// box and clamps to the border like the reference); a NaN front takes the back's value.
+bool integrateSample(inout RayState st, RaySegment seg, int j) {
+  vec3 p = samplePosition(seg, j);
   float v = sampleNormalised(p);
+#ifdef PREINTEGRATED
+  float front = st.lastIndex == j - 1 ? st.lastValue : sampleNormalised(samplePosition(seg, j - 1));
+  st.lastIndex = j;
+  st.lastValue = v;
+  if (isNaNBits(v)) return false;  // NaN voxels are transparent
+  vec4 tf = classifySegment(isNaNBits(front) ? v : front, v);
+#else
   if (isNaNBits(v)) return false;  // NaN voxels are transparent
   vec4 tf = classify(v);
+#endif
   if (tf.a <= 0.0) return false;
   float alpha = sampleAlpha(tf.a, stepRatio);
   vec3 color = tf.rgb;
 #ifdef SHADING
-  color = shade(color, gradientAt(p), toEye);
+  color = shade(color, gradientAt(p), seg.toEye);
 #endif
-  compositeFrontToBack(acc, color, alpha);
-  return acc.a >= ertThreshold;
+  compositeCompensated(st, color, alpha);
+  return st.acc.a >= ertThreshold;
 }
 
 // Background behind the ray, then the pixel.

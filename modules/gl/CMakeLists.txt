@@ -17,5 +17,5 @@ add_library(voxflow_gl
   src/brick_pool.cpp src/entry_exit.cpp)
 add_library(voxflow::gl ALIAS voxflow_gl)
 target_include_directories(voxflow_gl PUBLIC include)
-target_link_libraries(voxflow_gl PUBLIC voxflow::core voxflow::ess voxflow_glad PRIVATE voxflow_warnings ${CMAKE_DL_LIBS})
+target_link_libraries(voxflow_gl PUBLIC voxflow::core voxflow::ess voxflow_glad PRIVATE TBB::tbb voxflow_warnings ${CMAKE_DL_LIBS})
 target_compile_definitions(voxflow_gl PRIVATE VOXFLOW_GLSL_DIR="${VOXFLOW_GLSL_DIR}")

@@ -22,7 +22,7 @@ Probe probe(const Volume& vol, const gl::BrickPool& pool, const std::vector<glm:
             gl::Context& ctx) {
   gl::ShaderCache cache;
   auto program = cache.compute("tests/brick_pool_probe.comp");
-  auto dense = gl::volumeTexture(vol, ctx);
+  auto dense = gl::volumeTexture(vol, ctx, gl::filtersExactly(ctx));
   gl::Buffer in(positions.size() * sizeof(glm::vec4), positions.data());
   gl::Buffer out(positions.size() * 2 * sizeof(float));
   in.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
@@ -105,8 +105,10 @@ TEST_P(BrickPoolTest, OnlyActiveBricksAreResident) {
   ASSERT_GT(count, 0u);
   ASSERT_LT(count, stats->brickCount());
   EXPECT_EQ(pool.residentBricks(), count);
-  // Pool bytes: the resident slots (bricks with aprons) plus the page table (8 bytes a brick).
-  EXPECT_EQ(pool.poolBytes(), count * 10 * 10 * 10 + stats->brickCount() * 8);
+  // Pool bytes: the resident slots (bricks with aprons) plus the page table (8 bytes a brick);
+  // u8 texels are 16-bit where the driver filters those exactly (gl::filtersExactly).
+  const std::size_t texel = gl::texelLayout(*vol, gl::filtersExactly(*ctx)).texelBytes;
+  EXPECT_EQ(pool.poolBytes(), count * 10 * 10 * 10 * texel + stats->brickCount() * 8);
   std::cout << count << " of " << stats->brickCount() << " bricks resident: pool "
             << pool.poolBytes() << " bytes, dense " << vol->byteSize() << " bytes\n";
   const auto positions = positionsFor(vol->dimensions(), 8);

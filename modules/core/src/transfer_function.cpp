@@ -64,6 +64,164 @@ bool TransferFunction::contributes(double lo, double hi) const {
   return false;
 }
 
+namespace {
+
+// Integrals over a stretch of values, kept apart by kind so prefix differences stay exact:
+// optical depth and depth-weighted colour where alpha < 1, and length and colour where alpha is
+// 1 (infinite depth).
+struct RangeIntegral {
+  double depth = 0.0;
+  glm::dvec3 colorDepth{0.0};
+  double opaqueLength = 0.0;
+  glm::dvec3 opaqueColor{0.0};
+  RangeIntegral& operator+=(const RangeIntegral& o) {
+    depth += o.depth;
+    colorDepth += o.colorDepth;
+    opaqueLength += o.opaqueLength;
+    opaqueColor += o.opaqueColor;
+    return *this;
+  }
+  RangeIntegral operator-(const RangeIntegral& o) const {
+    return {depth - o.depth, colorDepth - o.colorDepth, opaqueLength - o.opaqueLength,
+            opaqueColor - o.opaqueColor};
+  }
+};
+
+// w - w ln w and w^2/4 - w^2 ln(w) / 2: antiderivatives of -ln w and -w ln w, both 0 at w = 0.
+double g1(double w) {
+  return w > 0.0 ? w - w * std::log(w) : 0.0;
+}
+double g2(double w) {
+  return w > 0.0 ? 0.25 * w * w - 0.5 * w * w * std::log(w) : 0.0;
+}
+
+// The integrals over a stretch of length `len` along which alpha and colour run linearly from
+// (ap, cp) to (aq, cq).
+RangeIntegral linearPiece(double len, double ap, double aq, const glm::dvec3& cp,
+                          const glm::dvec3& cq) {
+  RangeIntegral r;
+  if (!(len > 0.0)) return r;
+  if (ap >= 1.0 && aq >= 1.0) {
+    r.opaqueLength = len;
+    r.opaqueColor = 0.5 * len * (cp + cq);
+    return r;
+  }
+  const double wp = 1.0 - ap, wq = 1.0 - aq, dw = wq - wp;
+  double i1 = 0.0;
+  glm::dvec3 ic(0.0);
+  if (std::abs(dw) <= 0.25 * std::max(wp, wq)) {
+    // ln w varies gently: 5-point Gauss-Legendre is exact to ~1e-12 and, unlike the closed
+    // form, has no cancellation when the alpha ramp is nearly flat.
+    static constexpr double x[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
+                                    0.5384693101056831, 0.9061798459386640};
+    static constexpr double wgt[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                                      0.4786286704993665, 0.2369268850561891};
+    for (int k = 0; k < 5; ++k) {
+      const double u = 0.5 * (x[k] + 1.0);
+      const double tau = -std::log(wp + dw * u);
+      i1 += 0.5 * wgt[k] * tau;
+      ic += 0.5 * wgt[k] * tau * (cp + (cq - cp) * u);
+    }
+  } else {
+    // Closed form in w = 1 - alpha (|dw| is at least a quarter of w here, so no cancellation);
+    // a ramp reaching alpha = 1 at one end has a finite, logarithmically singular integral.
+    const glm::dvec3 b = (cq - cp) / dw;
+    const glm::dvec3 a = cp - b * wp;
+    const double d1 = g1(wq) - g1(wp), d2 = g2(wq) - g2(wp);
+    i1 = d1 / dw;
+    ic = (a * d1 + b * d2) / dw;
+  }
+  r.depth = len * i1;
+  r.colorDepth = len * ic;
+  return r;
+}
+
+// The integrals of the transfer function over [lo, hi], lo <= hi, piece by piece.
+RangeIntegral integrateRange(const std::vector<TFPoint>& pts, double lo, double hi) {
+  RangeIntegral r;
+  if (pts.empty() || !(hi > lo)) return r;
+  const TFPoint& first = pts.front();
+  const TFPoint& last = pts.back();
+  // Constant beyond the ends.
+  if (lo < first.value) {
+    const double e = std::min(hi, first.value);
+    r += linearPiece(e - lo, first.color.a, first.color.a, glm::dvec3(first.color),
+                     glm::dvec3(first.color));
+  }
+  if (hi > last.value) {
+    const double b = std::max(lo, last.value);
+    r += linearPiece(hi - b, last.color.a, last.color.a, glm::dvec3(last.color),
+                     glm::dvec3(last.color));
+  }
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+    const TFPoint& p0 = pts[i];
+    const TFPoint& p1 = pts[i + 1];
+    const double a = std::max(lo, p0.value), b = std::min(hi, p1.value);
+    if (!(b > a)) continue;
+    const double w = p1.value - p0.value;  // > 0 since b > a
+    const glm::dvec4 ca = glm::mix(p0.color, p1.color, (a - p0.value) / w);
+    const glm::dvec4 cb = glm::mix(p0.color, p1.color, (b - p0.value) / w);
+    r += linearPiece(b - a, ca.a, cb.a, glm::dvec3(ca), glm::dvec3(cb));
+  }
+  return r;
+}
+
+TransferFunction::Segment pointClass(const TransferFunction& tf, double v) {
+  const glm::dvec4 c = tf.evaluate(v);
+  const double depth = c.a >= 1.0 ? TransferFunction::kOpaqueDepth : -std::log1p(-c.a);
+  return {glm::dvec3(c), std::min<double>(depth, TransferFunction::kOpaqueDepth)};
+}
+
+TransferFunction::Segment meanOf(const RangeIntegral& r, double len, const glm::dvec3& fallback) {
+  TransferFunction::Segment s;
+  if (r.opaqueLength > 1e-12 * len) {
+    s.depth = TransferFunction::kOpaqueDepth;
+    s.color = r.opaqueColor / r.opaqueLength;
+    return s;
+  }
+  s.depth = std::min<double>(std::max(r.depth, 0.0) / len, TransferFunction::kOpaqueDepth);
+  s.color = r.depth > 0.0 ? glm::clamp(r.colorDepth / r.depth, 0.0, 1.0) : fallback;
+  return s;
+}
+}  // namespace
+
+TransferFunction::Segment TransferFunction::integrateSegment(double front, double back) const {
+  if (points_.empty()) return {};
+  const double lo = std::min(front, back), hi = std::max(front, back);
+  if (!(hi > lo)) return pointClass(*this, lo);
+  return meanOf(integrateRange(points_, lo, hi), hi - lo, glm::dvec3(evaluate(0.5 * (lo + hi))));
+}
+
+std::vector<glm::vec4> TransferFunction::preIntegratedTable(int size) const {
+  const std::size_t n = static_cast<std::size_t>(std::max(size, 2));
+  const double step = 1.0 / static_cast<double>(n - 1);
+  std::vector<RangeIntegral> prefix(n);  // integrals over [0, i * step]
+  for (std::size_t i = 1; i < n; ++i) {
+    prefix[i] = prefix[i - 1];
+    prefix[i] +=
+        integrateRange(points_, static_cast<double>(i - 1) * step, static_cast<double>(i) * step);
+  }
+  std::vector<Segment> diagonal(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    diagonal[i] = points_.empty() ? Segment{} : pointClass(*this, static_cast<double>(i) * step);
+  }
+  std::vector<glm::vec4> table(n * n);
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t i = 0; i < n; ++i) {
+      Segment s;
+      if (i == k || points_.empty()) {
+        s = diagonal[i];
+      } else {
+        const std::size_t lo = std::min(i, k), hi = std::max(i, k);
+        s = meanOf(prefix[hi] - prefix[lo], static_cast<double>(hi - lo) * step,
+                   0.5 * (diagonal[lo].color + diagonal[hi].color));
+      }
+      table[k * n + i] = glm::vec4(glm::vec3(s.color), static_cast<float>(s.depth));
+    }
+  }
+  return table;
+}
+
 TransferFunction defaultTransferFunction() {
   return TransferFunction({{0.0, {0.0, 0.0, 0.0, 0.0}},
                            {0.25, {0.1, 0.3, 0.9, 0.0}},

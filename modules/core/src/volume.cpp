@@ -1,5 +1,6 @@
 #include "voxflow/core/volume.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -88,6 +89,11 @@ std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format,
   return count;
 }
 
+std::uint64_t Volume::nextIdentity() {
+  static std::atomic<std::uint64_t> counter{0};
+  return ++counter;
+}
+
 Volume::Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data)
     : dims_(dims), format_(format), owned_(std::move(data)) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "volume");
@@ -140,6 +146,7 @@ Volume::Volume(Volume&& other) noexcept
       dataRange_(other.dataRange_),
       valueRange_(other.valueRange_),
       nonFinite_(other.nonFinite_) {
+  other.identity_ = nextIdentity();  // the moved-from volume holds other (no) content now
   other.data_ = nullptr;
   other.bytes_ = 0;
 }
@@ -158,6 +165,8 @@ Volume& Volume::operator=(Volume&& other) noexcept {
   valueRange_ = other.valueRange_;
   nonFinite_ = other.nonFinite_;
   reps_ = RepresentationCache();
+  identity_ = nextIdentity();
+  other.identity_ = nextIdentity();
   other.data_ = nullptr;
   other.bytes_ = 0;
   return *this;

@@ -94,8 +94,9 @@ BrickPool::BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
                     std::to_string(limit) + " per side",
                 {}, ErrorKind::Backend);
   }
-  layout_ = texelLayout(volume);
+  layout_ = texelLayout(volume, filtersExactly(ctx));
   valueMap_ = glm::vec2(normalisedValueMap(volume));
+  valueRange_ = volume.valueRange();
   pool_ = std::make_shared<Texture>(GL_TEXTURE_3D, layout_.internalFormat, slots_ * slotSide,
                                     GL_LINEAR);
   pageTable_ = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA16I, stats.gridDims, GL_NEAREST);
@@ -124,10 +125,11 @@ bool BrickPool::update(const Volume& volume, const ess::BrickStatistics& stats,
   if (stats.volumeDims != volume.dimensions() || resident.size() != stats.brickCount()) {
     throw Error("brick pool: the brick statistics do not belong to this volume");
   }
-  const TexelLayout layout = texelLayout(volume);
+  const TexelLayout layout = texelLayout(volume, layout_.widened);
   if (volume.dimensions() != volumeDims_ || stats.gridDims != gridDims_ ||
       stats.brickSize != brickSize_ || layout.internalFormat != layout_.internalFormat ||
-      layout.invalidVoxels != layout_.invalidVoxels ||
+      layout.invalidVoxels != layout_.invalidVoxels || layout.normalised != layout_.normalised ||
+      (layout.normalised && !(volume.valueRange() == valueRange_)) ||
       glm::vec2(normalisedValueMap(volume)) != valueMap_) {
     return false;
   }

@@ -5,21 +5,40 @@
 #include <string>
 #include <vector>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "voxflow/core/error.hpp"
 
 namespace voxflow::gl {
 
+namespace {
+double valueWidth(const ValueRange& r) {
+  return r.max > r.min ? r.max - r.min : 1.0;
+}
+// f32 voxels go up already normalised (in double) unless the value range is [0, 1].
+bool normalisesOnUpload(const Volume& volume) {
+  const ValueRange r = volume.valueRange();
+  return volume.format() == VoxelFormat::F32 && !(r.min == 0.0 && valueWidth(r) == 1.0);
+}
+}  // namespace
+
 glm::dvec2 normalisedValueMap(const Volume& volume) {
+  // f32: normalised on the CPU in double, so the shader never subtracts two large floats
+  // (values 1e6..1e6+1) nor scales by the inverse of a tiny range (a width below 1e-38 is 0 or
+  // infinite in float).
+  if (volume.format() == VoxelFormat::F32) return {1.0, 0.0};
   // Texel value -> data value, per upload format (UNORM/SNORM normalise on sampling).
   const double scale = fullScaleValue(volume.format());
   const ValueRange r = volume.valueRange();
-  const double width = r.max > r.min ? r.max - r.min : 1.0;
+  const double width = valueWidth(r);
   return {scale / width, -r.min / width};
 }
 
-TexelLayout texelLayout(const Volume& volume) {
+TexelLayout texelLayout(const Volume& volume, bool widenU8) {
   switch (volume.format()) {
     case VoxelFormat::U8:
+      if (widenU8) return {GL_R16, GL_RED, GL_UNSIGNED_SHORT, 2, false, true, true};
       return {GL_R8, GL_RED, GL_UNSIGNED_BYTE, 1, false};
     case VoxelFormat::U16:
       return {GL_R16, GL_RED, GL_UNSIGNED_SHORT, 2, false};
@@ -28,27 +47,83 @@ TexelLayout texelLayout(const Volume& volume) {
     case VoxelFormat::F32:
       break;
   }
-  if (volume.nonFiniteCount() > 0) return {GL_RG32F, GL_RG, GL_FLOAT, 8, true};
-  return {GL_R32F, GL_RED, GL_FLOAT, 4, false};
+  if (volume.nonFiniteCount() > 0) return {GL_RG32F, GL_RG, GL_FLOAT, 8, true, true};
+  return {GL_R32F, GL_RED, GL_FLOAT, 4, false, normalisesOnUpload(volume)};
 }
 
 void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t index,
                 std::byte* dst) {
   const std::size_t raw = bytesPerVoxel(volume.format());
-  if (!layout.invalidVoxels) {
+  if (layout.widened) {
+    // k * 257 / 65535 == k / 255: the same normalised value as the 8-bit texel.
+    const auto w =
+        static_cast<std::uint16_t>(std::to_integer<unsigned>(volume.data()[index]) * 257u);
+    std::memcpy(dst, &w, 2);
+    return;
+  }
+  if (!layout.normalised) {
     std::memcpy(dst, volume.data() + index * raw, raw);
     return;
   }
   float f;
   std::memcpy(&f, volume.data() + index * 4, 4);
   const bool valid = std::isfinite(f);
-  const float rg[2] = {valid ? f : 0.0f, valid ? 1.0f : 0.0f};
+  const ValueRange r = volume.valueRange();
+  const float value =
+      valid ? static_cast<float>((static_cast<double>(f) - r.min) / valueWidth(r)) : 0.0f;
+  if (!layout.invalidVoxels) {
+    std::memcpy(dst, &value, 4);
+    return;
+  }
+  const float rg[2] = {value, valid ? 1.0f : 0.0f};
   std::memcpy(dst, rg, 8);
 }
 
-std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx) {
+bool filtersExactly(const Context& ctx) {
+  if (ctx.exactFilteringProbe >= 0) return ctx.exactFilteringProbe == 1;
+  static const char* kProbe = R"(#version 450 core
+layout(local_size_x = 16) in;
+layout(binding = 0) uniform sampler3D probe;
+layout(std430, binding = 0) writeonly buffer Out { float values[]; };
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  float x = 0.25 + 0.5 * (float(i) + 0.37) / 16.0;  // between the two texel centres
+  values[i] = texture(probe, vec3(x, 0.5, 0.5)).r;
+})";
+  const GLuint program = glCreateShaderProgramv(GL_COMPUTE_SHADER, 1, &kProbe);
+  GLint linked = 0;
+  glGetProgramiv(program, GL_LINK_STATUS, &linked);
+  bool exact = false;
+  if (linked) {
+    const std::uint16_t texels[2] = {0, 65535};
+    Texture tex(GL_TEXTURE_3D, GL_R16, {2, 1, 1}, GL_LINEAR);
+    tex.upload(GL_RED, GL_UNSIGNED_SHORT, texels);
+    Buffer out(16 * sizeof(float));
+    tex.bind(0);
+    out.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+    glUseProgram(program);
+    glDispatchCompute(1, 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    float values[16] = {};
+    out.download(0, sizeof values, values);
+    exact = true;
+    for (int i = 0; i < 16; ++i) {
+      const double expected = (static_cast<double>(i) + 0.37) / 16.0;  // the weight itself
+      exact = exact && std::abs(values[i] - expected) < 2e-6;
+    }
+    glUseProgram(0);
+  }
+  glDeleteProgram(program);
+  ctx.exactFilteringProbe = exact ? 1 : 0;
+  return exact;
+}
+
+std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx,
+                                                   bool widenU8) {
+  const bool widen = widenU8 && volume.format() == VoxelFormat::U8;
   if (auto rep = volume.representations().get<VolumeTexture>();
-      rep && !rep->token.expired() && rep->token.lock() == ctx.token().lock()) {
+      rep && !rep->token.expired() && rep->token.lock() == ctx.token().lock() &&
+      rep->widened == widen) {
     return rep;
   }
   const glm::ivec3 d = volume.dimensions();
@@ -59,19 +134,23 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
                     std::to_string(limit) + " per side",
                 {}, ErrorKind::Backend);
   }
-  const TexelLayout layout = texelLayout(volume);
+  const TexelLayout layout = texelLayout(volume, widen);
   auto rep = std::make_shared<VolumeTexture>();
   rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, layout.internalFormat, d, GL_LINEAR);
-  if (layout.invalidVoxels) {
+  if (layout.normalised) {
     std::vector<std::byte> texels(volume.voxelCount() * layout.texelBytes);
-    for (std::size_t i = 0; i < volume.voxelCount(); ++i) {
-      writeTexel(volume, layout, i, texels.data() + i * layout.texelBytes);
-    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, volume.voxelCount(), 1 << 16),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          writeTexel(volume, layout, i, texels.data() + i * layout.texelBytes);
+                        }
+                      });
     rep->texture->upload(layout.format, layout.type, texels.data());
   } else {
     rep->texture->upload(layout.format, layout.type, volume.data());  // no copy
   }
   rep->hasInvalidVoxels = layout.invalidVoxels;
+  rep->widened = widen;
   rep->valueMap = glm::vec2(normalisedValueMap(volume));
   rep->token = ctx.token();
   volume.representations().set<VolumeTexture>(rep);

@@ -58,7 +58,29 @@ RaycasterBase::RaycasterBase()
                     {"nearest",
                      "the nearest voxel: for label volumes, where interpolating between two "
                      "labels would pass through the labels in between"}},
-                   "linear", "How the volume is sampled between voxels.") {
+                   "linear", "How the volume is sampled between voxels."),
+      classification(
+          "classification", "Classification",
+          {{"pointwise", "the transfer function at each sample's value"},
+           {"preintegrated",
+            "the transfer function integrated over the values between consecutive samples "
+            "(an N x N table for TF resolution N, at most 2048): narrow transfer-function "
+            "features are resolved at any step"}},
+          "pointwise",
+          "How samples are classified (docs/accuracy.md). Pre-integrated converges at second "
+          "order in the step for any transfer function; point sampling misses TF features "
+          "narrower than the value change between two samples.",
+          InvalidationLevel::Resources),
+      volumePrecision(
+          "volumePrecision", "Volume precision",
+          {{"full",
+            "trilinear weights and values in float from the voxels (texelFetch): what the "
+            "reference renderer computes"},
+           {"hardware",
+            "the GPU's texture filtering: 8-bit weights (and on llvmpipe 8-bit results for 8-bit "
+            "volumes); faster where filtering is hardware, off by up to 1/256 of a voxel"}},
+          "full", "How a sample's value is interpolated between voxels.",
+          InvalidationLevel::Resources) {
   addPort(volume);
   addPort(entry);
   addPort(exit);
@@ -66,7 +88,8 @@ RaycasterBase::RaycasterBase()
   for (Property* p : std::initializer_list<Property*>{
            &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
            &shininess, &background, &camera, &transferFunctionResolution, &outputFormat,
-           &volumeSampling, &poolBrickSize, &poolStreaming, &volumeFilter}) {
+           &volumeSampling, &poolBrickSize, &poolStreaming, &volumeFilter, &classification,
+           &volumePrecision}) {
     addProperty(*p);
   }
 }
@@ -90,6 +113,8 @@ RenderDescription RaycasterBase::renderDescription() const {
   d.background = background.get();
   d.shading = {shading.get(), ambient.get(), diffuse.get(), specular.get(), shininess.get()};
   d.nearestSampling = volumeFilter.get() == "nearest";
+  d.classification = classification.get() == "preintegrated" ? Classification::PreIntegrated
+                                                             : Classification::Pointwise;
   return d;
 }
 
@@ -108,6 +133,26 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   auto& glctx = ctx.get<gl::Context>();
   glctx.makeCurrent();
   if (shading.get()) defines["SHADING"] = "1";
+  const bool preIntegrated = classification.get() == "preintegrated";
+  const bool fullPrecision = volumePrecision.get() == "full";
+  const bool nearest = volumeFilter.get() == "nearest";
+  if (preIntegrated) {
+    defines["PREINTEGRATED"] = "1";
+    if (transferFunctionResolution.get() > 2048) {
+      throw Error(
+          "classification preintegrated needs transferFunctionResolution <= 2048 (its "
+          "table has N x N entries), got " +
+          std::to_string(transferFunctionResolution.get()));
+    }
+  }
+  // Full precision through texture filtering where this driver filters 16-bit textures exactly
+  // (u8 volumes then go up widened), else from eight texelFetch per sample.
+  const bool exactFiltering = gl::filtersExactly(ctx.get<gl::Context>());
+  const bool manualFiltering = fullPrecision && !exactFiltering;
+  if (manualFiltering) {
+    defines["FULL_PRECISION"] = "1";
+    if (nearest) defines["NEAREST_VOXEL"] = "1";
+  }
   const bool rgba8 = outputFormat.get() == "rgba8";
   defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
   const bool usePool = volumeSampling.get() == "pool";
@@ -117,10 +162,14 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     const auto sameOwner = [](const auto& weak, const auto& other) {
       return !weak.owner_before(other) && !other.owner_before(weak);
     };
+    // Shaded, a gradient reads one voxel into the neighbours of an active brick; pre-integrated,
+    // a segment's front sample (and the sample after an active run) lies up to a step beyond
+    // it. Either way the neighbours of active bricks are resident too.
+    const bool dilate = shading.get() || preIntegrated;
     const bool sameSetup = pool_ && !poolContext_.owner_before(glctx.token()) &&
                            !glctx.token().owner_before(poolContext_) &&
                            gl::Context::isAlive(glctx.token()) && size == poolBrickSizeUsed_ &&
-                           shading.get() == poolShaded_ && poolFromInfo_ == (info != nullptr);
+                           dilate == poolShaded_ && poolFromInfo_ == (info != nullptr);
     const bool current =
         sameSetup && sameOwner(poolVolume_, vol) && (info ? sameOwner(poolInfo_, info) : true);
     poolUpload_ = {};
@@ -143,12 +192,10 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
         all.assign(n, 1);
         stats = grid;
       }
-      // Shaded, the gradient of a sample near an active brick's face reads one voxel into the
-      // neighbour, so the neighbours of active bricks are resident too.
       const std::vector<std::uint8_t>& resident =
-          !info ? all
-                : (shading.get() ? (all = ess::dilateBricks(stats->gridDims, info->active))
-                                 : info->active);
+          !info
+              ? all
+              : (dilate ? (all = ess::dilateBricks(stats->gridDims, info->active)) : info->active);
       // A new frame or transfer function whose ESS info says which bricks changed since the
       // volume the pool holds: stream only those (and the newly resident ones).
       const auto t0 = std::chrono::steady_clock::now();
@@ -175,13 +222,13 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
       poolContext_ = glctx.token();
       poolFromInfo_ = info != nullptr;
       poolBrickSizeUsed_ = size;
-      poolShaded_ = shading.get();
+      poolShaded_ = dilate;
     }
     defines["VOLUME_POOL"] = "1";
     if (pool_->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";
   } else {
     pool_.reset();
-    volTex = gl::volumeTexture(*vol, glctx);
+    volTex = gl::volumeTexture(*vol, glctx, exactFiltering);
     if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
   }
   Dispatch d;
@@ -196,6 +243,24 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
                                          GL_LINEAR);
   }
   lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
+  if (preIntegrated) {
+    const auto token = glctx.token();
+    const bool fresh = !preIntegration_ || preIntegration_->size().x != lutSize ||
+                       preIntegrationContext_.owner_before(token) ||
+                       token.owner_before(preIntegrationContext_) || !gl::Context::isAlive(token);
+    if (fresh) {
+      preIntegration_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F,
+                                                      glm::ivec3(lutSize, lutSize, 1), GL_LINEAR);
+      preIntegrationContext_ = token;
+    }
+    if (fresh || !(preIntegrationTf_ == transferFunction.get())) {
+      const auto table = transferFunction.get().preIntegratedTable(lutSize);
+      preIntegration_->upload(GL_RGBA, GL_FLOAT, table.data());
+      preIntegrationTf_ = transferFunction.get();
+    }
+  } else {
+    preIntegration_.reset();
+  }
 
   d.format = rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
   d.output = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
@@ -229,7 +294,8 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     volTex->texture->bind(2);
   }
   lut_->bind(3);
-  if (volumeFilter.get() == "nearest") {
+  if (preIntegration_) preIntegration_->bind(5);
+  if (nearest && !manualFiltering) {
     // A sampler on the volume's unit overrides the texture's linear filtering (the page table
     // on unit 4 is nearest anyway); publishOutput takes it off again.
     const auto token = glctx.token();

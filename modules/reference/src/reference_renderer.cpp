@@ -120,6 +120,41 @@ glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p,
   return color * (sh.ambient + sh.diffuse * ndotl) + sh.specular * std::pow(ndotl, sh.shininess);
 }
 
+// Pre-integrated: the segments between the box entry t0, every sample t_k = k dt inside, and
+// the exit t1, each with the value running linearly between its ends (NaN at the front takes
+// the back's), classified by the transfer function's exact integral over that range, and shaded
+// at its midpoint. The whole [t0, t1] is integrated, the partial first and last segments too,
+// so the sum converges at second order in dt even where the volume's border is visible.
+void integrateSegments(const Scene& s, const glm::dvec3& o, const glm::dvec3& d, double t0,
+                       double t1, double kFirst, double kLast, const glm::dvec3& toEye,
+                       const ReferenceOptions& opt, glm::dvec4& acc) {
+  double tFront = t0;
+  double front = normalised(s, o + t0 * d);
+  for (double k = kFirst;; k += 1.0) {
+    const double t = k <= kLast ? k * s.dt : t1;
+    if (t > tFront) {
+      const double v = normalised(s, o + t * d);
+      const double f = std::isnan(front) ? v : front;
+      if (!std::isnan(v)) {
+        const TransferFunction::Segment seg = s.desc.transferFunction.integrateSegment(f, v);
+        if (seg.depth > 0.0) {
+          const double alpha = -std::expm1(-seg.depth * s.stepRatio * (t - tFront) / s.dt);
+          glm::dvec3 color = seg.color;
+          if (s.desc.shading.enabled) {
+            color = shade(s, color, o + (0.5 * (t + tFront)) * d, toEye);
+          }
+          const double w = (1.0 - acc.a) * alpha;
+          acc += glm::dvec4(color * w, w);
+          if (acc.a >= opt.ertThreshold) return;
+        }
+      }
+      front = v;
+      tFront = t;
+    }
+    if (k > kLast) return;
+  }
+}
+
 glm::dvec4 renderPixel(const Scene& s, int x, int y, const ReferenceOptions& opt) {
   // The pixel's view: the whole image, or its tile of a multi-view layout.
   const Camera* cam = &s.desc.camera;
@@ -152,18 +187,22 @@ glm::dvec4 renderPixel(const Scene& s, int x, int y, const ReferenceOptions& opt
   if (t1 > t0 && t1 > 0.0) {
     const double kFirst = std::ceil(t0 / s.dt);
     const double kLast = std::floor(t1 / s.dt);
-    for (double k = kFirst; k <= kLast; k += 1.0) {
-      const glm::dvec3 p = o + (k * s.dt) * d;
-      const double v = normalised(s, p);
-      if (std::isnan(v)) continue;
-      glm::dvec4 c = s.desc.transferFunction.evaluate(v);
-      if (c.a <= 0.0) continue;
-      const double alpha = c.a >= 1.0 ? 1.0 : -std::expm1(std::log1p(-c.a) * s.stepRatio);
-      glm::dvec3 color(c);
-      if (s.desc.shading.enabled) color = shade(s, color, p, toEye);
-      const double w = (1.0 - acc.a) * alpha;
-      acc += glm::dvec4(color * w, w);
-      if (acc.a >= opt.ertThreshold) break;
+    if (opt.classification == Classification::PreIntegrated) {
+      integrateSegments(s, o, d, std::max(t0, 0.0), t1, kFirst, kLast, toEye, opt, acc);
+    } else {
+      for (double k = kFirst; k <= kLast; k += 1.0) {
+        const glm::dvec3 p = o + (k * s.dt) * d;
+        const double v = normalised(s, p);
+        if (std::isnan(v)) continue;
+        const glm::dvec4 c = s.desc.transferFunction.evaluate(v);
+        if (c.a <= 0.0) continue;
+        const double alpha = c.a >= 1.0 ? 1.0 : -std::expm1(std::log1p(-c.a) * s.stepRatio);
+        glm::dvec3 color(c);
+        if (s.desc.shading.enabled) color = shade(s, color, p, toEye);
+        const double w = (1.0 - acc.a) * alpha;
+        acc += glm::dvec4(color * w, w);
+        if (acc.a >= opt.ertThreshold) break;
+      }
     }
   }
   const glm::dvec4 bg = s.desc.background;

@@ -21,6 +21,12 @@ struct ShadingParameters {
   double shininess = 20.0;
 };
 
+// How a sample is classified (docs/accuracy.md): the transfer function at the sample's value
+// (point sampling), or pre-integrated over the segment from the previous sample's value to
+// this one's (TransferFunction::integrateSegment), which resolves narrow transfer-function
+// features at any step.
+enum class Classification { Pointwise, PreIntegrated };
+
 struct RenderDescription {
   std::shared_ptr<const Volume> volume;
   TransferFunction transferFunction;
@@ -34,6 +40,7 @@ struct RenderDescription {
   glm::dvec4 background{0, 0, 0, 1};  // straight RGBA
   ShadingParameters shading;
   bool nearestSampling = false;  // the voxel the sample falls in, not trilinear (label volumes)
+  Classification classification = Classification::Pointwise;  // the ray caster's
 };
 
 class ReferenceComparable {

@@ -31,6 +31,23 @@ class TransferFunction {
   // True where alpha > 0 anywhere in [lo, hi] of normalised value.
   bool contributes(double lo, double hi) const;
 
+  // Pre-integrated classification (Engel, Kraus & Ertl 2001; docs/accuracy.md): a ray segment
+  // along which the normalised value runs linearly from `front` to `back` is classified by the
+  // exact integrals of the piecewise-linear transfer function over [front, back] (constant
+  // beyond its ends): `depth` is the mean optical depth per reference length, -ln(1 - alpha)
+  // averaged over the values, and `color` the depth-weighted mean colour. Values where alpha
+  // is 1 over an interval make the segment opaque (depth kOpaqueDepth, colour their mean).
+  // front == back is the point classification of that value.
+  struct Segment {
+    glm::dvec3 color{0.0};
+    double depth = 0.0;
+  };
+  Segment integrateSegment(double front, double back) const;
+  // The size x size table of integrateSegment(i / (size - 1), k / (size - 1)) at index
+  // k * size + i (front i along x, back k along y), RGB colour and A depth as in
+  // opticalDepthLut; built from prefix integrals at the table's values (Lum, Wilson & Ma 2004).
+  std::vector<glm::vec4> preIntegratedTable(int size) const;
+
   static constexpr float kOpaqueDepth = 1.0e30f;
 
   bool operator==(const TransferFunction&) const = default;

@@ -95,6 +95,11 @@ class Volume {
 
   const RepresentationCache& representations() const { return reps_; }
 
+  // A process-wide unique number for this volume's content, never reused (unlike its address,
+  // which a later volume can land on after this one is freed): every constructor and assignment
+  // takes a fresh one. What caches of derived data (reference images, GPU uploads) key on.
+  std::uint64_t identity() const { return identity_; }
+
  private:
   glm::ivec3 dims_;
   VoxelFormat format_;
@@ -108,6 +113,8 @@ class Volume {
   ValueRange valueRange_;
   std::size_t nonFinite_ = 0;
   RepresentationCache reps_;
+  std::uint64_t identity_ = nextIdentity();
+  static std::uint64_t nextIdentity();
 };
 
 }  // namespace voxflow

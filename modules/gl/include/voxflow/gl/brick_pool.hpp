@@ -79,6 +79,7 @@ class BrickPool {
   std::size_t resident_ = 0;
   std::size_t uploadedBricks_ = 0;
   glm::vec2 valueMap_;
+  ValueRange valueRange_;                // f32 texels are normalised to it on upload
   std::vector<std::int32_t> slotOf_;     // per brick: its slot, or -1
   std::vector<std::int32_t> freeSlots_;  // unused slots, taken from the back
 };

@@ -41,6 +41,9 @@ class Context {
   static std::weak_ptr<ContextToken> currentToken();
 
   std::weak_ptr<ContextToken> token() const { return token_; }
+
+  // Set by gl::filtersExactly on its first call: -1 not probed yet, 0 or 1.
+  mutable int exactFilteringProbe = -1;
   static bool isAlive(const std::weak_ptr<ContextToken>& t) { return !t.expired(); }
 
  protected:

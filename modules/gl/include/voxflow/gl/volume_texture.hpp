@@ -16,24 +16,39 @@ struct VolumeTexture {
   // (llvmpipe returns NaN for samples whose footprint does not even touch the NaN voxel).
   // A sample whose interpolated validity is below 1 touches an invalid voxel and is skipped.
   bool hasInvalidVoxels = false;
+  bool widened = false;
   std::weak_ptr<ContextToken> token;
 };
 
 // How a volume's voxels go to a GL texture: the internal format and the upload format and
 // type; f32 volumes with non-finite voxels become RG32F (value, validity) texels of 8 bytes.
+// f32 voxels are normalised to the value range in double on the way (unless that range is
+// [0, 1]); integer voxels go up as they are.
 struct TexelLayout {
   GLenum internalFormat;
   GLenum format;
   GLenum type;
   std::size_t texelBytes;
   bool invalidVoxels;
+  bool normalised = false;  // written by writeTexel, not copied
+  bool widened = false;     // u8 voxels as R16 (v * 257), for exact filtering
 };
-TexelLayout texelLayout(const Volume& volume);
+// `widenU8`: 8-bit voxels go up as 16-bit texels, which drivers that filter 16-bit textures in
+// float (filtersExactly) interpolate exactly; 8-bit textures they filter in 8-bit fixed point.
+TexelLayout texelLayout(const Volume& volume, bool widenU8 = false);
+
+// True when this context's linear filtering of 16-bit UNORM 3D textures is exact to float
+// precision (llvmpipe: float weights), so the ray casters' full-precision sampling can use
+// texture() instead of eight texelFetch. GPUs filter with 8-bit fractional weights and fail.
+// Probed once per context: a two-texel texture sampled at fractions no 8-bit weight gives.
+bool filtersExactly(const Context& ctx);
 // Writes voxel `index` of `volume` as one texel of `layout` to `dst`.
 void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t index, std::byte* dst);
 
 // Throws a Backend-kind voxflow::Error when the volume exceeds the 3D texture limit.
-std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx);
+// `widenU8` as for texelLayout; a cached texture of the other layout is replaced.
+std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx,
+                                                   bool widenU8 = false);
 
 // Texture-value to normalised-value map for `volume` (exposed for tests and other renderers).
 glm::dvec2 normalisedValueMap(const Volume& volume);

@@ -52,6 +52,8 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   IntProperty poolBrickSize;
   BoolProperty poolStreaming;
   OptionProperty volumeFilter;
+  OptionProperty classification;
+  OptionProperty volumePrecision;
 
  protected:
   // Adds the shared ports (volume, entry, exit, image) and properties, in that order.
@@ -66,7 +68,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Prepares `shader` (extra `defines` on top of the shared ones) for a dispatch over the entry
   // image: uploads the volume (dense, or through a brick pool holding the bricks `info` marks
   // active; every brick without `info`) and the LUT, sets the shared uniforms, binds texture
-  // units 0-4 and image unit 0. Texture unit 5 and up, image unit 1 and up and every buffer
+  // units 0-5 and image unit 0. Texture unit 6 and up, image unit 1 and up and every buffer
   // binding are free for the caller.
   Dispatch prepareDispatch(EvaluationContext& ctx, const std::string& shader,
                            gl::ShaderDefines defines,
@@ -87,6 +89,9 @@ class RaycasterBase : public Processor, public ReferenceComparable {
 
  private:
   std::shared_ptr<gl::Texture> lut_;
+  std::shared_ptr<gl::Texture> preIntegration_;  // classification: preintegrated
+  std::weak_ptr<gl::ContextToken> preIntegrationContext_;
+  TransferFunction preIntegrationTf_;
   std::shared_ptr<gl::BrickPool> pool_;
   std::shared_ptr<gl::Sampler> nearest_;  // volumeFilter: nearest
   std::weak_ptr<gl::ContextToken> nearestContext_;

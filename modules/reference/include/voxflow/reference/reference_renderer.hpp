@@ -4,8 +4,10 @@
 // every GL ray caster's error is measured against.
 //
 // Model: samples at t_k = k * dt from the ray origin (the global sample phase), trilinear
-// interpolation on voxel centres, the transfer function evaluated exactly (no LUT), extinction
-// sigma = -ln(1 - a) / ds0 applied exactly per step (alpha = 1 - exp(-sigma * dt)),
+// interpolation on voxel centres, the transfer function evaluated exactly (no LUT) at each
+// sample or, pre-integrated, integrated exactly over the values between the previous sample
+// and this one, extinction sigma = -ln(1 - a) / ds0 applied exactly per step
+// (alpha = 1 - exp(-sigma * dt), through expm1),
 // front-to-back premultiplied compositing, optional Blinn-Phong headlight shading with
 // central-difference gradients, and — unlike the GL ray casters by default — no early ray
 // termination and much finer steps.
@@ -20,6 +22,9 @@ namespace voxflow::reference {
 struct ReferenceOptions {
   double samplingRate = 16.0;  // samples per voxel length (GL ray casters default to 2)
   double ertThreshold = 1.0;   // 1: no early termination
+  // Pre-integrated by default: it converges at second order in the step for any transfer
+  // function, point sampling only at first order where the transfer function is narrow.
+  Classification classification = Classification::PreIntegrated;
   // Called with the fraction done (0..1) from time to time, from worker threads (so it must be
   // thread-safe); may be empty.
   std::function<void(double)> progress;
@@ -31,6 +36,7 @@ inline ReferenceOptions optionsMatching(const RenderDescription& scene) {
   ReferenceOptions opt;
   opt.samplingRate = scene.samplingRate;
   opt.ertThreshold = scene.ertThreshold;
+  opt.classification = scene.classification;
   return opt;
 }
 
