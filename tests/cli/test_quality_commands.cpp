@@ -5,6 +5,7 @@
 #include "test_util.hpp"
 
 #include "voxflow/io/image_io.hpp"
+#include "voxflow/reference/image_metrics.hpp"
 
 using namespace voxflow;
 using namespace voxflow::test;
@@ -112,4 +113,59 @@ TEST(CliBench, WritesCsvJsonForEverySweepPointAndView) {
   EXPECT_FALSE(std::filesystem::exists(dir / "never-written.png"));  // exports are not run
   EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--sweep", "nope.rate=1"}).code, 1);
   EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--frames", "0"}).code, 2);
+}
+
+// The reference of every configuration of a sweep is the one a run of that configuration alone
+// computes: a reference cache keyed by anything less than the scene's content (a volume's
+// address, say, which the next configuration's volume can reuse) fails this.
+TEST(CliBench, EveryConfigurationOfASweepGetsItsOwnReference) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("never-written.png", 12));
+  const std::vector<std::string> common{"--set",
+                                        "source.dimensions=[16,16,16]",
+                                        "--orbit",
+                                        "2",
+                                        "--frames",
+                                        "1",
+                                        "--reference-rate",
+                                        "2",
+                                        "--reference-max-rate",
+                                        "4",
+                                        "--write-reference",
+                                        "-q"};
+  auto bench = [&](const std::vector<std::string>& sweeps, const std::filesystem::path& out) {
+    std::vector<std::string> args{"bench", (dir / "w.vfw").string(), "-o", out.string()};
+    args.insert(args.end(), sweeps.begin(), sweeps.end());
+    args.insert(args.end(), common.begin(), common.end());
+    const auto r = runCli(args);
+    EXPECT_EQ(r.code, 0) << r.err << r.out;
+    return YAML::LoadFile((out / "bench.json").string());
+  };
+  const YAML::Node all =
+      bench({"--sweep", "source.generator=blob,noise,strands", "--sweep", "source.seed=1,2",
+             "--sweep", "raycaster.volumeFilter=linear,nearest"},
+            dir / "all");
+  ASSERT_EQ(all["results"].size(), 12u);
+  int compared = 0;
+  for (std::size_t i = 0; i < all["results"].size(); ++i) {
+    const YAML::Node row = all["results"][i];
+    std::vector<std::string> sweeps;
+    for (const auto& a : row["assignments"])
+      sweeps.insert(sweeps.end(), {"--sweep", a.as<std::string>()});
+    const YAML::Node alone = bench(sweeps, dir / ("alone" + std::to_string(i)));
+    const YAML::Node files = row["reference_images"];
+    const YAML::Node own = alone["results"][0]["reference_images"];
+    ASSERT_EQ(files.size(), 2u);  // one per view of the orbit
+    ASSERT_EQ(own.size(), 2u);
+    for (std::size_t v = 0; v < 2; ++v) {
+      const auto a = io::readImage(files[v].as<std::string>());
+      const auto b = io::readImage(own[v].as<std::string>());
+      EXPECT_EQ(reference::compareImages(*a, *b).maxAbs, 0.0)
+          << row["config"].as<std::string>() << " view " << v;
+      ++compared;
+    }
+    EXPECT_DOUBLE_EQ(row["rmse"].as<double>(), alone["results"][0]["rmse"].as<double>())
+        << row["config"].as<std::string>();
+  }
+  EXPECT_EQ(compared, 24);
 }

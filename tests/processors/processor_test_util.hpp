@@ -193,7 +193,8 @@ struct CasterAgainstBruteForce {
     net.connect("caster.image", "casterImage.image");
     brute->volumeSampling.set(caster->volumeSampling.get());
     for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
-                          "background", "transferFunctionResolution", "volumeSampling"}) {
+                          "background", "transferFunctionResolution", "volumeSampling",
+                          "classification", "volumePrecision", "volumeFilter"}) {
       net.link(std::string("brute.") + p, std::string("caster.") + p);
     }
     net.link("brute.transferFunction", "ess.transferFunction");

@@ -13,8 +13,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "ess/ess_info_generator.hpp"
 #include "bvh/bvh_raycaster.hpp"
+#include "ess/ess_info_generator.hpp"
 #include "lightfield/brick_light_field_raycaster.hpp"
 #include "octree/octree_raycaster.hpp"
 #include "processors/processor_test_util.hpp"
@@ -134,6 +134,40 @@ std::vector<StiffCase> stiffCases() {
        .maxAbs = 0.05,
        .failFraction = 0.06,
        .note = "each step is opaque: silhouette pixels flip wholly"});
+  add({.name = "thin_column_alpha_1e4_rate_100",
+       // 512 voxels of alpha 1e-4 at 100 samples per voxel: per-sample opacity ~1e-6, where
+       // 1 - exp(-x) in float is off by up to 6% and a float sum drops the increments' low bits.
+       // (Not 1000 per voxel: llvmpipe ends a loop after 65535 iterations, docs/accuracy.md.)
+       .volume =
+           [] {
+             return floatVolume({4, 4, 512}, [](int, int, int) { return 0.5f; });
+           },
+       .tf = TransferFunction({{0.0, {1, 0.8, 0.6, 1e-4}}, {1.0, {1, 0.8, 0.6, 1e-4}}}),
+       .camera = orthographicAlongZ(0.006),
+       .size = {6, 6},
+       .samplingRate = 100.0,
+       .maxAbs = 0.5 / 255.0,
+       .note = "expm1-accurate sample opacity and Kahan-compensated compositing"});
+  add({.name = "f32_value_range_below_1e38",
+       // A value range narrower than float's smallest normal: scaled by its inverse in float,
+       // every sample would be infinite (a solid box).
+       .volume =
+           [] {
+             return floatVolume({16, 16, 16}, [](int x, int y, int z) {
+               return 1e-39f * static_cast<float>((x + 2 * y + 3 * z) % 11) / 10.0f;
+             });
+           },
+       .note = "normalised in double before upload"});
+  add({.name = "f32_values_1e6_to_1e6_plus_1",
+       // Subtracting 1e6 from 1e6 + f in float leaves f to 1/16: the values are normalised in
+       // double before upload instead.
+       .volume =
+           [] {
+             return floatVolume({16, 16, 16}, [](int x, int y, int z) {
+               return 1.0e6f + static_cast<float>((3 * x + 5 * y + 7 * z) % 17) / 16.0f;
+             });
+           },
+       .note = "normalised in double before upload"});
   add({.name = "tf_spike_one_lut_texel",
        // f32: llvmpipe filters 8-bit textures to 8-bit results, which never land in the spike.
        .volume =

@@ -1,0 +1,192 @@
+// Pre-integrated classification (docs/accuracy.md): the table against the transfer function's
+// exact integrals and an independent quadrature; the ESS ray casters stay lossless against brute
+// force with it; and on narrow transfer functions it converges where point sampling does not.
+#include <cmath>
+#include <random>
+
+#include "bvh/bvh_raycaster.hpp"
+#include "gl/gl_test_util.hpp"
+#include "lightfield/brick_light_field_raycaster.hpp"
+#include "octree/octree_raycaster.hpp"
+#include "processors/processor_test_util.hpp"
+#include "voxflow/io/volume_generators.hpp"
+#include "voxflow/reference/converged_reference.hpp"
+#include "voxflow/reference/image_metrics.hpp"
+#include "voxflow/reference/reference_renderer.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+
+namespace {
+
+// Three peaks each 1% of the range wide and a spike one LUT texel (1/1023) wide.
+TransferFunction narrowPeaks() {
+  std::vector<TFPoint> p{{0.0, {0, 0, 0, 0}}};
+  const glm::dvec3 colors[3] = {{1, 0.3, 0.2}, {0.2, 1, 0.3}, {0.3, 0.4, 1}};
+  const double centres[3] = {0.35, 0.55, 0.75};
+  for (int i = 0; i < 3; ++i) {
+    p.push_back({centres[i] - 0.005, glm::dvec4(colors[i], 0.0)});
+    p.push_back({centres[i], glm::dvec4(colors[i], 0.6)});
+    p.push_back({centres[i] + 0.005, glm::dvec4(colors[i], 0.0)});
+  }
+  const double spike = 0.9;
+  p.push_back({spike - 0.5 / 1023, {1, 1, 1, 0}});
+  p.push_back({spike, {1, 1, 1, 0.8}});
+  p.push_back({spike + 0.5 / 1023, {1, 1, 1, 0}});
+  p.push_back({1.0, {0, 0, 0, 0}});
+  return TransferFunction(p);
+}
+
+// Independent: composite Simpson on the transfer function evaluated pointwise.
+TransferFunction::Segment simpson(const TransferFunction& tf, double a, double b, int n) {
+  double depth = 0.0;
+  glm::dvec3 colorDepth(0.0);
+  for (int i = 0; i <= n; ++i) {
+    const double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+    const glm::dvec4 c = tf.evaluate(a + (b - a) * i / n);
+    const double tau = -std::log1p(-std::min(c.a, 1.0 - 1e-15));
+    depth += w * tau;
+    colorDepth += w * tau * glm::dvec3(c);
+  }
+  TransferFunction::Segment s;
+  s.depth = depth / (3.0 * n);
+  s.color = depth > 0 ? colorDepth / depth : glm::dvec3(0.0);
+  return s;
+}
+
+}  // namespace
+
+TEST(PreIntegration, SegmentIntegralsEqualAnIndependentQuadrature) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int t = 0; t < 20; ++t) {
+    std::vector<TFPoint> pts;
+    for (int i = 0; i < 6; ++i) {
+      pts.push_back({u(rng), {u(rng), u(rng), u(rng), 0.95 * u(rng)}});
+    }
+    const TransferFunction tf(pts);
+    for (int k = 0; k < 20; ++k) {
+      const double a = 1.2 * u(rng) - 0.1, b = 1.2 * u(rng) - 0.1;
+      const auto exact = tf.integrateSegment(a, b);
+      const auto numeric = simpson(tf, std::min(a, b), std::max(a, b), 20000);
+      EXPECT_NEAR(exact.depth, numeric.depth, 1e-5 * (1.0 + numeric.depth)) << a << " " << b;
+      if (numeric.depth > 1e-3) {
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(exact.color[c], numeric.color[c], 1e-4);
+      }
+      // Symmetric, and a point is the point classification.
+      EXPECT_DOUBLE_EQ(tf.integrateSegment(b, a).depth, exact.depth);
+    }
+    const glm::dvec4 c = tf.evaluate(0.4);
+    EXPECT_NEAR(tf.integrateSegment(0.4, 0.4).depth, -std::log1p(-c.a), 1e-12);
+  }
+}
+
+TEST(PreIntegration, OpaqueIntervalsAreOpaqueAndPointsOfAlphaOneAreIntegrable) {
+  const TransferFunction tf(
+      {{0.0, {1, 0, 0, 0}}, {0.5, {1, 0, 0, 1}}, {0.6, {0, 1, 0, 1}}, {0.7, {0, 1, 0, 0}}});
+  const auto opaque = tf.integrateSegment(0.4, 0.65);
+  EXPECT_EQ(opaque.depth, TransferFunction::kOpaqueDepth);
+  EXPECT_NEAR(opaque.color.r, 0.5, 1e-9);  // the mean colour over [0.5, 0.6]
+  // A ramp reaching alpha 1 at one value only: -ln(1 - a) is log-singular there, its integral
+  // finite: over [0, 0.5] with a = 2v, the mean of -ln(1 - 2v) is 1.
+  const auto ramp = tf.integrateSegment(0.0, 0.5);
+  EXPECT_NEAR(ramp.depth, 1.0, 1e-9);
+}
+
+TEST(PreIntegration, TheTableHoldsTheSegmentIntegralsAtItsValues) {
+  const TransferFunction tf = narrowPeaks();
+  const int n = 64;
+  const auto table = tf.preIntegratedTable(n);
+  ASSERT_EQ(table.size(), static_cast<std::size_t>(n * n));
+  for (int k = 0; k < n; k += 7) {
+    for (int i = 0; i < n; i += 5) {
+      const auto s = tf.integrateSegment(i / 63.0, k / 63.0);
+      const glm::vec4 e = table[static_cast<std::size_t>(k * n + i)];
+      EXPECT_NEAR(e.a, s.depth, 1e-5 * (1.0 + s.depth)) << i << " " << k;
+      if (s.depth > 1e-4) {
+        EXPECT_NEAR(e.r, s.color.r, 1e-4);
+      }
+    }
+  }
+}
+
+namespace {
+template <class Caster>
+void expectLosslessPreIntegrated(EvaluationContext& ctx) {
+  double worst = 0.0;
+  for (const char* gen : {"strands", "blob"}) {
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {40, 36, 30}, VoxelFormat::U8, 5);
+    CasterAgainstBruteForce<Caster> rig(vol);
+    rig.brute->transferFunction.set(narrowPeaks());
+    rig.brute->classification.set("preintegrated");
+    rig.brute->ertThreshold.set(1.0);
+    for (int brick : {4, 8}) {
+      for (const char* sampling : {"dense", "pool"}) {
+        for (bool shading : {false, true}) {
+          for (double rate : {1.0, 2.5}) {
+            rig.ess->brickSize.set(brick);
+            rig.brute->volumeSampling.set(sampling);
+            rig.brute->shading.set(shading);
+            rig.brute->samplingRate.set(rate);
+            const double d = rig.render(ctx);
+            worst = std::max(worst, d);
+            EXPECT_LE(d, 1.0 / 255.0) << gen << " bricks " << brick << " " << sampling
+                                      << (shading ? " shaded" : "") << " rate " << rate;
+          }
+        }
+      }
+    }
+  }
+  std::cout << "max |ESS - brute force|, pre-integrated: " << worst * 255.0 << "/255\n";
+}
+}  // namespace
+
+class PreIntegratedCasters : public BackendTest {};
+
+TEST_P(PreIntegratedCasters, OctreeSkipsOnlyWhatBruteForceLeavesTransparent) {
+  expectLosslessPreIntegrated<OctreeRaycaster>(*ctx_);
+}
+TEST_P(PreIntegratedCasters, BvhSkipsOnlyWhatBruteForceLeavesTransparent) {
+  expectLosslessPreIntegrated<BvhRaycaster>(*ctx_);
+}
+TEST_P(PreIntegratedCasters, LightFieldBricksSkipOnlyWhatBruteForceLeavesTransparent) {
+  expectLosslessPreIntegrated<BrickLightFieldRaycaster>(*ctx_);
+}
+
+TEST_P(PreIntegratedCasters, NarrowPeaksConvergeWherePointSamplingDoesNot) {
+  auto& ctx = ctx_;
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {40, 40, 40}, VoxelFormat::U8, 1);
+  CasterAgainstBruteForce<OctreeRaycaster> rig(vol);
+  rig.brute->transferFunction.set(narrowPeaks());
+  rig.brute->ertThreshold.set(1.0);
+  rig.eep->imageSize.set({40, 40});
+  rig.render(*ctx);
+  reference::ConvergenceOptions co;
+  co.startRate = 16;
+  co.maxRate = 128;
+  const auto ref = reference::renderConvergedReference(rig.brute->renderDescription(), co);
+  EXPECT_TRUE(ref.converged) << ref.errorEstimate * 255.0 << "/255 at rate " << ref.rate;
+  auto errorAt = [&](const char* classification, double rate) {
+    rig.brute->classification.set(classification);
+    rig.brute->samplingRate.set(rate);
+    rig.render(*ctx);
+    return reference::compareImages(*rig.bruteImage->image, *ref.image);
+  };
+  std::vector<reference::ImageMetrics> pre, point;
+  for (double rate : {1.0, 4.0, 16.0}) {
+    pre.push_back(errorAt("preintegrated", rate));
+    point.push_back(errorAt("pointwise", rate));
+    std::cout << "rate " << rate << ": pre-integrated max " << pre.back().maxAbs * 255.0
+              << "/255 mean " << pre.back().meanAbs * 255.0 << "/255; pointwise max "
+              << point.back().maxAbs * 255.0 << "/255 mean " << point.back().meanAbs * 255.0
+              << "/255\n";
+    EXPECT_LT(pre.back().meanAbs, 0.5 * point.back().meanAbs) << rate;
+  }
+  // Second order: two halvings of the step cut the pre-integrated error by well over 4x (point
+  // sampling, first order on these peaks, by about 4x at best).
+  EXPECT_GT(pre[1].meanAbs / pre[2].meanAbs, 6.0);
+  EXPECT_LE(pre[2].maxAbs, 3.0 / 255.0);
+}
+
+VOXFLOW_INSTANTIATE_BACKENDS(PreIntegratedCasters);
