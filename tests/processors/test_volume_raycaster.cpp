@@ -8,6 +8,8 @@
 #include "raycasting/volume_raycaster.hpp"
 #include "sources/volume_source.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/gl/context.hpp"
+#include "voxflow/gl/volume_texture.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/reference/reference_renderer.hpp"
 
@@ -301,4 +303,62 @@ TEST(VolumeRaycasterBackends, EglAndOSMesaAgreeWithin1Over255) {
     sq += lum * lum / static_cast<double>(n);
   }
   EXPECT_GT(std::sqrt(sq - mean * mean), 0.1);
+}
+
+// Full precision is made two ways (docs/accuracy.md): texture filtering where the driver filters
+// 16-bit textures exactly (u8 widened), eight texelFetch elsewhere (GPUs). Forcing the probe's
+// answer to "not exact" runs the texelFetch path here: both must give the same image, for every
+// voxel format (f32 with NaN voxels too), both filters, dense and pool, shaded and not; and the
+// texelFetch path must match the reference on its own.
+TEST_P(VolumeRaycasterTest, BothFullPrecisionPathsGiveTheSameImage) {
+  std::vector<std::pair<std::string, std::shared_ptr<Volume>>> volumes;
+  for (VoxelFormat f : {VoxelFormat::U8, VoxelFormat::I16}) {
+    volumes.emplace_back(toString(f),
+                         io::generateVolume(io::VolumeGenerator::Noise, {18, 16, 14}, f, 4));
+  }
+  auto nan = io::generateVolume(io::VolumeGenerator::Blob, {18, 16, 14}, VoxelFormat::F32, 4);
+  auto* px = reinterpret_cast<float*>(nan->mutableData());
+  for (std::size_t i = 0; i < nan->voxelCount(); i += 7)
+    px[i] = std::numeric_limits<float>::quiet_NaN();
+  nan->computeRanges();
+  volumes.emplace_back("f32 with NaN", nan);
+  auto& glctx = ctx_->get<gl::Context>();
+  const int probed = gl::filtersExactly(glctx) ? 1 : 0;
+  double worst = 0.0, worstRef = 0.0;
+  for (const auto& [name, vol] : volumes) {
+    for (const char* filter : {"linear", "nearest"}) {
+      for (const char* sampling : {"dense", "pool"}) {
+        for (bool shading : {false, true}) {
+          std::vector<float> images[2];
+          for (int manual = 0; manual < 2; ++manual) {
+            glctx.exactFilteringProbe = manual ? 0 : probed;
+            Rig rig(vol);
+            rig.eep->camera.set(orbitCamera());
+            rig.eep->imageSize.set({16, 14});
+            rig.rc->volumeFilter.set(filter);
+            rig.rc->volumeSampling.set(sampling);
+            rig.rc->shading.set(shading);
+            rig.rc->ertThreshold.set(1.0);
+            images[manual] = rig.render(*ctx_);
+            if (manual) {
+              const auto ref = reference::renderReference(
+                  rig.rc->renderDescription(),
+                  reference::optionsMatching(rig.rc->renderDescription()));
+              worstRef = std::max(worstRef, compare(images[1], ref).maxAbs);
+              EXPECT_LE(compare(images[1], ref).maxAbs, 3.0 / 255.0)
+                  << name << " " << filter << " " << sampling << (shading ? " shaded" : "");
+            }
+          }
+          const double d = compare(images[0], images[1]).maxAbs;
+          worst = std::max(worst, d);
+          EXPECT_LE(d, 1e-4) << name << " " << filter << " " << sampling
+                             << (shading ? " shaded" : "");
+        }
+      }
+    }
+  }
+  glctx.exactFilteringProbe = probed;
+  std::cout << "probe says " << (probed == 1 ? "exact" : "not exact")
+            << "; max |filtered - texelFetch| " << worst * 255.0
+            << "/255, texelFetch against the reference " << worstRef * 255.0 << "/255\n";
 }
