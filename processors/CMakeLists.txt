@@ -5,6 +5,7 @@ add_library(voxflow_processors
   raycasting/entry_exit_points.cpp
   raycasting/multi_view_entry_exit_points.cpp
   raycasting/volume_raycaster.cpp
+  raycasting/reference_raycaster.cpp
   octree/octree_raycaster.cpp
   lightfield/brick_light_field_raycaster.cpp
   bvh/bvh_raycaster.cpp
@@ -14,5 +15,5 @@ add_library(voxflow_processors
   ess/ess_info_generator.cpp)
 add_library(voxflow::processors ALIAS voxflow_processors)
 target_include_directories(voxflow_processors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield voxflow::bvh voxflow::lookingglass
+target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield voxflow::bvh voxflow::lookingglass voxflow::reference
                       PRIVATE TBB::tbb voxflow_warnings)

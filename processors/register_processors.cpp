@@ -9,6 +9,7 @@
 #include "output/image_export.hpp"
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/multi_view_entry_exit_points.hpp"
+#include "raycasting/reference_raycaster.hpp"
 #include "raycasting/volume_raycaster.hpp"
 #include "sources/volume_sequence_source.hpp"
 #include "sources/volume_source.hpp"
@@ -23,6 +24,7 @@ void registerBuiltinProcessors() {
   r.add<EntryExitPoints>();
   r.add<MultiViewEntryExitPoints>();
   r.add<VolumeRaycaster>();
+  r.add<ReferenceRaycaster>();
   r.add<ImageExport>();
   r.add<ESSInfoGenerator>();
   r.add<OctreeRaycaster>();

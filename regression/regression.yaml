@@ -11,6 +11,11 @@ cases:
     set: ["eep.imageSize=[192, 192]"]
     threshold: 3/255
     maxFailFraction: 0.002
+  - name: reference
+    workspace: ../workspaces/reference.vfw
+    set: ["eep.imageSize=[64, 64]"]
+    threshold: 2/255
+    maxFailFraction: 0
   - name: nrrd
     workspace: ../workspaces/nrrd.vfw
     set: ["eep.imageSize=[160, 160]"]

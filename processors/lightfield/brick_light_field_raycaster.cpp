@@ -33,7 +33,9 @@ const ProcessorInfo& BrickLightFieldRaycaster::processorInfo() {
       "in, so a brick is read once for all views and the samples are exactly brute force's; a "
       "last pass composites each view's sub-buffers front to back. Early ray termination acts "
       "within a sub-buffer only (a later sub-buffer cannot know what lies in front of it), so "
-      "it may composite up to 1 - ertThreshold more light than brute force. Needs entry points "
+      "it may composite up to 1 - ertThreshold more light than brute force; so ertThreshold "
+      "defaults to 1 here (lossless: brute force's image), and 0.99 is a speed option. Needs "
+      "entry points "
       "that carry their views (MultiViewEntryExitPoints, or EntryExitPoints for one view).",
       false,
       true};
@@ -48,6 +50,20 @@ BrickLightFieldRaycaster::BrickLightFieldRaycaster()
                       "more memory).") {
   addPort(brickInfo);
   addProperty(subBufferGrowth);
+  // Lossless by default: early termination acts per sub-buffer here, so at 0.99 it composites up
+  // to 1% more light than brute force (2.5/255 on a few per cent of pixels); 0.99 is the speed
+  // option.
+  ertThreshold.setDefault(1.0);
+  ertThreshold.resetToDefault();
+}
+
+double BrickLightFieldRaycaster::longestSampleRun(const Volume& vol,
+                                                  const ess::BrickInfo* info) const {
+  if (!info) return RaycasterBase::longestSampleRun(vol, info);
+  const glm::dvec3 brick =
+      glm::min(glm::dvec3(info->stats->brickSize + 2), glm::dvec3(vol.dimensions())) /
+      glm::dvec3(vol.dimensions());
+  return glm::length(glm::dmat3(vol.textureToWorld()) * brick);
 }
 
 void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {

@@ -16,6 +16,8 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   static const ProcessorInfo& processorInfo();
   const ProcessorInfo& info() const override { return processorInfo(); }
   void process(EvaluationContext& ctx) override;
+  // A brick pass loops over one brick's samples only.
+  double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const override;
 
   FloatProperty subBufferGrowth;
 

@@ -362,3 +362,27 @@ TEST_P(VolumeRaycasterTest, BothFullPrecisionPathsGiveTheSameImage) {
             << "; max |filtered - texelFetch| " << worst * 255.0
             << "/255, texelFetch against the reference " << worstRef * 255.0 << "/255\n";
 }
+
+// A driver that ends shader loops early (llvmpipe: 65535 iterations) would cut long rays short
+// and render too little light without a word; the ray caster refuses with the largest rate that
+// works instead.
+TEST_P(VolumeRaycasterTest, RaysLongerThanTheDriversLoopLimitAreAnError) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {64, 64, 64}, VoxelFormat::U8, 1);
+  Rig rig(vol);
+  rig.eep->imageSize.set({8, 8});
+  rig.render(*ctx_);
+  const int limit = gl::loopIterationLimit(ctx_->get<gl::Context>());
+  if (limit == 0) GTEST_SKIP() << "this driver has no loop limit up to 2^20 iterations";
+  EXPECT_GE(limit, 1024);
+  // 64 voxels' diagonal at 1000 samples per voxel: 110,851 samples in one loop.
+  rig.rc->samplingRate.set(1000.0);
+  try {
+    rig.render(*ctx_);
+    ADD_FAILURE() << "no error for rays beyond the loop limit " << limit;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ends a shader loop after " + std::to_string(limit)),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("samplingRate <="), std::string::npos) << e.what();
+  }
+}

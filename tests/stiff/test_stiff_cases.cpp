@@ -408,6 +408,9 @@ struct Rig {
     static_cast<TransferFunctionProperty&>(net.property("raycaster.transferFunction")).set(c.tf);
     static_cast<FloatProperty&>(net.property("raycaster.samplingRate")).set(c.samplingRate);
     static_cast<BoolProperty&>(net.property("raycaster.shading")).set(c.shading);
+    // One early termination for every caster (their defaults differ: the light-field caster's
+    // is lossless), so an ESS caster is compared with brute force at the same settings.
+    static_cast<FloatProperty&>(net.property("raycaster.ertThreshold")).set(0.99);
     if (Property* p = caster->property("volumeSampling")) {
       static_cast<OptionProperty&>(*p).set(rc.sampling ? rc.sampling : c.volumeSampling.c_str());
     }

@@ -341,6 +341,36 @@ TEST_P(VtkMapperTest, EqualsTheReferenceRendererAndCompositesWithVtkGeometryByDe
 INSTANTIATE_TEST_SUITE_P(Casters, VtkMapperTest,
                          ::testing::Values("VolumeRaycaster", "OctreeRaycaster", "BvhRaycaster"));
 
+// Pre-integrated classification inside VTK: set on the mapper like any ray-caster property, it
+// reaches the ray caster, and the picture matches the reference renderer pre-integrated too.
+TEST(VtkMapperPreIntegrated, EqualsTheReferenceRenderer) {
+  auto v = io::generateVolume(io::VolumeGenerator::Blob, {32, 32, 32}, VoxelFormat::U8, 2);
+  v->setSpacing(glm::dvec3(1.0 / 32));
+  v->setModelMatrix(glm::translate(glm::dmat4(1.0), glm::dvec3(-0.5)));
+  VtkScene scene(v, "OctreeRaycaster");
+  scene.mapper->SetRaycasterProperty("classification=preintegrated");
+  const auto image = scene.render();
+  const auto* caster = dynamic_cast<const ReferenceComparable*>(
+      scene.mapper->GetHostRaycaster().network().find("raycaster"));
+  ASSERT_NE(caster, nullptr);
+  const RenderDescription d = caster->renderDescription();
+  EXPECT_EQ(d.classification, Classification::PreIntegrated);
+  reference::ReferenceOptions opt;
+  opt.samplingRate = 16;
+  const std::vector<double> ref = reference::renderReference(d, opt);
+  const glm::dvec3 bg(0.1, 0.2, 0.3);
+  double sum = 0, worst = 0;
+  for (std::size_t i = 0; i < image.size(); ++i) {
+    const glm::dvec3 expected =
+        glm::dvec3(ref[4 * i], ref[4 * i + 1], ref[4 * i + 2]) + (1.0 - ref[4 * i + 3]) * bg;
+    const double e = glm::length(image[i] - expected) / std::sqrt(3.0);
+    sum += e;
+    worst = std::max(worst, e);
+  }
+  EXPECT_LT(sum / image.size(), 1.0 / 255.0);
+  EXPECT_LT(worst, 8.0 / 255.0);
+}
+
 TEST(VtkEmbed, ShowsAVtiWithOutlineAndAxesAndWritesAPng) {
   const fs::path dir = tempDir("embed");
   auto v = io::generateVolume(io::VolumeGenerator::Blob, {40, 32, 24}, VoxelFormat::U8, 5);

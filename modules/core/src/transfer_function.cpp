@@ -153,7 +153,13 @@ RangeIntegral integrateRange(const std::vector<TFPoint>& pts, double lo, double 
     r += linearPiece(hi - b, last.color.a, last.color.a, glm::dvec3(last.color),
                      glm::dvec3(last.color));
   }
-  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+  // The pieces overlapping [lo, hi]: from the last point at or below lo (binary search, this
+  // runs once per reference sample) to the first at or above hi.
+  auto start = std::upper_bound(pts.begin(), pts.end(), lo,
+                                [](double x, const TFPoint& p) { return x < p.value; });
+  const std::size_t firstPiece =
+      start == pts.begin() ? 0 : static_cast<std::size_t>(start - pts.begin()) - 1;
+  for (std::size_t i = firstPiece; i + 1 < pts.size() && pts[i].value < hi; ++i) {
     const TFPoint& p0 = pts[i];
     const TFPoint& p1 = pts[i + 1];
     const double a = std::max(lo, p0.value), b = std::min(hi, p1.value);

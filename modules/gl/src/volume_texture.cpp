@@ -118,6 +118,45 @@ void main() {
   return exact;
 }
 
+int loopIterationLimit(const Context& ctx) {
+  if (ctx.loopLimitProbe >= 0) return ctx.loopLimitProbe;
+  // The body reads a buffer, so no compiler can fold the loop away; the count it reaches is
+  // what the driver lets one loop run.
+  static const char* kProbe = R"(#version 450 core
+layout(local_size_x = 1) in;
+layout(std430, binding = 0) buffer Io { int n; int count; float sum; float data[16]; };
+void main() {
+  int c = 0;
+  float s = 0.0;
+  for (int i = 0; i < n; ++i) {
+    s += data[i & 15];
+    ++c;
+  }
+  count = c;
+  sum = s;
+})";
+  constexpr int kTried = 1 << 20;
+  const GLuint program = glCreateShaderProgramv(GL_COMPUTE_SHADER, 1, &kProbe);
+  GLint linked = 0;
+  glGetProgramiv(program, GL_LINK_STATUS, &linked);
+  int limit = 0;
+  if (linked) {
+    std::vector<std::int32_t> io(19, 0);
+    io[0] = kTried;
+    Buffer buffer(io.size() * 4, io.data());
+    buffer.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+    glUseProgram(program);
+    glDispatchCompute(1, 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    buffer.download(0, io.size() * 4, io.data());
+    glUseProgram(0);
+    if (io[1] < kTried) limit = io[1];
+  }
+  glDeleteProgram(program);
+  ctx.loopLimitProbe = limit;
+  return limit;
+}
+
 std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx,
                                                    bool widenU8) {
   const bool widen = widenU8 && volume.format() == VoxelFormat::U8;

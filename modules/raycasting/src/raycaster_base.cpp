@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <sstream>
 
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/brick_pool.hpp"
@@ -118,6 +120,10 @@ RenderDescription RaycasterBase::renderDescription() const {
   return d;
 }
 
+double RaycasterBase::longestSampleRun(const Volume& vol, const ess::BrickInfo*) const {
+  return glm::length(glm::dmat3(vol.textureToWorld()) * glm::dvec3(1.0));
+}
+
 RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     EvaluationContext& ctx, const std::string& shader, gl::ShaderDefines defines,
     const std::shared_ptr<const ess::BrickInfo>& info) {
@@ -143,6 +149,22 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
           "classification preintegrated needs transferFunctionResolution <= 2048 (its "
           "table has N x N entries), got " +
           std::to_string(transferFunctionResolution.get()));
+    }
+  }
+  // A driver that ends loops early would cut long rays short without a word: refuse instead.
+  if (const int limit = gl::loopIterationLimit(glctx); limit > 0) {
+    const double dt = vol->referenceLength() / samplingRate.get();
+    const double samples = std::ceil(longestSampleRun(*vol, info.get()) / dt) + 2.0;
+    if (samples > limit) {
+      const double rate = samplingRate.get() * (limit - 2) / samples;
+      std::ostringstream msg;
+      msg << "at samplingRate " << samplingRate.get() << " a ray takes up to "
+          << static_cast<long long>(samples) << " samples in one loop, but this GL driver ("
+          << glctx.renderer() << ") ends a shader loop after " << limit
+          << " iterations, which would cut rays short: use samplingRate <= "
+          << std::floor(rate * 100.0) / 100.0
+          << " (or BrickLightFieldRaycaster, whose loops run over one brick)";
+      throw Error(msg.str(), {}, ErrorKind::Backend);
     }
   }
   // Full precision through texture filtering where this driver filters 16-bit textures exactly

@@ -44,6 +44,8 @@ class Context {
 
   // Set by gl::filtersExactly on its first call: -1 not probed yet, 0 or 1.
   mutable int exactFilteringProbe = -1;
+  // Set by gl::loopIterationLimit on its first call: -1 not probed yet, 0 none found.
+  mutable int loopLimitProbe = -1;
   static bool isAlive(const std::weak_ptr<ContextToken>& t) { return !t.expired(); }
 
  protected:

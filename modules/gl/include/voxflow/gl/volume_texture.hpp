@@ -42,6 +42,12 @@ TexelLayout texelLayout(const Volume& volume, bool widenU8 = false);
 // texture() instead of eight texelFetch. GPUs filter with 8-bit fractional weights and fail.
 // Probed once per context: a two-texel texture sampled at fractions no 8-bit weight gives.
 bool filtersExactly(const Context& ctx);
+
+// The most iterations one shader loop runs per invocation on this context, or 0 for no limit
+// found (up to 2^20): llvmpipe ends any loop after 65535 iterations (counted over the whole
+// invocation, not per entry into the loop), which cuts rays of more samples short silently.
+// Probed once per context.
+int loopIterationLimit(const Context& ctx);
 // Writes voxel `index` of `volume` as one texel of `layout` to `dst`.
 void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t index, std::byte* dst);
 

@@ -82,6 +82,10 @@ class RaycasterBase : public Processor, public ReferenceComparable {
     double ms = 0;             // CPU time of the upload calls
   };
   const PoolUpload& poolUpload() const { return poolUpload_; }
+  // The most samples one shader loop of this ray caster takes along a ray (world length of
+  // the longest run, divided by the step): the volume's diagonal by default; a ray caster that
+  // loops per brick says less. Checked against the driver's loop limit before each dispatch.
+  virtual double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const;
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
   void finishDispatch(const Dispatch& d);
   // Publishes d.output on `image` (for ray casters that fill it their own way).
