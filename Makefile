@@ -6,7 +6,8 @@ BUILD  := build/$(PRESET)
 VOXFLOW := $(BUILD)/apps/voxflow/voxflow
 GL ?= auto
 
-.PHONY: run test deps configure build build-app docs format bench bench-peers clean data
+.PHONY: run test deps configure build build-app docs format bench bench-peers bench-peers-error \
+        bench-classification clean data
 
 run: build-app
 	@mkdir -p out
@@ -49,6 +50,16 @@ bench: build-app $(BENCH_VENV)/.ready
 PEERS_VENV := build/peers-venv
 bench-peers: build-app $(PEERS_VENV)/.ready
 	$(PEERS_VENV)/bin/python bench/peers/peer_bench.py --voxflow $(VOXFLOW) --out out/bench/peers
+
+# Error against run time for voxflow and VTK at 0.5 to 4 samples per voxel, against the
+# converged CPU reference (bench/peers/README.md).
+bench-peers-error: build-app $(PEERS_VENV)/.ready
+	$(PEERS_VENV)/bin/python bench/peers/error_time.py --voxflow $(VOXFLOW) --out out/bench/peers_error
+
+# Point-sampled against pre-integrated classification on narrow transfer functions
+# (docs/accuracy.md); the Colin27 case needs `make data`.
+bench-classification: build-app $(BENCH_VENV)/.ready
+	VOXFLOW=$(VOXFLOW) bench/classification_bench.sh
 
 $(PEERS_VENV)/.ready: bench/peers/requirements.txt
 	python3 -m venv $(PEERS_VENV)

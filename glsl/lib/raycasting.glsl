@@ -135,23 +135,22 @@ vec4 tableEntry(float front, float back) {
 }
 
 // The segment from value `front` to `back`: the table over the part inside [0, 1], the end
-// entries' constant classification over what lies beyond (the transfer function is constant
-// there), combined by optical depth.
+// entries' constant classification (uniforms: no fetch) over what lies beyond (the transfer
+// function is constant there), combined by optical depth. No branch: SIMD drivers would run
+// both sides.
+uniform vec4 tfBelow;  // classify(0)
+uniform vec4 tfAbove;  // classify(1)
 vec4 classifySegment(float front, float back) {
   float lo = min(front, back), hi = max(front, back);
-  if (lo >= 0.0 && hi <= 1.0) return tableEntry(front, back);
-  float len = hi - lo;
-  if (!(len > 0.0)) return classify(lo);
+  vec4 mid = tableEntry(clamp(front, 0.0, 1.0), clamp(back, 0.0, 1.0));
+  float len = max(hi - lo, 1.0e-30);
   float below = clamp(min(hi, 0.0) - lo, 0.0, len);
   float above = clamp(hi - max(lo, 1.0), 0.0, len);
   float inside = max(len - below - above, 0.0);
-  vec4 mid = tableEntry(clamp(lo, 0.0, 1.0), clamp(hi, 0.0, 1.0));
-  vec4 b = classify(0.0), a = classify(1.0);
-  float weight = below * b.a + inside * mid.a + above * a.a;
-  vec3 color = weight > 0.0
-                   ? (below * b.a * b.rgb + inside * mid.a * mid.rgb + above * a.a * a.rgb) / weight
-                   : mid.rgb;
-  return vec4(color, weight / len);
+  float weight = below * tfBelow.a + inside * mid.a + above * tfAbove.a;
+  vec3 color = (below * tfBelow.a * tfBelow.rgb + inside * mid.a * mid.rgb +
+                above * tfAbove.a * tfAbove.rgb) / max(weight, 1.0e-30);
+  return vec4(weight > 0.0 ? color : mid.rgb, weight / len);
 }
 #endif
 
@@ -164,7 +163,9 @@ bool integrateSample(inout RayState st, RaySegment seg, int j) {
   vec3 p = samplePosition(seg, j);
   float v = sampleNormalised(p);
 #ifdef PREINTEGRATED
-  float front = st.lastIndex == j - 1 ? st.lastValue : sampleNormalised(samplePosition(seg, j - 1));
+  // An if, not ?: - a select would fetch the front for every sample on SIMD drivers.
+  float front = st.lastValue;
+  if (st.lastIndex != j - 1) front = sampleNormalised(samplePosition(seg, j - 1));
   st.lastIndex = j;
   st.lastValue = v;
   if (isNaNBits(v)) return false;  // NaN voxels are transparent

@@ -189,4 +189,31 @@ TEST_P(PreIntegratedCasters, NarrowPeaksConvergeWherePointSamplingDoesNot) {
   EXPECT_LE(pre[2].maxAbs, 3.0 / 255.0);
 }
 
+// Values beyond the value range (here: a range narrower than the data) take the transfer
+// function's end classification for the part of each segment that lies there, as the reference
+// integrates it.
+TEST_P(PreIntegratedCasters, SegmentsReachingBeyondTheValueRangeMatchTheReference) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {32, 32, 32}, VoxelFormat::F32, 2);
+  vol->setValueRange({0.2, 0.6});
+  CasterAgainstBruteForce<OctreeRaycaster> rig(vol);
+  rig.brute->transferFunction.set(TransferFunction(
+      {{0.0, {0.2, 0.4, 1, 0}}, {0.5, {1, 0.5, 0.2, 0.3}}, {1.0, {1, 1, 0.8, 0.6}}}));
+  rig.brute->classification.set("preintegrated");
+  rig.brute->ertThreshold.set(1.0);
+  rig.brute->samplingRate.set(3.0);
+  rig.render(*ctx_);
+  const RenderDescription d = rig.brute->renderDescription();
+  const auto ref = reference::renderReferenceImage(d, reference::optionsMatching(d));
+  const auto m = reference::compareImages(*rig.bruteImage->image, *ref);
+  std::cout << "beyond the value range, pre-integrated GL against the reference at its rate: "
+            << m.summary() << "\n";
+  EXPECT_LE(m.maxAbs, 3.0 / 255.0);
+  EXPECT_LE(m.meanAbs, 0.3 / 255.0);
+  // The volume shows, beyond the range's top too (values above 0.6 classify as the TF's end).
+  const auto& px = rig.bruteImage->image->color();
+  int bright = 0;
+  for (std::size_t i = 0; i < px.size(); i += 4) bright += px[i] > 0.3f;
+  EXPECT_GT(bright, 100);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(PreIntegratedCasters);

@@ -299,6 +299,10 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   program.set("ertThreshold", static_cast<float>(ertThreshold.get()));
   program.set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
   program.set("transferFunctionSize", lutSize);
+  if (preIntegrated) {
+    program.set("tfBelow", lutData.front());
+    program.set("tfAbove", lutData.back());
+  }
   if (shading.get()) {
     // The headlight needs no camera: it shines back along each ray (glsl/lib/raycasting.glsl),
     // so one dispatch shades every view of a quilt.
