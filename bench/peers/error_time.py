@@ -12,7 +12,6 @@ every renderer a curve over the rates) to --out.
 """
 import argparse
 import json
-import os
 import re
 import statistics
 import subprocess
@@ -35,12 +34,7 @@ def compare(voxflow, image, reference):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("--voxflow", default="build/release/apps/voxflow/voxflow")
-    p.add_argument("--data", default=os.environ.get("VOXFLOW_DATA",
-                                                    str(Path.home() / ".cache/voxflow/data")))
-    p.add_argument("--volumes", default="frog,mri,generated")
-    p.add_argument("--generated-size", type=int, default=256)
-    p.add_argument("--size", type=int, default=512)
+    pb.add_scene_arguments(p)
     p.add_argument("--rates", default="0.5,1,2,4")
     p.add_argument("--frames", type=int, default=3)
     p.add_argument("--rounds", type=int, default=2)

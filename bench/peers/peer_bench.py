@@ -318,14 +318,19 @@ def differences(a, b):
 
 # ---- main ---------------------------------------------------------------------------------
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+def add_scene_arguments(p):
+    """The program, the volumes and the image size: shared with error_time.py."""
     p.add_argument("--voxflow", default="build/release/apps/voxflow/voxflow")
     p.add_argument("--data", default=os.environ.get("VOXFLOW_DATA",
                                                     str(Path.home() / ".cache/voxflow/data")))
     p.add_argument("--volumes", default="frog,mri,generated")
     p.add_argument("--generated-size", type=int, default=256)
     p.add_argument("--size", type=int, default=512)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    add_scene_arguments(p)
     p.add_argument("--frames", type=int, default=5, help="timed frames per renderer and round")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--brick-sizes", default="8,16",

@@ -3,6 +3,8 @@
 // when p's brick is not resident. Define POOL_INVALID_VOXELS for RG32F pools (value, validity),
 // FULL_PRECISION for trilinear weights in float from texelFetch (as the dense path does), and
 // NEAREST_VOXEL (with FULL_PRECISION) for the voxel p falls in.
+#include "lib/compositing.glsl"
+
 uniform sampler3D brickPool;
 uniform isampler3D pageTable;
 uniform ivec3 poolVolumeDims;
@@ -10,14 +12,11 @@ uniform int poolBrickSize;
 uniform vec3 poolInvSize;
 uniform vec2 poolValueMap;
 
-float poolValue(vec2 s) {
 #ifdef POOL_INVALID_VOXELS
-  if (s.g < 1.0 - 1.0 / 512.0) return uintBitsToFloat(0x7fc00000u);
-  return (s.r / s.g) * poolValueMap.x + poolValueMap.y;
+float poolValue(vec2 s) { return mappedValue(s, poolValueMap, true); }
 #else
-  return s.r * poolValueMap.x + poolValueMap.y;
+float poolValue(vec2 s) { return mappedValue(s, poolValueMap, false); }
 #endif
-}
 
 float samplePoolNormalised(vec3 p) {
 #if defined(FULL_PRECISION) && defined(NEAREST_VOXEL)

@@ -27,9 +27,12 @@ float sampleAlpha(float opticalDepth, float stepRatio) {
   return 1.0 - exp(-x);
 }
 
-// Front-to-back, premultiplied: C += (1 - A) * alpha * c; A += (1 - A) * alpha.
-void compositeFrontToBack(inout vec4 acc, vec3 color, float alpha) {
-  float w = (1.0 - acc.a) * alpha;
-  acc.rgb += w * color;
-  acc.a += w;
+// A filtered texel (R value, G validity) to the normalised value through `map` (normalised =
+// value * map.x + map.y). With validity, a sample leaning on invalid voxels by more than half an
+// 8-bit filtering weight is NaN (skipped); a lighter touch is renormalised over the valid ones
+// (the reference renderer does the same).
+float mappedValue(vec2 s, vec2 map, bool withValidity) {
+  if (!withValidity) return s.r * map.x + map.y;
+  if (s.g < 1.0 - 1.0 / 512.0) return uintBitsToFloat(0x7fc00000u);
+  return (s.r / s.g) * map.x + map.y;
 }

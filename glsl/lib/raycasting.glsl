@@ -24,17 +24,11 @@ uniform vec4 background;    // premultiplied
 #include "lib/brick_pool.glsl"
 float sampleNormalised(vec3 p) { return samplePoolNormalised(p); }
 #else
-// R: value (0 where invalid), G: validity (INVALID_VOXELS only). A sample leaning on invalid
-// voxels by more than half an 8-bit filtering weight is NaN (skipped); a lighter touch is
-// renormalised over the valid ones (the reference renderer does the same).
-float denseValue(vec2 s) {
 #ifdef INVALID_VOXELS
-  if (s.g < 1.0 - 1.0 / 512.0) return uintBitsToFloat(0x7fc00000u);
-  return (s.r / s.g) * valueMap.x + valueMap.y;
+float denseValue(vec2 s) { return mappedValue(s, valueMap, true); }
 #else
-  return s.r * valueMap.x + valueMap.y;
+float denseValue(vec2 s) { return mappedValue(s, valueMap, false); }
 #endif
-}
 #ifdef FULL_PRECISION
 // Trilinear interpolation on voxel centres with float weights from texelFetch: texture
 // filtering quantises its weights to 8 bits (and llvmpipe its 8-bit results), which moves a

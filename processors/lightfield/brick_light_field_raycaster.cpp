@@ -182,12 +182,18 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   glClearNamedBufferData(atlas.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, nullptr);
   jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
   atlas.bindBase(GL_SHADER_STORAGE_BUFFER, 1);
-  std::vector<std::uint32_t> activeBits((info->active.size() + 31) / 32 + 1, 0u);
-  for (std::size_t b = 0; b < info->active.size(); ++b) {
-    if (info->active[b]) activeBits[b / 32] |= 1u << (b % 32);
+  // Pre-integrated only: which bricks are active (a pass takes the sample after its last one
+  // when that sample's brick has no pass of its own).
+  std::unique_ptr<gl::Buffer> activeBuffer;
+  if (classification.get() == "preintegrated") {
+    std::vector<std::uint32_t> activeBits((info->active.size() + 31) / 32 + 1, 0u);
+    for (std::size_t b = 0; b < info->active.size(); ++b) {
+      if (info->active[b]) activeBits[b / 32] |= 1u << (b % 32);
+    }
+    activeBuffer =
+        std::make_unique<gl::Buffer>(activeBits.size() * sizeof(std::uint32_t), activeBits.data());
+    activeBuffer->bindBase(GL_SHADER_STORAGE_BUFFER, 2);
   }
-  gl::Buffer activeBuffer(activeBits.size() * sizeof(std::uint32_t), activeBits.data());
-  activeBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 2);
   program.set("gridScale",
               glm::vec3(glm::dvec3(grid.volumeDims) / static_cast<double>(grid.brickSize)));
   glProgramUniform3i(program.id(), program.location("gridDims"), grid.gridDims.x, grid.gridDims.y,

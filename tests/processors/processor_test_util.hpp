@@ -158,6 +158,26 @@ inline ImageStats compare(const std::vector<float>& a, const std::vector<float>&
   return compare(a, std::vector<double>(b.begin(), b.end()));
 }
 
+// source -> eep -> one ray caster "raycaster" -> keep (connectRayCastingChain).
+template <class Caster>
+struct SingleCasterRig {
+  Network net;
+  EntryExitPoints* eep;
+  Caster* rc;
+  KeepImage* keep;
+  explicit SingleCasterRig(std::shared_ptr<Volume> v) {
+    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
+    eep = static_cast<EntryExitPoints*>(&net.add("eep", std::make_unique<EntryExitPoints>()));
+    rc = static_cast<Caster*>(&net.add("raycaster", std::make_unique<Caster>()));
+    keep = static_cast<KeepImage*>(&net.add("keep", std::make_unique<KeepImage>()));
+    connectRayCastingChain(net);
+  }
+  const std::vector<float>& render(EvaluationContext& ctx) {
+    Evaluator(net).evaluate(ctx);
+    return keep->image->color();
+  }
+};
+
 // One entry/exit-point pass feeding the brute-force VolumeRaycaster "brute" and an ESS ray
 // caster "caster" with linked transfer function, rate, termination, shading, background, LUT
 // size and volume sampling, both fed by one ESSInfoGenerator "ess" (brute force reads the same

@@ -114,7 +114,6 @@ TEST_P(EntryExitPointsTest, ANewVolumeWithTheSameBoxReusesTheImages) {
 
 VOXFLOW_INSTANTIATE_BACKENDS(EntryExitPointsTest);
 
-
 TEST_P(EntryExitPointsTest, GeometryDepthEndsTheRaysWhereTheGeometryIs) {
   // A tilted plane inside the volume drawn into a depth buffer with the camera's own projection
   // (as a host application's geometry would be): exit points stop on it, entry points stay.

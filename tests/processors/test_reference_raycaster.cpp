@@ -11,18 +11,8 @@ using namespace voxflow;
 using namespace voxflow::test;
 
 namespace {
-struct Rig {
-  Network net;
-  EntryExitPoints* eep;
-  ReferenceRaycaster* rc;
-  KeepImage* keep;
-  explicit Rig(std::shared_ptr<Volume> v) {
-    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
-    eep = static_cast<EntryExitPoints*>(&net.add("eep", std::make_unique<EntryExitPoints>()));
-    rc = static_cast<ReferenceRaycaster*>(
-        &net.add("raycaster", std::make_unique<ReferenceRaycaster>()));
-    keep = static_cast<KeepImage*>(&net.add("keep", std::make_unique<KeepImage>()));
-    connectRayCastingChain(net);
+struct Rig : SingleCasterRig<ReferenceRaycaster> {
+  explicit Rig(std::shared_ptr<Volume> v) : SingleCasterRig(std::move(v)) {
     Camera c;
     c.lookFrom = {0.9, 0.6, 1.4};
     eep->camera.set(c);

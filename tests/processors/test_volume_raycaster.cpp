@@ -18,23 +18,7 @@ using namespace voxflow::test;
 
 namespace {
 
-struct Rig {
-  Network net;
-  EntryExitPoints* eep;
-  VolumeRaycaster* rc;
-  KeepImage* keep;
-  explicit Rig(std::shared_ptr<Volume> v) {
-    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
-    eep = static_cast<EntryExitPoints*>(&net.add("eep", std::make_unique<EntryExitPoints>()));
-    rc = static_cast<VolumeRaycaster*>(&net.add("raycaster", std::make_unique<VolumeRaycaster>()));
-    keep = static_cast<KeepImage*>(&net.add("keep", std::make_unique<KeepImage>()));
-    connectRayCastingChain(net);
-  }
-  const std::vector<float>& render(EvaluationContext& ctx) {
-    Evaluator(net).evaluate(ctx);
-    return keep->image->color();
-  }
-};
+using Rig = SingleCasterRig<VolumeRaycaster>;
 
 Camera orbitCamera() {
   Camera c;

@@ -268,6 +268,24 @@ struct VtkScene {
   }
 };
 
+// Mean and largest RGB distance (/sqrt 3) of VTK's picture from the premultiplied reference
+// composited over `bg`.
+struct PictureError {
+  double mean = 0, worst = 0;
+};
+PictureError errorAgainst(const std::vector<glm::dvec3>& picture, const std::vector<double>& ref,
+                          const glm::dvec3& bg) {
+  PictureError e;
+  for (std::size_t i = 0; i < picture.size(); ++i) {
+    const glm::dvec3 expected =
+        glm::dvec3(ref[4 * i], ref[4 * i + 1], ref[4 * i + 2]) + (1.0 - ref[4 * i + 3]) * bg;
+    const double d = glm::length(picture[i] - expected) / std::sqrt(3.0);
+    e.mean += d / static_cast<double>(picture.size());
+    e.worst = std::max(e.worst, d);
+  }
+  return e;
+}
+
 }  // namespace
 
 class VtkMapperTest : public ::testing::TestWithParam<std::string> {};
@@ -290,20 +308,12 @@ TEST_P(VtkMapperTest, EqualsTheReferenceRendererAndCompositesWithVtkGeometryByDe
   reference::ReferenceOptions opt;
   opt.samplingRate = 16;
   const std::vector<double> ref = reference::renderReference(d, opt);
-  const glm::dvec3 bg(0.1, 0.2, 0.3);
-  double sum = 0, worst = 0;
   int covered = 0;
-  for (std::size_t i = 0; i < alone.size(); ++i) {
-    const glm::dvec3 expected =
-        glm::dvec3(ref[4 * i], ref[4 * i + 1], ref[4 * i + 2]) + (1.0 - ref[4 * i + 3]) * bg;
-    const double e = glm::length(alone[i] - expected) / std::sqrt(3.0);
-    sum += e;
-    worst = std::max(worst, e);
-    covered += ref[4 * i + 3] > 0.05;
-  }
+  for (std::size_t i = 0; i < alone.size(); ++i) covered += ref[4 * i + 3] > 0.05;
   EXPECT_GT(covered, 500);
-  EXPECT_LT(sum / alone.size(), 1.0 / 255.0);
-  EXPECT_LT(worst, 8.0 / 255.0);
+  const PictureError e = errorAgainst(alone, ref, glm::dvec3(0.1, 0.2, 0.3));
+  EXPECT_LT(e.mean, 1.0 / 255.0);
+  EXPECT_LT(e.worst, 8.0 / 255.0);
 
   // An opaque red square in front of the volume hides it; behind it, the volume composites over
   // red exactly as over the background; through the middle, in between.
@@ -313,13 +323,7 @@ TEST_P(VtkMapperTest, EqualsTheReferenceRendererAndCompositesWithVtkGeometryByDe
   }
   scene.placePlane(-0.9);
   const auto behind = scene.render();
-  double behindWorst = 0;
-  for (std::size_t i = 0; i < behind.size(); ++i) {
-    const glm::dvec3 expected = glm::dvec3(ref[4 * i], ref[4 * i + 1], ref[4 * i + 2]) +
-                                (1.0 - ref[4 * i + 3]) * glm::dvec3(1, 0, 0);
-    behindWorst = std::max(behindWorst, glm::length(behind[i] - expected) / std::sqrt(3.0));
-  }
-  EXPECT_LT(behindWorst, 8.0 / 255.0);
+  EXPECT_LT(errorAgainst(behind, ref, glm::dvec3(1, 0, 0)).worst, 8.0 / 255.0);
   scene.placePlane(0.0);
   const auto middle = scene.render();
   // voxflow leaves VTK's GL state as it found it: the next frame is the same picture.
@@ -358,17 +362,9 @@ TEST(VtkMapperPreIntegrated, EqualsTheReferenceRenderer) {
   reference::ReferenceOptions opt;
   opt.samplingRate = 16;
   const std::vector<double> ref = reference::renderReference(d, opt);
-  const glm::dvec3 bg(0.1, 0.2, 0.3);
-  double sum = 0, worst = 0;
-  for (std::size_t i = 0; i < image.size(); ++i) {
-    const glm::dvec3 expected =
-        glm::dvec3(ref[4 * i], ref[4 * i + 1], ref[4 * i + 2]) + (1.0 - ref[4 * i + 3]) * bg;
-    const double e = glm::length(image[i] - expected) / std::sqrt(3.0);
-    sum += e;
-    worst = std::max(worst, e);
-  }
-  EXPECT_LT(sum / image.size(), 1.0 / 255.0);
-  EXPECT_LT(worst, 8.0 / 255.0);
+  const PictureError e = errorAgainst(image, ref, glm::dvec3(0.1, 0.2, 0.3));
+  EXPECT_LT(e.mean, 1.0 / 255.0);
+  EXPECT_LT(e.worst, 8.0 / 255.0);
 }
 
 TEST(VtkEmbed, ShowsAVtiWithOutlineAndAxesAndWritesAPng) {
