@@ -40,9 +40,11 @@ data: deps
 BENCH_VENV := build/bench-venv
 bench: build-app $(BENCH_VENV)/.ready
 	$(VOXFLOW) bench workspaces/default.vfw --sweep raycaster.samplingRate=0.25,0.5,1,2,4,8 \
-	    --sweep raycaster.ertThreshold=0.99,1 --set eep.imageSize=[256,256] --frames 3
+	    --sweep raycaster.ertThreshold=0.99,1 --set eep.imageSize=[256,256] --frames 3 \
+	    --reference-max-rate 32
 	$(VOXFLOW) bench workspaces/strands.vfw --sweep raycaster.samplingRate=0.25,0.5,1,2,4,8 \
-	    --sweep raycaster.ertThreshold=0.99,1 --set eep.imageSize=[256,256] --frames 3
+	    --sweep raycaster.ertThreshold=0.99,1 --set eep.imageSize=[256,256] --frames 3 \
+	    --reference-max-rate 32
 	$(BENCH_VENV)/bin/python bench/backend_times.py --voxflow $(VOXFLOW) --out out/bench
 
 # voxflow against VTK's GPU and fixed-point mappers on the frog, the MRI head and a generated
