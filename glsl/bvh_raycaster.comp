@@ -125,7 +125,7 @@ void main() {
   RayState st = startRay();
   int visits = 0, boxesEntered = 0, samplesTaken = 0;
   RaySegment seg;
-  if (bvhBoxCount > 0 && raySegment(px, seg) && seg.samples > 0) {
+  if (bvhBoxCount > 0 && raySegment(px, seg) && (seg.samples > 0 || kToTheExit)) {
     vec3 g0 = seg.start * gridScale;
     vec3 gd = seg.dirTex * gridScale;
     // A ray lying in the volume's far face (brute force samples it there) belongs to the last
@@ -135,12 +135,14 @@ void main() {
     int j = 0;  // next sample index: every index is taken at most once, in order
     bool done = false;
     vec2 batch[kBatch];
-    while (!done && j < seg.samples && boxesEntered < bvhBoxCount) {
+    float activeEnd = -1.0;  // where the last box entered ends
+    while (!done && (j < seg.samples || kToTheExit) && boxesEntered < bvhBoxCount) {
       int count = nextBoxes(g0, gd, s, seg.len, batch, visits);
       if (count == 0) break;
       for (int k = 0; k < count && !done; ++k) {
         vec2 box = batch[k];
         ++boxesEntered;
+        activeEnd = max(activeEnd, box.y);
         // The samples whose position lies in [enter, leave), by the same expression at both
         // ends, so that boxes sharing a face split the samples between them exactly.
         j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
@@ -168,6 +170,12 @@ void main() {
       // A batch that did not fill holds every box left along the segment: no need to look again.
       if (count < kBatch) break;
     }
+#ifdef PREINTEGRATED
+    // The stretch after the last sample, as in the octree caster.
+    float sLast = lastSampleOffset(seg);
+    bool lastTaken = seg.samples > 0 && st.lastIndex == seg.samples - 1;
+    if (!done && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
+#endif
   }
 #ifdef TRAVERSAL_STATISTICS
   imageStore(statisticsImage, px,

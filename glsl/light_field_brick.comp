@@ -25,6 +25,23 @@ bool brickActive(ivec3 b) {
   int n = (b.z * gridDims.y + b.y) * gridDims.x + b.x;
   return ((activeBits[n >> 5] >> uint(n & 31)) & 1u) != 0u;
 }
+
+// True when this pass's brick is the first active brick the ray passes through on (a, b) of s.
+// Every pass for a pixel walks the same cells with the same arithmetic, so exactly one of them
+// takes a stretch that no sample's own pass covers (one that ends in an inactive brick, or the
+// stretch to the exit).
+bool firstActiveAlong(vec3 g0, vec3 gd, float a, float b) {
+  vec3 ahead = sign(gd) * 1.0e-4;
+  float t = a;
+  for (int step = 0; step < 24 && t < b; ++step) {
+    ivec3 cell = clamp(ivec3(floor(g0 + t * gd + ahead)), ivec3(0), gridDims - 1);
+    if (brickActive(cell)) return cell == brick;
+    vec3 bound = mix(vec3(cell), vec3(cell + 1), greaterThan(gd, vec3(0.0)));
+    vec3 cross = mix(vec3(3.0e38), (bound - g0) / gd, notEqual(gd, vec3(0.0)));
+    t = max(min(min(cross.x, cross.y), cross.z), t + 1.0e-6);
+  }
+  return false;
+}
 #endif
 
 void main() {
@@ -34,7 +51,7 @@ void main() {
   if (local.x >= b.x || local.y >= b.y) return;
   ivec2 tilePixel = a.yz + local;
   RaySegment seg;
-  if (!raySegment(c.zw + tilePixel, seg) || seg.samples == 0) return;
+  if (!raySegment(c.zw + tilePixel, seg) || (seg.samples == 0 && !kToTheExit)) return;
   // The ray's stretch through the brick's box (a little wider, for rounding), in s.
   vec3 g0 = seg.start * gridScale;
   vec3 gd = seg.dirTex * gridScale;
@@ -69,10 +86,22 @@ void main() {
     }
   }
 #ifdef PREINTEGRATED
-  int t = lastOwned + 1;
-  if (!done && lastOwned >= 0 && t < seg.samples) {
+  // The sample after this brick (after its last own sample; with none, the first past the
+  // middle of its stretch) stands for a stretch that passes through it: when that sample's brick
+  // is inactive, no pass of its own takes it, and the first active brick along the stretch does.
+  int t = lastOwned >= 0 ? lastOwned + 1
+                         : max(0, int(ceil((0.5 * (sa + sb) - seg.s0) / seg.dt)));
+  if (!done && t < seg.samples) {
     ivec3 owner = clamp(ivec3(floor(samplePosition(seg, t) * gridScale)), ivec3(0), gridDims - 1);
-    if (owner != brick && !brickActive(owner)) integrateSample(st, seg, t);
+    float from = t == 0 ? 0.0 : seg.s0 + float(t - 1) * seg.dt;
+    if (owner != brick && !brickActive(owner) &&
+        firstActiveAlong(g0, gd, from, seg.s0 + float(t) * seg.dt)) {
+      done = integrateSample(st, seg, t);
+    }
+  }
+  // The stretch from the last sample to the exit, once per ray.
+  if (!done && firstActiveAlong(g0, gd, max(lastSampleOffset(seg), 0.0), seg.len)) {
+    integrateExit(st, seg);
   }
 #endif
   subBufferPixels[at] = st.acc;

@@ -40,7 +40,7 @@ void main() {
   RayState st = startRay();
   int visits = 0, samplesTaken = 0, leaves = 0;
   RaySegment seg;
-  if (raySegment(px, seg) && seg.samples > 0) {
+  if (raySegment(px, seg) && (seg.samples > 0 || kToTheExit)) {
     // The segment in brick-grid coordinates: g(s) = g0 + s * gd, s the world distance from the
     // entry point. Leaf b covers [b, b + 1); a node of level l covers 2^l leaves a side.
     vec3 g0 = seg.start * gridScale;
@@ -55,7 +55,8 @@ void main() {
     float s = 0.0;
     int j = 0;  // next sample index: every index is taken at most once, in order
     bool done = false;
-    while (!done && s < seg.len && j < seg.samples) {
+    float activeEnd = -1.0;  // where the last active leaf along the ray ends
+    while (!done && s < seg.len && (j < seg.samples || kToTheExit)) {
       ++visits;
       ivec3 leaf = clamp(ivec3(floor(g0 + s * gd + ahead)), ivec3(0), leafMax);
       ivec3 cell = leaf >> level;
@@ -77,6 +78,7 @@ void main() {
       }
       if (occupied) {
         ++leaves;
+        activeEnd = max(activeEnd, sx);
         j = max(j, int(ceil((s - seg.s0) / seg.dt)));
         for (; j < seg.samples; ++j) {
           if (seg.s0 + float(j) * seg.dt >= sx) break;
@@ -101,6 +103,13 @@ void main() {
       }
       s = sx;
     }
+#ifdef PREINTEGRATED
+    // The stretch after the last sample: brute force integrates it; it matters only if it was
+    // sampled up to (the last sample taken) or an active leaf lies on it.
+    float sLast = lastSampleOffset(seg);
+    bool lastTaken = seg.samples > 0 && st.lastIndex == seg.samples - 1;
+    if (!done && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
+#endif
   }
 #ifdef TRAVERSAL_STATISTICS
   imageStore(statisticsImage, px, vec4(float(visits), float(samplesTaken), float(leaves), 1.0));

@@ -11,9 +11,11 @@ void main() {
   RayState st = startRay();
   RaySegment seg;
   if (raySegment(px, seg)) {
-    for (int j = 0; j < seg.samples; ++j) {
-      if (integrateSample(st, seg, j)) break;
-    }
+    bool done = false;
+    for (int j = 0; j < seg.samples && !done; ++j) done = integrateSample(st, seg, j);
+#ifdef PREINTEGRATED
+    if (!done) integrateExit(st, seg);
+#endif
   }
   storePixel(px, st.acc);
 }

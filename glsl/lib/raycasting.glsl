@@ -137,39 +137,30 @@ uniform vec4 tfAbove;  // classify(1)
 vec4 classifySegment(float front, float back) {
   float lo = min(front, back), hi = max(front, back);
   vec4 mid = tableEntry(clamp(front, 0.0, 1.0), clamp(back, 0.0, 1.0));
+  // The shares of the segment below, inside and above [0, 1] (all inside when front == back).
   float len = max(hi - lo, 1.0e-30);
-  float below = clamp(min(hi, 0.0) - lo, 0.0, len);
-  float above = clamp(hi - max(lo, 1.0), 0.0, len);
-  float inside = max(len - below - above, 0.0);
-  float weight = below * tfBelow.a + inside * mid.a + above * tfAbove.a;
+  float below = clamp((min(hi, 0.0) - lo) / len, 0.0, 1.0);
+  float above = clamp((hi - max(lo, 1.0)) / len, 0.0, 1.0);
+  float inside = max(1.0 - below - above, 0.0);
+  float depth = below * tfBelow.a + inside * mid.a + above * tfAbove.a;
   vec3 color = (below * tfBelow.a * tfBelow.rgb + inside * mid.a * mid.rgb +
-                above * tfAbove.a * tfAbove.rgb) / max(weight, 1.0e-30);
-  return vec4(weight > 0.0 ? color : mid.rgb, weight / len);
+                above * tfAbove.a * tfAbove.rgb) / max(depth, 1.0e-30);
+  return vec4(depth > 0.0 ? color : mid.rgb, depth);
 }
 #endif
 
-// Classifies, shades and composites sample j of the segment into the ray; true once the ray is
-// opaque enough to stop (early ray termination). Pre-integrated, sample j stands for the stretch
-// from sample j - 1 to j: the front value is the last sample's when that was j - 1, else it is
-// fetched (after skipped space, or at the ray's first sample, where it may lie just outside the
-// box and clamps to the border like the reference); a NaN front takes the back's value.
-bool integrateSample(inout RayState st, RaySegment seg, int j) {
-  vec3 p = samplePosition(seg, j);
-  float v = sampleNormalised(p);
-#ifdef PREINTEGRATED
-  // An if, not ?: - a select would fetch the front for every sample on SIMD drivers.
-  float front = st.lastValue;
-  if (st.lastIndex != j - 1) front = sampleNormalised(samplePosition(seg, j - 1));
-  st.lastIndex = j;
-  st.lastValue = v;
+// Classifies, shades and composites the stretch with values `front` -> `v` ending at p, of
+// `fraction` of a step; true once the ray is opaque enough to stop (early ray termination).
+bool integrateStretch(inout RayState st, RaySegment seg, vec3 p, float front, float v,
+                      float fraction) {
   if (isNaNBits(v)) return false;  // NaN voxels are transparent
+#ifdef PREINTEGRATED
   vec4 tf = classifySegment(isNaNBits(front) ? v : front, v);
 #else
-  if (isNaNBits(v)) return false;  // NaN voxels are transparent
   vec4 tf = classify(v);
 #endif
   if (tf.a <= 0.0) return false;
-  float alpha = sampleAlpha(tf.a, stepRatio);
+  float alpha = sampleAlpha(tf.a, stepRatio * fraction);
   vec3 color = tf.rgb;
 #ifdef SHADING
   color = shade(color, gradientAt(p), seg.toEye);
@@ -177,6 +168,63 @@ bool integrateSample(inout RayState st, RaySegment seg, int j) {
   compositeCompensated(st, color, alpha);
   return st.acc.a >= ertThreshold;
 }
+
+// Sample j of the segment. Pre-integrated, it stands for the stretch from sample j - 1 to j
+// (sample 0: from the entry point, a fraction s0 / dt of a step): the front value is the last
+// sample's when that was j - 1, else it is fetched (after skipped space); a NaN front takes the
+// back's value.
+bool integrateSample(inout RayState st, RaySegment seg, int j) {
+  vec3 p = samplePosition(seg, j);
+  float v = sampleNormalised(p);
+#ifdef PREINTEGRATED
+  // Ifs, not ?: - a select would fetch the front for every sample on SIMD drivers.
+  float front = st.lastValue;
+  float fraction = 1.0;
+  if (j == 0) {
+    front = sampleNormalised(seg.start);
+    fraction = seg.s0 / seg.dt;
+  } else if (st.lastIndex != j - 1) {
+    front = sampleNormalised(samplePosition(seg, j - 1));
+  }
+  st.lastIndex = j;
+  st.lastValue = v;
+  return integrateStretch(st, seg, p, front, v, fraction);
+#else
+  return integrateStretch(st, seg, p, 0.0, v, 1.0);
+#endif
+}
+
+#ifdef PREINTEGRATED
+// Pre-integrated, the ESS casters traverse to the exit (the last stretch may need integrating).
+const bool kToTheExit = true;
+// Where the last sample lies along the segment (before the entry when there is none).
+float lastSampleOffset(RaySegment seg) {
+  return seg.samples > 0 ? seg.s0 + float(seg.samples - 1) * seg.dt : -1.0;
+}
+// The stretch from the last sample (the entry point when there is none) to the exit point, so
+// that pre-integration covers the whole [entry, exit] as the reference does. A ray caster calls
+// it once per ray, after its samples, unless the ray terminated early.
+bool integrateExit(inout RayState st, RaySegment seg) {
+  int n = seg.samples;
+  vec3 p = seg.start + seg.len * seg.dirTex;
+  float v = sampleNormalised(p);
+  float front;
+  float fraction;
+  if (n == 0) {
+    front = sampleNormalised(seg.start);
+    fraction = seg.len / seg.dt;
+  } else {
+    front = st.lastValue;
+    if (st.lastIndex != n - 1) front = sampleNormalised(samplePosition(seg, n - 1));
+    fraction = max(seg.len - lastSampleOffset(seg), 0.0) / seg.dt;
+  }
+  st.lastIndex = n;
+  st.lastValue = v;
+  return integrateStretch(st, seg, p, front, v, fraction);
+}
+#else
+const bool kToTheExit = false;
+#endif
 
 // Background behind the ray, then the pixel.
 void storePixel(ivec2 px, vec4 acc) {

@@ -216,4 +216,38 @@ TEST_P(PreIntegratedCasters, SegmentsReachingBeyondTheValueRangeMatchTheReferenc
   EXPECT_GT(bright, 100);
 }
 
+// Pre-integrated, the GL casters integrate what the reference integrates at the same rate: the
+// whole [entry, exit] of each ray, partial first and last stretches included, and flat
+// stretches (front == back, e.g. values clamped at the range's ends) with their full colour. A
+// noise volume, whose border is visible and reaches the range's ends, then matches the reference
+// to float precision, for every caster (each must take the end stretches exactly once).
+TEST_P(PreIntegratedCasters, TheRaysEndsAreIntegratedAsTheReferenceDoes) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Noise, {28, 24, 20}, VoxelFormat::U8, 3);
+  const TransferFunction tf(
+      {{0.0, {0.2, 0.4, 1, 0.02}}, {0.6, {1, 0.5, 0.2, 0.1}}, {1.0, {1, 1, 0.8, 0.3}}});
+  auto check = [&](auto& rig, const char* name) {
+    rig.brute->transferFunction.set(tf);
+    rig.brute->classification.set("preintegrated");
+    rig.brute->ertThreshold.set(1.0);
+    for (double rate : {0.7, 2.0}) {
+      rig.brute->samplingRate.set(rate);
+      rig.render(*ctx_);
+      const RenderDescription d = rig.brute->renderDescription();
+      const auto ref = reference::renderReferenceImage(d, reference::optionsMatching(d));
+      const double brute = reference::compareImages(*rig.bruteImage->image, *ref).maxAbs;
+      const double caster = reference::compareImages(*rig.casterImage->image, *ref).maxAbs;
+      std::cout << name << " rate " << rate << ": brute force " << brute * 255.0 << "/255, caster "
+                << caster * 255.0 << "/255 from the reference at its rate\n";
+      EXPECT_LE(brute, 0.5 / 255.0) << rate;
+      EXPECT_LE(caster, 0.5 / 255.0) << name << " " << rate;
+    }
+  };
+  CasterAgainstBruteForce<OctreeRaycaster> octree(vol);
+  check(octree, "octree");
+  CasterAgainstBruteForce<BvhRaycaster> bvh(vol);
+  check(bvh, "bvh");
+  CasterAgainstBruteForce<BrickLightFieldRaycaster> lfdvr(vol);
+  check(lfdvr, "lfdvr");
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(PreIntegratedCasters);
