@@ -149,9 +149,10 @@ vec4 classifySegment(float front, float back) {
 }
 #endif
 
-// Classifies, shades and composites the stretch with values `front` -> `v` ending at p, of
-// `fraction` of a step; true once the ray is opaque enough to stop (early ray termination).
-bool integrateStretch(inout RayState st, RaySegment seg, vec3 p, float front, float v,
+// Classifies, shades (with the gradient at `shadeAt`) and composites the stretch with values
+// `front` -> `v`, of `fraction` of a step; true once the ray is opaque enough to stop (early ray
+// termination).
+bool integrateStretch(inout RayState st, RaySegment seg, vec3 shadeAt, float front, float v,
                       float fraction) {
   if (isNaNBits(v)) return false;  // NaN voxels are transparent
 #ifdef PREINTEGRATED
@@ -163,16 +164,16 @@ bool integrateStretch(inout RayState st, RaySegment seg, vec3 p, float front, fl
   float alpha = sampleAlpha(tf.a, stepRatio * fraction);
   vec3 color = tf.rgb;
 #ifdef SHADING
-  color = shade(color, gradientAt(p), seg.toEye);
+  color = shade(color, gradientAt(shadeAt), seg.toEye);
 #endif
   compositeCompensated(st, color, alpha);
   return st.acc.a >= ertThreshold;
 }
 
 // Sample j of the segment. Pre-integrated, it stands for the stretch from sample j - 1 to j
-// (sample 0: from the entry point, a fraction s0 / dt of a step): the front value is the last
-// sample's when that was j - 1, else it is fetched (after skipped space); a NaN front takes the
-// back's value.
+// (sample 0: from the entry point, a fraction s0 / dt of a step), shaded at the stretch's middle
+// as the reference does (second order): the front value is the last sample's when that was
+// j - 1, else it is fetched (after skipped space); a NaN front takes the back's value.
 bool integrateSample(inout RayState st, RaySegment seg, int j) {
   vec3 p = samplePosition(seg, j);
   float v = sampleNormalised(p);
@@ -180,15 +181,16 @@ bool integrateSample(inout RayState st, RaySegment seg, int j) {
   // Ifs, not ?: - a select would fetch the front for every sample on SIMD drivers.
   float front = st.lastValue;
   float fraction = 1.0;
+  vec3 frontAt = j == 0 ? seg.start : samplePosition(seg, j - 1);
   if (j == 0) {
     front = sampleNormalised(seg.start);
     fraction = seg.s0 / seg.dt;
   } else if (st.lastIndex != j - 1) {
-    front = sampleNormalised(samplePosition(seg, j - 1));
+    front = sampleNormalised(frontAt);
   }
   st.lastIndex = j;
   st.lastValue = v;
-  return integrateStretch(st, seg, p, front, v, fraction);
+  return integrateStretch(st, seg, 0.5 * (frontAt + p), front, v, fraction);
 #else
   return integrateStretch(st, seg, p, 0.0, v, 1.0);
 #endif
@@ -210,17 +212,18 @@ bool integrateExit(inout RayState st, RaySegment seg) {
   float v = sampleNormalised(p);
   float front;
   float fraction;
+  vec3 frontAt = n == 0 ? seg.start : samplePosition(seg, n - 1);
   if (n == 0) {
     front = sampleNormalised(seg.start);
     fraction = seg.len / seg.dt;
   } else {
     front = st.lastValue;
-    if (st.lastIndex != n - 1) front = sampleNormalised(samplePosition(seg, n - 1));
+    if (st.lastIndex != n - 1) front = sampleNormalised(frontAt);
     fraction = max(seg.len - lastSampleOffset(seg), 0.0) / seg.dt;
   }
   st.lastIndex = n;
   st.lastValue = v;
-  return integrateStretch(st, seg, p, front, v, fraction);
+  return integrateStretch(st, seg, 0.5 * (frontAt + p), front, v, fraction);
 }
 #else
 const bool kToTheExit = false;

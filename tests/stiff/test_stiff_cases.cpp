@@ -40,6 +40,7 @@ struct RayCasterEntry {
   std::function<std::unique_ptr<Processor>()> make;
   bool needsBrickInfo = false;     // fed by an ESSInfoGenerator with bricks of 4 (many levels)
   const char* sampling = nullptr;  // forces volumeSampling; else the case's own
+  const char* classification = "pointwise";
 };
 const std::vector<RayCasterEntry> kRayCasters = {
     {"VolumeRaycaster", [] { return std::make_unique<VolumeRaycaster>(); }},
@@ -47,6 +48,13 @@ const std::vector<RayCasterEntry> kRayCasters = {
     {"OctreeRaycasterPool", [] { return std::make_unique<OctreeRaycaster>(); }, true, "pool"},
     {"BrickLightFieldRaycaster", [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true},
     {"BvhRaycaster", [] { return std::make_unique<BvhRaycaster>(); }, true, "pool"},
+    // Pre-integrated classification through the same cases (the reference pre-integrates too).
+    {"VolumeRaycasterPreIntegrated", [] { return std::make_unique<VolumeRaycaster>(); }, false,
+     nullptr, "preintegrated"},
+    {"OctreeRaycasterPreIntegrated", [] { return std::make_unique<OctreeRaycaster>(); }, true,
+     nullptr, "preintegrated"},
+    {"BrickLightFieldRaycasterPreIntegrated",
+     [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true, nullptr, "preintegrated"},
 };
 
 // ---- cases ----------------------------------------------------------------------------------
@@ -411,6 +419,7 @@ struct Rig {
     // One early termination for every caster (their defaults differ: the light-field caster's
     // is lossless), so an ESS caster is compared with brute force at the same settings.
     static_cast<FloatProperty&>(net.property("raycaster.ertThreshold")).set(0.99);
+    static_cast<OptionProperty&>(net.property("raycaster.classification")).set(rc.classification);
     if (Property* p = caster->property("volumeSampling")) {
       static_cast<OptionProperty&>(*p).set(rc.sampling ? rc.sampling : c.volumeSampling.c_str());
     }
@@ -476,6 +485,7 @@ TEST_P(StiffSuite, NoNonFinitePixelsAndBoundedError) {
     // volume storage (dense texture, or a pool of the same bricks), within 1/255.
     RayCasterEntry brute = kRayCasters.front();
     brute.sampling = rc.sampling;
+    brute.classification = rc.classification;
     brute.needsBrickInfo = true;  // through the pool: the same bricks in the same slots
     const Outcome b = runCase(c, brute, *ctx, false);
     ASSERT_TRUE(b.rendered) << b.error;
