@@ -6,7 +6,9 @@ add_executable(voxflow_tests test_main.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors voxflow::lookingglass GTest::gtest
                       voxflow_warnings)
-target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           VOXFLOW_PROGRAM="$<TARGET_FILE:voxflow>")
+add_dependencies(voxflow_tests voxflow)
 # The NanoVDB reader's tests write grids with NanoVDB's own tools (header-only, zlib for ZIP).
 if(VOXFLOW_NANOVDB_INCLUDE)
   target_include_directories(voxflow_tests SYSTEM PRIVATE ${VOXFLOW_NANOVDB_INCLUDE})

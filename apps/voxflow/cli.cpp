@@ -14,6 +14,7 @@
 #include "register_processors.hpp"
 #include "sources/volume_sequence_source.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/core/registry.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/context.hpp"
@@ -42,8 +43,14 @@ const char* kMainHelp =
     "                      values the swizzler derives from it\n"
     "\n"
     "Run 'voxflow <command> --help' for a command's options.\n"
+    "\n"
+    "global option (any command):\n"
+    "  --max-memory SIZE   the most one volume, image or decompressed file may take (512M, 8G;\n"
+    "                      default: VOXFLOW_MAX_MEMORY, else 3/4 of the machine's memory)\n"
+    "\n"
     "Exit codes: 0 success, 1 bad input, 2 bad command line, 3 no GL backend or GL failure,\n"
-    "4 output not writable, 5 images differ beyond the tolerance.\n";
+    "4 output not writable, 5 images differ beyond the tolerance, 6 more memory needed than\n"
+    "the budget.\n";
 
 const char* kRunHelp =
     "usage: voxflow run WORKSPACE [-o OUT] [--set proc.prop=value ...] [--gl auto|egl|osmesa]\n"
@@ -102,6 +109,8 @@ int exitCodeFor(ErrorKind k) {
       return kBackendError;
     case ErrorKind::Output:
       return kOutputError;
+    case ErrorKind::Resource:
+      return kResourceError;
   }
   return kInputError;
 }
@@ -452,9 +461,32 @@ int cmdDescribe(const Options& o, std::ostream& out) {
 
 }  // namespace
 
-int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+// Takes the global --max-memory SIZE (any command, anywhere after it) out of `args`.
+std::vector<std::string> takeGlobalOptions(const std::vector<std::string>& in) {
+  std::vector<std::string> args;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const std::string& a = in[i];
+    if (a == "--max-memory" || a.rfind("--max-memory=", 0) == 0) {
+      std::string value;
+      if (a == "--max-memory") {
+        if (i + 1 >= in.size()) throw usage("--max-memory needs a value (e.g. 8G)");
+        value = in[++i];
+      } else {
+        value = a.substr(std::string("--max-memory=").size());
+      }
+      setMemoryBudget(parseByteSize(value));
+      continue;
+    }
+    args.push_back(a);
+  }
+  return args;
+}
+
+int run(const std::vector<std::string>& allArgs, std::ostream& out, std::ostream& err) {
   registerBuiltinProcessors();
   try {
+    const std::vector<std::string> args = takeGlobalOptions(allArgs);
+    memoryBudget();  // a bad VOXFLOW_MAX_MEMORY is a usage error before any work
     if (args.empty()) {
       err << kMainHelp;
       return kUsageError;
@@ -501,8 +533,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (e.kind() == ErrorKind::Usage) err << "(see 'voxflow --help')\n";
     return exitCodeFor(e.kind());
   } catch (const std::bad_alloc&) {
-    err << "voxflow: error: out of memory\n";
-    return kInputError;
+    err << "voxflow: error: out of memory (the memory budget is " << formatBytes(memoryBudget())
+        << "; lower it with --max-memory to fail early with the size asked)\n";
+    return kResourceError;
   } catch (const std::exception& e) {
     err << "voxflow: error: " << e.what() << "\n";
     return kInputError;

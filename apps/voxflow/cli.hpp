@@ -9,14 +9,16 @@ namespace voxflow::cli {
 
 // Exit codes (docs/user-guide.md): 0 success, 1 bad input (workspace, data, values),
 // 2 bad command line, 3 no usable GL backend or a GL failure, 4 output not writable,
-// 5 images differ beyond the tolerance (compare, regress).
+// 5 images differ beyond the tolerance (compare, regress), 6 more memory needed than the
+// budget (--max-memory, VOXFLOW_MAX_MEMORY).
 enum ExitCode {
   kOk = 0,
   kInputError = 1,
   kUsageError = 2,
   kBackendError = 3,
   kOutputError = 4,
-  kCompareFailed = 5
+  kCompareFailed = 5,
+  kResourceError = 6  // more memory than the budget (--max-memory)
 };
 
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);

@@ -27,12 +27,14 @@
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
 #include <vtkTransform.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
 #include <vtkWindowToImageFilter.h>
 #include <vtkXMLImageDataReader.h>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/output_file.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/vtk/offscreen_window.hpp"
 #include "voxflow/vtk/vtkVoxflowVolumeMapper.h"
@@ -279,14 +281,18 @@ int run(const Options& o) {
   grab->SetInputBufferTypeToRGB();
   grab->ReadFrontBufferOff();
   grab->Update();
+  // Encoded in memory, written whole or not at all (voxflow's output rule).
   vtkNew<vtkPNGWriter> writer;
-  writer->SetFileName(o.output.c_str());
+  writer->WriteToMemoryOn();
   writer->SetInputConnection(grab->GetOutputPort());
   writer->AddObserver(vtkCommand::ErrorEvent, errors);
   writer->Write();
-  if (!errors->message.empty())
-    throw voxflow::Error("cannot write " + o.output + ": " + errors->message, {},
+  if (!errors->message.empty() || writer->GetResult() == nullptr)
+    throw voxflow::Error("cannot encode " + o.output + ": " + errors->message, {},
                          voxflow::ErrorKind::Output);
+  voxflow::writeFileAtomically(o.output, writer->GetResult()->GetVoidPointer(0),
+                               static_cast<std::size_t>(writer->GetResult()->GetNumberOfTuples()) *
+                                   static_cast<std::size_t>(writer->GetResult()->GetNumberOfComponents()));
   std::cerr << "vtk-embed: wrote " << o.output << "\n";
   return 0;
 }
@@ -301,6 +307,8 @@ int exitCode(voxflow::ErrorKind k) {
       return 3;
     case voxflow::ErrorKind::Output:
       return 4;
+    case voxflow::ErrorKind::Resource:
+      return 6;
   }
   return 1;
 }
@@ -308,6 +316,7 @@ int exitCode(voxflow::ErrorKind k) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  voxflow::installTemporaryFileCleanup();
   try {
     return run(parse(argc, argv));
   } catch (const voxflow::Error& e) {

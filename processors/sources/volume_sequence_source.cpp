@@ -37,6 +37,12 @@ VolumeSequenceSource::VolumeSequenceSource()
       files("files", "Files", FilePathProperty::Mode::Input, {},
             "A pattern with one frame-number field (%d or %0Nd) or a folder of volume files, "
             "relative to the workspace (mode: files)."),
+      missingFrames("missingFrames", "Missing frames",
+                    {{"error", "a number missing from a frame pattern is an error"},
+                     {"skip", "the files that exist are the frames, in number order"}},
+                    "error",
+                    "What a gap in a numbered frame pattern means (mode: files): an error naming "
+                    "the missing frame, or skip it (later frames move up)."),
       generator("generator", "Generator",
                 {{"expandingBlob", "a turbulent blob growing from a quarter to most of the box"}},
                 "expandingBlob", "Time-varying synthetic volume (mode: generator)."),
@@ -60,8 +66,8 @@ VolumeSequenceSource::VolumeSequenceSource()
                "a single render never produces a frame it does not show.") {
   addPort(volume);
   for (Property* p :
-       std::initializer_list<Property*>{&mode, &files, &generator, &frameCount, &dimensions,
-                                        &format, &seed, &frame, &prefetch}) {
+       std::initializer_list<Property*>{&mode, &files, &missingFrames, &generator, &frameCount,
+                                        &dimensions, &format, &seed, &frame, &prefetch}) {
     addProperty(*p);
   }
 }
@@ -84,13 +90,14 @@ int VolumeSequenceSource::frames() {
     return nifti_->frames();
   }
   nifti_.reset();
-  if (paths_.empty() || pathsFor_ != files.get()) {
+  const std::string listedFor = files.get() + '|' + missingFrames.get();
+  if (paths_.empty() || pathsFor_ != listedFor) {
     try {
-      paths_ = io::sequenceFramePaths(files.path());
+      paths_ = io::sequenceFramePaths(files.path(), missingFrames.get() == "skip");
     } catch (const Error& e) {
       throw e.nestedIn(files.errorContext());
     }
-    pathsFor_ = files.get();
+    pathsFor_ = listedFor;
   }
   return static_cast<int>(paths_.size());
 }

@@ -25,6 +25,7 @@ class VolumeSequenceSource : public Processor {
 
   OptionProperty mode;
   FilePathProperty files;
+  OptionProperty missingFrames;
   OptionProperty generator;
   IntProperty frameCount;
   IntVec3Property dimensions;

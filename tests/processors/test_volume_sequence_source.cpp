@@ -86,15 +86,32 @@ TEST(VolumeSequenceSource, ReadsNumberedFilesAndFolders) {
     io::writeNrrdVolume(*frames.back(), dir / "frames" / name, false);
   }
   writeFile(dir / "frames" / "notes.txt", "not a frame");
+  // Numbers 0, 5, 10: a gap is an error naming the missing frames unless missingFrames: skip
+  // (a folder's files are frames by name, no numbers to miss).
+  {
+    Rig rig;
+    rig.source->mode.set("files");
+    rig.source->files.set((dir / "frames" / "t_%03d.nrrd").string());
+    const std::string m = errorMessage([&] { rig.source->frames(); });
+    EXPECT_NE(m.find("frame 1 to 4 of the pattern t_%03d.nrrd is missing"), std::string::npos) << m;
+    EXPECT_NE(m.find("'t_000.nrrd' and 't_005.nrrd'"), std::string::npos) << m;
+    EXPECT_NE(m.find("missingFrames: skip"), std::string::npos) << m;
+  }
   for (const std::string& spec :
        {(dir / "frames" / "t_%03d.nrrd").string(), (dir / "frames").string()}) {
     Rig rig;
     rig.source->mode.set("files");
+    rig.source->missingFrames.set("skip");
     rig.source->files.set(spec);
     EXPECT_EQ(rig.source->frames(), 3) << spec;
     for (int f = 0; f < 3; ++f)
       EXPECT_TRUE(sameVoxels(*rig.at(f), *frames[static_cast<std::size_t>(f)])) << spec;
   }
+  // Two files with one number (t_5 and t_005) are an error either way.
+  io::writeNrrdVolume(*frames[0], dir / "frames" / "t_5.nrrd", false);
+  const std::string twice =
+      errorMessage([&] { io::sequenceFramePaths(dir / "frames" / "t_%d.nrrd", true); });
+  EXPECT_NE(twice.find("frame number 5 matches two files"), std::string::npos) << twice;
   EXPECT_THROW(io::sequenceFramePaths(dir / "frames" / "t_%d_%d.nrrd"), Error);
   EXPECT_THROW(io::sequenceFramePaths(dir / "frames" / "none_%d.nrrd"), Error);
   EXPECT_THROW(io::sequenceFramePaths(dir / "frames" / "plain.nrrd"), Error);

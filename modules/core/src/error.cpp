@@ -55,4 +55,26 @@ std::string Error::format(const std::string& message, const ErrorContext& c) {
   return out + message;
 }
 
+std::string quoteExcerpt(const std::string& text, std::size_t maxChars) {
+  static const char* hex = "0123456789abcdef";
+  std::string out = "'";
+  std::size_t shown = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (shown >= maxChars) {
+      out += "...' (" + std::to_string(text.size()) + " bytes)";
+      return out;
+    }
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f && c != '\\' && c != '\'') {
+      out.push_back(static_cast<char>(c));
+    } else {
+      out += "\\x";
+      out.push_back(hex[c >> 4]);
+      out.push_back(hex[c & 15]);
+    }
+    ++shown;
+  }
+  return out + "'";
+}
+
 }  // namespace voxflow

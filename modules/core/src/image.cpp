@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 
 namespace voxflow {
 
@@ -12,6 +13,8 @@ Image::Image(glm::ivec2 size, PixelFormat format) : size_(size), format_(format)
     throw Error("image size must be within 1..65536 on each side, got " + std::to_string(size.x) +
                 " x " + std::to_string(size.y));
   }
+  requireMemory(pixelCount() * 4 * sizeof(float),
+                "a " + std::to_string(size.x) + " x " + std::to_string(size.y) + " image");
   color_.assign(pixelCount() * 4, 0.0f);
 }
 

@@ -26,8 +26,14 @@ std::pair<std::string, std::string> splitPath(const std::string& path, const cha
 
 template <class Items, class Name>
 std::string nameList(const Items& items, Name name) {
+  // At most 20 names: an error in a network of 64,000 processors stays one line.
   std::string s;
-  for (const auto& i : items) s += (s.empty() ? "" : ", ") + name(i);
+  std::size_t n = 0;
+  for (const auto& i : items) {
+    if (++n > 20) continue;
+    s += (s.empty() ? "" : ", ") + name(i);
+  }
+  if (n > 20) s += " and " + std::to_string(n - 20) + " more";
   return s.empty() ? "none" : s;
 }
 }  // namespace
@@ -41,11 +47,12 @@ Network::~Network() {
 
 Processor& Network::add(const std::string& id, std::unique_ptr<Processor> processor) {
   if (!validIdentifier(id)) {
-    throw Error("processor identifier '" + id +
-                "' is not valid (letters, digits and '_', not starting with a digit)");
+    throw Error("processor identifier " + quoteExcerpt(id) +
+                " is not valid (letters, digits and '_', not starting with a digit)");
   }
-  if (find(id)) throw Error("a processor named '" + id + "' already exists");
+  if (find(id)) throw Error("a processor named " + quoteExcerpt(id) + " already exists");
   processor->setIdentifier(id);
+  byIdentifier_.emplace(id, processor.get());
   processors_.push_back(std::move(processor));
   return *processors_.back();
 }
@@ -59,19 +66,18 @@ void Network::remove(const std::string& id) {
   });
   std::erase_if(links_,
                 [&](const PropertyLink& l) { return l.a->owner() == &p || l.b->owner() == &p; });
+  byIdentifier_.erase(id);
   std::erase_if(processors_, [&](const auto& q) { return q.get() == &p; });
 }
 
 Processor* Network::find(const std::string& id) const {
-  for (const auto& p : processors_) {
-    if (p->identifier() == id) return p.get();
-  }
-  return nullptr;
+  const auto it = byIdentifier_.find(id);
+  return it == byIdentifier_.end() ? nullptr : it->second;
 }
 
 Processor& Network::get(const std::string& id) const {
   if (Processor* p = find(id)) return *p;
-  throw Error("no processor named '" + id + "' (processors: " +
+  throw Error("no processor named " + quoteExcerpt(id) + " (processors: " +
               nameList(processors_, [](const auto& p) { return p->identifier(); }) + ")");
 }
 
@@ -81,7 +87,7 @@ Outport& Network::outport(const std::string& path) const {
   if (Outport* o = p.outport(port)) return *o;
   ErrorContext c;
   c.processor = proc;
-  throw Error("no outport '" + port + "' (outports: " +
+  throw Error("no outport " + quoteExcerpt(port) + " (outports: " +
                   nameList(p.outports(), [](Outport* const& o) { return o->identifier(); }) + ")",
               c);
 }
@@ -92,7 +98,7 @@ Inport& Network::inport(const std::string& path) const {
   if (Inport* i = p.inport(port)) return *i;
   ErrorContext c;
   c.processor = proc;
-  throw Error("no inport '" + port + "' (inports: " +
+  throw Error("no inport " + quoteExcerpt(port) + " (inports: " +
                   nameList(p.inports(), [](Inport* const& i) { return i->identifier(); }) + ")",
               c);
 }

@@ -30,7 +30,7 @@ int yamlLine(const YAML::Node& n) {
 
 std::string describeYaml(const YAML::Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "nothing";
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsScalar()) return quoteExcerpt(n.Scalar());
   if (n.IsSequence()) return "a list of " + std::to_string(n.size());
   return "a map";
 }
@@ -139,7 +139,7 @@ void OptionProperty::validate(const std::string& v) const {
   for (const Option& o : options_) {
     if (o.value == v) return;
   }
-  throw Error("'" + v + "' is not an option (" + constraints() + ")");
+  throw Error(quoteExcerpt(v) + " is not an option (" + constraints() + ")");
 }
 
 // ---- file path ------------------------------------------------------------------------------
@@ -170,7 +170,7 @@ void FilePathProperty::validate(const std::string& v) const {
       return;
     }
   }
-  throw Error("'" + v + "' does not have a supported extension (" + constraints() + ")");
+  throw Error(quoteExcerpt(v) + " does not have a supported extension (" + constraints() + ")");
 }
 
 YAML::Node FilePathProperty::toYaml(const SerializationContext& ctx) const {
@@ -277,7 +277,7 @@ TransferFunction ValueCodec<TransferFunction>::decode(const YAML::Node& n) {
     for (const auto& kv : p) {
       const std::string key = kv.first.Scalar();
       if (key != "value" && key != "color") {
-        throw std::runtime_error("point " + std::to_string(i) + " has unknown key '" + key + "'");
+        throw std::runtime_error("point " + std::to_string(i) + " has unknown key " + quoteExcerpt(key));
       }
     }
     try {

@@ -20,7 +20,7 @@ std::unique_ptr<Processor> ProcessorRegistry::create(const std::string& id) cons
   if (it == entries_.end()) {
     std::string known;
     for (const auto& [k, v] : entries_) known += (known.empty() ? "" : ", ") + k;
-    throw Error("unknown processor type '" + id + "' (known types: " + known + ")");
+    throw Error("unknown processor type " + quoteExcerpt(id) + " (known types: " + known + ")");
   }
   return it->second.second();
 }

@@ -9,6 +9,8 @@
 #include <sstream>
 
 #include "voxflow/core/registry.hpp"
+#include "voxflow/core/sizes.hpp"
+#include "voxflow/core/yaml_load.hpp"
 
 namespace voxflow {
 
@@ -49,7 +51,7 @@ void checkKeys(const YAML::Node& map, std::initializer_list<const char*> allowed
       list += (list.empty() ? "" : ", ") + std::string(a);
     }
     if (!ok) {
-      throw Error("unknown key '" + key + "' in " + where + " (allowed: " + list + ")",
+      throw Error("unknown key " + quoteExcerpt(key) + " in " + where + " (allowed: " + list + ")",
                   at(file, kv.first, proc));
     }
   }
@@ -59,15 +61,7 @@ void checkKeys(const YAML::Node& map, std::initializer_list<const char*> allowed
 
 std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path& path) {
   const std::string file = path.string();
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    ErrorContext c;
-    c.file = file;
-    c.line = e.mark.line >= 0 ? e.mark.line + 1 : 0;
-    throw Error("not valid YAML: " + e.msg, c);
-  }
+  const YAML::Node root = loadYamlStrict(text, file);
   if (!root.IsMap()) throw Error("a workspace must be a YAML map", at(file, root));
   checkKeys(root, {"voxflow", "description", "processors", "connections", "links"}, file,
             "the workspace");
@@ -182,16 +176,8 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
 }
 
 std::unique_ptr<Network> loadWorkspace(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    ErrorContext c;
-    c.file = file.string();
-    throw Error(fs::exists(file) ? "cannot read the workspace file" : "workspace file not found",
-                c);
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseWorkspace(ss.str(), file);
+  // Workspaces are small text files; 16 MiB bounds a FIFO or a wrong file given by mistake.
+  return parseWorkspace(readTextFile(file, std::uint64_t{16} << 20, "workspace file"), file);
 }
 
 std::string serializeWorkspace(const Network& network, const fs::path& baseDir) {
@@ -245,7 +231,7 @@ void saveWorkspace(const Network& network, const fs::path& file) {
 void applyPropertyAssignment(Network& network, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos) {
-    throw Error("'" + assignment + "' is not of the form processor.property=value", ErrorContext{},
+    throw Error(quoteExcerpt(assignment) + " is not of the form processor.property=value", ErrorContext{},
                 ErrorKind::Usage);
   }
   const std::string path = assignment.substr(0, eq);
@@ -259,55 +245,11 @@ void applyPropertyAssignment(Network& network, const std::string& assignment) {
   try {
     node = YAML::Load(value);
   } catch (const YAML::Exception& e) {
-    throw Error("value '" + value + "' is not valid YAML: " + e.msg, c);
+    throw Error("value " + quoteExcerpt(value) + " is not valid YAML: " + e.msg, c);
   }
   withErrorContext(c, [&] {
     prop.fromYaml(node, SerializationContext{fs::current_path(), "--set"});
   });
-}
-
-void checkWritable(const fs::path& file) {
-  ErrorContext c;
-  c.file = file.string();
-  const fs::path dir = fs::absolute(file).parent_path();
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) {
-    throw Error("cannot write: the folder '" + dir.string() + "' does not exist", c,
-                ErrorKind::Output);
-  }
-  if (::access(dir.c_str(), W_OK) != 0) {
-    throw Error("cannot write: the folder '" + dir.string() + "' is not writable", c,
-                ErrorKind::Output);
-  }
-  if (fs::is_directory(file, ec)) {
-    throw Error("cannot write: it is a folder", c, ErrorKind::Output);
-  }
-}
-
-void writeFileAtomically(const fs::path& file, const std::string& bytes) {
-  checkWritable(file);
-  ErrorContext c;
-  c.file = file.string();
-  std::random_device rd;
-  const fs::path tmp = file.parent_path() /
-                       ("." + file.filename().string() + ".tmp" + std::to_string(rd() % 1000000));
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw Error("writing failed", c, ErrorKind::Output);
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error("cannot rename the temporary file into place: " + ec.message(), c,
-                ErrorKind::Output);
-  }
 }
 
 }  // namespace voxflow

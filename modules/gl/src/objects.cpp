@@ -4,6 +4,7 @@
 #include <string>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 
 namespace voxflow::gl {
 
@@ -51,6 +52,13 @@ void resetGpuBytesPeak() {
 
 Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum filter, GLenum wrap)
     : target_(target), internalFormat_(internalFormat), size_(size) {
+  // The driver's memory is the machine's on llvmpipe: the same budget applies (a 64 x 64-view
+  // quilt is refused with its size, not a bad_alloc from deep inside the driver).
+  requireMemory(checkedProduct({std::max(size.x, 0), std::max(size.y, 0), std::max(size.z, 0),
+                                static_cast<std::int64_t>(bytesPerTexel(internalFormat))},
+                               "texture size"),
+                "a " + std::to_string(size.x) + " x " + std::to_string(size.y) + " x " +
+                    std::to_string(size.z) + " texture");
   glCreateTextures(target, 1, &id_);
   switch (target) {
     case GL_TEXTURE_1D:
@@ -157,6 +165,7 @@ void Framebuffer::checkComplete() const {
 }
 
 Buffer::Buffer(std::size_t bytes, const void* data, GLbitfield flags) : bytes_(bytes) {
+  requireMemory(bytes, "a GPU buffer");
   glCreateBuffers(1, &id_);
   glNamedBufferStorage(id_, static_cast<GLsizeiptr>(bytes), data, flags);
   checkError("allocating a buffer of " + std::to_string(bytes) + " bytes");

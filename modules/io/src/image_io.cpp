@@ -1,10 +1,11 @@
 #include "voxflow/io/image_io.hpp"
 
-#include <random>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/core/workspace.hpp"
 
 namespace voxflow::io {
@@ -40,15 +41,14 @@ void writeImage(const Image& image, const fs::path& file) {
   OIIO::ImageSpec spec(size.x, size.y, 4, type);
   spec.attribute("Software", "voxflow");
   if (ext == ".exr") spec.attribute("compression", "zip");
-  std::random_device rd;
-  const fs::path tmp = file.parent_path() /
-                       ("." + file.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + ext);
+  // Encode into memory, then write whole-or-not-at-all (the output rule, output_file.hpp).
+  std::vector<unsigned char> encoded;
+  OIIO::Filesystem::IOVecOutput proxy(encoded);
   auto failWith = [&](const std::string& why) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
     throw Error("writing failed: " + why, c, ErrorKind::Output);
   };
-  if (!out->open(tmp.string(), spec)) failWith(out->geterror());
+  if (!out->set_ioproxy(&proxy)) failWith("OpenImageIO cannot encode " + ext + " in memory");
+  if (!out->open(file.string(), spec)) failWith(out->geterror());
   const std::vector<float>& px = image.color();
   const auto rowBytes = static_cast<OIIO::stride_t>(size.x) * 4 * sizeof(float);
   // Rows are stored bottom-up; image files are top-down: start at the last row, stride back.
@@ -57,9 +57,7 @@ void writeImage(const Image& image, const fs::path& file) {
     failWith(out->geterror());
   }
   if (!out->close()) failWith(out->geterror());
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) failWith("cannot rename the temporary file into place: " + ec.message());
+  writeFileAtomically(file, encoded.data(), encoded.size());
 }
 
 std::shared_ptr<Image> readImage(const fs::path& file) {
@@ -71,6 +69,16 @@ std::shared_ptr<Image> readImage(const fs::path& file) {
   }
   const OIIO::ImageSpec& spec = in->spec();
   const int channels = spec.nchannels;
+  if (spec.width <= 0 || spec.height <= 0 || channels <= 0) {
+    throw Error("the image has no pixels (" + std::to_string(spec.width) + " x " +
+                    std::to_string(spec.height) + ", " + std::to_string(channels) + " channels)",
+                c);
+  }
+  const std::uint64_t rawBytes =
+      checkedProduct({spec.width, spec.height, channels, 4}, file.string() + ": the image size");
+  requireMemory(rawBytes + checkedProduct({spec.width, spec.height, 32}, file.string()),
+                "the image '" + file.string() + "' (" + std::to_string(spec.width) + " x " +
+                    std::to_string(spec.height) + " x " + std::to_string(channels) + ")");
   std::vector<float> raw(static_cast<std::size_t>(spec.width) * spec.height * channels);
   if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data())) {
     throw Error("cannot read image: " + in->geterror(), c);

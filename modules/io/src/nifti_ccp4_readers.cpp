@@ -1,8 +1,6 @@
 // NIfTI-1/2 and CCP4/MRC readers (issue 8). Both are binary headers with fixed offsets; every
 // field used is read through one accessor that knows the file's byte order, and every error
 // names the file.
-#include <zlib.h>
-
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -12,58 +10,20 @@
 
 #include <glm/gtc/quaternion.hpp>
 
+#include "byte_source.hpp"
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io {
 
 namespace fs = std::filesystem;
 
+using detail::ByteSource;
 using detail::fileAt;
 
 namespace {
-
-std::vector<std::byte> fileBytes(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(fs::exists(file) ? "cannot be read" : "not found", fileAt(file));
-  std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::vector<std::byte> bytes(raw.size());
-  std::memcpy(bytes.data(), raw.data(), raw.size());
-  return bytes;
-}
-
-// Whole gzip stream of unknown size (the trailer's size is only modulo 2^32).
-std::vector<std::byte> inflateAll(const std::vector<std::byte>& in, const fs::path& file) {
-  z_stream zs{};
-  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw Error("zlib initialisation failed", fileAt(file));
-  std::vector<std::byte> out(std::max<std::size_t>(in.size() * 4, 1 << 16));
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
-  zs.avail_in =
-      static_cast<uInt>(std::min<std::size_t>(in.size(), std::numeric_limits<uInt>::max()));
-  std::size_t produced = 0;
-  int rc = Z_OK;
-  while (rc != Z_STREAM_END) {
-    if (produced == out.size()) out.resize(out.size() * 2);
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
-    zs.avail_out = static_cast<uInt>(std::min<std::size_t>(out.size() - produced, 1u << 30));
-    const uInt before = zs.avail_out;
-    rc = inflate(&zs, Z_NO_FLUSH);
-    produced += before - zs.avail_out;
-    if (rc != Z_OK && rc != Z_STREAM_END) {
-      const std::string msg = zs.msg ? zs.msg : "truncated or corrupt";
-      inflateEnd(&zs);
-      throw Error("gzip data is corrupt (" + msg + ")", fileAt(file));
-    }
-    if (rc == Z_OK && zs.avail_in == 0 && zs.avail_out != 0) {
-      inflateEnd(&zs);
-      throw Error("gzip data ends early (truncated file)", fileAt(file));
-    }
-  }
-  inflateEnd(&zs);
-  out.resize(produced);
-  return out;
-}
 
 // Reads little- or big-endian fields at byte offsets, with bounds checks.
 class Fields {
@@ -126,8 +86,10 @@ std::size_t typeBytes(int type) {
 }
 
 Converted convert(const std::byte* src, std::size_t count, int type, bool swap, double slope,
-                  double inter) {
+                  double inter, const fs::path& file) {
   const std::size_t w = typeBytes(type);
+  requireMemory(checkedProduct({static_cast<std::int64_t>(count), 4}, file.string()),
+                "the voxels of '" + file.string() + "'");
   const bool scaled = slope != 0.0 && (slope != 1.0 || inter != 0.0);
   auto value = [&](std::size_t i) -> double {
     std::byte tmp[8];
@@ -339,23 +301,42 @@ struct NiftiFile {
 };
 
 NiftiFile loadNifti(const fs::path& file) {
+  // Header first (540 bytes covers NIfTI-2; a small NIfTI-1 file may hold fewer), then exactly
+  // the bytes it says: a gzip bomb or a FIFO cannot make us read or allocate more.
+  ByteSource source(file);
   NiftiFile n;
-  n.bytes = fileBytes(file);
-  if (n.bytes.size() >= 2 && n.bytes[0] == std::byte{0x1f} && n.bytes[1] == std::byte{0x8b}) {
-    n.bytes = inflateAll(n.bytes, file);
-  }
+  source.read(n.bytes, 540);
   n.header = parseNiftiHeader(n.bytes, file);
   const NiftiHeader& h = n.header;
-  const std::size_t frameVoxels = static_cast<std::size_t>(h.dims[1] * h.dims[2] * h.dims[3]);
-  const std::size_t need = static_cast<std::size_t>(h.voxOffset) +
-                           frameVoxels * static_cast<std::size_t>(h.dims[4]) * typeBytes(h.type);
-  if (n.bytes.size() < need) {
-    throw Error("holds " + std::to_string(n.bytes.size()) + " bytes, the header needs " +
-                    std::to_string(need) + " (" + std::to_string(h.dims[1]) + " x " +
-                    std::to_string(h.dims[2]) + " x " + std::to_string(h.dims[3]) + " x " +
-                    std::to_string(h.dims[4]) + " voxels)",
+  const std::string what = file.string() + ": the header's data size";
+  checkedVoxelCount(glm::i64vec3(h.dims[1], h.dims[2], h.dims[3]), VoxelFormat::F32, file.string());
+  const std::uint64_t dataBytes = checkedProduct(
+      {h.dims[1], h.dims[2], h.dims[3], h.dims[4], static_cast<std::int64_t>(typeBytes(h.type))},
+      what);
+  const std::uint64_t need =
+      checkedSum(static_cast<std::uint64_t>(h.voxOffset), dataBytes, what);
+  auto tooShort = [&](std::uint64_t holds) {
+    return Error("holds " + std::to_string(holds) + " bytes, the header needs " +
+                     std::to_string(need) + " (" + std::to_string(h.dims[1]) + " x " +
+                     std::to_string(h.dims[2]) + " x " + std::to_string(h.dims[3]) + " x " +
+                     std::to_string(h.dims[4]) + " voxels)",
+                 fileAt(file));
+  };
+  if (source.knownSize() && *source.knownSize() < need) throw tooShort(*source.knownSize());
+  requireMemory(need, "'" + file.string() + "' (" + std::to_string(h.dims[1]) + " x " +
+                          std::to_string(h.dims[2]) + " x " + std::to_string(h.dims[3]) + " x " +
+                          std::to_string(h.dims[4]) + " voxels)");
+  if (n.bytes.size() > need) {
+    n.bytes.resize(static_cast<std::size_t>(need));
+  } else {
+    source.read(n.bytes, need - n.bytes.size());
+  }
+  if (n.bytes.size() < need) throw tooShort(source.consumed());
+  if (!source.knownSize() && source.consumed() > need) {
+    throw Error("holds more data than the header says (" + std::to_string(need) + " bytes)",
                 fileAt(file));
   }
+  source.expectEnd(need);
   return n;
 }
 
@@ -366,13 +347,10 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
                 fileAt(file));
   }
   const glm::i64vec3 dims(h.dims[1], h.dims[2], h.dims[3]);
-  if (glm::any(glm::greaterThan(dims, glm::i64vec3(std::numeric_limits<int>::max())))) {
-    throw Error("dimensions too large", fileAt(file));
-  }
   const std::size_t count = checkedVoxelCount(dims, VoxelFormat::F32, file.string());
   const std::byte* src =
       n.bytes.data() + h.voxOffset + static_cast<std::size_t>(frame) * count * typeBytes(h.type);
-  Converted c = convert(src, count, h.type, h.swap, h.slope, h.inter);
+  Converted c = convert(src, count, h.type, h.swap, h.slope, h.inter, file);
   auto volume = std::make_shared<Volume>(glm::ivec3(dims), c.format, std::move(c.bytes));
   // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
   // columns the unit axis directions, the spacings their lengths.
@@ -426,7 +404,9 @@ bool isCcp4File(const fs::path& file) {
 }
 
 std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
-  const std::vector<std::byte> b = fileBytes(file);
+  ByteSource source(file);
+  std::vector<std::byte> b;
+  source.read(b, 1024);
   if (b.size() < 1024)
     throw Error("too small for a CCP4/MRC header (" + std::to_string(b.size()) + " bytes)",
                 fileAt(file));
@@ -486,14 +466,26 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
                   fileAt(file));
   }
   if (symBytes < 0) throw Error("negative extended header size", fileAt(file));
-  const std::size_t count = static_cast<std::size_t>(n.x) * n.y * n.z;
-  const std::size_t offset = 1024 + static_cast<std::size_t>(symBytes);
-  if (b.size() < offset + count * typeBytes(type)) {
-    throw Error("holds " + std::to_string(b.size()) + " bytes, the header needs " +
-                    std::to_string(offset + count * typeBytes(type)),
-                fileAt(file));
-  }
-  Converted c = convert(b.data() + offset, count, type, swap, 0.0, 0.0);
+  const std::string what = file.string() + ": the header's data size";
+  const std::size_t count = checkedVoxelCount(glm::i64vec3(n), VoxelFormat::F32, file.string());
+  const std::uint64_t offset = 1024 + static_cast<std::uint64_t>(symBytes);
+  const std::uint64_t need = checkedSum(
+      offset, checkedProduct({n.x, n.y, n.z, static_cast<std::int64_t>(typeBytes(type))}, what),
+      what);
+  auto tooShort = [&](std::uint64_t holds) {
+    return Error("holds " + std::to_string(holds) + " bytes, the header needs " +
+                     std::to_string(need) + " (" + std::to_string(n.x) + " x " +
+                     std::to_string(n.y) + " x " + std::to_string(n.z) + " voxels)",
+                 fileAt(file));
+  };
+  if (source.knownSize() && *source.knownSize() < need) throw tooShort(*source.knownSize());
+  requireMemory(need, "'" + file.string() + "' (" + std::to_string(n.x) + " x " +
+                          std::to_string(n.y) + " x " + std::to_string(n.z) + " voxels)");
+  source.read(b, need - b.size());
+  if (b.size() < need) throw tooShort(b.size());
+  source.expectEnd(need);
+  Converted c = convert(b.data() + offset, count, type, swap, 0.0, 0.0, file);
+  std::vector<std::byte>().swap(b);
   // Reorder columns/rows/sections to x fastest, then y, then z.
   glm::ivec3 dims;
   dims[axes.x - 1] = n.x;

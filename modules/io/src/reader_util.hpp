@@ -2,9 +2,11 @@
 // Small helpers the volume readers share (private to modules/io).
 #include <cctype>
 #include <filesystem>
+#include <istream>
 #include <string>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 
 namespace voxflow::io::detail {
 
@@ -22,6 +24,14 @@ inline bool hasSuffix(const std::filesystem::path& file, const std::string& suff
   const std::string n = lower(file.filename().string());
   return n.size() >= suffix.size() &&
          n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// std::getline for text headers, bounded (core's getlineBounded, with the file named).
+inline bool headerLine(std::istream& in, std::string& line, std::size_t& readSoFar,
+                       const std::filesystem::path& file, int lineNumber,
+                       std::size_t maxBytes = std::size_t{1} << 20) {
+  return withErrorContext(fileAt(file, lineNumber),
+                          [&] { return getlineBounded(in, line, readSoFar, maxBytes); });
 }
 
 }  // namespace voxflow::io::detail

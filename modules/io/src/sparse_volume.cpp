@@ -9,6 +9,7 @@
 
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 
 namespace voxflow::io::detail {
 
@@ -44,6 +45,9 @@ std::shared_ptr<Volume> densify(const SparseGrid& grid) {
   const std::size_t count =
       checkedVoxelCount(glm::i64vec3(dims), VoxelFormat::F32, "the grid's active box");
   const std::size_t bytes = count * sizeof(float);
+  requireMemory(bytes, "the grid's active box (" + std::to_string(dims.x) + " x " +
+                           std::to_string(dims.y) + " x " + std::to_string(dims.z) +
+                           " f32 voxels)");
 
   // Blocks: a tile's value (constant over each leaf-sized block) unless a leaf stores the block.
   auto blocks = std::make_shared<BlockRanges>();

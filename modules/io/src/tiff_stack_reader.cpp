@@ -7,6 +7,8 @@
 
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/output_file.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io {
@@ -94,8 +96,14 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
     if (z == 0) {
       size = {spec.width, spec.height};
       format = formatOf(spec.format, file);
-      const std::size_t bytes = static_cast<std::size_t>(size.x) * size.y * bytesPerVoxel(format);
-      data.resize(bytes * slices.size());
+      const std::uint64_t bytes =
+          checkedProduct({size.x, size.y, static_cast<std::int64_t>(bytesPerVoxel(format)),
+                          static_cast<std::int64_t>(slices.size())},
+                         file.string() + ": the stack's size");
+      requireMemory(bytes, "the TIFF stack '" + file.string() + "' (" + std::to_string(size.x) +
+                               " x " + std::to_string(size.y) + " x " +
+                               std::to_string(slices.size()) + " voxels)");
+      data.resize(bytes);
       // Resolution tags (pixels per unit) give the slices' pixel size when present.
       const float xr = spec.get_float_attribute("XResolution", 0.0f);
       const float yr = spec.get_float_attribute("YResolution", 0.0f);
@@ -127,32 +135,49 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
 }
 
 void writeTiffStack(const Volume& volume, const fs::path& file) {
-  auto out = OIIO::ImageOutput::create(file.string());
-  if (!out) throw Error("cannot write TIFF: " + OIIO::geterror(), fileAt(file), ErrorKind::Output);
+  // OpenImageIO 2.4 writes multi-page TIFF only to a path: write the temporary, read it back
+  // whole as the check that it is complete, then rename (the output rule, output_file.hpp).
   const glm::ivec3 d = volume.dimensions();
   const OIIO::TypeDesc type = readType(volume.format());
-  std::vector<OIIO::ImageSpec> specs(static_cast<std::size_t>(d.z),
-                                     OIIO::ImageSpec(d.x, d.y, 1, type));
-  if (!out->open(file.string(), d.z, specs.data())) {
-    throw Error("cannot write TIFF: " + out->geterror(), fileAt(file), ErrorKind::Output);
-  }
-  const std::size_t row = static_cast<std::size_t>(d.x) * bytesPerVoxel(volume.format());
-  std::vector<std::byte> slice(row * static_cast<std::size_t>(d.y));
-  for (int z = 0; z < d.z; ++z) {
-    if (z > 0 && !out->open(file.string(), specs[static_cast<std::size_t>(z)],
-                            OIIO::ImageOutput::AppendSubimage)) {
-      throw Error("cannot append a TIFF page: " + out->geterror(), fileAt(file), ErrorKind::Output);
+  auto write = [&](const fs::path& tmp) {
+    auto out = OIIO::ImageOutput::create("tiff");
+    if (!out) throw Error("cannot write TIFF: " + OIIO::geterror(), fileAt(file), ErrorKind::Output);
+    std::vector<OIIO::ImageSpec> specs(static_cast<std::size_t>(d.z),
+                                       OIIO::ImageSpec(d.x, d.y, 1, type));
+    if (!out->open(tmp.string(), d.z, specs.data())) {
+      throw Error("cannot write TIFF: " + out->geterror(), fileAt(file), ErrorKind::Output);
     }
-    const std::byte* src = volume.data() + static_cast<std::size_t>(z) * slice.size();
-    for (int y = 0; y < d.y; ++y) {
-      std::memcpy(slice.data() + static_cast<std::size_t>(d.y - 1 - y) * row,
-                  src + static_cast<std::size_t>(y) * row, row);
+    const std::size_t row = static_cast<std::size_t>(d.x) * bytesPerVoxel(volume.format());
+    std::vector<std::byte> slice(row * static_cast<std::size_t>(d.y));
+    for (int z = 0; z < d.z; ++z) {
+      if (z > 0 && !out->open(tmp.string(), specs[static_cast<std::size_t>(z)],
+                              OIIO::ImageOutput::AppendSubimage)) {
+        throw Error("cannot append a TIFF page: " + out->geterror(), fileAt(file),
+                    ErrorKind::Output);
+      }
+      const std::byte* src = volume.data() + static_cast<std::size_t>(z) * slice.size();
+      for (int y = 0; y < d.y; ++y) {
+        std::memcpy(slice.data() + static_cast<std::size_t>(d.y - 1 - y) * row,
+                    src + static_cast<std::size_t>(y) * row, row);
+      }
+      if (!out->write_image(type, slice.data())) {
+        throw Error("cannot write a TIFF page: " + out->geterror(), fileAt(file),
+                    ErrorKind::Output);
+      }
     }
-    if (!out->write_image(type, slice.data())) {
-      throw Error("cannot write a TIFF page: " + out->geterror(), fileAt(file), ErrorKind::Output);
+    if (!out->close()) {
+      throw Error("cannot write TIFF: " + out->geterror(), fileAt(file), ErrorKind::Output);
     }
-  }
-  out->close();
+  };
+  auto verify = [&](const fs::path& tmp) {
+    const auto back = readTiffStack(tmp);
+    if (back->dimensions() != d || back->byteSize() != volume.byteSize() ||
+        std::memcmp(back->data(), volume.data(), volume.byteSize()) != 0) {
+      throw Error("the TIFF read back differs from what was written (disk full?)", fileAt(file),
+                  ErrorKind::Output);
+    }
+  };
+  writeFileAtomicallyVia(file, write, verify);
 }
 
 }  // namespace voxflow::io

@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 
 namespace voxflow::io {
 
@@ -194,6 +195,9 @@ namespace {
 template <class SlabSampler>
 std::shared_ptr<Volume> rasterise(glm::ivec3 dims, VoxelFormat format, SlabSampler&& slabSampler) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "generator");
+  requireMemory(count * bytesPerVoxel(format),
+                "a generated " + std::to_string(dims.x) + " x " + std::to_string(dims.y) + " x " +
+                    std::to_string(dims.z) + " " + toString(format) + " volume");
   std::vector<std::byte> data(count * bytesPerVoxel(format));
   const double scale = fullScaleValue(format);
   const glm::dvec3 inv = 2.0 / glm::dvec3(dims);

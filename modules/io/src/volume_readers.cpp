@@ -13,9 +13,11 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "byte_source.hpp"
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/modules.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/core/workspace.hpp"
 
 namespace voxflow::io {
@@ -32,22 +34,6 @@ std::string trim(const std::string& s) {
   return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
 }
 
-std::vector<std::byte> readBytes(const fs::path& file, const fs::path& referencedBy) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw Error(
-        "data file '" + file.string() + "' " + (fs::exists(file) ? "cannot be read" : "not found"),
-        fileAt(referencedBy));
-  }
-  in.seekg(0, std::ios::end);
-  const auto size = static_cast<std::size_t>(in.tellg());
-  in.seekg(0);
-  std::vector<std::byte> bytes(size);
-  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
-  if (!in) throw Error("reading '" + file.string() + "' failed", fileAt(referencedBy));
-  return bytes;
-}
-
 void swapBytes(std::vector<std::byte>& data, std::size_t width) {
   if (width < 2) return;
   for (std::size_t i = 0; i + width <= data.size(); i += width) {
@@ -56,57 +42,54 @@ void swapBytes(std::vector<std::byte>& data, std::size_t width) {
   }
 }
 
-std::vector<std::byte> gunzip(const std::byte* data, std::size_t size, std::size_t expected,
-                              const fs::path& file) {
-  std::vector<std::byte> out(expected);
-  z_stream zs{};
-  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw Error("zlib initialisation failed", fileAt(file));
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(data));
-  std::size_t produced = 0;
-  std::size_t consumed = 0;
-  int rc = Z_OK;
-  // zlib counts in uInt: feed and drain in chunks so huge volumes work.
-  constexpr std::size_t kChunk = 1u << 30;
-  while (rc != Z_STREAM_END) {
-    if (zs.avail_in == 0 && consumed < size) {
-      zs.avail_in = static_cast<uInt>(std::min(kChunk, size - consumed));
-      consumed += zs.avail_in;
-    }
-    if (produced >= expected) {
-      // Output full: any further data means the file holds more than the header says.
-      std::byte probe;
-      zs.next_out = reinterpret_cast<Bytef*>(&probe);
-      zs.avail_out = 1;
-      rc = inflate(&zs, Z_NO_FLUSH);
-      if (rc == Z_STREAM_END && zs.avail_out == 1) break;
-      inflateEnd(&zs);
-      throw Error(
-          "gzip data holds more than the " + std::to_string(expected) + " bytes the header says",
-          fileAt(file));
-    }
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
-    zs.avail_out = static_cast<uInt>(std::min(kChunk, expected - produced));
-    const uInt before = zs.avail_out;
-    rc = inflate(&zs, Z_NO_FLUSH);
-    produced += before - zs.avail_out;
-    if (rc == Z_BUF_ERROR && zs.avail_in == 0 && consumed >= size) break;
-    if (rc != Z_OK && rc != Z_STREAM_END) {
-      inflateEnd(&zs);
-      throw Error("gzip data is corrupt (" + std::string(zs.msg ? zs.msg : "zlib error") + ")",
-                  fileAt(file));
-    }
-  }
-  inflateEnd(&zs);
-  if (produced != expected) {
-    throw Error("gzip data holds " + std::to_string(produced) + " bytes but the header says " +
-                    std::to_string(expected),
-                fileAt(file));
-  }
-  return out;
-}
-
 std::string dimsText(const glm::i64vec3& d) {
   return std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z);
+}
+
+// Exactly `expected` voxel bytes of `dataFile` after `offset` file bytes and `byteSkip` data
+// bytes (-1: the data ends the file, plain data only), read without trusting the header: the
+// size is checked against the file's length and the memory budget before anything is read,
+// and gzip data is inflated only as far as the header says.
+std::vector<std::byte> readVoxelBytes(const fs::path& dataFile, const fs::path& header,
+                                      detail::ByteSource::Encoding encoding, std::uint64_t offset,
+                                      std::int64_t byteSkip, std::uint64_t expected,
+                                      const std::string& says) {
+  detail::ByteSource source(dataFile, header, encoding, offset);
+  const std::string name = "'" + dataFile.filename().string() + "'";
+  auto mismatch = [&](std::uint64_t holds) {
+    return Error(name + " holds " + std::to_string(holds) + " bytes but the header says " + says,
+                 fileAt(header));
+  };
+  std::uint64_t skip = 0;
+  if (byteSkip == -1) {
+    if (!source.knownSize()) {
+      throw Error("'byte skip: -1' needs plain data in a regular file", fileAt(header));
+    }
+    if (*source.knownSize() < expected) throw mismatch(*source.knownSize());
+    skip = *source.knownSize() - expected;
+  } else if (byteSkip < 0) {
+    throw Error("'byte skip' must be -1 or at least 0", fileAt(header));
+  } else {
+    skip = static_cast<std::uint64_t>(byteSkip);
+  }
+  const std::uint64_t need = checkedSum(skip, expected, header.string());
+  if (source.knownSize() && *source.knownSize() != need) {
+    throw mismatch(*source.knownSize() - std::min(skip, *source.knownSize()));
+  }
+  requireMemory(expected, name + " (" + says + ")");
+  if (source.skip(skip) < skip) throw mismatch(0);
+  std::vector<std::byte> bytes;
+  source.read(bytes, expected);
+  if (bytes.size() < expected) {
+    if (source.compressed()) {
+      throw Error("gzip data holds " + std::to_string(bytes.size()) +
+                      " bytes but the header says " + std::to_string(expected),
+                  fileAt(dataFile));
+    }
+    throw mismatch(bytes.size());
+  }
+  source.expectEnd(expected);
+  return bytes;
 }
 
 std::shared_ptr<Volume> makeVolume(const glm::i64vec3& dims, VoxelFormat format,
@@ -134,7 +117,7 @@ std::vector<double> parseNumbers(const std::string& s, const fs::path& file, int
       out.push_back(std::stod(token, &used));
       if (used != token.size()) throw std::invalid_argument(token);
     } catch (const std::exception&) {
-      throw Error("'" + field + "': '" + token + "' is not a number", fileAt(file, line));
+      throw Error("'" + field + "': " + quoteExcerpt(token) + " is not a number", fileAt(file, line));
     }
   }
   return out;
@@ -226,13 +209,14 @@ std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
   std::map<std::string, std::pair<std::string, int>> fields;
   std::string line;
   int n = 0;
-  while (std::getline(in, line)) {
+  std::size_t headerBytes = 0;
+  while (detail::headerLine(in, line, headerBytes, file, n + 1)) {
     ++n;
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     const auto colon = t.find(':');
     if (colon == std::string::npos) {
-      throw Error("expected 'Key: value', got '" + t + "'", fileAt(file, n));
+      throw Error("expected 'Key: value', got " + quoteExcerpt(t), fileAt(file, n));
     }
     fields[lower(trim(t.substr(0, colon)))] = {trim(t.substr(colon + 1)), n};
   }
@@ -271,12 +255,17 @@ std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
   } else if (fmt == "float" || fmt == "float32") {
     format = VoxelFormat::F32;
   } else {
-    throw Error("unsupported 'Format: " + fmtText + "' (supported: UCHAR, USHORT, SHORT, FLOAT)",
+    throw Error("unsupported Format " + quoteExcerpt(fmtText) + " (supported: UCHAR, USHORT, SHORT, FLOAT)",
                 fileAt(file, fmtLine));
   }
 
   const fs::path raw = file.parent_path() / rawName;
-  std::vector<std::byte> bytes = readBytes(raw, file);
+  const std::uint64_t expected =
+      checkedVoxelCount(dims, format, file.string()) * bytesPerVoxel(format);
+  std::vector<std::byte> bytes =
+      readVoxelBytes(raw, file, detail::ByteSource::Encoding::Plain, 0, 0, expected,
+                     dimsText(dims) + " voxels of " + toString(format) + " = " +
+                         std::to_string(expected) + " bytes");
   if (auto it = fields.find("byteorder"); it != fields.end()) {
     const std::string order = lower(it->second.first);
     if (order == "bigendian") {
@@ -323,13 +312,14 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
     throw Error(fs::exists(file) ? "cannot be read" : "volume file not found", fileAt(file));
   }
   std::string line;
-  if (!std::getline(in, line) || line.rfind("NRRD000", 0) != 0) {
+  std::size_t headerBytes = 0;
+  if (!detail::headerLine(in, line, headerBytes, file, 1, 64) || line.rfind("NRRD000", 0) != 0) {
     throw Error("not a NRRD file (no 'NRRD000x' magic line)", fileAt(file, 1));
   }
   std::map<std::string, std::pair<std::string, int>> fields;
   int n = 1;
   bool sawBlank = false;
-  while (std::getline(in, line)) {
+  while (detail::headerLine(in, line, headerBytes, file, n + 1)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) {
@@ -340,11 +330,11 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
     if (line.find(":=") != std::string::npos) continue;  // key/value pairs carry no geometry
     const auto colon = line.find(": ");
     if (colon == std::string::npos) {
-      throw Error("expected 'field: value', got '" + line + "'", fileAt(file, n));
+      throw Error("expected 'field: value', got " + quoteExcerpt(line), fileAt(file, n));
     }
     fields[lower(trim(line.substr(0, colon)))] = {trim(line.substr(colon + 2)), n};
   }
-  const std::streamoff dataStart = in.tellg();
+  const std::size_t dataStart = headerBytes;
   auto need = [&](const char* key) -> std::pair<std::string, int> {
     auto it = fields.find(key);
     if (it == fields.end())
@@ -366,7 +356,7 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   } else if (type == "float") {
     format = VoxelFormat::F32;
   } else {
-    throw Error("unsupported NRRD type '" + typeText + "' (supported: uchar, ushort, short, float)",
+    throw Error("unsupported NRRD type " + quoteExcerpt(typeText) + " (supported: uchar, ushort, short, float)",
                 fileAt(file, typeLine));
   }
 
@@ -403,50 +393,43 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   if (auto it = fields.find("encoding"); it != fields.end()) encoding = lower(it->second.first);
   if (encoding == "gz") encoding = "gzip";
   if (encoding != "raw" && encoding != "gzip") {
-    throw Error("unsupported NRRD encoding '" + encoding + "' (supported: raw, gzip)",
+    throw Error("unsupported NRRD encoding " + quoteExcerpt(encoding) + " (supported: raw, gzip)",
                 fileAt(file, fields["encoding"].second));
   }
 
   // The data: attached after the blank line, or in a detached file.
-  std::vector<std::byte> stored;
   fs::path dataFile = file;
+  std::uint64_t offset = 0;
   std::string dataKey = fields.count("data file") ? "data file" : "datafile";
   if (auto it = fields.find(dataKey); it != fields.end()) {
     const std::string name = it->second.first;
     if (name.rfind("LIST", 0) == 0 || name.find('%') != std::string::npos) {
-      throw Error("multi-file NRRD data ('" + name + "') is not supported",
+      throw Error("multi-file NRRD data (" + quoteExcerpt(name) + ") is not supported",
                   fileAt(file, it->second.second));
     }
     dataFile = fs::path(name).is_absolute() ? fs::path(name) : file.parent_path() / name;
-    stored = readBytes(dataFile, file);
   } else {
     if (!sawBlank) throw Error("the header does not end with a blank line", fileAt(file, n));
-    std::vector<std::byte> all = readBytes(file, file);
-    stored.assign(all.begin() + dataStart, all.end());
+    offset = static_cast<std::uint64_t>(dataStart);
   }
-  long long byteSkip = 0;
+  std::int64_t byteSkip = 0;
   if (auto it = fields.find("byte skip"); it != fields.end()) {
-    byteSkip = static_cast<long long>(
-        parseNumbers(it->second.first, file, it->second.second, "byte skip").at(0));
-  }
-
-  std::vector<std::byte> bytes;
-  if (encoding == "raw") {
-    if (byteSkip == -1)
-      byteSkip = static_cast<long long>(stored.size()) - static_cast<long long>(expected);
-    if (byteSkip < 0 || static_cast<std::size_t>(byteSkip) > stored.size()) {
-      throw Error("'" + dataFile.filename().string() + "' holds " + std::to_string(stored.size()) +
-                      " bytes but the header says " + dimsText(dims) + " voxels of " +
-                      toString(format) + " = " + std::to_string(expected) + " bytes",
-                  fileAt(file));
+    const double skip =
+        parseNumbers(it->second.first, file, it->second.second, "byte skip").at(0);
+    if (skip != std::floor(skip) || skip < -1.0 || skip > 9.0e18) {
+      throw Error("'byte skip' must be -1 or a byte count", fileAt(file, it->second.second));
     }
-    bytes.assign(stored.begin() + byteSkip, stored.end());
-  } else {
-    if (byteSkip < 0) throw Error("'byte skip: -1' is not allowed with gzip", fileAt(file));
-    std::vector<std::byte> all = gunzip(stored.data(), stored.size(),
-                                        expected + static_cast<std::size_t>(byteSkip), dataFile);
-    bytes.assign(all.begin() + byteSkip, all.end());
+    byteSkip = static_cast<std::int64_t>(skip);
   }
+  if (encoding == "gzip" && byteSkip < 0) {
+    throw Error("'byte skip: -1' is not allowed with gzip", fileAt(file));
+  }
+  std::vector<std::byte> bytes = readVoxelBytes(
+      dataFile, file,
+      encoding == "raw" ? detail::ByteSource::Encoding::Plain : detail::ByteSource::Encoding::Gzip,
+      offset, byteSkip, expected,
+      dimsText(dims) + " voxels of " + toString(format) + " = " + std::to_string(expected) +
+          " bytes");
 
   if (bytesPerVoxel(format) > 1) {
     std::string endian = "little";
@@ -577,7 +560,8 @@ void writeNrrdVolume(const Volume& volume, const fs::path& file, bool gzip) {
 
 namespace voxflow::io {
 
-std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::path& spec) {
+std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::path& spec,
+                                                      bool skipMissingFrames) {
   namespace fs = std::filesystem;
   auto isVolumeFile = [](const fs::path& p) {
     std::string e = p.extension().string();
@@ -633,6 +617,23 @@ std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::pat
   }
   std::sort(numbered.begin(), numbered.end());
   if (numbered.empty()) throw Error("no file matches the frame pattern " + spec.string());
+  // Frame numbers must run without a gap or a repeat: a missing file would otherwise shift
+  // every later frame (frame 5 showing t_006) without a word.
+  for (std::size_t i = 1; i < numbered.size(); ++i) {
+    const auto& [before, beforePath] = numbered[i - 1];
+    const auto& [n, p] = numbered[i];
+    if (n == before) {
+      throw Error("frame number " + std::to_string(n) + " matches two files, '" +
+                  beforePath.filename().string() + "' and '" + p.filename().string() + "'");
+    }
+    if (n != before + 1 && !skipMissingFrames) {
+      throw Error("frame " + std::to_string(before + 1) +
+                  (n > before + 2 ? " to " + std::to_string(n - 1) : std::string()) +
+                  " of the pattern " + spec.filename().string() + " is missing (between '" +
+                  beforePath.filename().string() + "' and '" + p.filename().string() +
+                  "'); set missingFrames: skip to render the frames that exist");
+    }
+  }
   for (auto& [n, p] : numbered) frames.push_back(p);
   return frames;
 }

@@ -3,13 +3,16 @@
 // the optional VTK module reads every VTK format (issue 8).
 #include <zlib.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <regex>
 #include <sstream>
 
+#include "byte_source.hpp"
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io {
@@ -41,9 +44,10 @@ std::vector<std::byte> base64(const std::string& s, std::size_t& pos, std::size_
   std::vector<std::byte> out;
   out.reserve(bytes + 2);
   std::uint32_t acc = 0;
-  int have = 0, chars = 0;
+  int have = 0;
+  std::size_t chars = 0;
   const std::size_t need = (bytes + 2) / 3 * 4;
-  while (chars < static_cast<int>(need)) {
+  while (chars < need) {
     if (pos >= s.size()) throw Error("base64 data ends early", fileAt(file));
     const char c = s[pos++];
     if (std::isspace(static_cast<unsigned char>(c))) continue;
@@ -69,6 +73,7 @@ std::vector<std::byte> base64(const std::string& s, std::size_t& pos, std::size_
 
 template <class T>
 T read(const std::vector<std::byte>& b, std::size_t at) {
+  if (at > b.size() || b.size() - at < sizeof(T)) throw Error("a data header is truncated");
   T v;
   std::memcpy(&v, b.data() + at, sizeof(T));
   return v;
@@ -80,12 +85,10 @@ bool isVtiFile(const fs::path& file) {
   return detail::hasSuffix(file, ".vti");
 }
 
-std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(fs::exists(file) ? "cannot be read" : "not found", fileAt(file));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+namespace {
+
+std::shared_ptr<Volume> readVti(const fs::path& file) {
+  const std::string text = detail::readTextBounded(file);
   auto tagOf = [&](const std::string& name) {
     const auto b = text.find("<" + name);
     if (b == std::string::npos) return std::string();
@@ -105,9 +108,16 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
   }
   const auto extent = numbers(attribute(image, "WholeExtent"));
   if (extent.size() != 6) throw Error("WholeExtent needs six numbers", fileAt(file));
-  const glm::ivec3 dims(static_cast<int>(extent[1] - extent[0] + 1),
-                        static_cast<int>(extent[3] - extent[2] + 1),
-                        static_cast<int>(extent[5] - extent[4] + 1));
+  glm::i64vec3 dims64;
+  for (int i = 0; i < 3; ++i) {
+    const double lo = extent[static_cast<std::size_t>(2 * i)];
+    const double hi = extent[static_cast<std::size_t>(2 * i + 1)];
+    if (lo != std::floor(lo) || hi != std::floor(hi) || std::abs(lo) > 2.0e9 ||
+        std::abs(hi) > 2.0e9) {
+      throw Error("WholeExtent must be integers within +-2e9", fileAt(file));
+    }
+    dims64[i] = static_cast<std::int64_t>(hi - lo) + 1;
+  }
   auto spacing = numbers(attribute(image, "Spacing"));
   auto origin = numbers(attribute(image, "Origin"));
   auto direction = numbers(attribute(image, "Direction"));
@@ -146,17 +156,46 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
     throw Error("DataArray type " + type + " is not supported (UInt8, UInt16, Int16, Float32)",
                 fileAt(file));
   }
-  const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, file.string());
+  const std::size_t count = checkedVoxelCount(dims64, format, file.string());
+  const glm::ivec3 dims(dims64);
   const std::size_t bytes = count * width;
+  // Every size below comes from the file: none may exceed what the file could hold (base64
+  // packs 3 bytes in 4 characters, ascii needs 2 characters a value, zlib at most ~1032:1).
+  const std::uint64_t textBytes = text.size();
+  auto cannotHold = [&](std::uint64_t asked, const std::string& what) {
+    return Error(what + " needs " + std::to_string(asked) + " bytes, more than the " +
+                     std::to_string(textBytes) + "-byte file can hold",
+                 fileAt(file));
+  };
+  requireMemory(bytes, "'" + file.string() + "' (" + std::to_string(dims.x) + " x " +
+                           std::to_string(dims.y) + " x " + std::to_string(dims.z) + " voxels)");
   const std::string fmt = attribute(tag, "format");
   std::size_t pos = text.find('>', arrayAt) + 1;
   std::vector<std::byte> data;
   if (fmt == "ascii") {
+    if (count > textBytes / 2 + 1) throw cannotHold(count * 2 - 1, "the ascii data");
     std::istringstream values(text.substr(pos, text.find("</DataArray>", pos) - pos));
     data.resize(bytes);
     for (std::size_t i = 0; i < count; ++i) {
       double v;
       if (!(values >> v)) throw Error("ascii data holds fewer values than voxels", fileAt(file));
+      const double lo = format == VoxelFormat::U8    ? 0.0
+                        : format == VoxelFormat::U16 ? 0.0
+                        : format == VoxelFormat::I16 ? -32768.0
+                                                     : -3.4028234663852886e38;
+      const double hi = format == VoxelFormat::U8    ? 255.0
+                        : format == VoxelFormat::U16 ? 65535.0
+                        : format == VoxelFormat::I16 ? 32767.0
+                                                     : 3.4028234663852886e38;
+      if (std::isfinite(v) && (v < lo || v > hi)) {
+        throw Error("ascii value " + std::to_string(v) + " (value " + std::to_string(i) +
+                        ") is outside the range of " + type,
+                    fileAt(file));
+      }
+      if (!std::isfinite(v) && format != VoxelFormat::F32) {
+        throw Error("ascii value " + std::to_string(i) + " is not a number, in " + type + " data",
+                    fileAt(file));
+      }
       if (format == VoxelFormat::U8) data[i] = static_cast<std::byte>(static_cast<std::uint8_t>(v));
       if (format == VoxelFormat::U16) {
         const auto x = static_cast<std::uint16_t>(v);
@@ -179,6 +218,7 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
     };
     if (compressor.empty()) {
       // One base64 stream: a size word, then the data.
+      if ((word + bytes) / 3 * 4 > textBytes) throw cannotHold(word + bytes, "the binary data");
       const auto all = base64(text, pos, word + bytes, file);
       if (headerWord(all, 0) != bytes)
         throw Error("the data size does not match the extent", fileAt(file));
@@ -189,16 +229,25 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
       std::size_t probe = pos;
       const auto first = base64(text, probe, word, file);
       const std::size_t blocks = headerWord(first, 0);
-      const auto header = base64(text, pos, word * (3 + blocks), file);
+      const std::uint64_t headerBytes =
+          checkedProduct({static_cast<std::int64_t>(word),
+                          static_cast<std::int64_t>(std::min<std::uint64_t>(blocks, 1ull << 40)) + 3},
+                         file.string() + ": the block header");
+      if (headerBytes / 3 * 4 > textBytes) throw cannotHold(headerBytes, "the block header");
+      const auto header = base64(text, pos, headerBytes, file);
       const std::size_t blockSize = headerWord(header, 1), last = headerWord(header, 2);
-      std::size_t compressed = 0;
-      for (std::size_t k = 0; k < blocks; ++k) compressed += headerWord(header, 3 + k);
+      std::uint64_t compressed = 0;
+      for (std::size_t k = 0; k < blocks; ++k) {
+        compressed = checkedSum(compressed, headerWord(header, 3 + k), file.string());
+      }
+      if (compressed / 3 * 4 > textBytes) throw cannotHold(compressed, "the compressed blocks");
+      if (blocks == 0 && bytes > 0) throw Error("the block header holds no blocks", fileAt(file));
       const auto packed = base64(text, pos, compressed, file);
       data.resize(bytes);
       std::size_t inAt = 0, outAt = 0;
       for (std::size_t k = 0; k < blocks; ++k) {
         uLongf produced = static_cast<uLongf>(k + 1 == blocks && last ? last : blockSize);
-        if (outAt + produced > bytes)
+        if (produced > bytes || outAt + produced > bytes)
           throw Error("compressed blocks exceed the extent", fileAt(file));
         const std::size_t size = headerWord(header, 3 + k);
         if (uncompress(reinterpret_cast<Bytef*>(data.data() + outAt), &produced,
@@ -212,7 +261,7 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
       if (outAt != bytes) throw Error("the data size does not match the extent", fileAt(file));
     }
   } else {
-    throw Error("DataArray format '" + fmt + "' is not supported (binary, ascii)", fileAt(file));
+    throw Error("DataArray format " + quoteExcerpt(fmt) + " is not supported (binary, ascii)", fileAt(file));
   }
   auto volume = std::make_shared<Volume>(dims, format, std::move(data));
   volume->setSpacing({spacing[0], spacing[1], spacing[2]});
@@ -232,6 +281,12 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
   volume->setModelMatrix(model);
   volume->computeRanges();
   return volume;
+}
+
+}  // namespace
+
+std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
+  return withErrorContext(fileAt(file), [&] { return readVti(file); });
 }
 
 }  // namespace voxflow::io

@@ -9,6 +9,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
+#include "voxflow/core/yaml_load.hpp"
 
 namespace voxflow::lookingglass {
 
@@ -34,7 +36,7 @@ std::optional<double> numberField(const YAML::Node& root, const char* key,
     if (!std::isfinite(v)) throw YAML::Exception(YAML::Mark(), "not finite");
     return v;
   } catch (const YAML::Exception&) {
-    throw Error(where + ": '" + key + "' is not a finite number: '" + n.Scalar() + "'");
+    throw Error(where + ": '" + key + "' is not a finite number: " + quoteExcerpt(n.Scalar()));
   }
 }
 
@@ -101,12 +103,7 @@ void Calibration::validate() const {
 }
 
 Calibration parseCalibration(const std::string& json, const std::string& where) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(json);
-  } catch (const YAML::Exception& e) {
-    throw Error(where + ": not valid JSON: " + e.msg);
-  }
+  const YAML::Node root = loadYamlStrict(json, where, "JSON");
   if (!root.IsMap()) throw Error(where + ": not a JSON object");
   Calibration c;
   c.serial = text(root, "serial");
@@ -147,11 +144,8 @@ Calibration parseCalibration(const std::string& json, const std::string& where) 
 }
 
 Calibration readCalibration(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw Error("cannot read the calibration file '" + file.string() + "'");
-  std::stringstream s;
-  s << in.rdbuf();
-  return parseCalibration(s.str(), file.string());
+  return parseCalibration(readTextFile(file, std::uint64_t{1} << 20, "calibration file"),
+                          file.string());
 }
 
 std::string calibrationJson(const Calibration& c) {
@@ -273,7 +267,7 @@ const DevicePreset& devicePreset(const std::string& id) {
     if (p.id == id) return p;
     known += (known.empty() ? "" : ", ") + p.id;
   }
-  throw Error("unknown Looking Glass device '" + id + "' (known: " + known + ")");
+  throw Error("unknown Looking Glass device " + quoteExcerpt(id) + " (known: " + known + ")");
 }
 
 LightFieldCamera deviceCamera(const DevicePreset& preset, const Camera& centre) {

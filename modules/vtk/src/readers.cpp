@@ -20,6 +20,7 @@
 #include <vtkStructuredPointsReader.h>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/vtk/image_data.hpp"
 
@@ -102,7 +103,9 @@ std::map<std::string, std::string> metaImageHeader(const fs::path& file,
   std::map<std::string, std::string> header;
   std::string line;
   headerEnd = -1;
-  while (std::getline(in, line)) {
+  std::size_t headerBytes = 0;
+  while (withErrorContext(fileContext(file.string()),
+                          [&] { return getlineBounded(in, line, headerBytes); })) {
     const auto eq = line.find('=');
     if (eq == std::string::npos) break;
     const std::string key = trim(line.substr(0, eq));
@@ -130,26 +133,51 @@ void checkMetaImageSize(const fs::path& file, std::map<std::string, std::string>
       {"MET_CHAR", 1},  {"MET_UCHAR", 1},  {"MET_SHORT", 2},     {"MET_USHORT", 2},
       {"MET_INT", 4},   {"MET_UINT", 4},   {"MET_LONG", 4},      {"MET_ULONG", 4},
       {"MET_FLOAT", 4}, {"MET_DOUBLE", 8}, {"MET_LONG_LONG", 8}, {"MET_ULONG_LONG", 8}};
-  std::uintmax_t expected = 0;
+  auto count = [&](const std::string& key) -> std::int64_t {
+    const std::string& text = header[key];
+    std::size_t used = 0;
+    long long v = -1;
+    try {
+      v = std::stoll(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != text.size() || v < 0) {
+      throw Error("'" + key + "' must be a count, got " + quoteExcerpt(text), fileAt(file));
+    }
+    return v;
+  };
+  // The voxels' size, checked and within the memory budget before VTK allocates it.
+  std::uint64_t voxelBytes = 0;
+  if (const auto type = sizes.find(header["ElementType"]); type != sizes.end()) {
+    voxelBytes = type->second;
+    std::istringstream dims(header["DimSize"]);
+    for (std::string d; dims >> d;) {
+      header["DimSize "] = d;
+      voxelBytes = checkedProduct({static_cast<std::int64_t>(voxelBytes), count("DimSize ")},
+                                  file.string() + ": DimSize");
+    }
+    if (header.count("ElementNumberOfChannels")) {
+      voxelBytes = checkedProduct(
+          {static_cast<std::int64_t>(voxelBytes), count("ElementNumberOfChannels")},
+          file.string() + ": ElementNumberOfChannels");
+    }
+    requireMemory(voxelBytes, "the MetaImage '" + file.string() + "' (DimSize " +
+                                  quoteExcerpt(header["DimSize"]) + ")");
+  }
+  std::uint64_t expected = voxelBytes;
   if (header["CompressedData"] == "True") {
     if (!header.count("CompressedDataSize")) return;
-    expected = std::stoull(header["CompressedDataSize"]);
-  } else {
-    const auto type = sizes.find(header["ElementType"]);
-    if (type == sizes.end()) return;
-    expected = type->second;
-    std::istringstream dims(header["DimSize"]);
-    std::uintmax_t d = 0;
-    while (dims >> d) expected *= d;
-    if (header.count("ElementNumberOfChannels")) {
-      expected *= std::stoull(header["ElementNumberOfChannels"]);
-    }
+    expected = static_cast<std::uint64_t>(count("CompressedDataSize"));
+  } else if (voxelBytes == 0) {
+    return;
   }
   const std::string data = header["ElementDataFile"];
   std::error_code ec;
   std::uintmax_t available = 0;
   if (data == "LOCAL") {
-    available = fs::file_size(file, ec) - static_cast<std::uintmax_t>(headerEnd);
+    const std::uintmax_t size = fs::file_size(file, ec);
+    available = size - std::min(size, static_cast<std::uintmax_t>(headerEnd));
   } else if (data.find('%') == std::string::npos && data.rfind("LIST", 0) != 0) {
     const fs::path dataFile = file.parent_path() / data;
     if (!fs::exists(dataFile, ec)) {
@@ -324,6 +352,8 @@ std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
   const std::size_t bpv = bytesPerVoxel(first.pixels->format());
   const std::size_t rowBytes = static_cast<std::size_t>(sliceDims.x) * bpv;
   const std::size_t sliceBytes = rowBytes * static_cast<std::size_t>(sliceDims.y);
+  requireMemory(checkedProduct({static_cast<std::int64_t>(sliceBytes), n}, path.string()),
+                "the DICOM series '" + path.string() + "'");
   std::vector<std::byte> bytes(sliceBytes * static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) {
     const std::byte* src = slices[k].pixels->data();

@@ -89,7 +89,7 @@ void vtkVoxflowVolumeMapper::SetRaycaster(const char* classIdentifier) {
     this->PropertyTime = 0;  // the new caster needs the TF and shading again
     this->Modified();
   } catch (const std::exception& e) {
-    this->LastError = e.what();
+    if (this->SettingError.empty()) this->SettingError = e.what();
     vtkErrorMacro(<< e.what());
   }
 }
@@ -99,17 +99,22 @@ const char* vtkVoxflowVolumeMapper::GetRaycaster() const {
 }
 
 void vtkVoxflowVolumeMapper::SetSamplingRate(double rate) {
-  this->SetRaycasterProperty(("samplingRate=" + number(rate)).c_str());
-  if (this->LastError.empty()) this->SamplingRate = rate;
+  try {
+    this->Raycaster->setProperty("samplingRate=" + number(rate));
+    this->SamplingRate = rate;
+    this->Modified();
+  } catch (const std::exception& e) {
+    if (this->SettingError.empty()) this->SettingError = e.what();
+    vtkErrorMacro(<< e.what());
+  }
 }
 
 void vtkVoxflowVolumeMapper::SetRaycasterProperty(const char* assignment) {
   try {
-    this->LastError.clear();
     this->Raycaster->setProperty(assignment ? assignment : "");
     this->Modified();
   } catch (const std::exception& e) {
-    this->LastError = e.what();
+    if (this->SettingError.empty()) this->SettingError = e.what();
     vtkErrorMacro(<< e.what());
   }
 }

@@ -30,6 +30,7 @@ enum class ErrorKind {
   Usage,    // bad command line: exit code 2
   Backend,  // no GL backend, GL failure: exit code 3
   Output,   // output cannot be written: exit code 4
+  Resource, // more memory than the budget (--max-memory): exit code 6
 };
 
 class Error : public std::runtime_error {
@@ -52,6 +53,10 @@ class Error : public std::runtime_error {
   ErrorContext context_;
   ErrorKind kind_;
 };
+
+// `text` for an error message: quoted, non-printable bytes escaped (\xNN), at most `maxChars`
+// characters of it ("..." after), so a binary file or a huge value never floods the terminal.
+std::string quoteExcerpt(const std::string& text, std::size_t maxChars = 60);
 
 // Runs `fn`, re-throwing any voxflow::Error with `context` added where fields are missing and
 // turning other std::exceptions into voxflow::Error with that context.

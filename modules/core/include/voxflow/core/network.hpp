@@ -3,6 +3,7 @@
 // property links that keep two properties equal (DESIGN §4).
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "voxflow/core/processor.hpp"
@@ -61,6 +62,8 @@ class Network {
   void propagate(Property& changed);
 
   std::vector<std::unique_ptr<Processor>> processors_;
+  // Identifier -> processor, so add() and find() stay O(1) in large networks.
+  std::unordered_map<std::string, Processor*> byIdentifier_;
   std::vector<Connection> connections_;
   std::vector<PropertyLink> links_;
   bool propagating_ = false;

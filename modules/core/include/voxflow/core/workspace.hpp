@@ -7,6 +7,7 @@
 #include <string>
 
 #include "voxflow/core/network.hpp"
+#include "voxflow/core/output_file.hpp"  // writeFileAtomically, checkWritable
 
 namespace voxflow {
 
@@ -25,12 +26,5 @@ void saveWorkspace(const Network& network, const std::filesystem::path& file);
 // Applies "processor.property=value" (value in YAML syntax; file paths relative to the current
 // directory). Throws voxflow::Error naming the processor and property.
 void applyPropertyAssignment(Network& network, const std::string& assignment);
-
-// Writes `bytes` to `file` through a temporary file in the same folder and a rename, so a failed
-// write never leaves a partial file. Throws an Output-kind voxflow::Error.
-void writeFileAtomically(const std::filesystem::path& file, const std::string& bytes);
-// Checks that `file` could be created (its folder exists and is writable), throwing an
-// Output-kind voxflow::Error otherwise.
-void checkWritable(const std::filesystem::path& file);
 
 }  // namespace voxflow

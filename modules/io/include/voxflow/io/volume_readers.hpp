@@ -94,8 +94,10 @@ namespace voxflow::io {
 // The frames of a volume sequence on disk, in order: either a pattern with one printf-style
 // integer field for the frame number ("frames/t_%03d.nrrd", "%d" or "%0Nd"), matched against the
 // files of its folder and sorted by number, or a folder whose volume files (.dat, .nrrd, .nhdr)
-// sorted by name are the frames. Throws voxflow::Error when nothing matches or the pattern has
-// no or several fields.
-std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::path& patternOrFolder);
+// sorted by name are the frames. Throws voxflow::Error when nothing matches, the pattern has
+// no or several fields, two files carry one number, or a number is missing between the first
+// and the last (unless `skipMissingFrames`: then the files that exist are the frames, in order).
+std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::path& patternOrFolder,
+                                                      bool skipMissingFrames = false);
 
 }  // namespace voxflow::io

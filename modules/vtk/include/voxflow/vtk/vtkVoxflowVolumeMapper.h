@@ -40,9 +40,17 @@ class vtkVoxflowVolumeMapper : public vtkVolumeMapper {
   // itself, apps/vtk-embed); without one the mapper adopts VTK's current context.
   void SetVoxflowContext(std::shared_ptr<voxflow::gl::Context> context);
 
-  // Wall time of the last Render() in milliseconds, and the last error (empty when it worked).
+  // Wall time of the last Render() in milliseconds, and the error (empty when all worked): the
+  // first failed setting (SetRaycaster, SetSamplingRate, SetRaycasterProperty) since the last
+  // ClearLastError() - a later setting that works does not hide it - else the last Render()'s.
   double GetLastRenderTimeMs() const;
-  const char* GetLastError() const { return this->LastError.c_str(); }
+  const char* GetLastError() const {
+    return (this->SettingError.empty() ? this->LastError : this->SettingError).c_str();
+  }
+  void ClearLastError() {
+    this->SettingError.clear();
+    this->LastError.clear();
+  }
 
   // The voxflow side (its network holds the ray caster "raycaster"), for statistics and tests.
   voxflow::vtk::HostRaycaster& GetHostRaycaster() { return *this->Raycaster; }
@@ -70,5 +78,6 @@ class vtkVoxflowVolumeMapper : public vtkVolumeMapper {
   vtkMTimeType VolumeTime = 0;
   vtkMTimeType PropertyTime = 0;
   double SamplingRate = 1.0;
-  std::string LastError;
+  std::string LastError;     // the last Render()'s
+  std::string SettingError;  // the first failed setting since ClearLastError()
 };
