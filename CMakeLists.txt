@@ -8,6 +8,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(VOXFLOW_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(VOXFLOW_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(VOXFLOW_FUZZ "Build the libFuzzer targets (the fuzz preset; needs clang)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)
@@ -86,6 +87,10 @@ if(NOT VOXFLOW_WITH_OPENVDB STREQUAL "OFF")
   else()
     message(STATUS "voxflow: OpenVDB not found: the vdb module is not built")
   endif()
+endif()
+
+if(VOXFLOW_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(VOXFLOW_BUILD_TESTS)

@@ -16,6 +16,11 @@ PACKAGES=(
   libnanovdb-dev libopenvdb-dev libboost-iostreams-dev
 )
 
+# `install-deps.sh --fuzz`: also clang and its libFuzzer/sanitizer runtimes (make fuzz).
+if [[ "${1:-}" == "--fuzz" ]]; then
+  PACKAGES+=(clang-14 libclang-rt-14-dev llvm-14)
+fi
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)

@@ -2,12 +2,15 @@ include(GoogleTest)
 # Tests run from the source tree so workspaces and data resolve as a user's would.
 file(GLOB VOXFLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/(stiff|vtk|vdb)/")
-add_executable(voxflow_tests test_main.cpp ${VOXFLOW_TEST_SOURCES})
+# The fuzz targets' entry point too: the suite replays the seed corpus and tests/fuzz/regressions.
+add_executable(voxflow_tests test_main.cpp fuzz/fuzz_inputs.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors voxflow::lookingglass GTest::gtest
-                      voxflow_warnings)
+                      ZLIB::ZLIB voxflow_warnings)
 target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                           VOXFLOW_PROGRAM="$<TARGET_FILE:voxflow>")
+                           VOXFLOW_PROGRAM="$<TARGET_FILE:voxflow>"
+                           VOXFLOW_HAVE_VTK=$<BOOL:${VOXFLOW_HAVE_VTK}>
+                           VOXFLOW_HAVE_OPENVDB=$<BOOL:${VOXFLOW_HAVE_OPENVDB}>)
 add_dependencies(voxflow_tests voxflow)
 # The NanoVDB reader's tests write grids with NanoVDB's own tools (header-only, zlib for ZIP).
 if(VOXFLOW_NANOVDB_INCLUDE)
