@@ -9,7 +9,24 @@ from pathlib import Path
 
 report = Path(sys.argv[1])
 targets = sys.argv[2:]
-READERS = re.compile(r"(modules/(io|vtk|vdb|lookingglass)/src/|modules/core/src/(workspace|yaml_load|sizes|property)\.cpp)")
+# The source file each target exists to exercise (coverage is reported for it; byte_source.cpp,
+# the bounded reading every binary reader shares, is added to the volume readers').
+PRIMARY = {
+    "workspace": ["modules/core/src/workspace.cpp", "modules/core/src/yaml_load.cpp"],
+    "calibration": ["modules/lookingglass/src/calibration.cpp"],
+    "nifti": ["modules/io/src/nifti_ccp4_readers.cpp"],
+    "mrc": ["modules/io/src/nifti_ccp4_readers.cpp"],
+    "nrrd": ["modules/io/src/volume_readers.cpp"],
+    "dat": ["modules/io/src/volume_readers.cpp"],
+    "vti": ["modules/io/src/vti_reader.cpp"],
+    "tiff": ["modules/io/src/tiff_stack_reader.cpp"],
+    "nanovdb": ["modules/io/src/nanovdb_reader.cpp"],
+    "image": ["modules/io/src/image_io.cpp"],
+    "metaimage": ["modules/vtk/src/readers.cpp"],
+    "dicom": ["modules/vtk/src/readers.cpp"],
+    "openvdb": ["modules/vdb/src/openvdb_reader.cpp"],
+}
+FUNC = re.compile(r"^(?:UN)?COVERED_FUNC: hits: \d+ edges: (\d+)/(\d+) .* (\S+):\d+$", re.M)
 rows, failed = [], []
 for t in targets:
     log = (report / f"{t}.log").read_text(errors="replace") if (report / f"{t}.log").exists() else ""
@@ -18,8 +35,10 @@ for t in targets:
     speed = re.findall(r"stat::average_exec_per_sec:\s*(\d+)", log)
     cov = re.findall(r"\bcov: (\d+) ft: (\d+)", log)
     covered = total = 0
-    for m in re.finditer(r"COVERED_FUNC: hits: \d+ edges: (\d+)/(\d+) \S+ (\S+)", log):
-        if READERS.search(m.group(3)):
+    files = PRIMARY.get(t, []) + (["modules/io/src/byte_source.cpp"]
+                                   if t in ("nifti", "mrc", "nrrd", "dat", "vti", "image", "nanovdb") else [])
+    for m in FUNC.finditer(log):
+        if any(m.group(3).endswith(f) for f in files):
             covered += int(m.group(1))
             total += int(m.group(2))
     finding = ""
@@ -37,6 +56,7 @@ for t in targets:
         "exec_per_s": speed[-1] if speed else "0",
         "libfuzzer_cov": cov[-1][0] if cov else "0",
         "features": cov[-1][1] if cov else "0",
+        "reader_sources": " ".join(Path(f).name for f in files),
         "reader_edges_covered": covered,
         "reader_edges_total": total,
         "reader_edge_coverage": f"{100.0 * covered / total:.1f}%" if total else "n/a",

@@ -135,8 +135,11 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
       throw Error("'connections' must be a list of 'a.port -> b.port'", at(file, conns));
     }
     for (const YAML::Node& c : conns) {
-      const auto [from, to] =
+      // Not a structured binding: clang 14 (the fuzz preset) cannot capture one in a lambda.
+      const std::pair<std::string, std::string> ends =
           c.IsScalar() ? splitArrow(c.Scalar(), "->") : std::pair<std::string, std::string>{};
+      const std::string& from = ends.first;
+      const std::string& to = ends.second;
       if (from.empty() || to.empty()) {
         throw Error("a connection must read 'processor.outport -> processor.inport', got " +
                         describeYaml(c),
@@ -152,8 +155,10 @@ std::unique_ptr<Network> parseWorkspace(const std::string& text, const fs::path&
       throw Error("'links' must be a list of 'a.property <-> b.property'", at(file, links));
     }
     for (const YAML::Node& l : links) {
-      const auto [a, b] =
+      const std::pair<std::string, std::string> sides =
           l.IsScalar() ? splitArrow(l.Scalar(), "<->") : std::pair<std::string, std::string>{};
+      const std::string& a = sides.first;
+      const std::string& b = sides.second;
       if (a.empty() || b.empty()) {
         throw Error(
             "a link must read 'processor.property <-> processor.property', got " + describeYaml(l),

@@ -1,15 +1,21 @@
 // NanoVDB grids (.nvdb; Debian's libnanovdb-dev, header-only, with zlib for ZIP-coded files).
 #include <nanovdb/NanoVDB.h>
+#include <iostream>  // GridValidator.h uses std::cerr without including it
+
+#include <nanovdb/util/GridValidator.h>
 #include <nanovdb/util/IO.h>
 
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 
+#include "byte_source.hpp"
 #include "reader_util.hpp"
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/io/sparse_volume.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -21,9 +27,64 @@ bool isNanoVdbFile(const fs::path& file) {
   return detail::hasSuffix(file, ".nvdb");
 }
 
+namespace {
+
+// NanoVDB's reader trusts the file: it allocates the grid size a header states, reads name
+// lengths as given and walks the tree by the offsets stored in it. So the first segment's
+// header and grid records are checked here against the file's length and the memory budget,
+// and the grid read is validated (checksum and structure) before any of it is used.
+void checkNanoVdbHeader(const fs::path& file) {
+  detail::ByteSource source(file, {}, detail::ByteSource::Encoding::Plain);
+  if (!source.knownSize()) throw Error("a NanoVDB file must be a regular file", fileAt(file));
+  const std::uint64_t size = *source.knownSize();
+  std::vector<std::byte> head;
+  auto take = [&](std::uint64_t bytes, const char* what) {
+    head.clear();
+    if (source.read(head, bytes) < bytes) {
+      throw Error(std::string("the file ends inside ") + what + " (" + std::to_string(size) +
+                      " bytes)",
+                  fileAt(file));
+    }
+  };
+  nanovdb::io::Header header;
+  take(sizeof header, "the NanoVDB header");
+  std::memcpy(&header, head.data(), sizeof header);
+  if (header.magic != NANOVDB_MAGIC_NUMBER) {
+    throw Error("not a NanoVDB file (no NanoVDB magic number)", fileAt(file));
+  }
+  if (header.version.getMajor() != NANOVDB_MAJOR_VERSION_NUMBER) {
+    throw Error("NanoVDB major version " + std::to_string(header.version.getMajor()) +
+                    " is not the " + std::to_string(NANOVDB_MAJOR_VERSION_NUMBER) +
+                    " voxflow reads",
+                fileAt(file));
+  }
+  if (header.gridCount == 0) throw Error("the NanoVDB file holds no grid", fileAt(file));
+  nanovdb::io::MetaData first{};
+  for (int g = 0; g < header.gridCount; ++g) {
+    nanovdb::io::MetaData m;
+    take(sizeof m, "a grid record");
+    std::memcpy(&m, head.data(), sizeof m);
+    if (g == 0) first = m;
+    if (m.nameSize > size - source.consumed()) {
+      throw Error("a grid name of " + std::to_string(m.nameSize) + " bytes is longer than the file",
+                  fileAt(file));
+    }
+    source.skip(m.nameSize);
+  }
+  if (first.fileSize > size - source.consumed()) {
+    throw Error("the first grid's " + std::to_string(first.fileSize) +
+                    " bytes run past the end of the file",
+                fileAt(file));
+  }
+  requireMemory(first.gridSize, "the NanoVDB grid of '" + file.string() + "'");
+}
+
+}  // namespace
+
 std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
+  checkNanoVdbHeader(file);
   nanovdb::GridHandle<nanovdb::HostBuffer> handle;
   try {
     handle = nanovdb::io::readGrid(file.string());  // the first grid
@@ -33,6 +94,10 @@ std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file) {
   const nanovdb::GridMetaData* meta = handle.gridMetaData();
   if (!meta) throw Error("the NanoVDB file holds no grid", fileAt(file));
   const nanovdb::FloatGrid* grid = handle.grid<float>();
+  if (grid && !nanovdb::isValid(*grid, true, false)) {
+    throw Error("the NanoVDB grid is damaged (its checksum or structure does not hold)",
+                fileAt(file));
+  }
   if (!grid) {
     throw Error(std::string("the first grid ('") + meta->shortGridName() + "') is of type " +
                     nanovdb::toStr(meta->gridType()) + "; voxflow reads float grids",

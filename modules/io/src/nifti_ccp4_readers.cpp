@@ -211,7 +211,11 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
       h.dims[i] = f.get<std::int16_t>(40 + 2 * static_cast<std::size_t>(i));
     h.type = f.get<std::int16_t>(70);
     for (int i = 0; i < 8; ++i) h.pixdim[i] = f.get<float>(76 + 4 * static_cast<std::size_t>(i));
-    h.voxOffset = static_cast<std::int64_t>(f.get<float>(108));
+    const float voxOffset = f.get<float>(108);
+    if (!(voxOffset >= 0.0f && voxOffset < 9.0e18f)) {
+      throw Error("vox_offset " + std::to_string(voxOffset) + " is not a byte offset", fileAt(file));
+    }
+    h.voxOffset = static_cast<std::int64_t>(voxOffset);
     h.slope = f.get<float>(112);
     h.inter = f.get<float>(116);
     h.qformCode = f.get<std::int16_t>(252);

@@ -42,6 +42,21 @@ void swapBytes(std::vector<std::byte>& data, std::size_t width) {
   }
 }
 
+std::vector<double> parseNumbers(const std::string& s, const fs::path& file, int line,
+                                 const std::string& field);
+
+// The one whole number a field holds (e.g. 'dimension: 3'), within [lo, hi].
+std::int64_t oneInteger(const std::string& s, const fs::path& file, int line,
+                        const std::string& field, double lo, double hi) {
+  const std::vector<double> v = parseNumbers(s, file, line, field);
+  if (v.size() != 1 || !(v[0] >= lo && v[0] <= hi) || v[0] != std::floor(v[0])) {
+    throw Error("'" + field + "' must be one whole number from " + std::to_string(std::int64_t(lo)) +
+                    " to " + std::to_string(std::int64_t(hi)) + ", got " + quoteExcerpt(s),
+                fileAt(file, line));
+  }
+  return static_cast<std::int64_t>(v[0]);
+}
+
 std::string dimsText(const glm::i64vec3& d) {
   return std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z);
 }
@@ -363,7 +378,7 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   const auto [dimText, dimLine] = need("dimension");
   const auto [sizesText, sizesLine] = need("sizes");
   const auto sizes = parseNumbers(sizesText, file, sizesLine, "sizes");
-  const int dimension = static_cast<int>(parseNumbers(dimText, file, dimLine, "dimension").at(0));
+  const int dimension = static_cast<int>(oneInteger(dimText, file, dimLine, "dimension", 1, 16));
   if (static_cast<int>(sizes.size()) != dimension) {
     throw Error("'sizes' has " + std::to_string(sizes.size()) + " entries but 'dimension' is " +
                     std::to_string(dimension),
@@ -414,12 +429,7 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   }
   std::int64_t byteSkip = 0;
   if (auto it = fields.find("byte skip"); it != fields.end()) {
-    const double skip =
-        parseNumbers(it->second.first, file, it->second.second, "byte skip").at(0);
-    if (skip != std::floor(skip) || skip < -1.0 || skip > 9.0e18) {
-      throw Error("'byte skip' must be -1 or a byte count", fileAt(file, it->second.second));
-    }
-    byteSkip = static_cast<std::int64_t>(skip);
+    byteSkip = oneInteger(it->second.first, file, it->second.second, "byte skip", -1, 9.0e18);
   }
   if (encoding == "gzip" && byteSkip < 0) {
     throw Error("'byte skip: -1' is not allowed with gzip", fileAt(file));

@@ -1,6 +1,7 @@
 #include "voxflow/vtk/readers.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cctype>
 #include <fstream>
 #include <map>
@@ -214,12 +215,32 @@ std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
 
 std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
   requireFile(file);
+  // Our own look at the header first: VTK's metaio trusts NDims and DimSize (NDims = -3 loops
+  // for minutes) and sizes its buffers by them.
+  std::streamoff headerEnd = -1;
+  const auto header = metaImageHeader(file, headerEnd);
+  if (const auto nd = header.find("NDims"); nd != header.end()) {
+    const std::vector<double> n = numbersOf(nd->second);
+    if (n.size() != 1 || !(n[0] >= 1 && n[0] <= 4) || n[0] != std::floor(n[0])) {
+      throw Error("NDims must be 1 to 4, got " + quoteExcerpt(nd->second), fileAt(file));
+    }
+    const auto ds = header.find("DimSize");
+    const std::vector<double> d = ds == header.end() ? std::vector<double>{} : numbersOf(ds->second);
+    if (d.size() != static_cast<std::size_t>(n[0])) {
+      throw Error("DimSize needs NDims = " + std::to_string(static_cast<int>(n[0])) +
+                      " positive counts, got " + quoteExcerpt(ds == header.end() ? "" : ds->second),
+                  fileAt(file));
+    }
+    for (const double v : d) {
+      if (!(v >= 1 && v <= 2147483647.0) || v != std::floor(v)) {
+        throw Error("DimSize needs positive counts, got " + quoteExcerpt(ds->second), fileAt(file));
+      }
+    }
+  }
   vtkNew<vtkMetaImageReader> reader;
   if (!reader->CanReadFile(file.c_str())) {
     throw Error("not a MetaImage file (no ObjectType/NDims header VTK recognises)", fileAt(file));
   }
-  std::streamoff headerEnd = -1;
-  const auto header = metaImageHeader(file, headerEnd);
   checkMetaImageSize(file, header, headerEnd);
   reader->SetFileName(file.c_str());
   auto volume = convert(runReader(reader.Get(), file, "MetaImage"), file);
