@@ -2,6 +2,8 @@
 # make fuzz: builds the fuzz preset, writes the seed corpus, runs every fuzz target for
 # FUZZ_SECONDS (default 60) and fails on any crash, leak, timeout or out-of-memory.
 #   FUZZ_SECONDS=10 FUZZ_TARGETS="nifti nrrd" FUZZ_JOBS=2 tests/fuzz/run.sh
+# FUZZ_RUNS=N instead runs N inputs per target with a fixed seed from the seeds and stored
+# regressions only (a fresh corpus): the same inputs on every machine, as CI needs.
 # Writes build/fuzz/report/summary.csv (executions, coverage of the reader sources) and keeps
 # each target's growing corpus in build/fuzz/corpus/TARGET; findings go to
 # build/fuzz/artifacts/TARGET/ (copy them to tests/fuzz/regressions/TARGET/ once fixed).
@@ -19,9 +21,17 @@ rm -rf "$OUT/seeds" "$OUT/report"
 mkdir -p "$OUT/report"
 "$BIN/voxflow_fuzz_seeds" "$OUT/seeds" . >/dev/null
 
+LIMIT=(-max_total_time="$SECONDS_EACH")
+CORPUS_ROOT="$OUT/corpus"
+if [[ -n "${FUZZ_RUNS:-}" ]]; then
+  LIMIT=(-runs="$FUZZ_RUNS" -seed=1)
+  CORPUS_ROOT="$OUT/corpus-fixed"
+  rm -rf "$CORPUS_ROOT"
+fi
+
 run_one() {
   local t=$1
-  local corpus="$OUT/corpus/$t" artifacts="$OUT/artifacts/$t/" log="$OUT/report/$t.log"
+  local corpus="$CORPUS_ROOT/$t" artifacts="$OUT/artifacts/$t/" log="$OUT/report/$t.log"
   mkdir -p "$corpus" "$artifacts"
   [[ -d "$OUT/seeds/$t" ]] && cp -n "$OUT/seeds/$t"/* "$corpus"/ 2>/dev/null || true
   [[ -d "tests/fuzz/regressions/$t" ]] && find "tests/fuzz/regressions/$t" -type f ! -name '*.md' \
@@ -33,13 +43,13 @@ run_one() {
   ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 \
   LSAN_OPTIONS=suppressions=tests/lsan.supp:print_suppressions=0 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$BIN/voxflow_fuzz_$t" "$corpus" "${dict[@]}" -max_total_time="$SECONDS_EACH" \
+    "$BIN/voxflow_fuzz_$t" "$corpus" "${dict[@]}" "${LIMIT[@]}" \
     -rss_limit_mb=2048 -timeout=10 -artifact_prefix="$artifacts" -print_final_stats=1 \
     -print_coverage=1 -close_fd_mask=3 >"$log" 2>&1 || rc=$?
   echo "$rc" >"$OUT/report/$t.rc"
 }
 
-echo "voxflow fuzz: ${SECONDS_EACH} s per target, $JOBS at a time: $TARGETS"
+echo "voxflow fuzz: ${FUZZ_RUNS:+$FUZZ_RUNS runs (seed 1)}${FUZZ_RUNS:-${SECONDS_EACH} s} per target, $JOBS at a time: $TARGETS"
 running=0
 for t in $TARGETS; do
   run_one "$t" &

@@ -2,6 +2,7 @@
 // run-time module the voxflow program loads), and vtkVoxflowVolumeMapper inside VTK's rendering
 // against voxflow's CPU reference renderer, with depth compositing against VTK geometry.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -408,6 +409,22 @@ TEST(VtkEmbed, ShowsAVtiWithOutlineAndAxesAndWritesAPng) {
                          " -o " + png.string() + " 2>/dev/null")
                             .c_str()),
             0);
+  // So is a ray caster that does not exist, even though later settings work (the mapper keeps
+  // the first failed setting; it once logged and rendered with the default caster, exit 0),
+  // and the earlier image stays as it was.
+  auto slurp = [](const fs::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const std::string before = slurp(png);
+  const std::string bad = std::string(VOXFLOW_VTK_EMBED) + " " + (dir / "blobs.vti").string() +
+                          " -o " + png.string() + " --raycaster Nope 2>" +
+                          (dir / "bad.txt").string();
+  const int status = std::system(bad.c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << status;
+  const std::string badText = slurp(dir / "bad.txt");
+  EXPECT_NE(badText.find("Nope"), std::string::npos) << badText;
+  EXPECT_EQ(slurp(png), before);
 }
 
 namespace {
