@@ -157,6 +157,15 @@ TEST(FailedRuns, TheMemoryBudgetIsAnErrorWithTheSizeAndTheLimit) {
   EXPECT_NE(r.err.find("16.00 MiB"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("memory budget of 1.00 MiB"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out.png"));
+  // A quilt far beyond the budget: the first texture is refused with its size (it was a
+  // std::bad_alloc naming nothing).
+  const fs::path quilt = sourceDir() / "workspaces" / "lightfield_quilt.vfw";
+  const auto q = runCli({"run", quilt.string(), "--max-memory", "1G", "-o",
+                         (dir / "quilt.png").string(), "--set", "eep.tileSize=[2048,2048]", "-q"});
+  setMemoryBudget(before);
+  EXPECT_EQ(q.code, 6) << q.err;
+  EXPECT_NE(q.err.find("texture"), std::string::npos) << q.err;
+  EXPECT_NE(q.err.find("memory budget of 1.00 GiB"), std::string::npos) << q.err;
   const int env = shell("VOXFLOW_MAX_MEMORY=1M " + quoted(VOXFLOW_PROGRAM) + " run " +
                         quoted(dir / "w.vfw") + " --set 'source.dimensions=[256,256,256]' -q " +
                         "2>/dev/null");

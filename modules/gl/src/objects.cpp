@@ -54,11 +54,16 @@ Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum f
     : target_(target), internalFormat_(internalFormat), size_(size) {
   // The driver's memory is the machine's on llvmpipe: the same budget applies (a 64 x 64-view
   // quilt is refused with its size, not a bad_alloc from deep inside the driver).
-  requireMemory(checkedProduct({std::max(size.x, 0), std::max(size.y, 0), std::max(size.z, 0),
-                                static_cast<std::int64_t>(bytesPerTexel(internalFormat))},
-                               "texture size"),
+  // Counted with the GPU memory already held: three 16 GB textures of a huge quilt each fit a
+  // per-object budget, not together.
+  const std::uint64_t bytes =
+      checkedProduct({std::max(size.x, 0), std::max(size.y, 0), std::max(size.z, 0),
+                      static_cast<std::int64_t>(bytesPerTexel(internalFormat))},
+                     "texture size");
+  requireMemory(checkedSum(bytes, gpuBytesLive(), "GPU memory"),
                 "a " + std::to_string(size.x) + " x " + std::to_string(size.y) + " x " +
-                    std::to_string(size.z) + " texture");
+                    std::to_string(size.z) + " texture (" + formatBytes(bytes) + ", with the " +
+                    formatBytes(gpuBytesLive()) + " of textures and buffers already held)");
   glCreateTextures(target, 1, &id_);
   switch (target) {
     case GL_TEXTURE_1D:
@@ -165,7 +170,9 @@ void Framebuffer::checkComplete() const {
 }
 
 Buffer::Buffer(std::size_t bytes, const void* data, GLbitfield flags) : bytes_(bytes) {
-  requireMemory(bytes, "a GPU buffer");
+  requireMemory(checkedSum(bytes, gpuBytesLive(), "GPU memory"),
+                "a GPU buffer (" + formatBytes(bytes) + ", with the " +
+                    formatBytes(gpuBytesLive()) + " of textures and buffers already held)");
   glCreateBuffers(1, &id_);
   glNamedBufferStorage(id_, static_cast<GLsizeiptr>(bytes), data, flags);
   checkError("allocating a buffer of " + std::to_string(bytes) + " bytes");
