@@ -385,6 +385,7 @@ int cmdValidate(const Options& o, std::ostream& out) {
   for (Processor* p : schedule) {
     ErrorContext where;
     where.processor = p->identifier();
+    p->checkStatically();
     for (Inport* in : p->inports()) {
       if (!in->isOptional() && !in->isConnected()) {
         throw Error(

@@ -133,14 +133,17 @@ struct CaseResult {
   bool compared = false;
 };
 
+// Copies through writeFileAtomically: `regress --update` replaces reference images, which must
+// never be left half-written.
 void copyFile(const fs::path& from, const fs::path& to) {
-  std::error_code ec;
-  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
-  if (ec) {
+  std::ifstream in(from, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  if (!in.good() && !in.eof()) {
     ErrorContext c;
     c.file = to.string();
-    throw Error("cannot copy '" + from.string() + "': " + ec.message(), c, ErrorKind::Output);
+    throw Error("cannot copy '" + from.string() + "': reading it failed", c, ErrorKind::Output);
   }
+  writeFileAtomically(to, bytes);
 }
 
 void writeReport(const fs::path& dir, const std::vector<RegressionCase>& cases,

@@ -125,6 +125,8 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   info->changedBricks = std::move(changed);
   info->allChanged = allChanged;
   info->volume = vol;
+  info->visibleBins = mask;
+  info->madeBy = identifier();
   if (!allChanged) info->changedSince = changedSince;
   // When only this processor and its outport still hold the previous flags, their buffer is
   // reused (a fresh 16 M-entry buffer costs more in page faults than the test itself).
@@ -163,7 +165,7 @@ void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
   lookaheadMask_ = mask;
   lookahead_ = runInBackground<std::shared_ptr<ess::BrickInfo>>(
       [future = promised->volume, previous = vol, stats = stats_, mask, size = brickSize.get(),
-       bins = bins.get()]() -> std::shared_ptr<ess::BrickInfo> {
+       bins = bins.get(), madeBy = identifier()]() -> std::shared_ptr<ess::BrickInfo> {
         std::shared_ptr<Volume> next;
         try {
           next = future.get();
@@ -180,6 +182,8 @@ void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
           ahead->allChanged = true;
         }
         ahead->volume = next;
+        ahead->visibleBins = mask;
+        ahead->madeBy = madeBy;
         ess::activeBricks(*ahead->stats, mask, ahead->active);
         for (std::uint8_t a : ahead->active) ahead->activeCount += a;
         return ahead;

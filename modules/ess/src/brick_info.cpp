@@ -5,6 +5,7 @@
 #include "voxflow/core/block_ranges.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -521,6 +522,45 @@ std::vector<std::uint64_t> contributesMask(const TransferFunction& tf, int bins,
       mask[static_cast<std::size_t>(b / 64)] |= std::uint64_t{1} << (b % 64);
   }
   return mask;
+}
+
+void requireClassificationCovered(const BrickInfo& info, const TransferFunction& tf, int lutSize,
+                                  const std::string& consumer) {
+  if (!info.stats) throw Error("brickInfo carries no brick statistics");
+  requireClassificationCovered(info.visibleBins, info.stats->bins, info.madeBy, tf, lutSize,
+                               consumer);
+}
+
+void requireClassificationCovered(const std::vector<std::uint64_t>& visibleBins, int bins,
+                                  const std::string& madeBy, const TransferFunction& tf,
+                                  int lutSize, const std::string& consumer) {
+  const std::vector<std::uint64_t> seen = contributesMask(tf, bins, lutSize);
+  const std::string generator = madeBy.empty() ? "the ESS info generator" : "'" + madeBy + "'";
+  if (visibleBins.size() != seen.size()) {
+    throw Error("the ESS info from " + generator + " does not say which transfer function it was "
+                "classified for; it cannot be checked against '" + consumer + "'");
+  }
+  // The first and last bin the consumer sees but the generator hid, for the message.
+  int first = -1, last = -1;
+  for (int b = 0; b < bins; ++b) {
+    const std::uint64_t bit = std::uint64_t{1} << (b % 64);
+    const std::size_t w = static_cast<std::size_t>(b / 64);
+    if ((seen[w] & bit) && !(visibleBins[w] & bit)) {
+      if (first < 0) first = b;
+      last = b;
+    }
+  }
+  if (first < 0) return;
+  char range[96];
+  std::snprintf(range, sizeof range, "[%.3g, %.3g]", static_cast<double>(first) / bins,
+                static_cast<double>(last + 1) / bins);
+  throw Error("the ESS info from " + generator + " was classified for another transfer function: '" +
+              consumer + "' can see values in " + range +
+              " (normalised) that it hides, so bricks it would sample are skipped. Link the two "
+              "(links: - " + consumer + ".transferFunction <-> " +
+              (madeBy.empty() ? std::string("ess") : madeBy) +
+              ".transferFunction), or give " + generator +
+              " a transfer function at least as wide (and the same transferFunctionResolution)");
 }
 
 std::vector<std::uint8_t> activeBricks(const BrickStatistics& s,

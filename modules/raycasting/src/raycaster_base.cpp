@@ -120,6 +120,28 @@ RenderDescription RaycasterBase::renderDescription() const {
   return d;
 }
 
+void RaycasterBase::checkStatically() const {
+  const Inport* in = inport("brickInfo");
+  if (!in || !in->isConnected()) return;
+  const Processor* generator = in->connections().front()->owner();
+  if (!generator) return;
+  // The generator's classification from its properties (ESSInfoGenerator's; another producer
+  // of BrickInfo without them is checked when it runs).
+  const auto* tf = dynamic_cast<const TransferFunctionProperty*>(generator->property("transferFunction"));
+  const auto* bins = dynamic_cast<const IntProperty*>(generator->property("bins"));
+  const auto* lut = dynamic_cast<const IntProperty*>(generator->property("transferFunctionResolution"));
+  if (!tf || !bins || !lut || bins->get() < 64 || bins->get() % 64 != 0) return;
+  try {
+    ess::requireClassificationCovered(ess::contributesMask(tf->get(), bins->get(), lut->get()),
+                                      bins->get(), generator->identifier(), transferFunction.get(),
+                                      transferFunctionResolution.get(), identifier());
+  } catch (const Error& e) {
+    ErrorContext where;
+    where.processor = identifier();
+    throw e.withContext(where);
+  }
+}
+
 double RaycasterBase::longestSampleRun(const Volume& vol, const ess::BrickInfo*) const {
   return glm::length(glm::dmat3(vol.textureToWorld()) * glm::dvec3(1.0));
 }
@@ -135,6 +157,16 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   if (info && info->stats->volumeDims != vol->dimensions()) {
     throw Error("brickInfo's brick grid was computed for a volume of another size");
+  }
+  if (info) {
+    // The ESS info must describe this volume and a classification that covers this caster's:
+    // otherwise bricks it would sample are skipped and the image is wrong without a word.
+    if (const auto described = info->volume.lock(); described && described != vol) {
+      throw Error("brickInfo describes another volume than the one on 'volume' (connect the "
+                  "ESS info generator to the same volume source)");
+    }
+    ess::requireClassificationCovered(*info, transferFunction.get(),
+                                      transferFunctionResolution.get(), identifier());
   }
   auto& glctx = ctx.get<gl::Context>();
   glctx.makeCurrent();

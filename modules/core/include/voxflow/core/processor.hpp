@@ -30,6 +30,9 @@ class Processor {
 
   virtual const ProcessorInfo& info() const = 0;
   virtual void process(EvaluationContext& ctx) = 0;
+  // What can be checked without evaluating (`voxflow validate` calls it for every processor a
+  // run would execute): throws voxflow::Error for a setup that would render wrongly.
+  virtual void checkStatically() const {}
 
   const std::string& identifier() const { return identifier_; }
   void setIdentifier(std::string id) { identifier_ = std::move(id); }

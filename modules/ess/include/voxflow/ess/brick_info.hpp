@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <future>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -125,7 +126,27 @@ struct BrickInfo {
   // the volume came from a sequence source that promised its next frame); consumers may start
   // their own work for that frame on it (LFDVR's brick schedule). Null on failure.
   std::shared_future<std::shared_ptr<BrickInfo>> next;
+  // What the active flags were classified for: the bins (of stats->bins over the normalised
+  // value) in which the generator's transfer function can be visible through its LUT
+  // (contributesMask), and the generator's identifier, for messages. A consumer checks with
+  // requireClassificationCovered that its own classification sees nothing outside them.
+  std::vector<std::uint64_t> visibleBins;
+  std::string madeBy;
 };
+
+// Throws voxflow::Error unless `info` was classified for a transfer function that covers the
+// one `consumer` renders with (through a LUT of `lutSize` entries): every bin in which the
+// consumer's transfer function can be visible must be visible in the generator's, else bricks
+// it would sample are flagged inactive and skipped (a wrong image, silently). Equal transfer
+// functions pass; so does a generator whose function is provably wider. The message names both
+// processors, the values concerned and the fix.
+void requireClassificationCovered(const BrickInfo& info, const TransferFunction& tf, int lutSize,
+                                  const std::string& consumer);
+// The same from a generator's visible bins (`bins` of them) and identifier, before any info
+// exists (`voxflow validate`).
+void requireClassificationCovered(const std::vector<std::uint64_t>& visibleBins, int bins,
+                                  const std::string& madeBy, const TransferFunction& tf,
+                                  int lutSize, const std::string& consumer);
 
 }  // namespace voxflow::ess
 

@@ -28,6 +28,9 @@ struct ContextToken;
 class RaycasterBase : public Processor, public ReferenceComparable {
  public:
   RenderDescription renderDescription() const override;
+  // An ESS info generator on the inport "brickInfo" must classify for a transfer function that
+  // covers this caster's (ess::requireClassificationCovered), checked from the properties.
+  void checkStatically() const override;
 
   DataInport<Volume> volume{"volume", "The volume to render."};
   DataInport<Image> entry{"entry",
