@@ -56,11 +56,8 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
 
   auto& glctx = ctx.get<gl::Context>();
   const std::string with = clustering.get() + "/" + std::to_string(maxLeafBoxes.get());
-  const auto token = glctx.token();
-  const bool sameInfo =
-      !builtFor_.owner_before(info) && !info.owner_before(builtFor_) && !builtFor_.expired();
-  const bool sameContext =
-      !builtOn_.owner_before(token) && !token.owner_before(builtOn_) && !builtOn_.expired();
+  const bool sameInfo = builtFor_ == info->identity;
+  const bool sameContext = builtOn_ == glctx.identity();
   if (!nodes_ || !sameInfo || !sameContext || with != builtWith_) {
     const ess::BrickStatistics& grid = *info->stats;
     bvh::ClusterStatistics cs;
@@ -92,8 +89,8 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
         boxData.empty() ? static_cast<const void*>(&none) : boxData.data());
     stats_ = {cs.activeCells, tree.boxes.size(), tree.nodes.size(), tree.depth,
               cs.ms,          tree.buildMs};
-    builtFor_ = info;
-    builtOn_ = token;
+    builtFor_ = info->identity;
+    builtOn_ = glctx.identity();
     builtWith_ = with;
     if (ctx.log) {
       char buf[240];

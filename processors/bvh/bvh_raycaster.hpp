@@ -46,8 +46,8 @@ class BvhRaycaster : public RaycasterBase {
  private:
   Statistics stats_;
   std::shared_ptr<gl::Buffer> nodes_, boxes_;
-  std::weak_ptr<const ess::BrickInfo> builtFor_;
-  std::weak_ptr<gl::ContextToken> builtOn_;
+  std::uint64_t builtFor_ = 0;  // identities: brick info, context
+  std::uint64_t builtOn_ = 0;
   std::string builtWith_;  // clustering and leaf size
 };
 

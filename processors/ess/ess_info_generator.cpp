@@ -68,10 +68,9 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   if (lookahead_.valid()) {
     std::shared_ptr<ess::BrickInfo> ahead = lookahead_.get();
     lookahead_ = {};
-    if (ahead && ahead->volume.lock() == vol && lookaheadMask_ == mask &&
+    if (ahead && ahead->volume == vol->identity() && lookaheadMask_ == mask &&
         ahead->stats->brickSize == brickSize.get() && ahead->stats->bins == bins.get()) {
       stats_ = ahead->stats;
-      statsVolume_ = vol.get();
       keepVolume_ = vol;
       ++voxelPasses_;
       ++lookaheadHits_;
@@ -94,8 +93,9 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   }
   std::vector<std::uint32_t> changed;
   bool allChanged = false;
-  std::weak_ptr<const Volume> changedSince = keepVolume_;
-  if (!stats_ || statsVolume_ != vol.get() || stats_->brickSize != brickSize.get() ||
+  const std::uint64_t changedSince = keepVolume_ ? keepVolume_->identity() : 0;
+  if (!stats_ || !keepVolume_ || keepVolume_->identity() != vol->identity() ||
+      stats_->brickSize != brickSize.get() ||
       stats_->bins != bins.get()) {
     const auto t0 = Clock::now();
     const bool sameLayout = stats_ && keepVolume_ && stats_->brickSize == brickSize.get() &&
@@ -112,8 +112,7 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
       allChanged = true;
     }
     voxelPassMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    statsVolume_ = vol.get();
-    keepVolume_ = vol;  // keeps the pointer identity meaningful
+    keepVolume_ = vol;  // the next frame's changed bricks are found against its voxels
     ++voxelPasses_;
     changedBricks_ = allChanged ? stats_->brickCount() : changed.size();
   } else {
@@ -124,7 +123,7 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   info->stats = stats_;
   info->changedBricks = std::move(changed);
   info->allChanged = allChanged;
-  info->volume = vol;
+  info->volume = vol->identity();
   info->visibleBins = mask;
   info->madeBy = identifier();
   if (!allChanged) info->changedSince = changedSince;
@@ -176,12 +175,12 @@ void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
         if (sameVoxelLayout(*previous, *next)) {
           ahead->stats = ess::updateBrickStatistics(*previous, *stats, *next, ahead->changedBricks);
           ahead->allChanged = false;
-          ahead->changedSince = previous;
+          ahead->changedSince = previous->identity();
         } else {
           ahead->stats = ess::computeBrickStatistics(*next, size, bins);
           ahead->allChanged = true;
         }
-        ahead->volume = next;
+        ahead->volume = next->identity();
         ahead->visibleBins = mask;
         ahead->madeBy = madeBy;
         ess::activeBricks(*ahead->stats, mask, ahead->active);

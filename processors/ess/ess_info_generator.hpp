@@ -39,7 +39,6 @@ class ESSInfoGenerator : public Processor {
 
  private:
   std::shared_ptr<const ess::BrickStatistics> stats_;
-  const Volume* statsVolume_ = nullptr;
   std::shared_ptr<const Volume> keepVolume_;
   std::shared_ptr<ess::BrickInfo> last_;  // what the outport publishes
   int voxelPasses_ = 0;

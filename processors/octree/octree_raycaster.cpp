@@ -50,8 +50,8 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
   Dispatch d = prepareDispatch(ctx, "octree_raycaster.comp", defines, info);
 
   auto& glctx = ctx.get<gl::Context>();
-  const void* key[2] = {info.get(), glctx.token().lock().get()};
-  if (!nodes_ || key[0] != nodesKey_[0] || key[1] != nodesKey_[1]) {
+  const std::array<std::uint64_t, 2> key = {info->identity, glctx.identity()};
+  if (!nodes_ || key != nodesKey_) {
     layout_ = ess::octreeLayout(info->stats->gridDims);
     if (layout_.levels() > kMaxOctreeLevels) {
       throw Error("the brick grid needs " + std::to_string(layout_.levels()) +
@@ -60,8 +60,7 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
     }
     const auto bits = ess::octreeActiveBits(layout_, info->active);
     nodes_ = std::make_shared<gl::Buffer>(bits.size() * sizeof(std::uint32_t), bits.data());
-    nodesKey_[0] = key[0];
-    nodesKey_[1] = key[1];
+    nodesKey_ = key;
   }
   const gl::Program& program = *d.program;
   std::vector<glm::ivec3> dims(kMaxOctreeLevels, glm::ivec3(1));

@@ -1,4 +1,6 @@
 #pragma once
+#include <array>
+#include <cstdint>
 #include <memory>
 
 #include "voxflow/ess/octree.hpp"
@@ -38,7 +40,7 @@ class OctreeRaycaster : public RaycasterBase {
  private:
   ess::OctreeLayout layout_;
   std::shared_ptr<gl::Buffer> nodes_;
-  const void* nodesKey_[2] = {nullptr, nullptr};  // brick info, context
+  std::array<std::uint64_t, 2> nodesKey_ = {0, 0};  // identities: brick info, context
 };
 
 }  // namespace voxflow

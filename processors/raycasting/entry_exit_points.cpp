@@ -62,9 +62,9 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
   gl::ShaderDefines defines;
   if (depth) {
     defines["GEOMETRY_DEPTH"] = "1";
-    if (!depthTexture_ || depthContext_.lock() != glctx.token().lock() ||
+    if (!depthTexture_ || depthContext_ != glctx.identity() ||
         depthTexture_->size() != glm::ivec3(size, 1)) {
-      depthContext_ = glctx.token();
+      depthContext_ = glctx.identity();
       depthTexture_ =
           std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_R32F, glm::ivec3(size, 1), GL_NEAREST);
     }

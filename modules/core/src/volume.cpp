@@ -1,5 +1,7 @@
 #include "voxflow/core/volume.hpp"
 
+#include "voxflow/core/identity.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -89,9 +91,13 @@ std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format,
   return count;
 }
 
-std::uint64_t Volume::nextIdentity() {
+std::uint64_t nextIdentity() {
   static std::atomic<std::uint64_t> counter{0};
   return ++counter;
+}
+
+std::uint64_t Volume::nextIdentity() {
+  return voxflow::nextIdentity();
 }
 
 Volume::Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data)

@@ -7,9 +7,7 @@ namespace voxflow::gl {
 
 const EntryExitImages* EntryExitCache::find(const Volume& volume, const ViewLayout& layout,
                                             const Context& ctx) const {
-  const auto token = ctx.token();
-  const bool sameContext =
-      !context_.expired() && !context_.owner_before(token) && !token.owner_before(context_);
+  const bool sameContext = context_ == ctx.identity();
   if (!images_.entry || !sameContext || volume.textureToWorld() != textureToWorld_ ||
       !(layout == layout_)) {
     return nullptr;
@@ -19,7 +17,7 @@ const EntryExitImages* EntryExitCache::find(const Volume& volume, const ViewLayo
 
 void EntryExitCache::store(const Volume& volume, const ViewLayout& layout, const Context& ctx,
                            EntryExitImages images) {
-  context_ = ctx.token();
+  context_ = ctx.identity();
   textureToWorld_ = volume.textureToWorld();
   layout_ = layout;
   images_ = std::move(images);

@@ -161,8 +161,7 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
                                                    bool widenU8) {
   const bool widen = widenU8 && volume.format() == VoxelFormat::U8;
   if (auto rep = volume.representations().get<VolumeTexture>();
-      rep && !rep->token.expired() && rep->token.lock() == ctx.token().lock() &&
-      rep->widened == widen) {
+      rep && rep->context == ctx.identity() && rep->widened == widen) {
     return rep;
   }
   const glm::ivec3 d = volume.dimensions();
@@ -191,7 +190,7 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
   rep->hasInvalidVoxels = layout.invalidVoxels;
   rep->widened = widen;
   rep->valueMap = glm::vec2(normalisedValueMap(volume));
-  rep->token = ctx.token();
+  rep->context = ctx.identity();
   volume.representations().set<VolumeTexture>(rep);
   return rep;
 }

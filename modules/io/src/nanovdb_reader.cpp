@@ -65,11 +65,15 @@ void checkNanoVdbHeader(const fs::path& file) {
     take(sizeof m, "a grid record");
     std::memcpy(&m, head.data(), sizeof m);
     if (g == 0) first = m;
-    if (m.nameSize > size - source.consumed()) {
+    if (m.nameSize > size - source.consumed() || m.nameSize > (1u << 20)) {
       throw Error("a grid name of " + std::to_string(m.nameSize) + " bytes is longer than the file",
                   fileAt(file));
     }
-    source.skip(m.nameSize);
+    // NanoVDB reads the name with strlen: it must end in a NUL within its stated size.
+    take(m.nameSize, "a grid name");
+    if (m.nameSize == 0 || head[m.nameSize - 1] != std::byte{0}) {
+      throw Error("a grid name is not terminated within its stated size", fileAt(file));
+    }
   }
   if (first.fileSize > size - source.consumed()) {
     throw Error("the first grid's " + std::to_string(first.fileSize) +

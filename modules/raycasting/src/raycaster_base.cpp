@@ -161,7 +161,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (info) {
     // The ESS info must describe this volume and a classification that covers this caster's:
     // otherwise bricks it would sample are skipped and the image is wrong without a word.
-    if (const auto described = info->volume.lock(); described && described != vol) {
+    if (info->volume != 0 && info->volume != vol->identity()) {
       throw Error("brickInfo describes another volume than the one on 'volume' (connect the "
                   "ESS info generator to the same volume source)");
     }
@@ -213,19 +213,15 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   std::shared_ptr<const gl::VolumeTexture> volTex;
   if (usePool) {
     const int size = info ? info->stats->brickSize : poolBrickSize.get();
-    const auto sameOwner = [](const auto& weak, const auto& other) {
-      return !weak.owner_before(other) && !other.owner_before(weak);
-    };
     // Shaded, a gradient reads one voxel into the neighbours of an active brick; pre-integrated,
     // a segment's front sample (and the sample after an active run) lies up to a step beyond
     // it. Either way the neighbours of active bricks are resident too.
     const bool dilate = shading.get() || preIntegrated;
-    const bool sameSetup = pool_ && !poolContext_.owner_before(glctx.token()) &&
-                           !glctx.token().owner_before(poolContext_) &&
-                           gl::Context::isAlive(glctx.token()) && size == poolBrickSizeUsed_ &&
-                           dilate == poolShaded_ && poolFromInfo_ == (info != nullptr);
-    const bool current =
-        sameSetup && sameOwner(poolVolume_, vol) && (info ? sameOwner(poolInfo_, info) : true);
+    const bool sameSetup = pool_ && poolKey_.context == glctx.identity() &&
+                           size == poolBrickSizeUsed_ && dilate == poolShaded_ &&
+                           poolFromInfo_ == (info != nullptr);
+    const bool current = sameSetup && poolKey_.volume == vol->identity() &&
+                         (info ? poolKey_.info == info->identity : true);
     poolUpload_ = {};
     if (!current) {
       std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
@@ -255,7 +251,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
       const auto t0 = std::chrono::steady_clock::now();
       bool streamed = false;
       if (poolStreaming.get() && sameSetup && info && !info->allChanged &&
-          sameOwner(info->changedSince, poolVolume_)) {
+          info->changedSince == poolKey_.volume) {
         streamed = pool_->update(*vol, *stats, resident, info->changedBricks);
       }
       if (!streamed) {
@@ -271,9 +267,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
       poolUpload_ = {
           pool_->uploadedBricks(), pool_->uploadedBytes(), pool_->residentBricks(), streamed,
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()};
-      poolVolume_ = vol;
-      poolInfo_ = info;
-      poolContext_ = glctx.token();
+      poolKey_ = {vol->identity(), info ? info->identity : 0, glctx.identity()};
       poolFromInfo_ = info != nullptr;
       poolBrickSizeUsed_ = size;
       poolShaded_ = dilate;
@@ -292,20 +286,19 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   d.size = entryImg->size();
   const int lutSize = transferFunctionResolution.get();
   const auto lutData = transferFunction.get().opticalDepthLut(lutSize);
-  if (!lut_ || lut_->size().x != lutSize || !gl::Context::isAlive(glctx.token())) {
+  if (!lut_ || lut_->size().x != lutSize || lutContext_ != glctx.identity()) {
     lut_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
                                          GL_LINEAR);
+    lutContext_ = glctx.identity();
   }
   lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
   if (preIntegrated) {
-    const auto token = glctx.token();
     const bool fresh = !preIntegration_ || preIntegration_->size().x != lutSize ||
-                       preIntegrationContext_.owner_before(token) ||
-                       token.owner_before(preIntegrationContext_) || !gl::Context::isAlive(token);
+                       preIntegrationContext_ != glctx.identity();
     if (fresh) {
       preIntegration_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F,
                                                       glm::ivec3(lutSize, lutSize, 1), GL_LINEAR);
-      preIntegrationContext_ = token;
+      preIntegrationContext_ = glctx.identity();
     }
     if (fresh || !(preIntegrationTf_ == transferFunction.get())) {
       const auto table = transferFunction.get().preIntegratedTable(lutSize);
@@ -356,11 +349,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (nearest && !manualFiltering) {
     // A sampler on the volume's unit overrides the texture's linear filtering (the page table
     // on unit 4 is nearest anyway); publishOutput takes it off again.
-    const auto token = glctx.token();
-    if (!nearest_ || nearestContext_.owner_before(token) || token.owner_before(nearestContext_) ||
-        nearestContext_.expired()) {
+    if (!nearest_ || nearestContext_ != glctx.identity()) {
       nearest_ = std::make_shared<gl::Sampler>(GL_NEAREST);
-      nearestContext_ = token;
+      nearestContext_ = glctx.identity();
     }
     nearest_->bind(2);
   }

@@ -217,6 +217,23 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
   requireFile(file);
   // Our own look at the header first: VTK's metaio trusts NDims and DimSize (NDims = -3 loops
   // for minutes) and sizes its buffers by them.
+  {
+    // metaio copies every key it reads into a 255-byte field name (strcpy: a longer key
+    // overflows it), up to the ElementDataFile line.
+    std::ifstream in(file, std::ios::binary);
+    std::string line;
+    std::size_t read = 0;
+    while (read < (std::size_t{1} << 20) && withErrorContext(fileContext(file.string()), [&] {
+             return getlineBounded(in, line, read);
+           })) {
+      const std::string key = line.substr(0, line.find('='));
+      if (key.size() > 250) {
+        throw Error("a MetaImage header key is longer than 250 characters: " + quoteExcerpt(key),
+                    fileAt(file));
+      }
+      if (trim(key) == "ElementDataFile") break;
+    }
+  }
   std::streamoff headerEnd = -1;
   const auto header = metaImageHeader(file, headerEnd);
   if (const auto nd = header.find("NDims"); nd != header.end()) {

@@ -15,6 +15,7 @@
 
 #include <glm/glm.hpp>
 
+#include "voxflow/core/identity.hpp"
 #include "voxflow/core/transfer_function.hpp"
 #include "voxflow/core/volume.hpp"
 
@@ -120,8 +121,11 @@ struct BrickInfo {
   // The volume these statistics describe, and the one changedBricks is relative to (the same
   // volume after a transfer-function-only change). A consumer holding the bricks of
   // `changedSince` may stream just the changed ones (gl::BrickPool::update).
-  std::weak_ptr<const Volume> volume;
-  std::weak_ptr<const Volume> changedSince;
+  std::uint64_t volume = 0;        // Volume::identity() of the volume described
+  std::uint64_t changedSince = 0;  // Volume::identity() changedBricks is relative to (0: none)
+  // This info's identity (core/identity.hpp), for the caches built from it (octree nodes, BVH,
+  // brick pool).
+  std::uint64_t identity = nextIdentity();
   // The next frame's info, being computed in the background while this one renders (set when
   // the volume came from a sequence source that promised its next frame); consumers may start
   // their own work for that frame on it (LFDVR's brick schedule). Null on failure.

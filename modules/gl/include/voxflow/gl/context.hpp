@@ -6,6 +6,8 @@
 #include <memory>
 #include <string>
 
+#include "voxflow/core/identity.hpp"
+
 namespace voxflow::gl {
 
 enum class Backend { Auto, Egl, OSMesa, Adopted };
@@ -41,6 +43,9 @@ class Context {
   static std::weak_ptr<ContextToken> currentToken();
 
   std::weak_ptr<ContextToken> token() const { return token_; }
+  // This context's objects' identity (core/identity.hpp): what a cache of GL objects keys on.
+  // Renewed when the objects are released, so a cache made before is not taken for current.
+  std::uint64_t identity() const { return identity_; }
 
   // Set by gl::filtersExactly on its first call: -1 not probed yet, 0 or 1.
   mutable int exactFilteringProbe = -1;
@@ -52,7 +57,10 @@ class Context {
   explicit Context(Backend b) : backend_(b), token_(std::make_shared<ContextToken>()) {}
   // Loads GL through `getProcAddress` and checks for 4.5 core; throws otherwise.
   void loadFunctions(GetProcAddressFn getProcAddress, const std::string& platform);
-  void releaseObjects() { token_.reset(); }
+  void releaseObjects() {
+    token_.reset();
+    identity_ = nextIdentity();
+  }
   virtual void makeCurrentImpl() = 0;
   void markCurrent();
 
@@ -62,6 +70,7 @@ class Context {
   std::string renderer_;
   int max3DTextureSize_ = 0;
   std::shared_ptr<ContextToken> token_;
+  std::uint64_t identity_ = nextIdentity();
 };
 
 namespace detail {

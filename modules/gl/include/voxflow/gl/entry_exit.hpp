@@ -28,7 +28,7 @@ class EntryExitCache {
              EntryExitImages images);
 
  private:
-  std::weak_ptr<ContextToken> context_;
+  std::uint64_t context_ = 0;  // the context's identity
   glm::dmat4 textureToWorld_{0.0};
   ViewLayout layout_;
   EntryExitImages images_;

@@ -17,7 +17,7 @@ struct VolumeTexture {
   // A sample whose interpolated validity is below 1 touches an invalid voxel and is skipped.
   bool hasInvalidVoxels = false;
   bool widened = false;
-  std::weak_ptr<ContextToken> token;
+  std::uint64_t context = 0;  // the identity of the context it lives in
 };
 
 // How a volume's voxels go to a GL texture: the internal format and the upload format and

@@ -95,18 +95,19 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   void publishOutput(const Dispatch& d);
 
  private:
+  // Caches key on identities (core/identity.hpp), never on addresses.
   std::shared_ptr<gl::Texture> lut_;
+  std::uint64_t lutContext_ = 0;
   std::shared_ptr<gl::Texture> preIntegration_;  // classification: preintegrated
-  std::weak_ptr<gl::ContextToken> preIntegrationContext_;
+  std::uint64_t preIntegrationContext_ = 0;
   TransferFunction preIntegrationTf_;
   std::shared_ptr<gl::BrickPool> pool_;
   std::shared_ptr<gl::Sampler> nearest_;  // volumeFilter: nearest
-  std::weak_ptr<gl::ContextToken> nearestContext_;
-  // What the pool holds: weak references, so they neither keep data alive nor mistake a new
-  // object at a freed one's address for the old one.
-  std::weak_ptr<const Volume> poolVolume_;
-  std::weak_ptr<const ess::BrickInfo> poolInfo_;
-  std::weak_ptr<gl::ContextToken> poolContext_;
+  std::uint64_t nearestContext_ = 0;
+  // What the pool holds: the volume's, the ESS info's and the context's identities.
+  struct PoolKey {
+    std::uint64_t volume = 0, info = 0, context = 0;
+  } poolKey_;
   bool poolFromInfo_ = false;
   PoolUpload poolUpload_;
   int poolBrickSizeUsed_ = 0;
