@@ -1,7 +1,7 @@
 // Camera rays, computed exactly as voxflow::Camera::ray does on the CPU, in double precision so
 // that far cameras (1e6 volume diagonals away) still hit the right voxels: perspective rays start
 // at the eye, orthographic rays on the near plane; that start is where the global sample phase
-// t = 0 lies (DESIGN §5). Uniforms are set by voxflow::gl::setCameraUniforms.
+// t = 0 lies (docs/conventions.md §5). Uniforms are set by voxflow::gl::setCameraUniforms.
 uniform dvec3 cameraPosition;
 uniform dvec3 cameraForward;
 uniform dvec3 cameraRight;

@@ -1,4 +1,4 @@
-// Sampling and compositing conventions shared by every ray caster (DESIGN §5).
+// Sampling and compositing conventions shared by every ray caster (docs/conventions.md §5).
 
 // Global sample phase: samples lie at t_k = k * dt from the ray origin; a segment starting at
 // tEntry begins with the first k whose t_k >= tEntry, so skipping never moves a sample.

@@ -64,7 +64,7 @@ float sampleNormalised(vec3 p) { return denseValue(texture(volumeData, p).rg); }
 #endif
 
 // The ray's segment through the volume: texture-space start and direction per world unit, its
-// world length, and the offset of the first sample on the global phase (DESIGN §5).
+// world length, and the offset of the first sample on the global phase (docs/conventions.md §5).
 struct RaySegment {
   vec3 start;
   vec3 dirTex;

@@ -17,7 +17,7 @@ const ProcessorInfo& MultiViewEntryExitPoints::processorInfo() {
       "raycasting",
       "Entry and exit points of the volume's bounding box for all views of a light-field camera "
       "in one compute dispatch, written straight into a quilt: cols x rows tiles of tileSize, "
-      "tile (col, row) holding view row * cols + col, row 0 at the bottom (DESIGN §5). Each view "
+      "tile (col, row) holding view row * cols + col, row 0 at the bottom (docs/conventions.md §5). Each view "
       "has its own eye on the baseline and an off-axis frustum sheared to the shared "
       "focal-plane window. As for EntryExitPoints, the box is intersected analytically in double "
       "precision, so eyes inside the volume are handled exactly (rays enter on the near plane), "

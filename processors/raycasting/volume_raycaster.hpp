@@ -3,7 +3,7 @@
 
 namespace voxflow {
 
-// The brute-force ray caster of DESIGN §5: marches every ray from entry to exit.
+// The brute-force ray caster of docs/conventions.md §5: marches every ray from entry to exit.
 class VolumeRaycaster : public RaycasterBase {
  public:
   VolumeRaycaster();

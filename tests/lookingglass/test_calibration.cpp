@@ -1,5 +1,5 @@
 // Looking Glass calibration: parsing visual.json, the derived uniforms against the worked
-// example of ../shared/lookingglass.md, presets, their cameras, and quilt file names.
+// example in docs/lookingglass.md, presets, their cameras, and quilt file names.
 #include <gtest/gtest.h>
 
 #include <cmath>

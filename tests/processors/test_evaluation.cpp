@@ -1,4 +1,4 @@
-// The evaluator's record on a real rendering network (DESIGN §4).
+// The evaluator's record on a real rendering network (docs/conventions.md §4).
 #include "processors/processor_test_util.hpp"
 #include "raycasting/volume_raycaster.hpp"
 #include "voxflow/core/error.hpp"

@@ -1,5 +1,5 @@
 // LookingGlassSwizzler on the GPU against a CPU implementation of the interleaving formulas
-// (../shared/lookingglass.md): a view-coded quilt (each tile filled with its view index + 1) is
+// (docs/lookingglass.md): a view-coded quilt (each tile filled with its view index + 1) is
 // swizzled and every sub-pixel decoded. A view may differ by one only where t * N lies within
 // 1e-3 of an integer (float32 on the GPU, double here).
 #include <cmath>

@@ -199,12 +199,20 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
   if (ext == ".tif" || ext == ".tiff" || isTiffStack(file)) return readTiffStack(file);
   if (isVtiFile(file)) return readVtiVolume(file);
   if (isNanoVdbFile(file)) return readNanoVdbVolume(file);
-  if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
+  // A module's reader: its errors say which reader it was.
+  auto viaModule = [&](const VolumeReader& r) {
+    try {
+      return r.read(file);
+    } catch (const Error& e) {
+      throw Error(e.message() + " (" + r.name + " reader)", e.context(), e.kind());
+    }
+  };
+  if (const VolumeReader* r = findModuleReader(file)) return viaModule(*r);
   if (const std::string module = moduleFor(file); !module.empty()) {
     std::error_code ec;
     if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
     loadModule(module, "reading " + file.string());
-    if (const VolumeReader* r = findModuleReader(file)) return r->read(file);
+    if (const VolumeReader* r = findModuleReader(file)) return viaModule(*r);
   }
   throw Error(
       "unsupported volume file extension '" + ext +

@@ -222,7 +222,7 @@ const std::vector<DevicePreset>& devicePresets() {
   // panel's own visual.json differs in pitch, slope and center and should be used for it.
   static const std::vector<DevicePreset> presets = [] {
     std::vector<DevicePreset> p;
-    // The Portrait's values are those of the worked example in ../shared/lookingglass.md.
+    // The Portrait's values are those of the worked example in docs/lookingglass.md, "How it is tested".
     p.push_back({"portrait",
                  "Looking Glass Portrait",
                  nominal(52.58013153076172, -7.145165920257568, 0.15018756687641144, 40, 324, 1536,

@@ -1,6 +1,6 @@
 #pragma once
-// Perspective or orthographic camera (DESIGN §2). Rays start at the eye (perspective) or on the
-// near plane (orthographic); that start is the origin of the global sample phase (DESIGN §5).
+// Perspective or orthographic camera (docs/conventions.md §2). Rays start at the eye (perspective) or on the
+// near plane (orthographic); that start is the origin of the global sample phase (docs/conventions.md §5).
 #include <glm/glm.hpp>
 
 namespace voxflow {
@@ -19,7 +19,7 @@ struct Camera {
   // Off-axis lens shift (perspective only): the view window's centre moves by shift.x * the
   // distance along `right` and shift.y along `up` per unit distance along the view direction,
   // so the frustum is sheared, not rotated. Light-field views use it to share one focal-plane
-  // window (DESIGN §5); 0 is an ordinary symmetric frustum.
+  // window (docs/conventions.md §5); 0 is an ordinary symmetric frustum.
   glm::dvec2 shift{0.0, 0.0};
 
   bool operator==(const Camera&) const = default;

@@ -1,5 +1,5 @@
 #pragma once
-// The evaluator (DESIGN §4): runs, in topological order, only the processors upstream of a sink
+// The evaluator (docs/conventions.md §4): runs, in topological order, only the processors upstream of a sink
 // and only those invalidated since the last evaluation (by a property change or new input
 // data), recording wall and GPU time per processor.
 #include <any>

@@ -1,5 +1,5 @@
 #pragma once
-// An RGBA image, optionally with depth (DESIGN §2). Colour is linear, premultiplied RGBA;
+// An RGBA image, optionally with depth (docs/conventions.md §2). Colour is linear, premultiplied RGBA;
 // rows are stored bottom-up (OpenGL order). An image rendered on the GPU keeps its pixels there
 // until a consumer asks for them on the CPU.
 #include <functional>

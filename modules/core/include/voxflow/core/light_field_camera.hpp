@@ -1,5 +1,5 @@
 #pragma once
-// A light-field camera (DESIGN §5): cols x rows views derived from a centre camera. View
+// A light-field camera (docs/conventions.md §5): cols x rows views derived from a centre camera. View
 // v = row * cols + col, view 0 at the bottom left, columns left to right, rows bottom to top
 // (the Looking Glass quilt order). The views' eyes are spread over a baseline on the plane
 // through the centre eye, all look along the centre's direction (never toe-in), and each

@@ -1,6 +1,6 @@
 #pragma once
 // The processor network: processors in insertion order, connections between typed ports, and
-// property links that keep two properties equal (DESIGN §4).
+// property links that keep two properties equal (docs/conventions.md §4).
 #include <memory>
 #include <string>
 #include <unordered_map>

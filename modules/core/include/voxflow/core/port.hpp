@@ -1,5 +1,5 @@
 #pragma once
-// Typed ports (DESIGN §3). An outport publishes immutable data (shared_ptr<const T>) with a
+// Typed ports (docs/conventions.md §3). An outport publishes immutable data (shared_ptr<const T>) with a
 // version; an inport remembers the versions it last consumed, so the evaluator knows what
 // changed. Inports may be optional, and multi-inports take several connections.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// The processor base class (DESIGN §3): ports and properties are declared in the constructor,
+// The processor base class (docs/conventions.md §3): ports and properties are declared in the constructor,
 // work is done in process(). Constructing a processor never needs OpenGL, so `describe` and
 // `validate` work without a context.
 #include <string>

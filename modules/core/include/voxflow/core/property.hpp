@@ -1,5 +1,5 @@
 #pragma once
-// Typed properties (DESIGN §3): each has an identifier, a display name, a default, a valid range
+// Typed properties (docs/conventions.md §3): each has an identifier, a display name, a default, a valid range
 // or set of options, a help text and an invalidation level. Values are read and written as YAML
 // so workspaces, `--set` on the command line and property links share one code path.
 #include <filesystem>

@@ -1,5 +1,5 @@
 #pragma once
-// 1D piecewise-linear RGBA transfer function over normalised value [0,1] (DESIGN §2, §5).
+// 1D piecewise-linear RGBA transfer function over normalised value [0,1] (docs/conventions.md §2, §5).
 // Alpha is opacity per reference length (one voxel of the smallest spacing).
 #include <vector>
 
@@ -26,7 +26,7 @@ class TransferFunction {
   glm::dvec4 evaluate(double v) const;
   // LUT of `size` entries at values i / (size - 1), so both ends are exact. RGB is the colour; A is
   // the optical depth per reference length, -ln(1 - alpha), computed in double and capped at
-  // kOpaqueDepth for alpha = 1 (DESIGN §5: never sigma*dt).
+  // kOpaqueDepth for alpha = 1 (docs/conventions.md §5: never sigma*dt).
   std::vector<glm::vec4> opticalDepthLut(int size) const;
   // True where alpha > 0 anywhere in [lo, hi] of normalised value.
   bool contributes(double lo, double hi) const;

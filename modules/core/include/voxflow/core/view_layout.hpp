@@ -1,5 +1,5 @@
 #pragma once
-// How an image holds several views (DESIGN §5): a quilt of cols x rows tiles of one size, tile
+// How an image holds several views (docs/conventions.md §5): a quilt of cols x rows tiles of one size, tile
 // (col, row) holding view row * cols + col, row 0 at the bottom; and the camera of each view.
 // Entry/exit-point processors attach it to their images, so ray casters and the reference
 // renderer know which camera each pixel belongs to. A single view is a 1x1 layout.

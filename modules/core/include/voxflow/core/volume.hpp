@@ -1,5 +1,5 @@
 #pragma once
-// A scalar volume on a regular grid (DESIGN §2). Texture space is [0,1]^3 with voxel centres at
+// A scalar volume on a regular grid (docs/conventions.md §2). Texture space is [0,1]^3 with voxel centres at
 // (i + 0.5) / dim; `textureToWorld()` maps it to world space.
 #include <array>
 #include <cstddef>
@@ -69,7 +69,7 @@ class Volume {
   glm::dvec3 extent() const { return glm::dvec3(dims_) * spacing_; }
   glm::dmat4 textureToWorld() const;
   // Smallest world-space distance between neighbouring voxel centres: the reference length of
-  // transfer-function opacity and the base of the ray-casting step (DESIGN §5).
+  // transfer-function opacity and the base of the ray-casting step (docs/conventions.md §5).
   double referenceLength() const;
 
   // Range of the finite values actually present.

@@ -1,5 +1,5 @@
 #pragma once
-// Workspace files (.vfw, DESIGN §4): YAML with a format version, the processors with their
+// Workspace files (.vfw, docs/conventions.md §4): YAML with a format version, the processors with their
 // non-default property values, the connections and the property links. See
 // docs/workspace-format.md.
 #include <filesystem>

@@ -1,5 +1,5 @@
 #pragma once
-// Headless OpenGL 4.5 core contexts (DESIGN §6): EGL (the device platform on a GPU, Mesa's
+// Headless OpenGL 4.5 core contexts (docs/conventions.md §6): EGL (the device platform on a GPU, Mesa's
 // surfaceless platform otherwise), OSMesa, or a context a host application made current.
 // The backend libraries are loaded at run time, so one binary serves every backend and a
 // missing library is a clear error rather than a failure to start.

@@ -1,5 +1,5 @@
 #pragma once
-// GLSL programs from files under glsl/ (DESIGN §4, §6): `#include "lib/x.glsl"` is expanded,
+// GLSL programs from files under glsl/ (docs/conventions.md §4, §6): `#include "lib/x.glsl"` is expanded,
 // `#define`s are inserted after `#version`, and each (files, defines) permutation is compiled
 // once and cached. Compile errors are reported against the original file and line.
 #include <filesystem>

@@ -1,7 +1,7 @@
 #pragma once
 // Saves the GL state voxflow's processors change and restores it on destruction, so rendering
 // inside a host's context (Context::adopt, e.g. in a VTK application) leaves the host's state
-// as it found it (DESIGN §6).
+// as it found it (docs/conventions.md §6).
 #include <array>
 
 #include "voxflow/gl/gl.hpp"

@@ -20,7 +20,7 @@ std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
 
 // A reader an optional module adds at run time.
 struct VolumeReader {
-  std::string name;  // e.g. "MetaImage (VTK)", shown in errors and `voxflow info`
+  std::string name;  // e.g. "MetaImage (VTK)", named in the reader's error messages
   std::function<bool(const std::filesystem::path&)> accepts;
   std::function<std::shared_ptr<Volume>(const std::filesystem::path&)> read;
 };

@@ -1,5 +1,5 @@
 #pragma once
-// Looking Glass displays (../shared/lookingglass.md, docs/lookingglass.md): a panel's
+// Looking Glass displays (docs/lookingglass.md): a panel's
 // calibration (its visual.json), the uniforms the lenticular interleaving derives from it,
 // built-in presets for the common panels with their standard quilt settings and cameras, and
 // the `_qs{cols}x{rows}a{aspect}` quilt file-name convention.
@@ -53,7 +53,7 @@ Calibration readCalibration(const std::filesystem::path& file);
 // The calibration as a visual.json document (values wrapped), which parseCalibration reads back.
 std::string calibrationJson(const Calibration& c);
 
-// What the interleaving shader needs (../shared/lookingglass.md, "Derived uniforms").
+// What the interleaving shader needs (docs/lookingglass.md, "The pieces").
 struct DerivedUniforms {
   double pitchU = 0.0;  // pitch * screenW / DPI * cos(atan(1 / slope))
   double tiltU = 0.0;   // screenH / (screenW * slope), negated when flipImageX

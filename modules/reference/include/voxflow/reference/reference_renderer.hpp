@@ -1,5 +1,5 @@
 #pragma once
-// The reference renderer: a CPU evaluation of the volume rendering integral of DESIGN §5,
+// The reference renderer: a CPU evaluation of the volume rendering integral of docs/conventions.md §5,
 // independent of the GLSL code, in double precision, multithreaded with oneTBB. It is what
 // every GL ray caster's error is measured against.
 //

@@ -1,0 +1,49 @@
+// The documentation stands alone and stays true (issue 16): docs/architecture.md names every
+// module folder and every registered processor, and no source cites a document outside the
+// repository.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "register_processors.hpp"
+#include "test_util.hpp"
+#include "voxflow/core/registry.hpp"
+
+using namespace voxflow;
+using namespace voxflow::test;
+namespace fs = std::filesystem;
+
+TEST(Docs, ArchitectureListsEveryModuleAndProcessor) {
+  const std::string page = readFile(sourceDir() / "docs" / "architecture.md");
+  for (const auto& e : fs::directory_iterator(sourceDir() / "modules")) {
+    if (!e.is_directory()) continue;
+    const std::string name = "modules/" + e.path().filename().string();
+    EXPECT_NE(page.find(name), std::string::npos) << name << " is not in docs/architecture.md";
+  }
+  registerBuiltinProcessors();
+  for (const auto& info : ProcessorRegistry::instance().list()) {
+    // Processors other tests register for themselves are not voxflow's.
+    if (info.category == "test" || info.classIdentifier.rfind("Test", 0) == 0) continue;
+    EXPECT_NE(page.find(info.classIdentifier), std::string::npos)
+        << info.classIdentifier << " is not in docs/architecture.md";
+  }
+}
+
+TEST(Docs, SourcesCiteOnlyDocumentsInTheRepository) {
+  for (const char* top : {"modules", "processors", "apps", "glsl", "tests", "bench", "docs"}) {
+    for (const auto& e : fs::recursive_directory_iterator(sourceDir() / top)) {
+      if (!e.is_regular_file()) continue;
+      const std::string ext = e.path().extension().string();
+      if (ext != ".cpp" && ext != ".hpp" && ext != ".glsl" && ext != ".comp" && ext != ".md" &&
+          ext != ".py" && ext != ".sh") {
+        continue;
+      }
+      if (e.path().filename() == "test_docs.cpp") continue;
+      const std::string text = readFile(e.path());
+      for (const char* outside : {"../shared/", "DESIGN \xc2\xa7", "DESIGN.md"}) {
+        EXPECT_EQ(text.find(outside), std::string::npos)
+            << e.path() << " cites " << outside << " (write it into docs/ and cite that)";
+      }
+    }
+  }
+}
