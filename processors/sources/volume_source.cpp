@@ -5,6 +5,7 @@
 
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/io/volume_generators.hpp"
+#include "voxflow/io/volume_formats.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow {
@@ -14,8 +15,9 @@ const ProcessorInfo& VolumeSource::processorInfo() {
       "VolumeSource",
       "Volume Source",
       "sources",
-      "Reads a volume from an Inviwo-style .dat + .raw pair or a NRRD file (.nrrd with attached "
-      "data, .nhdr with a detached data file; raw or gzip encoding), or generates a "
+      "Reads a volume file (any format of the 'file' property: NIfTI, NRRD, MRC, VTI, TIFF "
+      "stacks, NanoVDB, .dat + raw; with the optional modules MetaImage, DICOM, legacy VTK and "
+      "OpenVDB), or generates a "
       "deterministic synthetic volume of any size: a sphere shell, smooth noise turbulence, thin "
       "branching strands (like a micro-CT of a flower) or a dense supernova-like blob. Spacing "
       "and orientation from the file become the volume's model matrix; the data range is "
@@ -26,6 +28,13 @@ const ProcessorInfo& VolumeSource::processorInfo() {
 }
 
 namespace {
+// The format table's extensions, and "/" for a folder.
+std::vector<std::string> fileExtensions() {
+  std::vector<std::string> e = io::volumeFileExtensions();
+  e.push_back("/");
+  return e;
+}
+
 std::vector<OptionProperty::Option> generatorOptions() {
   return {{"sphereShell", "a thin spherical shell (mostly empty space)"},
           {"noise", "smooth noise turbulence filling the box"},
@@ -38,11 +47,9 @@ VolumeSource::VolumeSource()
     : mode("mode", "Mode",
            {{"generator", "generate a synthetic volume"}, {"file", "read the volume file 'file'"}},
            "generator", "Where the volume comes from."),
-      file("file", "File", FilePathProperty::Mode::Input,
-           {".dat", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".ccp4", ".map", ".mrc", ".tif", ".tiff",
-            ".vti", ".nvdb", ".vdb", ".vtk", ".mha", ".mhd", ".dcm", "/"},
+      file("file", "File", FilePathProperty::Mode::Input, fileExtensions(),
            "Volume file, relative to the workspace (mode: file); a folder (ending in '/') of TIFF "
-           "slices or DICOM files. .vtk, .mha, .mhd and DICOM load the optional vtk module."),
+           "slices or DICOM files. Formats: " + io::volumeFormatsText() + "."),
       generator("generator", "Generator", generatorOptions(), "sphereShell",
                 "Synthetic volume to generate (mode: generator)."),
       dimensions("dimensions", "Dimensions", glm::ivec3(128), glm::ivec3(1), glm::ivec3(8192),

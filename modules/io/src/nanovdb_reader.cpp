@@ -80,6 +80,12 @@ void checkNanoVdbHeader(const fs::path& file) {
                     " bytes run past the end of the file",
                 fileAt(file));
   }
+  // A grid smaller than its own header would be read past its end.
+  if (first.gridSize < sizeof(nanovdb::GridData) + sizeof(nanovdb::TreeData<3>)) {
+    throw Error("the first grid's size of " + std::to_string(first.gridSize) +
+                    " bytes is smaller than a NanoVDB grid header",
+                fileAt(file));
+  }
   requireMemory(first.gridSize, "the NanoVDB grid of '" + file.string() + "'");
 }
 
@@ -94,6 +100,10 @@ std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file) {
     handle = nanovdb::io::readGrid(file.string());  // the first grid
   } catch (const std::exception& e) {
     throw Error(std::string("not a readable NanoVDB file: ") + e.what(), fileAt(file));
+  }
+  // The grid header read must be whole before anything of it is looked at.
+  if (handle.size() < sizeof(nanovdb::GridData)) {
+    throw Error("the first grid is smaller than a NanoVDB grid header", fileAt(file));
   }
   const nanovdb::GridMetaData* meta = handle.gridMetaData();
   if (!meta) throw Error("the NanoVDB file holds no grid", fileAt(file));

@@ -1,5 +1,7 @@
 #include "voxflow/io/volume_readers.hpp"
 
+#include "voxflow/io/volume_formats.hpp"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -156,14 +158,10 @@ const VolumeReader* findModuleReader(const fs::path& file) {
   }
   return nullptr;
 }
-// The optional module that reads `file`'s format, or empty.
+// The optional module that reads `file`'s format (volume_formats.hpp), or empty.
 std::string moduleFor(const fs::path& file) {
-  const std::string ext = lower(file.extension().string());
-  if (ext == ".vtk" || ext == ".mha" || ext == ".mhd" || ext == ".dcm" ||
-      isDicomSeriesFolder(file)) {
-    return "vtk";
-  }
-  if (ext == ".vdb") return "vdb";
+  if (const VolumeFormat* f = volumeFormatOf(file)) return f->module;
+  if (isDicomSeriesFolder(file)) return "vtk";
   return {};
 }
 }  // namespace
@@ -192,13 +190,21 @@ bool isDicomSeriesFolder(const fs::path& path) {
 
 std::shared_ptr<Volume> readVolume(const fs::path& file) {
   const std::string ext = lower(file.extension().string());
-  if (ext == ".dat") return readDatVolume(file);
-  if (ext == ".nrrd" || ext == ".nhdr") return readNrrdVolume(file);
-  if (isNiftiFile(file)) return readNiftiVolume(file);
-  if (isCcp4File(file)) return readCcp4Volume(file);
-  if (ext == ".tif" || ext == ".tiff" || isTiffStack(file)) return readTiffStack(file);
-  if (isVtiFile(file)) return readVtiVolume(file);
-  if (isNanoVdbFile(file)) return readNanoVdbVolume(file);
+  // The built-in readers, by the format table (volume_formats.hpp).
+  static const std::map<std::string, std::shared_ptr<Volume> (*)(const fs::path&)> builtIn = {
+      {"Inviwo .dat + raw", readDatVolume},
+      {"NRRD", readNrrdVolume},
+      {"NIfTI-1/2", [](const fs::path& f) { return readNiftiVolume(f); }},
+      {"CCP4/MRC", readCcp4Volume},
+      {"TIFF stack", readTiffStack},
+      {"VTK XML image data", readVtiVolume},
+      {"NanoVDB", readNanoVdbVolume}};
+  if (const VolumeFormat* f = volumeFormatOf(file); f && f->module.empty()) {
+    const auto reader = builtIn.find(f->name);
+    if (reader == builtIn.end()) throw Error("no reader for " + f->name, fileAt(file));
+    return reader->second(file);
+  }
+  if (isTiffStack(file)) return readTiffStack(file);
   // A module's reader: its errors say which reader it was.
   auto viaModule = [&](const VolumeReader& r) {
     try {
@@ -214,12 +220,9 @@ std::shared_ptr<Volume> readVolume(const fs::path& file) {
     loadModule(module, "reading " + file.string());
     if (const VolumeReader* r = findModuleReader(file)) return viaModule(*r);
   }
-  throw Error(
-      "unsupported volume file extension '" + ext +
-          "' (supported: .dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif, "
-          ".tiff, .vti, .nvdb; with the vtk module .vtk, .mha, .mhd, .dcm and DICOM folders; "
-          "with the vdb module .vdb)",
-      fileAt(file));
+  throw Error("unsupported volume file extension " + quoteExcerpt(ext) +
+                  " (supported: " + volumeFormatsText() + ")",
+              fileAt(file));
 }
 
 // ---- Inviwo .dat ----------------------------------------------------------------------------
@@ -581,11 +584,9 @@ namespace voxflow::io {
 std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::path& spec,
                                                       bool skipMissingFrames) {
   namespace fs = std::filesystem;
-  auto isVolumeFile = [](const fs::path& p) {
-    std::string e = p.extension().string();
-    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return e == ".dat" || e == ".nrrd" || e == ".nhdr" || isNiftiFile(p) || isCcp4File(p);
-  };
+  // Every format of the table is a frame format (a folder of .vti frames, as a pattern of
+  // them; .raw files are the data of .dat frames, not frames).
+  auto isVolumeFile = [](const fs::path& p) { return volumeFormatOf(p) != nullptr; };
   std::vector<fs::path> frames;
   std::error_code ec;
   if (fs::is_directory(spec, ec)) {
@@ -594,9 +595,8 @@ std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::pat
     }
     std::sort(frames.begin(), frames.end());
     if (frames.empty()) {
-      throw Error(
-          "no volume files (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc) in the folder " +
-          spec.string());
+      throw Error("no volume files in the folder " + spec.string() + " (volume files: " +
+                  volumeFormatsText() + ")");
     }
     return frames;
   }

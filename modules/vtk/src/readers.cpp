@@ -248,17 +248,36 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
                       " positive counts, got " + quoteExcerpt(ds == header.end() ? "" : ds->second),
                   fileAt(file));
     }
+    // metaio counts voxels (times channels) in a 32-bit int: past 2^31 it wraps and allocates
+    // exabytes.
+    double voxels = 1.0;
     for (const double v : d) {
       if (!(v >= 1 && v <= 2147483647.0) || v != std::floor(v)) {
         throw Error("DimSize needs positive counts, got " + quoteExcerpt(ds->second), fileAt(file));
       }
+      voxels *= v;
+    }
+    double channels = 1.0;
+    if (const auto ch = header.find("ElementNumberOfChannels"); ch != header.end()) {
+      const std::vector<double> c = numbersOf(ch->second);
+      if (c.size() != 1 || !(c[0] >= 1 && c[0] <= 256) || c[0] != std::floor(c[0])) {
+        throw Error("ElementNumberOfChannels must be 1 to 256, got " + quoteExcerpt(ch->second),
+                    fileAt(file));
+      }
+      channels = c[0];
+    }
+    if (voxels * channels > 2147483647.0) {
+      throw Error("the MetaImage holds " + std::to_string(static_cast<long long>(voxels)) +
+                      " voxels of " + std::to_string(static_cast<int>(channels)) +
+                      " channels, more than VTK's MetaImage reader can count (2^31 - 1)",
+                  fileAt(file));
     }
   }
+  checkMetaImageSize(file, header, headerEnd);
   vtkNew<vtkMetaImageReader> reader;
   if (!reader->CanReadFile(file.c_str())) {
     throw Error("not a MetaImage file (no ObjectType/NDims header VTK recognises)", fileAt(file));
   }
-  checkMetaImageSize(file, header, headerEnd);
   reader->SetFileName(file.c_str());
   auto volume = convert(runReader(reader.Get(), file, "MetaImage"), file);
   // VTK 9.1's reader ignores the orientation: apply TransformMatrix (also spelled Rotation or
