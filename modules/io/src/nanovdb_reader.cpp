@@ -80,6 +80,30 @@ void checkNanoVdbHeader(const fs::path& file) {
                     " bytes run past the end of the file",
                 fileAt(file));
   }
+  // A compressed grid is chunks of [u64 size][size bytes]: NanoVDB allocates each stated size.
+  if (header.codec != nanovdb::io::Codec::NONE) {
+    std::uint64_t left = first.fileSize;
+    // At least one chunk: NanoVDB reads a chunk size even where the grid's data is empty.
+    if (left < sizeof(std::uint64_t)) {
+      throw Error("the first grid's compressed data is " + std::to_string(left) +
+                      " bytes, too short for a chunk",
+                  fileAt(file));
+    }
+    while (left > 0) {
+      std::uint64_t chunk = 0;
+      take(sizeof chunk, "a compressed chunk's size");
+      std::memcpy(&chunk, head.data(), sizeof chunk);
+      left -= std::min<std::uint64_t>(left, sizeof chunk);
+      if (chunk > left) {
+        throw Error("a compressed chunk claims " + std::to_string(chunk) +
+                        " bytes, more than the grid's data in the file",
+                    fileAt(file));
+      }
+      source.skip(chunk);
+      left -= chunk;
+      if (header.codec == nanovdb::io::Codec::ZIP) break;  // one chunk for ZIP
+    }
+  }
   // A grid smaller than its own header would be read past its end.
   if (first.gridSize < sizeof(nanovdb::GridData) + sizeof(nanovdb::TreeData<3>)) {
     throw Error("the first grid's size of " + std::to_string(first.gridSize) +

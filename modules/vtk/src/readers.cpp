@@ -215,53 +215,60 @@ std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
 
 std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
   requireFile(file);
-  // Our own look at the header first: VTK's metaio trusts NDims and DimSize (NDims = -3 loops
-  // for minutes) and sizes its buffers by them.
+  // Our own look at the whole header first (up to ElementDataFile, as metaio reads it, not
+  // only the leading "Key = value" lines): metaio copies every key into a 255-byte field name
+  // (strcpy), loops for minutes on NDims = -3 and counts voxels in a 32-bit int.
+  std::map<std::string, std::vector<std::string>> fields;
   {
-    // metaio copies every key it reads into a 255-byte field name (strcpy: a longer key
-    // overflows it), up to the ElementDataFile line.
     std::ifstream in(file, std::ios::binary);
     std::string line;
     std::size_t read = 0;
     while (read < (std::size_t{1} << 20) && withErrorContext(fileContext(file.string()), [&] {
              return getlineBounded(in, line, read);
            })) {
-      const std::string key = line.substr(0, line.find('='));
-      if (key.size() > 250) {
+      const auto eq = line.find('=');
+      const std::string key = trim(line.substr(0, eq));
+      if (line.substr(0, eq).size() > 250) {
         throw Error("a MetaImage header key is longer than 250 characters: " + quoteExcerpt(key),
                     fileAt(file));
       }
-      if (trim(key) == "ElementDataFile") break;
+      if (eq != std::string::npos) fields[key].push_back(trim(line.substr(eq + 1)));
+      if (key == "ElementDataFile") break;
     }
   }
-  std::streamoff headerEnd = -1;
-  const auto header = metaImageHeader(file, headerEnd);
-  if (const auto nd = header.find("NDims"); nd != header.end()) {
-    const std::vector<double> n = numbersOf(nd->second);
-    if (n.size() != 1 || !(n[0] >= 1 && n[0] <= 4) || n[0] != std::floor(n[0])) {
-      throw Error("NDims must be 1 to 4, got " + quoteExcerpt(nd->second), fileAt(file));
-    }
-    const auto ds = header.find("DimSize");
-    const std::vector<double> d = ds == header.end() ? std::vector<double>{} : numbersOf(ds->second);
-    if (d.size() != static_cast<std::size_t>(n[0])) {
-      throw Error("DimSize needs NDims = " + std::to_string(static_cast<int>(n[0])) +
-                      " positive counts, got " + quoteExcerpt(ds == header.end() ? "" : ds->second),
+  for (const char* key : {"NDims", "DimSize", "ElementNumberOfChannels"}) {
+    if (fields[key].size() > 1) {
+      throw Error(std::string("'") + key + "' is given " + std::to_string(fields[key].size()) +
+                      " times in the MetaImage header",
                   fileAt(file));
     }
-    // metaio counts voxels (times channels) in a 32-bit int: past 2^31 it wraps and allocates
-    // exabytes.
+  }
+  if (!fields["NDims"].empty()) {
+    const std::string& ndText = fields["NDims"][0];
+    const std::vector<double> n = numbersOf(ndText);
+    if (n.size() != 1 || !(n[0] >= 1 && n[0] <= 4) || n[0] != std::floor(n[0])) {
+      throw Error("NDims must be 1 to 4, got " + quoteExcerpt(ndText), fileAt(file));
+    }
+    const std::string dsText = fields["DimSize"].empty() ? "" : fields["DimSize"][0];
+    const std::vector<double> d = numbersOf(dsText);
+    if (d.size() != static_cast<std::size_t>(n[0])) {
+      throw Error("DimSize needs NDims = " + std::to_string(static_cast<int>(n[0])) +
+                      " positive counts, got " + quoteExcerpt(dsText),
+                  fileAt(file));
+    }
     double voxels = 1.0;
     for (const double v : d) {
       if (!(v >= 1 && v <= 2147483647.0) || v != std::floor(v)) {
-        throw Error("DimSize needs positive counts, got " + quoteExcerpt(ds->second), fileAt(file));
+        throw Error("DimSize needs positive counts, got " + quoteExcerpt(dsText), fileAt(file));
       }
       voxels *= v;
     }
     double channels = 1.0;
-    if (const auto ch = header.find("ElementNumberOfChannels"); ch != header.end()) {
-      const std::vector<double> c = numbersOf(ch->second);
+    if (!fields["ElementNumberOfChannels"].empty()) {
+      const std::string& chText = fields["ElementNumberOfChannels"][0];
+      const std::vector<double> c = numbersOf(chText);
       if (c.size() != 1 || !(c[0] >= 1 && c[0] <= 256) || c[0] != std::floor(c[0])) {
-        throw Error("ElementNumberOfChannels must be 1 to 256, got " + quoteExcerpt(ch->second),
+        throw Error("ElementNumberOfChannels must be 1 to 256, got " + quoteExcerpt(chText),
                     fileAt(file));
       }
       channels = c[0];
@@ -273,6 +280,8 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
                   fileAt(file));
     }
   }
+  std::streamoff headerEnd = -1;
+  const auto header = metaImageHeader(file, headerEnd);
   checkMetaImageSize(file, header, headerEnd);
   vtkNew<vtkMetaImageReader> reader;
   if (!reader->CanReadFile(file.c_str())) {
