@@ -25,7 +25,13 @@ gtest_discover_tests(voxflow_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCO
 add_test(NAME regression.renders
          COMMAND voxflow regress -o ${CMAKE_BINARY_DIR}/regression-report -q
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(regression.renders PROPERTIES LABELS regression TIMEOUT 300)
+# Every shipped workspace at full size, the CPU reference among them: unoptimised sanitizer
+# builds (the asan and debug presets) take many times longer than release.
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  set_tests_properties(regression.renders PROPERTIES LABELS regression TIMEOUT 300)
+else()
+  set_tests_properties(regression.renders PROPERTIES LABELS regression TIMEOUT 2400)
+endif()
 
 # The stiff and extreme case suite, its own executable so ctest can label it (ctest -L stiff).
 add_executable(voxflow_stiff_tests test_main.cpp stiff/test_stiff_cases.cpp)
