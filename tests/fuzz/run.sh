@@ -49,7 +49,8 @@ run_one() {
   echo "$rc" >"$OUT/report/$t.rc"
 }
 
-echo "voxflow fuzz: ${FUZZ_RUNS:+$FUZZ_RUNS runs (seed 1)}${FUZZ_RUNS:-${SECONDS_EACH} s} per target, $JOBS at a time: $TARGETS"
+if [[ -n "${FUZZ_RUNS:-}" ]]; then EACH="$FUZZ_RUNS inputs (seed 1)"; else EACH="$SECONDS_EACH s"; fi
+echo "voxflow fuzz: $EACH per target, $JOBS at a time: $TARGETS"
 running=0
 for t in $TARGETS; do
   run_one "$t" &
