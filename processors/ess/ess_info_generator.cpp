@@ -65,11 +65,12 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   const auto mask =
       ess::contributesMask(transferFunction.get(), bins.get(), transferFunctionResolution.get());
   // A frame whose info the lookahead made while the previous frame rendered.
-  if (lookahead_.valid()) {
-    std::shared_ptr<ess::BrickInfo> ahead = lookahead_.get();
-    lookahead_ = {};
-    if (ahead && ahead->volume == vol->identity() && lookaheadMask_ == mask &&
-        ahead->stats->brickSize == brickSize.get() && ahead->stats->bins == bins.get()) {
+  {
+    std::shared_ptr<ess::BrickInfo> ahead = lookahead_.take([&](const ess::BrickInfo& a) {
+      return a.volume == vol->identity() && a.visibleBins == mask &&
+             a.stats->brickSize == brickSize.get() && a.stats->bins == bins.get();
+    });
+    if (ahead) {
       stats_ = ahead->stats;
       keepVolume_ = vol;
       ++voxelPasses_;
@@ -161,8 +162,7 @@ void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
   // The next frame's statistics (only its changed bricks re-read) and flags, in the
   // background; the next process() takes them when that frame and this transfer function
   // arrive.
-  lookaheadMask_ = mask;
-  lookahead_ = runInBackground<std::shared_ptr<ess::BrickInfo>>(
+  lookahead_.start(
       [future = promised->volume, previous = vol, stats = stats_, mask, size = brickSize.get(),
        bins = bins.get(), madeBy = identifier()]() -> std::shared_ptr<ess::BrickInfo> {
         std::shared_ptr<Volume> next;
@@ -187,7 +187,7 @@ void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
         for (std::uint8_t a : ahead->active) ahead->activeCount += a;
         return ahead;
       });
-  info.next = lookahead_;
+  info.next = lookahead_.future();
 }
 
 }  // namespace voxflow

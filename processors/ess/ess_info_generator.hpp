@@ -2,6 +2,7 @@
 #include <future>
 #include <memory>
 
+#include "voxflow/core/background.hpp"
 #include "voxflow/core/processor.hpp"
 #include "voxflow/core/volume.hpp"
 #include "voxflow/ess/brick_info.hpp"
@@ -48,8 +49,7 @@ class ESSInfoGenerator : public Processor {
   std::size_t changedBricks_ = 0;
   void startLookahead(const std::shared_ptr<const Volume>& vol,
                       const std::vector<std::uint64_t>& mask, ess::BrickInfo& info);
-  std::shared_future<std::shared_ptr<ess::BrickInfo>> lookahead_;
-  std::vector<std::uint64_t> lookaheadMask_;
+  FrameLookahead<ess::BrickInfo> lookahead_;
   int lookaheadHits_ = 0;
 };
 

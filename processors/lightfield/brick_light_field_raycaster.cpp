@@ -84,13 +84,11 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   // when that frame's ESS info promised this one.
   const auto t0 = Clock::now();
   std::shared_ptr<const lightfield::BrickSchedule> ahead;
-  if (lookahead_.valid()) {
-    const std::shared_ptr<const Lookahead> l = lookahead_.get();
-    lookahead_ = {};
-    if (l && l->info == info && l->textureToWorld == vol->textureToWorld() &&
-        l->layout == *layout && l->growth == subBufferGrowth.get()) {
-      ahead = l->schedule;
-    }
+  if (const auto l = lookahead_.take([&](const Lookahead& a) {
+        return a.info == info->identity && a.textureToWorld == vol->textureToWorld() &&
+               a.layout == *layout && a.growth == subBufferGrowth.get();
+      })) {
+    ahead = l->schedule;
   }
   const bool scheduledAhead = ahead != nullptr;
   if (!ahead) {
@@ -100,9 +98,9 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   const lightfield::BrickSchedule& schedule = *ahead;
   // The next frame's schedule, in the background, when its ESS info is on its way.
   if (info->next.valid()) {
-    lookahead_ = runInBackground<std::shared_ptr<const Lookahead>>(
+    lookahead_.start(
         [next = info->next, t2w = vol->textureToWorld(), lay = *layout,
-         growth = subBufferGrowth.get()]() -> std::shared_ptr<const Lookahead> {
+         growth = subBufferGrowth.get()]() -> std::shared_ptr<Lookahead> {
           std::shared_ptr<ess::BrickInfo> n;
           try {
             n = next.get();
@@ -111,7 +109,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
           }
           if (!n) return nullptr;
           auto l = std::make_shared<Lookahead>();
-          l->info = n;
+          l->info = n->identity;
           l->textureToWorld = t2w;
           l->layout = lay;
           l->growth = growth;

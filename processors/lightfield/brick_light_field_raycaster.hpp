@@ -2,6 +2,7 @@
 #include <future>
 #include <memory>
 
+#include "voxflow/core/background.hpp"
 #include "voxflow/lightfield/brick_schedule.hpp"
 #include "voxflow/raycasting/raycaster_base.hpp"
 
@@ -49,13 +50,13 @@ class BrickLightFieldRaycaster : public RaycasterBase {
  private:
   Statistics stats_;
   struct Lookahead {
-    std::shared_ptr<const ess::BrickInfo> info;  // the frame it was made for
+    std::uint64_t info = 0;  // the identity of the frame's BrickInfo it was made for
     glm::dmat4 textureToWorld{1.0};
     ViewLayout layout;
     double growth = 0.0;
     std::shared_ptr<const lightfield::BrickSchedule> schedule;
   };
-  std::shared_future<std::shared_ptr<const Lookahead>> lookahead_;
+  FrameLookahead<Lookahead> lookahead_;
 };
 
 }  // namespace voxflow
