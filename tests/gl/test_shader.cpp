@@ -95,3 +95,23 @@ TEST_P(Shaders, ShippedShadersCompileInEveryVariant) {
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(Shaders);
+
+// Strict uniforms (the test suite's setting): a name no source declares is an error, a declared
+// one the compiler removed is not (it depends on the defines), and a live one is set.
+TEST_P(Shaders, UniformsNoSourceDeclaresAreErrors) {
+  TempDir dir;
+  writeFile(dir / "u.comp",
+            "#version 450 core\nlayout(local_size_x = 1) in;\n"
+            "layout(std430, binding = 0) buffer B { float v[]; };\n"
+            "uniform float gain;\nuniform vec3 unused;\nlayout(location = 3) uniform int levels[4];\n"
+            "void main() { v[0] = gain * float(levels[1]); }\n");
+  gl::ShaderCache cache(dir.path());
+  auto p = cache.compute("u.comp");
+  ASSERT_TRUE(gl::strictUniforms());
+  EXPECT_NO_THROW(p->set("gain", 2.0f));
+  EXPECT_NO_THROW(p->set("unused", glm::vec3(1.0f)));  // declared, compiled out
+  EXPECT_NO_THROW(p->location("levels[1]"));
+  EXPECT_TRUE(p->declares("levels[2]"));
+  const std::string m = errorMessage([&] { p->set("gian", 2.0f); });
+  EXPECT_NE(m.find("uniform 'gian' is not declared in u.comp"), std::string::npos) << m;
+}

@@ -1,5 +1,6 @@
 #include "voxflow/gl/shader.hpp"
 
+#include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <regex>
@@ -113,6 +114,47 @@ ErrorContext firstErrorLocation(const std::string& log, const ExpandedSource& so
 }
 }  // namespace
 
+namespace {
+
+#ifdef NDEBUG
+std::atomic<bool> g_strictUniforms{false};
+#else
+std::atomic<bool> g_strictUniforms{true};
+#endif
+
+// Uniform names declared in GLSL text: "uniform [qualifiers] type name[N];" (blocks skipped).
+void collectUniformNames(const std::string& text, std::set<std::string>& out) {
+  static const std::regex decl(R"(\buniform\s+((?:\w+\s+)+?)(\w+)\s*(?:\[[^\]]*\])?\s*(?:=[^;]*)?;)");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), decl); it != std::sregex_iterator();
+       ++it) {
+    out.insert((*it)[2].str());
+  }
+}
+
+}  // namespace
+
+void setStrictUniforms(bool on) {
+  g_strictUniforms = on;
+}
+bool strictUniforms() {
+  return g_strictUniforms;
+}
+
+bool Program::declares(const std::string& name) const {
+  const std::string base = name.substr(0, name.find_first_of("[."));
+  return declared_.count(base) != 0;
+}
+
+GLint Program::location(const char* name) const {
+  const GLint loc = glGetUniformLocation(id_, name);
+  if (loc < 0 && strictUniforms() && !declares(name)) {
+    throw Error("uniform '" + std::string(name) + "' is not declared in " + label_ +
+                    " (a typo, or a uniform the shader lost)",
+                {}, ErrorKind::Backend);
+  }
+  return loc;
+}
+
 Program::Program(const fs::path& root, const std::vector<Stage>& stages,
                  const ShaderDefines& defines) {
   for (const Stage& s : stages) label_ += (label_.empty() ? "" : "+") + s.file;
@@ -123,6 +165,7 @@ Program::Program(const fs::path& root, const std::vector<Stage>& stages,
   };
   for (const Stage& stage : stages) {
     const ExpandedSource src = expandShaderSource(root, stage.file, defines);
+    collectUniformNames(src.text, declared_);
     const GLuint sh = glCreateShader(stage.type);
     shaders.push_back(sh);
     const char* text = src.text.c_str();

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -48,7 +49,10 @@ class Program : public Object {
   ~Program();
 
   void use() const { glUseProgram(id_); }
-  GLint location(const char* name) const { return glGetUniformLocation(id_, name); }
+  // The uniform's location; -1 where the compiler removed an unused one. With strict uniforms
+  // (debug builds and the test suite) a name the program's sources do not declare is an error:
+  // a typo would otherwise set nothing, silently.
+  GLint location(const char* name) const;
   void set(const char* name, int v) const { glProgramUniform1i(id_, location(name), v); }
   void set(const char* name, float v) const { glProgramUniform1f(id_, location(name), v); }
   void set(const char* name, glm::ivec2 v) const;
@@ -58,13 +62,21 @@ class Program : public Object {
   void set(const char* name, const glm::mat3& m) const;
   void set(const char* name, const glm::mat4& m) const;
 
+  // Whether `name` (without an array index or member) is declared as a uniform in the sources.
+  bool declares(const std::string& name) const;
   // Dispatches enough 2D work groups of `localSize` to cover `size` pixels (z = layers).
   void dispatchCovering(glm::ivec3 size, glm::ivec3 localSize) const;
   const std::string& label() const { return label_; }
 
  private:
   std::string label_;
+  std::set<std::string> declared_;  // uniform names in the expanded sources
 };
+
+// Strict uniforms: Program::location throws for undeclared names. On in debug builds; the test
+// suite turns it on for every build.
+void setStrictUniforms(bool on);
+bool strictUniforms();
 
 class ShaderCache {
  public:
