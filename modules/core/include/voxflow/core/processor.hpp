@@ -21,7 +21,7 @@ struct ProcessorInfo {
   bool usesGpu = false;  // needs an OpenGL context in process()
 };
 
-class Processor {
+class Processor : public PropertyOwner {
  public:
   Processor() = default;
   virtual ~Processor() = default;
@@ -34,7 +34,7 @@ class Processor {
   // run would execute): throws voxflow::Error for a setup that would render wrongly.
   virtual void checkStatically() const {}
 
-  const std::string& identifier() const { return identifier_; }
+  const std::string& identifier() const override { return identifier_; }
   void setIdentifier(std::string id) { identifier_ = std::move(id); }
 
   const std::vector<Inport*>& inports() const { return inports_; }
@@ -45,7 +45,7 @@ class Processor {
   Property* property(const std::string& id) const;
 
   InvalidationLevel invalidationLevel() const { return invalidation_; }
-  void invalidate(InvalidationLevel level);
+  void invalidate(InvalidationLevel level) override;
   // Called by the evaluator after a successful process().
   void setValid();
 

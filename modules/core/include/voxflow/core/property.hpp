@@ -18,8 +18,6 @@
 
 namespace voxflow {
 
-class Processor;
-
 // What a change of a property forces its processor to redo.
 enum class InvalidationLevel {
   Valid = 0,      // nothing (used for the processor state only)
@@ -27,6 +25,17 @@ enum class InvalidationLevel {
   Resources = 2,  // rebuild resources (shaders, GPU buffers), then run process() again
 };
 std::string toString(InvalidationLevel level);
+
+// What a property needs of whoever holds it (a processor): to be told what a change forces and
+// to be named in messages. Properties know nothing else of processors.
+class PropertyOwner {
+ public:
+  virtual void invalidate(InvalidationLevel level) = 0;
+  virtual const std::string& identifier() const = 0;
+
+ protected:
+  ~PropertyOwner() = default;
+};
 
 // Where serialised values come from or go to: relative file paths are resolved against baseDir.
 struct SerializationContext {
@@ -69,8 +78,8 @@ class Property {
   // Context naming this property, its processor and the origin of its value.
   ErrorContext errorContext() const;
 
-  Processor* owner() const { return owner_; }
-  void setOwner(Processor* owner) { owner_ = owner; }
+  PropertyOwner* owner() const { return owner_; }
+  void setOwner(PropertyOwner* owner) { owner_ = owner; }
   // Called after every change of value (the network uses it for property links).
   void setChangeHook(std::function<void(Property&)> hook) { changeHook_ = std::move(hook); }
 
@@ -85,7 +94,7 @@ class Property {
   std::string displayName_;
   std::string help_;
   InvalidationLevel level_;
-  Processor* owner_ = nullptr;
+  PropertyOwner* owner_ = nullptr;
   std::function<void(Property&)> changeHook_;
   ErrorContext origin_;
 };
