@@ -10,6 +10,7 @@
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/workspace.hpp"
+#include "voxflow/io/gzip.hpp"
 #include "voxflow/io/image_io.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -102,17 +103,7 @@ void save(const fs::path& file, const std::string& s) {
 }
 
 std::string gzipped(const std::vector<std::uint8_t>& in) {
-  std::string out(compressBound(static_cast<uLong>(in.size())) + 64, '\0');
-  z_stream zs{};
-  deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-  zs.next_in = const_cast<Bytef*>(in.data());
-  zs.avail_in = static_cast<uInt>(in.size());
-  zs.next_out = reinterpret_cast<Bytef*>(out.data());
-  zs.avail_out = static_cast<uInt>(out.size());
-  deflate(&zs, Z_FINISH);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  return out;
+  return io::gzipBytes(in.data(), in.size());
 }
 
 std::string base64(const std::vector<std::uint8_t>& in) {

@@ -15,6 +15,7 @@
 #include "test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
+#include "voxflow/io/gzip.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -78,18 +79,7 @@ Header ccp4(std::int32_t x, std::int32_t y, std::int32_t z, std::int32_t mode = 
 }
 
 std::string gzip(const std::string& data) {
-  uLongf size = compressBound(static_cast<uLong>(data.size())) + 64;
-  std::string out(size, '\0');
-  z_stream zs{};
-  deflateInit2(&zs, 9, Z_DEFLATED, 15 + 16, 9, Z_DEFAULT_STRATEGY);
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
-  zs.avail_in = static_cast<uInt>(data.size());
-  zs.next_out = reinterpret_cast<Bytef*>(out.data());
-  zs.avail_out = static_cast<uInt>(out.size());
-  deflate(&zs, Z_FINISH);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  return out;
+  return io::gzipBytes(data);
 }
 
 // The message `read(file)` fails with; the test fails when it reads a volume.

@@ -194,23 +194,4 @@ void ByteSource::expectEnd(std::uint64_t headerSays) {
   }
 }
 
-std::vector<std::byte> readAllBounded(const fs::path& file, std::optional<std::uint64_t> limit,
-                                      const fs::path& reportAs) {
-  ByteSource source(file, reportAs);
-  const std::uint64_t most = limit ? *limit : memoryBudget();
-  std::vector<std::byte> out;
-  source.read(out, most);
-  if (!source.atEnd()) {
-    throw Error("holds more than " + formatBytes(most) + (limit ? "" : ", the memory budget") +
-                    " (raise it with --max-memory or VOXFLOW_MAX_MEMORY)",
-                fileAt(source.reportAs()), limit ? ErrorKind::Input : ErrorKind::Resource);
-  }
-  return out;
-}
-
-std::string readTextBounded(const fs::path& file, std::optional<std::uint64_t> limit) {
-  const std::vector<std::byte> bytes = readAllBounded(file, limit);
-  return std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-}
-
 }  // namespace voxflow::io::detail

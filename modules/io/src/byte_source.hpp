@@ -56,13 +56,4 @@ class ByteSource {
   std::vector<std::byte> sniffed_;  // a stream's first bytes, read to detect gzip
 };
 
-// The whole of `file` (inflated when gzip), for formats read in one piece (text headers with
-// inline data). Throws naming the file when it holds more than `limit` bytes (default: the
-// memory budget), so a FIFO or /dev/zero cannot grow a buffer without end.
-std::vector<std::byte> readAllBounded(const std::filesystem::path& file,
-                                      std::optional<std::uint64_t> limit = std::nullopt,
-                                      const std::filesystem::path& reportAs = {});
-std::string readTextBounded(const std::filesystem::path& file,
-                            std::optional<std::uint64_t> limit = std::nullopt);
-
 }  // namespace voxflow::io::detail

@@ -1,8 +1,7 @@
 #include "voxflow/io/volume_readers.hpp"
 
+#include "voxflow/io/gzip.hpp"
 #include "voxflow/io/volume_formats.hpp"
-
-#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -560,17 +559,7 @@ void writeNrrdVolume(const Volume& volume, const fs::path& file, bool gzip) {
   h << "endian: little\nencoding: " << (gzip ? "gzip" : "raw") << "\n\n";
   std::string out = h.str();
   if (gzip) {
-    uLongf bound = compressBound(static_cast<uLong>(volume.byteSize()));
-    std::vector<Bytef> buf(bound + 32);
-    z_stream zs{};
-    deflateInit2(&zs, 9, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-    zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(volume.data()));
-    zs.avail_in = static_cast<uInt>(volume.byteSize());
-    zs.next_out = buf.data();
-    zs.avail_out = static_cast<uInt>(buf.size());
-    deflate(&zs, Z_FINISH);
-    out.append(reinterpret_cast<const char*>(buf.data()), zs.total_out);
-    deflateEnd(&zs);
+    out += gzipBytes(volume.data(), volume.byteSize());
   } else {
     out.append(reinterpret_cast<const char*>(volume.data()), volume.byteSize());
   }

@@ -9,7 +9,6 @@
 #include <regex>
 #include <sstream>
 
-#include "byte_source.hpp"
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
@@ -88,7 +87,8 @@ bool isVtiFile(const fs::path& file) {
 namespace {
 
 std::shared_ptr<Volume> readVti(const fs::path& file) {
-  const std::string text = detail::readTextBounded(file);
+  // Inline data makes a VTI as large as its volume: bounded by the memory budget.
+  const std::string text = readTextFile(file, memoryBudget(), "VTI file");
   auto tagOf = [&](const std::string& name) {
     const auto b = text.find("<" + name);
     if (b == std::string::npos) return std::string();
