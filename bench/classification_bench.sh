@@ -2,7 +2,8 @@
 # Issue 14: error against run time of point-sampled and pre-integrated classification on narrow
 # transfer functions (three peaks 1% of the range wide and a one-texel spike), on a generated
 # 128^3 blob and on the Colin27 head (`make data`), against the converged reference (its own
-# error estimate in every row). Results, CSV/JSON and plots: out/bench/classification/<name>/.
+# error estimate in every row), and pre-integration refined along the trilinear field at rates 1
+# and 2. Results, CSV/JSON and plots: out/bench/classification/<name>/.
 #
 #   SIZE=256 bench/classification_bench.sh        # image size (default 256; 512 takes hours)
 set -euo pipefail
@@ -22,4 +23,12 @@ for w in narrow_peaks_generated narrow_peaks_mri; do
     --sweep raycaster.classification=pointwise,preintegrated \
     --frames "${FRAMES:-1}" --reference-rate "${REF_RATE:-8}" \
     --reference-max-rate "${REF_MAX:-64}" -o "$OUT/$w"
+  # Refined pre-integration (stretches follow the trilinear field; a 2048-entry table), at the
+  # low rates where it pays.
+  echo "== $w refined at ${SIZE}x${SIZE}"
+  "$V" bench "bench/workspaces/$w.vfw" --set "eep.imageSize=[$SIZE,$SIZE]" \
+    --set raycaster.classification=preintegrated --set raycaster.transferFunctionResolution=2048 \
+    --sweep raycaster.refinement=3,12,48 --sweep raycaster.samplingRate=1,2 \
+    --frames "${FRAMES:-1}" --reference-rate "${REF_RATE:-8}" \
+    --reference-max-rate "${REF_MAX:-64}" -o "$OUT/$w-refined"
 done

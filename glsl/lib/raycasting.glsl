@@ -170,6 +170,107 @@ bool integrateStretch(inout RayState st, RaySegment seg, vec3 shadeAt, float fro
   return st.acc.a >= ertThreshold;
 }
 
+#ifdef ADAPTIVE_REFINEMENT
+uniform int maxSubsteps;        // the most chords one cell piece is split into
+uniform float refineTolerance;  // normalised value: half a pre-integration table entry
+uniform ivec3 volumeDims;       // voxels: cell faces are the planes through voxel centres
+
+// Trilinear interpolation is cubic along a ray inside a cell and only continuous across cell
+// faces, so a step through steep data can cross a narrow transfer-function feature and come
+// back without either sample seeing it. Refined, the stretch is cut where it crosses cell faces
+// (walked as a DDA); inside each piece the value is one cell's cubic, whose second derivative is
+// linear: the values at 0, 1/3, 2/3 and 1 of the piece give its largest curvature M exactly,
+// and 3m chords (m >= 1) with M / (8 (3m)^2) <= tolerance follow the cubic to within the
+// tolerance (the 1/3 and 2/3 values are chord ends). A piece whose curvature needs no chord
+// besides its ends, or whose whole range (the four values widened by M / 72, the furthest a
+// cubic of curvature M strays from those chords) is invisible, is one chord. Each chord is
+// pre-integrated; the stretch is shaded once, at its middle. True once the ray is opaque enough
+// to stop.
+bool refinedSpan(inout RayState st, RaySegment seg, vec3 frontAt, vec3 backAt, float front,
+                 float back, float fraction) {
+  vec3 dims = vec3(volumeDims);
+  vec3 ua = frontAt * dims - 0.5;
+  vec3 du = backAt * dims - 0.5 - ua;
+  // Parameter of the next face crossing per axis, and the parameter between crossings.
+  // No loop over the axes: drivers with a loop limit (llvmpipe) count every iteration.
+  bvec3 up = greaterThan(du, vec3(0.0)), moving = notEqual(du, vec3(0.0));
+  vec3 face = mix(ceil(ua) - 1.0, floor(ua) + 1.0, vec3(up));
+  vec3 safeDu = mix(vec3(1.0), du, vec3(moving));
+  vec3 next = mix(vec3(2.0), (face - ua) / safeDu, vec3(moving));
+  vec3 delta = mix(vec3(2.0), 1.0 / abs(safeDu), vec3(moving));
+#ifdef SHADING
+  bool haveGradient = false;
+  vec3 gradient = vec3(0.0);
+#endif
+  float prev = front;
+  float sFrom = 0.0;
+  for (int piece = 0; piece < 8 && sFrom < 1.0; ++piece) {
+    float sTo = piece == 7 ? 1.0 : min(min(min(next.x, next.y), next.z), 1.0);
+    next += delta * vec3(lessThanEqual(next, vec3(sTo)));
+    float v0 = prev;
+    float v1 = sampleNormalised(mix(frontAt, backAt, mix(sFrom, sTo, 1.0 / 3.0)));
+    float v2 = sampleNormalised(mix(frontAt, backAt, mix(sFrom, sTo, 2.0 / 3.0)));
+    float v3 = sTo >= 1.0 ? back : sampleNormalised(mix(frontAt, backAt, sTo));
+    int m = 0;  // 3m chords; 0: one chord
+    float c1 = 9.0 * (v0 - 2.0 * v1 + v2), c2 = 9.0 * (v1 - 2.0 * v2 + v3);
+    float curvature = max(abs(2.0 * c1 - c2), abs(2.0 * c2 - c1));
+    if (curvature > 8.0 * refineTolerance) {  // one chord is off by more than the tolerance
+      float lowest = min(min(v0, v1), min(v2, v3)) - curvature / 72.0;
+      float highest = max(max(v0, v1), max(v2, v3)) + curvature / 72.0;
+      if (classifySegment(lowest, highest).a > 0.0) {
+        m = clamp(int(ceil(sqrt(curvature / (8.0 * refineTolerance)) / 3.0)), 1,
+                  max(maxSubsteps / 3, 1));
+      }
+    }
+    int k = m == 0 ? 1 : 3 * m;
+    float share = fraction * (sTo - sFrom) / float(k);
+    for (int j = 1; j <= k; ++j) {
+      float v;
+      if (j == k) {
+        v = v3;
+      } else if (j == m) {
+        v = v1;
+      } else if (j == 2 * m) {
+        v = v2;
+      } else {
+        v = sampleNormalised(mix(frontAt, backAt, mix(sFrom, sTo, float(j) / float(k))));
+      }
+      float from = isNaNBits(prev) ? v : prev;
+      prev = v;
+      if (isNaNBits(v)) continue;  // NaN voxels are transparent
+      vec4 tf = classifySegment(from, v);
+      if (tf.a <= 0.0) continue;
+      vec3 color = tf.rgb;
+#ifdef SHADING
+      if (!haveGradient) {
+        gradient = gradientAt(0.5 * (frontAt + backAt));
+        haveGradient = true;
+      }
+      color = shade(color, gradient, seg.toEye);
+#endif
+      compositeCompensated(st, color, sampleAlpha(tf.a, stepRatio * share));
+      if (st.acc.a >= ertThreshold) return true;
+    }
+    sFrom = sTo;
+  }
+  return false;
+}
+#endif
+
+#ifdef PREINTEGRATED
+// The stretch from `frontAt` (value `front`) to `backAt` (value `back`), `fraction` of a step:
+// pre-integrated with the value linear in between, or, refined, following the trilinear field.
+bool integrateSpan(inout RayState st, RaySegment seg, vec3 frontAt, vec3 backAt, float front,
+                   float back, float fraction) {
+#ifdef ADAPTIVE_REFINEMENT
+  if (!isNaNBits(front) && !isNaNBits(back)) {
+    return refinedSpan(st, seg, frontAt, backAt, front, back, fraction);
+  }
+#endif
+  return integrateStretch(st, seg, 0.5 * (frontAt + backAt), front, back, fraction);
+}
+#endif
+
 // Sample j of the segment. Pre-integrated, it stands for the stretch from sample j - 1 to j
 // (sample 0: from the entry point, a fraction s0 / dt of a step), shaded at the stretch's middle
 // as the reference does (second order): the front value is the last sample's when that was
@@ -190,7 +291,7 @@ bool integrateSample(inout RayState st, RaySegment seg, int j) {
   }
   st.lastIndex = j;
   st.lastValue = v;
-  return integrateStretch(st, seg, 0.5 * (frontAt + p), front, v, fraction);
+  return integrateSpan(st, seg, frontAt, p, front, v, fraction);
 #else
   return integrateStretch(st, seg, p, 0.0, v, 1.0);
 #endif
@@ -223,7 +324,7 @@ bool integrateExit(inout RayState st, RaySegment seg) {
   }
   st.lastIndex = n;
   st.lastValue = v;
-  return integrateStretch(st, seg, 0.5 * (frontAt + p), front, v, fraction);
+  return integrateSpan(st, seg, frontAt, p, front, v, fraction);
 }
 #else
 const bool kToTheExit = false;

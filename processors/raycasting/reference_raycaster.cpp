@@ -20,7 +20,8 @@ const ProcessorInfo& ReferenceRaycaster::processorInfo() {
       "integrated exactly (classification; pre-integrated by default). With tolerance > 0 it "
       "starts at samplingRate and doubles it until two successive images differ by at most the "
       "tolerance in every channel or maxSamplingRate is reached, and logs the rate and the "
-      "error estimate it reached. What `voxflow bench --write-reference` writes, for regression "
+      "error estimate it reached; pre-integrated, it then follows the trilinear field between "
+      "samples (refinement; to 1e-5 of the value range when refinement is 1). What `voxflow bench --write-reference` writes, for regression "
       "renders and side-by-side comparisons. Minutes per frame on large images.",
       false,
       false};
@@ -59,6 +60,9 @@ void ReferenceRaycaster::process(EvaluationContext& ctx) {
     co.maxRate = maxSamplingRate.get();
     co.tolerance = tolerance.get();
     co.classification = scene.classification;
+    // Refinement as the properties say; off, the converging reference still follows the
+    // trilinear field (to 1e-5 of the value range), as `voxflow bench`'s does.
+    if (scene.refinement.enabled()) co.refinement = scene.refinement;
     co.onRate = [&](double rate) {
       if (ctx.log) {
         char buf[96];

@@ -214,7 +214,7 @@ struct CasterAgainstBruteForce {
     brute->volumeSampling.set(caster->volumeSampling.get());
     for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
                           "background", "transferFunctionResolution", "volumeSampling",
-                          "classification", "volumePrecision", "volumeFilter"}) {
+                          "classification", "volumePrecision", "volumeFilter", "refinement"}) {
       net.link(std::string("brute.") + p, std::string("caster.") + p);
     }
     net.link("brute.transferFunction", "ess.transferFunction");

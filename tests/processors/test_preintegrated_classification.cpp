@@ -8,6 +8,7 @@
 #include "gl/gl_test_util.hpp"
 #include "lightfield/brick_light_field_raycaster.hpp"
 #include "octree/octree_raycaster.hpp"
+#include "raycasting/volume_raycaster.hpp"
 #include "processors/processor_test_util.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/reference/converged_reference.hpp"
@@ -124,15 +125,19 @@ void expectLosslessPreIntegrated(EvaluationContext& ctx) {
     for (int brick : {4, 8}) {
       for (const char* sampling : {"dense", "pool"}) {
         for (bool shading : {false, true}) {
-          for (double rate : {1.0, 2.5}) {
+          // (rate, refinement): refined stretches follow the field into neighbouring cells,
+          // which the ESS casters must have resident and must not skip.
+          for (auto [rate, refinement] : {std::pair{1.0, 1}, {2.5, 1}, {1.0, 12}}) {
             rig.ess->brickSize.set(brick);
             rig.brute->volumeSampling.set(sampling);
             rig.brute->shading.set(shading);
             rig.brute->samplingRate.set(rate);
+            rig.brute->refinement.set(refinement);
             const double d = rig.render(ctx);
             worst = std::max(worst, d);
             EXPECT_LE(d, 1.0 / 255.0) << gen << " bricks " << brick << " " << sampling
-                                      << (shading ? " shaded" : "") << " rate " << rate;
+                                      << (shading ? " shaded" : "") << " rate " << rate
+                                      << " refinement " << refinement;
           }
         }
       }
@@ -187,6 +192,84 @@ TEST_P(PreIntegratedCasters, NarrowPeaksConvergeWherePointSamplingDoesNot) {
   // sampling, first order on these peaks, by about 4x at best).
   EXPECT_GT(pre[1].meanAbs / pre[2].meanAbs, 6.0);
   EXPECT_LE(pre[2].maxAbs, 3.0 / 255.0);
+}
+
+// Refined (adaptive refinement: stretches follow the trilinear field), pre-integration at one
+// sample per voxel resolves what point sampling and plain pre-integration need many samples for:
+// within 2/255 of the converged reference with a 2048-entry table, where plain pre-integration
+// is tens of /255 off at rate 1. And the GL casters' refinement integrates what the reference's
+// does at the same rate and tolerance (its own implementation, in double, with exact integrals).
+TEST_P(PreIntegratedCasters, RefinedStretchesConvergeAtOneSamplePerVoxel) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {40, 40, 40}, VoxelFormat::U8, 1);
+  CasterAgainstBruteForce<OctreeRaycaster> rig(vol);
+  rig.brute->transferFunction.set(narrowPeaks());
+  rig.brute->ertThreshold.set(1.0);
+  rig.brute->classification.set("preintegrated");
+  rig.brute->transferFunctionResolution.set(2048);
+  rig.eep->imageSize.set({40, 40});
+  rig.render(*ctx_);
+  reference::ConvergenceOptions co;
+  co.startRate = 4;
+  co.maxRate = 64;
+  const auto ref = reference::renderConvergedReference(rig.brute->renderDescription(), co);
+  EXPECT_TRUE(ref.converged) << ref.errorEstimate * 255.0 << "/255 at rate " << ref.rate;
+  EXPECT_LE(ref.rate, 16.0) << "the refined reference should converge at a moderate rate";
+  auto errorAt = [&](int refinement, const char* sampling) {
+    rig.brute->refinement.set(refinement);
+    rig.brute->volumeSampling.set(sampling);
+    rig.brute->samplingRate.set(1.0);
+    rig.render(*ctx_);
+    return reference::compareImages(*rig.bruteImage->image, *ref.image);
+  };
+  const auto plain = errorAt(1, "dense");
+  for (const char* sampling : {"dense", "pool"}) {
+    const auto refined = errorAt(48, sampling);
+    std::cout << sampling << ", rate 1: refined max " << refined.maxAbs * 255.0 << "/255 mean "
+              << refined.meanAbs * 255.0 << "/255; plain max " << plain.maxAbs * 255.0
+              << "/255 mean " << plain.meanAbs * 255.0 << "/255\n";
+    EXPECT_LE(refined.maxAbs, 2.0 / 255.0) << sampling;
+    EXPECT_LE(refined.meanAbs, 0.1 / 255.0) << sampling;
+    EXPECT_GT(plain.maxAbs, 10.0 * refined.maxAbs);
+  }
+  // Against the reference refined the same way at the same rate: what is left is the table's
+  // interpolation (the reference integrates the transfer function exactly) and float rounding.
+  rig.brute->volumeSampling.set("dense");
+  for (int refinement : {3, 12}) {
+    rig.brute->refinement.set(refinement);
+    rig.render(*ctx_);
+    const RenderDescription d = rig.brute->renderDescription();
+    ASSERT_EQ(d.refinement.maxChords, refinement);
+    const auto same = reference::compareImages(
+        *rig.bruteImage->image, *reference::renderReferenceImage(d, reference::optionsMatching(d)));
+    std::cout << "refinement " << refinement << " against the reference refined alike: "
+              << same.summary() << "\n";
+    EXPECT_LE(same.maxAbs, 2.0 / 255.0) << refinement;
+    EXPECT_LE(same.meanAbs, 0.05 / 255.0) << refinement;
+  }
+}
+
+// Refinement that cannot apply is an error, found by validate too, not a silent no-op.
+TEST(PreIntegration, RefinementThatCannotApplyIsAnError) {
+  VolumeRaycaster caster;
+  caster.setIdentifier("raycaster");
+  caster.refinement.set(12);
+  EXPECT_THROW(caster.checkStatically(), Error);  // pointwise
+  caster.classification.set("preintegrated");
+  EXPECT_NO_THROW(caster.checkStatically());
+  caster.refinement.set(4);
+  try {
+    caster.checkStatically();
+    ADD_FAILURE() << "refinement 4 accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().property, "refinement");
+    EXPECT_NE(std::string(e.what()).find("multiple of 3"), std::string::npos) << e.what();
+  }
+  caster.refinement.set(6);
+  caster.volumeFilter.set("nearest");
+  EXPECT_THROW(caster.checkStatically(), Error);
+  caster.volumeFilter.set("linear");
+  caster.volumePrecision.set("hardware");
+  EXPECT_THROW(caster.checkStatically(), Error);
 }
 
 // Values beyond the value range (here: a range narrower than the data) take the transfer

@@ -41,6 +41,7 @@ struct RayCasterEntry {
   bool needsBrickInfo = false;     // fed by an ESSInfoGenerator with bricks of 4 (many levels)
   const char* sampling = nullptr;  // forces volumeSampling; else the case's own
   const char* classification = "pointwise";
+  int refinement = 1;  // > 1: pre-integrated stretches follow the trilinear field
 };
 const std::vector<RayCasterEntry> kRayCasters = {
     {"VolumeRaycaster", [] { return std::make_unique<VolumeRaycaster>(); }},
@@ -55,6 +56,11 @@ const std::vector<RayCasterEntry> kRayCasters = {
      nullptr, "preintegrated"},
     {"BrickLightFieldRaycasterPreIntegrated",
      [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true, nullptr, "preintegrated"},
+    // Refined pre-integration (the reference refines alike).
+    {"VolumeRaycasterRefined", [] { return std::make_unique<VolumeRaycaster>(); }, false, nullptr,
+     "preintegrated", 12},
+    {"OctreeRaycasterRefined", [] { return std::make_unique<OctreeRaycaster>(); }, true, nullptr,
+     "preintegrated", 12},
 };
 
 // ---- cases ----------------------------------------------------------------------------------
@@ -420,6 +426,7 @@ struct Rig {
     // is lossless), so an ESS caster is compared with brute force at the same settings.
     static_cast<FloatProperty&>(net.property("raycaster.ertThreshold")).set(0.99);
     static_cast<OptionProperty&>(net.property("raycaster.classification")).set(rc.classification);
+    static_cast<IntProperty&>(net.property("raycaster.refinement")).set(rc.refinement);
     if (Property* p = caster->property("volumeSampling")) {
       static_cast<OptionProperty&>(*p).set(rc.sampling ? rc.sampling : c.volumeSampling.c_str());
     }
@@ -471,6 +478,12 @@ TEST_P(StiffSuite, NoNonFinitePixelsAndBoundedError) {
   const RayCasterEntry& rc = kRayCasters[static_cast<std::size_t>(std::get<1>(GetParam()))];
   auto ctx = glEvaluationContext(gl::Backend::Auto);
   const Outcome o = runCase(c, rc, *ctx);
+  if (!o.rendered && rc.refinement > 1 && o.error.find("ends a shader loop") != std::string::npos) {
+    // Refined steps run inner loops; a driver whose loop limit they would pass must refuse
+    // (as it does here, llvmpipe) rather than cut rays short.
+    std::cout << "[stiff] " << rc.name << " " << c.name << ": refused: " << o.error << "\n";
+    return;
+  }
   ASSERT_TRUE(o.rendered) << o.error;
   EXPECT_FALSE(o.nonFinite) << c.name;
   std::cout << "[stiff] " << rc.name << " " << c.name << ": " << o.metrics.summary()
@@ -486,6 +499,7 @@ TEST_P(StiffSuite, NoNonFinitePixelsAndBoundedError) {
     RayCasterEntry brute = kRayCasters.front();
     brute.sampling = rc.sampling;
     brute.classification = rc.classification;
+    brute.refinement = rc.refinement;
     brute.needsBrickInfo = true;  // through the pool: the same bricks in the same slots
     const Outcome b = runCase(c, brute, *ctx, false);
     ASSERT_TRUE(b.rendered) << b.error;

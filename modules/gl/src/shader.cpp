@@ -210,6 +210,9 @@ Program::~Program() {
 void Program::set(const char* name, glm::ivec2 v) const {
   glProgramUniform2i(id_, location(name), v.x, v.y);
 }
+void Program::set(const char* name, glm::ivec3 v) const {
+  glProgramUniform3i(id_, location(name), v.x, v.y, v.z);
+}
 void Program::set(const char* name, glm::vec2 v) const {
   glProgramUniform2f(id_, location(name), v.x, v.y);
 }

@@ -13,6 +13,12 @@
 
 namespace voxflow {
 
+namespace {
+// Refined chords follow the trilinear field to a tenth of a pre-integration table entry: at a
+// half entry the chords' error still showed at one-entry-wide TF features (docs/accuracy.md).
+constexpr double kRefineToleranceEntries = 0.1;
+}  // namespace
+
 RaycasterBase::RaycasterBase()
     : transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
                        "Colour and opacity over normalised value; alpha is opacity per voxel "
@@ -82,6 +88,15 @@ RaycasterBase::RaycasterBase()
             "the GPU's texture filtering: 8-bit weights (and on llvmpipe 8-bit results for 8-bit "
             "volumes); faster where filtering is hardware, off by up to 1/256 of a voxel"}},
           "full", "How a sample's value is interpolated between voxels.",
+          InvalidationLevel::Resources),
+      refinement(
+          "refinement", "Adaptive refinement", 1, 1, 48,
+          "Pre-integrated only: 1 is off; 3, 6, ..., 48 follow the trilinear field between two "
+          "samples instead of taking it as linear: each step is cut at the voxel-cell faces it "
+          "crosses and each piece into up to this many chords, as many as the piece's curvature "
+          "needs to stay within a tenth of a TF-table entry. Resolves TF features narrower than "
+          "a voxel's value change at rate 1; costs about three fetches per piece "
+          "(docs/accuracy.md).",
           InvalidationLevel::Resources) {
   addPort(volume);
   addPort(entry);
@@ -91,7 +106,7 @@ RaycasterBase::RaycasterBase()
            &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
            &shininess, &background, &camera, &transferFunctionResolution, &outputFormat,
            &volumeSampling, &poolBrickSize, &poolStreaming, &volumeFilter, &classification,
-           &volumePrecision}) {
+           &volumePrecision, &refinement}) {
     addProperty(*p);
   }
 }
@@ -117,10 +132,53 @@ RenderDescription RaycasterBase::renderDescription() const {
   d.nearestSampling = volumeFilter.get() == "nearest";
   d.classification = classification.get() == "preintegrated" ? Classification::PreIntegrated
                                                              : Classification::Pointwise;
+  if (d.classification == Classification::PreIntegrated && refinement.get() > 1) {
+    d.refinement = {refinement.get(), refineTolerance()};
+  }
   return d;
 }
 
+double RaycasterBase::refineTolerance() const {
+  return kRefineToleranceEntries / (transferFunctionResolution.get() - 1);
+}
+
+void RaycasterBase::checkSettings() const {
+  auto where = [this](const Property& p) {
+    ErrorContext c;
+    c.processor = identifier();
+    c.property = p.identifier();
+    return c;
+  };
+  const bool preIntegrated = classification.get() == "preintegrated";
+  if (preIntegrated && transferFunctionResolution.get() > 2048) {
+    throw Error("classification preintegrated needs transferFunctionResolution <= 2048 (its "
+                "table has N x N entries), got " +
+                    std::to_string(transferFunctionResolution.get()),
+                where(transferFunctionResolution));
+  }
+  const int r = refinement.get();
+  if (r == 1) return;
+  if (!preIntegrated) {
+    throw Error("refinement " + std::to_string(r) +
+                    " refines pre-integrated stretches: set classification preintegrated, or "
+                    "refinement 1",
+                where(refinement));
+  }
+  if (r % 3 != 0) {
+    throw Error("refinement " + std::to_string(r) +
+                    " is not a multiple of 3 (a refined cell piece is cut into 3, 6, 9, ... "
+                    "chords): use 1 (off), 3, 6, 12, 24 or 48",
+                where(refinement));
+  }
+  if (volumePrecision.get() != "full" || volumeFilter.get() == "nearest") {
+    throw Error("refinement follows the trilinear field: it needs volumePrecision full and "
+                "volumeFilter linear (or refinement 1)",
+                where(refinement));
+  }
+}
+
 void RaycasterBase::checkStatically() const {
+  checkSettings();
   const Inport* in = inport("brickInfo");
   if (!in || !in->isConnected()) return;
   const Processor* generator = in->connections().front()->owner();
@@ -170,31 +228,38 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   auto& glctx = ctx.get<gl::Context>();
   glctx.makeCurrent();
+  checkSettings();
   if (shading.get()) defines["SHADING"] = "1";
   const bool preIntegrated = classification.get() == "preintegrated";
   const bool fullPrecision = volumePrecision.get() == "full";
   const bool nearest = volumeFilter.get() == "nearest";
   if (preIntegrated) {
     defines["PREINTEGRATED"] = "1";
-    if (transferFunctionResolution.get() > 2048) {
-      throw Error(
-          "classification preintegrated needs transferFunctionResolution <= 2048 (its "
-          "table has N x N entries), got " +
-          std::to_string(transferFunctionResolution.get()));
-    }
+    if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
   }
   // A driver that ends loops early would cut long rays short without a word: refuse instead.
   if (const int limit = gl::loopIterationLimit(glctx); limit > 0) {
     const double dt = vol->referenceLength() / samplingRate.get();
+    // Refined, each step runs inner loops too, and llvmpipe's limit counts every loop's
+    // iterations together: at most 5 cell pieces per step at rates >= 1 (8 below), each with
+    // one iteration and up to `refinement` chords.
+    const double perStep =
+        refinement.get() > 1 ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) * (1.0 + refinement.get())
+                             : 1.0;
     const double samples = std::ceil(longestSampleRun(*vol, info.get()) / dt) + 2.0;
-    if (samples > limit) {
-      const double rate = samplingRate.get() * (limit - 2) / samples;
+    if (samples * perStep > limit) {
+      const double rate = samplingRate.get() * (limit / perStep - 2) / samples;
       std::ostringstream msg;
       msg << "at samplingRate " << samplingRate.get() << " a ray takes up to "
-          << static_cast<long long>(samples) << " samples in one loop, but this GL driver ("
+          << static_cast<long long>(samples) << " samples in one loop"
+          << (perStep > 1.0 ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
+                                  " loop iterations each)"
+                            : std::string())
+          << ", but this GL driver ("
           << glctx.renderer() << ") ends a shader loop after " << limit
           << " iterations, which would cut rays short: use samplingRate <= "
           << std::floor(rate * 100.0) / 100.0
+          << (perStep > 1.0 ? " or a lower refinement" : "")
           << " (or BrickLightFieldRaycaster, whose loops run over one brick)";
       throw Error(msg.str(), {}, ErrorKind::Backend);
     }
@@ -327,6 +392,11 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (preIntegrated) {
     program.set("tfBelow", lutData.front());
     program.set("tfAbove", lutData.back());
+    if (refinement.get() > 1) {
+      program.set("maxSubsteps", refinement.get());
+      program.set("volumeDims", vol->dimensions());
+      program.set("refineTolerance", static_cast<float>(refineTolerance()));
+    }
   }
   if (shading.get()) {
     // The headlight needs no camera: it shines back along each ray (glsl/lib/raycasting.glsl),

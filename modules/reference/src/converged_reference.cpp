@@ -17,6 +17,7 @@ ConvergedReference renderConvergedReference(const RenderDescription& scene,
   }
   ReferenceOptions ro;
   ro.classification = opt.classification;
+  ro.refinement = opt.refinement;
   auto render = [&](double rate) {
     if (opt.onRate) opt.onRate(rate);
     ro.samplingRate = rate;
@@ -100,7 +101,8 @@ std::string referenceKey(const RenderDescription& scene, const ConvergenceOption
   hex(k, o.startRate);
   hex(k, o.tolerance);
   hex(k, o.maxRate);
-  k << static_cast<int>(o.classification);
+  k << static_cast<int>(o.classification) << ":" << o.refinement.maxChords << ":";
+  hex(k, o.refinement.tolerance);
   return referenceKey(scene, k.str());
 }
 

@@ -102,8 +102,14 @@ double normalised(const Scene& s, const glm::dvec3& p) {
   return (v - s.valueMin) / s.valueWidth;
 }
 
-glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p,
-                 const glm::dvec3& toEye) {
+// The headlight at p as colour * scale + add (Blinn-Phong is affine in the colour).
+struct Lighting {
+  double scale = 1.0;
+  double add = 0.0;
+  glm::dvec3 apply(const glm::dvec3& color) const { return color * scale + add; }
+};
+
+Lighting lightingAt(const Scene& s, const glm::dvec3& p, const glm::dvec3& toEye) {
   glm::dvec3 g;
   for (int a = 0; a < 3; ++a) {
     glm::dvec3 e(0.0);
@@ -112,40 +118,124 @@ glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p,
   }
   g = s.gradientToWorld * g;
   const double len = glm::length(g);
-  if (!(len > 1e-6)) return color;  // zero (or NaN) gradient: unlit
+  if (!(len > 1e-6)) return {};  // zero (or NaN) gradient: unlit
   // The headlight sits at the ray's origin: towards the eye is back along the ray, which holds
   // for perspective, orthographic and sheared light-field views alike.
   const double ndotl = std::abs(glm::dot(-g / len, toEye));
   const ShadingParameters& sh = s.desc.shading;
-  return color * (sh.ambient + sh.diffuse * ndotl) + sh.specular * std::pow(ndotl, sh.shininess);
+  return {sh.ambient + sh.diffuse * ndotl, sh.specular * std::pow(ndotl, sh.shininess)};
+}
+
+glm::dvec3 shade(const Scene& s, const glm::dvec3& color, const glm::dvec3& p,
+                 const glm::dvec3& toEye) {
+  return lightingAt(s, p, toEye).apply(color);
+}
+
+// Composites `seg` over `length` (world units) behind acc; true once the ray may stop.
+bool compositeSegment(const Scene& s, const TransferFunction::Segment& seg, double length,
+                      const Lighting& light, const ReferenceOptions& opt, glm::dvec4& acc) {
+  const double alpha = -std::expm1(-seg.depth * s.stepRatio * length / s.dt);
+  const double w = (1.0 - acc.a) * alpha;
+  acc += glm::dvec4(light.apply(seg.color) * w, w);
+  return acc.a >= opt.ertThreshold;
+}
+
+// The stretch [ta, tb] of the ray o + t d, from value `front` to `back` (neither NaN), following
+// the trilinear field (FieldRefinement; the GL casters' refinedSpan in glsl/lib/raycasting.glsl
+// does the same in float with a table): cut at the cell faces, each piece split into 3m chords
+// by the curvature of its cubic, shaded once at the stretch's middle. True once the ray may stop.
+bool integrateRefined(const Scene& s, const glm::dvec3& o, const glm::dvec3& d, double ta,
+                      double tb, double front, double back, const glm::dvec3& toEye,
+                      const ReferenceOptions& opt, glm::dvec4& acc) {
+  const TransferFunction& tf = s.desc.transferFunction;
+  const FieldRefinement& r = opt.refinement;
+  const glm::dvec3 dims(s.vol.dimensions());
+  const glm::dvec3 pa = o + ta * d, pb = o + tb * d;
+  const glm::dvec3 ua = pa * dims - 0.5, du = pb * dims - 0.5 - ua;
+  glm::dvec3 next(2.0), delta(2.0);
+  for (int a = 0; a < 3; ++a) {
+    if (du[a] > 0.0) {
+      next[a] = (std::floor(ua[a]) + 1.0 - ua[a]) / du[a];
+      delta[a] = 1.0 / du[a];
+    } else if (du[a] < 0.0) {
+      next[a] = (std::ceil(ua[a]) - 1.0 - ua[a]) / du[a];
+      delta[a] = -1.0 / du[a];
+    }
+  }
+  auto at = [&](double u) { return normalised(s, pa + u * (pb - pa)); };
+  bool lit = false;
+  Lighting light;
+  double prev = front;
+  double sFrom = 0.0;
+  for (int piece = 0; piece < 8 && sFrom < 1.0; ++piece) {
+    const double sTo = piece == 7 ? 1.0 : std::min({next.x, next.y, next.z, 1.0});
+    for (int a = 0; a < 3; ++a) {
+      if (next[a] <= sTo) next[a] += delta[a];
+    }
+    const double v0 = prev;
+    const double v1 = at(sFrom + (sTo - sFrom) / 3.0);
+    const double v2 = at(sFrom + 2.0 * (sTo - sFrom) / 3.0);
+    const double v3 = sTo >= 1.0 ? back : at(sTo);
+    const double c1 = 9.0 * (v0 - 2.0 * v1 + v2), c2 = 9.0 * (v1 - 2.0 * v2 + v3);
+    const double curvature = std::max(std::abs(2.0 * c1 - c2), std::abs(2.0 * c2 - c1));
+    int m = 0;
+    if (curvature > 8.0 * r.tolerance && !std::isnan(curvature)) {
+      const double lowest = std::min({v0, v1, v2, v3}) - curvature / 72.0;
+      const double highest = std::max({v0, v1, v2, v3}) + curvature / 72.0;
+      if (tf.integrateSegment(lowest, highest).depth > 0.0) {
+        m = std::clamp(static_cast<int>(std::ceil(std::sqrt(curvature / (8.0 * r.tolerance)) / 3.0)),
+                       1, std::max(r.maxChords / 3, 1));
+      }
+    }
+    const int k = m == 0 ? 1 : 3 * m;
+    const double length = (tb - ta) * (sTo - sFrom) / k;
+    for (int j = 1; j <= k; ++j) {
+      const double v = j == k       ? v3
+                       : j == m     ? v1
+                       : j == 2 * m ? v2
+                                    : at(sFrom + (sTo - sFrom) * j / k);
+      const double from = std::isnan(prev) ? v : prev;
+      prev = v;
+      if (std::isnan(v)) continue;
+      const TransferFunction::Segment seg = tf.integrateSegment(from, v);
+      if (!(seg.depth > 0.0)) continue;
+      if (s.desc.shading.enabled && !lit) {
+        light = lightingAt(s, 0.5 * (pa + pb), toEye);
+        lit = true;
+      }
+      if (compositeSegment(s, seg, length, light, opt, acc)) return true;
+    }
+    sFrom = sTo;
+  }
+  return false;
 }
 
 // Pre-integrated: the segments between the box entry t0, every sample t_k = k dt inside, and
 // the exit t1, each with the value running linearly between its ends (NaN at the front takes
 // the back's), classified by the transfer function's exact integral over that range, and shaded
-// at its midpoint. The whole [t0, t1] is integrated, the partial first and last segments too,
+// at its midpoint (refined: following the trilinear field, integrateRefined). The whole [t0, t1] is integrated, the partial first and last segments too,
 // so the sum converges at second order in dt even where the volume's border is visible.
 void integrateSegments(const Scene& s, const glm::dvec3& o, const glm::dvec3& d, double t0,
                        double t1, double kFirst, double kLast, const glm::dvec3& toEye,
                        const ReferenceOptions& opt, glm::dvec4& acc) {
   double tFront = t0;
   double front = normalised(s, o + t0 * d);
+  // Nearest sampling is piecewise constant: there is no cubic to follow.
+  const bool refine = opt.refinement.enabled() && !s.desc.nearestSampling;
   for (double k = kFirst;; k += 1.0) {
     const double t = k <= kLast ? k * s.dt : t1;
     if (t > tFront) {
       const double v = normalised(s, o + t * d);
       const double f = std::isnan(front) ? v : front;
-      if (!std::isnan(v)) {
+      if (refine && !std::isnan(front) && !std::isnan(v)) {
+        if (integrateRefined(s, o, d, tFront, t, front, v, toEye, opt, acc)) return;
+      } else if (!std::isnan(v)) {
         const TransferFunction::Segment seg = s.desc.transferFunction.integrateSegment(f, v);
         if (seg.depth > 0.0) {
-          const double alpha = -std::expm1(-seg.depth * s.stepRatio * (t - tFront) / s.dt);
-          glm::dvec3 color = seg.color;
-          if (s.desc.shading.enabled) {
-            color = shade(s, color, o + (0.5 * (t + tFront)) * d, toEye);
-          }
-          const double w = (1.0 - acc.a) * alpha;
-          acc += glm::dvec4(color * w, w);
-          if (acc.a >= opt.ertThreshold) return;
+          const Lighting light = s.desc.shading.enabled
+                                     ? lightingAt(s, o + (0.5 * (t + tFront)) * d, toEye)
+                                     : Lighting{};
+          if (compositeSegment(s, seg, t - tFront, light, opt, acc)) return;
         }
       }
       front = v;
@@ -216,6 +306,9 @@ std::vector<double> renderReference(const RenderDescription& desc, const Referen
   if (!desc.volume) throw Error("the reference renderer needs a volume");
   if (!(opt.samplingRate > 0.0) || !std::isfinite(opt.samplingRate)) {
     throw Error("reference sampling rate must be positive");
+  }
+  if (opt.refinement.enabled() && !(opt.refinement.tolerance > 0.0)) {
+    throw Error("reference refinement needs a tolerance > 0");
   }
   desc.camera.validate();
   if (const ViewLayout* l = desc.views.get()) {

@@ -27,6 +27,16 @@ struct ShadingParameters {
 // features at any step.
 enum class Classification { Pointwise, PreIntegrated };
 
+// Pre-integrated stretches that follow the trilinear field instead of taking the value as linear
+// between two samples (docs/accuracy.md, "Refinement"): each stretch is cut at the voxel-cell
+// faces it crosses, and each piece (one cell's cubic) into 3m <= maxChords chords, as few as keep
+// every chord within `tolerance` (normalised value) of the cubic. maxChords 1: off.
+struct FieldRefinement {
+  int maxChords = 1;
+  double tolerance = 0.0;
+  bool enabled() const { return maxChords > 1; }
+};
+
 struct RenderDescription {
   std::shared_ptr<const Volume> volume;
   TransferFunction transferFunction;
@@ -41,6 +51,7 @@ struct RenderDescription {
   ShadingParameters shading;
   bool nearestSampling = false;  // the voxel the sample falls in, not trilinear (label volumes)
   Classification classification = Classification::Pointwise;  // the ray caster's
+  FieldRefinement refinement;                                   // the ray caster's
 };
 
 class ReferenceComparable {

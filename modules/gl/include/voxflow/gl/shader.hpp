@@ -56,6 +56,7 @@ class Program : public Object {
   void set(const char* name, int v) const { glProgramUniform1i(id_, location(name), v); }
   void set(const char* name, float v) const { glProgramUniform1f(id_, location(name), v); }
   void set(const char* name, glm::ivec2 v) const;
+  void set(const char* name, glm::ivec3 v) const;
   void set(const char* name, glm::vec2 v) const;
   void set(const char* name, glm::vec3 v) const;
   void set(const char* name, glm::vec4 v) const;

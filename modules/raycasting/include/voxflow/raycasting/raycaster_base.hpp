@@ -28,8 +28,9 @@ struct ContextToken;
 class RaycasterBase : public Processor, public ReferenceComparable {
  public:
   RenderDescription renderDescription() const override;
-  // An ESS info generator on the inport "brickInfo" must classify for a transfer function that
-  // covers this caster's (ess::requireClassificationCovered), checked from the properties.
+  // Settings that contradict each other (checkSettings), and an ESS info generator on the inport
+  // "brickInfo" must classify for a transfer function that covers this caster's
+  // (ess::requireClassificationCovered), checked from the properties.
   void checkStatically() const override;
 
   DataInport<Volume> volume{"volume", "The volume to render."};
@@ -57,8 +58,15 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   OptionProperty volumeFilter;
   OptionProperty classification;
   OptionProperty volumePrecision;
+  IntProperty refinement;
 
  protected:
+  // Throws where properties contradict each other whatever the data (refinement without
+  // pre-integration, a pre-integration table too large, ...): validate and every render check it.
+  void checkSettings() const;
+  // The chords' tolerance of adaptive refinement (normalised value): a tenth of a table entry.
+  double refineTolerance() const;
+
   // Adds the shared ports (volume, entry, exit, image) and properties, in that order.
   RaycasterBase();
 

@@ -25,6 +25,8 @@ struct ReferenceOptions {
   // Pre-integrated by default: it converges at second order in the step for any transfer
   // function, point sampling only at first order where the transfer function is narrow.
   Classification classification = Classification::PreIntegrated;
+  // Pre-integrated only: follow the trilinear field between samples (FieldRefinement).
+  FieldRefinement refinement;
   // Called with the fraction done (0..1) from time to time, from worker threads (so it must be
   // thread-safe); may be empty.
   std::function<void(double)> progress;
@@ -37,6 +39,7 @@ inline ReferenceOptions optionsMatching(const RenderDescription& scene) {
   opt.samplingRate = scene.samplingRate;
   opt.ertThreshold = scene.ertThreshold;
   opt.classification = scene.classification;
+  opt.refinement = scene.refinement;
   return opt;
 }
 
