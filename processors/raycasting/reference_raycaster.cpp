@@ -21,7 +21,8 @@ const ProcessorInfo& ReferenceRaycaster::processorInfo() {
       "starts at samplingRate and doubles it until two successive images differ by at most the "
       "tolerance in every channel or maxSamplingRate is reached, and logs the rate and the "
       "error estimate it reached; pre-integrated, it then follows the trilinear field between "
-      "samples (refinement; to 1e-5 of the value range when refinement is 1). What `voxflow bench --write-reference` writes, for regression "
+      "samples (refinement; to 1e-5 of the value range when refinement is 1). What `voxflow bench "
+      "--write-reference` writes, for regression "
       "renders and side-by-side comparisons. Minutes per frame on large images.",
       false,
       false};

@@ -8,8 +8,8 @@
 #include "gl/gl_test_util.hpp"
 #include "lightfield/brick_light_field_raycaster.hpp"
 #include "octree/octree_raycaster.hpp"
-#include "raycasting/volume_raycaster.hpp"
 #include "processors/processor_test_util.hpp"
+#include "raycasting/volume_raycaster.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/reference/converged_reference.hpp"
 #include "voxflow/reference/image_metrics.hpp"
@@ -135,9 +135,9 @@ void expectLosslessPreIntegrated(EvaluationContext& ctx) {
             rig.brute->refinement.set(refinement);
             const double d = rig.render(ctx);
             worst = std::max(worst, d);
-            EXPECT_LE(d, 1.0 / 255.0) << gen << " bricks " << brick << " " << sampling
-                                      << (shading ? " shaded" : "") << " rate " << rate
-                                      << " refinement " << refinement;
+            EXPECT_LE(d, 1.0 / 255.0)
+                << gen << " bricks " << brick << " " << sampling << (shading ? " shaded" : "")
+                << " rate " << rate << " refinement " << refinement;
           }
         }
       }
@@ -241,8 +241,8 @@ TEST_P(PreIntegratedCasters, RefinedStretchesConvergeAtOneSamplePerVoxel) {
     ASSERT_EQ(d.refinement.maxChords, refinement);
     const auto same = reference::compareImages(
         *rig.bruteImage->image, *reference::renderReferenceImage(d, reference::optionsMatching(d)));
-    std::cout << "refinement " << refinement << " against the reference refined alike: "
-              << same.summary() << "\n";
+    std::cout << "refinement " << refinement
+              << " against the reference refined alike: " << same.summary() << "\n";
     EXPECT_LE(same.maxAbs, 2.0 / 255.0) << refinement;
     EXPECT_LE(same.meanAbs, 0.05 / 255.0) << refinement;
   }

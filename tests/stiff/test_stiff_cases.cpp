@@ -538,6 +538,12 @@ TEST(StiffStepSweep, ErrorFallsAsTheStepShrinks) {
       errors.push_back(reference::compareImages(*rig.keep->image, *ref).rmse);
       std::cout << "[stiff] " << rc.name << " rate " << rate << ": RMSE " << errors.back() << "\n";
     }
+    if (rc.refinement > 1) {
+      // Refined stretches follow the field: on this smooth, unshaded blob the quadrature error
+      // is gone at every rate, and what is left is the reference's own (rate 16, unrefined).
+      for (double e : errors) EXPECT_LT(e, 1.0e-4) << rc.name;
+      continue;
+    }
     for (std::size_t i = 1; i < errors.size(); ++i) EXPECT_LE(errors[i], errors[i - 1] * 1.1);
     EXPECT_LT(errors.back() * 4.0, errors.front());
   }

@@ -151,10 +151,11 @@ void RaycasterBase::checkSettings() const {
   };
   const bool preIntegrated = classification.get() == "preintegrated";
   if (preIntegrated && transferFunctionResolution.get() > 2048) {
-    throw Error("classification preintegrated needs transferFunctionResolution <= 2048 (its "
-                "table has N x N entries), got " +
-                    std::to_string(transferFunctionResolution.get()),
-                where(transferFunctionResolution));
+    throw Error(
+        "classification preintegrated needs transferFunctionResolution <= 2048 (its "
+        "table has N x N entries), got " +
+            std::to_string(transferFunctionResolution.get()),
+        where(transferFunctionResolution));
   }
   const int r = refinement.get();
   if (r == 1) return;
@@ -171,9 +172,10 @@ void RaycasterBase::checkSettings() const {
                 where(refinement));
   }
   if (volumePrecision.get() != "full" || volumeFilter.get() == "nearest") {
-    throw Error("refinement follows the trilinear field: it needs volumePrecision full and "
-                "volumeFilter linear (or refinement 1)",
-                where(refinement));
+    throw Error(
+        "refinement follows the trilinear field: it needs volumePrecision full and "
+        "volumeFilter linear (or refinement 1)",
+        where(refinement));
   }
 }
 
@@ -185,9 +187,11 @@ void RaycasterBase::checkStatically() const {
   if (!generator) return;
   // The generator's classification from its properties (ESSInfoGenerator's; another producer
   // of BrickInfo without them is checked when it runs).
-  const auto* tf = dynamic_cast<const TransferFunctionProperty*>(generator->property("transferFunction"));
+  const auto* tf =
+      dynamic_cast<const TransferFunctionProperty*>(generator->property("transferFunction"));
   const auto* bins = dynamic_cast<const IntProperty*>(generator->property("bins"));
-  const auto* lut = dynamic_cast<const IntProperty*>(generator->property("transferFunctionResolution"));
+  const auto* lut =
+      dynamic_cast<const IntProperty*>(generator->property("transferFunctionResolution"));
   if (!tf || !bins || !lut || bins->get() < 64 || bins->get() % 64 != 0) return;
   try {
     ess::requireClassificationCovered(ess::contributesMask(tf->get(), bins->get(), lut->get()),
@@ -220,8 +224,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     // The ESS info must describe this volume and a classification that covers this caster's:
     // otherwise bricks it would sample are skipped and the image is wrong without a word.
     if (info->volume != 0 && info->volume != vol->identity()) {
-      throw Error("brickInfo describes another volume than the one on 'volume' (connect the "
-                  "ESS info generator to the same volume source)");
+      throw Error(
+          "brickInfo describes another volume than the one on 'volume' (connect the "
+          "ESS info generator to the same volume source)");
     }
     ess::requireClassificationCovered(*info, transferFunction.get(),
                                       transferFunctionResolution.get(), identifier());
@@ -243,9 +248,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     // Refined, each step runs inner loops too, and llvmpipe's limit counts every loop's
     // iterations together: at most 5 cell pieces per step at rates >= 1 (8 below), each with
     // one iteration and up to `refinement` chords.
-    const double perStep =
-        refinement.get() > 1 ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) * (1.0 + refinement.get())
-                             : 1.0;
+    const double perStep = refinement.get() > 1 ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) *
+                                                            (1.0 + refinement.get())
+                                                : 1.0;
     const double samples = std::ceil(longestSampleRun(*vol, info.get()) / dt) + 2.0;
     if (samples * perStep > limit) {
       const double rate = samplingRate.get() * (limit / perStep - 2) / samples;
@@ -255,11 +260,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
           << (perStep > 1.0 ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
                                   " loop iterations each)"
                             : std::string())
-          << ", but this GL driver ("
-          << glctx.renderer() << ") ends a shader loop after " << limit
+          << ", but this GL driver (" << glctx.renderer() << ") ends a shader loop after " << limit
           << " iterations, which would cut rays short: use samplingRate <= "
-          << std::floor(rate * 100.0) / 100.0
-          << (perStep > 1.0 ? " or a lower refinement" : "")
+          << std::floor(rate * 100.0) / 100.0 << (perStep > 1.0 ? " or a lower refinement" : "")
           << " (or BrickLightFieldRaycaster, whose loops run over one brick)";
       throw Error(msg.str(), {}, ErrorKind::Backend);
     }

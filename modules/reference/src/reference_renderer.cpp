@@ -183,8 +183,9 @@ bool integrateRefined(const Scene& s, const glm::dvec3& o, const glm::dvec3& d, 
       const double lowest = std::min({v0, v1, v2, v3}) - curvature / 72.0;
       const double highest = std::max({v0, v1, v2, v3}) + curvature / 72.0;
       if (tf.integrateSegment(lowest, highest).depth > 0.0) {
-        m = std::clamp(static_cast<int>(std::ceil(std::sqrt(curvature / (8.0 * r.tolerance)) / 3.0)),
-                       1, std::max(r.maxChords / 3, 1));
+        m = std::clamp(
+            static_cast<int>(std::ceil(std::sqrt(curvature / (8.0 * r.tolerance)) / 3.0)), 1,
+            std::max(r.maxChords / 3, 1));
       }
     }
     const int k = m == 0 ? 1 : 3 * m;
@@ -213,8 +214,9 @@ bool integrateRefined(const Scene& s, const glm::dvec3& o, const glm::dvec3& d, 
 // Pre-integrated: the segments between the box entry t0, every sample t_k = k dt inside, and
 // the exit t1, each with the value running linearly between its ends (NaN at the front takes
 // the back's), classified by the transfer function's exact integral over that range, and shaded
-// at its midpoint (refined: following the trilinear field, integrateRefined). The whole [t0, t1] is integrated, the partial first and last segments too,
-// so the sum converges at second order in dt even where the volume's border is visible.
+// at its midpoint (refined: following the trilinear field, integrateRefined). The whole [t0, t1] is
+// integrated, the partial first and last segments too, so the sum converges at second order in dt
+// even where the volume's border is visible.
 void integrateSegments(const Scene& s, const glm::dvec3& o, const glm::dvec3& d, double t0,
                        double t1, double kFirst, double kLast, const glm::dvec3& toEye,
                        const ReferenceOptions& opt, glm::dvec4& acc) {

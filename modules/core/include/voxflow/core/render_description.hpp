@@ -51,7 +51,7 @@ struct RenderDescription {
   ShadingParameters shading;
   bool nearestSampling = false;  // the voxel the sample falls in, not trilinear (label volumes)
   Classification classification = Classification::Pointwise;  // the ray caster's
-  FieldRefinement refinement;                                   // the ray caster's
+  FieldRefinement refinement;                                 // the ray caster's
 };
 
 class ReferenceComparable {

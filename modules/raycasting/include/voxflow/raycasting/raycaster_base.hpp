@@ -1,6 +1,6 @@
 #pragma once
-// What every ray caster shares (docs/conventions.md §5): its ports for volume and entry/exit points, the
-// properties that define the rendered image (transfer function, sampling rate, early
+// What every ray caster shares (docs/conventions.md §5): its ports for volume and entry/exit
+// points, the properties that define the rendered image (transfer function, sampling rate, early
 // termination, shading, background, output format, volume storage), the description the
 // reference renderer and `voxflow compare` read, and the GL set-up of a ray-casting dispatch:
 // volume storage (dense texture or brick pool), transfer-function LUT, common uniforms and

@@ -1,6 +1,6 @@
 #pragma once
-// The reference renderer: a CPU evaluation of the volume rendering integral of docs/conventions.md §5,
-// independent of the GLSL code, in double precision, multithreaded with oneTBB. It is what
+// The reference renderer: a CPU evaluation of the volume rendering integral of docs/conventions.md
+// §5, independent of the GLSL code, in double precision, multithreaded with oneTBB. It is what
 // every GL ray caster's error is measured against.
 //
 // Model: samples at t_k = k * dt from the ray origin (the global sample phase), trilinear
