@@ -23,12 +23,11 @@ for w in narrow_peaks_generated narrow_peaks_mri; do
     --sweep raycaster.classification=pointwise,preintegrated \
     --frames "${FRAMES:-1}" --reference-rate "${REF_RATE:-8}" \
     --reference-max-rate "${REF_MAX:-64}" -o "$OUT/$w"
-  # Refined pre-integration (stretches follow the trilinear field; a 2048-entry table), at the
-  # low rates where it pays.
-  echo "== $w refined at ${SIZE}x${SIZE}"
-  "$V" bench "bench/workspaces/$w.vfw" --set "eep.imageSize=[$SIZE,$SIZE]" \
-    --set raycaster.classification=preintegrated --set raycaster.transferFunctionResolution=2048 \
-    --sweep raycaster.refinement=3,12,48 --sweep raycaster.samplingRate=1,2 \
-    --frames "${FRAMES:-1}" --reference-rate "${REF_RATE:-8}" \
-    --reference-max-rate "${REF_MAX:-64}" -o "$OUT/$w-refined"
+  # Refined pre-integration at rate 1 against plain at 1, 8 and 16, four ray casters side by side
+  # in one workspace (2048-entry tables).
+  r=refined_${w#narrow_peaks_}
+  echo "== $r at ${SIZE}x${SIZE}"
+  "$V" bench "bench/workspaces/$r.vfw" --set "eep.imageSize=[$SIZE,$SIZE]" \
+    --frames "${FRAMES:-3}" --reference-rate "${REF_RATE_REFINED:-4}" \
+    --reference-max-rate "${REF_MAX:-64}" -o "$OUT/$r"
 done

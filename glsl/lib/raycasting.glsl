@@ -130,12 +130,33 @@ vec4 tableEntry(float front, float back) {
 
 // The segment from value `front` to `back`: the table over the part inside [0, 1], the end
 // entries' constant classification (uniforms: no fetch) over what lies beyond (the transfer
-// function is constant there), combined by optical depth. No branch: SIMD drivers would run
-// both sides.
+// function is constant there), combined by optical depth; no branch there (SIMD drivers would
+// run both sides). With narrow pieces, segments shorter than two entries take the fine LUT.
 uniform vec4 tfBelow;  // classify(0)
 uniform vec4 tfAbove;  // classify(1)
+#ifdef FINE_SHORT_SEGMENTS
+// The transfer function's colour and optical depth at fineLutSize values (as the LUT), for
+// segments shorter than two table entries: the table's bilinear interpolation smears features
+// one or two entries wide, and short segments (high rates, refined chords, rays along an
+// iso-surface) consist of little else; Simpson's rule on this LUT integrates them instead.
+// Compiled in only where the transfer function has such narrow pieces.
+layout(binding = 6) uniform sampler2D fineTransferFunction;
+uniform int fineLutSize;
+vec4 fineClassify(float v) {
+  float n = float(fineLutSize);
+  return texture(fineTransferFunction, vec2((clamp(v, 0.0, 1.0) * (n - 1.0) + 0.5) / n, 0.5));
+}
+#endif
 vec4 classifySegment(float front, float back) {
   float lo = min(front, back), hi = max(front, back);
+#ifdef FINE_SHORT_SEGMENTS
+  if ((hi - lo) * float(transferFunctionSize - 1) < 2.0) {
+    vec4 a = fineClassify(front), m = fineClassify(0.5 * (front + back)), b = fineClassify(back);
+    float depth = (a.a + 4.0 * m.a + b.a) / 6.0;
+    vec3 color = (a.a * a.rgb + 4.0 * m.a * m.rgb + b.a * b.rgb) / max(6.0 * depth, 1.0e-30);
+    return vec4(depth > 0.0 ? color : m.rgb, depth);
+  }
+#endif
   vec4 mid = tableEntry(clamp(front, 0.0, 1.0), clamp(back, 0.0, 1.0));
   // The shares of the segment below, inside and above [0, 1] (all inside when front == back).
   float len = max(hi - lo, 1.0e-30);

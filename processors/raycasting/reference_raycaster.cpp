@@ -21,7 +21,7 @@ const ProcessorInfo& ReferenceRaycaster::processorInfo() {
       "starts at samplingRate and doubles it until two successive images differ by at most the "
       "tolerance in every channel or maxSamplingRate is reached, and logs the rate and the "
       "error estimate it reached; pre-integrated, it then follows the trilinear field between "
-      "samples (refinement; to 1e-5 of the value range when refinement is 1). What `voxflow bench "
+      "samples (refinement; to 1e-6 of the value range when refinement is 1). What `voxflow bench "
       "--write-reference` writes, for regression "
       "renders and side-by-side comparisons. Minutes per frame on large images.",
       false,
@@ -62,7 +62,7 @@ void ReferenceRaycaster::process(EvaluationContext& ctx) {
     co.tolerance = tolerance.get();
     co.classification = scene.classification;
     // Refinement as the properties say; off, the converging reference still follows the
-    // trilinear field (to 1e-5 of the value range), as `voxflow bench`'s does.
+    // trilinear field (to 1e-6 of the value range), as `voxflow bench`'s does.
     if (scene.refinement.enabled()) co.refinement = scene.refinement;
     co.onRate = [&](double rate) {
       if (ctx.log) {

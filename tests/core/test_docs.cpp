@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <regex>
+#include <set>
 
 #include "register_processors.hpp"
 #include "test_util.hpp"
@@ -30,7 +32,8 @@ TEST(Docs, ArchitectureListsEveryModuleAndProcessor) {
 }
 
 TEST(Docs, SourcesCiteOnlyDocumentsInTheRepository) {
-  for (const char* top : {"modules", "processors", "apps", "glsl", "tests", "bench", "docs"}) {
+  for (const char* top :
+       {"modules", "integrations", "processors", "apps", "glsl", "tests", "bench", "docs"}) {
     for (const auto& e : fs::recursive_directory_iterator(sourceDir() / top)) {
       if (!e.is_regular_file()) continue;
       const std::string ext = e.path().extension().string();
@@ -46,4 +49,40 @@ TEST(Docs, SourcesCiteOnlyDocumentsInTheRepository) {
       }
     }
   }
+}
+
+// Layering (docs/architecture.md): processors depend on modules, never the reverse. No file under
+// modules/ includes a processor header (any header under processors/, by the path processors
+// include it by) and no module's CMakeLists links the processors; what builds networks of
+// processors for a host (the VTK mapper) lives in integrations/.
+TEST(Docs, ModulesIncludeNoProcessor) {
+  std::set<std::string> processorHeaders;
+  const fs::path processors = sourceDir() / "processors";
+  for (const auto& e : fs::recursive_directory_iterator(processors)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".hpp" || ext == ".h")) {
+      processorHeaders.insert(fs::relative(e.path(), processors).generic_string());
+    }
+  }
+  ASSERT_TRUE(processorHeaders.count("register_processors.hpp"));
+  ASSERT_TRUE(processorHeaders.count("raycasting/volume_raycaster.hpp"));
+  const std::regex include(R"re(#\s*include\s*"([^"]+)")re");
+  int files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(sourceDir() / "modules")) {
+    if (!e.is_regular_file()) continue;
+    const std::string text = readFile(e.path());
+    if (e.path().filename() == "CMakeLists.txt") {
+      EXPECT_EQ(text.find("voxflow::processors"), std::string::npos) << e.path();
+      EXPECT_EQ(text.find("voxflow_processors"), std::string::npos) << e.path();
+      continue;
+    }
+    const std::string ext = e.path().extension().string();
+    if (ext != ".cpp" && ext != ".hpp" && ext != ".h") continue;
+    ++files;
+    for (std::sregex_iterator m(text.begin(), text.end(), include), end; m != end; ++m) {
+      EXPECT_EQ(processorHeaders.count((*m)[1].str()), 0u)
+          << e.path() << " includes the processor header " << (*m)[1].str();
+    }
+  }
+  EXPECT_GT(files, 50);
 }

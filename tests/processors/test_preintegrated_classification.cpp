@@ -223,7 +223,7 @@ TEST_P(PreIntegratedCasters, RefinedStretchesConvergeAtOneSamplePerVoxel) {
   };
   const auto plain = errorAt(1, "dense");
   for (const char* sampling : {"dense", "pool"}) {
-    const auto refined = errorAt(48, sampling);
+    const auto refined = errorAt(12, sampling);
     std::cout << sampling << ", rate 1: refined max " << refined.maxAbs * 255.0 << "/255 mean "
               << refined.meanAbs * 255.0 << "/255; plain max " << plain.maxAbs * 255.0
               << "/255 mean " << plain.meanAbs * 255.0 << "/255\n";

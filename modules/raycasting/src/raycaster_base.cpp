@@ -17,6 +17,21 @@ namespace {
 // Refined chords follow the trilinear field to a tenth of a pre-integration table entry: at a
 // half entry the chords' error still showed at one-entry-wide TF features (docs/accuracy.md).
 constexpr double kRefineToleranceEntries = 0.1;
+// Pre-integrated segments shorter than two table entries are integrated by Simpson's rule on a
+// LUT this fine (the largest 2D texture width GL 4.5 guarantees): bilinear table lookups smear
+// features one or two entries wide, which short segments (high rates, refined chords, rays along
+// an iso-surface) are dominated by.
+constexpr int kFineLutSize = 16384;
+
+// True where the transfer function changes over a piece narrower than `width` (normalised
+// value): only then do short segments need the fine LUT (the shader carries it only then).
+bool hasPieceNarrowerThan(const TransferFunction& tf, double width) {
+  const auto& p = tf.points();
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    if (p[i].value - p[i - 1].value < width && p[i].color != p[i - 1].color) return true;
+  }
+  return false;
+}
 }  // namespace
 
 RaycasterBase::RaycasterBase()
@@ -236,11 +251,15 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   checkSettings();
   if (shading.get()) defines["SHADING"] = "1";
   const bool preIntegrated = classification.get() == "preintegrated";
+  const bool fineShortSegments =
+      preIntegrated && hasPieceNarrowerThan(transferFunction.get(),
+                                            4.0 / (transferFunctionResolution.get() - 1));
   const bool fullPrecision = volumePrecision.get() == "full";
   const bool nearest = volumeFilter.get() == "nearest";
   if (preIntegrated) {
     defines["PREINTEGRATED"] = "1";
     if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
+    if (fineShortSegments) defines["FINE_SHORT_SEGMENTS"] = "1";
   }
   // A driver that ends loops early would cut long rays short without a word: refuse instead.
   if (const int limit = gl::loopIterationLimit(glctx); limit > 0) {
@@ -368,13 +387,23 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
                                                       glm::ivec3(lutSize, lutSize, 1), GL_LINEAR);
       preIntegrationContext_ = glctx.identity();
     }
-    if (fresh || !(preIntegrationTf_ == transferFunction.get())) {
+    const bool newTf = fresh || !(preIntegrationTf_ == transferFunction.get());
+    if (newTf) {
       const auto table = transferFunction.get().preIntegratedTable(lutSize);
       preIntegration_->upload(GL_RGBA, GL_FLOAT, table.data());
       preIntegrationTf_ = transferFunction.get();
     }
+    if (!fineShortSegments) {
+      fineLut_.reset();
+    } else if (newTf || !fineLut_) {
+      fineLut_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F,
+                                               glm::ivec3(kFineLutSize, 1, 1), GL_LINEAR);
+      const auto fine = transferFunction.get().opticalDepthLut(kFineLutSize);
+      fineLut_->upload(GL_RGBA, GL_FLOAT, fine.data());
+    }
   } else {
     preIntegration_.reset();
+    fineLut_.reset();
   }
 
   d.format = rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
@@ -395,6 +424,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (preIntegrated) {
     program.set("tfBelow", lutData.front());
     program.set("tfAbove", lutData.back());
+    if (fineShortSegments) program.set("fineLutSize", kFineLutSize);
     if (refinement.get() > 1) {
       program.set("maxSubsteps", refinement.get());
       program.set("volumeDims", vol->dimensions());
@@ -419,6 +449,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   lut_->bind(3);
   if (preIntegration_) preIntegration_->bind(5);
+  if (fineLut_) fineLut_->bind(6);
   if (nearest && !manualFiltering) {
     // A sampler on the volume's unit overrides the texture's linear filtering (the page table
     // on unit 4 is nearest anyway); publishOutput takes it off again.

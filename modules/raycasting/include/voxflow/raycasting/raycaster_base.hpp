@@ -107,6 +107,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   std::shared_ptr<gl::Texture> lut_;
   std::uint64_t lutContext_ = 0;
   std::shared_ptr<gl::Texture> preIntegration_;  // classification: preintegrated
+  std::shared_ptr<gl::Texture> fineLut_;         // its short segments (kFineLutSize entries)
   std::uint64_t preIntegrationContext_ = 0;
   TransferFunction preIntegrationTf_;
   std::shared_ptr<gl::BrickPool> pool_;

@@ -16,9 +16,9 @@ struct ConvergenceOptions {
   double tolerance = 0.25 / 255.0;  // largest channel change allowed between the last two
   double maxRate = 128.0;           // no image finer than this
   Classification classification = Classification::PreIntegrated;
-  // Pre-integrated, the reference follows the trilinear field to 1e-5 of the value range
+  // Pre-integrated, the reference follows the trilinear field to 1e-6 of the value range
   // between samples, so that at moderate rates only shading's error remains to converge.
-  FieldRefinement refinement{96, 1.0e-5};
+  FieldRefinement refinement{96, 1.0e-6};
   // Called before each image with its rate; may be empty.
   std::function<void(double rate)> onRate;
 };
