@@ -14,14 +14,14 @@ struct BvhNode {
   vec4 loFirst;
   vec4 hiCount;
 };
-layout(std430, binding = 0) readonly buffer BvhNodes { BvhNode bvhNodes[]; };
-layout(std430, binding = 1) readonly buffer BvhBoxes { vec4 bvhBoxes[]; };  // lo, hi per box
+layout(std430, binding = SSBO_BVH_NODES) readonly buffer BvhNodes { BvhNode bvhNodes[]; };
+layout(std430, binding = SSBO_BVH_BOXES) readonly buffer BvhBoxes { vec4 bvhBoxes[]; };  // lo, hi per box
 uniform int bvhBoxCount;
 uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volume dims / brick)
 uniform vec3 gridLimit;  // just inside the grid's far faces
 
 #ifdef TRAVERSAL_STATISTICS
-layout(binding = 1, rgba32f) uniform writeonly image2D statisticsImage;
+layout(binding = IMG_STATISTICS, rgba32f) uniform writeonly image2D statisticsImage;
 #endif
 
 const float kFar = 3.0e38;

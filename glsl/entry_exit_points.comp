@@ -8,21 +8,21 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "lib/camera_ray.glsl"
 
-layout(binding = 0, rgba32f) uniform writeonly image2D entryImage;
-layout(binding = 1, rgba32f) uniform writeonly image2D exitImage;
+layout(binding = IMG_ENTRY_POINTS, rgba32f) uniform writeonly image2D entryImage;
+layout(binding = IMG_EXIT_POINTS, rgba32f) uniform writeonly image2D exitImage;
 uniform dmat4 worldToTexture;
 
 #ifdef GEOMETRY_DEPTH
 // Window depth [0,1] of opaque geometry drawn with this camera's projection (a host's depth
 // buffer, e.g. VTK's): rays end where they reach it, so geometry inside the volume hides what
 // lies behind it. 1 is the far plane: nothing there.
-layout(binding = 0) uniform sampler2D geometryDepth;
+layout(binding = TEX_GEOMETRY_DEPTH) uniform sampler2D geometryDepth;
 #endif
 
 #ifdef MULTI_VIEW
 // Per view, five dvec4: eye (xyz) and near, forward and far, right, up, half extent and shift
 // (voxflow::MultiViewEntryExitPoints).
-layout(std430, binding = 0) readonly buffer ViewCameras { dvec4 viewCameras[]; };
+layout(std430, binding = SSBO_VIEW_CAMERAS) readonly buffer ViewCameras { dvec4 viewCameras[]; };
 uniform ivec2 tiles;
 uniform ivec2 tileSize;
 #endif

@@ -11,8 +11,8 @@ layout(local_size_x = 8, local_size_y = 8) in;
 // Per job (one view of this brick), three ivec4: (view, rect lo x, rect lo y, -),
 // (rect width, rect height, sub-buffer offset, sub-buffer width),
 // (sub-buffer lo x, sub-buffer lo y, tile origin x, tile origin y).
-layout(std430, binding = 0) readonly buffer Jobs { ivec4 jobs[]; };
-layout(std430, binding = 1) buffer SubBuffers { vec4 subBufferPixels[]; };
+layout(std430, binding = SSBO_LF_JOBS) readonly buffer Jobs { ivec4 jobs[]; };
+layout(std430, binding = SSBO_LF_SUB_BUFFERS) buffer SubBuffers { vec4 subBufferPixels[]; };
 uniform int jobOffset;
 uniform ivec3 brick;
 uniform ivec3 gridDims;
@@ -20,7 +20,7 @@ uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates
 #ifdef PREINTEGRATED
 // Active flag per brick, bit b % 32 of word b / 32: pre-integrated, a brick's pass also takes the
 // sample after its last one when that sample's brick is inactive (no pass of its own takes it).
-layout(std430, binding = 2) readonly buffer ActiveBricks { uint activeBits[]; };
+layout(std430, binding = SSBO_LF_ACTIVE_BRICKS) readonly buffer ActiveBricks { uint activeBits[]; };
 bool brickActive(ivec3 b) {
   int n = (b.z * gridDims.y + b.y) * gridDims.x + b.x;
   return ((activeBits[n >> 5] >> uint(n & 31)) & 1u) != 0u;

@@ -5,12 +5,12 @@
 // pixels do not each test every sub-buffer of the view.
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(binding = 0, OUTPUT_FORMAT) uniform writeonly image2D outputImage;
+layout(binding = IMG_OUTPUT, OUTPUT_FORMAT) uniform writeonly image2D outputImage;
 // Per sub-buffer, two ivec4: (lo x, lo y, width, height), (offset, -, -, -).
-layout(std430, binding = 0) readonly buffer SubBufferTable { ivec4 subBuffers[]; };
-layout(std430, binding = 1) readonly buffer SubBuffers { vec4 subBufferPixels[]; };
+layout(std430, binding = SSBO_LF_SUB_BUFFER_TABLE) readonly buffer SubBufferTable { ivec4 subBuffers[]; };
+layout(std430, binding = SSBO_LF_SUB_BUFFERS) readonly buffer SubBuffers { vec4 subBufferPixels[]; };
 // Per view: its first sub-buffer and their count.
-layout(std430, binding = 2) readonly buffer ViewRanges { ivec2 viewRanges[]; };
+layout(std430, binding = SSBO_LF_VIEW_RANGES) readonly buffer ViewRanges { ivec2 viewRanges[]; };
 uniform ivec2 tiles;
 uniform ivec2 tileSize;
 uniform vec4 background;  // premultiplied

@@ -3,8 +3,8 @@
 // of the panel image, the lens phase under it picks the view whose quilt tile it shows.
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(binding = 0) uniform sampler2D quilt;
-layout(binding = 0, OUTPUT_FORMAT) uniform writeonly image2D panel;
+layout(binding = TEX_QUILT) uniform sampler2D quilt;
+layout(binding = IMG_OUTPUT, OUTPUT_FORMAT) uniform writeonly image2D panel;
 
 uniform ivec2 tiles;        // quilt columns, rows
 uniform ivec2 quiltSize;    // pixels

@@ -9,7 +9,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "lib/raycasting.glsl"
 
 // Node n's flag: bit n % 32 of word n / 32 (voxflow::ess::octreeActiveBits).
-layout(std430, binding = 0) readonly buffer OctreeNodes { uint octreeBits[]; };
+layout(std430, binding = SSBO_OCTREE_NODES) readonly buffer OctreeNodes { uint octreeBits[]; };
 uniform ivec3 octreeLevelDims[16];  // level 0: the brick grid
 uniform int octreeLevelOffset[16];
 uniform int octreeLevels;
@@ -17,7 +17,7 @@ uniform int octreeMaxVisits;
 uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volume dims / brick)
 
 #ifdef TRAVERSAL_STATISTICS
-layout(binding = 1, rgba32f) uniform writeonly image2D statisticsImage;
+layout(binding = IMG_STATISTICS, rgba32f) uniform writeonly image2D statisticsImage;
 #endif
 
 bool nodeActive(int level, ivec3 cell) {

@@ -5,12 +5,12 @@
 #include "lib/compositing.glsl"
 #include "lib/transfer_function.glsl"
 
-layout(binding = 0) uniform sampler2D entryPoints;
-layout(binding = 1) uniform sampler2D exitPoints;
+layout(binding = TEX_ENTRY_POINTS) uniform sampler2D entryPoints;
+layout(binding = TEX_EXIT_POINTS) uniform sampler2D exitPoints;
 #ifndef VOLUME_POOL
-layout(binding = 2) uniform sampler3D volumeData;
+layout(binding = TEX_VOLUME) uniform sampler3D volumeData;
 #endif
-layout(binding = 0, OUTPUT_FORMAT) uniform writeonly image2D outputImage;  // rgba32f or rgba8
+layout(binding = IMG_OUTPUT, OUTPUT_FORMAT) uniform writeonly image2D outputImage;  // rgba32f or rgba8
 
 uniform vec2 valueMap;      // normalised value = texel * valueMap.x + valueMap.y
 uniform double stepSize;    // dt in world units
@@ -120,7 +120,7 @@ void compositeCompensated(inout RayState st, vec3 color, float alpha) {
 #ifdef PREINTEGRATED
 // The pre-integrated table: N x N entries at normalised values i / (N - 1), front along x and
 // back along y (voxflow::TransferFunction::preIntegratedTable).
-layout(binding = 5) uniform sampler2D preIntegrationTable;
+layout(binding = TEX_PREINTEGRATION) uniform sampler2D preIntegrationTable;
 
 vec4 tableEntry(float front, float back) {
   float n = float(transferFunctionSize);
@@ -140,7 +140,7 @@ uniform vec4 tfAbove;  // classify(1)
 // one or two entries wide, and short segments (high rates, refined chords, rays along an
 // iso-surface) consist of little else; Simpson's rule on this LUT integrates them instead.
 // Compiled in only where the transfer function has such narrow pieces.
-layout(binding = 6) uniform sampler2D fineTransferFunction;
+layout(binding = TEX_FINE_TRANSFER_FUNCTION) uniform sampler2D fineTransferFunction;
 uniform int fineLutSize;
 vec4 fineClassify(float v) {
   float n = float(fineLutSize);

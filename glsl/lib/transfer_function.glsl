@@ -1,6 +1,6 @@
 // Transfer-function lookup: a LUT texture (N x 1, RGBA32F) holding colour and the optical depth
 // per reference length at normalised values i / (N - 1).
-layout(binding = 3) uniform sampler2D transferFunction;
+layout(binding = TEX_TRANSFER_FUNCTION) uniform sampler2D transferFunction;
 uniform int transferFunctionSize;
 
 // Values outside [0,1] take the end entries (the transfer function is constant beyond its ends).

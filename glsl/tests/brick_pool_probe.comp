@@ -5,11 +5,11 @@ layout(local_size_x = 64) in;
 
 #include "lib/brick_pool.glsl"
 
-layout(binding = 2) uniform sampler3D denseVolume;
+layout(binding = TEX_VOLUME) uniform sampler3D denseVolume;
 uniform vec2 denseValueMap;
 uniform int count;
-layout(std430, binding = 0) readonly buffer Positions { vec4 positions[]; };
-layout(std430, binding = 1) writeonly buffer Values { vec2 values[]; };  // dense, pool
+layout(std430, binding = SSBO_PROBE_POSITIONS) readonly buffer Positions { vec4 positions[]; };
+layout(std430, binding = SSBO_PROBE_VALUES) writeonly buffer Values { vec2 values[]; };  // dense, pool
 
 void main() {
   uint i = gl_GlobalInvocationID.x;

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -108,14 +109,14 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
   program.set("gridScale", glm::vec3(glm::dvec3(vol->dimensions()) /
                                      static_cast<double>(info->stats->brickSize)));
   program.set("gridLimit", glm::vec3(info->stats->gridDims) - 1e-3f);
-  nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, 0);
-  boxes_->bindBase(GL_SHADER_STORAGE_BUFFER, 1);
+  nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_NODES);
+  boxes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_BOXES);
 
   std::shared_ptr<gl::Texture> statsTex;
   if (counting) {
     statsTex =
         std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(d.size, 1), GL_NEAREST);
-    statsTex->bindImage(1, GL_WRITE_ONLY);
+    statsTex->bindImage(gl::binding::IMG_STATISTICS, GL_WRITE_ONLY);
   }
   finishDispatch(d);
   if (counting) {

@@ -96,8 +96,7 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   bool allChanged = false;
   const std::uint64_t changedSince = keepVolume_ ? keepVolume_->identity() : 0;
   if (!stats_ || !keepVolume_ || keepVolume_->identity() != vol->identity() ||
-      stats_->brickSize != brickSize.get() ||
-      stats_->bins != bins.get()) {
+      stats_->brickSize != brickSize.get() || stats_->bins != bins.get()) {
     const auto t0 = Clock::now();
     const bool sameLayout = stats_ && keepVolume_ && stats_->brickSize == brickSize.get() &&
                             stats_->bins == bins.get() && sameVoxelLayout(*keepVolume_, *vol);
@@ -162,31 +161,31 @@ void ESSInfoGenerator::startLookahead(const std::shared_ptr<const Volume>& vol,
   // The next frame's statistics (only its changed bricks re-read) and flags, in the
   // background; the next process() takes them when that frame and this transfer function
   // arrive.
-  lookahead_.start(
-      [future = promised->volume, previous = vol, stats = stats_, mask, size = brickSize.get(),
-       bins = bins.get(), madeBy = identifier()]() -> std::shared_ptr<ess::BrickInfo> {
-        std::shared_ptr<Volume> next;
-        try {
-          next = future.get();
-        } catch (...) {
-          return nullptr;  // the source reports its own error when that frame is asked for
-        }
-        auto ahead = std::make_shared<ess::BrickInfo>();
-        if (sameVoxelLayout(*previous, *next)) {
-          ahead->stats = ess::updateBrickStatistics(*previous, *stats, *next, ahead->changedBricks);
-          ahead->allChanged = false;
-          ahead->changedSince = previous->identity();
-        } else {
-          ahead->stats = ess::computeBrickStatistics(*next, size, bins);
-          ahead->allChanged = true;
-        }
-        ahead->volume = next->identity();
-        ahead->visibleBins = mask;
-        ahead->madeBy = madeBy;
-        ess::activeBricks(*ahead->stats, mask, ahead->active);
-        for (std::uint8_t a : ahead->active) ahead->activeCount += a;
-        return ahead;
-      });
+  lookahead_.start([future = promised->volume, previous = vol, stats = stats_, mask,
+                    size = brickSize.get(), bins = bins.get(),
+                    madeBy = identifier()]() -> std::shared_ptr<ess::BrickInfo> {
+    std::shared_ptr<Volume> next;
+    try {
+      next = future.get();
+    } catch (...) {
+      return nullptr;  // the source reports its own error when that frame is asked for
+    }
+    auto ahead = std::make_shared<ess::BrickInfo>();
+    if (sameVoxelLayout(*previous, *next)) {
+      ahead->stats = ess::updateBrickStatistics(*previous, *stats, *next, ahead->changedBricks);
+      ahead->allChanged = false;
+      ahead->changedSince = previous->identity();
+    } else {
+      ahead->stats = ess::computeBrickStatistics(*next, size, bins);
+      ahead->allChanged = true;
+    }
+    ahead->volume = next->identity();
+    ahead->visibleBins = mask;
+    ahead->madeBy = madeBy;
+    ess::activeBricks(*ahead->stats, mask, ahead->active);
+    for (std::uint8_t a : ahead->active) ahead->activeCount += a;
+    return ahead;
+  });
   info.next = lookahead_.future();
 }
 

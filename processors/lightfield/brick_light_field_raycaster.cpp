@@ -5,6 +5,7 @@
 
 #include "voxflow/core/background.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
@@ -98,25 +99,24 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   const lightfield::BrickSchedule& schedule = *ahead;
   // The next frame's schedule, in the background, when its ESS info is on its way.
   if (info->next.valid()) {
-    lookahead_.start(
-        [next = info->next, t2w = vol->textureToWorld(), lay = *layout,
-         growth = subBufferGrowth.get()]() -> std::shared_ptr<Lookahead> {
-          std::shared_ptr<ess::BrickInfo> n;
-          try {
-            n = next.get();
-          } catch (...) {
-            return nullptr;
-          }
-          if (!n) return nullptr;
-          auto l = std::make_shared<Lookahead>();
-          l->info = n->identity;
-          l->textureToWorld = t2w;
-          l->layout = lay;
-          l->growth = growth;
-          l->schedule = std::make_shared<const lightfield::BrickSchedule>(
-              lightfield::scheduleBricks(*n->stats, n->active, t2w, lay, growth));
-          return l;
-        });
+    lookahead_.start([next = info->next, t2w = vol->textureToWorld(), lay = *layout,
+                      growth = subBufferGrowth.get()]() -> std::shared_ptr<Lookahead> {
+      std::shared_ptr<ess::BrickInfo> n;
+      try {
+        n = next.get();
+      } catch (...) {
+        return nullptr;
+      }
+      if (!n) return nullptr;
+      auto l = std::make_shared<Lookahead>();
+      l->info = n->identity;
+      l->textureToWorld = t2w;
+      l->layout = lay;
+      l->growth = growth;
+      l->schedule = std::make_shared<const lightfield::BrickSchedule>(
+          lightfield::scheduleBricks(*n->stats, n->active, t2w, lay, growth));
+      return l;
+    });
   }
   // Sub-buffer table and atlas offsets; per brick, its jobs (one per view it shows in).
   std::vector<glm::ivec4> table;
@@ -178,8 +178,8 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());
   gl::Buffer atlas(std::max<std::size_t>(pixels, 1) * 16);
   glClearNamedBufferData(atlas.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, nullptr);
-  jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
-  atlas.bindBase(GL_SHADER_STORAGE_BUFFER, 1);
+  jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_JOBS);
+  atlas.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFERS);
   // Pre-integrated only: which bricks are active (a pass takes the sample after its last one
   // when that sample's brick has no pass of its own).
   std::unique_ptr<gl::Buffer> activeBuffer;
@@ -190,7 +190,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
     }
     activeBuffer =
         std::make_unique<gl::Buffer>(activeBits.size() * sizeof(std::uint32_t), activeBits.data());
-    activeBuffer->bindBase(GL_SHADER_STORAGE_BUFFER, 2);
+    activeBuffer->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_ACTIVE_BRICKS);
   }
   program.set("gridScale",
               glm::vec3(glm::dvec3(grid.volumeDims) / static_cast<double>(grid.brickSize)));
@@ -217,14 +217,14 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   auto composite = ctx.get<gl::ShaderCache>().compute("light_field_composite.comp", defines);
   gl::Buffer tableBuffer(std::max<std::size_t>(table.size(), 1) * sizeof(glm::ivec4), table.data());
   gl::Buffer rangeBuffer(viewRanges.size() * sizeof(glm::ivec2), viewRanges.data());
-  tableBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
-  atlas.bindBase(GL_SHADER_STORAGE_BUFFER, 1);
-  rangeBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, 2);
+  tableBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFER_TABLE);
+  atlas.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFERS);
+  rangeBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_VIEW_RANGES);
   composite->set("tiles", layout->tiles);
   composite->set("tileSize", layout->tileSize);
   const glm::dvec4 bg = background.get();
   composite->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
-  d.output->bindImage(0, GL_WRITE_ONLY);
+  d.output->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
   composite->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
   publishOutput(d);
   glFinish();

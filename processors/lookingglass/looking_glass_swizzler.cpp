@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -158,9 +159,9 @@ void LookingGlassSwizzler::process(EvaluationContext& ctx) {
   glProgramUniform2fv(p.id(), p.location("cellOffsets"), 24, &offsets[0].x);
   // Timed: the interleaving itself, not the upload of a quilt that came from the CPU (one the
   // ray casters made is on the GPU already) nor the shader's first compilation.
-  gl::imageTexture(*img)->bind(0);
+  gl::imageTexture(*img)->bind(gl::binding::TEX_QUILT);
   p.set("quilt", 0);
-  out->bindImage(0, GL_WRITE_ONLY);
+  out->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
   glFinish();
   const auto t0 = std::chrono::steady_clock::now();
   p.dispatchCovering(glm::ivec3(cal.screenW, cal.screenH, 1), glm::ivec3(8, 8, 1));

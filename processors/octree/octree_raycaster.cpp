@@ -3,6 +3,7 @@
 #include <string>
 
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -81,13 +82,13 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
   const auto vol = volume.require();
   program.set("gridScale", glm::vec3(glm::dvec3(vol->dimensions()) /
                                      static_cast<double>(info->stats->brickSize)));
-  nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_OCTREE_NODES);
 
   std::shared_ptr<gl::Texture> statsTex;
   if (stats) {
     statsTex =
         std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(d.size, 1), GL_NEAREST);
-    statsTex->bindImage(1, GL_WRITE_ONLY);
+    statsTex->bindImage(gl::binding::IMG_STATISTICS, GL_WRITE_ONLY);
   }
   finishDispatch(d);
   if (stats) {

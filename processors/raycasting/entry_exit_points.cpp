@@ -2,6 +2,7 @@
 
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/camera_uniforms.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/entry_exit.hpp"
@@ -69,7 +70,7 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
           std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_R32F, glm::ivec3(size, 1), GL_NEAREST);
     }
     depthTexture_->upload(GL_RED, GL_FLOAT, depth->depth().data());
-    depthTexture_->bind(0);
+    depthTexture_->bind(gl::binding::TEX_GEOMETRY_DEPTH);
   }
   auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", defines);
   const double aspect = static_cast<double>(size.x) / size.y;

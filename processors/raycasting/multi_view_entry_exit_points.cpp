@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/entry_exit.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
@@ -17,7 +18,8 @@ const ProcessorInfo& MultiViewEntryExitPoints::processorInfo() {
       "raycasting",
       "Entry and exit points of the volume's bounding box for all views of a light-field camera "
       "in one compute dispatch, written straight into a quilt: cols x rows tiles of tileSize, "
-      "tile (col, row) holding view row * cols + col, row 0 at the bottom (docs/conventions.md §5). Each view "
+      "tile (col, row) holding view row * cols + col, row 0 at the bottom (docs/conventions.md "
+      "§5). Each view "
       "has its own eye on the baseline and an off-axis frustum sheared to the shared "
       "focal-plane window. As for EntryExitPoints, the box is intersected analytically in double "
       "precision, so eyes inside the volume are handled exactly (rays enter on the near plane), "
@@ -110,7 +112,7 @@ void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
   auto program =
       ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", {{"MULTI_VIEW", "1"}});
   gl::Buffer cameras(params.size() * sizeof(double), params.data());
-  cameras.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  cameras.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_VIEW_CAMERAS);
   program->set("tiles", layout->tiles);
   program->set("tileSize", tile);
   auto images = gl::dispatchEntryExitPoints(*program, *vol, size, layout);

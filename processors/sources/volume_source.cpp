@@ -4,8 +4,8 @@
 #include <limits>
 
 #include "voxflow/core/evaluator.hpp"
-#include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_formats.hpp"
+#include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow {
@@ -49,7 +49,8 @@ VolumeSource::VolumeSource()
            "generator", "Where the volume comes from."),
       file("file", "File", FilePathProperty::Mode::Input, fileExtensions(),
            "Volume file, relative to the workspace (mode: file); a folder (ending in '/') of TIFF "
-           "slices or DICOM files. Formats: " + io::volumeFormatsText() + "."),
+           "slices or DICOM files. Formats: " +
+               io::volumeFormatsText() + "."),
       generator("generator", "Generator", generatorOptions(), "sphereShell",
                 "Synthetic volume to generate (mode: generator)."),
       dimensions("dimensions", "Dimensions", glm::ivec3(128), glm::ivec3(1), glm::ivec3(8192),

@@ -6,6 +6,7 @@
 
 #include "gl/gl_test_util.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/brick_pool.hpp"
 #include "voxflow/gl/volume_texture.hpp"
 #include "voxflow/io/volume_generators.hpp"
@@ -25,9 +26,9 @@ Probe probe(const Volume& vol, const gl::BrickPool& pool, const std::vector<glm:
   auto dense = gl::volumeTexture(vol, ctx, gl::filtersExactly(ctx));
   gl::Buffer in(positions.size() * sizeof(glm::vec4), positions.data());
   gl::Buffer out(positions.size() * 2 * sizeof(float));
-  in.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
-  out.bindBase(GL_SHADER_STORAGE_BUFFER, 1);
-  dense->texture->bind(2);
+  in.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_PROBE_POSITIONS);
+  out.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_PROBE_VALUES);
+  dense->texture->bind(gl::binding::TEX_VOLUME);
   pool.bind(*program, 3, 4);
   program->set("denseVolume", 2);
   program->set("denseValueMap", dense->valueMap);

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <regex>
+
 #include "gl/gl_test_util.hpp"
 #include "test_util.hpp"
 #include "voxflow/core/error.hpp"
@@ -100,11 +103,12 @@ VOXFLOW_INSTANTIATE_BACKENDS(Shaders);
 // one the compiler removed is not (it depends on the defines), and a live one is set.
 TEST_P(Shaders, UniformsNoSourceDeclaresAreErrors) {
   TempDir dir;
-  writeFile(dir / "u.comp",
-            "#version 450 core\nlayout(local_size_x = 1) in;\n"
-            "layout(std430, binding = 0) buffer B { float v[]; };\n"
-            "uniform float gain;\nuniform vec3 unused;\nlayout(location = 3) uniform int levels[4];\n"
-            "void main() { v[0] = gain * float(levels[1]); }\n");
+  writeFile(
+      dir / "u.comp",
+      "#version 450 core\nlayout(local_size_x = 1) in;\n"
+      "layout(std430, binding = 0) buffer B { float v[]; };\n"
+      "uniform float gain;\nuniform vec3 unused;\nlayout(location = 3) uniform int levels[4];\n"
+      "void main() { v[0] = gain * float(levels[1]); }\n");
   gl::ShaderCache cache(dir.path());
   auto p = cache.compute("u.comp");
   ASSERT_TRUE(gl::strictUniforms());
@@ -114,4 +118,34 @@ TEST_P(Shaders, UniformsNoSourceDeclaresAreErrors) {
   EXPECT_TRUE(p->declares("levels[2]"));
   const std::string m = errorMessage([&] { p->set("gian", 2.0f); });
   EXPECT_NE(m.find("uniform 'gian' is not declared in u.comp"), std::string::npos) << m;
+}
+
+// Binding points are defined once (voxflow/gl/bindings.hpp) and reach GLSL as #defines: no
+// shader under glsl/ and no C++ outside the gl module's own probes names one by a bare number.
+TEST(Shaders, BindingPointsAreNamed) {
+  namespace fs = std::filesystem;
+  const std::regex glslNumber(R"(binding\s*=\s*[0-9])");
+  const std::regex cppNumber(
+      R"((\bbind|bindImage)\(\s*[0-9]|bindBase\(\s*GL_[A-Z_]+\s*,\s*[0-9]|bind\([^;]*,\s*[0-9]+\s*,\s*[0-9])");
+  int shaders = 0, sources = 0;
+  for (const auto& e : fs::recursive_directory_iterator(voxflow::test::sourceDir() / "glsl")) {
+    if (!e.is_regular_file()) continue;
+    ++shaders;
+    const std::string text = voxflow::test::readFile(e.path());
+    EXPECT_FALSE(std::regex_search(text, glslNumber)) << e.path() << " binds by a bare number";
+  }
+  for (const char* top : {"processors", "modules", "integrations"}) {
+    for (const auto& e : fs::recursive_directory_iterator(voxflow::test::sourceDir() / top)) {
+      if (!e.is_regular_file() || e.path().extension() != ".cpp") continue;
+      if (e.path().string().find("modules/gl/src/") != std::string::npos &&
+          e.path().filename() != "entry_exit.cpp") {
+        continue;  // the gl module's self-contained probes and generic objects
+      }
+      ++sources;
+      const std::string text = voxflow::test::readFile(e.path());
+      EXPECT_FALSE(std::regex_search(text, cppNumber)) << e.path() << " binds by a bare number";
+    }
+  }
+  EXPECT_GT(shaders, 10);
+  EXPECT_GT(sources, 50);
 }

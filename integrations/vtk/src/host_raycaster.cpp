@@ -1,4 +1,5 @@
 #include "voxflow/vtk/host_raycaster.hpp"
+#include "voxflow/gl/bindings.hpp"
 
 #include <dlfcn.h>
 
@@ -239,7 +240,7 @@ void HostRaycaster::render(const View& view) {
   glViewport(view.origin.x, view.origin.y, view.size.x, view.size.y);
   program->use();
   program->set("viewportOrigin", view.origin);
-  texture->bind(0);
+  texture->bind(gl::binding::TEX_HOST_IMAGE);
   glBindSampler(0, 0);
   glBindVertexArray(gpu_->vao);
   glEnable(GL_BLEND);

@@ -1,4 +1,5 @@
 #include "voxflow/gl/entry_exit.hpp"
+#include "voxflow/gl/bindings.hpp"
 
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -32,8 +33,8 @@ EntryExitImages dispatchEntryExitPoints(const Program& program, const Volume& vo
       std::make_shared<Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
   auto exitTex =
       std::make_shared<Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(size, 1), GL_NEAREST);
-  entryTex->bindImage(0, GL_WRITE_ONLY);
-  exitTex->bindImage(1, GL_WRITE_ONLY);
+  entryTex->bindImage(binding::IMG_ENTRY_POINTS, GL_WRITE_ONLY);
+  exitTex->bindImage(binding::IMG_EXIT_POINTS, GL_WRITE_ONLY);
   program.dispatchCovering(glm::ivec3(size, 1), glm::ivec3(8, 8, 1));
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
   EntryExitImages out{imageFromTexture(entryTex, PixelFormat::RGBA32F),

@@ -1,5 +1,7 @@
 #include "voxflow/gl/shader.hpp"
 
+#include "voxflow/gl/bindings.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
@@ -60,6 +62,12 @@ void expandInto(const fs::path& root, const std::string& file, ExpandedSource& o
         out.text += "#define " + k + (v.empty() ? "" : " " + v) + "\n";
         out.lines.push_back({"<defines>", 0});
       }
+      // The binding points C++ binds by (voxflow/gl/bindings.hpp), under the same names.
+#define VOXFLOW_DEFINE_BINDING(name, value)                        \
+  out.text += "#define " #name " " + std::to_string(value) + "\n"; \
+  out.lines.push_back({"<bindings>", 0});
+      VOXFLOW_SHADER_BINDINGS(VOXFLOW_DEFINE_BINDING)
+#undef VOXFLOW_DEFINE_BINDING
       defines = nullptr;
     }
   }
@@ -124,7 +132,8 @@ std::atomic<bool> g_strictUniforms{true};
 
 // Uniform names declared in GLSL text: "uniform [qualifiers] type name[N];" (blocks skipped).
 void collectUniformNames(const std::string& text, std::set<std::string>& out) {
-  static const std::regex decl(R"(\buniform\s+((?:\w+\s+)+?)(\w+)\s*(?:\[[^\]]*\])?\s*(?:=[^;]*)?;)");
+  static const std::regex decl(
+      R"(\buniform\s+((?:\w+\s+)+?)(\w+)\s*(?:\[[^\]]*\])?\s*(?:=[^;]*)?;)");
   for (auto it = std::sregex_iterator(text.begin(), text.end(), decl); it != std::sregex_iterator();
        ++it) {
     out.insert((*it)[2].str());

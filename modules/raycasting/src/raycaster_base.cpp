@@ -1,4 +1,5 @@
 #include "voxflow/raycasting/raycaster_base.hpp"
+#include "voxflow/gl/bindings.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -252,8 +253,8 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (shading.get()) defines["SHADING"] = "1";
   const bool preIntegrated = classification.get() == "preintegrated";
   const bool fineShortSegments =
-      preIntegrated && hasPieceNarrowerThan(transferFunction.get(),
-                                            4.0 / (transferFunctionResolution.get() - 1));
+      preIntegrated &&
+      hasPieceNarrowerThan(transferFunction.get(), 4.0 / (transferFunctionResolution.get() - 1));
   const bool fullPrecision = volumePrecision.get() == "full";
   const bool nearest = volumeFilter.get() == "nearest";
   if (preIntegrated) {
@@ -440,16 +441,16 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     program.set("lightCoefficients",
                 glm::vec4(ambient.get(), diffuse.get(), specular.get(), shininess.get()));
   }
-  gl::imageTexture(*entryImg)->bind(0);
-  gl::imageTexture(*exitImg)->bind(1);
+  gl::imageTexture(*entryImg)->bind(gl::binding::TEX_ENTRY_POINTS);
+  gl::imageTexture(*exitImg)->bind(gl::binding::TEX_EXIT_POINTS);
   if (usePool) {
-    pool_->bind(program, 2, 4);
+    pool_->bind(program, gl::binding::TEX_VOLUME, gl::binding::TEX_PAGE_TABLE);
   } else {
-    volTex->texture->bind(2);
+    volTex->texture->bind(gl::binding::TEX_VOLUME);
   }
-  lut_->bind(3);
-  if (preIntegration_) preIntegration_->bind(5);
-  if (fineLut_) fineLut_->bind(6);
+  lut_->bind(gl::binding::TEX_TRANSFER_FUNCTION);
+  if (preIntegration_) preIntegration_->bind(gl::binding::TEX_PREINTEGRATION);
+  if (fineLut_) fineLut_->bind(gl::binding::TEX_FINE_TRANSFER_FUNCTION);
   if (nearest && !manualFiltering) {
     // A sampler on the volume's unit overrides the texture's linear filtering (the page table
     // on unit 4 is nearest anyway); publishOutput takes it off again.
@@ -457,9 +458,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
       nearest_ = std::make_shared<gl::Sampler>(GL_NEAREST);
       nearestContext_ = glctx.identity();
     }
-    nearest_->bind(2);
+    nearest_->bind(gl::binding::TEX_VOLUME);
   }
-  d.output->bindImage(0, GL_WRITE_ONLY);
+  d.output->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
   return d;
 }
 
@@ -471,7 +472,7 @@ void RaycasterBase::finishDispatch(const Dispatch& d) {
 void RaycasterBase::publishOutput(const Dispatch& d) {
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);
-  gl::Sampler::unbind(2);
+  gl::Sampler::unbind(gl::binding::TEX_VOLUME);
   auto out = gl::imageFromTexture(d.output, d.format);
   // The rendering holds the views its entry points hold (a quilt stays a quilt downstream).
   if (auto e = entry.data()) out->setViewLayout(e->viewLayout());
