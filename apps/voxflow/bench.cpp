@@ -143,7 +143,7 @@ struct Row {
   std::vector<std::string> assignments;  // one per sweep, in --sweep order
   int views = 0, frames = 0;
   Stats wall, gpu;
-  double rmse = 0, psnr = 0, maxAbs = 0, failFraction = 0;
+  double rmse = 0, psnr = 0, maxAbs = 0, meanAbs = 0, failFraction = 0;
   double speedup = NAN;           // baseline median wall time / this one's
   double maxAbsVsBaseline = NAN;  // largest per-channel difference to the baseline's image
   double peakRssMiB = 0;
@@ -346,10 +346,11 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
       for (const auto& m : errors[p]) {
         r.rmse += m.rmse / static_cast<double>(errors[p].size());
         r.maxAbs = std::max(r.maxAbs, m.maxAbs);
+        r.meanAbs += m.meanAbs / static_cast<double>(errors[p].size());
         r.failFraction += m.failFraction() / static_cast<double>(errors[p].size());
       }
       r.psnr = r.rmse > 0 ? 20.0 * std::log10(1.0 / r.rmse) : INFINITY;
-      if (!withReference) r.rmse = r.psnr = r.maxAbs = r.failFraction = NAN;
+      if (!withReference) r.rmse = r.psnr = r.maxAbs = r.meanAbs = r.failFraction = NAN;
       for (const CachedReference* c : usedReferences[p]) {
         r.referenceRate =
             std::isnan(r.referenceRate) ? c->ref.rate : std::max(r.referenceRate, c->ref.rate);
@@ -373,7 +374,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   // CSV and JSON.
   std::ostringstream csv, json;
   csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
-         "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,fail_fraction_1_255,"
+         "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,mean_abs,fail_fraction_1_255,"
          "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline,reference_rate,"
          "reference_error_estimate,reference_converged\n";
   json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
@@ -392,10 +393,10 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     csv << r.raycaster << "," << r.type << ",\"" << r.config << "\"," << r.views << "," << r.frames
         << "," << r.wall.median << "," << r.wall.min << "," << r.wall.max << "," << r.gpu.median
         << "," << r.gpu.min << "," << r.gpu.max << "," << csvNumber(r.rmse) << ","
-        << csvNumber(r.psnr) << "," << csvNumber(r.maxAbs) << "," << csvNumber(r.failFraction)
-        << "," << r.peakRssMiB << "," << r.gpuBytes << "," << csvNumber(r.speedup) << ","
-        << csvNumber(r.maxAbsVsBaseline) << "," << csvNumber(r.referenceRate) << ","
-        << csvNumber(r.referenceError) << ","
+        << csvNumber(r.psnr) << "," << csvNumber(r.maxAbs) << "," << csvNumber(r.meanAbs) << ","
+        << csvNumber(r.failFraction) << "," << r.peakRssMiB << "," << r.gpuBytes << ","
+        << csvNumber(r.speedup) << "," << csvNumber(r.maxAbsVsBaseline) << ","
+        << csvNumber(r.referenceRate) << "," << csvNumber(r.referenceError) << ","
         << (withReference ? (r.referenceConverged ? "yes" : "no") : "") << "\n";
     json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
          << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
@@ -407,7 +408,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
          << ", \"min\": " << r.gpu.min << ", \"max\": " << r.gpu.max
          << "}, \"rmse\": " << jsonNumber(r.rmse)
          << ", \"psnr_db\": " << jsonNumber(std::isinf(r.psnr) ? 999.0 : r.psnr)
-         << ", \"max_abs\": " << jsonNumber(r.maxAbs)
+         << ", \"max_abs\": " << jsonNumber(r.maxAbs) << ", \"mean_abs\": " << jsonNumber(r.meanAbs)
          << ", \"fail_fraction\": " << jsonNumber(r.failFraction)
          << ", \"peak_rss_mib\": " << r.peakRssMiB << ", \"gpu_bytes\": " << r.gpuBytes
          << ", \"speedup_vs_baseline\": " << jsonNumber(r.speedup)
@@ -429,8 +430,8 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
 
   out << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
       << std::setw(10) << "wall ms" << std::setw(10) << "gpu ms" << std::setw(11) << "RMSE"
-      << std::setw(9) << "PSNR" << std::setw(10) << "max/255" << std::setw(10) << "ref rate"
-      << std::setw(12) << "ref err/255";
+      << std::setw(9) << "PSNR" << std::setw(10) << "max/255" << std::setw(10) << "mean/255"
+      << std::setw(10) << "ref rate" << std::setw(12) << "ref err/255";
   if (baseline) out << std::setw(10) << "speed-up" << std::setw(14) << "vs base /255";
   out << "\n";
   for (const Row& r : rows) {
@@ -438,8 +439,9 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         << (r.config.empty() ? "(as shipped)" : r.config) << std::right << std::fixed
         << std::setprecision(2) << std::setw(10) << r.wall.median << std::setw(10) << r.gpu.median
         << std::setprecision(6) << std::setw(11) << r.rmse << std::setprecision(1) << std::setw(9)
-        << r.psnr << std::setw(10) << r.maxAbs * 255.0 << std::setprecision(0) << std::setw(10)
-        << r.referenceRate << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0
+        << r.psnr << std::setw(10) << r.maxAbs * 255.0 << std::setprecision(3) << std::setw(10)
+        << r.meanAbs * 255.0 << std::setprecision(0) << std::setw(10) << r.referenceRate
+        << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0
         << (withReference && !r.referenceConverged ? " (not converged)" : "");
     if (baseline) {
       out << std::setprecision(2) << std::setw(10) << r.speedup << std::setprecision(3)

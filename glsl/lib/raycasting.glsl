@@ -118,46 +118,50 @@ void compositeCompensated(inout RayState st, vec3 color, float alpha) {
 }
 
 #ifdef PREINTEGRATED
-// The pre-integrated table: N x N entries at normalised values i / (N - 1), front along x and
-// back along y (voxflow::TransferFunction::preIntegratedTable).
-layout(binding = TEX_PREINTEGRATION) uniform sampler2D preIntegrationTable;
+// The transfer function's prefix integrals at prefixSize values i / (prefixSize - 1), in double
+// (voxflow::TransferFunction::prefixIntegrals): entry 2i holds (integral of colour * tau,
+// integral of tau) over [0, i / (prefixSize - 1)], entry 2i + 1 (integral of the colour over
+// opaque stretches, their length). Between values they are interpolated linearly (tau constant
+// over an entry), so any segment's integral is a difference of two interpolated prefixes: no
+// N x N table whose bilinear lookup would smear features one or two entries wide, and no limit
+// on how narrow a segment or a feature may be (docs/accuracy.md).
+layout(std430, binding = SSBO_TF_PREFIX) readonly buffer TransferFunctionPrefix {
+  dvec4 tfPrefix[];
+};
+uniform int prefixSize;
 
-vec4 tableEntry(float front, float back) {
-  float n = float(transferFunctionSize);
-  vec2 uv = (vec2(front, back) * (n - 1.0) + 0.5) / n;
-  return texture(preIntegrationTable, uv);
+// The classification of [lo, hi] inside [0, 1] (lo <= hi).
+vec4 insideSegment(float loF, float hiF) {
+  double last = double(prefixSize - 1);
+  double x0 = double(loF) * last, x1 = double(hiF) * last;
+  int i0 = min(int(x0), prefixSize - 2), i1 = min(int(x1), prefixSize - 2);
+  double w0 = x0 - double(i0), w1 = x1 - double(i1);
+  dvec4 d0 = mix(tfPrefix[2 * i0], tfPrefix[2 * i0 + 2], w0);
+  dvec4 d1 = mix(tfPrefix[2 * i1], tfPrefix[2 * i1 + 2], w1);
+  dvec4 depth = d1 - d0;
+  double len = (x1 - x0) / last;
+  bool point = !(x1 - x0 > 1.0e-6);
+  if (point) depth = (tfPrefix[2 * i0 + 2] - tfPrefix[2 * i0]) * last;  // tau of the entry
+#ifdef TF_OPAQUE
+  dvec4 o0 = mix(tfPrefix[2 * i0 + 1], tfPrefix[2 * i0 + 3], w0);
+  dvec4 o1 = mix(tfPrefix[2 * i1 + 1], tfPrefix[2 * i1 + 3], w1);
+  dvec4 opaque = point ? tfPrefix[2 * i0 + 3] - tfPrefix[2 * i0 + 1] : o1 - o0;
+  double opaqueShare = point ? opaque.w * last : opaque.w / len;
+  if (opaqueShare > 1.0e-9) return vec4(vec3(opaque.xyz / opaque.w), 1.0e30);
+#endif
+  double mean = point ? depth.w : depth.w / len;
+  vec3 color = depth.w > 0.0 ? vec3(clamp(depth.xyz / depth.w, 0.0, 1.0)) : vec3(0.0);
+  return vec4(color, float(max(mean, 0.0)));
 }
 
-// The segment from value `front` to `back`: the table over the part inside [0, 1], the end
-// entries' constant classification (uniforms: no fetch) over what lies beyond (the transfer
-// function is constant there), combined by optical depth; no branch there (SIMD drivers would
-// run both sides). With narrow pieces, segments shorter than two entries take the fine LUT.
+// The segment from value `front` to `back`: the prefix integrals over the part inside [0, 1],
+// the end entries' constant classification (uniforms: no fetch) over what lies beyond (the
+// transfer function is constant there), combined by optical depth.
 uniform vec4 tfBelow;  // classify(0)
 uniform vec4 tfAbove;  // classify(1)
-#ifdef FINE_SHORT_SEGMENTS
-// The transfer function's colour and optical depth at fineLutSize values (as the LUT), for
-// segments shorter than two table entries: the table's bilinear interpolation smears features
-// one or two entries wide, and short segments (high rates, refined chords, rays along an
-// iso-surface) consist of little else; Simpson's rule on this LUT integrates them instead.
-// Compiled in only where the transfer function has such narrow pieces.
-layout(binding = TEX_FINE_TRANSFER_FUNCTION) uniform sampler2D fineTransferFunction;
-uniform int fineLutSize;
-vec4 fineClassify(float v) {
-  float n = float(fineLutSize);
-  return texture(fineTransferFunction, vec2((clamp(v, 0.0, 1.0) * (n - 1.0) + 0.5) / n, 0.5));
-}
-#endif
 vec4 classifySegment(float front, float back) {
   float lo = min(front, back), hi = max(front, back);
-#ifdef FINE_SHORT_SEGMENTS
-  if ((hi - lo) * float(transferFunctionSize - 1) < 2.0) {
-    vec4 a = fineClassify(front), m = fineClassify(0.5 * (front + back)), b = fineClassify(back);
-    float depth = (a.a + 4.0 * m.a + b.a) / 6.0;
-    vec3 color = (a.a * a.rgb + 4.0 * m.a * m.rgb + b.a * b.rgb) / max(6.0 * depth, 1.0e-30);
-    return vec4(depth > 0.0 ? color : m.rgb, depth);
-  }
-#endif
-  vec4 mid = tableEntry(clamp(front, 0.0, 1.0), clamp(back, 0.0, 1.0));
+  vec4 mid = insideSegment(clamp(lo, 0.0, 1.0), clamp(hi, 0.0, 1.0));
   // The shares of the segment below, inside and above [0, 1] (all inside when front == back).
   float len = max(hi - lo, 1.0e-30);
   float below = clamp((min(hi, 0.0) - lo) / len, 0.0, 1.0);

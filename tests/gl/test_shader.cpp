@@ -36,7 +36,13 @@ TEST(ShaderSource, IncludesAndDefinesKeepALineMap) {
   EXPECT_NE(src.text.find("float twice"), std::string::npos);
   EXPECT_EQ(src.locate(1), "good.comp:1");
   EXPECT_EQ(src.locate(2), "<defines>:0");
-  EXPECT_EQ(src.locate(5), "lib/util.glsl:2");
+  // Then the binding points (voxflow/gl/bindings.hpp), one line each.
+  int bindings = 0;
+  for (const auto& l : src.lines) bindings += l.file == "<bindings>";
+  EXPECT_GT(bindings, 10);
+  EXPECT_EQ(src.locate(3), "<bindings>:0");
+  EXPECT_NE(src.text.find("#define TEX_VOLUME 2\n"), std::string::npos);
+  EXPECT_EQ(src.locate(5 + bindings), "lib/util.glsl:2");
   EXPECT_THROW(gl::expandShaderSource(dir.path(), "missing.comp", {}), Error);
 }
 

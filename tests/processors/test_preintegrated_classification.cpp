@@ -94,21 +94,34 @@ TEST(PreIntegration, OpaqueIntervalsAreOpaqueAndPointsOfAlphaOneAreIntegrable) {
   EXPECT_NEAR(ramp.depth, 1.0, 1e-9);
 }
 
-TEST(PreIntegration, TheTableHoldsTheSegmentIntegralsAtItsValues) {
+// The prefix integrals the GL casters difference: at the table's values, a difference of two
+// entries is the segment's exact integral (depth and colour), an opaque interval shows in the
+// opaque part, and a TF without one has an empty opaque part.
+TEST(PreIntegration, PrefixIntegralsDifferenceToTheSegmentIntegrals) {
   const TransferFunction tf = narrowPeaks();
-  const int n = 64;
-  const auto table = tf.preIntegratedTable(n);
-  ASSERT_EQ(table.size(), static_cast<std::size_t>(n * n));
-  for (int k = 0; k < n; k += 7) {
-    for (int i = 0; i < n; i += 5) {
-      const auto s = tf.integrateSegment(i / 63.0, k / 63.0);
-      const glm::vec4 e = table[static_cast<std::size_t>(k * n + i)];
-      EXPECT_NEAR(e.a, s.depth, 1e-5 * (1.0 + s.depth)) << i << " " << k;
-      if (s.depth > 1e-4) {
-        EXPECT_NEAR(e.r, s.color.r, 1e-4);
+  const int n = 1024;
+  const auto prefix = tf.prefixIntegrals(n);
+  ASSERT_EQ(prefix.size(), static_cast<std::size_t>(2 * n));
+  EXPECT_FALSE(tf.hasOpaqueInterval());
+  for (int i = 0; i < n; i += 37) {
+    for (int k = i + 1; k < n; k += 53) {
+      const double lo = i / double(n - 1), hi = k / double(n - 1);
+      const auto s = tf.integrateSegment(lo, hi);
+      const glm::dvec4 d =
+          prefix[static_cast<std::size_t>(2 * k)] - prefix[static_cast<std::size_t>(2 * i)];
+      EXPECT_NEAR(d.w / (hi - lo), s.depth, 1e-9 * (1.0 + s.depth)) << i << " " << k;
+      if (s.depth > 1e-6) {
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(d[c] / d.w, s.color[c], 1e-9);
       }
+      EXPECT_EQ(prefix[static_cast<std::size_t>(2 * k + 1)].w, 0.0);
     }
   }
+  const TransferFunction opaque(
+      {{0.0, {1, 0, 0, 0}}, {0.5, {1, 0, 0, 1}}, {0.6, {0, 1, 0, 1}}, {0.7, {0, 1, 0, 0}}});
+  EXPECT_TRUE(opaque.hasOpaqueInterval());
+  const auto p = opaque.prefixIntegrals(11);
+  EXPECT_NEAR(p[2 * 10 + 1].w, 0.1, 1e-12);                    // the opaque length [0.5, 0.6]
+  EXPECT_NEAR(p[2 * 10 + 1].x / p[2 * 10 + 1].w, 0.5, 1e-12);  // its mean red
 }
 
 namespace {
@@ -196,8 +209,8 @@ TEST_P(PreIntegratedCasters, NarrowPeaksConvergeWherePointSamplingDoesNot) {
 
 // Refined (adaptive refinement: stretches follow the trilinear field), pre-integration at one
 // sample per voxel resolves what point sampling and plain pre-integration need many samples for:
-// within 2/255 of the converged reference with a 2048-entry table, where plain pre-integration
-// is tens of /255 off at rate 1. And the GL casters' refinement integrates what the reference's
+// within 1/255 of the converged reference, where plain pre-integration is tens of /255 off at
+// rate 1. And the GL casters' refinement integrates what the reference's
 // does at the same rate and tolerance (its own implementation, in double, with exact integrals).
 TEST_P(PreIntegratedCasters, RefinedStretchesConvergeAtOneSamplePerVoxel) {
   auto vol = io::generateVolume(io::VolumeGenerator::Blob, {40, 40, 40}, VoxelFormat::U8, 1);
@@ -227,12 +240,12 @@ TEST_P(PreIntegratedCasters, RefinedStretchesConvergeAtOneSamplePerVoxel) {
     std::cout << sampling << ", rate 1: refined max " << refined.maxAbs * 255.0 << "/255 mean "
               << refined.meanAbs * 255.0 << "/255; plain max " << plain.maxAbs * 255.0
               << "/255 mean " << plain.meanAbs * 255.0 << "/255\n";
-    EXPECT_LE(refined.maxAbs, 2.0 / 255.0) << sampling;
-    EXPECT_LE(refined.meanAbs, 0.1 / 255.0) << sampling;
+    EXPECT_LE(refined.maxAbs, 1.0 / 255.0) << sampling;
+    EXPECT_LE(refined.meanAbs, 0.05 / 255.0) << sampling;
     EXPECT_GT(plain.maxAbs, 10.0 * refined.maxAbs);
   }
-  // Against the reference refined the same way at the same rate: what is left is the table's
-  // interpolation (the reference integrates the transfer function exactly) and float rounding.
+  // Against the reference refined the same way at the same rate: what is left is float rounding
+  // and tau taken constant over each of the 65536 prefix entries.
   rig.brute->volumeSampling.set("dense");
   for (int refinement : {3, 12}) {
     rig.brute->refinement.set(refinement);
@@ -243,8 +256,8 @@ TEST_P(PreIntegratedCasters, RefinedStretchesConvergeAtOneSamplePerVoxel) {
         *rig.bruteImage->image, *reference::renderReferenceImage(d, reference::optionsMatching(d)));
     std::cout << "refinement " << refinement
               << " against the reference refined alike: " << same.summary() << "\n";
-    EXPECT_LE(same.maxAbs, 2.0 / 255.0) << refinement;
-    EXPECT_LE(same.meanAbs, 0.05 / 255.0) << refinement;
+    EXPECT_LE(same.maxAbs, 0.1 / 255.0) << refinement;
+    EXPECT_LE(same.meanAbs, 0.01 / 255.0) << refinement;
   }
 }
 

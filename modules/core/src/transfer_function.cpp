@@ -198,34 +198,28 @@ TransferFunction::Segment TransferFunction::integrateSegment(double front, doubl
   return meanOf(integrateRange(points_, lo, hi), hi - lo, glm::dvec3(evaluate(0.5 * (lo + hi))));
 }
 
-std::vector<glm::vec4> TransferFunction::preIntegratedTable(int size) const {
+std::vector<glm::dvec4> TransferFunction::prefixIntegrals(int size) const {
   const std::size_t n = static_cast<std::size_t>(std::max(size, 2));
   const double step = 1.0 / static_cast<double>(n - 1);
-  std::vector<RangeIntegral> prefix(n);  // integrals over [0, i * step]
+  std::vector<glm::dvec4> out(2 * n, glm::dvec4(0.0));
+  RangeIntegral sum;
   for (std::size_t i = 1; i < n; ++i) {
-    prefix[i] = prefix[i - 1];
-    prefix[i] +=
+    sum +=
         integrateRange(points_, static_cast<double>(i - 1) * step, static_cast<double>(i) * step);
+    out[2 * i] = glm::dvec4(sum.colorDepth, sum.depth);
+    out[2 * i + 1] = glm::dvec4(sum.opaqueColor, sum.opaqueLength);
   }
-  std::vector<Segment> diagonal(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    diagonal[i] = points_.empty() ? Segment{} : pointClass(*this, static_cast<double>(i) * step);
-  }
-  std::vector<glm::vec4> table(n * n);
-  for (std::size_t k = 0; k < n; ++k) {
-    for (std::size_t i = 0; i < n; ++i) {
-      Segment s;
-      if (i == k || points_.empty()) {
-        s = diagonal[i];
-      } else {
-        const std::size_t lo = std::min(i, k), hi = std::max(i, k);
-        s = meanOf(prefix[hi] - prefix[lo], static_cast<double>(hi - lo) * step,
-                   0.5 * (diagonal[lo].color + diagonal[hi].color));
-      }
-      table[k * n + i] = glm::vec4(glm::vec3(s.color), static_cast<float>(s.depth));
+  return out;
+}
+
+bool TransferFunction::hasOpaqueInterval() const {
+  for (std::size_t i = 1; i < points_.size(); ++i) {
+    if (points_[i - 1].color.a >= 1.0 && points_[i].color.a >= 1.0 &&
+        points_[i].value > points_[i - 1].value) {
+      return true;
     }
   }
-  return table;
+  return !points_.empty() && (points_.front().color.a >= 1.0 || points_.back().color.a >= 1.0);
 }
 
 TransferFunction defaultTransferFunction() {

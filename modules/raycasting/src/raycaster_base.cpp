@@ -15,24 +15,13 @@
 namespace voxflow {
 
 namespace {
-// Refined chords follow the trilinear field to a tenth of a pre-integration table entry: at a
-// half entry the chords' error still showed at one-entry-wide TF features (docs/accuracy.md).
-constexpr double kRefineToleranceEntries = 0.1;
-// Pre-integrated segments shorter than two table entries are integrated by Simpson's rule on a
-// LUT this fine (the largest 2D texture width GL 4.5 guarantees): bilinear table lookups smear
-// features one or two entries wide, which short segments (high rates, refined chords, rays along
-// an iso-surface) are dominated by.
-constexpr int kFineLutSize = 16384;
-
-// True where the transfer function changes over a piece narrower than `width` (normalised
-// value): only then do short segments need the fine LUT (the shader carries it only then).
-bool hasPieceNarrowerThan(const TransferFunction& tf, double width) {
-  const auto& p = tf.points();
-  for (std::size_t i = 1; i < p.size(); ++i) {
-    if (p[i].value - p[i - 1].value < width && p[i].color != p[i - 1].color) return true;
-  }
-  return false;
-}
+// Refined chords follow the trilinear field to 1e-6 of the value range: at 5e-5 the chords' own
+// error still showed (3/255) on rays that run along a narrow feature's iso-surface, and the
+// chords cost little against the pieces' fetches (docs/accuracy.md).
+constexpr double kRefineTolerance = 1.0e-6;
+// Entries of the prefix integrals pre-integrated casters difference (2 x 32 bytes each: 4 MiB):
+// tau is constant over an entry, 1/65535 of the value range.
+constexpr int kPrefixSize = 65536;
 }  // namespace
 
 RaycasterBase::RaycasterBase()
@@ -88,8 +77,8 @@ RaycasterBase::RaycasterBase()
           {{"pointwise", "the transfer function at each sample's value"},
            {"preintegrated",
             "the transfer function integrated over the values between consecutive samples "
-            "(an N x N table for TF resolution N, at most 2048): narrow transfer-function "
-            "features are resolved at any step"}},
+            "(prefix integrals in double): narrow transfer-function features are resolved at "
+            "any step"}},
           "pointwise",
           "How samples are classified (docs/accuracy.md). Pre-integrated converges at second "
           "order in the step for any transfer function; point sampling misses TF features "
@@ -110,7 +99,7 @@ RaycasterBase::RaycasterBase()
           "Pre-integrated only: 1 is off; 3, 6, ..., 48 follow the trilinear field between two "
           "samples instead of taking it as linear: each step is cut at the voxel-cell faces it "
           "crosses and each piece into up to this many chords, as many as the piece's curvature "
-          "needs to stay within a tenth of a TF-table entry. Resolves TF features narrower than "
+          "needs to stay within 1e-6 of the value range. Resolves TF features narrower than "
           "a voxel's value change at rate 1; costs about three fetches per piece "
           "(docs/accuracy.md).",
           InvalidationLevel::Resources) {
@@ -154,9 +143,7 @@ RenderDescription RaycasterBase::renderDescription() const {
   return d;
 }
 
-double RaycasterBase::refineTolerance() const {
-  return kRefineToleranceEntries / (transferFunctionResolution.get() - 1);
-}
+double RaycasterBase::refineTolerance() const { return kRefineTolerance; }
 
 void RaycasterBase::checkSettings() const {
   auto where = [this](const Property& p) {
@@ -166,13 +153,6 @@ void RaycasterBase::checkSettings() const {
     return c;
   };
   const bool preIntegrated = classification.get() == "preintegrated";
-  if (preIntegrated && transferFunctionResolution.get() > 2048) {
-    throw Error(
-        "classification preintegrated needs transferFunctionResolution <= 2048 (its "
-        "table has N x N entries), got " +
-            std::to_string(transferFunctionResolution.get()),
-        where(transferFunctionResolution));
-  }
   const int r = refinement.get();
   if (r == 1) return;
   if (!preIntegrated) {
@@ -252,15 +232,12 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   checkSettings();
   if (shading.get()) defines["SHADING"] = "1";
   const bool preIntegrated = classification.get() == "preintegrated";
-  const bool fineShortSegments =
-      preIntegrated &&
-      hasPieceNarrowerThan(transferFunction.get(), 4.0 / (transferFunctionResolution.get() - 1));
   const bool fullPrecision = volumePrecision.get() == "full";
   const bool nearest = volumeFilter.get() == "nearest";
   if (preIntegrated) {
     defines["PREINTEGRATED"] = "1";
     if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
-    if (fineShortSegments) defines["FINE_SHORT_SEGMENTS"] = "1";
+    if (transferFunction.get().hasOpaqueInterval()) defines["TF_OPAQUE"] = "1";
   }
   // A driver that ends loops early would cut long rays short without a word: refuse instead.
   if (const int limit = gl::loopIterationLimit(glctx); limit > 0) {
@@ -381,30 +358,14 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
   if (preIntegrated) {
-    const bool fresh = !preIntegration_ || preIntegration_->size().x != lutSize ||
-                       preIntegrationContext_ != glctx.identity();
-    if (fresh) {
-      preIntegration_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F,
-                                                      glm::ivec3(lutSize, lutSize, 1), GL_LINEAR);
-      preIntegrationContext_ = glctx.identity();
-    }
-    const bool newTf = fresh || !(preIntegrationTf_ == transferFunction.get());
-    if (newTf) {
-      const auto table = transferFunction.get().preIntegratedTable(lutSize);
-      preIntegration_->upload(GL_RGBA, GL_FLOAT, table.data());
-      preIntegrationTf_ = transferFunction.get();
-    }
-    if (!fineShortSegments) {
-      fineLut_.reset();
-    } else if (newTf || !fineLut_) {
-      fineLut_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F,
-                                               glm::ivec3(kFineLutSize, 1, 1), GL_LINEAR);
-      const auto fine = transferFunction.get().opticalDepthLut(kFineLutSize);
-      fineLut_->upload(GL_RGBA, GL_FLOAT, fine.data());
+    if (!prefix_ || prefixContext_ != glctx.identity() || !(prefixTf_ == transferFunction.get())) {
+      const auto prefix = transferFunction.get().prefixIntegrals(kPrefixSize);
+      prefix_ = std::make_shared<gl::Buffer>(prefix.size() * sizeof(glm::dvec4), prefix.data());
+      prefixContext_ = glctx.identity();
+      prefixTf_ = transferFunction.get();
     }
   } else {
-    preIntegration_.reset();
-    fineLut_.reset();
+    prefix_.reset();
   }
 
   d.format = rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
@@ -425,7 +386,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (preIntegrated) {
     program.set("tfBelow", lutData.front());
     program.set("tfAbove", lutData.back());
-    if (fineShortSegments) program.set("fineLutSize", kFineLutSize);
+    program.set("prefixSize", kPrefixSize);
     if (refinement.get() > 1) {
       program.set("maxSubsteps", refinement.get());
       program.set("volumeDims", vol->dimensions());
@@ -449,8 +410,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     volTex->texture->bind(gl::binding::TEX_VOLUME);
   }
   lut_->bind(gl::binding::TEX_TRANSFER_FUNCTION);
-  if (preIntegration_) preIntegration_->bind(gl::binding::TEX_PREINTEGRATION);
-  if (fineLut_) fineLut_->bind(gl::binding::TEX_FINE_TRANSFER_FUNCTION);
+  if (prefix_) prefix_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_TF_PREFIX);
   if (nearest && !manualFiltering) {
     // A sampler on the volume's unit overrides the texture's linear filtering (the page table
     // on unit 4 is nearest anyway); publishOutput takes it off again.

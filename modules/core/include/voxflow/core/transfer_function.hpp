@@ -43,10 +43,13 @@ class TransferFunction {
     double depth = 0.0;
   };
   Segment integrateSegment(double front, double back) const;
-  // The size x size table of integrateSegment(i / (size - 1), k / (size - 1)) at index
-  // k * size + i (front i along x, back k along y), RGB colour and A depth as in
-  // opticalDepthLut; built from prefix integrals at the table's values (Lum, Wilson & Ma 2004).
-  std::vector<glm::vec4> preIntegratedTable(int size) const;
+  // Prefix integrals over [0, i / (size - 1)], two per value i: (integral of colour * tau,
+  // integral of tau) and (integral of the colour over opaque stretches, their length), in double
+  // so that the GL casters can difference them for any segment (docs/accuracy.md).
+  std::vector<glm::dvec4> prefixIntegrals(int size) const;
+  // True where alpha is 1 over an interval (or at an end, which the function keeps beyond it):
+  // segments there are opaque, and prefixIntegrals' opaque part is needed.
+  bool hasOpaqueInterval() const;
 
   static constexpr float kOpaqueDepth = 1.0e30f;
 

@@ -12,13 +12,12 @@
   X(TEX_VOLUME, 2)                                                                          \
   X(TEX_TRANSFER_FUNCTION, 3)                                                               \
   X(TEX_PAGE_TABLE, 4)                                                                      \
-  X(TEX_PREINTEGRATION, 5)                                                                  \
-  X(TEX_FINE_TRANSFER_FUNCTION, 6)                                                          \
   X(IMG_OUTPUT, 0)                                                                          \
   X(IMG_STATISTICS, 1)                                                                      \
   X(SSBO_OCTREE_NODES, 0)                                                                   \
   X(SSBO_BVH_NODES, 0)                                                                      \
   X(SSBO_BVH_BOXES, 1)                                                                      \
+  X(SSBO_TF_PREFIX, 3)                                                                      \
   /* the light-field caster: brick passes and the composite */                              \
   X(SSBO_LF_JOBS, 0)                                                                        \
   X(SSBO_LF_SUB_BUFFERS, 1)                                                                 \

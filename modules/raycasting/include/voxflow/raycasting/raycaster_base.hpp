@@ -64,7 +64,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Throws where properties contradict each other whatever the data (refinement without
   // pre-integration, a pre-integration table too large, ...): validate and every render check it.
   void checkSettings() const;
-  // The chords' tolerance of adaptive refinement (normalised value): a tenth of a table entry.
+  // The chords' tolerance of adaptive refinement (normalised value).
   double refineTolerance() const;
 
   // Adds the shared ports (volume, entry, exit, image) and properties, in that order.
@@ -106,10 +106,9 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Caches key on identities (core/identity.hpp), never on addresses.
   std::shared_ptr<gl::Texture> lut_;
   std::uint64_t lutContext_ = 0;
-  std::shared_ptr<gl::Texture> preIntegration_;  // classification: preintegrated
-  std::shared_ptr<gl::Texture> fineLut_;         // its short segments (kFineLutSize entries)
-  std::uint64_t preIntegrationContext_ = 0;
-  TransferFunction preIntegrationTf_;
+  std::shared_ptr<gl::Buffer> prefix_;  // classification preintegrated: prefix integrals
+  std::uint64_t prefixContext_ = 0;
+  TransferFunction prefixTf_;
   std::shared_ptr<gl::BrickPool> pool_;
   std::shared_ptr<gl::Sampler> nearest_;  // volumeFilter: nearest
   std::uint64_t nearestContext_ = 0;
