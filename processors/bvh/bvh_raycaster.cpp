@@ -30,10 +30,12 @@ const ProcessorInfo& BvhRaycaster::processorInfo() {
 
 BvhRaycaster::BvhRaycaster()
     : clustering("clustering", "Clustering",
-                 {{"runs", "merge runs of active bricks along x, then y, then z (fewest boxes)"},
-                  {"greedyCubes", "the thesis's greedy cubes, largest first (Algorithm 3)"},
-                  {"off", "one box per active brick"}},
-                 "runs", "How the active bricks become the BVH's boxes."),
+                 {{Clustering::Runs, "runs",
+                   "merge runs of active bricks along x, then y, then z (fewest boxes)"},
+                  {Clustering::GreedyCubes, "greedyCubes",
+                   "the thesis's greedy cubes, largest first (Algorithm 3)"},
+                  {Clustering::Off, "off", "one box per active brick"}},
+                 Clustering::Runs, "How the active bricks become the BVH's boxes."),
       maxLeafBoxes("maxLeafBoxes", "Boxes per BVH leaf", 2, 1, 16,
                    "At most this many boxes in a BVH leaf."),
       traversalStatistics("traversalStatistics", "Traversal statistics", false,
@@ -63,9 +65,9 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
     const ess::BrickStatistics& grid = *info->stats;
     bvh::ClusterStatistics cs;
     std::vector<bvh::CellBox> boxes;
-    if (clustering.get() == "runs") {
+    if (clustering.value() == Clustering::Runs) {
       boxes = bvh::clusterRuns(grid.gridDims, info->active, &cs);
-    } else if (clustering.get() == "greedyCubes") {
+    } else if (clustering.value() == Clustering::GreedyCubes) {
       boxes = bvh::clusterGreedyCubes(grid.gridDims, info->active, &cs);
     } else {
       boxes = bvh::boxPerCell(grid.gridDims, info->active, &cs);

@@ -28,7 +28,8 @@ class BvhRaycaster : public RaycasterBase {
       "With traversalStatistics on: per pixel, R = boxes entered, G = BVH nodes visited, B = "
       "samples taken, A = 1 (RGBA32F; export as EXR to keep the counts)."};
 
-  OptionProperty clustering;
+  enum class Clustering { Runs, GreedyCubes, Off };
+  EnumProperty<Clustering> clustering;
   IntProperty maxLeafBoxes;
   BoolProperty traversalStatistics;
 

@@ -183,7 +183,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   // Pre-integrated only: which bricks are active (a pass takes the sample after its last one
   // when that sample's brick has no pass of its own).
   std::unique_ptr<gl::Buffer> activeBuffer;
-  if (classification.get() == "preintegrated") {
+  if (classification.value() == Classification::PreIntegrated) {
     std::vector<std::uint32_t> activeBits((info->active.size() + 31) / 32 + 1, 0u);
     for (std::size_t b = 0; b < info->active.size(); ++b) {
       if (info->active[b]) activeBits[b / 32] |= 1u << (b % 32);
@@ -231,7 +231,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   stats_.compositeMs = msSince(t2);
   if (ctx.log) {
     char upload[96] = "";
-    if (volumeSampling.get() == "pool") {
+    if (volumeSampling.value() == VolumeSampling::Pool) {
       std::snprintf(upload, sizeof upload, "%zu bricks %s (%.1f MB, %.1f ms), ",
                     stats_.uploadedBricks, stats_.streamed ? "streamed" : "uploaded",
                     static_cast<double>(stats_.uploadedBytes) / 1e6, stats_.uploadMs);

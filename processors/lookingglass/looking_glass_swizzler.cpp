@@ -14,19 +14,26 @@ namespace voxflow {
 
 namespace {
 
+// The device option besides the presets (the option list is the preset table's, so a string).
+constexpr const char* kCalibrationFileDevice = "file";
+
 std::vector<OptionProperty::Option> deviceOptions() {
   std::vector<OptionProperty::Option> o;
   for (const auto& p : lookingglass::devicePresets()) o.push_back({p.id, p.name});
-  o.push_back({"file", "the calibration in calibrationFile (a panel's own visual.json)"});
+  o.push_back(
+      {kCalibrationFileDevice, "the calibration in calibrationFile (a panel's own visual.json)"});
   return o;
 }
 
-std::vector<OptionProperty::Option> overrideOptions() {
-  return {{"calibration", "as the calibration says"}, {"on", "on"}, {"off", "off"}};
+using Override = LookingGlassSwizzler::Override;
+std::vector<EnumProperty<Override>::Choice> overrideOptions() {
+  return {{Override::Calibration, "calibration", "as the calibration says"},
+          {Override::On, "on", "on"},
+          {Override::Off, "off", "off"}};
 }
 
-bool overridden(const OptionProperty& p, bool calibrated) {
-  return p.get() == "calibration" ? calibrated : p.get() == "on";
+bool overridden(const EnumProperty<Override>& p, bool calibrated) {
+  return p.value() == Override::Calibration ? calibrated : p.value() == Override::On;
 }
 
 }  // namespace
@@ -54,27 +61,29 @@ LookingGlassSwizzler::LookingGlassSwizzler()
              "The panel: a preset, or 'file' for calibrationFile."),
       calibrationFile("calibrationFile", "Calibration file", FilePathProperty::Mode::Input,
                       {".json"}, "A panel's visual.json (device: file)."),
-      views("views", "Views",
-            {{"nearest", "the view under each sub-pixel (the classic behaviour)"},
-             {"blend", "the two neighbouring views blended by the lens phase"}},
-            "nearest", "How a sub-pixel between two views is coloured."),
-      invView("invView", "Invert views", overrideOptions(), "calibration",
+      views(
+          "views", "Views",
+          {{ViewBlend::Nearest, "nearest", "the view under each sub-pixel (the classic behaviour)"},
+           {ViewBlend::Blend, "blend", "the two neighbouring views blended by the lens phase"}},
+          ViewBlend::Nearest, "How a sub-pixel between two views is coloured."),
+      invView("invView", "Invert views", overrideOptions(), Override::Calibration,
               "View order: view v shown where N-1-v would be when on."),
-      flipImageX("flipImageX", "Flip X", overrideOptions(), "calibration",
+      flipImageX("flipImageX", "Flip X", overrideOptions(), Override::Calibration,
                  "Mirror the image horizontally (and the lens tilt)."),
-      flipImageY("flipImageY", "Flip Y", overrideOptions(), "calibration",
+      flipImageY("flipImageY", "Flip Y", overrideOptions(), Override::Calibration,
                  "Mirror the image vertically."),
-      flipSubp("flipSubp", "Flip sub-pixels", overrideOptions(), "calibration",
+      flipSubp("flipSubp", "Flip sub-pixels", overrideOptions(), Override::Calibration,
                "BGR instead of RGB sub-pixel order."),
       quiltAspect("quiltAspect", "Quilt aspect", 0.0, 0.0, 100.0,
                   "The aspect the views were rendered with; 0: the quilt's tile width / height."),
       sampling("sampling", "Quilt sampling",
-               {{"linear", "bilinear within the tile"}, {"nearest", "the nearest quilt pixel"}},
-               "linear", "How a view's tile is read."),
+               {{Sampling::Linear, "linear", "bilinear within the tile"},
+                {Sampling::Nearest, "nearest", "the nearest quilt pixel"}},
+               Sampling::Linear, "How a view's tile is read."),
       outputFormat("outputFormat", "Output format",
-                   {{"rgba8", "8 bits per channel, as a panel shows"},
-                    {"rgba32f", "32-bit float per channel"}},
-                   "rgba8", "Storage of the panel image.") {
+                   {{Format::RGBA8, "rgba8", "8 bits per channel, as a panel shows"},
+                    {Format::RGBA32F, "rgba32f", "32-bit float per channel"}},
+                   Format::RGBA8, "Storage of the panel image.") {
   addPort(quilt);
   addPort(panel);
   for (Property* p : std::initializer_list<Property*>{&device, &calibrationFile, &views, &invView,
@@ -86,7 +95,7 @@ LookingGlassSwizzler::LookingGlassSwizzler()
 
 lookingglass::Calibration LookingGlassSwizzler::calibration() {
   lookingglass::Calibration c;
-  if (device.get() == "file") {
+  if (device.get() == kCalibrationFileDevice) {
     if (calibrationFile.get().empty()) {
       throw Error("device is 'file' but calibrationFile is not set",
                   calibrationFile.errorContext());
@@ -125,7 +134,7 @@ void LookingGlassSwizzler::process(EvaluationContext& ctx) {
 
   auto& glctx = ctx.get<gl::Context>();
   glctx.makeCurrent();
-  const bool rgba8 = outputFormat.get() == "rgba8";
+  const bool rgba8 = outputFormat.value() == Format::RGBA8;
   auto program = ctx.get<gl::ShaderCache>().compute(
       "looking_glass_swizzler.comp", {{"OUTPUT_FORMAT", rgba8 ? "rgba8" : "rgba32f"}});
   auto out = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
@@ -145,8 +154,8 @@ void LookingGlassSwizzler::process(EvaluationContext& ctx) {
   p.set("bi", u.bi);
   p.set("flipX", cal.flipImageX ? 1 : 0);
   p.set("flipY", cal.flipImageY ? 1 : 0);
-  p.set("blendViews", views.get() == "blend" ? 1 : 0);
-  p.set("nearestSampling", sampling.get() == "nearest" ? 1 : 0);
+  p.set("blendViews", views.value() == ViewBlend::Blend ? 1 : 0);
+  p.set("nearestSampling", sampling.value() == Sampling::Nearest ? 1 : 0);
   const std::size_t cells = std::min<std::size_t>(cal.subpixelCells.size(), 8);
   p.set("cellCount", static_cast<int>(cells));
   p.set("cellPattern", cal.cellPatternMode);

@@ -21,14 +21,18 @@ class LookingGlassSwizzler : public Processor {
 
   OptionProperty device;
   FilePathProperty calibrationFile;
-  OptionProperty views;
-  OptionProperty invView;
-  OptionProperty flipImageX;
-  OptionProperty flipImageY;
-  OptionProperty flipSubp;
+  enum class ViewBlend { Nearest, Blend };
+  enum class Override { Calibration, On, Off };
+  EnumProperty<ViewBlend> views;
+  EnumProperty<Override> invView;
+  EnumProperty<Override> flipImageX;
+  EnumProperty<Override> flipImageY;
+  EnumProperty<Override> flipSubp;
   FloatProperty quiltAspect;
-  OptionProperty sampling;
-  OptionProperty outputFormat;
+  enum class Sampling { Linear, Nearest };
+  enum class Format { RGBA8, RGBA32F };
+  EnumProperty<Sampling> sampling;
+  EnumProperty<Format> outputFormat;
 
   // The calibration the settings give (the device preset or the file, with the overrides).
   lookingglass::Calibration calibration();

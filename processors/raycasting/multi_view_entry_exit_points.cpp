@@ -11,6 +11,9 @@
 
 namespace voxflow {
 
+// The device option besides the presets (the option list is the preset table's, so a string).
+constexpr const char* kCustomDevice = "custom";
+
 const ProcessorInfo& MultiViewEntryExitPoints::processorInfo() {
   static const ProcessorInfo info{
       "MultiViewEntryExitPoints",
@@ -39,11 +42,11 @@ MultiViewEntryExitPoints::MultiViewEntryExitPoints()
           "device", "Looking Glass device",
           [] {
             std::vector<OptionProperty::Option> o{
-                {"custom", "lightFieldCamera and tileSize as given"}};
+                {kCustomDevice, "lightFieldCamera and tileSize as given"}};
             for (const auto& p : lookingglass::devicePresets()) o.push_back({p.id, p.name});
             return o;
           }(),
-          "custom",
+          kCustomDevice,
           "Render for a Looking Glass panel: its view count (a horizontal array), view cone, "
           "vertical field of view (14 degrees) and quilt tiles replace those of "
           "lightFieldCamera and tileSize; the centre camera's position and focal point stay."),
@@ -59,13 +62,13 @@ MultiViewEntryExitPoints::MultiViewEntryExitPoints()
 }
 
 LightFieldCamera MultiViewEntryExitPoints::effectiveCamera() const {
-  if (device.get() == "custom") return lightFieldCamera.get();
+  if (device.get() == kCustomDevice) return lightFieldCamera.get();
   return lookingglass::deviceCamera(lookingglass::devicePreset(device.get()),
                                     lightFieldCamera.get().centre);
 }
 
 glm::ivec2 MultiViewEntryExitPoints::effectiveTileSize() const {
-  if (device.get() == "custom") return tileSize.get();
+  if (device.get() == kCustomDevice) return tileSize.get();
   const glm::dvec2 t =
       glm::dvec2(lookingglass::devicePreset(device.get()).quilt.tileSize()) * quiltScale.get();
   return glm::max(glm::ivec2(glm::round(t)), glm::ivec2(1));

@@ -31,18 +31,19 @@ const ProcessorInfo& VolumeSequenceSource::processorInfo() {
 
 VolumeSequenceSource::VolumeSequenceSource()
     : mode("mode", "Mode",
-           {{"generator", "generate a time-varying synthetic volume"},
-            {"files", "read the frames named by 'files'"}},
-           "generator", "Where the frames come from."),
+           {{Mode::Generator, "generator", "generate a time-varying synthetic volume"},
+            {Mode::Files, "files", "read the frames named by 'files'"}},
+           Mode::Generator, "Where the frames come from."),
       files("files", "Files", FilePathProperty::Mode::Input, {},
             "A pattern with one frame-number field (%d or %0Nd) or a folder of volume files, "
             "relative to the workspace (mode: files)."),
-      missingFrames("missingFrames", "Missing frames",
-                    {{"error", "a number missing from a frame pattern is an error"},
-                     {"skip", "the files that exist are the frames, in number order"}},
-                    "error",
-                    "What a gap in a numbered frame pattern means (mode: files): an error naming "
-                    "the missing frame, or skip it (later frames move up)."),
+      missingFrames(
+          "missingFrames", "Missing frames",
+          {{MissingFrames::Error, "error", "a number missing from a frame pattern is an error"},
+           {MissingFrames::Skip, "skip", "the files that exist are the frames, in number order"}},
+          MissingFrames::Error,
+          "What a gap in a numbered frame pattern means (mode: files): an error naming "
+          "the missing frame, or skip it (later frames move up)."),
       generator("generator", "Generator",
                 {{"expandingBlob", "a turbulent blob growing from a quarter to most of the box"}},
                 "expandingBlob", "Time-varying synthetic volume (mode: generator)."),
@@ -73,7 +74,7 @@ VolumeSequenceSource::VolumeSequenceSource()
 }
 
 int VolumeSequenceSource::frames() {
-  if (mode.get() == "generator") return frameCount.get();
+  if (mode.value() == Mode::Generator) return frameCount.get();
   if (files.get().empty())
     throw Error("mode is 'files' but 'files' is not set", files.errorContext());
   // One 4D NIfTI file: its frames (read and decompressed once).
@@ -93,7 +94,7 @@ int VolumeSequenceSource::frames() {
   const std::string listedFor = files.get() + '|' + missingFrames.get();
   if (paths_.empty() || pathsFor_ != listedFor) {
     try {
-      paths_ = io::sequenceFramePaths(files.path(), missingFrames.get() == "skip");
+      paths_ = io::sequenceFramePaths(files.path(), missingFrames.value() == MissingFrames::Skip);
     } catch (const Error& e) {
       throw e.nestedIn(files.errorContext());
     }
@@ -108,7 +109,7 @@ VolumeSequenceSource::~VolumeSequenceSource() {
 
 std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, int count) const {
   // Copies of the settings only: the function may run on another thread.
-  if (mode.get() == "files" && nifti_) {
+  if (mode.value() == Mode::Files && nifti_) {
     return [sequence = nifti_, f, context = files.errorContext()] {
       try {
         return sequence->frame(f);
@@ -117,7 +118,7 @@ std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, i
       }
     };
   }
-  if (mode.get() == "files") {
+  if (mode.value() == Mode::Files) {
     return [path = paths_[static_cast<std::size_t>(f)], context = files.errorContext()] {
       try {
         return io::readVolume(path);
@@ -174,7 +175,7 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
     }
   } else {
     lastWaitMs_ = 0;
-    if (ctx.log && mode.get() == "files" && !nifti_) {
+    if (ctx.log && mode.value() == Mode::Files && !nifti_) {
       ctx.log("frame " + std::to_string(f) + ": reading " +
               paths_[static_cast<std::size_t>(f)].string());
     }

@@ -23,9 +23,11 @@ class VolumeSequenceSource : public Processor {
 
   DataOutport<Volume> volume{"volume", "The current frame."};
 
-  OptionProperty mode;
+  enum class Mode { Generator, Files };
+  EnumProperty<Mode> mode;
   FilePathProperty files;
-  OptionProperty missingFrames;
+  enum class MissingFrames { Error, Skip };
+  EnumProperty<MissingFrames> missingFrames;
   OptionProperty generator;
   IntProperty frameCount;
   IntVec3Property dimensions;

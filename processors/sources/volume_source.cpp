@@ -45,8 +45,9 @@ std::vector<OptionProperty::Option> generatorOptions() {
 
 VolumeSource::VolumeSource()
     : mode("mode", "Mode",
-           {{"generator", "generate a synthetic volume"}, {"file", "read the volume file 'file'"}},
-           "generator", "Where the volume comes from."),
+           {{Mode::Generator, "generator", "generate a synthetic volume"},
+            {Mode::File, "file", "read the volume file 'file'"}},
+           Mode::Generator, "Where the volume comes from."),
       file("file", "File", FilePathProperty::Mode::Input, fileExtensions(),
            "Volume file, relative to the workspace (mode: file); a folder (ending in '/') of TIFF "
            "slices or DICOM files. Formats: " +
@@ -71,9 +72,9 @@ VolumeSource::VolumeSource()
                  "Data values mapped to the transfer function's 0 and 1 (with "
                  "overrideValueRange)."),
       nonFinite("nonFinite", "Non-finite voxels",
-                {{"error", "stop with an error naming the count"},
-                 {"transparent", "render NaN/Inf voxels as empty space"}},
-                "error", "What to do with NaN or infinite voxels (f32 data).") {
+                {{NonFinite::Error, "error", "stop with an error naming the count"},
+                 {NonFinite::Transparent, "transparent", "render NaN/Inf voxels as empty space"}},
+                NonFinite::Error, "What to do with NaN or infinite voxels (f32 data).") {
   addPort(volume);
   for (Property* p :
        std::initializer_list<Property*>{&mode, &file, &generator, &dimensions, &format, &seed,
@@ -84,7 +85,7 @@ VolumeSource::VolumeSource()
 
 void VolumeSource::process(EvaluationContext& ctx) {
   std::shared_ptr<Volume> v;
-  if (mode.get() == "file") {
+  if (mode.value() == Mode::File) {
     if (file.get().empty()) throw Error("mode is 'file' but no file is set", file.errorContext());
     try {
       if (ctx.log) ctx.log("reading " + file.get());
@@ -107,7 +108,7 @@ void VolumeSource::process(EvaluationContext& ctx) {
     }
   }
   if (v->nonFiniteCount() > 0) {
-    if (nonFinite.get() == "error") {
+    if (nonFinite.value() == NonFinite::Error) {
       throw Error(std::to_string(v->nonFiniteCount()) +
                       " voxels are NaN or infinite; set nonFinite: transparent to render them "
                       "as empty space",

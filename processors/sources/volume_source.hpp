@@ -14,7 +14,8 @@ class VolumeSource : public Processor {
 
   DataOutport<Volume> volume{"volume", "The loaded or generated volume."};
 
-  OptionProperty mode;
+  enum class Mode { Generator, File };
+  EnumProperty<Mode> mode;
   FilePathProperty file;
   OptionProperty generator;
   IntVec3Property dimensions;
@@ -22,7 +23,8 @@ class VolumeSource : public Processor {
   IntProperty seed;
   BoolProperty overrideValueRange;
   FloatVec2Property valueRange;
-  OptionProperty nonFinite;
+  enum class NonFinite { Error, Transparent };
+  EnumProperty<NonFinite> nonFinite;
 };
 
 }  // namespace voxflow

@@ -86,3 +86,19 @@ TEST(Docs, ModulesIncludeNoProcessor) {
   }
   EXPECT_GT(files, 50);
 }
+
+// Options the code branches on are EnumProperty values compared as enums (issue 16): a misspelt
+// option name in a comparison was silently false. No source compares a property's string with
+// a literal.
+TEST(Docs, OptionsAreComparedAsEnumsNotStrings) {
+  const std::regex literalComparison(R"re(get\(\)\s*[!=]=\s*")re");
+  for (const char* top : {"modules", "integrations", "processors", "apps"}) {
+    for (const auto& e : fs::recursive_directory_iterator(sourceDir() / top)) {
+      const std::string ext = e.path().extension().string();
+      if (!e.is_regular_file() || (ext != ".cpp" && ext != ".hpp" && ext != ".h")) continue;
+      const std::string text = readFile(e.path());
+      EXPECT_FALSE(std::regex_search(text, literalComparison))
+          << e.path() << " compares an option's string with a literal (use an EnumProperty)";
+    }
+  }
+}

@@ -50,15 +50,17 @@ RaycasterBase::RaycasterBase()
       transferFunctionResolution("transferFunctionResolution", "TF resolution", 1024, 2, 65536,
                                  "Entries of the transfer-function lookup table."),
       outputFormat("outputFormat", "Output format",
-                   {{"rgba32f", "32-bit float per channel"},
-                    {"rgba8", "8 bits per channel (a quarter of the memory)"}},
-                   "rgba32f", "Storage of the rendered image.", InvalidationLevel::Resources),
+                   {{OutputFormat::RGBA32F, "rgba32f", "32-bit float per channel"},
+                    {OutputFormat::RGBA8, "rgba8", "8 bits per channel (a quarter of the memory)"}},
+                   OutputFormat::RGBA32F, "Storage of the rendered image.",
+                   InvalidationLevel::Resources),
       volumeSampling("volumeSampling", "Volume sampling",
-                     {{"dense", "one 3D texture of the whole volume"},
-                      {"pool",
+                     {{VolumeSampling::Dense, "dense", "one 3D texture of the whole volume"},
+                      {VolumeSampling::Pool, "pool",
                        "a brick pool with a page table: only active bricks on the GPU; "
                        "volumes beyond the 3D-texture limit fit"}},
-                     "dense", "How the volume is stored on the GPU.", InvalidationLevel::Resources),
+                     VolumeSampling::Dense, "How the volume is stored on the GPU.",
+                     InvalidationLevel::Resources),
       poolBrickSize("poolBrickSize", "Pool brick size", 32, 4, 256,
                     "Brick size of the pool when no brickInfo is connected (then every brick is "
                     "resident)."),
@@ -67,32 +69,32 @@ RaycasterBase::RaycasterBase()
                     "bricks changed, upload only those and the newly resident ones into the "
                     "existing pool; off: rebuild the pool (for comparison)."),
       volumeFilter("volumeFilter", "Volume filter",
-                   {{"linear", "trilinear interpolation"},
-                    {"nearest",
+                   {{VolumeFilter::Linear, "linear", "trilinear interpolation"},
+                    {VolumeFilter::Nearest, "nearest",
                      "the nearest voxel: for label volumes, where interpolating between two "
                      "labels would pass through the labels in between"}},
-                   "linear", "How the volume is sampled between voxels."),
+                   VolumeFilter::Linear, "How the volume is sampled between voxels."),
       classification(
           "classification", "Classification",
-          {{"pointwise", "the transfer function at each sample's value"},
-           {"preintegrated",
+          {{Classification::Pointwise, "pointwise", "the transfer function at each sample's value"},
+           {Classification::PreIntegrated, "preintegrated",
             "the transfer function integrated over the values between consecutive samples "
             "(prefix integrals in double): narrow transfer-function features are resolved at "
             "any step"}},
-          "pointwise",
+          Classification::Pointwise,
           "How samples are classified (docs/accuracy.md). Pre-integrated converges at second "
           "order in the step for any transfer function; point sampling misses TF features "
           "narrower than the value change between two samples.",
           InvalidationLevel::Resources),
       volumePrecision(
           "volumePrecision", "Volume precision",
-          {{"full",
+          {{VolumePrecision::Full, "full",
             "trilinear weights and values in float from the voxels (texelFetch): what the "
             "reference renderer computes"},
-           {"hardware",
+           {VolumePrecision::Hardware, "hardware",
             "the GPU's texture filtering: 8-bit weights (and on llvmpipe 8-bit results for 8-bit "
             "volumes); faster where filtering is hardware, off by up to 1/256 of a voxel"}},
-          "full", "How a sample's value is interpolated between voxels.",
+          VolumePrecision::Full, "How a sample's value is interpolated between voxels.",
           InvalidationLevel::Resources),
       refinement(
           "refinement", "Adaptive refinement", 1, 1, 48,
@@ -134,16 +136,17 @@ RenderDescription RaycasterBase::renderDescription() const {
   d.ertThreshold = ertThreshold.get();
   d.background = background.get();
   d.shading = {shading.get(), ambient.get(), diffuse.get(), specular.get(), shininess.get()};
-  d.nearestSampling = volumeFilter.get() == "nearest";
-  d.classification = classification.get() == "preintegrated" ? Classification::PreIntegrated
-                                                             : Classification::Pointwise;
+  d.nearestSampling = volumeFilter.value() == VolumeFilter::Nearest;
+  d.classification = classification.value();
   if (d.classification == Classification::PreIntegrated && refinement.get() > 1) {
     d.refinement = {refinement.get(), refineTolerance()};
   }
   return d;
 }
 
-double RaycasterBase::refineTolerance() const { return kRefineTolerance; }
+double RaycasterBase::refineTolerance() const {
+  return kRefineTolerance;
+}
 
 void RaycasterBase::checkSettings() const {
   auto where = [this](const Property& p) {
@@ -152,7 +155,7 @@ void RaycasterBase::checkSettings() const {
     c.property = p.identifier();
     return c;
   };
-  const bool preIntegrated = classification.get() == "preintegrated";
+  const bool preIntegrated = classification.value() == Classification::PreIntegrated;
   const int r = refinement.get();
   if (r == 1) return;
   if (!preIntegrated) {
@@ -167,7 +170,8 @@ void RaycasterBase::checkSettings() const {
                     "chords): use 1 (off), 3, 6, 12, 24 or 48",
                 where(refinement));
   }
-  if (volumePrecision.get() != "full" || volumeFilter.get() == "nearest") {
+  if (volumePrecision.value() != VolumePrecision::Full ||
+      volumeFilter.value() == VolumeFilter::Nearest) {
     throw Error(
         "refinement follows the trilinear field: it needs volumePrecision full and "
         "volumeFilter linear (or refinement 1)",
@@ -231,9 +235,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   glctx.makeCurrent();
   checkSettings();
   if (shading.get()) defines["SHADING"] = "1";
-  const bool preIntegrated = classification.get() == "preintegrated";
-  const bool fullPrecision = volumePrecision.get() == "full";
-  const bool nearest = volumeFilter.get() == "nearest";
+  const bool preIntegrated = classification.value() == Classification::PreIntegrated;
+  const bool fullPrecision = volumePrecision.value() == VolumePrecision::Full;
+  const bool nearest = volumeFilter.value() == VolumeFilter::Nearest;
   if (preIntegrated) {
     defines["PREINTEGRATED"] = "1";
     if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
@@ -272,9 +276,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     defines["FULL_PRECISION"] = "1";
     if (nearest) defines["NEAREST_VOXEL"] = "1";
   }
-  const bool rgba8 = outputFormat.get() == "rgba8";
+  const bool rgba8 = outputFormat.value() == OutputFormat::RGBA8;
   defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
-  const bool usePool = volumeSampling.get() == "pool";
+  const bool usePool = volumeSampling.value() == VolumeSampling::Pool;
   std::shared_ptr<const gl::VolumeTexture> volTex;
   if (usePool) {
     const int size = info ? info->stats->brickSize : poolBrickSize.get();

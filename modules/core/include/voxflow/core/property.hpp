@@ -1,7 +1,7 @@
 #pragma once
-// Typed properties (docs/conventions.md §3): each has an identifier, a display name, a default, a valid range
-// or set of options, a help text and an invalidation level. Values are read and written as YAML
-// so workspaces, `--set` on the command line and property links share one code path.
+// Typed properties (docs/conventions.md §3): each has an identifier, a display name, a default, a
+// valid range or set of options, a help text and an invalidation level. Values are read and written
+// as YAML so workspaces, `--set` on the command line and property links share one code path.
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -224,6 +224,47 @@ class OptionProperty : public TypedProperty<std::string> {
 
  private:
   std::vector<Option> options_;
+};
+
+// An option whose values name the members of an enum: code reads value() and compares enums
+// (a misspelt option is a compile error, not a silently false comparison); workspaces, YAML and
+// `describe` keep the names. Every member the code can meet must have a choice.
+template <class E>
+class EnumProperty : public OptionProperty {
+ public:
+  struct Choice {
+    E value;
+    std::string name;
+    std::string help;
+  };
+  EnumProperty(std::string identifier, std::string displayName, std::vector<Choice> choices,
+               E defaultValue, std::string help,
+               InvalidationLevel level = InvalidationLevel::Output)
+      : OptionProperty(std::move(identifier), std::move(displayName), optionsOf(choices),
+                       nameOf(choices, defaultValue), std::move(help), level),
+        choices_(std::move(choices)) {}
+
+  E value() const {
+    for (const Choice& c : choices_) {
+      if (c.name == get()) return c.value;
+    }
+    return choices_.front().value;  // unreachable: validate() admits only the names
+  }
+  void setValue(E v) { set(nameOf(choices_, v)); }
+
+ private:
+  static std::vector<Option> optionsOf(const std::vector<Choice>& choices) {
+    std::vector<Option> out;
+    for (const Choice& c : choices) out.push_back({c.name, c.help});
+    return out;
+  }
+  static std::string nameOf(const std::vector<Choice>& choices, E v) {
+    for (const Choice& c : choices) {
+      if (c.value == v) return c.name;
+    }
+    throw Error("an enum value without a name in its EnumProperty");
+  }
+  std::vector<Choice> choices_;
 };
 
 // A file path; relative paths in a workspace are relative to the workspace file. The value is

@@ -25,6 +25,12 @@ class Sampler;
 struct ContextToken;
 }  // namespace gl
 
+// The choices of RaycasterBase's option properties (their workspace names in the .cpp).
+enum class OutputFormat { RGBA32F, RGBA8 };
+enum class VolumeSampling { Dense, Pool };
+enum class VolumeFilter { Linear, Nearest };
+enum class VolumePrecision { Full, Hardware };
+
 class RaycasterBase : public Processor, public ReferenceComparable {
  public:
   RenderDescription renderDescription() const override;
@@ -51,13 +57,13 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   ColorProperty background;
   CameraProperty camera;
   IntProperty transferFunctionResolution;
-  OptionProperty outputFormat;
-  OptionProperty volumeSampling;
+  EnumProperty<OutputFormat> outputFormat;
+  EnumProperty<VolumeSampling> volumeSampling;
   IntProperty poolBrickSize;
   BoolProperty poolStreaming;
-  OptionProperty volumeFilter;
-  OptionProperty classification;
-  OptionProperty volumePrecision;
+  EnumProperty<VolumeFilter> volumeFilter;
+  EnumProperty<Classification> classification;
+  EnumProperty<VolumePrecision> volumePrecision;
   IntProperty refinement;
 
  protected:
