@@ -37,6 +37,7 @@
 #include "voxflow/gl/context.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
+#include "voxflow/raycasting/raycaster_base.hpp"
 #include "voxflow/reference/reference_renderer.hpp"
 #include "voxflow/vtk/host_raycaster.hpp"
 #include "voxflow/vtk/image_data.hpp"
@@ -617,4 +618,36 @@ TEST(VtkReaders, MetaImageTransformMatrixOrientsTheVolume) {
       << '\0';
   test::expectReadErrorNamingTheFile([](const fs::path& f) { io::readVolume(f); },
                                      file.parent_path() / "bad_matrix.mha");
+}
+
+// The mapper's settings reach the ray caster typed (issue 16): a number arrives as the double it
+// was (no text round trip), a setting of the wrong type is an error naming the property, and
+// settings survive a change of ray caster and move to another HostRaycaster.
+TEST(VtkHostRaycaster, SettingsAreTypedAndKept) {
+  voxflow::vtk::HostRaycaster host;
+  const double rate = 1.2345678901234567;
+  host.setNumber("samplingRate", rate);
+  host.setFlag("shading", true);
+  host.setOption("volumeFilter", "nearest");
+  auto caster = [&]() -> RaycasterBase& {
+    return dynamic_cast<RaycasterBase&>(*host.network().find("raycaster"));
+  };
+  EXPECT_EQ(caster().samplingRate.get(), rate);
+  EXPECT_TRUE(caster().shading.get());
+  EXPECT_EQ(caster().volumeFilter.value(), VolumeFilter::Nearest);
+  try {
+    host.setNumber("shading", 1.0);
+    ADD_FAILURE() << "a number accepted by a bool property";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().property, "shading");
+  }
+  EXPECT_THROW(host.setNumber("transferFunctionResolution", 2.5), Error);  // not an integer
+  EXPECT_THROW(host.setOption("volumeFilter", "cubic"), Error);
+  host.setRaycaster("VolumeRaycaster");
+  EXPECT_EQ(caster().samplingRate.get(), rate);
+  EXPECT_EQ(caster().volumeFilter.value(), VolumeFilter::Nearest);
+  voxflow::vtk::HostRaycaster other;
+  other.apply(host.settings());
+  EXPECT_EQ(dynamic_cast<RaycasterBase&>(*other.network().find("raycaster")).samplingRate.get(),
+            rate);
 }

@@ -1,4 +1,6 @@
 #include "voxflow/vtk/host_raycaster.hpp"
+
+#include <cmath>
 #include "voxflow/gl/bindings.hpp"
 
 #include <dlfcn.h>
@@ -121,9 +123,8 @@ void HostRaycaster::build() {
   // The host's colour shows through: transparent background, premultiplied float output.
   applyPropertyAssignment(*net, "raycaster.background=[0, 0, 0, 0]");
   applyPropertyAssignment(*net, "raycaster.outputFormat=rgba32f");
-  for (const std::string& a : assignments_) {
-    const std::string name = a.substr(0, a.find('='));
-    if (caster.property(name)) applyPropertyAssignment(*net, "raycaster." + a);
+  for (const Setting& setting : settings_) {
+    if (caster.property(setting.property)) applyTo(*net, setting);
   }
   if (tfSet_) {
     static_cast<TransferFunctionProperty&>(net->property("raycaster.transferFunction")).set(tf_);
@@ -157,16 +158,88 @@ void HostRaycaster::setTransferFunction(const TransferFunction& tf) {
   static_cast<TransferFunctionProperty&>(network_->property("raycaster.transferFunction")).set(tf);
 }
 
+void HostRaycaster::applyTo(Network& network, const Setting& setting) const {
+  if (setting.text) {
+    applyPropertyAssignment(
+        network, "raycaster." + setting.property + "=" + std::get<std::string>(setting.value));
+    return;
+  }
+  Property& p = network.property("raycaster." + setting.property);
+  auto wrongType = [&](const char* what) {
+    ErrorContext c;
+    c.processor = "raycaster";
+    c.property = setting.property;
+    return Error(std::string("expected ") + what + " property, '" + setting.property + "' is " +
+                     p.typeName(),
+                 c, ErrorKind::Usage);
+  };
+  try {
+    if (const double* v = std::get_if<double>(&setting.value)) {
+      if (auto* f = dynamic_cast<FloatProperty*>(&p)) {
+        f->set(*v);
+      } else if (auto* i = dynamic_cast<IntProperty*>(&p)) {
+        if (!(std::nearbyint(*v) == *v) || std::abs(*v) > 2.0e9) {
+          throw Error("an integer property, got " + std::to_string(*v));
+        }
+        i->set(static_cast<int>(*v));
+      } else {
+        throw wrongType("a number");
+      }
+    } else if (const bool* b = std::get_if<bool>(&setting.value)) {
+      auto* f = dynamic_cast<BoolProperty*>(&p);
+      if (!f) throw wrongType("a flag");
+      f->set(*b);
+    } else {
+      auto* o = dynamic_cast<OptionProperty*>(&p);
+      if (!o) throw wrongType("an option");
+      o->set(std::get<std::string>(setting.value));
+    }
+  } catch (const Error& e) {
+    ErrorContext c;
+    c.processor = "raycaster";
+    c.property = setting.property;
+    throw e.withContext(c);
+  }
+}
+
+void HostRaycaster::remember(Setting setting) {
+  std::erase_if(settings_, [&](const Setting& s) { return s.property == setting.property; });
+  settings_.push_back(std::move(setting));
+}
+
+void HostRaycaster::setNumber(const std::string& property, double value) {
+  Setting s{property, value, false};
+  applyTo(*network_, s);
+  remember(std::move(s));
+}
+
+void HostRaycaster::setFlag(const std::string& property, bool value) {
+  Setting s{property, value, false};
+  applyTo(*network_, s);
+  remember(std::move(s));
+}
+
+void HostRaycaster::setOption(const std::string& property, const std::string& option) {
+  Setting s{property, option, false};
+  applyTo(*network_, s);
+  remember(std::move(s));
+}
+
 void HostRaycaster::setProperty(const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
     throw Error("expected property=value, got '" + assignment + "'", {}, ErrorKind::Usage);
   }
-  applyPropertyAssignment(*network_, "raycaster." + assignment);
-  const std::string name = assignment.substr(0, eq);
-  std::erase_if(assignments_,
-                [&](const std::string& a) { return a.substr(0, a.find('=')) == name; });
-  assignments_.push_back(assignment);
+  Setting s{assignment.substr(0, eq), assignment.substr(eq + 1), true};
+  applyTo(*network_, s);
+  remember(std::move(s));
+}
+
+void HostRaycaster::apply(const std::vector<Setting>& settings) {
+  for (const Setting& s : settings) {
+    applyTo(*network_, s);
+    remember(s);
+  }
 }
 
 void HostRaycaster::render(const View& view) {

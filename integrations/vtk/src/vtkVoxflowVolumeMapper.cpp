@@ -60,18 +60,11 @@ vtkStandardNewMacro(vtkVoxflowVolumeMapper)
     return out;
   }
 
-  std::string number(double v) {
-    std::ostringstream s;
-    s.precision(17);
-    s << v;
-    return s.str();
-  }
-
 }  // namespace
 
 vtkVoxflowVolumeMapper::vtkVoxflowVolumeMapper()
     : Raycaster(std::make_unique<voxflow::vtk::HostRaycaster>()) {
-  this->Raycaster->setProperty("samplingRate=" + number(this->SamplingRate));
+  this->Raycaster->setNumber("samplingRate", this->SamplingRate);
 }
 
 vtkVoxflowVolumeMapper::~vtkVoxflowVolumeMapper() = default;
@@ -100,7 +93,7 @@ const char* vtkVoxflowVolumeMapper::GetRaycaster() const {
 
 void vtkVoxflowVolumeMapper::SetSamplingRate(double rate) {
   try {
-    this->Raycaster->setProperty("samplingRate=" + number(rate));
+    this->Raycaster->setNumber("samplingRate", rate);
     this->SamplingRate = rate;
     this->Modified();
   } catch (const std::exception& e) {
@@ -124,7 +117,7 @@ void vtkVoxflowVolumeMapper::SetVoxflowContext(std::shared_ptr<voxflow::gl::Cont
   auto caster = std::make_unique<voxflow::vtk::HostRaycaster>(std::move(context));
   caster->setRaycaster(this->Raycaster->raycaster());
   // Every setting so far (the sampling rate among them), as the old ray caster kept them.
-  for (const std::string& a : this->Raycaster->assignments()) caster->setProperty(a);
+  caster->apply(this->Raycaster->settings());
   this->Raycaster = std::move(caster);
   this->LastInput = nullptr;
   this->PropertyTime = 0;
@@ -190,14 +183,14 @@ void vtkVoxflowVolumeMapper::RenderOrThrow(vtkRenderer* ren, vtkVolume* vol) {
   if (newVolume || property->GetMTime() > this->PropertyTime) {
     this->Raycaster->setTransferFunction(transferFunctionFrom(property, *this->Volume));
     voxflow::vtk::HostRaycaster& c = *this->Raycaster;
-    c.setProperty(std::string("shading=") + (property->GetShade(0) ? "true" : "false"));
-    c.setProperty("ambient=" + number(property->GetAmbient(0)));
-    c.setProperty("diffuse=" + number(property->GetDiffuse(0)));
-    c.setProperty("specular=" + number(property->GetSpecular(0)));
-    c.setProperty("shininess=" + number(std::max(1.0, property->GetSpecularPower(0))));
-    c.setProperty(
-        std::string("volumeFilter=") +
-        (property->GetInterpolationType() == VTK_NEAREST_INTERPOLATION ? "nearest" : "linear"));
+    c.setFlag("shading", property->GetShade(0) != 0);
+    c.setNumber("ambient", property->GetAmbient(0));
+    c.setNumber("diffuse", property->GetDiffuse(0));
+    c.setNumber("specular", property->GetSpecular(0));
+    c.setNumber("shininess", std::max(1.0, property->GetSpecularPower(0)));
+    c.setOption("volumeFilter", property->GetInterpolationType() == VTK_NEAREST_INTERPOLATION
+                                    ? "nearest"
+                                    : "linear");
     this->PropertyTime = property->GetMTime();
   }
 

@@ -7,6 +7,7 @@
 // restored before render() returns.
 #include <memory>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "voxflow/core/camera.hpp"
@@ -36,11 +37,24 @@ class HostRaycaster {
   const std::string& raycaster() const { return raycaster_; }
   void setVolume(std::shared_ptr<Volume> volume);
   void setTransferFunction(const TransferFunction& tf);
-  // "property=value" on the ray caster (workspace syntax, e.g. "samplingRate=2"), kept across
-  // setRaycaster() where the new caster has the property.
+  // Settings of the ray caster, kept across setRaycaster() where the new caster has the
+  // property. Typed, for code (a number goes to a float or int property as it is, no text round
+  // trip; a flag to a bool property; an option's name to an option property):
+  void setNumber(const std::string& property, double value);
+  void setFlag(const std::string& property, bool value);
+  void setOption(const std::string& property, const std::string& option);
+  // ...and "property=value" in workspace syntax (e.g. "samplingRate=2"), for users' text.
   void setProperty(const std::string& assignment);
-  // The assignments made so far, the last one per property, in order.
-  const std::vector<std::string>& assignments() const { return assignments_; }
+
+  // One setting as made; the last one per property is kept, in order.
+  struct Setting {
+    std::string property;
+    std::variant<double, bool, std::string> value;  // number, flag, option name or YAML text
+    bool text = false;                              // value is YAML text (setProperty)
+  };
+  const std::vector<Setting>& settings() const { return settings_; }
+  // Makes `settings` (another HostRaycaster's) on this one.
+  void apply(const std::vector<Setting>& settings);
 
   struct View {
     Camera camera;
@@ -66,7 +80,9 @@ class HostRaycaster {
   std::unique_ptr<Network> network_;
   std::unique_ptr<Gpu> gpu_;
   std::string raycaster_ = "OctreeRaycaster";
-  std::vector<std::string> assignments_;
+  void applyTo(Network& network, const Setting& setting) const;
+  void remember(Setting setting);
+  std::vector<Setting> settings_;
   std::shared_ptr<Volume> volume_;
   TransferFunction tf_;
   bool tfSet_ = false;
