@@ -196,12 +196,15 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
               glm::vec3(glm::dvec3(grid.volumeDims) / static_cast<double>(grid.brickSize)));
   glProgramUniform3i(program.id(), program.location("gridDims"), grid.gridDims.x, grid.gridDims.y,
                      grid.gridDims.z);
+  bool checked = false;
   for (std::size_t o = 0; o < schedule.renderOrder.size(); ++o) {
     const auto [first, count] = jobRange[o];
     if (count == 0) continue;
     const glm::ivec3 b = grid.coord(schedule.renderOrder[o]);
     glProgramUniform3i(program.id(), program.location("brick"), b.x, b.y, b.z);
     program.set("jobOffset", first);
+    if (!checked) program.requireAllSet();  // once: the per-brick uniforms change, not the set
+    checked = true;
     program.use();
     glDispatchCompute(static_cast<GLuint>((largest[o].x + 7) / 8),
                       static_cast<GLuint>((largest[o].y + 7) / 8), static_cast<GLuint>(count));

@@ -126,6 +126,34 @@ TEST_P(Shaders, UniformsNoSourceDeclaresAreErrors) {
   EXPECT_NE(m.find("uniform 'gian' is not declared in u.comp"), std::string::npos) << m;
 }
 
+// ...and a live uniform nothing set is an error at dispatch (it would read 0 without a word),
+// once set it is not; samplers and images, set by their layout bindings, never are.
+TEST_P(Shaders, LiveUniformsNothingSetAreErrorsAtDispatch) {
+  TempDir dir;
+  writeFile(dir / "s.comp",
+            "#version 450 core\nlayout(local_size_x = 1) in;\n"
+            "layout(std430, binding = 0) buffer B { float v[]; };\n"
+            "layout(binding = 0) uniform sampler2D image;\n"
+            "uniform float gain;\nuniform float offset;\nuniform int levels[2];\n"
+            "void main() { v[0] = gain * texture(image, vec2(0.5)).r + offset + "
+            "float(levels[1]); }\n");
+  gl::ShaderCache cache(dir.path());
+  auto p = cache.compute("s.comp");
+  const float zero = 0.0f;
+  gl::Buffer buf(sizeof(float), &zero);
+  buf.bindBase(GL_SHADER_STORAGE_BUFFER, 0);
+  p->set("gain", 2.0f);
+  const std::string m = errorMessage([&] { p->dispatchCovering({1, 1, 1}, {1, 1, 1}); });
+  EXPECT_NE(m.find("uses uniforms nothing set"), std::string::npos) << m;
+  EXPECT_NE(m.find("offset"), std::string::npos) << m;
+  EXPECT_NE(m.find("levels"), std::string::npos) << m;
+  EXPECT_EQ(m.find("gain"), std::string::npos) << m;
+  EXPECT_EQ(m.find("image"), std::string::npos) << m;
+  p->set("offset", 1.0f);
+  glProgramUniform1i(p->id(), p->location("levels[1]"), 3);
+  EXPECT_NO_THROW(p->dispatchCovering({1, 1, 1}, {1, 1, 1}));
+}
+
 // Binding points are defined once (voxflow/gl/bindings.hpp) and reach GLSL as #defines: no
 // shader under glsl/ and no C++ outside the gl module's own probes names one by a bare number.
 TEST(Shaders, BindingPointsAreNamed) {

@@ -156,12 +156,83 @@ bool Program::declares(const std::string& name) const {
 
 GLint Program::location(const char* name) const {
   const GLint loc = glGetUniformLocation(id_, name);
-  if (loc < 0 && strictUniforms() && !declares(name)) {
-    throw Error("uniform '" + std::string(name) + "' is not declared in " + label_ +
-                    " (a typo, or a uniform the shader lost)",
-                {}, ErrorKind::Backend);
+  if (strictUniforms()) {
+    if (loc < 0 && !declares(name)) {
+      throw Error("uniform '" + std::string(name) + "' is not declared in " + label_ +
+                      " (a typo, or a uniform the shader lost)",
+                  {}, ErrorKind::Backend);
+    }
+    const std::string n(name);
+    assigned_.insert(n.substr(0, n.find_first_of("[.")));  // an array or struct by its base
   }
   return loc;
+}
+
+namespace {
+// Samplers and images get their units from layout(binding = ...), not from set().
+bool boundByLayout(GLenum type) {
+  switch (type) {
+    case GL_FLOAT:
+    case GL_FLOAT_VEC2:
+    case GL_FLOAT_VEC3:
+    case GL_FLOAT_VEC4:
+    case GL_DOUBLE:
+    case GL_DOUBLE_VEC2:
+    case GL_DOUBLE_VEC3:
+    case GL_DOUBLE_VEC4:
+    case GL_INT:
+    case GL_INT_VEC2:
+    case GL_INT_VEC3:
+    case GL_INT_VEC4:
+    case GL_UNSIGNED_INT:
+    case GL_UNSIGNED_INT_VEC2:
+    case GL_UNSIGNED_INT_VEC3:
+    case GL_UNSIGNED_INT_VEC4:
+    case GL_BOOL:
+    case GL_BOOL_VEC2:
+    case GL_BOOL_VEC3:
+    case GL_BOOL_VEC4:
+    case GL_FLOAT_MAT2:
+    case GL_FLOAT_MAT3:
+    case GL_FLOAT_MAT4:
+    case GL_FLOAT_MAT2x3:
+    case GL_FLOAT_MAT2x4:
+    case GL_FLOAT_MAT3x2:
+    case GL_FLOAT_MAT3x4:
+    case GL_FLOAT_MAT4x2:
+    case GL_FLOAT_MAT4x3:
+    case GL_DOUBLE_MAT2:
+    case GL_DOUBLE_MAT3:
+    case GL_DOUBLE_MAT4:
+      return false;
+    default:
+      return true;
+  }
+}
+}  // namespace
+
+void Program::requireAllSet() const {
+  if (!strictUniforms()) return;
+  GLint count = 0;
+  glGetProgramiv(id_, GL_ACTIVE_UNIFORMS, &count);
+  std::string missing;
+  for (GLuint i = 0; i < static_cast<GLuint>(count); ++i) {
+    char name[256];
+    GLint size = 0;
+    GLenum type = 0;
+    glGetActiveUniform(id_, i, sizeof name, nullptr, &size, &type, name);
+    GLint block = -1;
+    glGetActiveUniformsiv(id_, 1, &i, GL_UNIFORM_BLOCK_INDEX, &block);
+    std::string n(name);
+    if (block >= 0 || boundByLayout(type) || n.rfind("gl_", 0) == 0) continue;
+    const std::string base = n.size() > 3 && n.ends_with("[0]") ? n.substr(0, n.size() - 3) : n;
+    if (assigned_.count(base.substr(0, base.find_first_of("[.")))) continue;
+    missing += (missing.empty() ? "" : ", ") + base;
+  }
+  if (!missing.empty()) {
+    throw Error(label_ + " uses uniforms nothing set (they would read 0): " + missing, {},
+                ErrorKind::Backend);
+  }
 }
 
 Program::Program(const fs::path& root, const std::vector<Stage>& stages,
@@ -239,6 +310,7 @@ void Program::set(const char* name, const glm::mat4& m) const {
 }
 
 void Program::dispatchCovering(glm::ivec3 size, glm::ivec3 localSize) const {
+  requireAllSet();
   use();
   const glm::ivec3 groups = (size + localSize - 1) / localSize;
   glDispatchCompute(static_cast<GLuint>(groups.x), static_cast<GLuint>(groups.y),

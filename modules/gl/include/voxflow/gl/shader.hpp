@@ -1,5 +1,6 @@
 #pragma once
-// GLSL programs from files under glsl/ (docs/conventions.md §4, §6): `#include "lib/x.glsl"` is expanded,
+// GLSL programs from files under glsl/ (docs/conventions.md §4, §6): `#include "lib/x.glsl"` is
+// expanded,
 // `#define`s are inserted after `#version`, and each (files, defines) permutation is compiled
 // once and cached. Compile errors are reported against the original file and line.
 #include <filesystem>
@@ -65,13 +66,18 @@ class Program : public Object {
 
   // Whether `name` (without an array index or member) is declared as a uniform in the sources.
   bool declares(const std::string& name) const;
+  // With strict uniforms: throws naming every active uniform (not a sampler or image, which
+  // their layout bindings set, nor a block member) that no set()/location() has named since the
+  // program was built, which would hold 0 without a word. dispatchCovering() calls it.
+  void requireAllSet() const;
   // Dispatches enough 2D work groups of `localSize` to cover `size` pixels (z = layers).
   void dispatchCovering(glm::ivec3 size, glm::ivec3 localSize) const;
   const std::string& label() const { return label_; }
 
  private:
   std::string label_;
-  std::set<std::string> declared_;  // uniform names in the expanded sources
+  std::set<std::string> declared_;          // uniform names in the expanded sources
+  mutable std::set<std::string> assigned_;  // names given to location() (strict uniforms only)
 };
 
 // Strict uniforms: Program::location throws for undeclared names. On in debug builds; the test
