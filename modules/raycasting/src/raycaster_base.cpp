@@ -24,6 +24,26 @@ constexpr double kRefineTolerance = 1.0e-6;
 constexpr int kPrefixSize = 65536;
 }  // namespace
 
+// The GL resources a ray caster keeps between frames, each with the identities it was made for
+// (the cache rule: identities, never addresses).
+struct RaycasterBase::GpuState {
+  std::shared_ptr<gl::Texture> lut;
+  std::uint64_t lutContext = 0;
+  std::shared_ptr<gl::Buffer> prefix;  // classification preintegrated: prefix integrals
+  std::uint64_t prefixContext = 0;
+  TransferFunction prefixTf;
+  std::shared_ptr<gl::BrickPool> pool;
+  std::shared_ptr<gl::Sampler> nearest;  // volumeFilter nearest through texture filtering
+  std::uint64_t nearestContext = 0;
+  // What the pool holds: the volume's, the ESS info's and the context's identities.
+  struct PoolKey {
+    std::uint64_t volume = 0, info = 0, context = 0;
+  } poolKey;
+  bool poolFromInfo = false;
+  int poolBrickSize = 0;
+  bool poolDilated = false;  // the pool holds the active bricks' neighbours too
+};
+
 RaycasterBase::RaycasterBase()
     : transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
                        "Colour and opacity over normalised value; alpha is opacity per voxel "
@@ -105,6 +125,7 @@ RaycasterBase::RaycasterBase()
           "a voxel's value change at rate 1; costs about three fetches per piece "
           "(docs/accuracy.md).",
           InvalidationLevel::Resources) {
+  gpu_ = std::make_unique<GpuState>();
   addPort(volume);
   addPort(entry);
   addPort(exit);
@@ -208,221 +229,244 @@ double RaycasterBase::longestSampleRun(const Volume& vol, const ess::BrickInfo*)
   return glm::length(glm::dmat3(vol.textureToWorld()) * glm::dvec3(1.0));
 }
 
-RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
-    EvaluationContext& ctx, const std::string& shader, gl::ShaderDefines defines,
-    const std::shared_ptr<const ess::BrickInfo>& info) {
-  auto vol = volume.require();
-  auto entryImg = entry.require();
-  auto exitImg = exit.require();
-  if (entryImg->size() != exitImg->size()) {
-    throw Error("entry and exit images differ in size");
-  }
-  if (info && info->stats->volumeDims != vol->dimensions()) {
+RaycasterBase::~RaycasterBase() = default;
+
+void RaycasterBase::checkInputs(const Volume& vol, const Image& entryImg, const Image& exitImg,
+                                const ess::BrickInfo* info) const {
+  if (entryImg.size() != exitImg.size()) throw Error("entry and exit images differ in size");
+  if (!info) return;
+  if (info->stats->volumeDims != vol.dimensions()) {
     throw Error("brickInfo's brick grid was computed for a volume of another size");
   }
-  if (info) {
-    // The ESS info must describe this volume and a classification that covers this caster's:
-    // otherwise bricks it would sample are skipped and the image is wrong without a word.
-    if (info->volume != 0 && info->volume != vol->identity()) {
-      throw Error(
-          "brickInfo describes another volume than the one on 'volume' (connect the "
-          "ESS info generator to the same volume source)");
-    }
-    ess::requireClassificationCovered(*info, transferFunction.get(),
-                                      transferFunctionResolution.get(), identifier());
+  // The ESS info must describe this volume and a classification that covers this caster's:
+  // otherwise bricks it would sample are skipped and the image is wrong without a word.
+  if (info->volume != 0 && info->volume != vol.identity()) {
+    throw Error(
+        "brickInfo describes another volume than the one on 'volume' (connect the "
+        "ESS info generator to the same volume source)");
   }
-  auto& glctx = ctx.get<gl::Context>();
-  glctx.makeCurrent();
-  checkSettings();
-  if (shading.get()) defines["SHADING"] = "1";
-  const bool preIntegrated = classification.value() == Classification::PreIntegrated;
-  const bool fullPrecision = volumePrecision.value() == VolumePrecision::Full;
-  const bool nearest = volumeFilter.value() == VolumeFilter::Nearest;
-  if (preIntegrated) {
-    defines["PREINTEGRATED"] = "1";
-    if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
-    if (transferFunction.get().hasOpaqueInterval()) defines["TF_OPAQUE"] = "1";
-  }
+  ess::requireClassificationCovered(*info, transferFunction.get(), transferFunctionResolution.get(),
+                                    identifier());
+}
+
+void RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
+                                   const ess::BrickInfo* info) const {
   // A driver that ends loops early would cut long rays short without a word: refuse instead.
-  if (const int limit = gl::loopIterationLimit(glctx); limit > 0) {
-    const double dt = vol->referenceLength() / samplingRate.get();
-    // Refined, each step runs inner loops too, and llvmpipe's limit counts every loop's
-    // iterations together: at most 5 cell pieces per step at rates >= 1 (8 below), each with
-    // one iteration and up to `refinement` chords.
-    const double perStep = refinement.get() > 1 ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) *
-                                                            (1.0 + refinement.get())
-                                                : 1.0;
-    const double samples = std::ceil(longestSampleRun(*vol, info.get()) / dt) + 2.0;
-    if (samples * perStep > limit) {
-      const double rate = samplingRate.get() * (limit / perStep - 2) / samples;
-      std::ostringstream msg;
-      msg << "at samplingRate " << samplingRate.get() << " a ray takes up to "
-          << static_cast<long long>(samples) << " samples in one loop"
-          << (perStep > 1.0 ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
-                                  " loop iterations each)"
-                            : std::string())
-          << ", but this GL driver (" << glctx.renderer() << ") ends a shader loop after " << limit
-          << " iterations, which would cut rays short: use samplingRate <= "
-          << std::floor(rate * 100.0) / 100.0 << (perStep > 1.0 ? " or a lower refinement" : "")
-          << " (or BrickLightFieldRaycaster, whose loops run over one brick)";
-      throw Error(msg.str(), {}, ErrorKind::Backend);
-    }
-  }
-  // Full precision through texture filtering where this driver filters 16-bit textures exactly
-  // (u8 volumes then go up widened), else from eight texelFetch per sample.
-  const bool exactFiltering = gl::filtersExactly(ctx.get<gl::Context>());
-  const bool manualFiltering = fullPrecision && !exactFiltering;
-  if (manualFiltering) {
-    defines["FULL_PRECISION"] = "1";
-    if (nearest) defines["NEAREST_VOXEL"] = "1";
-  }
-  const bool rgba8 = outputFormat.value() == OutputFormat::RGBA8;
-  defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
-  const bool usePool = volumeSampling.value() == VolumeSampling::Pool;
-  std::shared_ptr<const gl::VolumeTexture> volTex;
-  if (usePool) {
-    const int size = info ? info->stats->brickSize : poolBrickSize.get();
-    // Shaded, a gradient reads one voxel into the neighbours of an active brick; pre-integrated,
-    // a segment's front sample (and the sample after an active run) lies up to a step beyond
-    // it. Either way the neighbours of active bricks are resident too.
-    const bool dilate = shading.get() || preIntegrated;
-    const bool sameSetup = pool_ && poolKey_.context == glctx.identity() &&
-                           size == poolBrickSizeUsed_ && dilate == poolShaded_ &&
-                           poolFromInfo_ == (info != nullptr);
-    const bool current = sameSetup && poolKey_.volume == vol->identity() &&
-                         (info ? poolKey_.info == info->identity : true);
-    poolUpload_ = {};
-    if (!current) {
-      std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
-      std::vector<std::uint8_t> all;
-      if (!stats) {
-        // No ESS info: every brick resident; only the grid is needed.
-        auto grid = std::make_shared<ess::BrickStatistics>();
-        grid->volumeDims = vol->dimensions();
-        grid->brickSize = size;
-        grid->gridDims = (grid->volumeDims + size - 1) / size;
-        grid->bins = 64;
-        grid->wordsPerBrick = 1;
-        const std::size_t n =
-            static_cast<std::size_t>(grid->gridDims.x) * grid->gridDims.y * grid->gridDims.z;
-        grid->minValue.assign(n, 0.0f);
-        grid->maxValue.assign(n, 1.0f);
-        grid->masks.assign(n, ~std::uint64_t{0});
-        all.assign(n, 1);
-        stats = grid;
-      }
-      const std::vector<std::uint8_t>& resident =
-          !info
-              ? all
-              : (dilate ? (all = ess::dilateBricks(stats->gridDims, info->active)) : info->active);
-      // A new frame or transfer function whose ESS info says which bricks changed since the
-      // volume the pool holds: stream only those (and the newly resident ones).
-      const auto t0 = std::chrono::steady_clock::now();
-      bool streamed = false;
-      if (poolStreaming.get() && sameSetup && info && !info->allChanged &&
-          info->changedSince == poolKey_.volume) {
-        streamed = pool_->update(*vol, *stats, resident, info->changedBricks);
-      }
-      if (!streamed) {
-        // Rebuilt while streaming (the resident set outgrew the slots): leave room to grow.
-        std::size_t minSlots = 0;
-        if (sameSetup && info) {
-          std::size_t count = 0;
-          for (std::uint8_t r : resident) count += r;
-          minSlots = count + count / 2;
-        }
-        pool_ = std::make_shared<gl::BrickPool>(*vol, *stats, resident, glctx, minSlots);
-      }
-      poolUpload_ = {
-          pool_->uploadedBricks(), pool_->uploadedBytes(), pool_->residentBricks(), streamed,
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()};
-      poolKey_ = {vol->identity(), info ? info->identity : 0, glctx.identity()};
-      poolFromInfo_ = info != nullptr;
-      poolBrickSizeUsed_ = size;
-      poolShaded_ = dilate;
-    }
-    defines["VOLUME_POOL"] = "1";
-    if (pool_->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";
-  } else {
-    pool_.reset();
-    volTex = gl::volumeTexture(*vol, glctx, exactFiltering);
-    if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
-  }
-  Dispatch d;
-  d.program = ctx.get<gl::ShaderCache>().compute(shader, defines);
-  takeResourcesInvalid();
+  const int limit = gl::loopIterationLimit(glctx);
+  if (limit <= 0) return;
+  const double dt = vol.referenceLength() / samplingRate.get();
+  // Refined, each step runs inner loops too, and llvmpipe's limit counts every loop's
+  // iterations together: at most 5 cell pieces per step at rates >= 1 (8 below), each with
+  // one iteration and up to `refinement` chords.
+  const double perStep = refinement.get() > 1 ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) *
+                                                          (1.0 + refinement.get())
+                                              : 1.0;
+  const double samples = std::ceil(longestSampleRun(vol, info) / dt) + 2.0;
+  if (samples * perStep <= limit) return;
+  const double rate = samplingRate.get() * (limit / perStep - 2) / samples;
+  std::ostringstream msg;
+  msg << "at samplingRate " << samplingRate.get() << " a ray takes up to "
+      << static_cast<long long>(samples) << " samples in one loop"
+      << (perStep > 1.0 ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
+                              " loop iterations each)"
+                        : std::string())
+      << ", but this GL driver (" << glctx.renderer() << ") ends a shader loop after " << limit
+      << " iterations, which would cut rays short: use samplingRate <= "
+      << std::floor(rate * 100.0) / 100.0 << (perStep > 1.0 ? " or a lower refinement" : "")
+      << " (or BrickLightFieldRaycaster, whose loops run over one brick)";
+  throw Error(msg.str(), {}, ErrorKind::Backend);
+}
 
-  d.size = entryImg->size();
+void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
+                                     const std::shared_ptr<const ess::BrickInfo>& info) {
+  GpuState& g = *gpu_;
+  const int size = info ? info->stats->brickSize : poolBrickSize.get();
+  // Shaded, a gradient reads one voxel into the neighbours of an active brick; pre-integrated,
+  // a segment's front sample (and the sample after an active run) lies up to a step beyond it.
+  // Either way the neighbours of active bricks are resident too.
+  const bool dilate = shading.get() || classification.value() == Classification::PreIntegrated;
+  const bool sameSetup = g.pool && g.poolKey.context == glctx.identity() &&
+                         size == g.poolBrickSize && dilate == g.poolDilated &&
+                         g.poolFromInfo == (info != nullptr);
+  const bool current = sameSetup && g.poolKey.volume == vol.identity() &&
+                       (info ? g.poolKey.info == info->identity : true);
+  poolUpload_ = {};
+  if (current) return;
+  std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
+  std::vector<std::uint8_t> all;
+  if (!stats) {
+    // No ESS info: every brick resident; only the grid is needed.
+    auto grid = std::make_shared<ess::BrickStatistics>();
+    grid->volumeDims = vol.dimensions();
+    grid->brickSize = size;
+    grid->gridDims = (grid->volumeDims + size - 1) / size;
+    grid->bins = 64;
+    grid->wordsPerBrick = 1;
+    const std::size_t n =
+        static_cast<std::size_t>(grid->gridDims.x) * grid->gridDims.y * grid->gridDims.z;
+    grid->minValue.assign(n, 0.0f);
+    grid->maxValue.assign(n, 1.0f);
+    grid->masks.assign(n, ~std::uint64_t{0});
+    all.assign(n, 1);
+    stats = grid;
+  }
+  const std::vector<std::uint8_t>& resident =
+      !info ? all
+            : (dilate ? (all = ess::dilateBricks(stats->gridDims, info->active)) : info->active);
+  // A new frame or transfer function whose ESS info says which bricks changed since the volume
+  // the pool holds: stream only those (and the newly resident ones).
+  const auto t0 = std::chrono::steady_clock::now();
+  bool streamed = false;
+  if (poolStreaming.get() && sameSetup && info && !info->allChanged &&
+      info->changedSince == g.poolKey.volume) {
+    streamed = g.pool->update(vol, *stats, resident, info->changedBricks);
+  }
+  if (!streamed) {
+    // Rebuilt while streaming (the resident set outgrew the slots): leave room to grow.
+    std::size_t minSlots = 0;
+    if (sameSetup && info) {
+      std::size_t count = 0;
+      for (std::uint8_t r : resident) count += r;
+      minSlots = count + count / 2;
+    }
+    g.pool = std::make_shared<gl::BrickPool>(vol, *stats, resident, glctx, minSlots);
+  }
+  poolUpload_ = {
+      g.pool->uploadedBricks(), g.pool->uploadedBytes(), g.pool->residentBricks(), streamed,
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()};
+  g.poolKey = {vol.identity(), info ? info->identity : 0, glctx.identity()};
+  g.poolFromInfo = info != nullptr;
+  g.poolBrickSize = size;
+  g.poolDilated = dilate;
+}
+
+std::vector<glm::vec4> RaycasterBase::prepareClassification(const gl::Context& glctx) {
+  GpuState& g = *gpu_;
   const int lutSize = transferFunctionResolution.get();
-  const auto lutData = transferFunction.get().opticalDepthLut(lutSize);
-  if (!lut_ || lut_->size().x != lutSize || lutContext_ != glctx.identity()) {
-    lut_ = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
-                                         GL_LINEAR);
-    lutContext_ = glctx.identity();
+  auto lutData = transferFunction.get().opticalDepthLut(lutSize);
+  if (!g.lut || g.lut->size().x != lutSize || g.lutContext != glctx.identity()) {
+    g.lut = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
+                                          GL_LINEAR);
+    g.lutContext = glctx.identity();
   }
-  lut_->upload(GL_RGBA, GL_FLOAT, lutData.data());
-  if (preIntegrated) {
-    if (!prefix_ || prefixContext_ != glctx.identity() || !(prefixTf_ == transferFunction.get())) {
-      const auto prefix = transferFunction.get().prefixIntegrals(kPrefixSize);
-      prefix_ = std::make_shared<gl::Buffer>(prefix.size() * sizeof(glm::dvec4), prefix.data());
-      prefixContext_ = glctx.identity();
-      prefixTf_ = transferFunction.get();
-    }
-  } else {
-    prefix_.reset();
+  g.lut->upload(GL_RGBA, GL_FLOAT, lutData.data());
+  if (classification.value() != Classification::PreIntegrated) {
+    g.prefix.reset();
+  } else if (!g.prefix || g.prefixContext != glctx.identity() ||
+             !(g.prefixTf == transferFunction.get())) {
+    const auto prefix = transferFunction.get().prefixIntegrals(kPrefixSize);
+    g.prefix = std::make_shared<gl::Buffer>(prefix.size() * sizeof(glm::dvec4), prefix.data());
+    g.prefixContext = glctx.identity();
+    g.prefixTf = transferFunction.get();
   }
+  return lutData;
+}
 
-  d.format = rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
-  d.output = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
-                                           glm::ivec3(d.size, 1), GL_LINEAR);
-  const double refLength = vol->referenceLength();
-  const double dt = refLength / samplingRate.get();
+void RaycasterBase::setSamplingUniforms(const gl::Program& program, const Volume& vol,
+                                        const gl::VolumeTexture* volTex,
+                                        const std::vector<glm::vec4>& lutData) const {
+  const double dt = vol.referenceLength() / samplingRate.get();
   const glm::dvec4 bg = background.get();
-  const gl::Program& program = *d.program;
-
   if (volTex) program.set("valueMap", volTex->valueMap);
   glProgramUniform1d(program.id(), program.location("stepSize"), dt);
-  program.set("textureToWorldLinear", glm::mat3(glm::dmat3(vol->textureToWorld())));
+  program.set("textureToWorldLinear", glm::mat3(glm::dmat3(vol.textureToWorld())));
   program.set("stepRatio", static_cast<float>(1.0 / samplingRate.get()));
   program.set("ertThreshold", static_cast<float>(ertThreshold.get()));
   program.set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
-  program.set("transferFunctionSize", lutSize);
-  if (preIntegrated) {
+  program.set("transferFunctionSize", static_cast<int>(lutData.size()));
+  if (classification.value() == Classification::PreIntegrated) {
     program.set("tfBelow", lutData.front());
     program.set("tfAbove", lutData.back());
     program.set("prefixSize", kPrefixSize);
     if (refinement.get() > 1) {
       program.set("maxSubsteps", refinement.get());
-      program.set("volumeDims", vol->dimensions());
+      program.set("volumeDims", vol.dimensions());
       program.set("refineTolerance", static_cast<float>(refineTolerance()));
     }
   }
   if (shading.get()) {
     // The headlight needs no camera: it shines back along each ray (glsl/lib/raycasting.glsl),
     // so one dispatch shades every view of a quilt.
-    const glm::dmat4 t2w = vol->textureToWorld();
-    program.set("voxelStep", glm::vec3(1.0 / glm::dvec3(vol->dimensions())));
+    const glm::dmat4 t2w = vol.textureToWorld();
+    program.set("voxelStep", glm::vec3(1.0 / glm::dvec3(vol.dimensions())));
     program.set("gradientToWorld", glm::mat3(glm::transpose(glm::inverse(glm::dmat3(t2w)))));
     program.set("lightCoefficients",
                 glm::vec4(ambient.get(), diffuse.get(), specular.get(), shininess.get()));
   }
+}
+
+RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
+    EvaluationContext& ctx, const std::string& shader, gl::ShaderDefines defines,
+    const std::shared_ptr<const ess::BrickInfo>& info) {
+  auto vol = volume.require();
+  auto entryImg = entry.require();
+  auto exitImg = exit.require();
+  checkInputs(*vol, *entryImg, *exitImg, info.get());
+  auto& glctx = ctx.get<gl::Context>();
+  glctx.makeCurrent();
+  checkSettings();
+  checkLoopLimit(glctx, *vol, info.get());
+
+  // The shader variant: only the features this scene uses.
+  const bool nearest = volumeFilter.value() == VolumeFilter::Nearest;
+  if (shading.get()) defines["SHADING"] = "1";
+  if (classification.value() == Classification::PreIntegrated) {
+    defines["PREINTEGRATED"] = "1";
+    if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
+    if (transferFunction.get().hasOpaqueInterval()) defines["TF_OPAQUE"] = "1";
+  }
+  // Full precision through texture filtering where this driver filters 16-bit textures exactly
+  // (u8 volumes then go up widened), else from eight texelFetch per sample.
+  const bool exactFiltering = gl::filtersExactly(glctx);
+  const bool manualFiltering = volumePrecision.value() == VolumePrecision::Full && !exactFiltering;
+  if (manualFiltering) {
+    defines["FULL_PRECISION"] = "1";
+    if (nearest) defines["NEAREST_VOXEL"] = "1";
+  }
+  const bool rgba8 = outputFormat.value() == OutputFormat::RGBA8;
+  defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
+
+  // The volume on the GPU: a brick pool, or one dense texture.
+  GpuState& g = *gpu_;
+  const bool usePool = volumeSampling.value() == VolumeSampling::Pool;
+  std::shared_ptr<const gl::VolumeTexture> volTex;
+  if (usePool) {
+    prepareBrickPool(glctx, *vol, info);
+    defines["VOLUME_POOL"] = "1";
+    if (g.pool->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";
+  } else {
+    g.pool.reset();
+    volTex = gl::volumeTexture(*vol, glctx, exactFiltering);
+    if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
+  }
+  Dispatch d;
+  d.program = ctx.get<gl::ShaderCache>().compute(shader, defines);
+  takeResourcesInvalid();
+  d.size = entryImg->size();
+  d.format = rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
+  d.output = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
+                                           glm::ivec3(d.size, 1), GL_LINEAR);
+  const auto lutData = prepareClassification(glctx);
+  setSamplingUniforms(*d.program, *vol, volTex.get(), lutData);
+
+  // Bindings (voxflow/gl/bindings.hpp).
   gl::imageTexture(*entryImg)->bind(gl::binding::TEX_ENTRY_POINTS);
   gl::imageTexture(*exitImg)->bind(gl::binding::TEX_EXIT_POINTS);
   if (usePool) {
-    pool_->bind(program, gl::binding::TEX_VOLUME, gl::binding::TEX_PAGE_TABLE);
+    g.pool->bind(*d.program, gl::binding::TEX_VOLUME, gl::binding::TEX_PAGE_TABLE);
   } else {
     volTex->texture->bind(gl::binding::TEX_VOLUME);
   }
-  lut_->bind(gl::binding::TEX_TRANSFER_FUNCTION);
-  if (prefix_) prefix_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_TF_PREFIX);
+  g.lut->bind(gl::binding::TEX_TRANSFER_FUNCTION);
+  if (g.prefix) g.prefix->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_TF_PREFIX);
   if (nearest && !manualFiltering) {
     // A sampler on the volume's unit overrides the texture's linear filtering (the page table
-    // on unit 4 is nearest anyway); publishOutput takes it off again.
-    if (!nearest_ || nearestContext_ != glctx.identity()) {
-      nearest_ = std::make_shared<gl::Sampler>(GL_NEAREST);
-      nearestContext_ = glctx.identity();
+    // is nearest anyway); publishOutput takes it off again.
+    if (!g.nearest || g.nearestContext != glctx.identity()) {
+      g.nearest = std::make_shared<gl::Sampler>(GL_NEAREST);
+      g.nearestContext = glctx.identity();
     }
-    nearest_->bind(gl::binding::TEX_VOLUME);
+    g.nearest->bind(gl::binding::TEX_VOLUME);
   }
   d.output->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
   return d;

@@ -22,6 +22,8 @@ namespace gl {
 class Texture;
 class BrickPool;
 class Sampler;
+class Context;
+struct VolumeTexture;
 struct ContextToken;
 }  // namespace gl
 
@@ -75,6 +77,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
 
   // Adds the shared ports (volume, entry, exit, image) and properties, in that order.
   RaycasterBase();
+  ~RaycasterBase() override;
 
   struct Dispatch {
     std::shared_ptr<gl::Program> program;
@@ -109,23 +112,23 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   void publishOutput(const Dispatch& d);
 
  private:
-  // Caches key on identities (core/identity.hpp), never on addresses.
-  std::shared_ptr<gl::Texture> lut_;
-  std::uint64_t lutContext_ = 0;
-  std::shared_ptr<gl::Buffer> prefix_;  // classification preintegrated: prefix integrals
-  std::uint64_t prefixContext_ = 0;
-  TransferFunction prefixTf_;
-  std::shared_ptr<gl::BrickPool> pool_;
-  std::shared_ptr<gl::Sampler> nearest_;  // volumeFilter: nearest
-  std::uint64_t nearestContext_ = 0;
-  // What the pool holds: the volume's, the ESS info's and the context's identities.
-  struct PoolKey {
-    std::uint64_t volume = 0, info = 0, context = 0;
-  } poolKey_;
-  bool poolFromInfo_ = false;
+  // prepareDispatch's parts.
+  void checkInputs(const Volume& vol, const Image& entryImg, const Image& exitImg,
+                   const ess::BrickInfo* info) const;
+  void checkLoopLimit(const gl::Context& glctx, const Volume& vol,
+                      const ess::BrickInfo* info) const;
+  void prepareBrickPool(gl::Context& glctx, const Volume& vol,
+                        const std::shared_ptr<const ess::BrickInfo>& info);
+  // Uploads the LUT (and the prefix integrals when pre-integrated); returns the LUT's entries.
+  std::vector<glm::vec4> prepareClassification(const gl::Context& glctx);
+  void setSamplingUniforms(const gl::Program& program, const Volume& vol,
+                           const gl::VolumeTexture* volTex,
+                           const std::vector<glm::vec4>& lutData) const;
+
+  // The GL resources kept between frames (in the .cpp: casters never touch them).
+  struct GpuState;
+  std::unique_ptr<GpuState> gpu_;
   PoolUpload poolUpload_;
-  int poolBrickSizeUsed_ = 0;
-  bool poolShaded_ = false;  // the pool holds the active bricks' neighbours too
 };
 
 }  // namespace voxflow
