@@ -67,39 +67,25 @@ double BrickLightFieldRaycaster::longestSampleRun(const Volume& vol,
   return glm::length(glm::dmat3(vol.textureToWorld()) * brick);
 }
 
-void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
-  auto info = brickInfo.require();
-  auto vol = volume.require();
-  auto entryImg = entry.require();
-  const auto layout = entryImg->viewLayout();
-  if (!layout || layout->cameras.size() != static_cast<std::size_t>(layout->viewCount()) ||
-      layout->imageSize() != entryImg->size()) {
-    throw Error(
-        "the entry points do not say which views they hold; feed this ray caster from "
-        "MultiViewEntryExitPoints or EntryExitPoints");
-  }
-  Dispatch d = prepareDispatch(ctx, "light_field_brick.comp", {}, info);
-  const ess::BrickStatistics& grid = *info->stats;
-
-  // CPU: render order, per-view lists, sub-buffers; made while the previous frame rendered
-  // when that frame's ESS info promised this one.
-  const auto t0 = Clock::now();
-  std::shared_ptr<const lightfield::BrickSchedule> ahead;
+// The brick schedule of this frame: made ahead while the previous frame rendered when that
+// frame's ESS info promised this one, else now; and the next frame's started in the background
+// when its ESS info is on its way.
+std::shared_ptr<const lightfield::BrickSchedule> BrickLightFieldRaycaster::scheduleFor(
+    const ess::BrickInfo& info, const Volume& vol, const ViewLayout& layout, bool& madeAhead) {
+  std::shared_ptr<const lightfield::BrickSchedule> schedule;
   if (const auto l = lookahead_.take([&](const Lookahead& a) {
-        return a.info == info->identity && a.textureToWorld == vol->textureToWorld() &&
-               a.layout == *layout && a.growth == subBufferGrowth.get();
+        return a.info == info.identity && a.textureToWorld == vol.textureToWorld() &&
+               a.layout == layout && a.growth == subBufferGrowth.get();
       })) {
-    ahead = l->schedule;
+    schedule = l->schedule;
   }
-  const bool scheduledAhead = ahead != nullptr;
-  if (!ahead) {
-    ahead = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
-        grid, info->active, vol->textureToWorld(), *layout, subBufferGrowth.get()));
+  madeAhead = schedule != nullptr;
+  if (!schedule) {
+    schedule = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
+        *info.stats, info.active, vol.textureToWorld(), layout, subBufferGrowth.get()));
   }
-  const lightfield::BrickSchedule& schedule = *ahead;
-  // The next frame's schedule, in the background, when its ESS info is on its way.
-  if (info->next.valid()) {
-    lookahead_.start([next = info->next, t2w = vol->textureToWorld(), lay = *layout,
+  if (info.next.valid()) {
+    lookahead_.start([next = info.next, t2w = vol.textureToWorld(), lay = layout,
                       growth = subBufferGrowth.get()]() -> std::shared_ptr<Lookahead> {
       std::shared_ptr<ess::BrickInfo> n;
       try {
@@ -118,45 +104,80 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
       return l;
     });
   }
-  // Sub-buffer table and atlas offsets; per brick, its jobs (one per view it shows in).
+  return schedule;
+}
+
+namespace {
+// What the GPU passes read, laid out from a schedule: the sub-buffer table and atlas offsets,
+// per view its range of the table, and per brick (in render order) its jobs, one per view it
+// shows in, with the largest rectangle (the dispatch size).
+struct JobLists {
   std::vector<glm::ivec4> table;
   std::vector<glm::ivec2> viewRanges;
-  std::vector<std::vector<glm::ivec4>> jobsOf(schedule.renderOrder.size());
-  std::vector<glm::ivec2> largest(schedule.renderOrder.size(), glm::ivec2(0));
+  std::vector<glm::ivec4> jobs;
+  std::vector<std::pair<int, int>> jobRange;  // first job and count per brick
+  std::vector<glm::ivec2> largest;
   std::size_t pixels = 0, perBrickPixels = 0;
-  for (int v = 0; v < layout->viewCount(); ++v) {
+};
+
+JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout& layout,
+                     std::size_t maxPixels) {
+  JobLists l;
+  std::vector<std::vector<glm::ivec4>> jobsOf(schedule.renderOrder.size());
+  l.largest.assign(schedule.renderOrder.size(), glm::ivec2(0));
+  for (int v = 0; v < layout.viewCount(); ++v) {
     const lightfield::ViewSchedule& vs = schedule.views[static_cast<std::size_t>(v)];
-    viewRanges.emplace_back(static_cast<int>(table.size() / 2),
-                            static_cast<int>(vs.subBuffers.size()));
-    const glm::ivec2 origin = layout->tileOrigin(v);
+    l.viewRanges.emplace_back(static_cast<int>(l.table.size() / 2),
+                              static_cast<int>(vs.subBuffers.size()));
+    const glm::ivec2 origin = layout.tileOrigin(v);
     for (const lightfield::SubBuffer& sb : vs.subBuffers) {
       const glm::ivec2 size = sb.rect.hi - sb.rect.lo;
-      table.emplace_back(sb.rect.lo, size);
-      table.emplace_back(static_cast<int>(pixels), 0, 0, 0);
+      l.table.emplace_back(sb.rect.lo, size);
+      l.table.emplace_back(static_cast<int>(l.pixels), 0, 0, 0);
       for (std::uint32_t i = sb.first; i < sb.first + sb.count; ++i) {
         const lightfield::PixelRect& r = vs.rects[i];
         const std::uint32_t order = schedule.renderIndex[vs.bricks[i]];
         auto& jobs = jobsOf[order];
         jobs.emplace_back(v, r.lo, 0);
-        jobs.emplace_back(r.hi - r.lo, static_cast<int>(pixels), size.x);
+        jobs.emplace_back(r.hi - r.lo, static_cast<int>(l.pixels), size.x);
         jobs.emplace_back(sb.rect.lo, origin);
-        largest[order] = glm::max(largest[order], r.hi - r.lo);
-        perBrickPixels += static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
+        l.largest[order] = glm::max(l.largest[order], r.hi - r.lo);
+        l.perBrickPixels += static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
       }
-      pixels += static_cast<std::size_t>(size.x) * size.y;
-      if (pixels > kMaxSubBufferPixels) {
-        throw Error("the sub-buffers would need more than " +
-                    std::to_string(kMaxSubBufferPixels >> 20) +
+      l.pixels += static_cast<std::size_t>(size.x) * size.y;
+      if (l.pixels > maxPixels) {
+        throw Error("the sub-buffers would need more than " + std::to_string(maxPixels >> 20) +
                     " M pixels; use larger bricks, smaller tiles or fewer views");
       }
     }
   }
-  std::vector<glm::ivec4> jobs;
-  std::vector<std::pair<int, int>> jobRange(jobsOf.size());
+  l.jobRange.resize(jobsOf.size());
   for (std::size_t o = 0; o < jobsOf.size(); ++o) {
-    jobRange[o] = {static_cast<int>(jobs.size() / 3), static_cast<int>(jobsOf[o].size() / 3)};
-    jobs.insert(jobs.end(), jobsOf[o].begin(), jobsOf[o].end());
+    l.jobRange[o] = {static_cast<int>(l.jobs.size() / 3), static_cast<int>(jobsOf[o].size() / 3)};
+    l.jobs.insert(l.jobs.end(), jobsOf[o].begin(), jobsOf[o].end());
   }
+  return l;
+}
+}  // namespace
+
+void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
+  auto info = brickInfo.require();
+  auto vol = volume.require();
+  auto entryImg = entry.require();
+  const auto layout = entryImg->viewLayout();
+  if (!layout || layout->cameras.size() != static_cast<std::size_t>(layout->viewCount()) ||
+      layout->imageSize() != entryImg->size()) {
+    throw Error(
+        "the entry points do not say which views they hold; feed this ray caster from "
+        "MultiViewEntryExitPoints or EntryExitPoints");
+  }
+  Dispatch d = prepareDispatch(ctx, "light_field_brick.comp", {}, info);
+
+  // CPU: render order, per-view lists, sub-buffers, and the jobs laid out from them.
+  const auto t0 = Clock::now();
+  bool madeAhead = false;
+  const auto schedule = scheduleFor(*info, *vol, *layout, madeAhead);
+  const JobLists lists = jobListsFor(*schedule, *layout, kMaxSubBufferPixels);
   stats_ = {};
   stats_.residentBricks = poolUpload().resident;
   stats_.uploadedBricks = poolUpload().bricks;
@@ -164,19 +185,34 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   stats_.streamed = poolUpload().streamed;
   stats_.uploadMs = poolUpload().ms;
   stats_.views = layout->viewCount();
-  stats_.activeBricks = schedule.renderOrder.size();
-  stats_.brickProjections = schedule.listedBricks();
-  stats_.subBuffers = schedule.subBufferCount();
-  stats_.subBufferBytes = pixels * 16;
-  stats_.oneBufferPerBrickBytes = perBrickPixels * 16;
+  stats_.activeBricks = schedule->renderOrder.size();
+  stats_.brickProjections = schedule->listedBricks();
+  stats_.subBuffers = schedule->subBufferCount();
+  stats_.subBufferBytes = lists.pixels * 16;
+  stats_.oneBufferPerBrickBytes = lists.perBrickPixels * 16;
   stats_.scheduleMs = msSince(t0);
-  stats_.scheduledAhead = scheduledAhead;
+  stats_.scheduledAhead = madeAhead;
 
-  // GPU: the per-brick passes, in render order, each after the previous one's writes.
   const auto t1 = Clock::now();
+  gl::Buffer atlas(std::max<std::size_t>(lists.pixels, 1) * 16);
+  renderBricks(d, *info, *schedule, lists.jobs, lists.jobRange, lists.largest, atlas);
+  stats_.bricksMs = msSince(t1);
+  const auto t2 = Clock::now();
+  composite(ctx, d, *layout, lists.table, lists.viewRanges, atlas);
+  stats_.compositeMs = msSince(t2);
+  if (ctx.log) logStatistics(ctx);
+}
+
+// GPU: the per-brick passes, in render order, each after the previous one's writes.
+void BrickLightFieldRaycaster::renderBricks(const Dispatch& d, const ess::BrickInfo& info,
+                                            const lightfield::BrickSchedule& schedule,
+                                            const std::vector<glm::ivec4>& jobs,
+                                            const std::vector<std::pair<int, int>>& jobRange,
+                                            const std::vector<glm::ivec2>& largest,
+                                            const gl::Buffer& atlas) const {
+  const ess::BrickStatistics& grid = *info.stats;
   const gl::Program& program = *d.program;
   gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());
-  gl::Buffer atlas(std::max<std::size_t>(pixels, 1) * 16);
   glClearNamedBufferData(atlas.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, nullptr);
   jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_JOBS);
   atlas.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFERS);
@@ -184,9 +220,9 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   // when that sample's brick has no pass of its own).
   std::unique_ptr<gl::Buffer> activeBuffer;
   if (classification.value() == Classification::PreIntegrated) {
-    std::vector<std::uint32_t> activeBits((info->active.size() + 31) / 32 + 1, 0u);
-    for (std::size_t b = 0; b < info->active.size(); ++b) {
-      if (info->active[b]) activeBits[b / 32] |= 1u << (b % 32);
+    std::vector<std::uint32_t> activeBits((info.active.size() + 31) / 32 + 1, 0u);
+    for (std::size_t b = 0; b < info.active.size(); ++b) {
+      if (info.active[b]) activeBits[b / 32] |= 1u << (b % 32);
     }
     activeBuffer =
         std::make_unique<gl::Buffer>(activeBits.size() * sizeof(std::uint32_t), activeBits.data());
@@ -198,7 +234,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
                      grid.gridDims.z);
   bool checked = false;
   for (std::size_t o = 0; o < schedule.renderOrder.size(); ++o) {
-    const auto [first, count] = jobRange[o];
+    const int first = jobRange[o].first, count = jobRange[o].second;
     if (count == 0) continue;
     const glm::ivec3 b = grid.coord(schedule.renderOrder[o]);
     glProgramUniform3i(program.id(), program.location("brick"), b.x, b.y, b.z);
@@ -211,48 +247,51 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
   }
   glFinish();
-  stats_.bricksMs = msSince(t1);
+}
 
-  // GPU: compositing.
-  const auto t2 = Clock::now();
+// GPU: each pixel composites its view's sub-buffers front to back over the background.
+void BrickLightFieldRaycaster::composite(EvaluationContext& ctx, const Dispatch& d,
+                                         const ViewLayout& layout,
+                                         const std::vector<glm::ivec4>& table,
+                                         const std::vector<glm::ivec2>& viewRanges,
+                                         const gl::Buffer& atlas) {
   gl::ShaderDefines defines;
   defines["OUTPUT_FORMAT"] = d.format == PixelFormat::RGBA8 ? "rgba8" : "rgba32f";
-  auto composite = ctx.get<gl::ShaderCache>().compute("light_field_composite.comp", defines);
+  auto program = ctx.get<gl::ShaderCache>().compute("light_field_composite.comp", defines);
   gl::Buffer tableBuffer(std::max<std::size_t>(table.size(), 1) * sizeof(glm::ivec4), table.data());
   gl::Buffer rangeBuffer(viewRanges.size() * sizeof(glm::ivec2), viewRanges.data());
   tableBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFER_TABLE);
   atlas.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFERS);
   rangeBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_VIEW_RANGES);
-  composite->set("tiles", layout->tiles);
-  composite->set("tileSize", layout->tileSize);
+  program->set("tiles", layout.tiles);
+  program->set("tileSize", layout.tileSize);
   const glm::dvec4 bg = background.get();
-  composite->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
+  program->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
   d.output->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
-  composite->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
+  program->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
   publishOutput(d);
   glFinish();
-  stats_.compositeMs = msSince(t2);
-  if (ctx.log) {
-    char upload[96] = "";
-    if (volumeSampling.value() == VolumeSampling::Pool) {
-      std::snprintf(upload, sizeof upload, "%zu bricks %s (%.1f MB, %.1f ms), ",
-                    stats_.uploadedBricks, stats_.streamed ? "streamed" : "uploaded",
-                    static_cast<double>(stats_.uploadedBytes) / 1e6, stats_.uploadMs);
-    }
-    char buf[420];
-    std::snprintf(buf, sizeof buf,
-                  "LFDVR: %d views, %zu active bricks, %.1f on screen and %.1f sub-buffers per "
-                  "view; atlas %.1f MB (one buffer per brick: %.1f MB); %sschedule %.1f ms%s, "
-                  "bricks %.1f ms, composite %.1f ms",
-                  stats_.views, stats_.activeBricks,
-                  static_cast<double>(stats_.brickProjections) / stats_.views,
-                  static_cast<double>(stats_.subBuffers) / stats_.views,
-                  static_cast<double>(stats_.subBufferBytes) / 1e6,
-                  static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, upload,
-                  stats_.scheduleMs, stats_.scheduledAhead ? " (made ahead)" : "", stats_.bricksMs,
-                  stats_.compositeMs);
-    ctx.log(buf);
+}
+
+void BrickLightFieldRaycaster::logStatistics(EvaluationContext& ctx) const {
+  char upload[96] = "";
+  if (volumeSampling.value() == VolumeSampling::Pool) {
+    std::snprintf(upload, sizeof upload, "%zu bricks %s (%.1f MB, %.1f ms), ",
+                  stats_.uploadedBricks, stats_.streamed ? "streamed" : "uploaded",
+                  static_cast<double>(stats_.uploadedBytes) / 1e6, stats_.uploadMs);
   }
+  char buf[420];
+  std::snprintf(buf, sizeof buf,
+                "LFDVR: %d views, %zu active bricks, %.1f on screen and %.1f sub-buffers per "
+                "view; atlas %.1f MB (one buffer per brick: %.1f MB); %sschedule %.1f ms%s, "
+                "bricks %.1f ms, composite %.1f ms",
+                stats_.views, stats_.activeBricks,
+                static_cast<double>(stats_.brickProjections) / stats_.views,
+                static_cast<double>(stats_.subBuffers) / stats_.views,
+                static_cast<double>(stats_.subBufferBytes) / 1e6,
+                static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, upload, stats_.scheduleMs,
+                stats_.scheduledAhead ? " (made ahead)" : "", stats_.bricksMs, stats_.compositeMs);
+  ctx.log(buf);
 }
 
 }  // namespace voxflow

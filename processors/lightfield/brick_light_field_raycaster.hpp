@@ -1,12 +1,17 @@
 #pragma once
 #include <future>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include "voxflow/core/background.hpp"
 #include "voxflow/lightfield/brick_schedule.hpp"
 #include "voxflow/raycasting/raycaster_base.hpp"
 
 namespace voxflow {
+namespace gl {
+class Buffer;
+}  // namespace gl
 
 // The brick-based light-field ray caster (the thesis's LFDVR, §5.3): one brick at a time is ray
 // cast into all views before the next, into per-view sub-buffers that are composited front to
@@ -48,6 +53,20 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   const Statistics& statistics() const { return stats_; }
 
  private:
+  // process()'s stages.
+  std::shared_ptr<const lightfield::BrickSchedule> scheduleFor(const ess::BrickInfo& info,
+                                                               const Volume& vol,
+                                                               const ViewLayout& layout,
+                                                               bool& madeAhead);
+  void renderBricks(const Dispatch& d, const ess::BrickInfo& info,
+                    const lightfield::BrickSchedule& schedule, const std::vector<glm::ivec4>& jobs,
+                    const std::vector<std::pair<int, int>>& jobRange,
+                    const std::vector<glm::ivec2>& largest, const gl::Buffer& atlas) const;
+  void composite(EvaluationContext& ctx, const Dispatch& d, const ViewLayout& layout,
+                 const std::vector<glm::ivec4>& table, const std::vector<glm::ivec2>& viewRanges,
+                 const gl::Buffer& atlas);
+  void logStatistics(EvaluationContext& ctx) const;
+
   Statistics stats_;
   struct Lookahead {
     std::uint64_t info = 0;  // the identity of the frame's BrickInfo it was made for
