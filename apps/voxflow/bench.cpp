@@ -160,18 +160,22 @@ struct CachedReference {
   std::string file;
 };
 
-}  // namespace
-
-int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
-  if (o.help) {
-    out << kBenchHelp;
-    return kOk;
-  }
-  if (o.positional.size() != 1) throw usage("bench needs one WORKSPACE");
-  const int orbit = static_cast<int>(parseFraction(o.value("--orbit", "1"), "--orbit"));
-  const int frames = static_cast<int>(parseFraction(o.value("--frames", "5"), "--frames"));
-  if (orbit < 1 || frames < 1) throw usage("--orbit and --frames must be at least 1");
+// What `voxflow bench` was asked to do.
+struct BenchSettings {
+  int orbit = 1, frames = 5;
   reference::ConvergenceOptions refOpt;
+  bool withReference = true, writeReference = false, warmUpOnce = false;
+  std::string baselineId;
+  std::vector<Sweep> sweeps;
+  fs::path workspace, dir;
+};
+
+BenchSettings parseBenchSettings(const Options& o) {
+  BenchSettings b;
+  b.orbit = static_cast<int>(parseFraction(o.value("--orbit", "1"), "--orbit"));
+  b.frames = static_cast<int>(parseFraction(o.value("--frames", "5"), "--frames"));
+  if (b.orbit < 1 || b.frames < 1) throw usage("--orbit and --frames must be at least 1");
+  reference::ConvergenceOptions& refOpt = b.refOpt;
   refOpt.startRate = parseFraction(o.value("--reference-rate", "8"), "--reference-rate");
   refOpt.tolerance =
       parseFraction(o.value("--reference-tolerance", "0.25/255"), "--reference-tolerance");
@@ -183,34 +187,242 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         "--reference-max-rate must be at least twice --reference-rate (the estimate "
         "needs two images)");
   }
-  const bool withReference = !o.flag("--no-reference");
-  const bool writeReference = o.flag("--write-reference");
-  if (writeReference && !withReference) {
+  b.withReference = !o.flag("--no-reference");
+  b.writeReference = o.flag("--write-reference");
+  if (b.writeReference && !b.withReference) {
     throw usage("--write-reference and --no-reference exclude each other");
   }
-  const bool warmUpOnce = o.flag("--warm-up-once");
-  const std::string baselineId = o.value("--baseline", "");
-  std::vector<Sweep> sweeps;
+  b.warmUpOnce = o.flag("--warm-up-once");
+  b.baselineId = o.value("--baseline", "");
   if (auto it = o.values.find("--sweep"); it != o.values.end()) {
     for (const std::string& s : it->second) {
       const auto eq = s.find('=');
       if (eq == std::string::npos) throw usage("--sweep needs proc.prop=v1,v2,...: '" + s + "'");
-      sweeps.push_back({s.substr(0, eq), splitValues(s.substr(eq + 1))});
+      b.sweeps.push_back({s.substr(0, eq), splitValues(s.substr(eq + 1))});
     }
   }
-  const fs::path workspace = o.positional[0];
-  const fs::path dir =
-      o.output.empty() ? fs::path("out/bench") / workspace.stem() : fs::path(o.output);
-  auto net = loadWithSets(o);
-  for (const Sweep& s : sweeps) net->property(s.path);  // fail early on a bad path
+  b.workspace = o.positional[0];
+  b.dir = o.output.empty() ? fs::path("out/bench") / b.workspace.stem() : fs::path(o.output);
+  return b;
+}
+
+// The configurations: the product of the sweeps, each a list of assignments.
+std::vector<std::vector<std::string>> configurations(const std::vector<Sweep>& sweeps) {
+  std::vector<std::vector<std::string>> configs{{}};
+  for (const Sweep& s : sweeps) {
+    std::vector<std::vector<std::string>> next;
+    for (const auto& c : configs) {
+      for (const auto& v : s.values) {
+        auto d = c;
+        d.push_back(s.path + "=" + v);
+        next.push_back(d);
+      }
+    }
+    configs = next;
+  }
+  return configs;
+}
+
+// What one configuration measured, per ray caster.
+struct Measurements {
+  std::map<Processor*, std::vector<double>> wall, gpu;
+  std::map<Processor*, std::vector<reference::ImageMetrics>> errors;
+  std::map<Processor*, std::vector<const CachedReference*>> usedReferences;
+  std::map<Processor*, double> maxVsBaseline;
+  std::size_t gpuBytes = 0;
+};
+
+Row summarise(Processor* p, const Measurements& m, const BenchSettings& b, Processor* baseline,
+              const std::vector<std::string>& config, const std::string& configText) {
+  auto at = [](const auto& map, Processor* key) {
+    using V = typename std::decay_t<decltype(map)>::mapped_type;
+    const auto it = map.find(key);
+    return it == map.end() ? V{} : it->second;
+  };
+  Row r;
+  r.raycaster = p->identifier();
+  r.type = p->info().classIdentifier;
+  r.config = configText;
+  r.assignments = config;
+  r.views = b.orbit;
+  r.frames = b.frames;
+  r.wall = stats(at(m.wall, p));
+  r.gpu = stats(at(m.gpu, p));
+  const auto errors = at(m.errors, p);
+  for (const auto& e : errors) {
+    r.rmse += e.rmse / static_cast<double>(errors.size());
+    r.maxAbs = std::max(r.maxAbs, e.maxAbs);
+    r.meanAbs += e.meanAbs / static_cast<double>(errors.size());
+    r.failFraction += e.failFraction() / static_cast<double>(errors.size());
+  }
+  r.psnr = r.rmse > 0 ? 20.0 * std::log10(1.0 / r.rmse) : INFINITY;
+  if (!b.withReference) r.rmse = r.psnr = r.maxAbs = r.meanAbs = r.failFraction = NAN;
+  for (const CachedReference* c : at(m.usedReferences, p)) {
+    r.referenceRate =
+        std::isnan(r.referenceRate) ? c->ref.rate : std::max(r.referenceRate, c->ref.rate);
+    r.referenceError = std::isnan(r.referenceError)
+                           ? c->ref.errorEstimate
+                           : std::max(r.referenceError, c->ref.errorEstimate);
+    r.referenceConverged = r.referenceConverged && c->ref.converged;
+    if (!c->file.empty()) r.referenceImages.push_back(c->file);
+  }
+  if (baseline) {
+    r.speedup = stats(at(m.wall, baseline)).median / r.wall.median;
+    r.maxAbsVsBaseline = at(m.maxVsBaseline, p);
+  }
+  r.peakRssMiB = peakRssMiB();
+  r.gpuBytes = m.gpuBytes;
+  return r;
+}
+
+// bench.csv and bench.json in b.dir.
+void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Options& o,
+                  const std::string& glDescription) {
+  const reference::ConvergenceOptions& refOpt = b.refOpt;
+  const bool withReference = b.withReference;
+  const int orbit = b.orbit, frames = b.frames;
+  const fs::path& dir = b.dir;
+  const fs::path& workspace = b.workspace;
+  const std::string& baselineId = b.baselineId;
+  // CSV and JSON.
+  std::ostringstream csv, json;
+  csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
+         "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,mean_abs,fail_fraction_1_255,"
+         "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline,reference_rate,"
+         "reference_error_estimate,reference_converged\n";
+  json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
+       << "\"views\": " << orbit << ", \"frames\": " << frames
+       << ", \"reference_start_rate\": " << (withReference ? refOpt.startRate : 0.0)
+       << ", \"reference_tolerance\": " << refOpt.tolerance
+       << ", \"reference_max_rate\": " << refOpt.maxRate << ", \"baseline\": \""
+       << jsonEscape(baselineId) << "\", \"gl\": \"" << jsonEscape(glDescription)
+       << "\", \"sets\": [";
+  for (std::size_t i = 0; i < o.sets.size(); ++i)
+    json << (i ? ", " : "") << "\"" << jsonEscape(o.sets[i]) << "\"";
+  json << "]},\n  \"results\": [\n";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const Row& r = rows[i];
+    csv << r.raycaster << "," << r.type << ",\"" << r.config << "\"," << r.views << "," << r.frames
+        << "," << r.wall.median << "," << r.wall.min << "," << r.wall.max << "," << r.gpu.median
+        << "," << r.gpu.min << "," << r.gpu.max << "," << csvNumber(r.rmse) << ","
+        << csvNumber(r.psnr) << "," << csvNumber(r.maxAbs) << "," << csvNumber(r.meanAbs) << ","
+        << csvNumber(r.failFraction) << "," << r.peakRssMiB << "," << r.gpuBytes << ","
+        << csvNumber(r.speedup) << "," << csvNumber(r.maxAbsVsBaseline) << ","
+        << csvNumber(r.referenceRate) << "," << csvNumber(r.referenceError) << ","
+        << (withReference ? (r.referenceConverged ? "yes" : "no") : "") << "\n";
+    json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
+         << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
+    for (std::size_t k = 0; k < r.assignments.size(); ++k) {
+      json << (k ? ", " : "") << "\"" << jsonEscape(r.assignments[k]) << "\"";
+    }
+    json << "], \"wall_ms\": {\"median\": " << r.wall.median << ", \"min\": " << r.wall.min
+         << ", \"max\": " << r.wall.max << "}, \"gpu_ms\": {\"median\": " << r.gpu.median
+         << ", \"min\": " << r.gpu.min << ", \"max\": " << r.gpu.max
+         << "}, \"rmse\": " << jsonNumber(r.rmse)
+         << ", \"psnr_db\": " << jsonNumber(std::isinf(r.psnr) ? 999.0 : r.psnr)
+         << ", \"max_abs\": " << jsonNumber(r.maxAbs) << ", \"mean_abs\": " << jsonNumber(r.meanAbs)
+         << ", \"fail_fraction\": " << jsonNumber(r.failFraction)
+         << ", \"peak_rss_mib\": " << r.peakRssMiB << ", \"gpu_bytes\": " << r.gpuBytes
+         << ", \"speedup_vs_baseline\": " << jsonNumber(r.speedup)
+         << ", \"max_abs_vs_baseline\": " << jsonNumber(r.maxAbsVsBaseline)
+         << ", \"reference_rate\": " << jsonNumber(r.referenceRate)
+         << ", \"reference_error_estimate\": " << jsonNumber(r.referenceError)
+         << ", \"reference_converged\": "
+         << (withReference ? (r.referenceConverged ? "true" : "false") : "null")
+         << ", \"reference_images\": [";
+    for (std::size_t k = 0; k < r.referenceImages.size(); ++k) {
+      json << (k ? ", " : "") << "\"" << jsonEscape(r.referenceImages[k]) << "\"";
+    }
+    json << "]}" << (i + 1 < rows.size() ? "," : "") << "\n";
+  }
+  json << "  ]\n}\n";
+  fs::create_directories(dir);  // only now: a failed run leaves no empty folder behind
+  writeFileAtomically(dir / "bench.csv", csv.str());
+  writeFileAtomically(dir / "bench.json", json.str());
+}
+
+// The table on the terminal.
+void printTable(std::ostream& out, const std::vector<Row>& rows, const BenchSettings& b,
+                bool baseline) {
+  const bool withReference = b.withReference;
+  const reference::ConvergenceOptions& refOpt = b.refOpt;
+  out << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
+      << std::setw(10) << "wall ms" << std::setw(10) << "gpu ms" << std::setw(11) << "RMSE"
+      << std::setw(9) << "PSNR" << std::setw(10) << "max/255" << std::setw(10) << "mean/255"
+      << std::setw(10) << "ref rate" << std::setw(12) << "ref err/255";
+  if (baseline) out << std::setw(10) << "speed-up" << std::setw(14) << "vs base /255";
+  out << "\n";
+  for (const Row& r : rows) {
+    out << std::left << std::setw(14) << r.raycaster << std::setw(34)
+        << (r.config.empty() ? "(as shipped)" : r.config) << std::right << std::fixed
+        << std::setprecision(2) << std::setw(10) << r.wall.median << std::setw(10) << r.gpu.median
+        << std::setprecision(6) << std::setw(11) << r.rmse << std::setprecision(1) << std::setw(9)
+        << r.psnr << std::setw(10) << r.maxAbs * 255.0 << std::setprecision(3) << std::setw(10)
+        << r.meanAbs * 255.0 << std::setprecision(0) << std::setw(10) << r.referenceRate
+        << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0
+        << (withReference && !r.referenceConverged ? " (not converged)" : "");
+    if (baseline) {
+      out << std::setprecision(2) << std::setw(10) << r.speedup << std::setprecision(3)
+          << std::setw(14) << r.maxAbsVsBaseline * 255.0;
+    }
+    out << "\n";
+  }
+  bool allConverged = true;
+  for (const Row& r : rows) allConverged = allConverged && r.referenceConverged;
+  if (withReference && !allConverged) {
+    out << "warning: some references did not converge to " << refOpt.tolerance * 255.0 << "/255 by "
+        << refOpt.maxRate
+        << " samples per voxel: their rows' errors are known only to within 'ref err'\n";
+  }
+}
+
+// The plot, through Python and matplotlib when available.
+void plotResults(const fs::path& dir, std::ostream& out, std::ostream& err) {
+  std::string python;
+  if (const char* env = std::getenv("VOXFLOW_BENCH_PYTHON"); env && *env) {
+    python = env;
+  } else if (fs::exists("build/bench-venv/bin/python")) {
+    python = "build/bench-venv/bin/python";
+  }
+  const fs::path script = fs::path(VOXFLOW_SOURCE_DIR) / "bench" / "plot_bench.py";
+  if (python.empty()) {
+    out << "no plot: run 'make bench' once to set up Python with matplotlib (or set "
+           "VOXFLOW_BENCH_PYTHON)\n";
+  } else {
+    const std::string cmd = "'" + python + "' '" + script.string() + "' '" +
+                            (dir / "bench.json").string() + "' '" + (dir / "bench.png").string() +
+                            "'";
+    if (std::system(cmd.c_str()) != 0) {
+      err << "voxflow: warning: the plot script failed (" << cmd << ")\n";
+    } else {
+      out << "wrote " << (dir / "bench.png").string() << "\n";
+    }
+  }
+}
+
+// The workspace's network made for measuring: its ray casters (each feeding a sink of its own,
+// the exports removed), the baseline among them, and every camera property (the orbit moves
+// them all).
+struct BenchNetwork {
   std::vector<Processor*> casters;
+  Processor* baseline = nullptr;
+  std::vector<CameraProperty*> cameras;
+};
+
+BenchNetwork prepareBenchNetwork(Network& network, const BenchSettings& b) {
+  Network* net = &network;
+  const fs::path& workspace = b.workspace;
+  const std::string& baselineId = b.baselineId;
+  BenchNetwork bn;
+  std::vector<Processor*>& casters = bn.casters;
+  Processor*& baseline = bn.baseline;
+  std::vector<CameraProperty*>& cameras = bn.cameras;
   for (const auto& p : net->processors()) {
     if (dynamic_cast<ReferenceComparable*>(p.get())) casters.push_back(p.get());
   }
   if (casters.empty()) {
     throw Error("the workspace has no ray caster to benchmark", {workspace.string(), 0, {}, {}});
   }
-  Processor* baseline = nullptr;
   if (!baselineId.empty()) {
     std::string known;
     for (Processor* p : casters) {
@@ -228,27 +440,37 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     Processor& sink = net->add("bench_sink_" + p->identifier(), std::make_unique<BenchSink>());
     net->connect(*port, *sink.inport("image"));
   }
-  std::vector<CameraProperty*> cameras;
   for (const auto& p : net->processors()) {
     for (Property* prop : p->properties()) {
       if (auto* c = dynamic_cast<CameraProperty*>(prop)) cameras.push_back(c);
     }
   }
+  return bn;
+}
+
+}  // namespace
+
+int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
+  if (o.help) {
+    out << kBenchHelp;
+    return kOk;
+  }
+  if (o.positional.size() != 1) throw usage("bench needs one WORKSPACE");
+  const BenchSettings b = parseBenchSettings(o);
+  const int orbit = b.orbit, frames = b.frames;
+  const reference::ConvergenceOptions& refOpt = b.refOpt;
+  const bool withReference = b.withReference;
+  const fs::path& dir = b.dir;
+  const bool warmUpOnce = b.warmUpOnce, writeReference = b.writeReference;
+  auto net = loadWithSets(o);
+  for (const Sweep& s : b.sweeps) net->property(s.path);  // fail early on a bad path
+  const BenchNetwork bn = prepareBenchNetwork(*net, b);
+  const std::vector<Processor*>& casters = bn.casters;
+  Processor* const baseline = bn.baseline;
+  const std::vector<CameraProperty*>& cameras = bn.cameras;
   const Camera baseCamera = cameras.empty() ? Camera{} : cameras.front()->get();
 
-  // Configurations: the product of the sweeps.
-  std::vector<std::vector<std::string>> configs{{}};
-  for (const Sweep& s : sweeps) {
-    std::vector<std::vector<std::string>> next;
-    for (const auto& c : configs) {
-      for (const auto& v : s.values) {
-        auto d = c;
-        d.push_back(s.path + "=" + v);
-        next.push_back(d);
-      }
-    }
-    configs = next;
-  }
+  const auto configs = configurations(b.sweeps);
 
   auto ctx = makeEvaluationContext(o.gl, o.quiet, out, err);
   Evaluator evaluator(*net);
@@ -272,11 +494,13 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     for (const std::string& a : config) applyPropertyAssignment(*net, a);
     std::string configText;
     for (const auto& a : config) configText += (configText.empty() ? "" : " ") + a;
-    std::map<Processor*, std::vector<double>> wall, gpu;
-    std::map<Processor*, std::vector<reference::ImageMetrics>> errors;
-    std::map<Processor*, std::vector<const CachedReference*>> usedReferences;
-    std::map<Processor*, double> maxVsBaseline;
-    std::size_t gpuBytes = 0;
+    Measurements m;
+    auto& wall = m.wall;
+    auto& gpu = m.gpu;
+    auto& errors = m.errors;
+    auto& usedReferences = m.usedReferences;
+    auto& maxVsBaseline = m.maxVsBaseline;
+    std::size_t& gpuBytes = m.gpuBytes;
     gl::resetGpuBytesPeak();
     for (int view = 0; view < orbit; ++view) {
       const Camera cam = orbitCamera(baseCamera, view, orbit);
@@ -333,152 +557,15 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
       }
       ++step;
     }
-    for (Processor* p : casters) {
-      Row r;
-      r.raycaster = p->identifier();
-      r.type = p->info().classIdentifier;
-      r.config = configText;
-      r.assignments = config;
-      r.views = orbit;
-      r.frames = frames;
-      r.wall = stats(wall[p]);
-      r.gpu = stats(gpu[p]);
-      for (const auto& m : errors[p]) {
-        r.rmse += m.rmse / static_cast<double>(errors[p].size());
-        r.maxAbs = std::max(r.maxAbs, m.maxAbs);
-        r.meanAbs += m.meanAbs / static_cast<double>(errors[p].size());
-        r.failFraction += m.failFraction() / static_cast<double>(errors[p].size());
-      }
-      r.psnr = r.rmse > 0 ? 20.0 * std::log10(1.0 / r.rmse) : INFINITY;
-      if (!withReference) r.rmse = r.psnr = r.maxAbs = r.meanAbs = r.failFraction = NAN;
-      for (const CachedReference* c : usedReferences[p]) {
-        r.referenceRate =
-            std::isnan(r.referenceRate) ? c->ref.rate : std::max(r.referenceRate, c->ref.rate);
-        r.referenceError = std::isnan(r.referenceError)
-                               ? c->ref.errorEstimate
-                               : std::max(r.referenceError, c->ref.errorEstimate);
-        r.referenceConverged = r.referenceConverged && c->ref.converged;
-        if (!c->file.empty()) r.referenceImages.push_back(c->file);
-      }
-      if (baseline) {
-        r.speedup = stats(wall[baseline]).median / r.wall.median;
-        r.maxAbsVsBaseline = maxVsBaseline[p];
-      }
-      r.peakRssMiB = peakRssMiB();
-      r.gpuBytes = gpuBytes;
-      rows.push_back(r);
-    }
+    for (Processor* p : casters) rows.push_back(summarise(p, m, b, baseline, config, configText));
   }
   if (!o.quiet) err << "\n";
 
-  // CSV and JSON.
-  std::ostringstream csv, json;
-  csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
-         "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,mean_abs,fail_fraction_1_255,"
-         "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline,reference_rate,"
-         "reference_error_estimate,reference_converged\n";
-  json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
-       << "\"views\": " << orbit << ", \"frames\": " << frames
-       << ", \"reference_start_rate\": " << (withReference ? refOpt.startRate : 0.0)
-       << ", \"reference_tolerance\": " << refOpt.tolerance
-       << ", \"reference_max_rate\": " << refOpt.maxRate << ", \"baseline\": \""
-       << jsonEscape(baselineId) << "\", \"gl\": \""
-       << jsonEscape(ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "")
-       << "\", \"sets\": [";
-  for (std::size_t i = 0; i < o.sets.size(); ++i)
-    json << (i ? ", " : "") << "\"" << jsonEscape(o.sets[i]) << "\"";
-  json << "]},\n  \"results\": [\n";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = rows[i];
-    csv << r.raycaster << "," << r.type << ",\"" << r.config << "\"," << r.views << "," << r.frames
-        << "," << r.wall.median << "," << r.wall.min << "," << r.wall.max << "," << r.gpu.median
-        << "," << r.gpu.min << "," << r.gpu.max << "," << csvNumber(r.rmse) << ","
-        << csvNumber(r.psnr) << "," << csvNumber(r.maxAbs) << "," << csvNumber(r.meanAbs) << ","
-        << csvNumber(r.failFraction) << "," << r.peakRssMiB << "," << r.gpuBytes << ","
-        << csvNumber(r.speedup) << "," << csvNumber(r.maxAbsVsBaseline) << ","
-        << csvNumber(r.referenceRate) << "," << csvNumber(r.referenceError) << ","
-        << (withReference ? (r.referenceConverged ? "yes" : "no") : "") << "\n";
-    json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
-         << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
-    for (std::size_t k = 0; k < r.assignments.size(); ++k) {
-      json << (k ? ", " : "") << "\"" << jsonEscape(r.assignments[k]) << "\"";
-    }
-    json << "], \"wall_ms\": {\"median\": " << r.wall.median << ", \"min\": " << r.wall.min
-         << ", \"max\": " << r.wall.max << "}, \"gpu_ms\": {\"median\": " << r.gpu.median
-         << ", \"min\": " << r.gpu.min << ", \"max\": " << r.gpu.max
-         << "}, \"rmse\": " << jsonNumber(r.rmse)
-         << ", \"psnr_db\": " << jsonNumber(std::isinf(r.psnr) ? 999.0 : r.psnr)
-         << ", \"max_abs\": " << jsonNumber(r.maxAbs) << ", \"mean_abs\": " << jsonNumber(r.meanAbs)
-         << ", \"fail_fraction\": " << jsonNumber(r.failFraction)
-         << ", \"peak_rss_mib\": " << r.peakRssMiB << ", \"gpu_bytes\": " << r.gpuBytes
-         << ", \"speedup_vs_baseline\": " << jsonNumber(r.speedup)
-         << ", \"max_abs_vs_baseline\": " << jsonNumber(r.maxAbsVsBaseline)
-         << ", \"reference_rate\": " << jsonNumber(r.referenceRate)
-         << ", \"reference_error_estimate\": " << jsonNumber(r.referenceError)
-         << ", \"reference_converged\": "
-         << (withReference ? (r.referenceConverged ? "true" : "false") : "null")
-         << ", \"reference_images\": [";
-    for (std::size_t k = 0; k < r.referenceImages.size(); ++k) {
-      json << (k ? ", " : "") << "\"" << jsonEscape(r.referenceImages[k]) << "\"";
-    }
-    json << "]}" << (i + 1 < rows.size() ? "," : "") << "\n";
-  }
-  json << "  ]\n}\n";
-  fs::create_directories(dir);  // only now: a failed run leaves no empty folder behind
-  writeFileAtomically(dir / "bench.csv", csv.str());
-  writeFileAtomically(dir / "bench.json", json.str());
-
-  out << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
-      << std::setw(10) << "wall ms" << std::setw(10) << "gpu ms" << std::setw(11) << "RMSE"
-      << std::setw(9) << "PSNR" << std::setw(10) << "max/255" << std::setw(10) << "mean/255"
-      << std::setw(10) << "ref rate" << std::setw(12) << "ref err/255";
-  if (baseline) out << std::setw(10) << "speed-up" << std::setw(14) << "vs base /255";
-  out << "\n";
-  for (const Row& r : rows) {
-    out << std::left << std::setw(14) << r.raycaster << std::setw(34)
-        << (r.config.empty() ? "(as shipped)" : r.config) << std::right << std::fixed
-        << std::setprecision(2) << std::setw(10) << r.wall.median << std::setw(10) << r.gpu.median
-        << std::setprecision(6) << std::setw(11) << r.rmse << std::setprecision(1) << std::setw(9)
-        << r.psnr << std::setw(10) << r.maxAbs * 255.0 << std::setprecision(3) << std::setw(10)
-        << r.meanAbs * 255.0 << std::setprecision(0) << std::setw(10) << r.referenceRate
-        << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0
-        << (withReference && !r.referenceConverged ? " (not converged)" : "");
-    if (baseline) {
-      out << std::setprecision(2) << std::setw(10) << r.speedup << std::setprecision(3)
-          << std::setw(14) << r.maxAbsVsBaseline * 255.0;
-    }
-    out << "\n";
-  }
-  bool allConverged = true;
-  for (const Row& r : rows) allConverged = allConverged && r.referenceConverged;
-  if (withReference && !allConverged) {
-    out << "warning: some references did not converge to " << refOpt.tolerance * 255.0 << "/255 by "
-        << refOpt.maxRate
-        << " samples per voxel: their rows' errors are known only to within 'ref err'\n";
-  }
+  writeResults(rows, b, o,
+               ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "");
+  printTable(out, rows, b, baseline != nullptr);
   out << "wrote " << (dir / "bench.csv").string() << " and bench.json\n";
-
-  // The plot, through Python and matplotlib when available.
-  std::string python;
-  if (const char* env = std::getenv("VOXFLOW_BENCH_PYTHON"); env && *env) {
-    python = env;
-  } else if (fs::exists("build/bench-venv/bin/python")) {
-    python = "build/bench-venv/bin/python";
-  }
-  const fs::path script = fs::path(VOXFLOW_SOURCE_DIR) / "bench" / "plot_bench.py";
-  if (python.empty()) {
-    out << "no plot: run 'make bench' once to set up Python with matplotlib (or set "
-           "VOXFLOW_BENCH_PYTHON)\n";
-  } else {
-    const std::string cmd = "'" + python + "' '" + script.string() + "' '" +
-                            (dir / "bench.json").string() + "' '" + (dir / "bench.png").string() +
-                            "'";
-    if (std::system(cmd.c_str()) != 0) {
-      err << "voxflow: warning: the plot script failed (" << cmd << ")\n";
-    } else {
-      out << "wrote " << (dir / "bench.png").string() << "\n";
-    }
-  }
+  plotResults(dir, out, err);
   return kOk;
 }
 
