@@ -120,14 +120,16 @@ TEST(HostileFiles, SizesThatWrapAreErrorsInEveryReader) {
             "</VTKFile>");
   writeFile(dir / "wrap.nrrd",
             "NRRD0004\ntype: float\ndimension: 3\nsizes: 2097152 2097152 4194304\n"
-            "encoding: raw\n\n" + std::string(64, '\0'));
-  writeFile(dir / "wrap.dat", "RawFile: wrap.raw\nResolution: 2097152 2097152 4194304\nFormat: FLOAT\n");
+            "encoding: raw\n\n" +
+                std::string(64, '\0'));
+  writeFile(dir / "wrap.dat",
+            "RawFile: wrap.raw\nResolution: 2097152 2097152 4194304\nFormat: FLOAT\n");
   writeFile(dir / "wrap.raw", std::string(64, '\0'));
-  for (const char* name : {"wrap2.nii", "wrap.mrc", "wrap.vti", "huge.vti", "wrap.nrrd", "wrap.dat"}) {
+  for (const char* name :
+       {"wrap2.nii", "wrap.mrc", "wrap.vti", "huge.vti", "wrap.nrrd", "wrap.dat"}) {
     SCOPED_TRACE(name);
     const std::string m = failure(dir / name);
-    EXPECT_TRUE(mentions(m, "overflow") || mentions(m, "exceeds") || mentions(m, "integers"))
-        << m;
+    EXPECT_TRUE(mentions(m, "overflow") || mentions(m, "exceeds") || mentions(m, "integers")) << m;
   }
 }
 
@@ -137,9 +139,10 @@ TEST(HostileFiles, ClaimsBeyondTheFileOrTheBudgetAreRefusedBeforeAllocating) {
   TempDir dir;
   const BudgetScope budget(std::uint64_t{64} << 20);
   // 10^15 voxels in a 1 KB gzip NRRD.
-  writeFile(dir / "claim.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 100000 100000 "
-                                "100000\nencoding: gzip\n\n" +
-                                    gzip(std::string(1000, '\0')));
+  writeFile(dir / "claim.nrrd",
+            "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 100000 100000 "
+            "100000\nencoding: gzip\n\n" +
+                gzip(std::string(1000, '\0')));
   // A VTI whose block header claims 2^40 compressed blocks, in 1 KB.
   std::string vti =
       "<VTKFile type=\"ImageData\" compressor=\"vtkZLibDataCompressor\" header_type=\"UInt64\">"
@@ -191,10 +194,46 @@ TEST(HostileFiles, DecompressionBombsStopAtWhatTheHeaderSays) {
   writeFile(dir / "fine.nii.gz", gzip(payload));
   EXPECT_EQ(io::readVolume(dir / "fine.nii.gz")->dimensions(), glm::ivec3(8));
   // A NRRD gzip payload longer than its sizes: also refused.
-  writeFile(dir / "long.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\n"
-                               "encoding: gzip\n\n" +
-                                   gzip(std::string(4096, '\x02')));
+  writeFile(dir / "long.nrrd",
+            "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\n"
+            "encoding: gzip\n\n" +
+                gzip(std::string(4096, '\x02')));
   EXPECT_TRUE(mentions(failure(dir / "long.nrrd"), "more")) << failure(dir / "long.nrrd");
+}
+
+// A compressed TIFF whose pages promise more pixels than its bytes can decode to (the codec's
+// largest ratio) is refused before the volume is allocated: a 362-byte deflate file claiming
+// 1028 x 65535 pixels (found by the fuzzer) took seconds to fail; an honest one reads.
+TEST(HostileFiles, CompressedTiffPagesBeyondWhatTheFileCanHoldAreRefused) {
+  TempDir dir;
+  // Little-endian TIFF, one IFD: 1028 x 65535, 8 bits, 1 sample, deflate, one strip of 64
+  // bytes of zlib data.
+  auto tag = [](std::string& t, std::uint16_t id, std::uint16_t type, std::uint32_t value) {
+    const std::uint32_t count = 1;
+    t.append(reinterpret_cast<const char*>(&id), 2);
+    t.append(reinterpret_cast<const char*>(&type), 2);
+    t.append(reinterpret_cast<const char*>(&count), 4);
+    t.append(reinterpret_cast<const char*>(&value), 4);
+  };
+  std::string t("II*\0\x08\0\0\0", 8);
+  const std::uint16_t entries = 9;
+  t.append(reinterpret_cast<const char*>(&entries), 2);
+  const std::uint32_t dataOffset = 8 + 2 + entries * 12 + 4;
+  tag(t, 256, 4, 1028);        // ImageWidth
+  tag(t, 257, 4, 65535);       // ImageLength
+  tag(t, 258, 3, 8);           // BitsPerSample
+  tag(t, 259, 3, 8);           // Compression: deflate
+  tag(t, 262, 3, 1);           // Photometric: min-is-black
+  tag(t, 273, 4, dataOffset);  // StripOffsets
+  tag(t, 277, 3, 1);           // SamplesPerPixel
+  tag(t, 278, 4, 65535);       // RowsPerStrip
+  tag(t, 279, 4, 64);          // StripByteCounts
+  t.append(4, '\0');           // no next IFD
+  t += gzip(std::string(64, '\0')).substr(0, 64);
+  writeFile(dir / "claim.tif", t);
+  const std::string m = failure(dir / "claim.tif");
+  EXPECT_TRUE(mentions(m, "cannot decode to")) << m;
+  EXPECT_TRUE(mentions(m, "1028 x 65535")) << m;
 }
 
 // FIFOs and devices given as volume files are streams: read as far as the header says.
@@ -247,13 +286,15 @@ TEST(HostileFiles, EmptyAndTinyFilesAreClearErrors) {
 TEST(HostileFiles, MessagesQuoteAShortEscapedExcerpt) {
   TempDir dir;
   std::string binary = "NRRD0004\ntype: ";
-  for (int i = 0; i < 100000; ++i) binary.push_back(static_cast<char>(i * 7 % 256 == 10 ? 1 : i * 7 % 256));
+  for (int i = 0; i < 100000; ++i)
+    binary.push_back(static_cast<char>(i * 7 % 256 == 10 ? 1 : i * 7 % 256));
   binary += "\n\n";
   writeFile(dir / "binary.nrrd", binary);
   const std::string m = failure(dir / "binary.nrrd");
   EXPECT_LT(m.size(), 400u) << m.size();
   for (const char c : m) {
-    EXPECT_TRUE(c == '\n' || (c >= 0x20 && c < 0x7f)) << "raw byte " << int(static_cast<unsigned char>(c));
+    EXPECT_TRUE(c == '\n' || (c >= 0x20 && c < 0x7f))
+        << "raw byte " << int(static_cast<unsigned char>(c));
   }
   EXPECT_EQ(quoteExcerpt(std::string("a\x01'b")), "'a\\x01\\x27b'");
   EXPECT_EQ(quoteExcerpt(std::string(100, 'x'), 10), "'xxxxxxxxxx...' (100 bytes)");

@@ -50,6 +50,37 @@ OIIO::TypeDesc readType(VoxelFormat f) {
   return OIIO::TypeDesc::FLOAT;
 }
 
+// The most bytes `fileBytes` of a TIFF can decode to under its compression: a page's header
+// promises width x height x channels samples, and a small file that cannot hold them would
+// otherwise be allocated and decoded in full before the codec runs dry (a 362-byte deflate
+// TIFF claiming 1028 x 65535 pixels took seconds). Ratios are the codecs' limits: deflate 1032,
+// PackBits 64, LZW 2730 (a 12-bit code for at most 4094 bytes), uncompressed 1; others
+// (JPEG, ...) are not bounded here.
+double maxExpansion(const std::string& compression) {
+  if (compression.empty() || compression == "none") return 1.0;
+  if (compression == "zip" || compression == "deflate") return 1032.0;
+  if (compression == "packbits") return 64.0;
+  if (compression == "lzw") return 2730.0;
+  return 0.0;  // unbounded
+}
+
+void requireDecodable(const OIIO::ImageSpec& spec, std::uintmax_t fileBytes, std::size_t pages,
+                      const fs::path& file) {
+  const std::string compression(spec.get_string_attribute("compression"));
+  const double ratio = maxExpansion(compression);
+  if (!(ratio > 0.0)) return;
+  const double decoded = static_cast<double>(spec.image_bytes()) * static_cast<double>(pages);
+  // Headers and tags take room too: allow the decoded pages a margin of 4 KiB of file.
+  if (decoded > (static_cast<double>(fileBytes) + 4096.0) * ratio) {
+    throw Error("holds " + std::to_string(fileBytes) + " bytes, which cannot decode to the " +
+                    formatBytes(static_cast<std::uint64_t>(decoded)) + " its header states (" +
+                    std::to_string(spec.width) + " x " + std::to_string(spec.height) + " x " +
+                    std::to_string(pages) + " pixels, compression '" +
+                    (compression.empty() ? std::string("none") : compression) + "')",
+                fileAt(file));
+  }
+}
+
 }  // namespace
 
 bool isTiffStack(const fs::path& path) {
@@ -93,6 +124,13 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
       throw Error("cannot read the TIFF: " + OIIO::geterror(), fileAt(file));
     }
     const OIIO::ImageSpec& spec = in->spec();
+    // Before anything is allocated: a multi-page file must hold every page, a folder's slice
+    // its own.
+    if (const bool folder = fs::is_directory(path); z == 0 || folder) {
+      std::error_code ec;
+      const std::uintmax_t fileBytes = fs::file_size(file, ec);
+      if (!ec) requireDecodable(spec, fileBytes, folder ? 1 : slices.size(), file);
+    }
     if (z == 0) {
       size = {spec.width, spec.height};
       format = formatOf(spec.format, file);
@@ -141,7 +179,8 @@ void writeTiffStack(const Volume& volume, const fs::path& file) {
   const OIIO::TypeDesc type = readType(volume.format());
   auto write = [&](const fs::path& tmp) {
     auto out = OIIO::ImageOutput::create("tiff");
-    if (!out) throw Error("cannot write TIFF: " + OIIO::geterror(), fileAt(file), ErrorKind::Output);
+    if (!out)
+      throw Error("cannot write TIFF: " + OIIO::geterror(), fileAt(file), ErrorKind::Output);
     std::vector<OIIO::ImageSpec> specs(static_cast<std::size_t>(d.z),
                                        OIIO::ImageSpec(d.x, d.y, 1, type));
     if (!out->open(tmp.string(), d.z, specs.data())) {
