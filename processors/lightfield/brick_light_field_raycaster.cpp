@@ -230,14 +230,13 @@ void BrickLightFieldRaycaster::renderBricks(const Dispatch& d, const ess::BrickI
   }
   program.set("gridScale",
               glm::vec3(glm::dvec3(grid.volumeDims) / static_cast<double>(grid.brickSize)));
-  glProgramUniform3i(program.id(), program.location("gridDims"), grid.gridDims.x, grid.gridDims.y,
-                     grid.gridDims.z);
+  program.set("gridDims", grid.gridDims);
   bool checked = false;
   for (std::size_t o = 0; o < schedule.renderOrder.size(); ++o) {
     const int first = jobRange[o].first, count = jobRange[o].second;
     if (count == 0) continue;
     const glm::ivec3 b = grid.coord(schedule.renderOrder[o]);
-    glProgramUniform3i(program.id(), program.location("brick"), b.x, b.y, b.z);
+    program.set("brick", b);
     program.set("jobOffset", first);
     if (!checked) program.requireAllSet();  // once: the per-brick uniforms change, not the set
     checked = true;

@@ -165,13 +165,11 @@ void HostRaycaster::applyTo(Network& network, const Setting& setting) const {
     return;
   }
   Property& p = network.property("raycaster." + setting.property);
+  // The property and processor are added by the catch below.
   auto wrongType = [&](const char* what) {
-    ErrorContext c;
-    c.processor = "raycaster";
-    c.property = setting.property;
     return Error(std::string("expected ") + what + " property, '" + setting.property + "' is " +
                      p.typeName(),
-                 c, ErrorKind::Usage);
+                 {}, ErrorKind::Usage);
   };
   try {
     if (const double* v = std::get_if<double>(&setting.value)) {

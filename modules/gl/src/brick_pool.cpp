@@ -236,8 +236,7 @@ void BrickPool::bind(const Program& program, GLuint poolUnit, GLuint tableUnit) 
   pageTable_->bind(tableUnit);
   program.set("brickPool", static_cast<int>(poolUnit));
   program.set("pageTable", static_cast<int>(tableUnit));
-  glProgramUniform3i(program.id(), program.location("poolVolumeDims"), volumeDims_.x, volumeDims_.y,
-                     volumeDims_.z);
+  program.set("poolVolumeDims", volumeDims_);
   program.set("poolBrickSize", brickSize_);
   program.set("poolInvSize", glm::vec3(1.0f) / glm::vec3(pool_->size()));
   program.set("poolValueMap", valueMap_);
