@@ -120,7 +120,7 @@ TEST(VolumeReaders, MissingAndMalformedFiles) {
   writeFile(dir / "bad.nrrd", "hello\n");
   EXPECT_NE(errorMessage([&] { io::readVolume(dir / "bad.nrrd"); }).find("not a NRRD file"),
             std::string::npos);
-  writeFile(dir / "t.nrrd", "NRRD0004\ntype: double\ndimension: 3\nsizes: 1 1 1\n\n");
+  writeFile(dir / "t.nrrd", "NRRD0004\ntype: block\ndimension: 3\nsizes: 1 1 1\n\n");
   EXPECT_NE(errorMessage([&] { io::readVolume(dir / "t.nrrd"); }).find("unsupported NRRD type"),
             std::string::npos);
   writeFile(dir / "x.vol", "");

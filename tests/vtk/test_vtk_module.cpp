@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <vtkActor.h>
 #include <vtkCamera.h>
@@ -35,6 +36,7 @@
 #include "reader_test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/gl/context.hpp"
+#include "voxflow/io/image_io.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/raycasting/raycaster_base.hpp"
@@ -66,14 +68,22 @@ glm::dvec3 voxelCentre(const Volume& v, int i, int j, int k) {
   return glm::dvec3(v.textureToWorld() * glm::dvec4(t, 1.0));
 }
 
-void expectSameVoxelsAndGeometry(const Volume& a, const Volume& b) {
+// DICOM's and MetaImage's patient frame (LPS) to voxflow's world (RAS): docs/conventions.md §8.
+glm::dvec3 lpsToRas(const glm::dvec3& p) { return {-p.x, -p.y, p.z}; }
+
+// `b` holds `a`'s voxels at the same place; `aFrameToB` maps a's world positions to b's (for
+// `a` written in LPS and read back by io::readVolume into RAS).
+void expectSameVoxelsAndGeometry(const Volume& a, const Volume& b,
+                                 glm::dvec3 (*aFrameToB)(const glm::dvec3&) = nullptr) {
   ASSERT_EQ(a.dimensions(), b.dimensions());
   ASSERT_EQ(a.format(), b.format());
   ASSERT_EQ(a.byteSize(), b.byteSize());
   EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.byteSize()));
   const glm::ivec3 n = a.dimensions() - 1;
   for (const glm::ivec3 c : {glm::ivec3(0), n, glm::ivec3(n.x, 0, n.z), glm::ivec3(0, n.y, 0)}) {
-    const glm::dvec3 pa = voxelCentre(a, c.x, c.y, c.z), pb = voxelCentre(b, c.x, c.y, c.z);
+    glm::dvec3 pa = voxelCentre(a, c.x, c.y, c.z);
+    if (aFrameToB) pa = aFrameToB(pa);
+    const glm::dvec3 pb = voxelCentre(b, c.x, c.y, c.z);
     EXPECT_NEAR(glm::length(pa - pb), 0.0, 1e-9) << c.x << " " << c.y << " " << c.z;
   }
 }
@@ -157,7 +167,9 @@ TEST(VtkReaders, MetaImageAndLegacyVtkFilesReadBackExactly) {
     writer->SetCompression(std::string(name) == "v.mha");
     writer->Write();
     auto read = io::readVolume(dir / name);
-    expectSameVoxelsAndGeometry(*volume, *read);
+    expectSameVoxelsAndGeometry(*volume, *read, lpsToRas);
+    EXPECT_EQ(read->source().frame, AnatomicalFrame::LPS);
+    EXPECT_TRUE(read->source().convertedToVoxflowWorld);
   }
   vtkNew<vtkStructuredPointsWriter> legacy;
   legacy->SetInputData(image);
@@ -473,10 +485,14 @@ std::string numbers(std::initializer_list<double> v) {
   return s;
 }
 
-// Slice k of a series: cols x rows voxels with value i + 3 j + 7 k (i along the row, j down the
-// column), at `position` + k * 2.5 along the normal of the given row/column directions.
+std::uint16_t rampValue(int i, int j, int k) { return static_cast<std::uint16_t>(i + 3 * j + 7 * k); }
+
+// Slice k of a series: cols x rows voxels with value(i, j, k) (i along the row, j down the
+// column; default i + 3 j + 7 k), at `position` + k * 2.5 along the normal of the given
+// row/column directions, pixels 0.8 apart along a row and 0.6 down a column.
 void writeDicomSlice(const fs::path& file, int k, int cols, int rows, glm::dvec3 rowDir,
-                     glm::dvec3 colDir, glm::dvec3 position) {
+                     glm::dvec3 colDir, glm::dvec3 position,
+                     std::uint16_t (*value)(int, int, int) = rampValue) {
   const glm::dvec3 normal = glm::cross(rowDir, colDir);
   const glm::dvec3 p = position + normal * (2.5 * k);
   DicomWriter meta;
@@ -515,7 +531,7 @@ void writeDicomSlice(const fs::path& file, int k, int cols, int rows, glm::dvec3
   std::string pixels;
   for (int j = 0; j < rows; ++j) {
     for (int i = 0; i < cols; ++i) {
-      const auto v = static_cast<std::uint16_t>(i + 3 * j + 7 * k);
+      const std::uint16_t v = value(i, j, k);
       pixels.append(reinterpret_cast<const char*>(&v), 2);
     }
   }
@@ -551,7 +567,8 @@ TEST(VtkReaders, DicomSeriesKeepValuesAndPatientGeometry) {
     for (int y = 0; y < n.y; ++y) {
       for (int x = 0; x < n.x; ++x) {
         const glm::dvec3 t = (glm::dvec3(x, y, z) + 0.5) / glm::dvec3(n);
-        const glm::dvec3 p = glm::dvec3(v->textureToWorld() * glm::dvec4(t, 1.0)) - origin;
+        const glm::dvec3 p =
+            lpsToRas(glm::dvec3(v->textureToWorld() * glm::dvec4(t, 1.0))) - origin;
         const double i = glm::dot(p, rowDir) / 0.8, j = glm::dot(p, colDir) / 0.6,
                      k = glm::dot(p, normal) / 2.5;
         ASSERT_NEAR(i, std::round(i), 1e-4);
@@ -583,6 +600,122 @@ TEST(VtkReaders, DicomSeriesKeepValuesAndPatientGeometry) {
   }
 }
 
+// An asymmetric "anatomy" for the world-frame test: a bright block in one corner of a ramp, so
+// that a mirrored or rotated placement changes the picture.
+std::uint16_t anatomyValue(int i, int j, int k) {
+  const bool block = i >= 7 && j <= 3 && k >= 2;
+  return static_cast<std::uint16_t>(block ? 4000 : 40 * i + 60 * j + 100 * k);
+}
+
+TEST(WorldFrame, TheSameAnatomyRendersTheSameInEveryFormat) {
+  // One volume written as a DICOM series and a MetaImage (both LPS), a NRRD in LPS, a NRRD in
+  // RAS and a NIfTI (RAS): through one workspace and one camera, all five pictures are equal
+  // (docs/conventions.md §8). Oblique axes, so that no axis flip goes unseen.
+  const fs::path dir = tempDir("world_frame");
+  const int cols = 12, rows = 10, slices = 6;
+  const glm::dvec3 row = glm::normalize(glm::dvec3(0.8, 0.6, 0.0));
+  const glm::dvec3 col(0.0, 0.0, -1.0);
+  const glm::dvec3 normal = glm::cross(row, col);
+  const glm::dvec3 originLps(10.0, -20.0, 30.0);
+  const glm::dvec3 step[3] = {row * 0.8, col * 0.6, normal * 2.5};  // LPS, per index
+  fs::create_directories(dir / "series");
+  for (int k = 0; k < slices; ++k) {
+    writeDicomSlice(dir / "series" / ("s" + std::to_string(k) + ".dcm"), k, cols, rows, row, col,
+                    originLps, anatomyValue);
+  }
+  std::string voxels;
+  for (int k = 0; k < slices; ++k)
+    for (int j = 0; j < rows; ++j)
+      for (int i = 0; i < cols; ++i) {
+        const std::uint16_t v = anatomyValue(i, j, k);
+        voxels.append(reinterpret_cast<const char*>(&v), 2);
+      }
+  auto vec = [](const glm::dvec3& v, const char* sep) {
+    std::ostringstream o;
+    o.precision(17);
+    o << v.x << sep << v.y << sep << v.z;
+    return o.str();
+  };
+  {
+    std::ofstream mha(dir / "anatomy.mha", std::ios::binary);
+    mha << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+           "CompressedData = False\nTransformMatrix = "
+        << vec(row, " ") << " " << vec(col, " ") << " " << vec(normal, " ")
+        << "\nOffset = " << vec(originLps, " ")
+        << "\nElementSpacing = 0.8 0.6 2.5\nDimSize = 12 10 6\nElementType = MET_USHORT\n"
+           "ElementDataFile = LOCAL\n"
+        << voxels;
+  }
+  auto nrrd = [&](const fs::path& file, const char* space, glm::dvec3 (*frame)(const glm::dvec3&)) {
+    std::ofstream out(file, std::ios::binary);
+    out << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 12 10 6\nspace: " << space
+        << "\nspace directions: (" << vec(frame(step[0]), ",") << ") (" << vec(frame(step[1]), ",")
+        << ") (" << vec(frame(step[2]), ",") << ")\nspace origin: (" << vec(frame(originLps), ",")
+        << ")\nendian: little\nencoding: raw\n\n"
+        << voxels;
+  };
+  nrrd(dir / "lps.nrrd", "left-posterior-superior", [](const glm::dvec3& p) { return p; });
+  nrrd(dir / "ras.nrrd", "RAS", lpsToRas);
+  {
+    // NIfTI-1, sform in RAS: index (i, j, k) -> world.
+    std::string h(352, '\0');
+    auto put = [&](std::size_t at, auto v) { std::memcpy(h.data() + at, &v, sizeof v); };
+    put(0, std::int32_t{348});
+    const std::int16_t dims[8] = {3, 12, 10, 6, 1, 1, 1, 1};
+    std::memcpy(h.data() + 40, dims, sizeof dims);
+    put(70, std::int16_t{512});  // uint16
+    put(72, std::int16_t{16});
+    const float pixdim[8] = {1, 0.8f, 0.6f, 2.5f, 1, 1, 1, 1};
+    std::memcpy(h.data() + 76, pixdim, sizeof pixdim);
+    put(108, 352.0f);
+    put(254, std::int16_t{1});  // sform_code
+    for (int r = 0; r < 3; ++r) {
+      const float srow[4] = {float(lpsToRas(step[0])[r]), float(lpsToRas(step[1])[r]),
+                             float(lpsToRas(step[2])[r]), float(lpsToRas(originLps)[r])};
+      std::memcpy(h.data() + 280 + 16 * r, srow, sizeof srow);
+    }
+    std::memcpy(h.data() + 344, "n+1\0", 4);
+    std::ofstream(dir / "anatomy.nii", std::ios::binary) << h << voxels;
+  }
+  // The camera looks at the block's side of the volume, in RAS.
+  const glm::dvec3 centre = lpsToRas(originLps + 0.5 * (step[0] * double(cols - 1) +
+                                                        step[1] * double(rows - 1) +
+                                                        step[2] * double(slices - 1)));
+  const glm::dvec3 eye = centre + glm::dvec3(25.0, 30.0, 12.0);
+  {
+    std::ifstream in(std::string(VOXFLOW_SOURCE_DIR) + "/workspaces/default.vfw");
+    std::string ws((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(dir / "ws.vfw") << ws;
+  }
+  std::vector<std::shared_ptr<Image>> pictures;
+  for (const fs::path& file : {dir / "series" / "", dir / "anatomy.mha", dir / "lps.nrrd",
+                              dir / "ras.nrrd", dir / "anatomy.nii"}) {
+    const fs::path png = dir / ("picture" + std::to_string(pictures.size()) + ".png");
+    const std::string command =
+        std::string(VOXFLOW_PROGRAM) + " run " + (dir / "ws.vfw").string() +
+        " --set source.mode=file --set source.file=" + file.string() +
+        " --set 'eep.camera={lookFrom: [" + vec(eye, ",") + "], lookTo: [" + vec(centre, ",") +
+        "], up: [0, 0, 1], fovY: 40, near: 1, far: 500}' --set eep.imageSize=[96,96] -q -o " +
+        png.string();
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    pictures.push_back(io::readImage(png));
+  }
+  const auto& first = pictures.front();
+  double covered = 0;
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 96; ++x) covered += first->pixel(x, y).a > 0.2f ? 1 : 0;
+  EXPECT_GT(covered, 96 * 96 * 0.05) << "the volume is in view";
+  for (std::size_t n = 1; n < pictures.size(); ++n) {
+    float worst = 0;
+    for (int y = 0; y < 96; ++y)
+      for (int x = 0; x < 96; ++x) {
+        const glm::vec4 d = glm::abs(first->pixel(x, y) - pictures[n]->pixel(x, y));
+        worst = std::max({worst, d.r, d.g, d.b, d.a});
+      }
+    EXPECT_LE(worst * 255.0f, 1.0f + 1e-3f) << "picture " << n << " differs from the DICOM series";
+  }
+}
+
 TEST(VtkReaders, MetaImageTransformMatrixOrientsTheVolume) {
   // VTK 9.1's reader ignores TransformMatrix; voxflow applies it (axis vectors one after another,
   // as ITK writes them) with Offset as the first voxel's centre.
@@ -603,7 +736,7 @@ TEST(VtkReaders, MetaImageTransformMatrixOrientsTheVolume) {
     for (int j = 0; j < 3; ++j) {
       for (int i = 0; i < 4; ++i) {
         const glm::dvec3 t = (glm::dvec3(i, j, k) + 0.5) / glm::dvec3(4, 3, 2);
-        const glm::dvec3 p(v->textureToWorld() * glm::dvec4(t, 1.0));
+        const glm::dvec3 p = lpsToRas(glm::dvec3(v->textureToWorld() * glm::dvec4(t, 1.0)));
         const glm::dvec3 expected =
             glm::dvec3(5, -3, 2) + axes[0] * (0.5 * i) + axes[1] * (1.0 * j) + axes[2] * (2.0 * k);
         EXPECT_NEAR(glm::length(p - expected), 0.0, 1e-9) << i << " " << j << " " << k;

@@ -42,6 +42,20 @@ double fullScaleValue(VoxelFormat f) {
   return 1.0;
 }
 
+std::string toString(AnatomicalFrame f) {
+  switch (f) {
+    case AnatomicalFrame::None:
+      return "none";
+    case AnatomicalFrame::RAS:
+      return "RAS";
+    case AnatomicalFrame::LPS:
+      return "LPS";
+    case AnatomicalFrame::LAS:
+      return "LAS";
+  }
+  return "?";
+}
+
 std::string toString(VoxelFormat f) {
   switch (f) {
     case VoxelFormat::U8:
@@ -133,7 +147,8 @@ Volume::Volume(const Volume& other)
       model_(other.model_),
       dataRange_(other.dataRange_),
       valueRange_(other.valueRange_),
-      nonFinite_(other.nonFinite_) {}
+      nonFinite_(other.nonFinite_),
+      source_(other.source_) {}
 
 Volume& Volume::operator=(const Volume& other) {
   if (this != &other) *this = Volume(other);
@@ -151,7 +166,8 @@ Volume::Volume(Volume&& other) noexcept
       model_(other.model_),
       dataRange_(other.dataRange_),
       valueRange_(other.valueRange_),
-      nonFinite_(other.nonFinite_) {
+      nonFinite_(other.nonFinite_),
+      source_(std::move(other.source_)) {
   other.identity_ = nextIdentity();  // the moved-from volume holds other (no) content now
   other.data_ = nullptr;
   other.bytes_ = 0;
@@ -170,6 +186,7 @@ Volume& Volume::operator=(Volume&& other) noexcept {
   dataRange_ = other.dataRange_;
   valueRange_ = other.valueRange_;
   nonFinite_ = other.nonFinite_;
+  source_ = std::move(other.source_);
   reps_ = RepresentationCache();
   identity_ = nextIdentity();
   other.identity_ = nextIdentity();

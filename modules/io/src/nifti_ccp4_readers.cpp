@@ -14,7 +14,9 @@
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
+#include "stored_voxels.hpp"
 #include "voxflow/io/volume_readers.hpp"
+#include "voxflow/io/world_frame.hpp"
 
 namespace voxflow::io {
 
@@ -47,121 +49,44 @@ class Fields {
   const fs::path& file_;
 };
 
-// Converts `count` voxels of `type` (a NIfTI datatype code, or CCP4's mapped to one) starting
-// at `src` into a voxflow volume's voxels: u8, i16, u16 and f32 kept, others (and any
-// scaling) to f32.
-struct Converted {
-  VoxelFormat format;
-  std::vector<std::byte> bytes;
-};
+using detail::StoredType;
 
-enum NiftiType : int {
-  kUInt8 = 2,
-  kInt16 = 4,
-  kInt32 = 8,
-  kFloat32 = 16,
-  kFloat64 = 64,
-  kInt8 = 256,
-  kUInt16 = 512,
-  kUInt32 = 768
-};
-
-std::size_t typeBytes(int type) {
-  switch (type) {
-    case kUInt8:
-    case kInt8:
-      return 1;
-    case kInt16:
-    case kUInt16:
-      return 2;
-    case kInt32:
-    case kUInt32:
-    case kFloat32:
-      return 4;
-    case kFloat64:
-      return 8;
+// NIfTI's datatype codes (nifti1.h) for the types voxflow reads.
+bool niftiStoredType(int code, StoredType& type) {
+  switch (code) {
+    case 2:
+      type = StoredType::U8;
+      return true;
+    case 4:
+      type = StoredType::I16;
+      return true;
+    case 8:
+      type = StoredType::I32;
+      return true;
+    case 16:
+      type = StoredType::F32;
+      return true;
+    case 64:
+      type = StoredType::F64;
+      return true;
+    case 256:
+      type = StoredType::I8;
+      return true;
+    case 512:
+      type = StoredType::U16;
+      return true;
+    case 768:
+      type = StoredType::U32;
+      return true;
+    case 1024:
+      type = StoredType::I64;
+      return true;
+    case 1280:
+      type = StoredType::U64;
+      return true;
     default:
-      return 0;
+      return false;
   }
-}
-
-Converted convert(const std::byte* src, std::size_t count, int type, bool swap, double slope,
-                  double inter, const fs::path& file) {
-  const std::size_t w = typeBytes(type);
-  requireMemory(checkedProduct({static_cast<std::int64_t>(count), 4}, file.string()),
-                "the voxels of '" + file.string() + "'");
-  const bool scaled = slope != 0.0 && (slope != 1.0 || inter != 0.0);
-  auto value = [&](std::size_t i) -> double {
-    std::byte tmp[8];
-    std::memcpy(tmp, src + i * w, w);
-    if (swap) std::reverse(tmp, tmp + w);
-    switch (type) {
-      case kUInt8: {
-        std::uint8_t v;
-        std::memcpy(&v, tmp, 1);
-        return v;
-      }
-      case kInt8: {
-        std::int8_t v;
-        std::memcpy(&v, tmp, 1);
-        return v;
-      }
-      case kInt16: {
-        std::int16_t v;
-        std::memcpy(&v, tmp, 2);
-        return v;
-      }
-      case kUInt16: {
-        std::uint16_t v;
-        std::memcpy(&v, tmp, 2);
-        return v;
-      }
-      case kInt32: {
-        std::int32_t v;
-        std::memcpy(&v, tmp, 4);
-        return v;
-      }
-      case kUInt32: {
-        std::uint32_t v;
-        std::memcpy(&v, tmp, 4);
-        return v;
-      }
-      case kFloat32: {
-        float v;
-        std::memcpy(&v, tmp, 4);
-        return v;
-      }
-      default: {
-        double v;
-        std::memcpy(&v, tmp, 8);
-        return v;
-      }
-    }
-  };
-  Converted c;
-  const bool keep =
-      !scaled && (type == kUInt8 || type == kInt16 || type == kUInt16 || type == kFloat32);
-  if (keep) {
-    c.format = type == kUInt8    ? VoxelFormat::U8
-               : type == kInt16  ? VoxelFormat::I16
-               : type == kUInt16 ? VoxelFormat::U16
-                                 : VoxelFormat::F32;
-    c.bytes.assign(src, src + count * w);
-    if (swap && w > 1) {
-      for (std::size_t i = 0; i < count; ++i) {
-        std::reverse(c.bytes.begin() + static_cast<std::ptrdiff_t>(i * w),
-                     c.bytes.begin() + static_cast<std::ptrdiff_t>((i + 1) * w));
-      }
-    }
-    return c;
-  }
-  c.format = VoxelFormat::F32;
-  c.bytes.resize(count * 4);
-  for (std::size_t i = 0; i < count; ++i) {
-    const float f = static_cast<float>(scaled ? value(i) * slope + inter : value(i));
-    std::memcpy(c.bytes.data() + i * 4, &f, 4);
-  }
-  return c;
 }
 
 // ---- NIfTI --------------------------------------------------------------------------------
@@ -169,13 +94,15 @@ Converted convert(const std::byte* src, std::size_t count, int type, bool swap, 
 struct NiftiHeader {
   std::int64_t dims[8] = {};
   double pixdim[8] = {};
-  int type = 0;
+  int typeCode = 0;
+  StoredType type = StoredType::U8;
   std::int64_t voxOffset = 0;
   double slope = 0.0, inter = 0.0;
   int qformCode = 0, sformCode = 0;
   double quatern[3] = {}, qoffset[3] = {};
   double srow[3][4] = {};
   bool swap = false;
+  bool pair = false;  // a .hdr/.img pair ("ni1"): the voxels are in the .img file
 };
 
 NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& file) {
@@ -203,13 +130,10 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
     if (std::memcmp(m, "n+1\0", 4) != 0 && std::memcmp(m, "ni1\0", 4) != 0) {
       throw Error("NIfTI-1 magic is neither 'n+1' nor 'ni1'", fileAt(file));
     }
-    if (m[1] == 'i')
-      throw Error(
-          "a NIfTI-1 header-only file (.hdr/.img pair) is not supported; convert it to .nii",
-          fileAt(file));
+    h.pair = m[1] == 'i';
     for (int i = 0; i < 8; ++i)
       h.dims[i] = f.get<std::int16_t>(40 + 2 * static_cast<std::size_t>(i));
-    h.type = f.get<std::int16_t>(70);
+    h.typeCode = f.get<std::int16_t>(70);
     for (int i = 0; i < 8; ++i) h.pixdim[i] = f.get<float>(76 + 4 * static_cast<std::size_t>(i));
     const float voxOffset = f.get<float>(108);
     if (!(voxOffset >= 0.0f && voxOffset < 9.0e18f)) {
@@ -231,7 +155,7 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
     if (b.size() < 540) throw Error("too small for a NIfTI-2 header", fileAt(file));
     const char* m = reinterpret_cast<const char*>(b.data() + 4);
     if (std::memcmp(m, "n+2\0", 4) != 0) throw Error("NIfTI-2 magic is not 'n+2'", fileAt(file));
-    h.type = f.get<std::int16_t>(12);
+    h.typeCode = f.get<std::int16_t>(12);
     for (int i = 0; i < 8; ++i)
       h.dims[i] = f.get<std::int64_t>(16 + 8 * static_cast<std::size_t>(i));
     for (int i = 0; i < 8; ++i) h.pixdim[i] = f.get<double>(104 + 8 * static_cast<std::size_t>(i));
@@ -263,13 +187,13 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
                       "] = " + std::to_string(h.dims[i]) + ")",
                   fileAt(file));
   }
-  if (typeBytes(h.type) == 0) {
-    throw Error("NIfTI datatype " + std::to_string(h.type) +
+  if (!niftiStoredType(h.typeCode, h.type)) {
+    throw Error("NIfTI datatype " + std::to_string(h.typeCode) +
                     " is not supported (supported: uint8, int8, int16, uint16, int32, uint32, "
-                    "float32, float64)",
+                    "int64, uint64, float32, float64; complex and RGB types are not)",
                 fileAt(file));
   }
-  if (h.voxOffset < (v1 ? 348 : 540))
+  if (!h.pair && h.voxOffset < (v1 ? 348 : 540))
     throw Error("vox_offset " + std::to_string(h.voxOffset) + " lies inside the header",
                 fileAt(file));
   return h;
@@ -301,47 +225,118 @@ glm::dmat4 niftiIndexToWorld(const NiftiHeader& h) {
 
 struct NiftiFile {
   NiftiHeader header;
-  std::vector<std::byte> bytes;  // the whole (decompressed) file
+  std::vector<std::byte> bytes;  // the (decompressed) data file, up to the end of the voxels
+  fs::path dataFile;             // the file itself, or the .img of a .hdr/.img pair
 };
 
-NiftiFile loadNifti(const fs::path& file) {
-  // Header first (540 bytes covers NIfTI-2; a small NIfTI-1 file may hold fewer), then exactly
-  // the bytes it says: a gzip bomb or a FIFO cannot make us read or allocate more.
-  ByteSource source(file);
-  NiftiFile n;
-  source.read(n.bytes, 540);
-  n.header = parseNiftiHeader(n.bytes, file);
-  const NiftiHeader& h = n.header;
-  const std::string what = file.string() + ": the header's data size";
-  checkedVoxelCount(glm::i64vec3(h.dims[1], h.dims[2], h.dims[3]), VoxelFormat::F32, file.string());
-  const std::uint64_t dataBytes = checkedProduct(
-      {h.dims[1], h.dims[2], h.dims[3], h.dims[4], static_cast<std::int64_t>(typeBytes(h.type))},
-      what);
-  const std::uint64_t need =
-      checkedSum(static_cast<std::uint64_t>(h.voxOffset), dataBytes, what);
+// The header and image files of a NIfTI-1 pair given by either name (.hdr/.img, gzipped or not).
+struct PairFiles {
+  fs::path header, image;
+};
+PairFiles pairFiles(const fs::path& file) {
+  std::string name = file.string();
+  const std::string l = detail::lower(name);
+  const bool gz = l.size() > 3 && l.compare(l.size() - 3, 3, ".gz") == 0;
+  const std::size_t stem = name.size() - (gz ? 7 : 4);
+  const std::string tail = gz ? name.substr(name.size() - 3) : "";
+  const bool upper = name[stem + 1] == 'H' || name[stem + 1] == 'I';
+  return {name.substr(0, stem) + (upper ? ".HDR" : ".hdr") + tail,
+          name.substr(0, stem) + (upper ? ".IMG" : ".img") + tail};
+}
+
+bool isPairName(const fs::path& file) {
+  for (const char* e : {".hdr", ".img", ".hdr.gz", ".img.gz"}) {
+    if (detail::hasSuffix(file, e)) return true;
+  }
+  return false;
+}
+
+std::string voxelsText(const NiftiHeader& h) {
+  return std::to_string(h.dims[1]) + " x " + std::to_string(h.dims[2]) + " x " +
+         std::to_string(h.dims[3]) + " x " + std::to_string(h.dims[4]) + " voxels";
+}
+
+// Reads exactly the `need` bytes the header describes from `source` into `bytes` (which may
+// hold its first bytes already): a gzip bomb or a FIFO cannot make us read or allocate more.
+void readDescribedBytes(ByteSource& source, std::vector<std::byte>& bytes, std::uint64_t need,
+                        const NiftiHeader& h, const fs::path& file) {
   auto tooShort = [&](std::uint64_t holds) {
     return Error("holds " + std::to_string(holds) + " bytes, the header needs " +
-                     std::to_string(need) + " (" + std::to_string(h.dims[1]) + " x " +
-                     std::to_string(h.dims[2]) + " x " + std::to_string(h.dims[3]) + " x " +
-                     std::to_string(h.dims[4]) + " voxels)",
+                     std::to_string(need) + " (" + voxelsText(h) + ")",
                  fileAt(file));
   };
   if (source.knownSize() && *source.knownSize() < need) throw tooShort(*source.knownSize());
-  requireMemory(need, "'" + file.string() + "' (" + std::to_string(h.dims[1]) + " x " +
-                          std::to_string(h.dims[2]) + " x " + std::to_string(h.dims[3]) + " x " +
-                          std::to_string(h.dims[4]) + " voxels)");
-  if (n.bytes.size() > need) {
-    n.bytes.resize(static_cast<std::size_t>(need));
+  requireMemory(need, "'" + file.string() + "' (" + voxelsText(h) + ")");
+  if (bytes.size() > need) {
+    bytes.resize(static_cast<std::size_t>(need));
   } else {
-    source.read(n.bytes, need - n.bytes.size());
+    source.read(bytes, need - bytes.size());
   }
-  if (n.bytes.size() < need) throw tooShort(source.consumed());
+  if (bytes.size() < need) throw tooShort(source.consumed());
   if (!source.knownSize() && source.consumed() > need) {
     throw Error("holds more data than the header says (" + std::to_string(need) + " bytes)",
                 fileAt(file));
   }
   source.expectEnd(need);
+}
+
+NiftiFile loadNifti(const fs::path& file) {
+  // Header first (540 bytes covers NIfTI-2; a small NIfTI-1 file may hold fewer), then exactly
+  // the bytes it says.
+  const bool pairName = isPairName(file);
+  const PairFiles pair = pairName ? pairFiles(file) : PairFiles{file, file};
+  NiftiFile n;
+  ByteSource headerSource(pair.header);
+  headerSource.read(n.bytes, 540);
+  n.header = parseNiftiHeader(n.bytes, pair.header);
+  const NiftiHeader& h = n.header;
+  if (h.pair != pairName) {
+    throw Error(h.pair ? "the header says its voxels are in a separate .img file ('ni1'): name "
+                         "the .hdr or .img of the pair"
+                       : "a single-file NIfTI ('n+1') must be named .nii or .nii.gz",
+                fileAt(file));
+  }
+  const std::string what = file.string() + ": the header's data size";
+  checkedVoxelCount(glm::i64vec3(h.dims[1], h.dims[2], h.dims[3]), VoxelFormat::F32, file.string());
+  const std::uint64_t dataBytes = checkedProduct(
+      {h.dims[1], h.dims[2], h.dims[3], h.dims[4],
+       static_cast<std::int64_t>(detail::storedBytes(h.type))},
+      what);
+  const std::uint64_t need = checkedSum(static_cast<std::uint64_t>(h.voxOffset), dataBytes, what);
+  n.dataFile = pair.image;
+  if (h.pair) {
+    std::error_code ec;
+    if (!fs::exists(pair.image, ec)) {
+      throw Error("the image file '" + pair.image.filename().string() + "' of this pair is missing",
+                  fileAt(pair.header));
+    }
+    n.bytes.clear();
+    ByteSource imageSource(pair.image);
+    readDescribedBytes(imageSource, n.bytes, need, h, pair.image);
+  } else {
+    readDescribedBytes(headerSource, n.bytes, need, h, file);
+  }
   return n;
+}
+
+// nibabel's rule (Nifti1Header.get_slope_inter): a zero or non-finite scl_slope means the data
+// is not scaled; a valid slope with a non-finite intercept is an error.
+detail::Scaling niftiScaling(const NiftiHeader& h, const fs::path& file,
+                             std::vector<std::string>& notes) {
+  if (h.slope == 0.0 || !std::isfinite(h.slope)) {
+    if (h.slope != 0.0) notes.push_back("scl_slope is " + std::to_string(h.slope) + ": read unscaled, as nibabel does");
+    return {};
+  }
+  if (!std::isfinite(h.inter)) {
+    throw Error("scl_slope is " + std::to_string(h.slope) + " but scl_inter is " +
+                    std::to_string(h.inter) + ": a valid slope needs a finite intercept",
+                fileAt(file));
+  }
+  if (h.slope != 1.0 || h.inter != 0.0) {
+    notes.push_back("scaled by scl_slope " + std::to_string(h.slope) + ", scl_inter " +
+                    std::to_string(h.inter));
+  }
+  return {h.slope, h.inter};
 }
 
 std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path& file) {
@@ -350,11 +345,18 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
     throw Error("frame " + std::to_string(frame) + " of " + std::to_string(h.dims[4]),
                 fileAt(file));
   }
+  SourceDescription source;
+  source.format = "NIfTI-1/2";
+  source.reader = "voxflow";
+  source.storedType = detail::toString(h.type);
+  source.frame = AnatomicalFrame::RAS;
+  source.frames = static_cast<int>(h.dims[4]);
   const glm::i64vec3 dims(h.dims[1], h.dims[2], h.dims[3]);
   const std::size_t count = checkedVoxelCount(dims, VoxelFormat::F32, file.string());
-  const std::byte* src =
-      n.bytes.data() + h.voxOffset + static_cast<std::size_t>(frame) * count * typeBytes(h.type);
-  Converted c = convert(src, count, h.type, h.swap, h.slope, h.inter, file);
+  const std::byte* src = n.bytes.data() + h.voxOffset +
+                         static_cast<std::size_t>(frame) * count * detail::storedBytes(h.type);
+  const detail::Scaling scaling = niftiScaling(h, file, source.notes);
+  detail::ConvertedVoxels c = detail::convertVoxels(src, count, h.type, h.swap, scaling, file);
   auto volume = std::make_shared<Volume>(glm::ivec3(dims), c.format, std::move(c.bytes));
   // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
   // columns the unit axis directions, the spacings their lengths.
@@ -372,6 +374,7 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   model[3] = glm::dvec4(
       glm::dvec3(a[3]) - 0.5 * (glm::dvec3(a[0]) + glm::dvec3(a[1]) + glm::dvec3(a[2])), 1.0);
   volume->setModelMatrix(model);
+  volume->mutableSource() = std::move(source);
   volume->computeRanges();
   return volume;
 }
@@ -379,7 +382,7 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
 }  // namespace
 
 bool isNiftiFile(const fs::path& file) {
-  return detail::hasSuffix(file, ".nii") || detail::hasSuffix(file, ".nii.gz");
+  return detail::hasSuffix(file, ".nii") || detail::hasSuffix(file, ".nii.gz") || isPairName(file);
 }
 
 std::shared_ptr<Volume> readNiftiVolume(const fs::path& file, int frame) {
@@ -397,7 +400,9 @@ NiftiSequence::NiftiSequence(const fs::path& file) : file_(file) {
 }
 
 std::shared_ptr<Volume> NiftiSequence::frame(int f) const {
-  return niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_);
+  auto volume = niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_);
+  toVoxflowWorld(*volume);
+  return volume;
 }
 
 // ---- CCP4 / MRC ---------------------------------------------------------------------------
@@ -438,6 +443,9 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   const glm::dvec3 angles(f.get<float>(52), f.get<float>(56), f.get<float>(60));
   const glm::ivec3 axes(f.get<std::int32_t>(64), f.get<std::int32_t>(68), f.get<std::int32_t>(72));
   const std::int32_t symBytes = f.get<std::int32_t>(92);
+  // MRC2000/2014 ORIGIN (words 50-52, Angstrom): where ChimeraX and mrcfile place the first
+  // voxel when it is set; the start indices otherwise.
+  const glm::dvec3 originField(f.get<float>(196), f.get<float>(200), f.get<float>(204));
   if (glm::any(glm::lessThan(n, glm::ivec3(1)))) {
     throw Error("NC, NR, NS must be positive, got " + std::to_string(n.x) + ", " +
                     std::to_string(n.y) + ", " + std::to_string(n.z),
@@ -450,19 +458,19 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
                     ", " + std::to_string(axes.y) + ", " + std::to_string(axes.z),
                 fileAt(file));
   }
-  int type = 0;
+  StoredType type = StoredType::U8;
   switch (mode) {
     case 0:
-      type = kInt8;
+      type = StoredType::I8;
       break;
     case 1:
-      type = kInt16;
+      type = StoredType::I16;
       break;
     case 2:
-      type = kFloat32;
+      type = StoredType::F32;
       break;
     case 6:
-      type = kUInt16;
+      type = StoredType::U16;
       break;
     default:
       throw Error("CCP4/MRC mode " + std::to_string(mode) +
@@ -474,7 +482,7 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(n), VoxelFormat::F32, file.string());
   const std::uint64_t offset = 1024 + static_cast<std::uint64_t>(symBytes);
   const std::uint64_t need = checkedSum(
-      offset, checkedProduct({n.x, n.y, n.z, static_cast<std::int64_t>(typeBytes(type))}, what),
+      offset, checkedProduct({n.x, n.y, n.z, static_cast<std::int64_t>(detail::storedBytes(type))}, what),
       what);
   auto tooShort = [&](std::uint64_t holds) {
     return Error("holds " + std::to_string(holds) + " bytes, the header needs " +
@@ -488,7 +496,7 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   source.read(b, need - b.size());
   if (b.size() < need) throw tooShort(b.size());
   source.expectEnd(need);
-  Converted c = convert(b.data() + offset, count, type, swap, 0.0, 0.0, file);
+  detail::ConvertedVoxels c = detail::convertVoxels(b.data() + offset, count, type, swap, {}, file);
   std::vector<std::byte>().swap(b);
   // Reorder columns/rows/sections to x fastest, then y, then z.
   glm::ivec3 dims;
@@ -530,9 +538,21 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   first[axes.x - 1] = start.x;
   first[axes.y - 1] = start.y;
   first[axes.z - 1] = start.z;
-  const glm::dvec3 corner = (first - 0.5) * spacing;
-  model[3] = glm::dvec4(glm::dmat3(model) * corner, 1.0);
+  const bool hasOrigin = originField != glm::dvec3(0.0) && std::isfinite(originField.x) &&
+                         std::isfinite(originField.y) && std::isfinite(originField.z);
+  const glm::dvec3 corner = hasOrigin ? originField - glm::dmat3(model) * (0.5 * spacing)
+                                      : glm::dmat3(model) * ((first - 0.5) * spacing);
+  model[3] = glm::dvec4(corner, 1.0);
   volume->setModelMatrix(model);
+  SourceDescription& d = volume->mutableSource();
+  d.format = "CCP4/MRC";
+  d.reader = "voxflow";
+  d.storedType = detail::toString(type) + " (mode " + std::to_string(mode) + ")";
+  if (hasOrigin) {
+    d.notes.push_back("placed by the ORIGIN field (" + std::to_string(originField.x) + ", " +
+                      std::to_string(originField.y) + ", " + std::to_string(originField.z) +
+                      " A), not the start indices");
+  }
   volume->computeRanges();
   return volume;
 }

@@ -8,7 +8,13 @@ const std::vector<VolumeFormat>& volumeFormats() {
   static const std::vector<VolumeFormat> formats = {
       {"Inviwo .dat + raw", {".dat"}, "", false, false, false},
       {"NRRD", {".nrrd", ".nhdr"}, "", false, false, false},
-      {"NIfTI-1/2", {".nii", ".nii.gz"}, "", true, false, false},
+      {"NIfTI-1/2",
+       {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".img", ".img.gz"},
+       "",
+       true,
+       false,
+       false,
+       {".img", ".img.gz"}},
       {"CCP4/MRC", {".ccp4", ".map", ".mrc"}, "", false, false, false},
       {"TIFF stack", {".tif", ".tiff"}, "", false, false, true},
       {"VTK XML image data", {".vti"}, "", false, false, false},
@@ -33,6 +39,15 @@ const VolumeFormat* volumeFormatOf(const std::filesystem::path& file) {
     }
   }
   return best;
+}
+
+bool isDataHalf(const std::filesystem::path& file) {
+  const VolumeFormat* f = volumeFormatOf(file);
+  if (!f) return false;
+  for (const std::string& e : f->dataHalves) {
+    if (detail::hasSuffix(file, e)) return true;
+  }
+  return false;
 }
 
 std::vector<std::string> volumeFileExtensions() {

@@ -195,6 +195,59 @@ void checkMetaImageSize(const fs::path& file, std::map<std::string, std::string>
   }
 }
 
+// VTK 9.1's MetaImage reader ignores the orientation: apply TransformMatrix (also spelled
+// Rotation or Orientation) here, for 2D (4 numbers) and 3D (9) images. MetaIO lists the axes'
+// direction vectors one after another (ITK writes its direction matrix transposed), and Offset
+// (or Position, Origin) is the first voxel's centre. A 2D image is one slice whose normal
+// completes its axes and whose thickness is its smaller pixel size (as for NRRD and TIFF).
+void placeMetaImage(Volume& volume, const std::map<std::string, std::string>& header, int nDims,
+                    const fs::path& file) {
+  const int n = nDims == 2 ? 2 : 3;
+  glm::dvec3 spacing = volume.spacing();
+  if (n == 2) spacing.z = std::min(spacing.x, spacing.y);
+  glm::dvec3 axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  bool oriented = false;
+  for (const char* key : {"TransformMatrix", "Rotation", "Orientation"}) {
+    const auto it = header.find(key);
+    if (it == header.end()) continue;
+    const std::vector<double> m = numbersOf(it->second);
+    if (m.size() != static_cast<std::size_t>(n * n)) {
+      throw Error(std::string(key) + " needs " + std::to_string(n * n) + " numbers for a " +
+                      std::to_string(n) + "D image, got " + std::to_string(m.size()),
+                  fileAt(file));
+    }
+    for (int c = 0; c < n; ++c) {
+      glm::dvec3 axis(0.0);
+      for (int r = 0; r < n; ++r) axis[r] = m[static_cast<std::size_t>(n * c + r)];
+      if (!(glm::length(axis) > 1e-9)) throw Error(std::string(key) + " has a zero axis", fileAt(file));
+      axes[c] = glm::normalize(axis);
+    }
+    oriented = true;
+    break;
+  }
+  if (n == 2) {
+    const glm::dvec3 normal = glm::cross(axes[0], axes[1]);
+    if (!(glm::length(normal) > 1e-9)) throw Error("the two image axes are parallel", fileAt(file));
+    axes[2] = glm::normalize(normal);
+  }
+  volume.setSpacing(spacing);
+  if (!oriented && n == 3) return;  // VTK placed it: origin and spacing, identity axes
+  glm::dvec3 offset(0.0);
+  for (const char* o : {"Offset", "Position", "Origin"}) {
+    if (const auto oi = header.find(o); oi != header.end()) {
+      const std::vector<double> v = numbersOf(oi->second);
+      if (v.size() == static_cast<std::size_t>(n)) offset = {v[0], v[1], n == 3 ? v[2] : 0.0};
+      break;
+    }
+  }
+  glm::dmat4 model(1.0);
+  for (int c = 0; c < 3; ++c) model[c] = glm::dvec4(axes[c], 0.0);
+  const glm::dvec3 corner =
+      offset - 0.5 * (axes[0] * spacing.x + axes[1] * spacing.y + axes[2] * spacing.z);
+  model[3] = glm::dvec4(corner, 1.0);
+  volume.setModelMatrix(model);
+}
+
 }  // namespace
 
 std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
@@ -210,7 +263,10 @@ std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
     throw Error("this legacy VTK file holds no image data: voxflow reads DATASET STRUCTURED_POINTS",
                 fileAt(file));
   }
-  return convert(runReader(reader.Get(), file, "legacy VTK"), file);
+  auto volume = convert(runReader(reader.Get(), file, "legacy VTK"), file);
+  volume->mutableSource().format = "legacy VTK";
+  volume->mutableSource().reader = "VTK vtkStructuredPointsReader";
+  return volume;
 }
 
 std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
@@ -287,45 +343,26 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
   if (!reader->CanReadFile(file.c_str())) {
     throw Error("not a MetaImage file (no ObjectType/NDims header VTK recognises)", fileAt(file));
   }
+  const int nDims = fields["NDims"].empty() ? 3 : static_cast<int>(numbersOf(fields["NDims"][0])[0]);
+  const int channels = header.count("ElementNumberOfChannels")
+                           ? static_cast<int>(numbersOf(header.at("ElementNumberOfChannels"))[0])
+                           : 1;
+  const std::string elementType = header.count("ElementType") ? header.at("ElementType") : "";
+  if (channels > 1 || elementType.find("COMPLEX") != std::string::npos) {
+    throw Error("the MetaImage holds " + std::to_string(channels) + " channels of " +
+                    elementType + " per voxel; voxflow reads scalar volumes: extract one "
+                    "component first",
+                fileAt(file));
+  }
   reader->SetFileName(file.c_str());
   auto volume = convert(runReader(reader.Get(), file, "MetaImage"), file);
-  // VTK 9.1's reader ignores the orientation: apply TransformMatrix (also spelled Rotation or
-  // Orientation) here. MetaIO lists the axes' direction vectors one after another (ITK writes
-  // its direction matrix transposed), and Offset (or Position, Origin) is the first voxel's
-  // centre.
-  for (const char* key : {"TransformMatrix", "Rotation", "Orientation"}) {
-    const auto it = header.find(key);
-    if (it == header.end()) continue;
-    const std::vector<double> m = numbersOf(it->second);
-    if (m.size() != 9) {
-      throw Error(
-          std::string(key) + " needs 9 numbers for a 3D image, got " + std::to_string(m.size()),
-          fileAt(file));
-    }
-    glm::dvec3 offset(0.0);
-    for (const char* o : {"Offset", "Position", "Origin"}) {
-      if (const auto oi = header.find(o); oi != header.end()) {
-        const std::vector<double> v = numbersOf(oi->second);
-        if (v.size() == 3) offset = {v[0], v[1], v[2]};
-        break;
-      }
-    }
-    glm::dmat4 model(1.0);
-    for (int c = 0; c < 3; ++c) {
-      const glm::dvec3 axis(m[3 * c], m[3 * c + 1], m[3 * c + 2]);
-      if (!(glm::length(axis) > 1e-9)) {
-        throw Error(std::string(key) + " has a zero axis", fileAt(file));
-      }
-      model[c] = glm::dvec4(glm::normalize(axis), 0.0);
-    }
-    const glm::dvec3 s = volume->spacing();
-    const glm::dvec3 corner =
-        offset - 0.5 * (glm::dvec3(model[0]) * s.x + glm::dvec3(model[1]) * s.y +
-                        glm::dvec3(model[2]) * s.z);
-    model[3] = glm::dvec4(corner, 1.0);
-    volume->setModelMatrix(model);
-    break;
-  }
+  placeMetaImage(*volume, header, nDims, file);
+  SourceDescription& d = volume->mutableSource();
+  d.format = "MetaImage";
+  d.reader = "VTK vtkMetaImageReader";
+  d.storedType = elementType;
+  d.frame = AnatomicalFrame::LPS;  // ITK writes MetaImage geometry in DICOM's patient frame
+  if (nDims == 2) d.notes.push_back("a 2D image, read as one slice");
   return volume;
 }
 
@@ -441,6 +478,12 @@ std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
       0.5 * (first.row * spacing.x + first.col * spacing.y + normal * spacing.z);
   model[3] = glm::dvec4(corner, 1.0);
   volume->setModelMatrix(model);
+  SourceDescription& d = volume->mutableSource();
+  d.format = "DICOM";
+  d.reader = "VTK vtkDICOMImageReader, slices stacked by voxflow";
+  d.storedType = toString(first.pixels->format());
+  d.frame = AnatomicalFrame::LPS;  // DICOM's patient coordinates
+  if (n > 1) d.notes.push_back(std::to_string(n) + " slices");
   volume->computeRanges();
   return volume;
 }

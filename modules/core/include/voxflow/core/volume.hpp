@@ -34,6 +34,24 @@ struct ValueRange {
 std::size_t checkedVoxelCount(const glm::i64vec3& dims, VoxelFormat format,
                               const std::string& what);
 
+// The anatomical world frame a file's geometry is written in. voxflow's world is RAS for every
+// anatomical format (docs/conventions.md §8); readers say which frame they read, and
+// io::toVoxflowWorld converts, in one place.
+enum class AnatomicalFrame { None, RAS, LPS, LAS };
+std::string toString(AnatomicalFrame f);  // "none", "RAS", "LPS", "LAS"
+
+// What a reader found in the file, beyond the voxels: what `voxflow info` prints.
+struct SourceDescription {
+  std::string format;      // the format table's name: "NRRD", "NIfTI-1/2"
+  std::string reader;      // "voxflow" or the library's reader: "VTK vtkMetaImageReader"
+  std::string storedType;  // the voxel type in the file: "int32", "float64"
+  int components = 1;      // components per voxel in the file
+  AnatomicalFrame frame = AnatomicalFrame::None;  // the frame the file's geometry is in
+  bool convertedToVoxflowWorld = false;           // set by io::toVoxflowWorld
+  int frames = 1;                                 // frames the file holds (4D)
+  std::vector<std::string> notes;                 // "scl_slope is NaN: read unscaled"
+};
+
 class Volume {
  public:
   // Takes ownership of `data`, which must hold exactly dims.x*dims.y*dims.z voxels of `format`.
@@ -95,6 +113,10 @@ class Volume {
 
   const RepresentationCache& representations() const { return reps_; }
 
+  // What the reader found (empty for generated volumes).
+  const SourceDescription& source() const { return source_; }
+  SourceDescription& mutableSource() { return source_; }
+
   // A process-wide unique number for this volume's content, never reused (unlike its address,
   // which a later volume can land on after this one is freed): every constructor and assignment
   // takes a fresh one. What caches of derived data (reference images, GPU uploads) key on.
@@ -112,6 +134,7 @@ class Volume {
   ValueRange dataRange_;
   ValueRange valueRange_;
   std::size_t nonFinite_ = 0;
+  SourceDescription source_;
   RepresentationCache reps_;
   std::uint64_t identity_ = nextIdentity();
   static std::uint64_t nextIdentity();

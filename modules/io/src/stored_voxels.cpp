@@ -1,0 +1,130 @@
+#include "stored_voxels.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
+
+namespace voxflow::io::detail {
+
+std::size_t storedBytes(StoredType t) {
+  switch (t) {
+    case StoredType::U8:
+    case StoredType::I8:
+      return 1;
+    case StoredType::U16:
+    case StoredType::I16:
+      return 2;
+    case StoredType::U32:
+    case StoredType::I32:
+    case StoredType::F32:
+      return 4;
+    case StoredType::U64:
+    case StoredType::I64:
+    case StoredType::F64:
+      return 8;
+  }
+  return 0;
+}
+
+std::string toString(StoredType t) {
+  switch (t) {
+    case StoredType::U8:
+      return "uint8";
+    case StoredType::I8:
+      return "int8";
+    case StoredType::U16:
+      return "uint16";
+    case StoredType::I16:
+      return "int16";
+    case StoredType::U32:
+      return "uint32";
+    case StoredType::I32:
+      return "int32";
+    case StoredType::U64:
+      return "uint64";
+    case StoredType::I64:
+      return "int64";
+    case StoredType::F32:
+      return "float32";
+    case StoredType::F64:
+      return "float64";
+  }
+  return "?";
+}
+
+namespace {
+
+template <class T>
+double load(const std::byte* p, bool swap) {
+  std::byte tmp[sizeof(T)];
+  std::memcpy(tmp, p, sizeof(T));
+  if (swap) std::reverse(tmp, tmp + sizeof(T));
+  T v;
+  std::memcpy(&v, tmp, sizeof(T));
+  return static_cast<double>(v);
+}
+
+double valueAt(const std::byte* p, StoredType t, bool swap) {
+  switch (t) {
+    case StoredType::U8:
+      return load<std::uint8_t>(p, false);
+    case StoredType::I8:
+      return load<std::int8_t>(p, false);
+    case StoredType::U16:
+      return load<std::uint16_t>(p, swap);
+    case StoredType::I16:
+      return load<std::int16_t>(p, swap);
+    case StoredType::U32:
+      return load<std::uint32_t>(p, swap);
+    case StoredType::I32:
+      return load<std::int32_t>(p, swap);
+    case StoredType::U64:
+      return load<std::uint64_t>(p, swap);
+    case StoredType::I64:
+      return load<std::int64_t>(p, swap);
+    case StoredType::F32:
+      return load<float>(p, swap);
+    case StoredType::F64:
+      return load<double>(p, swap);
+  }
+  return 0.0;
+}
+
+}  // namespace
+
+ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredType type, bool swap,
+                              Scaling scaling, const std::filesystem::path& file) {
+  const std::size_t w = storedBytes(type);
+  requireMemory(checkedProduct({static_cast<std::int64_t>(count), 4}, file.string()),
+                "the voxels of '" + file.string() + "'");
+  ConvertedVoxels c;
+  const bool keep = scaling.identity() && (type == StoredType::U8 || type == StoredType::I16 ||
+                                           type == StoredType::U16 || type == StoredType::F32);
+  if (keep) {
+    c.format = type == StoredType::U8    ? VoxelFormat::U8
+               : type == StoredType::I16 ? VoxelFormat::I16
+               : type == StoredType::U16 ? VoxelFormat::U16
+                                         : VoxelFormat::F32;
+    c.bytes.assign(src, src + count * w);
+    if (swap && w > 1) {
+      for (std::size_t i = 0; i < count; ++i) {
+        std::reverse(c.bytes.begin() + static_cast<std::ptrdiff_t>(i * w),
+                     c.bytes.begin() + static_cast<std::ptrdiff_t>((i + 1) * w));
+      }
+    }
+    return c;
+  }
+  c.format = VoxelFormat::F32;
+  c.bytes.resize(count * 4);
+  for (std::size_t i = 0; i < count; ++i) {
+    const double v = valueAt(src + i * w, type, swap);
+    const float f = static_cast<float>(scaling.identity() ? v : v * scaling.slope + scaling.intercept);
+    std::memcpy(c.bytes.data() + i * 4, &f, 4);
+  }
+  return c;
+}
+
+}  // namespace voxflow::io::detail

@@ -1,0 +1,35 @@
+#pragma once
+// The voxel types files store and their conversion to the types a Volume holds (private to
+// modules/io): u8, u16, i16 and f32 are kept, every other type (and any scaling) becomes f32.
+// One converter for NIfTI, CCP4/MRC and NRRD, so the same stored type reads the same everywhere.
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "voxflow/core/volume.hpp"
+
+namespace voxflow::io::detail {
+
+enum class StoredType { U8, I8, U16, I16, U32, I32, U64, I64, F32, F64 };
+
+std::size_t storedBytes(StoredType t);
+std::string toString(StoredType t);  // "uint8", "int8", ..., "float32", "float64"
+
+struct Scaling {
+  double slope = 1.0;
+  double intercept = 0.0;
+  bool identity() const { return slope == 1.0 && intercept == 0.0; }
+};
+
+struct ConvertedVoxels {
+  VoxelFormat format;
+  std::vector<std::byte> bytes;
+};
+
+// Converts `count` voxels of `type` at `src` (byte-swapped when `swap`), scaled as `scaling`
+// says. Checks the memory budget first; `file` names the source in errors.
+ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredType type, bool swap,
+                              Scaling scaling, const std::filesystem::path& file);
+
+}  // namespace voxflow::io::detail
