@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -451,4 +452,99 @@ TEST(RealData, FetchedFilesReadAsTheirPackagesDescribe) {
   EXPECT_EQ(fmri.frames(), 2);
   EXPECT_EQ(fmri.frame(1)->dimensions(), glm::ivec3(128, 96, 24));
   EXPECT_EQ(fmri.frame(1)->format(), VoxelFormat::I16);
+}
+
+// Scaling as nibabel reads it (Nifti1Header.get_slope_inter): a zero or non-finite slope means
+// unscaled; a valid slope with a non-finite intercept is an error.
+TEST(NiftiReader, ScalingFollowsNibabelForZeroAndNonFiniteSlopes) {
+  const fs::path dir = tmpDir();
+  NiftiSpec s;
+  s.type = 512;  // uint16
+  s.bitpix = 16;
+  for (const float slope : {0.0f, std::numeric_limits<float>::quiet_NaN(),
+                            std::numeric_limits<float>::infinity()}) {
+    s.slope = slope;
+    s.inter = 7.0f;
+    writeFile(dir / "slope.nii", nifti(s, values<std::uint16_t>(24)));
+    auto v = io::readVolume(dir / "slope.nii");
+    EXPECT_EQ(v->format(), VoxelFormat::U16) << slope;
+    EXPECT_EQ(v->voxelAsDouble(5), 5.0) << slope;
+    EXPECT_EQ(v->nonFiniteCount(), 0u);
+  }
+  s.slope = 2.0f;
+  s.inter = std::numeric_limits<float>::quiet_NaN();
+  writeFile(dir / "badinter.nii", nifti(s, values<std::uint16_t>(24)));
+  try {
+    io::readVolume(dir / "badinter.nii");
+    ADD_FAILURE() << "a NaN intercept with a valid slope was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scl_inter"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("badinter.nii"), std::string::npos) << e.what();
+  }
+  s.inter = 1.0f;
+  writeFile(dir / "scaled.nii", nifti(s, values<std::uint16_t>(24)));
+  auto v = io::readVolume(dir / "scaled.nii");
+  EXPECT_EQ(v->format(), VoxelFormat::F32);
+  EXPECT_EQ(v->voxelAsDouble(5), 11.0);
+  EXPECT_EQ(v->source().storedType, "uint16");
+}
+
+// A NIfTI-1 pair (.hdr + .img, magic "ni1") reads as the single file does, named by either half;
+// a missing half and a magic that does not fit the name are errors naming the file.
+TEST(NiftiReader, HeaderAndImagePairsReadAsTheSingleFile) {
+  const fs::path dir = tmpDir() / "pair";
+  fs::create_directories(dir);
+  NiftiSpec s;
+  const auto data = values<std::uint8_t>(24);
+  auto single = nifti(s, data);
+  writeFile(dir / "one.nii", single);
+  std::vector<std::byte> header(single.begin(), single.begin() + 348);
+  std::memcpy(header.data() + 344, "ni1\0", 4);
+  Bytes offset(4);
+  offset.put<float>(0, 0.0f);
+  std::memcpy(header.data() + 108, offset.b.data(), 4);  // vox_offset 0 in the .img
+  writeFile(dir / "two.hdr", header);
+  writeFile(dir / "two.img", data);
+  writeFile(dir / "three.hdr.gz", header, true);
+  writeFile(dir / "three.img.gz", data, true);
+  auto reference = io::readVolume(dir / "one.nii");
+  for (const char* name : {"two.hdr", "two.img", "three.hdr.gz", "three.img.gz"}) {
+    auto v = io::readVolume(dir / name);
+    ASSERT_EQ(v->dimensions(), reference->dimensions()) << name;
+    EXPECT_EQ(0, std::memcmp(v->data(), reference->data(), v->byteSize())) << name;
+    EXPECT_EQ(v->modelMatrix(), reference->modelMatrix()) << name;
+  }
+  // A folder of frames counts a pair once.
+  EXPECT_EQ(io::sequenceFramePaths(dir).size(), 3u);
+  writeFile(dir / "lonely.hdr", header);
+  try {
+    io::readVolume(dir / "lonely.hdr");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("lonely.img"), std::string::npos) << e.what();
+  }
+  writeFile(dir / "wrong.nii", header);
+  try {
+    io::readVolume(dir / "wrong.nii");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("separate .img"), std::string::npos) << e.what();
+  }
+}
+
+// MRC2014's ORIGIN places the first voxel when it is set (as ChimeraX and mrcfile read it).
+TEST(Ccp4Reader, TheOriginFieldPlacesTheMap) {
+  const fs::path dir = tmpDir();
+  const glm::ivec3 n(4, 3, 2);
+  auto bytes = ccp4(n, {1, 2, 3}, 2, {90, 90, 90}, false, values<float>(24));
+  Bytes origin(12);
+  origin.put<float>(0, 12.5f);
+  origin.put<float>(4, -3.0f);
+  origin.put<float>(8, 40.0f);
+  std::memcpy(bytes.data() + 196, origin.b.data(), 12);
+  writeFile(dir / "origin.mrc", bytes);
+  auto v = io::readVolume(dir / "origin.mrc");
+  const glm::dvec3 first = voxelWorld(*v, {0, 0, 0});
+  EXPECT_NEAR(glm::length(first - glm::dvec3(12.5, -3.0, 40.0)), 0.0, 1e-6);
+  EXPECT_NEAR(glm::length(voxelWorld(*v, {1, 0, 0}) - first - glm::dvec3(0.5, 0, 0)), 0.0, 1e-6);
 }

@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstring>
+#include <iterator>
 
 #include "test_util.hpp"
 #include "voxflow/core/error.hpp"
@@ -140,4 +143,119 @@ TEST(VolumeReaders, ShippedNrrd) {
   EXPECT_EQ(v->dimensions(), glm::ivec3(64, 64, 40));
   EXPECT_NEAR(v->spacing().z, 1.5, 1e-12);
   EXPECT_GT(v->dataRange().max, 150.0);
+}
+
+namespace {
+glm::dvec3 centreOf(const Volume& v, glm::ivec3 i) {
+  const glm::dvec3 t = (glm::dvec3(i) + 0.5) / glm::dvec3(v.dimensions());
+  return glm::dvec3(v.textureToWorld() * glm::dvec4(t, 1.0));
+}
+std::string nrrdHeader(const std::string& type, const std::string& sizes, const std::string& extra) {
+  return "NRRD0004\ntype: " + type + "\ndimension: " +
+         std::to_string(std::count(sizes.begin(), sizes.end(), ' ') + 1) + "\nsizes: " + sizes +
+         "\n" + extra + "endian: little\nencoding: raw\n\n";
+}
+}  // namespace
+
+// NRRD's `space:` names the frame of its directions and origin; readVolume places every
+// anatomical frame in voxflow's RAS world (docs/conventions.md §8), the reader itself keeps the
+// file's frame, and non-anatomical spaces are kept as written.
+TEST(VolumeReaders, NrrdSpaceFieldPlacesTheVolumeInVoxflowsWorld) {
+  TempDir dir;
+  const std::string geometry =
+      "space directions: (2,0,0) (0,3,0) (0,0,4)\nspace origin: (10,20,30)\n";
+  const std::string data(24, '\1');
+  const struct {
+    const char* space;
+    glm::dvec3 firstVoxel, xStep;
+  } cases[] = {{"left-posterior-superior", {-10, -20, 30}, {-2, 0, 0}},
+               {"LPS", {-10, -20, 30}, {-2, 0, 0}},
+               {"left-anterior-superior", {-10, 20, 30}, {-2, 0, 0}},
+               {"right-anterior-superior", {10, 20, 30}, {2, 0, 0}},
+               {"scanner-xyz", {10, 20, 30}, {2, 0, 0}},
+               {"3D-right-handed", {10, 20, 30}, {2, 0, 0}}};
+  for (const auto& c : cases) {
+    writeFile(dir / "s.nrrd",
+              nrrdHeader("uchar", "4 3 2", std::string("space: ") + c.space + "\n" + geometry) + data);
+    auto v = io::readVolume(dir / "s.nrrd");
+    EXPECT_NEAR(glm::length(centreOf(*v, {0, 0, 0}) - c.firstVoxel), 0.0, 1e-9) << c.space;
+    EXPECT_NEAR(glm::length(centreOf(*v, {1, 0, 0}) - centreOf(*v, {0, 0, 0}) - c.xStep), 0.0,
+                1e-9)
+        << c.space;
+    // The reader alone gives the file's own frame.
+    auto own = io::readNrrdVolume(dir / "s.nrrd");
+    EXPECT_NEAR(glm::length(centreOf(*own, {0, 0, 0}) - glm::dvec3(10, 20, 30)), 0.0, 1e-9);
+  }
+  writeFile(dir / "u.nrrd", nrrdHeader("uchar", "4 3 2", "space: sideways\n" + geometry) + data);
+  const std::string m = errorMessage([&] { io::readVolume(dir / "u.nrrd"); });
+  EXPECT_NE(m.find("unknown NRRD space"), std::string::npos) << m;
+  EXPECT_NE(m.find("u.nrrd:5"), std::string::npos) << m;
+  // Written back, a volume in voxflow's world says RAS, and reads back in place.
+  auto v = io::readVolume(dir / "s.nrrd");
+  writeFile(dir / "lps.nrrd",
+            nrrdHeader("uchar", "4 3 2", "space: LPS\n" + geometry) + data);
+  auto lps = io::readVolume(dir / "lps.nrrd");
+  io::writeNrrdVolume(*lps, dir / "back.nrrd", false);
+  auto back = io::readVolume(dir / "back.nrrd");
+  EXPECT_NEAR(glm::length(centreOf(*back, {1, 2, 1}) - centreOf(*lps, {1, 2, 1})), 0.0, 1e-9);
+}
+
+// Every NRRD integer type and double read as their values (f32 where voxflow has no such
+// type); a 2D image is one slice as thick as its smaller pixel; a per-voxel vector axis is
+// refused, never cut to its first component.
+TEST(VolumeReaders, NrrdTypesTwoDimensionalImagesAndVectorAxes) {
+  TempDir dir;
+  auto bytesOf = [](auto... v) {
+    std::string s;
+    (s.append(reinterpret_cast<const char*>(&v), sizeof v), ...);
+    return s;
+  };
+  struct Case {
+    const char* type;
+    std::string data;
+    VoxelFormat format;
+  };
+  const Case cases[] = {
+      {"int8", bytesOf(std::int8_t{-3}, std::int8_t{5}), VoxelFormat::F32},
+      {"int", bytesOf(std::int32_t{-300000}, std::int32_t{5}), VoxelFormat::F32},
+      {"uint", bytesOf(std::uint32_t{4000000000u}, std::uint32_t{5}), VoxelFormat::F32},
+      {"int64", bytesOf(std::int64_t{-7}, std::int64_t{5}), VoxelFormat::F32},
+      {"double", bytesOf(-2.5, 5.0), VoxelFormat::F32},
+      {"short", bytesOf(std::int16_t{-9}, std::int16_t{5}), VoxelFormat::I16}};
+  const double firsts[] = {-3, -300000, 4000000000.0, -7, -2.5, -9};
+  for (std::size_t i = 0; i < std::size(cases); ++i) {
+    writeFile(dir / "t.nrrd", nrrdHeader(cases[i].type, "2 1 1", "") + cases[i].data);
+    auto v = io::readVolume(dir / "t.nrrd");
+    EXPECT_EQ(v->format(), cases[i].format) << cases[i].type;
+    EXPECT_FLOAT_EQ(static_cast<float>(v->voxelAsDouble(0)), static_cast<float>(firsts[i]))
+        << cases[i].type;
+    EXPECT_EQ(v->voxelAsDouble(1), 5.0) << cases[i].type;
+  }
+  // 2D, with spacings and with space directions.
+  writeFile(dir / "flat.nrrd", nrrdHeader("uchar", "3 2", "spacings: 0.5 0.25\n") + "abcdef");
+  auto flat = io::readVolume(dir / "flat.nrrd");
+  EXPECT_EQ(flat->dimensions(), glm::ivec3(3, 2, 1));
+  EXPECT_EQ(flat->spacing(), glm::dvec3(0.5, 0.25, 0.25));
+  writeFile(dir / "flat3.nrrd",
+            nrrdHeader("uchar", "3 2",
+                       "space: RAS\nspace directions: (0,2,0) (0,0,1)\nspace origin: (1,2,3)\n") +
+                "abcdef");
+  auto oblique = io::readVolume(dir / "flat3.nrrd");
+  EXPECT_EQ(oblique->spacing(), glm::dvec3(2, 1, 1));
+  EXPECT_NEAR(glm::length(centreOf(*oblique, {0, 0, 0}) - glm::dvec3(1, 2, 3)), 0.0, 1e-9);
+  EXPECT_NEAR(glm::length(centreOf(*oblique, {2, 1, 0}) - glm::dvec3(1, 6, 4)), 0.0, 1e-9);
+  // A vector axis of three components: refused with what it is.
+  writeFile(dir / "rgb.nrrd",
+            nrrdHeader("uchar", "3 2 2 1",
+                       "space: RAS\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n") +
+                std::string(12, 'x'));
+  const std::string m = errorMessage([&] { io::readVolume(dir / "rgb.nrrd"); });
+  EXPECT_NE(m.find("3 values per voxel"), std::string::npos) << m;
+  EXPECT_NE(m.find("rgb.nrrd"), std::string::npos) << m;
+  // A leading axis of one value is a scalar volume.
+  writeFile(dir / "one.nrrd",
+            nrrdHeader("uchar", "1 2 2 1",
+                       "space: RAS\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n") +
+                std::string(4, 'x'));
+  EXPECT_EQ(io::readVolume(dir / "one.nrrd")->dimensions(), glm::ivec3(2, 2, 1));
 }

@@ -744,6 +744,36 @@ TEST(VtkReaders, MetaImageTransformMatrixOrientsTheVolume) {
       }
     }
   }
+  // 2D, as ITK writes every 2D image: a 2 x 2 TransformMatrix, one slice as thick as its
+  // smaller pixel, its normal completing the axes.
+  const fs::path flat = file.parent_path() / "flat.mha";
+  {
+    std::ofstream out(flat, std::ios::binary);
+    out << "ObjectType = Image\nNDims = 2\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+           "CompressedData = False\nTransformMatrix = 0 1 -1 0\nOffset = 5 -3\n"
+           "ElementSpacing = 0.5 1\nDimSize = 4 3\nElementType = MET_UCHAR\n"
+           "ElementDataFile = LOCAL\n";
+    for (int b = 0; b < 12; ++b) out.put(static_cast<char>(b));
+  }
+  auto image2d = io::readVolume(flat);
+  ASSERT_EQ(image2d->dimensions(), glm::ivec3(4, 3, 1));
+  EXPECT_EQ(image2d->spacing(), glm::dvec3(0.5, 1.0, 0.5));
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 4; ++i) {
+      const glm::dvec3 t = (glm::dvec3(i, j, 0) + 0.5) / glm::dvec3(4, 3, 1);
+      const glm::dvec3 p = lpsToRas(glm::dvec3(image2d->textureToWorld() * glm::dvec4(t, 1.0)));
+      const glm::dvec3 expected = glm::dvec3(5, -3, 0) + axes[0] * (0.5 * i) + axes[1] * (1.0 * j);
+      EXPECT_NEAR(glm::length(p - expected), 0.0, 1e-9) << i << " " << j;
+    }
+  }
+  // Several channels per voxel: refused, not cut to the first.
+  {
+    std::ofstream out(file.parent_path() / "rgb.mha", std::ios::binary);
+    out << "ObjectType = Image\nNDims = 3\nElementNumberOfChannels = 3\nElementSpacing = 1 1 1\n"
+           "DimSize = 1 1 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nabc";
+  }
+  test::expectReadErrorNamingTheFile([](const fs::path& p) { io::readVolume(p); },
+                                     file.parent_path() / "rgb.mha");
   // A malformed matrix is one clear error (VTK's parser already refuses this one).
   std::ofstream(file.parent_path() / "bad_matrix.mha", std::ios::binary)
       << "ObjectType = Image\nNDims = 3\nTransformMatrix = 1 0 0\nElementSpacing = 1 1 1\n"
