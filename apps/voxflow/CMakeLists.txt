@@ -1,4 +1,4 @@
-add_library(voxflow_cli STATIC cli.cpp describe.cpp quality.cpp bench.cpp)
+add_library(voxflow_cli STATIC cli.cpp describe.cpp quality.cpp bench.cpp info.cpp)
 target_compile_definitions(voxflow_cli PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(voxflow_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxflow_cli PUBLIC voxflow::processors voxflow::reference PRIVATE voxflow_warnings)

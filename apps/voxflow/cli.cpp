@@ -13,6 +13,7 @@
 #include "output/image_export.hpp"
 #include "register_processors.hpp"
 #include "sources/volume_sequence_source.hpp"
+#include "sources/volume_source.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/core/registry.hpp"
@@ -35,6 +36,7 @@ const char* kMainHelp =
     "  run WORKSPACE       evaluate a workspace headless and write its exports\n"
     "  describe [TYPE]     list processors with their ports and properties\n"
     "  validate WORKSPACE  check a workspace without rendering\n"
+    "  info FILE|WORKSPACE what was read: format, voxels, geometry, values (--json)\n"
     "  save WORKSPACE -o OUT  write WORKSPACE (after --set) in canonical form to OUT\n"
     "  compare A B         image metrics (RMSE, PSNR, max error, failing pixels) and a diff\n"
     "  regress             render the regression cases and compare them with references\n"
@@ -185,6 +187,47 @@ void applyOutput(Network& net, const std::string& output) {
   }
 }
 
+namespace {
+// Every output file of `processors` can be written (its folder exists and takes files): found
+// before any work, not after a long render.
+void checkOutputsWritable(const std::vector<Processor*>& processors) {
+  for (Processor* p : processors) {
+    for (Property* prop : p->properties()) {
+      auto* fp = dynamic_cast<FilePathProperty*>(prop);
+      if (!fp || fp->get().empty() || fp->mode() != FilePathProperty::Mode::Output) continue;
+      try {
+        checkWritable(fp->path());
+      } catch (const Error& e) {
+        throw e.nestedIn(fp->errorContext());
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<Processor*> checkLikeARun(Network& net, const std::string& workspace) {
+  Evaluator evaluator(net);
+  const auto schedule = evaluator.schedule();
+  if (schedule.empty())
+    throw Error("the workspace has no export, so a run would do nothing",
+                ErrorContext{workspace, 0, {}, {}});
+  for (Processor* p : schedule) {
+    ErrorContext where;
+    where.processor = p->identifier();
+    p->checkStatically();
+    for (Inport* in : p->inports()) {
+      if (!in->isOptional() && !in->isConnected()) {
+        throw Error(
+            "inport '" + in->identifier() + "' (" + in->dataTypeName() + ") is not connected",
+            where);
+      }
+    }
+  }
+  checkOutputsWritable(schedule);
+  return schedule;
+}
+
 std::unique_ptr<EvaluationContext> makeEvaluationContext(const std::string& backendName, bool quiet,
                                                          std::ostream& out, std::ostream& err) {
   const gl::Backend backend = gl::backendFromString(backendName);
@@ -233,6 +276,27 @@ double parseFraction(const std::string& text, const std::string& what) {
 
 namespace {
 
+// The processors of `schedule` that read input files (a VolumeSource in file mode, a
+// VolumeSequenceSource, a QuiltSource): validate reads them, so that what a run would reject
+// it rejects with the same message.
+std::vector<const Processor*> fileReaders(const std::vector<Processor*>& schedule) {
+  std::vector<const Processor*> readers;
+  for (Processor* p : schedule) {
+    if (!p->inports().empty() || p->info().usesGpu) continue;
+    if (auto* v = dynamic_cast<VolumeSource*>(p); v && v->mode.value() != VolumeSource::Mode::File) {
+      continue;
+    }
+    for (Property* prop : p->properties()) {
+      auto* fp = dynamic_cast<FilePathProperty*>(prop);
+      if (fp && !fp->get().empty() && fp->mode() == FilePathProperty::Mode::Input) {
+        readers.push_back(p);
+        break;
+      }
+    }
+  }
+  return readers;
+}
+
 void printTimes(const EvaluationRecord& rec, std::ostream& out) {
   out << std::left << std::setw(18) << "processor" << std::setw(26) << "type" << std::setw(5)
       << "ran" << std::right << std::setw(11) << "wall ms" << std::setw(11) << "gpu ms"
@@ -260,6 +324,7 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
   auto net = loadWithSets(o);
   applyOutput(*net, o.output);
   Evaluator evaluator(*net);
+  checkOutputsWritable(evaluator.schedule());
   evaluator.setGpuTimerFactory(gpuTimers(*ctx));
   if (!o.values.count("--frames")) {
     const EvaluationRecord rec = evaluator.evaluate(*ctx);
@@ -371,49 +436,22 @@ int cmdCalibration(const Options& o, std::ostream& out) {
   return kOk;
 }
 
-int cmdValidate(const Options& o, std::ostream& out) {
+int cmdValidate(const Options& o, std::ostream& out, std::ostream& err) {
   if (o.help) {
     out << kValidateHelp;
     return kOk;
   }
   auto net = loadWithSets(o);
+  const std::vector<Processor*> schedule = checkLikeARun(*net, o.positional[0]);
+  // Read the input files as a run would.
   Evaluator evaluator(*net);
-  const auto schedule = evaluator.schedule();
-  if (schedule.empty())
-    throw Error("the workspace has no export, so a run would do nothing",
-                ErrorContext{o.positional[0], 0, {}, {}});
-  for (Processor* p : schedule) {
-    ErrorContext where;
-    where.processor = p->identifier();
-    p->checkStatically();
-    for (Inport* in : p->inports()) {
-      if (!in->isOptional() && !in->isConnected()) {
-        throw Error(
-            "inport '" + in->identifier() + "' (" + in->dataTypeName() + ") is not connected",
-            where);
-      }
-    }
-    for (Property* prop : p->properties()) {
-      auto* fp = dynamic_cast<FilePathProperty*>(prop);
-      if (!fp || fp->get().empty()) continue;
-      if (fp->mode() == FilePathProperty::Mode::Input && !fs::exists(fp->path())) {
-        // Only an error when the processor would read it (VolumeSource in file mode).
-        Property* mode = p->property("mode");
-        if (mode && mode->toYaml().Scalar() != "file") continue;
-        throw Error("input file '" + fp->get() + "' not found", fp->errorContext());
-      }
-      if (fp->mode() == FilePathProperty::Mode::Output) {
-        try {
-          checkWritable(fp->path());
-        } catch (const Error& e) {
-          throw e.nestedIn(fp->errorContext());
-        }
-      }
-    }
-  }
+  auto ctx = makeEvaluationContext("auto", true, out, err);
+  const auto readers = fileReaders(schedule);
+  evaluator.evaluate(*ctx, readers);
   out << o.positional[0] << ": ok (" << net->processors().size() << " processors, "
       << net->connections().size() << " connections, " << net->links().size()
-      << " links); a run executes:";
+      << " links; " << readers.size() << " input file" << (readers.size() == 1 ? "" : "s")
+      << " read); a run executes:";
   for (Processor* p : schedule) out << " " << p->identifier();
   out << "\n";
   return kOk;
@@ -504,7 +542,8 @@ int run(const std::vector<std::string>& allArgs, std::ostream& out, std::ostream
     if (cmd == "run") {
       return cmdRun(parse(args, 1, kSet | kOutput | kBackend | kQuiet, {"--frames"}), out, err);
     }
-    if (cmd == "validate") return cmdValidate(parse(args, 1, kSet), out);
+    if (cmd == "validate") return cmdValidate(parse(args, 1, kSet), out, err);
+    if (cmd == "info") return cmdInfo(parse(args, 1, kSet, {}, {"--json"}), out, err);
     if (cmd == "describe") return cmdDescribe(parse(args, 1, kMarkdown), out);
     if (cmd == "save") return cmdSave(parse(args, 1, kSet | kOutput), out);
     if (cmd == "compare") {
@@ -527,7 +566,7 @@ int run(const std::vector<std::string>& allArgs, std::ostream& out, std::ostream
       return cmdCalibration(parse(args, 1, 0, {"--preset"}, {"--json", "--list"}), out);
     }
     throw usage("unknown command '" + cmd +
-                "' (commands: run, describe, validate, save, compare, regress, bench, "
+                "' (commands: run, describe, validate, info, save, compare, regress, bench, "
                 "calibration)");
   } catch (const Error& e) {
     err << "voxflow: error: " << e.what() << "\n";

@@ -57,11 +57,16 @@ std::unique_ptr<EvaluationContext> makeEvaluationContext(const std::string& back
 // GPU timers for GPU processors of `ctx` (wall-only on OSMesa).
 Evaluator::GpuTimerFactory gpuTimers(EvaluationContext& ctx);
 
+// What `validate` checks without reading data, shared by `run` (before any work) and `info`:
+// a schedule that is not empty, static processor checks, connected inports, writable outputs.
+// Returns the schedule.
+std::vector<Processor*> checkLikeARun(Network& net, const std::string& workspace);
 // Parses "0.004", "1/255" or "2/255".
 double parseFraction(const std::string& text, const std::string& what);
 
 int cmdCompare(const Options& o, std::ostream& out, std::ostream& err);
 int cmdRegress(const Options& o, std::ostream& out, std::ostream& err);
 int cmdBench(const Options& o, std::ostream& out, std::ostream& err);
+int cmdInfo(const Options& o, std::ostream& out, std::ostream& err);
 
 }  // namespace voxflow::cli

@@ -5,6 +5,8 @@
 #include <cctype>
 #include <cstdlib>
 
+#include <yaml-cpp/yaml.h>
+
 #include "test_util.hpp"
 
 using namespace voxflow;
@@ -226,9 +228,10 @@ TEST_P(CliBadInput, OneClearMessageNonZeroExitNoPartialOutput) {
   TempDir dir;
   writeFile(dir / "w.vfw", b.workspace);
   for (const auto& [name, text] : b.files) writeFile(dir / name, text);
-  for (const char* cmd : {"run", "validate"}) {
+  // What a run rejects, validate and info reject with the same message (they read the input
+  // files through the same code).
+  for (const char* cmd : {"run", "validate", "info"}) {
     const auto r = runCli({cmd, (dir / "w.vfw").string()});
-    if (std::string(cmd) == "validate" && r.code == 0) continue;  // data errors show only in a run
     EXPECT_EQ(r.code, b.exitCode) << b.name << " (" << cmd << "): " << r.err;
     for (const auto& s : b.mustMention) {
       EXPECT_NE(r.err.find(s), std::string::npos)
@@ -308,4 +311,42 @@ connections:
   EXPECT_NE(past.code, 0);
   EXPECT_NE(past.err.find("has 4 frames"), std::string::npos) << past.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "seq_0000.png"));  // checked before rendering
+}
+
+// `voxflow info` says what was read: format and reader, voxels, the geometry in voxflow's world
+// (here an LPS NRRD converted to RAS), values; as text and as JSON; for a workspace, every
+// source and each ESS generator's active bricks.
+TEST(Cli, InfoDescribesFilesAndWorkspaces) {
+  TempDir dir;
+  writeFile(dir / "v.nrrd",
+            "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nspace: LPS\n"
+            "space directions: (2,0,0) (0,3,0) (0,0,4)\nspace origin: (10,20,30)\n"
+            "endian: little\nencoding: raw\n\n" +
+                std::string(48, '\1'));
+  auto r = runCli({"info", (dir / "v.nrrd").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* s : {"NRRD (reader: voxflow)", "4 x 3 x 2 i16", "int16", "(2, 3, 4)",
+                        "(-10, -20, 30)", "converted from the file's LPS", "257 .. 257"}) {
+    EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+  }
+  r = runCli({"info", (dir / "v.nrrd").string(), "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const YAML::Node json = YAML::Load(r.out);
+  EXPECT_EQ(json["format"].as<std::string>(), "NRRD");
+  EXPECT_EQ(json["dimensions"][2].as<int>(), 2);
+  EXPECT_EQ(json["fileFrame"].as<std::string>(), "LPS");
+  EXPECT_EQ(json["firstVoxelCentre"][0].as<double>(), -10.0);
+  EXPECT_EQ(json["nonFinite"].as<int>(), 0);
+  // A workspace: its sources and ESS generators, read and classified as a run would.
+  r = runCli({"info", (sourceDir() / "workspaces/strands_octree.vfw").string(), "--set",
+              "source.dimensions=[32,32,32]", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const YAML::Node ws = YAML::Load(r.out);
+  ASSERT_EQ(ws["sources"].size(), 1u);
+  EXPECT_EQ(ws["sources"][0]["dimensions"][0].as<int>(), 32);
+  ASSERT_EQ(ws["essGenerators"].size(), 1u);
+  EXPECT_GT(ws["essGenerators"][0]["active"].as<int>(), 0);
+  EXPECT_LT(ws["essGenerators"][0]["activeShare"].as<double>(), 1.0);
+  EXPECT_EQ(runCli({"info", (dir / "none.nrrd").string()}).code, 1);
+  EXPECT_EQ(runCli({"info"}).code, 2);
 }

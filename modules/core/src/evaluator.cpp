@@ -26,12 +26,17 @@ std::vector<std::string> EvaluationRecord::ranIdentifiers() const {
 }
 
 std::vector<Processor*> Evaluator::schedule() const {
-  // Mark everything upstream of a sink.
-  std::set<const Processor*> needed;
-  std::vector<const Processor*> stack;
+  std::vector<const Processor*> sinks;
   for (const auto& p : network_.processors()) {
-    if (p->info().isSink) stack.push_back(p.get());
+    if (p->info().isSink) sinks.push_back(p.get());
   }
+  return scheduleFor(sinks);
+}
+
+std::vector<Processor*> Evaluator::scheduleFor(const std::vector<const Processor*>& targets) const {
+  // Mark everything upstream of the targets.
+  std::set<const Processor*> needed;
+  std::vector<const Processor*> stack = targets;
   while (!stack.empty()) {
     const Processor* p = stack.back();
     stack.pop_back();
@@ -60,13 +65,20 @@ std::vector<Processor*> Evaluator::schedule() const {
   return order;
 }
 
-EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx) {
+EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx) { return run(ctx, schedule()); }
+
+EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx,
+                                     const std::vector<const Processor*>& targets) {
+  return run(ctx, scheduleFor(targets));
+}
+
+EvaluationRecord Evaluator::run(EvaluationContext& ctx, const std::vector<Processor*>& order) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   EvaluationRecord record;
   std::vector<std::pair<std::size_t, std::unique_ptr<GpuTimer>>> timers;
 
-  for (Processor* p : schedule()) {
+  for (Processor* p : order) {
     ProcessorRecord r;
     r.identifier = p->identifier();
     r.classIdentifier = p->info().classIdentifier;

@@ -97,10 +97,18 @@ class Evaluator {
   // The processors that feed a sink, in topological order (network order among equals).
   std::vector<Processor*> schedule() const;
 
+  // The processors that feed `targets` (and the targets), in the same order.
+  std::vector<Processor*> scheduleFor(const std::vector<const Processor*>& targets) const;
+
   // Runs what is needed; throws voxflow::Error with the processor named on failure.
   EvaluationRecord evaluate(EvaluationContext& ctx);
+  // Runs only what `targets` need (`voxflow info` and `validate` read the sources this way,
+  // with the errors a run would give).
+  EvaluationRecord evaluate(EvaluationContext& ctx, const std::vector<const Processor*>& targets);
 
  private:
+  EvaluationRecord run(EvaluationContext& ctx, const std::vector<Processor*>& order);
+
   Network& network_;
   GpuTimerFactory gpuTimerFactory_;
 };
