@@ -21,23 +21,25 @@ cases:
     set: ["eep.imageSize=[160, 160]"]
     threshold: 3/255
     maxFailFraction: 0.002
+  # `--set` on a map merges keys since issue 17; this case names the whole camera, the head-on
+  # orthographic view its reference was made with.
   - name: strands_orthographic
     workspace: ../workspaces/strands.vfw
-    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
+    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3, lookFrom: [0, 0, 3], lookTo: [0, 0, 0], up: [0, 1, 0], near: 0.01, far: 100}"]
     threshold: 3/255
     maxFailFraction: 0.002
   # The octree ray caster on the same view: its reference is a copy of strands_orthographic.png,
   # the brute-force image, since empty-space skipping must not change the picture.
   - name: strands_octree_orthographic
     workspace: ../workspaces/strands_octree.vfw
-    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
+    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3, lookFrom: [0, 0, 3], lookTo: [0, 0, 0], up: [0, 1, 0], near: 0.01, far: 100}"]
     threshold: 3/255
     maxFailFraction: 0.002
   # The clustered-BVH ray caster on the same view, sampling through the brick pool: its
   # reference is the brute-force image too.
   - name: strands_bvh_orthographic
     workspace: ../workspaces/strands_bvh.vfw
-    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3}"]
+    set: ["eep.imageSize=[160, 160]", "eep.camera={projection: orthographic, orthoHeight: 1.3, lookFrom: [0, 0, 3], lookTo: [0, 0, 0], up: [0, 1, 0], near: 0.01, far: 100}"]
     threshold: 3/255
     maxFailFraction: 0.002
   # A light-field quilt (8 x 6 views in one dispatch, octree ray caster), small tiles.

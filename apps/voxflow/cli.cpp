@@ -283,7 +283,7 @@ std::vector<const Processor*> fileReaders(const std::vector<Processor*>& schedul
   std::vector<const Processor*> readers;
   for (Processor* p : schedule) {
     if (!p->inports().empty() || p->info().usesGpu) continue;
-    if (auto* v = dynamic_cast<VolumeSource*>(p); v && v->mode.value() != VolumeSource::Mode::File) {
+    if (auto* v = dynamic_cast<VolumeSource*>(p); v && v->effectiveMode() != VolumeSource::Mode::File) {
       continue;
     }
     for (Property* prop : p->properties()) {

@@ -28,7 +28,10 @@ const ProcessorInfo& EntryExitPoints::processorInfo() {
 }
 
 EntryExitPoints::EntryExitPoints()
-    : camera("camera", "Camera", Camera{}, "The view; link it to the ray caster's camera."),
+    : camera("camera", "Camera", Camera::fitVolume(),
+             "The view; link it to the ray caster's camera. The default, fit: volume, frames the "
+             "volume whole (viewDirection, azimuth, elevation and distance turn and move it); "
+             "lookFrom and lookTo place it explicitly."),
       imageSize("imageSize", "Image size", glm::ivec2(512), glm::ivec2(1), glm::ivec2(16384),
                 "Width and height of the entry/exit images (and so of the rendering).") {
   addPort(volume);
@@ -43,9 +46,14 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
   auto vol = volume.require();
   auto& glctx = ctx.get<gl::Context>();
   const glm::ivec2 size = imageSize.get();
+  const double aspect = static_cast<double>(size.x) / size.y;
+  const Volume::Sphere sphere = vol->boundingSphere();
+  const Camera view = withErrorContext(camera.errorContext(), [&] {
+    return camera.get().placedAround(sphere.centre, sphere.radius, aspect);
+  });
   auto layout = std::make_shared<ViewLayout>();
   layout->tileSize = size;
-  layout->cameras = {camera.get()};
+  layout->cameras = {view};
   auto depth = geometryDepth.data();
   if (!depth) {
     if (const gl::EntryExitImages* same = cache_.find(*vol, *layout, glctx)) {
@@ -73,8 +81,7 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
     depthTexture_->bind(gl::binding::TEX_GEOMETRY_DEPTH);
   }
   auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", defines);
-  const double aspect = static_cast<double>(size.x) / size.y;
-  gl::setCameraUniforms(*program, camera.get(), aspect);
+  gl::setCameraUniforms(*program, view, aspect);
   auto images = gl::dispatchEntryExitPoints(*program, *vol, size, layout);
   if (depth) {
     glBindTextureUnit(0, 0);

@@ -76,11 +76,16 @@ glm::ivec2 MultiViewEntryExitPoints::effectiveTileSize() const {
 
 void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
   auto vol = volume.require();
-  const LightFieldCamera lf = effectiveCamera();
+  LightFieldCamera lf = effectiveCamera();
   const glm::ivec2 tile = effectiveTileSize();
   auto layout = std::make_shared<ViewLayout>();
   layout->tiles = {lf.cols, lf.rows};
   layout->tileSize = tile;
+  // A centre camera with fit: volume is placed around the volume before the views spread.
+  const Volume::Sphere sphere = vol->boundingSphere();
+  lf.centre = withErrorContext(lightFieldCamera.errorContext(), [&] {
+    return lf.centre.placedAround(sphere.centre, sphere.radius, layout->aspect());
+  });
   const glm::ivec2 size = layout->imageSize();
   if (size.x > 16384 || size.y > 16384) {
     throw Error("the quilt would be " + std::to_string(size.x) + " x " + std::to_string(size.y) +

@@ -31,9 +31,11 @@ const ProcessorInfo& VolumeSequenceSource::processorInfo() {
 
 VolumeSequenceSource::VolumeSequenceSource()
     : mode("mode", "Mode",
-           {{Mode::Generator, "generator", "generate a time-varying synthetic volume"},
+           {{Mode::Auto, "auto", "read 'files' when it is set, else generate"},
+            {Mode::Generator, "generator",
+             "generate a time-varying synthetic volume ('files' must be empty)"},
             {Mode::Files, "files", "read the frames named by 'files'"}},
-           Mode::Generator, "Where the frames come from."),
+           Mode::Auto, "Where the frames come from."),
       files("files", "Files", FilePathProperty::Mode::Input, {},
             "A pattern with one frame-number field (%d or %0Nd) or a folder of volume files, "
             "relative to the workspace (mode: files)."),
@@ -73,8 +75,23 @@ VolumeSequenceSource::VolumeSequenceSource()
   }
 }
 
+VolumeSequenceSource::Mode VolumeSequenceSource::effectiveMode() const {
+  if (mode.value() != Mode::Auto) return mode.value();
+  return files.get().empty() ? Mode::Generator : Mode::Files;
+}
+
+void VolumeSequenceSource::checkStatically() const {
+  if (mode.value() == Mode::Generator && !files.get().empty()) {
+    throw Error("'files' is set (" + quoteExcerpt(files.get()) +
+                    ") but mode is 'generator', which would ignore it: set mode: files (or auto) "
+                    "to read them, or remove 'files'",
+                mode.errorContext());
+  }
+}
+
 int VolumeSequenceSource::frames() {
-  if (mode.value() == Mode::Generator) return frameCount.get();
+  checkStatically();
+  if (effectiveMode() == Mode::Generator) return frameCount.get();
   if (files.get().empty())
     throw Error("mode is 'files' but 'files' is not set", files.errorContext());
   // One 4D NIfTI file: its frames (read and decompressed once).
@@ -109,7 +126,7 @@ VolumeSequenceSource::~VolumeSequenceSource() {
 
 std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, int count) const {
   // Copies of the settings only: the function may run on another thread.
-  if (mode.value() == Mode::Files && nifti_) {
+  if (effectiveMode() == Mode::Files && nifti_) {
     return [sequence = nifti_, f, context = files.errorContext()] {
       try {
         return sequence->frame(f);
@@ -118,7 +135,7 @@ std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, i
       }
     };
   }
-  if (mode.value() == Mode::Files) {
+  if (effectiveMode() == Mode::Files) {
     return [path = paths_[static_cast<std::size_t>(f)], context = files.errorContext()] {
       try {
         return io::readVolume(path);
@@ -175,7 +192,7 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
     }
   } else {
     lastWaitMs_ = 0;
-    if (ctx.log && mode.value() == Mode::Files && !nifti_) {
+    if (ctx.log && effectiveMode() == Mode::Files && !nifti_) {
       ctx.log("frame " + std::to_string(f) + ": reading " +
               paths_[static_cast<std::size_t>(f)].string());
     }

@@ -23,8 +23,12 @@ class VolumeSequenceSource : public Processor {
 
   DataOutport<Volume> volume{"volume", "The current frame."};
 
-  enum class Mode { Generator, Files };
+  // auto (the default): the files when 'files' is set, else the generator; an explicit
+  // generator with 'files' set is an error.
+  enum class Mode { Auto, Generator, Files };
   EnumProperty<Mode> mode;
+  Mode effectiveMode() const;
+  void checkStatically() const override;
   FilePathProperty files;
   enum class MissingFrames { Error, Skip };
   EnumProperty<MissingFrames> missingFrames;

@@ -45,9 +45,10 @@ std::vector<OptionProperty::Option> generatorOptions() {
 
 VolumeSource::VolumeSource()
     : mode("mode", "Mode",
-           {{Mode::Generator, "generator", "generate a synthetic volume"},
+           {{Mode::Auto, "auto", "read 'file' when it is set, else generate"},
+            {Mode::Generator, "generator", "generate a synthetic volume ('file' must be empty)"},
             {Mode::File, "file", "read the volume file 'file'"}},
-           Mode::Generator, "Where the volume comes from."),
+           Mode::Auto, "Where the volume comes from."),
       file("file", "File", FilePathProperty::Mode::Input, fileExtensions(),
            "Volume file, relative to the workspace (mode: file); a folder (ending in '/') of TIFF "
            "slices or DICOM files. Formats: " +
@@ -83,9 +84,24 @@ VolumeSource::VolumeSource()
   }
 }
 
+VolumeSource::Mode VolumeSource::effectiveMode() const {
+  if (mode.value() != Mode::Auto) return mode.value();
+  return file.get().empty() ? Mode::Generator : Mode::File;
+}
+
+void VolumeSource::checkStatically() const {
+  if (mode.value() == Mode::Generator && !file.get().empty()) {
+    throw Error("'file' is set (" + quoteExcerpt(file.get()) +
+                    ") but mode is 'generator', which would ignore it: set mode: file (or auto) "
+                    "to read it, or remove 'file'",
+                mode.errorContext());
+  }
+}
+
 void VolumeSource::process(EvaluationContext& ctx) {
+  checkStatically();
   std::shared_ptr<Volume> v;
-  if (mode.value() == Mode::File) {
+  if (effectiveMode() == Mode::File) {
     if (file.get().empty()) throw Error("mode is 'file' but no file is set", file.errorContext());
     try {
       if (ctx.log) ctx.log("reading " + file.get());

@@ -14,8 +14,12 @@ class VolumeSource : public Processor {
 
   DataOutport<Volume> volume{"volume", "The loaded or generated volume."};
 
-  enum class Mode { Generator, File };
+  // auto (the default): the file when 'file' is set, else the generator. An explicit
+  // generator with a file set is an error, never a silently generated picture.
+  enum class Mode { Auto, Generator, File };
   EnumProperty<Mode> mode;
+  Mode effectiveMode() const;
+  void checkStatically() const override;
   FilePathProperty file;
   OptionProperty generator;
   IntVec3Property dimensions;

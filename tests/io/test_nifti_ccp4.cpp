@@ -493,6 +493,7 @@ TEST(NiftiReader, ScalingFollowsNibabelForZeroAndNonFiniteSlopes) {
 // a missing half and a magic that does not fit the name are errors naming the file.
 TEST(NiftiReader, HeaderAndImagePairsReadAsTheSingleFile) {
   const fs::path dir = tmpDir() / "pair";
+  fs::remove_all(dir);
   fs::create_directories(dir);
   NiftiSpec s;
   const auto data = values<std::uint8_t>(24);

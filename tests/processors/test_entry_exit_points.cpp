@@ -106,10 +106,17 @@ TEST_P(EntryExitPointsTest, ANewVolumeWithTheSameBoxReusesTheImages) {
   EXPECT_NE(keep.entryImage, first);
   const auto second = keep.entryImage;
   Camera cam = eep.camera.get();
-  cam.lookFrom.x += 0.1;
+  ASSERT_EQ(cam.fit, CameraFit::Volume);  // the default frames the volume
+  cam.azimuth += 10.0;
   eep.camera.set(cam);
   Evaluator(net).evaluate(*ctx);
   EXPECT_NE(keep.entryImage, second);
+  const auto third = keep.entryImage;
+  cam.fit = CameraFit::None;  // an explicit camera
+  cam.lookFrom = {0.1, 0.0, 3.0};
+  eep.camera.set(cam);
+  Evaluator(net).evaluate(*ctx);
+  EXPECT_NE(keep.entryImage, third);
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(EntryExitPointsTest);

@@ -339,13 +339,23 @@ LightFieldCamera ValueCodec<LightFieldCamera>::decode(const YAML::Node& n) {
 YAML::Node ValueCodec<Camera>::encode(const Camera& c) {
   YAML::Node n(YAML::NodeType::Map);
   n["projection"] = c.projection == Projection::Perspective ? "perspective" : "orthographic";
-  n["lookFrom"] = ValueCodec<glm::dvec3>::encode(c.lookFrom);
-  n["lookTo"] = ValueCodec<glm::dvec3>::encode(c.lookTo);
+  if (c.fit == CameraFit::Volume) {
+    n["fit"] = "volume";
+    n["viewDirection"] = ValueCodec<glm::dvec3>::encode(c.viewDirection);
+    n["azimuth"] = ValueCodec<double>::encode(c.azimuth);
+    n["elevation"] = ValueCodec<double>::encode(c.elevation);
+    n["distance"] = ValueCodec<double>::encode(c.distance);
+  } else {
+    n["lookFrom"] = ValueCodec<glm::dvec3>::encode(c.lookFrom);
+    n["lookTo"] = ValueCodec<glm::dvec3>::encode(c.lookTo);
+  }
   n["up"] = ValueCodec<glm::dvec3>::encode(c.up);
   n["fovY"] = ValueCodec<double>::encode(c.fovY);
   n["orthoHeight"] = ValueCodec<double>::encode(c.orthoHeight);
-  n["near"] = ValueCodec<double>::encode(c.nearPlane);
-  n["far"] = ValueCodec<double>::encode(c.farPlane);
+  if (c.fit == CameraFit::None) {
+    n["near"] = ValueCodec<double>::encode(c.nearPlane);
+    n["far"] = ValueCodec<double>::encode(c.farPlane);
+  }
   if (c.shift != glm::dvec2(0.0)) n["shift"] = ValueCodec<glm::dvec2>::encode(c.shift);
   return n;
 }
@@ -353,6 +363,23 @@ YAML::Node ValueCodec<Camera>::encode(const Camera& c) {
 Camera ValueCodec<Camera>::decode(const YAML::Node& n) {
   if (!n.IsMap()) throw std::runtime_error("got " + describeYaml(n));
   Camera c;
+  // Placed by lookFrom/lookTo (and near/far), or relative to the volume (fit: volume): a camera
+  // says one of the two.
+  bool fitKeys = false, explicitKeys = false;
+  for (const auto& kv : n) {
+    const std::string key = kv.first.Scalar();
+    if (key == "fit" || key == "viewDirection" || key == "azimuth" || key == "elevation" ||
+        key == "distance") {
+      fitKeys = true;
+    }
+    if (key == "lookFrom" || key == "lookTo" || key == "near" || key == "far") explicitKeys = true;
+  }
+  if (fitKeys && explicitKeys) {
+    throw std::runtime_error(
+        "a camera is placed either by lookFrom/lookTo/near/far or relative to the volume (fit, "
+        "viewDirection, azimuth, elevation, distance), not both");
+  }
+  if (fitKeys) c.fit = CameraFit::Volume;
   for (const auto& kv : n) {
     const std::string key = kv.first.Scalar();
     const YAML::Node& v = kv.second;
@@ -382,6 +409,17 @@ Camera ValueCodec<Camera>::decode(const YAML::Node& n) {
         c.farPlane = ValueCodec<double>::decode(v);
       } else if (key == "shift") {
         c.shift = ValueCodec<glm::dvec2>::decode(v);
+      } else if (key == "fit") {
+        const std::string f = ValueCodec<std::string>::decode(v);
+        if (f != "volume") throw std::runtime_error("'" + f + "' is not volume");
+      } else if (key == "viewDirection") {
+        c.viewDirection = ValueCodec<glm::dvec3>::decode(v);
+      } else if (key == "azimuth") {
+        c.azimuth = ValueCodec<double>::decode(v);
+      } else if (key == "elevation") {
+        c.elevation = ValueCodec<double>::decode(v);
+      } else if (key == "distance") {
+        c.distance = ValueCodec<double>::decode(v);
       } else {
         throw std::runtime_error("unknown key");
       }

@@ -223,6 +223,17 @@ void Volume::setSpacing(glm::dvec3 spacing) {
   if (centred) model_ = glm::translate(glm::dmat4(1.0), -0.5 * extent());
 }
 
+Volume::Sphere Volume::boundingSphere() const {
+  const glm::dmat4 t = textureToWorld();
+  const glm::dvec3 centre(t * glm::dvec4(0.5, 0.5, 0.5, 1.0));
+  double radius = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec4 corner(c & 1, (c >> 1) & 1, (c >> 2) & 1, 1.0);
+    radius = std::max(radius, glm::length(glm::dvec3(t * corner) - centre));
+  }
+  return {centre, radius};
+}
+
 glm::dmat4 Volume::textureToWorld() const {
   return model_ * glm::scale(glm::dmat4(1.0), extent());
 }

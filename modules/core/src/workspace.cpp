@@ -1,5 +1,7 @@
 #include "voxflow/core/workspace.hpp"
 
+#include <algorithm>
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -233,6 +235,43 @@ void saveWorkspace(const Network& network, const fs::path& file) {
   writeFileAtomically(abs, serializeWorkspace(network, abs.parent_path()));
 }
 
+namespace {
+
+// `overlay` laid over `base`, key by key and into nested maps: `--set 'eep.camera={fovY: 18}'`
+// changes the field of view and keeps the rest. A camera's two placements exclude each other,
+// so keys of one placement in the overlay drop the other's from the base.
+YAML::Node mergedMaps(const YAML::Node& base, const YAML::Node& overlay) {
+  static const std::vector<std::string> fitKeys = {"fit", "viewDirection", "azimuth", "elevation",
+                                                   "distance"};
+  static const std::vector<std::string> explicitKeys = {"lookFrom", "lookTo", "near", "far"};
+  auto hasAny = [&](const std::vector<std::string>& keys) {
+    for (const std::string& k : keys) {
+      if (overlay[k]) return true;
+    }
+    return false;
+  };
+  const bool dropFit = hasAny(explicitKeys) && !hasAny(fitKeys);
+  const bool dropExplicit = hasAny(fitKeys) && !hasAny(explicitKeys);
+  YAML::Node out(YAML::NodeType::Map);
+  for (const auto& kv : base) {
+    const std::string key = kv.first.Scalar();
+    const auto in = [&](const std::vector<std::string>& keys) {
+      return std::find(keys.begin(), keys.end(), key) != keys.end();
+    };
+    if ((dropFit && in(fitKeys)) || (dropExplicit && in(explicitKeys))) continue;
+    out[key] = kv.second;
+  }
+  for (const auto& kv : overlay) {
+    const std::string key = kv.first.Scalar();
+    const YAML::Node current = out[key];
+    out[key] = current && current.IsMap() && kv.second.IsMap() ? mergedMaps(current, kv.second)
+                                                                : kv.second;
+  }
+  return out;
+}
+
+}  // namespace
+
 void applyPropertyAssignment(Network& network, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos) {
@@ -253,7 +292,12 @@ void applyPropertyAssignment(Network& network, const std::string& assignment) {
     throw Error("value " + quoteExcerpt(value) + " is not valid YAML: " + e.msg, c);
   }
   withErrorContext(c, [&] {
-    prop.fromYaml(node, SerializationContext{fs::current_path(), "--set"});
+    const SerializationContext where{fs::current_path(), "--set"};
+    if (node.IsMap()) {
+      const YAML::Node current = prop.toYaml(where);
+      if (current.IsMap()) node = mergedMaps(current, node);
+    }
+    prop.fromYaml(node, where);
   });
 }
 

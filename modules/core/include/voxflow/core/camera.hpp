@@ -6,6 +6,9 @@
 namespace voxflow {
 
 enum class Projection { Perspective, Orthographic };
+// How a camera is placed: by lookFrom/lookTo, or relative to the volume it shows (`fit:
+// volume`, like VTK's ResetCamera), resolved by the entry/exit-point processors.
+enum class CameraFit { None, Volume };
 
 struct Camera {
   Projection projection = Projection::Perspective;
@@ -22,7 +25,25 @@ struct Camera {
   // window (docs/conventions.md §5); 0 is an ordinary symmetric frustum.
   glm::dvec2 shift{0.0, 0.0};
 
+  // Placement relative to the volume (fit == Volume): the camera looks along `viewDirection`
+  // turned by `azimuth` degrees about `up` and then `elevation` degrees about the right axis
+  // (VTK's Azimuth and Elevation), at the centre of the volume's bounding sphere, from
+  // `distance` sphere radii (0: the distance at which the sphere just fills the view). near and
+  // far enclose the sphere; lookFrom, lookTo, near and far are then derived, not read.
+  CameraFit fit = CameraFit::None;
+  glm::dvec3 viewDirection{0.0, 0.0, -1.0};
+  double azimuth = 0.0;
+  double elevation = 0.0;
+  double distance = 0.0;
+
+  // A camera framing a volume: the default of the entry/exit-point processors.
+  static Camera fitVolume();
+
   bool operator==(const Camera&) const = default;
+
+  // This camera with a volume placement resolved for a bounding sphere (`centre`, `radius`)
+  // and the image aspect (width / height); a camera with fit == None is returned unchanged.
+  Camera placedAround(const glm::dvec3& centre, double radius, double aspect) const;
 
   // Throws voxflow::Error for a degenerate camera (lookFrom == lookTo, up parallel to the view
   // direction, fov outside (0,180), near <= 0 or far <= near, non-finite values, a shift on an

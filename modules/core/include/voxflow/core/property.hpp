@@ -393,7 +393,9 @@ template <>
 struct ValueCodec<Camera> {
   static std::string typeName() { return "camera"; }
   static const char* typeDescription() {
-    return "a camera (a map of projection, lookFrom, lookTo, up, fovY, orthoHeight, near, far)";
+    return "a camera (a map of projection, lookFrom, lookTo, up, fovY, orthoHeight, near, far; "
+           "or, placed relative to the volume, fit: volume with viewDirection, azimuth, "
+           "elevation and distance in bounding-sphere radii)";
   }
   static YAML::Node encode(const Camera& c);
   static Camera decode(const YAML::Node& n);

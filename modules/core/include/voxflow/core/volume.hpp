@@ -86,6 +86,12 @@ class Volume {
   void setModelMatrix(const glm::dmat4& m) { model_ = m; }
   glm::dvec3 extent() const { return glm::dvec3(dims_) * spacing_; }
   glm::dmat4 textureToWorld() const;
+  // The sphere through the world-space box's corners: what a camera with `fit: volume` frames.
+  struct Sphere {
+    glm::dvec3 centre;
+    double radius;
+  };
+  Sphere boundingSphere() const;
   // Smallest world-space distance between neighbouring voxel centres: the reference length of
   // transfer-function opacity and the base of the ray-casting step (docs/conventions.md §5).
   double referenceLength() const;
