@@ -44,9 +44,9 @@ gtest_discover_tests(voxflow_stiff_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
 
 # The optional vtk module (built with VTK only).
 if(VOXFLOW_HAVE_VTK)
-  add_executable(voxflow_vtk_tests test_main.cpp vtk/test_vtk_module.cpp)
+  add_executable(voxflow_vtk_tests test_main.cpp vtk/test_vtk_module.cpp vtk/test_vti_reader.cpp)
   target_include_directories(voxflow_vtk_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(voxflow_vtk_tests PRIVATE voxflow::vtk voxflow::reference voxflow::processors
+  target_link_libraries(voxflow_vtk_tests PRIVATE voxflow::vtk voxflow::reference voxflow::processors ZLIB::ZLIB
                         VTK::IOImage VTK::IOLegacy VTK::IOXML VTK::FiltersSources VTK::RenderingOpenGL2
                         GTest::gtest voxflow_warnings)
   vtk_module_autoinit(TARGETS voxflow_vtk_tests MODULES VTK::RenderingOpenGL2)

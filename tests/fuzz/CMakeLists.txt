@@ -5,17 +5,19 @@ target_include_directories(voxflow_fuzz_inputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(voxflow_fuzz_inputs PUBLIC voxflow::core voxflow::io voxflow::lookingglass
                       ZLIB::ZLIB)
 
-set(VOXFLOW_FUZZ_TARGETS workspace calibration nifti nrrd mrc vti dat tiff nanovdb image)
+set(VOXFLOW_FUZZ_TARGETS workspace calibration nifti nrrd mrc dat tiff nanovdb image)
 set(VOXFLOW_FUZZ_READER_LIBS)
 set(VOXFLOW_FUZZ_DEFINITIONS)
 # The optional modules' readers, linked in (a fuzz binary does not load run-time modules).
 if(VOXFLOW_HAVE_VTK)
   add_library(voxflow_fuzz_vtk_readers STATIC ${PROJECT_SOURCE_DIR}/modules/vtk/src/image_data.cpp
-              ${PROJECT_SOURCE_DIR}/modules/vtk/src/readers.cpp)
+              ${PROJECT_SOURCE_DIR}/modules/vtk/src/readers.cpp
+              ${PROJECT_SOURCE_DIR}/modules/vtk/src/vti_reader.cpp)
   target_include_directories(voxflow_fuzz_vtk_readers PUBLIC ${PROJECT_SOURCE_DIR}/modules/vtk/include)
   target_link_libraries(voxflow_fuzz_vtk_readers PUBLIC voxflow::core voxflow::io VTK::CommonCore
-                        VTK::CommonDataModel VTK::CommonExecutionModel VTK::IOImage VTK::IOLegacy)
-  list(APPEND VOXFLOW_FUZZ_TARGETS metaimage dicom)
+                        VTK::CommonDataModel VTK::CommonExecutionModel VTK::IOImage VTK::IOLegacy
+                        VTK::IOXML)
+  list(APPEND VOXFLOW_FUZZ_TARGETS vti metaimage dicom)
   list(APPEND VOXFLOW_FUZZ_READER_LIBS voxflow_fuzz_vtk_readers)
   list(APPEND VOXFLOW_FUZZ_DEFINITIONS VOXFLOW_FUZZ_WITH_VTK=1)
 endif()

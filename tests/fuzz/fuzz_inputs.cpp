@@ -24,7 +24,7 @@ using namespace voxflow::lookingglass;
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"workspace", "", ""},   {"calibration", "", ""}, {"nifti", ".nii", ""},
-      {"nrrd", ".nrrd", ""},   {"mrc", ".mrc", ""},     {"vti", ".vti", ""},
+      {"nrrd", ".nrrd", ""},   {"mrc", ".mrc", ""},     {"vti", ".vti", "vtk"},
       {"dat", ".dat", ""},     {"tiff", ".tif", ""},    {"nanovdb", ".nvdb", ""},
       {"image", "", ""},       {"metaimage", ".mha", "vtk"}, {"dicom", ".dcm", "vtk"},
       {"openvdb", ".vdb", "vdb"}};

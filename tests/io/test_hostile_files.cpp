@@ -109,15 +109,7 @@ TEST(HostileFiles, SizesThatWrapAreErrorsInEveryReader) {
   writeFile(dir / "wrap2.nii", nifti2(a, a, c, 16).str() + std::string(64, '\0'));
   // 2^21 x 2^21 x 2^22 floats: the CCP4 reorder loop once ran over 64 bytes with it.
   writeFile(dir / "wrap.mrc", ccp4(1 << 21, 1 << 21, 1 << 22).str() + std::string(64, '\0'));
-  // Extents whose voxel count wraps, and ones outside int range.
-  writeFile(dir / "wrap.vti",
-            "<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 2097151 0 2097151 0 "
-            "4194303\"><PointData Scalars=\"s\"><DataArray Name=\"s\" type=\"Float32\" "
-            "format=\"ascii\">1 2 3</DataArray></PointData></ImageData></VTKFile>");
-  writeFile(dir / "huge.vti",
-            "<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 1e30 0 1 0 1\"><PointData>"
-            "<DataArray type=\"UInt8\" format=\"ascii\">1</DataArray></PointData></ImageData>"
-            "</VTKFile>");
+  // (.vti: tests/vtk/test_vti_reader.cpp, with VTK's reader.)
   writeFile(dir / "wrap.nrrd",
             "NRRD0004\ntype: float\ndimension: 3\nsizes: 2097152 2097152 4194304\n"
             "encoding: raw\n\n" +
@@ -126,7 +118,7 @@ TEST(HostileFiles, SizesThatWrapAreErrorsInEveryReader) {
             "RawFile: wrap.raw\nResolution: 2097152 2097152 4194304\nFormat: FLOAT\n");
   writeFile(dir / "wrap.raw", std::string(64, '\0'));
   for (const char* name :
-       {"wrap2.nii", "wrap.mrc", "wrap.vti", "huge.vti", "wrap.nrrd", "wrap.dat"}) {
+       {"wrap2.nii", "wrap.mrc", "wrap.nrrd", "wrap.dat"}) {
     SCOPED_TRACE(name);
     const std::string m = failure(dir / name);
     EXPECT_TRUE(mentions(m, "overflow") || mentions(m, "exceeds") || mentions(m, "integers")) << m;
@@ -143,18 +135,10 @@ TEST(HostileFiles, ClaimsBeyondTheFileOrTheBudgetAreRefusedBeforeAllocating) {
             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 100000 100000 "
             "100000\nencoding: gzip\n\n" +
                 gzip(std::string(1000, '\0')));
-  // A VTI whose block header claims 2^40 compressed blocks, in 1 KB.
-  std::string vti =
-      "<VTKFile type=\"ImageData\" compressor=\"vtkZLibDataCompressor\" header_type=\"UInt64\">"
-      "<ImageData WholeExtent=\"0 7 0 7 0 7\"><PointData Scalars=\"s\"><DataArray Name=\"s\" "
-      "type=\"UInt8\" format=\"binary\">";
-  vti += "AAAAAAAAAQA=";  // base64 of the 64-bit count 2^40
-  vti += std::string(900, 'A') + "</DataArray></PointData></ImageData></VTKFile>";
-  writeFile(dir / "blocks.vti", vti);
   // A 1 KB MRC header claiming 4096^3 floats (256 GiB).
   writeFile(dir / "claim.mrc", ccp4(4096, 4096, 4096).str());
   writeFile(dir / "claim.nii", nifti1(32767, 32767, 32767).str());
-  for (const char* name : {"claim.nrrd", "blocks.vti", "claim.mrc", "claim.nii"}) {
+  for (const char* name : {"claim.nrrd", "claim.mrc", "claim.nii"}) {
     SCOPED_TRACE(name);
     const std::string m = failure(dir / name);
     EXPECT_TRUE(mentions(m, "memory budget") || mentions(m, "the header needs") ||
@@ -262,7 +246,7 @@ TEST(HostileFiles, FifosAndDevicesAreReadNoFurtherThanTheHeaderSays) {
   EXPECT_TRUE(mentions(m, "holds more data than the header says")) << m;
   // /dev/zero: no header, and no end.
   if (fs::exists("/dev/zero")) {
-    for (const char* name : {"zero.nii", "zero.nrrd", "zero.vti", "zero.mrc", "zero.dat"}) {
+    for (const char* name : {"zero.nii", "zero.nrrd", "zero.mrc", "zero.dat"}) {
       SCOPED_TRACE(name);
       fs::create_symlink("/dev/zero", dir / name);
       failure(dir / name);
@@ -273,7 +257,7 @@ TEST(HostileFiles, FifosAndDevicesAreReadNoFurtherThanTheHeaderSays) {
 // Empty and tiny files: one clear error each (an empty .nii once reached memcpy(nullptr, 0)).
 TEST(HostileFiles, EmptyAndTinyFilesAreClearErrors) {
   TempDir dir;
-  for (const char* name : {"e.nii", "e.nii.gz", "e.mrc", "e.nrrd", "e.dat", "e.vti", "e.nhdr"}) {
+  for (const char* name : {"e.nii", "e.nii.gz", "e.mrc", "e.nrrd", "e.dat", "e.nhdr"}) {
     SCOPED_TRACE(name);
     writeFile(dir / name, "");
     failure(dir / name);

@@ -352,87 +352,6 @@ TEST(TiffStackReader, ReadsMultiPageFilesAndFoldersOfSlices) {
   EXPECT_THROW(io::readTiffStack(dir / "missing.tif"), Error);
 }
 
-namespace {
-std::string base64Of(const std::vector<std::byte>& b) {
-  static const char* a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (std::size_t i = 0; i < b.size(); i += 3) {
-    std::uint32_t v = std::to_integer<std::uint32_t>(b[i]) << 16;
-    if (i + 1 < b.size()) v |= std::to_integer<std::uint32_t>(b[i + 1]) << 8;
-    if (i + 2 < b.size()) v |= std::to_integer<std::uint32_t>(b[i + 2]);
-    out += a[(v >> 18) & 63];
-    out += a[(v >> 12) & 63];
-    out += i + 1 < b.size() ? a[(v >> 6) & 63] : '=';
-    out += i + 2 < b.size() ? a[v & 63] : '=';
-  }
-  return out;
-}
-
-template <class T>
-std::vector<std::byte> bytesOf(const std::vector<T>& v) {
-  std::vector<std::byte> b(v.size() * sizeof(T));
-  std::memcpy(b.data(), v.data(), b.size());
-  return b;
-}
-
-std::string vti(const std::string& dataArray, const char* compressor) {
-  return std::string(
-             "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"0.1\" "
-             "byte_order=\"LittleEndian\" header_type=\"UInt32\"") +
-         (compressor ? std::string(" compressor=\"") + compressor + "\"" : "") +
-         ">\n<ImageData WholeExtent=\"0 3 0 2 0 1\" Origin=\"10 20 30\" Spacing=\"2 3 4\" "
-         "Direction=\"1 0 0 0 1 0 0 0 1\">\n<Piece Extent=\"0 3 0 2 0 1\">\n<PointData "
-         "Scalars=\"v\">\n" +
-         dataArray + "\n</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n";
-}
-}  // namespace
-
-TEST(VtiReader, ReadsAsciiRawAndCompressedInlineData) {
-  const fs::path dir = tmpDir();
-  std::vector<std::uint16_t> values(24);
-  for (std::size_t i = 0; i < values.size(); ++i) values[i] = static_cast<std::uint16_t>(i * 7);
-  // ascii
-  std::string ascii;
-  for (auto v : values) ascii += std::to_string(v) + " ";
-  std::ofstream(dir / "a.vti") << vti(
-      "<DataArray type=\"UInt16\" Name=\"v\" format=\"ascii\">" + ascii + "</DataArray>", nullptr);
-  // raw binary: a UInt32 byte count, then the data, one base64 stream
-  std::vector<std::byte> raw(4);
-  const std::uint32_t n = 48;
-  std::memcpy(raw.data(), &n, 4);
-  const auto data = bytesOf(values);
-  raw.insert(raw.end(), data.begin(), data.end());
-  std::ofstream(dir / "r.vti") << vti(
-      "<DataArray type=\"UInt16\" Name=\"v\" format=\"binary\">" + base64Of(raw) + "</DataArray>",
-      nullptr);
-  // zlib: a block header (1 block of 48 bytes) and the compressed block, two base64 streams
-  std::vector<std::byte> packed(compressBound(48));
-  uLongf packedSize = static_cast<uLongf>(packed.size());
-  compress(reinterpret_cast<Bytef*>(packed.data()), &packedSize,
-           reinterpret_cast<const Bytef*>(data.data()), 48);
-  packed.resize(packedSize);
-  const std::vector<std::uint32_t> header{1, 48, 48, static_cast<std::uint32_t>(packedSize)};
-  std::ofstream(dir / "z.vti") << vti("<DataArray type=\"UInt16\" Name=\"v\" format=\"binary\">" +
-                                          base64Of(bytesOf(header)) + base64Of(packed) +
-                                          "</DataArray>",
-                                      "vtkZLibDataCompressor");
-  for (const char* name : {"a.vti", "r.vti", "z.vti"}) {
-    auto v = io::readVolume(dir / name);
-    EXPECT_EQ(v->dimensions(), glm::ivec3(4, 3, 2)) << name;
-    EXPECT_EQ(v->format(), VoxelFormat::U16) << name;
-    EXPECT_EQ(v->voxelAsDouble(3, 2, 1), 23.0 * 7) << name;
-    EXPECT_EQ(v->spacing(), glm::dvec3(2, 3, 4)) << name;
-    // The first point (a voxel centre) sits at Origin.
-    const glm::dvec3 first(v->textureToWorld() * glm::dvec4(0.5 / 4, 0.5 / 3, 0.5 / 2, 1.0));
-    EXPECT_NEAR(glm::length(first - glm::dvec3(10, 20, 30)), 0.0, 1e-9) << name;
-  }
-  std::ofstream(dir / "bad.vti") << vti(
-      "<DataArray type=\"Float64\" Name=\"v\" format=\"ascii\">1</DataArray>", nullptr);
-  EXPECT_THROW(io::readVolume(dir / "bad.vti"), Error);
-  std::ofstream(dir / "notvti.vti") << "<VTKFile type=\"PolyData\"></VTKFile>";
-  EXPECT_THROW(io::readVolume(dir / "notvti.vti"), Error);
-}
-
 TEST(RealData, FetchedFilesReadAsTheirPackagesDescribe) {
   const char* env = std::getenv("VOXFLOW_DATA");
   const fs::path data =
@@ -445,9 +364,6 @@ TEST(RealData, FetchedFilesReadAsTheirPackagesDescribe) {
   auto density = io::readVolume(data / "1jzv.ccp4");
   EXPECT_EQ(density->format(), VoxelFormat::F32);
   EXPECT_EQ(density->voxelCount(), 70u * 76u * 96u);
-  auto frog = io::readVolume(data / "frog_tissues.vti");
-  EXPECT_EQ(frog->dimensions(), glm::ivec3(500, 470, 136));
-  EXPECT_EQ(frog->dataRange().max, 29.0);
   io::NiftiSequence fmri(data / "example4d.nii.gz");
   EXPECT_EQ(fmri.frames(), 2);
   EXPECT_EQ(fmri.frame(1)->dimensions(), glm::ivec3(128, 96, 24));

@@ -61,5 +61,5 @@ TEST(VolumeFormats, AFolderOfFramesTakesEveryFormatAPatternTakes) {
   const auto byPattern = io::sequenceFramePaths(dir / "frames" / "t_%d.vti");
   EXPECT_EQ(byFolder, byPattern);
   ASSERT_EQ(byFolder.size(), 3u);
-  EXPECT_EQ(io::readVolume(byFolder[2])->dimensions(), glm::ivec3(2));
+  // (Reading .vti frames needs the vtk module: tests/vtk/test_vti_reader.cpp.)
 }

@@ -91,7 +91,6 @@ std::shared_ptr<Volume> readInFileFrame(const fs::path& file) {
       {"NIfTI-1/2", [](const fs::path& f) { return readNiftiVolume(f); }},
       {"CCP4/MRC", readCcp4Volume},
       {"TIFF stack", readTiffStack},
-      {"VTK XML image data", readVtiVolume},
       {"NanoVDB", readNanoVdbVolume}};
   if (const VolumeFormat* f = volumeFormatOf(file); f && f->module.empty()) {
     const auto reader = builtIn.find(f->name);

@@ -497,6 +497,8 @@ void registerReaders() {
   io::registerVolumeReader({"legacy VTK (VTK)",
                             [ext](const fs::path& f) { return ext(f) == ".vtk"; },
                             readLegacyVtkVolume});
+  io::registerVolumeReader({"VTK XML image data (VTK)",
+                            [ext](const fs::path& f) { return ext(f) == ".vti"; }, readVtiVolume});
   io::registerVolumeReader(
       {"MetaImage (VTK)", [ext](const fs::path& f) { return ext(f) == ".mha" || ext(f) == ".mhd"; },
        readMetaImageVolume});

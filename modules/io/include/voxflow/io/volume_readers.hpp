@@ -11,11 +11,12 @@
 
 namespace voxflow::io {
 
-// Chooses the reader by extension (.dat, .nrrd, .nhdr, .nii, .nii.gz, .ccp4, .map, .mrc, .tif,
-// .tiff, .vti, .nvdb; a folder: TIFF slices or a DICOM series), then among the readers modules
-// added. Formats of the optional vtk module (legacy .vtk, MetaImage .mha/.mhd, DICOM .dcm files and
-// series folders) and of the optional vdb module (OpenVDB .vdb) load that module on first use
-// (voxflow/core/modules.hpp).
+// Chooses the reader by the format table (voxflow/io/volume_formats.hpp; a folder: TIFF slices
+// or a DICOM series), then among the readers modules added. Formats of the optional vtk module
+// (legacy .vtk, .vti, MetaImage .mha/.mhd, DICOM .dcm files and series folders) and of the
+// optional vdb module (OpenVDB .vdb) load that module on first use (voxflow/core/modules.hpp).
+// The volume comes in voxflow's world frame (docs/conventions.md §8: io::toVoxflowWorld) with
+// a SourceDescription of what was read; the format readers below return the file's own frame.
 std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
 
 // A reader an optional module adds at run time.
@@ -58,12 +59,6 @@ class NiftiSequence {
 // start indices place the box.
 bool isCcp4File(const std::filesystem::path& file);
 std::shared_ptr<Volume> readCcp4Volume(const std::filesystem::path& file);
-
-// VTK XML image data (.vti; little-endian; one-component UInt8, UInt16, Int16 or Float32 point
-// scalars; inline binary, zlib-compressed or not, or ascii): spacing, origin and direction to
-// the model matrix.
-bool isVtiFile(const std::filesystem::path& file);
-std::shared_ptr<Volume> readVtiVolume(const std::filesystem::path& file);
 
 // NanoVDB (.nvdb; the first grid, float; plain or ZIP-coded): f32 over the leaf-aligned box of
 // the active voxels (tiles and background fill what no leaf stores; memory is committed only

@@ -1,6 +1,7 @@
 #pragma once
 // Volume readers through VTK (docs/vtk.md): legacy .vtk (STRUCTURED_POINTS), MetaImage
-// (.mha, .mhd with its detached data) and DICOM (one .dcm file or a folder holding one series).
+// (.mha, .mhd with its detached data), VTK XML image data (.vti) and DICOM (one .dcm file or a
+// folder holding one series).
 // VTK's messages become voxflow::Error naming the file.
 #include <filesystem>
 #include <memory>
@@ -17,6 +18,11 @@ std::shared_ptr<Volume> readMetaImageVolume(const std::filesystem::path& file);
 // directions) and must be evenly spaced, one size, one orientation. The model matrix puts the
 // volume in patient space (mm): x along the rows, y down the columns, z along the normal.
 std::shared_ptr<Volume> readDicomVolume(const std::filesystem::path& path);
+// VTK XML image data (.vti) through vtkXMLImageDataReader: every encoding, compressor, type
+// and byte order; the point scalars (else the first point array), else cell data as point
+// data at the cell centres; one component. Sizes the file states are checked against the file
+// and the memory budget first.
+std::shared_ptr<Volume> readVtiVolume(const std::filesystem::path& file);
 
 // Adds the readers above to voxflow::io::readVolume.
 void registerReaders();
