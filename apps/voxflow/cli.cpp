@@ -1,6 +1,8 @@
 #include "cli.hpp"
 #include "cli_internal.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -326,8 +328,20 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
   Evaluator evaluator(*net);
   checkOutputsWritable(evaluator.schedule());
   evaluator.setGpuTimerFactory(gpuTimers(*ctx));
+  // A status line on a terminal (rewritten in place, cleared at the end), nothing otherwise.
+  const bool terminal = !o.quiet && ::isatty(STDERR_FILENO);
+  auto status = std::make_shared<std::string>();  // "frame 3 of 10: "
+  if (terminal) {
+    ctx->progress = [&err, status](const std::string& what) {
+      err << "\r\033[K" << *status << what << std::flush;
+    };
+  }
+  auto endStatus = [&] {
+    if (terminal) err << "\r\033[K" << std::flush;
+  };
   if (!o.values.count("--frames")) {
     const EvaluationRecord rec = evaluator.evaluate(*ctx);
+    endStatus();
     if (!o.quiet) printTimes(rec, out);
     return kOk;
   }
@@ -367,7 +381,10 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
       e->file.set((base.parent_path() / (base.stem().string() + number + base.extension().string()))
                       .string());
     }
+    *status = "frame " + std::to_string(f) + " (" + std::to_string(f - first + 1) + " of " +
+              std::to_string(last - first + 1) + "): ";
     const EvaluationRecord rec = evaluator.evaluate(*ctx);
+    endStatus();
     if (!o.quiet) {
       out << "frame " << f << " (" << (f - first + 1) << " of " << (last - first + 1) << ")\n";
       printTimes(rec, out);

@@ -195,7 +195,8 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 
   const auto t1 = Clock::now();
   gl::Buffer atlas(std::max<std::size_t>(lists.pixels, 1) * 16);
-  renderBricks(d, *info, *schedule, lists.jobs, lists.jobRange, lists.largest, atlas);
+  renderBricks(d, *info, *schedule, lists.jobs, lists.jobRange, lists.largest, atlas,
+               ctx.progress);
   stats_.bricksMs = msSince(t1);
   const auto t2 = Clock::now();
   composite(ctx, d, *layout, lists.table, lists.viewRanges, atlas);
@@ -209,7 +210,8 @@ void BrickLightFieldRaycaster::renderBricks(const Dispatch& d, const ess::BrickI
                                             const std::vector<glm::ivec4>& jobs,
                                             const std::vector<std::pair<int, int>>& jobRange,
                                             const std::vector<glm::ivec2>& largest,
-                                            const gl::Buffer& atlas) const {
+                                            const gl::Buffer& atlas,
+                                            const std::function<void(const std::string&)>& progress) const {
   const ess::BrickStatistics& grid = *info.stats;
   const gl::Program& program = *d.program;
   gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());
@@ -232,7 +234,12 @@ void BrickLightFieldRaycaster::renderBricks(const Dispatch& d, const ess::BrickI
               glm::vec3(glm::dvec3(grid.volumeDims) / static_cast<double>(grid.brickSize)));
   program.set("gridDims", grid.gridDims);
   bool checked = false;
-  for (std::size_t o = 0; o < schedule.renderOrder.size(); ++o) {
+  const std::size_t bricks = schedule.renderOrder.size();
+  for (std::size_t o = 0; o < bricks; ++o) {
+    if (progress && o % 64 == 0) {
+      progress("bricks " + std::to_string(o) + " of " + std::to_string(bricks) + " (" +
+               identifier() + ")");
+    }
     const int first = jobRange[o].first, count = jobRange[o].second;
     if (count == 0) continue;
     const glm::ivec3 b = grid.coord(schedule.renderOrder[o]);

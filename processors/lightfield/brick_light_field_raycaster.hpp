@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 #include <future>
 #include <memory>
 #include <utility>
@@ -61,7 +62,8 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   void renderBricks(const Dispatch& d, const ess::BrickInfo& info,
                     const lightfield::BrickSchedule& schedule, const std::vector<glm::ivec4>& jobs,
                     const std::vector<std::pair<int, int>>& jobRange,
-                    const std::vector<glm::ivec2>& largest, const gl::Buffer& atlas) const;
+                    const std::vector<glm::ivec2>& largest, const gl::Buffer& atlas,
+                    const std::function<void(const std::string&)>& progress) const;
   void composite(EvaluationContext& ctx, const Dispatch& d, const ViewLayout& layout,
                  const std::vector<glm::ivec4>& table, const std::vector<glm::ivec2>& viewRanges,
                  const gl::Buffer& atlas);

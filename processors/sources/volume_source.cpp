@@ -11,17 +11,19 @@
 namespace voxflow {
 
 const ProcessorInfo& VolumeSource::processorInfo() {
+  // The formats come from the one format table (voxflow/io/volume_formats.hpp), so this text,
+  // `describe` and the docs never list other formats than readVolume reads.
   static const ProcessorInfo info{
       "VolumeSource",
       "Volume Source",
       "sources",
-      "Reads a volume file (any format of the 'file' property: NIfTI, NRRD, MRC, VTI, TIFF "
-      "stacks, NanoVDB, .dat + raw; with the optional modules MetaImage, DICOM, legacy VTK and "
-      "OpenVDB), or generates a "
-      "deterministic synthetic volume of any size: a sphere shell, smooth noise turbulence, thin "
-      "branching strands (like a micro-CT of a flower) or a dense supernova-like blob. Spacing "
-      "and orientation from the file become the volume's model matrix; the data range is "
-      "computed from the voxels.",
+      "Reads a volume file, or generates a deterministic synthetic volume of any size: a sphere "
+      "shell, smooth noise turbulence, thin branching strands (like a micro-CT of a flower) or "
+      "a dense supernova-like blob. Formats: " +
+          io::volumeFormatsText() +
+          ". Spacing and orientation from the file become the volume's model matrix, in "
+          "voxflow's world frame (RAS for anatomical data); the data range is computed from the "
+          "voxels. `voxflow info FILE` shows what a file holds.",
       false,
       false};
   return info;

@@ -16,9 +16,9 @@ PRIMARY = {
     "calibration": ["modules/lookingglass/src/calibration.cpp"],
     "nifti": ["modules/io/src/nifti_ccp4_readers.cpp"],
     "mrc": ["modules/io/src/nifti_ccp4_readers.cpp"],
-    "nrrd": ["modules/io/src/volume_readers.cpp"],
-    "dat": ["modules/io/src/volume_readers.cpp"],
-    "vti": ["modules/io/src/vti_reader.cpp"],
+    "nrrd": ["modules/io/src/nrrd_reader.cpp", "modules/io/src/header_fields.cpp"],
+    "dat": ["modules/io/src/volume_readers.cpp", "modules/io/src/header_fields.cpp"],
+    "vti": ["modules/vtk/src/vti_reader.cpp"],
     "tiff": ["modules/io/src/tiff_stack_reader.cpp"],
     "nanovdb": ["modules/io/src/nanovdb_reader.cpp"],
     "image": ["modules/io/src/image_io.cpp"],
@@ -36,7 +36,7 @@ for t in targets:
     cov = re.findall(r"\bcov: (\d+) ft: (\d+)", log)
     covered = total = 0
     files = PRIMARY.get(t, []) + (["modules/io/src/byte_source.cpp"]
-                                   if t in ("nifti", "mrc", "nrrd", "dat", "vti", "image", "nanovdb") else [])
+                                   if t in ("nifti", "mrc", "nrrd", "dat", "image", "nanovdb") else [])
     for m in FUNC.finditer(log):
         if any(m.group(3).endswith(f) for f in files):
             covered += int(m.group(1))

@@ -96,6 +96,7 @@ EvaluationRecord Evaluator::run(EvaluationContext& ctx, const std::vector<Proces
     }
     if (p->invalidationLevel() != InvalidationLevel::Valid || inputChanged) {
       std::unique_ptr<GpuTimer> timer;
+      if (ctx.progress) ctx.progress(p->identifier() + " (" + r.classIdentifier + ")");
       const auto t0 = Clock::now();
       withErrorContext(where, [&] {
         // Inside the processor's context: making the timer may create the GL context.

@@ -62,6 +62,10 @@ class EvaluationContext {
 
   // Prints progress of long work (on stderr in the CLI); may be empty.
   std::function<void(const std::string&)> log;
+  // Where long work stands, as one short status ("raycaster (VolumeRaycaster)", "bricks 400 of
+  // 1200"): the CLI shows it as a line rewritten in place when stderr is a terminal; may be
+  // empty. The evaluator reports each processor it runs.
+  std::function<void(const std::string&)> progress;
 
  private:
   std::map<std::type_index, std::function<std::shared_ptr<void>()>> factories_;
