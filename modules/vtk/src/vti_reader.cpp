@@ -121,60 +121,67 @@ std::uint64_t word(const std::vector<unsigned char>& b, std::size_t k, std::size
   return v;
 }
 
-struct VtiLayout {
+// What the XML part of a .vti says about sizes: the frame of its data streams and the extent.
+struct VtiHeader {
+  std::string xml;  // up to the appended data's '_' marker, or the whole file (inline data)
+  std::uint64_t fileSize = 0;
+  bool bigEndian = false;
+  std::size_t headerWord = 4;  // UInt32 or UInt64 size words
+  std::string compressor;
   std::uint64_t points = 0, cells = 0;
+  std::size_t appendedAt = std::string::npos;  // the <AppendedData> element
+  std::uint64_t appendedData = 0;              // the byte after its '_'
+  bool appendedBase64 = false;
+  std::size_t cellDataAt = std::string::npos;
+
+  std::string tagAt(std::size_t at) const { return xml.substr(at, xml.find('>', at) - at + 1); }
+  // The most one compressed byte can become: zlib's deflate 1032:1, LZ4 255:1; LZMA has no
+  // small bound and is held to the memory budget alone.
+  double ratio() const {
+    return compressor.empty()                        ? 1.0
+           : compressor == "vtkZLibDataCompressor"   ? 1032.0
+           : compressor == "vtkLZ4DataCompressor"    ? 255.0
+                                                     : 1e300;
+  }
 };
 
-// Every size a .vti states, checked before VTK allocates it: the extent's voxel count, each
-// data array's bytes against the memory budget and against what its stream in the file can
-// hold (ascii needs two characters a value, base64 four per three bytes, a compressor at most
-// its format's ratio), and each compressed array's block header (block count, block sizes,
-// compressed sizes) against the file.
-void checkVtiSizes(const fs::path& file) {
+VtiHeader readVtiHeader(const fs::path& file) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) {
     throw Error(fs::exists(file, ec) ? "not a regular file" : "volume file not found",
                 fileAt(file));
   }
-  const std::uint64_t fileSize = fs::file_size(file, ec);
-  // The XML part: up to the appended data's '_' marker, or the whole file (inline data).
-  std::string xml;
+  VtiHeader h;
+  h.fileSize = fs::file_size(file, ec);
   {
     std::ifstream in(file, std::ios::binary);
     std::string chunk(1 << 16, '\0');
     while (in) {
       in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-      xml.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
-      const auto appended = xml.find("<AppendedData");
-      if (appended != std::string::npos && xml.find('_', xml.find('>', appended)) != std::string::npos) {
+      h.xml.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+      const auto appended = h.xml.find("<AppendedData");
+      if (appended != std::string::npos &&
+          h.xml.find('_', h.xml.find('>', appended)) != std::string::npos) {
         break;
       }
-      requireMemory(xml.size(), "the XML of '" + file.string() + "'");
+      requireMemory(h.xml.size(), "the XML of '" + file.string() + "'");
     }
   }
-  auto tagAt = [&](std::size_t at) { return xml.substr(at, xml.find('>', at) - at + 1); };
-  const auto vtkAt = xml.find("<VTKFile");
-  if (vtkAt == std::string::npos || attribute(tagAt(vtkAt), "type") != "ImageData") {
+  const auto vtkAt = h.xml.find("<VTKFile");
+  if (vtkAt == std::string::npos || attribute(h.tagAt(vtkAt), "type") != "ImageData") {
     throw Error("not a VTK XML ImageData file (no <VTKFile type=\"ImageData\">)", fileAt(file));
   }
-  const std::string vtkTag = tagAt(vtkAt);
-  const bool bigEndian = attribute(vtkTag, "byte_order") == "BigEndian";
-  const std::size_t headerWord = attribute(vtkTag, "header_type") == "UInt64" ? 8 : 4;
-  const std::string compressor = attribute(vtkTag, "compressor");
-  // The most one compressed byte can become: zlib's deflate 1032:1, LZ4 255:1; LZMA has no
-  // small bound and is held to the memory budget alone.
-  const double ratio = compressor.empty()                               ? 1.0
-                       : compressor == "vtkZLibDataCompressor"          ? 1032.0
-                       : compressor == "vtkLZ4DataCompressor"           ? 255.0
-                                                                        : 1e300;
-  const auto imageAt = xml.find("<ImageData");
+  const std::string vtkTag = h.tagAt(vtkAt);
+  h.bigEndian = attribute(vtkTag, "byte_order") == "BigEndian";
+  h.headerWord = attribute(vtkTag, "header_type") == "UInt64" ? 8 : 4;
+  h.compressor = attribute(vtkTag, "compressor");
+  const auto imageAt = h.xml.find("<ImageData");
   if (imageAt == std::string::npos) throw Error("no <ImageData> element", fileAt(file));
-  std::istringstream extentText(attribute(tagAt(imageAt), "WholeExtent"));
+  std::istringstream extentText(attribute(h.tagAt(imageAt), "WholeExtent"));
   std::vector<double> extent;
   for (double x; extentText >> x;) extent.push_back(x);
   if (extent.size() != 6) throw Error("WholeExtent needs six integers", fileAt(file));
-  VtiLayout layout;
-  std::vector<std::int64_t> pointsPerAxis, cellsPerAxis;
+  std::int64_t points[3], cells[3];
   for (int a = 0; a < 3; ++a) {
     const double lo = extent[static_cast<std::size_t>(2 * a)];
     const double hi = extent[static_cast<std::size_t>(2 * a + 1)];
@@ -182,114 +189,138 @@ void checkVtiSizes(const fs::path& file) {
         std::abs(hi) > 2.0e9 || hi < lo) {
       throw Error("WholeExtent must be integers within +-2e9, each low <= high", fileAt(file));
     }
-    pointsPerAxis.push_back(static_cast<std::int64_t>(hi - lo) + 1);
-    cellsPerAxis.push_back(std::max<std::int64_t>(1, static_cast<std::int64_t>(hi - lo)));
+    points[a] = static_cast<std::int64_t>(hi - lo) + 1;
+    cells[a] = std::max<std::int64_t>(1, static_cast<std::int64_t>(hi - lo));
   }
-  layout.points = checkedProduct({pointsPerAxis[0], pointsPerAxis[1], pointsPerAxis[2]},
-                                 file.string() + ": WholeExtent");
-  layout.cells = checkedProduct({cellsPerAxis[0], cellsPerAxis[1], cellsPerAxis[2]},
-                                file.string() + ": WholeExtent");
-  const auto appendedAt = xml.find("<AppendedData");
-  std::uint64_t appendedData = 0;
-  bool appendedBase64 = false;
-  if (appendedAt != std::string::npos) {
-    appendedBase64 = attribute(tagAt(appendedAt), "encoding") == "base64";
-    appendedData = xml.find('_', xml.find('>', appendedAt)) + 1;
+  h.points = checkedProduct({points[0], points[1], points[2]}, file.string() + ": WholeExtent");
+  h.cells = checkedProduct({cells[0], cells[1], cells[2]}, file.string() + ": WholeExtent");
+  h.appendedAt = h.xml.find("<AppendedData");
+  if (h.appendedAt != std::string::npos) {
+    h.appendedBase64 = attribute(h.tagAt(h.appendedAt), "encoding") == "base64";
+    h.appendedData = h.xml.find('_', h.xml.find('>', h.appendedAt)) + 1;
   }
-  const std::size_t cellDataAt = xml.find("<CellData");
-  for (std::size_t at = xml.find("<DataArray"); at != std::string::npos && at < appendedAt;
-       at = xml.find("<DataArray", at + 1)) {
-    const std::string tag = tagAt(at);
-    const std::string name = attribute(tag, "Name");
-    const std::string what = "the data array " + quoteExcerpt(name.empty() ? "?" : name);
-    const std::size_t bytes = typeBytes(attribute(tag, "type"));
-    if (bytes == 0) {
-      throw Error(what + " has the type " + quoteExcerpt(attribute(tag, "type")) +
-                      " (VTK's types: Int8 to UInt64, Float32, Float64)",
+  h.cellDataAt = h.xml.find("<CellData");
+  return h;
+}
+
+// A compressed array's block header ([number of blocks, block size, last block size,
+// compressed sizes...]) against the array's `expected` bytes and what `stream` can still hold.
+void checkBlockHeader(const VtiHeader& h, StreamBytes& stream, std::uint64_t expected,
+                      const std::string& what, const fs::path& file) {
+  auto cannotHold = [&](std::uint64_t asked, const std::string& part) {
+    return Error(what + ": " + part + " needs " + std::to_string(asked) +
+                     " bytes, more than the file can hold",
+                 fileAt(file));
+  };
+  const std::size_t w = h.headerWord;
+  const auto head = stream.read(3 * w);
+  if (head.size() < 3 * w) throw cannotHold(3 * w, "its block header");
+  const std::uint64_t blocks = word(head, 0, w, h.bigEndian);
+  const std::uint64_t blockSize = word(head, 1, w, h.bigEndian);
+  if (blocks > stream.capacity() / w) {
+    throw cannotHold(blocks * w, "its block header (" + std::to_string(blocks) + " blocks)");
+  }
+  // VTK's nominal block size may exceed a small array (the last block says what is used); all
+  // blocks but the last are full, and VTK allocates one block's buffer.
+  if (blocks > 0) requireMemory(blockSize, what + "'s compression block of '" + file.string() + "'");
+  if (blocks > 0 &&
+      (blockSize == 0 || (blocks - 1) > expected / std::max<std::uint64_t>(blockSize, 1))) {
+    throw Error(what + ": its block header's " + std::to_string(blocks) + " blocks of " +
+                    std::to_string(blockSize) + " bytes do not fit its " +
+                    std::to_string(expected) + " bytes",
+                fileAt(file));
+  }
+  const auto sizes = stream.read(static_cast<std::size_t>(blocks * w));
+  if (sizes.size() < blocks * w) throw cannotHold(blocks * w, "its block sizes");
+  std::uint64_t compressed = 0;
+  for (std::uint64_t k = 0; k < blocks; ++k) {
+    compressed = checkedSum(compressed, word(sizes, k, w, h.bigEndian), file.string());
+  }
+  if (compressed > stream.capacity()) throw cannotHold(compressed, "its compressed blocks");
+  if (static_cast<double>(expected) > h.ratio() * static_cast<double>(compressed) + 64.0) {
+    throw cannotHold(expected, "its data, from " + std::to_string(compressed) +
+                                   " compressed bytes,");
+  }
+}
+
+// One <DataArray> (at `at` in the XML): its bytes against the memory budget and against what
+// its stream can hold (ascii needs two characters a value, base64 four per three bytes, a
+// compressor at most its format's ratio).
+void checkDataArray(const VtiHeader& h, std::size_t at, const fs::path& file) {
+  const std::string tag = h.tagAt(at);
+  const std::string name = attribute(tag, "Name");
+  const std::string what = "the data array " + quoteExcerpt(name.empty() ? "?" : name);
+  auto cannotHold = [&](std::uint64_t asked, const std::string& part) {
+    return Error(what + ": " + part + " needs " + std::to_string(asked) +
+                     " bytes, more than the file can hold",
+                 fileAt(file));
+  };
+  const std::size_t bytes = typeBytes(attribute(tag, "type"));
+  if (bytes == 0) {
+    throw Error(what + " has the type " + quoteExcerpt(attribute(tag, "type")) +
+                    " (VTK's types: Int8 to UInt64, Float32, Float64)",
+                fileAt(file));
+  }
+  const std::string componentsText = attribute(tag, "NumberOfComponents");
+  const double components = componentsText.empty() ? 1.0 : std::atof(componentsText.c_str());
+  if (!(components >= 1 && components <= 65536) || components != std::floor(components)) {
+    throw Error(what + " has NumberOfComponents " + quoteExcerpt(componentsText), fileAt(file));
+  }
+  const bool cellData = h.cellDataAt != std::string::npos && at > h.cellDataAt;
+  const std::uint64_t values =
+      checkedProduct({static_cast<std::int64_t>(cellData ? h.cells : h.points),
+                      static_cast<std::int64_t>(components)},
+                     file.string());
+  const std::uint64_t expected = checkedProduct(
+      {static_cast<std::int64_t>(values), static_cast<std::int64_t>(bytes)}, file.string());
+  requireMemory(expected, what + " of '" + file.string() + "'");
+  const std::string format = attribute(tag, "format");
+  if (format == "ascii") {
+    const std::size_t end = h.xml.find("</DataArray>", at);
+    const std::uint64_t chars = (end == std::string::npos ? h.xml.size() : end) - at;
+    if (values > chars / 2 + 1) throw cannotHold(values * 2 - 1, "its ascii values");
+    return;
+  }
+  std::uint64_t start = 0, end = h.fileSize;
+  bool base64 = true;
+  if (format == "binary") {
+    start = h.xml.find('>', at) + 1;
+    const std::size_t close = h.xml.find("</DataArray>", at);
+    end = close == std::string::npos ? h.xml.size() : close;
+  } else if (format == "appended") {
+    if (h.appendedAt == std::string::npos) {
+      throw Error(what + " is appended but there is no <AppendedData>", fileAt(file));
+    }
+    const std::string offsetText = attribute(tag, "offset");
+    const double offset = std::atof(offsetText.c_str());
+    if (!(offset >= 0) || offset > static_cast<double>(h.fileSize)) {
+      throw Error(what + " has the offset " + quoteExcerpt(offsetText) + " beyond the file",
                   fileAt(file));
     }
-    const std::string componentsText = attribute(tag, "NumberOfComponents");
-    const double components = componentsText.empty() ? 1.0 : std::atof(componentsText.c_str());
-    if (!(components >= 1 && components <= 65536) || components != std::floor(components)) {
-      throw Error(what + " has NumberOfComponents " + quoteExcerpt(componentsText), fileAt(file));
-    }
-    const bool cellData = cellDataAt != std::string::npos && at > cellDataAt;
-    const std::uint64_t values =
-        checkedProduct({static_cast<std::int64_t>(cellData ? layout.cells : layout.points),
-                        static_cast<std::int64_t>(components)},
-                       file.string());
-    const std::uint64_t expected =
-        checkedProduct({static_cast<std::int64_t>(values), static_cast<std::int64_t>(bytes)},
-                       file.string());
-    requireMemory(expected, what + " of '" + file.string() + "'");
-    const std::string format = attribute(tag, "format");
-    auto cannotHold = [&](std::uint64_t asked, const std::string& part) {
-      return Error(what + ": " + part + " needs " + std::to_string(asked) +
-                       " bytes, more than the file can hold",
-                   fileAt(file));
-    };
-    if (format == "ascii") {
-      const std::size_t end = xml.find("</DataArray>", at);
-      const std::uint64_t chars = (end == std::string::npos ? xml.size() : end) - at;
-      if (values > chars / 2 + 1) throw cannotHold(values * 2 - 1, "its ascii values");
-      continue;
-    }
-    std::uint64_t start = 0, end = fileSize;
-    bool base64 = true;
-    if (format == "binary") {
-      start = xml.find('>', at) + 1;
-      const std::size_t close = xml.find("</DataArray>", at);
-      end = close == std::string::npos ? xml.size() : close;
-    } else if (format == "appended") {
-      if (appendedAt == std::string::npos) throw Error(what + " is appended but there is no <AppendedData>", fileAt(file));
-      const std::string offsetText = attribute(tag, "offset");
-      const double offset = std::atof(offsetText.c_str());
-      if (!(offset >= 0) || offset > static_cast<double>(fileSize)) {
-        throw Error(what + " has the offset " + quoteExcerpt(offsetText) + " beyond the file",
-                    fileAt(file));
-      }
-      start = appendedData + static_cast<std::uint64_t>(offset);
-      base64 = appendedBase64;
-    } else {
-      throw Error(what + " has the format " + quoteExcerpt(format) + " (ascii, binary, appended)",
-                  fileAt(file));
-    }
-    StreamBytes stream(file, start, base64, end);
-    if (compressor.empty()) {
-      const auto size = stream.read(headerWord);
-      if (size.size() < headerWord) throw cannotHold(headerWord, "its size header");
-      const std::uint64_t stated = word(size, 0, headerWord, bigEndian);
-      if (stated > stream.capacity()) throw cannotHold(stated, "its data");
-      continue;
-    }
-    // Compressed: [number of blocks, block size, last block size, compressed sizes...].
-    const auto head = stream.read(3 * headerWord);
-    if (head.size() < 3 * headerWord) throw cannotHold(3 * headerWord, "its block header");
-    const std::uint64_t blocks = word(head, 0, headerWord, bigEndian);
-    const std::uint64_t blockSize = word(head, 1, headerWord, bigEndian);
-    if (blocks > stream.capacity() / headerWord) {
-      throw cannotHold(blocks * headerWord, "its block header (" + std::to_string(blocks) + " blocks)");
-    }
-    // VTK's nominal block size may exceed a small array (the last block says what is used);
-    // all blocks but the last are full.
-    if (blocks > 0) requireMemory(blockSize, what + "'s compression block of '" + file.string() + "'");
-    if (blocks > 0 && (blockSize == 0 || (blocks - 1) > expected / std::max<std::uint64_t>(blockSize, 1))) {
-      throw Error(what + ": its block header's " + std::to_string(blocks) + " blocks of " +
-                      std::to_string(blockSize) + " bytes do not fit its " +
-                      std::to_string(expected) + " bytes",
-                  fileAt(file));
-    }
-    const auto sizes = stream.read(static_cast<std::size_t>(blocks * headerWord));
-    if (sizes.size() < blocks * headerWord) throw cannotHold(blocks * headerWord, "its block sizes");
-    std::uint64_t compressed = 0;
-    for (std::uint64_t k = 0; k < blocks; ++k) {
-      compressed = checkedSum(compressed, word(sizes, k, headerWord, bigEndian), file.string());
-    }
-    if (compressed > stream.capacity()) throw cannotHold(compressed, "its compressed blocks");
-    if (static_cast<double>(expected) > ratio * static_cast<double>(compressed) + 64.0) {
-      throw cannotHold(expected, "its data, from " + std::to_string(compressed) +
-                                     " compressed bytes,");
-    }
+    start = h.appendedData + static_cast<std::uint64_t>(offset);
+    base64 = h.appendedBase64;
+  } else {
+    throw Error(what + " has the format " + quoteExcerpt(format) + " (ascii, binary, appended)",
+                fileAt(file));
+  }
+  StreamBytes stream(file, start, base64, end);
+  if (!h.compressor.empty()) {
+    checkBlockHeader(h, stream, expected, what, file);
+    return;
+  }
+  const auto size = stream.read(h.headerWord);
+  if (size.size() < h.headerWord) throw cannotHold(h.headerWord, "its size header");
+  const std::uint64_t stated = word(size, 0, h.headerWord, h.bigEndian);
+  if (stated > stream.capacity()) throw cannotHold(stated, "its data");
+}
+
+// Every size a .vti states, checked before VTK allocates it: the extent's voxel count and
+// each data array's bytes and block header.
+void checkVtiSizes(const fs::path& file) {
+  const VtiHeader h = readVtiHeader(file);
+  for (std::size_t at = h.xml.find("<DataArray"); at != std::string::npos && at < h.appendedAt;
+       at = h.xml.find("<DataArray", at + 1)) {
+    checkDataArray(h, at, file);
   }
 }
 
