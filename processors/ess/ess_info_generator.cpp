@@ -63,7 +63,9 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
                 bins.errorContext());
   }
   const auto mask =
-      ess::contributesMask(transferFunction.get(), bins.get(), transferFunctionResolution.get());
+      ess::contributesMask(
+          transferFunction.resolvedFor(vol->valueRange().min, vol->valueRange().max), bins.get(),
+          transferFunctionResolution.get());
   // A frame whose info the lookahead made while the previous frame rendered.
   {
     std::shared_ptr<ess::BrickInfo> ahead = lookahead_.take([&](const ess::BrickInfo& a) {

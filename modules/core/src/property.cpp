@@ -1,5 +1,7 @@
 #include "voxflow/core/property.hpp"
 
+#include "voxflow/core/transfer_function_authoring.hpp"
+
 #include <cstdlib>
 
 #include <charconv>
@@ -253,11 +255,34 @@ std::string ValueCodec<std::string>::decode(const YAML::Node& n) {
   return n.Scalar();
 }
 
+void TransferFunctionProperty::fromYaml(const YAML::Node& node, const SerializationContext& ctx) {
+  if (!node.IsMap()) {
+    TypedProperty::fromYaml(node, ctx);
+    return;
+  }
+  TransferFunction tf;
+  try {
+    tf = authoredTransferFunction(node, ctx.baseDir);
+  } catch (const Error& e) {
+    fail(e.message(), node, ctx);
+  } catch (const std::exception& e) {
+    fail(std::string("expected ") + ValueCodec<TransferFunction>::typeDescription() + ": " + e.what(),
+         node, ctx);
+  }
+  set(tf);
+  recordOrigin(node, ctx);
+}
+
+TransferFunction TransferFunctionProperty::resolvedFor(double lo, double hi) const {
+  return withErrorContext(errorContext(), [&] { return get().normalisedFor(lo, hi); });
+}
+
 YAML::Node ValueCodec<TransferFunction>::encode(const TransferFunction& tf) {
   YAML::Node list(YAML::NodeType::Sequence);
+  const char* key = tf.units() == TFUnits::Data ? "data" : "value";
   for (const TFPoint& p : tf.points()) {
     YAML::Node point(YAML::NodeType::Map);
-    point["value"] = ValueCodec<double>::encode(p.value);
+    point[key] = ValueCodec<double>::encode(p.value);
     point["color"] = ValueCodec<glm::dvec4>::encode(p.color);
     point.SetStyle(YAML::EmitterStyle::Flow);
     list.push_back(point);
@@ -267,27 +292,36 @@ YAML::Node ValueCodec<TransferFunction>::encode(const TransferFunction& tf) {
 
 TransferFunction ValueCodec<TransferFunction>::decode(const YAML::Node& n) {
   if (!n.IsSequence()) throw std::runtime_error("got " + describeYaml(n));
+  // Points at normalised values ('value') or at data values ('data'), one kind per function.
   std::vector<TFPoint> points;
+  int dataPoints = 0;
   for (std::size_t i = 0; i < n.size(); ++i) {
     const YAML::Node p = n[i];
-    if (!p.IsMap() || !p["value"] || !p["color"]) {
+    const bool data = p.IsMap() && p["data"];
+    if (!p.IsMap() || !(p["value"] || data) || !p["color"] || (p["value"] && data)) {
       throw std::runtime_error("point " + std::to_string(i) + " (line " +
-                               std::to_string(yamlLine(p)) + ") needs 'value' and 'color'");
+                               std::to_string(yamlLine(p)) +
+                               ") needs 'color' and one of 'value' (normalised) or 'data'");
     }
+    dataPoints += data ? 1 : 0;
     for (const auto& kv : p) {
       const std::string key = kv.first.Scalar();
-      if (key != "value" && key != "color") {
+      if (key != "value" && key != "data" && key != "color") {
         throw std::runtime_error("point " + std::to_string(i) + " has unknown key " + quoteExcerpt(key));
       }
     }
     try {
-      points.push_back(
-          {ValueCodec<double>::decode(p["value"]), ValueCodec<glm::dvec4>::decode(p["color"])});
+      points.push_back({ValueCodec<double>::decode(data ? p["data"] : p["value"]),
+                        ValueCodec<glm::dvec4>::decode(p["color"])});
     } catch (const std::exception& e) {
       throw std::runtime_error("point " + std::to_string(i) + ": " + e.what());
     }
   }
-  return TransferFunction(std::move(points));  // validates ranges (throws voxflow::Error)
+  if (dataPoints != 0 && dataPoints != static_cast<int>(points.size())) {
+    throw std::runtime_error("points mix 'value' (normalised) and 'data' units; use one");
+  }
+  // Validates ranges (throws voxflow::Error).
+  return TransferFunction(std::move(points), dataPoints ? TFUnits::Data : TFUnits::Normalised);
 }
 
 YAML::Node ValueCodec<LightFieldCamera>::encode(const LightFieldCamera& c) {

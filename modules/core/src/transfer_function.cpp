@@ -14,10 +14,15 @@ bool inUnit(double v) {
 }
 }  // namespace
 
-TransferFunction::TransferFunction(std::vector<TFPoint> points) : points_(std::move(points)) {
+TransferFunction::TransferFunction(std::vector<TFPoint> points, TFUnits units)
+    : points_(std::move(points)), units_(units) {
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const TFPoint& p = points_[i];
-    if (!inUnit(p.value)) {
+    if (units_ == TFUnits::Data && !std::isfinite(p.value)) {
+      throw Error("transfer function point " + std::to_string(i) + ": data value " +
+                  std::to_string(p.value) + " is not finite");
+    }
+    if (units_ == TFUnits::Normalised && !inUnit(p.value)) {
       throw Error("transfer function point " + std::to_string(i) + ": value " +
                   std::to_string(p.value) + " is outside [0, 1]");
     }
@@ -32,7 +37,44 @@ TransferFunction::TransferFunction(std::vector<TFPoint> points) : points_(std::m
                    [](const TFPoint& a, const TFPoint& b) { return a.value < b.value; });
 }
 
+void TransferFunction::requireNormalised(const char* what) const {
+  if (units_ == TFUnits::Data) {
+    throw Error(std::string("a transfer function in data units must be resolved for the "
+                            "volume's value range before ") +
+                what + " (TransferFunction::normalisedFor)");
+  }
+}
+
+TransferFunction TransferFunction::normalisedFor(double lo, double hi) const {
+  if (units_ == TFUnits::Normalised) return *this;
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) {
+    throw Error("a transfer function in data units needs a value range with min < max, got [" +
+                std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  // The function at data value x, constant beyond its ends (as evaluate is).
+  auto at = [&](double x) {
+    if (x <= points_.front().value) return points_.front().color;
+    if (x >= points_.back().value) return points_.back().color;
+    auto upper = std::upper_bound(points_.begin(), points_.end(), x,
+                                  [](double v, const TFPoint& p) { return v < p.value; });
+    auto lower = upper - 1;
+    const double w = upper->value - lower->value;
+    return w > 0.0 ? glm::mix(lower->color, upper->color, (x - lower->value) / w) : upper->color;
+  };
+  std::vector<TFPoint> out;
+  if (points_.empty()) return TransferFunction(out);
+  const double span = hi - lo;
+  out.push_back({0.0, at(lo)});
+  for (const TFPoint& p : points_) {
+    const double t = (p.value - lo) / span;
+    if (t > 0.0 && t < 1.0) out.push_back({t, p.color});
+  }
+  out.push_back({1.0, at(hi)});
+  return TransferFunction(std::move(out));
+}
+
 glm::dvec4 TransferFunction::evaluate(double v) const {
+  requireNormalised("it is evaluated");
   if (points_.empty()) return glm::dvec4(0.0);
   if (v <= points_.front().value) return points_.front().color;
   if (v >= points_.back().value) return points_.back().color;
@@ -56,6 +98,7 @@ std::vector<glm::vec4> TransferFunction::opticalDepthLut(int size) const {
 }
 
 bool TransferFunction::contributes(double lo, double hi) const {
+  requireNormalised("it is classified");
   if (points_.empty()) return false;
   if (evaluate(lo).a > 0.0 || evaluate(hi).a > 0.0) return true;
   for (const TFPoint& p : points_) {
@@ -192,6 +235,7 @@ TransferFunction::Segment meanOf(const RangeIntegral& r, double len, const glm::
 }  // namespace
 
 TransferFunction::Segment TransferFunction::integrateSegment(double front, double back) const {
+  requireNormalised("it is integrated");
   if (points_.empty()) return {};
   const double lo = std::min(front, back), hi = std::max(front, back);
   if (!(hi > lo)) return pointClass(*this, lo);
@@ -199,6 +243,7 @@ TransferFunction::Segment TransferFunction::integrateSegment(double front, doubl
 }
 
 std::vector<glm::dvec4> TransferFunction::prefixIntegrals(int size) const {
+  requireNormalised("it is integrated");
   const std::size_t n = static_cast<std::size_t>(std::max(size, 2));
   const double step = 1.0 / static_cast<double>(n - 1);
   std::vector<glm::dvec4> out(2 * n, glm::dvec4(0.0));
@@ -213,6 +258,7 @@ std::vector<glm::dvec4> TransferFunction::prefixIntegrals(int size) const {
 }
 
 bool TransferFunction::hasOpaqueInterval() const {
+  requireNormalised("it is classified");
   for (std::size_t i = 1; i < points_.size(); ++i) {
     if (points_[i - 1].color.a >= 1.0 && points_[i].color.a >= 1.0 &&
         points_[i].value > points_[i - 1].value) {

@@ -142,7 +142,7 @@ RaycasterBase::RaycasterBase()
 RenderDescription RaycasterBase::renderDescription() const {
   RenderDescription d;
   d.volume = volume.data();
-  d.transferFunction = transferFunction.get();
+  d.transferFunction = d.volume ? classificationFor(*d.volume) : transferFunction.get();
   d.camera = camera.get();
   if (auto e = entry.data()) {
     d.imageSize = e->size();
@@ -214,6 +214,8 @@ void RaycasterBase::checkStatically() const {
   const auto* lut =
       dynamic_cast<const IntProperty*>(generator->property("transferFunctionResolution"));
   if (!tf || !bins || !lut || bins->get() < 64 || bins->get() % 64 != 0) return;
+  // Functions in data units are compared once the volume's range is known (checkInputs).
+  if (tf->get().units() == TFUnits::Data || transferFunction.get().units() == TFUnits::Data) return;
   try {
     ess::requireClassificationCovered(ess::contributesMask(tf->get(), bins->get(), lut->get()),
                                       bins->get(), generator->identifier(), transferFunction.get(),
@@ -245,7 +247,7 @@ void RaycasterBase::checkInputs(const Volume& vol, const Image& entryImg, const 
         "brickInfo describes another volume than the one on 'volume' (connect the "
         "ESS info generator to the same volume source)");
   }
-  ess::requireClassificationCovered(*info, transferFunction.get(), transferFunctionResolution.get(),
+  ess::requireClassificationCovered(*info, classificationFor(vol), transferFunctionResolution.get(),
                                     identifier());
 }
 
@@ -340,10 +342,15 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
   g.poolDilated = dilate;
 }
 
-std::vector<glm::vec4> RaycasterBase::prepareClassification(const gl::Context& glctx) {
+TransferFunction RaycasterBase::classificationFor(const Volume& vol) const {
+  return transferFunction.resolvedFor(vol.valueRange().min, vol.valueRange().max);
+}
+
+std::vector<glm::vec4> RaycasterBase::prepareClassification(const gl::Context& glctx,
+                                                            const TransferFunction& tf) {
   GpuState& g = *gpu_;
   const int lutSize = transferFunctionResolution.get();
-  auto lutData = transferFunction.get().opticalDepthLut(lutSize);
+  auto lutData = tf.opticalDepthLut(lutSize);
   if (!g.lut || g.lut->size().x != lutSize || g.lutContext != glctx.identity()) {
     g.lut = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
                                           GL_LINEAR);
@@ -353,11 +360,11 @@ std::vector<glm::vec4> RaycasterBase::prepareClassification(const gl::Context& g
   if (classification.value() != Classification::PreIntegrated) {
     g.prefix.reset();
   } else if (!g.prefix || g.prefixContext != glctx.identity() ||
-             !(g.prefixTf == transferFunction.get())) {
-    const auto prefix = transferFunction.get().prefixIntegrals(kPrefixSize);
+             !(g.prefixTf == tf)) {
+    const auto prefix = tf.prefixIntegrals(kPrefixSize);
     g.prefix = std::make_shared<gl::Buffer>(prefix.size() * sizeof(glm::dvec4), prefix.data());
     g.prefixContext = glctx.identity();
-    g.prefixTf = transferFunction.get();
+    g.prefixTf = tf;
   }
   return lutData;
 }
@@ -406,6 +413,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   glctx.makeCurrent();
   checkSettings();
   checkLoopLimit(glctx, *vol, info.get());
+  const TransferFunction tf = classificationFor(*vol);
 
   // The shader variant: only the features this scene uses.
   const bool nearest = volumeFilter.value() == VolumeFilter::Nearest;
@@ -413,7 +421,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   if (classification.value() == Classification::PreIntegrated) {
     defines["PREINTEGRATED"] = "1";
     if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
-    if (transferFunction.get().hasOpaqueInterval()) defines["TF_OPAQUE"] = "1";
+    if (tf.hasOpaqueInterval()) defines["TF_OPAQUE"] = "1";
   }
   // Full precision through texture filtering where this driver filters 16-bit textures exactly
   // (u8 volumes then go up widened), else from eight texelFetch per sample.
@@ -446,7 +454,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   d.format = rgba8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
   d.output = std::make_shared<gl::Texture>(GL_TEXTURE_2D, rgba8 ? GL_RGBA8 : GL_RGBA32F,
                                            glm::ivec3(d.size, 1), GL_LINEAR);
-  const auto lutData = prepareClassification(glctx);
+  const auto lutData = prepareClassification(glctx, tf);
   setSamplingUniforms(*d.program, *vol, volTex.get(), lutData);
 
   // Bindings (voxflow/gl/bindings.hpp).

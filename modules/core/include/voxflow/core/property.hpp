@@ -298,6 +298,13 @@ class FilePathProperty : public TypedProperty<std::string> {
 class TransferFunctionProperty : public TypedProperty<TransferFunction> {
  public:
   using TypedProperty::TypedProperty;
+  // A list of points, or the map form users author (a named colour map, a ParaView preset, a
+  // label table: voxflow/core/transfer_function_authoring.hpp) with files relative to the
+  // workspace.
+  void fromYaml(const YAML::Node& node, const SerializationContext& ctx = {}) override;
+  // The function on the normalised value of a volume with `range` (points in data units
+  // resolved; TransferFunction::normalisedFor), errors naming this property.
+  TransferFunction resolvedFor(double lo, double hi) const;
 };
 
 class CameraProperty : public TypedProperty<Camera> {
@@ -384,7 +391,8 @@ template <>
 struct ValueCodec<TransferFunction> {
   static std::string typeName() { return "transfer function"; }
   static const char* typeDescription() {
-    return "a transfer function (a list of {value: v, color: [r, g, b, a]})";
+    return "a transfer function (a list of {value: v, color: [r, g, b, a]} or {data: v, color: "
+           "...}, or a map {colormap | preset | labels, range, opacity, units})";
   }
   static YAML::Node encode(const TransferFunction& tf);
   static TransferFunction decode(const YAML::Node& n);

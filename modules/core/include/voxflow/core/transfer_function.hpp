@@ -8,19 +8,30 @@
 namespace voxflow {
 
 struct TFPoint {
-  double value = 0.0;     // position in [0,1]
+  double value = 0.0;     // position in [0,1], or a data value for a function in data units
   glm::dvec4 color{0.0};  // straight (not premultiplied) RGB and alpha, each in [0,1]
   bool operator==(const TFPoint&) const = default;
 };
 
+// Where the points lie: on the normalised value (the volume's value range mapped to [0,1]), or
+// at data values (CT numbers, label indices), resolved for a volume with normalisedFor.
+enum class TFUnits { Normalised, Data };
+
 class TransferFunction {
  public:
   TransferFunction() = default;
-  // Points are sorted by value; throws voxflow::Error if a value or colour is outside [0,1] or
-  // not finite.
-  explicit TransferFunction(std::vector<TFPoint> points);
+  // Points are sorted by value; throws voxflow::Error if a colour is outside [0,1], a value is
+  // not finite, or (normalised units) a value is outside [0,1].
+  explicit TransferFunction(std::vector<TFPoint> points, TFUnits units = TFUnits::Normalised);
 
   const std::vector<TFPoint>& points() const { return points_; }
+  TFUnits units() const { return units_; }
+  // This function on the normalised value of a volume whose value range is [lo, hi]: data
+  // values v become (v - lo) / (hi - lo), and the piecewise-linear function is cut exactly at
+  // 0 and 1 (it is constant beyond its ends). A normalised function is returned unchanged.
+  // Every evaluation below needs normalised units (a function in data units throws), so a
+  // consumer that forgot to resolve it fails instead of rendering the wrong picture.
+  TransferFunction normalisedFor(double lo, double hi) const;
   // Colour and alpha at normalised value v (constant beyond the first and last point; zero
   // everywhere if there are no points).
   glm::dvec4 evaluate(double v) const;
@@ -56,7 +67,10 @@ class TransferFunction {
   bool operator==(const TransferFunction&) const = default;
 
  private:
+  void requireNormalised(const char* what) const;
+
   std::vector<TFPoint> points_;
+  TFUnits units_ = TFUnits::Normalised;
 };
 
 // The default of the processors' transfer-function properties: transparent below 0.25, then

@@ -113,6 +113,9 @@ class RaycasterBase : public Processor, public ReferenceComparable {
 
  private:
   // prepareDispatch's parts.
+  // The transfer function on `vol`'s normalised value (points in data units resolved for its
+  // value range): what every classification of this caster uses.
+  TransferFunction classificationFor(const Volume& vol) const;
   void checkInputs(const Volume& vol, const Image& entryImg, const Image& exitImg,
                    const ess::BrickInfo* info) const;
   void checkLoopLimit(const gl::Context& glctx, const Volume& vol,
@@ -120,7 +123,8 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   void prepareBrickPool(gl::Context& glctx, const Volume& vol,
                         const std::shared_ptr<const ess::BrickInfo>& info);
   // Uploads the LUT (and the prefix integrals when pre-integrated); returns the LUT's entries.
-  std::vector<glm::vec4> prepareClassification(const gl::Context& glctx);
+  std::vector<glm::vec4> prepareClassification(const gl::Context& glctx,
+                                               const TransferFunction& tf);
   void setSamplingUniforms(const gl::Program& program, const Volume& vol,
                            const gl::VolumeTexture* volTex,
                            const std::vector<glm::vec4>& lutData) const;
