@@ -9,9 +9,20 @@
 #include <string>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/core/volume.hpp"
 
 namespace voxflow::test {
+
+// Sets the memory budget for one test and restores it (the CLI's --max-memory is global).
+class BudgetScope {
+ public:
+  explicit BudgetScope(std::uint64_t bytes) : old_(memoryBudget()) { setMemoryBudget(bytes); }
+  ~BudgetScope() { setMemoryBudget(old_); }
+
+ private:
+  std::uint64_t old_;
+};
 
 // A scratch folder under the system's temporary folder (created, kept between runs).
 inline std::filesystem::path scratchDir(const std::string& name) {

@@ -17,8 +17,8 @@
 #include "sources/volume_sequence_source.hpp"
 #include "sources/volume_source.hpp"
 #include "voxflow/core/evaluator.hpp"
-#include "voxflow/core/sizes.hpp"
 #include "voxflow/core/registry.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -285,7 +285,8 @@ std::vector<const Processor*> fileReaders(const std::vector<Processor*>& schedul
   std::vector<const Processor*> readers;
   for (Processor* p : schedule) {
     if (!p->inports().empty() || p->info().usesGpu) continue;
-    if (auto* v = dynamic_cast<VolumeSource*>(p); v && v->effectiveMode() != VolumeSource::Mode::File) {
+    if (auto* v = dynamic_cast<VolumeSource*>(p);
+        v && v->effectiveMode() != VolumeSource::Mode::File) {
       continue;
     }
     for (Property* prop : p->properties()) {
@@ -466,8 +467,8 @@ int cmdValidate(const Options& o, std::ostream& out, std::ostream& err) {
   const auto readers = fileReaders(schedule);
   evaluator.evaluate(*ctx, readers);
   out << o.positional[0] << ": ok (" << net->processors().size() << " processors, "
-      << net->connections().size() << " connections, " << net->links().size()
-      << " links; " << readers.size() << " input file" << (readers.size() == 1 ? "" : "s")
+      << net->connections().size() << " connections, " << net->links().size() << " links; "
+      << readers.size() << " input file" << (readers.size() == 1 ? "" : "s")
       << " read); a run executes:";
   for (Processor* p : schedule) out << " " << p->identifier();
   out << "\n";

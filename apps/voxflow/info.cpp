@@ -135,7 +135,8 @@ void describeVolume(const Volume& v, const std::string& name, int frames, bool j
         << vec3(glm::dvec3(m[1]), true) << ", " << vec3(glm::dvec3(m[2]), true) << "],\n"
         << i2 << "\"worldBounds\": [" << vec3(lo, true) << ", " << vec3(hi, true) << "],\n"
         << i2 << "\"fileFrame\": " << jsonString(toString(src.frame)) << ",\n"
-        << i2 << "\"worldFrame\": " << jsonString(src.frame == AnatomicalFrame::None ? "file" : "RAS")
+        << i2
+        << "\"worldFrame\": " << jsonString(src.frame == AnatomicalFrame::None ? "file" : "RAS")
         << ",\n"
         << i2 << "\"dataRange\": [" << number(v.dataRange().min) << ", "
         << number(v.dataRange().max) << "],\n"
@@ -161,10 +162,10 @@ void describeVolume(const Volume& v, const std::string& name, int frames, bool j
                      (src.reader.empty() ? "" : " (reader: " + src.reader + ")"));
   line("voxels", std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z) +
                      " " + toString(v.format()) +
-                     (src.format.empty() ? std::string()
-                                         : " (in the file: " + stored + ", " +
-                                               std::to_string(src.components) + " component" +
-                                               (src.components == 1 ? "" : "s") + ")"));
+                     (src.format.empty()
+                          ? std::string()
+                          : " (in the file: " + stored + ", " + std::to_string(src.components) +
+                                " component" + (src.components == 1 ? "" : "s") + ")"));
   line("spacing", vec3(s, false));
   line("first", vec3(first, false) + "  (the first voxel's centre in the world)");
   line("axes", "x " + vec3(glm::dvec3(m[0]), false) + "  y " + vec3(glm::dvec3(m[1]), false) +
@@ -228,8 +229,9 @@ int infoWorkspace(const Options& o, std::ostream& out, std::ostream& err) {
     const auto* g = dynamic_cast<const ESSInfoGenerator*>(p);
     if (!g || !g->brickInfo.data()) continue;
     const ess::BrickInfo& b = *g->brickInfo.data();
-    const double share =
-        b.active.empty() ? 0.0 : static_cast<double>(b.activeCount) / static_cast<double>(b.active.size());
+    const double share = b.active.empty() ? 0.0
+                                          : static_cast<double>(b.activeCount) /
+                                                static_cast<double>(b.active.size());
     if (json) {
       out << (firstGenerator ? "\n" : ",\n") << "    {\"name\": " << jsonString(g->identifier())
           << ", \"bricks\": " << b.active.size() << ", \"active\": " << b.activeCount

@@ -62,10 +62,9 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
     throw Error("bins must be a multiple of 64, got " + std::to_string(bins.get()),
                 bins.errorContext());
   }
-  const auto mask =
-      ess::contributesMask(
-          transferFunction.resolvedFor(vol->valueRange().min, vol->valueRange().max), bins.get(),
-          transferFunctionResolution.get());
+  const auto mask = ess::contributesMask(
+      transferFunction.resolvedFor(vol->valueRange().min, vol->valueRange().max), bins.get(),
+      transferFunctionResolution.get());
   // A frame whose info the lookahead made while the previous frame rendered.
   {
     std::shared_ptr<ess::BrickInfo> ahead = lookahead_.take([&](const ess::BrickInfo& a) {

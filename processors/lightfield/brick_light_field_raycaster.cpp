@@ -195,8 +195,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 
   const auto t1 = Clock::now();
   gl::Buffer atlas(std::max<std::size_t>(lists.pixels, 1) * 16);
-  renderBricks(d, *info, *schedule, lists.jobs, lists.jobRange, lists.largest, atlas,
-               ctx.progress);
+  renderBricks(d, *info, *schedule, lists.jobs, lists.jobRange, lists.largest, atlas, ctx.progress);
   stats_.bricksMs = msSince(t1);
   const auto t2 = Clock::now();
   composite(ctx, d, *layout, lists.table, lists.viewRanges, atlas);
@@ -205,13 +204,11 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 }
 
 // GPU: the per-brick passes, in render order, each after the previous one's writes.
-void BrickLightFieldRaycaster::renderBricks(const Dispatch& d, const ess::BrickInfo& info,
-                                            const lightfield::BrickSchedule& schedule,
-                                            const std::vector<glm::ivec4>& jobs,
-                                            const std::vector<std::pair<int, int>>& jobRange,
-                                            const std::vector<glm::ivec2>& largest,
-                                            const gl::Buffer& atlas,
-                                            const std::function<void(const std::string&)>& progress) const {
+void BrickLightFieldRaycaster::renderBricks(
+    const Dispatch& d, const ess::BrickInfo& info, const lightfield::BrickSchedule& schedule,
+    const std::vector<glm::ivec4>& jobs, const std::vector<std::pair<int, int>>& jobRange,
+    const std::vector<glm::ivec2>& largest, const gl::Buffer& atlas,
+    const std::function<void(const std::string&)>& progress) const {
   const ess::BrickStatistics& grid = *info.stats;
   const gl::Program& program = *d.program;
   gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());

@@ -13,7 +13,8 @@ using namespace voxflow;
 using namespace voxflow::test;
 
 namespace {
-void expectNear(const glm::dvec3& a, const glm::dvec3& b, double tolerance, const std::string& what) {
+void expectNear(const glm::dvec3& a, const glm::dvec3& b, double tolerance,
+                const std::string& what) {
   EXPECT_LE(glm::length(a - b), tolerance) << what << ": (" << a.r << ", " << a.g << ", " << a.b
                                            << ") vs (" << b.r << ", " << b.g << ", " << b.b << ")";
 }
@@ -21,8 +22,8 @@ void expectNear(const glm::dvec3& a, const glm::dvec3& b, double tolerance, cons
 
 TEST(TransferFunctionAuthoring, DataUnitsResolveExactlyForTheVolumesRange) {
   // CT-like: transparent up to 200 HU, bone from 700; the volume spans [-1024, 3071].
-  const TransferFunction data({{-2000, {0, 0, 0, 0}}, {200, {1, 0.5, 0.3, 0}}, {700, {1, 1, 0.9, 0.8}}},
-                              TFUnits::Data);
+  const TransferFunction data(
+      {{-2000, {0, 0, 0, 0}}, {200, {1, 0.5, 0.3, 0}}, {700, {1, 1, 0.9, 0.8}}}, TFUnits::Data);
   EXPECT_THROW(data.evaluate(0.5), Error) << "never evaluated unresolved";
   EXPECT_THROW(data.opticalDepthLut(16), Error);
   const TransferFunction n = data.normalisedFor(-1024, 3071);
@@ -41,10 +42,11 @@ TEST(TransferFunctionAuthoring, DataUnitsResolveExactlyForTheVolumesRange) {
   TransferFunctionProperty back("tf", "TF", TransferFunction{}, "help");
   back.fromYaml(p.toYaml());
   EXPECT_EQ(back.get(), p.get());
-  EXPECT_NE(errorMessage([&] {
-              p.fromYaml(YAML::Load("[{data: 0, color: [0, 0, 0, 0]}, {value: 1, color: [1, 1, 1, 1]}]"));
-            }).find("mix"),
-            std::string::npos);
+  EXPECT_NE(
+      errorMessage([&] {
+        p.fromYaml(YAML::Load("[{data: 0, color: [0, 0, 0, 0]}, {value: 1, color: [1, 1, 1, 1]}]"));
+      }).find("mix"),
+      std::string::npos);
 }
 
 TEST(TransferFunctionAuthoring, ColourMapsMatchTheirPublishedValues) {
@@ -56,7 +58,8 @@ TEST(TransferFunctionAuthoring, ColourMapsMatchTheirPublishedValues) {
   expectNear(colormapColor("inferno", 0), {0.001462, 0.000466, 0.013866}, 1e-6, "inferno 0");
   expectNear(colormapColor("plasma", 0), {0.050383, 0.029803, 0.527975}, 1e-6, "plasma 0");
   expectNear(colormapColor("cividis", 0), {0.0, 0.135112, 0.304751}, 1e-6, "cividis 0");
-  expectNear(colormapColor("coolToWarm", 0.5), {0.865395, 0.865208, 0.865410}, 2e-3, "cool-warm 0.5");
+  expectNear(colormapColor("coolToWarm", 0.5), {0.865395, 0.865208, 0.865410}, 2e-3,
+             "cool-warm 0.5");
   expectNear(colormapColor("coolToWarm", 0.25), {0.552953, 0.688929, 0.995376}, 5e-3,
              "cool-warm 0.25");
   expectNear(colormapColor("grayscale", 0.3), glm::dvec3(0.3), 1e-12, "grayscale");
@@ -81,11 +84,12 @@ TEST(TransferFunctionAuthoring, ColourMapsMatchTheirPublishedValues) {
 TEST(TransferFunctionAuthoring, ParaViewPresetsReadAsParaViewDefinesThem) {
   TempDir dir;
   // ParaView's own "Cool to Warm" preset, as ParaView exports it: Diverging between two colours.
-  writeFile(dir / "cw.json",
-            "[{\"ColorSpace\": \"Diverging\", \"Name\": \"Cool to Warm\", \"RGBPoints\": [-5, "
-            "0.23137254902, 0.298039215686, 0.752941176471, 15, 0.705882352941, 0.0156862745098, "
-            "0.149019607843]}, {\"Name\": \"Steps\", \"ColorSpace\": \"RGB\", \"RGBPoints\": [0, 1, "
-            "0, 0, 2, 0, 1, 0, 4, 0, 0, 1], \"Points\": [0, 0, 0.5, 0, 4, 1, 0.5, 0]}]");
+  writeFile(
+      dir / "cw.json",
+      "[{\"ColorSpace\": \"Diverging\", \"Name\": \"Cool to Warm\", \"RGBPoints\": [-5, "
+      "0.23137254902, 0.298039215686, 0.752941176471, 15, 0.705882352941, 0.0156862745098, "
+      "0.149019607843]}, {\"Name\": \"Steps\", \"ColorSpace\": \"RGB\", \"RGBPoints\": [0, 1, "
+      "0, 0, 2, 0, 1, 0, 4, 0, 0, 1], \"Points\": [0, 0, 0.5, 0, 4, 1, 0.5, 0]}]");
   const ColorPoints cw = readParaViewPreset(dir / "cw.json", "");
   for (const double t : {0.1, 0.37, 0.5, 0.8}) {
     // The sampled points, linearly between: close to the exact diverging colour.
@@ -102,7 +106,8 @@ TEST(TransferFunctionAuthoring, ParaViewPresetsReadAsParaViewDefinesThem) {
   expectNear(glm::dvec3(steps.evaluate(0.5)), {0, 1, 0}, 1e-12, "the middle RGB point");
   EXPECT_NEAR(steps.evaluate(0.75).a, 0.75, 1e-12) << "the preset's opacity points";
   const std::string m = errorMessage([&] {
-    p.fromYaml(YAML::Load("{preset: cw.json, presetName: Jet}"), SerializationContext{dir.path(), "w.vfw"});
+    p.fromYaml(YAML::Load("{preset: cw.json, presetName: Jet}"),
+               SerializationContext{dir.path(), "w.vfw"});
   });
   EXPECT_NE(m.find("'Steps'"), std::string::npos) << m;
   writeFile(dir / "bad.json", "{\"Name\": \"x\", \"RGBPoints\": [0, 1, 2]}");
@@ -135,7 +140,8 @@ TEST(TransferFunctionAuthoring, LabelTablesGiveEachLabelItsColour) {
   EXPECT_NEAR(at(snap, 2).a, 0.5, 1e-12);
   EXPECT_EQ(at(snap, 3).a, 0.0) << "not visible";
   writeFile(dir / "twice.txt", "1 a 1 2 3 0\n1 b 4 5 6 0\n");
-  EXPECT_NE(errorMessage([&] { readLabelTable(dir / "twice.txt"); }).find("twice"), std::string::npos);
+  EXPECT_NE(errorMessage([&] { readLabelTable(dir / "twice.txt"); }).find("twice"),
+            std::string::npos);
   writeFile(dir / "broken.txt", "1 a 1 2 3 0\nnonsense here\n");
   EXPECT_NE(errorMessage([&] { readLabelTable(dir / "broken.txt"); }).find("broken.txt:2"),
             std::string::npos);

@@ -23,10 +23,10 @@ using namespace voxflow::lookingglass;
 
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
-      {"workspace", "", ""},   {"calibration", "", ""}, {"nifti", ".nii", ""},
-      {"nrrd", ".nrrd", ""},   {"mrc", ".mrc", ""},     {"vti", ".vti", "vtk"},
-      {"dat", ".dat", ""},     {"tiff", ".tif", ""},    {"nanovdb", ".nvdb", ""},
-      {"image", "", ""},       {"metaimage", ".mha", "vtk"}, {"dicom", ".dcm", "vtk"},
+      {"workspace", "", ""},     {"calibration", "", ""},      {"nifti", ".nii", ""},
+      {"nrrd", ".nrrd", ""},     {"mrc", ".mrc", ""},          {"vti", ".vti", "vtk"},
+      {"dat", ".dat", ""},       {"tiff", ".tif", ""},         {"nanovdb", ".nvdb", ""},
+      {"image", "", ""},         {"metaimage", ".mha", "vtk"}, {"dicom", ".dcm", "vtk"},
       {"openvdb", ".vdb", "vdb"}};
   return t;
 }
@@ -64,8 +64,7 @@ Outcome runOne(const std::string& name, const std::uint8_t* data, std::size_t si
   const Target& t = target(name);
   try {
     if (t.name == "workspace") {
-      parseWorkspace(std::string(reinterpret_cast<const char*>(data), size),
-                     scratch() / "in.vfw");
+      parseWorkspace(std::string(reinterpret_cast<const char*>(data), size), scratch() / "in.vfw");
     } else if (t.name == "calibration") {
       parseCalibration(std::string(reinterpret_cast<const char*>(data), size), "visual.json")
           .validate();
@@ -74,7 +73,8 @@ Outcome runOne(const std::string& name, const std::uint8_t* data, std::size_t si
       // what OpenImageIO reads); the rest is the file.
       static const char* kExt[] = {".png", ".exr", ".tif", ".hdr"};
       const std::string ext = size > 0 ? kExt[data[0] % 4] : ".png";
-      const fs::path p = writeScratch("in" + ext, size > 0 ? data + 1 : data, size > 0 ? size - 1 : 0);
+      const fs::path p =
+          writeScratch("in" + ext, size > 0 ? data + 1 : data, size > 0 ? size - 1 : 0);
       io::readImage(p);
     } else {
       const fs::path p = writeScratch("in" + t.extension, data, size);
@@ -94,8 +94,8 @@ void put(std::vector<std::uint8_t>& b, std::size_t at, T v) {
 }
 
 void save(const fs::path& file, const std::vector<std::uint8_t>& b) {
-  std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(b.data()),
-                                              static_cast<std::streamsize>(b.size()));
+  std::ofstream(file, std::ios::binary)
+      .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 
 void save(const fs::path& file, const std::string& s) {
@@ -175,7 +175,8 @@ std::vector<std::uint8_t> mrcSeed(int mode, std::size_t width, std::int32_t exte
 std::string vtiSeed(const std::string& format, const std::string& compressor) {
   const int n = 3 * 2 * 2;
   std::vector<std::uint8_t> voxels(n);
-  for (int i = 0; i < n; ++i) voxels[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i * 20);
+  for (int i = 0; i < n; ++i)
+    voxels[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i * 20);
   std::string data;
   if (format == "ascii") {
     for (int i = 0; i < n; ++i) data += std::to_string(i * 20) + " ";
@@ -201,8 +202,7 @@ std::string vtiSeed(const std::string& format, const std::string& compressor) {
          ">\n<ImageData WholeExtent=\"0 2 0 1 0 1\" Origin=\"1 2 3\" Spacing=\"0.5 1 2\">\n"
          "<Piece Extent=\"0 2 0 1 0 1\">\n<PointData Scalars=\"density\">\n"
          "<DataArray type=\"UInt8\" Name=\"density\" format=\"" +
-         format + "\">" + data +
-         "</DataArray>\n</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n";
+         format + "\">" + data + "</DataArray>\n</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n";
 }
 
 }  // namespace
@@ -221,11 +221,12 @@ int writeSeedCorpus(const fs::path& root, const fs::path& sourceDir) {
   // Workspaces: every shipped one.
   int k = 0;
   for (const auto& e : fs::directory_iterator(sourceDir / "workspaces")) {
-    if (e.path().extension() == ".vfw") fs::copy_file(e.path(), seed("workspace", k++),
-                                                      fs::copy_options::overwrite_existing);
+    if (e.path().extension() == ".vfw")
+      fs::copy_file(e.path(), seed("workspace", k++), fs::copy_options::overwrite_existing);
   }
   k = 0;
-  for (const auto& preset : devicePresets()) save(seed("calibration", k++), calibrationJson(preset.calibration));
+  for (const auto& preset : devicePresets())
+    save(seed("calibration", k++), calibrationJson(preset.calibration));
   save(seed("nifti", 0), niftiSeed(1, 2, 1));
   save(seed("nifti", 1), niftiSeed(2, 16, 4));
   save(seed("nifti", 2), gzipped(niftiSeed(1, 512, 2)));

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <thread>
 
+#include "reader_test_util.hpp"
 #include "test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
@@ -24,16 +25,6 @@ using namespace voxflow::test;
 namespace fs = std::filesystem;
 
 namespace {
-
-// Sets the memory budget for one test and restores it (the CLI's --max-memory is global).
-class BudgetScope {
- public:
-  explicit BudgetScope(std::uint64_t bytes) : old_(memoryBudget()) { setMemoryBudget(bytes); }
-  ~BudgetScope() { setMemoryBudget(old_); }
-
- private:
-  std::uint64_t old_;
-};
 
 struct Header {
   std::vector<std::byte> b;
@@ -117,8 +108,7 @@ TEST(HostileFiles, SizesThatWrapAreErrorsInEveryReader) {
   writeFile(dir / "wrap.dat",
             "RawFile: wrap.raw\nResolution: 2097152 2097152 4194304\nFormat: FLOAT\n");
   writeFile(dir / "wrap.raw", std::string(64, '\0'));
-  for (const char* name :
-       {"wrap2.nii", "wrap.mrc", "wrap.nrrd", "wrap.dat"}) {
+  for (const char* name : {"wrap2.nii", "wrap.mrc", "wrap.nrrd", "wrap.dat"}) {
     SCOPED_TRACE(name);
     const std::string m = failure(dir / name);
     EXPECT_TRUE(mentions(m, "overflow") || mentions(m, "exceeds") || mentions(m, "integers")) << m;

@@ -377,8 +377,8 @@ TEST(NiftiReader, ScalingFollowsNibabelForZeroAndNonFiniteSlopes) {
   NiftiSpec s;
   s.type = 512;  // uint16
   s.bitpix = 16;
-  for (const float slope : {0.0f, std::numeric_limits<float>::quiet_NaN(),
-                            std::numeric_limits<float>::infinity()}) {
+  for (const float slope :
+       {0.0f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
     s.slope = slope;
     s.inter = 7.0f;
     writeFile(dir / "slope.nii", nifti(s, values<std::uint16_t>(24)));

@@ -56,7 +56,8 @@ TEST(VolumeFormats, EveryListIsTheTable) {
 TEST(VolumeFormats, AFolderOfFramesTakesEveryFormatAPatternTakes) {
   TempDir dir;
   fs::create_directories(dir / "frames");
-  for (int k = 0; k < 3; ++k) writeFile(dir / "frames" / ("t_" + std::to_string(k) + ".vti"), vti(k));
+  for (int k = 0; k < 3; ++k)
+    writeFile(dir / "frames" / ("t_" + std::to_string(k) + ".vti"), vti(k));
   const auto byFolder = io::sequenceFramePaths(dir / "frames");
   const auto byPattern = io::sequenceFramePaths(dir / "frames" / "t_%d.vti");
   EXPECT_EQ(byFolder, byPattern);

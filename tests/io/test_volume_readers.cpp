@@ -150,10 +150,11 @@ glm::dvec3 centreOf(const Volume& v, glm::ivec3 i) {
   const glm::dvec3 t = (glm::dvec3(i) + 0.5) / glm::dvec3(v.dimensions());
   return glm::dvec3(v.textureToWorld() * glm::dvec4(t, 1.0));
 }
-std::string nrrdHeader(const std::string& type, const std::string& sizes, const std::string& extra) {
-  return "NRRD0004\ntype: " + type + "\ndimension: " +
-         std::to_string(std::count(sizes.begin(), sizes.end(), ' ') + 1) + "\nsizes: " + sizes +
-         "\n" + extra + "endian: little\nencoding: raw\n\n";
+std::string nrrdHeader(const std::string& type, const std::string& sizes,
+                       const std::string& extra) {
+  return "NRRD0004\ntype: " + type +
+         "\ndimension: " + std::to_string(std::count(sizes.begin(), sizes.end(), ' ') + 1) +
+         "\nsizes: " + sizes + "\n" + extra + "endian: little\nencoding: raw\n\n";
 }
 }  // namespace
 
@@ -175,12 +176,12 @@ TEST(VolumeReaders, NrrdSpaceFieldPlacesTheVolumeInVoxflowsWorld) {
                {"scanner-xyz", {10, 20, 30}, {2, 0, 0}},
                {"3D-right-handed", {10, 20, 30}, {2, 0, 0}}};
   for (const auto& c : cases) {
-    writeFile(dir / "s.nrrd",
-              nrrdHeader("uchar", "4 3 2", std::string("space: ") + c.space + "\n" + geometry) + data);
+    writeFile(
+        dir / "s.nrrd",
+        nrrdHeader("uchar", "4 3 2", std::string("space: ") + c.space + "\n" + geometry) + data);
     auto v = io::readVolume(dir / "s.nrrd");
     EXPECT_NEAR(glm::length(centreOf(*v, {0, 0, 0}) - c.firstVoxel), 0.0, 1e-9) << c.space;
-    EXPECT_NEAR(glm::length(centreOf(*v, {1, 0, 0}) - centreOf(*v, {0, 0, 0}) - c.xStep), 0.0,
-                1e-9)
+    EXPECT_NEAR(glm::length(centreOf(*v, {1, 0, 0}) - centreOf(*v, {0, 0, 0}) - c.xStep), 0.0, 1e-9)
         << c.space;
     // The reader alone gives the file's own frame.
     auto own = io::readNrrdVolume(dir / "s.nrrd");
@@ -192,8 +193,7 @@ TEST(VolumeReaders, NrrdSpaceFieldPlacesTheVolumeInVoxflowsWorld) {
   EXPECT_NE(m.find("u.nrrd:5"), std::string::npos) << m;
   // Written back, a volume in voxflow's world says RAS, and reads back in place.
   auto v = io::readVolume(dir / "s.nrrd");
-  writeFile(dir / "lps.nrrd",
-            nrrdHeader("uchar", "4 3 2", "space: LPS\n" + geometry) + data);
+  writeFile(dir / "lps.nrrd", nrrdHeader("uchar", "4 3 2", "space: LPS\n" + geometry) + data);
   auto lps = io::readVolume(dir / "lps.nrrd");
   io::writeNrrdVolume(*lps, dir / "back.nrrd", false);
   auto back = io::readVolume(dir / "back.nrrd");

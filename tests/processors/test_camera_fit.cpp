@@ -36,14 +36,15 @@ TEST(CameraFit, FramesTheBoundingSphereFromAnyDirectionAndAspect) {
   // A head-sized box in millimetres, far from the origin, and a unit box.
   const struct {
     glm::dvec3 lo, hi;
-  } boxes[] = {{{-90.5, -125.5, -71.5}, {90.5, 91.5, 109.5}}, {{-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}}};
+  } boxes[] = {{{-90.5, -125.5, -71.5}, {90.5, 91.5, 109.5}},
+               {{-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}}};
   for (const auto& box : boxes) {
     const glm::dvec3 centre = 0.5 * (box.lo + box.hi);
     const double radius = 0.5 * glm::length(box.hi - box.lo);
     for (const Projection projection : {Projection::Perspective, Projection::Orthographic}) {
       for (const double aspect : {0.5, 1.0, 2.0}) {
-        for (const glm::dvec2 turn : {glm::dvec2(0, 0), glm::dvec2(30, 20), glm::dvec2(-120, 80),
-                                      glm::dvec2(90, -100)}) {
+        for (const glm::dvec2 turn :
+             {glm::dvec2(0, 0), glm::dvec2(30, 20), glm::dvec2(-120, 80), glm::dvec2(90, -100)}) {
           Camera c = Camera::fitVolume();
           c.projection = projection;
           c.viewDirection = {0.2, -1.0, 0.1};
@@ -92,8 +93,8 @@ TEST(CameraFit, YamlSaysOnePlacementOrTheOther) {
   CameraProperty back("camera", "Camera", Camera{}, "help");
   back.fromYaml(cam.toYaml());
   EXPECT_EQ(back.get(), cam.get());
-  const std::string m = errorMessage(
-      [&] { cam.fromYaml(YAML::Load("{fit: volume, lookFrom: [0, 0, 5]}")); });
+  const std::string m =
+      errorMessage([&] { cam.fromYaml(YAML::Load("{fit: volume, lookFrom: [0, 0, 5]}")); });
   EXPECT_NE(m.find("not both"), std::string::npos) << m;
 }
 
@@ -104,8 +105,8 @@ TEST(CameraFit, SetMergesMapKeysAndSwitchesPlacement) {
                          "      imageSize: [48, 48]\n      camera: {lookFrom: [0, 2, 3], lookTo: "
                          "[0, 0, 0], up: [0, 1, 0], fovY: 30}\n"));
   auto saved = [&](const std::string& set) {
-    const auto r = runCli({"save", (dir / "w.vfw").string(), "--set", set, "-o",
-                           (dir / "s.vfw").string()});
+    const auto r =
+        runCli({"save", (dir / "w.vfw").string(), "--set", set, "-o", (dir / "s.vfw").string()});
     EXPECT_EQ(r.code, 0) << r.err;
     return YAML::LoadFile((dir / "s.vfw").string())["processors"]["eep"]["properties"]["camera"];
   };

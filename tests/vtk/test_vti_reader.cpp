@@ -25,8 +25,8 @@
 #include "reader_test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
-#include "voxflow/io/volume_readers.hpp"
 #include "voxflow/io/volume_formats.hpp"
+#include "voxflow/io/volume_readers.hpp"
 #include "voxflow/vtk/readers.hpp"
 
 using namespace voxflow;
@@ -45,15 +45,6 @@ struct Registered {
   Registered() { voxflow::vtk::registerReaders(); }
 };
 const Registered registered;
-
-class BudgetScope {
- public:
-  explicit BudgetScope(std::uint64_t bytes) : old_(memoryBudget()) { setMemoryBudget(bytes); }
-  ~BudgetScope() { setMemoryBudget(old_); }
-
- private:
-  std::uint64_t old_;
-};
 
 // The message reading `file` fails with (it must fail, naming the file).
 std::string failure(const fs::path& file) {
@@ -139,11 +130,12 @@ TEST(VtiReader, EveryEncodingCompressorTypeAndByteOrderVtkWritesReadsBack) {
             // centre half a cell further), axes x -> (0, 1, 0), y -> (-1, 0, 0).
             const glm::dvec3 shift = cellData ? glm::dvec3(0.25, 0.75, 1.0) : glm::dvec3(0.0);
             const glm::dvec3 index = glm::dvec3(2 * 0.5, -1 * 1.5, 0.0) + shift;
-            const glm::dvec3 expected = glm::dvec3(10, -20, 5) + glm::dvec3(-index.y, index.x, index.z);
+            const glm::dvec3 expected =
+                glm::dvec3(10, -20, 5) + glm::dvec3(-index.y, index.x, index.z);
             EXPECT_NEAR(glm::length(centre(*v, {0, 0, 0}) - expected), 0.0, 1e-9);
-            EXPECT_NEAR(glm::length(centre(*v, {1, 0, 0}) - centre(*v, {0, 0, 0}) -
-                                    glm::dvec3(0, 0.5, 0)),
-                        0.0, 1e-9);
+            EXPECT_NEAR(
+                glm::length(centre(*v, {1, 0, 0}) - centre(*v, {0, 0, 0}) - glm::dvec3(0, 0.5, 0)),
+                0.0, 1e-9);
             EXPECT_EQ(v->source().reader, "VTK vtkXMLImageDataReader");
           }
         }
@@ -242,47 +234,54 @@ TEST(VtiReader, ReadsAsciiRawAndCompressedInlineData) {
   EXPECT_THROW(io::readVolume(dir / "notvti.vti"), Error);
 }
 
-
 // Hostile sizes: refused before VTK allocates, with one message naming the file.
 TEST(VtiReader, SizesTheFileCannotHoldAreRefusedBeforeVtkAllocates) {
   const fs::path dir = tempDir("hostile");
-  const BudgetScope budget(std::uint64_t{64} << 20);
+  const test::BudgetScope budget(std::uint64_t{64} << 20);
   auto image = [](const std::string& vtkAttributes, const std::string& extent,
                   const std::string& array) {
     return "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" "
-           "byte_order=\"LittleEndian\"" + vtkAttributes + ">\n<ImageData WholeExtent=\"" +
-           extent + "\" Origin=\"0 0 0\" Spacing=\"1 1 1\">\n<Piece Extent=\"" + extent +
-           "\">\n<PointData Scalars=\"s\">\n" + array + "\n</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n";
+           "byte_order=\"LittleEndian\"" +
+           vtkAttributes + ">\n<ImageData WholeExtent=\"" + extent +
+           "\" Origin=\"0 0 0\" Spacing=\"1 1 1\">\n<Piece Extent=\"" + extent +
+           "\">\n<PointData Scalars=\"s\">\n" + array +
+           "\n</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n";
   };
   // Extents whose voxel count wraps 64 bits, outside int range, or beyond the budget.
-  writeText(dir / "wrap.vti", image("", "0 2097151 0 2097151 0 4194303",
-                                    "<DataArray Name=\"s\" type=\"Float32\" format=\"ascii\">1 2 3</DataArray>"));
-  writeText(dir / "huge.vti", image("", "0 1e30 0 1 0 1",
-                                    "<DataArray Name=\"s\" type=\"UInt8\" format=\"ascii\">1</DataArray>"));
-  writeText(dir / "budget.vti", image("", "0 1023 0 1023 0 1023",
-                                      "<DataArray Name=\"s\" type=\"Float32\" format=\"ascii\">1</DataArray>"));
+  writeText(dir / "wrap.vti",
+            image("", "0 2097151 0 2097151 0 4194303",
+                  "<DataArray Name=\"s\" type=\"Float32\" format=\"ascii\">1 2 3</DataArray>"));
+  writeText(dir / "huge.vti",
+            image("", "0 1e30 0 1 0 1",
+                  "<DataArray Name=\"s\" type=\"UInt8\" format=\"ascii\">1</DataArray>"));
+  writeText(dir / "budget.vti",
+            image("", "0 1023 0 1023 0 1023",
+                  "<DataArray Name=\"s\" type=\"Float32\" format=\"ascii\">1</DataArray>"));
   // 512 KB of ascii voxels claimed by a few bytes.
-  writeText(dir / "ascii.vti", image("", "0 127 0 63 0 63",
-                                     "<DataArray Name=\"s\" type=\"UInt8\" format=\"ascii\">1 2</DataArray>"));
+  writeText(dir / "ascii.vti",
+            image("", "0 127 0 63 0 63",
+                  "<DataArray Name=\"s\" type=\"UInt8\" format=\"ascii\">1 2</DataArray>"));
   // A block header claiming 2^40 compressed blocks, in 1 KB (inline and appended).
   writeText(dir / "blocks.vti",
             image(" compressor=\"vtkZLibDataCompressor\" header_type=\"UInt64\"", "0 7 0 7 0 7",
                   "<DataArray Name=\"s\" type=\"UInt8\" format=\"binary\">AAAAAAAAAQA=" +
                       std::string(900, 'A') + "</DataArray>"));
   {
-    std::string appended = image(" compressor=\"vtkZLibDataCompressor\" header_type=\"UInt32\"",
-                                 "0 7 0 7 0 7",
-                                 "<DataArray Name=\"s\" type=\"UInt8\" format=\"appended\" offset=\"0\"/>");
+    std::string appended =
+        image(" compressor=\"vtkZLibDataCompressor\" header_type=\"UInt32\"", "0 7 0 7 0 7",
+              "<DataArray Name=\"s\" type=\"UInt8\" format=\"appended\" offset=\"0\"/>");
     appended.insert(appended.find("</VTKFile>"), "<AppendedData encoding=\"raw\">\n_");
     const std::uint32_t words[3] = {0x40000000u, 512u, 512u};
-    appended.insert(appended.find("</VTKFile>"), std::string(reinterpret_cast<const char*>(words), 12) +
-                                                     std::string(64, '\0') + "\n</AppendedData>\n");
+    appended.insert(appended.find("</VTKFile>"),
+                    std::string(reinterpret_cast<const char*>(words), 12) + std::string(64, '\0') +
+                        "\n</AppendedData>\n");
     writeText(dir / "appended_blocks.vti", appended);
   }
   // A raw appended array claiming 1 GB in a small file, and a size word beyond the file.
   {
-    std::string raw = image(" header_type=\"UInt32\"", "0 7 0 7 0 7",
-                            "<DataArray Name=\"s\" type=\"UInt8\" format=\"appended\" offset=\"0\"/>");
+    std::string raw =
+        image(" header_type=\"UInt32\"", "0 7 0 7 0 7",
+              "<DataArray Name=\"s\" type=\"UInt8\" format=\"appended\" offset=\"0\"/>");
     const std::uint32_t size = 0x40000000u;
     raw.insert(raw.find("</VTKFile>"), "<AppendedData encoding=\"raw\">\n_" +
                                            std::string(reinterpret_cast<const char*>(&size), 4) +
@@ -293,7 +292,8 @@ TEST(VtiReader, SizesTheFileCannotHoldAreRefusedBeforeVtkAllocates) {
                            "appended_blocks.vti", "raw_claim.vti"}) {
     SCOPED_TRACE(name);
     const std::string m = failure(dir / name);
-    EXPECT_TRUE(m.find("overflow") != std::string::npos || m.find("integers") != std::string::npos ||
+    EXPECT_TRUE(m.find("overflow") != std::string::npos ||
+                m.find("integers") != std::string::npos ||
                 m.find("memory budget") != std::string::npos ||
                 m.find("more than the file can hold") != std::string::npos ||
                 m.find("do not fit") != std::string::npos)
@@ -364,7 +364,8 @@ TEST(VtiReader, TheFetchedFrogReadsAsItsPackageDescribes) {
   const fs::path data =
       env ? fs::path(env)
           : fs::path(std::getenv("HOME") ? std::getenv("HOME") : "/") / ".cache/voxflow/data";
-  if (!fs::exists(data / "frog_tissues.vti")) GTEST_SKIP() << "no data in " << data << " (make data)";
+  if (!fs::exists(data / "frog_tissues.vti"))
+    GTEST_SKIP() << "no data in " << data << " (make data)";
   auto frog = io::readVolume(data / "frog_tissues.vti");
   EXPECT_EQ(frog->dimensions(), glm::ivec3(500, 470, 136));
   EXPECT_EQ(frog->dataRange().max, 29.0);

@@ -69,7 +69,9 @@ glm::dvec3 voxelCentre(const Volume& v, int i, int j, int k) {
 }
 
 // DICOM's and MetaImage's patient frame (LPS) to voxflow's world (RAS): docs/conventions.md §8.
-glm::dvec3 lpsToRas(const glm::dvec3& p) { return {-p.x, -p.y, p.z}; }
+glm::dvec3 lpsToRas(const glm::dvec3& p) {
+  return {-p.x, -p.y, p.z};
+}
 
 // `b` holds `a`'s voxels at the same place; `aFrameToB` maps a's world positions to b's (for
 // `a` written in LPS and read back by io::readVolume into RAS).
@@ -485,7 +487,9 @@ std::string numbers(std::initializer_list<double> v) {
   return s;
 }
 
-std::uint16_t rampValue(int i, int j, int k) { return static_cast<std::uint16_t>(i + 3 * j + 7 * k); }
+std::uint16_t rampValue(int i, int j, int k) {
+  return static_cast<std::uint16_t>(i + 3 * j + 7 * k);
+}
 
 // Slice k of a series: cols x rows voxels with value(i, j, k) (i along the row, j down the
 // column; default i + 3 j + 7 k), at `position` + k * 2.5 along the normal of the given
@@ -678,9 +682,9 @@ TEST(WorldFrame, TheSameAnatomyRendersTheSameInEveryFormat) {
     std::ofstream(dir / "anatomy.nii", std::ios::binary) << h << voxels;
   }
   // The camera looks at the block's side of the volume, in RAS.
-  const glm::dvec3 centre = lpsToRas(originLps + 0.5 * (step[0] * double(cols - 1) +
-                                                        step[1] * double(rows - 1) +
-                                                        step[2] * double(slices - 1)));
+  const glm::dvec3 centre =
+      lpsToRas(originLps + 0.5 * (step[0] * double(cols - 1) + step[1] * double(rows - 1) +
+                                  step[2] * double(slices - 1)));
   const glm::dvec3 eye = centre + glm::dvec3(25.0, 30.0, 12.0);
   {
     std::ifstream in(std::string(VOXFLOW_SOURCE_DIR) + "/workspaces/default.vfw");
@@ -689,7 +693,7 @@ TEST(WorldFrame, TheSameAnatomyRendersTheSameInEveryFormat) {
   }
   std::vector<std::shared_ptr<Image>> pictures;
   for (const fs::path& file : {dir / "series" / "", dir / "anatomy.mha", dir / "lps.nrrd",
-                              dir / "ras.nrrd", dir / "anatomy.nii"}) {
+                               dir / "ras.nrrd", dir / "anatomy.nii"}) {
     const fs::path png = dir / ("picture" + std::to_string(pictures.size()) + ".png");
     const std::string command =
         std::string(VOXFLOW_PROGRAM) + " run " + (dir / "ws.vfw").string() +

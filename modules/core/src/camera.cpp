@@ -47,8 +47,7 @@ Camera Camera::placedAround(const glm::dvec3& centre, double radius, double aspe
   // The sphere fills the narrower of the two fields of view, with a 5% margin.
   double half = glm::radians(fovY) / 2.0;
   if (aspect < 1.0) half = std::atan(std::tan(half) * aspect);
-  const double fitted =
-      projection == Projection::Perspective ? 1.05 / std::sin(half) : 3.0;
+  const double fitted = projection == Projection::Perspective ? 1.05 / std::sin(half) : 3.0;
   const double dist = (distance > 0.0 ? distance : fitted) * radius;
   c.lookTo = centre;
   c.lookFrom = centre - d * dist;
@@ -74,9 +73,8 @@ void Camera::validate() const {
   if (glm::length(glm::cross(glm::normalize(d), up)) <= 1e-9) {
     throw Error("camera up vector is zero or parallel to the view direction");
   }
-  if (fit == CameraFit::Volume &&
-      (!std::isfinite(azimuth) || !std::isfinite(elevation) || !(distance >= 0.0) ||
-       !std::isfinite(distance))) {
+  if (fit == CameraFit::Volume && (!std::isfinite(azimuth) || !std::isfinite(elevation) ||
+                                   !(distance >= 0.0) || !std::isfinite(distance))) {
     throw Error("camera azimuth and elevation must be finite and distance at least 0 (0: fit)");
   }
   if (projection == Projection::Perspective && !(fovY > 0.0 && fovY < 180.0)) {

@@ -65,7 +65,9 @@ std::vector<Processor*> Evaluator::scheduleFor(const std::vector<const Processor
   return order;
 }
 
-EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx) { return run(ctx, schedule()); }
+EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx) {
+  return run(ctx, schedule());
+}
 
 EvaluationRecord Evaluator::evaluate(EvaluationContext& ctx,
                                      const std::vector<const Processor*>& targets) {

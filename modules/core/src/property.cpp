@@ -266,7 +266,8 @@ void TransferFunctionProperty::fromYaml(const YAML::Node& node, const Serializat
   } catch (const Error& e) {
     fail(e.message(), node, ctx);
   } catch (const std::exception& e) {
-    fail(std::string("expected ") + ValueCodec<TransferFunction>::typeDescription() + ": " + e.what(),
+    fail(std::string("expected ") + ValueCodec<TransferFunction>::typeDescription() + ": " +
+             e.what(),
          node, ctx);
   }
   set(tf);
@@ -307,7 +308,8 @@ TransferFunction ValueCodec<TransferFunction>::decode(const YAML::Node& n) {
     for (const auto& kv : p) {
       const std::string key = kv.first.Scalar();
       if (key != "value" && key != "data" && key != "color") {
-        throw std::runtime_error("point " + std::to_string(i) + " has unknown key " + quoteExcerpt(key));
+        throw std::runtime_error("point " + std::to_string(i) + " has unknown key " +
+                                 quoteExcerpt(key));
       }
     }
     try {

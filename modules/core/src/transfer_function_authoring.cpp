@@ -63,9 +63,9 @@ glm::dvec3 mshToLab(const glm::dvec3& msh) {
 // Moreland's hue adjustment when interpolating from a saturated to an unsaturated colour.
 double adjustHue(const glm::dvec3& saturated, double unsaturatedM) {
   if (saturated.x >= unsaturatedM) return saturated.z;
-  const double spin =
-      saturated.y * std::sqrt(unsaturatedM * unsaturatedM - saturated.x * saturated.x) /
-      (saturated.x * std::sin(saturated.y));
+  const double spin = saturated.y *
+                      std::sqrt(unsaturatedM * unsaturatedM - saturated.x * saturated.x) /
+                      (saturated.x * std::sin(saturated.y));
   return saturated.z > -M_PI / 3.0 ? saturated.z + spin : saturated.z - spin;
 }
 
@@ -99,9 +99,11 @@ glm::dvec3 divergingColor(const glm::dvec3& from, const glm::dvec3& to, double t
 namespace {
 
 const float (*tableOf(const std::string& name))[3] {
-  static const std::map<std::string, const float (*)[3]> tables = {
-      {"viridis", detail::kViridis}, {"magma", detail::kMagma},     {"inferno", detail::kInferno},
-      {"plasma", detail::kPlasma},   {"cividis", detail::kCividis}};
+  static const std::map<std::string, const float(*)[3]> tables = {{"viridis", detail::kViridis},
+                                                                  {"magma", detail::kMagma},
+                                                                  {"inferno", detail::kInferno},
+                                                                  {"plasma", detail::kPlasma},
+                                                                  {"cividis", detail::kCividis}};
   const auto it = tables.find(name);
   return it == tables.end() ? nullptr : it->second;
 }
@@ -119,7 +121,7 @@ std::string namesText() {
 }  // namespace
 
 const std::vector<std::string>& colormapNames() {
-  static const std::vector<std::string> names = {"viridis", "magma",     "inferno",  "plasma",
+  static const std::vector<std::string> names = {"viridis", "magma",      "inferno",  "plasma",
                                                  "cividis", "coolToWarm", "grayscale"};
   return names;
 }
@@ -167,8 +169,9 @@ ColorPoints readParaViewPreset(const fs::path& file, const std::string& name) {
     if (!chosen && p["RGBPoints"] && (name.empty() || n == name)) chosen = &p;
   }
   if (!chosen) {
-    throw Error(name.empty() ? "the file holds no preset with RGBPoints"
-                             : "no preset named " + quoteExcerpt(name) + " (presets: " + names + ")",
+    throw Error(name.empty()
+                    ? "the file holds no preset with RGBPoints"
+                    : "no preset named " + quoteExcerpt(name) + " (presets: " + names + ")",
                 fileContext(file.string()));
   }
   const YAML::Node& p = *chosen;
@@ -182,7 +185,8 @@ ColorPoints readParaViewPreset(const fs::path& file, const std::string& name) {
                     fileContext(file.string()));
       }
       if (!std::isfinite(v.back())) {
-        throw Error(std::string("'") + key + "' holds a non-finite number", fileContext(file.string()));
+        throw Error(std::string("'") + key + "' holds a non-finite number",
+                    fileContext(file.string()));
       }
     }
     return v;
@@ -201,7 +205,8 @@ ColorPoints readParaViewPreset(const fs::path& file, const std::string& name) {
   std::vector<std::pair<double, glm::dvec3>> nodes;
   for (std::size_t i = 0; i < rgb.size(); i += 4) {
     const glm::dvec3 c(rgb[i + 1], rgb[i + 2], rgb[i + 3]);
-    if (glm::any(glm::lessThan(c, glm::dvec3(0.0))) || glm::any(glm::greaterThan(c, glm::dvec3(1.0)))) {
+    if (glm::any(glm::lessThan(c, glm::dvec3(0.0))) ||
+        glm::any(glm::greaterThan(c, glm::dvec3(1.0)))) {
       throw Error("an RGBPoints colour is outside [0, 1]", fileContext(file.string()));
     }
     nodes.emplace_back(rgb[i], c);
@@ -230,7 +235,8 @@ ColorPoints readParaViewPreset(const fs::path& file, const std::string& name) {
   if (p["Points"]) {
     const std::vector<double> o = numbers("Points");
     if (o.size() % 4 != 0) {
-      throw Error("'Points' needs groups of x, opacity, midpoint, sharpness", fileContext(file.string()));
+      throw Error("'Points' needs groups of x, opacity, midpoint, sharpness",
+                  fileContext(file.string()));
     }
     for (std::size_t i = 0; i < o.size(); i += 4) {
       out.opacityX.push_back((o[i] - lo) / span);
@@ -244,13 +250,15 @@ ColorPoints readParaViewPreset(const fs::path& file, const std::string& name) {
 
 TransferFunction readLabelTable(const fs::path& file, double opacityScale) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw Error("label table not found", fileContext(file.string()));
+  if (!fs::is_regular_file(file, ec))
+    throw Error("label table not found", fileContext(file.string()));
   std::ifstream in(file);
   std::string line;
   std::size_t read = 0;
   int number = 0;
   std::map<double, glm::dvec4> labels;
-  while (withErrorContext(fileContext(file.string()), [&] { return getlineBounded(in, line, read); })) {
+  while (withErrorContext(fileContext(file.string()),
+                          [&] { return getlineBounded(in, line, read); })) {
     ++number;
     const auto hash = line.find('#');
     const std::string body = line.substr(0, hash);
@@ -269,21 +277,25 @@ TransferFunction readLabelTable(const fs::path& file, double opacityScale) {
     };
     double label = num(tokens[0]);
     glm::dvec4 c;
-    const bool itkSnap = tokens.size() >= 8 && tokens[1].find_first_not_of("0123456789.") == std::string::npos;
+    const bool itkSnap =
+        tokens.size() >= 8 && tokens[1].find_first_not_of("0123456789.") == std::string::npos;
     if (itkSnap) {  // IDX R G B A VIS MSH "LABEL"
       c = {num(tokens[1]) / 255.0, num(tokens[2]) / 255.0, num(tokens[3]) / 255.0, num(tokens[4])};
       if (num(tokens[5]) == 0.0) c.a = 0.0;  // not visible
-    } else if (tokens.size() >= 6) {  // FreeSurfer: index name R G B A (A: 255 - opacity)
+    } else if (tokens.size() >= 6) {         // FreeSurfer: index name R G B A (A: 255 - opacity)
       c = {num(tokens[2]) / 255.0, num(tokens[3]) / 255.0, num(tokens[4]) / 255.0,
            1.0 - num(tokens[5]) / 255.0};
       if (label == 0.0) c.a = 0.0;  // "Unknown": the background
     } else {
-      throw Error("expected 'index name R G B A' (FreeSurfer) or 'index R G B A visible mesh "
-                  "\"name\"' (ITK-SNAP), got " + quoteExcerpt(line),
-                  fileContext(file.string(), number));
+      throw Error(
+          "expected 'index name R G B A' (FreeSurfer) or 'index R G B A visible mesh "
+          "\"name\"' (ITK-SNAP), got " +
+              quoteExcerpt(line),
+          fileContext(file.string(), number));
     }
     c.a *= opacityScale;
-    if (glm::any(glm::lessThan(c, glm::dvec4(0.0))) || glm::any(glm::greaterThan(c, glm::dvec4(1.0)))) {
+    if (glm::any(glm::lessThan(c, glm::dvec4(0.0))) ||
+        glm::any(glm::greaterThan(c, glm::dvec4(1.0)))) {
       throw Error("a colour or opacity is outside its range", fileContext(file.string(), number));
     }
     if (label != std::floor(label)) {
@@ -302,7 +314,8 @@ TransferFunction readLabelTable(const fs::path& file, double opacityScale) {
   std::vector<TFPoint> points;
   double previous = -INFINITY;
   for (const auto& [label, colour] : labels) {
-    if (label - 1.0 > previous) points.push_back({label - 0.5, glm::dvec4(colour.r, colour.g, colour.b, 0.0)});
+    if (label - 1.0 > previous)
+      points.push_back({label - 0.5, glm::dvec4(colour.r, colour.g, colour.b, 0.0)});
     points.push_back({label - 0.5 + kEdge, colour});
     points.push_back({label + 0.5 - kEdge, colour});
     const auto next = labels.upper_bound(label);
@@ -317,7 +330,7 @@ TransferFunction readLabelTable(const fs::path& file, double opacityScale) {
 // ---- the map form -----------------------------------------------------------------------
 
 TransferFunction authoredTransferFunction(const YAML::Node& spec, const fs::path& baseDir) {
-  static const std::set<std::string> keys = {"colormap", "preset", "presetName", "labels",
+  static const std::set<std::string> keys = {"colormap", "preset",  "presetName", "labels",
                                              "range",    "opacity", "units"};
   for (const auto& kv : spec) {
     const std::string key = kv.first.Scalar();
@@ -326,7 +339,8 @@ TransferFunction authoredTransferFunction(const YAML::Node& spec, const fs::path
                   " (colormap, preset, presetName, labels, range, opacity, units)");
     }
   }
-  const int sources = (spec["colormap"] ? 1 : 0) + (spec["preset"] ? 1 : 0) + (spec["labels"] ? 1 : 0);
+  const int sources =
+      (spec["colormap"] ? 1 : 0) + (spec["preset"] ? 1 : 0) + (spec["labels"] ? 1 : 0);
   if (sources != 1) {
     throw Error("a transfer function map needs exactly one of 'colormap', 'preset' or 'labels'");
   }
@@ -336,7 +350,8 @@ TransferFunction authoredTransferFunction(const YAML::Node& spec, const fs::path
   };
   if (spec["labels"]) {
     const double scale = spec["opacity"] ? spec["opacity"].as<double>() : 1.0;
-    if (!(scale >= 0.0 && scale <= 1.0)) throw Error("'opacity' scales the labels' opacity: 0 to 1");
+    if (!(scale >= 0.0 && scale <= 1.0))
+      throw Error("'opacity' scales the labels' opacity: 0 to 1");
     if (spec["range"] || spec["units"]) {
       throw Error("a label table is in data units (its labels); 'range' and 'units' do not apply");
     }
@@ -369,8 +384,8 @@ TransferFunction authoredTransferFunction(const YAML::Node& spec, const fs::path
       colours.push_back(colormapColor(name, i / 64.0));
     }
   } else {
-    ColorPoints p = readParaViewPreset(path("preset"),
-                                       spec["presetName"] ? spec["presetName"].as<std::string>() : "");
+    ColorPoints p = readParaViewPreset(
+        path("preset"), spec["presetName"] ? spec["presetName"].as<std::string>() : "");
     cx = p.x;
     colours = p.rgb;
     ox = p.opacityX;
@@ -402,7 +417,9 @@ TransferFunction authoredTransferFunction(const YAML::Node& spec, const fs::path
     if (x >= ox[order.back()]) return oa[order.back()];
     for (std::size_t k = 1; k < order.size(); ++k) {
       const double x0 = ox[order[k - 1]], x1 = ox[order[k]];
-      if (x <= x1) return x1 > x0 ? glm::mix(oa[order[k - 1]], oa[order[k]], (x - x0) / (x1 - x0)) : oa[order[k]];
+      if (x <= x1)
+        return x1 > x0 ? glm::mix(oa[order[k - 1]], oa[order[k]], (x - x0) / (x1 - x0))
+                       : oa[order[k]];
     }
     return oa[order.back()];
   };

@@ -265,7 +265,7 @@ YAML::Node mergedMaps(const YAML::Node& base, const YAML::Node& overlay) {
     const std::string key = kv.first.Scalar();
     const YAML::Node current = out[key];
     out[key] = current && current.IsMap() && kv.second.IsMap() ? mergedMaps(current, kv.second)
-                                                                : kv.second;
+                                                               : kv.second;
   }
   return out;
 }
@@ -275,8 +275,8 @@ YAML::Node mergedMaps(const YAML::Node& base, const YAML::Node& overlay) {
 void applyPropertyAssignment(Network& network, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos) {
-    throw Error(quoteExcerpt(assignment) + " is not of the form processor.property=value", ErrorContext{},
-                ErrorKind::Usage);
+    throw Error(quoteExcerpt(assignment) + " is not of the form processor.property=value",
+                ErrorContext{}, ErrorKind::Usage);
   }
   const std::string path = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);

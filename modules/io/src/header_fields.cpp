@@ -12,7 +12,6 @@ namespace voxflow::io::detail {
 
 namespace fs = std::filesystem;
 
-
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");
   const auto e = s.find_last_not_of(" \t\r");
@@ -31,8 +30,9 @@ std::int64_t oneInteger(const std::string& s, const fs::path& file, int line,
                         const std::string& field, double lo, double hi) {
   const std::vector<double> v = parseNumbers(s, file, line, field);
   if (v.size() != 1 || !(v[0] >= lo && v[0] <= hi) || v[0] != std::floor(v[0])) {
-    throw Error("'" + field + "' must be one whole number from " + std::to_string(std::int64_t(lo)) +
-                    " to " + std::to_string(std::int64_t(hi)) + ", got " + quoteExcerpt(s),
+    throw Error("'" + field + "' must be one whole number from " +
+                    std::to_string(std::int64_t(lo)) + " to " + std::to_string(std::int64_t(hi)) +
+                    ", got " + quoteExcerpt(s),
                 fileAt(file, line));
   }
   return static_cast<std::int64_t>(v[0]);
@@ -109,11 +109,11 @@ std::vector<double> parseNumbers(const std::string& s, const fs::path& file, int
       out.push_back(std::stod(token, &used));
       if (used != token.size()) throw std::invalid_argument(token);
     } catch (const std::exception&) {
-      throw Error("'" + field + "': " + quoteExcerpt(token) + " is not a number", fileAt(file, line));
+      throw Error("'" + field + "': " + quoteExcerpt(token) + " is not a number",
+                  fileAt(file, line));
     }
   }
   return out;
 }
-
 
 }  // namespace voxflow::io::detail

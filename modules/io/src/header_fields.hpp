@@ -37,7 +37,8 @@ std::vector<std::byte> readVoxelBytes(const std::filesystem::path& dataFile,
 // A volume of `bytes`, which must hold dims voxels of `format` (an error naming both files
 // otherwise).
 std::shared_ptr<Volume> makeVolume(const glm::i64vec3& dims, VoxelFormat format,
-                                   std::vector<std::byte> bytes, const std::filesystem::path& dataFile,
+                                   std::vector<std::byte> bytes,
+                                   const std::filesystem::path& dataFile,
                                    const std::filesystem::path& header);
 
 }  // namespace voxflow::io::detail

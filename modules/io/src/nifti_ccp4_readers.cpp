@@ -12,9 +12,9 @@
 
 #include "byte_source.hpp"
 #include "reader_util.hpp"
+#include "stored_voxels.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
-#include "stored_voxels.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/io/world_frame.hpp"
 
@@ -137,7 +137,8 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
     for (int i = 0; i < 8; ++i) h.pixdim[i] = f.get<float>(76 + 4 * static_cast<std::size_t>(i));
     const float voxOffset = f.get<float>(108);
     if (!(voxOffset >= 0.0f && voxOffset < 9.0e18f)) {
-      throw Error("vox_offset " + std::to_string(voxOffset) + " is not a byte offset", fileAt(file));
+      throw Error("vox_offset " + std::to_string(voxOffset) + " is not a byte offset",
+                  fileAt(file));
     }
     h.voxOffset = static_cast<std::int64_t>(voxOffset);
     h.slope = f.get<float>(112);
@@ -298,10 +299,10 @@ NiftiFile loadNifti(const fs::path& file) {
   }
   const std::string what = file.string() + ": the header's data size";
   checkedVoxelCount(glm::i64vec3(h.dims[1], h.dims[2], h.dims[3]), VoxelFormat::F32, file.string());
-  const std::uint64_t dataBytes = checkedProduct(
-      {h.dims[1], h.dims[2], h.dims[3], h.dims[4],
-       static_cast<std::int64_t>(detail::storedBytes(h.type))},
-      what);
+  const std::uint64_t dataBytes =
+      checkedProduct({h.dims[1], h.dims[2], h.dims[3], h.dims[4],
+                      static_cast<std::int64_t>(detail::storedBytes(h.type))},
+                     what);
   const std::uint64_t need = checkedSum(static_cast<std::uint64_t>(h.voxOffset), dataBytes, what);
   n.dataFile = pair.image;
   if (h.pair) {
@@ -324,7 +325,9 @@ NiftiFile loadNifti(const fs::path& file) {
 detail::Scaling niftiScaling(const NiftiHeader& h, const fs::path& file,
                              std::vector<std::string>& notes) {
   if (h.slope == 0.0 || !std::isfinite(h.slope)) {
-    if (h.slope != 0.0) notes.push_back("scl_slope is " + std::to_string(h.slope) + ": read unscaled, as nibabel does");
+    if (h.slope != 0.0)
+      notes.push_back("scl_slope is " + std::to_string(h.slope) +
+                      ": read unscaled, as nibabel does");
     return {};
   }
   if (!std::isfinite(h.inter)) {
@@ -482,7 +485,8 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(n), VoxelFormat::F32, file.string());
   const std::uint64_t offset = 1024 + static_cast<std::uint64_t>(symBytes);
   const std::uint64_t need = checkedSum(
-      offset, checkedProduct({n.x, n.y, n.z, static_cast<std::int64_t>(detail::storedBytes(type))}, what),
+      offset,
+      checkedProduct({n.x, n.y, n.z, static_cast<std::int64_t>(detail::storedBytes(type))}, what),
       what);
   auto tooShort = [&](std::uint64_t holds) {
     return Error("holds " + std::to_string(holds) + " bytes, the header needs " +

@@ -155,9 +155,9 @@ std::vector<std::optional<glm::dvec3>> spaceDirections(const NrrdHeader& h, int 
       token += more;
     }
     if (token.front() != '(' || token.back() != ')') {
-      throw Error("'space directions' entries are '(x,y,z)' vectors or 'none', got " +
-                      quoteExcerpt(token),
-                  fileAt(h.file, f->line));
+      throw Error(
+          "'space directions' entries are '(x,y,z)' vectors or 'none', got " + quoteExcerpt(token),
+          fileAt(h.file, f->line));
     }
     std::string inner = token.substr(1, token.size() - 2);
     std::replace(inner.begin(), inner.end(), ',', ' ');
@@ -181,8 +181,8 @@ struct NrrdLayout {
   StoredType type = StoredType::U8;
   int dimension = 3;
   std::vector<std::int64_t> sizes;
-  std::vector<int> spatialAxes;                     // indices into sizes, 2 or 3 of them
-  glm::i64vec3 dims{1};                             // voxflow's x, y, z (z = 1 for 2D)
+  std::vector<int> spatialAxes;  // indices into sizes, 2 or 3 of them
+  glm::i64vec3 dims{1};          // voxflow's x, y, z (z = 1 for 2D)
   AnatomicalFrame frame = AnatomicalFrame::None;
   int spaceDimension = 3;
   std::vector<std::optional<glm::dvec3>> directions;  // per axis, when given
@@ -207,8 +207,8 @@ NrrdLayout nrrdLayout(const NrrdHeader& h) {
                 fileAt(h.file, sizesField.line));
   }
   if (const NrrdField* space = h.find("space")) {
-    l.frame = withErrorContext(fileAt(h.file, space->line),
-                               [&] { return nrrdSpaceFrame(space->value); });
+    l.frame =
+        withErrorContext(fileAt(h.file, space->line), [&] { return nrrdSpaceFrame(space->value); });
     const std::string v = lower(space->value);
     l.spaceDimension = v.find("time") != std::string::npos ? 4 : 3;
     if (l.spaceDimension == 4) {
@@ -224,8 +224,9 @@ NrrdLayout nrrdLayout(const NrrdHeader& h) {
   // The spatial axes: those with a space direction; without directions, all axes but a leading
   // one of a 4D file (a per-voxel "vector" axis).
   for (int i = 0; i < l.dimension; ++i) {
-    const bool spatial = l.directions.empty() ? !(l.dimension == 4 && i == 0)
-                                              : l.directions[static_cast<std::size_t>(i)].has_value();
+    const bool spatial = l.directions.empty()
+                             ? !(l.dimension == 4 && i == 0)
+                             : l.directions[static_cast<std::size_t>(i)].has_value();
     if (spatial) {
       l.spatialAxes.push_back(i);
     } else if (l.sizes[static_cast<std::size_t>(i)] != 1) {
@@ -328,7 +329,8 @@ void placeNrrdVolume(const NrrdHeader& h, const NrrdLayout& l, Volume& volume) {
                     fileAt(h.file, sp->line));
       }
       for (int i = 0; i < n; ++i) {
-        s[static_cast<std::size_t>(i)] = all[static_cast<std::size_t>(l.spatialAxes[static_cast<std::size_t>(i)])];
+        s[static_cast<std::size_t>(i)] =
+            all[static_cast<std::size_t>(l.spatialAxes[static_cast<std::size_t>(i)])];
       }
     }
     glm::dvec3 checked(1.0);
@@ -341,9 +343,9 @@ void placeNrrdVolume(const NrrdHeader& h, const NrrdLayout& l, Volume& volume) {
       axes.push_back(d);
     }
   }
-  const int line = h.find("space directions")  ? h.find("space directions")->line
-                   : h.find("spacings")          ? h.find("spacings")->line
-                                                 : 0;
+  const int line = h.find("space directions") ? h.find("space directions")->line
+                   : h.find("spacings")       ? h.find("spacings")->line
+                                              : 0;
   glm::dvec3 spacing(1.0);
   glm::dmat4 model(1.0);
   for (int i = 0; i < n; ++i) {
@@ -382,8 +384,8 @@ void placeNrrdVolume(const NrrdHeader& h, const NrrdLayout& l, Volume& volume) {
   // NRRD's origin is the centre of the first voxel; voxflow's model matrix places the corner.
   glm::dvec3 corner = origin - 0.5 * (axes[0] + axes[1] + axes[2]);
   if (!o) {
-    corner = -0.5 * (axes[0] * double(l.dims.x) + axes[1] * double(l.dims.y) +
-                     axes[2] * double(l.dims.z));
+    corner = -0.5 *
+             (axes[0] * double(l.dims.x) + axes[1] * double(l.dims.y) + axes[2] * double(l.dims.z));
   }
   model[3] = glm::dvec4(corner, 1.0);
   volume.setModelMatrix(model);
@@ -396,11 +398,11 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   const NrrdLayout layout = nrrdLayout(header);
   std::vector<std::byte> bytes = readNrrdData(header, layout);
   const std::size_t count = checkedVoxelCount(layout.dims, VoxelFormat::F32, file.string());
-  detail::ConvertedVoxels voxels = detail::convertVoxels(
-      bytes.data(), count, layout.type, nrrdBigEndian(header, layout), {}, file);
+  detail::ConvertedVoxels voxels = detail::convertVoxels(bytes.data(), count, layout.type,
+                                                         nrrdBigEndian(header, layout), {}, file);
   std::vector<std::byte>().swap(bytes);
-  auto volume = std::make_shared<Volume>(glm::ivec3(layout.dims), voxels.format,
-                                         std::move(voxels.bytes));
+  auto volume =
+      std::make_shared<Volume>(glm::ivec3(layout.dims), voxels.format, std::move(voxels.bytes));
   placeNrrdVolume(header, layout, *volume);
   SourceDescription& d = volume->mutableSource();
   d.format = "NRRD";
@@ -420,7 +422,8 @@ const char* nrrdSpaceName(const SourceDescription& source) {
   if (source.convertedToVoxflowWorld || source.frame == AnatomicalFrame::RAS) {
     return "right-anterior-superior";
   }
-  return source.frame == AnatomicalFrame::LPS ? "left-posterior-superior" : "left-anterior-superior";
+  return source.frame == AnatomicalFrame::LPS ? "left-posterior-superior"
+                                              : "left-anterior-superior";
 }
 }  // namespace
 

@@ -121,7 +121,8 @@ ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredTyp
   c.bytes.resize(count * 4);
   for (std::size_t i = 0; i < count; ++i) {
     const double v = valueAt(src + i * w, type, swap);
-    const float f = static_cast<float>(scaling.identity() ? v : v * scaling.slope + scaling.intercept);
+    const float f =
+        static_cast<float>(scaling.identity() ? v : v * scaling.slope + scaling.intercept);
     std::memcpy(c.bytes.data() + i * 4, &f, 4);
   }
   return c;

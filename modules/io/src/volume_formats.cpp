@@ -52,7 +52,8 @@ bool isDataHalf(const std::filesystem::path& file) {
 
 std::vector<std::string> volumeFileExtensions() {
   std::vector<std::string> all;
-  for (const VolumeFormat& f : volumeFormats()) all.insert(all.end(), f.extensions.begin(), f.extensions.end());
+  for (const VolumeFormat& f : volumeFormats())
+    all.insert(all.end(), f.extensions.begin(), f.extensions.end());
   return all;
 }
 
@@ -67,7 +68,8 @@ std::string volumeFormatsText() {
     }
     return s;
   };
-  return list("") + "; with the vtk module: " + list("vtk") + "; with the vdb module: " + list("vdb");
+  return list("") + "; with the vtk module: " + list("vtk") +
+         "; with the vdb module: " + list("vdb");
 }
 
 }  // namespace voxflow::io

@@ -17,11 +17,11 @@
 #include "byte_source.hpp"
 #include "header_fields.hpp"
 #include "reader_util.hpp"
-#include "voxflow/io/world_frame.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/modules.hpp"
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/core/workspace.hpp"
+#include "voxflow/io/world_frame.hpp"
 
 namespace voxflow::io {
 
@@ -187,8 +187,9 @@ std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
   } else if (fmt == "float" || fmt == "float32") {
     format = VoxelFormat::F32;
   } else {
-    throw Error("unsupported Format " + quoteExcerpt(fmtText) + " (supported: UCHAR, USHORT, SHORT, FLOAT)",
-                fileAt(file, fmtLine));
+    throw Error(
+        "unsupported Format " + quoteExcerpt(fmtText) + " (supported: UCHAR, USHORT, SHORT, FLOAT)",
+        fileAt(file, fmtLine));
   }
 
   const fs::path raw = file.parent_path() / rawName;
@@ -245,7 +246,9 @@ std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::pat
   namespace fs = std::filesystem;
   // Every format of the table is a frame format (a folder of .vti frames, as a pattern of
   // them; .raw files are the data of .dat frames, not frames).
-  auto isVolumeFile = [](const fs::path& p) { return volumeFormatOf(p) != nullptr && !isDataHalf(p); };
+  auto isVolumeFile = [](const fs::path& p) {
+    return volumeFormatOf(p) != nullptr && !isDataHalf(p);
+  };
   std::vector<fs::path> frames;
   std::error_code ec;
   if (fs::is_directory(spec, ec)) {
@@ -254,8 +257,8 @@ std::vector<std::filesystem::path> sequenceFramePaths(const std::filesystem::pat
     }
     std::sort(frames.begin(), frames.end());
     if (frames.empty()) {
-      throw Error("no volume files in the folder " + spec.string() + " (volume files: " +
-                  volumeFormatsText() + ")");
+      throw Error("no volume files in the folder " + spec.string() +
+                  " (volume files: " + volumeFormatsText() + ")");
     }
     return frames;
   }

@@ -359,8 +359,7 @@ std::vector<glm::vec4> RaycasterBase::prepareClassification(const gl::Context& g
   g.lut->upload(GL_RGBA, GL_FLOAT, lutData.data());
   if (classification.value() != Classification::PreIntegrated) {
     g.prefix.reset();
-  } else if (!g.prefix || g.prefixContext != glctx.identity() ||
-             !(g.prefixTf == tf)) {
+  } else if (!g.prefix || g.prefixContext != glctx.identity() || !(g.prefixTf == tf)) {
     const auto prefix = tf.prefixIntegrals(kPrefixSize);
     g.prefix = std::make_shared<gl::Buffer>(prefix.size() * sizeof(glm::dvec4), prefix.data());
     g.prefixContext = glctx.identity();

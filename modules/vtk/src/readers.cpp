@@ -1,8 +1,8 @@
 #include "voxflow/vtk/readers.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <cctype>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -159,9 +159,9 @@ void checkMetaImageSize(const fs::path& file, std::map<std::string, std::string>
                                   file.string() + ": DimSize");
     }
     if (header.count("ElementNumberOfChannels")) {
-      voxelBytes = checkedProduct(
-          {static_cast<std::int64_t>(voxelBytes), count("ElementNumberOfChannels")},
-          file.string() + ": ElementNumberOfChannels");
+      voxelBytes =
+          checkedProduct({static_cast<std::int64_t>(voxelBytes), count("ElementNumberOfChannels")},
+                         file.string() + ": ElementNumberOfChannels");
     }
     requireMemory(voxelBytes, "the MetaImage '" + file.string() + "' (DimSize " +
                                   quoteExcerpt(header["DimSize"]) + ")");
@@ -219,7 +219,8 @@ void placeMetaImage(Volume& volume, const std::map<std::string, std::string>& he
     for (int c = 0; c < n; ++c) {
       glm::dvec3 axis(0.0);
       for (int r = 0; r < n; ++r) axis[r] = m[static_cast<std::size_t>(n * c + r)];
-      if (!(glm::length(axis) > 1e-9)) throw Error(std::string(key) + " has a zero axis", fileAt(file));
+      if (!(glm::length(axis) > 1e-9))
+        throw Error(std::string(key) + " has a zero axis", fileAt(file));
       axes[c] = glm::normalize(axis);
     }
     oriented = true;
@@ -343,14 +344,15 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
   if (!reader->CanReadFile(file.c_str())) {
     throw Error("not a MetaImage file (no ObjectType/NDims header VTK recognises)", fileAt(file));
   }
-  const int nDims = fields["NDims"].empty() ? 3 : static_cast<int>(numbersOf(fields["NDims"][0])[0]);
+  const int nDims =
+      fields["NDims"].empty() ? 3 : static_cast<int>(numbersOf(fields["NDims"][0])[0]);
   const int channels = header.count("ElementNumberOfChannels")
                            ? static_cast<int>(numbersOf(header.at("ElementNumberOfChannels"))[0])
                            : 1;
   const std::string elementType = header.count("ElementType") ? header.at("ElementType") : "";
   if (channels > 1 || elementType.find("COMPLEX") != std::string::npos) {
-    throw Error("the MetaImage holds " + std::to_string(channels) + " channels of " +
-                    elementType + " per voxel; voxflow reads scalar volumes: extract one "
+    throw Error("the MetaImage holds " + std::to_string(channels) + " channels of " + elementType +
+                    " per voxel; voxflow reads scalar volumes: extract one "
                     "component first",
                 fileAt(file));
   }

@@ -47,8 +47,8 @@ std::string attribute(const std::string& tag, const std::string& name) {
 
 std::size_t typeBytes(const std::string& type) {
   static const std::vector<std::pair<std::string, std::size_t>> sizes = {
-      {"Int8", 1},   {"UInt8", 1},  {"Int16", 2},   {"UInt16", 2},  {"Int32", 4},
-      {"UInt32", 4}, {"Int64", 8},  {"UInt64", 8},  {"Float32", 4}, {"Float64", 8}};
+      {"Int8", 1},   {"UInt8", 1}, {"Int16", 2},  {"UInt16", 2},  {"Int32", 4},
+      {"UInt32", 4}, {"Int64", 8}, {"UInt64", 8}, {"Float32", 4}, {"Float64", 8}};
   for (const auto& [name, bytes] : sizes) {
     if (name == type) return bytes;
   }
@@ -138,10 +138,10 @@ struct VtiHeader {
   // The most one compressed byte can become: zlib's deflate 1032:1, LZ4 255:1; LZMA has no
   // small bound and is held to the memory budget alone.
   double ratio() const {
-    return compressor.empty()                        ? 1.0
-           : compressor == "vtkZLibDataCompressor"   ? 1032.0
-           : compressor == "vtkLZ4DataCompressor"    ? 255.0
-                                                     : 1e300;
+    return compressor.empty()                      ? 1.0
+           : compressor == "vtkZLibDataCompressor" ? 1032.0
+           : compressor == "vtkLZ4DataCompressor"  ? 255.0
+                                                   : 1e300;
   }
 };
 
@@ -222,7 +222,8 @@ void checkBlockHeader(const VtiHeader& h, StreamBytes& stream, std::uint64_t exp
   }
   // VTK's nominal block size may exceed a small array (the last block says what is used); all
   // blocks but the last are full, and VTK allocates one block's buffer.
-  if (blocks > 0) requireMemory(blockSize, what + "'s compression block of '" + file.string() + "'");
+  if (blocks > 0)
+    requireMemory(blockSize, what + "'s compression block of '" + file.string() + "'");
   if (blocks > 0 &&
       (blockSize == 0 || (blocks - 1) > expected / std::max<std::uint64_t>(blockSize, 1))) {
     throw Error(what + ": its block header's " + std::to_string(blocks) + " blocks of " +
@@ -238,8 +239,8 @@ void checkBlockHeader(const VtiHeader& h, StreamBytes& stream, std::uint64_t exp
   }
   if (compressed > stream.capacity()) throw cannotHold(compressed, "its compressed blocks");
   if (static_cast<double>(expected) > h.ratio() * static_cast<double>(compressed) + 64.0) {
-    throw cannotHold(expected, "its data, from " + std::to_string(compressed) +
-                                   " compressed bytes,");
+    throw cannotHold(expected,
+                     "its data, from " + std::to_string(compressed) + " compressed bytes,");
   }
 }
 
@@ -333,7 +334,8 @@ class Messages : public vtkCommand {
     std::string text = static_cast<const char*>(data);
     while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
     if (const auto nl = text.rfind('\n'); nl != std::string::npos) text = text.substr(nl + 1);
-    if (const auto colon = text.find("): "); colon != std::string::npos) text = text.substr(colon + 3);
+    if (const auto colon = text.find("): "); colon != std::string::npos)
+      text = text.substr(colon + 3);
     if (event == vtkCommand::ErrorEvent) errors += (errors.empty() ? "" : "; ") + text;
   }
   std::string errors;

@@ -1,6 +1,7 @@
 #pragma once
-// Perspective or orthographic camera (docs/conventions.md §2). Rays start at the eye (perspective) or on the
-// near plane (orthographic); that start is the origin of the global sample phase (docs/conventions.md §5).
+// Perspective or orthographic camera (docs/conventions.md §2). Rays start at the eye (perspective)
+// or on the near plane (orthographic); that start is the origin of the global sample phase
+// (docs/conventions.md §5).
 #include <glm/glm.hpp>
 
 namespace voxflow {

@@ -1,6 +1,6 @@
 #pragma once
-// The evaluator (docs/conventions.md §4): runs, in topological order, only the processors upstream of a sink
-// and only those invalidated since the last evaluation (by a property change or new input
+// The evaluator (docs/conventions.md §4): runs, in topological order, only the processors upstream
+// of a sink and only those invalidated since the last evaluation (by a property change or new input
 // data), recording wall and GPU time per processor.
 #include <any>
 #include <filesystem>

@@ -1,6 +1,6 @@
 #pragma once
-// 1D piecewise-linear RGBA transfer function over normalised value [0,1] (docs/conventions.md §2, §5).
-// Alpha is opacity per reference length (one voxel of the smallest spacing).
+// 1D piecewise-linear RGBA transfer function over normalised value [0,1] (docs/conventions.md §2,
+// §5). Alpha is opacity per reference length (one voxel of the smallest spacing).
 #include <vector>
 
 #include <glm/glm.hpp>

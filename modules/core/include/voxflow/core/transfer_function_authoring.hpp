@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include <glm/glm.hpp>
 #include <yaml-cpp/yaml.h>
+#include <glm/glm.hpp>
 
 #include "voxflow/core/transfer_function.hpp"
 

@@ -1,6 +1,6 @@
 #pragma once
-// A scalar volume on a regular grid (docs/conventions.md §2). Texture space is [0,1]^3 with voxel centres at
-// (i + 0.5) / dim; `textureToWorld()` maps it to world space.
+// A scalar volume on a regular grid (docs/conventions.md §2). Texture space is [0,1]^3 with voxel
+// centres at (i + 0.5) / dim; `textureToWorld()` maps it to world space.
 #include <array>
 #include <cstddef>
 #include <cstdint>
