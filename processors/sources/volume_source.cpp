@@ -77,11 +77,15 @@ VolumeSource::VolumeSource()
       nonFinite("nonFinite", "Non-finite voxels",
                 {{NonFinite::Error, "error", "stop with an error naming the count"},
                  {NonFinite::Transparent, "transparent", "render NaN/Inf voxels as empty space"}},
-                NonFinite::Error, "What to do with NaN or infinite voxels (f32 data).") {
+                NonFinite::Error, "What to do with NaN or infinite voxels (f32 data)."),
+      component("component", "Component", "",
+                "For files with several values per voxel (vectors, RGB, complex): the component "
+                "index (0, 1, ...) or magnitude; empty for one-component files (several are then "
+                "an error naming the count).") {
   addPort(volume);
   for (Property* p :
        std::initializer_list<Property*>{&mode, &file, &generator, &dimensions, &format, &seed,
-                                        &overrideValueRange, &valueRange, &nonFinite}) {
+                                        &overrideValueRange, &valueRange, &nonFinite, &component}) {
     addProperty(*p);
   }
 }
@@ -92,6 +96,7 @@ VolumeSource::Mode VolumeSource::effectiveMode() const {
 }
 
 void VolumeSource::checkStatically() const {
+  withErrorContext(component.errorContext(), [&] { io::ComponentChoice::parse(component.get()); });
   if (mode.value() == Mode::Generator && !file.get().empty()) {
     throw Error("'file' is set (" + quoteExcerpt(file.get()) +
                     ") but mode is 'generator', which would ignore it: set mode: file (or auto) "
@@ -107,7 +112,9 @@ void VolumeSource::process(EvaluationContext& ctx) {
     if (file.get().empty()) throw Error("mode is 'file' but no file is set", file.errorContext());
     try {
       if (ctx.log) ctx.log("reading " + file.get());
-      v = io::readVolume(file.path());
+      io::ReadOptions options;
+      options.component = io::ComponentChoice::parse(component.get());
+      v = io::readVolume(file.path(), options);
     } catch (const Error& e) {
       throw e.nestedIn(file.errorContext());
     }

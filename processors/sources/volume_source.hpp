@@ -29,6 +29,7 @@ class VolumeSource : public Processor {
   FloatVec2Property valueRange;
   enum class NonFinite { Error, Transparent };
   EnumProperty<NonFinite> nonFinite;
+  StringProperty component;
 };
 
 }  // namespace voxflow

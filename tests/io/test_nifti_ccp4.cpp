@@ -465,3 +465,40 @@ TEST(Ccp4Reader, TheOriginFieldPlacesTheMap) {
   EXPECT_NEAR(glm::length(first - glm::dvec3(12.5, -3.0, 40.0)), 0.0, 1e-6);
   EXPECT_NEAR(glm::length(voxelWorld(*v, {1, 0, 0}) - first - glm::dvec3(0.5, 0, 0)), 0.0, 1e-6);
 }
+
+// A vector NIfTI (dim[5] components, planes of x y z t each): the source's 'component' picks
+// one or their magnitude; without a choice it is an error naming the count.
+TEST(NiftiReader, VectorComponentsAreChosenNotCut) {
+  const fs::path dir = tmpDir();
+  NiftiSpec s;
+  s.dims[0] = 5;
+  s.type = 16;  // float32
+  s.bitpix = 32;
+  std::vector<float> values(24 * 2);
+  for (int i = 0; i < 24; ++i) {
+    values[static_cast<std::size_t>(i)] = 3.0f * i;        // component 0
+    values[static_cast<std::size_t>(24 + i)] = 4.0f * i;   // component 1
+  }
+  std::vector<std::byte> data(values.size() * 4);
+  std::memcpy(data.data(), values.data(), data.size());
+  auto bytes = nifti(s, data);
+  const std::int16_t components = 2;
+  std::memcpy(bytes.data() + 40 + 2 * 5, &components, 2);  // dim[5]
+  writeFile(dir / "vectors.nii", bytes);
+  const std::string m = [&] {
+    try {
+      io::readVolume(dir / "vectors.nii");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  EXPECT_NE(m.find("2 components per voxel"), std::string::npos) << m;
+  io::ReadOptions second;
+  second.component = io::ComponentChoice::parse("1");
+  EXPECT_EQ(io::readVolume(dir / "vectors.nii", second)->voxelAsDouble(5), 20.0);
+  io::ReadOptions magnitude;
+  magnitude.component = io::ComponentChoice::parse("magnitude");
+  EXPECT_FLOAT_EQ(static_cast<float>(io::readVolume(dir / "vectors.nii", magnitude)->voxelAsDouble(5)),
+                  25.0f);
+}

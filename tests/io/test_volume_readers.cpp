@@ -250,7 +250,8 @@ TEST(VolumeReaders, NrrdTypesTwoDimensionalImagesAndVectorAxes) {
                        "space: RAS\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n") +
                 std::string(12, 'x'));
   const std::string m = errorMessage([&] { io::readVolume(dir / "rgb.nrrd"); });
-  EXPECT_NE(m.find("3 values per voxel"), std::string::npos) << m;
+  EXPECT_NE(m.find("3 components per voxel"), std::string::npos) << m;
+  EXPECT_NE(m.find("'component'"), std::string::npos) << m;
   EXPECT_NE(m.find("rgb.nrrd"), std::string::npos) << m;
   // A leading axis of one value is a scalar volume.
   writeFile(dir / "one.nrrd",
@@ -258,4 +259,48 @@ TEST(VolumeReaders, NrrdTypesTwoDimensionalImagesAndVectorAxes) {
                        "space: RAS\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n") +
                 std::string(4, 'x'));
   EXPECT_EQ(io::readVolume(dir / "one.nrrd")->dimensions(), glm::ivec3(2, 2, 1));
+}
+
+// Several values per voxel become one scalar only as the source's 'component' says: an index
+// (its type kept) or the magnitude, from interleaved (first axis) or planar (last axis) NRRD
+// components; an index beyond the components, or a choice on a scalar file, is an error.
+TEST(VolumeReaders, ComponentsArePickedOrTheirMagnitudeTaken) {
+  TempDir dir;
+  auto bytesOf = [](const std::vector<std::int16_t>& v) {
+    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * 2);
+  };
+  // 2 x 1 x 1 voxels of (3, 4, 12) and (-6, 8, 0).
+  writeFile(dir / "interleaved.nrrd",
+            nrrdHeader("short", "3 2 1 1", "space: RAS\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n") +
+                bytesOf({3, 4, 12, -6, 8, 0}));
+  writeFile(dir / "planar.nrrd",
+            nrrdHeader("short", "2 1 1 3", "space: RAS\nspace directions: (1,0,0) (0,1,0) (0,0,1) none\n") +
+                bytesOf({3, -6, 4, 8, 12, 0}));
+  for (const char* name : {"interleaved.nrrd", "planar.nrrd"}) {
+    SCOPED_TRACE(name);
+    io::ReadOptions second;
+    second.component = io::ComponentChoice::parse("1");
+    auto v = io::readVolume(dir / name, second);
+    EXPECT_EQ(v->format(), VoxelFormat::I16);
+    EXPECT_EQ(v->voxelAsDouble(0), 4.0);
+    EXPECT_EQ(v->voxelAsDouble(1), 8.0);
+    EXPECT_EQ(v->source().components, 3);
+    io::ReadOptions magnitude;
+    magnitude.component = io::ComponentChoice::parse("magnitude");
+    auto m = io::readVolume(dir / name, magnitude);
+    EXPECT_EQ(m->format(), VoxelFormat::F32);
+    EXPECT_FLOAT_EQ(static_cast<float>(m->voxelAsDouble(0)), 13.0f);
+    EXPECT_FLOAT_EQ(static_cast<float>(m->voxelAsDouble(1)), 10.0f);
+    io::ReadOptions beyond;
+    beyond.component = io::ComponentChoice::parse("3");
+    EXPECT_NE(errorMessage([&] { io::readVolume(dir / name, beyond); }).find("0 to 2"),
+              std::string::npos);
+  }
+  EXPECT_THROW(io::ComponentChoice::parse("red"), Error);
+  writeFile(dir / "scalar.nrrd", nrrdHeader("uchar", "2 1 1", "") + "ab");
+  io::ReadOptions magnitude;
+  magnitude.component = io::ComponentChoice::parse("magnitude");
+  EXPECT_NE(errorMessage([&] { io::readVolume(dir / "scalar.nrrd", magnitude); })
+                .find("one component"),
+            std::string::npos);
 }

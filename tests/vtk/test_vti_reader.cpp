@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -331,6 +332,13 @@ TEST(VtiReader, SizesTheFileCannotHoldAreRefusedBeforeVtkAllocates) {
     ASSERT_EQ(v->Write(), 1);
     const std::string m = failure(dir / "vectors.vti");
     EXPECT_NE(m.find("3 components"), std::string::npos) << m;
+    // With a choice: a component, or the magnitude (sqrt 3).
+    io::ReadOptions pick;
+    pick.component = io::ComponentChoice::parse("2");
+    EXPECT_EQ(io::readVolume(dir / "vectors.vti", pick)->voxelAsDouble(0), 1.0);
+    pick.component = io::ComponentChoice::parse("magnitude");
+    EXPECT_FLOAT_EQ(static_cast<float>(io::readVolume(dir / "vectors.vti", pick)->voxelAsDouble(7)),
+                    std::sqrt(3.0f));
   }
 }
 

@@ -182,9 +182,9 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
           "dim[" + std::to_string(i) + "] = " + std::to_string(h.dims[i]) + " is not positive",
           fileAt(file));
   }
-  for (int i = 5; i <= 7; ++i) {
+  for (int i = 6; i <= 7; ++i) {
     if (h.dims[i] != 1)
-      throw Error("5D to 7D NIfTI data is not supported (dim[" + std::to_string(i) +
+      throw Error("6D and 7D NIfTI data is not supported (dim[" + std::to_string(i) +
                       "] = " + std::to_string(h.dims[i]) + ")",
                   fileAt(file));
   }
@@ -300,7 +300,7 @@ NiftiFile loadNifti(const fs::path& file) {
   const std::string what = file.string() + ": the header's data size";
   checkedVoxelCount(glm::i64vec3(h.dims[1], h.dims[2], h.dims[3]), VoxelFormat::F32, file.string());
   const std::uint64_t dataBytes =
-      checkedProduct({h.dims[1], h.dims[2], h.dims[3], h.dims[4],
+      checkedProduct({h.dims[1], h.dims[2], h.dims[3], h.dims[4], h.dims[5],
                       static_cast<std::int64_t>(detail::storedBytes(h.type))},
                      what);
   const std::uint64_t need = checkedSum(static_cast<std::uint64_t>(h.voxOffset), dataBytes, what);
@@ -342,7 +342,8 @@ detail::Scaling niftiScaling(const NiftiHeader& h, const fs::path& file,
   return {h.slope, h.inter};
 }
 
-std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path& file) {
+std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path& file,
+                                   const ComponentChoice& choice) {
   const NiftiHeader& h = n.header;
   if (frame < 0 || frame >= h.dims[4]) {
     throw Error("frame " + std::to_string(frame) + " of " + std::to_string(h.dims[4]),
@@ -356,10 +357,16 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   source.frames = static_cast<int>(h.dims[4]);
   const glm::i64vec3 dims(h.dims[1], h.dims[2], h.dims[3]);
   const std::size_t count = checkedVoxelCount(dims, VoxelFormat::F32, file.string());
+  // Components (dim[5], a vector intent) are the slowest axis: planes of x y z t each.
+  const int components = static_cast<int>(h.dims[5]);
+  source.components = components;
+  const std::size_t componentStride = count * static_cast<std::size_t>(h.dims[4]);
   const std::byte* src = n.bytes.data() + h.voxOffset +
                          static_cast<std::size_t>(frame) * count * detail::storedBytes(h.type);
   const detail::Scaling scaling = niftiScaling(h, file, source.notes);
-  detail::ConvertedVoxels c = detail::convertVoxels(src, count, h.type, h.swap, scaling, file);
+  if (components > 1) source.notes.push_back(choice.describe(components));
+  detail::ConvertedVoxels c = detail::convertComponent(src, count, components, 1, componentStride,
+                                                       h.type, h.swap, scaling, choice, file);
   auto volume = std::make_shared<Volume>(glm::ivec3(dims), c.format, std::move(c.bytes));
   // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
   // columns the unit axis directions, the spacings their lengths.
@@ -388,8 +395,9 @@ bool isNiftiFile(const fs::path& file) {
   return detail::hasSuffix(file, ".nii") || detail::hasSuffix(file, ".nii.gz") || isPairName(file);
 }
 
-std::shared_ptr<Volume> readNiftiVolume(const fs::path& file, int frame) {
-  return niftiFrame(loadNifti(file), frame, file);
+std::shared_ptr<Volume> readNiftiVolume(const fs::path& file, int frame,
+                                        const ReadOptions& options) {
+  return niftiFrame(loadNifti(file), frame, file, options.component);
 }
 
 int niftiFrameCount(const fs::path& file) {
@@ -403,7 +411,7 @@ NiftiSequence::NiftiSequence(const fs::path& file) : file_(file) {
 }
 
 std::shared_ptr<Volume> NiftiSequence::frame(int f) const {
-  auto volume = niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_);
+  auto volume = niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_, {});
   toVoxflowWorld(*volume);
   return volume;
 }

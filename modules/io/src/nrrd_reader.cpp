@@ -182,6 +182,8 @@ struct NrrdLayout {
   int dimension = 3;
   std::vector<std::int64_t> sizes;
   std::vector<int> spatialAxes;  // indices into sizes, 2 or 3 of them
+  int components = 1;                 // values per voxel: the size of a non-spatial axis
+  bool componentsInterleaved = true;  // that axis is the first (else the last)
   glm::i64vec3 dims{1};          // voxflow's x, y, z (z = 1 for 2D)
   AnatomicalFrame frame = AnatomicalFrame::None;
   int spaceDimension = 3;
@@ -227,14 +229,20 @@ NrrdLayout nrrdLayout(const NrrdHeader& h) {
     const bool spatial = l.directions.empty()
                              ? !(l.dimension == 4 && i == 0)
                              : l.directions[static_cast<std::size_t>(i)].has_value();
+    const std::int64_t size = l.sizes[static_cast<std::size_t>(i)];
     if (spatial) {
       l.spatialAxes.push_back(i);
-    } else if (l.sizes[static_cast<std::size_t>(i)] != 1) {
-      throw Error("axis " + std::to_string(i) + " holds " +
-                      std::to_string(l.sizes[static_cast<std::size_t>(i)]) +
-                      " values per voxel (a vector, colour or time axis); voxflow reads scalar "
-                      "volumes: extract one component first",
-                  fileAt(h.file, sizesField.line));
+    } else if (size != 1) {
+      // One axis of components, first (interleaved) or last (planar); the source's
+      // 'component' picks one or their magnitude.
+      if (l.components != 1 || (i != 0 && i != l.dimension - 1) || size > 65536) {
+        throw Error("axis " + std::to_string(i) + " holds " + std::to_string(size) +
+                        " values per voxel; voxflow reads one axis of components, the first or "
+                        "the last",
+                    fileAt(h.file, sizesField.line));
+      }
+      l.components = static_cast<int>(size);
+      l.componentsInterleaved = i == 0;
     }
   }
   if (l.spatialAxes.size() < 2 || l.spatialAxes.size() > 3 ||
@@ -286,7 +294,8 @@ std::vector<std::byte> readNrrdData(const NrrdHeader& h, const NrrdLayout& l) {
   }
   const std::uint64_t count = checkedVoxelCount(l.dims, VoxelFormat::F32, h.file.string());
   const std::uint64_t expected = checkedProduct(
-      {static_cast<std::int64_t>(count), static_cast<std::int64_t>(detail::storedBytes(l.type))},
+      {static_cast<std::int64_t>(count), static_cast<std::int64_t>(l.components),
+       static_cast<std::int64_t>(detail::storedBytes(l.type))},
       h.file.string());
   return detail::readVoxelBytes(
       dataFile, h.file,
@@ -393,13 +402,19 @@ void placeNrrdVolume(const NrrdHeader& h, const NrrdLayout& l, Volume& volume) {
 
 }  // namespace
 
-std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
+std::shared_ptr<Volume> readNrrdVolume(const fs::path& file, const ReadOptions& options) {
   const NrrdHeader header = parseNrrdHeader(file);
   const NrrdLayout layout = nrrdLayout(header);
+  if (layout.components > 1 && options.component.kind == ComponentChoice::Kind::Scalar) {
+    throw options.component.needsChoice(layout.components, file.string());
+  }
   std::vector<std::byte> bytes = readNrrdData(header, layout);
   const std::size_t count = checkedVoxelCount(layout.dims, VoxelFormat::F32, file.string());
-  detail::ConvertedVoxels voxels = detail::convertVoxels(bytes.data(), count, layout.type,
-                                                         nrrdBigEndian(header, layout), {}, file);
+  const std::size_t n = static_cast<std::size_t>(layout.components);
+  detail::ConvertedVoxels voxels = detail::convertComponent(
+      bytes.data(), count, layout.components, layout.componentsInterleaved ? n : 1,
+      layout.componentsInterleaved ? 1 : count, layout.type, nrrdBigEndian(header, layout), {},
+      options.component, file);
   std::vector<std::byte>().swap(bytes);
   auto volume =
       std::make_shared<Volume>(glm::ivec3(layout.dims), voxels.format, std::move(voxels.bytes));
@@ -409,6 +424,8 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file) {
   d.reader = "voxflow";
   d.storedType = detail::toString(layout.type);
   d.frame = layout.frame;
+  d.components = layout.components;
+  if (layout.components > 1) d.notes.push_back(options.component.describe(layout.components));
   if (layout.spatialAxes.size() == 2) d.notes.push_back("a 2D image, read as one slice");
   volume->computeRanges();
   return volume;

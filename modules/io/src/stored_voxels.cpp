@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cmath>
 #include <cstring>
 
 #include "voxflow/core/error.hpp"
@@ -124,6 +125,49 @@ ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredTyp
     const float f =
         static_cast<float>(scaling.identity() ? v : v * scaling.slope + scaling.intercept);
     std::memcpy(c.bytes.data() + i * 4, &f, 4);
+  }
+  return c;
+}
+
+ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int components,
+                                 std::size_t voxelStride, std::size_t componentStride,
+                                 StoredType type, bool swap, Scaling scaling,
+                                 const ComponentChoice& choice, const std::filesystem::path& file) {
+  using Kind = ComponentChoice::Kind;
+  if (components == 1) return convertVoxels(src, count, type, swap, scaling, file);
+  if (choice.kind == Kind::Scalar) throw choice.needsChoice(components, file.string());
+  if (choice.kind == Kind::Index && choice.index >= components) {
+    throw Error("'component' is " + std::to_string(choice.index) + " but the file holds " +
+                    std::to_string(components) + " components per voxel (0 to " +
+                    std::to_string(components - 1) + ")",
+                fileContext(file.string()));
+  }
+  const std::size_t w = storedBytes(type);
+  if (choice.kind == Kind::Index) {
+    requireMemory(checkedProduct({static_cast<std::int64_t>(count), static_cast<std::int64_t>(w)},
+                                 file.string()),
+                  "component " + std::to_string(choice.index) + " of '" + file.string() + "'");
+    std::vector<std::byte> gathered(count * w);
+    const std::size_t offset = static_cast<std::size_t>(choice.index) * componentStride;
+    for (std::size_t v = 0; v < count; ++v) {
+      std::memcpy(gathered.data() + v * w, src + (v * voxelStride + offset) * w, w);
+    }
+    return convertVoxels(gathered.data(), count, type, swap, scaling, file);
+  }
+  requireMemory(checkedProduct({static_cast<std::int64_t>(count), 4}, file.string()),
+                "the magnitude of '" + file.string() + "'");
+  ConvertedVoxels c;
+  c.format = VoxelFormat::F32;
+  c.bytes.resize(count * 4);
+  for (std::size_t v = 0; v < count; ++v) {
+    double sum = 0.0;
+    for (int k = 0; k < components; ++k) {
+      const double x = valueAt(src + (v * voxelStride + static_cast<std::size_t>(k) * componentStride) * w,
+                               type, swap) * scaling.slope + scaling.intercept;
+      sum += x * x;
+    }
+    const float f = static_cast<float>(std::sqrt(sum));
+    std::memcpy(c.bytes.data() + v * 4, &f, 4);
   }
   return c;
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "voxflow/core/volume.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io::detail {
 
@@ -31,5 +32,14 @@ struct ConvertedVoxels {
 // says. Checks the memory budget first; `file` names the source in errors.
 ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredType type, bool swap,
                               Scaling scaling, const std::filesystem::path& file);
+
+// One scalar per voxel from voxels of `components` values: voxel v's component c is the value
+// at src + (v * voxelStride + c * componentStride) * storedBytes(type). `choice` picks a
+// component (its type kept as convertVoxels keeps it) or the magnitude (f32); Scalar is an
+// error naming the count.
+ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int components,
+                                 std::size_t voxelStride, std::size_t componentStride,
+                                 StoredType type, bool swap, Scaling scaling,
+                                 const ComponentChoice& choice, const std::filesystem::path& file);
 
 }  // namespace voxflow::io::detail

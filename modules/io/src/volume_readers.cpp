@@ -82,26 +82,28 @@ bool isDicomSeriesFolder(const fs::path& path) {
 }
 
 namespace {
-std::shared_ptr<Volume> readInFileFrame(const fs::path& file) {
+using Reader = std::shared_ptr<Volume> (*)(const fs::path&, const ReadOptions&);
+std::shared_ptr<Volume> readInFileFrame(const fs::path& file, const ReadOptions& options) {
   const std::string ext = lower(file.extension().string());
-  // The built-in readers, by the format table (volume_formats.hpp).
-  static const std::map<std::string, std::shared_ptr<Volume> (*)(const fs::path&)> builtIn = {
-      {"Inviwo .dat + raw", readDatVolume},
+  // The built-in readers, by the format table (volume_formats.hpp); the readers of one
+  // component ignore the options (readVolume checks a choice against the components).
+  static const std::map<std::string, Reader> builtIn = {
+      {"Inviwo .dat + raw", [](const fs::path& f, const ReadOptions&) { return readDatVolume(f); }},
       {"NRRD", readNrrdVolume},
-      {"NIfTI-1/2", [](const fs::path& f) { return readNiftiVolume(f); }},
-      {"CCP4/MRC", readCcp4Volume},
-      {"TIFF stack", readTiffStack},
-      {"NanoVDB", readNanoVdbVolume}};
+      {"NIfTI-1/2", [](const fs::path& f, const ReadOptions& o) { return readNiftiVolume(f, 0, o); }},
+      {"CCP4/MRC", [](const fs::path& f, const ReadOptions&) { return readCcp4Volume(f); }},
+      {"TIFF stack", [](const fs::path& f, const ReadOptions&) { return readTiffStack(f); }},
+      {"NanoVDB", [](const fs::path& f, const ReadOptions&) { return readNanoVdbVolume(f); }}};
   if (const VolumeFormat* f = volumeFormatOf(file); f && f->module.empty()) {
     const auto reader = builtIn.find(f->name);
     if (reader == builtIn.end()) throw Error("no reader for " + f->name, fileAt(file));
-    return reader->second(file);
+    return reader->second(file, options);
   }
   if (isTiffStack(file)) return readTiffStack(file);
   // A module's reader: its errors say which reader it was.
   auto viaModule = [&](const VolumeReader& r) {
     try {
-      return r.read(file);
+      return r.read(file, options);
     } catch (const Error& e) {
       throw Error(e.message() + " (" + r.name + " reader)", e.context(), e.kind());
     }
@@ -119,9 +121,54 @@ std::shared_ptr<Volume> readInFileFrame(const fs::path& file) {
 }
 }  // namespace
 
-std::shared_ptr<Volume> readVolume(const fs::path& file) {
-  std::shared_ptr<Volume> volume = readInFileFrame(file);
+ComponentChoice ComponentChoice::parse(const std::string& text) {
+  ComponentChoice c;
+  if (text.empty()) return c;
+  if (text == "magnitude") {
+    c.kind = Kind::Magnitude;
+    return c;
+  }
+  std::size_t used = 0;
+  int index = -1;
+  try {
+    index = std::stoi(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || index < 0) {
+    throw Error("'component' is empty (one-component files), a component index (0, 1, ...) or "
+                "magnitude, got " + quoteExcerpt(text));
+  }
+  c.kind = Kind::Index;
+  c.index = index;
+  return c;
+}
+
+std::string ComponentChoice::describe(int components) const {
+  return kind == Kind::Magnitude ? "the magnitude of " + std::to_string(components) + " components"
+                                 : "component " + std::to_string(index) + " of " +
+                                       std::to_string(components);
+}
+
+Error ComponentChoice::needsChoice(int components, const std::string& where) const {
+  return Error(where + " holds " + std::to_string(components) +
+               " components per voxel; voxflow renders one scalar: set the source's 'component' "
+               "to an index (0 to " + std::to_string(components - 1) + ") or magnitude");
+}
+
+std::shared_ptr<Volume> readVolume(const fs::path& file, const ReadOptions& options) {
+  std::shared_ptr<Volume> volume = readInFileFrame(file, options);
   SourceDescription& source = volume->mutableSource();
+  const ComponentChoice& choice = options.component;
+  if (source.components == 1 && choice.kind != ComponentChoice::Kind::Scalar &&
+      !(choice.kind == ComponentChoice::Kind::Index && choice.index == 0)) {
+    throw Error("'component' is " +
+                    std::string(choice.kind == ComponentChoice::Kind::Magnitude
+                                    ? "magnitude"
+                                    : std::to_string(choice.index)) +
+                    " but the file holds one component per voxel",
+                fileAt(file));
+  }
   if (source.format.empty()) {
     const VolumeFormat* f = volumeFormatOf(file);
     source.format = f ? f->name : isTiffStack(file) ? "TIFF stack" : "DICOM";

@@ -116,7 +116,9 @@ void registerReaders() {
                                 c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
                               return e == ".vdb";
                             },
-                            [](const fs::path& f) { return readOpenVdbVolume(f); }});
+                            [](const fs::path& f, const io::ReadOptions&) {
+                              return readOpenVdbVolume(f);
+                            }});
 }
 
 }  // namespace voxflow::vdb

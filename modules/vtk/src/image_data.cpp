@@ -14,6 +14,7 @@
 #include <vtkUnsignedShortArray.h>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 
 namespace voxflow::vtk {
 
@@ -97,6 +98,37 @@ std::shared_ptr<Volume> volumeFromImageData(vtkImageData* image, int component,
   volume->setModelMatrix(model);
   volume->computeRanges();
   return volume;
+}
+
+std::shared_ptr<Volume> volumeFromImageData(vtkImageData* image, const io::ComponentChoice& choice,
+                                            const char* arrayName) {
+  if (!image) throw Error("no vtkImageData given");
+  vtkDataArray* array =
+      arrayName ? image->GetPointData()->GetArray(arrayName) : image->GetPointData()->GetScalars();
+  const int n = array ? array->GetNumberOfComponents() : 1;
+  using Kind = io::ComponentChoice::Kind;
+  if (n == 1 || choice.kind == Kind::Index) {
+    if (n > 1 && choice.index >= n) {
+      throw Error("'component' is " + std::to_string(choice.index) + " but the array holds " +
+                  std::to_string(n) + " components (0 to " + std::to_string(n - 1) + ")");
+    }
+    return volumeFromImageData(image, n == 1 ? 0 : choice.index, arrayName);
+  }
+  if (choice.kind == Kind::Scalar) throw choice.needsChoice(n, "the array");
+  // The magnitude, as a float array on the same grid.
+  const vtkIdType count = array->GetNumberOfTuples();
+  requireMemory(static_cast<std::uint64_t>(count) * 4, "the magnitude of the array");
+  auto magnitude = vtkSmartPointer<vtkFloatArray>::New();
+  magnitude->SetNumberOfTuples(count);
+  for (vtkIdType i = 0; i < count; ++i) {
+    double sum = 0.0;
+    for (int k = 0; k < n; ++k) sum += array->GetComponent(i, k) * array->GetComponent(i, k);
+    magnitude->SetValue(i, static_cast<float>(std::sqrt(sum)));
+  }
+  auto copy = vtkSmartPointer<vtkImageData>::New();
+  copy->CopyStructure(image);
+  copy->GetPointData()->SetScalars(magnitude);
+  return volumeFromImageData(copy, 0, nullptr);
 }
 
 vtkSmartPointer<vtkImageData> imageDataFromVolume(std::shared_ptr<const Volume> volume) {

@@ -270,7 +270,7 @@ std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
   return volume;
 }
 
-std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
+std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file, const io::ReadOptions& options) {
   requireFile(file);
   // Our own look at the whole header first (up to ElementDataFile, as metaio reads it, not
   // only the leading "Key = value" lines): metaio copies every key into a 255-byte field name
@@ -350,20 +350,24 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file) {
                            ? static_cast<int>(numbersOf(header.at("ElementNumberOfChannels"))[0])
                            : 1;
   const std::string elementType = header.count("ElementType") ? header.at("ElementType") : "";
-  if (channels > 1 || elementType.find("COMPLEX") != std::string::npos) {
-    throw Error("the MetaImage holds " + std::to_string(channels) + " channels of " + elementType +
-                    " per voxel; voxflow reads scalar volumes: extract one "
-                    "component first",
-                fileAt(file));
+  if (channels > 1 && options.component.kind == io::ComponentChoice::Kind::Scalar) {
+    throw options.component.needsChoice(channels, file.string() + " (" + elementType + ")");
   }
   reader->SetFileName(file.c_str());
-  auto volume = convert(runReader(reader.Get(), file, "MetaImage"), file);
+  std::shared_ptr<Volume> volume;
+  try {
+    volume = volumeFromImageData(runReader(reader.Get(), file, "MetaImage"), options.component);
+  } catch (const Error& e) {
+    throw e.nestedIn(fileAt(file));
+  }
   placeMetaImage(*volume, header, nDims, file);
   SourceDescription& d = volume->mutableSource();
   d.format = "MetaImage";
   d.reader = "VTK vtkMetaImageReader";
   d.storedType = elementType;
   d.frame = AnatomicalFrame::LPS;  // ITK writes MetaImage geometry in DICOM's patient frame
+  d.components = channels;
+  if (channels > 1) d.notes.push_back(options.component.describe(channels));
   if (nDims == 2) d.notes.push_back("a 2D image, read as one slice");
   return volume;
 }
@@ -496,9 +500,9 @@ void registerReaders() {
     for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return e;
   };
-  io::registerVolumeReader({"legacy VTK (VTK)",
-                            [ext](const fs::path& f) { return ext(f) == ".vtk"; },
-                            readLegacyVtkVolume});
+  io::registerVolumeReader(
+      {"legacy VTK (VTK)", [ext](const fs::path& f) { return ext(f) == ".vtk"; },
+       [](const fs::path& f, const io::ReadOptions&) { return readLegacyVtkVolume(f); }});
   io::registerVolumeReader({"VTK XML image data (VTK)",
                             [ext](const fs::path& f) { return ext(f) == ".vti"; }, readVtiVolume});
   io::registerVolumeReader(
@@ -507,7 +511,7 @@ void registerReaders() {
   io::registerVolumeReader(
       {"DICOM (VTK)",
        [ext](const fs::path& f) { return ext(f) == ".dcm" || io::isDicomSeriesFolder(f); },
-       readDicomVolume});
+       [](const fs::path& f, const io::ReadOptions&) { return readDicomVolume(f); }});
 }
 
 }  // namespace voxflow::vtk

@@ -366,7 +366,7 @@ vtkSmartPointer<vtkImageData> cellCentres(vtkImageData* image, vtkDataArray* cel
 
 }  // namespace
 
-std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
+std::shared_ptr<Volume> readVtiVolume(const fs::path& file, const io::ReadOptions& options) {
   checkVtiSizes(file);
   vtkNew<vtkXMLImageDataReader> reader;
   vtkNew<Messages> messages;
@@ -393,18 +393,17 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
   if (cellData) array = cells->GetScalars() ? cells->GetScalars() : cells->GetArray(0);
   if (!array) throw Error("the image has no point or cell data arrays", fileAt(file));
   const std::string name = array->GetName() ? array->GetName() : "";
-  if (array->GetNumberOfComponents() != 1) {
-    throw Error("the array " + quoteExcerpt(name) + " holds " +
-                    std::to_string(array->GetNumberOfComponents()) +
-                    " components per voxel; voxflow reads scalar volumes: extract one "
-                    "component first",
-                fileAt(file));
+  const int components = array->GetNumberOfComponents();
+  if (components > 1 && options.component.kind == io::ComponentChoice::Kind::Scalar) {
+    throw options.component.needsChoice(
+        components, file.string() + " (the array " + quoteExcerpt(name) + ")");
   }
   vtkSmartPointer<vtkImageData> source = image;
   if (cellData) source = cellCentres(image, array);
   std::shared_ptr<Volume> volume;
   try {
-    volume = volumeFromImageData(source, 0, nullptr);
+    volume = volumeFromImageData(source, options.component,
+                                 cellData || name.empty() ? nullptr : name.c_str());
   } catch (const Error& e) {
     throw e.nestedIn(fileAt(file));
   }
@@ -415,6 +414,7 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file) {
   d.components = array->GetNumberOfComponents();
   if (!name.empty()) d.notes.push_back("the array '" + name + "'");
   if (cellData) d.notes.push_back("cell data, read as point data at the cell centres");
+  if (components > 1) d.notes.push_back(options.component.describe(components));
   return volume;
 }
 

@@ -7,9 +7,30 @@
 #include <string>
 #include <vector>
 
+#include "voxflow/core/error.hpp"
 #include "voxflow/core/volume.hpp"
 
 namespace voxflow::io {
+
+// Which value of a voxel with several components (a vector field, an RGB image, a complex
+// MetaImage) becomes the volume's scalar: none (the file must hold one component; several are
+// an error naming the count), one component by index, or the magnitude (f32).
+struct ComponentChoice {
+  enum class Kind { Scalar, Index, Magnitude };
+  Kind kind = Kind::Scalar;
+  int index = 0;
+  // "" (scalar), "0", "1", ... or "magnitude"; throws voxflow::Error otherwise.
+  static ComponentChoice parse(const std::string& text);
+  // "component 2 of 3", "the magnitude of 3 components"
+  std::string describe(int components) const;
+  // The error for a file of `components` components when none was chosen.
+  Error needsChoice(int components, const std::string& where) const;
+  bool operator==(const ComponentChoice&) const = default;
+};
+
+struct ReadOptions {
+  ComponentChoice component;
+};
 
 // Chooses the reader by the format table (voxflow/io/volume_formats.hpp; a folder: TIFF slices
 // or a DICOM series), then among the readers modules added. Formats of the optional vtk module
@@ -17,13 +38,14 @@ namespace voxflow::io {
 // optional vdb module (OpenVDB .vdb) load that module on first use (voxflow/core/modules.hpp).
 // The volume comes in voxflow's world frame (docs/conventions.md §8: io::toVoxflowWorld) with
 // a SourceDescription of what was read; the format readers below return the file's own frame.
-std::shared_ptr<Volume> readVolume(const std::filesystem::path& file);
+std::shared_ptr<Volume> readVolume(const std::filesystem::path& file,
+                                   const ReadOptions& options = {});
 
 // A reader an optional module adds at run time.
 struct VolumeReader {
   std::string name;  // e.g. "MetaImage (VTK)", named in the reader's error messages
   std::function<bool(const std::filesystem::path&)> accepts;
-  std::function<std::shared_ptr<Volume>(const std::filesystem::path&)> read;
+  std::function<std::shared_ptr<Volume>(const std::filesystem::path&, const ReadOptions&)> read;
 };
 void registerVolumeReader(VolumeReader reader);
 // Whether `file` is a DICOM file (by extension or the "DICM" preamble), and whether `path` is a
@@ -31,14 +53,16 @@ void registerVolumeReader(VolumeReader reader);
 bool isDicomFile(const std::filesystem::path& file);
 bool isDicomSeriesFolder(const std::filesystem::path& path);
 std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file);
-std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file);
+std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file,
+                                       const ReadOptions& options = {});
 
 // NIfTI-1 and NIfTI-2 (.nii, .nii.gz; single-file, either byte order): the sform (else the
 // qform, else the spacings) becomes spacing and model matrix, in the file's world (mm, RAS);
 // scl_slope/scl_inter and data types voxflow does not store (int8, int32, uint32, float64) give
 // f32 voxels. A 4D file holds frames: `frame` picks one (0 for VolumeSource).
 bool isNiftiFile(const std::filesystem::path& file);
-std::shared_ptr<Volume> readNiftiVolume(const std::filesystem::path& file, int frame = 0);
+std::shared_ptr<Volume> readNiftiVolume(const std::filesystem::path& file, int frame = 0,
+                                        const ReadOptions& options = {});
 int niftiFrameCount(const std::filesystem::path& file);
 // A 4D NIfTI file read (and decompressed) once, its frames handed out on demand.
 class NiftiSequence {

@@ -8,6 +8,7 @@
 #include <vtkSmartPointer.h>
 
 #include "voxflow/core/volume.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 class vtkImageData;
 
@@ -18,6 +19,11 @@ namespace voxflow::vtk {
 // reference to the array); other types and components are converted to f32. Throws
 // voxflow::Error for images without point scalars, empty extents or non-positive spacing.
 std::shared_ptr<Volume> volumeFromImageData(vtkImageData* image, int component = 0,
+                                            const char* arrayName = nullptr);
+
+// The same for a file's array of any number of components: `choice` picks one component or
+// their magnitude (f32); a Scalar choice with several components is an error naming the count.
+std::shared_ptr<Volume> volumeFromImageData(vtkImageData* image, const io::ComponentChoice& choice,
                                             const char* arrayName = nullptr);
 
 // `volume` as vtkImageData whose scalars point at the volume's voxels (no copy; the array keeps

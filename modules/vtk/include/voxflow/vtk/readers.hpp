@@ -7,11 +7,13 @@
 #include <memory>
 
 #include "voxflow/core/volume.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::vtk {
 
 std::shared_ptr<Volume> readLegacyVtkVolume(const std::filesystem::path& file);
-std::shared_ptr<Volume> readMetaImageVolume(const std::filesystem::path& file);
+std::shared_ptr<Volume> readMetaImageVolume(const std::filesystem::path& file,
+                                            const io::ReadOptions& options = {});
 // A DICOM series: `path` is a folder holding one series (every .dcm file, or file with the DICM
 // preamble) or a single file. Each file is read by VTK on its own; the slices are ordered along
 // their normal (ImagePositionPatient projected on the cross product of ImageOrientationPatient's
@@ -22,7 +24,8 @@ std::shared_ptr<Volume> readDicomVolume(const std::filesystem::path& path);
 // and byte order; the point scalars (else the first point array), else cell data as point
 // data at the cell centres; one component. Sizes the file states are checked against the file
 // and the memory budget first.
-std::shared_ptr<Volume> readVtiVolume(const std::filesystem::path& file);
+std::shared_ptr<Volume> readVtiVolume(const std::filesystem::path& file,
+                                      const io::ReadOptions& options = {});
 
 // Adds the readers above to voxflow::io::readVolume.
 void registerReaders();
