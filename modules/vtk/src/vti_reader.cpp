@@ -192,6 +192,22 @@ VtiHeader readVtiHeader(const fs::path& file) {
     points[a] = static_cast<std::int64_t>(hi - lo) + 1;
     cells[a] = std::max<std::int64_t>(1, static_cast<std::int64_t>(hi - lo));
   }
+  // Every piece lies inside the whole extent (VTK reads outside it into the arrays otherwise).
+  for (std::size_t at = h.xml.find("<Piece"); at != std::string::npos;
+       at = h.xml.find("<Piece", at + 1)) {
+    std::istringstream pieceText(attribute(h.tagAt(at), "Extent"));
+    std::vector<double> piece;
+    for (double x; pieceText >> x;) piece.push_back(x);
+    if (piece.size() != 6) throw Error("a <Piece> needs an Extent of six integers", fileAt(file));
+    for (int a = 0; a < 3; ++a) {
+      const double lo = piece[static_cast<std::size_t>(2 * a)],
+                   hi = piece[static_cast<std::size_t>(2 * a + 1)];
+      if (lo < extent[static_cast<std::size_t>(2 * a)] ||
+          hi > extent[static_cast<std::size_t>(2 * a + 1)] || hi < lo) {
+        throw Error("a <Piece> Extent reaches outside the WholeExtent", fileAt(file));
+      }
+    }
+  }
   h.points = checkedProduct({points[0], points[1], points[2]}, file.string() + ": WholeExtent");
   h.cells = checkedProduct({cells[0], cells[1], cells[2]}, file.string() + ": WholeExtent");
   h.appendedAt = h.xml.find("<AppendedData");
@@ -395,8 +411,8 @@ std::shared_ptr<Volume> readVtiVolume(const fs::path& file, const io::ReadOption
   const std::string name = array->GetName() ? array->GetName() : "";
   const int components = array->GetNumberOfComponents();
   if (components > 1 && options.component.kind == io::ComponentChoice::Kind::Scalar) {
-    throw options.component.needsChoice(
-        components, file.string() + " (the array " + quoteExcerpt(name) + ")");
+    throw options.component.needsChoice(components,
+                                        file.string() + " (the array " + quoteExcerpt(name) + ")");
   }
   vtkSmartPointer<vtkImageData> source = image;
   if (cellData) source = cellCentres(image, array);
