@@ -66,11 +66,15 @@ VolumeSequenceSource::VolumeSequenceSource()
                "After publishing a frame, read or generate the next one on a background thread "
                "while the rest of the network renders this one (the streaming pipeline's first "
                "stage). Starts once frames are asked for in order (frame f right after f-1), so "
-               "a single render never produces a frame it does not show.") {
+               "a single render never produces a frame it does not show."),
+      component("component", "Component", "",
+                "For frames with several values per voxel (vectors, RGB): the component index "
+                "(0, 1, ...) or magnitude; empty for one-component frames (several are then an "
+                "error naming the count).") {
   addPort(volume);
-  for (Property* p :
-       std::initializer_list<Property*>{&mode, &files, &missingFrames, &generator, &frameCount,
-                                        &dimensions, &format, &seed, &frame, &prefetch}) {
+  for (Property* p : std::initializer_list<Property*>{&mode, &files, &missingFrames, &generator,
+                                                      &frameCount, &dimensions, &format, &seed,
+                                                      &frame, &prefetch, &component}) {
     addProperty(*p);
   }
 }
@@ -81,6 +85,7 @@ VolumeSequenceSource::Mode VolumeSequenceSource::effectiveMode() const {
 }
 
 void VolumeSequenceSource::checkStatically() const {
+  withErrorContext(component.errorContext(), [&] { io::ComponentChoice::parse(component.get()); });
   if (mode.value() == Mode::Generator && !files.get().empty()) {
     throw Error("'files' is set (" + quoteExcerpt(files.get()) +
                     ") but mode is 'generator', which would ignore it: set mode: files (or auto) "
@@ -126,19 +131,23 @@ VolumeSequenceSource::~VolumeSequenceSource() {
 
 std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, int count) const {
   // Copies of the settings only: the function may run on another thread.
+  const io::ComponentChoice choice = withErrorContext(
+      component.errorContext(), [&] { return io::ComponentChoice::parse(component.get()); });
   if (effectiveMode() == Mode::Files && nifti_) {
-    return [sequence = nifti_, f, context = files.errorContext()] {
+    return [sequence = nifti_, f, choice, context = files.errorContext()] {
       try {
-        return sequence->frame(f);
+        return sequence->frame(f, choice);
       } catch (const Error& e) {
         throw e.nestedIn(context);
       }
     };
   }
   if (effectiveMode() == Mode::Files) {
-    return [path = paths_[static_cast<std::size_t>(f)], context = files.errorContext()] {
+    return [path = paths_[static_cast<std::size_t>(f)], choice, context = files.errorContext()] {
       try {
-        return io::readVolume(path);
+        io::ReadOptions options;
+        options.component = choice;
+        return io::readVolume(path, options);
       } catch (const Error& e) {
         throw e.nestedIn(context);
       }

@@ -39,6 +39,7 @@ class VolumeSequenceSource : public Processor {
   IntProperty seed;
   IntProperty frame;
   BoolProperty prefetch;
+  StringProperty component;
 
   // Frames in the sequence (files found, or frameCount); lists the files when needed.
   int frames();

@@ -502,3 +502,29 @@ TEST(NiftiReader, VectorComponentsAreChosenNotCut) {
   EXPECT_FLOAT_EQ(static_cast<float>(io::readVolume(dir / "vectors.nii", magnitude)->voxelAsDouble(5)),
                   25.0f);
 }
+
+// The frames of a 4D vector NIfTI: each frame's chosen component (components are the slowest
+// axis, after time).
+TEST(NiftiReader, FramesOfAVectorSequenceTakeTheChosenComponent) {
+  const fs::path dir = tmpDir();
+  NiftiSpec s;
+  s.dims[0] = 5;
+  s.dims[4] = 2;  // frames
+  s.type = 16;
+  s.bitpix = 32;
+  std::vector<float> values(24 * 2 * 2);
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = static_cast<float>(i);
+  std::vector<std::byte> data(values.size() * 4);
+  std::memcpy(data.data(), values.data(), data.size());
+  auto bytes = nifti(s, data);
+  const std::int16_t components = 2;
+  std::memcpy(bytes.data() + 40 + 2 * 5, &components, 2);
+  writeFile(dir / "vector4d.nii", bytes);
+  io::NiftiSequence sequence(dir / "vector4d.nii");
+  ASSERT_EQ(sequence.frames(), 2);
+  io::ComponentChoice second = io::ComponentChoice::parse("1");
+  // Frame 1, component 1: plane (1 * 2 + 1), voxel 5.
+  EXPECT_EQ(sequence.frame(1, second)->voxelAsDouble(5), 3 * 24 + 5);
+  EXPECT_EQ(sequence.frame(0, second)->voxelAsDouble(5), 2 * 24 + 5);
+  EXPECT_THROW(sequence.frame(0), Error);  // no choice: an error naming the count
+}

@@ -410,8 +410,8 @@ NiftiSequence::NiftiSequence(const fs::path& file) : file_(file) {
   data_ = std::move(n);
 }
 
-std::shared_ptr<Volume> NiftiSequence::frame(int f) const {
-  auto volume = niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_, {});
+std::shared_ptr<Volume> NiftiSequence::frame(int f, const ComponentChoice& component) const {
+  auto volume = niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_, component);
   toVoxflowWorld(*volume);
   return volume;
 }

@@ -134,7 +134,16 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
                                  StoredType type, bool swap, Scaling scaling,
                                  const ComponentChoice& choice, const std::filesystem::path& file) {
   using Kind = ComponentChoice::Kind;
-  if (components == 1) return convertVoxels(src, count, type, swap, scaling, file);
+  if (components == 1) {
+    if (choice.kind == Kind::Magnitude || (choice.kind == Kind::Index && choice.index > 0)) {
+      throw Error("'component' is " +
+                      (choice.kind == Kind::Magnitude ? std::string("magnitude")
+                                                      : std::to_string(choice.index)) +
+                      " but the file holds one component per voxel",
+                  fileContext(file.string()));
+    }
+    return convertVoxels(src, count, type, swap, scaling, file);
+  }
   if (choice.kind == Kind::Scalar) throw choice.needsChoice(components, file.string());
   if (choice.kind == Kind::Index && choice.index >= components) {
     throw Error("'component' is " + std::to_string(choice.index) + " but the file holds " +

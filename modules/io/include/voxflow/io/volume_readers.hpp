@@ -69,7 +69,7 @@ class NiftiSequence {
  public:
   explicit NiftiSequence(const std::filesystem::path& file);
   int frames() const { return frames_; }
-  std::shared_ptr<Volume> frame(int f) const;
+  std::shared_ptr<Volume> frame(int f, const ComponentChoice& component = {}) const;
 
  private:
   std::filesystem::path file_;
