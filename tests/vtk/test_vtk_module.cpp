@@ -33,6 +33,7 @@
 #include <vtkXMLImageDataWriter.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "dicom_test_writer.hpp"
 #include "reader_test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/gl/context.hpp"
@@ -442,108 +443,7 @@ TEST(VtkEmbed, ShowsAVtiWithOutlineAndAxesAndWritesAPng) {
   EXPECT_EQ(slurp(png), before);
 }
 
-namespace {
-
-// A minimal DICOM writer (explicit VR little endian, one 16-bit monochrome slice per file),
-// enough for VTK's DICOM reader: the tests need series whose geometry they know.
-class DicomWriter {
- public:
-  void element(std::uint16_t group, std::uint16_t elem, const char vr[2], std::string value) {
-    const bool longForm = std::string(vr, 2) == "OB" || std::string(vr, 2) == "OW";
-    if (value.size() % 2) value += (std::string(vr, 2) == "UI" ? '\0' : ' ');
-    put16(group);
-    put16(elem);
-    out_.append(vr, 2);
-    if (longForm) {
-      put16(0);
-      put32(static_cast<std::uint32_t>(value.size()));
-    } else {
-      put16(static_cast<std::uint16_t>(value.size()));
-    }
-    out_ += value;
-  }
-  void us(std::uint16_t group, std::uint16_t elem, std::uint16_t v) {
-    element(group, elem, "US", std::string(reinterpret_cast<const char*>(&v), 2));
-  }
-  void writeTo(const fs::path& file, const std::string& meta) {
-    std::ofstream f(file, std::ios::binary);
-    f << std::string(128, '\0') << "DICM" << meta << out_;
-  }
-  std::string take() { return std::exchange(out_, {}); }
-
- private:
-  void put16(std::uint16_t v) { out_.append(reinterpret_cast<const char*>(&v), 2); }
-  void put32(std::uint32_t v) { out_.append(reinterpret_cast<const char*>(&v), 4); }
-  std::string out_;
-};
-
-std::string numbers(std::initializer_list<double> v) {
-  std::string s;
-  for (double x : v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", x);
-    s += (s.empty() ? "" : "\\") + std::string(buf);
-  }
-  return s;
-}
-
-std::uint16_t rampValue(int i, int j, int k) {
-  return static_cast<std::uint16_t>(i + 3 * j + 7 * k);
-}
-
-// Slice k of a series: cols x rows voxels with value(i, j, k) (i along the row, j down the
-// column; default i + 3 j + 7 k), at `position` + k * 2.5 along the normal of the given
-// row/column directions, pixels 0.8 apart along a row and 0.6 down a column.
-void writeDicomSlice(const fs::path& file, int k, int cols, int rows, glm::dvec3 rowDir,
-                     glm::dvec3 colDir, glm::dvec3 position,
-                     std::uint16_t (*value)(int, int, int) = rampValue) {
-  const glm::dvec3 normal = glm::cross(rowDir, colDir);
-  const glm::dvec3 p = position + normal * (2.5 * k);
-  DicomWriter meta;
-  const std::string sopClass = "1.2.840.10008.5.1.4.1.1.2";
-  const std::string instance = "1.2.3.4.5." + std::to_string(k + 1);
-  meta.element(0x0002, 0x0001, "OB", std::string("\0\1", 2));
-  meta.element(0x0002, 0x0002, "UI", sopClass);
-  meta.element(0x0002, 0x0003, "UI", instance);
-  meta.element(0x0002, 0x0010, "UI", "1.2.840.10008.1.2.1");
-  meta.element(0x0002, 0x0012, "UI", "1.2.3.4");
-  std::string body = meta.take();
-  DicomWriter group;
-  const auto length = static_cast<std::uint32_t>(body.size());
-  group.element(0x0002, 0x0000, "UL", std::string(reinterpret_cast<const char*>(&length), 4));
-  const std::string metaGroup = group.take() + body;
-  DicomWriter d;
-  d.element(0x0008, 0x0016, "UI", sopClass);
-  d.element(0x0008, 0x0018, "UI", instance);
-  d.element(0x0008, 0x0060, "CS", "CT");
-  d.element(0x0018, 0x0050, "DS", "2.5");
-  d.element(0x0020, 0x000D, "UI", "1.2.3.4.1");
-  d.element(0x0020, 0x000E, "UI", "1.2.3.4.2");
-  d.element(0x0020, 0x0013, "IS", std::to_string(k + 1));
-  d.element(0x0020, 0x0032, "DS", numbers({p.x, p.y, p.z}));
-  d.element(0x0020, 0x0037, "DS",
-            numbers({rowDir.x, rowDir.y, rowDir.z, colDir.x, colDir.y, colDir.z}));
-  d.us(0x0028, 0x0002, 1);
-  d.element(0x0028, 0x0004, "CS", "MONOCHROME2");
-  d.us(0x0028, 0x0010, static_cast<std::uint16_t>(rows));
-  d.us(0x0028, 0x0011, static_cast<std::uint16_t>(cols));
-  d.element(0x0028, 0x0030, "DS", numbers({0.6, 0.8}));  // between rows, between columns
-  d.us(0x0028, 0x0100, 16);
-  d.us(0x0028, 0x0101, 16);
-  d.us(0x0028, 0x0102, 15);
-  d.us(0x0028, 0x0103, 0);
-  std::string pixels;
-  for (int j = 0; j < rows; ++j) {
-    for (int i = 0; i < cols; ++i) {
-      const std::uint16_t v = value(i, j, k);
-      pixels.append(reinterpret_cast<const char*>(&v), 2);
-    }
-  }
-  d.element(0x7FE0, 0x0010, "OW", pixels);
-  d.writeTo(file, metaGroup);
-}
-
-}  // namespace
+using test::writeDicomSlice;
 
 TEST(VtkReaders, DicomSeriesKeepValuesAndPatientGeometry) {
   vvtk::registerReaders();
