@@ -504,6 +504,30 @@ TEST(VtkReaders, DicomSeriesKeepValuesAndPatientGeometry) {
   }
 }
 
+// DICOM files that crashed VTK 9.1's DICOM parser (found by fuzzing with a slice of
+// tests/dicom_test_writer.hpp as the seed): each is refused with one message naming it.
+TEST(VtkReaders, DamagedDicomElementsAreRefusedBeforeVtksParserReadsThem) {
+  vvtk::registerReaders();
+  int checked = 0;
+  for (const auto& e :
+       fs::directory_iterator(fs::path(VOXFLOW_SOURCE_DIR) / "tests/vtk/damaged-dicom")) {
+    SCOPED_TRACE(e.path().filename().string());
+    try {
+      io::readVolume(e.path());
+      ADD_FAILURE() << "read";
+    } catch (const Error& err) {
+      EXPECT_NE(std::string(err.what()).find("damaged"), std::string::npos) << err.what();
+      EXPECT_NE(std::string(err.what()).find(e.path().filename().string()), std::string::npos);
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3);
+  // A valid slice still reads.
+  const fs::path ok = tempDir("dicom_ok") / "ok.dcm";
+  writeDicomSlice(ok, 0, 4, 3, {1, 0, 0}, {0, 1, 0}, {0, 0, 0});
+  EXPECT_EQ(io::readVolume(ok)->dimensions(), glm::ivec3(4, 3, 1));
+}
+
 // An asymmetric "anatomy" for the world-frame test: a bright block in one corner of a ramp, so
 // that a mirrored or rotated placement changes the picture.
 std::uint16_t anatomyValue(int i, int j, int k) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -249,6 +250,113 @@ void placeMetaImage(Volume& volume, const std::map<std::string, std::string>& he
   volume.setModelMatrix(model);
 }
 
+// VTK 9.1's DICOM parser dereferences the value of an element it reads without looking at its
+// length or value representation: a BitsAllocated of VR 'U~' and undefined length crashed it
+// (tests/vtk/damaged-dicom). So the elements it
+// reads as numbers are checked first, over the file's data elements up to the pixel data in the
+// transfer syntax the meta group names. A walk stops at an element of undefined length (a
+// sequence or encapsulated pixel data), which the elements VTK reads do not follow in practice.
+void checkDicomElements(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string b(std::size_t{4} << 20, '\0');
+  in.read(b.data(), static_cast<std::streamsize>(b.size()));
+  b.resize(static_cast<std::size_t>(in.gcount()));
+  std::size_t pos = b.size() >= 132 && b.compare(128, 4, "DICM") == 0 ? 132 : 0;
+  auto u16 = [&](std::size_t at, bool big) {
+    const auto x = static_cast<unsigned char>(b[at]), y = static_cast<unsigned char>(b[at + 1]);
+    return static_cast<std::uint16_t>(big ? (x << 8) | y : (y << 8) | x);
+  };
+  auto u32 = [&](std::size_t at, bool big) {
+    return big ? (std::uint32_t{u16(at, true)} << 16) | u16(at + 2, true)
+               : (std::uint32_t{u16(at + 2, false)} << 16) | u16(at, false);
+  };
+  static const std::set<std::string> longVrs = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
+                                                "SV", "UC", "UN", "UR", "UT", "UV"};
+  // (group, element) -> its value representation and name: VTK reads these as numbers.
+  struct Needed {
+    const char* vr;
+    const char* name;
+  };
+  static const std::map<std::pair<int, int>, Needed> needed = {
+      {{0x0028, 0x0002}, {"US", "SamplesPerPixel"}},
+      {{0x0028, 0x0010}, {"US", "Rows"}},
+      {{0x0028, 0x0011}, {"US", "Columns"}},
+      {{0x0028, 0x0100}, {"US", "BitsAllocated"}},
+      {{0x0028, 0x0103}, {"US", "PixelRepresentation"}},
+      {{0x0028, 0x0030}, {"DS", "PixelSpacing"}},
+      {{0x0020, 0x0032}, {"DS", "ImagePositionPatient"}},
+      {{0x0020, 0x0037}, {"DS", "ImageOrientationPatient"}}};
+  // The meta group (explicit VR little endian) names the transfer syntax of the rest.
+  const std::size_t start = pos;
+  std::string syntax;
+  while (pos + 8 <= b.size() && u16(pos, false) == 0x0002) {
+    const std::string vr = b.substr(pos + 4, 2);
+    const bool isLong = longVrs.count(vr) > 0;
+    if (isLong && pos + 12 > b.size()) break;
+    const std::uint64_t length = isLong ? u32(pos + 8, false) : u16(pos + 6, false);
+    const std::size_t value = pos + (isLong ? 12 : 8);
+    if (length == 0xFFFFFFFFu) break;
+    if (u16(pos + 2, false) == 0x0010 && (length == 0 || value + length > b.size())) {
+      throw Error(
+          "the DICOM element (0002,0010) TransferSyntaxUID is empty or runs past the "
+          "end: this file is damaged",
+          fileAt(file));
+    }
+    if (u16(pos + 2, false) == 0x0010) {
+      syntax = b.substr(value, static_cast<std::size_t>(length));
+      while (!syntax.empty() && (syntax.back() == '\0' || syntax.back() == ' ')) syntax.pop_back();
+    }
+    pos = static_cast<std::size_t>(value + length);
+  }
+  if (syntax == "1.2.840.10008.1.2.1.99") return;  // deflated: no elements to walk
+  // The data set, walked as the syntax says and as explicit little endian (VTK 9.1 reads a file
+  // whose syntax says big endian that way): a damaged element VTK reads either way is refused.
+  auto walk = [&](bool explicitVr, bool big) {
+    for (std::size_t at = pos; at + 8 <= b.size();) {
+      const int group = u16(at, big), element = u16(at + 2, big);
+      std::uint64_t length = 0;
+      std::size_t value = 0;
+      std::string vr;
+      if (explicitVr) {
+        vr = b.substr(at + 4, 2);
+        if (longVrs.count(vr)) {
+          if (at + 12 > b.size()) return;
+          length = u32(at + 8, big);
+          value = at + 12;
+        } else {
+          length = u16(at + 6, big);
+          value = at + 8;
+        }
+      } else {
+        length = u32(at + 4, big);
+        value = at + 8;
+      }
+      if (group == 0x7FE0) return;
+      if (const auto n = needed.find({group, element}); n != needed.end()) {
+        char tag[16];
+        std::snprintf(tag, sizeof tag, "(%04X,%04X)", group, element);
+        const std::string what = std::string("the DICOM element ") + tag + " " + n->second.name;
+        const std::size_t least = std::string(n->second.vr) == "US" ? 2 : 1;
+        if (!vr.empty() && vr != n->second.vr) {
+          throw Error(what + " has the value representation " + quoteExcerpt(vr) +
+                          " where DICOM says " + n->second.vr + ": this file is damaged",
+                      fileAt(file));
+        }
+        if (length < least || length == 0xFFFFFFFFu || value + length > b.size()) {
+          throw Error(what + " is empty or runs past the end: this file is damaged", fileAt(file));
+        }
+      }
+      if (length == 0xFFFFFFFFu) return;
+      at = static_cast<std::size_t>(value + length);
+    }
+  };
+  const bool preamble = start == 132;
+  const bool declaredExplicit = preamble ? syntax != "1.2.840.10008.1.2" : false;
+  const bool declaredBig = syntax == "1.2.840.10008.1.2.2";
+  walk(declaredExplicit, declaredBig);
+  if (!declaredExplicit || declaredBig) walk(true, false);
+}
+
 }  // namespace
 
 std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
@@ -394,6 +502,7 @@ std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
   };
   std::vector<Slice> slices;
   for (const fs::path& f : files) {
+    checkDicomElements(f);
     vtkNew<vtkDICOMImageReader> reader;
     reader->SetFileName(f.c_str());
     vtkImageData* image = runReader(reader.Get(), f, "DICOM");
