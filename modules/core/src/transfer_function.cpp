@@ -9,6 +9,19 @@
 namespace voxflow {
 
 namespace {
+// The piecewise-linear function of `points` (sorted) at x, constant beyond its ends.
+glm::dvec4 interpolate(const std::vector<TFPoint>& points, double x) {
+  if (points.empty()) return glm::dvec4(0.0);
+  if (x <= points.front().value) return points.front().color;
+  if (x >= points.back().value) return points.back().color;
+  auto hi = std::upper_bound(points.begin(), points.end(), x,
+                             [](double v, const TFPoint& p) { return v < p.value; });
+  auto lo = hi - 1;
+  const double w = hi->value - lo->value;
+  const double t = w > 0.0 ? (x - lo->value) / w : 1.0;
+  return glm::mix(lo->color, hi->color, t);
+}
+
 bool inUnit(double v) {
   return std::isfinite(v) && v >= 0.0 && v <= 1.0;
 }
@@ -51,16 +64,7 @@ TransferFunction TransferFunction::normalisedFor(double lo, double hi) const {
     throw Error("a transfer function in data units needs a value range with min < max, got [" +
                 std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
-  // The function at data value x, constant beyond its ends (as evaluate is).
-  auto at = [&](double x) {
-    if (x <= points_.front().value) return points_.front().color;
-    if (x >= points_.back().value) return points_.back().color;
-    auto upper = std::upper_bound(points_.begin(), points_.end(), x,
-                                  [](double v, const TFPoint& p) { return v < p.value; });
-    auto lower = upper - 1;
-    const double w = upper->value - lower->value;
-    return w > 0.0 ? glm::mix(lower->color, upper->color, (x - lower->value) / w) : upper->color;
-  };
+  auto at = [&](double x) { return interpolate(points_, x); };
   std::vector<TFPoint> out;
   if (points_.empty()) return TransferFunction(out);
   const double span = hi - lo;
@@ -75,15 +79,7 @@ TransferFunction TransferFunction::normalisedFor(double lo, double hi) const {
 
 glm::dvec4 TransferFunction::evaluate(double v) const {
   requireNormalised("it is evaluated");
-  if (points_.empty()) return glm::dvec4(0.0);
-  if (v <= points_.front().value) return points_.front().color;
-  if (v >= points_.back().value) return points_.back().color;
-  auto hi = std::upper_bound(points_.begin(), points_.end(), v,
-                             [](double x, const TFPoint& p) { return x < p.value; });
-  auto lo = hi - 1;
-  const double w = hi->value - lo->value;
-  const double t = w > 0.0 ? (v - lo->value) / w : 1.0;
-  return glm::mix(lo->color, hi->color, t);
+  return interpolate(points_, v);
 }
 
 std::vector<glm::vec4> TransferFunction::opticalDepthLut(int size) const {

@@ -1,8 +1,8 @@
 #include "stored_voxels.hpp"
 
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 #include "voxflow/core/error.hpp"
@@ -134,23 +134,8 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
                                  StoredType type, bool swap, Scaling scaling,
                                  const ComponentChoice& choice, const std::filesystem::path& file) {
   using Kind = ComponentChoice::Kind;
-  if (components == 1) {
-    if (choice.kind == Kind::Magnitude || (choice.kind == Kind::Index && choice.index > 0)) {
-      throw Error("'component' is " +
-                      (choice.kind == Kind::Magnitude ? std::string("magnitude")
-                                                      : std::to_string(choice.index)) +
-                      " but the file holds one component per voxel",
-                  fileContext(file.string()));
-    }
-    return convertVoxels(src, count, type, swap, scaling, file);
-  }
-  if (choice.kind == Kind::Scalar) throw choice.needsChoice(components, file.string());
-  if (choice.kind == Kind::Index && choice.index >= components) {
-    throw Error("'component' is " + std::to_string(choice.index) + " but the file holds " +
-                    std::to_string(components) + " components per voxel (0 to " +
-                    std::to_string(components - 1) + ")",
-                fileContext(file.string()));
-  }
+  choice.requireFits(components, fileContext(file.string()));
+  if (components == 1) return convertVoxels(src, count, type, swap, scaling, file);
   const std::size_t w = storedBytes(type);
   if (choice.kind == Kind::Index) {
     requireMemory(checkedProduct({static_cast<std::int64_t>(count), static_cast<std::int64_t>(w)},
@@ -171,8 +156,11 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
   for (std::size_t v = 0; v < count; ++v) {
     double sum = 0.0;
     for (int k = 0; k < components; ++k) {
-      const double x = valueAt(src + (v * voxelStride + static_cast<std::size_t>(k) * componentStride) * w,
-                               type, swap) * scaling.slope + scaling.intercept;
+      const double x =
+          valueAt(src + (v * voxelStride + static_cast<std::size_t>(k) * componentStride) * w, type,
+                  swap) *
+              scaling.slope +
+          scaling.intercept;
       sum += x * x;
     }
     const float f = static_cast<float>(std::sqrt(sum));

@@ -90,7 +90,8 @@ std::shared_ptr<Volume> readInFileFrame(const fs::path& file, const ReadOptions&
   static const std::map<std::string, Reader> builtIn = {
       {"Inviwo .dat + raw", [](const fs::path& f, const ReadOptions&) { return readDatVolume(f); }},
       {"NRRD", readNrrdVolume},
-      {"NIfTI-1/2", [](const fs::path& f, const ReadOptions& o) { return readNiftiVolume(f, 0, o); }},
+      {"NIfTI-1/2",
+       [](const fs::path& f, const ReadOptions& o) { return readNiftiVolume(f, 0, o); }},
       {"CCP4/MRC", [](const fs::path& f, const ReadOptions&) { return readCcp4Volume(f); }},
       {"TIFF stack", [](const fs::path& f, const ReadOptions&) { return readTiffStack(f); }},
       {"NanoVDB", [](const fs::path& f, const ReadOptions&) { return readNanoVdbVolume(f); }}};
@@ -136,8 +137,10 @@ ComponentChoice ComponentChoice::parse(const std::string& text) {
     used = 0;
   }
   if (used != text.size() || index < 0) {
-    throw Error("'component' is empty (one-component files), a component index (0, 1, ...) or "
-                "magnitude, got " + quoteExcerpt(text));
+    throw Error(
+        "'component' is empty (one-component files), a component index (0, 1, ...) or "
+        "magnitude, got " +
+        quoteExcerpt(text));
   }
   c.kind = Kind::Index;
   c.index = index;
@@ -145,30 +148,38 @@ ComponentChoice ComponentChoice::parse(const std::string& text) {
 }
 
 std::string ComponentChoice::describe(int components) const {
-  return kind == Kind::Magnitude ? "the magnitude of " + std::to_string(components) + " components"
-                                 : "component " + std::to_string(index) + " of " +
-                                       std::to_string(components);
+  return kind == Kind::Magnitude
+             ? "the magnitude of " + std::to_string(components) + " components"
+             : "component " + std::to_string(index) + " of " + std::to_string(components);
 }
 
 Error ComponentChoice::needsChoice(int components, const std::string& where) const {
   return Error(where + " holds " + std::to_string(components) +
                " components per voxel; voxflow renders one scalar: set the source's 'component' "
-               "to an index (0 to " + std::to_string(components - 1) + ") or magnitude");
+               "to an index (0 to " +
+               std::to_string(components - 1) + ") or magnitude");
+}
+
+void ComponentChoice::requireFits(int components, const ErrorContext& where) const {
+  if (kind == Kind::Scalar) {
+    if (components > 1) throw needsChoice(components, where.file.empty() ? "the data" : where.file);
+    return;
+  }
+  const bool fits = kind == Kind::Magnitude ? components > 1 : index < components;
+  if (fits) return;
+  const std::string chosen = kind == Kind::Magnitude ? "magnitude" : std::to_string(index);
+  throw Error("'component' is " + chosen + " but the file holds " +
+                  (components == 1 ? std::string("one component per voxel")
+                                   : std::to_string(components) + " components per voxel (0 to " +
+                                         std::to_string(components - 1) + ")"),
+              where);
 }
 
 std::shared_ptr<Volume> readVolume(const fs::path& file, const ReadOptions& options) {
   std::shared_ptr<Volume> volume = readInFileFrame(file, options);
   SourceDescription& source = volume->mutableSource();
-  const ComponentChoice& choice = options.component;
-  if (source.components == 1 && choice.kind != ComponentChoice::Kind::Scalar &&
-      !(choice.kind == ComponentChoice::Kind::Index && choice.index == 0)) {
-    throw Error("'component' is " +
-                    std::string(choice.kind == ComponentChoice::Kind::Magnitude
-                                    ? "magnitude"
-                                    : std::to_string(choice.index)) +
-                    " but the file holds one component per voxel",
-                fileAt(file));
-  }
+  // Readers of one component ignore the choice: one that does not fit is an error here.
+  if (source.components == 1) options.component.requireFits(1, fileAt(file));
   if (source.format.empty()) {
     const VolumeFormat* f = volumeFormatOf(file);
     source.format = f ? f->name : isTiffStack(file) ? "TIFF stack" : "DICOM";

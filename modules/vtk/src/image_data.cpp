@@ -107,14 +107,10 @@ std::shared_ptr<Volume> volumeFromImageData(vtkImageData* image, const io::Compo
       arrayName ? image->GetPointData()->GetArray(arrayName) : image->GetPointData()->GetScalars();
   const int n = array ? array->GetNumberOfComponents() : 1;
   using Kind = io::ComponentChoice::Kind;
+  choice.requireFits(n);
   if (n == 1 || choice.kind == Kind::Index) {
-    if (n > 1 && choice.index >= n) {
-      throw Error("'component' is " + std::to_string(choice.index) + " but the array holds " +
-                  std::to_string(n) + " components (0 to " + std::to_string(n - 1) + ")");
-    }
     return volumeFromImageData(image, n == 1 ? 0 : choice.index, arrayName);
   }
-  if (choice.kind == Kind::Scalar) throw choice.needsChoice(n, "the array");
   // The magnitude, as a float array on the same grid.
   const vtkIdType count = array->GetNumberOfTuples();
   requireMemory(static_cast<std::uint64_t>(count) * 4, "the magnitude of the array");

@@ -25,6 +25,7 @@
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/vtk/image_data.hpp"
+#include "vtk_messages.hpp"
 
 namespace voxflow::vtk {
 namespace fs = std::filesystem;
@@ -35,25 +36,7 @@ ErrorContext fileAt(const fs::path& file) {
   return fileContext(file.string());
 }
 
-// Collects the messages a VTK algorithm reports, so they become one exception instead of text on
-// VTK's output window.
-class MessageCollector : public vtkCommand {
- public:
-  static MessageCollector* New() { return new MessageCollector; }
-  void Execute(vtkObject*, unsigned long event, void* data) override {
-    if (!data) return;
-    std::string text = static_cast<const char*>(data);
-    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-    // VTK prefixes "ERROR: In file, line N\nvtkClass (0x...): "; keep the last line.
-    if (const auto nl = text.rfind('\n'); nl != std::string::npos) text = text.substr(nl + 1);
-    if (const auto colon = text.find("): "); colon != std::string::npos) {
-      text = text.substr(colon + 3);
-    }
-    (event == vtkCommand::ErrorEvent ? errors : warnings) += (errors.empty() ? "" : "; ") + text;
-  }
-  std::string errors;
-  std::string warnings;
-};
+using detail::MessageCollector;
 
 template <class Reader>
 vtkImageData* runReader(Reader* reader, const fs::path& file, const std::string& format) {

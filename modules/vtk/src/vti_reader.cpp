@@ -28,6 +28,7 @@
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/vtk/image_data.hpp"
 #include "voxflow/vtk/readers.hpp"
+#include "vtk_messages.hpp"
 
 namespace voxflow::vtk {
 
@@ -341,22 +342,6 @@ void checkVtiSizes(const fs::path& file) {
   }
 }
 
-// Collects VTK's messages so they become one exception.
-class Messages : public vtkCommand {
- public:
-  static Messages* New() { return new Messages; }
-  void Execute(vtkObject*, unsigned long event, void* data) override {
-    if (!data) return;
-    std::string text = static_cast<const char*>(data);
-    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-    if (const auto nl = text.rfind('\n'); nl != std::string::npos) text = text.substr(nl + 1);
-    if (const auto colon = text.find("): "); colon != std::string::npos)
-      text = text.substr(colon + 3);
-    if (event == vtkCommand::ErrorEvent) errors += (errors.empty() ? "" : "; ") + text;
-  }
-  std::string errors;
-};
-
 // Cell data as point data of the cell centres: one fewer sample per axis, shifted half a cell.
 vtkSmartPointer<vtkImageData> cellCentres(vtkImageData* image, vtkDataArray* cells) {
   int extent[6];
@@ -385,7 +370,7 @@ vtkSmartPointer<vtkImageData> cellCentres(vtkImageData* image, vtkDataArray* cel
 std::shared_ptr<Volume> readVtiVolume(const fs::path& file, const io::ReadOptions& options) {
   checkVtiSizes(file);
   vtkNew<vtkXMLImageDataReader> reader;
-  vtkNew<Messages> messages;
+  vtkNew<detail::MessageCollector> messages;
   reader->AddObserver(vtkCommand::ErrorEvent, messages);
   reader->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, messages);
   if (!reader->CanReadFile(file.c_str())) {

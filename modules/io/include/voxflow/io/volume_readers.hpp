@@ -25,6 +25,9 @@ struct ComponentChoice {
   std::string describe(int components) const;
   // The error for a file of `components` components when none was chosen.
   Error needsChoice(int components, const std::string& where) const;
+  // Throws voxflow::Error (with `where`) unless this choice fits data of `components`
+  // components: none chosen for several, an index beyond them, or a choice on one component.
+  void requireFits(int components, const ErrorContext& where = {}) const;
   bool operator==(const ComponentChoice&) const = default;
 };
 
