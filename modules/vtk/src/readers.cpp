@@ -437,9 +437,16 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file, const io::Read
   }
   const int nDims =
       fields["NDims"].empty() ? 3 : static_cast<int>(numbersOf(fields["NDims"][0])[0]);
-  const int channels = header.count("ElementNumberOfChannels")
-                           ? static_cast<int>(numbersOf(header.at("ElementNumberOfChannels"))[0])
-                           : 1;
+  int channels = 1;
+  if (!fields["ElementNumberOfChannels"].empty()) {
+    const std::string& text = fields["ElementNumberOfChannels"][0];
+    const std::vector<double> c = numbersOf(text);
+    if (c.size() != 1 || !(c[0] >= 1 && c[0] <= 256) || c[0] != std::floor(c[0])) {
+      throw Error("ElementNumberOfChannels must be 1 to 256, got " + quoteExcerpt(text),
+                  fileAt(file));
+    }
+    channels = static_cast<int>(c[0]);
+  }
   const std::string elementType = header.count("ElementType") ? header.at("ElementType") : "";
   if (channels > 1 && options.component.kind == io::ComponentChoice::Kind::Scalar) {
     throw options.component.needsChoice(channels, file.string() + " (" + elementType + ")");
