@@ -90,6 +90,27 @@ if(NOT VOXFLOW_WITH_OPENVDB STREQUAL "OFF")
   endif()
 endif()
 
+# The optional dicom module (GDCM; Debian: libgdcm-dev): built when GDCM is found.
+# VOXFLOW_WITH_GDCM as VOXFLOW_WITH_VTK.
+set(VOXFLOW_WITH_GDCM AUTO CACHE STRING "Build the dicom module (AUTO, ON, OFF)")
+set(VOXFLOW_HAVE_GDCM OFF)
+if(NOT VOXFLOW_WITH_GDCM STREQUAL "OFF")
+  # GDCM's package describes its VTK bridge too, which voxflow does not use.
+  set(GDCM_SKIP_USE_VTK ON)
+  if(VOXFLOW_WITH_GDCM STREQUAL "ON")
+    find_package(GDCM REQUIRED)
+  else()
+    find_package(GDCM QUIET)
+  endif()
+  if(GDCM_FOUND)
+    set(VOXFLOW_HAVE_GDCM ON)
+    message(STATUS "voxflow: GDCM ${GDCM_MAJOR_VERSION}.${GDCM_MINOR_VERSION}.${GDCM_BUILD_VERSION} found: building the dicom module")
+    add_subdirectory(modules/dicom)
+  else()
+    message(STATUS "voxflow: GDCM not found: the dicom module is not built (DICOM is not read)")
+  endif()
+endif()
+
 if(VOXFLOW_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()

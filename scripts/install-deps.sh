@@ -12,6 +12,8 @@ PACKAGES=(
   clang-format
   # The optional vtk module and apps/vtk-embed (docs/vtk.md).
   libvtk9-dev
+  # DICOM: GDCM (the optional dicom module).
+  libgdcm-dev
   # Sparse formats: NanoVDB (header-only) and OpenVDB (the optional vdb module).
   libnanovdb-dev libopenvdb-dev libboost-iostreams-dev
 )

@@ -1,7 +1,7 @@
 include(GoogleTest)
 # Tests run from the source tree so workspaces and data resolve as a user's would.
 file(GLOB VOXFLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
-list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/(stiff|vtk|vdb)/")
+list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/(stiff|vtk|vdb|dicom)/")
 # The fuzz targets' entry point too: the suite replays the seed corpus and tests/fuzz/regressions.
 add_executable(voxflow_tests test_main.cpp fuzz/fuzz_inputs.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -54,8 +54,24 @@ if(VOXFLOW_HAVE_VTK)
                              VOXFLOW_PROGRAM="$<TARGET_FILE:voxflow>"
                              VOXFLOW_VTK_EMBED="$<TARGET_FILE:vtk-embed>")
   add_dependencies(voxflow_vtk_tests voxflow voxflow_vtk_module vtk-embed)
+  # The world-frame test reads a DICOM series through the program (the dicom module).
+  if(VOXFLOW_HAVE_GDCM)
+    add_dependencies(voxflow_vtk_tests voxflow_dicom_module)
+  endif()
   gtest_discover_tests(voxflow_vtk_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS vtk)
+endif()
+
+# The optional dicom module (built with GDCM only).
+if(VOXFLOW_HAVE_GDCM)
+  add_executable(voxflow_dicom_tests dicom/test_dicom_reader.cpp)
+  target_include_directories(voxflow_dicom_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(voxflow_dicom_tests SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
+  target_link_libraries(voxflow_dicom_tests PRIVATE voxflow::dicom gdcmMSFF GTest::gtest_main
+                        voxflow_warnings)
+  target_compile_definitions(voxflow_dicom_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(voxflow_dicom_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                       DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS dicom)
 endif()
 
 # The optional vdb module (built with OpenVDB only).

@@ -81,11 +81,15 @@ VolumeSource::VolumeSource()
       component("component", "Component", "",
                 "For files with several values per voxel (vectors, RGB, complex): the component "
                 "index (0, 1, ...) or magnitude; empty for one-component files (several are then "
-                "an error naming the count).") {
+                "an error naming the count)."),
+      series("series", "Series", "",
+             "For a DICOM folder of several series: the SeriesInstanceUID, SeriesNumber or "
+             "SeriesDescription of the one to read (`voxflow info FOLDER` lists them); empty when "
+             "the folder holds one series.") {
   addPort(volume);
-  for (Property* p :
-       std::initializer_list<Property*>{&mode, &file, &generator, &dimensions, &format, &seed,
-                                        &overrideValueRange, &valueRange, &nonFinite, &component}) {
+  for (Property* p : std::initializer_list<Property*>{
+           &mode, &file, &generator, &dimensions, &format, &seed, &overrideValueRange, &valueRange,
+           &nonFinite, &component, &series}) {
     addProperty(*p);
   }
 }
@@ -114,6 +118,7 @@ void VolumeSource::process(EvaluationContext& ctx) {
       if (ctx.log) ctx.log("reading " + file.get());
       io::ReadOptions options;
       options.component = io::ComponentChoice::parse(component.get());
+      options.series = series.get();
       v = io::readVolume(file.path(), options);
     } catch (const Error& e) {
       throw e.nestedIn(file.errorContext());

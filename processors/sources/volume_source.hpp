@@ -30,6 +30,7 @@ class VolumeSource : public Processor {
   enum class NonFinite { Error, Transparent };
   EnumProperty<NonFinite> nonFinite;
   StringProperty component;
+  StringProperty series;
 };
 
 }  // namespace voxflow

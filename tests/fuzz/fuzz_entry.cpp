@@ -7,6 +7,9 @@
 #if VOXFLOW_FUZZ_WITH_VTK
 #include "voxflow/vtk/readers.hpp"
 #endif
+#if VOXFLOW_FUZZ_WITH_GDCM
+#include "voxflow/dicom/dicom_reader.hpp"
+#endif
 #if VOXFLOW_FUZZ_WITH_VDB
 #include "voxflow/vdb/openvdb_reader.hpp"
 #endif
@@ -17,6 +20,9 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   voxflow::setMemoryBudget(std::uint64_t{256} << 20);
 #if VOXFLOW_FUZZ_WITH_VTK
   voxflow::vtk::registerReaders();
+#endif
+#if VOXFLOW_FUZZ_WITH_GDCM
+  voxflow::dicom::registerReaders();
 #endif
 #if VOXFLOW_FUZZ_WITH_VDB
   voxflow::vdb::registerReaders();

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "../dicom_test_writer.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/workspace.hpp"
@@ -26,7 +27,7 @@ const std::vector<Target>& targets() {
       {"workspace", "", ""},     {"calibration", "", ""},      {"nifti", ".nii", ""},
       {"nrrd", ".nrrd", ""},     {"mrc", ".mrc", ""},          {"vti", ".vti", "vtk"},
       {"dat", ".dat", ""},       {"tiff", ".tif", ""},         {"nanovdb", ".nvdb", ""},
-      {"image", "", ""},         {"metaimage", ".mha", "vtk"}, {"dicom", ".dcm", "vtk"},
+      {"image", "", ""},         {"metaimage", ".mha", "vtk"}, {"dicom", ".dcm", "dicom"},
       {"openvdb", ".vdb", "vdb"}};
   return t;
 }
@@ -172,6 +173,36 @@ std::vector<std::uint8_t> mrcSeed(int mode, std::size_t width, std::int32_t exte
   return b;
 }
 
+std::string enhancedDicomSeed() {
+  const std::string sop = "1.2.840.10008.5.1.4.1.1.4.1";
+  test::DicomWriter d, orientation, shared;
+  d.element(0x0008, 0x0016, "UI", sop);
+  d.element(0x0008, 0x0018, "UI", "1.2.3.9");
+  d.element(0x0020, 0x000E, "UI", "1.2.3.8");
+  d.element(0x0028, 0x0008, "IS", "2");
+  d.us(0x0028, 0x0002, 1);
+  d.element(0x0028, 0x0004, "CS", "MONOCHROME2");
+  d.us(0x0028, 0x0010, 2);
+  d.us(0x0028, 0x0011, 2);
+  d.us(0x0028, 0x0100, 8);
+  d.us(0x0028, 0x0101, 8);
+  d.us(0x0028, 0x0102, 7);
+  d.us(0x0028, 0x0103, 0);
+  orientation.element(0x0020, 0x0037, "DS", "1\\0\\0\\0\\1\\0");
+  shared.sequence(0x0020, 0x9116, {orientation.take()});
+  d.sequence(0x5200, 0x9229, {shared.take()});
+  std::vector<std::string> frames;
+  for (int f = 0; f < 2; ++f) {
+    test::DicomWriter position, group;
+    position.element(0x0020, 0x0032, "DS", "0\\0\\" + std::to_string(2 * f));
+    group.sequence(0x0020, 0x9113, {position.take()});
+    frames.push_back(group.take());
+  }
+  d.sequence(0x5200, 0x9230, frames);
+  d.element(0x7FE0, 0x0010, "OB", std::string("\1\2\3\4\5\6\7\10", 8));
+  return d.file(test::dicomMetaGroup(sop, "1.2.3.9"));
+}
+
 std::string vtiSeed(const std::string& format, const std::string& compressor) {
   const int n = 3 * 2 * 2;
   std::vector<std::uint8_t> voxels(n);
@@ -250,6 +281,9 @@ int writeSeedCorpus(const fs::path& root, const fs::path& sourceDir) {
   // which the size check rejects) - and a second seed uses a fixed raw file next to it.
   save(seed("dat", 0), std::string("ObjectFileName: in.raw\nRawFile: in.dat\nResolution: 2 2 2\n"
                                    "Format: UCHAR\nSliceThickness: 1 1 1\n"));
+  // DICOM: one slice, and an enhanced two-frame image (nested functional-group sequences).
+  save(seed("dicom", 0), test::dicomSlice(0, 3, 2, {1, 0, 0}, {0, 1, 0}, {0, 0, 0}));
+  save(seed("dicom", 1), enhancedDicomSeed());
   save(seed("metaimage", 0), std::string("ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\n"
                                          "ElementSpacing = 1 1 2\nElementType = MET_UCHAR\n"
                                          "ElementDataFile = LOCAL\n") +

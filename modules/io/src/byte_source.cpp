@@ -18,7 +18,9 @@ namespace voxflow::io::detail {
 namespace fs = std::filesystem;
 
 namespace {
-gzFile asGz(void* p) { return static_cast<gzFile>(p); }
+gzFile asGz(void* p) {
+  return static_cast<gzFile>(p);
+}
 }  // namespace
 
 ByteSource::ByteSource(const fs::path& file, const fs::path& reportAs, Encoding encoding,
@@ -128,7 +130,8 @@ std::size_t ByteSource::readRaw(std::byte* dst, std::size_t n) {
     } else {
       r = ::read(fd_, dst + got, chunk);
       if (r < 0 && errno == EINTR) continue;
-      if (r < 0) throw Error(std::string("reading failed: ") + std::strerror(errno), fileAt(reportAs_));
+      if (r < 0)
+        throw Error(std::string("reading failed: ") + std::strerror(errno), fileAt(reportAs_));
     }
     if (r == 0) break;
     got += static_cast<std::size_t>(r);
@@ -188,8 +191,7 @@ bool ByteSource::atEnd() {
 void ByteSource::expectEnd(std::uint64_t headerSays) {
   if (knownSize_) return;
   if (!atEnd()) {
-    throw Error("holds more data than the header says (" + std::to_string(headerSays) +
-                    " bytes)",
+    throw Error("holds more data than the header says (" + std::to_string(headerSays) + " bytes)",
                 fileAt(reportAs_));
   }
 }

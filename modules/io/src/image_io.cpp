@@ -1,10 +1,9 @@
 #include "voxflow/io/image_io.hpp"
 
-
 #include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
 #include <algorithm>
 #include <cstring>
-#include <OpenImageIO/imageio.h>
 
 #include "byte_source.hpp"
 #include "reader_util.hpp"
@@ -164,8 +163,8 @@ std::shared_ptr<Image> readImage(const fs::path& file) {
   // voxflow's images are at most 65536 on a side (core/image.hpp); saying so before reading
   // also bounds the rows OpenImageIO buffers internally (it asked 8.8 GB for a 2M x 1 EXR).
   if (spec.width > 65536 || spec.height > 65536) {
-    throw Error("the image is " + std::to_string(spec.width) + " x " +
-                    std::to_string(spec.height) + "; voxflow reads images of at most 65536 on a "
+    throw Error("the image is " + std::to_string(spec.width) + " x " + std::to_string(spec.height) +
+                    "; voxflow reads images of at most 65536 on a "
                     "side",
                 c);
   }

@@ -41,9 +41,9 @@ void checkNanoVdbHeader(const fs::path& file) {
   auto take = [&](std::uint64_t bytes, const char* what) {
     head.clear();
     if (source.read(head, bytes) < bytes) {
-      throw Error(std::string("the file ends inside ") + what + " (" + std::to_string(size) +
-                      " bytes)",
-                  fileAt(file));
+      throw Error(
+          std::string("the file ends inside ") + what + " (" + std::to_string(size) + " bytes)",
+          fileAt(file));
     }
   };
   nanovdb::io::Header header;

@@ -12,9 +12,9 @@
 
 #include "byte_source.hpp"
 #include "reader_util.hpp"
-#include "stored_voxels.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
+#include "voxflow/io/stored_voxels.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/io/world_frame.hpp"
 
@@ -48,8 +48,6 @@ class Fields {
   bool swap_;
   const fs::path& file_;
 };
-
-using detail::StoredType;
 
 // NIfTI's datatype codes (nifti1.h) for the types voxflow reads.
 bool niftiStoredType(int code, StoredType& type) {
@@ -301,7 +299,7 @@ NiftiFile loadNifti(const fs::path& file) {
   checkedVoxelCount(glm::i64vec3(h.dims[1], h.dims[2], h.dims[3]), VoxelFormat::F32, file.string());
   const std::uint64_t dataBytes =
       checkedProduct({h.dims[1], h.dims[2], h.dims[3], h.dims[4], h.dims[5],
-                      static_cast<std::int64_t>(detail::storedBytes(h.type))},
+                      static_cast<std::int64_t>(storedBytes(h.type))},
                      what);
   const std::uint64_t need = checkedSum(static_cast<std::uint64_t>(h.voxOffset), dataBytes, what);
   n.dataFile = pair.image;
@@ -322,8 +320,7 @@ NiftiFile loadNifti(const fs::path& file) {
 
 // nibabel's rule (Nifti1Header.get_slope_inter): a zero or non-finite scl_slope means the data
 // is not scaled; a valid slope with a non-finite intercept is an error.
-detail::Scaling niftiScaling(const NiftiHeader& h, const fs::path& file,
-                             std::vector<std::string>& notes) {
+Scaling niftiScaling(const NiftiHeader& h, const fs::path& file, std::vector<std::string>& notes) {
   if (h.slope == 0.0 || !std::isfinite(h.slope)) {
     if (h.slope != 0.0)
       notes.push_back("scl_slope is " + std::to_string(h.slope) +
@@ -352,7 +349,7 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   SourceDescription source;
   source.format = "NIfTI-1/2";
   source.reader = "voxflow";
-  source.storedType = detail::toString(h.type);
+  source.storedType = toString(h.type);
   source.frame = AnatomicalFrame::RAS;
   source.frames = static_cast<int>(h.dims[4]);
   const glm::i64vec3 dims(h.dims[1], h.dims[2], h.dims[3]);
@@ -361,12 +358,12 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   const int components = static_cast<int>(h.dims[5]);
   source.components = components;
   const std::size_t componentStride = count * static_cast<std::size_t>(h.dims[4]);
-  const std::byte* src = n.bytes.data() + h.voxOffset +
-                         static_cast<std::size_t>(frame) * count * detail::storedBytes(h.type);
-  const detail::Scaling scaling = niftiScaling(h, file, source.notes);
+  const std::byte* src =
+      n.bytes.data() + h.voxOffset + static_cast<std::size_t>(frame) * count * storedBytes(h.type);
+  const Scaling scaling = niftiScaling(h, file, source.notes);
   if (components > 1) source.notes.push_back(choice.describe(components));
-  detail::ConvertedVoxels c = detail::convertComponent(src, count, components, 1, componentStride,
-                                                       h.type, h.swap, scaling, choice, file);
+  ConvertedVoxels c = convertComponent(src, count, components, 1, componentStride, h.type, h.swap,
+                                       scaling, choice, file);
   auto volume = std::make_shared<Volume>(glm::ivec3(dims), c.format, std::move(c.bytes));
   // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
   // columns the unit axis directions, the spacings their lengths.
@@ -493,8 +490,7 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(n), VoxelFormat::F32, file.string());
   const std::uint64_t offset = 1024 + static_cast<std::uint64_t>(symBytes);
   const std::uint64_t need = checkedSum(
-      offset,
-      checkedProduct({n.x, n.y, n.z, static_cast<std::int64_t>(detail::storedBytes(type))}, what),
+      offset, checkedProduct({n.x, n.y, n.z, static_cast<std::int64_t>(storedBytes(type))}, what),
       what);
   auto tooShort = [&](std::uint64_t holds) {
     return Error("holds " + std::to_string(holds) + " bytes, the header needs " +
@@ -508,7 +504,7 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   source.read(b, need - b.size());
   if (b.size() < need) throw tooShort(b.size());
   source.expectEnd(need);
-  detail::ConvertedVoxels c = detail::convertVoxels(b.data() + offset, count, type, swap, {}, file);
+  ConvertedVoxels c = convertVoxels(b.data() + offset, count, type, swap, {}, file);
   std::vector<std::byte>().swap(b);
   // Reorder columns/rows/sections to x fastest, then y, then z.
   glm::ivec3 dims;
@@ -559,7 +555,7 @@ std::shared_ptr<Volume> readCcp4Volume(const fs::path& file) {
   SourceDescription& d = volume->mutableSource();
   d.format = "CCP4/MRC";
   d.reader = "voxflow";
-  d.storedType = detail::toString(type) + " (mode " + std::to_string(mode) + ")";
+  d.storedType = toString(type) + " (mode " + std::to_string(mode) + ")";
   if (hasOrigin) {
     d.notes.push_back("placed by the ORIGIN field (" + std::to_string(originField.x) + ", " +
                       std::to_string(originField.y) + ", " + std::to_string(originField.z) +

@@ -12,11 +12,11 @@
 
 #include "header_fields.hpp"
 #include "reader_util.hpp"
-#include "stored_voxels.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/io/gzip.hpp"
+#include "voxflow/io/stored_voxels.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/io/world_frame.hpp"
 
@@ -25,7 +25,6 @@ namespace voxflow::io {
 namespace fs = std::filesystem;
 using detail::fileAt;
 using detail::lower;
-using detail::StoredType;
 
 namespace {
 
@@ -181,10 +180,10 @@ struct NrrdLayout {
   StoredType type = StoredType::U8;
   int dimension = 3;
   std::vector<std::int64_t> sizes;
-  std::vector<int> spatialAxes;  // indices into sizes, 2 or 3 of them
+  std::vector<int> spatialAxes;       // indices into sizes, 2 or 3 of them
   int components = 1;                 // values per voxel: the size of a non-spatial axis
   bool componentsInterleaved = true;  // that axis is the first (else the last)
-  glm::i64vec3 dims{1};          // voxflow's x, y, z (z = 1 for 2D)
+  glm::i64vec3 dims{1};               // voxflow's x, y, z (z = 1 for 2D)
   AnatomicalFrame frame = AnatomicalFrame::None;
   int spaceDimension = 3;
   std::vector<std::optional<glm::dvec3>> directions;  // per axis, when given
@@ -293,21 +292,21 @@ std::vector<std::byte> readNrrdData(const NrrdHeader& h, const NrrdLayout& l) {
     throw Error("'byte skip: -1' is not allowed with gzip", fileAt(h.file));
   }
   const std::uint64_t count = checkedVoxelCount(l.dims, VoxelFormat::F32, h.file.string());
-  const std::uint64_t expected = checkedProduct(
-      {static_cast<std::int64_t>(count), static_cast<std::int64_t>(l.components),
-       static_cast<std::int64_t>(detail::storedBytes(l.type))},
-      h.file.string());
+  const std::uint64_t expected =
+      checkedProduct({static_cast<std::int64_t>(count), static_cast<std::int64_t>(l.components),
+                      static_cast<std::int64_t>(storedBytes(l.type))},
+                     h.file.string());
   return detail::readVoxelBytes(
       dataFile, h.file,
       encoding == "raw" ? detail::ByteSource::Encoding::Plain : detail::ByteSource::Encoding::Gzip,
       offset, byteSkip, expected,
-      detail::dimsText(l.dims) + " voxels of " + detail::toString(l.type) + " = " +
+      detail::dimsText(l.dims) + " voxels of " + toString(l.type) + " = " +
           std::to_string(expected) + " bytes");
 }
 
 bool nrrdBigEndian(const NrrdHeader& h, const NrrdLayout& l) {
   const NrrdField* e = h.find("endian");
-  if (!e || detail::storedBytes(l.type) == 1) return false;
+  if (!e || storedBytes(l.type) == 1) return false;
   const std::string v = lower(e->value);
   if (v != "little" && v != "big") {
     throw Error("'endian' must be little or big", fileAt(h.file, e->line));
@@ -411,10 +410,10 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file, const ReadOptions& 
   std::vector<std::byte> bytes = readNrrdData(header, layout);
   const std::size_t count = checkedVoxelCount(layout.dims, VoxelFormat::F32, file.string());
   const std::size_t n = static_cast<std::size_t>(layout.components);
-  detail::ConvertedVoxels voxels = detail::convertComponent(
-      bytes.data(), count, layout.components, layout.componentsInterleaved ? n : 1,
-      layout.componentsInterleaved ? 1 : count, layout.type, nrrdBigEndian(header, layout), {},
-      options.component, file);
+  ConvertedVoxels voxels =
+      convertComponent(bytes.data(), count, layout.components, layout.componentsInterleaved ? n : 1,
+                       layout.componentsInterleaved ? 1 : count, layout.type,
+                       nrrdBigEndian(header, layout), {}, options.component, file);
   std::vector<std::byte>().swap(bytes);
   auto volume =
       std::make_shared<Volume>(glm::ivec3(layout.dims), voxels.format, std::move(voxels.bytes));
@@ -422,7 +421,7 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file, const ReadOptions& 
   SourceDescription& d = volume->mutableSource();
   d.format = "NRRD";
   d.reader = "voxflow";
-  d.storedType = detail::toString(layout.type);
+  d.storedType = toString(layout.type);
   d.frame = layout.frame;
   d.components = layout.components;
   if (layout.components > 1) d.notes.push_back(options.component.describe(layout.components));

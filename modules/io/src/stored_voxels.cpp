@@ -1,4 +1,4 @@
-#include "stored_voxels.hpp"
+#include "voxflow/io/stored_voxels.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
 
-namespace voxflow::io::detail {
+namespace voxflow::io {
 
 std::size_t storedBytes(StoredType t) {
   switch (t) {
@@ -169,4 +169,4 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
   return c;
 }
 
-}  // namespace voxflow::io::detail
+}  // namespace voxflow::io

@@ -21,7 +21,7 @@ const std::vector<VolumeFormat>& volumeFormats() {
       {"legacy VTK", {".vtk"}, "vtk", false, false, false},
       {"VTK XML image data", {".vti"}, "vtk", false, false, false},
       {"MetaImage", {".mha", ".mhd"}, "vtk", false, false, false},
-      {"DICOM", {".dcm"}, "vtk", false, false, true},
+      {"DICOM", {".dcm", ".ima"}, "dicom", false, false, true},
       {"OpenVDB", {".vdb"}, "vdb", false, true, false},
   };
   return formats;
@@ -64,12 +64,15 @@ std::string volumeFormatsText() {
       if (f.module != module) continue;
       std::string ext;
       for (const std::string& e : f.extensions) ext += (ext.empty() ? "" : ", ") + e;
-      s += (s.empty() ? "" : "; ") + f.name + " (" + ext + (f.folder ? ", or a folder" : "") + ")";
+      // DICOM files often have no extension: the preamble names them.
+      const std::string more = f.name == "DICOM" ? "; any file with the DICM preamble" : "";
+      s += (s.empty() ? "" : "; ") + f.name + " (" + ext + (f.folder ? ", or a folder" : "") +
+           more + ")";
     }
     return s;
   };
   return list("") + "; with the vtk module: " + list("vtk") +
-         "; with the vdb module: " + list("vdb");
+         "; with the dicom module: " + list("dicom") + "; with the vdb module: " + list("vdb");
 }
 
 }  // namespace voxflow::io

@@ -54,7 +54,7 @@ const VolumeReader* findModuleReader(const fs::path& file) {
 // The optional module that reads `file`'s format (volume_formats.hpp), or empty.
 std::string moduleFor(const fs::path& file) {
   if (const VolumeFormat* f = volumeFormatOf(file)) return f->module;
-  if (isDicomSeriesFolder(file)) return "vtk";
+  if (isDicomFile(file) || isDicomSeriesFolder(file)) return "dicom";
   return {};
 }
 }  // namespace
@@ -65,7 +65,8 @@ void registerVolumeReader(VolumeReader reader) {
 }
 
 bool isDicomFile(const fs::path& file) {
-  if (lower(file.extension().string()) == ".dcm") return true;
+  const std::string ext = lower(file.extension().string());
+  if (ext == ".dcm" || ext == ".ima") return true;
   std::ifstream in(file, std::ios::binary);
   char magic[132] = {};
   return in.read(magic, sizeof magic) && std::string(magic + 128, 4) == "DICM";
@@ -183,6 +184,12 @@ std::shared_ptr<Volume> readVolume(const fs::path& file, const ReadOptions& opti
   if (source.format.empty()) {
     const VolumeFormat* f = volumeFormatOf(file);
     source.format = f ? f->name : isTiffStack(file) ? "TIFF stack" : "DICOM";
+  }
+  if (!options.series.empty() && source.format != "DICOM") {
+    throw Error("'series' is " + quoteExcerpt(options.series) +
+                    ", which chooses among the series of a DICOM folder, but this is " +
+                    source.format,
+                fileAt(file));
   }
   if (source.reader.empty()) source.reader = "voxflow";
   toVoxflowWorld(*volume);

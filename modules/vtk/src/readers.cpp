@@ -11,7 +11,6 @@
 #include <vector>
 
 #include <vtkCommand.h>
-#include <vtkDICOMImageReader.h>
 #include <vtkExecutive.h>
 #include <vtkImageData.h>
 #include <vtkMatrix3x3.h>
@@ -233,113 +232,6 @@ void placeMetaImage(Volume& volume, const std::map<std::string, std::string>& he
   volume.setModelMatrix(model);
 }
 
-// VTK 9.1's DICOM parser dereferences the value of an element it reads without looking at its
-// length or value representation: a BitsAllocated of VR 'U~' and undefined length crashed it
-// (tests/vtk/damaged-dicom). So the elements it
-// reads as numbers are checked first, over the file's data elements up to the pixel data in the
-// transfer syntax the meta group names. A walk stops at an element of undefined length (a
-// sequence or encapsulated pixel data), which the elements VTK reads do not follow in practice.
-void checkDicomElements(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::string b(std::size_t{4} << 20, '\0');
-  in.read(b.data(), static_cast<std::streamsize>(b.size()));
-  b.resize(static_cast<std::size_t>(in.gcount()));
-  std::size_t pos = b.size() >= 132 && b.compare(128, 4, "DICM") == 0 ? 132 : 0;
-  auto u16 = [&](std::size_t at, bool big) {
-    const auto x = static_cast<unsigned char>(b[at]), y = static_cast<unsigned char>(b[at + 1]);
-    return static_cast<std::uint16_t>(big ? (x << 8) | y : (y << 8) | x);
-  };
-  auto u32 = [&](std::size_t at, bool big) {
-    return big ? (std::uint32_t{u16(at, true)} << 16) | u16(at + 2, true)
-               : (std::uint32_t{u16(at + 2, false)} << 16) | u16(at, false);
-  };
-  static const std::set<std::string> longVrs = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
-                                                "SV", "UC", "UN", "UR", "UT", "UV"};
-  // (group, element) -> its value representation and name: VTK reads these as numbers.
-  struct Needed {
-    const char* vr;
-    const char* name;
-  };
-  static const std::map<std::pair<int, int>, Needed> needed = {
-      {{0x0028, 0x0002}, {"US", "SamplesPerPixel"}},
-      {{0x0028, 0x0010}, {"US", "Rows"}},
-      {{0x0028, 0x0011}, {"US", "Columns"}},
-      {{0x0028, 0x0100}, {"US", "BitsAllocated"}},
-      {{0x0028, 0x0103}, {"US", "PixelRepresentation"}},
-      {{0x0028, 0x0030}, {"DS", "PixelSpacing"}},
-      {{0x0020, 0x0032}, {"DS", "ImagePositionPatient"}},
-      {{0x0020, 0x0037}, {"DS", "ImageOrientationPatient"}}};
-  // The meta group (explicit VR little endian) names the transfer syntax of the rest.
-  const std::size_t start = pos;
-  std::string syntax;
-  while (pos + 8 <= b.size() && u16(pos, false) == 0x0002) {
-    const std::string vr = b.substr(pos + 4, 2);
-    const bool isLong = longVrs.count(vr) > 0;
-    if (isLong && pos + 12 > b.size()) break;
-    const std::uint64_t length = isLong ? u32(pos + 8, false) : u16(pos + 6, false);
-    const std::size_t value = pos + (isLong ? 12 : 8);
-    if (length == 0xFFFFFFFFu) break;
-    if (u16(pos + 2, false) == 0x0010 && (length == 0 || value + length > b.size())) {
-      throw Error(
-          "the DICOM element (0002,0010) TransferSyntaxUID is empty or runs past the "
-          "end: this file is damaged",
-          fileAt(file));
-    }
-    if (u16(pos + 2, false) == 0x0010) {
-      syntax = b.substr(value, static_cast<std::size_t>(length));
-      while (!syntax.empty() && (syntax.back() == '\0' || syntax.back() == ' ')) syntax.pop_back();
-    }
-    pos = static_cast<std::size_t>(value + length);
-  }
-  if (syntax == "1.2.840.10008.1.2.1.99") return;  // deflated: no elements to walk
-  // The data set, walked as the syntax says and as explicit little endian (VTK 9.1 reads a file
-  // whose syntax says big endian that way): a damaged element VTK reads either way is refused.
-  auto walk = [&](bool explicitVr, bool big) {
-    for (std::size_t at = pos; at + 8 <= b.size();) {
-      const int group = u16(at, big), element = u16(at + 2, big);
-      std::uint64_t length = 0;
-      std::size_t value = 0;
-      std::string vr;
-      if (explicitVr) {
-        vr = b.substr(at + 4, 2);
-        if (longVrs.count(vr)) {
-          if (at + 12 > b.size()) return;
-          length = u32(at + 8, big);
-          value = at + 12;
-        } else {
-          length = u16(at + 6, big);
-          value = at + 8;
-        }
-      } else {
-        length = u32(at + 4, big);
-        value = at + 8;
-      }
-      if (group == 0x7FE0) return;
-      if (const auto n = needed.find({group, element}); n != needed.end()) {
-        char tag[16];
-        std::snprintf(tag, sizeof tag, "(%04X,%04X)", group, element);
-        const std::string what = std::string("the DICOM element ") + tag + " " + n->second.name;
-        const std::size_t least = std::string(n->second.vr) == "US" ? 2 : 1;
-        if (!vr.empty() && vr != n->second.vr) {
-          throw Error(what + " has the value representation " + quoteExcerpt(vr) +
-                          " where DICOM says " + n->second.vr + ": this file is damaged",
-                      fileAt(file));
-        }
-        if (length < least || length == 0xFFFFFFFFu || value + length > b.size()) {
-          throw Error(what + " is empty or runs past the end: this file is damaged", fileAt(file));
-        }
-      }
-      if (length == 0xFFFFFFFFu) return;
-      at = static_cast<std::size_t>(value + length);
-    }
-  };
-  const bool preamble = start == 132;
-  const bool declaredExplicit = preamble ? syntax != "1.2.840.10008.1.2" : false;
-  const bool declaredBig = syntax == "1.2.840.10008.1.2.2";
-  walk(declaredExplicit, declaredBig);
-  if (!declaredExplicit || declaredBig) walk(true, false);
-}
-
 }  // namespace
 
 std::shared_ptr<Volume> readLegacyVtkVolume(const fs::path& file) {
@@ -470,129 +362,6 @@ std::shared_ptr<Volume> readMetaImageVolume(const fs::path& file, const io::Read
   return volume;
 }
 
-std::shared_ptr<Volume> readDicomVolume(const fs::path& path) {
-  requireFile(path);
-  // VTK 9.1's reader orders a folder's slices by file name or z alone, and reports one slice's
-  // position for the whole series; so each file is read on its own (pixels, position,
-  // orientation, spacing) and the slices are stacked here along their normal.
-  std::vector<fs::path> files;
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) {
-    for (const auto& e : fs::directory_iterator(path, ec)) {
-      if (e.is_regular_file() && io::isDicomFile(e.path())) files.push_back(e.path());
-    }
-    if (files.empty()) throw Error("the folder holds no DICOM files", fileAt(path));
-  } else {
-    files.push_back(path);
-  }
-  struct Slice {
-    std::shared_ptr<Volume> pixels;
-    glm::dvec3 position, row, col;
-    fs::path file;
-  };
-  std::vector<Slice> slices;
-  for (const fs::path& f : files) {
-    checkDicomElements(f);
-    vtkNew<vtkDICOMImageReader> reader;
-    reader->SetFileName(f.c_str());
-    vtkImageData* image = runReader(reader.Get(), f, "DICOM");
-    Slice s;
-    s.pixels = convert(image, f);
-    if (s.pixels->dimensions().z != 1) throw Error("a multi-frame DICOM file", fileAt(f));
-    const float* o = reader->GetImageOrientationPatient();
-    const float* p = reader->GetImagePositionPatient();
-    s.position = {p[0], p[1], p[2]};
-    s.row = {o[0], o[1], o[2]};
-    s.col = {o[3], o[4], o[5]};
-    if (!(glm::length(s.row) > 0.5 && glm::length(s.col) > 0.5)) {
-      s.row = {1, 0, 0};  // no ImageOrientationPatient: the identity
-      s.col = {0, 1, 0};
-    }
-    s.row = glm::normalize(s.row);
-    s.col = glm::normalize(s.col);
-    s.file = f;
-    slices.push_back(std::move(s));
-  }
-  const Slice& first = slices.front();
-  const glm::ivec3 sliceDims = first.pixels->dimensions();
-  const glm::dvec3 normal = glm::normalize(glm::cross(first.row, first.col));
-  for (const Slice& s : slices) {
-    if (s.pixels->dimensions() != sliceDims || s.pixels->format() != first.pixels->format()) {
-      throw Error("its slices differ in size or pixel type from " + first.file.filename().string(),
-                  fileAt(s.file));
-    }
-    if (glm::length(s.row - first.row) > 1e-3 || glm::length(s.col - first.col) > 1e-3) {
-      throw Error("its orientation differs from " + first.file.filename().string() +
-                      "'s: more than one series in the folder?",
-                  fileAt(s.file));
-    }
-  }
-  std::sort(slices.begin(), slices.end(), [&](const Slice& a, const Slice& b) {
-    return glm::dot(a.position, normal) < glm::dot(b.position, normal);
-  });
-  // DICOM's PixelSpacing is (between rows, between columns), that is (y, x); VTK 9.1's reader
-  // takes the first value as x.
-  glm::dvec3 spacing = first.pixels->spacing();
-  std::swap(spacing.x, spacing.y);
-  const int n = static_cast<int>(slices.size());
-  if (n > 1) {
-    // The smallest gap is the slice distance; a larger one means missing slices.
-    std::vector<double> gaps;
-    for (int k = 1; k < n; ++k) {
-      gaps.push_back(glm::dot(slices[k].position - slices[k - 1].position, normal));
-    }
-    spacing.z = *std::min_element(gaps.begin(), gaps.end());
-    if (!(spacing.z > 1e-6)) {
-      throw Error("two slices lie at the same position along the normal", fileAt(path));
-    }
-    for (int k = 1; k < n; ++k) {
-      if (gaps[static_cast<std::size_t>(k - 1)] > 1.01 * spacing.z) {
-        throw Error("the slices are not evenly spaced (" +
-                        std::to_string(gaps[static_cast<std::size_t>(k - 1)]) + " mm before " +
-                        slices[static_cast<std::size_t>(k)].file.filename().string() + ", " +
-                        std::to_string(spacing.z) + " mm elsewhere): missing slices?",
-                    fileAt(path));
-      }
-    }
-  }
-  // Stack: x along the rows, y down the columns (VTK flipped each slice's rows: undo that),
-  // z along the normal.
-  const std::size_t bpv = bytesPerVoxel(first.pixels->format());
-  const std::size_t rowBytes = static_cast<std::size_t>(sliceDims.x) * bpv;
-  const std::size_t sliceBytes = rowBytes * static_cast<std::size_t>(sliceDims.y);
-  requireMemory(checkedProduct({static_cast<std::int64_t>(sliceBytes), n}, path.string()),
-                "the DICOM series '" + path.string() + "'");
-  std::vector<std::byte> bytes(sliceBytes * static_cast<std::size_t>(n));
-  for (int k = 0; k < n; ++k) {
-    const std::byte* src = slices[k].pixels->data();
-    for (int j = 0; j < sliceDims.y; ++j) {
-      std::copy_n(src + static_cast<std::size_t>(sliceDims.y - 1 - j) * rowBytes, rowBytes,
-                  bytes.data() + k * sliceBytes + static_cast<std::size_t>(j) * rowBytes);
-    }
-  }
-  auto volume = std::make_shared<Volume>(glm::ivec3(sliceDims.x, sliceDims.y, n),
-                                         first.pixels->format(), std::move(bytes));
-  volume->setSpacing(spacing);
-  glm::dmat4 model(1.0);
-  model[0] = glm::dvec4(first.row, 0.0);
-  model[1] = glm::dvec4(first.col, 0.0);
-  model[2] = glm::dvec4(normal, 0.0);
-  // ImagePositionPatient is the centre of the first slice's top-left voxel.
-  const glm::dvec3 corner =
-      slices.front().position -
-      0.5 * (first.row * spacing.x + first.col * spacing.y + normal * spacing.z);
-  model[3] = glm::dvec4(corner, 1.0);
-  volume->setModelMatrix(model);
-  SourceDescription& d = volume->mutableSource();
-  d.format = "DICOM";
-  d.reader = "VTK vtkDICOMImageReader, slices stacked by voxflow";
-  d.storedType = toString(first.pixels->format());
-  d.frame = AnatomicalFrame::LPS;  // DICOM's patient coordinates
-  if (n > 1) d.notes.push_back(std::to_string(n) + " slices");
-  volume->computeRanges();
-  return volume;
-}
-
 void registerReaders() {
   auto ext = [](const fs::path& f) {
     std::string e = f.extension().string();
@@ -607,10 +376,6 @@ void registerReaders() {
   io::registerVolumeReader(
       {"MetaImage (VTK)", [ext](const fs::path& f) { return ext(f) == ".mha" || ext(f) == ".mhd"; },
        readMetaImageVolume});
-  io::registerVolumeReader(
-      {"DICOM (VTK)",
-       [ext](const fs::path& f) { return ext(f) == ".dcm" || io::isDicomSeriesFolder(f); },
-       [](const fs::path& f, const io::ReadOptions&) { return readDicomVolume(f); }});
 }
 
 }  // namespace voxflow::vtk

@@ -33,6 +33,10 @@ struct ComponentChoice {
 
 struct ReadOptions {
   ComponentChoice component;
+  // For a DICOM folder of several series: the SeriesInstanceUID, SeriesNumber or
+  // SeriesDescription of the one to read; empty: the folder must hold one. Set for a file of
+  // another format, it is an error.
+  std::string series;
 };
 
 // Chooses the reader by the format table (voxflow/io/volume_formats.hpp; a folder: TIFF slices

@@ -1,7 +1,8 @@
 #pragma once
-// The voxel types files store and their conversion to the types a Volume holds (private to
-// modules/io): u8, u16, i16 and f32 are kept, every other type (and any scaling) becomes f32.
-// One converter for NIfTI, CCP4/MRC and NRRD, so the same stored type reads the same everywhere.
+// The voxel types files store and their conversion to the types a Volume holds: u8, u16, i16
+// and f32 are kept, every other type (and any scaling) becomes f32. One converter for every
+// reader (NIfTI, CCP4/MRC, NRRD, and the optional modules' DICOM), so the same stored type reads
+// the same everywhere.
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -10,7 +11,7 @@
 #include "voxflow/core/volume.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
-namespace voxflow::io::detail {
+namespace voxflow::io {
 
 enum class StoredType { U8, I8, U16, I16, U32, I32, U64, I64, F32, F64 };
 
@@ -20,7 +21,9 @@ std::string toString(StoredType t);  // "uint8", "int8", ..., "float32", "float6
 struct Scaling {
   double slope = 1.0;
   double intercept = 0.0;
-  bool identity() const { return slope == 1.0 && intercept == 0.0; }
+  // f32 even when unscaled: the slices of one volume that scale differently (DICOM).
+  bool toFloat = false;
+  bool identity() const { return slope == 1.0 && intercept == 0.0 && !toFloat; }
 };
 
 struct ConvertedVoxels {
@@ -42,4 +45,4 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
                                  StoredType type, bool swap, Scaling scaling,
                                  const ComponentChoice& choice, const std::filesystem::path& file);
 
-}  // namespace voxflow::io::detail
+}  // namespace voxflow::io
