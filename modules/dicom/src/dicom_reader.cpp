@@ -18,9 +18,11 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -221,11 +223,15 @@ std::mutex& gdcmMutex() {
   static std::mutex m;
   return m;
 }
+bool& childHoldsLock() {
+  static bool held = false;
+  return held;
+}
 class GdcmMessages {
  public:
-  // `lock`: false in the child process of decodeIsolated, whose parent holds the lock.
-  explicit GdcmMessages(bool lock = true) : lock_(gdcmMutex(), std::defer_lock) {
-    if (lock) lock_.lock();
+  GdcmMessages() : lock_(gdcmMutex(), std::defer_lock) {
+    // In runIsolated's child the lock is held already (by the parent's forking thread).
+    if (!childHoldsLock()) lock_.lock();
     gdcm::Trace::SetErrorStream(messages_);
     gdcm::Trace::SetWarningStream(messages_);
     gdcm::Trace::ErrorOn();
@@ -250,6 +256,158 @@ class GdcmMessages {
   std::ostringstream messages_;
 };
 
+// ---- GDCM's image reader in a child process ----------------------------------------------------
+// Debian's GDCM keeps hundreds of assertions in its image interpretation and codecs; a damaged
+// file that trips one aborts the process. So the image is decoded in a forked child that sends
+// the result through a pipe: its abort is this file's error, not the program's end. (The data
+// set itself is parsed in-process, after checkDicomStructure.)
+
+void writeAll(int fd, const void* data, std::size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w <= 0) {
+      if (w < 0 && errno == EINTR) continue;
+      return;
+    }
+    p += w;
+    n -= static_cast<std::size_t>(w);
+  }
+}
+
+std::string readAll(int fd) {
+  std::string s;
+  char chunk[1 << 16];
+  while (true) {
+    const ssize_t r = ::read(fd, chunk, sizeof chunk);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) break;
+    s.append(chunk, static_cast<std::size_t>(r));
+  }
+  return s;
+}
+
+// A flat byte form of what crosses the pipe.
+class Packer {
+ public:
+  void i64(std::int64_t v) { s_.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void f64(double v) { s_.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void str(const std::string& t) {
+    i64(static_cast<std::int64_t>(t.size()));
+    s_ += t;
+  }
+  void bytes(const std::vector<std::byte>& b) {
+    i64(static_cast<std::int64_t>(b.size()));
+    s_.append(reinterpret_cast<const char*>(b.data()), b.size());
+  }
+  std::string take() { return std::move(s_); }
+
+ private:
+  std::string s_;
+};
+class Unpacker {
+ public:
+  explicit Unpacker(std::string s) : s_(std::move(s)) {}
+  std::int64_t i64() {
+    std::int64_t v = 0;
+    std::memcpy(&v, need(sizeof v), sizeof v);
+    return v;
+  }
+  double f64() {
+    double v = 0;
+    std::memcpy(&v, need(sizeof v), sizeof v);
+    return v;
+  }
+  std::string str() {
+    const auto n = static_cast<std::size_t>(i64());
+    return std::string(need(n), n);
+  }
+  std::vector<std::byte> bytes() {
+    const auto n = static_cast<std::size_t>(i64());
+    const char* p = need(n);
+    return std::vector<std::byte>(reinterpret_cast<const std::byte*>(p),
+                                  reinterpret_cast<const std::byte*>(p) + n);
+  }
+
+ private:
+  const char* need(std::size_t n) {
+    if (n > s_.size() - at_) throw Error("the DICOM reader's child process sent too little");
+    const char* p = s_.data() + at_;
+    at_ += n;
+    return p;
+  }
+  std::string s_;
+  std::size_t at_ = 0;
+};
+
+// Runs `work` (GDCM's parsing and decoding of `file`, and what voxflow makes of it) in a forked
+// child and returns what it packed; its voxflow::Error comes back as this process's, and its
+// crash (an assertion, a codec's fault) as one error naming the file.
+std::string runIsolated(const fs::path& file, const std::function<std::string()>& work) {
+  int result[2], messages[2];
+  if (::pipe(result) != 0) throw Error("cannot create a pipe for GDCM", fileAt(file));
+  if (::pipe(messages) != 0) {
+    ::close(result[0]);
+    ::close(result[1]);
+    throw Error("cannot create a pipe for GDCM", fileAt(file));
+  }
+  std::fflush(nullptr);
+  // Forked with GDCM's lock held, so that no other thread holds it in the child's copy.
+  std::unique_lock gdcmLock(gdcmMutex());
+  const pid_t child = ::fork();
+  if (child < 0) {
+    for (int fd : {result[0], result[1], messages[0], messages[1]}) ::close(fd);
+    throw Error("cannot start a process for GDCM", fileAt(file));
+  }
+  if (child == 0) {
+    ::close(result[0]);
+    ::close(messages[0]);
+    ::dup2(messages[1], 2);  // an assertion's message
+    // The default actions: a crash here ends this child only, whatever handlers the parent
+    // installed (a fuzzer's would report the child's crash as its own).
+    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
+    childHoldsLock() = true;
+    std::string out;
+    try {
+      out = "I" + work();
+    } catch (const Error& e) {
+      out = "E" + e.message();
+    } catch (const std::exception& e) {
+      out = std::string("EGDCM failed: ") + e.what();
+    }
+    const std::uint64_t n = out.size();
+    writeAll(result[1], &n, sizeof n);
+    writeAll(result[1], out.data(), out.size());
+    ::_exit(0);
+  }
+  gdcmLock.unlock();
+  ::close(result[1]);
+  ::close(messages[1]);
+  const std::string sent = readAll(result[0]);
+  ::close(result[0]);
+  std::string why = readAll(messages[0]);
+  ::close(messages[0]);
+  int status = 0;
+  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  }
+  std::uint64_t n = 0;
+  if (sent.size() >= 8) std::memcpy(&n, sent.data(), 8);
+  if (!WIFEXITED(status) || sent.size() < 9 || sent.size() != 8 + n) {
+    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    why = why.substr(why.find_last_of('\n') == std::string::npos ? 0 : why.find_last_of('\n') + 1);
+    // An assertion says "prog: file:line: function: Assertion `x' failed.": keep the check.
+    if (const std::size_t a = why.find("Assertion"); a != std::string::npos) why = why.substr(a);
+    throw Error("GDCM stopped while reading it" +
+                    (WIFSIGNALED(status) ? " (signal " + std::to_string(WTERMSIG(status)) + ")"
+                                         : std::string()) +
+                    (why.empty() ? std::string() : ": " + why) +
+                    ": the file is damaged or of a kind GDCM does not handle",
+                fileAt(file));
+  }
+  if (sent[8] == 'E') throw Error(sent.substr(9), fileAt(file));
+  return sent.substr(9);
+}
+
 // ---- One file's header ------------------------------------------------------------------------
 
 struct FileHeader {
@@ -258,8 +416,7 @@ struct FileHeader {
   int columns = 0, rows = 0;
 };
 
-FileHeader readHeader(const fs::path& file) {
-  checkDicomStructure(file);
+FileHeader readHeaderInProcess(const fs::path& file) {
   GdcmMessages messages;
   gdcm::Reader reader;
   reader.SetFileName(file.c_str());
@@ -275,6 +432,26 @@ FileHeader readHeader(const fs::path& file) {
   h.modality = text(ds, tag::modality);
   h.columns = us(ds, tag::columns);
   h.rows = us(ds, tag::rows);
+  return h;
+}
+
+FileHeader readHeader(const fs::path& file) {
+  checkDicomStructure(file);
+  Unpacker u(runIsolated(file, [&] {
+    const FileHeader h = readHeaderInProcess(file);
+    Packer p;
+    for (const std::string* t : {&h.seriesUid, &h.seriesNumber, &h.seriesDescription, &h.modality})
+      p.str(*t);
+    p.i64(h.columns);
+    p.i64(h.rows);
+    return p.take();
+  }));
+  FileHeader h;
+  h.file = file;
+  for (std::string* t : {&h.seriesUid, &h.seriesNumber, &h.seriesDescription, &h.modality})
+    *t = u.str();
+  h.columns = static_cast<int>(u.i64());
+  h.rows = static_cast<int>(u.i64());
   return h;
 }
 
@@ -395,8 +572,8 @@ struct GdcmImage {
   std::vector<std::byte> buffer;
 };
 
-GdcmImage decodeWithGdcm(const fs::path& file, std::uint64_t heldBytes, bool lock) {
-  GdcmMessages messages(lock);
+GdcmImage decodeWithGdcm(const fs::path& file, std::uint64_t heldBytes) {
+  GdcmMessages messages;
   gdcm::ImageReader reader;
   reader.SetFileName(file.c_str());
   if (!reader.Read()) {
@@ -447,146 +624,11 @@ GdcmImage decodeWithGdcm(const fs::path& file, std::uint64_t heldBytes, bool loc
   return g;
 }
 
-// ---- GDCM's image reader in a child process ----------------------------------------------------
-// Debian's GDCM keeps hundreds of assertions in its image interpretation and codecs; a damaged
-// file that trips one aborts the process. So the image is decoded in a forked child that sends
-// the result through a pipe: its abort is this file's error, not the program's end. (The data
-// set itself is parsed in-process, after checkDicomStructure.)
-
-void writeAll(int fd, const void* data, std::size_t n) {
-  const char* p = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w <= 0) {
-      if (w < 0 && errno == EINTR) continue;
-      return;
-    }
-    p += w;
-    n -= static_cast<std::size_t>(w);
-  }
-}
-
-std::string readAll(int fd) {
-  std::string s;
-  char chunk[1 << 16];
-  while (true) {
-    const ssize_t r = ::read(fd, chunk, sizeof chunk);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) break;
-    s.append(chunk, static_cast<std::size_t>(r));
-  }
-  return s;
-}
-
-std::string serialise(const GdcmImage& g) {
-  std::string s = "I";
-  for (std::int64_t v : {g.columns, g.rows, g.frames, g.components, g.bitsAllocated, g.isSigned,
-                         g.floatPixels, g.planar, g.lossy}) {
-    s.append(reinterpret_cast<const char*>(&v), sizeof v);
-  }
-  for (const std::string* t : {&g.photometric, &g.syntax}) {
-    const std::uint64_t n = t->size();
-    s.append(reinterpret_cast<const char*>(&n), sizeof n);
-    s += *t;
-  }
-  return s;
-}
-
-GdcmImage deserialise(const std::string& s, std::vector<std::byte>&& buffer) {
-  GdcmImage g;
-  std::size_t at = 1;
-  for (std::int64_t* v : {&g.columns, &g.rows, &g.frames, &g.components, &g.bitsAllocated,
-                          &g.isSigned, &g.floatPixels, &g.planar, &g.lossy}) {
-    std::memcpy(v, s.data() + at, sizeof *v);
-    at += sizeof *v;
-  }
-  for (std::string* t : {&g.photometric, &g.syntax}) {
-    std::uint64_t n = 0;
-    std::memcpy(&n, s.data() + at, sizeof n);
-    at += sizeof n;
-    *t = s.substr(at, n);
-    at += n;
-  }
-  g.buffer = std::move(buffer);
-  return g;
-}
-
-GdcmImage decodeIsolated(const fs::path& file, std::uint64_t heldBytes) {
-  int result[2], messages[2];
-  if (::pipe(result) != 0) throw Error("cannot create a pipe for GDCM", fileAt(file));
-  if (::pipe(messages) != 0) {
-    ::close(result[0]);
-    ::close(result[1]);
-    throw Error("cannot create a pipe for GDCM", fileAt(file));
-  }
-  std::fflush(nullptr);
-  // Forked with GDCM's lock held, so that no other thread holds it in the child's copy.
-  std::unique_lock gdcmLock(gdcmMutex());
-  const pid_t child = ::fork();
-  if (child < 0) {
-    for (int fd : {result[0], result[1], messages[0], messages[1]}) ::close(fd);
-    throw Error("cannot start a process for GDCM", fileAt(file));
-  }
-  if (child == 0) {
-    ::close(result[0]);
-    ::close(messages[0]);
-    ::dup2(messages[1], 2);  // an assertion's message
-    std::string header;
-    std::vector<std::byte> pixels;
-    try {
-      GdcmImage g = decodeWithGdcm(file, heldBytes, false);
-      header = serialise(g);
-      pixels = std::move(g.buffer);
-    } catch (const Error& e) {
-      header = "E" + e.message();
-    } catch (const std::exception& e) {
-      header = std::string("EGDCM failed: ") + e.what();
-    }
-    const std::uint64_t n = header.size(), m = pixels.size();
-    writeAll(result[1], &n, sizeof n);
-    writeAll(result[1], header.data(), header.size());
-    writeAll(result[1], &m, sizeof m);
-    writeAll(result[1], pixels.data(), pixels.size());
-    ::_exit(0);
-  }
-  gdcmLock.unlock();
-  ::close(result[1]);
-  ::close(messages[1]);
-  const std::string sent = readAll(result[0]);
-  ::close(result[0]);
-  const std::string said = readAll(messages[0]);
-  ::close(messages[0]);
-  int status = 0;
-  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
-  }
-  std::uint64_t n = 0, m = 0;
-  const bool whole = sent.size() >= 8 && (std::memcpy(&n, sent.data(), 8), sent.size() >= 16 + n) &&
-                     (std::memcpy(&m, sent.data() + 8 + n, 8), sent.size() == 16 + n + m);
-  if (!WIFEXITED(status) || !whole || n == 0) {
-    std::string why = said;
-    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
-    why = why.substr(why.find_last_of('\n') == std::string::npos ? 0 : why.find_last_of('\n') + 1);
-    // An assertion says "prog: file:line: function: Assertion `x' failed.": keep the check.
-    if (const std::size_t a = why.find("Assertion"); a != std::string::npos) why = why.substr(a);
-    throw Error("GDCM stopped while reading its image" +
-                    (WIFSIGNALED(status) ? " (signal " + std::to_string(WTERMSIG(status)) + ")"
-                                         : std::string()) +
-                    (why.empty() ? std::string() : ": " + why) +
-                    ": the file is damaged or of a kind GDCM does not handle",
-                fileAt(file));
-  }
-  const std::string header = sent.substr(8, n);
-  if (header[0] == 'E') throw Error(header.substr(1), fileAt(file));
-  std::vector<std::byte> pixels(m);
-  std::memcpy(pixels.data(), sent.data() + 16 + n, m);
-  return deserialise(header, std::move(pixels));
-}
-
-// The slices of one file: its frames, or the tiles of a Siemens mosaic.
-void decodeFile(const fs::path& file, Decoded& out, bool first) {
-  checkDicomStructure(file);
-  GdcmImage g = decodeIsolated(file, out.heldBytes);
-  // The data set, for the geometry (parsed in-process: its structure was checked above).
+// The slices of one file (its frames, or the tiles of a Siemens mosaic) into `out`, which
+// describes them. Runs in runIsolated's child.
+void decodeSlices(const fs::path& file, Decoded& out) {
+  GdcmImage g = decodeWithGdcm(file, out.heldBytes);
+  // The data set, for the geometry.
   gdcm::Reader reader;
   {
     GdcmMessages messages;
@@ -652,25 +694,15 @@ void decodeFile(const fs::path& file, Decoded& out, bool first) {
   }
   const double sliceGap = sliceSpacingOf(ds, file);
 
-  if (first) {
-    out.columns = tileColumns;
-    out.rows = tileRows;
-    out.type = type;
-    out.components = components;
-    out.planar = planar;
-    out.syntax = g.syntax;
-    out.photometric = photometric;
-  } else if (tileColumns != out.columns || tileRows != out.rows || type != out.type ||
-             components != out.components || planar != out.planar) {
-    throw Error("its slices are " + std::to_string(tileColumns) + "x" + std::to_string(tileRows) +
-                    " " + io::toString(type) + " x" + std::to_string(components) +
-                    " where the series' first file's are " + std::to_string(out.columns) + "x" +
-                    std::to_string(out.rows) + " " + io::toString(out.type) + " x" +
-                    std::to_string(out.components),
-                fileAt(file));
-  }
-  out.lossy = out.lossy || g.lossy != 0;
-  if (mosaic && first) {
+  out.columns = tileColumns;
+  out.rows = tileRows;
+  out.type = type;
+  out.components = components;
+  out.planar = planar;
+  out.syntax = g.syntax;
+  out.photometric = photometric;
+  out.lossy = g.lossy != 0;
+  if (mosaic) {
     out.notes.push_back("Siemens mosaic: " + std::to_string(slicesInFile) + " tiles of " +
                         std::to_string(tileColumns) + "x" + std::to_string(tileRows) + " in a " +
                         std::to_string(grid) + "x" + std::to_string(grid) + " grid");
@@ -716,6 +748,103 @@ void decodeFile(const fs::path& file, Decoded& out, bool first) {
       const auto from = buffer.begin() + static_cast<std::ptrdiff_t>(std::size_t(k) * tileBytes);
       s.pixels.assign(from, from + static_cast<std::ptrdiff_t>(tileBytes));
     }
+    out.heldBytes += s.pixels.size();
+    out.slices.push_back(std::move(s));
+  }
+}
+
+std::string pack(const Decoded& d) {
+  Packer p;
+  for (std::int64_t v :
+       {std::int64_t{d.columns}, std::int64_t{d.rows}, static_cast<std::int64_t>(d.type),
+        std::int64_t{d.components}, std::int64_t{d.planar}, std::int64_t{d.lossy}}) {
+    p.i64(v);
+  }
+  p.str(d.syntax);
+  p.str(d.photometric);
+  p.i64(static_cast<std::int64_t>(d.notes.size()));
+  for (const std::string& n : d.notes) p.str(n);
+  p.i64(static_cast<std::int64_t>(d.slices.size()));
+  for (const Slice& s : d.slices) {
+    const Plane& q = s.plane;
+    p.i64(s.index);
+    p.i64(q.position.has_value());
+    const glm::dvec3 at = q.position.value_or(glm::dvec3(0.0));
+    const glm::dvec2 ps = q.pixelSpacing.value_or(glm::dvec2(0.0));
+    for (double v : {at.x, at.y, at.z, q.row.x, q.row.y, q.row.z, q.column.x, q.column.y,
+                     q.column.z, ps.x, ps.y, q.scaling.slope, q.scaling.intercept}) {
+      p.f64(v);
+    }
+    p.i64(q.oriented);
+    p.i64(q.pixelSpacing.has_value());
+    p.bytes(s.pixels);
+  }
+  return p.take();
+}
+
+Decoded unpack(std::string packed, const fs::path& file) {
+  Unpacker u(std::move(packed));
+  Decoded d;
+  d.columns = static_cast<int>(u.i64());
+  d.rows = static_cast<int>(u.i64());
+  d.type = static_cast<io::StoredType>(u.i64());
+  d.components = static_cast<int>(u.i64());
+  d.planar = u.i64() != 0;
+  d.lossy = u.i64() != 0;
+  d.syntax = u.str();
+  d.photometric = u.str();
+  for (std::int64_t n = u.i64(); n > 0; --n) d.notes.push_back(u.str());
+  for (std::int64_t n = u.i64(); n > 0; --n) {
+    Slice s;
+    s.file = file;
+    s.index = static_cast<int>(u.i64());
+    const bool hasPosition = u.i64() != 0;
+    double v[13];
+    for (double& x : v) x = u.f64();
+    if (hasPosition) s.plane.position = glm::dvec3(v[0], v[1], v[2]);
+    s.plane.row = {v[3], v[4], v[5]};
+    s.plane.column = {v[6], v[7], v[8]};
+    s.plane.scaling.slope = v[11];
+    s.plane.scaling.intercept = v[12];
+    s.plane.oriented = u.i64() != 0;
+    if (u.i64() != 0) s.plane.pixelSpacing = glm::dvec2(v[9], v[10]);
+    s.pixels = u.bytes();
+    d.slices.push_back(std::move(s));
+  }
+  return d;
+}
+
+// Adds the slices of `file` to `out` (the first file of a series describes them all).
+void decodeFile(const fs::path& file, Decoded& out, bool first) {
+  checkDicomStructure(file);
+  Decoded one = unpack(runIsolated(file,
+                                   [&] {
+                                     Decoded d;
+                                     d.heldBytes = out.heldBytes;
+                                     decodeSlices(file, d);
+                                     return pack(d);
+                                   }),
+                       file);
+  if (first) {
+    out.columns = one.columns;
+    out.rows = one.rows;
+    out.type = one.type;
+    out.components = one.components;
+    out.planar = one.planar;
+    out.syntax = one.syntax;
+    out.photometric = one.photometric;
+    out.notes = one.notes;
+  } else if (one.columns != out.columns || one.rows != out.rows || one.type != out.type ||
+             one.components != out.components || one.planar != out.planar) {
+    throw Error("its slices are " + std::to_string(one.columns) + "x" + std::to_string(one.rows) +
+                    " " + io::toString(one.type) + " x" + std::to_string(one.components) +
+                    " where the series' first file's are " + std::to_string(out.columns) + "x" +
+                    std::to_string(out.rows) + " " + io::toString(out.type) + " x" +
+                    std::to_string(out.components),
+                fileAt(file));
+  }
+  out.lossy = out.lossy || one.lossy;
+  for (Slice& s : one.slices) {
     out.heldBytes += s.pixels.size();
     out.slices.push_back(std::move(s));
   }
