@@ -453,7 +453,8 @@ TEST(DicomReader, DamagedFilesAreOneErrorNamingTheFile) {
   const std::size_t itemAt = seq.find(std::string("\xFE\xFF\x00\xE0", 4));
   seq[itemAt + 4] = '\x40';
   expectRefused("bad-item.dcm", seq, "damaged");
-  // The three files that crashed VTK's parser before GDCM replaced it.
+  // The files that crashed VTK's parser before GDCM replaced it, and files on which GDCM
+  // asserts or faults (found by fuzzing; its image reader runs in a child process).
   for (const auto& e :
        fs::directory_iterator(fs::path(VOXFLOW_SOURCE_DIR) / "tests/dicom/damaged")) {
     SCOPED_TRACE(e.path().filename().string());
@@ -461,7 +462,7 @@ TEST(DicomReader, DamagedFilesAreOneErrorNamingTheFile) {
     EXPECT_NE(msg.find(e.path().filename().string()), std::string::npos) << msg;
     ++checked;
   }
-  EXPECT_EQ(checked, 10);
+  EXPECT_GE(checked, 6 + 5);
   // The intact file still reads.
   EXPECT_EQ(io::readVolume(dir / "ok.dcm")->dimensions(), glm::ivec3(4, 3, 1));
 }

@@ -23,7 +23,8 @@ PRIMARY = {
     "nanovdb": ["modules/io/src/nanovdb_reader.cpp"],
     "image": ["modules/io/src/image_io.cpp"],
     "metaimage": ["modules/vtk/src/readers.cpp"],
-    "dicom": ["modules/vtk/src/readers.cpp"],
+    "dicom": ["modules/dicom/src/dicom_structure.cpp", "modules/dicom/src/dicom_reader.cpp",
+              "modules/dicom/src/siemens_csa.cpp"],
     "openvdb": ["modules/vdb/src/openvdb_reader.cpp"],
 }
 FUNC = re.compile(r"^(?:UN)?COVERED_FUNC: hits: \d+ edges: (\d+)/(\d+) .* (\S+):\d+$", re.M)

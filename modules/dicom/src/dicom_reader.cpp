@@ -34,6 +34,9 @@
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/io/stored_voxels.hpp"
 
+// The sanitizers' interface (compiler-rt), present only in sanitized builds.
+extern "C" void __sanitizer_set_death_callback(void (*)()) __attribute__((weak));
+
 namespace voxflow::dicom {
 namespace fs = std::filesystem;
 
@@ -366,6 +369,9 @@ std::string runIsolated(const fs::path& file, const std::function<std::string()>
     // The default actions: a crash here ends this child only, whatever handlers the parent
     // installed (a fuzzer's would report the child's crash as its own).
     for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
+    // Under a sanitizer, its report of a crash here must not run the fuzzer's death callback
+    // (which would store this child's input as the parent's crash).
+    if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
     childHoldsLock() = true;
     std::string out;
     try {
