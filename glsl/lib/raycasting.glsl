@@ -63,6 +63,13 @@ float sampleNormalised(vec3 p) { return denseValue(texture(volumeData, p).rg); }
 #include "lib/shading.glsl"
 #endif
 
+#ifdef COLOUR_VOLUME
+// A colour volume (component: colour): the colour of a sample is the volume's RGB there; the
+// transfer function gives its opacity (voxflow::Volume::colour).
+layout(binding = TEX_COLOUR) uniform sampler3D colourData;
+vec3 volumeColour(vec3 p) { return texture(colourData, p).rgb; }
+#endif
+
 // The ray's segment through the volume: texture-space start and direction per world unit, its
 // world length, and the offset of the first sample on the global phase (docs/conventions.md §5).
 struct RaySegment {
@@ -188,6 +195,9 @@ bool integrateStretch(inout RayState st, RaySegment seg, vec3 shadeAt, float fro
   if (tf.a <= 0.0) return false;
   float alpha = sampleAlpha(tf.a, stepRatio * fraction);
   vec3 color = tf.rgb;
+#ifdef COLOUR_VOLUME
+  color = volumeColour(shadeAt);
+#endif
 #ifdef SHADING
   color = shade(color, gradientAt(shadeAt), seg.toEye);
 #endif
@@ -266,6 +276,9 @@ bool refinedSpan(inout RayState st, RaySegment seg, vec3 frontAt, vec3 backAt, f
       vec4 tf = classifySegment(from, v);
       if (tf.a <= 0.0) continue;
       vec3 color = tf.rgb;
+#ifdef COLOUR_VOLUME
+      color = volumeColour(0.5 * (frontAt + backAt));
+#endif
 #ifdef SHADING
       if (!haveGradient) {
         gradient = gradientAt(0.5 * (frontAt + backAt));

@@ -1,7 +1,10 @@
 // NIfTI-1/2 and CCP4/MRC readers on files the tests write byte by byte, and on the real data
 // sets when `make data` has fetched them (skipped otherwise).
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <zlib.h>
+
+#include <array>
 
 #include <cstdlib>
 #include <cstring>
@@ -9,6 +12,7 @@
 #include <fstream>
 #include <limits>
 
+#include "test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -226,8 +230,11 @@ TEST(NiftiReader, RejectsMalformedFilesWithTheirName) {
   std::memcpy(magic.data() + 344, "abc\0", 4);
   fails("magic.nii", magic, "magic");
   NiftiSpec t = s;
-  t.type = 128;  // RGB24
-  fails("rgb.nii", nifti(t, values<std::uint8_t>(72)), "datatype 128");
+  t.type = 128;  // RGB24: three components, which need a choice (an index or colour)
+  fails("rgb.nii", nifti(t, values<std::uint8_t>(72)), "3 components per voxel");
+  t.type = 32;  // complex64
+  t.bitpix = 64;
+  fails("complex.nii", nifti(t, values<std::uint8_t>(192)), "datatype 32");
   t = s;
   t.dims[0] = 0;
   fails("nodims.nii", nifti(t, values<std::uint8_t>(24)), "dim[0]");
@@ -476,8 +483,8 @@ TEST(NiftiReader, VectorComponentsAreChosenNotCut) {
   s.bitpix = 32;
   std::vector<float> values(24 * 2);
   for (int i = 0; i < 24; ++i) {
-    values[static_cast<std::size_t>(i)] = 3.0f * i;        // component 0
-    values[static_cast<std::size_t>(24 + i)] = 4.0f * i;   // component 1
+    values[static_cast<std::size_t>(i)] = 3.0f * i;       // component 0
+    values[static_cast<std::size_t>(24 + i)] = 4.0f * i;  // component 1
   }
   std::vector<std::byte> data(values.size() * 4);
   std::memcpy(data.data(), values.data(), data.size());
@@ -499,8 +506,8 @@ TEST(NiftiReader, VectorComponentsAreChosenNotCut) {
   EXPECT_EQ(io::readVolume(dir / "vectors.nii", second)->voxelAsDouble(5), 20.0);
   io::ReadOptions magnitude;
   magnitude.component = io::ComponentChoice::parse("magnitude");
-  EXPECT_FLOAT_EQ(static_cast<float>(io::readVolume(dir / "vectors.nii", magnitude)->voxelAsDouble(5)),
-                  25.0f);
+  EXPECT_FLOAT_EQ(
+      static_cast<float>(io::readVolume(dir / "vectors.nii", magnitude)->voxelAsDouble(5)), 25.0f);
 }
 
 // The frames of a 4D vector NIfTI: each frame's chosen component (components are the slowest
@@ -527,4 +534,89 @@ TEST(NiftiReader, FramesOfAVectorSequenceTakeTheChosenComponent) {
   EXPECT_EQ(sequence.frame(1, second)->voxelAsDouble(5), 3 * 24 + 5);
   EXPECT_EQ(sequence.frame(0, second)->voxelAsDouble(5), 2 * 24 + 5);
   EXPECT_THROW(sequence.frame(0), Error);  // no choice: an error naming the count
+}
+
+// RGB24 and RGBA32 NIfTI (datatypes 128 and 2304) and an RGB TIFF stack: never cut to one
+// channel; `component: colour` keeps the colour with the alpha (or the luminance of RGB) as the
+// scalar, an index picks one channel.
+TEST(ColourFiles, RgbAndRgbaNiftiAndTiffKeepTheirColour) {
+  const fs::path dir = tmpDir();
+  const int n = 24;  // 4 x 3 x 2 voxels
+  auto rgbOf = [](int i) {
+    return std::array<std::uint8_t, 4>{
+        static_cast<std::uint8_t>(10 * i), static_cast<std::uint8_t>(255 - 10 * i),
+        static_cast<std::uint8_t>(7 * i), static_cast<std::uint8_t>(100 + i)};
+  };
+  for (const int channels : {3, 4}) {
+    SCOPED_TRACE(channels);
+    NiftiSpec s;
+    s.type = channels == 3 ? 128 : 2304;
+    s.bitpix = 8 * channels;
+    std::vector<std::byte> data(static_cast<std::size_t>(n * channels));
+    for (int i = 0; i < n; ++i) {
+      for (int c = 0; c < channels; ++c) {
+        data[static_cast<std::size_t>(i * channels + c)] = static_cast<std::byte>(rgbOf(i)[c]);
+      }
+    }
+    const fs::path file = dir / ("colour" + std::to_string(channels) + ".nii");
+    writeFile(file, nifti(s, data));
+    const std::string plain = test::errorMessage([&] { io::readVolume(file); });
+    EXPECT_NE(plain.find(std::to_string(channels) + " components per voxel"), std::string::npos)
+        << plain;
+    EXPECT_NE(plain.find("colour"), std::string::npos) << plain;
+    io::ReadOptions colour;
+    colour.component = io::ComponentChoice::parse("colour");
+    const auto v = io::readVolume(file, colour);
+    ASSERT_TRUE(v->hasColour());
+    for (int i = 0; i < n; ++i) {
+      const auto rgb = rgbOf(i);
+      EXPECT_EQ(v->colour()[4 * i], rgb[0]);
+      EXPECT_EQ(v->colour()[4 * i + 1], rgb[1]);
+      EXPECT_EQ(v->colour()[4 * i + 2], rgb[2]);
+      const double scalar =
+          channels == 4 ? rgb[3] : 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+      EXPECT_NEAR(v->voxelAsDouble(static_cast<std::size_t>(i)), scalar, 1e-3);
+    }
+    io::ReadOptions green;
+    green.component = io::ComponentChoice::parse("1");
+    EXPECT_EQ(io::readVolume(file, green)->voxelAsDouble(std::size_t{3}), rgbOf(3)[1]);
+    EXPECT_FALSE(io::readVolume(file, green)->hasColour());
+  }
+  // A one-component file with `component: colour`: an error naming the count.
+  NiftiSpec grey;
+  const fs::path greyFile = dir / "grey.nii";
+  writeFile(greyFile, nifti(grey, values<std::uint8_t>(24)));
+  io::ReadOptions colour;
+  colour.component = io::ComponentChoice::parse("colour");
+  const std::string e = test::errorMessage([&] { io::readVolume(greyFile, colour); });
+  EXPECT_NE(e.find("needs RGB or RGBA data"), std::string::npos) << e;
+
+  // An RGB TIFF (two pages) through OpenImageIO.
+  const fs::path tif = dir / "rgb.tif";
+  {
+    auto out = OIIO::ImageOutput::create("tiff");
+    ASSERT_TRUE(out);
+    std::vector<OIIO::ImageSpec> specs(2, OIIO::ImageSpec(4, 3, 3, OIIO::TypeDesc::UINT8));
+    ASSERT_TRUE(out->open(tif.string(), 2, specs.data()));
+    for (int z = 0; z < 2; ++z) {
+      if (z > 0) {
+        ASSERT_TRUE(out->open(tif.string(), specs[1], OIIO::ImageOutput::AppendSubimage));
+      }
+      std::vector<std::uint8_t> px(4 * 3 * 3);
+      for (int k = 0; k < 12; ++k) {
+        px[3 * k] = static_cast<std::uint8_t>(200);
+        px[3 * k + 1] = static_cast<std::uint8_t>(20 * z);
+        px[3 * k + 2] = static_cast<std::uint8_t>(k);
+      }
+      ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+    }
+    out->close();
+  }
+  const std::string tiffPlain = test::errorMessage([&] { io::readVolume(tif); });
+  EXPECT_NE(tiffPlain.find("3 components per voxel"), std::string::npos) << tiffPlain;
+  const auto t = io::readVolume(tif, colour);
+  ASSERT_TRUE(t->hasColour());
+  EXPECT_EQ(t->dimensions(), glm::ivec3(4, 3, 2));
+  EXPECT_EQ(t->colour()[0], 200);
+  EXPECT_EQ(t->colour()[4 * 12 + 1], 20);  // slice 1's green
 }

@@ -148,7 +148,8 @@ Volume::Volume(const Volume& other)
       dataRange_(other.dataRange_),
       valueRange_(other.valueRange_),
       nonFinite_(other.nonFinite_),
-      source_(other.source_) {}
+      source_(other.source_),
+      colour_(other.colour_) {}
 
 Volume& Volume::operator=(const Volume& other) {
   if (this != &other) *this = Volume(other);
@@ -167,7 +168,8 @@ Volume::Volume(Volume&& other) noexcept
       dataRange_(other.dataRange_),
       valueRange_(other.valueRange_),
       nonFinite_(other.nonFinite_),
-      source_(std::move(other.source_)) {
+      source_(std::move(other.source_)),
+      colour_(std::move(other.colour_)) {
   other.identity_ = nextIdentity();  // the moved-from volume holds other (no) content now
   other.data_ = nullptr;
   other.bytes_ = 0;
@@ -187,12 +189,26 @@ Volume& Volume::operator=(Volume&& other) noexcept {
   valueRange_ = other.valueRange_;
   nonFinite_ = other.nonFinite_;
   source_ = std::move(other.source_);
+  colour_ = std::move(other.colour_);
   reps_ = RepresentationCache();
   identity_ = nextIdentity();
   other.identity_ = nextIdentity();
   other.data_ = nullptr;
   other.bytes_ = 0;
   return *this;
+}
+
+void Volume::setColour(std::vector<std::uint8_t> rgba) {
+  if (rgba.size() != 4 * voxelCount()) {
+    throw Error("a volume's colour needs 4 bytes per voxel (" + std::to_string(4 * voxelCount()) +
+                "), got " + std::to_string(rgba.size()));
+  }
+  colour_ = std::make_shared<const std::vector<std::uint8_t>>(std::move(rgba));
+}
+
+glm::dvec3 Volume::colourAt(std::size_t index) const {
+  const std::uint8_t* c = colour_->data() + 4 * index;
+  return glm::dvec3(c[0], c[1], c[2]) / 255.0;
 }
 
 void Volume::setRanges(ValueRange data, std::size_t nonFinite) {

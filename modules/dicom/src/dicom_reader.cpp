@@ -961,7 +961,7 @@ std::shared_ptr<Volume> assemble(Decoded& d, const fs::path& path, const io::Rea
     oneScaling = oneScaling && s.plane.scaling.slope == p0.scaling.slope &&
                  s.plane.scaling.intercept == p0.scaling.intercept;
   }
-  io::ConvertedVoxels voxels{VoxelFormat::F32, {}};
+  io::ConvertedVoxels voxels{VoxelFormat::F32, {}, {}};
   auto convert = [&](const std::byte* src, std::size_t n, io::Scaling scaling) {
     if (d.components == 1) return io::convertVoxels(src, n, d.type, false, scaling, path);
     const std::size_t voxelStride = d.planar ? 1 : static_cast<std::size_t>(d.components);
@@ -980,11 +980,11 @@ std::shared_ptr<Volume> assemble(Decoded& d, const fs::path& path, const io::Rea
       io::ConvertedVoxels c = convert(s.pixels.data(), perSlice, scaling);
       voxels.format = c.format;
       voxels.bytes.insert(voxels.bytes.end(), c.bytes.begin(), c.bytes.end());
+      voxels.colour.insert(voxels.colour.end(), c.colour.begin(), c.colour.end());
     }
   }
-  auto volume =
-      std::make_shared<Volume>(glm::ivec3(d.columns, d.rows, static_cast<int>(slices.size())),
-                               voxels.format, std::move(voxels.bytes));
+  auto volume = io::makeVolume(glm::ivec3(d.columns, d.rows, static_cast<int>(slices.size())),
+                               std::move(voxels));
   volume->setSpacing({inPlane.x, inPlane.y, spacingZ});
   const glm::dvec3 normal = glm::cross(p0.row, p0.column);
   glm::dmat4 model(1.0);

@@ -195,4 +195,19 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
   return rep;
 }
 
+std::shared_ptr<const ColourTexture> colourTexture(const Volume& volume, const Context& ctx) {
+  if (!volume.hasColour()) throw Error("the volume has no colour");
+  if (auto rep = volume.representations().get<ColourTexture>();
+      rep && rep->context == ctx.identity()) {
+    return rep;
+  }
+  auto rep = std::make_shared<ColourTexture>();
+  rep->texture =
+      std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA8, volume.dimensions(), GL_LINEAR);
+  rep->texture->upload(GL_RGBA, GL_UNSIGNED_BYTE, volume.colour());
+  rep->context = ctx.identity();
+  volume.representations().set<ColourTexture>(rep);
+  return rep;
+}
+
 }  // namespace voxflow::gl

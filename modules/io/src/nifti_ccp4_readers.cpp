@@ -94,6 +94,7 @@ struct NiftiHeader {
   double pixdim[8] = {};
   int typeCode = 0;
   StoredType type = StoredType::U8;
+  int interleaved = 1;  // RGB24 (3) and RGBA32 (4): u8 components stored together per voxel
   std::int64_t voxOffset = 0;
   double slope = 0.0, inter = 0.0;
   int qformCode = 0, sformCode = 0;
@@ -186,10 +187,18 @@ NiftiHeader parseNiftiHeader(const std::vector<std::byte>& b, const fs::path& fi
                       "] = " + std::to_string(h.dims[i]) + ")",
                   fileAt(file));
   }
-  if (!niftiStoredType(h.typeCode, h.type)) {
+  if (h.typeCode == 128 || h.typeCode == 2304) {
+    h.type = StoredType::U8;
+    h.interleaved = h.typeCode == 128 ? 3 : 4;
+    if (h.dims[5] != 1) {
+      throw Error("an RGB NIfTI file with dim[5] = " + std::to_string(h.dims[5]) +
+                      " (vectors of colours) is not supported",
+                  fileAt(file));
+    }
+  } else if (!niftiStoredType(h.typeCode, h.type)) {
     throw Error("NIfTI datatype " + std::to_string(h.typeCode) +
                     " is not supported (supported: uint8, int8, int16, uint16, int32, uint32, "
-                    "int64, uint64, float32, float64; complex and RGB types are not)",
+                    "int64, uint64, float32, float64, RGB24, RGBA32; complex types are not)",
                 fileAt(file));
   }
   if (!h.pair && h.voxOffset < (v1 ? 348 : 540))
@@ -298,7 +307,7 @@ NiftiFile loadNifti(const fs::path& file) {
   const std::string what = file.string() + ": the header's data size";
   checkedVoxelCount(glm::i64vec3(h.dims[1], h.dims[2], h.dims[3]), VoxelFormat::F32, file.string());
   const std::uint64_t dataBytes =
-      checkedProduct({h.dims[1], h.dims[2], h.dims[3], h.dims[4], h.dims[5],
+      checkedProduct({h.dims[1], h.dims[2], h.dims[3], h.dims[4], h.dims[5], h.interleaved,
                       static_cast<std::int64_t>(storedBytes(h.type))},
                      what);
   const std::uint64_t need = checkedSum(static_cast<std::uint64_t>(h.voxOffset), dataBytes, what);
@@ -349,22 +358,28 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   SourceDescription source;
   source.format = "NIfTI-1/2";
   source.reader = "voxflow";
-  source.storedType = toString(h.type);
+  source.storedType = h.interleaved == 3   ? "RGB24"
+                      : h.interleaved == 4 ? "RGBA32"
+                                           : toString(h.type);
   source.frame = AnatomicalFrame::RAS;
   source.frames = static_cast<int>(h.dims[4]);
   const glm::i64vec3 dims(h.dims[1], h.dims[2], h.dims[3]);
   const std::size_t count = checkedVoxelCount(dims, VoxelFormat::F32, file.string());
   // Components (dim[5], a vector intent) are the slowest axis: planes of x y z t each.
-  const int components = static_cast<int>(h.dims[5]);
+  // RGB24/RGBA32 hold their components together per voxel.
+  const int components = h.interleaved > 1 ? h.interleaved : static_cast<int>(h.dims[5]);
   source.components = components;
-  const std::size_t componentStride = count * static_cast<std::size_t>(h.dims[4]);
+  const std::size_t voxelStride = static_cast<std::size_t>(h.interleaved);
+  const std::size_t componentStride =
+      h.interleaved > 1 ? 1 : count * static_cast<std::size_t>(h.dims[4]);
   const std::byte* src =
-      n.bytes.data() + h.voxOffset + static_cast<std::size_t>(frame) * count * storedBytes(h.type);
+      n.bytes.data() + h.voxOffset +
+      static_cast<std::size_t>(frame) * count * voxelStride * storedBytes(h.type);
   const Scaling scaling = niftiScaling(h, file, source.notes);
   if (components > 1) source.notes.push_back(choice.describe(components));
-  ConvertedVoxels c = convertComponent(src, count, components, 1, componentStride, h.type, h.swap,
-                                       scaling, choice, file);
-  auto volume = std::make_shared<Volume>(glm::ivec3(dims), c.format, std::move(c.bytes));
+  ConvertedVoxels c = convertComponent(src, count, components, voxelStride, componentStride, h.type,
+                                       h.swap, scaling, choice, file);
+  auto volume = makeVolume(glm::ivec3(dims), std::move(c));
   // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
   // columns the unit axis directions, the spacings their lengths.
   const glm::dmat4 a = niftiIndexToWorld(h);

@@ -415,8 +415,7 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file, const ReadOptions& 
                        layout.componentsInterleaved ? 1 : count, layout.type,
                        nrrdBigEndian(header, layout), {}, options.component, file);
   std::vector<std::byte>().swap(bytes);
-  auto volume =
-      std::make_shared<Volume>(glm::ivec3(layout.dims), voxels.format, std::move(voxels.bytes));
+  auto volume = makeVolume(glm::ivec3(layout.dims), std::move(voxels));
   placeNrrdVolume(header, layout, *volume);
   SourceDescription& d = volume->mutableSource();
   d.format = "NRRD";

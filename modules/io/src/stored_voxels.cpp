@@ -148,6 +148,52 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
     }
     return convertVoxels(gathered.data(), count, type, swap, scaling, file);
   }
+  if (choice.kind == Kind::Colour) {
+    requireMemory(checkedProduct({static_cast<std::int64_t>(count), 8}, file.string()),
+                  "the colour of '" + file.string() + "'");
+    // Integers over their type's largest value; floats are taken as [0, 1].
+    const double full = type == StoredType::U8    ? 255.0
+                        : type == StoredType::I8  ? 127.0
+                        : type == StoredType::U16 ? 65535.0
+                        : type == StoredType::I16 ? 32767.0
+                        : type == StoredType::U32 ? 4294967295.0
+                        : type == StoredType::I32 ? 2147483647.0
+                        : type == StoredType::U64 ? 18446744073709551615.0
+                        : type == StoredType::I64 ? 9223372036854775807.0
+                                                  : 1.0;
+    std::vector<std::uint8_t> rgba(count * 4, 255);
+    std::vector<float> luminance(components == 3 ? count : 0);
+    for (std::size_t v = 0; v < count; ++v) {
+      double rgb[3];
+      for (int k = 0; k < 3; ++k) {
+        rgb[k] =
+            valueAt(src + (v * voxelStride + static_cast<std::size_t>(k) * componentStride) * w,
+                    type, swap);
+        const double unit = std::isfinite(rgb[k]) ? std::clamp(rgb[k] / full, 0.0, 1.0) : 0.0;
+        rgba[v * 4 + static_cast<std::size_t>(k)] =
+            static_cast<std::uint8_t>(std::lround(unit * 255.0));
+      }
+      if (components == 3) {
+        const double y = 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+        luminance[v] = static_cast<float>(
+            scaling.identity() && !scaling.toFloat ? y : y * scaling.slope + scaling.intercept);
+      }
+    }
+    ConvertedVoxels c;
+    if (components == 4) {
+      ComponentChoice alpha;
+      alpha.kind = Kind::Index;
+      alpha.index = 3;
+      c = convertComponent(src, count, components, voxelStride, componentStride, type, swap,
+                           scaling, alpha, file);
+    } else {
+      c.format = VoxelFormat::F32;
+      c.bytes.resize(count * 4);
+      std::memcpy(c.bytes.data(), luminance.data(), count * 4);
+    }
+    c.colour = std::move(rgba);
+    return c;
+  }
   requireMemory(checkedProduct({static_cast<std::int64_t>(count), 4}, file.string()),
                 "the magnitude of '" + file.string() + "'");
   ConvertedVoxels c;
@@ -167,6 +213,12 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
     std::memcpy(c.bytes.data() + v * 4, &f, 4);
   }
   return c;
+}
+
+std::shared_ptr<Volume> makeVolume(glm::ivec3 dims, ConvertedVoxels&& voxels) {
+  auto volume = std::make_shared<Volume>(dims, voxels.format, std::move(voxels.bytes));
+  if (!voxels.colour.empty()) volume->setColour(std::move(voxels.colour));
+  return volume;
 }
 
 }  // namespace voxflow::io

@@ -9,6 +9,7 @@
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/output_file.hpp"
 #include "voxflow/core/sizes.hpp"
+#include "voxflow/io/stored_voxels.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io {
@@ -94,7 +95,7 @@ bool isTiffStack(const fs::path& path) {
   return isTiffName(path);
 }
 
-std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
+std::shared_ptr<Volume> readTiffStack(const fs::path& path, const ReadOptions& options) {
   // The slices: (file, subimage) pairs, bottom (z = 0) first.
   std::vector<std::pair<fs::path, int>> slices;
   if (fs::is_directory(path)) {
@@ -114,6 +115,7 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
     for (int s = 0; in->seek_subimage(s, 0); ++s) slices.emplace_back(path, s);
   }
   glm::ivec2 size(0);
+  int channels = 1;
   VoxelFormat format = VoxelFormat::U8;
   std::vector<std::byte> data;
   glm::dvec2 pixelSize(1.0);
@@ -134,9 +136,13 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
     if (z == 0) {
       size = {spec.width, spec.height};
       format = formatOf(spec.format, file);
+      channels = std::max(spec.nchannels, 1);
+      // Several channels (RGB, RGBA, a multi-channel microscope stack) are read whole; the
+      // source's 'component' chooses what becomes the scalar (never the first one silently).
+      options.component.requireFits(channels, fileAt(file));
       const std::uint64_t bytes =
           checkedProduct({size.x, size.y, static_cast<std::int64_t>(bytesPerVoxel(format)),
-                          static_cast<std::int64_t>(slices.size())},
+                          channels, static_cast<std::int64_t>(slices.size())},
                          file.string() + ": the stack's size");
       requireMemory(bytes, "the TIFF stack '" + file.string() + "' (" + std::to_string(size.x) +
                                " x " + std::to_string(size.y) + " x " +
@@ -146,16 +152,21 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
       const float xr = spec.get_float_attribute("XResolution", 0.0f);
       const float yr = spec.get_float_attribute("YResolution", 0.0f);
       if (xr > 0.0f && yr > 0.0f) pixelSize = glm::dvec2(1.0 / xr, 1.0 / yr);
+    } else if (spec.nchannels != channels) {
+      throw Error("slice " + std::to_string(z) + " has " + std::to_string(spec.nchannels) +
+                      " channels, the first one " + std::to_string(channels),
+                  fileAt(file));
     } else if (glm::ivec2(spec.width, spec.height) != size) {
       throw Error("slice " + std::to_string(z) + " is " + std::to_string(spec.width) + " x " +
                       std::to_string(spec.height) + ", the first one " + std::to_string(size.x) +
                       " x " + std::to_string(size.y),
                   fileAt(file));
     }
-    // First channel, rows bottom to top (voxflow's y goes up, TIFF rows go down).
-    const std::size_t row = static_cast<std::size_t>(size.x) * bytesPerVoxel(format);
+    // Every channel, rows bottom to top (voxflow's y goes up, TIFF rows go down).
+    const std::size_t row = static_cast<std::size_t>(size.x) * bytesPerVoxel(format) *
+                            static_cast<std::size_t>(channels);
     std::vector<std::byte> slice(row * static_cast<std::size_t>(size.y));
-    if (!in->read_image(sub, 0, 0, 1, readType(format), slice.data())) {
+    if (!in->read_image(sub, 0, 0, channels, readType(format), slice.data())) {
       throw Error("cannot read slice " + std::to_string(z) + ": " + in->geterror(), fileAt(file));
     }
     std::byte* dst = data.data() + z * slice.size();
@@ -164,8 +175,25 @@ std::shared_ptr<Volume> readTiffStack(const fs::path& path) {
                   slice.data() + static_cast<std::size_t>(y) * row, row);
     }
   }
-  auto volume = std::make_shared<Volume>(glm::ivec3(size, static_cast<int>(slices.size())), format,
-                                         std::move(data));
+  const glm::ivec3 dims(size, static_cast<int>(slices.size()));
+  std::shared_ptr<Volume> volume;
+  if (channels == 1) {
+    volume = std::make_shared<Volume>(dims, format, std::move(data));
+  } else {
+    const StoredType stored = format == VoxelFormat::U8    ? StoredType::U8
+                              : format == VoxelFormat::U16 ? StoredType::U16
+                              : format == VoxelFormat::I16 ? StoredType::I16
+                                                           : StoredType::F32;
+    const std::size_t count = static_cast<std::size_t>(dims.x) * static_cast<std::size_t>(dims.y) *
+                              static_cast<std::size_t>(dims.z);
+    ConvertedVoxels c =
+        convertComponent(data.data(), count, channels, static_cast<std::size_t>(channels), 1,
+                         stored, false, {}, options.component, path);
+    std::vector<std::byte>().swap(data);
+    volume = makeVolume(dims, std::move(c));
+    volume->mutableSource().components = channels;
+    volume->mutableSource().notes.push_back(options.component.describe(channels));
+  }
   // The slice distance is unknown to TIFF: the pixels' mean size (isotropic voxels).
   volume->setSpacing({pixelSize.x, pixelSize.y, 0.5 * (pixelSize.x + pixelSize.y)});
   volume->computeRanges();

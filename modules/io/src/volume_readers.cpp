@@ -94,14 +94,14 @@ std::shared_ptr<Volume> readInFileFrame(const fs::path& file, const ReadOptions&
       {"NIfTI-1/2",
        [](const fs::path& f, const ReadOptions& o) { return readNiftiVolume(f, 0, o); }},
       {"CCP4/MRC", [](const fs::path& f, const ReadOptions&) { return readCcp4Volume(f); }},
-      {"TIFF stack", [](const fs::path& f, const ReadOptions&) { return readTiffStack(f); }},
+      {"TIFF stack", readTiffStack},
       {"NanoVDB", [](const fs::path& f, const ReadOptions&) { return readNanoVdbVolume(f); }}};
   if (const VolumeFormat* f = volumeFormatOf(file); f && f->module.empty()) {
     const auto reader = builtIn.find(f->name);
     if (reader == builtIn.end()) throw Error("no reader for " + f->name, fileAt(file));
     return reader->second(file, options);
   }
-  if (isTiffStack(file)) return readTiffStack(file);
+  if (isTiffStack(file)) return readTiffStack(file, options);
   // A module's reader: its errors say which reader it was.
   auto viaModule = [&](const VolumeReader& r) {
     try {
@@ -130,6 +130,10 @@ ComponentChoice ComponentChoice::parse(const std::string& text) {
     c.kind = Kind::Magnitude;
     return c;
   }
+  if (text == "colour" || text == "color") {
+    c.kind = Kind::Colour;
+    return c;
+  }
   std::size_t used = 0;
   int index = -1;
   try {
@@ -139,8 +143,8 @@ ComponentChoice ComponentChoice::parse(const std::string& text) {
   }
   if (used != text.size() || index < 0) {
     throw Error(
-        "'component' is empty (one-component files), a component index (0, 1, ...) or "
-        "magnitude, got " +
+        "'component' is empty (one-component files), a component index (0, 1, ...), "
+        "magnitude or colour (RGB and RGBA data), got " +
         quoteExcerpt(text));
   }
   c.kind = Kind::Index;
@@ -149,6 +153,10 @@ ComponentChoice ComponentChoice::parse(const std::string& text) {
 }
 
 std::string ComponentChoice::describe(int components) const {
+  if (kind == Kind::Colour) {
+    return components == 4 ? "RGBA kept as colour, opacity from the alpha"
+                           : "RGB kept as colour, opacity from the luminance";
+  }
   return kind == Kind::Magnitude
              ? "the magnitude of " + std::to_string(components) + " components"
              : "component " + std::to_string(index) + " of " + std::to_string(components);
@@ -158,13 +166,22 @@ Error ComponentChoice::needsChoice(int components, const std::string& where) con
   return Error(where + " holds " + std::to_string(components) +
                " components per voxel; voxflow renders one scalar: set the source's 'component' "
                "to an index (0 to " +
-               std::to_string(components - 1) + ") or magnitude");
+               std::to_string(components - 1) + "), magnitude" +
+               (components == 3 || components == 4 ? ", or colour (RGB(A) kept as colour)" : ""));
 }
 
 void ComponentChoice::requireFits(int components, const ErrorContext& where) const {
   if (kind == Kind::Scalar) {
     if (components > 1) throw needsChoice(components, where.file.empty() ? "the data" : where.file);
     return;
+  }
+  if (kind == Kind::Colour) {
+    if (components == 3 || components == 4) return;
+    throw Error(
+        "'component' is colour, which needs RGB or RGBA data (3 or 4 components per "
+        "voxel), but the file holds " +
+            (components == 1 ? std::string("one") : std::to_string(components)),
+        where);
   }
   const bool fits = kind == Kind::Magnitude ? components > 1 : index < components;
   if (fits) return;

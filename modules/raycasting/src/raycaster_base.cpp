@@ -437,6 +437,15 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   GpuState& g = *gpu_;
   const bool usePool = volumeSampling.value() == VolumeSampling::Pool;
   std::shared_ptr<const gl::VolumeTexture> volTex;
+  if (vol->hasColour()) {
+    if (usePool) {
+      throw Error(
+          "the volume carries colour (component: colour), which the brick pool does not "
+          "hold: set volumeSampling: dense to render it",
+          volumeSampling.errorContext());
+    }
+    defines["COLOUR_VOLUME"] = "1";
+  }
   if (usePool) {
     prepareBrickPool(glctx, *vol, info);
     defines["VOLUME_POOL"] = "1";
@@ -464,6 +473,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   } else {
     volTex->texture->bind(gl::binding::TEX_VOLUME);
   }
+  if (vol->hasColour()) gl::colourTexture(*vol, glctx)->texture->bind(gl::binding::TEX_COLOUR);
   g.lut->bind(gl::binding::TEX_TRANSFER_FUNCTION);
   if (g.prefix) g.prefix->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_TF_PREFIX);
   if (nearest && !manualFiltering) {
@@ -474,6 +484,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
       g.nearestContext = glctx.identity();
     }
     g.nearest->bind(gl::binding::TEX_VOLUME);
+    if (vol->hasColour()) g.nearest->bind(gl::binding::TEX_COLOUR);
   }
   d.output->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
   return d;
@@ -488,6 +499,7 @@ void RaycasterBase::publishOutput(const Dispatch& d) {
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);
   gl::Sampler::unbind(gl::binding::TEX_VOLUME);
+  gl::Sampler::unbind(gl::binding::TEX_COLOUR);
   auto out = gl::imageFromTexture(d.output, d.format);
   // The rendering holds the views its entry points hold (a quilt stays a quilt downstream).
   if (auto e = entry.data()) out->setViewLayout(e->viewLayout());

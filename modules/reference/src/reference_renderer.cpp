@@ -102,6 +102,45 @@ double normalised(const Scene& s, const glm::dvec3& p) {
   return (v - s.valueMin) / s.valueWidth;
 }
 
+// A colour volume's colour at p (texture space), sampled as the scalar is: trilinear on voxel
+// centres (clamped at the border), or the nearest voxel's.
+glm::dvec3 colourAt(const Scene& s, const glm::dvec3& p) {
+  const Volume& v = s.vol;
+  const glm::ivec3 d = v.dimensions();
+  auto index = [&](glm::ivec3 i) {
+    return (static_cast<std::size_t>(i.z) * static_cast<std::size_t>(d.y) +
+            static_cast<std::size_t>(i.y)) *
+               static_cast<std::size_t>(d.x) +
+           static_cast<std::size_t>(i.x);
+  };
+  if (s.desc.nearestSampling) {
+    glm::ivec3 i;
+    for (int a = 0; a < 3; ++a)
+      i[a] = std::clamp(static_cast<int>(std::floor(p[a] * d[a])), 0, d[a] - 1);
+    return v.colourAt(index(i));
+  }
+  const glm::dvec3 x = glm::clamp(p * glm::dvec3(d) - 0.5, glm::dvec3(0.0), glm::dvec3(d - 1));
+  const glm::ivec3 i0 = glm::ivec3(glm::floor(x));
+  const glm::ivec3 i1 = glm::min(i0 + 1, d - 1);
+  const glm::dvec3 f = x - glm::dvec3(i0);
+  glm::dvec3 c(0.0);
+  for (int k = 0; k < 8; ++k) {
+    const double w =
+        ((k & 1) ? f.x : 1 - f.x) * ((k & 2) ? f.y : 1 - f.y) * ((k & 4) ? f.z : 1 - f.z);
+    if (w == 0.0) continue;
+    c += w *
+         v.colourAt(index({(k & 1) ? i1.x : i0.x, (k & 2) ? i1.y : i0.y, (k & 4) ? i1.z : i0.z}));
+  }
+  return c;
+}
+
+// The segment's colour: the transfer function's, or a colour volume's at `p` (its middle).
+TransferFunction::Segment coloured(const Scene& s, TransferFunction::Segment seg,
+                                   const glm::dvec3& p) {
+  if (s.vol.hasColour()) seg.color = colourAt(s, p);
+  return seg;
+}
+
 // The headlight at p as colour * scale + add (Blinn-Phong is affine in the colour).
 struct Lighting {
   double scale = 1.0;
@@ -198,7 +237,8 @@ bool integrateRefined(const Scene& s, const glm::dvec3& o, const glm::dvec3& d, 
       const double from = std::isnan(prev) ? v : prev;
       prev = v;
       if (std::isnan(v)) continue;
-      const TransferFunction::Segment seg = tf.integrateSegment(from, v);
+      const TransferFunction::Segment seg =
+          coloured(s, tf.integrateSegment(from, v), 0.5 * (pa + pb));
       if (!(seg.depth > 0.0)) continue;
       if (s.desc.shading.enabled && !lit) {
         light = lightingAt(s, 0.5 * (pa + pb), toEye);
@@ -232,7 +272,8 @@ void integrateSegments(const Scene& s, const glm::dvec3& o, const glm::dvec3& d,
       if (refine && !std::isnan(front) && !std::isnan(v)) {
         if (integrateRefined(s, o, d, tFront, t, front, v, toEye, opt, acc)) return;
       } else if (!std::isnan(v)) {
-        const TransferFunction::Segment seg = s.desc.transferFunction.integrateSegment(f, v);
+        const TransferFunction::Segment seg = coloured(
+            s, s.desc.transferFunction.integrateSegment(f, v), o + (0.5 * (t + tFront)) * d);
         if (seg.depth > 0.0) {
           const Lighting light = s.desc.shading.enabled
                                      ? lightingAt(s, o + (0.5 * (t + tFront)) * d, toEye)
@@ -289,7 +330,7 @@ glm::dvec4 renderPixel(const Scene& s, int x, int y, const ReferenceOptions& opt
         const glm::dvec4 c = s.desc.transferFunction.evaluate(v);
         if (c.a <= 0.0) continue;
         const double alpha = c.a >= 1.0 ? 1.0 : -std::expm1(std::log1p(-c.a) * s.stepRatio);
-        glm::dvec3 color(c);
+        glm::dvec3 color = s.vol.hasColour() ? colourAt(s, p) : glm::dvec3(c);
         if (s.desc.shading.enabled) color = shade(s, color, p, toEye);
         const double w = (1.0 - acc.a) * alpha;
         acc += glm::dvec4(color * w, w);

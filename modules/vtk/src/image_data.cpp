@@ -1,7 +1,10 @@
 #include "voxflow/vtk/image_data.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include <vtkCallbackCommand.h>
 #include <vtkDataArray.h>
@@ -110,6 +113,41 @@ std::shared_ptr<Volume> volumeFromImageData(vtkImageData* image, const io::Compo
   choice.requireFits(n);
   if (n == 1 || choice.kind == Kind::Index) {
     return volumeFromImageData(image, n == 1 ? 0 : choice.index, arrayName);
+  }
+  if (choice.kind == Kind::Colour) {
+    // RGB(A) as colour (integers over their type's largest value, floats as [0, 1]); the
+    // scalar is the alpha, or the luminance of RGB.
+    const vtkIdType count = array->GetNumberOfTuples();
+    requireMemory(static_cast<std::uint64_t>(count) * 8, "the colour of the array");
+    const int type = array->GetDataType();
+    const double full = type == VTK_FLOAT || type == VTK_DOUBLE ? 1.0 : array->GetDataTypeMax();
+    std::vector<std::uint8_t> rgba(static_cast<std::size_t>(count) * 4, 255);
+    auto luminance = vtkSmartPointer<vtkFloatArray>::New();
+    if (n == 3) luminance->SetNumberOfTuples(count);
+    for (vtkIdType i = 0; i < count; ++i) {
+      double rgb[3];
+      for (int k = 0; k < 3; ++k) {
+        rgb[k] = array->GetComponent(i, k);
+        const double unit = std::isfinite(rgb[k]) ? std::clamp(rgb[k] / full, 0.0, 1.0) : 0.0;
+        rgba[static_cast<std::size_t>(i) * 4 + static_cast<std::size_t>(k)] =
+            static_cast<std::uint8_t>(std::lround(unit * 255.0));
+      }
+      if (n == 3) {
+        luminance->SetValue(
+            i, static_cast<float>(0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]));
+      }
+    }
+    std::shared_ptr<Volume> volume;
+    if (n == 4) {
+      volume = volumeFromImageData(image, 3, arrayName);
+    } else {
+      auto copy = vtkSmartPointer<vtkImageData>::New();
+      copy->CopyStructure(image);
+      copy->GetPointData()->SetScalars(luminance);
+      volume = volumeFromImageData(copy, 0, nullptr);
+    }
+    volume->setColour(std::move(rgba));
+    return volume;
   }
   // The magnitude, as a float array on the same grid.
   const vtkIdType count = array->GetNumberOfTuples();

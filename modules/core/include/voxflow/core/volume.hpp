@@ -117,6 +117,17 @@ class Volume {
     return voxelAsDouble((static_cast<std::size_t>(z) * dims_.y + y) * dims_.x + x);
   }
 
+  // An optional colour per voxel (RGBA8, 4 bytes per voxel in the voxels' order), read from
+  // an RGB(A) file with `component: colour`: the colour of each sample, where the scalar voxels
+  // (the file's alpha, or the luminance of RGB) give its opacity through the transfer function
+  // (docs/user-guide.md, "Colour volumes"). Shared between copies.
+  bool hasColour() const { return colour_ != nullptr; }
+  const std::uint8_t* colour() const { return colour_ ? colour_->data() : nullptr; }
+  // Takes `rgba` (4 * voxelCount() bytes; throws otherwise).
+  void setColour(std::vector<std::uint8_t> rgba);
+  // The colour at voxel index `index` in [0, 1] (the volume must have colour).
+  glm::dvec3 colourAt(std::size_t index) const;
+
   const RepresentationCache& representations() const { return reps_; }
 
   // What the reader found (empty for generated volumes).
@@ -141,6 +152,7 @@ class Volume {
   ValueRange valueRange_;
   std::size_t nonFinite_ = 0;
   SourceDescription source_;
+  std::shared_ptr<const std::vector<std::uint8_t>> colour_;
   RepresentationCache reps_;
   std::uint64_t identity_ = nextIdentity();
   static std::uint64_t nextIdentity();

@@ -12,6 +12,7 @@
   X(TEX_VOLUME, 2)                                                                          \
   X(TEX_TRANSFER_FUNCTION, 3)                                                               \
   X(TEX_PAGE_TABLE, 4)                                                                      \
+  X(TEX_COLOUR, 5)                                                                          \
   X(IMG_OUTPUT, 0)                                                                          \
   X(IMG_STATISTICS, 1)                                                                      \
   X(SSBO_OCTREE_NODES, 0)                                                                   \

@@ -53,6 +53,14 @@ void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t ind
 
 // Throws a Backend-kind voxflow::Error when the volume exceeds the 3D texture limit.
 // `widenU8` as for texelLayout; a cached texture of the other layout is replaced.
+// A colour volume's colour (Volume::colour) as an RGBA8 3D texture with linear filtering, cached
+// on the volume per context.
+struct ColourTexture {
+  std::shared_ptr<Texture> texture;
+  std::uint64_t context = 0;
+};
+std::shared_ptr<const ColourTexture> colourTexture(const Volume& volume, const Context& ctx);
+
 std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx,
                                                    bool widenU8 = false);
 

@@ -4,7 +4,9 @@
 // reader (NIfTI, CCP4/MRC, NRRD, and the optional modules' DICOM), so the same stored type reads
 // the same everywhere.
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,7 +31,11 @@ struct Scaling {
 struct ConvertedVoxels {
   VoxelFormat format;
   std::vector<std::byte> bytes;
+  std::vector<std::uint8_t> colour;  // RGBA8 per voxel for a colour choice, else empty
 };
+
+// The volume of `dims` holding `voxels` (and their colour, if any).
+std::shared_ptr<Volume> makeVolume(glm::ivec3 dims, ConvertedVoxels&& voxels);
 
 // Converts `count` voxels of `type` at `src` (byte-swapped when `swap`), scaled as `scaling`
 // says. Checks the memory budget first; `file` names the source in errors.
@@ -38,8 +44,10 @@ ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredTyp
 
 // One scalar per voxel from voxels of `components` values: voxel v's component c is the value
 // at src + (v * voxelStride + c * componentStride) * storedBytes(type). `choice` picks a
-// component (its type kept as convertVoxels keeps it) or the magnitude (f32); Scalar is an
-// error naming the count.
+// component (its type kept as convertVoxels keeps it), the magnitude (f32) or the colour (the
+// RGB(A) in [0, 1] as RGBA8: integers over their type's largest value, floats as they are,
+// clamped; the scalar is the alpha, kept as component 3, or the luminance of RGB, f32); Scalar
+// is an error naming the count.
 ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int components,
                                  std::size_t voxelStride, std::size_t componentStride,
                                  StoredType type, bool swap, Scaling scaling,

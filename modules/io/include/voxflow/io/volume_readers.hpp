@@ -14,12 +14,15 @@ namespace voxflow::io {
 
 // Which value of a voxel with several components (a vector field, an RGB image, a complex
 // MetaImage) becomes the volume's scalar: none (the file must hold one component; several are
-// an error naming the count), one component by index, or the magnitude (f32).
+// an error naming the count), one component by index, the magnitude (f32), or, for RGB and
+// RGBA data, the colour: kept as the volume's colour (Volume::colour), with the alpha (RGBA) or
+// the luminance of RGB (f32, Rec. 709 weights) as the scalar that gives opacity.
 struct ComponentChoice {
-  enum class Kind { Scalar, Index, Magnitude };
+  enum class Kind { Scalar, Index, Magnitude, Colour };
   Kind kind = Kind::Scalar;
   int index = 0;
-  // "" (scalar), "0", "1", ... or "magnitude"; throws voxflow::Error otherwise.
+  // "" (scalar), "0", "1", ..., "magnitude" or "colour" ("color"); throws voxflow::Error
+  // otherwise.
   static ComponentChoice parse(const std::string& text);
   // "component 2 of 3", "the magnitude of 3 components"
   std::string describe(int components) const;
@@ -105,7 +108,8 @@ std::shared_ptr<Volume> readNanoVdbVolume(const std::filesystem::path& file);
 // kept, other types as f32. The resolution tags give the pixel size (else 1); the slice
 // distance, which TIFF does not record, is taken as the pixel size.
 bool isTiffStack(const std::filesystem::path& path);
-std::shared_ptr<Volume> readTiffStack(const std::filesystem::path& path);
+std::shared_ptr<Volume> readTiffStack(const std::filesystem::path& path,
+                                      const ReadOptions& options = {});
 // Writes `volume` as a multi-page TIFF (one page per slice); used to make test and example data.
 void writeTiffStack(const Volume& volume, const std::filesystem::path& file);
 
