@@ -561,7 +561,9 @@ int run(const std::vector<std::string>& allArgs, std::ostream& out, std::ostream
       return cmdRun(parse(args, 1, kSet | kOutput | kBackend | kQuiet, {"--frames"}), out, err);
     }
     if (cmd == "validate") return cmdValidate(parse(args, 1, kSet), out, err);
-    if (cmd == "info") return cmdInfo(parse(args, 1, kSet, {}, {"--json"}), out, err);
+    if (cmd == "info") {
+      return cmdInfo(parse(args, 1, kSet, {"--component", "--series"}, {"--json"}), out, err);
+    }
     if (cmd == "describe") return cmdDescribe(parse(args, 1, kMarkdown), out);
     if (cmd == "save") return cmdSave(parse(args, 1, kSet | kOutput), out);
     if (cmd == "compare") {

@@ -24,13 +24,17 @@ namespace {
 
 const char* kInfoHelp =
     "usage: voxflow info FILE|WORKSPACE [--json] [--set proc.prop=value ...]\n"
+    "       voxflow info FILE [--component C] [--series S] [--json]\n"
     "\n"
     "For a volume file (or a DICOM or TIFF folder): its format and reader, dimensions, voxel\n"
     "type (in the file and as voxflow holds it), spacing, the first voxel's centre and the axes\n"
     "in voxflow's world (RAS for anatomical data, docs/conventions.md section 8), the world\n"
     "bounds, the value range, a histogram summary, the count of NaN/Inf voxels, frames and what\n"
     "the reader noted. For a workspace (.vfw): the same for every source a run reads, and each\n"
-    "ESS generator's share of active bricks. --json prints the same as JSON.\n";
+    "ESS generator's share of active bricks. --json prints the same as JSON.\n"
+    "--component and --series read a file as a VolumeSource with those properties does: a\n"
+    "component index, magnitude or colour for files of several components; a DICOM series of a\n"
+    "folder (an error lists the series when a folder holds several).\n";
 
 std::string jsonString(const std::string& s) {
   std::string out = "\"";
@@ -258,7 +262,11 @@ int cmdInfo(const Options& o, std::ostream& out, std::ostream& err) {
   const fs::path path = o.positional[0];
   if (isWorkspace(path)) return infoWorkspace(o, out, err);
   if (!o.sets.empty()) throw usage("--set applies to a workspace, not to a volume file");
-  const auto volume = io::readVolume(path);
+  // A file's reading choices, as a VolumeSource's 'component' and 'series' make them.
+  io::ReadOptions options;
+  options.component = io::ComponentChoice::parse(o.value("--component"));
+  options.series = o.value("--series");
+  const auto volume = io::readVolume(path, options);
   describeVolume(*volume, path.string(), volume->source().frames, o.flag("--json"), out, "");
   if (o.flag("--json")) out << "\n";
   return kOk;

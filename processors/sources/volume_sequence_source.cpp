@@ -69,8 +69,9 @@ VolumeSequenceSource::VolumeSequenceSource()
                "a single render never produces a frame it does not show."),
       component("component", "Component", "",
                 "For frames with several values per voxel (vectors, RGB): the component index "
-                "(0, 1, ...) or magnitude; empty for one-component frames (several are then an "
-                "error naming the count).") {
+                "(0, 1, ...), magnitude, or colour (RGB or RGBA kept as colour, as VolumeSource "
+                "does); empty for one-component frames (several are then an error naming the "
+                "count).") {
   addPort(volume);
   for (Property* p : std::initializer_list<Property*>{&mode, &files, &missingFrames, &generator,
                                                       &frameCount, &dimensions, &format, &seed,

@@ -80,8 +80,10 @@ VolumeSource::VolumeSource()
                 NonFinite::Error, "What to do with NaN or infinite voxels (f32 data)."),
       component("component", "Component", "",
                 "For files with several values per voxel (vectors, RGB, complex): the component "
-                "index (0, 1, ...) or magnitude; empty for one-component files (several are then "
-                "an error naming the count)."),
+                "index (0, 1, ...), magnitude, or colour (RGB or RGBA kept as each sample's "
+                "colour, the alpha or the luminance giving opacity through the transfer "
+                "function; dense volume sampling); empty for one-component files (several are "
+                "then an error naming the count)."),
       series("series", "Series", "",
              "For a DICOM folder of several series: the SeriesInstanceUID, SeriesNumber or "
              "SeriesDescription of the one to read (`voxflow info FOLDER` lists them); empty when "

@@ -379,3 +379,43 @@ TEST(VtiReader, TheFetchedFrogReadsAsItsPackageDescribes) {
   EXPECT_EQ(frog->dataRange().max, 29.0);
   EXPECT_EQ(frog->spacing(), glm::dvec3(1, 1, 1.5));
 }
+
+// An RGB (unsigned char, 3 components) image as VTK writes it: an error without a choice,
+// the colour kept with `component: colour` (the luminance the scalar), one channel by index.
+TEST(VtiReader, RgbPointDataKeepsItsColour) {
+  vtkNew<vtkImageData> image;
+  image->SetDimensions(4, 3, 2);
+  vtkNew<vtkUnsignedCharArray> rgb;
+  rgb->SetNumberOfComponents(3);
+  rgb->SetNumberOfTuples(24);
+  for (int i = 0; i < 24; ++i) {
+    rgb->SetTypedComponent(i, 0, static_cast<unsigned char>(10 * i));
+    rgb->SetTypedComponent(i, 1, static_cast<unsigned char>(200));
+    rgb->SetTypedComponent(i, 2, static_cast<unsigned char>(240 - 10 * i));
+  }
+  rgb->SetName("rgb");
+  image->GetPointData()->SetScalars(rgb);
+  const fs::path file = tempDir("rgb") / "rgb.vti";
+  vtkNew<vtkXMLImageDataWriter> w;
+  w->SetInputData(image);
+  w->SetFileName(file.c_str());
+  ASSERT_EQ(w->Write(), 1);
+  std::string plain;
+  try {
+    io::readVolume(file);
+  } catch (const Error& e) {
+    plain = e.what();
+  }
+  EXPECT_NE(plain.find("3 components per voxel"), std::string::npos) << plain;
+  io::ReadOptions colour;
+  colour.component = io::ComponentChoice::parse("colour");
+  const auto v = io::readVolume(file, colour);
+  ASSERT_TRUE(v->hasColour());
+  EXPECT_EQ(v->colour()[4 * 5], 50);
+  EXPECT_EQ(v->colour()[4 * 5 + 1], 200);
+  EXPECT_EQ(v->colour()[4 * 5 + 2], 190);
+  EXPECT_NEAR(v->voxelAsDouble(std::size_t{5}), 0.2126 * 50 + 0.7152 * 200 + 0.0722 * 190, 1e-3);
+  io::ReadOptions blue;
+  blue.component = io::ComponentChoice::parse("2");
+  EXPECT_EQ(io::readVolume(file, blue)->voxelAsDouble(std::size_t{5}), 190.0);
+}

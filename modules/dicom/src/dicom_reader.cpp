@@ -1005,6 +1005,7 @@ std::shared_ptr<Volume> assemble(Decoded& d, const fs::path& path, const io::Rea
   source.components = d.components;
   source.frame = AnatomicalFrame::LPS;
   source.notes = d.notes;
+  if (d.components > 1) source.notes.push_back(options.component.describe(d.components));
   if (slices.size() > 1) source.notes.push_back(std::to_string(slices.size()) + " slices");
   source.notes.push_back("transfer syntax " + d.syntax + (d.lossy ? " (lossy)" : ""));
   if (!p0.position) source.notes.push_back("no ImagePositionPatient: placed at the origin");
