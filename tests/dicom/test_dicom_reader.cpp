@@ -466,3 +466,58 @@ TEST(DicomReader, DamagedFilesAreOneErrorNamingTheFile) {
   // The intact file still reads.
   EXPECT_EQ(io::readVolume(dir / "ok.dcm")->dimensions(), glm::ivec3(4, 3, 1));
 }
+
+// RGB DICOM (ultrasound, secondary captures, dermatology): interleaved and planar pixels keep
+// their colour with `component: colour`, one channel by index, and without a choice an error.
+TEST(DicomReader, RgbImagesKeepTheirColourInBothPlanarConfigurations) {
+  const int cols = 4, rows = 3;
+  for (const int planar : {0, 1}) {
+    SCOPED_TRACE(planar);
+    DicomWriter d;
+    const std::string sop = "1.2.840.10008.5.1.4.1.1.7";  // secondary capture
+    d.element(0x0008, 0x0016, "UI", sop);
+    d.element(0x0008, 0x0018, "UI", "1.2.3.4.11.1");
+    d.element(0x0020, 0x000E, "UI", "1.2.3.4.11");
+    d.us(0x0028, 0x0002, 3);
+    d.element(0x0028, 0x0004, "CS", "RGB");
+    d.us(0x0028, 0x0006, static_cast<std::uint16_t>(planar));
+    d.us(0x0028, 0x0010, rows);
+    d.us(0x0028, 0x0011, cols);
+    d.us(0x0028, 0x0100, 8);
+    d.us(0x0028, 0x0101, 8);
+    d.us(0x0028, 0x0102, 7);
+    d.us(0x0028, 0x0103, 0);
+    auto channel = [](int i, int c) { return static_cast<char>(40 * c + 3 * i); };
+    std::string pixels;
+    for (int i = 0; i < cols * rows; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        if (!planar) pixels += channel(i, c);
+      }
+    }
+    if (planar) {
+      for (int c = 0; c < 3; ++c) {
+        for (int i = 0; i < cols * rows; ++i) pixels += channel(i, c);
+      }
+    }
+    d.element(0x7FE0, 0x0010, "OB", pixels);
+    const fs::path file = tempDir("rgb") / "rgb.dcm";
+    save(file, d.file(test::dicomMetaGroup(sop, "1.2.3.4.11.1")));
+    const std::string plain = errorOf([&] { io::readVolume(file); });
+    EXPECT_NE(plain.find("3 components per voxel"), std::string::npos) << plain;
+    io::ReadOptions colour;
+    colour.component = io::ComponentChoice::parse("colour");
+    const auto v = io::readVolume(file, colour);
+    ASSERT_TRUE(v->hasColour());
+    ASSERT_EQ(v->dimensions(), glm::ivec3(cols, rows, 1));
+    // Voxel (x, y) is pixel (x, y) of the image: i = y * cols + x.
+    for (int i = 0; i < cols * rows; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(v->colour()[4 * i + c], static_cast<std::uint8_t>(channel(i, c)))
+            << i << " " << c;
+      }
+    }
+    io::ReadOptions green;
+    green.component = io::ComponentChoice::parse("1");
+    EXPECT_EQ(io::readVolume(file, green)->voxelAsDouble(std::size_t{5}), 40 + 15);
+  }
+}
