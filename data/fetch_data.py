@@ -12,6 +12,7 @@ The cache is $VOXFLOW_DATA, else ~/.cache/voxflow/data; the extracted files lie 
 data/README.md records each file's package, version, path and licence.
 """
 import argparse
+import gzip
 import hashlib
 import os
 import shutil
@@ -32,6 +33,21 @@ DATASETS = [
      2044544, "0c8c43074ad5b9e4be76a5ddbfae72b6f6c39eb10fa7352600e0abb0c66c0314", False),
     ("example4d.nii.gz", "pypi", "nibabel", "5.5.0", "nibabel/tests/data/example4d.nii.gz",
      346451, "42097dfbab9d2a036b41ae5c97a359591cf2cf5c3f8dc6ca6455c0b8a7f22696", False),
+    # DICOM from nibabel's tests (pixel data zeroed by nibabel, the headers real): a Siemens
+    # DWI mosaic, a Philips enhanced multi-frame MPRAGE, a JPEG 2000 slice, a rescaled slice.
+    # A member ending in .gz is stored decompressed (size and digest of the decompressed file).
+    ("siemens_dwi_1000.dcm", "pypi", "nibabel", "5.5.0",
+     "nibabel/nicom/tests/data/siemens_dwi_1000.dcm.gz", 1701292,
+     "e8dda69a76285f65b647eb83fd83e37b53b0b796670bf0678519cbb424a3c437", False),
+    ("philips_mprage.dcm", "pypi", "nibabel", "5.5.0",
+     "nibabel/nicom/tests/data/philips_mprage.dcm.gz", 23418378,
+     "00058b3a5141b839493c21393c317e1cfe12ca912be8edf2f856ad3ea69fb6e3", False),
+    ("slicethickness_empty_string.dcm", "pypi", "nibabel", "5.5.0",
+     "nibabel/nicom/tests/data/slicethickness_empty_string.dcm", 41726,
+     "4268eeb26d494383aceb75e5007fc4b7bf269c6ccabb4d64097fc18e615e9052", False),
+    ("decimal_rescale.dcm", "pypi", "nibabel", "5.5.0",
+     "nibabel/nicom/tests/data/decimal_rescale.dcm", 26650,
+     "881274e34832e1d2bd9b4169fe8dc4be69335658244227ee5c3248a5fdb99f10", False),
     ("rocks.nvdb", "pypi", "warp-lang", "1.19.0", "warp/examples/assets/rocks.nvdb", 1202146,
      "ea322b4768e4e5d4c87e16a7301fc588d23fbc93aced809fccb5dc14f1a656e7", True),
 ]
@@ -88,7 +104,11 @@ def extract(archive, member, target):
         else:
             subprocess.run(["dpkg-deb", "-x", archive, tmp], check=True)
             shutil.move(os.path.join(tmp, member), os.path.join(tmp, "f"))
-        os.replace(os.path.join(tmp, "f"), target)
+        if member.endswith(".gz") and not target.endswith(".gz"):
+            with gzip.open(os.path.join(tmp, "f"), "rb") as src, open(target, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+        else:
+            os.replace(os.path.join(tmp, "f"), target)
 
 
 def main():

@@ -521,3 +521,41 @@ TEST(DicomReader, RgbImagesKeepTheirColourInBothPlanarConfigurations) {
     EXPECT_EQ(io::readVolume(file, green)->voxelAsDouble(std::size_t{5}), 40 + 15);
   }
 }
+
+// DICOM files from nibabel's tests (`make data`; nibabel zeroes their pixel data, the headers
+// are the scanners'): the Siemens mosaic's geometry equals the affine nibabel's own test
+// expects of it (nibabel/nicom/tests/test_dicomwrappers.py, EXPECTED_AFFINE, in RAS over
+// (row, column, slice)), so voxflow and nibabel place each of its 128 x 128 x 48 voxels alike.
+TEST(DicomRealData, NibabelsSiemensMosaicLiesWhereNibabelPutsIt) {
+  const char* env = std::getenv("VOXFLOW_DATA");
+  const fs::path data =
+      env ? fs::path(env)
+          : fs::path(std::getenv("HOME") ? std::getenv("HOME") : "/") / ".cache/voxflow/data";
+  if (!fs::exists(data / "siemens_dwi_1000.dcm")) GTEST_SKIP() << "no data in " << data;
+  const auto v = io::readVolume(data / "siemens_dwi_1000.dcm");
+  ASSERT_EQ(v->dimensions(), glm::ivec3(128, 128, 48));
+  const glm::dvec3 origin(115, 135.028779, -78.710481);
+  const glm::dvec3 perRow(0, -1.79684984, -0.0094084375), perColumn(-1.796875, 0, 0),
+      perSlice(0, -0.01570896, 2.99995887);
+  for (const glm::ivec3 c :
+       {glm::ivec3(0), glm::ivec3(127, 0, 0), glm::ivec3(0, 127, 0), glm::ivec3(0, 0, 47),
+        glm::ivec3(127, 127, 47), glm::ivec3(5, 77, 20)}) {
+    const glm::dvec3 t = (glm::dvec3(c) + 0.5) / glm::dvec3(v->dimensions());
+    const glm::dvec3 world(v->textureToWorld() * glm::dvec4(t, 1.0));
+    const glm::dvec3 nib =
+        origin + perColumn * double(c.x) + perRow * double(c.y) + perSlice * double(c.z);
+    // Within 1 micrometre: voxflow normalises ImageOrientationPatient's direction cosines
+    // (given to 8 digits), nibabel takes them as they are, 690 mm from the sheet's corner.
+    EXPECT_NEAR(glm::length(world - nib), 0.0, 1e-3) << c.x << " " << c.y << " " << c.z;
+  }
+  // The Philips enhanced multi-frame MPRAGE: 176 frames placed frame by frame.
+  const auto mprage = io::readVolume(data / "philips_mprage.dcm");
+  EXPECT_EQ(mprage->dimensions(), glm::ivec3(256, 256, 176));
+  EXPECT_NEAR(mprage->spacing().z, 1.0, 1e-4);
+  // A JPEG 2000 slice decodes (nibabel's file keeps its pixels) and a rescaled one scales.
+  const auto j2k = io::readVolume(data / "slicethickness_empty_string.dcm");
+  EXPECT_EQ(j2k->dimensions(), glm::ivec3(384, 384, 1));
+  EXPECT_GT(j2k->dataRange().max, 100.0);
+  const auto rescaled = io::readVolume(data / "decimal_rescale.dcm");
+  EXPECT_EQ(rescaled->format(), VoxelFormat::F32);
+}

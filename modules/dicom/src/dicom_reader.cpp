@@ -681,8 +681,8 @@ void decodeSlices(const fs::path& file, Decoded& out) {
     }
     grid = static_cast<int>(std::ceil(std::sqrt(std::max(*n, 1.0))));
     if (!(*n >= 1 && *n <= 4096) || frames != 1 || columns % grid || rows % grid) {
-      throw Error("it is a Siemens MOSAIC of " + std::to_string(*n) + " images in a " +
-                      std::to_string(columns) + "x" + std::to_string(rows) + "x" +
+      throw Error("it is a Siemens MOSAIC of " + std::to_string(std::llround(*n)) +
+                      " images in a " + std::to_string(columns) + "x" + std::to_string(rows) + "x" +
                       std::to_string(frames) + " image, which is no grid of " +
                       std::to_string(grid) + "x" + std::to_string(grid) + " tiles",
                   fileAt(file));
