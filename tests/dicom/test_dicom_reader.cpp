@@ -453,6 +453,13 @@ TEST(DicomReader, DamagedFilesAreOneErrorNamingTheFile) {
   const std::size_t itemAt = seq.find(std::string("\xFE\xFF\x00\xE0", 4));
   seq[itemAt + 4] = '\x40';
   expectRefused("bad-item.dcm", seq, "damaged");
+  // A well-formed file without an image.
+  DicomWriter header;
+  header.element(0x0008, 0x0016, "UI", kMrImage);
+  header.element(0x0008, 0x0018, "UI", "1.2.3.5");
+  header.element(0x0020, 0x000E, "UI", "1.2.3.6");
+  expectRefused("no-pixels.dcm", header.file(test::dicomMetaGroup(kMrImage, "1.2.3.5")),
+                "no pixel data");
   // The files that crashed VTK's parser before GDCM replaced it, and files on which GDCM
   // asserts or faults (found by fuzzing; its image reader runs in a child process).
   for (const auto& e :
@@ -462,7 +469,7 @@ TEST(DicomReader, DamagedFilesAreOneErrorNamingTheFile) {
     EXPECT_NE(msg.find(e.path().filename().string()), std::string::npos) << msg;
     ++checked;
   }
-  EXPECT_GE(checked, 6 + 5);
+  EXPECT_GE(checked, 7 + 5);
   // The intact file still reads.
   EXPECT_EQ(io::readVolume(dir / "ok.dcm")->dimensions(), glm::ivec3(4, 3, 1));
 }

@@ -583,6 +583,11 @@ GdcmImage decodeWithGdcm(const fs::path& file, std::uint64_t heldBytes) {
   gdcm::ImageReader reader;
   reader.SetFileName(file.c_str());
   if (!reader.Read()) {
+    if (!reader.GetFile().GetDataSet().FindDataElement(gdcm::Tag(0x7FE0, 0x0010))) {
+      throw Error("it holds no pixel data (7FE0,0010): a DICOM file without an image (a header, "
+                  "a report, a presentation state)",
+                  fileAt(file));
+    }
     throw Error("GDCM cannot read an image from it" + messages.last(), fileAt(file));
   }
   const gdcm::Image& image = reader.GetImage();
