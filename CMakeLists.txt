@@ -30,8 +30,6 @@ target_compile_options(voxflow_warnings INTERFACE
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>
   $<$<BOOL:${VOXFLOW_WARNINGS_AS_ERRORS}>:-Werror>)
 
-# Where shaders are found at run time (overridable with the VOXFLOW_GLSL_DIR environment variable).
-set(VOXFLOW_GLSL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/glsl")
 
 add_subdirectory(modules/core)
 add_subdirectory(modules/ess)

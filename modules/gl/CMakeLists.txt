@@ -11,11 +11,25 @@ add_library(voxflow_glad STATIC ${GLAD_OUT}/src/gl.c)
 target_include_directories(voxflow_glad SYSTEM PUBLIC ${GLAD_OUT}/include)
 set_target_properties(voxflow_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The shaders travel inside the library: glsl/ becomes one generated source at build time
+# (rewritten only when a shader changes). $VOXFLOW_GLSL_DIR overrides it at run time.
+file(GLOB_RECURSE VOXFLOW_GLSL_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/glsl/*.glsl
+     ${PROJECT_SOURCE_DIR}/glsl/*.comp ${PROJECT_SOURCE_DIR}/glsl/*.vert
+     ${PROJECT_SOURCE_DIR}/glsl/*.frag)
+set(VOXFLOW_EMBEDDED_SHADERS ${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp)
+add_custom_command(
+  OUTPUT ${VOXFLOW_EMBEDDED_SHADERS}
+  COMMAND ${CMAKE_COMMAND} -DGLSL_DIR=${PROJECT_SOURCE_DIR}/glsl -DOUT=${VOXFLOW_EMBEDDED_SHADERS}
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_shaders.cmake
+  DEPENDS ${VOXFLOW_GLSL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_shaders.cmake
+  COMMENT "Embedding the shaders of glsl/"
+  VERBATIM)
+
 add_library(voxflow_gl
   src/context.cpp src/context_egl.cpp src/context_osmesa.cpp src/shader.cpp src/objects.cpp
   src/volume_texture.cpp src/image_texture.cpp src/camera_uniforms.cpp src/state_guard.cpp
-  src/brick_pool.cpp src/entry_exit.cpp)
+  src/brick_pool.cpp src/entry_exit.cpp ${VOXFLOW_EMBEDDED_SHADERS})
 add_library(voxflow::gl ALIAS voxflow_gl)
 target_include_directories(voxflow_gl PUBLIC include)
 target_link_libraries(voxflow_gl PUBLIC voxflow::core voxflow::ess voxflow_glad PRIVATE TBB::tbb voxflow_warnings ${CMAKE_DL_LIBS})
-target_compile_definitions(voxflow_gl PRIVATE VOXFLOW_GLSL_DIR="${VOXFLOW_GLSL_DIR}")
+target_include_directories(voxflow_gl PRIVATE src)

@@ -43,8 +43,8 @@ TEST(FailedRuns, AFullDiskKeepsTheOldFileAndSaysSo) {
   writeFile(dir / "diff.png", "the user's earlier diff");
   const std::string limit = "trap '' XFSZ; ulimit -f 1; ";  // 1 KiB; SIGXFSZ ignored -> EFBIG
   const std::string voxflow = quoted(VOXFLOW_PROGRAM);
-  const int run = shell(limit + voxflow + " run " + quoted(dir / "w.vfw") + " -q 2>" +
-                        quoted(dir / "run.err"));
+  const int run =
+      shell(limit + voxflow + " run " + quoted(dir / "w.vfw") + " -q 2>" + quoted(dir / "run.err"));
   EXPECT_EQ(run, 4) << readFile(dir / "run.err");
   EXPECT_NE(readFile(dir / "run.err").find("out.png"), std::string::npos);
   EXPECT_NE(readFile(dir / "run.err").find("writing failed"), std::string::npos)
@@ -53,8 +53,8 @@ TEST(FailedRuns, AFullDiskKeepsTheOldFileAndSaysSo) {
   // compare --diff on the same full disk.
   ASSERT_EQ(runCli({"run", (dir / "w.vfw").string(), "-o", (dir / "a.png").string(), "-q"}).code,
             0);
-  ASSERT_EQ(runCli({"run", (dir / "w.vfw").string(), "-o", (dir / "b.png").string(), "-q",
-                    "--set", "source.generator=noise"})
+  ASSERT_EQ(runCli({"run", (dir / "w.vfw").string(), "-o", (dir / "b.png").string(), "-q", "--set",
+                    "source.generator=noise"})
                 .code,
             0);
   const int compare = shell(limit + voxflow + " compare " + quoted(dir / "a.png") + " " +
@@ -126,8 +126,7 @@ TEST(FailedRuns, RepeatedYamlKeysAreErrorsWithBothLines) {
   TempDir dir;
   const std::string ws = smallWorkspace("out.png");
   const std::string twiceBlock = ws + "processors:\n  extra:\n    type: VolumeSource\n";
-  const std::string twiceProperty =
-      smallWorkspace("out.png", 48, "      seed: 3\n      seed: 4\n");
+  const std::string twiceProperty = smallWorkspace("out.png", 48, "      seed: 3\n      seed: 4\n");
   for (const auto& [name, text, first, second] :
        std::vector<std::tuple<std::string, std::string, int, int>>{
            {"block.vfw", twiceBlock, 2, 0}, {"property.vfw", twiceProperty, 8, 9}}) {
@@ -166,9 +165,9 @@ TEST(FailedRuns, TheMemoryBudgetIsAnErrorWithTheSizeAndTheLimit) {
   EXPECT_EQ(q.code, 6) << q.err;
   EXPECT_NE(q.err.find("texture"), std::string::npos) << q.err;
   EXPECT_NE(q.err.find("memory budget of 1.00 GiB"), std::string::npos) << q.err;
-  const int env = shell("VOXFLOW_MAX_MEMORY=1M " + quoted(VOXFLOW_PROGRAM) + " run " +
-                        quoted(dir / "w.vfw") + " --set 'source.dimensions=[256,256,256]' -q " +
-                        "2>/dev/null");
+  const int env =
+      shell("VOXFLOW_MAX_MEMORY=1M " + quoted(VOXFLOW_PROGRAM) + " run " + quoted(dir / "w.vfw") +
+            " --set 'source.dimensions=[256,256,256]' -q " + "2>/dev/null");
   EXPECT_EQ(env, 6);
   const int bad = shell("VOXFLOW_MAX_MEMORY=lots " + quoted(VOXFLOW_PROGRAM) + " run " +
                         quoted(dir / "w.vfw") + " -q 2>/dev/null");
@@ -183,4 +182,28 @@ TEST(FailedRuns, LargeNetworksLoadInLinearTime) {
   }
   const auto network = parseWorkspace(ws, "big.vfw");
   EXPECT_EQ(network->processors().size(), 20000u);
+}
+
+// The program renders from anywhere with its embedded shaders, and $VOXFLOW_GLSL_DIR replaces
+// them (shader development without a rebuild): a copy of glsl/ whose ray caster paints every
+// pixel it reaches magenta changes the picture.
+TEST(EmbeddedShaders, TheProgramCarriesThemAndVOXFLOW_GLSL_DIRReplacesThem) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("out.png", 32));
+  const std::string run = "cd / && env -u VOXFLOW_GLSL_DIR " + quoted(VOXFLOW_PROGRAM) + " run " +
+                          quoted(dir / "w.vfw") + " -q";
+  ASSERT_EQ(shell(run), 0);
+  const std::string embedded = readFile(dir / "out.png");
+  const fs::path glsl = dir / "glsl";
+  fs::copy(sourceDir() / "glsl", glsl, fs::copy_options::recursive);
+  std::string caster = readFile(glsl / "volume_raycaster.comp");
+  const std::size_t end = caster.rfind('}');
+  ASSERT_NE(end, std::string::npos);
+  caster.insert(end,
+                "  imageStore(outputImage, ivec2(gl_GlobalInvocationID.xy), vec4(1, 0, 1, 1));\n");
+  writeFile(glsl / "volume_raycaster.comp", caster);
+  ASSERT_EQ(shell("cd / && VOXFLOW_GLSL_DIR=" + quoted(glsl) + " " + quoted(VOXFLOW_PROGRAM) +
+                  " run " + quoted(dir / "w.vfw") + " -q"),
+            0);
+  EXPECT_NE(readFile(dir / "out.png"), embedded);
 }

@@ -183,3 +183,21 @@ TEST(Shaders, BindingPointsAreNamed) {
   EXPECT_GT(shaders, 10);
   EXPECT_GT(sources, 50);
 }
+
+// Every shader of glsl/ is built into the library, byte for byte: a program needs no source
+// tree (an installed or moved one finds its shaders), and an empty root reads the embedded set.
+TEST(ShaderSource, TheEmbeddedShadersAreTheSourceTreesGlslFiles) {
+  const std::filesystem::path glsl = sourceDir() / "glsl";
+  int compared = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(glsl)) {
+    if (!e.is_regular_file()) continue;
+    const std::string file = std::filesystem::relative(e.path(), glsl).generic_string();
+    SCOPED_TRACE(file);
+    EXPECT_EQ(gl::expandShaderSource({}, file, {}).text,
+              gl::expandShaderSource(glsl, file, {}).text);
+    ++compared;
+  }
+  EXPECT_GE(compared, 15);
+  const std::string e = errorMessage([] { gl::expandShaderSource({}, "nope.comp", {}); });
+  EXPECT_NE(e.find("glsl/nope.comp"), std::string::npos) << e;
+}

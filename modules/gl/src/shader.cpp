@@ -5,12 +5,14 @@
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <set>
 #include <sstream>
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "embedded_shaders.hpp"
 #include "voxflow/core/error.hpp"
 
 namespace voxflow::gl {
@@ -25,20 +27,43 @@ std::string ExpandedSource::locate(int expandedLine) const {
 
 namespace {
 
+// Where `file` is shown in messages: under the override root, or as the glsl/ file embedded.
+std::string shownPath(const fs::path& root, const std::string& file) {
+  return root.empty() ? "glsl/" + file : (root / file).string();
+}
+
+// The text of `file`: read from `root`, or, for an empty root, from the embedded shaders.
+std::optional<std::string> shaderText(const fs::path& root, const std::string& file) {
+  if (root.empty()) {
+    for (const detail::EmbeddedShader& s : detail::embeddedShaders()) {
+      if (s.path == file) return std::string(s.text);
+    }
+    return std::nullopt;
+  }
+  std::ifstream in(root / file);
+  if (!in) return std::nullopt;
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 void expandInto(const fs::path& root, const std::string& file, ExpandedSource& out,
                 std::set<std::string>& included, const ShaderDefines* defines,
                 const SourceLine* includedFrom) {
-  std::ifstream in(root / file);
-  if (!in) {
+  const std::optional<std::string> text = shaderText(root, file);
+  if (!text) {
     ErrorContext c;
     if (includedFrom) {
-      c.file = (root / includedFrom->file).string();
+      c.file = shownPath(root, includedFrom->file);
       c.line = includedFrom->line;
     } else {
-      c.file = (root / file).string();
+      c.file = shownPath(root, file);
     }
-    throw Error("shader file '" + (root / file).string() + "' not found", c, ErrorKind::Backend);
+    throw Error(root.empty() ? "shader 'glsl/" + file + "' is not among the shaders built in"
+                             : "shader file '" + (root / file).string() + "' not found",
+                c, ErrorKind::Backend);
   }
+  std::istringstream in(*text);
   included.insert(file);
   static const std::regex includeRe(R"(^\s*#\s*include\s+"([^"]+)\"\s*$)");
   static const std::regex versionRe(R"(^\s*#\s*version\b.*)");
@@ -112,7 +137,7 @@ ErrorContext firstErrorLocation(const std::string& log, const ExpandedSource& so
       const int l = std::stoi(m[1].str());
       if (l >= 1 && l <= static_cast<int>(source.lines.size())) {
         const SourceLine& s = source.lines[static_cast<std::size_t>(l - 1)];
-        c.file = (root / s.file).string();
+        c.file = shownPath(root, s.file);
         c.line = s.line;
         return c;
       }
@@ -320,7 +345,7 @@ void Program::dispatchCovering(glm::ivec3 size, glm::ivec3 localSize) const {
 
 fs::path ShaderCache::defaultRoot() {
   if (const char* env = std::getenv("VOXFLOW_GLSL_DIR"); env && *env) return env;
-  return VOXFLOW_GLSL_DIR;
+  return {};  // the embedded shaders
 }
 
 std::shared_ptr<Program> ShaderCache::get(const std::vector<Program::Stage>& stages,

@@ -1,8 +1,9 @@
 #pragma once
-// GLSL programs from files under glsl/ (docs/conventions.md §4, §6): `#include "lib/x.glsl"` is
-// expanded,
-// `#define`s are inserted after `#version`, and each (files, defines) permutation is compiled
-// once and cached. Compile errors are reported against the original file and line.
+// GLSL programs from the files of glsl/ (docs/conventions.md §4, §6), embedded in the library at
+// build time or read from an override root: `#include "lib/x.glsl"` is expanded, `#define`s are
+// inserted after `#version`, and each (files, defines) permutation is compiled once and cached.
+// Compile errors are reported against the original file and line. An empty root means the
+// embedded shaders.
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -87,7 +88,9 @@ bool strictUniforms();
 
 class ShaderCache {
  public:
-  // Root of the glsl/ tree: $VOXFLOW_GLSL_DIR, else the source tree's glsl/.
+  // Where shaders come from: $VOXFLOW_GLSL_DIR (a glsl/ tree, for shader development: edits
+  // take effect without a rebuild), else empty: the shaders embedded in the library at build
+  // time, so an installed or moved program needs no source tree.
   static std::filesystem::path defaultRoot();
   explicit ShaderCache(std::filesystem::path root = defaultRoot()) : root_(std::move(root)) {}
 
