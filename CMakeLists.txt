@@ -41,12 +41,13 @@ add_subdirectory(modules/lightfield)
 add_subdirectory(modules/bvh)
 add_subdirectory(modules/lookingglass)
 add_subdirectory(processors)
+add_subdirectory(runtime)
 add_subdirectory(apps/voxflow)
 
 # The optional vtk module and the VTK-embedded application (docs/vtk.md), built when VTK 9 is
 # found (Debian 12: libvtk9-dev). VOXFLOW_WITH_VTK=ON makes VTK required, OFF leaves it out.
 set(VOXFLOW_WITH_VTK AUTO CACHE STRING "Build the vtk module and apps/vtk-embed (AUTO, ON, OFF)")
-set(VOXFLOW_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath IOImage
+set(VOXFLOW_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath ImagingCore IOImage
     IOLegacy IOXML RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
     RenderingAnnotation RenderingFreeType FiltersModeling FiltersSources InteractionStyle)
 set(VOXFLOW_HAVE_VTK OFF)
@@ -108,6 +109,8 @@ if(NOT VOXFLOW_WITH_GDCM STREQUAL "OFF")
     message(STATUS "voxflow: GDCM not found: the dicom module is not built (DICOM is not read)")
   endif()
 endif()
+
+include(cmake/install.cmake)
 
 if(VOXFLOW_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -14,6 +14,8 @@ add_library(voxflow_processors
   output/image_export.cpp
   ess/ess_info_generator.cpp)
 add_library(voxflow::processors ALIAS voxflow_processors)
-target_include_directories(voxflow_processors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Installed under include/voxflow/processors (cmake/install.cmake): "raycasting/volume_raycaster.hpp".
+target_include_directories(voxflow_processors PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                           $<INSTALL_INTERFACE:include/voxflow/processors>)
 target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield voxflow::bvh voxflow::lookingglass voxflow::reference
                       PRIVATE TBB::tbb voxflow_warnings)

@@ -62,6 +62,21 @@ if(VOXFLOW_HAVE_VTK)
                        DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS vtk)
 endif()
 
+# The installed package from outside the tree (tests/consumer/run.sh): the C++ API and the VTK
+# mapper built against `cmake --install`'s prefix, their images against the tree's. The VTK
+# program is also built here, from the same source, as the tree's side of the comparison.
+if(VOXFLOW_HAVE_VTK)
+  add_executable(voxflow_consumer_vtk_mapper consumer/vtk_mapper.cpp)
+  target_link_libraries(voxflow_consumer_vtk_mapper PRIVATE voxflow::vtk VTK::ImagingCore
+                        VTK::FiltersModeling VTK::IOImage VTK::RenderingOpenGL2 voxflow_warnings)
+  vtk_module_autoinit(TARGETS voxflow_consumer_vtk_mapper MODULES VTK::RenderingOpenGL2)
+  add_test(NAME Consumer.TheInstalledPackageBuildsAndRendersAsTheTree
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_BINARY_DIR}/consumer-test)
+  set_tests_properties(Consumer.TheInstalledPackageBuildsAndRendersAsTheTree PROPERTIES
+                       LABELS consumer TIMEOUT 900)
+endif()
+
 # The optional dicom module (built with GDCM only).
 if(VOXFLOW_HAVE_GDCM)
   add_executable(voxflow_dicom_tests dicom/test_dicom_reader.cpp)

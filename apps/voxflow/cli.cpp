@@ -19,6 +19,7 @@
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/registry.hpp"
 #include "voxflow/core/sizes.hpp"
+#include "voxflow/core/version.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -554,7 +555,8 @@ int run(const std::vector<std::string>& allArgs, std::ostream& out, std::ostream
       return kOk;
     }
     if (cmd == "--version") {
-      out << "voxflow 0.1.0 (workspace format " << kWorkspaceFormatVersion << ")\n";
+      out << "voxflow " << VOXFLOW_VERSION << " (workspace format " << kWorkspaceFormatVersion
+          << ")\n";
       return kOk;
     }
     if (cmd == "run") {

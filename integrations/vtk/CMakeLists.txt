@@ -5,7 +5,8 @@
 add_library(voxflow_vtk STATIC src/host_raycaster.cpp src/vtkVoxflowVolumeMapper.cpp
   src/offscreen_window.cpp)
 add_library(voxflow::vtk ALIAS voxflow_vtk)
-target_include_directories(voxflow_vtk PUBLIC include)
+target_include_directories(voxflow_vtk PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include>)
 target_link_libraries(voxflow_vtk
   PUBLIC voxflow::vtk_io voxflow::core voxflow::gl voxflow::io VTK::CommonCore
          VTK::CommonDataModel VTK::RenderingCore VTK::RenderingVolume VTK::RenderingOpenGL2

@@ -4,7 +4,12 @@ add_library(voxflow_core
   src/property.cpp src/processor.cpp src/registry.cpp src/network.cpp src/evaluator.cpp
   src/workspace.cpp src/modules.cpp)
 add_library(voxflow::core ALIAS voxflow_core)
-target_include_directories(voxflow_core PUBLIC include)
+# voxflow/core/version.hpp: the project's version (VOXFLOW_VERSION).
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/voxflow/core/version.hpp @ONLY)
+target_include_directories(voxflow_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+                           $<INSTALL_INTERFACE:include>)
 target_link_libraries(voxflow_core PUBLIC glm::glm yaml-cpp TBB::tbb PRIVATE voxflow_warnings)
 target_link_libraries(voxflow_core PRIVATE ${CMAKE_DL_LIBS})
 # Where the build puts optional modules (found there when running from the build tree).

@@ -5,7 +5,8 @@ set(VOXFLOW_DICOM_SOURCES src/dicom_reader.cpp src/dicom_structure.cpp src/sieme
 
 add_library(voxflow_dicom STATIC ${VOXFLOW_DICOM_SOURCES})
 add_library(voxflow::dicom ALIAS voxflow_dicom)
-target_include_directories(voxflow_dicom PUBLIC include)
+target_include_directories(voxflow_dicom PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include>)
 target_include_directories(voxflow_dicom SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
 target_link_libraries(voxflow_dicom PUBLIC voxflow::core voxflow::io
                       PRIVATE gdcmMSFF ZLIB::ZLIB voxflow_warnings)

@@ -8,7 +8,8 @@ add_custom_command(
   COMMENT "Generating the OpenGL 4.5 core loader with glad"
   VERBATIM)
 add_library(voxflow_glad STATIC ${GLAD_OUT}/src/gl.c)
-target_include_directories(voxflow_glad SYSTEM PUBLIC ${GLAD_OUT}/include)
+target_include_directories(voxflow_glad SYSTEM PUBLIC $<BUILD_INTERFACE:${GLAD_OUT}/include>
+                           $<INSTALL_INTERFACE:include>)
 set_target_properties(voxflow_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The shaders travel inside the library: glsl/ becomes one generated source at build time
@@ -30,6 +31,7 @@ add_library(voxflow_gl
   src/volume_texture.cpp src/image_texture.cpp src/camera_uniforms.cpp src/state_guard.cpp
   src/brick_pool.cpp src/entry_exit.cpp ${VOXFLOW_EMBEDDED_SHADERS})
 add_library(voxflow::gl ALIAS voxflow_gl)
-target_include_directories(voxflow_gl PUBLIC include)
+target_include_directories(voxflow_gl PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include>)
 target_link_libraries(voxflow_gl PUBLIC voxflow::core voxflow::ess voxflow_glad PRIVATE TBB::tbb voxflow_warnings ${CMAKE_DL_LIBS})
 target_include_directories(voxflow_gl PRIVATE src)

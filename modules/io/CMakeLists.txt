@@ -1,7 +1,8 @@
 add_library(voxflow_io
   src/byte_source.cpp src/gzip.cpp src/volume_formats.cpp src/volume_readers.cpp src/nifti_ccp4_readers.cpp src/tiff_stack_reader.cpp src/nrrd_reader.cpp src/header_fields.cpp src/stored_voxels.cpp src/world_frame.cpp src/sparse_volume.cpp src/volume_generators.cpp src/image_io.cpp)
 add_library(voxflow::io ALIAS voxflow_io)
-target_include_directories(voxflow_io PUBLIC include)
+target_include_directories(voxflow_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include>)
 target_link_libraries(voxflow_io PUBLIC voxflow::core PRIVATE PkgConfig::OpenImageIO ZLIB::ZLIB
                       TBB::tbb voxflow_warnings)
 # NanoVDB is header-only (Debian: libnanovdb-dev); without it .nvdb files are a clear error.

@@ -3,7 +3,8 @@
 # (libvoxflow_vdb_module.so) that the voxflow program loads when a workspace reads a .vdb.
 add_library(voxflow_vdb STATIC src/openvdb_reader.cpp)
 add_library(voxflow::vdb ALIAS voxflow_vdb)
-target_include_directories(voxflow_vdb PUBLIC include)
+target_include_directories(voxflow_vdb PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include>)
 target_link_libraries(voxflow_vdb PUBLIC voxflow::core voxflow::io PRIVATE OpenVDB::openvdb
                       TBB::tbb voxflow_warnings)
 

@@ -9,7 +9,8 @@ set(VOXFLOW_VTK_READER_SOURCES src/image_data.cpp src/readers.cpp src/vti_reader
 
 add_library(voxflow_vtk_io STATIC ${VOXFLOW_VTK_READER_SOURCES})
 add_library(voxflow::vtk_io ALIAS voxflow_vtk_io)
-target_include_directories(voxflow_vtk_io PUBLIC include)
+target_include_directories(voxflow_vtk_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include>)
 target_link_libraries(voxflow_vtk_io
   PUBLIC voxflow::core voxflow::io VTK::CommonCore VTK::CommonDataModel
   PRIVATE VTK::IOImage VTK::IOLegacy VTK::IOXML voxflow_warnings)

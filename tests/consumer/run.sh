@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The installed package, used as an application outside the tree would (issue 18,
+# docs/cpp-api.md): installs BUILD into a temporary prefix, builds tests/consumer against it
+# with find_package(voxflow), and checks its images against the tree's:
+#   1. a workspace through the C++ API (voxflow::Session) against `voxflow run` (<= 1/255);
+#   2. the VTK program against the same source built in the tree (identical);
+#   3. the installed `voxflow` program (shaders embedded) against the tree's (identical).
+# usage: tests/consumer/run.sh BUILD_DIR WORK_DIR
+set -euo pipefail
+src=$(cd "$(dirname "$0")/../.." && pwd)
+build=$(cd "$1" && pwd)
+work=$2
+rm -rf "$work"
+mkdir -p "$work"
+work=$(cd "$work" && pwd)
+voxflow="$build/apps/voxflow/voxflow"
+
+cmake --install "$build" --prefix "$work/prefix" >"$work/install.log"
+cmake -S "$src/tests/consumer" -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$work/prefix" >"$work/configure.log" ||
+  { cat "$work/configure.log"; exit 1; }
+cmake --build "$work/build" -j2 >"$work/build.log" || { tail -40 "$work/build.log"; exit 1; }
+
+cp "$src/tests/consumer/small.vfw" "$work/small.vfw"
+"$voxflow" run "$work/small.vfw" -o "$work/tree.png" -q
+"$work/build/run_workspace" "$work/small.vfw" raycaster.image "$work/api.png"
+"$voxflow" compare "$work/api.png" "$work/tree.png" --threshold 1/255
+
+"$work/build/vtk_mapper" "$work/vtk-installed.png"
+"$build/tests/voxflow_consumer_vtk_mapper" "$work/vtk-tree.png"
+"$voxflow" compare "$work/vtk-installed.png" "$work/vtk-tree.png" --threshold 0
+
+# From the prefix, in another folder, without the source tree's shaders.
+(cd / && env -u VOXFLOW_GLSL_DIR "$work/prefix/bin/voxflow" run "$work/small.vfw" \
+  -o "$work/installed.png" -q)
+"$voxflow" compare "$work/installed.png" "$work/tree.png" --threshold 0
+"$work/prefix/bin/voxflow" --version
+echo "consumer: the installed package builds and renders as the tree does"
