@@ -5,7 +5,7 @@ list(FILTER VOXFLOW_TEST_SOURCES EXCLUDE REGEX "/(stiff|vtk|vdb|dicom)/")
 # The fuzz targets' entry point too: the suite replays the seed corpus and tests/fuzz/regressions.
 add_executable(voxflow_tests test_main.cpp fuzz/fuzz_inputs.cpp ${VOXFLOW_TEST_SOURCES})
 target_include_directories(voxflow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::processors voxflow::lookingglass GTest::gtest
+target_link_libraries(voxflow_tests PRIVATE voxflow_cli voxflow::runtime voxflow::processors voxflow::lookingglass GTest::gtest
                       ZLIB::ZLIB voxflow_warnings)
 target_compile_definitions(voxflow_tests PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            VOXFLOW_PROGRAM="$<TARGET_FILE:voxflow>"
