@@ -44,70 +44,63 @@ add_subdirectory(processors)
 add_subdirectory(runtime)
 add_subdirectory(apps/voxflow)
 
-# The optional vtk module and the VTK-embedded application (docs/vtk.md), built when VTK 9 is
-# found (Debian 12: libvtk9-dev). VOXFLOW_WITH_VTK=ON makes VTK required, OFF leaves it out.
+# An optional part's library: VOXFLOW_WITH_<X> = AUTO (built when found), ON (required) or OFF.
+# Sets VOXFLOW_HAVE_<X> and says what is built. A macro, so that the package's variables
+# (GDCM_INCLUDE_DIRS, ...) reach the part's CMakeLists.
+macro(voxflow_optional_part option have package what)
+  cmake_parse_arguments(VOXFLOW_PART "" "VERSION" "COMPONENTS" ${ARGN})
+  set(${have} OFF)
+  if(NOT ${option} STREQUAL "OFF")
+    set(VOXFLOW_PART_ARGS ${package} ${VOXFLOW_PART_VERSION})
+    if(${option} STREQUAL "ON")
+      list(APPEND VOXFLOW_PART_ARGS REQUIRED)
+    else()
+      list(APPEND VOXFLOW_PART_ARGS QUIET)
+    endif()
+    if(VOXFLOW_PART_COMPONENTS)
+      list(APPEND VOXFLOW_PART_ARGS COMPONENTS ${VOXFLOW_PART_COMPONENTS})
+    endif()
+    find_package(${VOXFLOW_PART_ARGS})
+    if(${package}_FOUND)
+      set(${have} ON)
+      message(STATUS "voxflow: ${package} found: building ${what}")
+    else()
+      message(STATUS "voxflow: ${package} not found: ${what} not built")
+    endif()
+  endif()
+endmacro()
+
+# The optional vtk module and the VTK-embedded application (docs/vtk.md), with VTK 9 (Debian 12:
+# libvtk9-dev).
 set(VOXFLOW_WITH_VTK AUTO CACHE STRING "Build the vtk module and apps/vtk-embed (AUTO, ON, OFF)")
-set(VOXFLOW_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath ImagingCore IOImage
-    IOLegacy IOXML RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
+set(VOXFLOW_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMath ImagingCore
+    IOImage IOLegacy IOXML RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
     RenderingAnnotation RenderingFreeType FiltersModeling FiltersSources InteractionStyle)
-set(VOXFLOW_HAVE_VTK OFF)
-if(NOT VOXFLOW_WITH_VTK STREQUAL "OFF")
-  if(VOXFLOW_WITH_VTK STREQUAL "ON")
-    find_package(VTK 9 REQUIRED COMPONENTS ${VOXFLOW_VTK_COMPONENTS})
-  else()
-    find_package(VTK 9 QUIET COMPONENTS ${VOXFLOW_VTK_COMPONENTS})
-  endif()
-  if(VTK_FOUND)
-    set(VOXFLOW_HAVE_VTK ON)
-    message(STATUS "voxflow: VTK ${VTK_VERSION} found: building the vtk module and apps/vtk-embed")
-    add_subdirectory(modules/vtk)
-    add_subdirectory(integrations/vtk)
-    add_subdirectory(apps/vtk-embed)
-  else()
-    message(STATUS "voxflow: VTK not found: the vtk module and apps/vtk-embed are not built")
-  endif()
+voxflow_optional_part(VOXFLOW_WITH_VTK VOXFLOW_HAVE_VTK VTK "the vtk module and apps/vtk-embed"
+                      VERSION 9 COMPONENTS ${VOXFLOW_VTK_COMPONENTS})
+if(VOXFLOW_HAVE_VTK)
+  add_subdirectory(modules/vtk)
+  add_subdirectory(integrations/vtk)
+  add_subdirectory(apps/vtk-embed)
 endif()
 
 # The optional vdb module (OpenVDB; Debian: libopenvdb-dev, which also needs
-# libboost-iostreams-dev): built when OpenVDB is found. VOXFLOW_WITH_OPENVDB as VOXFLOW_WITH_VTK.
+# libboost-iostreams-dev). Debian installs FindOpenVDB.cmake with the library, not in CMake's
+# module folder.
 set(VOXFLOW_WITH_OPENVDB AUTO CACHE STRING "Build the vdb module (AUTO, ON, OFF)")
-set(VOXFLOW_HAVE_OPENVDB OFF)
-if(NOT VOXFLOW_WITH_OPENVDB STREQUAL "OFF")
-  # Debian installs FindOpenVDB.cmake with the library, not in CMake's module folder.
-  list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB /usr/lib/cmake/OpenVDB)
-  if(VOXFLOW_WITH_OPENVDB STREQUAL "ON")
-    find_package(OpenVDB REQUIRED)
-  else()
-    find_package(OpenVDB QUIET)
-  endif()
-  if(OpenVDB_FOUND)
-    set(VOXFLOW_HAVE_OPENVDB ON)
-    message(STATUS "voxflow: OpenVDB ${OpenVDB_VERSION} found: building the vdb module")
-    add_subdirectory(modules/vdb)
-  else()
-    message(STATUS "voxflow: OpenVDB not found: the vdb module is not built")
-  endif()
+list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB /usr/lib/cmake/OpenVDB)
+voxflow_optional_part(VOXFLOW_WITH_OPENVDB VOXFLOW_HAVE_OPENVDB OpenVDB "the vdb module")
+if(VOXFLOW_HAVE_OPENVDB)
+  add_subdirectory(modules/vdb)
 endif()
 
-# The optional dicom module (GDCM; Debian: libgdcm-dev): built when GDCM is found.
-# VOXFLOW_WITH_GDCM as VOXFLOW_WITH_VTK.
+# The optional dicom module (GDCM; Debian: libgdcm-dev; docs/dicom.md). GDCM's package also
+# describes its VTK bridge, which voxflow does not use.
 set(VOXFLOW_WITH_GDCM AUTO CACHE STRING "Build the dicom module (AUTO, ON, OFF)")
-set(VOXFLOW_HAVE_GDCM OFF)
-if(NOT VOXFLOW_WITH_GDCM STREQUAL "OFF")
-  # GDCM's package describes its VTK bridge too, which voxflow does not use.
-  set(GDCM_SKIP_USE_VTK ON)
-  if(VOXFLOW_WITH_GDCM STREQUAL "ON")
-    find_package(GDCM REQUIRED)
-  else()
-    find_package(GDCM QUIET)
-  endif()
-  if(GDCM_FOUND)
-    set(VOXFLOW_HAVE_GDCM ON)
-    message(STATUS "voxflow: GDCM ${GDCM_MAJOR_VERSION}.${GDCM_MINOR_VERSION}.${GDCM_BUILD_VERSION} found: building the dicom module")
-    add_subdirectory(modules/dicom)
-  else()
-    message(STATUS "voxflow: GDCM not found: the dicom module is not built (DICOM is not read)")
-  endif()
+set(GDCM_SKIP_USE_VTK ON)
+voxflow_optional_part(VOXFLOW_WITH_GDCM VOXFLOW_HAVE_GDCM GDCM "the dicom module (DICOM reading)")
+if(VOXFLOW_HAVE_GDCM)
+  add_subdirectory(modules/dicom)
 endif()
 
 include(cmake/install.cmake)

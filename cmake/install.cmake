@@ -35,26 +35,29 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/processors/ DESTINATION ${CMAKE_INSTALL_
         FILES_MATCHING PATTERN "*.hpp")
 install(TARGETS voxflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# An optional component: its exported targets, their headers and its run-time module.
 set(VOXFLOW_COMPONENTS core)
+function(voxflow_install_component component set_name module)
+  cmake_parse_arguments(C "" "" "TARGETS;HEADERS" ${ARGN})
+  voxflow_export(${set_name} ${C_TARGETS})
+  foreach(dir IN LISTS C_HEADERS)
+    install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  endforeach()
+  install(TARGETS ${module} LIBRARY DESTINATION ${VOXFLOW_MODULE_INSTALL_DIR})
+  set(VOXFLOW_COMPONENTS ${VOXFLOW_COMPONENTS} ${component} PARENT_SCOPE)
+endfunction()
 if(VOXFLOW_HAVE_VTK)
-  voxflow_export(voxflowVtkTargets voxflow_vtk_io voxflow_vtk)
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/modules/vtk/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/integrations/vtk/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(TARGETS voxflow_vtk_module LIBRARY DESTINATION ${VOXFLOW_MODULE_INSTALL_DIR})
+  voxflow_install_component(vtk voxflowVtkTargets voxflow_vtk_module
+                            TARGETS voxflow_vtk_io voxflow_vtk HEADERS modules/vtk integrations/vtk)
   install(TARGETS vtk-embed RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  list(APPEND VOXFLOW_COMPONENTS vtk)
 endif()
 if(VOXFLOW_HAVE_GDCM)
-  voxflow_export(voxflowDicomTargets voxflow_dicom)
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/modules/dicom/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(TARGETS voxflow_dicom_module LIBRARY DESTINATION ${VOXFLOW_MODULE_INSTALL_DIR})
-  list(APPEND VOXFLOW_COMPONENTS dicom)
+  voxflow_install_component(dicom voxflowDicomTargets voxflow_dicom_module
+                            TARGETS voxflow_dicom HEADERS modules/dicom)
 endif()
 if(VOXFLOW_HAVE_OPENVDB)
-  voxflow_export(voxflowVdbTargets voxflow_vdb)
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/modules/vdb/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(TARGETS voxflow_vdb_module LIBRARY DESTINATION ${VOXFLOW_MODULE_INSTALL_DIR})
-  list(APPEND VOXFLOW_COMPONENTS vdb)
+  voxflow_install_component(vdb voxflowVdbTargets voxflow_vdb_module
+                            TARGETS voxflow_vdb HEADERS modules/vdb)
 endif()
 
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/voxflowConfig.cmake.in
