@@ -9,6 +9,13 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(VOXFLOW_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(VOXFLOW_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VOXFLOW_FUZZ "Build the libFuzzer targets (the fuzz preset; needs clang)" OFF)
+# Shared libraries (the `shared` preset) instead of static ones. Installed programs and libraries
+# find theirs relative to themselves ($ORIGIN), so a prefix can be moved whole.
+option(VOXFLOW_SHARED_LIBS "Build voxflow's libraries as shared libraries" OFF)
+set(BUILD_SHARED_LIBS ${VOXFLOW_SHARED_LIBS})
+include(GNUInstallDirs)
+set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
 
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)

@@ -7,7 +7,7 @@ VOXFLOW := $(BUILD)/apps/voxflow/voxflow
 GL ?= auto
 
 .PHONY: run test deps configure build build-app docs format bench bench-peers bench-peers-error \
-        bench-classification clean data fuzz
+        bench-classification clean data fuzz consumer-shared
 
 run: build-app
 	@mkdir -p out
@@ -18,6 +18,14 @@ test: build
 
 deps:
 	@scripts/install-deps.sh
+
+# The installed package with shared libraries (the `shared` preset: libraries, programs and
+# modules, no tests), built against by tests/consumer and checked against the static build's
+# images (docs/cpp-api.md). `make test` runs the same check for the static package.
+consumer-shared: build
+	@test -f build/shared/build.ninja || cmake --preset shared >/dev/null
+	cmake --build build/shared -j2
+	tests/consumer/run.sh build/shared build/shared/consumer-test build/$(PRESET)
 
 configure: deps
 	@test -f $(BUILD)/build.ninja || cmake --preset $(PRESET) >/dev/null

@@ -2,7 +2,6 @@
 # the run-time modules, apps/vtk-embed, a CMake package (find_package(voxflow CONFIG COMPONENTS
 # core vtk dicom vdb): imported targets voxflow::core, voxflow::runtime, voxflow::vtk, ...) and a
 # pkg-config file for the core. Shaders are inside the gl library, so nothing else travels.
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 set(VOXFLOW_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/voxflow)
@@ -13,10 +12,17 @@ function(voxflow_export set_name)
   foreach(t IN LISTS ARGN)
     string(REGEX REPLACE "^voxflow_" "" name ${t})
     set_target_properties(${t} PROPERTIES EXPORT_NAME ${name})
+    get_target_property(type ${t} TYPE)
+    if(type STREQUAL "SHARED_LIBRARY")
+      # 0.x: the ABI may change with each minor version.
+      set_target_properties(${t} PROPERTIES VERSION ${PROJECT_VERSION}
+                            SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+    endif()
   endforeach()
   install(TARGETS ${ARGN} EXPORT ${set_name}
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(EXPORT ${set_name} NAMESPACE voxflow:: DESTINATION ${VOXFLOW_CMAKE_DIR})
 endfunction()

@@ -7,7 +7,8 @@ add_custom_command(
           --out-path ${GLAD_OUT} c
   COMMENT "Generating the OpenGL 4.5 core loader with glad"
   VERBATIM)
-add_library(voxflow_glad STATIC ${GLAD_OUT}/src/gl.c)
+# Static or shared as the other libraries: one copy of the loader's function pointers per process.
+add_library(voxflow_glad ${GLAD_OUT}/src/gl.c)
 target_include_directories(voxflow_glad SYSTEM PUBLIC $<BUILD_INTERFACE:${GLAD_OUT}/include>
                            $<INSTALL_INTERFACE:include>)
 set_target_properties(voxflow_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -5,17 +5,22 @@
 #   1. a workspace through the C++ API (voxflow::Session) against `voxflow run` (<= 1/255);
 #   2. the VTK program against the same source built in the tree (identical);
 #   3. the installed `voxflow` program (shaders embedded) against the tree's (identical).
-# usage: tests/consumer/run.sh BUILD_DIR WORK_DIR
+# The prefix is moved after the install: everything must find its parts relative to itself.
+# usage: tests/consumer/run.sh BUILD_DIR WORK_DIR [REFERENCE_BUILD_DIR]
+#   BUILD_DIR is installed; the tree's images come from REFERENCE_BUILD_DIR (default BUILD_DIR:
+#   the shared build, which has no tests, is checked against the static one).
 set -euo pipefail
 src=$(cd "$(dirname "$0")/../.." && pwd)
 build=$(cd "$1" && pwd)
 work=$2
+reference=$(cd "${3:-$1}" && pwd)
 rm -rf "$work"
 mkdir -p "$work"
 work=$(cd "$work" && pwd)
-voxflow="$build/apps/voxflow/voxflow"
+voxflow="$reference/apps/voxflow/voxflow"
 
-cmake --install "$build" --prefix "$work/prefix" >"$work/install.log"
+cmake --install "$build" --prefix "$work/installed" >"$work/install.log"
+mv "$work/installed" "$work/prefix"
 cmake -S "$src/tests/consumer" -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_PREFIX_PATH="$work/prefix" >"$work/configure.log" ||
   { cat "$work/configure.log"; exit 1; }
@@ -27,7 +32,7 @@ cp "$src/tests/consumer/small.vfw" "$work/small.vfw"
 "$voxflow" compare "$work/api.png" "$work/tree.png" --threshold 1/255
 
 "$work/build/vtk_mapper" "$work/vtk-installed.png"
-"$build/tests/voxflow_consumer_vtk_mapper" "$work/vtk-tree.png"
+"$reference/tests/voxflow_consumer_vtk_mapper" "$work/vtk-tree.png"
 "$voxflow" compare "$work/vtk-installed.png" "$work/vtk-tree.png" --threshold 0
 
 # From the prefix, in another folder, without the source tree's shaders.
