@@ -584,9 +584,10 @@ GdcmImage decodeWithGdcm(const fs::path& file, std::uint64_t heldBytes) {
   reader.SetFileName(file.c_str());
   if (!reader.Read()) {
     if (!reader.GetFile().GetDataSet().FindDataElement(gdcm::Tag(0x7FE0, 0x0010))) {
-      throw Error("it holds no pixel data (7FE0,0010): a DICOM file without an image (a header, "
-                  "a report, a presentation state)",
-                  fileAt(file));
+      throw Error(
+          "it holds no pixel data (7FE0,0010): a DICOM file without an image (a header, "
+          "a report, a presentation state)",
+          fileAt(file));
     }
     throw Error("GDCM cannot read an image from it" + messages.last(), fileAt(file));
   }

@@ -202,8 +202,7 @@ std::shared_ptr<const ColourTexture> colourTexture(const Volume& volume, const C
     return rep;
   }
   auto rep = std::make_shared<ColourTexture>();
-  rep->texture =
-      std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA8, volume.dimensions(), GL_LINEAR);
+  rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA8, volume.dimensions(), GL_LINEAR);
   rep->texture->upload(GL_RGBA, GL_UNSIGNED_BYTE, volume.colour());
   rep->context = ctx.identity();
   volume.representations().set<ColourTexture>(rep);
