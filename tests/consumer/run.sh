@@ -4,7 +4,8 @@
 # with find_package(voxflow), and checks its images against the tree's:
 #   1. a workspace through the C++ API (voxflow::Session) against `voxflow run` (<= 1/255);
 #   2. the VTK program against the same source built in the tree (identical);
-#   3. the installed `voxflow` program (shaders embedded) against the tree's (identical).
+#   3. the installed `voxflow` program (shaders embedded) against the tree's (identical);
+#   4. a program built with `pkg-config voxflow-core` alone.
 # The prefix is moved after the install: everything must find its parts relative to itself.
 # usage: tests/consumer/run.sh BUILD_DIR WORK_DIR [REFERENCE_BUILD_DIR]
 #   BUILD_DIR is installed; the tree's images come from REFERENCE_BUILD_DIR (default BUILD_DIR:
@@ -25,6 +26,12 @@ cmake -S "$src/tests/consumer" -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Rele
   -DCMAKE_PREFIX_PATH="$work/prefix" >"$work/configure.log" ||
   { cat "$work/configure.log"; exit 1; }
 cmake --build "$work/build" -j2 >"$work/build.log" || { tail -40 "$work/build.log"; exit 1; }
+
+# The core through pkg-config alone (the .pc file locates the prefix relative to itself).
+PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig" c++ -std=c++20 "$src/tests/consumer/pkgconfig_core.cpp" \
+  $(PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig" pkg-config --cflags --libs voxflow-core) \
+  -Wl,-rpath,"$work/prefix/lib" -o "$work/pkgconfig_core"
+"$work/pkgconfig_core"
 
 cp "$src/tests/consumer/small.vfw" "$work/small.vfw"
 "$voxflow" run "$work/small.vfw" -o "$work/tree.png" -q
