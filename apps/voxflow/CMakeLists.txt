@@ -1,7 +1,7 @@
 add_library(voxflow_cli STATIC cli.cpp describe.cpp quality.cpp bench.cpp info.cpp)
 target_compile_definitions(voxflow_cli PRIVATE VOXFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(voxflow_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxflow_cli PUBLIC voxflow::processors voxflow::reference PRIVATE voxflow_warnings)
+target_link_libraries(voxflow_cli PUBLIC voxflow::runtime voxflow::reference PRIVATE voxflow_warnings)
 
 add_executable(voxflow main.cpp)
 target_link_libraries(voxflow PRIVATE voxflow_cli voxflow_warnings)

@@ -25,6 +25,7 @@
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
 #include "voxflow/lookingglass/calibration.hpp"
+#include "voxflow/runtime/session.hpp"
 
 namespace voxflow::cli {
 
@@ -233,16 +234,13 @@ std::vector<Processor*> checkLikeARun(Network& net, const std::string& workspace
 
 std::unique_ptr<EvaluationContext> makeEvaluationContext(const std::string& backendName, bool quiet,
                                                          std::ostream& out, std::ostream& err) {
-  const gl::Backend backend = gl::backendFromString(backendName);
-  auto ctx = std::make_unique<EvaluationContext>();
-  ctx->provide<gl::Context>([backend, quiet, &out] {
-    auto glContext = gl::Context::create(backend);
-    if (!quiet) out << "GL: " << glContext->description() << "\n";
-    return glContext;
-  });
-  ctx->provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
-  if (!quiet) ctx->log = [&err](const std::string& m) { err << "voxflow: " << m << "\n"; };
-  return ctx;
+  SessionOptions options;
+  options.backend = backendName;
+  if (!quiet) {
+    options.onGlContext = [&out](const std::string& gl) { out << "GL: " << gl << "\n"; };
+    options.log = [&err](const std::string& m) { err << "voxflow: " << m << "\n"; };
+  }
+  return voxflow::makeEvaluationContext(std::move(options));
 }
 
 Evaluator::GpuTimerFactory gpuTimers(EvaluationContext& ctx) {

@@ -9,12 +9,22 @@
 
 namespace voxflow {
 
-Session::Session(SessionOptions options) : context_(std::make_unique<EvaluationContext>()) {
-  registerBuiltinProcessors();
+std::unique_ptr<EvaluationContext> makeEvaluationContext(SessionOptions options) {
+  auto ctx = std::make_unique<EvaluationContext>();
   const gl::Backend backend = gl::backendFromString(options.backend);  // a bad name throws here
-  context_->provide<gl::Context>([backend] { return gl::Context::create(backend); });
-  context_->provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
-  if (options.log) context_->log = std::move(options.log);
+  ctx->provide<gl::Context>([backend, made = std::move(options.onGlContext)] {
+    auto context = gl::Context::create(backend);
+    if (made) made(context->description());
+    return context;
+  });
+  ctx->provide<gl::ShaderCache>([] { return std::make_shared<gl::ShaderCache>(); });
+  if (options.log) ctx->log = std::move(options.log);
+  return ctx;
+}
+
+Session::Session(SessionOptions options) {
+  registerBuiltinProcessors();
+  context_ = makeEvaluationContext(std::move(options));
 }
 
 Session::~Session() = default;

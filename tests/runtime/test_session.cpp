@@ -11,10 +11,21 @@ using namespace voxflow;
 using namespace voxflow::test;
 namespace fs = std::filesystem;
 
+namespace {
+SessionOptions backend(const std::string& name) {
+  SessionOptions o;
+  o.backend = name;
+  return o;
+}
+SessionOptions osmesa() {
+  return backend("osmesa");
+}
+}  // namespace
+
 TEST(Session, LoadsSetsAndEvaluatesOnlyWhatAnOutportNeeds) {
   TempDir dir;
   writeFile(dir / "w.vfw", smallWorkspace("out.png", 40));
-  Session session(SessionOptions{"osmesa", {}});
+  Session session(osmesa());
   auto net = session.load(dir / "w.vfw");
   const auto image = session.image(*net, "raycaster.image");
   ASSERT_TRUE(image);
@@ -33,7 +44,7 @@ TEST(Session, LoadsSetsAndEvaluatesOnlyWhatAnOutportNeeds) {
 }
 
 TEST(Session, BuildsANetworkInCodeAsTheGuideShows) {
-  Session session(SessionOptions{"osmesa", {}});
+  Session session(osmesa());
   Network net;
   auto& registry = ProcessorRegistry::instance();
   net.add("source", registry.create("VolumeSource"));
@@ -51,13 +62,10 @@ TEST(Session, BuildsANetworkInCodeAsTheGuideShows) {
 }
 
 TEST(Session, ErrorsNameWhatIsWrong) {
-  EXPECT_NE(errorMessage([] {
-              Session(SessionOptions{"vulkan", {}});
-            }).find("vulkan"),
-            std::string::npos);
+  EXPECT_NE(errorMessage([] { Session(backend("vulkan")); }).find("vulkan"), std::string::npos);
   TempDir dir;
   writeFile(dir / "w.vfw", smallWorkspace("out.png", 16));
-  Session session(SessionOptions{"osmesa", {}});
+  Session session(osmesa());
   auto net = session.load(dir / "w.vfw");
   EXPECT_NE(errorMessage([&] { session.image(*net, "raycaster.nope"); }).find("raycaster.nope"),
             std::string::npos);

@@ -22,7 +22,14 @@ namespace voxflow {
 struct SessionOptions {
   std::string backend = "auto";                 // "auto", "egl" or "osmesa" (as --gl)
   std::function<void(const std::string&)> log;  // the processors' notes; empty: none
+  // Called with the GL context's description when it is made (the CLI prints it).
+  std::function<void(const std::string&)> onGlContext;
 };
+
+// The evaluation context a Session runs in: the GL context of `options.backend` made on first
+// use, the shader cache, the log. For programs that drive an Evaluator themselves (the CLI).
+// Throws voxflow::Error (usage) for an unknown backend name.
+std::unique_ptr<EvaluationContext> makeEvaluationContext(SessionOptions options);
 
 class Session {
  public:
