@@ -2,7 +2,7 @@ add_library(voxflow_core
   src/background.cpp
   src/error.cpp src/sizes.cpp src/output_file.cpp src/yaml_load.cpp src/volume.cpp src/transfer_function.cpp src/transfer_function_authoring.cpp src/colormap_tables.cpp src/camera.cpp src/light_field_camera.cpp src/image.cpp
   src/property.cpp src/processor.cpp src/registry.cpp src/network.cpp src/evaluator.cpp
-  src/workspace.cpp src/modules.cpp)
+  src/workspace.cpp src/modules.cpp src/isolated.cpp)
 add_library(voxflow::core ALIAS voxflow_core)
 # voxflow/core/version.hpp: the project's version (VOXFLOW_VERSION).
 configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in

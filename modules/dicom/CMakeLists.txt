@@ -11,7 +11,10 @@ target_include_directories(voxflow_dicom SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
 target_link_libraries(voxflow_dicom PUBLIC voxflow::core voxflow::io
                       PRIVATE gdcmMSFF ZLIB::ZLIB voxflow_warnings)
 
-add_library(voxflow_dicom_module MODULE ${VOXFLOW_DICOM_SOURCES} src/module.cpp)
+# runIsolated (voxflow/core/isolated.hpp) is compiled in: the program that loads the module
+# links only the core objects it uses itself, and it does not use that one.
+add_library(voxflow_dicom_module MODULE ${VOXFLOW_DICOM_SOURCES} src/module.cpp
+            ${PROJECT_SOURCE_DIR}/modules/core/src/isolated.cpp)
 target_include_directories(voxflow_dicom_module PRIVATE include
   $<TARGET_PROPERTY:voxflow_core,INTERFACE_INCLUDE_DIRECTORIES>
   $<TARGET_PROPERTY:voxflow_io,INTERFACE_INCLUDE_DIRECTORIES>)

@@ -8,7 +8,10 @@ target_include_directories(voxflow_vdb PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_
 target_link_libraries(voxflow_vdb PUBLIC voxflow::core voxflow::io PRIVATE OpenVDB::openvdb
                       TBB::tbb voxflow_warnings)
 
-add_library(voxflow_vdb_module MODULE src/openvdb_reader.cpp src/module.cpp)
+# runIsolated (voxflow/core/isolated.hpp) is compiled in: the program that loads the module
+# links only the core objects it uses itself, and it does not use that one.
+add_library(voxflow_vdb_module MODULE src/openvdb_reader.cpp src/module.cpp
+            ${PROJECT_SOURCE_DIR}/modules/core/src/isolated.cpp)
 target_include_directories(voxflow_vdb_module PRIVATE include
   $<TARGET_PROPERTY:voxflow_core,INTERFACE_INCLUDE_DIRECTORIES>
   $<TARGET_PROPERTY:voxflow_io,INTERFACE_INCLUDE_DIRECTORIES>)

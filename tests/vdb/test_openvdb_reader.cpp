@@ -96,3 +96,14 @@ TEST(OpenVdbReader, TheVoxflowProgramLoadsTheVdbModuleForAVdbFile) {
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(err)), {}), "");
   EXPECT_TRUE(fs::exists(dir / "out.png"));
 }
+
+// A 10 KB file whose metadata claims an 8 GB name (found by fuzzing): OpenVDB allocates what it
+// claims, so the file is parsed first in a child process bounded by the memory budget, and the
+// claim is one error naming the file (voxflow/core/isolated.hpp).
+TEST(OpenVdbReader, ADamagedFilesClaimIsBoundedByTheMemoryBudget) {
+  const fs::path file =
+      fs::path(VOXFLOW_SOURCE_DIR) / "tests/vdb/damaged/metadata-name-length-8gb.vdb";
+  test::BudgetScope budget(std::uint64_t{512} << 20);
+  test::expectReadErrorNamingTheFile([](const fs::path& f) { vdb::readOpenVdbVolume(f); }, file,
+                                     "memory budget");
+}

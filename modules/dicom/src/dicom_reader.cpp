@@ -12,13 +12,8 @@
 #include <gdcmTransferSyntax.h>
 #include <gdcmVersion.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -31,11 +26,9 @@
 #include "dicom_structure.hpp"
 #include "siemens_csa.hpp"
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/isolated.hpp"
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/io/stored_voxels.hpp"
-
-// The sanitizers' interface (compiler-rt), present only in sanitized builds.
-extern "C" void __sanitizer_set_death_callback(void (*)()) __attribute__((weak));
 
 namespace voxflow::dicom {
 namespace fs = std::filesystem;
@@ -265,31 +258,6 @@ class GdcmMessages {
 // the result through a pipe: its abort is this file's error, not the program's end. (The data
 // set itself is parsed in-process, after checkDicomStructure.)
 
-void writeAll(int fd, const void* data, std::size_t n) {
-  const char* p = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w <= 0) {
-      if (w < 0 && errno == EINTR) continue;
-      return;
-    }
-    p += w;
-    n -= static_cast<std::size_t>(w);
-  }
-}
-
-std::string readAll(int fd) {
-  std::string s;
-  char chunk[1 << 16];
-  while (true) {
-    const ssize_t r = ::read(fd, chunk, sizeof chunk);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) break;
-    s.append(chunk, static_cast<std::size_t>(r));
-  }
-  return s;
-}
-
 // A flat byte form of what crosses the pipe.
 class Packer {
  public:
@@ -344,74 +312,14 @@ class Unpacker {
 };
 
 // Runs `work` (GDCM's parsing and decoding of `file`, and what voxflow makes of it) in a forked
-// child and returns what it packed; its voxflow::Error comes back as this process's, and its
-// crash (an assertion, a codec's fault) as one error naming the file.
+// child (voxflow/core/isolated.hpp), forked with GDCM's lock held, so that no other thread holds
+// it in the child's copy.
 std::string runIsolated(const fs::path& file, const std::function<std::string()>& work) {
-  int result[2], messages[2];
-  if (::pipe(result) != 0) throw Error("cannot create a pipe for GDCM", fileAt(file));
-  if (::pipe(messages) != 0) {
-    ::close(result[0]);
-    ::close(result[1]);
-    throw Error("cannot create a pipe for GDCM", fileAt(file));
-  }
-  std::fflush(nullptr);
-  // Forked with GDCM's lock held, so that no other thread holds it in the child's copy.
   std::unique_lock gdcmLock(gdcmMutex());
-  const pid_t child = ::fork();
-  if (child < 0) {
-    for (int fd : {result[0], result[1], messages[0], messages[1]}) ::close(fd);
-    throw Error("cannot start a process for GDCM", fileAt(file));
-  }
-  if (child == 0) {
-    ::close(result[0]);
-    ::close(messages[0]);
-    ::dup2(messages[1], 2);  // an assertion's message
-    // The default actions: a crash here ends this child only, whatever handlers the parent
-    // installed (a fuzzer's would report the child's crash as its own).
-    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
-    // Under a sanitizer, its report of a crash here must not run the fuzzer's death callback
-    // (which would store this child's input as the parent's crash).
-    if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
-    childHoldsLock() = true;
-    std::string out;
-    try {
-      out = "I" + work();
-    } catch (const Error& e) {
-      out = "E" + e.message();
-    } catch (const std::exception& e) {
-      out = std::string("EGDCM failed: ") + e.what();
-    }
-    const std::uint64_t n = out.size();
-    writeAll(result[1], &n, sizeof n);
-    writeAll(result[1], out.data(), out.size());
-    ::_exit(0);
-  }
-  gdcmLock.unlock();
-  ::close(result[1]);
-  ::close(messages[1]);
-  const std::string sent = readAll(result[0]);
-  ::close(result[0]);
-  std::string why = readAll(messages[0]);
-  ::close(messages[0]);
-  int status = 0;
-  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
-  }
-  std::uint64_t n = 0;
-  if (sent.size() >= 8) std::memcpy(&n, sent.data(), 8);
-  if (!WIFEXITED(status) || sent.size() < 9 || sent.size() != 8 + n) {
-    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
-    why = why.substr(why.find_last_of('\n') == std::string::npos ? 0 : why.find_last_of('\n') + 1);
-    // An assertion says "prog: file:line: function: Assertion `x' failed.": keep the check.
-    if (const std::size_t a = why.find("Assertion"); a != std::string::npos) why = why.substr(a);
-    throw Error("GDCM stopped while reading it" +
-                    (WIFSIGNALED(status) ? " (signal " + std::to_string(WTERMSIG(status)) + ")"
-                                         : std::string()) +
-                    (why.empty() ? std::string() : ": " + why) +
-                    ": the file is damaged or of a kind GDCM does not handle",
-                fileAt(file));
-  }
-  if (sent[8] == 'E') throw Error(sent.substr(9), fileAt(file));
-  return sent.substr(9);
+  IsolatedOptions options;
+  options.library = "GDCM";
+  options.inChild = [] { childHoldsLock() = true; };
+  return voxflow::runIsolated(file.string(), options, work);
 }
 
 // ---- One file's header ------------------------------------------------------------------------

@@ -11,6 +11,8 @@
 #include <mutex>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/isolated.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/io/sparse_volume.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -21,13 +23,9 @@ namespace {
 ErrorContext fileAt(const fs::path& file) {
   return fileContext(file.string());
 }
-}  // namespace
 
-std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::string& gridName) {
-  static std::once_flag init;
-  std::call_once(init, [] { openvdb::initialize(); });
-  std::error_code ec;
-  if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
+// The grid `gridName` (empty: the first float grid) of `file`, read whole by OpenVDB.
+openvdb::GridBase::Ptr parseOpenVdb(const fs::path& file, const std::string& gridName) {
   openvdb::GridBase::Ptr base;
   std::string names;
   try {
@@ -60,6 +58,26 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
   } catch (const openvdb::Exception& e) {
     throw Error(std::string("not a readable OpenVDB file: ") + e.what(), fileAt(file));
   }
+  return base;
+}
+}  // namespace
+
+std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::string& gridName) {
+  static std::once_flag init;
+  std::call_once(init, [] { openvdb::initialize(); });
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
+  // OpenVDB allocates what a damaged file's lengths claim (a 10 KB file asked for 8 GB of
+  // metadata strings): the file is parsed first in a child process whose address space the
+  // memory budget bounds (voxflow/core/isolated.hpp); only a file that parses there is read here.
+  IsolatedOptions isolated;
+  isolated.library = "OpenVDB";
+  isolated.dataGrowth = checkedSum(memoryBudget(), std::uint64_t{1} << 30, file.string());
+  runIsolated(file.string(), isolated, [&] {
+    parseOpenVdb(file, gridName);
+    return std::string();
+  });
+  const openvdb::GridBase::Ptr base = parseOpenVdb(file, gridName);
   if (!base) throw Error("the OpenVDB file holds no grid", fileAt(file));
   auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
   if (!grid) {
@@ -109,16 +127,14 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
 }
 
 void registerReaders() {
-  io::registerVolumeReader({"OpenVDB (vdb module)",
-                            [](const fs::path& f) {
-                              std::string e = f.extension().string();
-                              for (char& c : e)
-                                c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-                              return e == ".vdb";
-                            },
-                            [](const fs::path& f, const io::ReadOptions&) {
-                              return readOpenVdbVolume(f);
-                            }});
+  io::registerVolumeReader(
+      {"OpenVDB (vdb module)",
+       [](const fs::path& f) {
+         std::string e = f.extension().string();
+         for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+         return e == ".vdb";
+       },
+       [](const fs::path& f, const io::ReadOptions&) { return readOpenVdbVolume(f); }});
 }
 
 }  // namespace voxflow::vdb
