@@ -162,20 +162,18 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
                         : type == StoredType::I64 ? 9223372036854775807.0
                                                   : 1.0;
     std::vector<std::uint8_t> rgba(count * 4, 255);
-    std::vector<float> luminance(components == 3 ? count : 0);
+    std::vector<float> lumas(components == 3 ? count : 0);
     for (std::size_t v = 0; v < count; ++v) {
       double rgb[3];
       for (int k = 0; k < 3; ++k) {
         rgb[k] =
             valueAt(src + (v * voxelStride + static_cast<std::size_t>(k) * componentStride) * w,
                     type, swap);
-        const double unit = std::isfinite(rgb[k]) ? std::clamp(rgb[k] / full, 0.0, 1.0) : 0.0;
-        rgba[v * 4 + static_cast<std::size_t>(k)] =
-            static_cast<std::uint8_t>(std::lround(unit * 255.0));
+        rgba[v * 4 + static_cast<std::size_t>(k)] = colourByte(rgb[k], full);
       }
       if (components == 3) {
-        const double y = 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
-        luminance[v] = static_cast<float>(
+        const double y = luminance(rgb[0], rgb[1], rgb[2]);
+        lumas[v] = static_cast<float>(
             scaling.identity() && !scaling.toFloat ? y : y * scaling.slope + scaling.intercept);
       }
     }
@@ -189,7 +187,7 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
     } else {
       c.format = VoxelFormat::F32;
       c.bytes.resize(count * 4);
-      std::memcpy(c.bytes.data(), luminance.data(), count * 4);
+      std::memcpy(c.bytes.data(), lumas.data(), count * 4);
     }
     c.colour = std::move(rgba);
     return c;
@@ -213,6 +211,11 @@ ConvertedVoxels convertComponent(const std::byte* src, std::size_t count, int co
     std::memcpy(c.bytes.data() + v * 4, &f, 4);
   }
   return c;
+}
+
+std::uint8_t colourByte(double value, double full) {
+  const double unit = std::isfinite(value) ? std::clamp(value / full, 0.0, 1.0) : 0.0;
+  return static_cast<std::uint8_t>(std::lround(unit * 255.0));
 }
 
 std::shared_ptr<Volume> makeVolume(glm::ivec3 dims, ConvertedVoxels&& voxels) {

@@ -1,5 +1,7 @@
 #include "voxflow/vtk/image_data.hpp"
 
+#include "voxflow/io/stored_voxels.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -128,14 +130,10 @@ std::shared_ptr<Volume> volumeFromImageData(vtkImageData* image, const io::Compo
       double rgb[3];
       for (int k = 0; k < 3; ++k) {
         rgb[k] = array->GetComponent(i, k);
-        const double unit = std::isfinite(rgb[k]) ? std::clamp(rgb[k] / full, 0.0, 1.0) : 0.0;
         rgba[static_cast<std::size_t>(i) * 4 + static_cast<std::size_t>(k)] =
-            static_cast<std::uint8_t>(std::lround(unit * 255.0));
+            io::colourByte(rgb[k], full);
       }
-      if (n == 3) {
-        luminance->SetValue(
-            i, static_cast<float>(0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]));
-      }
+      if (n == 3) luminance->SetValue(i, static_cast<float>(io::luminance(rgb[0], rgb[1], rgb[2])));
     }
     std::shared_ptr<Volume> volume;
     if (n == 4) {

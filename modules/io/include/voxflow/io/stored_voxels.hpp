@@ -34,6 +34,14 @@ struct ConvertedVoxels {
   std::vector<std::uint8_t> colour;  // RGBA8 per voxel for a colour choice, else empty
 };
 
+// A colour channel's value as 8 bits: `value` over its type's largest value `full` (1 for
+// floats), clamped to [0, 1]; non-finite is 0. And the luminance of RGB (Rec. 709 weights), the
+// scalar of an RGB colour volume. The one rule for every reader that keeps colour.
+std::uint8_t colourByte(double value, double full);
+inline double luminance(double r, double g, double b) {
+  return 0.2126 * r + 0.7152 * g + 0.0722 * b;
+}
+
 // The volume of `dims` holding `voxels` (and their colour, if any).
 std::shared_ptr<Volume> makeVolume(glm::ivec3 dims, ConvertedVoxels&& voxels);
 
