@@ -38,6 +38,33 @@ target_compile_options(voxflow_warnings INTERFACE
   $<$<BOOL:${VOXFLOW_WARNINGS_AS_ERRORS}>:-Werror>)
 
 
+# The Python package (python/, docs/python.md): nanobind from the interpreter's packages (the
+# Makefile's build/python-venv; scikit-build-core's build environment for `pip install .`).
+# Its extension links voxflow's static libraries, so they are compiled position-independent.
+set(VOXFLOW_WITH_PYTHON AUTO CACHE STRING "Build the Python package (AUTO, ON, OFF)")
+set(VOXFLOW_HAVE_PYTHON OFF)
+if(NOT VOXFLOW_WITH_PYTHON STREQUAL "OFF")
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python_FOUND)
+    execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+                    OUTPUT_VARIABLE VOXFLOW_NANOBIND_DIR OUTPUT_STRIP_TRAILING_WHITESPACE
+                    RESULT_VARIABLE VOXFLOW_NANOBIND_FOUND ERROR_QUIET)
+    if(VOXFLOW_NANOBIND_FOUND EQUAL 0)
+      find_package(nanobind CONFIG QUIET PATHS "${VOXFLOW_NANOBIND_DIR}" NO_DEFAULT_PATH)
+    endif()
+  endif()
+  if(nanobind_FOUND)
+    set(VOXFLOW_HAVE_PYTHON ON)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    message(STATUS "voxflow: Python ${Python_VERSION} with nanobind ${nanobind_VERSION}: building the Python package")
+  elseif(VOXFLOW_WITH_PYTHON STREQUAL "ON")
+    message(FATAL_ERROR "voxflow: the Python package needs Python >= 3.9 with its headers and "
+                        "nanobind (pip install nanobind); Python_EXECUTABLE=${Python_EXECUTABLE}")
+  else()
+    message(STATUS "voxflow: Python with nanobind not found: the Python package not built")
+  endif()
+endif()
+
 add_subdirectory(modules/core)
 add_subdirectory(modules/ess)
 add_subdirectory(modules/gl)
@@ -108,6 +135,10 @@ set(GDCM_SKIP_USE_VTK ON)
 voxflow_optional_part(VOXFLOW_WITH_GDCM VOXFLOW_HAVE_GDCM GDCM "the dicom module (DICOM reading)")
 if(VOXFLOW_HAVE_GDCM)
   add_subdirectory(modules/dicom)
+endif()
+
+if(VOXFLOW_HAVE_PYTHON)
+  add_subdirectory(python)
 endif()
 
 include(cmake/install.cmake)

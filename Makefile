@@ -5,9 +5,10 @@ PRESET ?= release
 BUILD  := build/$(PRESET)
 VOXFLOW := $(BUILD)/apps/voxflow/voxflow
 GL ?= auto
+PY_VENV := build/python-venv
 
 .PHONY: run test deps configure build build-app docs format bench bench-peers bench-peers-error \
-        bench-classification clean data fuzz consumer-shared
+        bench-classification clean data fuzz consumer-shared python-package
 
 run: build-app
 	@mkdir -p out
@@ -27,8 +28,22 @@ consumer-shared: build
 	cmake --build build/shared -j2
 	tests/consumer/run.sh build/shared build/shared/consumer-test build/$(PRESET)
 
-configure: deps
+# The Python package as pip builds and installs it: `pip wheel .`, the wheel in a fresh virtual
+# environment, the Python tests against it (tests/python/wheel.sh, docs/python.md). `make test`
+# runs the same tests against the build tree's package.
+python-package: build
+	tests/python/wheel.sh build/python-wheel $(VOXFLOW)
+
+configure: deps $(PY_VENV)/.ready
 	@test -f $(BUILD)/build.ninja || cmake --preset $(PRESET) >/dev/null
+
+# The interpreter the Python package is built for and tested with (the release preset's
+# Python_EXECUTABLE): Debian's python3 with its numpy and pytest, plus nanobind and
+# scikit-build-core (python/requirements-dev.txt) from PyPI.
+$(PY_VENV)/.ready: python/requirements-dev.txt
+	/usr/bin/python3 -m venv --system-site-packages $(PY_VENV)
+	$(PY_VENV)/bin/pip install -q --disable-pip-version-check -r python/requirements-dev.txt
+	@touch $@
 
 # `run` needs only the program; `test` builds everything.
 build-app: configure

@@ -10,6 +10,9 @@ PACKAGES=(
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1 libosmesa6-dev
   python3-glad
   clang-format
+  # The Python package and its tests (python/, docs/python.md); nanobind comes from PyPI into
+  # build/python-venv (the Makefile), which sees these system packages.
+  python3-dev python3-numpy python3-pytest python3-pil python3-vtk9
   # The optional vtk module and apps/vtk-embed (docs/vtk.md).
   libvtk9-dev
   # DICOM: GDCM (the optional dicom module).

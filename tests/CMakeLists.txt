@@ -101,3 +101,17 @@ if(VOXFLOW_HAVE_OPENVDB)
   gtest_discover_tests(voxflow_vdb_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES LABELS vdb)
 endif()
+
+# The Python package (python/, docs/python.md): pytest over the build tree's package, one test
+# per file, against the CLI of the same build.
+if(VOXFLOW_HAVE_PYTHON)
+  file(GLOB VOXFLOW_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(test_file ${VOXFLOW_PYTHON_TESTS})
+    get_filename_component(test_name ${test_file} NAME_WE)
+    add_test(NAME Python.${test_name}
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(Python.${test_name} PROPERTIES LABELS python TIMEOUT 600
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;VOXFLOW_CLI=$<TARGET_FILE:voxflow>;VOXFLOW_GL=")
+  endforeach()
+endif()

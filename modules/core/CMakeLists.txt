@@ -12,5 +12,9 @@ target_include_directories(voxflow_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
                            $<INSTALL_INTERFACE:include>)
 target_link_libraries(voxflow_core PUBLIC glm::glm yaml-cpp TBB::tbb PRIVATE voxflow_warnings)
 target_link_libraries(voxflow_core PRIVATE ${CMAKE_DL_LIBS})
-# Where the build puts optional modules (found there when running from the build tree).
-target_compile_definitions(voxflow_core PRIVATE VOXFLOW_MODULE_DIR="${PROJECT_BINARY_DIR}/modules")
+# Where the build puts optional modules (found there when running from the build tree). Not in
+# a wheel's build (SKBUILD): the installed package finds its modules beside its extension, and
+# pip's build folder must not stand in for them.
+if(NOT SKBUILD)
+  target_compile_definitions(voxflow_core PRIVATE VOXFLOW_MODULE_DIR="${PROJECT_BINARY_DIR}/modules")
+endif()

@@ -1,5 +1,7 @@
 #include "lookingglass/quilt_source.hpp"
 
+#include <optional>
+
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/view_layout.hpp"
 #include "voxflow/io/image_io.hpp"
@@ -32,19 +34,36 @@ QuiltSource::QuiltSource()
   addProperty(tiles);
 }
 
+void QuiltSource::provide(std::shared_ptr<const Image> image) {
+  provided_ = std::move(image);
+  invalidate(InvalidationLevel::Output);
+}
+
 void QuiltSource::process(EvaluationContext&) {
-  if (file.get().empty()) throw Error("no quilt file is set", file.errorContext());
   std::shared_ptr<Image> img;
-  try {
-    img = io::readImage(file.path());
-  } catch (const Error& e) {
-    throw e.nestedIn(file.errorContext());
+  std::optional<lookingglass::QuiltName> named;
+  if (provided_) {
+    if (!file.get().empty()) {
+      throw Error("a quilt was given in code and 'file' is set too; clear one of them",
+                  file.errorContext());
+    }
+    // The layout below goes on a copy.
+    img = std::make_shared<Image>(provided_->size(), provided_->format());
+    img->setColor(provided_->color());
+  } else {
+    if (file.get().empty()) throw Error("no quilt file is set", file.errorContext());
+    try {
+      img = io::readImage(file.path());
+    } catch (const Error& e) {
+      throw e.nestedIn(file.errorContext());
+    }
+    named = lookingglass::parseQuiltName(file.path().filename().string());
   }
-  const auto named = lookingglass::parseQuiltName(file.path().filename().string());
   glm::ivec2 t = tiles.get();
   if (t.x == 0 && t.y == 0) {
     if (!named) {
-      throw Error("the file name has no _qs{cols}x{rows}a{aspect} part; set 'tiles'",
+      throw Error(provided_ ? std::string("the quilt given in code needs 'tiles' set")
+                            : "the file name has no _qs{cols}x{rows}a{aspect} part; set 'tiles'",
                   file.errorContext());
     }
     t = {named->cols, named->rows};

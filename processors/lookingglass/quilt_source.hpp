@@ -14,8 +14,14 @@ class QuiltSource : public Processor {
   void process(EvaluationContext& ctx) override;
 
   DataOutport<Image> quilt{"quilt", "The quilt, with its tiles (no cameras)."};
+  // Makes this source output `image` instead of reading 'file' (which must then be empty):
+  // a quilt given in code (Python: voxflow.swizzle). 'tiles' must be set. Null forgets it.
+  void provide(std::shared_ptr<const Image> image);
   FilePathProperty file;
   IntVec2Property tiles;
+
+ private:
+  std::shared_ptr<const Image> provided_;
 };
 
 }  // namespace voxflow

@@ -49,7 +49,10 @@ VolumeSource::VolumeSource()
     : mode("mode", "Mode",
            {{Mode::Auto, "auto", "read 'file' when it is set, else generate"},
             {Mode::Generator, "generator", "generate a synthetic volume ('file' must be empty)"},
-            {Mode::File, "file", "read the volume file 'file'"}},
+            {Mode::File, "file", "read the volume file 'file'"},
+            {Mode::Memory, "memory",
+             "the volume given in code (Python: ws[\"source\"].volume = array; C++: "
+             "VolumeSource::provide); not in a workspace file"}},
            Mode::Auto, "Where the volume comes from."),
       file("file", "File", FilePathProperty::Mode::Input, fileExtensions(),
            "Volume file, relative to the workspace (mode: file); a folder (ending in '/') of TIFF "
@@ -96,6 +99,15 @@ VolumeSource::VolumeSource()
   }
 }
 
+void VolumeSource::provide(std::shared_ptr<const Volume> v) {
+  provided_ = std::move(v);
+  if (provided_ && mode.value() != Mode::Memory) {
+    mode.setValue(Mode::Memory);  // invalidates the processor
+  } else {
+    invalidate(InvalidationLevel::Output);
+  }
+}
+
 VolumeSource::Mode VolumeSource::effectiveMode() const {
   if (mode.value() != Mode::Auto) return mode.value();
   return file.get().empty() ? Mode::Generator : Mode::File;
@@ -114,7 +126,22 @@ void VolumeSource::checkStatically() const {
 void VolumeSource::process(EvaluationContext& ctx) {
   checkStatically();
   std::shared_ptr<Volume> v;
-  if (effectiveMode() == Mode::File) {
+  if (effectiveMode() == Mode::Memory) {
+    if (!provided_) {
+      throw Error(
+          "mode is 'memory' but no volume was given in code (Python: "
+          "ws[\"" +
+              identifier() + "\"].volume = array; C++: VolumeSource::provide)",
+          mode.errorContext());
+    }
+    // A copy of the volume object shares the voxels; the ranges below change the copy only.
+    v = std::make_shared<Volume>(*provided_);
+    if (v->nonFiniteCount() == v->voxelCount()) {
+      throw Error("all " + std::to_string(v->voxelCount()) +
+                      " voxels of the given volume are NaN or infinite: nothing to render",
+                  mode.errorContext());
+    }
+  } else if (effectiveMode() == Mode::File) {
     if (file.get().empty()) throw Error("mode is 'file' but no file is set", file.errorContext());
     try {
       if (ctx.log) ctx.log("reading " + file.get());
@@ -146,7 +173,20 @@ void VolumeSource::process(EvaluationContext& ctx) {
                       "as empty space",
                   nonFinite.errorContext());
     }
-    // Infinite voxels become NaN so the ray casters skip them like NaN.
+    // Infinite voxels become NaN so the ray casters skip them like NaN (into a copy of the
+    // voxels when they are borrowed, as a volume given in code is).
+    if (v->format() == VoxelFormat::F32 && v->borrowsData()) {
+      const auto* src = v->data();
+      Volume owned(v->dimensions(), v->format(), std::vector<std::byte>(src, src + v->byteSize()));
+      owned.setSpacing(v->spacing());
+      owned.setModelMatrix(v->modelMatrix());
+      owned.setRanges(v->dataRange(), v->nonFiniteCount());
+      owned.setValueRange(v->valueRange());
+      if (v->hasColour()) {
+        owned.setColour({v->colour(), v->colour() + 4 * v->voxelCount()});
+      }
+      *v = std::move(owned);
+    }
     if (v->format() == VoxelFormat::F32) {
       auto* f = reinterpret_cast<float*>(v->mutableData());
       for (std::size_t i = 0; i < v->voxelCount(); ++i) {

@@ -16,8 +16,15 @@ class VolumeSource : public Processor {
 
   // auto (the default): the file when 'file' is set, else the generator. An explicit
   // generator with a file set is an error, never a silently generated picture.
-  enum class Mode { Auto, Generator, File };
+  // memory: a volume given in code (provide(); Python: ws["source"].volume = array), which a
+  // workspace file cannot hold.
+  enum class Mode { Auto, Generator, File, Memory };
   EnumProperty<Mode> mode;
+  // Makes this source output `v` (mode: memory) until another is given or the mode changes.
+  // The voxels are shared, not copied; the source applies nonFinite and valueRange as it does
+  // to a file's volume. Null forgets the volume.
+  void provide(std::shared_ptr<const Volume> v);
+  const std::shared_ptr<const Volume>& provided() const { return provided_; }
   Mode effectiveMode() const;
   void checkStatically() const override;
   FilePathProperty file;
@@ -31,6 +38,9 @@ class VolumeSource : public Processor {
   EnumProperty<NonFinite> nonFinite;
   StringProperty component;
   StringProperty series;
+
+ private:
+  std::shared_ptr<const Volume> provided_;
 };
 
 }  // namespace voxflow

@@ -20,6 +20,26 @@ std::set<std::string>& loadedModules() {
   static std::set<std::string> s;
   return s;
 }
+
+// The file holding voxflow's code: the executable, or a shared library that links voxflow
+// (libvoxflow_core.so, the Python extension).
+fs::path voxflowCodeFile() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&moduleSearchPath), &info) == 0 || !info.dli_fname) return {};
+  std::error_code ec;
+  fs::path file = fs::canonical(info.dli_fname, ec);
+  return ec ? fs::path(info.dli_fname) : file;
+}
+
+// Modules bind to voxflow's symbols in the global namespace. An executable's are there (it
+// exports them); a library's are not when it was opened RTLD_LOCAL, as Python opens extension
+// modules: reopen it RTLD_GLOBAL (RTLD_NOLOAD: the loaded copy, not a second one).
+void exportVoxflowSymbols() {
+  std::error_code ec;
+  const fs::path code = voxflowCodeFile();
+  if (code.empty() || code == fs::canonical("/proc/self/exe", ec)) return;
+  dlopen(code.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL);  // the handle stays open
+}
 }  // namespace
 
 std::vector<fs::path> moduleSearchPath() {
@@ -40,6 +60,11 @@ std::vector<fs::path> moduleSearchPath() {
   if (!ec) {
     dirs.push_back(exe.parent_path());
     dirs.push_back(exe.parent_path().parent_path() / "lib" / "voxflow");
+  }
+  // Next to the library that holds voxflow's code (the Python package keeps its modules there).
+  const fs::path code = voxflowCodeFile();
+  if (!code.empty() && code.parent_path() != exe.parent_path()) {
+    dirs.push_back(code.parent_path());
   }
 #ifdef VOXFLOW_MODULE_DIR
   dirs.emplace_back(VOXFLOW_MODULE_DIR);
@@ -65,7 +90,9 @@ void loadModule(const std::string& name, const std::string& neededFor) {
       continue;
     }
     // RTLD_LOCAL: the module's own dependencies (VTK's libraries) stay out of the global
-    // namespace; voxflow's symbols come from the executable, which exports them.
+    // namespace; voxflow's symbols come from the executable, which exports them, or from the
+    // library that holds them.
+    exportVoxflowSymbols();
     void* handle = dlopen(candidate.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!handle) {
       throw Error("voxflow's " + name + " module (" + candidate.string() +

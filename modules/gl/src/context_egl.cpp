@@ -126,6 +126,9 @@ class EglContext final : public Context {
       fail("eglMakeCurrent failed: " + api_.errorText());
     }
   }
+  void releaseCurrentImpl() override {
+    api_.makeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  }
 
  private:
   const EglApi& api_;

@@ -84,6 +84,7 @@ class OSMesaGLContext final : public Context {
       fail("OSMesaMakeCurrent failed");
     }
   }
+  void releaseCurrentImpl() override { api_.makeCurrent(nullptr, nullptr, 0, 0, 0); }
 
  private:
   const OSMesaApi& api_;

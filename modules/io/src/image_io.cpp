@@ -21,22 +21,38 @@ const std::vector<std::string>& imageWriteExtensions() {
   return e;
 }
 
+namespace {
+// The pixel type a file of `extension` stores; throws for an extension voxflow does not write.
+OIIO::TypeDesc storedType(std::string ext, const ErrorContext& c) {
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (ext == ".png") return OIIO::TypeDesc::UINT8;
+  if (ext == ".exr" || ext == ".tif" || ext == ".tiff") return OIIO::TypeDesc::FLOAT;
+  throw Error("unsupported image extension '" + ext + "' (supported: .png, .exr, .tif, .tiff)", c,
+              ErrorKind::Output);
+}
+}  // namespace
+
 void writeImage(const Image& image, const fs::path& file) {
   ErrorContext c;
   c.file = file.string();
-  std::string ext = file.extension().string();
-  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  OIIO::TypeDesc type;
-  if (ext == ".png") {
-    type = OIIO::TypeDesc::UINT8;
-  } else if (ext == ".exr" || ext == ".tif" || ext == ".tiff") {
-    type = OIIO::TypeDesc::FLOAT;
-  } else {
-    throw Error("unsupported image extension '" + ext + "' (supported: .png, .exr, .tif, .tiff)", c,
-                ErrorKind::Output);
+  std::vector<unsigned char> encoded;
+  try {
+    storedType(file.extension().string(), c);
+    checkWritable(file);
+    encoded = encodeImage(image, file.extension().string());
+  } catch (const Error& e) {
+    throw e.withContext(c);
   }
-  checkWritable(file);
-  auto out = OIIO::ImageOutput::create(file.string());
+  writeFileAtomically(file, encoded.data(), encoded.size());
+}
+
+std::vector<unsigned char> encodeImage(const Image& image, const std::string& extension) {
+  ErrorContext c;
+  const OIIO::TypeDesc type = storedType(extension, c);
+  std::string ext = extension;
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  const std::string name = "image" + ext;  // OpenImageIO picks its writer by the name
+  auto out = OIIO::ImageOutput::create(name);
   if (!out) {
     throw Error("OpenImageIO cannot write this format: " + OIIO::geterror(), c, ErrorKind::Output);
   }
@@ -51,7 +67,7 @@ void writeImage(const Image& image, const fs::path& file) {
     throw Error("writing failed: " + why, c, ErrorKind::Output);
   };
   if (!out->set_ioproxy(&proxy)) failWith("OpenImageIO cannot encode " + ext + " in memory");
-  if (!out->open(file.string(), spec)) failWith(out->geterror());
+  if (!out->open(name, spec)) failWith(out->geterror());
   const std::vector<float>& px = image.color();
   const auto rowBytes = static_cast<OIIO::stride_t>(size.x) * 4 * sizeof(float);
   // Rows are stored bottom-up; image files are top-down: start at the last row, stride back.
@@ -60,7 +76,7 @@ void writeImage(const Image& image, const fs::path& file) {
     failWith(out->geterror());
   }
   if (!out->close()) failWith(out->geterror());
-  writeFileAtomically(file, encoded.data(), encoded.size());
+  return encoded;
 }
 
 namespace {

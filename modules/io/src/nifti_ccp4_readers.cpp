@@ -380,22 +380,7 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   ConvertedVoxels c = convertComponent(src, count, components, voxelStride, componentStride, h.type,
                                        h.swap, scaling, choice, file);
   auto volume = makeVolume(glm::ivec3(dims), std::move(c));
-  // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
-  // columns the unit axis directions, the spacings their lengths.
-  const glm::dmat4 a = niftiIndexToWorld(h);
-  glm::dvec3 spacing;
-  glm::dmat4 model(1.0);
-  for (int i = 0; i < 3; ++i) {
-    spacing[i] = glm::length(glm::dvec3(a[i]));
-    if (!(spacing[i] > 0.0) || !std::isfinite(spacing[i])) {
-      throw Error("the orientation matrix has a zero or invalid axis", fileAt(file));
-    }
-    model[i] = glm::dvec4(glm::dvec3(a[i]) / spacing[i], 0.0);
-  }
-  volume->setSpacing(spacing);
-  model[3] = glm::dvec4(
-      glm::dvec3(a[3]) - 0.5 * (glm::dvec3(a[0]) + glm::dvec3(a[1]) + glm::dvec3(a[2])), 1.0);
-  volume->setModelMatrix(model);
+  placeVoxelCentres(*volume, niftiIndexToWorld(h), fileAt(file));
   volume->mutableSource() = std::move(source);
   volume->computeRanges();
   return volume;

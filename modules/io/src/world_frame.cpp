@@ -1,5 +1,7 @@
 #include "voxflow/io/world_frame.hpp"
 
+#include <cmath>
+
 #include <map>
 
 #include "reader_util.hpp"
@@ -24,6 +26,24 @@ glm::dvec3 toRasSigns(AnatomicalFrame f) {
 }
 
 }  // namespace
+
+void placeVoxelCentres(Volume& volume, const glm::dmat4& a, const ErrorContext& context) {
+  // Index -> world is A i + o for voxel centres; voxflow's model places the box corner, its
+  // columns the unit axis directions, the spacings their lengths.
+  glm::dvec3 spacing;
+  glm::dmat4 model(1.0);
+  for (int i = 0; i < 3; ++i) {
+    spacing[i] = glm::length(glm::dvec3(a[i]));
+    if (!(spacing[i] > 0.0) || !std::isfinite(spacing[i]) || !std::isfinite(a[3][i])) {
+      throw Error("the orientation matrix has a zero or invalid axis", context);
+    }
+    model[i] = glm::dvec4(glm::dvec3(a[i]) / spacing[i], 0.0);
+  }
+  volume.setSpacing(spacing);
+  model[3] = glm::dvec4(
+      glm::dvec3(a[3]) - 0.5 * (glm::dvec3(a[0]) + glm::dvec3(a[1]) + glm::dvec3(a[2])), 1.0);
+  volume.setModelMatrix(model);
+}
 
 void toVoxflowWorld(Volume& volume) {
   SourceDescription& source = volume.mutableSource();

@@ -1,8 +1,8 @@
 #pragma once
-// Headless OpenGL 4.5 core contexts (docs/conventions.md §6): EGL (the device platform on a GPU, Mesa's
-// surfaceless platform otherwise), OSMesa, or a context a host application made current.
-// The backend libraries are loaded at run time, so one binary serves every backend and a
-// missing library is a clear error rather than a failure to start.
+// Headless OpenGL 4.5 core contexts (docs/conventions.md §6): EGL (the device platform on a GPU,
+// Mesa's surfaceless platform otherwise), OSMesa, or a context a host application made current. The
+// backend libraries are loaded at run time, so one binary serves every backend and a missing
+// library is a clear error rather than a failure to start.
 #include <memory>
 #include <string>
 
@@ -39,6 +39,9 @@ class Context {
   int max3DTextureSize() const { return max3DTextureSize_; }
   // Makes this the current context of the calling thread (and the owner of new GL objects).
   void makeCurrent();
+  // Makes no context current on the calling thread, so that another thread can make this one
+  // current (EGL refuses a context current elsewhere). An adopted context is the host's: no-op.
+  void releaseCurrent() { releaseCurrentImpl(); }
   // Token of the context GL objects are being created in.
   static std::weak_ptr<ContextToken> currentToken();
 
@@ -62,6 +65,7 @@ class Context {
     identity_ = nextIdentity();
   }
   virtual void makeCurrentImpl() = 0;
+  virtual void releaseCurrentImpl() {}
   void markCurrent();
 
  private:

@@ -14,6 +14,8 @@ namespace voxflow::io {
 const std::vector<std::string>& imageWriteExtensions();
 // Writes premultiplied RGBA (PNG gets straight alpha, as the format wants).
 void writeImage(const Image& image, const std::filesystem::path& file);
+// The bytes writeImage would write to a file with `extension` (".png", ".exr", ...).
+std::vector<unsigned char> encodeImage(const Image& image, const std::string& extension);
 // Reads any image OpenImageIO can read, as premultiplied float RGBA, rows bottom-up.
 std::shared_ptr<Image> readImage(const std::filesystem::path& file);
 
