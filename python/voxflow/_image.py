@@ -27,7 +27,10 @@ class Image(np.ndarray):
         """The image encoded as a PNG (8-bit, straight alpha), by voxflow's image writer."""
         return _voxflow.encode_image(np.ascontiguousarray(self), ".png")
 
-    def _repr_png_(self) -> bytes:
+    def _repr_png_(self) -> bytes | None:
+        # A slice of an image (one channel, one row) is no picture: Jupyter shows its numbers.
+        if self.ndim != 3 or self.shape[2] != 4 or self.dtype not in (np.uint8, np.float32):
+            return None
         return self.png()
 
     def save(self, path: str | os.PathLike) -> None:

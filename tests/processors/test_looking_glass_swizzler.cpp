@@ -257,4 +257,30 @@ TEST_P(LookingGlassSwizzlerTest, QuiltsRoundTripThroughTheirFileNames) {
   std::filesystem::remove_all(dir);
 }
 
+// A quilt given in code (Python's voxflow.swizzle, QuiltSource::provide) swizzles as the same
+// quilt read from a file; it needs 'tiles', and not a file as well.
+TEST_P(LookingGlassSwizzlerTest, AQuiltGivenInCodeSwizzlesAsTheQuiltItIs) {
+  auto quilt = viewCodedQuilt({8, 6}, {21, 28}, {3, 3});
+  Network net;
+  auto& src = static_cast<QuiltSource&>(net.add("quilt", std::make_unique<QuiltSource>()));
+  auto& sw = static_cast<LookingGlassSwizzler&>(
+      net.add("swizzler", std::make_unique<LookingGlassSwizzler>()));
+  auto& keep = static_cast<KeepImage&>(net.add("keep", std::make_unique<KeepImage>()));
+  net.connect("quilt.quilt", "swizzler.quilt");
+  net.connect("swizzler.panel", "keep.image");
+  sw.outputFormat.set("rgba32f");
+  sw.sampling.set("nearest");
+  auto given = std::make_shared<Image>(quilt->size(), PixelFormat::RGBA32F);
+  given->setColor(quilt->color());  // no layout: the tiles come from 'tiles'
+  src.provide(given);
+  EXPECT_THROW(Evaluator(net).evaluate(*ctx_), Error);  // no tiles
+  src.tiles.set({8, 6});
+  Evaluator(net).evaluate(*ctx_);
+  Rig direct(quilt);
+  EXPECT_EQ(keep.image->color(), direct.swizzle(*ctx_).color());
+  EXPECT_FALSE(given->viewLayout());  // the layout went on a copy
+  src.file.set("also_a_file_qs8x6a0.75.png");
+  EXPECT_THROW(Evaluator(net).evaluate(*ctx_), Error);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(LookingGlassSwizzlerTest);

@@ -92,3 +92,50 @@ TEST(VolumeSource, ValueRangeOverride) {
   s.valueRange.set({20.0, 10.0});
   EXPECT_THROW(runSource(s), Error);
 }
+
+// A volume given in code (Python's ws["source"].volume, VolumeSource::provide): shared, not
+// copied; the source's own rules (non-finite voxels, value range) apply to it as to a file's.
+TEST(VolumeSource, AVolumeGivenInCodeIsSharedAndFollowsTheSourcesRules) {
+  std::vector<float> voxels{0.0f, 1.0f, 2.0f, std::numeric_limits<float>::infinity(),
+                            4.0f, 5.0f, 6.0f, 7.0f};
+  auto keeper = std::make_shared<int>(0);
+  auto given = std::make_shared<Volume>(glm::ivec3(2, 2, 2), VoxelFormat::F32,
+                                        reinterpret_cast<const std::byte*>(voxels.data()),
+                                        keeper);
+  given->computeRanges();
+  VolumeSource s;
+  s.mode.setValue(VolumeSource::Mode::Memory);
+  EXPECT_THROW(runSource(s), Error);  // mode memory without a volume given
+  s.provide(given);
+  EXPECT_EQ(s.mode.value(), VolumeSource::Mode::Memory);
+  EXPECT_THROW(runSource(s), Error);  // one infinite voxel: an error, as for a file
+  s.nonFinite.set("transparent");
+  auto v = runSource(s);
+  EXPECT_TRUE(std::isnan(reinterpret_cast<const float*>(v->data())[3]));
+  EXPECT_TRUE(std::isinf(voxels[3]));  // into a copy: the caller's voxels are not changed
+  s.nonFinite.set("error");
+  voxels[3] = 3.0f;
+  s.provide(std::make_shared<Volume>(glm::ivec3(2, 2, 2), VoxelFormat::F32,
+                                     reinterpret_cast<const std::byte*>(voxels.data()), keeper));
+  std::const_pointer_cast<Volume>(s.provided())->computeRanges();
+  v = runSource(s);
+  EXPECT_EQ(v->data(), reinterpret_cast<const std::byte*>(voxels.data()));  // shared
+  s.overrideValueRange.set(true);
+  s.valueRange.set({-1.0, 9.0});
+  v = runSource(s);
+  EXPECT_DOUBLE_EQ(v->valueRange().max, 9.0);
+  EXPECT_DOUBLE_EQ(s.provided()->valueRange().max, 7.0);  // the given volume is not changed
+  // Only NaN: nothing to render, whatever nonFinite says.
+  std::vector<float> nan(8, std::numeric_limits<float>::quiet_NaN());
+  auto allNan = std::make_shared<Volume>(glm::ivec3(2, 2, 2), VoxelFormat::F32,
+                                         reinterpret_cast<const std::byte*>(nan.data()), keeper);
+  allNan->computeRanges();
+  s.provide(allNan);
+  s.nonFinite.set("transparent");
+  try {
+    runSource(s);
+    FAIL() << "an all-NaN volume rendered";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("all 8 voxels"), std::string::npos) << e.what();
+  }
+}

@@ -57,6 +57,7 @@ def test_images_show_themselves_and_save(tmp_path):
     assert png.startswith(b"\x89PNG\r\n\x1a\n")
     (tmp_path / "shown.png").write_bytes(png)
     assert max_difference(read_png(tmp_path / "shown.png"), image) <= 1
+    assert image[..., 3]._repr_png_() is None  # one channel: shown as numbers
     image.save(tmp_path / "saved.exr")
     with pytest.raises(voxflow.OutputError, match="unsupported image extension"):
         image.save(tmp_path / "saved.bmp")
