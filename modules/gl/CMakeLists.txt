@@ -3,7 +3,10 @@
 set(GLAD_OUT ${CMAKE_CURRENT_BINARY_DIR}/glad)
 add_custom_command(
   OUTPUT ${GLAD_OUT}/src/gl.c ${GLAD_OUT}/include/glad/gl.h
-  COMMAND ${VOXFLOW_GLAD_PYTHON} -m glad --quiet --reproducible --api gl:core=4.5 --extensions ""
+  # A clean Python environment: pip's isolated build environment (pip install .) hides the
+  # system's packages, glad among them, through PYTHONPATH.
+  COMMAND ${CMAKE_COMMAND} -E env --unset=PYTHONPATH --unset=PYTHONNOUSERSITE --unset=PYTHONHOME
+          ${VOXFLOW_GLAD_PYTHON} -m glad --quiet --reproducible --api gl:core=4.5 --extensions ""
           --out-path ${GLAD_OUT} c
   COMMENT "Generating the OpenGL 4.5 core loader with glad"
   VERBATIM)

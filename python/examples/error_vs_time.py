@@ -73,6 +73,7 @@ def main() -> None:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
     except ImportError:
         print(f"wrote {out / 'error_vs_time.csv'} (no matplotlib: no plot)")
         return
@@ -84,6 +85,8 @@ def main() -> None:
         for r in mine:
             ax.annotate(f"{r['samplingRate']:g}", (r["seconds"] * 1000, r["rmse"]),
                         textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # no crowded minor labels
+    ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
     ax.set_xlabel("render time (ms)")
     ax.set_ylabel("RMSE against the reference")
     ax.set_title(f"MRI head, {args.size}x{args.size}: error against time (labels: samplingRate)",

@@ -17,7 +17,8 @@ echo "python package: pip wheel . (the build is kept in build/pip/)"
 wheel=$(ls "$work"/dist/voxflow-*.whl)
 echo "python package: installing $(basename "$wheel") into a fresh virtual environment"
 /usr/bin/python3 -m venv --system-site-packages "$work/venv"
-"$work/venv/bin/pip" install -q --no-deps --disable-pip-version-check "$wheel" \
+"$work/venv/bin/pip" install -q --no-deps --disable-pip-version-check "$wheel"
+"$work/venv/bin/pip" install -q --disable-pip-version-check \
   "$(grep -E '^nibabel==' python/requirements-dev.txt)"
 cd "$work/run"
 unset PYTHONPATH
@@ -29,6 +30,6 @@ for f in ("_voxflow.pyi", "_processors.pyi", "py.typed"):
     assert (where / f).exists(), f"the wheel lacks {f}"
 print(f"python package: voxflow {voxflow.__version__} from {where}")
 PY
-VOXFLOW_CLI="$cli" VOXFLOW_GL= "$work/venv/bin/python" -m pytest -q -p no:cacheprovider \
+VOXFLOW_CLI="$cli" VOXFLOW_GL= "$work/venv/bin/python" -m pytest -q -rs -p no:cacheprovider \
   --rootdir "$source_dir/tests/python" "$source_dir/tests/python"
 echo "python package: the installed wheel passes the Python tests"
