@@ -5,7 +5,7 @@
 # terminates per sub-buffer only), images compared with brute force's.
 #   bench/lightfield_bench.sh [QUILT ...]     # default 1024; results in out/bench/lightfield/
 # Environment: VIEWS (default "1x1 2x2 4x4 8x6 16x16 32x32"), BRICKS (default 16,32,64,128),
-# SHADING (default "false true"), GL. Writes summary.json and lightfield.png (all runs so far).
+# SHADING (default "false true"), GL, LIGHTFIELD_OUT (default out/bench/lightfield). Writes summary.json and lightfield.png (all runs so far).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VOXFLOW=${VOXFLOW:-build/release/apps/voxflow/voxflow}
@@ -14,6 +14,7 @@ VIEWS=${VIEWS:-"1x1 2x2 4x4 8x6 16x16 32x32"}
 BRICKS=${BRICKS:-16,32,64,128}
 SHADING=${SHADING:-"false true"}
 GL=${GL:-auto}
+OUT_DIR=${LIGHTFIELD_OUT:-out/bench/lightfield}
 PYTHON=${PYTHON:-build/bench-venv/bin/python}
 [ -x "$PYTHON" ] || PYTHON=python3
 for quilt in $QUILTS; do
@@ -23,7 +24,7 @@ for quilt in $QUILTS; do
       rows=${v#*x}
       tw=$((quilt / cols))
       th=$((quilt / rows))
-      out=out/bench/lightfield/q${quilt}_shading-${shade}_${v}
+      out=$OUT_DIR/q${quilt}_shading-${shade}_${v}
       echo "== quilt ${quilt}^2, shading ${shade}, ${v} views, tiles ${tw}x${th}, bricks ${BRICKS} -> ${out}"
       "$VOXFLOW" bench bench/workspaces/lightfield_casters.vfw --gl "$GL" \
         --set "eep.lightFieldCamera={camera: {lookFrom: [0.9, 0.5, 4.4], fovY: 20, near: 0.05, far: 20}, views: [$cols, $rows], parallax: full, viewCone: 30}" \
@@ -32,4 +33,8 @@ for quilt in $QUILTS; do
     done
   done
 done
-"$PYTHON" bench/plot_lightfield.py out/bench/lightfield
+if "$PYTHON" -c "import matplotlib" 2> /dev/null; then
+  "$PYTHON" bench/plot_lightfield.py "$OUT_DIR"
+else
+  echo "no matplotlib for $PYTHON: no plot (make bench makes build/bench-venv)" >&2
+fi

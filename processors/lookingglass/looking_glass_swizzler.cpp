@@ -134,6 +134,18 @@ void LookingGlassSwizzler::process(EvaluationContext& ctx) {
 
   auto& glctx = ctx.get<gl::Context>();
   glctx.makeCurrent();
+  // The panel's size comes from the device or its calibration file, the quilt's from upstream:
+  // name them when the GL cannot hold them.
+  withErrorContext(device.get() == kCalibrationFileDevice ? calibrationFile.errorContext()
+                                                          : device.errorContext(),
+                   [&] {
+                     gl::checkTextureLimits(GL_TEXTURE_2D, {cal.screenW, cal.screenH, 1});
+                   });
+  try {
+    gl::checkTextureLimits(GL_TEXTURE_2D, {img->size(), 1});
+  } catch (const Error& e) {
+    throw Error("the quilt: " + e.message());
+  }
   const bool rgba8 = outputFormat.value() == Format::RGBA8;
   auto program = ctx.get<gl::ShaderCache>().compute(
       "looking_glass_swizzler.comp", {{"OUTPUT_FORMAT", rgba8 ? "rgba8" : "rgba32f"}});

@@ -18,8 +18,9 @@ const ProcessorInfo& QuiltSource::processorInfo() {
       "from the file name's _qs{cols}x{rows}a{aspect} part (for example "
       "'scene_qs8x6a0.75.png'), or from 'tiles' when set, which wins. Tiles are "
       "floor(width / cols) x floor(height / rows) pixels, view 0 at the bottom left; leftover "
-      "pixels on the right and top are padding. The views' aspect is the tiles' (the "
-      "swizzler's quiltAspect overrides it).",
+      "pixels on the right and top are padding. The views' aspect is the name's {aspect} "
+      "(a standard 16-inch gen3 quilt, _qs7x7a1.77778, holds 16:9 views in square tiles), "
+      "else the tiles'; the swizzler's quiltAspect overrides both.",
       false,
       false};
   return info;
@@ -72,6 +73,9 @@ void QuiltSource::process(EvaluationContext&) {
   auto layout = std::make_shared<ViewLayout>();
   layout->tiles = t;
   layout->tileSize = img->size() / t;
+  // The name's a{aspect} is the views' aspect (a 16:9 view in a square tile, say); without a
+  // name, the tiles' own.
+  if (named) layout->viewAspect = named->aspect;
   if (layout->tileSize.x < 1 || layout->tileSize.y < 1) {
     throw Error("a " + std::to_string(img->size().x) + " x " + std::to_string(img->size().y) +
                     " image cannot hold " + std::to_string(t.x) + " x " + std::to_string(t.y) +

@@ -68,6 +68,9 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
                 (depth->hasDepth() ? "" : " without depth"));
   }
   glctx.makeCurrent();
+  withErrorContext(imageSize.errorContext(), [&] {
+    gl::checkTextureLimits(GL_TEXTURE_2D, {size, 1});
+  });
   gl::ShaderDefines defines;
   if (depth) {
     defines["GEOMETRY_DEPTH"] = "1";

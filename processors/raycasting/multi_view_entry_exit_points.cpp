@@ -81,16 +81,28 @@ void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
   auto layout = std::make_shared<ViewLayout>();
   layout->tiles = {lf.cols, lf.rows};
   layout->tileSize = tile;
+  // A device's views have its aspect whatever the tile's shape (the 16" gen3's 16:9 views in
+  // square tiles).
+  if (device.get() != kCustomDevice) {
+    layout->viewAspect = lookingglass::devicePreset(device.get()).quilt.aspect;
+  }
   // A centre camera with fit: volume is placed around the volume before the views spread.
   const Volume::Sphere sphere = vol->boundingSphere();
   lf.centre = withErrorContext(lightFieldCamera.errorContext(), [&] {
     return lf.centre.placedAround(sphere.centre, sphere.radius, layout->aspect());
   });
   const glm::ivec2 size = layout->imageSize();
-  if (size.x > 16384 || size.y > 16384) {
-    throw Error("the quilt would be " + std::to_string(size.x) + " x " + std::to_string(size.y) +
-                    " pixels, more than 16384 a side; use smaller tiles or fewer views",
-                tileSize.errorContext());
+  auto& glctx = ctx.get<gl::Context>();
+  glctx.makeCurrent();
+  try {
+    gl::checkTextureLimits(GL_TEXTURE_2D, {size, 1});
+  } catch (const Error& e) {
+    throw Error(
+        "the quilt of " + std::to_string(layout->tiles.x) + " x " +
+            std::to_string(layout->tiles.y) + " tiles of " + std::to_string(tile.x) + " x " +
+            std::to_string(tile.y) + " pixels: " + e.message() +
+            "; use smaller tiles (tileSize, or quiltScale with a device) or fewer views",
+        device.get() == kCustomDevice ? tileSize.errorContext() : quiltScale.errorContext());
   }
   // Per view: eye and near, forward and far, right, up, half extent and shift (the shader's
   // ViewCameras layout).
@@ -110,13 +122,11 @@ void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
                           c.shift.x,    c.shift.y};
     params.insert(params.end(), p, p + 20);
   }
-  auto& glctx = ctx.get<gl::Context>();
   if (const gl::EntryExitImages* same = cache_.find(*vol, *layout, glctx)) {
     entry.setData(same->entry);
     exit.setData(same->exit);
     return;
   }
-  glctx.makeCurrent();
   auto program =
       ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", {{"MULTI_VIEW", "1"}});
   gl::Buffer cameras(params.size() * sizeof(double), params.data());

@@ -501,12 +501,13 @@ NB_MODULE(_voxflow, m) {
           nb::dict q;
           q["tiles"] = nb::make_tuple(d.quilt.cols, d.quilt.rows);
           q["size"] = nb::make_tuple(d.quilt.width, d.quilt.height);
+          q["aspect"] = d.quilt.aspect;
           q["name"] = d.name;
           presets[nb::str(d.id.c_str())] = q;
         }
         return presets;
       },
-      "The Looking Glass presets: their quilts' tiles (columns, rows) and sizes.");
+      "The Looking Glass presets: their quilts' tiles (columns, rows), sizes and view aspects.");
 
   nb::class_<Workspace>(m, "Network", "A processor network (voxflow::Network).")
       .def_static(

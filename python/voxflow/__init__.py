@@ -279,8 +279,11 @@ def swizzle(quilt: Any, calibration: str = "portrait", tiles: Optional[Sequence[
             **properties: Any) -> Image:
     """Interleaves a quilt (H x W x 4 uint8 or float32, view 0 at the bottom left) into the
     native panel image of a Looking Glass: `calibration` is a device preset ("portrait", "go",
-    "16-gen2", ...) or the path of a device's visual.json. `tiles` (columns, rows) default to
-    the preset's quilt. Other LookingGlassSwizzler properties by name (``views="blend"``)."""
+    "16-gen2", ...) or the path of a device's visual.json. `tiles` (columns, rows) and
+    `quilt_aspect` (the views' width / height, as a quilt file name's ``a{aspect}``) default to
+    the preset's quilt, as ``render_quilt`` makes it; with a calibration file, `tiles` must be
+    given and the aspect defaults to the tiles'. Other LookingGlassSwizzler properties by name
+    (``views="blend"``)."""
     is_file = os.path.exists(os.fspath(calibration)) or str(calibration).endswith(".json")
     text = ("voxflow: 1\nprocessors:\n  quilt: {type: QuiltSource}\n"
             "  swizzler: {type: LookingGlassSwizzler}\n"
@@ -291,10 +294,13 @@ def swizzle(quilt: Any, calibration: str = "portrait", tiles: Optional[Sequence[
         swizzler.update(device="file", calibrationFile=os.path.abspath(os.fspath(calibration)))
     else:
         swizzler["device"] = calibration
+    preset = None if is_file else _voxflow.device_presets().get(str(calibration))
     if tiles is None:
-        tiles = _preset_tiles(str(calibration)) if not is_file else None
-        if tiles is None:
+        if preset is None:
             raise ValueError("give the quilt's tiles (columns, rows)")
+        tiles = preset["tiles"]
+    if quilt_aspect is None and preset is not None:
+        quilt_aspect = preset["aspect"]
     if quilt_aspect is not None:
         swizzler["quiltAspect"] = float(quilt_aspect)
     swizzler.update(properties)
@@ -302,12 +308,7 @@ def swizzle(quilt: Any, calibration: str = "portrait", tiles: Optional[Sequence[
     return ws.image("swizzler.panel", dtype)
 
 
-def _preset_tiles(device: str) -> Optional[Tuple[int, int]]:
-    """The quilt tiles of a Looking Glass preset (None for an unknown name: the swizzler says)."""
-    preset = _voxflow.device_presets().get(device)
-    return tuple(preset["tiles"]) if preset else None
-
-
 def device_presets() -> Dict[str, Dict[str, Any]]:
-    """The Looking Glass presets: {id: {"name", "tiles": (columns, rows), "size": (w, h)}}."""
+    """The Looking Glass presets: {id: {"name", "tiles": (columns, rows), "size": (w, h),
+    "aspect": the views' width / height}}."""
     return _voxflow.device_presets()

@@ -94,6 +94,38 @@ TEST(LightFieldCamera, ViewOrderAndSpread) {
   EXPECT_THROW(lf.view(48), Error);
 }
 
+// Eye spacing: evenly in angle (as HoloPlay and Looking Glass's tools place their cameras: view
+// i of n looks from angle (i / (n - 1) - 0.5) * viewCone at the focal point), or evenly along
+// the baseline; the outermost eyes are the same either way.
+TEST(LightFieldCamera, EyesAreSpacedEvenlyInAngleOrAlongTheBaseline) {
+  LightFieldCamera lf = portraitLike();  // 48 views over a 40 degree cone
+  ASSERT_EQ(lf.eyeSpacing, EyeSpacing::Angle);
+  const double d = lf.focalPlaneDistance();
+  for (int i = 0; i < 48; ++i) {
+    const double angle = glm::radians((i / 47.0 - 0.5) * 40.0);
+    EXPECT_NEAR(std::atan2(lf.eyeOffset(i).x, d), angle, 1e-12) << i;
+  }
+  LightFieldCamera even = lf;
+  even.eyeSpacing = EyeSpacing::Baseline;
+  for (int i = 0; i < 48; ++i) {
+    EXPECT_NEAR(even.eyeOffset(i).x, (i / 47.0 - 0.5) * lf.baselineWorld(), 1e-12) << i;
+  }
+  EXPECT_NEAR(even.eyeOffset(0).x, lf.eyeOffset(0).x, 1e-12);
+  EXPECT_NEAR(even.eyeOffset(47).x, lf.eyeOffset(47).x, 1e-12);
+  EXPECT_GT(std::abs(even.eyeOffset(12).x - lf.eyeOffset(12).x), 1e-3 * lf.baselineWorld());
+  // Full parallax spaces rows the same way; the YAML names the choice.
+  lf.parallax = Parallax::Full;
+  lf.cols = 8;
+  lf.rows = 6;
+  EXPECT_NEAR(std::atan2(lf.eyeOffset(0).y, d), glm::radians(-20.0), 1e-12);
+  const YAML::Node n = ValueCodec<LightFieldCamera>::encode(even);
+  EXPECT_EQ(n["eyeSpacing"].Scalar(), "baseline");
+  EXPECT_EQ(ValueCodec<LightFieldCamera>::decode(n), even);
+  YAML::Node bad = n;
+  bad["eyeSpacing"] = "random";
+  EXPECT_THROW(ValueCodec<LightFieldCamera>::decode(bad), std::exception);
+}
+
 TEST(LightFieldCamera, RejectsBadSettingsAndRoundTripsThroughYaml) {
   LightFieldCamera lf = portraitLike();
   lf.cols = 0;

@@ -10,6 +10,7 @@
 #include "lookingglass/quilt_source.hpp"
 #include "output/image_export.hpp"
 #include "processors/processor_test_util.hpp"
+#include "raycasting/multi_view_entry_exit_points.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/view_layout.hpp"
 
@@ -281,6 +282,65 @@ TEST_P(LookingGlassSwizzlerTest, AQuiltGivenInCodeSwizzlesAsTheQuiltItIs) {
   EXPECT_FALSE(given->viewLayout());  // the layout went on a copy
   src.file.set("also_a_file_qs8x6a0.75.png");
   EXPECT_THROW(Evaluator(net).evaluate(*ctx_), Error);
+}
+
+// Every device preset: the quilt MultiViewEntryExitPoints renders for it, swizzled onto the full
+// panel, covers every pixel (a view rendered at the tile's aspect instead of the panel's left
+// 43.8% of the 16" gen3 black); its file name carries the views' aspect, as the preset says; and
+// the same quilt read back by QuiltSource (its name's a{aspect}) covers the panel too.
+TEST(LookingGlassPresets, EveryPresetsQuiltCoversItsWholePanel) {
+  auto ctx = glEvaluationContext(gl::Backend::Auto);
+  const TempDir dir;
+  for (const lg::DevicePreset& preset : lg::devicePresets()) {
+    SCOPED_TRACE(preset.id);
+    Network views;
+    views.add("source", std::make_unique<FixedVolume>(constantVolume({8, 8, 8}, 0.5f)));
+    auto& eep = static_cast<MultiViewEntryExitPoints&>(
+        views.add("eep", std::make_unique<MultiViewEntryExitPoints>()));
+    auto& keep = static_cast<KeepEntryExit&>(views.add("keep", std::make_unique<KeepEntryExit>()));
+    views.connect("source.volume", "eep.volume");
+    views.connect("eep.entry", "keep.entry");
+    views.connect("eep.exit", "keep.exit");
+    eep.device.set(preset.id);
+    eep.quiltScale.set(0.05);
+    Evaluator(views).evaluate(*ctx);
+    const auto layout = keep.entryImage->viewLayout();
+    ASSERT_TRUE(layout);
+    EXPECT_EQ(layout->tiles, glm::ivec2(preset.quilt.cols, preset.quilt.rows));
+    EXPECT_DOUBLE_EQ(layout->aspect(), preset.quilt.aspect);
+    // A white quilt with that layout, written with its name and swizzled.
+    auto quilt = std::make_shared<Image>(keep.entryImage->size(), PixelFormat::RGBA32F);
+    quilt->setColor(std::vector<float>(quilt->pixelCount() * 4, 1.0f));
+    quilt->setViewLayout(layout);
+    Network out;
+    out.add("quilt", std::make_unique<FixedImage>(quilt));
+    auto& ex = static_cast<ImageExport&>(out.add("export", std::make_unique<ImageExport>()));
+    out.connect("quilt.image", "export.image");
+    ex.file.set((dir / (preset.id + ".png")).string());
+    Evaluator(out).evaluate(*ctx);
+    EXPECT_EQ(ex.writtenFile().filename().string(),
+              preset.id +
+                  lg::quiltSuffix(preset.quilt.cols, preset.quilt.rows, preset.quilt.aspect) +
+                  ".png");
+    // The chain end to end: MultiViewEntryExitPoints' layout -> the exported name ->
+    // QuiltSource -> the full panel.
+    Network net;
+    auto& src = static_cast<QuiltSource&>(net.add("quilt", std::make_unique<QuiltSource>()));
+    auto& sw = static_cast<LookingGlassSwizzler&>(
+        net.add("swizzler", std::make_unique<LookingGlassSwizzler>()));
+    auto& panel = static_cast<KeepImage&>(net.add("keep", std::make_unique<KeepImage>()));
+    net.connect("quilt.quilt", "swizzler.quilt");
+    net.connect("swizzler.panel", "keep.image");
+    src.file.set(ex.writtenFile().string());
+    sw.device.set(preset.id);
+    Evaluator(net).evaluate(*ctx);
+    ASSERT_EQ(panel.image->size(),
+              glm::ivec2(preset.calibration.screenW, preset.calibration.screenH));
+    const auto& px = panel.image->color();
+    std::size_t black = 0;
+    for (std::size_t p = 0; p < px.size(); p += 4) black += px[p] + px[p + 1] + px[p + 2] == 0;
+    EXPECT_EQ(black, 0u);
+  }
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(LookingGlassSwizzlerTest);

@@ -35,8 +35,11 @@ def test_swizzle_matches_the_cli_swizzler_on_the_same_quilt(tmp_path, cli):
     panel = voxflow.swizzle(read_png(path), "portrait", tiles=(8, 6))
     assert panel.shape == (2048, 1536, 4)
     assert max_difference(panel, read_png(tmp_path / "panel.png")) <= 1
-    # The preset's tiles are the default.
+    # The preset's tiles and view aspect are the default.
     assert max_difference(voxflow.swizzle(read_png(path), "portrait"), panel) == 0
+    # Another aspect is another picture (the views are fitted differently into the panel).
+    assert max_difference(voxflow.swizzle(read_png(path), "portrait", quilt_aspect=1.0),
+                          panel) > 1
 
 
 def test_swizzle_reports_bad_input():

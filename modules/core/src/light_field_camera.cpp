@@ -43,11 +43,18 @@ double LightFieldCamera::baselineWorld() const {
 }
 
 glm::dvec2 LightFieldCamera::eyeOffset(int v) const {
-  // Position in [-0.5, 0.5] of index i among n (0 when n = 1).
-  auto along = [](int i, int n) { return n > 1 ? static_cast<double>(i) / (n - 1) - 0.5 : 0.0; };
   const double b = baselineWorld();
-  if (parallax == Parallax::Horizontal) return {along(v, viewCount()) * b, 0.0};
-  return {along(v % cols, cols) * b, along(v / cols, rows) * b};
+  const double d = focalPlaneDistance();
+  // The offset of index i among n: evenly along the baseline, or evenly in the angle the eyes
+  // make at the focal point (the outermost eyes are the same either way).
+  auto along = [&](int i, int n) {
+    if (n <= 1) return 0.0;
+    const double t = static_cast<double>(i) / (n - 1) - 0.5;  // in [-0.5, 0.5]
+    if (eyeSpacing == EyeSpacing::Baseline) return t * b;
+    return d * std::tan(2.0 * t * std::atan(0.5 * b / d));
+  };
+  if (parallax == Parallax::Horizontal) return {along(v, viewCount()), 0.0};
+  return {along(v % cols, cols), along(v / cols, rows)};
 }
 
 Camera LightFieldCamera::view(int v) const {
@@ -79,6 +86,12 @@ ViewSpread viewSpreadFromString(const std::string& s) {
   if (s == "baseline") return ViewSpread::Baseline;
   if (s == "viewCone") return ViewSpread::ViewCone;
   throw Error("spread '" + s + "' is not baseline or viewCone");
+}
+
+EyeSpacing eyeSpacingFromString(const std::string& s) {
+  if (s == "angle") return EyeSpacing::Angle;
+  if (s == "baseline") return EyeSpacing::Baseline;
+  throw Error("eyeSpacing '" + s + "' is not angle or baseline");
 }
 
 }  // namespace voxflow

@@ -335,6 +335,7 @@ YAML::Node ValueCodec<LightFieldCamera>::encode(const LightFieldCamera& c) {
   n["baseline"] = ValueCodec<double>::encode(c.baseline);
   n["viewCone"] = ValueCodec<double>::encode(c.viewCone);
   n["focalDistance"] = ValueCodec<double>::encode(c.focalDistance);
+  n["eyeSpacing"] = c.eyeSpacing == EyeSpacing::Angle ? "angle" : "baseline";
   return n;
 }
 
@@ -361,6 +362,8 @@ LightFieldCamera ValueCodec<LightFieldCamera>::decode(const YAML::Node& n) {
         c.viewCone = ValueCodec<double>::decode(v);
       } else if (key == "focalDistance") {
         c.focalDistance = ValueCodec<double>::decode(v);
+      } else if (key == "eyeSpacing") {
+        c.eyeSpacing = eyeSpacingFromString(ValueCodec<std::string>::decode(v));
       } else {
         throw std::runtime_error("unknown key");
       }

@@ -50,6 +50,38 @@ void resetGpuBytesPeak() {
   g_peak = g_live;
 }
 
+void checkTextureLimits(GLenum target, glm::ivec3 size) {
+  // Past the driver's limits glTextureStorage* fails with a bare GL_INVALID_VALUE: say which
+  // limit, and let the caller's context name the property that set the size.
+  auto limit = [](GLenum name) {
+    GLint v = 0;
+    glGetIntegerv(name, &v);
+    return v;
+  };
+  auto refuse = [&](int value, GLint max, const char* what, const char* name) {
+    throw Error("a " + std::to_string(size.x) + " x " + std::to_string(size.y) +
+                (size.z > 1 ? " x " + std::to_string(size.z) : std::string()) +
+                " texture is beyond this GL's limit: " + std::to_string(value) + " " + what +
+                " where " + name + " is " + std::to_string(max));
+  };
+  if (target == GL_TEXTURE_3D) {
+    const GLint max = limit(GL_MAX_3D_TEXTURE_SIZE);
+    for (int a = 0; a < 3; ++a) {
+      if (size[a] > max) refuse(size[a], max, "voxels", "GL_MAX_3D_TEXTURE_SIZE");
+    }
+    return;
+  }
+  const GLint max = limit(GL_MAX_TEXTURE_SIZE);
+  const int sides = target == GL_TEXTURE_1D ? 1 : 2;
+  for (int a = 0; a < sides; ++a) {
+    if (size[a] > max) refuse(size[a], max, "pixels", "GL_MAX_TEXTURE_SIZE");
+  }
+  if (target == GL_TEXTURE_2D_ARRAY) {
+    const GLint layers = limit(GL_MAX_ARRAY_TEXTURE_LAYERS);
+    if (size.z > layers) refuse(size.z, layers, "layers", "GL_MAX_ARRAY_TEXTURE_LAYERS");
+  }
+}
+
 Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum filter, GLenum wrap)
     : target_(target), internalFormat_(internalFormat), size_(size) {
   // The driver's memory is the machine's on llvmpipe: the same budget applies (a 64 x 64-view
@@ -64,6 +96,7 @@ Texture::Texture(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum f
                 "a " + std::to_string(size.x) + " x " + std::to_string(size.y) + " x " +
                     std::to_string(size.z) + " texture (" + formatBytes(bytes) + ", with the " +
                     formatBytes(gpuBytesLive()) + " of textures and buffers already held)");
+  checkTextureLimits(target, size);
   glCreateTextures(target, 1, &id_);
   switch (target) {
     case GL_TEXTURE_1D:

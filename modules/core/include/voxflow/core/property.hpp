@@ -413,7 +413,8 @@ struct ValueCodec<LightFieldCamera> {
   static std::string typeName() { return "light-field camera"; }
   static const char* typeDescription() {
     return "a light-field camera (a map of camera, views [cols, rows], parallax horizontal|full, "
-           "spread baseline|viewCone, baseline, viewCone, focalDistance)";
+           "spread baseline|viewCone, baseline, viewCone, focalDistance, eyeSpacing "
+           "angle|baseline)";
   }
   static YAML::Node encode(const LightFieldCamera& c);
   static LightFieldCamera decode(const YAML::Node& n);

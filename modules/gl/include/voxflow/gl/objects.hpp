@@ -34,6 +34,11 @@ class Object {
   std::weak_ptr<ContextToken> token_;
 };
 
+// Throws voxflow::Error (kind Input) when a texture of `size` is beyond the current context's
+// GL_MAX_TEXTURE_SIZE, GL_MAX_3D_TEXTURE_SIZE or GL_MAX_ARRAY_TEXTURE_LAYERS. Texture's
+// constructor calls it; processors call it first to name the property that set the size.
+void checkTextureLimits(GLenum target, glm::ivec3 size);
+
 // 1D, 2D, 2D array or 3D texture with immutable storage.
 class Texture : public Object {
  public:
