@@ -66,7 +66,7 @@ if ! "$VOXFLOW" run workspaces/default.vfw --gl "$GL" --set eep.imageSize=[64,64
   echo "gpu run: EGL does not render here" >&2
   exit 3
 fi
-RENDERER=$(grep -m1 -i "EGL" "$OUT/gl.log" || true)
+RENDERER=$(grep -m1 -i "EGL" "$OUT/gl.log" | sed 's/^GL: //' || true)
 { echo "renderer: $RENDERER"; command -v nvidia-smi > /dev/null &&
     nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader || true; } \
   > "$OUT/gpu.txt"
@@ -88,11 +88,16 @@ else
 fi
 
 # 4. Correctness on this GL first: the stiff suite and the regression renders.
-STIFF_TESTS=build/release/tests/voxflow_tests
+STIFF_TESTS=build/release/tests/voxflow_stiff_tests
+# The stiff suite's GL is the auto backend's, EGL first (the GPU's driver here).
+stiff() {
+  "$STIFF_TESTS" --gtest_filter="$1" --gtest_brief=1 | tee /dev/stderr |
+    grep -qE '^\[  PASSED  \] [1-9]'  # some test ran, and all of them passed
+}
 if [[ -x "$STIFF_TESTS" ]]; then
   filter='Cases/StiffSuite.*'
-  [[ "$MODE" == cpu ]] && filter='Cases/StiffSuite.*opaque*'
-  stage stiff "$STIFF_TESTS" --gtest_filter="$filter" --gtest_brief=1
+  [[ "$MODE" == cpu ]] && filter='Cases/StiffSuite.*opaque*:Cases/StiffSuite.*nan*'
+  stage stiff stiff "$filter"
 else
   printf 'stiff\tskipped\t0\tno test build (%s)\n' "$STIFF_TESTS" >> "$OUT/stages.tsv"
 fi
