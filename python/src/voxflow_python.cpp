@@ -19,6 +19,7 @@
 #include <optional>
 
 #include "lookingglass/quilt_source.hpp"
+#include "output/image_export.hpp"
 #include "sources/volume_source.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/registry.hpp"
@@ -227,7 +228,6 @@ nb::list describePorts(const auto& ports) {
 
 nb::list registryDescription() {
   nb::list list;
-  std::vector<std::unique_ptr<Processor>> made;
   {
     nb::gil_scoped_release release;
     engine().get();  // registers the processors
@@ -587,7 +587,7 @@ NB_MODULE(_voxflow, m) {
             // The outports feeding the ImageExports, else every image outport nothing reads.
             std::vector<std::pair<std::string, const Outport*>> outputs;
             for (const auto& p : ws.network->processors()) {
-              if (p->info().classIdentifier != "ImageExport") continue;
+              if (!dynamic_cast<const ImageExport*>(p.get())) continue;
               for (const Inport* in : p->inports()) {
                 for (const Outport* out : in->connections()) {
                   outputs.emplace_back(p->identifier(), out);
