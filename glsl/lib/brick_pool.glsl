@@ -12,6 +12,19 @@ uniform int poolBrickSize;
 uniform vec3 poolInvSize;
 uniform vec2 poolValueMap;
 
+#ifdef POOL_FIXED_BRICK
+// For a caller whose every sample lies in one pool brick (the light-field caster's brick passes,
+// unshaded and pointwise, pool bricks a multiple of the ESS bricks: a sample's trilinear
+// footprint then lies in that brick's slot, aprons included): its page-table entry is looked up
+// once per invocation (poolFixBrick), not per sample. Linear filtering only.
+ivec3 poolFixedFirst;  // the brick's first voxel, minus one (the slot's lower apron)
+ivec4 poolFixedEntry;
+void poolFixBrick(ivec3 brick) {
+  poolFixedFirst = brick * poolBrickSize - 1;
+  poolFixedEntry = texelFetch(pageTable, brick, 0);
+}
+#endif
+
 #ifdef POOL_INVALID_VOXELS
 float poolValue(vec2 s) { return mappedValue(s, poolValueMap, true); }
 #else
@@ -31,12 +44,20 @@ float samplePoolNormalised(vec3 p) {
   vec3 u = clamp(p * vec3(poolVolumeDims) - 0.5, vec3(0.0), vec3(poolVolumeDims - 1));
   // The brick of the lower voxel of the footprint: its slot's apron holds the upper one.
   ivec3 lower = min(ivec3(floor(u)), poolVolumeDims - 1);
+  // Where the slot's voxels start (its lower apron): lower - first is the footprint's first
+  // texel in the slot, 0 to poolBrickSize (the upper texel at most poolBrickSize + 1).
+#ifdef POOL_FIXED_BRICK
+  ivec3 first = poolFixedFirst;
+  ivec4 entry = poolFixedEntry;
+#else
   ivec3 brick = lower / poolBrickSize;
+  ivec3 first = brick * poolBrickSize - 1;
   ivec4 entry = texelFetch(pageTable, brick, 0);
+#endif
   if (entry.w <= 0) return uintBitsToFloat(0x7fc00000u);
   int side = poolBrickSize + 2;
 #ifdef FULL_PRECISION
-  ivec3 t0 = entry.xyz * side + lower - (brick * poolBrickSize - 1);
+  ivec3 t0 = entry.xyz * side + lower - first;
   vec3 f = u - vec3(lower);
   vec2 s = vec2(0.0);
   for (int c = 0; c < 8; ++c) {
@@ -47,7 +68,7 @@ float samplePoolNormalised(vec3 p) {
   }
   return poolValue(s);
 #else
-  vec3 local = u - vec3(brick * poolBrickSize - 1);  // in [1, poolBrickSize + 1]
+  vec3 local = u - vec3(first);  // in [0, poolBrickSize + 1]
   vec3 q = (vec3(entry.xyz * side) + local + 0.5) * poolInvSize;
   return poolValue(texture(brickPool, q).rg);
 #endif

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <numeric>
 
 #include "voxflow/core/background.hpp"
 #include "voxflow/core/evaluator.hpp"
@@ -29,10 +30,12 @@ const ProcessorInfo& BrickLightFieldRaycaster::processorInfo() {
       "The brick-based light-field ray caster (thesis §5.3). The CPU orders the active bricks "
       "once (by distance from the camera plane's centre), makes per view a front-to-back "
       "render list with screen rectangles, and groups each list into sub-buffers that keep the "
-      "compositing order (modules/lightfield). The GPU then ray casts one brick into all views "
-      "it shows in before the next brick, each sample going to the brick its position falls "
-      "in, so a brick is read once for all views and the samples are exactly brute force's; a "
-      "last pass composites each view's sub-buffers front to back. Early ray termination acts "
+      "compositing order (modules/lightfield). The GPU then ray casts each brick into all views "
+      "it shows in at once, each sample going to the brick its position falls in, so a brick is "
+      "read once for all views and the samples are exactly brute force's; bricks that never "
+      "write the same sub-buffer pixel share a dispatch (a pass), so a frame takes about as many "
+      "dispatches as the most bricks one pixel sees, not one per brick. A last pass composites "
+      "each view's sub-buffers front to back. Early ray termination acts "
       "within a sub-buffer only (a later sub-buffer cannot know what lies in front of it), so "
       "it may composite up to 1 - ertThreshold more light than brute force; so ertThreshold "
       "defaults to 1 here (lossless: brute force's image), and 0.99 is a speed option. Needs "
@@ -44,18 +47,28 @@ const ProcessorInfo& BrickLightFieldRaycaster::processorInfo() {
 }
 
 BrickLightFieldRaycaster::BrickLightFieldRaycaster()
-    : subBufferGrowth("subBufferGrowth", "Sub-buffer growth", 2.0, 1.0, 1e9,
+    : subBufferGrowth("subBufferGrowth", "Sub-buffer growth", 1.0, 1.0, 1e9,
                       "A brick shares a sub-buffer only while the grown buffer stays within this "
-                      "many times the area of the two it replaces. 1: the atlas never exceeds one "
-                      "buffer per brick projection; large: fewest sub-buffers (less compositing, "
-                      "more memory).") {
+                      "many times the area its bricks' projections would take one buffer each. "
+                      "1: the atlas never exceeds one buffer per brick projection; large: fewest "
+                      "sub-buffers (less compositing, more memory)."),
+      batchPasses("batchPasses", "Batch passes", true,
+                  "Render bricks that never write the same sub-buffer pixel in one dispatch "
+                  "(a pass), a brick's views together; each pixel still receives its bricks in "
+                  "render order, so the image is the same. Off: one pass per brick, the "
+                  "thesis's loop (for comparison: a GPU synchronisation per brick).") {
   addPort(brickInfo);
   addProperty(subBufferGrowth);
+  addProperty(batchPasses);
   // Lossless by default: early termination acts per sub-buffer here, so at 0.99 it composites up
   // to 1% more light than brute force (2.5/255 on a few per cent of pixels); 0.99 is the speed
   // option.
   ertThreshold.setDefault(1.0);
   ertThreshold.resetToDefault();
+  // Only the active bricks on the GPU (thesis §5.3): the brick pool, in bricks of poolBrickSize
+  // whatever the ESS brick size.
+  volumeSampling.setDefault("pool");
+  volumeSampling.resetToDefault();
 }
 
 double BrickLightFieldRaycaster::longestSampleRun(const Volume& vol,
@@ -109,22 +122,23 @@ std::shared_ptr<const lightfield::BrickSchedule> BrickLightFieldRaycaster::sched
 
 namespace {
 // What the GPU passes read, laid out from a schedule: the sub-buffer table and atlas offsets,
-// per view its range of the table, and per brick (in render order) its jobs, one per view it
-// shows in, with the largest rectangle (the dispatch size).
+// per view its range of the table, the jobs (one per brick and view it shows in, grouped by
+// pass, in render order within a pass) and their 8x8 pixel tiles, one work group each.
 struct JobLists {
   std::vector<glm::ivec4> table;
   std::vector<glm::ivec2> viewRanges;
   std::vector<glm::ivec4> jobs;
-  std::vector<std::pair<int, int>> jobRange;  // first job and count per brick
-  std::vector<glm::ivec2> largest;
+  std::vector<glm::ivec2> tiles;               // (job, tile x | tile y << 16)
+  std::vector<std::pair<int, int>> passTiles;  // first tile and count per pass
   std::size_t pixels = 0, perBrickPixels = 0;
 };
 
+constexpr int kTile = 8;  // the brick shader's work-group size
+
 JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout& layout,
-                     std::size_t maxPixels) {
+                     const lightfield::PassPlan& plan, std::size_t maxPixels) {
   JobLists l;
   std::vector<std::vector<glm::ivec4>> jobsOf(schedule.renderOrder.size());
-  l.largest.assign(schedule.renderOrder.size(), glm::ivec2(0));
   for (int v = 0; v < layout.viewCount(); ++v) {
     const lightfield::ViewSchedule& vs = schedule.views[static_cast<std::size_t>(v)];
     l.viewRanges.emplace_back(static_cast<int>(l.table.size() / 2),
@@ -138,10 +152,9 @@ JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout
         const lightfield::PixelRect& r = vs.rects[i];
         const std::uint32_t order = schedule.renderIndex[vs.bricks[i]];
         auto& jobs = jobsOf[order];
-        jobs.emplace_back(v, r.lo, 0);
+        jobs.emplace_back(v, r.lo, static_cast<int>(vs.bricks[i]));
         jobs.emplace_back(r.hi - r.lo, static_cast<int>(l.pixels), size.x);
         jobs.emplace_back(sb.rect.lo, origin);
-        l.largest[order] = glm::max(l.largest[order], r.hi - r.lo);
         l.perBrickPixels += static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
       }
       l.pixels += static_cast<std::size_t>(size.x) * size.y;
@@ -151,10 +164,25 @@ JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout
       }
     }
   }
-  l.jobRange.resize(jobsOf.size());
+  // Bricks by pass (render order within a pass: a brick's views follow one another).
+  std::vector<std::vector<std::uint32_t>> bricksOf(plan.passes);
   for (std::size_t o = 0; o < jobsOf.size(); ++o) {
-    l.jobRange[o] = {static_cast<int>(l.jobs.size() / 3), static_cast<int>(jobsOf[o].size() / 3)};
-    l.jobs.insert(l.jobs.end(), jobsOf[o].begin(), jobsOf[o].end());
+    if (!jobsOf[o].empty()) bricksOf[plan.passOf[o]].push_back(static_cast<std::uint32_t>(o));
+  }
+  for (const auto& bricks : bricksOf) {
+    const int firstTile = static_cast<int>(l.tiles.size());
+    for (const std::uint32_t o : bricks) {
+      for (std::size_t j = 0; j < jobsOf[o].size(); j += 3) {
+        const int job = static_cast<int>(l.jobs.size() / 3);
+        l.jobs.insert(l.jobs.end(), jobsOf[o].begin() + static_cast<std::ptrdiff_t>(j),
+                      jobsOf[o].begin() + static_cast<std::ptrdiff_t>(j + 3));
+        const glm::ivec2 n = (glm::ivec2(jobsOf[o][j + 1]) + kTile - 1) / kTile;
+        for (int y = 0; y < n.y; ++y) {
+          for (int x = 0; x < n.x; ++x) l.tiles.emplace_back(job, x | (y << 16));
+        }
+      }
+    }
+    l.passTiles.emplace_back(firstTile, static_cast<int>(l.tiles.size()) - firstTile);
   }
   return l;
 }
@@ -171,13 +199,31 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
         "the entry points do not say which views they hold; feed this ray caster from "
         "MultiViewEntryExitPoints or EntryExitPoints");
   }
-  Dispatch d = prepareDispatch(ctx, "light_field_brick.comp", {}, info);
+  // Through the pool, unshaded and pointwise, every sample of a brick pass lies in the pass's ESS
+  // brick (gradients and pre-integration's front samples reach beyond it): with pool bricks a
+  // multiple of the ESS bricks, the pass's pool brick is looked up once, not per sample.
+  gl::ShaderDefines defines;
+  if (volumeSampling.value() == VolumeSampling::Pool && !shading.get() &&
+      classification.value() == Classification::Pointwise &&
+      volumeFilter.value() == VolumeFilter::Linear &&
+      poolBrickSize.get() % info->stats->brickSize == 0) {
+    defines["POOL_FIXED_BRICK"] = "1";
+  }
+  Dispatch d = prepareDispatch(ctx, "light_field_brick.comp", defines, info);
 
   // CPU: render order, per-view lists, sub-buffers, and the jobs laid out from them.
   const auto t0 = Clock::now();
   bool madeAhead = false;
   const auto schedule = scheduleFor(*info, *vol, *layout, madeAhead);
-  const JobLists lists = jobListsFor(*schedule, *layout, kMaxSubBufferPixels);
+  lightfield::PassPlan plan;
+  if (batchPasses.get()) {
+    plan = lightfield::planPasses(*schedule, kTile);
+  } else {  // the thesis's loop: one pass (and GPU synchronisation) per brick
+    plan.passes = static_cast<std::uint32_t>(schedule->renderOrder.size());
+    plan.passOf.resize(plan.passes);
+    std::iota(plan.passOf.begin(), plan.passOf.end(), 0u);
+  }
+  const JobLists lists = jobListsFor(*schedule, *layout, plan, kMaxSubBufferPixels);
   stats_ = {};
   stats_.residentBricks = poolUpload().resident;
   stats_.uploadedBricks = poolUpload().bricks;
@@ -188,6 +234,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   stats_.activeBricks = schedule->renderOrder.size();
   stats_.brickProjections = schedule->listedBricks();
   stats_.subBuffers = schedule->subBufferCount();
+  stats_.passes = lists.passTiles.size();
   stats_.subBufferBytes = lists.pixels * 16;
   stats_.oneBufferPerBrickBytes = lists.perBrickPixels * 16;
   stats_.scheduleMs = msSince(t0);
@@ -195,7 +242,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 
   const auto t1 = Clock::now();
   gl::Buffer atlas(std::max<std::size_t>(lists.pixels, 1) * 16);
-  renderBricks(d, *info, *schedule, lists.jobs, lists.jobRange, lists.largest, atlas, ctx.progress);
+  renderBricks(d, *info, lists.jobs, lists.tiles, lists.passTiles, atlas, ctx.progress);
   stats_.bricksMs = msSince(t1);
   const auto t2 = Clock::now();
   composite(ctx, d, *layout, lists.table, lists.viewRanges, atlas);
@@ -203,17 +250,19 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   if (ctx.log) logStatistics(ctx);
 }
 
-// GPU: the per-brick passes, in render order, each after the previous one's writes.
+// GPU: the passes in order, each after the previous one's writes: one dispatch of one work group
+// per tile of the pass's jobs.
 void BrickLightFieldRaycaster::renderBricks(
-    const Dispatch& d, const ess::BrickInfo& info, const lightfield::BrickSchedule& schedule,
-    const std::vector<glm::ivec4>& jobs, const std::vector<std::pair<int, int>>& jobRange,
-    const std::vector<glm::ivec2>& largest, const gl::Buffer& atlas,
-    const std::function<void(const std::string&)>& progress) const {
+    const Dispatch& d, const ess::BrickInfo& info, const std::vector<glm::ivec4>& jobs,
+    const std::vector<glm::ivec2>& tiles, const std::vector<std::pair<int, int>>& passTiles,
+    const gl::Buffer& atlas, const std::function<void(const std::string&)>& progress) const {
   const ess::BrickStatistics& grid = *info.stats;
   const gl::Program& program = *d.program;
   gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());
+  gl::Buffer tileBuffer(std::max<std::size_t>(tiles.size(), 1) * sizeof(glm::ivec2), tiles.data());
   glClearNamedBufferData(atlas.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, nullptr);
   jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_JOBS);
+  tileBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_TILES);
   atlas.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFERS);
   // Pre-integrated only: which bricks are active (a pass takes the sample after its last one
   // when that sample's brick has no pass of its own).
@@ -230,23 +279,25 @@ void BrickLightFieldRaycaster::renderBricks(
   program.set("gridScale",
               glm::vec3(glm::dvec3(grid.volumeDims) / static_cast<double>(grid.brickSize)));
   program.set("gridDims", grid.gridDims);
+  program.set("essBrickSize", grid.brickSize);
   bool checked = false;
-  const std::size_t bricks = schedule.renderOrder.size();
-  for (std::size_t o = 0; o < bricks; ++o) {
-    if (progress && o % 64 == 0) {
-      progress("bricks " + std::to_string(o) + " of " + std::to_string(bricks) + " (" +
-               identifier() + ")");
+  const std::size_t passes = passTiles.size();
+  // Work groups per dispatch row: within every driver's minimum of 65535.
+  constexpr int kRow = 32768;
+  for (std::size_t p = 0; p < passes; ++p) {
+    if (progress && p % 64 == 0) {
+      progress("pass " + std::to_string(p) + " of " + std::to_string(passes) + " (" + identifier() +
+               ")");
     }
-    const int first = jobRange[o].first, count = jobRange[o].second;
+    const auto [first, count] = passTiles[p];
     if (count == 0) continue;
-    const glm::ivec3 b = grid.coord(schedule.renderOrder[o]);
-    program.set("brick", b);
-    program.set("jobOffset", first);
-    if (!checked) program.requireAllSet();  // once: the per-brick uniforms change, not the set
+    program.set("tileOffset", first);
+    program.set("tileCount", count);
+    if (!checked) program.requireAllSet();  // once: the per-pass uniforms change, not the set
     checked = true;
     program.use();
-    glDispatchCompute(static_cast<GLuint>((largest[o].x + 7) / 8),
-                      static_cast<GLuint>((largest[o].y + 7) / 8), static_cast<GLuint>(count));
+    glDispatchCompute(static_cast<GLuint>(std::min(count, kRow)),
+                      static_cast<GLuint>((count + kRow - 1) / kRow), 1u);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
   }
   glFinish();
@@ -287,13 +338,14 @@ void BrickLightFieldRaycaster::logStatistics(EvaluationContext& ctx) const {
   std::snprintf(buf, sizeof buf,
                 "LFDVR: %d views, %zu active bricks, %.1f on screen and %.1f sub-buffers per "
                 "view; atlas %.1f MB (one buffer per brick: %.1f MB); %sschedule %.1f ms%s, "
-                "bricks %.1f ms, composite %.1f ms",
+                "bricks %.1f ms in %zu passes, composite %.1f ms",
                 stats_.views, stats_.activeBricks,
                 static_cast<double>(stats_.brickProjections) / stats_.views,
                 static_cast<double>(stats_.subBuffers) / stats_.views,
                 static_cast<double>(stats_.subBufferBytes) / 1e6,
                 static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, upload, stats_.scheduleMs,
-                stats_.scheduledAhead ? " (made ahead)" : "", stats_.bricksMs, stats_.compositeMs);
+                stats_.scheduledAhead ? " (made ahead)" : "", stats_.bricksMs, stats_.passes,
+                stats_.compositeMs);
   ctx.log(buf);
 }
 

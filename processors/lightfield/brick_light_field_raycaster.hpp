@@ -27,6 +27,7 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const override;
 
   FloatProperty subBufferGrowth;
+  BoolProperty batchPasses;
 
   DataInport<ess::BrickInfo> brickInfo{
       "brickInfo",
@@ -39,6 +40,7 @@ class BrickLightFieldRaycaster : public RaycasterBase {
     std::size_t activeBricks = 0;
     std::size_t brickProjections = 0;        // bricks on screen, summed over views
     std::size_t subBuffers = 0;              // summed over views
+    std::size_t passes = 0;                  // brick-pass dispatches (lightfield::planPasses)
     std::size_t subBufferBytes = 0;          // the sub-buffer atlas
     std::size_t oneBufferPerBrickBytes = 0;  // what one sub-buffer per brick projection would take
     std::size_t residentBricks = 0;          // in the brick pool (volumeSampling: pool)
@@ -60,9 +62,8 @@ class BrickLightFieldRaycaster : public RaycasterBase {
                                                                const ViewLayout& layout,
                                                                bool& madeAhead);
   void renderBricks(const Dispatch& d, const ess::BrickInfo& info,
-                    const lightfield::BrickSchedule& schedule, const std::vector<glm::ivec4>& jobs,
-                    const std::vector<std::pair<int, int>>& jobRange,
-                    const std::vector<glm::ivec2>& largest, const gl::Buffer& atlas,
+                    const std::vector<glm::ivec4>& jobs, const std::vector<glm::ivec2>& tiles,
+                    const std::vector<std::pair<int, int>>& passTiles, const gl::Buffer& atlas,
                     const std::function<void(const std::string&)>& progress) const;
   void composite(EvaluationContext& ctx, const Dispatch& d, const ViewLayout& layout,
                  const std::vector<glm::ivec4>& table, const std::vector<glm::ivec2>& viewRanges,

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <iostream>
 #include <random>
 
@@ -124,16 +125,27 @@ TEST(BrickSchedule, RenderListsAreVisibilityOrdersAndProjectionsAreConservative)
 
 TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
   // Each brick gets a random premultiplied colour over its rectangle. Compositing brick by
-  // brick in the view's list order must equal what the GPU does: bricks in render order, each
-  // behind what its sub-buffer holds, then the sub-buffers in order.
+  // brick in the view's list order must equal what the GPU does: the passes in order, the
+  // bricks of one pass in any order (they run at once: here shuffled), each behind what its
+  // sub-buffer holds, then the sub-buffers in order.
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
-  std::size_t listed = 0, subBuffers = 0;
+  std::size_t listed = 0, subBuffers = 0, passes = 0, activeBricks = 0;
   for (int trial = 0; trial < 60; ++trial) {
     const RandomCase c = randomCase(rng, trial);
     // Every growth limit keeps the order (it only forbids joins).
     const double growth[] = {1.0, 2.0, 1e30};
     const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout, growth[trial % 3]);
+    const PassPlan plan = planPasses(s, 1 + trial % 9);  // any cell size keeps the order
+    ASSERT_EQ(plan.passOf.size(), s.renderOrder.size());
+    std::vector<std::vector<std::uint32_t>> passBricks(plan.passes);
+    for (std::size_t o = 0; o < s.renderOrder.size(); ++o) {
+      ASSERT_LT(plan.passOf[o], plan.passes);
+      passBricks[plan.passOf[o]].push_back(s.renderOrder[o]);
+    }
+    for (auto& bricks : passBricks) std::shuffle(bricks.begin(), bricks.end(), rng);
+    passes += plan.passes;
+    activeBricks += s.renderOrder.size();
     std::vector<glm::vec4> colour(c.grid.brickCount());
     for (auto& col : colour) {
       const float a = u01(rng);
@@ -168,13 +180,23 @@ TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
           std::vector<glm::vec4>(static_cast<std::size_t>(tile.x * tile.y), glm::vec4(0.0f)));
       std::vector<std::size_t> listIndex(c.grid.brickCount(), ~std::size_t{0});
       for (std::size_t i = 0; i < vs.bricks.size(); ++i) listIndex[vs.bricks[i]] = i;
-      for (std::uint32_t b : s.renderOrder) {
-        const std::size_t i = listIndex[b];
-        if (i == ~std::size_t{0}) continue;  // off screen in this view
-        const PixelRect& r = vs.rects[i];
-        for (int y = r.lo.y; y < r.hi.y; ++y)
-          for (int x = r.lo.x; x < r.hi.x; ++x)
-            under(buffers[runOf[i]][static_cast<std::size_t>(y * tile.x + x)], colour[b]);
+      for (const auto& bricks : passBricks) {
+        // A pass writes each sub-buffer pixel at most once.
+        std::vector<std::uint8_t> written(buffers.size() * expected.size(), 0);
+        for (std::uint32_t b : bricks) {
+          const std::size_t i = listIndex[b];
+          if (i == ~std::size_t{0}) continue;  // off screen in this view
+          const PixelRect& r = vs.rects[i];
+          for (int y = r.lo.y; y < r.hi.y; ++y) {
+            for (int x = r.lo.x; x < r.hi.x; ++x) {
+              const std::size_t p = static_cast<std::size_t>(y * tile.x + x);
+              ASSERT_EQ(written[runOf[i] * expected.size() + p]++, 0)
+                  << "trial " << trial << ": two bricks of one pass write view " << v << " pixel "
+                  << p;
+              under(buffers[runOf[i]][p], colour[b]);
+            }
+          }
+        }
       }
       for (std::size_t p = 0; p < expected.size(); ++p) {
         glm::vec4 got(0.0f);
@@ -185,7 +207,9 @@ TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
     }
   }
   EXPECT_LT(subBuffers, listed);
-  std::cout << "sub-buffers: " << subBuffers << " for " << listed << " listed bricks\n";
+  EXPECT_LT(passes, activeBricks);
+  std::cout << "sub-buffers: " << subBuffers << " for " << listed << " listed bricks; " << passes
+            << " passes for " << activeBricks << " active bricks\n";
 }
 
 TEST(BrickSchedule, APlanarCameraArraySharesSubBuffers) {
@@ -226,6 +250,10 @@ TEST(BrickSchedule, APlanarCameraArraySharesSubBuffers) {
   }
   EXPECT_EQ(s.views[4].subBuffers.size(), 1u);
   EXPECT_LT(s.subBufferCount(), s.listedBricks() / 2);
+  // One pass per brick along the deepest chain of overlapping projections, not one per brick.
+  const PassPlan plan = planPasses(s);
+  EXPECT_LT(plan.passes, 64u / 2);
+  std::cout << "passes: " << plan.passes << " for 64 bricks\n";
   std::cout << "9x1 views, 64 bricks: " << s.subBufferCount() << " sub-buffers in all ("
             << static_cast<double>(s.subBufferCount()) / 9.0 << " per view, at most " << worst
             << "), against " << s.listedBricks() << " brick projections\n";

@@ -212,9 +212,10 @@ struct CasterAgainstBruteForce {
     net.connect("brute.image", "bruteImage.image");
     net.connect("caster.image", "casterImage.image");
     brute->volumeSampling.set(caster->volumeSampling.get());
-    for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
-                          "background", "transferFunctionResolution", "volumeSampling",
-                          "classification", "volumePrecision", "volumeFilter", "refinement"}) {
+    for (const char* p :
+         {"transferFunction", "samplingRate", "ertThreshold", "shading", "background",
+          "transferFunctionResolution", "volumeSampling", "classification", "volumePrecision",
+          "volumeFilter", "refinement", "poolBrickSize"}) {
       net.link(std::string("brute.") + p, std::string("caster.") + p);
     }
     net.link("brute.transferFunction", "ess.transferFunction");

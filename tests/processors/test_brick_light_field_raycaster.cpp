@@ -99,15 +99,22 @@ TEST_P(BrickLightFieldRaycasterTest, MatchesMultiViewBruteForce) {
       }
     }
   }
-  // Shaded, through the pool.
+  // Through the pool, unshaded and shaded, its bricks the ESS bricks' size, a multiple of it (a
+  // brick pass then looks its pool brick up once) and neither.
   rig.eep->lightFieldCamera.set(lightField(4, 4, false));
   rig.ess->brickSize.set(8);
-  rig.brute->shading.set(true);
   rig.brute->volumeSampling.set("pool");
+  rig.net.link("brute.poolBrickSize", "lfdvr.poolBrickSize");
   rig.net.connect("ess.brickInfo", "brute.brickInfo");
-  const double shaded = rig.render(*ctx_);
-  EXPECT_LE(shaded, 1.0 / 255.0);
-  worst = std::max(worst, shaded);
+  for (bool shaded : {false, true}) {
+    for (int poolBrick : {8, 16, 12}) {
+      rig.brute->shading.set(shaded);
+      rig.brute->poolBrickSize.set(poolBrick);
+      const double d = rig.render(*ctx_);
+      EXPECT_LE(d, 1.0 / 255.0) << "pool bricks of " << poolBrick << (shaded ? ", shaded" : "");
+      worst = std::max(worst, d);
+    }
+  }
   const auto& st = rig.lfdvr->statistics();
   EXPECT_EQ(st.views, 16);
   EXPECT_GT(st.activeBricks, 0u);
@@ -172,6 +179,7 @@ struct SequenceRig {
     eep.lightFieldCamera.set(lightField(2, 2, false));
     eep.tileSize.set({24, 20});
     lfdvr->volumeSampling.set("pool");
+    lfdvr->poolBrickSize.set(8);  // the ESS bricks: streaming at their granularity
     lfdvr->shading.set(shaded);
     lfdvr->transferFunction.set(TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
                                                   {0.3, {0.2, 0.6, 1.0, 0.0}},

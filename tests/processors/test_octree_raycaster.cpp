@@ -51,7 +51,9 @@ TEST_P(OctreeRaycasterTest, MatchesBruteForceOnEveryGenerator) {
 
 TEST_P(OctreeRaycasterTest, ShadedPoolSamplingHoldsTheNeighboursGradientsRead) {
   // Only active bricks (and, shaded, their neighbours) live in the pool; without the neighbours
-  // a gradient at an active brick's face would read a missing brick and shade as unlit.
+  // a gradient at an active brick's face would read a missing brick and shade as unlit. Pool
+  // bricks have their own size: finer than the ESS bricks, equal, coarser and not aligned with
+  // them, a pool brick is resident wherever it holds voxels of a resident ESS brick.
   double worst = 0.0;
   for (const std::string& gen : {std::string("strands"), std::string("noise")}) {
     auto vol =
@@ -59,16 +61,20 @@ TEST_P(OctreeRaycasterTest, ShadedPoolSamplingHoldsTheNeighboursGradientsRead) {
     Rig rig(vol);
     rig.brute->transferFunction.set(sparseTf());
     rig.brute->shading.set(true);
-    rig.ess->brickSize.set(4);
+    rig.ess->brickSize.set(gen == "strands" ? 4 : 8);
+    rig.brute->volumeSampling.set("dense");
     rig.render(*ctx_);
     const std::vector<float> dense = rig.casterImage->image->color();
     rig.brute->volumeSampling.set("pool");
-    rig.render(*ctx_);
-    const double d = compare(rig.casterImage->image->color(), dense).maxAbs;
-    worst = std::max(worst, d);
-    // Pool and dense texture filter with 8-bit weights from differently rounded coordinates
-    // (docs/accuracy.md): up to about 1.5/255 under this steep transfer function.
-    EXPECT_LE(d, 2.0 / 255.0) << gen;
+    for (int poolBrick : {4, 6, 8, 12}) {
+      rig.brute->poolBrickSize.set(poolBrick);
+      rig.render(*ctx_);
+      const double d = compare(rig.casterImage->image->color(), dense).maxAbs;
+      worst = std::max(worst, d);
+      // Pool and dense texture filter with 8-bit weights from differently rounded coordinates
+      // (docs/accuracy.md): up to about 1.5/255 under this steep transfer function.
+      EXPECT_LE(d, 2.0 / 255.0) << gen << ", pool bricks of " << poolBrick;
+    }
   }
   std::cout << "max |pool - dense|, shaded, only active bricks and neighbours resident: "
             << worst * 255.0 << " / 255\n";

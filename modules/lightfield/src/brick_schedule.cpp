@@ -199,17 +199,19 @@ BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
     // every pixel of the run sees its bricks in this view's front-to-back order, and the runs,
     // composited in list order, give the brick-by-brick result.
     std::uint32_t runMaxIndex = 0;
+    std::size_t runProjections = 0;  // the run's members' projection areas, summed
     for (std::uint32_t i = 0; i < vs.bricks.size(); ++i) {
       const std::uint32_t ri = s.renderIndex[vs.bricks[i]];
       bool join = !vs.subBuffers.empty();
       if (join) {
-        // Memory: join only while the grown buffer stays within maxGrowth times the two
-        // buffers it replaces (1: the atlas never exceeds one buffer per brick projection).
+        // Memory: join only while the grown buffer stays within maxGrowth times the buffers
+        // its members would take one per brick (1: the atlas never exceeds one buffer per brick
+        // projection, and every overlap saved so far pays for later growth).
         const SubBuffer& run = vs.subBuffers.back();
         PixelRect grown = run.rect;
         grown.grow(vs.rects[i]);
         join = static_cast<double>(area(grown)) <=
-               maxGrowth * static_cast<double>(area(run.rect) + area(vs.rects[i]));
+               maxGrowth * static_cast<double>(runProjections + area(vs.rects[i]));
       }
       if (join && ri < runMaxIndex) {
         const SubBuffer& run = vs.subBuffers.back();
@@ -222,13 +224,73 @@ BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
         ++run.count;
         run.rect.grow(vs.rects[i]);
         runMaxIndex = std::max(runMaxIndex, ri);
+        runProjections += area(vs.rects[i]);
       } else {
         vs.subBuffers.push_back(SubBuffer{vs.rects[i], i, 1});
         runMaxIndex = ri;
+        runProjections = area(vs.rects[i]);
       }
     }
   });
   return s;
+}
+
+PassPlan planPasses(const BrickSchedule& schedule, int cell) {
+  if (cell < 1) throw Error("planPasses: the cell size must be at least 1");
+  // Per brick (render index), where it is listed: (view, list index); per sub-buffer, a height
+  // map of cells holding 1 + the latest pass that wrote each cell (0: none yet).
+  struct Listing {
+    std::uint32_t view, index;
+  };
+  std::vector<std::vector<Listing>> listings(schedule.renderOrder.size());
+  std::vector<std::vector<std::size_t>> mapOffset(schedule.views.size());
+  std::vector<std::vector<std::uint32_t>> subBufferOf(schedule.views.size());
+  std::size_t cells = 0;
+  for (std::size_t v = 0; v < schedule.views.size(); ++v) {
+    const ViewSchedule& vs = schedule.views[v];
+    subBufferOf[v].resize(vs.bricks.size());
+    for (std::uint32_t k = 0; k < vs.subBuffers.size(); ++k) {
+      const SubBuffer& sb = vs.subBuffers[k];
+      mapOffset[v].push_back(cells);
+      const glm::ivec2 size = (sb.rect.hi - sb.rect.lo + cell - 1) / cell;
+      cells += static_cast<std::size_t>(size.x) * size.y;
+      for (std::uint32_t i = sb.first; i < sb.first + sb.count; ++i) subBufferOf[v][i] = k;
+    }
+    for (std::uint32_t i = 0; i < vs.bricks.size(); ++i) {
+      const std::uint32_t order = schedule.renderIndex[vs.bricks[i]];
+      if (order >= listings.size()) throw Error("planPasses: a listed brick has no render index");
+      listings[order].push_back({static_cast<std::uint32_t>(v), i});
+    }
+  }
+  std::vector<std::uint32_t> height(cells, 0u);
+  PassPlan plan;
+  plan.passOf.assign(schedule.renderOrder.size(), 0u);
+  // Visits the cells of listing l's rectangle in its sub-buffer's map.
+  auto forCells = [&](const Listing& l, auto&& f) {
+    const ViewSchedule& vs = schedule.views[l.view];
+    const std::uint32_t k = subBufferOf[l.view][l.index];
+    const PixelRect& sb = vs.subBuffers[k].rect;
+    const PixelRect& r = vs.rects[l.index];
+    const int width = (sb.hi.x - sb.lo.x + cell - 1) / cell;
+    const glm::ivec2 c0 = (r.lo - sb.lo) / cell, c1 = (r.hi - 1 - sb.lo) / cell;
+    for (int y = c0.y; y <= c1.y; ++y) {
+      for (int x = c0.x; x <= c1.x; ++x) {
+        f(height[mapOffset[l.view][k] + static_cast<std::size_t>(y) * width + x]);
+      }
+    }
+  };
+  for (std::size_t o = 0; o < listings.size(); ++o) {
+    std::uint32_t pass = 0;
+    for (const Listing& l : listings[o]) {
+      forCells(l, [&](const std::uint32_t& h) { pass = std::max(pass, h); });
+    }
+    plan.passOf[o] = pass;
+    for (const Listing& l : listings[o]) {
+      forCells(l, [&](std::uint32_t& h) { h = pass + 1; });
+    }
+    plan.passes = std::max(plan.passes, pass + 1);
+  }
+  return plan;
 }
 
 }  // namespace voxflow::lightfield

@@ -82,8 +82,9 @@ RaycasterBase::RaycasterBase()
                      VolumeSampling::Dense, "How the volume is stored on the GPU.",
                      InvalidationLevel::Resources),
       poolBrickSize("poolBrickSize", "Pool brick size", 32, 4, 256,
-                    "Brick size of the pool when no brickInfo is connected (then every brick is "
-                    "resident)."),
+                    "Brick size of the pool (volumeSampling: pool), independent of the ESS "
+                    "brick size: a pool brick is resident when it holds voxels of an active "
+                    "ESS brick (every brick without brickInfo)."),
       poolStreaming("poolStreaming", "Pool streaming", true,
                     "When a new frame or transfer function comes with ESS info saying which "
                     "bricks changed, upload only those and the newly resident ones into the "
@@ -282,7 +283,9 @@ void RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
 void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
                                      const std::shared_ptr<const ess::BrickInfo>& info) {
   GpuState& g = *gpu_;
-  const int size = info ? info->stats->brickSize : poolBrickSize.get();
+  // The pool's bricks are its own size, not the ESS bricks': small ESS bricks skip space
+  // finely, larger pool bricks keep the page table and the per-brick apron overhead small.
+  const int size = poolBrickSize.get();
   // Shaded, a gradient reads one voxel into the neighbours of an active brick; pre-integrated,
   // a segment's front sample (and the sample after an active run) lies up to a step beyond it.
   // Either way the neighbours of active bricks are resident too.
@@ -294,10 +297,11 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
                        (info ? g.poolKey.info == info->identity : true);
   poolUpload_ = {};
   if (current) return;
-  std::shared_ptr<const ess::BrickStatistics> stats = info ? info->stats : nullptr;
-  std::vector<std::uint8_t> all;
+  // The pool's grid: the ESS grid itself when the sizes agree, else one of its own (only the
+  // shape is needed), whose bricks are resident where they hold voxels of a resident ESS brick.
+  std::shared_ptr<const ess::BrickStatistics> stats =
+      info && info->stats->brickSize == size ? info->stats : nullptr;
   if (!stats) {
-    // No ESS info: every brick resident; only the grid is needed.
     auto grid = std::make_shared<ess::BrickStatistics>();
     grid->volumeDims = vol.dimensions();
     grid->brickSize = size;
@@ -309,19 +313,54 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
     grid->minValue.assign(n, 0.0f);
     grid->maxValue.assign(n, 1.0f);
     grid->masks.assign(n, ~std::uint64_t{0});
-    all.assign(n, 1);
     stats = grid;
   }
-  const std::vector<std::uint8_t>& resident =
-      !info ? all
-            : (dilate ? (all = ess::dilateBricks(stats->gridDims, info->active)) : info->active);
+  std::vector<std::uint8_t> resident;
+  std::vector<std::uint32_t> changed;
+  if (!info) {
+    resident.assign(stats->brickCount(), 1);  // no ESS info: every brick resident
+  } else {
+    std::vector<std::uint8_t> essResident =
+        dilate ? ess::dilateBricks(info->stats->gridDims, info->active) : info->active;
+    if (stats == info->stats) {
+      resident = std::move(essResident);
+      changed = info->changedBricks;
+    } else {
+      const ess::BrickStatistics& e = *info->stats;
+      // Pool bricks overlapping voxels [first, last] of the volume.
+      auto forPoolBricks = [&](glm::ivec3 first, glm::ivec3 last, auto&& f) {
+        const glm::ivec3 lo = glm::max(first, glm::ivec3(0)) / size;
+        const glm::ivec3 hi = glm::min(last, vol.dimensions() - 1) / size;
+        for (int z = lo.z; z <= hi.z; ++z)
+          for (int y = lo.y; y <= hi.y; ++y)
+            for (int x = lo.x; x <= hi.x; ++x) f(stats->index({x, y, z}));
+      };
+      resident.assign(stats->brickCount(), 0);
+      for (std::size_t b = 0; b < essResident.size(); ++b) {
+        if (!essResident[b]) continue;
+        const glm::ivec3 c = e.coord(b);
+        forPoolBricks(e.firstVoxel(c), e.lastVoxel(c), [&](std::size_t p) { resident[p] = 1; });
+      }
+      // A changed ESS brick changed voxels of its own; pool bricks read them with their
+      // one-voxel apron.
+      std::vector<std::uint8_t> changedFlag(stats->brickCount(), 0);
+      for (const std::uint32_t b : info->changedBricks) {
+        const glm::ivec3 c = e.coord(b);
+        forPoolBricks(e.firstVoxel(c) - 1, e.lastVoxel(c) + 1,
+                      [&](std::size_t p) { changedFlag[p] = 1; });
+      }
+      for (std::size_t p = 0; p < changedFlag.size(); ++p) {
+        if (changedFlag[p]) changed.push_back(static_cast<std::uint32_t>(p));
+      }
+    }
+  }
   // A new frame or transfer function whose ESS info says which bricks changed since the volume
   // the pool holds: stream only those (and the newly resident ones).
   const auto t0 = std::chrono::steady_clock::now();
   bool streamed = false;
   if (poolStreaming.get() && sameSetup && info && !info->allChanged &&
       info->changedSince == g.poolKey.volume) {
-    streamed = g.pool->update(vol, *stats, resident, info->changedBricks);
+    streamed = g.pool->update(vol, *stats, resident, changed);
   }
   if (!streamed) {
     // Rebuilt while streaming (the resident set outgrew the slots): leave room to grow.

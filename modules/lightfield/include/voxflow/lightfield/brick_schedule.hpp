@@ -68,12 +68,25 @@ PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
 
 // Scheduling for all views of `layout` (parallel over views). Only bricks flagged in `active`
 // are listed; bricks off screen in a view are left out of its list. A brick joins a sub-buffer
-// only while the grown buffer stays within `maxGrowth` times the area of the two it replaces:
-// 1 keeps the atlas within one buffer per brick projection, infinity joins whenever the order
-// allows (fewest sub-buffers).
+// only while the grown buffer stays within `maxGrowth` times the sum of its members' projection
+// areas (what they would take one buffer per brick): 1 keeps the atlas within one buffer per
+// brick projection, infinity joins whenever the order allows (fewest sub-buffers).
 BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
                              const std::vector<std::uint8_t>& active,
                              const glm::dmat4& textureToWorld, const ViewLayout& layout,
-                             double maxGrowth = 2.0);
+                             double maxGrowth = 1.0);
+
+// The GPU passes of a schedule: each active brick gets a pass, and one dispatch per pass renders
+// all of that pass's bricks into all the views they show in. A brick's pass comes after the pass
+// of every brick before it in render order whose projection overlaps its own in a sub-buffer they
+// share (overlap tested on cells of `cell` x `cell` pixels of the sub-buffer: conservative). So
+// the bricks of one pass never write the same sub-buffer pixel, every pixel still receives its
+// bricks in render order, and the image is the brick-by-brick one; only the number of dispatches
+// (and GPU synchronisations) falls, from one per brick to about the most bricks one pixel sees.
+struct PassPlan {
+  std::vector<std::uint32_t> passOf;  // per render index (BrickSchedule::renderOrder)
+  std::uint32_t passes = 0;
+};
+PassPlan planPasses(const BrickSchedule& schedule, int cell = 8);
 
 }  // namespace voxflow::lightfield
