@@ -1,24 +1,27 @@
 #version 450 core
-// One pass of the brick-based light-field ray caster (thesis §5.3 step 5): each work group ray
-// casts one 8x8 tile of one job (a brick in one view it shows in), each pixel compositing behind
-// what its sub-buffer already holds. The jobs of a pass never write the same sub-buffer pixel
+// One pass of the brick-based light-field ray caster (thesis §5.3 step 5): each invocation ray
+// casts one pixel of one job (a brick in one view it shows in), compositing behind what its
+// sub-buffer pixel already holds; a work group takes 64 consecutive job pixels of the pass. The jobs of a pass never write the same sub-buffer pixel
 // and every earlier brick a pixel sees was in an earlier pass (lightfield::planPasses). A sample
 // belongs to the brick its position falls in (the same float arithmetic in every brick's pass), so
 // the bricks partition each ray's samples exactly: brute force's samples, indices and positions,
 // split by brick.
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = 64) in;
 
 #include "lib/raycasting.glsl"
 
-// Per job (one view of one brick), three ivec4: (view, rect lo x, rect lo y, brick index),
+// Per job (one view of one brick), three ivec4: (first pixel number, rect lo x, rect lo y, brick),
 // (rect width, rect height, sub-buffer offset, sub-buffer width),
 // (sub-buffer lo x, sub-buffer lo y, tile origin x, tile origin y).
 layout(std430, binding = SSBO_LF_JOBS) readonly buffer Jobs { ivec4 jobs[]; };
 layout(std430, binding = SSBO_LF_SUB_BUFFERS) buffer SubBuffers { vec4 subBufferPixels[]; };
-// Per work group: (job, tile x | tile y << 16); this pass's tiles are [tileOffset, + tileCount).
-layout(std430, binding = SSBO_LF_TILES) readonly buffer Tiles { ivec2 tiles[]; };
-uniform int tileOffset;
-uniform int tileCount;
+// Per work group (chunk): (the job of its first pixel, the pass's job end). This pass: chunks
+// [chunkOffset, + chunkCount), pixel numbers [pixelStart, pixelEnd).
+layout(std430, binding = SSBO_LF_CHUNKS) readonly buffer Chunks { ivec2 chunks[]; };
+uniform int chunkOffset;
+uniform int chunkCount;
+uniform int pixelStart;
+uniform int pixelEnd;
 ivec3 brick = ivec3(0);  // this invocation's brick (from its job)
 uniform ivec3 gridDims;
 uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates
@@ -51,18 +54,21 @@ bool firstActiveAlong(vec3 g0, vec3 gd, float a, float b) {
 #endif
 
 void main() {
-  int tileIndex = int(gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x);
-  if (tileIndex >= tileCount) return;
-  ivec2 tile = tiles[tileOffset + tileIndex];
-  int job = tile.x;
+  int chunk = int(gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x);
+  if (chunk >= chunkCount) return;
+  int pixel = pixelStart + chunk * 64 + int(gl_LocalInvocationIndex);
+  if (pixel >= pixelEnd) return;
+  ivec2 ch = chunks[chunkOffset + chunk];
+  int job = ch.x;
+  while (job + 1 < ch.y && jobs[3 * (job + 1)].x <= pixel) ++job;
   ivec4 a = jobs[3 * job], b = jobs[3 * job + 1], c = jobs[3 * job + 2];
   brick = ivec3(a.w % gridDims.x, (a.w / gridDims.x) % gridDims.y, a.w / (gridDims.x * gridDims.y));
 #ifdef POOL_FIXED_BRICK
   // Every sample this job takes lies in its ESS brick, so in one pool brick.
   poolFixBrick(brick * essBrickSize / poolBrickSize);
 #endif
-  ivec2 local = ivec2(tile.y & 0xffff, tile.y >> 16) * 8 + ivec2(gl_LocalInvocationID.xy);
-  if (local.x >= b.x || local.y >= b.y) return;
+  int inJob = pixel - a.x;
+  ivec2 local = ivec2(inJob % b.x, inJob / b.x);
   ivec2 tilePixel = a.yz + local;
   RaySegment seg;
   if (!raySegment(c.zw + tilePixel, seg) || (seg.samples == 0 && !kToTheExit)) return;

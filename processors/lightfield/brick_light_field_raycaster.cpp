@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <numeric>
 
 #include "voxflow/core/background.hpp"
@@ -123,17 +124,21 @@ std::shared_ptr<const lightfield::BrickSchedule> BrickLightFieldRaycaster::sched
 namespace {
 // What the GPU passes read, laid out from a schedule: the sub-buffer table and atlas offsets,
 // per view its range of the table, the jobs (one per brick and view it shows in, grouped by
-// pass, in render order within a pass) and their 8x8 pixel tiles, one work group each.
+// pass, in render order within a pass) and their pixels in chunks of 64, one work group each.
+// A pass's jobs' pixels are numbered one after the other (each job's row by row), so a work
+// group's invocations are busy whatever the rectangles' shapes: at many views a brick covers a
+// few pixels of a view, and one work group per 8x8 tile of each job left most of them idle.
 struct JobLists {
   std::vector<glm::ivec4> table;
   std::vector<glm::ivec2> viewRanges;
-  std::vector<glm::ivec4> jobs;
-  std::vector<glm::ivec2> tiles;               // (job, tile x | tile y << 16)
-  std::vector<std::pair<int, int>> passTiles;  // first tile and count per pass
+  std::vector<glm::ivec4> jobs;    // 3 per job; jobs[3 j].x: the job's first pixel number
+  std::vector<glm::ivec2> chunks;  // per chunk: (its first pixel's job, the pass's job end)
+  std::vector<glm::ivec4> passes;  // per pass: (first chunk, chunks, first pixel, pixel end)
   std::size_t pixels = 0, perBrickPixels = 0;
 };
 
-constexpr int kTile = 8;  // the brick shader's work-group size
+constexpr int kChunk = 64;  // the brick shader's work-group size
+constexpr int kCell = 8;    // planPasses's overlap cells
 
 JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout& layout,
                      const lightfield::PassPlan& plan, std::size_t maxPixels) {
@@ -169,20 +174,35 @@ JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout
   for (std::size_t o = 0; o < jobsOf.size(); ++o) {
     if (!jobsOf[o].empty()) bricksOf[plan.passOf[o]].push_back(static_cast<std::uint32_t>(o));
   }
+  std::int64_t pixel = 0;  // job pixels numbered over all passes
   for (const auto& bricks : bricksOf) {
-    const int firstTile = static_cast<int>(l.tiles.size());
+    const int firstChunk = static_cast<int>(l.chunks.size());
+    const std::int64_t passStart = pixel;
+    const int firstJob = static_cast<int>(l.jobs.size() / 3);
     for (const std::uint32_t o : bricks) {
       for (std::size_t j = 0; j < jobsOf[o].size(); j += 3) {
-        const int job = static_cast<int>(l.jobs.size() / 3);
-        l.jobs.insert(l.jobs.end(), jobsOf[o].begin() + static_cast<std::ptrdiff_t>(j),
-                      jobsOf[o].begin() + static_cast<std::ptrdiff_t>(j + 3));
-        const glm::ivec2 n = (glm::ivec2(jobsOf[o][j + 1]) + kTile - 1) / kTile;
-        for (int y = 0; y < n.y; ++y) {
-          for (int x = 0; x < n.x; ++x) l.tiles.emplace_back(job, x | (y << 16));
+        glm::ivec4 head = jobsOf[o][j];
+        head.x = static_cast<int>(pixel);
+        l.jobs.push_back(head);
+        l.jobs.push_back(jobsOf[o][j + 1]);
+        l.jobs.push_back(jobsOf[o][j + 2]);
+        pixel += static_cast<std::int64_t>(jobsOf[o][j + 1].x) * jobsOf[o][j + 1].y;
+        if (pixel > std::numeric_limits<int>::max()) {
+          throw Error(
+              "the brick passes would ray cast more than 2^31 pixels; use larger bricks, "
+              "smaller tiles or fewer views");
         }
       }
     }
-    l.passTiles.emplace_back(firstTile, static_cast<int>(l.tiles.size()) - firstTile);
+    const int jobEnd = static_cast<int>(l.jobs.size() / 3);
+    // Each chunk's first job: the last job starting at or before the chunk's first pixel.
+    int job = firstJob;
+    for (std::int64_t c = passStart; c < pixel; c += kChunk) {
+      while (job + 1 < jobEnd && l.jobs[3 * static_cast<std::size_t>(job + 1)].x <= c) ++job;
+      l.chunks.emplace_back(job, jobEnd);
+    }
+    l.passes.emplace_back(firstChunk, static_cast<int>(l.chunks.size()) - firstChunk,
+                          static_cast<int>(passStart), static_cast<int>(pixel));
   }
   return l;
 }
@@ -217,7 +237,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   const auto schedule = scheduleFor(*info, *vol, *layout, madeAhead);
   lightfield::PassPlan plan;
   if (batchPasses.get()) {
-    plan = lightfield::planPasses(*schedule, kTile);
+    plan = lightfield::planPasses(*schedule, kCell);
   } else {  // the thesis's loop: one pass (and GPU synchronisation) per brick
     plan.passes = static_cast<std::uint32_t>(schedule->renderOrder.size());
     plan.passOf.resize(plan.passes);
@@ -234,7 +254,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   stats_.activeBricks = schedule->renderOrder.size();
   stats_.brickProjections = schedule->listedBricks();
   stats_.subBuffers = schedule->subBufferCount();
-  stats_.passes = lists.passTiles.size();
+  stats_.passes = lists.passes.size();
   stats_.subBufferBytes = lists.pixels * 16;
   stats_.oneBufferPerBrickBytes = lists.perBrickPixels * 16;
   stats_.scheduleMs = msSince(t0);
@@ -242,7 +262,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 
   const auto t1 = Clock::now();
   gl::Buffer atlas(std::max<std::size_t>(lists.pixels, 1) * 16);
-  renderBricks(d, *info, lists.jobs, lists.tiles, lists.passTiles, atlas, ctx.progress);
+  renderBricks(d, *info, lists.jobs, lists.chunks, lists.passes, atlas, ctx.progress);
   stats_.bricksMs = msSince(t1);
   const auto t2 = Clock::now();
   composite(ctx, d, *layout, lists.table, lists.viewRanges, atlas);
@@ -251,18 +271,19 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 }
 
 // GPU: the passes in order, each after the previous one's writes: one dispatch of one work group
-// per tile of the pass's jobs.
+// per chunk of 64 of the pass's job pixels.
 void BrickLightFieldRaycaster::renderBricks(
     const Dispatch& d, const ess::BrickInfo& info, const std::vector<glm::ivec4>& jobs,
-    const std::vector<glm::ivec2>& tiles, const std::vector<std::pair<int, int>>& passTiles,
+    const std::vector<glm::ivec2>& chunks, const std::vector<glm::ivec4>& passes,
     const gl::Buffer& atlas, const std::function<void(const std::string&)>& progress) const {
   const ess::BrickStatistics& grid = *info.stats;
   const gl::Program& program = *d.program;
   gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());
-  gl::Buffer tileBuffer(std::max<std::size_t>(tiles.size(), 1) * sizeof(glm::ivec2), tiles.data());
+  gl::Buffer chunkBuffer(std::max<std::size_t>(chunks.size(), 1) * sizeof(glm::ivec2),
+                         chunks.data());
   glClearNamedBufferData(atlas.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, nullptr);
   jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_JOBS);
-  tileBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_TILES);
+  chunkBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_CHUNKS);
   atlas.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFERS);
   // Pre-integrated only: which bricks are active (a pass takes the sample after its last one
   // when that sample's brick has no pass of its own).
@@ -281,18 +302,21 @@ void BrickLightFieldRaycaster::renderBricks(
   program.set("gridDims", grid.gridDims);
   program.set("essBrickSize", grid.brickSize);
   bool checked = false;
-  const std::size_t passes = passTiles.size();
+  const std::size_t passCount = passes.size();
   // Work groups per dispatch row: within every driver's minimum of 65535.
   constexpr int kRow = 32768;
-  for (std::size_t p = 0; p < passes; ++p) {
+  for (std::size_t p = 0; p < passCount; ++p) {
     if (progress && p % 64 == 0) {
-      progress("pass " + std::to_string(p) + " of " + std::to_string(passes) + " (" + identifier() +
-               ")");
+      progress("pass " + std::to_string(p) + " of " + std::to_string(passCount) + " (" +
+               identifier() + ")");
     }
-    const auto [first, count] = passTiles[p];
+    const glm::ivec4 pass = passes[p];
+    const int count = pass.y;
     if (count == 0) continue;
-    program.set("tileOffset", first);
-    program.set("tileCount", count);
+    program.set("chunkOffset", pass.x);
+    program.set("chunkCount", count);
+    program.set("pixelStart", pass.z);
+    program.set("pixelEnd", pass.w);
     if (!checked) program.requireAllSet();  // once: the per-pass uniforms change, not the set
     checked = true;
     program.use();

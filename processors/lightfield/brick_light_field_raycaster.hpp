@@ -62,8 +62,8 @@ class BrickLightFieldRaycaster : public RaycasterBase {
                                                                const ViewLayout& layout,
                                                                bool& madeAhead);
   void renderBricks(const Dispatch& d, const ess::BrickInfo& info,
-                    const std::vector<glm::ivec4>& jobs, const std::vector<glm::ivec2>& tiles,
-                    const std::vector<std::pair<int, int>>& passTiles, const gl::Buffer& atlas,
+                    const std::vector<glm::ivec4>& jobs, const std::vector<glm::ivec2>& chunks,
+                    const std::vector<glm::ivec4>& passes, const gl::Buffer& atlas,
                     const std::function<void(const std::string&)>& progress) const;
   void composite(EvaluationContext& ctx, const Dispatch& d, const ViewLayout& layout,
                  const std::vector<glm::ivec4>& table, const std::vector<glm::ivec2>& viewRanges,

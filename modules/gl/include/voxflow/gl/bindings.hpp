@@ -23,7 +23,7 @@
   X(SSBO_LF_JOBS, 0)                                                                        \
   X(SSBO_LF_SUB_BUFFERS, 1)                                                                 \
   X(SSBO_LF_ACTIVE_BRICKS, 2)                                                               \
-  X(SSBO_LF_TILES, 4)                                                                       \
+  X(SSBO_LF_CHUNKS, 4)                                                                      \
   X(SSBO_LF_SUB_BUFFER_TABLE, 0)                                                            \
   X(SSBO_LF_VIEW_RANGES, 2)                                                                 \
   /* entry and exit points */                                                               \
