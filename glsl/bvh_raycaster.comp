@@ -1,15 +1,24 @@
 #version 450 core
 // Clustered-BVH empty-space-skipping ray caster (thesis chapter 6): the active bricks are
-// clustered into disjoint boxes with a BVH over them. Each ray asks the BVH for the next box
-// it enters after the distance it has reached ("next box after s", as the thesis did with
-// OptiX), marches the samples inside that box with the global sample phase, and continues from
-// the box's exit. Samples are brute force's own (same index j, same position formula) minus
-// those outside every box, which lie in inactive bricks and are transparent.
+// clustered into disjoint boxes with a BVH over them. Each ray takes the boxes it crosses in
+// the order it enters them, marches the samples inside each with the global sample phase, and
+// continues from the box's exit. Samples are brute force's own (same index j, same position
+// formula) minus those outside every box, which lie in inactive bricks and are transparent.
+//
+// Two traversals (docs/design-decisions.md, "The BVH's traversal"):
+// - frontier (default): nodes of up to BVH_WIDTH children with the children's bounds, and a
+//   queue of the nodes and boxes the ray has met, nearest entry first. Popping the nearest
+//   gives the next box exactly, since a node's descendants are entered no earlier than the
+//   node; nothing restarts unless the queue overflows (then the farthest entries are dropped
+//   and a descent from the root past them finds them again).
+// - BVH_RESTART: the thesis's "next box after s" (as it did with OptiX) over a binary tree,
+//   from the root each time, BVH_BATCH boxes per descent.
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "lib/raycasting.glsl"
 
-// voxflow::bvh::BvhNode: (lo, leftOrFirst) and (hi, count) in cell (brick-grid) space.
+// voxflow::bvh::BvhNode, (lo, leftOrFirst) and (hi, count), or voxflow::bvh::WideChild, (lo,
+// code) and (hi, siblings), in cell (brick-grid) space.
 struct BvhNode {
   vec4 loFirst;
   vec4 hiCount;
@@ -25,7 +34,10 @@ layout(binding = IMG_STATISTICS, rgba32f) uniform writeonly image2D statisticsIm
 #endif
 
 const float kFar = 3.0e38;
-const int kStackSize = 64;
+// Depth-first stacks: the processor sizes them from the tree's depth, (width - 1) * depth + 1.
+#ifndef BVH_STACK
+#define BVH_STACK 64
+#endif
 
 // Where g(s) = g0 + s * gd is inside the box [lo, hi]: (enter, leave), empty when leave <=
 // enter. Each plane's distance is the same expression in every box that has the plane, so
@@ -50,6 +62,151 @@ bool worthVisiting(vec2 iv, float s, float best) {
   return iv.y > s && iv.y > iv.x && max(iv.x, s) < best;
 }
 
+#ifndef BVH_RESTART
+#ifndef BVH_WIDTH
+#define BVH_WIDTH 4
+#endif
+const int kWidth = BVH_WIDTH;
+
+// The ray in cell space, for the branchless slab test: an axis the ray does not move along gets
+// a direction of +1e-30 (so a plane the ray lies in belongs to the box above it, the half-open
+// rule, and no 0 * inf arises).
+vec3 rayInvDir;
+vec3 rayOriginScaled;  // g0 * rayInvDir
+
+vec2 slabFast(vec3 lo, vec3 hi) {
+  vec3 t1 = lo * rayInvDir - rayOriginScaled;
+  vec3 t2 = hi * rayInvDir - rayOriginScaled;
+  vec3 tmin = min(t1, t2), tmax = max(t1, t2);
+  return vec2(max(max(tmin.x, tmin.y), tmin.z), min(min(tmax.x, tmax.y), tmax.z));
+}
+
+// The queue of nodes and boxes met: 4 * BVH_QUEUE entries sorted by entry distance, nearest
+// first, in vectors indexed by constants only (llvmpipe keeps a dynamically indexed array in
+// memory, a gather per access). Empty entries have entry kFar.
+#ifndef BVH_QUEUE
+#define BVH_QUEUE 2
+#endif
+const int kQueue = BVH_QUEUE;
+vec4 qEnter[kQueue];
+ivec4 qCode[kQueue];  // >= 0: a node; < 0: the box ~code
+float droppedFrom;    // the nearest entry dropped from the full queue (kFar: none)
+
+void queueReset(float enter, int code) {
+  for (int v = 0; v < kQueue; ++v) qEnter[v] = vec4(kFar);
+  qEnter[0].x = enter;
+  qCode[0].x = code;
+  droppedFrom = kFar;
+}
+
+// Sorted insertion without branches: entries at or before `enter` stay, the newcomer takes the
+// first place after them, the rest move back by one; what falls off the end is dropped.
+void queuePush(float enter, int code) {
+  bool keptBefore = true;  // whether the entry before this vector's first stays
+  vec4 lastEnter = vec4(0.0);
+  ivec4 lastCode = ivec4(0);
+  for (int v = 0; v < kQueue; ++v) {
+    bvec4 keep = lessThanEqual(qEnter[v], vec4(enter));
+    bvec4 here = bvec4(keptBefore, keep.xyz);
+    vec4 e = mix(mix(vec4(lastEnter.w, qEnter[v].xyz), vec4(enter), here), qEnter[v], keep);
+    ivec4 c = mix(mix(ivec4(lastCode.w, qCode[v].xyz), ivec4(code), here), qCode[v], keep);
+    keptBefore = keep.w;
+    lastEnter = qEnter[v];
+    lastCode = qCode[v];
+    qEnter[v] = e;
+    qCode[v] = c;
+  }
+  float fallsOff = keptBefore ? enter : lastEnter.w;
+  if (fallsOff < kFar) droppedFrom = min(droppedFrom, fallsOff);
+}
+
+void queuePop() {
+  for (int v = 0; v < kQueue - 1; ++v) {
+    qEnter[v] = vec4(qEnter[v].yzw, qEnter[v + 1].x);
+    qCode[v] = ivec4(qCode[v].yzw, qCode[v + 1].x);
+  }
+  qEnter[kQueue - 1] = vec4(qEnter[kQueue - 1].yzw, kFar);
+  qCode[kQueue - 1] = ivec4(qCode[kQueue - 1].yzw, 0);
+}
+
+// Queues node `code`'s children that hold something at or after `from` and before len.
+void openNode(int code, float from, float len) {
+  int base = code * kWidth;
+  int count = floatBitsToInt(bvhNodes[base].hiCount.w);
+  for (int k = 0; k < kWidth; ++k) {
+    if (k >= count) break;
+    BvhNode c = bvhNodes[base + k];
+    vec2 iv = slabFast(c.loFirst.xyz, c.hiCount.xyz);
+    if (worthVisiting(iv, from, len)) queuePush(max(iv.x, from), floatBitsToInt(c.loFirst.w));
+  }
+}
+
+// The nearest box with something at or after `from` by a depth-first search that keeps only
+// what can beat the best found: exact in bounded memory (BVH_STACK covers the tree's depth),
+// for the rare ray whose queue keeps overflowing at one place.
+bool nearestBoxFrom(float from, float len, out vec2 box, inout int visits) {
+  int stack[BVH_STACK];
+  int sp = 0;
+  stack[sp++] = 0;
+  float best = len;
+  bool found = false;
+  while (sp > 0) {
+    int code = stack[--sp];
+    ++visits;
+    int base = code * kWidth;
+    int count = floatBitsToInt(bvhNodes[base].hiCount.w);
+    for (int k = 0; k < count; ++k) {
+      BvhNode c = bvhNodes[base + k];
+      vec2 iv = slabFast(c.loFirst.xyz, c.hiCount.xyz);
+      if (!worthVisiting(iv, from, best)) continue;
+      int child = floatBitsToInt(c.loFirst.w);
+      if (child < 0) {
+        best = max(iv.x, from);
+        box = vec2(best, iv.y);
+        found = true;
+      } else if (sp < BVH_STACK) {
+        stack[sp++] = child;
+      }
+    }
+  }
+  return found;
+}
+
+// The next box the ray enters at or after s (within the segment, length len): its enter (at
+// least s) and leave distances. False when no box is left.
+bool nextBox(float s, float len, out vec2 box, inout int visits) {
+  float from = s;
+  while (true) {
+    if (qEnter[0].x == kFar || qEnter[0].x > droppedFrom) {
+      if (droppedFrom == kFar) return false;
+      // What is left may lie behind a dropped entry. Every box entered before droppedFrom had
+      // its ancestors queued and opened (none was dropped), and none was found in this call, so
+      // the next box starts at droppedFrom or later: descend again from the root from there.
+      if (droppedFrom > from) {
+        from = droppedFrom;
+        queueReset(from, 0);
+      } else {
+        // No progress (the queue overflows at one distance): search exactly, then start afresh.
+        queueReset(from, 0);
+        return nearestBoxFrom(from, len, box, visits);
+      }
+    }
+    int code = qCode[0].x;
+    float enter = qEnter[0].x;
+    queuePop();
+    if (code < 0) {
+      // Its leave, from its bounds (the queue keeps entries only, one vector less to move).
+      int b = 2 * ~code;
+      box = vec2(max(enter, s), slabFast(bvhBoxes[b].xyz, bvhBoxes[b + 1].xyz).y);
+      if (box.y > s) return true;
+      continue;
+    }
+    ++visits;
+    openNode(code, from, len);
+  }
+  return false;
+}
+#else
 // How many boxes one traversal collects: the next kBatch boxes along the ray, in order.
 #ifndef BVH_BATCH
 #define BVH_BATCH 4
@@ -63,7 +220,7 @@ const int kBatch = BVH_BATCH;
 int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inout int visits) {
   int count = 0;
   float best = len;  // enter distance a box must beat: the segment's end, then the batch's last
-  int stack[kStackSize];
+  int stack[BVH_STACK];
   int sp = 0;
   int node = 0;
   if (!worthVisiting(slab(g0, gd, bvhNodes[0].loFirst.xyz, bvhNodes[0].hiCount.xyz), s, best)) {
@@ -98,7 +255,7 @@ int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inou
       if (hitA && hitC) {
         // Nearer child first; the other waits on the stack.
         bool aFirst = max(a.x, s) <= max(c.x, s);
-        if (sp < kStackSize) stack[sp++] = aFirst ? first + 1 : first;
+        if (sp < BVH_STACK) stack[sp++] = aFirst ? first + 1 : first;
         node = aFirst ? first : first + 1;
         continue;
       }
@@ -118,6 +275,32 @@ int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inou
   }
   return count;
 }
+#endif
+
+// Marches the samples whose position lies in [box.x, box.y), by the same expression at both
+// ends, so that boxes sharing a face split the samples between them exactly. True when the ray
+// terminated.
+bool marchBox(inout RayState st, RaySegment seg, vec2 box, inout int j, inout int samplesTaken) {
+  j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
+  while (j < seg.samples && seg.s0 + float(j) * seg.dt < box.x) ++j;
+  for (; j < seg.samples; ++j) {
+    if (seg.s0 + float(j) * seg.dt >= box.y) break;
+    ++samplesTaken;
+    if (integrateSample(st, seg, j)) return true;
+  }
+#ifdef PREINTEGRATED
+  // Pre-integrated, the stretch from the last sample here into skipped space belongs to the
+  // next sample (whatever its brick), so it is taken now: what stays skipped is only stretches
+  // that lie wholly in inactive bricks, which are transparent (docs/accuracy.md).
+  if (j < seg.samples) {
+    ++samplesTaken;
+    bool done = integrateSample(st, seg, j);
+    ++j;
+    return done;
+  }
+#endif
+  return false;
+}
 
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
@@ -134,42 +317,34 @@ void main() {
     float s = 0.0;
     int j = 0;  // next sample index: every index is taken at most once, in order
     bool done = false;
-    vec2 batch[kBatch];
     float activeEnd = -1.0;  // where the last box entered ends
+#ifndef BVH_RESTART
+    rayInvDir = 1.0 / mix(gd, vec3(1e-30), equal(gd, vec3(0.0)));
+    rayOriginScaled = g0 * rayInvDir;
+    queueReset(0.0, 0);
+    vec2 box;
+    while (!done && (j < seg.samples || kToTheExit) && boxesEntered < bvhBoxCount &&
+           nextBox(s, seg.len, box, visits)) {
+      ++boxesEntered;
+      activeEnd = max(activeEnd, box.y);
+      done = marchBox(st, seg, box, j, samplesTaken);
+      s = box.y;
+    }
+#else
+    vec2 batch[kBatch];
     while (!done && (j < seg.samples || kToTheExit) && boxesEntered < bvhBoxCount) {
       int count = nextBoxes(g0, gd, s, seg.len, batch, visits);
       if (count == 0) break;
       for (int k = 0; k < count && !done; ++k) {
-        vec2 box = batch[k];
         ++boxesEntered;
-        activeEnd = max(activeEnd, box.y);
-        // The samples whose position lies in [enter, leave), by the same expression at both
-        // ends, so that boxes sharing a face split the samples between them exactly.
-        j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
-        while (j < seg.samples && seg.s0 + float(j) * seg.dt < box.x) ++j;
-        for (; j < seg.samples; ++j) {
-          if (seg.s0 + float(j) * seg.dt >= box.y) break;
-          ++samplesTaken;
-          if (integrateSample(st, seg, j)) {
-            done = true;
-            break;
-          }
-        }
-#ifdef PREINTEGRATED
-        // Pre-integrated, the stretch from the last sample here into skipped space belongs to the
-        // next sample (whatever its brick), so it is taken now: what stays skipped is only stretches
-        // that lie wholly in inactive bricks, which are transparent (docs/accuracy.md).
-        if (!done && j < seg.samples) {
-          ++samplesTaken;
-          done = integrateSample(st, seg, j);
-          ++j;
-        }
-#endif
-        s = box.y;
+        activeEnd = max(activeEnd, batch[k].y);
+        done = marchBox(st, seg, batch[k], j, samplesTaken);
+        s = batch[k].y;
       }
       // A batch that did not fill holds every box left along the segment: no need to look again.
       if (count < kBatch) break;
     }
+#endif
 #ifdef PREINTEGRATED
     // The stretch after the last sample, as in the octree caster.
     float sLast = lastSampleOffset(seg);

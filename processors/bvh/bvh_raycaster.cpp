@@ -1,5 +1,7 @@
 #include "bvh/bvh_raycaster.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 
 #include "voxflow/core/evaluator.hpp"
@@ -19,9 +21,12 @@ const ProcessorInfo& BvhRaycaster::processorInfo() {
       "Empty-space skipping with a clustered bounding-volume hierarchy (thesis chapter 6). The "
       "active bricks of brickInfo are clustered into disjoint boxes (run merging by default, or "
       "the thesis's greedy cubes, or one box per brick), a binned-SAH BVH is built over them on "
-      "the CPU, and each ray asks it for the next box after the distance reached, marches that "
-      "box with the global sample phase and continues from its exit; so it takes brute force's "
-      "own samples minus those in inactive bricks. The BVH is rebuilt whenever the brick info "
+      "the CPU and collapsed into nodes of up to nodeWidth children, and each ray takes the boxes "
+      "it crosses nearest first from a queue of the nodes and boxes it has met (no restarts "
+      "from the root; the thesis's next-box-after-s descent remains as traversal: restart), "
+      "marches each box with the global sample phase and continues from its exit; so it takes "
+      "brute force's own samples minus those in inactive bricks. The BVH is rebuilt whenever the "
+      "brick info "
       "changes (a new transfer function or volume). Samples through the brick pool by default.",
       false,
       true};
@@ -36,8 +41,26 @@ BvhRaycaster::BvhRaycaster()
                    "the thesis's greedy cubes, largest first (Algorithm 3)"},
                   {Clustering::Off, "off", "one box per active brick"}},
                  Clustering::Runs, "How the active bricks become the BVH's boxes."),
+      traversal("traversal", "Traversal",
+                {{Traversal::Frontier, "frontier",
+                  "nodes of nodeWidth children, the nodes and boxes met queued nearest first: "
+                  "each node is read once per ray"},
+                 {Traversal::Restart, "restart",
+                  "the thesis's next box after s over the binary tree, from the root for every "
+                  "few boxes (for comparison)"}},
+                Traversal::Frontier, "How a ray finds the boxes it crosses, in order.",
+                InvalidationLevel::Resources),
+      nodeWidth("nodeWidth", "Node width", 8, 2, 8,
+                "Children per node of the frontier traversal's tree (boxes are children too)."),
+      queueEntries("queueEntries", "Queue entries", 8, 4, 32,
+                   "Nodes and boxes a ray of the frontier traversal keeps queued, a multiple of "
+                   "4. When the queue overflows, the farthest entries are dropped and found "
+                   "again by a descent from the root past the nearest dropped one: the image "
+                   "stays exact, and a longer queue costs every push more.",
+                   InvalidationLevel::Resources),
       maxLeafBoxes("maxLeafBoxes", "Boxes per BVH leaf", 2, 1, 16,
-                   "At most this many boxes in a BVH leaf."),
+                   "At most this many boxes in a leaf of the binary tree (capped by nodeWidth "
+                   "for the frontier traversal, whose nodes open the leaves into boxes)."),
       traversalStatistics("traversalStatistics", "Traversal statistics", false,
                           "Also write the statistics image, a heat map of boxes entered per ray "
                           "(compiles a shader variant that counts).",
@@ -46,6 +69,9 @@ BvhRaycaster::BvhRaycaster()
   addPort(brickInfo);
   addPort(statistics);
   addProperty(clustering);
+  addProperty(traversal);
+  addProperty(nodeWidth);
+  addProperty(queueEntries);
   addProperty(maxLeafBoxes);
   addProperty(traversalStatistics);
 }
@@ -53,15 +79,25 @@ BvhRaycaster::BvhRaycaster()
 void BvhRaycaster::process(EvaluationContext& ctx) {
   auto info = brickInfo.require();
   const bool counting = traversalStatistics.get();
-  gl::ShaderDefines defines;
-  if (counting) defines["TRAVERSAL_STATISTICS"] = "1";
-  Dispatch d = prepareDispatch(ctx, "bvh_raycaster.comp", defines, info);
+  const bool frontier = traversal.value() == Traversal::Frontier;
+  const int width = frontier ? nodeWidth.get() : 2;
+  if (frontier && queueEntries.get() % 4 != 0) {
+    throw Error("queueEntries must be a multiple of 4 (the queue is kept in 4-vectors), not " +
+                    std::to_string(queueEntries.get()),
+                queueEntries.errorContext());
+  }
 
+  // The tree on the CPU first: its depth sizes the shader's stacks.
   auto& glctx = ctx.get<gl::Context>();
-  const std::string with = clustering.get() + "/" + std::to_string(maxLeafBoxes.get());
-  const bool sameInfo = builtFor_ == info->identity;
-  const bool sameContext = builtOn_ == glctx.identity();
-  if (!nodes_ || !sameInfo || !sameContext || with != builtWith_) {
+  const std::string with = clustering.get() + "/" + traversal.get() + "/" +
+                           std::to_string(nodeWidth.get()) + "/" +
+                           std::to_string(maxLeafBoxes.get());
+  const bool rebuild =
+      !nodes_ || builtFor_ != info->identity || builtOn_ != glctx.identity() || with != builtWith_;
+  std::vector<bvh::BvhNode> binaryNodes;
+  std::vector<bvh::WideChild> wideChildren;
+  std::vector<glm::vec4> boxData;
+  if (rebuild) {
     const ess::BrickStatistics& grid = *info->stats;
     bvh::ClusterStatistics cs;
     std::vector<bvh::CellBox> boxes;
@@ -73,35 +109,68 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
       boxes = bvh::boxPerCell(grid.gridDims, info->active, &cs);
     }
     bvh::BvhBuildOptions options;
-    options.maxLeafBoxes = maxLeafBoxes.get();
-    const bvh::Bvh tree = bvh::buildBvh(boxes, options);
-    std::vector<glm::vec4> boxData;
+    options.maxLeafBoxes = std::min(maxLeafBoxes.get(), frontier ? width : 16);
+    bvh::Bvh tree = bvh::buildBvh(boxes, options);
+    const auto t0 = std::chrono::steady_clock::now();
+    int depth = tree.depth;
+    std::size_t nodeCount = tree.nodes.size();
+    if (frontier) {
+      bvh::WideBvh wide = bvh::collapseBvh(tree, width);
+      depth = wide.depth;
+      nodeCount = wide.nodeCount();
+      wideChildren = std::move(wide.children);
+    } else {
+      binaryNodes = std::move(tree.nodes);
+    }
+    const double collapseMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     boxData.reserve(tree.boxes.size() * 2);
     for (const bvh::CellBox& b : tree.boxes) {
       boxData.emplace_back(glm::vec3(b.lo), 0.0f);
       boxData.emplace_back(glm::vec3(b.hi), 0.0f);
     }
+    stats_ = {cs.activeCells, tree.boxes.size(),        nodeCount, depth,
+              cs.ms,          tree.buildMs + collapseMs};
+  }
+
+  gl::ShaderDefines defines;
+  if (counting) defines["TRAVERSAL_STATISTICS"] = "1";
+  if (frontier) {
+    defines["BVH_WIDTH"] = std::to_string(width);
+    defines["BVH_QUEUE"] = std::to_string(queueEntries.get() / 4);
+  } else {
+    defines["BVH_RESTART"] = "1";
+  }
+  // A depth-first search pushes at most width - 1 nodes per level (plus the root); rounded up so
+  // that trees of similar depth share one shader variant.
+  const int stack = (width - 1) * std::max(stats_.depth, 1) + 1;
+  defines["BVH_STACK"] = std::to_string((stack + 15) / 16 * 16);
+  Dispatch d = prepareDispatch(ctx, "bvh_raycaster.comp", defines, info);
+
+  if (rebuild) {
     // An empty tree still binds valid (unused) buffers.
+    static_assert(sizeof(bvh::WideChild) == sizeof(bvh::BvhNode));
     const bvh::BvhNode empty{};
-    nodes_ = std::make_shared<gl::Buffer>(
-        std::max<std::size_t>(tree.nodes.size(), 1) * sizeof(bvh::BvhNode),
-        tree.nodes.empty() ? static_cast<const void*>(&empty) : tree.nodes.data());
+    const void* nodeData = frontier ? static_cast<const void*>(wideChildren.data())
+                                    : static_cast<const void*>(binaryNodes.data());
+    const std::size_t nodeBytes = frontier ? wideChildren.size() * sizeof(bvh::WideChild)
+                                           : binaryNodes.size() * sizeof(bvh::BvhNode);
+    nodes_ = std::make_shared<gl::Buffer>(std::max(nodeBytes, sizeof empty),
+                                          nodeBytes > 0 ? nodeData : &empty);
     const glm::vec4 none(0.0f);
     boxes_ = std::make_shared<gl::Buffer>(
         std::max<std::size_t>(boxData.size(), 1) * sizeof(glm::vec4),
         boxData.empty() ? static_cast<const void*>(&none) : boxData.data());
-    stats_ = {cs.activeCells, tree.boxes.size(), tree.nodes.size(), tree.depth,
-              cs.ms,          tree.buildMs};
     builtFor_ = info->identity;
     builtOn_ = glctx.identity();
     builtWith_ = with;
     if (ctx.log) {
       char buf[240];
       std::snprintf(buf, sizeof buf,
-                    "BVH: %zu active bricks -> %zu boxes (%s, %.2f ms), %zu nodes, depth %d "
-                    "(%.2f ms)",
+                    "BVH: %zu active bricks -> %zu boxes (%s, %.2f ms), %zu nodes of %d, depth "
+                    "%d (%.2f ms)",
                     stats_.activeBricks, stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
-                    stats_.nodes, stats_.depth, stats_.buildMs);
+                    stats_.nodes, width, stats_.depth, stats_.buildMs);
       ctx.log(buf);
     }
   }

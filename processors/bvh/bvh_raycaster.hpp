@@ -30,6 +30,10 @@ class BvhRaycaster : public RaycasterBase {
 
   enum class Clustering { Runs, GreedyCubes, Off };
   EnumProperty<Clustering> clustering;
+  enum class Traversal { Frontier, Restart };
+  EnumProperty<Traversal> traversal;
+  IntProperty nodeWidth;
+  IntProperty queueEntries;
   IntProperty maxLeafBoxes;
   BoolProperty traversalStatistics;
 
@@ -37,7 +41,7 @@ class BvhRaycaster : public RaycasterBase {
   struct Statistics {
     std::size_t activeBricks = 0;
     std::size_t boxes = 0;
-    std::size_t nodes = 0;
+    std::size_t nodes = 0;  // of the tree traversed (wide nodes with the frontier traversal)
     int depth = 0;
     double clusterMs = 0;
     double buildMs = 0;
@@ -49,7 +53,7 @@ class BvhRaycaster : public RaycasterBase {
   std::shared_ptr<gl::Buffer> nodes_, boxes_;
   std::uint64_t builtFor_ = 0;  // identities: brick info, context
   std::uint64_t builtOn_ = 0;
-  std::string builtWith_;  // clustering and leaf size
+  std::string builtWith_;  // clustering, traversal, width and leaf size
 };
 
 }  // namespace voxflow

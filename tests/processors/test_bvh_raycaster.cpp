@@ -47,6 +47,65 @@ TEST_P(BvhRaycasterTest, MatchesBruteForceOnEveryGenerator) {
   std::cout << "max |BVH - brute force| over all generators: " << worst * 255.0 << " / 255\n";
 }
 
+// Every traversal, node width and queue length takes the same boxes in the same order: a queue
+// of 4 overflows on these trees (the heat map's node visits show the re-descents), and the image
+// still equals brute force's.
+TEST_P(BvhRaycasterTest, EveryTraversalWidthAndQueueMatchesBruteForce) {
+  double worst = 0.0;
+  double visitsShortQueue = 0.0, visitsLongQueue = 0.0;
+  for (const std::string& gen : io::volumeGeneratorNames()) {
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {44, 38, 34}, VoxelFormat::U8, 9);
+    Rig rig(vol);
+    rig.brute->transferFunction.set(sparseTf());
+    rig.ess->brickSize.set(4);
+    auto& stats = rig.add<KeepImage>("stats");
+    rig.net.connect("caster.statistics", "stats.image");
+    rig.caster->traversalStatistics.set(true);
+    rig.caster->clustering.set("off");  // one box per brick: the most boxes along a ray
+    auto visits = [&] {
+      double sum = 0.0;
+      const Image& img = *stats.image;
+      for (int y = 0; y < img.size().y; ++y) {
+        for (int x = 0; x < img.size().x; ++x) sum += img.pixel(x, y).g;
+      }
+      return sum;
+    };
+    rig.caster->traversal.set("restart");
+    double d = rig.render(*ctx_);
+    EXPECT_LE(d, 1.0 / 255.0) << gen << ", restart";
+    worst = std::max(worst, d);
+    rig.caster->traversal.set("frontier");
+    for (int width : {2, 4, 8}) {
+      for (int queue : {4, 32}) {
+        rig.caster->nodeWidth.set(width);
+        rig.caster->queueEntries.set(queue);
+        d = rig.render(*ctx_);
+        worst = std::max(worst, d);
+        EXPECT_LE(d, 1.0 / 255.0) << gen << ", width " << width << ", queue " << queue;
+        (queue == 4 ? visitsShortQueue : visitsLongQueue) += visits();
+      }
+    }
+  }
+  EXPECT_GT(visitsShortQueue, visitsLongQueue);  // the short queue overflowed and re-descended
+  std::cout << "max |BVH - brute force| over traversals: " << worst * 255.0
+            << " / 255; node visits with a queue of 4: " << visitsShortQueue
+            << ", of 32: " << visitsLongQueue << "\n";
+}
+
+TEST_P(BvhRaycasterTest, RejectsAQueueThatIsNotWholeVectors) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {16, 16, 16}, VoxelFormat::U8, 2);
+  Rig rig(vol);
+  rig.brute->transferFunction.set(sparseTf());
+  rig.caster->queueEntries.set(6);
+  try {
+    rig.render(*ctx_);
+    FAIL() << "a queue of 6 entries was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("queueEntries"), std::string::npos) << e.what();
+  }
+}
+
 TEST_P(BvhRaycasterTest, ClusteringCutsTheBoxesAndTheHeatMapCountsThem) {
   auto vol = io::generateVolume(io::VolumeGenerator::Strands, {64, 64, 64}, VoxelFormat::U8, 7);
   Rig rig(vol);

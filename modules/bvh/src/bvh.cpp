@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cstring>
 #include <limits>
+#include <tuple>
+#include <utility>
 
 #include <tbb/task_group.h>
 
@@ -137,71 +139,79 @@ class Builder {
     return true;
   }
 
-  // Binned SAH over the widest axis, bins spread over the bounds (not the centres' bounds:
-  // one pass less per level). False: make `r` a leaf. Ranges above maxLeafBoxes are always
-  // split (by the median when their centres fall in one bin). The children's bounds come from
-  // the bins, so each level reads its boxes twice (bin, partition).
+  // Binned SAH over all three axes, bins spread over the bounds (not the centres' bounds: one
+  // pass less per level). False: make `r` a leaf. Ranges above maxLeafBoxes are always split
+  // (in half when their centres fall in one bin on every axis). The children's bounds come
+  // from the bins, so each level reads its boxes twice (bin, partition). Trying every axis,
+  // not only the widest, gives thin boxes spread through the volume (the frog's vessels and
+  // bones) nodes that overlap less, so fewer of them lie across a ray.
   bool split(const Range& r, Range& left, Range& right) {
     const std::size_t count = r.count();
     const bool mustSplit = count > static_cast<std::size_t>(options_.maxLeafBoxes);
     const glm::vec3 extent = r.bounds.high() - r.bounds.low();
-    const int axis =
-        extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
-    if (!(extent[axis] > 0.0f)) {
-      // Identical centres cannot happen for disjoint boxes, but be safe.
-      return mustSplit && splitInHalf(r, left, right);
-    }
     // Few boxes need few bins; and only the bins used are initialised (per-node set-up of all
     // 32 would cost more than binning the small ranges near the leaves).
     const int bins = std::clamp(
         static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options_.bins), 2 * count)),
         2, kMaxBins);
-    Float4 binLo[kMaxBins], binHi[kMaxBins];  // no initialisers: only `bins` are set
-    std::uint32_t binCount[kMaxBins];
-    for (int b = 0; b < bins; ++b) {
-      binLo[b] = Bounds{}.lo;
-      binHi[b] = Bounds{}.hi;
-      binCount[b] = 0;
+    Float4 binLo[3][kMaxBins], binHi[3][kMaxBins];  // no initialisers: only `bins` are set
+    std::uint32_t binCount[3][kMaxBins];
+    float lo[3], scale[3];
+    bool usable[3];
+    for (int axis = 0; axis < 3; ++axis) {
+      usable[axis] = extent[axis] > 0.0f;
+      lo[axis] = 2.0f * r.bounds.lo[axis];  // Prim::centre is doubled
+      scale[axis] =
+          usable[axis] ? static_cast<float>(bins) / (2.0f * extent[axis]) * (1.0f - 1e-6f) : 0.0f;
+      for (int b = 0; b < bins; ++b) {
+        binLo[axis][b] = Bounds{}.lo;
+        binHi[axis][b] = Bounds{}.hi;
+        binCount[axis][b] = 0;
+      }
     }
-    const float lo = 2.0f * r.bounds.lo[axis];  // Prim::centre is doubled
-    const float scale = static_cast<float>(bins) / (2.0f * extent[axis]) * (1.0f - 1e-6f);
-    auto binOf = [&](const Prim& p) {
-      return std::min(bins - 1, static_cast<int>((p.centre(axis) - lo) * scale));
+    auto binOf = [&](const Prim& p, int axis) {
+      return std::min(bins - 1, static_cast<int>((p.centre(axis) - lo[axis]) * scale[axis]));
     };
     for (std::size_t i = r.begin; i < r.end; ++i) {
       const Prim& p = prims_[i];
-      const auto b = static_cast<std::size_t>(binOf(p));
-      binLo[b] = vmin(binLo[b], p.lo);
-      binHi[b] = vmax(binHi[b], p.hi);
-      ++binCount[b];
+      for (int axis = 0; axis < 3; ++axis) {
+        const auto b = static_cast<std::size_t>(binOf(p, axis));
+        binLo[axis][b] = vmin(binLo[axis][b], p.lo);
+        binHi[axis][b] = vmax(binHi[axis][b], p.hi);
+        ++binCount[axis][b];
+      }
     }
-    // Sweep from the right for suffix areas, then from the left for the cost of each plane.
-    std::array<float, kMaxBins> rightArea;
-    std::array<std::uint32_t, kMaxBins> rightCount;
-    rightArea[0] = 0.0f;
-    rightCount[0] = 0;
-    Bounds acc;
-    std::uint32_t accCount = 0;
-    for (int b = bins - 1; b > 0; --b) {
-      acc.grow(binLo[b], binHi[b]);
-      accCount += binCount[static_cast<std::size_t>(b)];
-      rightArea[static_cast<std::size_t>(b)] = acc.area();
-      rightCount[static_cast<std::size_t>(b)] = accCount;
-    }
-    Bounds leftBounds;
-    std::uint32_t leftCount = 0;
     float bestCost = std::numeric_limits<float>::max();
-    int bestPlane = -1;
-    for (int b = 1; b < bins; ++b) {
-      leftBounds.grow(binLo[b - 1], binHi[b - 1]);
-      leftCount += binCount[static_cast<std::size_t>(b - 1)];
-      const std::uint32_t rc = rightCount[static_cast<std::size_t>(b)];
-      if (leftCount == 0 || rc == 0) continue;
-      const float cost = static_cast<float>(leftCount) * leftBounds.area() +
-                         static_cast<float>(rc) * rightArea[static_cast<std::size_t>(b)];
-      if (cost < bestCost) {
-        bestCost = cost;
-        bestPlane = b;
+    int bestPlane = -1, bestAxis = -1;
+    for (int axis = 0; axis < 3; ++axis) {
+      if (!usable[axis]) continue;
+      // Sweep from the right for suffix areas, then from the left for the cost of each plane.
+      std::array<float, kMaxBins> rightArea;
+      std::array<std::uint32_t, kMaxBins> rightCount;
+      rightArea[0] = 0.0f;
+      rightCount[0] = 0;
+      Bounds acc;
+      std::uint32_t accCount = 0;
+      for (int b = bins - 1; b > 0; --b) {
+        acc.grow(binLo[axis][b], binHi[axis][b]);
+        accCount += binCount[axis][static_cast<std::size_t>(b)];
+        rightArea[static_cast<std::size_t>(b)] = acc.area();
+        rightCount[static_cast<std::size_t>(b)] = accCount;
+      }
+      Bounds leftBounds;
+      std::uint32_t leftCount = 0;
+      for (int b = 1; b < bins; ++b) {
+        leftBounds.grow(binLo[axis][b - 1], binHi[axis][b - 1]);
+        leftCount += binCount[axis][static_cast<std::size_t>(b - 1)];
+        const std::uint32_t rc = rightCount[static_cast<std::size_t>(b)];
+        if (leftCount == 0 || rc == 0) continue;
+        const float cost = static_cast<float>(leftCount) * leftBounds.area() +
+                           static_cast<float>(rc) * rightArea[static_cast<std::size_t>(b)];
+        if (cost < bestCost) {
+          bestCost = cost;
+          bestPlane = b;
+          bestAxis = axis;
+        }
       }
     }
     // A leaf tests every box; a split costs one node visit (taken as one box test) plus its
@@ -211,12 +221,12 @@ class Builder {
     if (!mustSplit && bestCost + area >= static_cast<float>(count) * area) return false;
     const auto first = prims_.begin() + static_cast<std::ptrdiff_t>(r.begin);
     const auto mid = std::partition(first, prims_.begin() + static_cast<std::ptrdiff_t>(r.end),
-                                    [&](const Prim& p) { return binOf(p) < bestPlane; });
+                                    [&](const Prim& p) { return binOf(p, bestAxis) < bestPlane; });
     left = {r.begin, r.begin + static_cast<std::size_t>(mid - first), {}};
     right = {left.end, r.end, {}};
     for (int b = 0; b < bins; ++b) {
       Range& side = b < bestPlane ? left : right;
-      side.bounds.grow(binLo[b], binHi[b]);
+      side.bounds.grow(binLo[bestAxis][b], binHi[bestAxis][b]);
     }
     return true;
   }
@@ -244,6 +254,140 @@ Bvh buildBvh(const std::vector<CellBox>& boxes, const BvhBuildOptions& options) 
   bvh.buildMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return bvh;
+}
+
+WideBvh collapseBvh(const Bvh& binary, int width) {
+  if (width < 2 || width > 8) throw Error("BVH collapse: the width must be 2 to 8");
+  WideBvh wide;
+  wide.width = width;
+  wide.boxes = binary.boxes;
+  if (binary.nodes.empty()) return wide;
+  // An item of a wide node under construction: a binary node (inner, or a leaf of several boxes
+  // not yet opened) or one box.
+  struct Item {
+    std::int32_t node = -1;  // binary node index, or -1
+    std::int32_t box = -1;   // box index when node is -1
+  };
+  auto area = [](glm::vec3 lo, glm::vec3 hi) {
+    const glm::vec3 e = glm::max(hi - lo, glm::vec3(0.0f));
+    return e.x * e.y + e.y * e.z + e.z * e.x;
+  };
+  auto opened = [&](std::int32_t node, std::vector<Item>& into) {
+    const BvhNode& n = binary.nodes[static_cast<std::size_t>(node)];
+    if (n.count == 0) {
+      for (int c = 0; c < 2; ++c) into.push_back({n.leftOrFirst + c, -1});
+    } else {
+      for (std::int32_t k = 0; k < n.count; ++k) into.push_back({-1, n.leftOrFirst + k});
+    }
+  };
+  auto sizeOpened = [&](std::int32_t node) {
+    const BvhNode& n = binary.nodes[static_cast<std::size_t>(node)];
+    return n.count == 0 ? 2 : n.count;
+  };
+  for (const BvhNode& n : binary.nodes) {
+    if (n.count > width) {
+      throw Error("BVH collapse: a leaf of " + std::to_string(n.count) +
+                  " boxes does not fit a node of " + std::to_string(width));
+    }
+  }
+  // Wide node w is made from binary node work[w].first at wide depth work[w].second; nodes are
+  // numbered in the order they are made, so the root is 0.
+  std::vector<std::pair<std::int32_t, int>> work{{0, 1}};
+  for (std::size_t w = 0; w < work.size(); ++w) {
+    std::vector<Item> items;
+    opened(work[w].first, items);
+    while (true) {  // open the largest binary node that still fits
+      int best = -1;
+      float bestArea = -1.0f;
+      for (std::size_t i = 0; i < items.size(); ++i) {
+        if (items[i].node < 0) continue;
+        if (static_cast<int>(items.size()) - 1 + sizeOpened(items[i].node) > width) continue;
+        const BvhNode& n = binary.nodes[static_cast<std::size_t>(items[i].node)];
+        const float a = area(n.lo, n.hi);
+        if (a > bestArea) {
+          bestArea = a;
+          best = static_cast<int>(i);
+        }
+      }
+      if (best < 0) break;
+      const std::int32_t node = items[static_cast<std::size_t>(best)].node;
+      items.erase(items.begin() + best);
+      opened(node, items);
+    }
+    const std::size_t base = wide.children.size();
+    wide.children.resize(base + static_cast<std::size_t>(width));
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      WideChild& c = wide.children[base + i];
+      c.siblings = static_cast<std::int32_t>(items.size());
+      if (items[i].node < 0) {
+        const CellBox& b = binary.boxes[static_cast<std::size_t>(items[i].box)];
+        c.lo = glm::vec3(b.lo);
+        c.hi = glm::vec3(b.hi);
+        c.code = ~items[i].box;
+        wide.depth = std::max(wide.depth, work[w].second);
+      } else {
+        const BvhNode& n = binary.nodes[static_cast<std::size_t>(items[i].node)];
+        c.lo = n.lo;
+        c.hi = n.hi;
+        c.code = static_cast<std::int32_t>(work.size());
+        work.emplace_back(items[i].node, work[w].second + 1);
+      }
+    }
+    for (std::size_t i = items.size(); i < static_cast<std::size_t>(width); ++i) {
+      wide.children[base + i].siblings = static_cast<std::int32_t>(items.size());
+      wide.children[base + i].code = 0;
+    }
+  }
+  return wide;
+}
+
+std::string validateWideBvh(const WideBvh& wide) {
+  if (wide.width < 2 || wide.width > 8) return "a width outside 2 to 8";
+  if (wide.children.size() % static_cast<std::size_t>(wide.width) != 0) {
+    return "a child array that is not whole nodes";
+  }
+  if (wide.boxes.empty()) return wide.children.empty() ? "" : "nodes but no boxes";
+  if (wide.children.empty()) return "boxes but no nodes";
+  const std::size_t nodes = wide.nodeCount();
+  const auto width = static_cast<std::size_t>(wide.width);
+  std::vector<int> seenBox(wide.boxes.size(), 0);
+  std::vector<int> seenNode(nodes, 0);
+  // (node, the bounds its parent gives it)
+  std::vector<std::tuple<std::size_t, glm::vec3, glm::vec3>> stack{
+      {0, glm::vec3(-std::numeric_limits<float>::max()),
+       glm::vec3(std::numeric_limits<float>::max())}};
+  while (!stack.empty()) {
+    const auto [i, lo, hi] = stack.back();
+    stack.pop_back();
+    if (i >= nodes) return "a child index past the node array";
+    if (++seenNode[i] > 1) return "node " + std::to_string(i) + " reached twice";
+    const std::int32_t count = wide.children[i * width].siblings;
+    if (count < 1 || count > wide.width) return "node " + std::to_string(i) + " has no children";
+    for (std::size_t k = 0; k < static_cast<std::size_t>(count); ++k) {
+      const WideChild& c = wide.children[i * width + k];
+      if (c.siblings != count) return "node " + std::to_string(i) + " disagrees on its count";
+      if (!glm::all(glm::lessThanEqual(lo, c.lo)) || !glm::all(glm::greaterThanEqual(hi, c.hi))) {
+        return "node " + std::to_string(i) + " lies outside the bounds its parent gives it";
+      }
+      if (c.code < 0) {
+        const auto b = static_cast<std::size_t>(~c.code);
+        if (b >= wide.boxes.size()) return "a box index past the box array";
+        if (++seenBox[b] > 1) return "box " + std::to_string(b) + " is a child twice";
+        if (c.lo != glm::vec3(wide.boxes[b].lo) || c.hi != glm::vec3(wide.boxes[b].hi)) {
+          return "box " + std::to_string(b) + "'s bounds are not its own";
+        }
+      } else {
+        stack.emplace_back(static_cast<std::size_t>(c.code), c.lo, c.hi);
+      }
+    }
+  }
+  for (std::size_t b = 0; b < seenBox.size(); ++b) {
+    if (seenBox[b] != 1) return "box " + std::to_string(b) + " is no node's child";
+  }
+  for (std::size_t i = 0; i < seenNode.size(); ++i) {
+    if (seenNode[i] != 1) return "node " + std::to_string(i) + " is unreachable";
+  }
+  return "";
 }
 
 std::string validateBvh(const Bvh& bvh) {
