@@ -130,12 +130,17 @@ void queuePop() {
 }
 
 // Queues node `code`'s children that hold something at or after `from` and before len.
+// The same children as bvhNodes, read by texelFetch: llvmpipe gathers texels faster than it
+// loads storage buffers per lane (8% of the frame on the frog).
+layout(binding = TEX_BVH_NODES) uniform samplerBuffer bvhNodeTexels;
+
 void openNode(int code, float from, float len) {
-  int base = code * kWidth;
-  int count = floatBitsToInt(bvhNodes[base].hiCount.w);
+  int base = 2 * code * kWidth;  // two texels per child
+  int count = floatBitsToInt(texelFetch(bvhNodeTexels, base + 1).w);
   for (int k = 0; k < kWidth; ++k) {
     if (k >= count) break;
-    BvhNode c = bvhNodes[base + k];
+    BvhNode c = BvhNode(texelFetch(bvhNodeTexels, base + 2 * k),
+                        texelFetch(bvhNodeTexels, base + 2 * k + 1));
     vec2 iv = slabFast(c.loFirst.xyz, c.hiCount.xyz);
     if (worthVisiting(iv, from, len)) queuePush(max(iv.x, from), floatBitsToInt(c.loFirst.w));
   }

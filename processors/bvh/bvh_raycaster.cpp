@@ -27,7 +27,9 @@ const ProcessorInfo& BvhRaycaster::processorInfo() {
       "marches each box with the global sample phase and continues from its exit; so it takes "
       "brute force's own samples minus those in inactive bricks. The BVH is rebuilt whenever the "
       "brick info "
-      "changes (a new transfer function or volume). Samples through the brick pool by default.",
+      "changes (a new transfer function or volume). Samples the dense texture by default, as the "
+      "other casters do (faster on a CPU, and colour volumes work); volumeSampling: pool keeps "
+      "only active bricks on the GPU, as the thesis does.",
       false,
       true};
   return info;
@@ -50,7 +52,7 @@ BvhRaycaster::BvhRaycaster()
                   "few boxes (for comparison)"}},
                 Traversal::Frontier, "How a ray finds the boxes it crosses, in order.",
                 InvalidationLevel::Resources),
-      nodeWidth("nodeWidth", "Node width", 8, 2, 8,
+      nodeWidth("nodeWidth", "Node width", 4, 2, 8,
                 "Children per node of the frontier traversal's tree (boxes are children too)."),
       queueEntries("queueEntries", "Queue entries", 8, 4, 32,
                    "Nodes and boxes a ray of the frontier traversal keeps queued, a multiple of "
@@ -65,7 +67,6 @@ BvhRaycaster::BvhRaycaster()
                           "Also write the statistics image, a heat map of boxes entered per ray "
                           "(compiles a shader variant that counts).",
                           InvalidationLevel::Resources) {
-  volumeSampling.setDefault("pool");
   addPort(brickInfo);
   addPort(statistics);
   addProperty(clustering);
@@ -157,6 +158,7 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
                                            : binaryNodes.size() * sizeof(bvh::BvhNode);
     nodes_ = std::make_shared<gl::Buffer>(std::max(nodeBytes, sizeof empty),
                                           nodeBytes > 0 ? nodeData : &empty);
+    nodeTexels_ = std::make_shared<gl::BufferTexture>(nodes_, GL_RGBA32F);
     const glm::vec4 none(0.0f);
     boxes_ = std::make_shared<gl::Buffer>(
         std::max<std::size_t>(boxData.size(), 1) * sizeof(glm::vec4),
@@ -182,6 +184,7 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
   program.set("gridLimit", glm::vec3(info->stats->gridDims) - 1e-3f);
   nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_NODES);
   boxes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_BOXES);
+  nodeTexels_->bind(gl::binding::TEX_BVH_NODES);
 
   std::shared_ptr<gl::Texture> statsTex;
   if (counting) {

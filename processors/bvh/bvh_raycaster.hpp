@@ -7,6 +7,7 @@
 namespace voxflow {
 namespace gl {
 class Buffer;
+class BufferTexture;
 }
 
 // Empty-space skipping with a clustered BVH (thesis chapter 6): the active bricks of the ESS
@@ -51,6 +52,7 @@ class BvhRaycaster : public RaycasterBase {
  private:
   Statistics stats_;
   std::shared_ptr<gl::Buffer> nodes_, boxes_;
+  std::shared_ptr<gl::BufferTexture> nodeTexels_;  // nodes_ for texelFetch (frontier)
   std::uint64_t builtFor_ = 0;  // identities: brick info, context
   std::uint64_t builtOn_ = 0;
   std::string builtWith_;  // clustering, traversal, width and leaf size

@@ -88,8 +88,7 @@ TEST_P(ColourVolumes, EssCastersEqualBruteForceOnAColourVolume) {
   auto vol = colourBlob({32, 28, 24});
   CasterAgainstBruteForce<OctreeRaycaster> octree(vol);
   CasterAgainstBruteForce<BvhRaycaster> bvh(vol);
-  // The BVH caster's default is the brick pool, which holds no colour.
-  bvh.brute->volumeSampling.set("dense");
+  // Dense is the BVH caster's default (the brick pool holds no colour).
   for (const char* classification : {"pointwise", "preintegrated"}) {
     octree.brute->transferFunction.set(whiteRamp());
     octree.brute->classification.set(classification);

@@ -202,6 +202,25 @@ void Framebuffer::checkComplete() const {
   }
 }
 
+BufferTexture::BufferTexture(std::shared_ptr<const Buffer> buffer, GLenum internalFormat)
+    : buffer_(std::move(buffer)) {
+  GLint maxTexels = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maxTexels);
+  const std::size_t texels = buffer_->byteSize() / bytesPerTexel(internalFormat);
+  if (texels > static_cast<std::size_t>(maxTexels)) {
+    throw Error("a buffer texture of " + std::to_string(texels) + " texels is beyond this GL's " +
+                    "limit of " + std::to_string(maxTexels) + " (GL_MAX_TEXTURE_BUFFER_SIZE)",
+                {}, ErrorKind::Input);
+  }
+  glCreateTextures(GL_TEXTURE_BUFFER, 1, &id_);
+  glTextureBuffer(id_, internalFormat, buffer_->id());
+  checkError("creating a buffer texture");
+}
+
+BufferTexture::~BufferTexture() {
+  if (contextAlive() && id_) glDeleteTextures(1, &id_);
+}
+
 Buffer::Buffer(std::size_t bytes, const void* data, GLbitfield flags) : bytes_(bytes) {
   requireMemory(checkedSum(bytes, gpuBytesLive(), "GPU memory"),
                 "a GPU buffer (" + formatBytes(bytes) + ", with the " +

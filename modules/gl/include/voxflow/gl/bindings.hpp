@@ -13,6 +13,7 @@
   X(TEX_TRANSFER_FUNCTION, 3)                                                               \
   X(TEX_PAGE_TABLE, 4)                                                                      \
   X(TEX_COLOUR, 5)                                                                          \
+  X(TEX_BVH_NODES, 6)                                                                       \
   X(IMG_OUTPUT, 0)                                                                          \
   X(IMG_STATISTICS, 1)                                                                      \
   X(SSBO_OCTREE_NODES, 0)                                                                   \

@@ -99,6 +99,19 @@ class Buffer : public Object {
   std::size_t bytes_;
 };
 
+// A buffer texture (GL_TEXTURE_BUFFER) over the whole of `buffer`, which it keeps alive: shaders
+// read it with texelFetch, which llvmpipe gathers faster than storage-buffer loads. Throws
+// voxflow::Error (kind Input) when the buffer holds more texels than GL_MAX_TEXTURE_BUFFER_SIZE.
+class BufferTexture : public Object {
+ public:
+  BufferTexture(std::shared_ptr<const Buffer> buffer, GLenum internalFormat);
+  ~BufferTexture();
+  void bind(GLuint unit) const { glBindTextureUnit(unit, id_); }
+
+ private:
+  std::shared_ptr<const Buffer> buffer_;
+};
+
 // GPU time of a stretch of work from two GL_TIMESTAMP queries (they nest and overlap freely,
 // unlike GL_TIME_ELAPSED). end() also waits for the GPU (glFinish) so that the caller's wall
 // time includes the GPU work it started.
