@@ -212,14 +212,31 @@ int main(int argc, char** argv) {
     a = (s >> 8) % 10 == 0;
   }
   auto boxes = bvh::boxPerCell({100, 100, 100}, mask);
+  // All three axes (the default) against the widest only, alternating, and the collapse into
+  // nodes of four that the ray caster's frontier traversal reads.
   bvh::Bvh tree;
-  double min100k = 0.0;
-  const double ms100k = medianMs(
-      std::max(repeats, 9), [&] { tree = bvh::buildBvh(boxes); }, &min100k);
+  bvh::BvhBuildOptions widestOnly;
+  widestOnly.allAxes = false;
+  std::vector<double> allAxesMs, widestMs, collapseMs;
+  int widestDepth = 0;
+  for (int i = 0; i < std::max(repeats, 9); ++i) {
+    allAxesMs.push_back(timeMs([&] { tree = bvh::buildBvh(boxes); }));
+    widestMs.push_back(timeMs([&] { widestDepth = bvh::buildBvh(boxes, widestOnly).depth; }));
+    collapseMs.push_back(timeMs([&] { (void)bvh::collapseBvh(tree, 4); }));
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double ms100k = median(allAxesMs);
+  const double min100k = *std::min_element(allAxesMs.begin(), allAxesMs.end());
+  const double widest100k = median(widestMs);
+  const double collapse100k = median(collapseMs);
   std::printf(
       "BVH build over %zu boxes: median %.2f ms, fastest %.2f ms (target 20 ms), %zu "
-      "nodes, depth %d\n",
-      boxes.size(), ms100k, min100k, tree.nodes.size(), tree.depth);
+      "nodes, depth %d; widest axis only %.2f ms (depth %d); collapse into nodes of 4 %.2f ms\n",
+      boxes.size(), ms100k, min100k, tree.nodes.size(), tree.depth, widest100k, widestDepth,
+      collapse100k);
 
   std::filesystem::create_directories(out);
   std::ofstream csv(std::filesystem::path(out) / "bvh_bench.csv");
@@ -230,7 +247,8 @@ int main(int argc, char** argv) {
        << ", \"max_cube\": " << maxCube << ", \"repeats\": " << repeats
        << ", \"threads\": " << std::thread::hardware_concurrency()
        << "},\n  \"bvh_100k\": {\"boxes\": " << boxes.size() << ", \"median_ms\": " << ms100k
-       << ", \"min_ms\": " << min100k << "},\n  \"rows\": [\n";
+       << ", \"min_ms\": " << min100k << ", \"widest_axis_only_ms\": " << widest100k
+       << ", \"collapse_width4_ms\": " << collapse100k << "},\n  \"rows\": [\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const Row& r = rows[i];
     csv << r.volume << ',' << r.size << ',' << r.leaf << ',' << r.leaves << ',' << r.active << ','

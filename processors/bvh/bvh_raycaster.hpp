@@ -8,7 +8,7 @@ namespace voxflow {
 namespace gl {
 class Buffer;
 class BufferTexture;
-}
+}  // namespace gl
 
 // Empty-space skipping with a clustered BVH (thesis chapter 6): the active bricks of the ESS
 // info are clustered into disjoint boxes, a binned-SAH BVH is built over them, and each ray
@@ -53,7 +53,7 @@ class BvhRaycaster : public RaycasterBase {
   Statistics stats_;
   std::shared_ptr<gl::Buffer> nodes_, boxes_;
   std::shared_ptr<gl::BufferTexture> nodeTexels_;  // nodes_ for texelFetch (frontier)
-  std::uint64_t builtFor_ = 0;  // identities: brick info, context
+  std::uint64_t builtFor_ = 0;                     // identities: brick info, context
   std::uint64_t builtOn_ = 0;
   std::string builtWith_;  // clustering, traversal, width and leaf size
 };

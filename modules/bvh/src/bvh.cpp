@@ -9,6 +9,8 @@
 #include <tuple>
 #include <utility>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/task_group.h>
 
 #include "voxflow/core/error.hpp"
@@ -62,6 +64,46 @@ struct Prim {
     return i;
   }
 };
+
+// Bounds and counts of the boxes whose centres fall in each bin, per axis.
+struct Bins {
+  Float4 lo[3][kMaxBins], hi[3][kMaxBins];  // no initialisers: clear() sets the bins used
+  std::uint32_t count[3][kMaxBins];
+  int used = 0;
+  bool on[3] = {false, false, false};  // the axes binned
+  void clear(int bins, const bool axes[3]) {
+    used = bins;
+    for (int axis = 0; axis < 3; ++axis) {
+      on[axis] = axes[axis];
+      if (!on[axis]) continue;
+      for (int b = 0; b < bins; ++b) {
+        lo[axis][b] = Bounds{}.lo;
+        hi[axis][b] = Bounds{}.hi;
+        count[axis][b] = 0;
+      }
+    }
+  }
+  void add(int axis, int b, const Prim& p) {
+    lo[axis][b] = vmin(lo[axis][b], p.lo);
+    hi[axis][b] = vmax(hi[axis][b], p.hi);
+    ++count[axis][b];
+  }
+  void merge(const Bins& o) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (!on[axis]) continue;
+      for (int b = 0; b < used; ++b) {
+        lo[axis][b] = vmin(lo[axis][b], o.lo[axis][b]);
+        hi[axis][b] = vmax(hi[axis][b], o.hi[axis][b]);
+        count[axis][b] += o.count[axis][b];
+      }
+    }
+  }
+};
+
+// Ranges of at least this many boxes are binned in parallel chunks.
+constexpr std::size_t kParallelBinning = 32768;
+// Ranges of more boxes than this choose their split axis from about half as many of them.
+constexpr std::size_t kSampledAxis = 1024;
 
 class Builder {
  public:
@@ -144,7 +186,9 @@ class Builder {
   // (in half when their centres fall in one bin on every axis). The children's bounds come
   // from the bins, so each level reads its boxes twice (bin, partition). Trying every axis,
   // not only the widest, gives thin boxes spread through the volume (the frog's vessels and
-  // bones) nodes that overlap less, so fewer of them lie across a ray.
+  // bones) nodes that overlap less, so fewer of them lie across a ray. Large ranges choose the
+  // axis from a sample of their boxes binned on all three and then bin every box on that axis
+  // only, so the top levels cost what one axis costs.
   bool split(const Range& r, Range& left, Range& right) {
     const std::size_t count = r.count();
     const bool mustSplit = count > static_cast<std::size_t>(options_.maxLeafBoxes);
@@ -154,81 +198,126 @@ class Builder {
     const int bins = std::clamp(
         static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options_.bins), 2 * count)),
         2, kMaxBins);
-    Float4 binLo[3][kMaxBins], binHi[3][kMaxBins];  // no initialisers: only `bins` are set
-    std::uint32_t binCount[3][kMaxBins];
-    float lo[3], scale[3];
-    bool usable[3];
+    // With allAxes off only the widest axis is binned (the builder before December 2026).
+    const int widest =
+        extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+    bool axes[3];
+    Float4 lo = {0.0f, 0.0f, 0.0f, 0.0f}, scale = {0.0f, 0.0f, 0.0f, 0.0f};
     for (int axis = 0; axis < 3; ++axis) {
-      usable[axis] = extent[axis] > 0.0f;
+      axes[axis] = extent[axis] > 0.0f && (options_.allAxes || axis == widest);
       lo[axis] = 2.0f * r.bounds.lo[axis];  // Prim::centre is doubled
       scale[axis] =
-          usable[axis] ? static_cast<float>(bins) / (2.0f * extent[axis]) * (1.0f - 1e-6f) : 0.0f;
-      for (int b = 0; b < bins; ++b) {
-        binLo[axis][b] = Bounds{}.lo;
-        binHi[axis][b] = Bounds{}.hi;
-        binCount[axis][b] = 0;
-      }
+          axes[axis] ? static_cast<float>(bins) / (2.0f * extent[axis]) * (1.0f - 1e-6f) : 0.0f;
     }
     auto binOf = [&](const Prim& p, int axis) {
       return std::min(bins - 1, static_cast<int>((p.centre(axis) - lo[axis]) * scale[axis]));
     };
-    for (std::size_t i = r.begin; i < r.end; ++i) {
-      const Prim& p = prims_[i];
-      for (int axis = 0; axis < 3; ++axis) {
-        const auto b = static_cast<std::size_t>(binOf(p, axis));
-        binLo[axis][b] = vmin(binLo[axis][b], p.lo);
-        binHi[axis][b] = vmax(binHi[axis][b], p.hi);
-        ++binCount[axis][b];
+    // Boxes [begin, end) in steps of `stride` into `into`, on the axes `on` says.
+    auto binRange = [&](std::size_t begin, std::size_t end, std::size_t stride, const bool on[3],
+                        Bins& into) {
+      into.clear(bins, on);
+      const int single = on[0] + on[1] + on[2] == 1 ? (on[0] ? 0 : (on[1] ? 1 : 2)) : -1;
+      if (single >= 0) {  // one axis (chosen from a sample, or allAxes off): one tight loop
+        for (std::size_t i = begin; i < end; i += stride) {
+          into.add(single, binOf(prims_[i], single), prims_[i]);
+        }
+        return;
+      }
+      for (std::size_t i = begin; i < end; i += stride) {
+        const Prim& p = prims_[i];
+        for (int axis = 0; axis < 3; ++axis) {
+          if (on[axis]) into.add(axis, binOf(p, axis), p);
+        }
+      }
+    };
+    auto binAll = [&](const bool on[3], Bins& into) {
+      if (count < kParallelBinning) {
+        binRange(r.begin, r.end, 1, on, into);
+        return;
+      }
+      // The top levels read every box and are not yet split into parallel subtrees: bin them in
+      // parallel chunks and merge the chunks' bins.
+      into = tbb::parallel_reduce(
+          tbb::blocked_range<std::size_t>(r.begin, r.end, kParallelBinning / 4), Bins{},
+          [&](const tbb::blocked_range<std::size_t>& chunk, Bins acc) {
+            Bins part;
+            binRange(chunk.begin(), chunk.end(), 1, on, part);
+            if (acc.used == 0) return part;
+            acc.merge(part);
+            return acc;
+          },
+          [](Bins x, const Bins& y) {
+            if (x.used == 0) return y;
+            if (y.used != 0) x.merge(y);
+            return x;
+          });
+    };
+    Bins bins3;
+    if (count > kSampledAxis && (axes[0] + axes[1] + axes[2]) > 1) {
+      binRange(r.begin, r.end, count / (kSampledAxis / 2), axes, bins3);
+      const Plane sampled = bestPlane(bins3, axes);
+      if (sampled.plane >= 0) {
+        for (int axis = 0; axis < 3; ++axis) axes[axis] = axis == sampled.axis;
       }
     }
-    float bestCost = std::numeric_limits<float>::max();
-    int bestPlane = -1, bestAxis = -1;
+    binAll(axes, bins3);
+    const Plane best = bestPlane(bins3, axes);
+    // A leaf tests every box; a split costs one node visit (taken as one box test) plus its
+    // children's expected tests.
+    const float area = r.bounds.area();
+    if (best.plane < 0) return mustSplit && splitInHalf(r, left, right);
+    if (!mustSplit && best.cost + area >= static_cast<float>(count) * area) return false;
+    const auto first = prims_.begin() + static_cast<std::ptrdiff_t>(r.begin);
+    const auto mid =
+        std::partition(first, prims_.begin() + static_cast<std::ptrdiff_t>(r.end),
+                       [&](const Prim& p) { return binOf(p, best.axis) < best.plane; });
+    left = {r.begin, r.begin + static_cast<std::size_t>(mid - first), {}};
+    right = {left.end, r.end, {}};
+    for (int b = 0; b < bins; ++b) {
+      Range& side = b < best.plane ? left : right;
+      side.bounds.grow(bins3.lo[best.axis][b], bins3.hi[best.axis][b]);
+    }
+    return true;
+  }
+
+  struct Plane {
+    int axis = -1;
+    int plane = -1;  // the first bin on the right; -1: none separates the boxes
+    float cost = std::numeric_limits<float>::max();
+  };
+
+  // The cheapest plane over the binned axes: a sweep from the right for suffix areas, then
+  // from the left for the cost of each plane.
+  static Plane bestPlane(const Bins& bins, const bool axes[3]) {
+    Plane best;
+    const int n = bins.used;
     for (int axis = 0; axis < 3; ++axis) {
-      if (!usable[axis]) continue;
-      // Sweep from the right for suffix areas, then from the left for the cost of each plane.
+      if (!axes[axis]) continue;
       std::array<float, kMaxBins> rightArea;
       std::array<std::uint32_t, kMaxBins> rightCount;
       rightArea[0] = 0.0f;
       rightCount[0] = 0;
       Bounds acc;
       std::uint32_t accCount = 0;
-      for (int b = bins - 1; b > 0; --b) {
-        acc.grow(binLo[axis][b], binHi[axis][b]);
-        accCount += binCount[axis][static_cast<std::size_t>(b)];
+      for (int b = n - 1; b > 0; --b) {
+        acc.grow(bins.lo[axis][b], bins.hi[axis][b]);
+        accCount += bins.count[axis][b];
         rightArea[static_cast<std::size_t>(b)] = acc.area();
         rightCount[static_cast<std::size_t>(b)] = accCount;
       }
       Bounds leftBounds;
       std::uint32_t leftCount = 0;
-      for (int b = 1; b < bins; ++b) {
-        leftBounds.grow(binLo[axis][b - 1], binHi[axis][b - 1]);
-        leftCount += binCount[axis][static_cast<std::size_t>(b - 1)];
+      for (int b = 1; b < n; ++b) {
+        leftBounds.grow(bins.lo[axis][b - 1], bins.hi[axis][b - 1]);
+        leftCount += bins.count[axis][b - 1];
         const std::uint32_t rc = rightCount[static_cast<std::size_t>(b)];
         if (leftCount == 0 || rc == 0) continue;
         const float cost = static_cast<float>(leftCount) * leftBounds.area() +
                            static_cast<float>(rc) * rightArea[static_cast<std::size_t>(b)];
-        if (cost < bestCost) {
-          bestCost = cost;
-          bestPlane = b;
-          bestAxis = axis;
-        }
+        if (cost < best.cost) best = {axis, b, cost};
       }
     }
-    // A leaf tests every box; a split costs one node visit (taken as one box test) plus its
-    // children's expected tests.
-    const float area = r.bounds.area();
-    if (bestPlane < 0) return mustSplit && splitInHalf(r, left, right);
-    if (!mustSplit && bestCost + area >= static_cast<float>(count) * area) return false;
-    const auto first = prims_.begin() + static_cast<std::ptrdiff_t>(r.begin);
-    const auto mid = std::partition(first, prims_.begin() + static_cast<std::ptrdiff_t>(r.end),
-                                    [&](const Prim& p) { return binOf(p, bestAxis) < bestPlane; });
-    left = {r.begin, r.begin + static_cast<std::size_t>(mid - first), {}};
-    right = {left.end, r.end, {}};
-    for (int b = 0; b < bins; ++b) {
-      Range& side = b < bestPlane ? left : right;
-      side.bounds.grow(binLo[bestAxis][b], binHi[bestAxis][b]);
-    }
-    return true;
+    return best;
   }
 
   BvhBuildOptions options_;
@@ -272,14 +361,6 @@ WideBvh collapseBvh(const Bvh& binary, int width) {
     const glm::vec3 e = glm::max(hi - lo, glm::vec3(0.0f));
     return e.x * e.y + e.y * e.z + e.z * e.x;
   };
-  auto opened = [&](std::int32_t node, std::vector<Item>& into) {
-    const BvhNode& n = binary.nodes[static_cast<std::size_t>(node)];
-    if (n.count == 0) {
-      for (int c = 0; c < 2; ++c) into.push_back({n.leftOrFirst + c, -1});
-    } else {
-      for (std::int32_t k = 0; k < n.count; ++k) into.push_back({-1, n.leftOrFirst + k});
-    }
-  };
   auto sizeOpened = [&](std::int32_t node) {
     const BvhNode& n = binary.nodes[static_cast<std::size_t>(node)];
     return n.count == 0 ? 2 : n.count;
@@ -291,51 +372,67 @@ WideBvh collapseBvh(const Bvh& binary, int width) {
     }
   }
   // Wide node w is made from binary node work[w].first at wide depth work[w].second; nodes are
-  // numbered in the order they are made, so the root is 0.
-  std::vector<std::pair<std::int32_t, int>> work{{0, 1}};
+  // numbered in the order they are made, so the root is 0. Items live in a fixed array: a
+  // vector per node made the collapse cost more than the build.
+  std::vector<std::pair<std::int32_t, int>> work;
+  work.reserve(binary.nodes.size() / 2 + 1);
+  work.emplace_back(0, 1);
+  wide.children.reserve(binary.nodes.size() / 2 * static_cast<std::size_t>(width) +
+                        static_cast<std::size_t>(width));
+  std::array<Item, 16> items;  // width <= 8, and opening adds at most 8 - 1 before the check
   for (std::size_t w = 0; w < work.size(); ++w) {
-    std::vector<Item> items;
-    opened(work[w].first, items);
+    int n = 0;
+    auto open = [&](std::int32_t node) {
+      const BvhNode& bn = binary.nodes[static_cast<std::size_t>(node)];
+      if (bn.count == 0) {
+        items[static_cast<std::size_t>(n++)] = {bn.leftOrFirst, -1};
+        items[static_cast<std::size_t>(n++)] = {bn.leftOrFirst + 1, -1};
+      } else {
+        for (std::int32_t k = 0; k < bn.count; ++k) {
+          items[static_cast<std::size_t>(n++)] = {-1, bn.leftOrFirst + k};
+        }
+      }
+    };
+    open(work[w].first);
     while (true) {  // open the largest binary node that still fits
       int best = -1;
       float bestArea = -1.0f;
-      for (std::size_t i = 0; i < items.size(); ++i) {
-        if (items[i].node < 0) continue;
-        if (static_cast<int>(items.size()) - 1 + sizeOpened(items[i].node) > width) continue;
-        const BvhNode& n = binary.nodes[static_cast<std::size_t>(items[i].node)];
-        const float a = area(n.lo, n.hi);
+      for (int i = 0; i < n; ++i) {
+        const Item& it = items[static_cast<std::size_t>(i)];
+        if (it.node < 0 || n - 1 + sizeOpened(it.node) > width) continue;
+        const BvhNode& bn = binary.nodes[static_cast<std::size_t>(it.node)];
+        const float a = area(bn.lo, bn.hi);
         if (a > bestArea) {
           bestArea = a;
-          best = static_cast<int>(i);
+          best = i;
         }
       }
       if (best < 0) break;
       const std::int32_t node = items[static_cast<std::size_t>(best)].node;
-      items.erase(items.begin() + best);
-      opened(node, items);
+      items[static_cast<std::size_t>(best)] = items[static_cast<std::size_t>(n - 1)];
+      --n;
+      open(node);
     }
     const std::size_t base = wide.children.size();
     wide.children.resize(base + static_cast<std::size_t>(width));
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      WideChild& c = wide.children[base + i];
-      c.siblings = static_cast<std::int32_t>(items.size());
-      if (items[i].node < 0) {
-        const CellBox& b = binary.boxes[static_cast<std::size_t>(items[i].box)];
+    for (int i = 0; i < width; ++i) {
+      WideChild& c = wide.children[base + static_cast<std::size_t>(i)];
+      c.siblings = n;
+      if (i >= n) continue;  // an empty slot: zero bounds, which no ray enters
+      const Item& it = items[static_cast<std::size_t>(i)];
+      if (it.node < 0) {
+        const CellBox& b = binary.boxes[static_cast<std::size_t>(it.box)];
         c.lo = glm::vec3(b.lo);
         c.hi = glm::vec3(b.hi);
-        c.code = ~items[i].box;
+        c.code = ~it.box;
         wide.depth = std::max(wide.depth, work[w].second);
       } else {
-        const BvhNode& n = binary.nodes[static_cast<std::size_t>(items[i].node)];
-        c.lo = n.lo;
-        c.hi = n.hi;
+        const BvhNode& bn = binary.nodes[static_cast<std::size_t>(it.node)];
+        c.lo = bn.lo;
+        c.hi = bn.hi;
         c.code = static_cast<std::int32_t>(work.size());
-        work.emplace_back(items[i].node, work[w].second + 1);
+        work.emplace_back(it.node, work[w].second + 1);
       }
-    }
-    for (std::size_t i = items.size(); i < static_cast<std::size_t>(width); ++i) {
-      wide.children[base + i].siblings = static_cast<std::int32_t>(items.size());
-      wide.children[base + i].code = 0;
     }
   }
   return wide;

@@ -30,6 +30,7 @@ struct Bvh {
 struct BvhBuildOptions {
   int maxLeafBoxes = 2;  // a leaf holds at most this many boxes
   int bins = 16;         // SAH candidates per axis (2 to 32)
+  bool allAxes = true;   // bin all three axes (false: only each node's widest, for comparison)
 };
 
 // Builds over `boxes` (any count, 0 included). Throws voxflow::Error for bad options.
