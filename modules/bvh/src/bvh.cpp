@@ -104,6 +104,8 @@ struct Bins {
 constexpr std::size_t kParallelBinning = 32768;
 // Ranges of more boxes than this choose their split axis from about half as many of them.
 constexpr std::size_t kSampledAxis = 1024;
+// Ranges of at most this many boxes bin their widest axis only.
+constexpr std::size_t kAllAxesFrom = 4;
 
 class Builder {
  public:
@@ -198,13 +200,16 @@ class Builder {
     const int bins = std::clamp(
         static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options_.bins), 2 * count)),
         2, kMaxBins);
-    // With allAxes off only the widest axis is binned (the builder before December 2026).
+    // With allAxes off only the widest axis is binned (the builder before December 2026); so
+    // are ranges of at most kAllAxesFrom boxes, where three axes cost more build time than
+    // they save traversal.
     const int widest =
         extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
     bool axes[3];
     Float4 lo = {0.0f, 0.0f, 0.0f, 0.0f}, scale = {0.0f, 0.0f, 0.0f, 0.0f};
     for (int axis = 0; axis < 3; ++axis) {
-      axes[axis] = extent[axis] > 0.0f && (options_.allAxes || axis == widest);
+      axes[axis] =
+          extent[axis] > 0.0f && ((options_.allAxes && count > kAllAxesFrom) || axis == widest);
       lo[axis] = 2.0f * r.bounds.lo[axis];  // Prim::centre is doubled
       scale[axis] =
           axes[axis] ? static_cast<float>(bins) / (2.0f * extent[axis]) * (1.0f - 1e-6f) : 0.0f;
