@@ -32,6 +32,7 @@ namespace {
 
 const char* kBenchHelp =
     "usage: voxflow bench WORKSPACE [--sweep proc.prop=v1,v2,...] [--orbit N] [--frames N]\n"
+    "                     [--rounds N]\n"
     "                     [--set proc.prop=value ...] [--reference-rate R]\n"
     "                     [--reference-tolerance T] [--reference-max-rate M] [--no-reference]\n"
     "                     [--write-reference] [--baseline RAYCASTER] [--warm-up-once] [-o DIR]\n"
@@ -54,7 +55,11 @@ const char* kBenchHelp =
     "the speed-up (its median wall time over theirs) and the largest per-channel difference of\n"
     "their images over all views. --no-reference skips the reference renderer (minutes per view\n"
     "on large images); the error columns are then left empty. --warm-up-once warms up on the\n"
-    "first view of each configuration only (later views differ only in the camera).\n";
+    "first view of each configuration only (later views differ only in the camera).\n"
+    "\n"
+    "--rounds N runs all configurations N times over, in turn (default 1: each configuration's\n"
+    "frames one after another), so that a machine whose speed drifts slows every\n"
+    "configuration alike; the times are over all rounds, the errors from the first.\n";
 
 // Splits "a,b,[1,2],c" at commas outside brackets and braces.
 std::vector<std::string> splitValues(const std::string& s) {
@@ -141,7 +146,8 @@ class BenchSink : public Processor {
 struct Row {
   std::string raycaster, type, config;
   std::vector<std::string> assignments;  // one per sweep, in --sweep order
-  int views = 0, frames = 0;
+  int views = 0, frames = 0, rounds = 0;
+  std::size_t timedFrames = 0;  // frames timed over all views and rounds
   Stats wall, gpu;
   double rmse = 0, psnr = 0, maxAbs = 0, meanAbs = 0, failFraction = 0;
   double speedup = NAN;           // baseline median wall time / this one's
@@ -162,7 +168,7 @@ struct CachedReference {
 
 // What `voxflow bench` was asked to do.
 struct BenchSettings {
-  int orbit = 1, frames = 5;
+  int orbit = 1, frames = 5, rounds = 1;
   reference::ConvergenceOptions refOpt;
   bool withReference = true, writeReference = false, warmUpOnce = false;
   std::string baselineId;
@@ -174,7 +180,10 @@ BenchSettings parseBenchSettings(const Options& o) {
   BenchSettings b;
   b.orbit = static_cast<int>(parseFraction(o.value("--orbit", "1"), "--orbit"));
   b.frames = static_cast<int>(parseFraction(o.value("--frames", "5"), "--frames"));
-  if (b.orbit < 1 || b.frames < 1) throw usage("--orbit and --frames must be at least 1");
+  b.rounds = static_cast<int>(parseFraction(o.value("--rounds", "1"), "--rounds"));
+  if (b.orbit < 1 || b.frames < 1 || b.rounds < 1) {
+    throw usage("--orbit, --frames and --rounds must be at least 1");
+  }
   reference::ConvergenceOptions& refOpt = b.refOpt;
   refOpt.startRate = parseFraction(o.value("--reference-rate", "8"), "--reference-rate");
   refOpt.tolerance =
@@ -246,6 +255,8 @@ Row summarise(Processor* p, const Measurements& m, const BenchSettings& b, Proce
   r.assignments = config;
   r.views = b.orbit;
   r.frames = b.frames;
+  r.rounds = b.rounds;
+  r.timedFrames = at(m.wall, p).size();
   r.wall = stats(at(m.wall, p));
   r.gpu = stats(at(m.gpu, p));
   const auto errors = at(m.errors, p);
@@ -291,7 +302,7 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
          "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline,reference_rate,"
          "reference_error_estimate,reference_converged\n";
   json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
-       << "\"views\": " << orbit << ", \"frames\": " << frames
+       << "\"views\": " << orbit << ", \"frames\": " << frames << ", \"rounds\": " << b.rounds
        << ", \"reference_start_rate\": " << (withReference ? refOpt.startRate : 0.0)
        << ", \"reference_tolerance\": " << refOpt.tolerance
        << ", \"reference_max_rate\": " << refOpt.maxRate << ", \"baseline\": \""
@@ -315,7 +326,8 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
     for (std::size_t k = 0; k < r.assignments.size(); ++k) {
       json << (k ? ", " : "") << "\"" << jsonEscape(r.assignments[k]) << "\"";
     }
-    json << "], \"wall_ms\": {\"median\": " << r.wall.median << ", \"min\": " << r.wall.min
+    json << "], \"timed_frames\": " << r.timedFrames
+         << ", \"wall_ms\": {\"median\": " << r.wall.median << ", \"min\": " << r.wall.min
          << ", \"max\": " << r.wall.max << "}, \"gpu_ms\": {\"median\": " << r.gpu.median
          << ", \"min\": " << r.gpu.min << ", \"max\": " << r.gpu.max
          << "}, \"rmse\": " << jsonNumber(r.rmse)
@@ -479,7 +491,8 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   // a sweep's next volume can land on a freed one's).
   std::map<std::string, CachedReference> references;
   std::vector<Row> rows;
-  const std::size_t totalSteps = configs.size() * static_cast<std::size_t>(orbit);
+  const std::size_t totalSteps =
+      configs.size() * static_cast<std::size_t>(orbit) * static_cast<std::size_t>(b.rounds);
   std::size_t step = 0;
   auto progress = [&](const std::string& what) {
     if (o.quiet) return;
@@ -490,74 +503,96 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
         << totalSteps << " " << what << "          " << std::flush;
   };
 
-  for (const auto& config : configs) {
-    for (const std::string& a : config) applyPropertyAssignment(*net, a);
-    std::string configText;
-    for (const auto& a : config) configText += (configText.empty() ? "" : " ") + a;
-    Measurements m;
-    auto& wall = m.wall;
-    auto& gpu = m.gpu;
-    auto& errors = m.errors;
-    auto& usedReferences = m.usedReferences;
-    auto& maxVsBaseline = m.maxVsBaseline;
-    std::size_t& gpuBytes = m.gpuBytes;
-    gl::resetGpuBytesPeak();
-    for (int view = 0; view < orbit; ++view) {
-      const Camera cam = orbitCamera(baseCamera, view, orbit);
-      for (CameraProperty* c : cameras) c->set(cam);
-      progress(configText.empty() ? "render" : configText);
-      // Warm-up: uploads, shader compiles. After the first view only a camera moved, and the ray
-      // casters' own times do not include the entry/exit points that follow it.
-      if (view == 0 || !warmUpOnce) evaluator.evaluate(*ctx);
-      for (int f = 0; f < frames; ++f) {
-        for (Processor* p : casters) p->invalidate(InvalidationLevel::Output);
-        const EvaluationRecord rec = evaluator.evaluate(*ctx);
+  // One set of measurements per configuration, filled over the rounds.
+  std::vector<Measurements> measured(configs.size());
+  auto configTextOf = [](const std::vector<std::string>& config) {
+    std::string text;
+    for (const auto& a : config) text += (text.empty() ? "" : " ") + a;
+    return text;
+  };
+  for (int round = 0; round < b.rounds; ++round) {
+    for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+      const auto& config = configs[ci];
+      for (const std::string& a : config) applyPropertyAssignment(*net, a);
+      const std::string configText = configTextOf(config);
+      Measurements& m = measured[ci];
+      auto& wall = m.wall;
+      auto& gpu = m.gpu;
+      auto& errors = m.errors;
+      auto& usedReferences = m.usedReferences;
+      auto& maxVsBaseline = m.maxVsBaseline;
+      std::size_t& gpuBytes = m.gpuBytes;
+      gl::resetGpuBytesPeak();
+      for (int view = 0; view < orbit; ++view) {
+        const Camera cam = orbitCamera(baseCamera, view, orbit);
+        for (CameraProperty* c : cameras) c->set(cam);
+        progress((configText.empty() ? std::string("render") : configText) +
+                 (b.rounds > 1 ? " (round " + std::to_string(round + 1) + ")" : ""));
+        // Warm-up: uploads, shader compiles (again in each round: the other configurations ran in
+        // between). After the first view only a camera moved, and the ray casters' own times do
+        // not include the entry/exit points that follow it.
+        if (view == 0 || !warmUpOnce) evaluator.evaluate(*ctx);
+        for (int f = 0; f < frames; ++f) {
+          for (Processor* p : casters) p->invalidate(InvalidationLevel::Output);
+          const EvaluationRecord rec = evaluator.evaluate(*ctx);
+          for (Processor* p : casters) {
+            if (const ProcessorRecord* r = rec.find(p->identifier()); r && r->ran) {
+              wall[p].push_back(r->wallMs);
+              if (r->gpuMs >= 0) gpu[p].push_back(r->gpuMs);
+            }
+          }
+        }
+        gpuBytes = std::max(gpuBytes, gl::gpuBytesPeak());
+        // The images are the same in every round: compared once.
+        if (round > 0) {
+          ++step;
+          continue;
+        }
+        auto imageOf = [](Processor* p) {
+          auto* port = dynamic_cast<DataOutport<Image>*>(p->outport("image"));
+          if (!port || !port->data())
+            throw Error("ray caster '" + p->identifier() + "' has no image output");
+          return port->data();
+        };
         for (Processor* p : casters) {
-          if (const ProcessorRecord* r = rec.find(p->identifier()); r && r->ran) {
-            wall[p].push_back(r->wallMs);
-            if (r->gpuMs >= 0) gpu[p].push_back(r->gpuMs);
+          if (baseline) {
+            const double d = reference::compareImages(*imageOf(p), *imageOf(baseline)).maxAbs;
+            maxVsBaseline[p] = std::max(maxVsBaseline[p], d);
           }
-        }
-      }
-      gpuBytes = std::max(gpuBytes, gl::gpuBytesPeak());
-      auto imageOf = [](Processor* p) {
-        auto* port = dynamic_cast<DataOutport<Image>*>(p->outport("image"));
-        if (!port || !port->data())
-          throw Error("ray caster '" + p->identifier() + "' has no image output");
-        return port->data();
-      };
-      for (Processor* p : casters) {
-        if (baseline) {
-          const double d = reference::compareImages(*imageOf(p), *imageOf(baseline)).maxAbs;
-          maxVsBaseline[p] = std::max(maxVsBaseline[p], d);
-        }
-        if (!withReference) continue;
-        const RenderDescription scene = dynamic_cast<ReferenceComparable*>(p)->renderDescription();
-        const std::string key = reference::referenceKey(scene, refOpt);
-        auto it = references.find(key);
-        if (it == references.end()) {
-          reference::ConvergenceOptions co = refOpt;
-          co.onRate = [&](double rate) {
-            std::ostringstream what;
-            what << "reference at " << rate << " samples/voxel";
-            progress(what.str());
-          };
-          CachedReference c{reference::renderConvergedReference(scene, co), {}};
-          if (writeReference) {
-            const fs::path file =
-                dir / "reference" / ("reference_" + std::to_string(references.size()) + ".exr");
-            fs::create_directories(file.parent_path());
-            io::writeImage(*c.ref.image, file);
-            c.file = file.string();
+          if (!withReference) continue;
+          const RenderDescription scene =
+              dynamic_cast<ReferenceComparable*>(p)->renderDescription();
+          const std::string key = reference::referenceKey(scene, refOpt);
+          auto it = references.find(key);
+          if (it == references.end()) {
+            reference::ConvergenceOptions co = refOpt;
+            co.onRate = [&](double rate) {
+              std::ostringstream what;
+              what << "reference at " << rate << " samples/voxel";
+              progress(what.str());
+            };
+            CachedReference c{reference::renderConvergedReference(scene, co), {}};
+            if (writeReference) {
+              const fs::path file =
+                  dir / "reference" / ("reference_" + std::to_string(references.size()) + ".exr");
+              fs::create_directories(file.parent_path());
+              io::writeImage(*c.ref.image, file);
+              c.file = file.string();
+            }
+            it = references.emplace(key, std::move(c)).first;
           }
-          it = references.emplace(key, std::move(c)).first;
+          usedReferences[p].push_back(&it->second);
+          errors[p].push_back(reference::compareImages(*imageOf(p), *it->second.ref.image));
         }
-        usedReferences[p].push_back(&it->second);
-        errors[p].push_back(reference::compareImages(*imageOf(p), *it->second.ref.image));
+        ++step;
       }
-      ++step;
     }
-    for (Processor* p : casters) rows.push_back(summarise(p, m, b, baseline, config, configText));
+  }
+  for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+    for (Processor* p : casters) {
+      rows.push_back(
+          summarise(p, measured[ci], b, baseline, configs[ci], configTextOf(configs[ci])));
+    }
   }
   if (!o.quiet) err << "\n";
 

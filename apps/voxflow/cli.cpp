@@ -573,7 +573,7 @@ int run(const std::vector<std::string>& allArgs, std::ostream& out, std::ostream
     }
     if (cmd == "bench") {
       return cmdBench(parse(args, 1, kSet | kOutput | kBackend | kQuiet,
-                            {"--sweep", "--orbit", "--frames", "--reference-rate",
+                            {"--sweep", "--orbit", "--frames", "--rounds", "--reference-rate",
                              "--reference-tolerance", "--reference-max-rate", "--baseline"},
                             {"--no-reference", "--warm-up-once", "--write-reference"}),
                       out, err);

@@ -115,6 +115,43 @@ TEST(CliBench, WritesCsvJsonForEverySweepPointAndView) {
   EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--frames", "0"}).code, 2);
 }
 
+// --rounds runs the configurations in turn, round after round: every configuration's times come
+// from all rounds, its errors are those of a single round.
+TEST(CliBench, RoundsRunTheConfigurationsInTurn) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("never-written.png", 12));
+  auto run = [&](const std::string& rounds, const std::filesystem::path& out) {
+    return runCli({"bench", (dir / "w.vfw").string(), "--sweep", "raycaster.samplingRate=0.5,2",
+                   "--frames", "2", "--rounds", rounds, "--reference-rate", "2",
+                   "--reference-max-rate", "4", "-o", out.string()});
+  };
+  const auto three = run("3", dir / "three");
+  ASSERT_EQ(three.code, 0) << three.err << three.out;
+  const auto one = run("1", dir / "one");
+  ASSERT_EQ(one.code, 0) << one.err << one.out;
+  const YAML::Node a = YAML::LoadFile((dir / "three" / "bench.json").string());
+  const YAML::Node b = YAML::LoadFile((dir / "one" / "bench.json").string());
+  EXPECT_EQ(a["config"]["rounds"].as<int>(), 3);
+  ASSERT_EQ(a["results"].size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(a["results"][i]["timed_frames"].as<int>(), 6);
+    EXPECT_EQ(b["results"][i]["timed_frames"].as<int>(), 2);
+    EXPECT_EQ(a["results"][i]["rmse"].as<double>(), b["results"][i]["rmse"].as<double>());
+  }
+  // The progress line names each configuration and round: both configurations in round 1,
+  // then both in round 2.
+  const std::string& err = three.err;
+  const auto at = [&](const std::string& s) { return err.find(s); };
+  const std::size_t a1 = at("samplingRate=0.5 (round 1)"), b1 = at("samplingRate=2 (round 1)");
+  const std::size_t a2 = at("samplingRate=0.5 (round 2)"), b3 = at("samplingRate=2 (round 3)");
+  ASSERT_NE(a1, std::string::npos) << err;
+  ASSERT_NE(b3, std::string::npos) << err;
+  EXPECT_LT(a1, b1);
+  EXPECT_LT(b1, a2);
+  EXPECT_LT(a2, b3);
+  EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--rounds", "0"}).code, 2);
+}
+
 // The reference of every configuration of a sweep is the one a run of that configuration alone
 // computes: a reference cache keyed by anything less than the scene's content (a volume's
 // address, say, which the next configuration's volume can reuse) fails this.
