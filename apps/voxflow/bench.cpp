@@ -21,6 +21,7 @@
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/io/image_io.hpp"
+#include "voxflow/raycasting/raycaster_base.hpp"
 #include "voxflow/reference/converged_reference.hpp"
 #include "voxflow/reference/image_metrics.hpp"
 
@@ -56,6 +57,10 @@ const char* kBenchHelp =
     "their images over all views. --no-reference skips the reference renderer (minutes per view\n"
     "on large images); the error columns are then left empty. --warm-up-once warms up on the\n"
     "first view of each configuration only (later views differ only in the camera).\n"
+    "\n"
+    "Ray casters that count their samples (brute force, octree, BVH) render each view once\n"
+    "more, untimed, with their statistics on: samples per frame and per second of median wall\n"
+    "time go into every row (Msample/s in the table).\n"
     "\n"
     "--rounds N runs all configurations N times over, in turn (default 1: each configuration's\n"
     "frames one after another), so that a machine whose speed drifts slows every\n"
@@ -154,6 +159,9 @@ struct Row {
   double maxAbsVsBaseline = NAN;  // largest per-channel difference to the baseline's image
   double peakRssMiB = 0;
   std::size_t gpuBytes = 0;
+  // Samples its rays took per frame (mean over the views) and per second of median wall time;
+  // NaN for a ray caster that cannot count them.
+  double samplesPerFrame = NAN, samplesPerSecond = NAN;
   // The references of its views: the finest rate, the largest error estimate, all converged.
   double referenceRate = NAN, referenceError = NAN;
   bool referenceConverged = true;
@@ -238,6 +246,7 @@ struct Measurements {
   std::map<Processor*, std::vector<reference::ImageMetrics>> errors;
   std::map<Processor*, std::vector<const CachedReference*>> usedReferences;
   std::map<Processor*, double> maxVsBaseline;
+  std::map<Processor*, double> samples;  // samples taken, summed over the views
   std::size_t gpuBytes = 0;
 };
 
@@ -283,6 +292,10 @@ Row summarise(Processor* p, const Measurements& m, const BenchSettings& b, Proce
   }
   r.peakRssMiB = peakRssMiB();
   r.gpuBytes = m.gpuBytes;
+  if (const auto it = m.samples.find(p); it != m.samples.end()) {
+    r.samplesPerFrame = it->second / static_cast<double>(b.orbit);
+    r.samplesPerSecond = r.samplesPerFrame / (r.wall.median / 1000.0);
+  }
   return r;
 }
 
@@ -300,7 +313,7 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
   csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
          "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,mean_abs,fail_fraction_1_255,"
          "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline,reference_rate,"
-         "reference_error_estimate,reference_converged\n";
+         "reference_error_estimate,reference_converged,samples_per_frame,samples_per_second\n";
   json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
        << "\"views\": " << orbit << ", \"frames\": " << frames << ", \"rounds\": " << b.rounds
        << ", \"reference_start_rate\": " << (withReference ? refOpt.startRate : 0.0)
@@ -320,7 +333,8 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
         << csvNumber(r.failFraction) << "," << r.peakRssMiB << "," << r.gpuBytes << ","
         << csvNumber(r.speedup) << "," << csvNumber(r.maxAbsVsBaseline) << ","
         << csvNumber(r.referenceRate) << "," << csvNumber(r.referenceError) << ","
-        << (withReference ? (r.referenceConverged ? "yes" : "no") : "") << "\n";
+        << (withReference ? (r.referenceConverged ? "yes" : "no") : "") << ","
+        << csvNumber(r.samplesPerFrame) << "," << csvNumber(r.samplesPerSecond) << "\n";
     json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
          << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
     for (std::size_t k = 0; k < r.assignments.size(); ++k) {
@@ -341,6 +355,8 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
          << ", \"reference_error_estimate\": " << jsonNumber(r.referenceError)
          << ", \"reference_converged\": "
          << (withReference ? (r.referenceConverged ? "true" : "false") : "null")
+         << ", \"samples_per_frame\": " << jsonNumber(r.samplesPerFrame)
+         << ", \"samples_per_second\": " << jsonNumber(r.samplesPerSecond)
          << ", \"reference_images\": [";
     for (std::size_t k = 0; k < r.referenceImages.size(); ++k) {
       json << (k ? ", " : "") << "\"" << jsonEscape(r.referenceImages[k]) << "\"";
@@ -361,7 +377,8 @@ void printTable(std::ostream& out, const std::vector<Row>& rows, const BenchSett
   out << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
       << std::setw(10) << "wall ms" << std::setw(10) << "gpu ms" << std::setw(11) << "RMSE"
       << std::setw(9) << "PSNR" << std::setw(10) << "max/255" << std::setw(10) << "mean/255"
-      << std::setw(10) << "ref rate" << std::setw(12) << "ref err/255";
+      << std::setw(10) << "ref rate" << std::setw(12) << "ref err/255" << std::setw(11)
+      << "Msample/s";
   if (baseline) out << std::setw(10) << "speed-up" << std::setw(14) << "vs base /255";
   out << "\n";
   for (const Row& r : rows) {
@@ -371,7 +388,8 @@ void printTable(std::ostream& out, const std::vector<Row>& rows, const BenchSett
         << std::setprecision(6) << std::setw(11) << r.rmse << std::setprecision(1) << std::setw(9)
         << r.psnr << std::setw(10) << r.maxAbs * 255.0 << std::setprecision(3) << std::setw(10)
         << r.meanAbs * 255.0 << std::setprecision(0) << std::setw(10) << r.referenceRate
-        << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0
+        << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0 << std::setprecision(1)
+        << std::setw(11) << r.samplesPerSecond / 1e6
         << (withReference && !r.referenceConverged ? " (not converged)" : "");
     if (baseline) {
       out << std::setprecision(2) << std::setw(10) << r.speedup << std::setprecision(3)
@@ -458,6 +476,34 @@ BenchNetwork prepareBenchNetwork(Network& network, const BenchSettings& b) {
     }
   }
   return bn;
+}
+
+// Renders once more, untimed, with the counting ray casters' statistics on, and adds the
+// samples their rays took to `samples`; then renders again with them off, so that the next
+// timed frames find the shaders and resources they are timed with.
+void countSamples(const std::vector<Processor*>& casters, Evaluator& evaluator,
+                  EvaluationContext& ctx, std::map<Processor*, double>& samples) {
+  std::vector<std::pair<Processor*, SampleCounting*>> counting;
+  for (Processor* p : casters) {
+    if (auto* c = dynamic_cast<SampleCounting*>(p); c && !c->countingProperty().get()) {
+      counting.emplace_back(p, c);
+    }
+  }
+  if (counting.empty()) return;
+  for (auto& [p, c] : counting) c->countingProperty().set(true);
+  evaluator.evaluate(ctx);
+  for (auto& [p, c] : counting) {
+    double sum = 0.0;
+    if (const auto img = c->statisticsPort().data()) {
+      const auto& px = img->color();  // RGBA32F, four floats per pixel
+      for (std::size_t i = static_cast<std::size_t>(c->samplesChannel()); i < px.size(); i += 4) {
+        sum += static_cast<double>(px[i]);
+      }
+    }
+    samples[p] += sum;
+    c->countingProperty().set(false);
+  }
+  evaluator.evaluate(ctx);
 }
 
 }  // namespace
@@ -584,6 +630,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
           usedReferences[p].push_back(&it->second);
           errors[p].push_back(reference::compareImages(*imageOf(p), *it->second.ref.image));
         }
+        countSamples(casters, evaluator, *ctx, m.samples);
         ++step;
       }
     }

@@ -13,7 +13,7 @@ class BufferTexture;
 // Empty-space skipping with a clustered BVH (thesis chapter 6): the active bricks of the ESS
 // info are clustered into disjoint boxes, a binned-SAH BVH is built over them, and each ray
 // marches only inside the boxes it crosses, front to back, sampling through the brick pool.
-class BvhRaycaster : public RaycasterBase {
+class BvhRaycaster : public RaycasterBase, public SampleCounting {
  public:
   BvhRaycaster();
   static const ProcessorInfo& processorInfo();
@@ -37,6 +37,10 @@ class BvhRaycaster : public RaycasterBase {
   IntProperty queueEntries;
   IntProperty maxLeafBoxes;
   BoolProperty traversalStatistics;
+
+  BoolProperty& countingProperty() override { return traversalStatistics; }
+  DataOutport<Image>& statisticsPort() override { return statistics; }
+  int samplesChannel() const override { return 2; }
 
   // Of the last rebuild (a new brick info or clustering setting).
   struct Statistics {

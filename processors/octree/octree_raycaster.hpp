@@ -15,7 +15,7 @@ class Buffer;
 // octree front to back, skips inactive nodes whole and marches active leaves with the global
 // sample phase, so its samples are the brute-force ray caster's minus those that cannot
 // contribute.
-class OctreeRaycaster : public RaycasterBase {
+class OctreeRaycaster : public RaycasterBase, public SampleCounting {
  public:
   OctreeRaycaster();
   static const ProcessorInfo& processorInfo();
@@ -32,6 +32,10 @@ class OctreeRaycaster : public RaycasterBase {
       "active leaves marched, A = 1 (RGBA32F; export as EXR to keep the counts)."};
 
   BoolProperty traversalStatistics;
+
+  BoolProperty& countingProperty() override { return traversalStatistics; }
+  DataOutport<Image>& statisticsPort() override { return statistics; }
+  int samplesChannel() const override { return 1; }
 
   // Of the last process(): octree levels and nodes, and the bytes of its flags on the GPU.
   int octreeLevels() const { return layout_.levels(); }

@@ -32,7 +32,7 @@ class EntryExitPoints : public Processor {
 
  private:
   std::shared_ptr<gl::Texture> depthTexture_;  // geometryDepth on the GPU
-  std::uint64_t depthContext_ = 0;  // the context's identity
+  std::uint64_t depthContext_ = 0;             // the context's identity
   gl::EntryExitCache cache_;  // a new frame with the same box republishes the last images
 };
 

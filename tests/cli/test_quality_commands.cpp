@@ -107,7 +107,13 @@ TEST(CliBench, WritesCsvJsonForEverySweepPointAndView) {
   EXPECT_GT(first["wall_ms"]["median"].as<double>(), 0.0);
   EXPECT_GT(first["rmse"].as<double>(), 0.0);
   EXPECT_GT(first["gpu_bytes"].as<double>(), 0.0);
+  EXPECT_GT(first["samples_per_second"].as<double>(), 0.0);
   EXPECT_EQ(json["config"]["views"].as<int>(), 2);
+  // Four times the sampling rate: about four times the samples (early termination aside).
+  const double coarse = json["results"][0]["samples_per_frame"].as<double>();
+  const double fine = json["results"][2]["samples_per_frame"].as<double>();
+  EXPECT_GT(fine, 2.5 * coarse);
+  EXPECT_LT(fine, 4.5 * coarse);
   // Finer sampling is closer to the reference.
   EXPECT_LT(json["results"][2]["rmse"].as<double>(), json["results"][0]["rmse"].as<double>());
   EXPECT_FALSE(std::filesystem::exists(dir / "never-written.png"));  // exports are not run

@@ -108,13 +108,26 @@ TEST_P(OctreeRaycasterTest, TraversalStatisticsCountTheWorkSkipped) {
     for (std::size_t i = 1; i < px.size(); i += 4) sum += px[i];
     return sum;
   };
-  // Everything visible: every brick active, so the octree takes brute force's samples.
+  // Brute force counts its samples too (voxflow bench's samples per second).
+  auto& bruteStats = rig.add<KeepImage>("bruteStats");
+  rig.net.connect("brute.statistics", "bruteStats.image");
+  rig.brute->traversalStatistics.set(true);
+  // Everything visible: every brick active, so the octree takes brute force's samples, ray by
+  // ray.
   rig.brute->transferFunction.set(
       TransferFunction({{0.0, {1, 1, 1, 0.001}}, {1.0, {1, 1, 1, 0.001}}}));
   rig.brute->ertThreshold.set(1.0);
   EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);
   const double all = samplesTaken();
   EXPECT_GT(all, 0.0);
+  {
+    const auto& octree = stats.image->color();
+    const auto& brute = bruteStats.image->color();
+    ASSERT_EQ(octree.size(), brute.size());
+    for (std::size_t i = 0; i < brute.size(); i += 4) {
+      ASSERT_EQ(brute[i], octree[i + 1]) << "pixel " << i / 4;
+    }
+  }
   // Pixels whose ray misses the volume visit nothing.
   const auto& corner = stats.image->color();
   EXPECT_EQ(corner[0], 0.0f);
@@ -125,6 +138,13 @@ TEST_P(OctreeRaycasterTest, TraversalStatisticsCountTheWorkSkipped) {
   const double sparse = samplesTaken();
   EXPECT_LT(sparse, 0.5 * all);
   EXPECT_GT(sparse, 0.0);
+  {
+    const auto& octree = stats.image->color();
+    const auto& brute = bruteStats.image->color();
+    for (std::size_t i = 0; i < brute.size(); i += 4) {
+      ASSERT_GE(brute[i], octree[i + 1]) << "pixel " << i / 4;  // skipping only ever drops samples
+    }
+  }
   // Nothing visible: no samples at all, and the background.
   rig.brute->transferFunction.set(TransferFunction({{0.0, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0}}}));
   EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0);

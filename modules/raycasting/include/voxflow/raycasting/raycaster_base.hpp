@@ -33,6 +33,19 @@ enum class VolumeSampling { Dense, Pool };
 enum class VolumeFilter { Linear, Nearest };
 enum class VolumePrecision { Full, Hardware };
 
+// A ray caster that can count the samples its rays take: with its counting property on it writes
+// a statistics image (RGBA32F) with the samples of each ray in one channel. `voxflow bench`
+// renders once more with it on (untimed) to report samples per second.
+class SampleCounting {
+ public:
+  virtual BoolProperty& countingProperty() = 0;
+  virtual DataOutport<Image>& statisticsPort() = 0;
+  virtual int samplesChannel() const = 0;  // 0 to 3: R, G, B, A
+
+ protected:
+  ~SampleCounting() = default;
+};
+
 class RaycasterBase : public Processor, public ReferenceComparable {
  public:
   RenderDescription renderDescription() const override;
