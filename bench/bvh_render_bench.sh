@@ -6,14 +6,15 @@
 # bricks (same value range with opacity > 0) but give much and little early ray termination.
 # Images are compared with brute force's (max |caster - brute|).
 #   bench/bvh_render_bench.sh            # results in out/bench/bvh_render/{opaque,faint}/
-# Environment: VIEWS (default 6), BRICKS (default 8,16), SAMPLING (default dense,pool), GL,
-# BVH_OUT (default out/bench/bvh_render).
+# Environment: VIEWS (default 6), BRICKS (default 8,16), SAMPLING (default dense,pool),
+# TRAVERSAL (the BVH's, default frontier,restart), GL, BVH_OUT (default out/bench/bvh_render).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VOXFLOW=${VOXFLOW:-build/release/apps/voxflow/voxflow}
 VIEWS=${VIEWS:-6}
 BRICKS=${BRICKS:-8,16}
 SAMPLING=${SAMPLING:-dense,pool}
+TRAVERSAL=${TRAVERSAL:-frontier,restart}
 GL=${GL:-auto}
 OUT_DIR=${BVH_OUT:-out/bench/bvh_render}
 # Opacity from 0.2 up in both; "opaque" saturates within a few samples, "faint" never does.
@@ -26,7 +27,7 @@ for tf in opaque faint; do
   echo "== transfer function: $tf -> $out"
   "$VOXFLOW" bench bench/workspaces/bvh_vs_octree.vfw --gl "$GL" \
     --set "brute.transferFunction=$value" \
-    --sweep brute.volumeSampling=$SAMPLING --sweep bvh.clustering=runs,off \
+    --sweep brute.volumeSampling=$SAMPLING --sweep bvh.clustering=runs,off --sweep bvh.traversal=$TRAVERSAL \
     --sweep ess.brickSize=$BRICKS --orbit "$VIEWS" --frames 1 --warm-up-once \
     --baseline brute --no-reference -o "$out"
 done

@@ -80,11 +80,13 @@ fi
 # 3. Sizes: the GPU's, or small ones that show the script works on llvmpipe.
 if [[ "$MODE" == gpu ]]; then
   LF_QUILTS="1024 2048"; LF_VIEWS="8x6 16x16 32x32"; LF_BRICKS=16,32,64
-  BVH_VIEWS=6; BVH_BRICKS=8,16; BVH_SAMPLING=dense,pool; PEER_SIZE=512; PEER_FRAMES=5
+  BVH_VIEWS=6; BVH_BRICKS=8,16; BVH_SAMPLING=dense,pool; BVH_TRAVERSAL=frontier,restart
+  PEER_SIZE=512; PEER_FRAMES=5
   PEER_ROUNDS=3
 else
   LF_QUILTS="256"; LF_VIEWS="4x4"; LF_BRICKS=32
-  BVH_VIEWS=1; BVH_BRICKS=16; BVH_SAMPLING=dense; PEER_SIZE=128; PEER_FRAMES=1; PEER_ROUNDS=1
+  BVH_VIEWS=1; BVH_BRICKS=16; BVH_SAMPLING=dense; BVH_TRAVERSAL=frontier
+  PEER_SIZE=128; PEER_FRAMES=1; PEER_ROUNDS=1
 fi
 
 # 4. Correctness on this GL first: the stiff suite and the regression renders.
@@ -107,6 +109,7 @@ stage regress "$VOXFLOW" regress --gl "$GL" -o "$OUT/regress"
 stage lightfield env GL="$GL" VIEWS="$LF_VIEWS" BRICKS="$LF_BRICKS" SHADING="false true" \
   LIGHTFIELD_OUT="$OUT/lightfield" bench/lightfield_bench.sh $LF_QUILTS
 stage bvh_render env GL="$GL" VIEWS="$BVH_VIEWS" BRICKS="$BVH_BRICKS" SAMPLING="$BVH_SAMPLING" \
+  TRAVERSAL="$BVH_TRAVERSAL" \
   BVH_OUT="$OUT/bvh_render" bench/bvh_render_bench.sh
 if [[ -x build/peers-venv/bin/python ]]; then
   stage peers build/peers-venv/bin/python bench/peers/peer_bench.py --voxflow "$VOXFLOW" \
