@@ -186,18 +186,7 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
   boxes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_BOXES);
   nodeTexels_->bind(gl::binding::TEX_BVH_NODES);
 
-  std::shared_ptr<gl::Texture> statsTex;
-  if (counting) {
-    statsTex =
-        std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(d.size, 1), GL_NEAREST);
-    statsTex->bindImage(gl::binding::IMG_STATISTICS, GL_WRITE_ONLY);
-  }
-  finishDispatch(d);
-  if (counting) {
-    statistics.setData(gl::imageFromTexture(statsTex, PixelFormat::RGBA32F));
-  } else {
-    statistics.clear();
-  }
+  finishDispatch(d, counting, statistics);
 }
 
 }  // namespace voxflow

@@ -84,18 +84,7 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
                                      static_cast<double>(info->stats->brickSize)));
   nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_OCTREE_NODES);
 
-  std::shared_ptr<gl::Texture> statsTex;
-  if (stats) {
-    statsTex =
-        std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(d.size, 1), GL_NEAREST);
-    statsTex->bindImage(gl::binding::IMG_STATISTICS, GL_WRITE_ONLY);
-  }
-  finishDispatch(d);
-  if (stats) {
-    statistics.setData(gl::imageFromTexture(statsTex, PixelFormat::RGBA32F));
-  } else {
-    statistics.clear();
-  }
+  finishDispatch(d, stats, statistics);
 }
 
 }  // namespace voxflow

@@ -1,9 +1,5 @@
 #include "raycasting/volume_raycaster.hpp"
 
-#include "voxflow/gl/bindings.hpp"
-#include "voxflow/gl/image_texture.hpp"
-#include "voxflow/gl/objects.hpp"
-
 namespace voxflow {
 
 const ProcessorInfo& VolumeRaycaster::processorInfo() {
@@ -38,18 +34,7 @@ void VolumeRaycaster::process(EvaluationContext& ctx) {
   gl::ShaderDefines defines;
   if (counting) defines["TRAVERSAL_STATISTICS"] = "1";
   Dispatch d = prepareDispatch(ctx, "volume_raycaster.comp", defines, brickInfo.data());
-  std::shared_ptr<gl::Texture> statsTex;
-  if (counting) {
-    statsTex =
-        std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(d.size, 1), GL_NEAREST);
-    statsTex->bindImage(gl::binding::IMG_STATISTICS, GL_WRITE_ONLY);
-  }
-  finishDispatch(d);
-  if (counting) {
-    statistics.setData(gl::imageFromTexture(statsTex, PixelFormat::RGBA32F));
-  } else {
-    statistics.clear();
-  }
+  finishDispatch(d, counting, statistics);
 }
 
 }  // namespace voxflow

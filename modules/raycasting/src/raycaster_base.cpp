@@ -534,6 +534,22 @@ void RaycasterBase::finishDispatch(const Dispatch& d) {
   publishOutput(d);
 }
 
+void RaycasterBase::finishDispatch(const Dispatch& d, bool counting,
+                                   DataOutport<Image>& statistics) {
+  std::shared_ptr<gl::Texture> tex;
+  if (counting) {
+    tex =
+        std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(d.size, 1), GL_NEAREST);
+    tex->bindImage(gl::binding::IMG_STATISTICS, GL_WRITE_ONLY);
+  }
+  finishDispatch(d);
+  if (counting) {
+    statistics.setData(gl::imageFromTexture(tex, PixelFormat::RGBA32F));
+  } else {
+    statistics.clear();
+  }
+}
+
 void RaycasterBase::publishOutput(const Dispatch& d) {
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);

@@ -121,6 +121,10 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   virtual double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const;
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
   void finishDispatch(const Dispatch& d);
+  // finishDispatch for a ray caster with a counting shader variant: with `counting`, an RGBA32F
+  // image the size of d's is bound to IMG_STATISTICS for the shader and published on
+  // `statistics` afterwards; without, `statistics` is cleared.
+  void finishDispatch(const Dispatch& d, bool counting, DataOutport<Image>& statistics);
   // Publishes d.output on `image` (for ray casters that fill it their own way).
   void publishOutput(const Dispatch& d);
 
