@@ -81,6 +81,7 @@ bench: build-app $(BENCH_VENV)/.ready
 PEERS_VENV := build/peers-venv
 bench-peers: build-app $(PEERS_VENV)/.ready
 	$(PEERS_VENV)/bin/python bench/peers/peer_bench.py --voxflow $(VOXFLOW) --out out/bench/peers
+	$(PEERS_VENV)/bin/python bench/peers/stage_breakdown.py --voxflow $(VOXFLOW) --out out/bench/peers
 
 # Error against run time for voxflow and VTK at 0.5 to 4 samples per voxel, against the
 # converged CPU reference (bench/peers/README.md).

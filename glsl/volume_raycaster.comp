@@ -7,6 +7,11 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 #ifdef TRAVERSAL_STATISTICS
 layout(binding = IMG_STATISTICS, rgba32f) uniform writeonly image2D statisticsImage;
+// The channel of the samples: R for VolumeRaycaster, the ESS caster's own channel when one
+// renders through this shader (RaycasterBase::marchIfDense).
+#ifndef SAMPLES_CHANNEL
+#define SAMPLES_CHANNEL 0
+#endif
 #endif
 
 void main() {
@@ -26,7 +31,9 @@ void main() {
 #endif
   }
 #ifdef TRAVERSAL_STATISTICS
-  imageStore(statisticsImage, px, vec4(float(samplesTaken), 0.0, 0.0, 1.0));
+  vec4 counts = vec4(0.0, 0.0, 0.0, 1.0);
+  counts[SAMPLES_CHANNEL] = float(samplesTaken);
+  imageStore(statisticsImage, px, counts);
 #endif
   storePixel(px, st.acc);
 }

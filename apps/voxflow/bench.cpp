@@ -36,7 +36,8 @@ const char* kBenchHelp =
     "                     [--rounds N]\n"
     "                     [--set proc.prop=value ...] [--reference-rate R]\n"
     "                     [--reference-tolerance T] [--reference-max-rate M] [--no-reference]\n"
-    "                     [--write-reference] [--baseline RAYCASTER] [--warm-up-once] [-o DIR]\n"
+    "                     [--write-reference] [--baseline RAYCASTER] [--warm-up-once] [--peak]\n"
+    "                     [-o DIR]\n"
     "                     [--gl auto|egl|osmesa] [-q]\n"
     "\n"
     "For every configuration (the product of all --sweep lists) and every camera of an orbit\n"
@@ -61,6 +62,14 @@ const char* kBenchHelp =
     "Ray casters that count their samples (brute force, octree, BVH) render each view once\n"
     "more, untimed, with their statistics on: samples per frame and per second of median wall\n"
     "time go into every row (Msample/s in the table).\n"
+    "\n"
+    "--peak measures, once per configuration, each ray caster's sampling loop alone\n"
+    "(glsl/sampling_loop.comp: its shader variant's sample work on rays along the volume's z axis\n"
+    "that all take the same number of samples, with no entry/exit points, traversal or early\n"
+    "termination): samples per second fetching only, fetching and classifying, and whole\n"
+    "samples (the peak), the same loop in C++ with SIMD on every CPU thread where it covers the\n"
+    "variant (point-sampled, unshaded), and each caster's share of its peak "
+    "(docs/performance.md).\n"
     "\n"
     "--rounds N runs all configurations N times over, in turn (default 1: each configuration's\n"
     "frames one after another), so that a machine whose speed drifts slows every\n"
@@ -162,6 +171,10 @@ struct Row {
   // Samples its rays took per frame (mean over the views) and per second of median wall time;
   // NaN for a ray caster that cannot count them.
   double samplesPerFrame = NAN, samplesPerSecond = NAN;
+  // With --peak: its sampling loop's rates (samples per second) at each stage, the C++ loop's,
+  // and its own rate's share of the whole-sample loop's.
+  double loopFetch = NAN, loopClassify = NAN, loopPeak = NAN, cpuLoop = NAN, peakShare = NAN;
+  std::string cpuLoopIsa;
   // The references of its views: the finest rate, the largest error estimate, all converged.
   double referenceRate = NAN, referenceError = NAN;
   bool referenceConverged = true;
@@ -178,7 +191,7 @@ struct CachedReference {
 struct BenchSettings {
   int orbit = 1, frames = 5, rounds = 1;
   reference::ConvergenceOptions refOpt;
-  bool withReference = true, writeReference = false, warmUpOnce = false;
+  bool withReference = true, writeReference = false, warmUpOnce = false, peak = false;
   std::string baselineId;
   std::vector<Sweep> sweeps;
   fs::path workspace, dir;
@@ -210,6 +223,7 @@ BenchSettings parseBenchSettings(const Options& o) {
     throw usage("--write-reference and --no-reference exclude each other");
   }
   b.warmUpOnce = o.flag("--warm-up-once");
+  b.peak = o.flag("--peak");
   b.baselineId = o.value("--baseline", "");
   if (auto it = o.values.find("--sweep"); it != o.values.end()) {
     for (const std::string& s : it->second) {
@@ -240,8 +254,15 @@ std::vector<std::vector<std::string>> configurations(const std::vector<Sweep>& s
   return configs;
 }
 
+// A ray caster's sampling loop alone (--peak), samples per second.
+struct LoopRates {
+  double fetch = NAN, classify = NAN, sample = NAN, cpu = NAN;
+  std::string cpuIsa;
+};
+
 // What one configuration measured, per ray caster.
 struct Measurements {
+  std::map<Processor*, LoopRates> loops;
   std::map<Processor*, std::vector<double>> wall, gpu;
   std::map<Processor*, std::vector<reference::ImageMetrics>> errors;
   std::map<Processor*, std::vector<const CachedReference*>> usedReferences;
@@ -296,6 +317,14 @@ Row summarise(Processor* p, const Measurements& m, const BenchSettings& b, Proce
     r.samplesPerFrame = it->second / static_cast<double>(b.orbit);
     r.samplesPerSecond = r.samplesPerFrame / (r.wall.median / 1000.0);
   }
+  if (const auto it = m.loops.find(p); it != m.loops.end()) {
+    r.loopFetch = it->second.fetch;
+    r.loopClassify = it->second.classify;
+    r.loopPeak = it->second.sample;
+    r.cpuLoop = it->second.cpu;
+    r.cpuLoopIsa = it->second.cpuIsa;
+    r.peakShare = r.samplesPerSecond / r.loopPeak;
+  }
   return r;
 }
 
@@ -313,14 +342,16 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
   csv << "raycaster,type,config,views,frames,wall_median_ms,wall_min_ms,wall_max_ms,"
          "gpu_median_ms,gpu_min_ms,gpu_max_ms,rmse,psnr_db,max_abs,mean_abs,fail_fraction_1_255,"
          "peak_rss_mib,gpu_bytes,speedup_vs_baseline,max_abs_vs_baseline,reference_rate,"
-         "reference_error_estimate,reference_converged,samples_per_frame,samples_per_second\n";
+         "reference_error_estimate,reference_converged,samples_per_frame,samples_per_second,"
+         "loop_fetch_samples_per_second,loop_classify_samples_per_second,"
+         "loop_peak_samples_per_second,cpu_loop_samples_per_second,share_of_peak\n";
   json << "{\n  \"workspace\": \"" << jsonEscape(workspace.string()) << "\",\n  \"config\": {"
        << "\"views\": " << orbit << ", \"frames\": " << frames << ", \"rounds\": " << b.rounds
        << ", \"reference_start_rate\": " << (withReference ? refOpt.startRate : 0.0)
        << ", \"reference_tolerance\": " << refOpt.tolerance
        << ", \"reference_max_rate\": " << refOpt.maxRate << ", \"baseline\": \""
-       << jsonEscape(baselineId) << "\", \"gl\": \"" << jsonEscape(glDescription)
-       << "\", \"sets\": [";
+       << jsonEscape(baselineId) << "\", \"peak\": " << (b.peak ? "true" : "false")
+       << ", \"gl\": \"" << jsonEscape(glDescription) << "\", \"sets\": [";
   for (std::size_t i = 0; i < o.sets.size(); ++i)
     json << (i ? ", " : "") << "\"" << jsonEscape(o.sets[i]) << "\"";
   json << "]},\n  \"results\": [\n";
@@ -334,7 +365,10 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
         << csvNumber(r.speedup) << "," << csvNumber(r.maxAbsVsBaseline) << ","
         << csvNumber(r.referenceRate) << "," << csvNumber(r.referenceError) << ","
         << (withReference ? (r.referenceConverged ? "yes" : "no") : "") << ","
-        << csvNumber(r.samplesPerFrame) << "," << csvNumber(r.samplesPerSecond) << "\n";
+        << csvNumber(r.samplesPerFrame) << "," << csvNumber(r.samplesPerSecond) << ","
+        << csvNumber(r.loopFetch) << "," << csvNumber(r.loopClassify) << ","
+        << csvNumber(r.loopPeak) << "," << csvNumber(r.cpuLoop) << "," << csvNumber(r.peakShare)
+        << "\n";
     json << "    {\"raycaster\": \"" << r.raycaster << "\", \"type\": \"" << r.type
          << "\", \"config\": \"" << jsonEscape(r.config) << "\", \"assignments\": [";
     for (std::size_t k = 0; k < r.assignments.size(); ++k) {
@@ -357,7 +391,12 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
          << (withReference ? (r.referenceConverged ? "true" : "false") : "null")
          << ", \"samples_per_frame\": " << jsonNumber(r.samplesPerFrame)
          << ", \"samples_per_second\": " << jsonNumber(r.samplesPerSecond)
-         << ", \"reference_images\": [";
+         << ", \"loop_fetch_samples_per_second\": " << jsonNumber(r.loopFetch)
+         << ", \"loop_classify_samples_per_second\": " << jsonNumber(r.loopClassify)
+         << ", \"loop_peak_samples_per_second\": " << jsonNumber(r.loopPeak)
+         << ", \"cpu_loop_samples_per_second\": " << jsonNumber(r.cpuLoop)
+         << ", \"cpu_loop_instruction_set\": \"" << jsonEscape(r.cpuLoopIsa) << "\""
+         << ", \"share_of_peak\": " << jsonNumber(r.peakShare) << ", \"reference_images\": [";
     for (std::size_t k = 0; k < r.referenceImages.size(); ++k) {
       json << (k ? ", " : "") << "\"" << jsonEscape(r.referenceImages[k]) << "\"";
     }
@@ -379,6 +418,7 @@ void printTable(std::ostream& out, const std::vector<Row>& rows, const BenchSett
       << std::setw(9) << "PSNR" << std::setw(10) << "max/255" << std::setw(10) << "mean/255"
       << std::setw(10) << "ref rate" << std::setw(12) << "ref err/255" << std::setw(11)
       << "Msample/s";
+  if (b.peak) out << std::setw(8) << "% peak";
   if (baseline) out << std::setw(10) << "speed-up" << std::setw(14) << "vs base /255";
   out << "\n";
   for (const Row& r : rows) {
@@ -391,11 +431,26 @@ void printTable(std::ostream& out, const std::vector<Row>& rows, const BenchSett
         << std::setprecision(3) << std::setw(12) << r.referenceError * 255.0 << std::setprecision(1)
         << std::setw(11) << r.samplesPerSecond / 1e6
         << (withReference && !r.referenceConverged ? " (not converged)" : "");
+    if (b.peak) out << std::setprecision(0) << std::setw(8) << 100.0 * r.peakShare;
     if (baseline) {
       out << std::setprecision(2) << std::setw(10) << r.speedup << std::setprecision(3)
           << std::setw(14) << r.maxAbsVsBaseline * 255.0;
     }
     out << "\n";
+  }
+  if (b.peak) {
+    out << "\nsampling loop alone (Msample/s; docs/performance.md):\n"
+        << std::left << std::setw(14) << "raycaster" << std::setw(34) << "config" << std::right
+        << std::setw(10) << "fetch" << std::setw(10) << "+classify" << std::setw(10) << "sample"
+        << std::setw(10) << "C++ SIMD"
+        << "\n";
+    for (const Row& r : rows) {
+      out << std::left << std::setw(14) << r.raycaster << std::setw(34)
+          << (r.config.empty() ? "(as shipped)" : r.config) << std::right << std::fixed
+          << std::setprecision(1) << std::setw(10) << r.loopFetch / 1e6 << std::setw(10)
+          << r.loopClassify / 1e6 << std::setw(10) << r.loopPeak / 1e6 << std::setw(10)
+          << r.cpuLoop / 1e6 << (r.cpuLoopIsa.empty() ? "" : "  (" + r.cpuLoopIsa + ")") << "\n";
+    }
   }
   bool allConverged = true;
   for (const Row& r : rows) allConverged = allConverged && r.referenceConverged;
@@ -504,6 +559,24 @@ void countSamples(const std::vector<Processor*>& casters, Evaluator& evaluator,
     c->countingProperty().set(false);
   }
   evaluator.evaluate(ctx);
+}
+
+// --peak: each ray caster's sampling loop alone, at each stage, and in C++ where it covers the
+// variant; on the inputs of the render just done.
+void measureLoops(const std::vector<Processor*>& casters, EvaluationContext& ctx,
+                  std::map<Processor*, LoopRates>& loops) {
+  using Stage = RaycasterBase::LoopStage;
+  for (Processor* p : casters) {
+    auto* c = dynamic_cast<RaycasterBase*>(p);
+    if (!c) continue;
+    LoopRates& l = loops[p];
+    l.fetch = c->measureSamplingLoop(ctx, Stage::Fetch).samplesPerSecond();
+    l.classify = c->measureSamplingLoop(ctx, Stage::Classify).samplesPerSecond();
+    l.sample = c->measureSamplingLoop(ctx, Stage::Sample).samplesPerSecond();
+    if (c->cpuLoopCovers()) {
+      l.cpu = c->measureCpuSamplingLoop(3, nullptr, &l.cpuIsa).samplesPerSecond();
+    }
+  }
 }
 
 }  // namespace
@@ -631,6 +704,10 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
           errors[p].push_back(reference::compareImages(*imageOf(p), *it->second.ref.image));
         }
         countSamples(casters, evaluator, *ctx, m.samples);
+        if (b.peak && view == 0) {
+          progress("sampling loop");
+          measureLoops(casters, *ctx, m.loops);
+        }
         ++step;
       }
     }

@@ -575,7 +575,7 @@ int run(const std::vector<std::string>& allArgs, std::ostream& out, std::ostream
       return cmdBench(parse(args, 1, kSet | kOutput | kBackend | kQuiet,
                             {"--sweep", "--orbit", "--frames", "--rounds", "--reference-rate",
                              "--reference-tolerance", "--reference-max-rate", "--baseline"},
-                            {"--no-reference", "--warm-up-once", "--write-reference"}),
+                            {"--no-reference", "--warm-up-once", "--write-reference", "--peak"}),
                       out, err);
     }
     if (cmd == "regress") {

@@ -294,6 +294,23 @@ def voxflow_frames(voxflow, workspace, frames, out_dir, brick_sizes):
     return out
 
 
+def voxflow_peak(voxflow, workspace, out_dir, brick_sizes):
+    """Per (caster, ESS brick size): samples per second, the sampling loop alone (GL, by stage)
+    and the same loop in C++ with SIMD, from one `voxflow bench --peak` run (docs/performance.md).
+    Run apart from the timed rounds: the loops keep both threads busy."""
+    subprocess.run([voxflow, "bench", str(workspace), "--frames", "3", "--no-reference", "--peak",
+                    "--sweep", "ess.brickSize=" + ",".join(str(b) for b in brick_sizes),
+                    "-q", "-o", str(out_dir)], check=True, stdout=subprocess.DEVNULL)
+    out = {}
+    for r in json.loads((out_dir / "bench.json").read_text())["results"]:
+        brick = int(r["config"].split("=")[1]) if "=" in r["config"] else brick_sizes[0]
+        out[(r["raycaster"], brick)] = {k: r.get(k) for k in (
+            "samples_per_second", "loop_fetch_samples_per_second",
+            "loop_classify_samples_per_second", "loop_peak_samples_per_second",
+            "cpu_loop_samples_per_second", "share_of_peak")}
+    return out
+
+
 def rgb_of(image):
     """An 8-bit vtkImageData's RGB as floats in [0,1], top row first."""
     w, h, _ = image.GetDimensions()
@@ -387,6 +404,7 @@ def main():
             b = min(candidates, key=lambda k: statistics.median(candidates[k]))
             best_brick[ident] = None if ident == "brute" else b
             times[ident] = candidates[b]
+        peak = voxflow_peak(args.voxflow, ws, work / f"{name}_peak", args.brick_sizes)
         # Images: voxflow's exports, VTK's read back.
         (work / f"{name}_images").mkdir(exist_ok=True)
         subprocess.run([args.voxflow, "run", str(ws), "-q", "-o", str(work / f"{name}_images")],
@@ -403,7 +421,9 @@ def main():
                              min_ms=min(t), max_ms=max(t),
                              speedup_vs_fastest_vtk=fastest_vtk / median,
                              vs_voxflow_brute=differences(imgs[ident], imgs["brute"]),
-                             vs_vtk_gpu=differences(imgs[ident], imgs["vtk_gpu"])))
+                             vs_vtk_gpu=differences(imgs[ident], imgs["vtk_gpu"]),
+                             **peak.get((ident, best_brick.get(ident) or args.brick_sizes[0]),
+                                        {})))
         del vtk_renderers
 
     (out / "peers.json").write_text(json.dumps(dict(
@@ -414,20 +434,38 @@ def main():
     with open(out / "peers.csv", "w") as f:
         f.write("volume,renderer,ess_brick_size,median_ms,min_ms,max_ms,speedup_vs_fastest_vtk,"
                 "mean_abs_vs_brute_255,max_abs_vs_brute_255,mean_abs_vs_vtk_gpu_255,"
-                "max_abs_vs_vtk_gpu_255\n")
+                "max_abs_vs_vtk_gpu_255,samples_per_second,loop_peak_samples_per_second,"
+                "cpu_loop_samples_per_second,share_of_peak\n")
         for r in rows:
             f.write(f"{r['volume']},{r['renderer']},{r['ess_brick_size'] or ''},"
                     f"{r['median_ms']:.2f},{r['min_ms']:.2f},"
                     f"{r['max_ms']:.2f},{r['speedup_vs_fastest_vtk']:.3f},"
                     f"{r['vs_voxflow_brute']['mean_abs_255']:.3f},"
                     f"{r['vs_voxflow_brute']['max_abs_255']:.1f},"
-                    f"{r['vs_vtk_gpu']['mean_abs_255']:.3f},{r['vs_vtk_gpu']['max_abs_255']:.1f}\n")
+                    f"{r['vs_vtk_gpu']['mean_abs_255']:.3f},{r['vs_vtk_gpu']['max_abs_255']:.1f},"
+                    + ",".join("" if r.get(k) is None else f"{r[k]:.6g}" for k in (
+                        "samples_per_second", "loop_peak_samples_per_second",
+                        "cpu_loop_samples_per_second", "share_of_peak")) + "\n")
     print(f"{'volume':<14}{'renderer':<18}{'median ms':>10}{'vs fastest VTK':>16}"
-          f"{'mean|d| brute':>15}{'mean|d| vtk_gpu':>17}")
+          f"{'mean|d| brute':>15}{'mean|d| vtk_gpu':>17}{'Msample/s':>11}{'% peak':>8}")
     for r in rows:
+        rate = r.get("samples_per_second")
+        share = r.get("share_of_peak")
         print(f"{r['volume']:<14}{r['renderer']:<18}{r['median_ms']:>10.1f}"
               f"{r['speedup_vs_fastest_vtk']:>15.2f}x{r['vs_voxflow_brute']['mean_abs_255']:>15.2f}"
-              f"{r['vs_vtk_gpu']['mean_abs_255']:>17.2f}")
+              f"{r['vs_vtk_gpu']['mean_abs_255']:>17.2f}"
+              f"{rate / 1e6 if rate else float('nan'):>11.1f}"
+              f"{100 * share if share else float('nan'):>8.0f}")
+    print(f"\n{'volume':<14}{'renderer':<18} sampling loop alone, Msample/s: fetch, +classify, "
+          "sample, C++ SIMD")
+    for r in rows:
+        if r.get("loop_peak_samples_per_second") is None:
+            continue
+        vals = [r.get(k) for k in ("loop_fetch_samples_per_second",
+                                   "loop_classify_samples_per_second",
+                                   "loop_peak_samples_per_second", "cpu_loop_samples_per_second")]
+        print(f"{r['volume']:<14}{r['renderer']:<18} " +
+              ", ".join(f"{v / 1e6:.1f}" if v else "-" for v in vals))
     plot(rows, images, out)
     log(f"wrote {out}/peers.csv, peers.json, peers.png, peers_images.png")
 

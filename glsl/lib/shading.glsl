@@ -1,11 +1,26 @@
-// Blinn-Phong with a headlight and central-difference gradients. Included only when the ray
-// caster is built with SHADING, so unshaded programs carry none of it.
+// Blinn-Phong with a headlight and central-difference gradients (on the fly, or precomputed per
+// voxel with GRADIENT_TEXTURE). Included only when the ray caster is built with SHADING, so
+// unshaded programs carry none of it.
 uniform vec3 voxelStep;          // one voxel in texture space per axis
 uniform mat3 gradientToWorld;    // inverse-transpose of the texture-to-world linear part
 uniform vec4 lightCoefficients;  // ambient, diffuse, specular, shininess
 
 float sampleNormalised(vec3 p);  // provided by the ray caster
 
+#ifdef GRADIENT_TEXTURE
+// The voxels' central differences (voxflow::gl::gradientTexture), interpolated: the same as the
+// differences below, in one fetch. In the outer half voxel the texture's clamp reaches the
+// border difference sooner than the clamped samples either side do: each axis there is scaled
+// by what is left of its voxel's step, 1 - (distance beyond the border voxel's centre).
+layout(binding = TEX_GRADIENT) uniform sampler3D gradientData;
+vec3 gradientAt(vec3 p) {
+  vec3 dims = vec3(textureSize(gradientData, 0));
+  vec3 u = p * dims - 0.5;
+  vec3 inside = 1.0 - abs(u - clamp(u, vec3(0.0), dims - 1.0));
+  vec3 g = texture(gradientData, p).xyz * max(inside, vec3(0.0));
+  return gradientToWorld * (g / (2.0 * voxelStep));
+}
+#else
 vec3 gradientAt(vec3 p) {
   vec3 g;
   g.x = sampleNormalised(p + vec3(voxelStep.x, 0, 0)) - sampleNormalised(p - vec3(voxelStep.x, 0, 0));
@@ -13,6 +28,7 @@ vec3 gradientAt(vec3 p) {
   g.z = sampleNormalised(p + vec3(0, 0, voxelStep.z)) - sampleNormalised(p - vec3(0, 0, voxelStep.z));
   return gradientToWorld * (g / (2.0 * voxelStep));
 }
+#endif
 
 // `toEye` is the unit direction from the sample to the eye. A zero (or NaN) gradient shades as
 // unlit: the colour is returned unchanged, never NaN.

@@ -66,7 +66,9 @@ BvhRaycaster::BvhRaycaster()
       traversalStatistics("traversalStatistics", "Traversal statistics", false,
                           "Also write the statistics image, a heat map of boxes entered per ray "
                           "(compiles a shader variant that counts).",
-                          InvalidationLevel::Resources) {
+                          InvalidationLevel::Resources),
+      marchAboveOccupancy("marchAboveOccupancy", "March above occupancy", 0.5, 0.0, 1.0,
+                          kMarchAboveOccupancyHelp, InvalidationLevel::Output) {
   addPort(brickInfo);
   addPort(statistics);
   addProperty(clustering);
@@ -75,11 +77,15 @@ BvhRaycaster::BvhRaycaster()
   addProperty(queueEntries);
   addProperty(maxLeafBoxes);
   addProperty(traversalStatistics);
+  addProperty(marchAboveOccupancy);
 }
 
 void BvhRaycaster::process(EvaluationContext& ctx) {
   auto info = brickInfo.require();
   const bool counting = traversalStatistics.get();
+  if (marchIfDense(ctx, info, marchAboveOccupancy.get(), counting, samplesChannel(), statistics)) {
+    return;
+  }
   const bool frontier = traversal.value() == Traversal::Frontier;
   const int width = frontier ? nodeWidth.get() : 2;
   if (frontier && queueEntries.get() % 4 != 0) {

@@ -37,6 +37,7 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
   IntProperty queueEntries;
   IntProperty maxLeafBoxes;
   BoolProperty traversalStatistics;
+  FloatProperty marchAboveOccupancy;
 
   BoolProperty& countingProperty() override { return traversalStatistics; }
   DataOutport<Image>& statisticsPort() override { return statistics; }

@@ -37,15 +37,21 @@ OctreeRaycaster::OctreeRaycaster()
     : traversalStatistics("traversalStatistics", "Traversal statistics", false,
                           "Also write the statistics image (compiles a shader variant that "
                           "counts; off, the shader carries no counters).",
-                          InvalidationLevel::Resources) {
+                          InvalidationLevel::Resources),
+      marchAboveOccupancy("marchAboveOccupancy", "March above occupancy", 0.5, 0.0, 1.0,
+                          kMarchAboveOccupancyHelp, InvalidationLevel::Output) {
   addPort(brickInfo);
   addPort(statistics);
   addProperty(traversalStatistics);
+  addProperty(marchAboveOccupancy);
 }
 
 void OctreeRaycaster::process(EvaluationContext& ctx) {
   auto info = brickInfo.require();
   const bool stats = traversalStatistics.get();
+  if (marchIfDense(ctx, info, marchAboveOccupancy.get(), stats, samplesChannel(), statistics)) {
+    return;
+  }
   gl::ShaderDefines defines;
   if (stats) defines["TRAVERSAL_STATISTICS"] = "1";
   Dispatch d = prepareDispatch(ctx, "octree_raycaster.comp", defines, info);

@@ -32,6 +32,7 @@ class OctreeRaycaster : public RaycasterBase, public SampleCounting {
       "active leaves marched, A = 1 (RGBA32F; export as EXR to keep the counts)."};
 
   BoolProperty traversalStatistics;
+  FloatProperty marchAboveOccupancy;
 
   BoolProperty& countingProperty() override { return traversalStatistics; }
   DataOutport<Image>& statisticsPort() override { return statistics; }

@@ -158,6 +158,38 @@ TEST(CliBench, RoundsRunTheConfigurationsInTurn) {
   EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--rounds", "0"}).code, 2);
 }
 
+// --peak measures each caster's sampling loop alone, in GL by stage and in C++ where it covers
+// the variant (shading: not), and reports the caster's share of its peak.
+TEST(CliBench, PeakReportsTheSamplingLoopAndTheShareOfIt) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("never-written.png", 12));
+  for (const char* shading : {"false", "true"}) {
+    const auto out = dir / shading;
+    const auto r =
+        runCli({"bench", (dir / "w.vfw").string(), "--peak", "--no-reference", "--frames", "1",
+                "--set", std::string("raycaster.shading=") + shading, "-o", out.string()});
+    ASSERT_EQ(r.code, 0) << r.err << r.out;
+    EXPECT_NE(r.out.find("% peak"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("sampling loop alone"), std::string::npos) << r.out;
+    const YAML::Node j = YAML::LoadFile((out / "bench.json").string());
+    EXPECT_TRUE(j["config"]["peak"].as<bool>());
+    const YAML::Node row = j["results"][0];
+    const double fetch = row["loop_fetch_samples_per_second"].as<double>();
+    const double peak = row["loop_peak_samples_per_second"].as<double>();
+    EXPECT_GT(fetch, 0.0);
+    EXPECT_GT(row["loop_classify_samples_per_second"].as<double>(), 0.0);
+    EXPECT_GT(peak, 0.0);
+    EXPECT_NEAR(row["share_of_peak"].as<double>(), row["samples_per_second"].as<double>() / peak,
+                1e-9 * peak);
+    if (std::string(shading) == "false") {
+      EXPECT_GT(row["cpu_loop_samples_per_second"].as<double>(), 0.0);
+      EXPECT_FALSE(row["cpu_loop_instruction_set"].as<std::string>().empty());
+    } else {
+      EXPECT_TRUE(row["cpu_loop_samples_per_second"].IsNull());
+    }
+  }
+}
+
 // The reference of every configuration of a sweep is the one a run of that configuration alone
 // computes: a reference cache keyed by anything less than the scene's content (a volume's
 // address, say, which the next configuration's volume can reuse) fails this.

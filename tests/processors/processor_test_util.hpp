@@ -18,6 +18,7 @@
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
+#include "voxflow/io/volume_generators.hpp"
 
 namespace voxflow::test {
 
@@ -220,6 +221,9 @@ struct CasterAgainstBruteForce {
     }
     net.link("brute.transferFunction", "ess.transferFunction");
     net.link("brute.transferFunctionResolution", "ess.transferFunctionResolution");
+    // The traversal is what these rigs test: never the occupancy-driven march (which renders
+    // through brute force's own shader).
+    if constexpr (requires { caster->marchAboveOccupancy; }) caster->marchAboveOccupancy.set(1.0);
     Camera c;
     c.lookFrom = {0.9, 0.6, 1.4};
     eep->camera.set(c);
@@ -235,5 +239,62 @@ struct CasterAgainstBruteForce {
     return compare(casterImage->image->color(), bruteImage->image->color()).maxAbs;
   }
 };
+
+// The occupancy-driven march of an ESS caster (RaycasterBase::marchIfDense): with every brick
+// active it renders as brute force does (the same image to the bit, the same samples ray by
+// ray, in its own statistics channel); at marchAboveOccupancy 1 it traverses; with a sparse
+// transfer function (active bricks below half the voxels) it skips at the default threshold.
+template <class Caster>
+void expectOccupancyDrivenMarch(EvaluationContext& ctx) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Strands, {40, 36, 28}, VoxelFormat::U8, 7);
+  CasterAgainstBruteForce<Caster> rig(vol);
+  auto& stats = rig.template add<KeepImage>("stats");
+  rig.net.connect("caster.statistics", "stats.image");
+  auto& bruteStats = rig.template add<KeepImage>("bruteStats");
+  rig.net.connect("brute.statistics", "bruteStats.image");
+  rig.caster->traversalStatistics.set(true);
+  rig.brute->traversalStatistics.set(true);
+  rig.ess->brickSize.set(8);
+  rig.brute->ertThreshold.set(1.0);
+  rig.brute->transferFunction.set(
+      TransferFunction({{0.0, {1, 0.5, 0.2, 0.002}}, {1.0, {0.2, 0.5, 1, 0.002}}}));
+  rig.caster->marchAboveOccupancy.set(0.5);
+  EXPECT_EQ(rig.render(ctx), 0.0);
+  EXPECT_EQ(rig.caster->marching(), 1);
+  EXPECT_EQ(RaycasterBase::activeShare(*rig.ess->brickInfo.data()), 1.0);
+  const int channel = rig.caster->samplesChannel();
+  {
+    const auto& own = stats.image->color();
+    const auto& brute = bruteStats.image->color();
+    ASSERT_EQ(own.size(), brute.size());
+    double samples = 0.0;
+    for (std::size_t i = 0; i < brute.size(); i += 4) {
+      ASSERT_EQ(own[i + static_cast<std::size_t>(channel)], brute[i]) << "pixel " << i / 4;
+      for (int c = 0; c < 3; ++c) {
+        if (c != channel) {
+          ASSERT_EQ(own[i + static_cast<std::size_t>(c)], 0.0f);
+        }
+      }
+      samples += brute[i];
+    }
+    EXPECT_GT(samples, 0.0);
+  }
+  rig.caster->marchAboveOccupancy.set(1.0);
+  EXPECT_LE(rig.render(ctx), 1.0 / 255.0);
+  EXPECT_EQ(rig.caster->marching(), 0);
+  rig.brute->transferFunction.set(TransferFunction(
+      {{0.0, {1, 1, 1, 0}}, {0.8, {1, 0.6, 0.2, 0}}, {1.0, {1.0, 1.0, 0.8, 1.0}}}));
+  rig.ess->brickSize.set(4);
+  rig.caster->marchAboveOccupancy.set(0.5);
+  EXPECT_LE(rig.render(ctx), 1.0 / 255.0);
+  const double share = RaycasterBase::activeShare(*rig.ess->brickInfo.data());
+  EXPECT_GT(share, 0.0);
+  EXPECT_LT(share, 0.5);
+  EXPECT_EQ(rig.caster->marching(), 0);
+  // Just above the share it skips, just below it marches.
+  rig.caster->marchAboveOccupancy.set(share * 0.99);
+  EXPECT_LE(rig.render(ctx), 1.0 / 255.0);
+  EXPECT_EQ(rig.caster->marching(), 1);
+}
 
 }  // namespace voxflow::test

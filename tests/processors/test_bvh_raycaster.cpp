@@ -187,4 +187,8 @@ TEST_P(BvhRaycasterTest, RendersAQuiltOfViewsLikeBruteForce) {
   EXPECT_EQ(rig.casterImage->image->size(), glm::ivec2(80, 48));
 }
 
+TEST_P(BvhRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
+  expectOccupancyDrivenMarch<BvhRaycaster>(*ctx_);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(BvhRaycasterTest);

@@ -176,4 +176,8 @@ TEST_P(OctreeRaycasterTest, BrickInfoOfAnotherVolumeIsAnError) {
   }
 }
 
+TEST_P(OctreeRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
+  expectOccupancyDrivenMarch<OctreeRaycaster>(*ctx_);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(OctreeRaycasterTest);

@@ -145,6 +145,97 @@ TEST_P(VolumeRaycasterTest, StiffMediaAndExtremeStepsStayBounded) {
   }
 }
 
+TEST_P(VolumeRaycasterTest, SamplingLoopAloneMatchesItsCppTwin) {
+  // The peak loop of `voxflow bench --peak` and its C++ SIMD twin do the same work: the same
+  // samples (count and colours) for 8-, 16-bit and float volumes, anisotropic spacing and a
+  // row of rays that is no whole number of SIMD groups.
+  using Stage = RaycasterBase::LoopStage;
+  for (VoxelFormat format : {VoxelFormat::U8, VoxelFormat::U16, VoxelFormat::F32}) {
+    auto vol = io::generateVolume(io::VolumeGenerator::Blob, {21, 18, 13}, format, 5);
+    vol->setSpacing({0.05, 0.04, 0.09});
+    Rig rig(vol);
+    rig.eep->camera.set(orbitCamera());
+    rig.eep->imageSize.set({37, 29});
+    rig.rc->samplingRate.set(1.7);
+    rig.rc->transferFunction.set(TransferFunction({{0.0, {0.2, 0.4, 1, 0}},
+                                                   {0.35, {1, 0.5, 0.2, 0.3}},
+                                                   {0.6, {0.1, 1, 0.3, 0.0}},
+                                                   {1.0, {1, 1, 1, 0.9}}}));
+    rig.render(*ctx_);
+    std::shared_ptr<Image> gl, cpu;
+    const auto rate = rig.rc->measureSamplingLoop(*ctx_, Stage::Sample, 1, &gl);
+    ASSERT_TRUE(rig.rc->cpuLoopCovers());
+    std::string isa;
+    const auto cpuRate = rig.rc->measureCpuSamplingLoop(1, &cpu, &isa);
+    const double dt = vol->referenceLength() / 1.7;
+    const double depth = 13 * 0.09;
+    EXPECT_EQ(rate.samples, 37.0 * 29.0 * std::floor(depth / dt));
+    EXPECT_EQ(cpuRate.samples, rate.samples);
+    EXPECT_GT(rate.ms, 0.0);
+    EXPECT_GT(cpuRate.samplesPerSecond(), 0.0);
+    const ImageStats st = compare(gl->color(), cpu->color());
+    EXPECT_FALSE(st.anyNaN);
+    EXPECT_GT(*std::max_element(cpu->color().begin(), cpu->color().end()), 0.05);
+    EXPECT_LE(st.maxAbs, 2e-4) << toString(format) << " (" << isa << ")";
+    // The cut-short stages take as many samples.
+    EXPECT_EQ(rig.rc->measureSamplingLoop(*ctx_, Stage::Fetch, 1).samples, rate.samples);
+    EXPECT_EQ(rig.rc->measureSamplingLoop(*ctx_, Stage::Classify, 1).samples, rate.samples);
+  }
+  // What the C++ loop does not model, it refuses.
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {8, 8, 8}, VoxelFormat::U8, 1);
+  Rig rig(vol);
+  rig.eep->imageSize.set({8, 8});
+  rig.rc->shading.set(true);
+  rig.render(*ctx_);
+  EXPECT_FALSE(rig.rc->cpuLoopCovers());
+  EXPECT_THROW(rig.rc->measureCpuSamplingLoop(1), Error);
+  EXPECT_GT(rig.rc->measureSamplingLoop(*ctx_, Stage::Sample, 1).samples, 0.0);
+}
+
+TEST_P(VolumeRaycasterTest, PrecomputedGradientsShadeAsTheSamplesDo) {
+  // The voxels' central differences, interpolated, against the six samples per shaded sample,
+  // and both against the CPU reference: every generator, 8-bit, 16-bit and float voxels,
+  // anisotropic spacing, an eye close enough that rays cross the outer half voxel at grazing
+  // angles. The cached texture shows which path ran.
+  double worst = 0.0;
+  for (const std::string& gen : io::volumeGeneratorNames()) {
+    for (VoxelFormat format : {VoxelFormat::U8, VoxelFormat::U16, VoxelFormat::F32}) {
+      auto vol = io::generateVolume(io::volumeGeneratorFromString(gen), {22, 19, 15}, format, 4);
+      vol->setSpacing({0.05, 0.06, 0.08});
+      std::vector<float> images[2];
+      for (const char* g : {"precomputed", "onTheFly"}) {
+        Rig rig(vol);
+        rig.eep->camera.set(orbitCamera());
+        rig.eep->imageSize.set({40, 32});
+        rig.rc->shading.set(true);
+        rig.rc->gradients.set(g);
+        images[g[0] == 'o'] = rig.render(*ctx_);
+        EXPECT_EQ(vol->representations().get<gl::GradientTexture>() != nullptr, g[0] == 'p')
+            << gen << " " << g;
+        const RenderDescription scene = rig.rc->renderDescription();
+        const auto ref = reference::renderReference(scene, reference::optionsMatching(scene));
+        EXPECT_LE(compare(images[g[0] == 'o'], ref).maxAbs, 5.0 / 255.0) << gen << " " << g;
+        vol->representations().clear();
+      }
+      const ImageStats st = compare(images[0], images[1]);
+      worst = std::max(worst, st.maxAbs);
+      EXPECT_FALSE(st.anyNaN);
+      // Half floats hold each difference to 2^-11 of itself.
+      EXPECT_LE(st.maxAbs, 0.5 / 255.0) << gen << " " << toString(format);
+    }
+  }
+  std::cout << "max |precomputed - on the fly|: " << worst * 255.0 << " / 255\n";
+  // NaN voxels keep the on-the-fly gradients (no texture is made).
+  auto vol = constantVolume({6, 6, 6}, 0.5f);
+  reinterpret_cast<float*>(vol->mutableData())[7] = std::numeric_limits<float>::quiet_NaN();
+  vol->computeRanges();
+  Rig rig(vol);
+  rig.eep->imageSize.set({8, 8});
+  rig.rc->shading.set(true);
+  for (float v : rig.render(*ctx_)) ASSERT_FALSE(std::isnan(v));
+  EXPECT_EQ(vol->representations().get<gl::GradientTexture>(), nullptr);
+}
+
 TEST_P(VolumeRaycasterTest, NaNVoxelsNeverMakeNaNPixels) {
   auto vol = constantVolume({6, 6, 6}, 0.5f);
   auto* f = reinterpret_cast<float*>(vol->mutableData());

@@ -430,6 +430,10 @@ struct Rig {
     if (Property* p = caster->property("volumeSampling")) {
       static_cast<OptionProperty&>(*p).set(rc.sampling ? rc.sampling : c.volumeSampling.c_str());
     }
+    // The ESS casters' traversal through every case, never the occupancy-driven march.
+    if (Property* p = caster->property("marchAboveOccupancy")) {
+      static_cast<FloatProperty&>(*p).set(1.0);
+    }
   }
   RenderDescription scene() const {
     return dynamic_cast<ReferenceComparable&>(*caster).renderDescription();

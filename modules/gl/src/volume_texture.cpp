@@ -1,9 +1,12 @@
 #include "voxflow/gl/volume_texture.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include <glm/gtc/packing.hpp>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -192,6 +195,46 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
   rep->valueMap = glm::vec2(normalisedValueMap(volume));
   rep->context = ctx.identity();
   volume.representations().set<VolumeTexture>(rep);
+  return rep;
+}
+
+std::shared_ptr<const GradientTexture> gradientTexture(const Volume& volume, const Context& ctx) {
+  if (auto rep = volume.representations().get<GradientTexture>();
+      rep && rep->context == ctx.identity()) {
+    return rep;
+  }
+  if (volume.nonFiniteCount() > 0) {
+    throw Error("precomputed gradients need finite voxels: this volume has " +
+                std::to_string(volume.nonFiniteCount()) + " NaN or infinite ones");
+  }
+  const glm::ivec3 d = volume.dimensions();
+  const ValueRange r = volume.valueRange();
+  const double scale = 1.0 / valueWidth(r);
+  // Four halves per voxel (A unused: RGB16F is no faster to sample and pads anyway).
+  std::vector<std::uint16_t> texels(volume.voxelCount() * 4);
+  tbb::parallel_for(tbb::blocked_range<int>(0, d.z), [&](const tbb::blocked_range<int>& zs) {
+    for (int z = zs.begin(); z < zs.end(); ++z) {
+      for (int y = 0; y < d.y; ++y) {
+        for (int x = 0; x < d.x; ++x) {
+          const auto v = [&](int i, int j, int k) {
+            return volume.voxelAsDouble(std::clamp(i, 0, d.x - 1), std::clamp(j, 0, d.y - 1),
+                                        std::clamp(k, 0, d.z - 1));
+          };
+          const glm::vec4 g(static_cast<float>((v(x + 1, y, z) - v(x - 1, y, z)) * scale),
+                            static_cast<float>((v(x, y + 1, z) - v(x, y - 1, z)) * scale),
+                            static_cast<float>((v(x, y, z + 1) - v(x, y, z - 1)) * scale), 0.0f);
+          std::uint16_t* t =
+              texels.data() + 4 * ((static_cast<std::size_t>(z) * d.y + y) * d.x + x);
+          for (int c = 0; c < 4; ++c) t[c] = glm::packHalf1x16(g[c]);
+        }
+      }
+    }
+  });
+  auto rep = std::make_shared<GradientTexture>();
+  rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA16F, d, GL_LINEAR);
+  rep->texture->upload(GL_RGBA, GL_HALF_FLOAT, texels.data());
+  rep->context = ctx.identity();
+  volume.representations().set<GradientTexture>(rep);
   return rep;
 }
 

@@ -4,13 +4,18 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
+#include "sampling_loop_cpu.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/brick_pool.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/volume_texture.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 namespace voxflow {
 
@@ -22,6 +27,20 @@ constexpr double kRefineTolerance = 1.0e-6;
 // Entries of the prefix integrals pre-integrated casters difference (2 x 32 bytes each: 4 MiB):
 // tau is constant over an entry, 1/65535 of the value range.
 constexpr int kPrefixSize = 65536;
+
+// The rays of the sampling loop alone and of its C++ twin: along the volume's z axis, through
+// its world depth, at the caster's step, the same samples each.
+struct LoopRays {
+  double depth = 0, dt = 0;
+  int samples = 0;
+};
+LoopRays loopRays(const Volume& vol, double samplingRate) {
+  LoopRays r;
+  r.dt = vol.referenceLength() / samplingRate;
+  r.depth = glm::length(glm::dmat3(vol.textureToWorld()) * glm::dvec3(0, 0, 1));
+  r.samples = std::max(1, static_cast<int>(std::floor(r.depth / r.dt)));
+  return r;
+}
 }  // namespace
 
 // The GL resources a ray caster keeps between frames, each with the identities it was made for
@@ -125,17 +144,45 @@ RaycasterBase::RaycasterBase()
           "needs to stay within 1e-6 of the value range. Resolves TF features narrower than "
           "a voxel's value change at rate 1; costs about three fetches per piece "
           "(docs/accuracy.md).",
+          InvalidationLevel::Resources),
+      gradients(
+          "gradients", "Gradients",
+          {{Gradients::Precomputed, "precomputed",
+            "the voxels' central differences in a half-float RGBA texture (8 bytes per voxel), "
+            "interpolated: one fetch per shaded sample; where the volume is sampled dense "
+            "through texture filtering and has no NaN voxels, else on the fly"},
+           {Gradients::OnTheFly, "onTheFly",
+            "central differences of six samples one voxel either side of each shaded sample: "
+            "no extra memory, full float precision"}},
+          Gradients::Precomputed,
+          "Shading only: where the gradients of the shaded samples come from "
+          "(docs/performance.md).",
           InvalidationLevel::Resources) {
   gpu_ = std::make_unique<GpuState>();
   addPort(volume);
   addPort(entry);
   addPort(exit);
   addPort(image);
-  for (Property* p : std::initializer_list<Property*>{
-           &transferFunction, &samplingRate, &ertThreshold, &shading, &ambient, &diffuse, &specular,
-           &shininess, &background, &camera, &transferFunctionResolution, &outputFormat,
-           &volumeSampling, &poolBrickSize, &poolStreaming, &volumeFilter, &classification,
-           &volumePrecision, &refinement}) {
+  for (Property* p : std::initializer_list<Property*>{&transferFunction,
+                                                      &samplingRate,
+                                                      &ertThreshold,
+                                                      &shading,
+                                                      &ambient,
+                                                      &diffuse,
+                                                      &specular,
+                                                      &shininess,
+                                                      &background,
+                                                      &camera,
+                                                      &transferFunctionResolution,
+                                                      &outputFormat,
+                                                      &volumeSampling,
+                                                      &poolBrickSize,
+                                                      &poolStreaming,
+                                                      &volumeFilter,
+                                                      &classification,
+                                                      &volumePrecision,
+                                                      &refinement,
+                                                      &gradients}) {
     addProperty(*p);
   }
 }
@@ -494,6 +541,12 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     volTex = gl::volumeTexture(*vol, glctx, exactFiltering);
     if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
   }
+  // Gradients from the voxels' differences where they equal the samples' (texture filtering of
+  // the dense texture, every voxel valid).
+  const bool precomputedGradients = shading.get() && gradients.value() == Gradients::Precomputed &&
+                                    !usePool && !manualFiltering && !nearest &&
+                                    !volTex->hasInvalidVoxels;
+  if (precomputedGradients) defines["GRADIENT_TEXTURE"] = "1";
   Dispatch d;
   d.program = ctx.get<gl::ShaderCache>().compute(shader, defines);
   takeResourcesInvalid();
@@ -513,6 +566,9 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     volTex->texture->bind(gl::binding::TEX_VOLUME);
   }
   if (vol->hasColour()) gl::colourTexture(*vol, glctx)->texture->bind(gl::binding::TEX_COLOUR);
+  if (precomputedGradients) {
+    gl::gradientTexture(*vol, glctx)->texture->bind(gl::binding::TEX_GRADIENT);
+  }
   g.lut->bind(gl::binding::TEX_TRANSFER_FUNCTION);
   if (g.prefix) g.prefix->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_TF_PREFIX);
   if (nearest && !manualFiltering) {
@@ -527,6 +583,135 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   d.output->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
   return d;
+}
+
+RaycasterBase::LoopRate RaycasterBase::measureSamplingLoop(EvaluationContext& ctx, LoopStage stage,
+                                                           int repetitions,
+                                                           std::shared_ptr<Image>* loopImage) {
+  // The ESS info feeds the brick pool where the caster samples through one, so the loop finds
+  // the pool the caster renders with (one without it would be built and thrown away).
+  std::shared_ptr<const ess::BrickInfo> info;
+  if (auto* port = dynamic_cast<DataInport<ess::BrickInfo>*>(inport("brickInfo"))) {
+    info = port->data();
+  }
+  gl::ShaderDefines defines{{"LOOP_STAGE", std::to_string(static_cast<int>(stage))}};
+  const Dispatch d = prepareDispatch(ctx, "sampling_loop.comp", defines, info);
+  const LoopRays rays = loopRays(*volume.data(), samplingRate.get());
+  d.program->set("loopDirection", glm::vec3(0.0f, 0.0f, static_cast<float>(1.0 / rays.depth)));
+  d.program->set("loopSamples", rays.samples);
+  LoopRate rate;
+  rate.samples = static_cast<double>(rays.samples) * d.size.x * d.size.y;
+  for (int i = 0; i < std::max(repetitions, 1); ++i) {
+    glFinish();
+    const auto t0 = std::chrono::steady_clock::now();
+    d.program->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
+    glFinish();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    rate.ms = i == 0 ? ms : std::min(rate.ms, ms);
+  }
+  gl::Sampler::unbind(gl::binding::TEX_VOLUME);
+  gl::Sampler::unbind(gl::binding::TEX_COLOUR);
+  gl::checkError("the sampling loop");
+  if (loopImage) {
+    glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
+    *loopImage = gl::imageFromTexture(d.output, d.format);
+  }
+  return rate;
+}
+
+bool RaycasterBase::cpuLoopCovers() const {
+  const auto vol = volume.data();
+  return vol && !vol->hasColour() && vol->nonFiniteCount() == 0 && !shading.get() &&
+         classification.value() == Classification::Pointwise &&
+         volumeFilter.value() == VolumeFilter::Linear && entry.data();
+}
+
+RaycasterBase::LoopRate RaycasterBase::measureCpuSamplingLoop(int repetitions,
+                                                              std::shared_ptr<Image>* loopImage,
+                                                              std::string* instructionSet) const {
+  if (!cpuLoopCovers()) {
+    throw Error(
+        "the C++ sampling loop covers point-sampled, unshaded grey volumes of finite "
+        "values with linear filtering only, after a render",
+        {{}, 0, identifier(), {}});
+  }
+  const Volume& vol = *volume.data();
+  const glm::ivec2 size = entry.data()->size();
+  // The normalised value of every voxel, as the texture holds it (NaN stays NaN: transparent).
+  std::vector<float> values(vol.voxelCount());
+  const ValueRange r = vol.valueRange();
+  const double width = r.max > r.min ? r.max - r.min : 1.0;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, values.size(), 1 << 16),
+                    [&](const tbb::blocked_range<std::size_t>& b) {
+                      for (std::size_t i = b.begin(); i < b.end(); ++i) {
+                        values[i] = static_cast<float>((vol.voxelAsDouble(i) - r.min) / width);
+                      }
+                    });
+  const auto lut = classificationFor(vol).opticalDepthLut(transferFunctionResolution.get());
+  const LoopRays rays = loopRays(vol, samplingRate.get());
+  detail::CpuSamplingLoop loop;
+  loop.values = values.data();
+  loop.dims = vol.dimensions();
+  loop.lut = lut.data();
+  loop.lutSize = static_cast<int>(lut.size());
+  loop.stepRatio = static_cast<float>(1.0 / samplingRate.get());
+  loop.sampleStep = static_cast<float>(rays.dt / rays.depth);
+  loop.samples = rays.samples;
+  loop.rays = size;
+  LoopRate rate;
+  rate.samples = static_cast<double>(loop.samples) * size.x * size.y;
+  std::vector<float> rgba;
+  for (int i = 0; i < std::max(repetitions, 1); ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string isa = detail::runCpuSamplingLoop(loop, &rgba);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    rate.ms = i == 0 ? ms : std::min(rate.ms, ms);
+    if (instructionSet) *instructionSet = isa;
+  }
+  if (loopImage) {
+    auto img = std::make_shared<Image>(size, PixelFormat::RGBA32F);
+    img->setColor(std::move(rgba));
+    *loopImage = std::move(img);
+  }
+  return rate;
+}
+
+double RaycasterBase::activeShare(const ess::BrickInfo& info) {
+  const ess::BrickStatistics& s = *info.stats;
+  double voxels = 0.0;
+  for (std::size_t i = 0; i < s.brickCount(); ++i) {
+    if (!info.active[i]) continue;
+    const glm::ivec3 b = s.coord(i);
+    const glm::dvec3 n(s.lastVoxel(b) - s.firstVoxel(b) + 1);
+    voxels += n.x * n.y * n.z;
+  }
+  const glm::dvec3 dims(s.volumeDims);
+  return voxels / (dims.x * dims.y * dims.z);
+}
+
+bool RaycasterBase::marchIfDense(EvaluationContext& ctx,
+                                 const std::shared_ptr<const ess::BrickInfo>& info,
+                                 double threshold, bool counting, int samplesChannel,
+                                 DataOutport<Image>& statistics) {
+  const double share = activeShare(*info);
+  const int march = share > threshold ? 1 : 0;
+  if (march != marching_ && ctx.log) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "%s: active bricks hold %.1f%% of the voxels (marchAboveOccupancy %.0f%%): %s",
+                  identifier().c_str(), 100.0 * share, 100.0 * threshold,
+                  march ? "every sample, no traversal" : "skipping empty space");
+    ctx.log(buf);
+  }
+  marching_ = march;
+  if (!march) return false;
+  gl::ShaderDefines defines{{"SAMPLES_CHANNEL", std::to_string(samplesChannel)}};
+  if (counting) defines["TRAVERSAL_STATISTICS"] = "1";
+  const Dispatch d = prepareDispatch(ctx, "volume_raycaster.comp", defines, info);
+  finishDispatch(d, counting, statistics);
+  return true;
 }
 
 void RaycasterBase::finishDispatch(const Dispatch& d) {

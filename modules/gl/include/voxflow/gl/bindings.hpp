@@ -14,6 +14,7 @@
   X(TEX_PAGE_TABLE, 4)                                                                      \
   X(TEX_COLOUR, 5)                                                                          \
   X(TEX_BVH_NODES, 6)                                                                       \
+  X(TEX_GRADIENT, 7)                                                                        \
   X(IMG_OUTPUT, 0)                                                                          \
   X(IMG_STATISTICS, 1)                                                                      \
   X(SSBO_OCTREE_NODES, 0)                                                                   \

@@ -64,6 +64,20 @@ std::shared_ptr<const ColourTexture> colourTexture(const Volume& volume, const C
 std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const Context& ctx,
                                                    bool widenU8 = false);
 
+// The central differences of a volume's normalised values at every voxel (x, y, z: the next
+// voxel's value minus the previous one's, the border voxels standing in for those beyond), as
+// an RGBA16F 3D texture with linear filtering, cached on the volume per context. Interpolated
+// trilinearly they equal the central differences of the trilinearly interpolated field one
+// voxel either side, as the ray casters' on-the-fly gradients take them, inside the outer half
+// voxel (glsl/lib/shading.glsl scales that shell); half floats hold each to 2^-11 of itself.
+// One fetch per shaded sample instead of six (docs/performance.md). f32 volumes with invalid
+// voxels have none (throws).
+struct GradientTexture {
+  std::shared_ptr<Texture> texture;
+  std::uint64_t context = 0;
+};
+std::shared_ptr<const GradientTexture> gradientTexture(const Volume& volume, const Context& ctx);
+
 // Texture-value to normalised-value map for `volume` (exposed for tests and other renderers).
 glm::dvec2 normalisedValueMap(const Volume& volume);
 

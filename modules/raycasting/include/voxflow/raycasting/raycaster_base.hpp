@@ -32,6 +32,7 @@ enum class OutputFormat { RGBA32F, RGBA8 };
 enum class VolumeSampling { Dense, Pool };
 enum class VolumeFilter { Linear, Nearest };
 enum class VolumePrecision { Full, Hardware };
+enum class Gradients { Precomputed, OnTheFly };
 
 // A ray caster that can count the samples its rays take: with its counting property on it writes
 // a statistics image (RGBA32F) with the samples of each ray in one channel. `voxflow bench`
@@ -53,6 +54,35 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // "brickInfo" must classify for a transfer function that covers this caster's
   // (ess::requireClassificationCovered), checked from the properties.
   void checkStatically() const override;
+
+  // The sampling loop of this ray caster's shader variant (its shading, classification, storage
+  // and precision as set) alone, on its current inputs (glsl/sampling_loop.comp,
+  // docs/performance.md): rays along the volume's z axis, one per pixel of the entry image, all
+  // taking the same number of samples, with no entry/exit points, traversal or early
+  // termination. The most samples per second this driver takes for this work. Stages cut the
+  // work short to split its cost. Needs a GL context and the inputs of a render; the best of
+  // `repetitions` dispatches is kept.
+  // The share (marchIfDense's measure) of the volume's voxels in active bricks.
+  static double activeShare(const ess::BrickInfo& info);
+  // What the last marchIfDense chose (-1: not asked yet, 0: skipping, 1: marching).
+  int marching() const { return marching_; }
+
+  enum class LoopStage { Fetch = 1, Classify = 2, Sample = 3 };
+  struct LoopRate {
+    double samples = 0;  // per dispatch
+    double ms = 0;       // the fastest dispatch, wall time to glFinish
+    double samplesPerSecond() const { return ms > 0 ? samples / (ms / 1000.0) : 0.0; }
+  };
+  LoopRate measureSamplingLoop(EvaluationContext& ctx, LoopStage stage, int repetitions = 3,
+                               std::shared_ptr<Image>* loopImage = nullptr);
+  // The same loop at stage Sample in C++ on this CPU's SIMD units (AVX2 and FMA where the CPU
+  // has them, on every thread; src/sampling_loop_cpu.cpp), over a float copy of the volume: how
+  // far the driver's compiler is from what this CPU can do with the loop. Point-sampled,
+  // unshaded grey volumes of finite values with linear filtering only (cpuLoopCovers); throws
+  // otherwise. `loopImage` receives the rays' colours (for comparison with the GL loop's).
+  bool cpuLoopCovers() const;
+  LoopRate measureCpuSamplingLoop(int repetitions = 3, std::shared_ptr<Image>* loopImage = nullptr,
+                                  std::string* instructionSet = nullptr) const;
 
   DataInport<Volume> volume{"volume", "The volume to render."};
   DataInport<Image> entry{"entry",
@@ -80,6 +110,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   EnumProperty<Classification> classification;
   EnumProperty<VolumePrecision> volumePrecision;
   IntProperty refinement;
+  EnumProperty<Gradients> gradients;
 
  protected:
   // Throws where properties contradict each other whatever the data (refinement without
@@ -128,6 +159,16 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Publishes d.output on `image` (for ray casters that fill it their own way).
   void publishOutput(const Dispatch& d);
 
+  // The occupancy-driven choice of the empty-space-skipping casters (docs/performance.md): where
+  // the active bricks hold more than `threshold` of the volume's voxels, skipping saves fewer
+  // samples than its traversal costs, so the caster renders as VolumeRaycaster does (its shader,
+  // every sample, the same image) and returns true; else returns false and renders nothing.
+  // Counting, the statistics image carries the samples in `samplesChannel`, 0 elsewhere. Logs
+  // when the choice changes.
+  bool marchIfDense(EvaluationContext& ctx, const std::shared_ptr<const ess::BrickInfo>& info,
+                    double threshold, bool counting, int samplesChannel,
+                    DataOutport<Image>& statistics);
+
  private:
   // prepareDispatch's parts.
   // The transfer function on `vol`'s normalised value (points in data units resolved for its
@@ -150,6 +191,14 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   struct GpuState;
   std::unique_ptr<GpuState> gpu_;
   PoolUpload poolUpload_;
+  int marching_ = -1;
 };
+
+// The property of the ESS casters that sets marchIfDense's threshold.
+inline constexpr const char* kMarchAboveOccupancyHelp =
+    "Skip empty space only while the active bricks hold at most this share of the volume's "
+    "voxels; above it, render every sample as VolumeRaycaster does (the same image), since the "
+    "traversal then costs more than it saves: on llvmpipe the casters broke even at about half "
+    "(docs/performance.md). 1: always skip.";
 
 }  // namespace voxflow
