@@ -1,15 +1,17 @@
 #version 450 core
 // Octree empty-space-skipping ray caster (thesis §5.3): a hierarchical DDA over the active
 // flags of an octree whose leaves are the ESS bricks. Inactive nodes are stepped over whole;
-// active leaves are marched with the global sample phase, so the samples taken are the
+// active leaves, and inner nodes that active bricks mostly fill (marchAboveOccupancy), are
+// marched with the global sample phase, so the samples taken are the
 // brute-force ray caster's own (same index j, same position formula) minus those in inactive
 // bricks, which the conservative ESS test guarantees are transparent.
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "lib/raycasting.glsl"
 
-// Node n's flag: bit n % 32 of word n / 32 (voxflow::ess::octreeActiveBits).
-layout(std430, binding = SSBO_OCTREE_NODES) readonly buffer OctreeNodes { uint octreeBits[]; };
+// Node n's flag: texel n (voxflow::ess::OctreeNode, one byte a node): skip, descend or march.
+layout(binding = TEX_OCTREE_NODES) uniform usamplerBuffer octreeFlags;
+const uint kSkip = 0u, kDescend = 1u;
 uniform ivec3 octreeLevelDims[16];  // level 0: the brick grid
 uniform int octreeLevelOffset[16];
 uniform int octreeLevels;
@@ -20,10 +22,10 @@ uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volum
 layout(binding = IMG_STATISTICS, rgba32f) uniform writeonly image2D statisticsImage;
 #endif
 
-bool nodeActive(int level, ivec3 cell) {
+uint nodeFlag(int level, ivec3 cell) {
   ivec3 d = octreeLevelDims[level];
   int n = octreeLevelOffset[level] + (cell.z * d.y + cell.y) * d.x + cell.x;
-  return ((octreeBits[n >> 5] >> uint(n & 31)) & 1u) != 0u;
+  return texelFetch(octreeFlags, n).r;
 }
 
 // Where along the segment the ray leaves the box [lo, hi) of brick-grid space.
@@ -32,6 +34,25 @@ float boxExit(vec3 g0, vec3 gd, vec3 lo, vec3 hi) {
   vec3 t = (bound - g0) / gd;
   t = mix(vec3(3.0e38), t, notEqual(gd, vec3(0.0)));  // axes the ray does not move along
   return min(min(t.x, t.y), t.z);
+}
+
+// Adds the sample indices [from, to) to the window of 32 that starts at index w; what lies
+// beyond the window is left pending for the next window.
+void addStretch(int from, int to, int w, inout uint mask, inout int pendingFrom,
+                inout int pendingTo, inout bool full) {
+  int end = min(to, w + 32);
+  if (from < end) {
+    int n = end - from;
+    mask |= (n >= 32 ? 0xffffffffu : ((1u << uint(n)) - 1u)) << uint(from - w);
+  }
+  if (to > w + 32) {
+    pendingFrom = max(from, w + 32);
+    pendingTo = to;
+    full = true;
+  } else {
+    pendingFrom = 0;
+    pendingTo = 0;
+  }
 }
 
 void main() {
@@ -53,59 +74,82 @@ void main() {
     int top = octreeLevels - 1;
     int level = top;
     float s = 0.0;
-    int j = 0;  // next sample index: every index is taken at most once, in order
+    int jNext = 0;  // the first sample index not yet in a window: each is taken at most once
+    // An active stretch of sample indices [from, to) that did not fit the last window.
+    int pendingFrom = 0, pendingTo = 0;
+    bool traversed = false;  // the walk has reached the exit
     bool done = false;
-    float activeEnd = -1.0;  // where the last active leaf along the ray ends
-    while (!done && s < seg.len && (j < seg.samples || kToTheExit)) {
-      ++visits;
-      ivec3 leaf = clamp(ivec3(floor(g0 + s * gd + ahead)), ivec3(0), leafMax);
-      ivec3 cell = leaf >> level;
-      bool occupied = nodeActive(level, cell);
-      if (occupied && level > 0) {
-        --level;
-        continue;
+    float activeEnd = -1.0;  // where the last marched node along the ray ends
+    // Traversal and sampling in turns: the walk gathers the indices to take into a window of 32
+    // consecutive samples, then the ray takes them. On SIMD drivers (llvmpipe's 8 lanes) every
+    // lane then samples at once; walking and sampling node by node left most lanes idle in each
+    // node's sample loop while their neighbours walked (docs/performance.md).
+    while (!done && (pendingFrom < pendingTo || !traversed)) {
+      int w = -1;  // the window's first index
+      uint mask = 0u;
+      bool full = false;
+      if (pendingFrom < pendingTo) {
+        w = pendingFrom;
+        addStretch(pendingFrom, pendingTo, w, mask, pendingFrom, pendingTo, full);
       }
-      float sx = boxExit(g0, gd, vec3(cell << level), vec3((cell + 1) << level));
-      // No progress (rounding at a corner, or the clamp at the far side), or a ray that has
-      // used up its visits: march one step (or the rest) as brute force does. Never wrong,
-      // only slower.
-      if (visits > octreeMaxVisits) {
-        sx = seg.len;
-        occupied = true;
-      } else if (!(sx > s)) {
-        sx = s + seg.dt;
-        occupied = true;
-      }
-      if (occupied) {
-        ++leaves;
-        activeEnd = max(activeEnd, sx);
-        j = max(j, int(ceil((s - seg.s0) / seg.dt)));
-        for (; j < seg.samples; ++j) {
-          if (seg.s0 + float(j) * seg.dt >= sx) break;
-          ++samplesTaken;
-          if (integrateSample(st, seg, j)) {
-            done = true;
-            break;
-          }
+      while (!full && !traversed) {
+        if (!(s < seg.len && (jNext < seg.samples || kToTheExit))) {
+          traversed = true;
+          break;
         }
+        ++visits;
+        ivec3 leaf = clamp(ivec3(floor(g0 + s * gd + ahead)), ivec3(0), leafMax);
+        ivec3 cell = leaf >> level;
+        uint flag = nodeFlag(level, cell);
+        bool occupied = flag != kSkip;
+        if (flag == kDescend) {  // never a leaf: an active leaf is marched
+          --level;
+          continue;
+        }
+        float sx = boxExit(g0, gd, vec3(cell << level), vec3((cell + 1) << level));
+        // No progress (rounding at a corner, or the clamp at the far side), or a ray that has
+        // used up its visits: march one step (or the rest) as brute force does. Never wrong,
+        // only slower.
+        if (visits > octreeMaxVisits) {
+          sx = seg.len;
+          occupied = true;
+        } else if (!(sx > s)) {
+          sx = s + seg.dt;
+          occupied = true;
+        }
+        if (occupied) {
+          ++leaves;
+          activeEnd = max(activeEnd, sx);
+          // The samples in [s, sx) on the global phase.
+          int from = max(jNext, int(ceil((s - seg.s0) / seg.dt)));
+          int to = min(int(ceil((sx - seg.s0) / seg.dt)), seg.samples);
 #ifdef PREINTEGRATED
-        // Pre-integrated, the stretch from the last sample here into skipped space belongs to the
-        // next sample (whatever its brick), so it is taken now: what stays skipped is only stretches
-        // that lie wholly in inactive bricks, which are transparent (docs/accuracy.md).
-        if (!done && j < seg.samples) {
-          ++samplesTaken;
-          done = integrateSample(st, seg, j);
-          ++j;
-        }
+          // Pre-integrated, the stretch from the last sample here into skipped space belongs to
+          // the next sample (whatever its brick), so it is taken too: what stays skipped is only
+          // stretches that lie wholly in inactive bricks, which are transparent
+          // (docs/accuracy.md).
+          to = min(to + 1, seg.samples);
 #endif
-      } else {
-        level = min(level + 1, top);
+          if (from < to) {
+            if (w < 0) w = from;
+            addStretch(from, to, w, mask, pendingFrom, pendingTo, full);
+            jNext = to;
+          }
+        } else {
+          level = min(level + 1, top);
+        }
+        s = sx;
       }
-      s = sx;
+      while (mask != 0u && !done) {
+        int b = findLSB(mask);
+        mask &= mask - 1u;
+        ++samplesTaken;
+        done = integrateSample(st, seg, w + b);
+      }
     }
 #ifdef PREINTEGRATED
     // The stretch after the last sample: brute force integrates it; it matters only if it was
-    // sampled up to (the last sample taken) or an active leaf lies on it.
+    // sampled up to (the last sample taken) or a marched node lies on it.
     float sLast = lastSampleOffset(seg);
     bool lastTaken = seg.samples > 0 && st.lastIndex == seg.samples - 1;
     if (!done && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);

@@ -1,6 +1,7 @@
 #include "octree/octree_raycaster.hpp"
 
 #include <string>
+#include <vector>
 
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/gl/bindings.hpp"
@@ -39,7 +40,11 @@ OctreeRaycaster::OctreeRaycaster()
                           "counts; off, the shader carries no counters).",
                           InvalidationLevel::Resources),
       marchAboveOccupancy("marchAboveOccupancy", "March above occupancy", 0.5, 0.0, 1.0,
-                          kMarchAboveOccupancyHelp, InvalidationLevel::Output) {
+                          std::string(kMarchAboveOccupancyHelp) +
+                              " The same rule holds for each octree node: a node whose active "
+                              "bricks hold more than this share of its voxels is marched every "
+                              "sample, not descended into.",
+                          InvalidationLevel::Output) {
   addPort(brickInfo);
   addPort(statistics);
   addProperty(traversalStatistics);
@@ -57,17 +62,30 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
   Dispatch d = prepareDispatch(ctx, "octree_raycaster.comp", defines, info);
 
   auto& glctx = ctx.get<gl::Context>();
+  const double marchShare = marchAboveOccupancy.get();
   const std::array<std::uint64_t, 2> key = {info->identity, glctx.identity()};
-  if (!nodes_ || key != nodesKey_) {
+  if (!nodes_ || key != nodesKey_ || marchShare != nodesMarchShare_) {
     layout_ = ess::octreeLayout(info->stats->gridDims);
     if (layout_.levels() > kMaxOctreeLevels) {
       throw Error("the brick grid needs " + std::to_string(layout_.levels()) +
                   " octree levels, more than the " + std::to_string(kMaxOctreeLevels) +
                   " supported; use larger bricks");
     }
-    const auto bits = ess::octreeActiveBits(layout_, info->active);
-    nodes_ = std::make_shared<gl::Buffer>(bits.size() * sizeof(std::uint32_t), bits.data());
+    const ess::BrickStatistics& s = *info->stats;
+    std::vector<std::uint32_t> brickVoxels(s.brickCount());
+    for (std::size_t i = 0; i < brickVoxels.size(); ++i) {
+      const glm::ivec3 b = s.coord(i);
+      const glm::ivec3 n = s.lastVoxel(b) - s.firstVoxel(b) + 1;
+      brickVoxels[i] = static_cast<std::uint32_t>(n.x) * static_cast<std::uint32_t>(n.y) *
+                       static_cast<std::uint32_t>(n.z);
+    }
+    // One byte per node, read with texelFetch: llvmpipe gathers texels faster than it loads
+    // storage words lane by lane (docs/performance.md).
+    const auto flags = ess::octreeNodeFlags(layout_, info->active, brickVoxels, marchShare);
+    nodes_ = std::make_shared<gl::Buffer>(flags.size(), flags.data());
+    nodeTexels_ = std::make_shared<gl::BufferTexture>(nodes_, GL_R8UI);
     nodesKey_ = key;
+    nodesMarchShare_ = marchShare;
   }
   const gl::Program& program = *d.program;
   std::vector<glm::ivec3> dims(kMaxOctreeLevels, glm::ivec3(1));
@@ -88,7 +106,7 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
   const auto vol = volume.require();
   program.set("gridScale", glm::vec3(glm::dvec3(vol->dimensions()) /
                                      static_cast<double>(info->stats->brickSize)));
-  nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_OCTREE_NODES);
+  nodeTexels_->bind(gl::binding::TEX_OCTREE_NODES);
 
   finishDispatch(d, stats, statistics);
 }

@@ -9,6 +9,7 @@
 namespace voxflow {
 namespace gl {
 class Buffer;
+class BufferTexture;
 }
 
 // Empty-space skipping over an octree of the ESS brick grid (thesis §5.3): each ray walks the
@@ -45,7 +46,9 @@ class OctreeRaycaster : public RaycasterBase, public SampleCounting {
  private:
   ess::OctreeLayout layout_;
   std::shared_ptr<gl::Buffer> nodes_;
+  std::shared_ptr<gl::BufferTexture> nodeTexels_;  // nodes_ for texelFetch, one byte a node
   std::array<std::uint64_t, 2> nodesKey_ = {0, 0};  // identities: brick info, context
+  double nodesMarchShare_ = -1.0;                   // marchAboveOccupancy of the flags
 };
 
 }  // namespace voxflow

@@ -22,32 +22,52 @@ TEST(Octree, LevelsHalveTheGridRoundingUpToOneNode) {
   EXPECT_THROW(octreeLayout({0, 4, 4}), Error);
 }
 
-TEST(Octree, ANodeIsActiveExactlyWhenABrickBelowItIs) {
-  // Random flags on odd grids, sparse and dense: every node against the bricks it covers.
+TEST(Octree, ANodeIsActiveWhenABrickBelowItIsAndMarchedWhenTheyFillIt) {
+  // Random flags and brick sizes on odd grids, sparse and dense, at several march shares:
+  // every node against the bricks it covers.
   std::mt19937 rng(5);
   for (const glm::ivec3 g :
        {glm::ivec3(7, 5, 3), glm::ivec3(1, 9, 2), glm::ivec3(16, 16, 16), glm::ivec3(33, 2, 17)}) {
-    for (double p : {0.0, 0.01, 0.2, 1.0}) {
-      const OctreeLayout l = octreeLayout(g);
-      std::vector<std::uint8_t> bricks(static_cast<std::size_t>(g.x) * g.y * g.z);
-      std::bernoulli_distribution on(p);
-      for (auto& b : bricks) b = on(rng);
-      const auto bits = octreeActiveBits(l, bricks);
-      for (int lv = 0; lv < l.levels(); ++lv) {
-        const glm::ivec3 d = l.levelDims[static_cast<std::size_t>(lv)];
-        for (int z = 0; z < d.z; ++z)
-          for (int y = 0; y < d.y; ++y)
-            for (int x = 0; x < d.x; ++x) {
-              bool any = false;
-              const glm::ivec3 lo = glm::ivec3(x, y, z) << lv;
-              const glm::ivec3 hi = glm::min((glm::ivec3(x, y, z) + 1) << lv, g);
-              for (int bz = lo.z; bz < hi.z; ++bz)
-                for (int by = lo.y; by < hi.y; ++by)
-                  for (int bx = lo.x; bx < hi.x; ++bx)
-                    any = any || bricks[(static_cast<std::size_t>(bz) * g.y + by) * g.x + bx];
-              ASSERT_EQ(octreeBit(bits, l.index(lv, {x, y, z})), any)
-                  << "level " << lv << " node " << x << "," << y << "," << z;
-            }
+    for (double p : {0.0, 0.01, 0.2, 0.7, 1.0}) {
+      for (double share : {0.0, 0.3, 0.5, 0.9, 1.0}) {
+        const OctreeLayout l = octreeLayout(g);
+        const std::size_t count = static_cast<std::size_t>(g.x) * g.y * g.z;
+        std::vector<std::uint8_t> bricks(count);
+        std::vector<std::uint32_t> voxels(count);
+        std::bernoulli_distribution on(p);
+        std::uniform_int_distribution<std::uint32_t> size(1, 512);
+        for (std::size_t i = 0; i < count; ++i) {
+          bricks[i] = on(rng);
+          voxels[i] = size(rng);
+        }
+        const auto flags = octreeNodeFlags(l, bricks, voxels, share);
+        ASSERT_EQ(flags.size(), l.nodeCount);
+        for (int lv = 0; lv < l.levels(); ++lv) {
+          const glm::ivec3 d = l.levelDims[static_cast<std::size_t>(lv)];
+          for (int z = 0; z < d.z; ++z)
+            for (int y = 0; y < d.y; ++y)
+              for (int x = 0; x < d.x; ++x) {
+                bool any = false;
+                double all = 0.0, active = 0.0;
+                const glm::ivec3 lo = glm::ivec3(x, y, z) << lv;
+                const glm::ivec3 hi = glm::min((glm::ivec3(x, y, z) + 1) << lv, g);
+                for (int bz = lo.z; bz < hi.z; ++bz)
+                  for (int by = lo.y; by < hi.y; ++by)
+                    for (int bx = lo.x; bx < hi.x; ++bx) {
+                      const std::size_t b = (static_cast<std::size_t>(bz) * g.y + by) * g.x + bx;
+                      any = any || bricks[b];
+                      all += voxels[b];
+                      if (bricks[b]) active += voxels[b];
+                    }
+                OctreeNode want = OctreeNode::Skip;
+                if (any) {
+                  want = lv == 0 || active > share * all ? OctreeNode::March : OctreeNode::Descend;
+                }
+                ASSERT_EQ(flags[l.index(lv, {x, y, z})], want)
+                    << "level " << lv << " node " << x << "," << y << "," << z << " share "
+                    << share;
+              }
+        }
       }
     }
   }
@@ -55,5 +75,8 @@ TEST(Octree, ANodeIsActiveExactlyWhenABrickBelowItIs) {
 
 TEST(Octree, RejectsFlagsOfAnotherGrid) {
   const OctreeLayout l = octreeLayout({4, 4, 4});
-  EXPECT_THROW(octreeActiveBits(l, std::vector<std::uint8_t>(63)), Error);
+  EXPECT_THROW(octreeNodeFlags(l, std::vector<std::uint8_t>(63), std::vector<std::uint32_t>(64), 1),
+               Error);
+  EXPECT_THROW(octreeNodeFlags(l, std::vector<std::uint8_t>(64), std::vector<std::uint32_t>(63), 1),
+               Error);
 }

@@ -180,4 +180,54 @@ TEST_P(OctreeRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
   expectOccupancyDrivenMarch<OctreeRaycaster>(*ctx_);
 }
 
+// marchAboveOccupancy per node: below the whole volume's share (so no global march), nodes that
+// active bricks mostly fill are marched whole. The image stays brute force's on every generator;
+// ray by ray the samples lie between the pure traversal's and brute force's, and marching
+// whole nodes visits fewer nodes than descending into them.
+TEST_P(OctreeRaycasterTest, MarchesDenseNodesWholeAndSkipsTheRest) {
+  for (const std::string& gen : io::volumeGeneratorNames()) {
+    auto vol =
+        io::generateVolume(io::volumeGeneratorFromString(gen), {40, 36, 30}, VoxelFormat::U8, 3);
+    Rig rig(vol);
+    auto& stats = rig.add<KeepImage>("stats");
+    rig.net.connect("caster.statistics", "stats.image");
+    auto& bruteStats = rig.add<KeepImage>("bruteStats");
+    rig.net.connect("brute.statistics", "bruteStats.image");
+    rig.caster->traversalStatistics.set(true);
+    rig.brute->traversalStatistics.set(true);
+    rig.brute->transferFunction.set(sparseTf());
+    rig.ess->brickSize.set(4);
+    for (const char* sampling : {"dense", "pool"}) {
+      rig.brute->volumeSampling.set(sampling);
+      rig.caster->marchAboveOccupancy.set(1.0);
+      ASSERT_LE(rig.render(*ctx_), 1.0 / 255.0) << gen << ", " << sampling;
+      const std::vector<float> traversed = stats.image->color();
+      const double share = RaycasterBase::activeShare(*rig.ess->brickInfo.data());
+      if (!(share > 0.0 && share < 1.0)) continue;  // nothing to choose between
+      double visitsTraversed = 0.0, visitsMarched = 0.0, samplesTraversed = 0.0,
+             samplesMarched = 0.0;
+      for (double threshold : {share, 0.5 * (1.0 + share)}) {
+        rig.caster->marchAboveOccupancy.set(threshold);
+        EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0) << gen << ", " << sampling << ", " << threshold;
+        EXPECT_EQ(rig.caster->marching(), 0) << gen;
+        const auto& marched = stats.image->color();
+        const auto& brute = bruteStats.image->color();
+        ASSERT_EQ(marched.size(), traversed.size());
+        for (std::size_t i = 0; i < brute.size(); i += 4) {
+          ASSERT_LE(traversed[i + 1], marched[i + 1]) << gen << " pixel " << i / 4;
+          ASSERT_LE(marched[i + 1], brute[i]) << gen << " pixel " << i / 4;
+          if (threshold == share) {
+            visitsTraversed += traversed[i];
+            visitsMarched += marched[i];
+            samplesTraversed += traversed[i + 1];
+            samplesMarched += marched[i + 1];
+          }
+        }
+      }
+      EXPECT_LT(visitsMarched, visitsTraversed) << gen << ", " << sampling;
+      EXPECT_GT(samplesMarched, samplesTraversed) << gen << ", " << sampling;
+    }
+  }
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(OctreeRaycasterTest);

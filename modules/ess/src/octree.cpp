@@ -26,40 +26,52 @@ OctreeLayout octreeLayout(glm::ivec3 gridDims) {
   return layout;
 }
 
-std::vector<std::uint32_t> octreeActiveBits(const OctreeLayout& layout,
-                                            const std::vector<std::uint8_t>& brickActive) {
+std::vector<OctreeNode> octreeNodeFlags(const OctreeLayout& layout,
+                                        const std::vector<std::uint8_t>& brickActive,
+                                        const std::vector<std::uint32_t>& brickVoxels,
+                                        double marchShare) {
   const glm::ivec3 g = layout.levelDims.front();
-  if (brickActive.size() != static_cast<std::size_t>(g.x) * g.y * g.z) {
-    throw Error("octree: " + std::to_string(brickActive.size()) + " brick flags for a grid of " +
-                std::to_string(static_cast<std::size_t>(g.x) * g.y * g.z) + " bricks");
+  const std::size_t bricks = static_cast<std::size_t>(g.x) * g.y * g.z;
+  if (brickActive.size() != bricks || brickVoxels.size() != bricks) {
+    throw Error("octree: " + std::to_string(brickActive.size()) + " brick flags and " +
+                std::to_string(brickVoxels.size()) + " voxel counts for a grid of " +
+                std::to_string(bricks) + " bricks");
   }
-  // Flags as bytes while building (each level reads the one below), packed to bits at the end.
-  std::vector<std::uint8_t> flags(layout.nodeCount);
-  std::copy(brickActive.begin(), brickActive.end(), flags.begin());
+  // Per node while building (each level reads the one below): its voxels, those in active
+  // bricks, and whether a brick below it is active.
+  std::vector<std::uint64_t> voxels(layout.nodeCount), activeVoxels(layout.nodeCount);
+  std::vector<OctreeNode> flags(layout.nodeCount, OctreeNode::Skip);
+  for (std::size_t i = 0; i < bricks; ++i) {
+    voxels[i] = brickVoxels[i];
+    activeVoxels[i] = brickActive[i] ? brickVoxels[i] : 0;
+    flags[i] = brickActive[i] ? OctreeNode::March : OctreeNode::Skip;
+  }
   for (int l = 1; l < layout.levels(); ++l) {
     const glm::ivec3 d = layout.levelDims[static_cast<std::size_t>(l)];
     const glm::ivec3 below = layout.levelDims[static_cast<std::size_t>(l - 1)];
     tbb::parallel_for(0, d.z, [&](int z) {
       for (int y = 0; y < d.y; ++y) {
         for (int x = 0; x < d.x; ++x) {
-          std::uint8_t any = 0;
+          std::uint64_t all = 0, active = 0;
+          bool any = false;
           for (int cz = 2 * z; cz < std::min(2 * z + 2, below.z); ++cz)
             for (int cy = 2 * y; cy < std::min(2 * y + 2, below.y); ++cy)
-              for (int cx = 2 * x; cx < std::min(2 * x + 2, below.x); ++cx)
-                any |= flags[layout.index(l - 1, {cx, cy, cz})];
-          flags[layout.index(l, {x, y, z})] = any != 0;
+              for (int cx = 2 * x; cx < std::min(2 * x + 2, below.x); ++cx) {
+                const std::size_t c = layout.index(l - 1, {cx, cy, cz});
+                all += voxels[c];
+                active += activeVoxels[c];
+                any = any || flags[c] != OctreeNode::Skip;
+              }
+          const std::size_t n = layout.index(l, {x, y, z});
+          voxels[n] = all;
+          activeVoxels[n] = active;
+          const bool dense = static_cast<double>(active) > marchShare * static_cast<double>(all);
+          flags[n] = !any ? OctreeNode::Skip : dense ? OctreeNode::March : OctreeNode::Descend;
         }
       }
     });
   }
-  std::vector<std::uint32_t> bits((layout.nodeCount + 31) / 32, 0u);
-  tbb::parallel_for(std::size_t{0}, bits.size(), [&](std::size_t w) {
-    std::uint32_t word = 0;
-    const std::size_t end = std::min(layout.nodeCount, (w + 1) * 32);
-    for (std::size_t i = w * 32; i < end; ++i) word |= std::uint32_t{flags[i]} << (i - w * 32);
-    bits[w] = word;
-  });
-  return bits;
+  return flags;
 }
 
 }  // namespace voxflow::ess

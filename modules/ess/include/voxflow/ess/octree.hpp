@@ -1,7 +1,8 @@
 #pragma once
 // An octree over the brick grid (thesis §5.3): level 0 holds one node per brick, each level
 // above halves the grid (rounding up) until one node remains. The octree ray caster skips a
-// node whose flag is clear and descends into one whose flag is set.
+// node whose flag is clear, descends into one whose flag is set and marches every sample of a
+// node whose active bricks fill most of it.
 //
 // Only active flags are stored: an inner node is active exactly when one of its children is,
 // because testing the OR of the children's value bitmasks against a transfer function's
@@ -32,13 +33,22 @@ struct OctreeLayout {
 // Throws voxflow::Error for an empty grid.
 OctreeLayout octreeLayout(glm::ivec3 gridDims);
 
-// One bit per node (node i: bit i % 32 of word i / 32), from one flag per brick in the brick
-// grid's x-fastest order. Parallel over each level.
-std::vector<std::uint32_t> octreeActiveBits(const OctreeLayout& layout,
-                                            const std::vector<std::uint8_t>& brickActive);
+// What the octree ray caster does at a node (one byte per node, glsl/octree_raycaster.comp).
+enum class OctreeNode : std::uint8_t {
+  Skip = 0,     // no active brick below: stepped over whole
+  Descend = 1,  // some active bricks below: its children decide
+  March = 2,    // marched every sample: a leaf that is active, or an inner node whose active
+                // bricks hold more than `marchShare` of its voxels (docs/performance.md)
+};
 
-inline bool octreeBit(const std::vector<std::uint32_t>& bits, std::size_t node) {
-  return (bits[node >> 5] >> (node & 31)) & 1u;
-}
+// One flag per node from one flag per brick in the brick grid's x-fastest order, and each
+// brick's voxel count (bricks at the volume's far faces are smaller). An inner node is active
+// when a brick below it is; it is marched whole when its active bricks hold more than
+// `marchShare` of its voxels (marchShare >= 1: never; a share of 1 cannot exceed it). Parallel
+// over each level. Throws voxflow::Error when the vectors do not match the grid.
+std::vector<OctreeNode> octreeNodeFlags(const OctreeLayout& layout,
+                                        const std::vector<std::uint8_t>& brickActive,
+                                        const std::vector<std::uint32_t>& brickVoxels,
+                                        double marchShare);
 
 }  // namespace voxflow::ess

@@ -15,9 +15,9 @@
   X(TEX_COLOUR, 5)                                                                          \
   X(TEX_BVH_NODES, 6)                                                                       \
   X(TEX_GRADIENT, 7)                                                                        \
+  X(TEX_OCTREE_NODES, 8)                                                                    \
   X(IMG_OUTPUT, 0)                                                                          \
   X(IMG_STATISTICS, 1)                                                                      \
-  X(SSBO_OCTREE_NODES, 0)                                                                   \
   X(SSBO_BVH_NODES, 0)                                                                      \
   X(SSBO_BVH_BOXES, 1)                                                                      \
   X(SSBO_TF_PREFIX, 3)                                                                      \
