@@ -36,25 +36,6 @@ float boxExit(vec3 g0, vec3 gd, vec3 lo, vec3 hi) {
   return min(min(t.x, t.y), t.z);
 }
 
-// Adds the sample indices [from, to) to the window of 32 that starts at index w; what lies
-// beyond the window is left pending for the next window.
-void addStretch(int from, int to, int w, inout uint mask, inout int pendingFrom,
-                inout int pendingTo, inout bool full) {
-  int end = min(to, w + 32);
-  if (from < end) {
-    int n = end - from;
-    mask |= (n >= 32 ? 0xffffffffu : ((1u << uint(n)) - 1u)) << uint(from - w);
-  }
-  if (to > w + 32) {
-    pendingFrom = max(from, w + 32);
-    pendingTo = to;
-    full = true;
-  } else {
-    pendingFrom = 0;
-    pendingTo = 0;
-  }
-}
-
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
@@ -80,10 +61,7 @@ void main() {
     bool traversed = false;  // the walk has reached the exit
     bool done = false;
     float activeEnd = -1.0;  // where the last marched node along the ray ends
-    // Traversal and sampling in turns: the walk gathers the indices to take into a window of 32
-    // consecutive samples, then the ray takes them. On SIMD drivers (llvmpipe's 8 lanes) every
-    // lane then samples at once; walking and sampling node by node left most lanes idle in each
-    // node's sample loop while their neighbours walked (docs/performance.md).
+    // Walk and sample in turns, a window of samples at a time (lib/raycasting.glsl).
     while (!done && (pendingFrom < pendingTo || !traversed)) {
       int w = -1;  // the window's first index
       uint mask = 0u;
@@ -140,12 +118,7 @@ void main() {
         }
         s = sx;
       }
-      while (mask != 0u && !done) {
-        int b = findLSB(mask);
-        mask &= mask - 1u;
-        ++samplesTaken;
-        done = integrateSample(st, seg, w + b);
-      }
+      done = takeWindow(st, seg, w, mask, samplesTaken);
     }
 #ifdef PREINTEGRATED
     // The stretch after the last sample: brute force integrates it; it matters only if it was

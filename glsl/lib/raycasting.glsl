@@ -368,6 +368,42 @@ bool integrateExit(inout RayState st, RaySegment seg) {
 const bool kToTheExit = false;
 #endif
 
+// Sample windows, for the empty-space-skipping casters: their walk gathers the sample indices to
+// take into a window of 32 consecutive indices (a bit each), then the ray takes them, and so on
+// in turns. On SIMD drivers (llvmpipe's 8 lanes) every lane then samples at once; walking and
+// sampling node by node left most lanes idle in each node's sample loop while their neighbours
+// walked (docs/performance.md).
+// Adds the sample indices [from, to) to the window of 32 that starts at index w; what lies
+// beyond the window is left pending for the next window.
+void addStretch(int from, int to, int w, inout uint mask, inout int pendingFrom,
+                inout int pendingTo, inout bool full) {
+  int end = min(to, w + 32);
+  if (from < end) {
+    int n = end - from;
+    mask |= (n >= 32 ? 0xffffffffu : ((1u << uint(n)) - 1u)) << uint(from - w);
+  }
+  if (to > w + 32) {
+    pendingFrom = max(from, w + 32);
+    pendingTo = to;
+    full = true;
+  } else {
+    pendingFrom = 0;
+    pendingTo = 0;
+  }
+}
+
+// Takes the window's samples, in order; true once the ray terminated.
+bool takeWindow(inout RayState st, RaySegment seg, int w, uint mask, inout int samplesTaken) {
+  bool done = false;
+  while (mask != 0u && !done) {
+    int b = findLSB(mask);
+    mask &= mask - 1u;
+    ++samplesTaken;
+    done = integrateSample(st, seg, w + b);
+  }
+  return done;
+}
+
 // Background behind the ray, then the pixel.
 void storePixel(ivec2 px, vec4 acc) {
   acc += (1.0 - acc.a) * background;
