@@ -308,7 +308,7 @@ bool marchBox(inout RayState st, RaySegment seg, vec2 box, inout int j, inout in
 }
 
 void main() {
-  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  ivec2 px = rayPixel();
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
   RayState st = startRay();
   int visits = 0, boxesEntered = 0, samplesTaken = 0;

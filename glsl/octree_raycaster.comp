@@ -37,7 +37,7 @@ float boxExit(vec3 g0, vec3 gd, vec3 lo, vec3 hi) {
 }
 
 void main() {
-  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  ivec2 px = rayPixel();
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
   RayState st = startRay();
   int visits = 0, samplesTaken = 0, leaves = 0;

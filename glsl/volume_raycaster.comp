@@ -15,7 +15,7 @@ layout(binding = IMG_STATISTICS, rgba32f) uniform writeonly image2D statisticsIm
 #endif
 
 void main() {
-  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  ivec2 px = rayPixel();
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
   RayState st = startRay();
   RaySegment seg;

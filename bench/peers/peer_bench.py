@@ -13,6 +13,7 @@ Needs the PyPI `vtk` wheel (bench/peers/requirements.txt; `make bench-peers` set
 import argparse
 import json
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -26,6 +27,9 @@ from vtk.util import numpy_support  # noqa: E402
 
 VOXFLOW_CASTERS = [("VolumeRaycaster", "brute"), ("OctreeRaycaster", "octree"),
                    ("BvhRaycaster", "bvh")]
+# What a user gets without choosing: this caster, every property at its default, the ESS brick
+# size included (issue 21 measures it against VTK; docs/performance.md).
+DEFAULT_CASTER = "octree"
 VTK_MAPPERS = [("vtkOpenGLGPUVolumeRayCastMapper", "vtk_gpu"),
                ("vtkFixedPointVolumeRayCastMapper", "vtk_fixed_point")]
 
@@ -281,6 +285,16 @@ links:
     path.write_text(text)
 
 
+def ess_default_brick_size(voxflow):
+    """ESSInfoGenerator's default brick size, as `voxflow describe` prints it."""
+    text = subprocess.run([voxflow, "describe", "ESSInfoGenerator"], check=True,
+                          capture_output=True, text=True).stdout
+    m = re.search(r"brickSize : int = (\d+)", text)
+    if not m:
+        raise SystemExit("peers: no brickSize default in `voxflow describe ESSInfoGenerator`")
+    return int(m.group(1))
+
+
 def voxflow_frames(voxflow, workspace, frames, out_dir, brick_sizes):
     """Median ms per (caster, ESS brick size); brute force does not depend on the brick size."""
     subprocess.run([voxflow, "bench", str(workspace), "--frames", str(frames), "--no-reference",
@@ -357,6 +371,9 @@ def main():
     args = p.parse_args()
     args.volumes = args.volumes.split(",")
     args.brick_sizes = [int(b) for b in args.brick_sizes.split(",")]
+    default_brick = ess_default_brick_size(args.voxflow)
+    if default_brick not in args.brick_sizes:
+        args.brick_sizes.append(default_brick)
     out = Path(args.out)
     work = out / "work"
     work.mkdir(parents=True, exist_ok=True)
@@ -404,6 +421,10 @@ def main():
             b = min(candidates, key=lambda k: statistics.median(candidates[k]))
             best_brick[ident] = None if ident == "brute" else b
             times[ident] = candidates[b]
+        # The default: DEFAULT_CASTER at the ESS default brick size, chosen by nothing but the
+        # defaults (its image is the caster's own: the brick size changes no sample).
+        times["voxflow_default"] = per_brick[(DEFAULT_CASTER, default_brick)]
+        best_brick["voxflow_default"] = default_brick
         peak = voxflow_peak(args.voxflow, ws, work / f"{name}_peak", args.brick_sizes)
         # Images: voxflow's exports, VTK's read back.
         (work / f"{name}_images").mkdir(exist_ok=True)
@@ -412,6 +433,7 @@ def main():
         imgs = {ident: vtk_renderers[ident].pixels() for _, ident in VTK_MAPPERS}
         for _, ident in VOXFLOW_CASTERS:
             imgs[ident] = png_pixels(work / f"{name}_images" / f"{ident}.png")
+        imgs["voxflow_default"] = imgs[DEFAULT_CASTER]
         images[name] = imgs
         fastest_vtk = min(statistics.median(times[i]) for _, i in VTK_MAPPERS)
         for ident, t in times.items():
@@ -422,13 +444,14 @@ def main():
                              speedup_vs_fastest_vtk=fastest_vtk / median,
                              vs_voxflow_brute=differences(imgs[ident], imgs["brute"]),
                              vs_vtk_gpu=differences(imgs[ident], imgs["vtk_gpu"]),
-                             **peak.get((ident, best_brick.get(ident) or args.brick_sizes[0]),
-                                        {})))
+                             **peak.get((DEFAULT_CASTER if ident == "voxflow_default" else ident,
+                                         best_brick.get(ident) or args.brick_sizes[0]), {})))
         del vtk_renderers
 
     (out / "peers.json").write_text(json.dumps(dict(
         config=dict(size=args.size, frames=args.frames, rounds=args.rounds,
-                    ess_brick_sizes=args.brick_sizes,
+                    ess_brick_sizes=args.brick_sizes, default_caster=DEFAULT_CASTER,
+                    ess_default_brick_size=default_brick,
                     vtk=vtk.vtkVersion.GetVTKVersion(), sampling="one sample per voxel",
                     shading=False), results=rows), indent=1))
     with open(out / "peers.csv", "w") as f:
@@ -466,6 +489,12 @@ def main():
                                    "loop_peak_samples_per_second", "cpu_loop_samples_per_second")]
         print(f"{r['volume']:<14}{r['renderer']:<18} " +
               ", ".join(f"{v / 1e6:.1f}" if v else "-" for v in vals))
+    print(f"\nvoxflow's default ({DEFAULT_CASTER}, ESS bricks of {default_brick}, every property at "
+          "its default) against the fastest VTK mapper; issue 21's target is at least 2x:")
+    for r in rows:
+        if r["renderer"] == "voxflow_default":
+            verdict = "met" if r["speedup_vs_fastest_vtk"] >= 2.0 else "not met"
+            print(f"  {r['volume']:<14}{r['speedup_vs_fastest_vtk']:.2f}x  ({verdict})")
     plot(rows, images, out)
     log(f"wrote {out}/peers.csv, peers.json, peers.png, peers_images.png")
 

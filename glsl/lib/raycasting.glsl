@@ -70,6 +70,16 @@ layout(binding = TEX_COLOUR) uniform sampler3D colourData;
 vec3 volumeColour(vec3 p) { return texture(colourData, p).rgb; }
 #endif
 
+// The pixel of this invocation in the casters' 8x8 work groups. Each run of 8 consecutive
+// invocations (one SIMD vector on llvmpipe) covers a 4x2 block of pixels rather than a row of 8,
+// so its rays lie closer together and walk and terminate more alike (docs/performance.md).
+ivec2 rayPixel() {
+  uint i = gl_LocalInvocationIndex;
+  uint block = i >> 3u, lane = i & 7u;
+  uvec2 inGroup = uvec2((block & 1u) * 4u + (lane & 3u), (block >> 1u) * 2u + (lane >> 2u));
+  return ivec2(gl_WorkGroupID.xy * 8u + inGroup);
+}
+
 // The ray's segment through the volume: texture-space start and direction per world unit, its
 // world length, and the offset of the first sample on the global phase (docs/conventions.md §5).
 struct RaySegment {

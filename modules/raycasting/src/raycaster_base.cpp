@@ -438,7 +438,7 @@ std::vector<glm::vec4> RaycasterBase::prepareClassification(const gl::Context& g
   const int lutSize = transferFunctionResolution.get();
   auto lutData = tf.opticalDepthLut(lutSize);
   if (!g.lut || g.lut->size().x != lutSize || g.lutContext != glctx.identity()) {
-    g.lut = std::make_shared<gl::Texture>(GL_TEXTURE_2D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
+    g.lut = std::make_shared<gl::Texture>(GL_TEXTURE_1D, GL_RGBA32F, glm::ivec3(lutSize, 1, 1),
                                           GL_LINEAR);
     g.lutContext = glctx.identity();
   }
