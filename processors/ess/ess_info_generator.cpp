@@ -29,8 +29,11 @@ const ProcessorInfo& ESSInfoGenerator::processorInfo() {
 }
 
 ESSInfoGenerator::ESSInfoGenerator()
-    : brickSize("brickSize", "Brick size", 32, 4, 256,
-                "Voxels per brick side (the thesis found 32-64 best for light fields)."),
+    : brickSize("brickSize", "Brick size", 8, 4, 256,
+                "Voxels per brick side. 8 is fastest for the octree and BVH ray casters on the "
+                "peer-bench volumes, sparse and dense (the octree marches whole nodes that "
+                "active bricks fill; docs/performance.md); the light-field caster does best at "
+                "32-64 (the thesis), so set it there."),
       bins("bins", "Value bins", 64, 64, 4096,
            "Bins of the per-brick value bitmask over the normalised range; a multiple of 64."),
       transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
