@@ -13,7 +13,7 @@
 //   and a descent from the root past them finds them again).
 // - BVH_RESTART: the thesis's "next box after s" (as it did with OptiX) over a binary tree,
 //   from the root each time, BVH_BATCH boxes per descent.
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = 16, local_size_y = 16) in;
 
 #include "lib/raycasting.glsl"
 

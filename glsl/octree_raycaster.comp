@@ -5,7 +5,7 @@
 // marched with the global sample phase, so the samples taken are the
 // brute-force ray caster's own (same index j, same position formula) minus those in inactive
 // bricks, which the conservative ESS test guarantees are transparent.
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = 16, local_size_y = 16) in;
 
 #include "lib/raycasting.glsl"
 
@@ -28,11 +28,11 @@ uint nodeFlag(int level, ivec3 cell) {
   return texelFetch(octreeFlags, n).r;
 }
 
-// Where along the segment the ray leaves the box [lo, hi) of brick-grid space.
-float boxExit(vec3 g0, vec3 gd, vec3 lo, vec3 hi) {
-  vec3 bound = mix(lo, hi, greaterThan(gd, vec3(0.0)));
-  vec3 t = (bound - g0) / gd;
-  t = mix(vec3(3.0e38), t, notEqual(gd, vec3(0.0)));  // axes the ray does not move along
+// Where along the segment the ray leaves the box [lo, hi) of brick-grid space, from the ray's
+// origin g0 and the reciprocal of its direction (per ray: no division per node).
+float boxExit(vec3 g0, vec3 invGd, bvec3 moving, bvec3 positive, vec3 lo, vec3 hi) {
+  vec3 t = (mix(lo, hi, positive) - g0) * invGd;
+  t = mix(vec3(3.0e38), t, moving);  // axes the ray does not move along
   return min(min(t.x, t.y), t.z);
 }
 
@@ -51,6 +51,8 @@ void main() {
     // position on a face belongs to the node being entered. Half a voxel of error is harmless:
     // a brick's bitmask covers the cells of its one-voxel apron.
     vec3 ahead = sign(gd) * 1.0e-3;
+    bvec3 moving = notEqual(gd, vec3(0.0)), positive = greaterThan(gd, vec3(0.0));
+    vec3 invGd = 1.0 / mix(vec3(1.0), gd, moving);
     ivec3 leafMax = octreeLevelDims[0] - 1;
     int top = octreeLevels - 1;
     int level = top;
@@ -84,7 +86,8 @@ void main() {
           --level;
           continue;
         }
-        float sx = boxExit(g0, gd, vec3(cell << level), vec3((cell + 1) << level));
+        float sx = boxExit(g0, invGd, moving, positive, vec3(cell << level),
+                           vec3((cell + 1) << level));
         // No progress (rounding at a corner, or the clamp at the far side), or a ray that has
         // used up its visits: march one step (or the rest) as brute force does. Never wrong,
         // only slower.

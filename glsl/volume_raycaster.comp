@@ -1,7 +1,7 @@
 #version 450 core
 // Brute-force ray caster (docs/conventions.md §5): global sample phase, exact opacity correction,
 // front-to-back premultiplied compositing, early ray termination; shading only with SHADING.
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = 16, local_size_y = 16) in;
 
 #include "lib/raycasting.glsl"
 

@@ -76,8 +76,10 @@ vec3 volumeColour(vec3 p) { return texture(colourData, p).rgb; }
 ivec2 rayPixel() {
   uint i = gl_LocalInvocationIndex;
   uint block = i >> 3u, lane = i & 7u;
-  uvec2 inGroup = uvec2((block & 1u) * 4u + (lane & 3u), (block >> 1u) * 2u + (lane >> 2u));
-  return ivec2(gl_WorkGroupID.xy * 8u + inGroup);
+  uint blocksPerRow = gl_WorkGroupSize.x / 4u;
+  uvec2 inGroup = uvec2((block % blocksPerRow) * 4u + (lane & 3u),
+                        (block / blocksPerRow) * 2u + (lane >> 2u));
+  return ivec2(gl_WorkGroupID.xy * gl_WorkGroupSize.xy + inGroup);
 }
 
 // The ray's segment through the volume: texture-space start and direction per world unit, its

@@ -18,7 +18,7 @@ vec3 gradientAt(vec3 p) {
   vec3 u = p * dims - 0.5;
   vec3 inside = 1.0 - abs(u - clamp(u, vec3(0.0), dims - 1.0));
   vec3 g = texture(gradientData, p).xyz * max(inside, vec3(0.0));
-  return gradientToWorld * (g / (2.0 * voxelStep));
+  return gradientToWorld * (g * (0.5 * dims));  // dims = 1 / voxelStep
 }
 #else
 vec3 gradientAt(vec3 p) {
@@ -33,10 +33,9 @@ vec3 gradientAt(vec3 p) {
 // `toEye` is the unit direction from the sample to the eye. A zero (or NaN) gradient shades as
 // unlit: the colour is returned unchanged, never NaN.
 vec3 shade(vec3 color, vec3 gradient, vec3 toEye) {
-  float len = length(gradient);
-  if (isNaNBits(len) || !(len > 1e-6)) return color;
-  vec3 n = -gradient / len;
-  float ndotl = abs(dot(n, toEye));  // two-sided: the light sits at the eye
+  float len2 = dot(gradient, gradient);
+  if (isNaNBits(len2) || !(len2 > 1e-12)) return color;
+  float ndotl = abs(dot(gradient, toEye)) * inversesqrt(len2);  // two-sided: light at the eye
   float spec = pow(ndotl, lightCoefficients.w);
   return color * (lightCoefficients.x + lightCoefficients.y * ndotl) + lightCoefficients.z * spec;
 }

@@ -25,8 +25,11 @@ const ProcessorInfo& OctreeRaycaster::processorInfo() {
       "one active flag per node (a leaf is a brick; an inner node is active when a child is). "
       "Each ray walks it front to back as a hierarchical DDA: it descends into active nodes, "
       "steps over inactive ones whole and climbs one level after each, and marches every active "
-      "leaf with the global sample phase t_k = k * dt, so its samples are exactly those of "
-      "VolumeRaycaster minus samples that cannot contribute, and the images agree. Samples the "
+      "leaf, and every node whose active bricks hold more than marchAboveOccupancy of its "
+      "voxels, with the global sample phase t_k = k * dt, so its samples are exactly those of "
+      "VolumeRaycaster minus samples that cannot contribute, and the images agree. The walk "
+      "gathers a window of 32 samples at a time before the ray takes them, so SIMD lanes sample "
+      "together. Samples the "
       "dense texture or the brick pool (only active bricks resident). With traversalStatistics, "
       "a second image counts nodes visited, samples and leaves per pixel.",
       false,

@@ -715,7 +715,7 @@ bool RaycasterBase::marchIfDense(EvaluationContext& ctx,
 }
 
 void RaycasterBase::finishDispatch(const Dispatch& d) {
-  d.program->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
+  d.program->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(16, 16, 1));
   publishOutput(d);
 }
 
