@@ -202,6 +202,9 @@ bool integrateStretch(inout RayState st, RaySegment seg, vec3 shadeAt, float fro
 #ifdef PREINTEGRATED
   vec4 tf = classifySegment(isNaNBits(front) ? v : front, v);
 #else
+#ifdef VALUE_BINS
+  if (!mayContribute(v)) return false;
+#endif
   vec4 tf = classify(v);
 #endif
   if (tf.a <= 0.0) return false;

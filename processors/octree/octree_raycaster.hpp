@@ -10,7 +10,7 @@ namespace voxflow {
 namespace gl {
 class Buffer;
 class BufferTexture;
-}
+}  // namespace gl
 
 // Empty-space skipping over an octree of the ESS brick grid (thesis §5.3): each ray walks the
 // octree front to back, skips inactive nodes whole and marches active leaves with the global
@@ -46,7 +46,7 @@ class OctreeRaycaster : public RaycasterBase, public SampleCounting {
  private:
   ess::OctreeLayout layout_;
   std::shared_ptr<gl::Buffer> nodes_;
-  std::shared_ptr<gl::BufferTexture> nodeTexels_;  // nodes_ for texelFetch, one byte a node
+  std::shared_ptr<gl::BufferTexture> nodeTexels_;   // nodes_ for texelFetch, one byte a node
   std::array<std::uint64_t, 2> nodesKey_ = {0, 0};  // identities: brick info, context
   double nodesMarchShare_ = -1.0;                   // marchAboveOccupancy of the flags
 };

@@ -507,6 +507,10 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     defines["PREINTEGRATED"] = "1";
     if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
     if (tf.hasOpaqueInterval()) defines["TF_OPAQUE"] = "1";
+  } else {
+    // Point samples in value bins the transfer function leaves transparent skip the LUT fetch
+    // (glsl/lib/transfer_function.glsl): the same test as the ESS bricks', per sample.
+    defines["VALUE_BINS"] = "1";
   }
   // Full precision through texture filtering where this driver filters 16-bit textures exactly
   // (u8 volumes then go up widened), else from eight texelFetch per sample.
@@ -556,6 +560,11 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
                                            glm::ivec3(d.size, 1), GL_LINEAR);
   const auto lutData = prepareClassification(glctx, tf);
   setSamplingUniforms(*d.program, *vol, volTex.get(), lutData);
+  if (defines.count("VALUE_BINS")) {
+    const std::uint64_t bins = ess::contributesMask(tf, 64, transferFunctionResolution.get())[0];
+    glProgramUniform2ui(d.program->id(), d.program->location("contributingBins"),
+                        static_cast<GLuint>(bins & 0xffffffffu), static_cast<GLuint>(bins >> 32));
+  }
 
   // Bindings (voxflow/gl/bindings.hpp).
   gl::imageTexture(*entryImg)->bind(gl::binding::TEX_ENTRY_POINTS);
