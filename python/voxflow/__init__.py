@@ -159,6 +159,9 @@ RAYCASTERS = {
     "reference": "ReferenceRaycaster",  # the CPU reference (slow, converged)
 }
 _ESS_CASTERS = {"OctreeRaycaster", "BvhRaycaster", "BrickLightFieldRaycaster"}
+# The light-field caster's ESS brick size when the caller gives none: the thesis found 32-64 best
+# for light fields, where ESSInfoGenerator's own default (8) suits the per-view casters.
+LIGHT_FIELD_BRICK_SIZE = 32
 
 
 def _network_text(raycaster_type: str, entry_exit: str, entry_props: Dict[str, Any],
@@ -256,7 +259,8 @@ def render_quilt(volume: Any, *, device: str = "portrait", views: Optional[Seque
     "32-gen3", "65", or "custom" with `views` (columns, rows) and `tile_size`) sets the views, the
     view cone and the quilt as that Looking Glass wants them; `quilt_scale` scales the tiles.
     `camera` is the light field's centre camera (a workspace camera dict; default: framing the
-    volume). Other options as ``render``. ``swizzle`` turns the quilt into the panel's image."""
+    volume). `brick_size` defaults to LIGHT_FIELD_BRICK_SIZE (32). Other options as ``render``.
+    ``swizzle`` turns the quilt into the panel's image."""
     eep: Dict[str, Any] = {"device": device}
     lf: Dict[str, Any] = {"camera": camera if camera is not None else {"fit": "volume"}}
     if views is not None:
@@ -266,6 +270,8 @@ def render_quilt(volume: Any, *, device: str = "portrait", views: Optional[Seque
         eep["tileSize"] = [int(t) for t in tile_size]
     if quilt_scale is not None:
         eep["quiltScale"] = float(quilt_scale)
+    if brick_size is None:
+        brick_size = LIGHT_FIELD_BRICK_SIZE
     ws = Workspace.from_text(_network_text("BrickLightFieldRaycaster", "MultiViewEntryExitPoints",
                                            eep, brick_size), name="voxflow.render_quilt")
     _give_volume(ws, volume, spacing, origin, affine, value_range)
