@@ -288,11 +288,26 @@ int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inou
 bool marchBox(inout RayState st, RaySegment seg, vec2 box, inout int j, inout int samplesTaken) {
   j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
   while (j < seg.samples && seg.s0 + float(j) * seg.dt < box.x) ++j;
+#ifdef VISIBLE_WINDOWS
+  // The box's samples [j, to) in windows of 32 (takeWindow, lib/raycasting.glsl); `to` by the
+  // same expression as the loop below.
+  int to = clamp(int(ceil((box.y - seg.s0) / seg.dt)), j, seg.samples);
+  while (to > j && seg.s0 + float(to - 1) * seg.dt >= box.y) --to;
+  while (to < seg.samples && seg.s0 + float(to) * seg.dt < box.y) ++to;
+  for (int w = j; w < to; w += 32) {
+    int n = min(to - w, 32);
+    if (takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, samplesTaken)) {
+      return true;
+    }
+  }
+  j = to;
+#else
   for (; j < seg.samples; ++j) {
     if (seg.s0 + float(j) * seg.dt >= box.y) break;
     ++samplesTaken;
     if (integrateSample(st, seg, j)) return true;
   }
+#endif
 #ifdef PREINTEGRATED
   // Pre-integrated, the stretch from the last sample here into skipped space belongs to the
   // next sample (whatever its brick), so it is taken now: what stays skipped is only stretches

@@ -22,10 +22,19 @@ void main() {
   int samplesTaken = 0;
   if (raySegment(px, seg)) {
     bool done = false;
+#ifdef VISIBLE_WINDOWS
+    // Shaded point samples go in windows of 32, so only the visible ones are shaded
+    // (takeWindow, lib/raycasting.glsl).
+    for (int w = 0; w < seg.samples && !done; w += 32) {
+      int n = min(seg.samples - w, 32);
+      done = takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, samplesTaken);
+    }
+#else
     for (int j = 0; j < seg.samples && !done; ++j) {
       done = integrateSample(st, seg, j);
       ++samplesTaken;
     }
+#endif
 #ifdef PREINTEGRATED
     if (!done) integrateExit(st, seg);
 #endif

@@ -408,6 +408,42 @@ void addStretch(int from, int to, int w, inout uint mask, inout int pendingFrom,
 }
 
 // Takes the window's samples, in order; true once the ray terminated.
+#ifdef VISIBLE_WINDOWS
+// VISIBLE_WINDOWS (point samples, with VALUE_BINS; set by RaycasterBase where the driver's
+// loop limit leaves room). A branch costs a whole SIMD vector on llvmpipe whenever one of its
+// lanes takes it, so a sample's `if (transparent) return` saved little: one lane's visible
+// sample made all eight pay for its lookup, gradient and shading. Filtered first, one fetch
+// each, a window's visible samples are integrated together (docs/performance.md).
+// The samples of the window whose value bins the transfer function leaves visible (NaN voxels
+// are transparent).
+uint visibleInWindow(RaySegment seg, int w, uint mask) {
+  uint visible = 0u;
+  while (mask != 0u) {
+    int b = findLSB(mask);
+    mask &= mask - 1u;
+    float v = sampleNormalised(samplePosition(seg, w + b));
+    if (!isNaNBits(v) && mayContribute(v)) visible |= 1u << uint(b);
+  }
+  return visible;
+}
+
+// Samples w + b for the set bits b of `mask` in order; true once the ray is opaque enough to
+// stop. `samplesTaken` counts the window's samples up to the last one integrated.
+bool takeWindow(inout RayState st, RaySegment seg, int w, uint mask, inout int samplesTaken) {
+  uint visible = visibleInWindow(seg, w, mask);
+  bool done = false;
+  int last = 31;
+  while (visible != 0u && !done) {
+    int b = findLSB(visible);
+    visible &= visible - 1u;
+    done = integrateSample(st, seg, w + b);
+    last = b;
+  }
+  uint upTo = done && last < 31 ? (2u << uint(last)) - 1u : 0xffffffffu;
+  samplesTaken += bitCount(mask & upTo);
+  return done;
+}
+#else
 bool takeWindow(inout RayState st, RaySegment seg, int w, uint mask, inout int samplesTaken) {
   bool done = false;
   while (mask != 0u && !done) {
@@ -418,6 +454,7 @@ bool takeWindow(inout RayState st, RaySegment seg, int w, uint mask, inout int s
   }
   return done;
 }
+#endif
 
 // Background behind the ray, then the pixel.
 void storePixel(ivec2 px, vec4 acc) {

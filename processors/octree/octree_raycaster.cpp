@@ -1,5 +1,7 @@
 #include "octree/octree_raycaster.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -14,7 +16,20 @@ namespace voxflow {
 namespace {
 // Matches the uniform arrays of glsl/octree_raycaster.comp; 16 levels cover 32768 bricks a side.
 constexpr int kMaxOctreeLevels = 16;
+
+// Enough visits for any ray: each leaf crossing costs at most a climb and a descent per level.
+int maxVisits(const ess::OctreeLayout& layout) {
+  const glm::ivec3 g = layout.levelDims.front();
+  return (g.x + g.y + g.z + 3) * (2 * layout.levels() + 2);
+}
 }  // namespace
+
+// The fewest visits a walk is given (then it marches the rest of the ray), and the windows
+// they may end, under a driver's loop limit.
+constexpr int kLeastVisits = 64;
+double OctreeRaycaster::traversalLoopIterations(const Volume&, const ess::BrickInfo*) const {
+  return 2.0 * kLeastVisits;
+}
 
 const ProcessorInfo& OctreeRaycaster::processorInfo() {
   static const ProcessorInfo info{
@@ -103,9 +118,12 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
   glProgramUniform1iv(program.id(), program.location("octreeLevelOffset"), kMaxOctreeLevels,
                       offsets.data());
   program.set("octreeLevels", layout_.levels());
-  const glm::ivec3 g = layout_.levelDims.front();
-  // Enough for any ray: each leaf crossing costs at most a climb and a descent per level.
-  program.set("octreeMaxVisits", (g.x + g.y + g.z + 3) * (2 * layout_.levels() + 2));
+  // Under a driver's loop limit the walk gets what the samples leave (each visit may also end
+  // a window); a ray that runs out marches the rest, which is never wrong, only slower.
+  const double budget = std::floor(loopBudgetLeft() / 2.0);
+  program.set("octreeMaxVisits", budget < maxVisits(layout_)
+                                     ? std::max(static_cast<int>(budget), kLeastVisits)
+                                     : maxVisits(layout_));
   const auto vol = volume.require();
   program.set("gridScale", glm::vec3(glm::dvec3(vol->dimensions()) /
                                      static_cast<double>(info->stats->brickSize)));

@@ -38,6 +38,7 @@ class OctreeRaycaster : public RaycasterBase, public SampleCounting {
   BoolProperty& countingProperty() override { return traversalStatistics; }
   DataOutport<Image>& statisticsPort() override { return statistics; }
   int samplesChannel() const override { return 1; }
+  double traversalLoopIterations(const Volume& vol, const ess::BrickInfo* info) const override;
 
   // Of the last process(): octree levels and nodes, and the bytes of its flags on the GPU.
   int octreeLevels() const { return layout_.levels(); }

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <string>
 
 #include "ess/ess_info_generator.hpp"
 #include "gl/gl_test_util.hpp"
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
 #include "test_util.hpp"
+#include "voxflow/core/error.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/image.hpp"
 #include "voxflow/core/volume.hpp"
@@ -18,6 +20,7 @@
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/gl/shader.hpp"
+#include "voxflow/gl/volume_texture.hpp"
 #include "voxflow/io/volume_generators.hpp"
 
 namespace voxflow::test {
@@ -297,4 +300,61 @@ void expectOccupancyDrivenMarch(EvaluationContext& ctx) {
   EXPECT_EQ(rig.caster->marching(), 1);
 }
 
+// Rays just inside a driver's loop limit are whole. llvmpipe ends a shader after a fixed number
+// of loop iterations, counted over all its loops together, so RaycasterBase::checkLoopLimit must
+// count every iteration a ray runs (samples, filtering windows, traversal), or a rate it accepts
+// would silently drop the end of long rays. The volume is a faint medium with an opaque red slab
+// at the rays' far end. At the highest rate the limit's error message suggests (tried until
+// accepted), at half of it (the plain loop, just above where filtering windows fit) and just
+// below half (windows, which take two iterations a sample), brute force and the caster must
+// still show the slab: equal to brute force at an eighth of the highest rate, and to each other.
+template <class Caster>
+void expectWholeRaysAtTheLoopLimitsRate(EvaluationContext& ctx) {
+  const glm::ivec3 d(48, 48, 48);
+  std::vector<std::byte> bytes(static_cast<std::size_t>(d.x) * d.y * d.z);
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    const std::size_t z = i / (static_cast<std::size_t>(d.x) * d.y);
+    bytes[i] = z < 8 ? std::byte{255} : std::byte{77};
+  }
+  auto vol = std::make_shared<Volume>(d, VoxelFormat::U8, std::move(bytes));
+  vol->setSpacing(glm::dvec3(1.0 / 48));
+  vol->computeRanges();
+  CasterAgainstBruteForce<Caster> rig(vol);
+  const int limit = gl::loopIterationLimit(ctx.get<gl::Context>());
+  if (limit == 0) GTEST_SKIP() << "this driver has no loop limit up to 2^20 iterations";
+  rig.eep->imageSize.set({8, 8});
+  rig.brute->transferFunction.set(TransferFunction(
+      {{0.0, {0, 0, 0, 0}}, {0.3, {0.2, 0.4, 1.0, 0.004}}, {1.0, {1.0, 0.0, 0.0, 1.0}}}));
+  double highest = 1000.0;  // the largest the property takes: 83,000 samples a diagonal ray
+  bool accepted = false;
+  for (int attempt = 0; attempt < 4 && !accepted; ++attempt) {
+    rig.brute->samplingRate.set(highest);
+    try {
+      rig.render(ctx);
+      accepted = true;
+    } catch (const Error& e) {
+      const std::string what = e.what();
+      const auto at = what.find("samplingRate <= ");
+      ASSERT_NE(at, std::string::npos) << what;
+      highest = std::stod(what.substr(at + 16));
+      ASSERT_GT(highest, 16.0) << what;
+    }
+  }
+  ASSERT_TRUE(accepted);
+  rig.brute->samplingRate.set(highest / 8.0);
+  rig.render(ctx);
+  const std::vector<float> expected = rig.bruteImage->image->color();
+  double red = 0.0;
+  for (std::size_t i = 0; i < expected.size(); i += 4) red = std::max(red, double(expected[i]));
+  EXPECT_GT(red, 0.5) << "the slab is not in the image";
+  for (double rate : {highest, 0.5 * highest, 0.49 * highest}) {
+    rig.brute->samplingRate.set(rate);
+    rig.render(ctx);
+    const std::vector<float>& brute = rig.bruteImage->image->color();
+    EXPECT_LE(compare(brute, expected).maxAbs, 2.0 / 255.0)
+        << "brute force at samplingRate " << rate << " against " << highest / 8.0;
+    EXPECT_LE(compare(rig.casterImage->image->color(), brute).maxAbs, 1.0 / 255.0)
+        << "at samplingRate " << rate;
+  }
+}
 }  // namespace voxflow::test

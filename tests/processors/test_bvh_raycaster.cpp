@@ -191,4 +191,8 @@ TEST_P(BvhRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
   expectOccupancyDrivenMarch<BvhRaycaster>(*ctx_);
 }
 
+TEST_P(BvhRaycasterTest, RaysJustInsideTheLoopLimitAreWhole) {
+  expectWholeRaysAtTheLoopLimitsRate<BvhRaycaster>(*ctx_);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(BvhRaycasterTest);

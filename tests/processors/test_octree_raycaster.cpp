@@ -230,4 +230,8 @@ TEST_P(OctreeRaycasterTest, MarchesDenseNodesWholeAndSkipsTheRest) {
   }
 }
 
+TEST_P(OctreeRaycasterTest, RaysJustInsideTheLoopLimitAreWhole) {
+  expectWholeRaysAtTheLoopLimitsRate<OctreeRaycaster>(*ctx_);
+}
+
 VOXFLOW_INSTANTIATE_BACKENDS(OctreeRaycasterTest);

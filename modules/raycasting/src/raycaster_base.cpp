@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "sampling_loop_cpu.hpp"
@@ -299,30 +300,52 @@ void RaycasterBase::checkInputs(const Volume& vol, const Image& entryImg, const 
                                     identifier());
 }
 
-void RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
-                                   const ess::BrickInfo* info) const {
+bool RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
+                                   const ess::BrickInfo* info) {
   // A driver that ends loops early would cut long rays short without a word: refuse instead.
+  loopBudgetLeft_ = std::numeric_limits<double>::infinity();
+  const bool preIntegrated = classification.value() == Classification::PreIntegrated;
+  const bool windowsPossible = !preIntegrated && takesSampleWindows();
   const int limit = gl::loopIterationLimit(glctx);
-  if (limit <= 0) return;
+  if (limit <= 0) return windowsPossible;
   const double dt = vol.referenceLength() / samplingRate.get();
-  // Refined, each step runs inner loops too, and llvmpipe's limit counts every loop's
-  // iterations together: at most 5 cell pieces per step at rates >= 1 (8 below), each with
-  // one iteration and up to `refinement` chords.
-  const double perStep = refinement.get() > 1 ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) *
-                                                          (1.0 + refinement.get())
-                                              : 1.0;
+  // llvmpipe's limit counts every loop's iterations together. Refined, each step runs inner
+  // loops too: at most 5 cell pieces per step at rates >= 1 (8 below), each with one iteration
+  // and up to `refinement` chords. Point samples in windows (takeWindow in
+  // glsl/lib/raycasting.glsl) take one iteration to filter each sample, one to integrate it
+  // and one per window of 32; where that does not fit, they keep one loop over the samples.
+  // The octree's walk gathers windows of 32 either way.
+  constexpr double kPerWindow = 1.0 / 32.0;
+  const double perStep =
+      (refinement.get() > 1 && preIntegrated
+           ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) * (1.0 + refinement.get())
+           : 1.0) +
+      kPerWindow;
+  constexpr double kPerWindowedSample = 2.0 + kPerWindow;
   const double samples = std::ceil(longestSampleRun(vol, info) / dt) + 2.0;
-  if (samples * perStep <= limit) return;
-  const double rate = samplingRate.get() * (limit / perStep - 2) / samples;
+  // A few iterations for the loops around the samples, and what a traversal needs at least
+  // (it gets whatever is left: loopBudgetLeft()).
+  const double overhead = 4.0 + traversalLoopIterations(vol, info);
+  if (windowsPossible && samples * kPerWindowedSample + overhead <= limit) {
+    loopBudgetLeft_ = limit - samples * kPerWindowedSample - 4.0;
+    return true;
+  }
+  if (samples * perStep + overhead <= limit) {
+    loopBudgetLeft_ = limit - samples * perStep - 4.0;
+    return false;
+  }
+  // The suggested rate leaves room for the three samples that rounding may add.
+  const double rate =
+      samplingRate.get() * std::max(limit - overhead - 3.0 * perStep, 0.0) / perStep / samples;
   std::ostringstream msg;
   msg << "at samplingRate " << samplingRate.get() << " a ray takes up to "
       << static_cast<long long>(samples) << " samples in one loop"
-      << (perStep > 1.0 ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
+      << (perStep > 2.0 ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
                               " loop iterations each)"
                         : std::string())
       << ", but this GL driver (" << glctx.renderer() << ") ends a shader loop after " << limit
       << " iterations, which would cut rays short: use samplingRate <= "
-      << std::floor(rate * 100.0) / 100.0 << (perStep > 1.0 ? " or a lower refinement" : "")
+      << std::floor(rate * 100.0) / 100.0 << (perStep > 2.0 ? " or a lower refinement" : "")
       << " (or BrickLightFieldRaycaster, whose loops run over one brick)";
   throw Error(msg.str(), {}, ErrorKind::Backend);
 }
@@ -497,7 +520,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   auto& glctx = ctx.get<gl::Context>();
   glctx.makeCurrent();
   checkSettings();
-  checkLoopLimit(glctx, *vol, info.get());
+  const bool sampleWindows = checkLoopLimit(glctx, *vol, info.get());
   const TransferFunction tf = classificationFor(*vol);
 
   // The shader variant: only the features this scene uses.
@@ -511,6 +534,8 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     // Point samples in value bins the transfer function leaves transparent skip the LUT fetch
     // (glsl/lib/transfer_function.glsl): the same test as the ESS bricks', per sample.
     defines["VALUE_BINS"] = "1";
+    // Filtered in windows before they are integrated, where the loop limit leaves room.
+    if (sampleWindows) defines["VISIBLE_WINDOWS"] = "1";
   }
   // Full precision through texture filtering where this driver filters 16-bit textures exactly
   // (u8 volumes then go up widened), else from eight texelFetch per sample.

@@ -150,6 +150,16 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // the longest run, divided by the step): the volume's diagonal by default; a ray caster that
   // loops per brick says less. Checked against the driver's loop limit before each dispatch.
   virtual double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const;
+  // The loop iterations a ray's traversal needs at least beyond its samples: none by default.
+  // Drivers with a loop limit count them too; a traversal that may run longer caps itself at
+  // loopBudgetLeft() and marches the rest.
+  virtual double traversalLoopIterations(const Volume&, const ess::BrickInfo*) const { return 0.0; }
+  // Whether the shader takes its point samples through takeWindow (glsl/lib/raycasting.glsl),
+  // which filters them in windows before it integrates them (VISIBLE_WINDOWS).
+  virtual bool takesSampleWindows() const { return true; }
+  // Loop iterations the driver's limit leaves a ray beyond its samples, from the last
+  // prepareDispatch(): infinite where the driver has no limit.
+  double loopBudgetLeft() const { return loopBudgetLeft_; }
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
   void finishDispatch(const Dispatch& d);
   // finishDispatch for a ray caster with a counting shader variant: with `counting`, an RGBA32F
@@ -176,8 +186,9 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   TransferFunction classificationFor(const Volume& vol) const;
   void checkInputs(const Volume& vol, const Image& entryImg, const Image& exitImg,
                    const ess::BrickInfo* info) const;
-  void checkLoopLimit(const gl::Context& glctx, const Volume& vol,
-                      const ess::BrickInfo* info) const;
+  // Throws where the longest ray would pass the driver's loop limit; true where point samples
+  // may go in filtering windows (sets loopBudgetLeft_).
+  bool checkLoopLimit(const gl::Context& glctx, const Volume& vol, const ess::BrickInfo* info);
   void prepareBrickPool(gl::Context& glctx, const Volume& vol,
                         const std::shared_ptr<const ess::BrickInfo>& info);
   // Uploads the LUT (and the prefix integrals when pre-integrated); returns the LUT's entries.
@@ -191,6 +202,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   struct GpuState;
   std::unique_ptr<GpuState> gpu_;
   PoolUpload poolUpload_;
+  double loopBudgetLeft_ = 0.0;
   int marching_ = -1;
 };
 
