@@ -53,6 +53,11 @@ bool firstActiveAlong(vec3 g0, vec3 gd, float a, float b) {
 }
 #endif
 
+// The ESS brick that holds sample j.
+ivec3 sampleBrick(RaySegment seg, int j) {
+  return clamp(ivec3(floor(samplePosition(seg, j) * gridScale)), ivec3(0), gridDims - 1);
+}
+
 void main() {
   int chunk = int(gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x);
   if (chunk >= chunkCount) return;
@@ -95,16 +100,27 @@ void main() {
   if (st.acc.a >= ertThreshold) return;  // early termination within the sub-buffer
   int lastOwned = -1;
   bool done = false;
+#ifdef VISIBLE_WINDOWS
+  // The samples this brick owns are one run of indices: along a line each coordinate's brick
+  // index is monotone in j, so the indices where all three equal the brick's are an interval.
+  // Found from both ends of [j0, j1], the run goes in filtering windows (lib/raycasting.glsl).
+  while (j0 <= j1 && sampleBrick(seg, j0) != brick) ++j0;
+  while (j1 >= j0 && sampleBrick(seg, j1) != brick) --j1;
+  int taken = 0;
+  for (int w = j0; w <= j1 && !done; w += 32) {
+    int n = min(j1 + 1 - w, 32);
+    done = takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, taken);
+  }
+#else
   for (int j = j0; j <= j1; ++j) {
-    vec3 p = samplePosition(seg, j);
-    ivec3 owner = clamp(ivec3(floor(p * gridScale)), ivec3(0), gridDims - 1);
-    if (owner != brick) continue;
+    if (sampleBrick(seg, j) != brick) continue;
     lastOwned = j;
     if (integrateSample(st, seg, j)) {
       done = true;
       break;
     }
   }
+#endif
 #ifdef PREINTEGRATED
   // The sample after this brick (after its last own sample; with none, the first past the
   // middle of its stretch) stands for a stretch that passes through it: when that sample's brick

@@ -412,31 +412,29 @@ void addStretch(int from, int to, int w, inout uint mask, inout int pendingFrom,
 // VISIBLE_WINDOWS (point samples, with VALUE_BINS; set by RaycasterBase where the driver's
 // loop limit leaves room). A branch costs a whole SIMD vector on llvmpipe whenever one of its
 // lanes takes it, so a sample's `if (transparent) return` saved little: one lane's visible
-// sample made all eight pay for its lookup, gradient and shading. Filtered first, one fetch
-// each, a window's visible samples are integrated together (docs/performance.md).
-// The samples of the window whose value bins the transfer function leaves visible (NaN voxels
-// are transparent).
-uint visibleInWindow(RaySegment seg, int w, uint mask) {
-  uint visible = 0u;
-  while (mask != 0u) {
-    int b = findLSB(mask);
-    mask &= mask - 1u;
-    float v = sampleNormalised(samplePosition(seg, w + b));
-    if (!isNaNBits(v) && mayContribute(v)) visible |= 1u << uint(b);
-  }
-  return visible;
-}
-
+// sample made all eight pay for its lookup, gradient and shading. So the window is taken in two
+// passes (docs/performance.md): each sample is fetched and its value bin tested, then only the
+// visible ones, in order, are classified, shaded and composited, every lane at once. The values
+// wait in an array: fetching them again cost 15% on data that is mostly visible.
 // Samples w + b for the set bits b of `mask` in order; true once the ray is opaque enough to
 // stop. `samplesTaken` counts the window's samples up to the last one integrated.
 bool takeWindow(inout RayState st, RaySegment seg, int w, uint mask, inout int samplesTaken) {
-  uint visible = visibleInWindow(seg, w, mask);
+  float values[32];
+  uint visible = 0u;
+  uint rest = mask;
+  while (rest != 0u) {
+    int b = findLSB(rest);
+    rest &= rest - 1u;
+    float v = sampleNormalised(samplePosition(seg, w + b));
+    values[b] = v;
+    if (!isNaNBits(v) && mayContribute(v)) visible |= 1u << uint(b);
+  }
   bool done = false;
   int last = 31;
   while (visible != 0u && !done) {
     int b = findLSB(visible);
     visible &= visible - 1u;
-    done = integrateSample(st, seg, w + b);
+    done = integrateStretch(st, seg, samplePosition(seg, w + b), 0.0, values[b], 1.0);
     last = b;
   }
   uint upTo = done && last < 31 ? (2u << uint(last)) - 1u : 0xffffffffu;

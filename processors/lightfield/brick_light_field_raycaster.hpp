@@ -25,8 +25,6 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   void process(EvaluationContext& ctx) override;
   // A brick pass loops over one brick's samples only.
   double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const override;
-  // Its brick passes take their samples one by one (glsl/light_field_brick.comp).
-  bool takesSampleWindows() const override { return false; }
 
   FloatProperty subBufferGrowth;
   BoolProperty batchPasses;
