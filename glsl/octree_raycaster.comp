@@ -36,6 +36,38 @@ float boxExit(vec3 g0, vec3 invGd, bvec3 moving, bvec3 positive, vec3 lo, vec3 h
   return min(min(t.x, t.y), t.z);
 }
 
+#ifdef CLIPPED_MARCH
+// Where along the ray g(s) = o + s * d (s in [0, len)) the first node that is not skipped
+// begins: len when every node on the way is inactive. A ray that runs out of visits, or a
+// corner where the walk cannot advance, stops the search there: marching from an earlier point
+// is never wrong, only slower.
+float firstOccupied(vec3 o, vec3 d, float len, inout int visits) {
+  vec3 ahead = sign(d) * 1.0e-3;
+  bvec3 moving = notEqual(d, vec3(0.0)), positive = greaterThan(d, vec3(0.0));
+  vec3 invD = 1.0 / mix(vec3(1.0), d, moving);
+  ivec3 leafMax = octreeLevelDims[0] - 1;
+  int top = octreeLevels - 1;
+  int level = top;
+  float s = 0.0;
+  while (s < len) {
+    if (visits >= octreeMaxVisits) return s;
+    ++visits;
+    ivec3 cell = clamp(ivec3(floor(o + s * d + ahead)), ivec3(0), leafMax) >> level;
+    uint flag = nodeFlag(level, cell);
+    if (flag == kDescend) {
+      --level;
+      continue;
+    }
+    if (flag != kSkip) return s;
+    float sx = boxExit(o, invD, moving, positive, vec3(cell << level), vec3((cell + 1) << level));
+    if (!(sx > s)) return s;
+    s = sx;
+    level = min(level + 1, top);
+  }
+  return len;
+}
+#endif
+
 void main() {
   ivec2 px = rayPixel();
   if (any(greaterThanEqual(px, imageSize(outputImage)))) return;
@@ -47,6 +79,24 @@ void main() {
     // entry point. Leaf b covers [b, b + 1); a node of level l covers 2^l leaves a side.
     vec3 g0 = seg.start * gridScale;
     vec3 gd = seg.dirTex * gridScale;
+#ifdef CLIPPED_MARCH
+    // Dense volumes (marchAboveOccupancy): every sample between the first node that is not
+    // skipped and the last one, found by walking in from both ends of the segment. The samples
+    // left out lie in inactive bricks, so the image is brute force's.
+    float sFront = firstOccupied(g0, gd, seg.len, visits);
+    float sBack = sFront;
+    if (sFront < seg.len) {
+      sBack = seg.len - firstOccupied(g0 + seg.len * gd, -gd, seg.len - sFront, visits);
+    }
+    int from = max(int(ceil((sFront - seg.s0) / seg.dt)), 0);
+    int to = min(int(ceil((sBack - seg.s0) / seg.dt)), seg.samples);
+    if (from < to) leaves = 1;
+    bool done = false;
+    for (int w = from; w < to && !done; w += 32) {
+      int n = min(to - w, 32);
+      done = takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, samplesTaken);
+    }
+#else
     // Which node holds g(s) is decided a thousandth of a brick ahead along the ray, so a
     // position on a face belongs to the node being entered. Half a voxel of error is harmless:
     // a brick's bitmask covers the cells of its one-voxel apron.
@@ -130,6 +180,7 @@ void main() {
     bool lastTaken = seg.samples > 0 && st.lastIndex == seg.samples - 1;
     if (!done && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
 #endif
+#endif  // CLIPPED_MARCH
   }
 #ifdef TRAVERSAL_STATISTICS
   imageStore(statisticsImage, px, vec4(float(visits), float(samplesTaken), float(leaves), 1.0));

@@ -59,9 +59,11 @@ OctreeRaycaster::OctreeRaycaster()
                           InvalidationLevel::Resources),
       marchAboveOccupancy("marchAboveOccupancy", "March above occupancy", 0.5, 0.0, 1.0,
                           std::string(kMarchAboveOccupancyHelp) +
-                              " The same rule holds for each octree node: a node whose active "
-                              "bricks hold more than this share of its voxels is marched every "
-                              "sample, not descended into.",
+                              " Point-sampled, the octree marches from the first to the last "
+                              "active brick along each ray (a short walk in from either end), "
+                              "not through the whole volume. The same rule holds for each "
+                              "octree node: a node whose active bricks hold more than this "
+                              "share of its voxels is marched every sample, not descended into.",
                           InvalidationLevel::Output) {
   addPort(brickInfo);
   addPort(statistics);
@@ -72,15 +74,26 @@ OctreeRaycaster::OctreeRaycaster()
 void OctreeRaycaster::process(EvaluationContext& ctx) {
   auto info = brickInfo.require();
   const bool stats = traversalStatistics.get();
-  if (marchIfDense(ctx, info, marchAboveOccupancy.get(), stats, samplesChannel(), statistics)) {
+  // Dense, point samples march from the first to the last active node along each ray
+  // (CLIPPED_MARCH); pre-integrated segments march through brute force's shader, whose
+  // segments into and out of skipped space this walk does not follow.
+  const bool pointSamples = classification.value() != Classification::PreIntegrated;
+  bool clipped = false;
+  if (pointSamples) {
+    clipped = chooseMarch(ctx, *info, marchAboveOccupancy.get(),
+                          "every sample from the first to the last active brick of each ray");
+  } else if (marchIfDense(ctx, info, marchAboveOccupancy.get(), stats, samplesChannel(),
+                          statistics)) {
     return;
   }
   gl::ShaderDefines defines;
   if (stats) defines["TRAVERSAL_STATISTICS"] = "1";
+  if (clipped) defines["CLIPPED_MARCH"] = "1";
   Dispatch d = prepareDispatch(ctx, "octree_raycaster.comp", defines, info);
 
   auto& glctx = ctx.get<gl::Context>();
-  const double marchShare = marchAboveOccupancy.get();
+  // Clipped, the walk looks for active bricks only: no node is marched whole.
+  const double marchShare = clipped ? 1.0 : marchAboveOccupancy.get();
   const std::array<std::uint64_t, 2> key = {info->identity, glctx.identity()};
   if (!nodes_ || key != nodesKey_ || marchShare != nodesMarchShare_) {
     layout_ = ess::octreeLayout(info->stats->gridDims);

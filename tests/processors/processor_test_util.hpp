@@ -247,8 +247,10 @@ struct CasterAgainstBruteForce {
 // active it renders as brute force does (the same image to the bit, the same samples ray by
 // ray, in its own statistics channel); at marchAboveOccupancy 1 it traverses; with a sparse
 // transfer function (active bricks below half the voxels) it skips at the default threshold.
+// A caster that `walksToClip` (the octree's clipped march) counts its walk's visits in the
+// other channels; one that marches through brute force's shader counts nothing there.
 template <class Caster>
-void expectOccupancyDrivenMarch(EvaluationContext& ctx) {
+void expectOccupancyDrivenMarch(EvaluationContext& ctx, bool walksToClip = false) {
   auto vol = io::generateVolume(io::VolumeGenerator::Strands, {40, 36, 28}, VoxelFormat::U8, 7);
   CasterAgainstBruteForce<Caster> rig(vol);
   auto& stats = rig.template add<KeepImage>("stats");
@@ -274,7 +276,7 @@ void expectOccupancyDrivenMarch(EvaluationContext& ctx) {
     for (std::size_t i = 0; i < brute.size(); i += 4) {
       ASSERT_EQ(own[i + static_cast<std::size_t>(channel)], brute[i]) << "pixel " << i / 4;
       for (int c = 0; c < 3; ++c) {
-        if (c != channel) {
+        if (c != channel && !walksToClip) {
           ASSERT_EQ(own[i + static_cast<std::size_t>(c)], 0.0f);
         }
       }

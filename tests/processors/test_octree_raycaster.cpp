@@ -177,7 +177,7 @@ TEST_P(OctreeRaycasterTest, BrickInfoOfAnotherVolumeIsAnError) {
 }
 
 TEST_P(OctreeRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
-  expectOccupancyDrivenMarch<OctreeRaycaster>(*ctx_);
+  expectOccupancyDrivenMarch<OctreeRaycaster>(*ctx_, true);
 }
 
 // marchAboveOccupancy per node: below the whole volume's share (so no global march), nodes that
@@ -232,6 +232,67 @@ TEST_P(OctreeRaycasterTest, MarchesDenseNodesWholeAndSkipsTheRest) {
 
 TEST_P(OctreeRaycasterTest, RaysJustInsideTheLoopLimitAreWhole) {
   expectWholeRaysAtTheLoopLimitsRate<OctreeRaycaster>(*ctx_);
+}
+
+// Dense volumes with point samples march clipped: every sample from the first to the last
+// active brick along each ray, found by walking in from both ends. A block of data that fills
+// most of the volume, with empty margins of uneven width (and a hole inside): the image is
+// brute force's to the bit, no ray takes more samples than brute force's, the margins' samples
+// are left out, and the hole's are taken (the full traversal skips them too: fewer samples).
+TEST_P(OctreeRaycasterTest, ClippedMarchLeavesOutTheEmptyMarginsOnly) {
+  const glm::ivec3 d(40, 36, 32);
+  std::vector<std::byte> bytes(static_cast<std::size_t>(d.x) * d.y * d.z, std::byte{0});
+  for (int z = 0; z < d.z; ++z) {
+    for (int y = 0; y < d.y; ++y) {
+      for (int x = 0; x < d.x; ++x) {
+        const bool inBlock = x >= 3 && x < 38 && y >= 5 && y < 35 && z >= 2 && z < 29;
+        const bool inHole = x >= 12 && x < 28 && y >= 12 && y < 28 && z >= 8 && z < 24;
+        const int v = inBlock && !inHole ? 120 + (x * 7 + y * 3 + z * 5) % 100 : 0;
+        bytes[(static_cast<std::size_t>(z) * d.y + y) * d.x + x] = std::byte(v);
+      }
+    }
+  }
+  auto vol = std::make_shared<Volume>(d, VoxelFormat::U8, std::move(bytes));
+  vol->setSpacing(glm::dvec3(1.0 / 40));
+  vol->computeRanges();
+  Rig rig(vol);
+  auto& stats = rig.add<KeepImage>("stats");
+  rig.net.connect("caster.statistics", "stats.image");
+  auto& bruteStats = rig.add<KeepImage>("bruteStats");
+  rig.net.connect("brute.statistics", "bruteStats.image");
+  rig.caster->traversalStatistics.set(true);
+  rig.brute->traversalStatistics.set(true);
+  rig.brute->ertThreshold.set(1.0);
+  rig.brute->transferFunction.set(TransferFunction({{0.0, {0, 0, 0, 0}},
+                                                    {0.3, {0, 0, 0, 0}},
+                                                    {0.5, {1, 0.6, 0.2, 0.01}},
+                                                    {1.0, {1, 1, 1, 0.05}}}));
+  rig.ess->brickSize.set(4);
+  rig.caster->marchAboveOccupancy.set(0.5);
+  for (bool shading : {false, true}) {
+    rig.brute->shading.set(shading);
+    EXPECT_EQ(rig.render(*ctx_), 0.0) << "shading " << shading;
+    EXPECT_EQ(rig.caster->marching(), 1);
+    const double share = RaycasterBase::activeShare(*rig.ess->brickInfo.data());
+    EXPECT_GT(share, 0.5);
+    EXPECT_LT(share, 1.0);
+    const auto& own = stats.image->color();
+    const auto& brute = bruteStats.image->color();
+    double ownSamples = 0.0, bruteSamples = 0.0;
+    for (std::size_t i = 0; i < brute.size(); i += 4) {
+      ASSERT_LE(own[i + 1], brute[i]) << "pixel " << i / 4;
+      ownSamples += own[i + 1];
+      bruteSamples += brute[i];
+    }
+    EXPECT_LT(ownSamples, 0.95 * bruteSamples);
+    rig.caster->marchAboveOccupancy.set(1.0);
+    EXPECT_EQ(rig.render(*ctx_), 0.0) << "shading " << shading;
+    EXPECT_EQ(rig.caster->marching(), 0);
+    double traversedSamples = 0.0;
+    for (std::size_t i = 0; i < own.size(); i += 4) traversedSamples += stats.image->color()[i + 1];
+    EXPECT_LT(traversedSamples, ownSamples) << "shading " << shading;
+    rig.caster->marchAboveOccupancy.set(0.5);
+  }
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(OctreeRaycasterTest);

@@ -725,22 +725,27 @@ double RaycasterBase::activeShare(const ess::BrickInfo& info) {
   return voxels / (dims.x * dims.y * dims.z);
 }
 
+bool RaycasterBase::chooseMarch(EvaluationContext& ctx, const ess::BrickInfo& info,
+                                double threshold, const char* how) {
+  const double share = activeShare(info);
+  const int march = share > threshold ? 1 : 0;
+  if (march != marching_ && ctx.log) {
+    char buf[240];
+    std::snprintf(buf, sizeof buf,
+                  "%s: active bricks hold %.1f%% of the voxels (marchAboveOccupancy %.0f%%): %s",
+                  identifier().c_str(), 100.0 * share, 100.0 * threshold,
+                  march ? how : "skipping empty space");
+    ctx.log(buf);
+  }
+  marching_ = march;
+  return march == 1;
+}
+
 bool RaycasterBase::marchIfDense(EvaluationContext& ctx,
                                  const std::shared_ptr<const ess::BrickInfo>& info,
                                  double threshold, bool counting, int samplesChannel,
                                  DataOutport<Image>& statistics) {
-  const double share = activeShare(*info);
-  const int march = share > threshold ? 1 : 0;
-  if (march != marching_ && ctx.log) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf,
-                  "%s: active bricks hold %.1f%% of the voxels (marchAboveOccupancy %.0f%%): %s",
-                  identifier().c_str(), 100.0 * share, 100.0 * threshold,
-                  march ? "every sample, no traversal" : "skipping empty space");
-    ctx.log(buf);
-  }
-  marching_ = march;
-  if (!march) return false;
+  if (!chooseMarch(ctx, *info, threshold, "every sample, no traversal")) return false;
   gl::ShaderDefines defines{{"SAMPLES_CHANNEL", std::to_string(samplesChannel)}};
   if (counting) defines["TRAVERSAL_STATISTICS"] = "1";
   const Dispatch d = prepareDispatch(ctx, "volume_raycaster.comp", defines, info);

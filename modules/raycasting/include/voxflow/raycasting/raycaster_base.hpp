@@ -178,6 +178,10 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   bool marchIfDense(EvaluationContext& ctx, const std::shared_ptr<const ess::BrickInfo>& info,
                     double threshold, bool counting, int samplesChannel,
                     DataOutport<Image>& statistics);
+  // marchIfDense's choice alone, for a caster that marches its own way (`how`, for the log):
+  // true where the active bricks hold more than `threshold` of the voxels.
+  bool chooseMarch(EvaluationContext& ctx, const ess::BrickInfo& info, double threshold,
+                   const char* how);
 
  private:
   // prepareDispatch's parts.
