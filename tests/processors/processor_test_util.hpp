@@ -236,6 +236,19 @@ struct CasterAgainstBruteForce {
   P& add(const char* id) {
     return static_cast<P&>(net.add(id, std::make_unique<P>()));
   }
+  // Both casters' traversal statistics, on and kept ("stats": the caster's, "bruteStats").
+  struct Statistics {
+    KeepImage* caster;
+    KeepImage* brute;
+  };
+  Statistics keepStatistics() {
+    Statistics s{&add<KeepImage>("stats"), &add<KeepImage>("bruteStats")};
+    net.connect("caster.statistics", "stats.image");
+    net.connect("brute.statistics", "bruteStats.image");
+    caster->traversalStatistics.set(true);
+    brute->traversalStatistics.set(true);
+    return s;
+  }
   // Largest per-channel difference between the two images.
   double render(EvaluationContext& ctx) {
     Evaluator(net).evaluate(ctx);
@@ -253,12 +266,9 @@ template <class Caster>
 void expectOccupancyDrivenMarch(EvaluationContext& ctx, bool walksToClip = false) {
   auto vol = io::generateVolume(io::VolumeGenerator::Strands, {40, 36, 28}, VoxelFormat::U8, 7);
   CasterAgainstBruteForce<Caster> rig(vol);
-  auto& stats = rig.template add<KeepImage>("stats");
-  rig.net.connect("caster.statistics", "stats.image");
-  auto& bruteStats = rig.template add<KeepImage>("bruteStats");
-  rig.net.connect("brute.statistics", "bruteStats.image");
-  rig.caster->traversalStatistics.set(true);
-  rig.brute->traversalStatistics.set(true);
+  const auto kept = rig.keepStatistics();
+  KeepImage& stats = *kept.caster;
+  KeepImage& bruteStats = *kept.brute;
   rig.ess->brickSize.set(8);
   rig.brute->ertThreshold.set(1.0);
   rig.brute->transferFunction.set(

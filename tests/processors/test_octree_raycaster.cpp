@@ -189,12 +189,9 @@ TEST_P(OctreeRaycasterTest, MarchesDenseNodesWholeAndSkipsTheRest) {
     auto vol =
         io::generateVolume(io::volumeGeneratorFromString(gen), {40, 36, 30}, VoxelFormat::U8, 3);
     Rig rig(vol);
-    auto& stats = rig.add<KeepImage>("stats");
-    rig.net.connect("caster.statistics", "stats.image");
-    auto& bruteStats = rig.add<KeepImage>("bruteStats");
-    rig.net.connect("brute.statistics", "bruteStats.image");
-    rig.caster->traversalStatistics.set(true);
-    rig.brute->traversalStatistics.set(true);
+    const auto kept = rig.keepStatistics();
+    KeepImage& stats = *kept.caster;
+    KeepImage& bruteStats = *kept.brute;
     rig.brute->transferFunction.set(sparseTf());
     rig.ess->brickSize.set(4);
     for (const char* sampling : {"dense", "pool"}) {
@@ -256,12 +253,9 @@ TEST_P(OctreeRaycasterTest, ClippedMarchLeavesOutTheEmptyMarginsOnly) {
   vol->setSpacing(glm::dvec3(1.0 / 40));
   vol->computeRanges();
   Rig rig(vol);
-  auto& stats = rig.add<KeepImage>("stats");
-  rig.net.connect("caster.statistics", "stats.image");
-  auto& bruteStats = rig.add<KeepImage>("bruteStats");
-  rig.net.connect("brute.statistics", "bruteStats.image");
-  rig.caster->traversalStatistics.set(true);
-  rig.brute->traversalStatistics.set(true);
+  const auto kept = rig.keepStatistics();
+  KeepImage& stats = *kept.caster;
+  KeepImage& bruteStats = *kept.brute;
   rig.brute->ertThreshold.set(1.0);
   rig.brute->transferFunction.set(TransferFunction({{0.0, {0, 0, 0, 0}},
                                                     {0.3, {0, 0, 0, 0}},
