@@ -294,12 +294,7 @@ bool marchBox(inout RayState st, RaySegment seg, vec2 box, inout int j, inout in
   int to = clamp(int(ceil((box.y - seg.s0) / seg.dt)), j, seg.samples);
   while (to > j && seg.s0 + float(to - 1) * seg.dt >= box.y) --to;
   while (to < seg.samples && seg.s0 + float(to) * seg.dt < box.y) ++to;
-  for (int w = j; w < to; w += 32) {
-    int n = min(to - w, 32);
-    if (takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, samplesTaken)) {
-      return true;
-    }
-  }
+  if (takeRun(st, seg, j, to, samplesTaken)) return true;
   j = to;
 #else
   for (; j < seg.samples; ++j) {

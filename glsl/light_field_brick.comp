@@ -107,10 +107,7 @@ void main() {
   while (j0 <= j1 && sampleBrick(seg, j0) != brick) ++j0;
   while (j1 >= j0 && sampleBrick(seg, j1) != brick) --j1;
   int taken = 0;
-  for (int w = j0; w <= j1 && !done; w += 32) {
-    int n = min(j1 + 1 - w, 32);
-    done = takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, taken);
-  }
+  done = takeRun(st, seg, j0, j1 + 1, taken);
 #else
   for (int j = j0; j <= j1; ++j) {
     if (sampleBrick(seg, j) != brick) continue;

@@ -91,11 +91,7 @@ void main() {
     int from = max(int(ceil((sFront - seg.s0) / seg.dt)), 0);
     int to = min(int(ceil((sBack - seg.s0) / seg.dt)), seg.samples);
     if (from < to) leaves = 1;
-    bool done = false;
-    for (int w = from; w < to && !done; w += 32) {
-      int n = min(to - w, 32);
-      done = takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, samplesTaken);
-    }
+    bool done = takeRun(st, seg, from, to, samplesTaken);
 #else
     // Which node holds g(s) is decided a thousandth of a brick ahead along the ray, so a
     // position on a face belongs to the node being entered. Half a voxel of error is harmless:

@@ -23,12 +23,9 @@ void main() {
   if (raySegment(px, seg)) {
     bool done = false;
 #ifdef VISIBLE_WINDOWS
-    // Shaded point samples go in windows of 32, so only the visible ones are shaded
+    // Point samples go in filtering windows, so only the visible ones are integrated
     // (takeWindow, lib/raycasting.glsl).
-    for (int w = 0; w < seg.samples && !done; w += 32) {
-      int n = min(seg.samples - w, 32);
-      done = takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, samplesTaken);
-    }
+    done = takeRun(st, seg, 0, seg.samples, samplesTaken);
 #else
     for (int j = 0; j < seg.samples && !done; ++j) {
       done = integrateSample(st, seg, j);

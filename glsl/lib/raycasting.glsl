@@ -454,6 +454,16 @@ bool takeWindow(inout RayState st, RaySegment seg, int w, uint mask, inout int s
 }
 #endif
 
+// Samples [from, to) in windows of 32 (takeWindow); true once the ray is opaque enough to stop.
+bool takeRun(inout RayState st, RaySegment seg, int from, int to, inout int samplesTaken) {
+  bool done = false;
+  for (int w = from; w < to && !done; w += 32) {
+    int n = min(to - w, 32);
+    done = takeWindow(st, seg, w, n == 32 ? 0xffffffffu : (1u << uint(n)) - 1u, samplesTaken);
+  }
+  return done;
+}
+
 // Background behind the ray, then the pixel.
 void storePixel(ivec2 px, vec4 acc) {
   acc += (1.0 - acc.a) * background;
