@@ -22,11 +22,13 @@ int maxVisits(const ess::OctreeLayout& layout) {
   const glm::ivec3 g = layout.levelDims.front();
   return (g.x + g.y + g.z + 3) * (2 * layout.levels() + 2);
 }
+
+// The fewest visits a walk is given under a driver's loop limit (then it marches the rest of
+// the ray).
+constexpr int kLeastVisits = 64;
 }  // namespace
 
-// The fewest visits a walk is given (then it marches the rest of the ray), and the windows
-// they may end, under a driver's loop limit.
-constexpr int kLeastVisits = 64;
+// kLeastVisits, and the windows they may end.
 double OctreeRaycaster::traversalLoopIterations(const Volume&, const ess::BrickInfo*) const {
   return 2.0 * kLeastVisits;
 }

@@ -316,10 +316,9 @@ bool RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
   // and one per window of 32; where that does not fit, they keep one loop over the samples.
   // The octree's walk gathers windows of 32 either way.
   constexpr double kPerWindow = 1.0 / 32.0;
+  const bool refined = refinement.get() > 1 && preIntegrated;
   const double perStep =
-      (refinement.get() > 1 && preIntegrated
-           ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) * (1.0 + refinement.get())
-           : 1.0) +
+      (refined ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) * (1.0 + refinement.get()) : 1.0) +
       kPerWindow;
   constexpr double kPerWindowedSample = 2.0 + kPerWindow;
   const double samples = std::ceil(longestSampleRun(vol, info) / dt) + 2.0;
@@ -340,12 +339,12 @@ bool RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
   std::ostringstream msg;
   msg << "at samplingRate " << samplingRate.get() << " a ray takes up to "
       << static_cast<long long>(samples) << " samples in one loop"
-      << (perStep > 2.0 ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
-                              " loop iterations each)"
-                        : std::string())
+      << (refined ? " (refined: up to " + std::to_string(static_cast<int>(perStep)) +
+                        " loop iterations each)"
+                  : std::string())
       << ", but this GL driver (" << glctx.renderer() << ") ends a shader loop after " << limit
       << " iterations, which would cut rays short: use samplingRate <= "
-      << std::floor(rate * 100.0) / 100.0 << (perStep > 2.0 ? " or a lower refinement" : "")
+      << std::floor(rate * 100.0) / 100.0 << (refined ? " or a lower refinement" : "")
       << " (or BrickLightFieldRaycaster, whose loops run over one brick)";
   throw Error(msg.str(), {}, ErrorKind::Backend);
 }
