@@ -65,19 +65,6 @@ if(NOT VOXFLOW_WITH_PYTHON STREQUAL "OFF")
   endif()
 endif()
 
-add_subdirectory(modules/core)
-add_subdirectory(modules/ess)
-add_subdirectory(modules/gl)
-add_subdirectory(modules/io)
-add_subdirectory(modules/reference)
-add_subdirectory(modules/raycasting)
-add_subdirectory(modules/lightfield)
-add_subdirectory(modules/bvh)
-add_subdirectory(modules/lookingglass)
-add_subdirectory(processors)
-add_subdirectory(runtime)
-add_subdirectory(apps/voxflow)
-
 # An optional part's library: VOXFLOW_WITH_<X> = AUTO (built when found), ON (required) or OFF.
 # Sets VOXFLOW_HAVE_<X> and says what is built. A macro, so that the package's variables
 # (GDCM_INCLUDE_DIRS, ...) reach the part's CMakeLists.
@@ -103,6 +90,29 @@ macro(voxflow_optional_part option have package what)
     endif()
   endif()
 endmacro()
+
+# Optional: MPI for voxflow-mpi, sort-last rendering over ranks (docs/distributed.md; Debian:
+# libopenmpi-dev). Without it the distributed module still builds (partition and compositing).
+set(VOXFLOW_WITH_MPI AUTO CACHE STRING "Build voxflow-mpi (AUTO, ON, OFF)")
+voxflow_optional_part(VOXFLOW_WITH_MPI VOXFLOW_HAVE_MPI MPI "voxflow-mpi" COMPONENTS CXX)
+
+add_subdirectory(modules/core)
+add_subdirectory(modules/distributed)
+add_subdirectory(modules/ess)
+add_subdirectory(modules/gl)
+add_subdirectory(modules/io)
+add_subdirectory(modules/reference)
+add_subdirectory(modules/raycasting)
+add_subdirectory(modules/lightfield)
+add_subdirectory(modules/bvh)
+add_subdirectory(modules/lookingglass)
+add_subdirectory(processors)
+add_subdirectory(runtime)
+add_subdirectory(apps/voxflow)
+if(VOXFLOW_HAVE_MPI)
+  add_subdirectory(apps/voxflow-mpi)
+endif()
+
 
 # The optional vtk module and the VTK-embedded application (docs/vtk.md), with VTK 9 (Debian 12:
 # libvtk9-dev).

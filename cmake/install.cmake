@@ -27,12 +27,18 @@ function(voxflow_export set_name)
   install(EXPORT ${set_name} NAMESPACE voxflow:: DESTINATION ${VOXFLOW_CMAKE_DIR})
 endfunction()
 
-voxflow_export(voxflowTargets voxflow_warnings voxflow_core voxflow_ess voxflow_glad voxflow_gl
+voxflow_export(voxflowTargets voxflow_warnings voxflow_core voxflow_distributed voxflow_ess voxflow_glad voxflow_gl
                voxflow_io voxflow_reference voxflow_raycasting voxflow_lightfield voxflow_bvh
                voxflow_lookingglass voxflow_processors voxflow_runtime)
 foreach(m core ess gl io reference raycasting lightfield bvh lookingglass)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/modules/${m}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
+# The MPI transport is a program's part (voxflow-mpi), not the package's.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/modules/distributed/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        PATTERN "mpi_render.hpp" EXCLUDE)
+if(VOXFLOW_HAVE_MPI)
+  install(TARGETS voxflow-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/runtime/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${PROJECT_BINARY_DIR}/modules/core/generated/voxflow/core/version.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/voxflow/core)

@@ -283,8 +283,8 @@ int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inou
 #endif
 
 // Marches the samples whose position lies in [box.x, box.y), by the same expression at both
-// ends, so that boxes sharing a face split the samples between them exactly. True when the ray
-// terminated.
+// ends, so that boxes sharing a face split the samples between them exactly (those of this
+// rank's piece, from seg.first on). True when the ray terminated.
 bool marchBox(inout RayState st, RaySegment seg, vec2 box, inout int j, inout int samplesTaken) {
   j = max(j, int(floor((box.x - seg.s0) / seg.dt)));
   while (j < seg.samples && seg.s0 + float(j) * seg.dt < box.x) ++j;
@@ -294,11 +294,12 @@ bool marchBox(inout RayState st, RaySegment seg, vec2 box, inout int j, inout in
   int to = clamp(int(ceil((box.y - seg.s0) / seg.dt)), j, seg.samples);
   while (to > j && seg.s0 + float(to - 1) * seg.dt >= box.y) --to;
   while (to < seg.samples && seg.s0 + float(to) * seg.dt < box.y) ++to;
-  if (takeRun(st, seg, j, to, samplesTaken)) return true;
+  if (takeRun(st, seg, max(j, seg.first), to, samplesTaken)) return true;
   j = to;
 #else
   for (; j < seg.samples; ++j) {
     if (seg.s0 + float(j) * seg.dt >= box.y) break;
+    if (j < seg.first) continue;
     ++samplesTaken;
     if (integrateSample(st, seg, j)) return true;
   }
@@ -308,8 +309,11 @@ bool marchBox(inout RayState st, RaySegment seg, vec2 box, inout int j, inout in
   // next sample (whatever its brick), so it is taken now: what stays skipped is only stretches
   // that lie wholly in inactive bricks, which are transparent (docs/accuracy.md).
   if (j < seg.samples) {
-    ++samplesTaken;
-    bool done = integrateSample(st, seg, j);
+    bool done = false;
+    if (j >= seg.first) {
+      ++samplesTaken;
+      done = integrateSample(st, seg, j);
+    }
     ++j;
     return done;
   }
@@ -330,7 +334,10 @@ void main() {
     // cells: the boxes are half-open.
     g0 = mix(g0, min(g0, gridLimit), equal(gd, vec3(0.0)));
     float s = 0.0;
-    int j = 0;  // next sample index: every index is taken at most once, in order
+    // The next sample index: every index is taken at most once, in order. It counts from 0 even
+    // in a piece, which takes only those from seg.first on: the sample after a box is the next
+    // one not yet taken, so j must follow the one-process walk (docs/distributed.md).
+    int j = 0;
     bool done = false;
     float activeEnd = -1.0;  // where the last box entered ends
 #ifndef BVH_RESTART
@@ -364,7 +371,7 @@ void main() {
     // The stretch after the last sample, as in the octree caster.
     float sLast = lastSampleOffset(seg);
     bool lastTaken = seg.samples > 0 && st.lastIndex == seg.samples - 1;
-    if (!done && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
+    if (!done && seg.ownsExit && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
 #endif
   }
 #ifdef TRAVERSAL_STATISTICS

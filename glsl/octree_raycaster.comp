@@ -88,7 +88,7 @@ void main() {
     if (sFront < seg.len) {
       sBack = seg.len - firstOccupied(g0 + seg.len * gd, -gd, seg.len - sFront, visits);
     }
-    int from = max(int(ceil((sFront - seg.s0) / seg.dt)), 0);
+    int from = max(int(ceil((sFront - seg.s0) / seg.dt)), seg.first);
     int to = min(int(ceil((sBack - seg.s0) / seg.dt)), seg.samples);
     if (from < to) leaves = 1;
     bool done = takeRun(st, seg, from, to, samplesTaken);
@@ -103,7 +103,7 @@ void main() {
     int top = octreeLevels - 1;
     int level = top;
     float s = 0.0;
-    int jNext = 0;  // the first sample index not yet in a window: each is taken at most once
+    int jNext = seg.first;  // the first sample index not yet in a window: each taken at most once
     // An active stretch of sample indices [from, to) that did not fit the last window.
     int pendingFrom = 0, pendingTo = 0;
     bool traversed = false;  // the walk has reached the exit
@@ -174,7 +174,7 @@ void main() {
     // sampled up to (the last sample taken) or a marched node lies on it.
     float sLast = lastSampleOffset(seg);
     bool lastTaken = seg.samples > 0 && st.lastIndex == seg.samples - 1;
-    if (!done && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
+    if (!done && seg.ownsExit && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
 #endif
 #endif  // CLIPPED_MARCH
   }

@@ -25,15 +25,15 @@ void main() {
 #ifdef VISIBLE_WINDOWS
     // Point samples go in filtering windows, so only the visible ones are integrated
     // (takeWindow, lib/raycasting.glsl).
-    done = takeRun(st, seg, 0, seg.samples, samplesTaken);
+    done = takeRun(st, seg, seg.first, seg.samples, samplesTaken);
 #else
-    for (int j = 0; j < seg.samples && !done; ++j) {
+    for (int j = seg.first; j < seg.samples && !done; ++j) {
       done = integrateSample(st, seg, j);
       ++samplesTaken;
     }
 #endif
 #ifdef PREINTEGRATED
-    if (!done) integrateExit(st, seg);
+    if (!done && seg.ownsExit) integrateExit(st, seg);
 #endif
   }
 #ifdef TRAVERSAL_STATISTICS

@@ -17,5 +17,5 @@ add_library(voxflow::processors ALIAS voxflow_processors)
 # Installed under include/voxflow/processors (cmake/install.cmake): "raycasting/volume_raycaster.hpp".
 target_include_directories(voxflow_processors PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                            $<INSTALL_INTERFACE:include/voxflow/processors>)
-target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::raycasting voxflow::lightfield voxflow::bvh voxflow::lookingglass voxflow::reference
+target_link_libraries(voxflow_processors PUBLIC voxflow::core voxflow::gl voxflow::io voxflow::ess voxflow::distributed voxflow::raycasting voxflow::lightfield voxflow::bvh voxflow::lookingglass voxflow::reference
                       PRIVATE TBB::tbb voxflow_warnings)

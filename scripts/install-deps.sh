@@ -19,6 +19,8 @@ PACKAGES=(
   libgdcm-dev
   # Sparse formats: NanoVDB (header-only) and OpenVDB (the optional vdb module).
   libnanovdb-dev libopenvdb-dev libboost-iostreams-dev
+  # MPI: the optional voxflow-mpi (docs/distributed.md).
+  libopenmpi-dev openmpi-bin
 )
 
 # `install-deps.sh --fuzz`: also clang and its libFuzzer/sanitizer runtimes (make fuzz).

@@ -115,3 +115,17 @@ if(VOXFLOW_HAVE_PYTHON)
       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;VOXFLOW_CLI=$<TARGET_FILE:voxflow>;VOXFLOW_GL=")
   endforeach()
 endif()
+
+# voxflow-mpi over 1 to 4 ranks against one process, and a failing rank (built with MPI only).
+if(VOXFLOW_HAVE_MPI)
+  find_program(VOXFLOW_MPIRUN NAMES mpirun mpiexec)
+  if(VOXFLOW_MPIRUN)
+    add_test(NAME Distributed.MpiRanksRenderTheOneProcessPicture
+             COMMAND ${CMAKE_COMMAND} -E env MPIRUN=${VOXFLOW_MPIRUN}
+                     ${CMAKE_CURRENT_SOURCE_DIR}/distributed/mpi_run.sh $<TARGET_FILE:voxflow>
+                     $<TARGET_FILE:voxflow-mpi> ${CMAKE_BINARY_DIR}/mpi-run
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(Distributed.MpiRanksRenderTheOneProcessPicture PROPERTIES
+                         LABELS mpi TIMEOUT 600)
+  endif()
+endif()

@@ -232,6 +232,17 @@ std::vector<Processor*> checkLikeARun(Network& net, const std::string& workspace
   return schedule;
 }
 
+namespace {
+std::function<void(EvaluationContext&)>& contextHook() {
+  static std::function<void(EvaluationContext&)> hook;
+  return hook;
+}
+}  // namespace
+
+void setContextHook(std::function<void(EvaluationContext&)> hook) {
+  contextHook() = std::move(hook);
+}
+
 std::unique_ptr<EvaluationContext> makeEvaluationContext(const std::string& backendName, bool quiet,
                                                          std::ostream& out, std::ostream& err) {
   SessionOptions options;
@@ -240,7 +251,9 @@ std::unique_ptr<EvaluationContext> makeEvaluationContext(const std::string& back
     options.onGlContext = [&out](const std::string& gl) { out << "GL: " << gl << "\n"; };
     options.log = [&err](const std::string& m) { err << "voxflow: " << m << "\n"; };
   }
-  return voxflow::makeEvaluationContext(std::move(options));
+  auto ctx = voxflow::makeEvaluationContext(std::move(options));
+  if (contextHook()) contextHook()(*ctx);
+  return ctx;
 }
 
 Evaluator::GpuTimerFactory gpuTimers(EvaluationContext& ctx) {

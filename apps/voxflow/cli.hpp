@@ -1,9 +1,14 @@
 #pragma once
 // The `voxflow` command line: run, describe, validate. Kept in a library so tests can drive it
 // in-process; main() only forwards argv.
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <vector>
+
+namespace voxflow {
+class EvaluationContext;
+}
 
 namespace voxflow::cli {
 
@@ -22,6 +27,10 @@ enum ExitCode {
 };
 
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+// Called on every evaluation context the commands make, before they use it: voxflow-mpi
+// provides its DistributedRender service there (docs/distributed.md). Empty by default.
+void setContextHook(std::function<void(EvaluationContext&)> hook);
 
 // Markdown page of one processor type / index of all (used by `describe --markdown-dir`).
 std::string describeText(const std::string& type);

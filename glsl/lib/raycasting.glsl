@@ -92,7 +92,69 @@ struct RaySegment {
   float s0;
   int samples;  // sample j lies at start + (s0 + j * dt) * dirTex, j < samples
   vec3 toEye;   // world space, back along the ray: the headlight of every kind of view
+  // Rendering in pieces (VOLUME_PIECE): this rank's samples are [first, samples); `samples` is
+  // the ray's count otherwise, and `first` 0. Pre-integrated, the stretch from the last sample
+  // to the exit is integrated where ownsExit.
+  int first;
+  bool ownsExit;
 };
+
+vec3 samplePosition(RaySegment seg, int j) {
+  return seg.start + (seg.s0 + float(j) * seg.dt) * seg.dirTex;
+}
+
+#ifdef VOLUME_PIECE
+// Sort-last rendering over ranks (docs/distributed.md): this rank renders the samples whose
+// positions lie in its piece, lo <= p < hi (faces on the volume's boundary are open). Every rank
+// computes the same positions, so each sample has exactly one owner, whatever the rounding.
+uniform vec3 pieceLo;
+uniform vec3 pieceHi;
+bool inPiece(vec3 p) { return all(greaterThanEqual(p, pieceLo)) && all(lessThan(p, pieceHi)); }
+// Whether sample j has crossed every face through which the ray enters the piece: false, then
+// true along the ray, since each coordinate of a sample is monotone in j.
+bool enteredPiece(RaySegment seg, int j) {
+  vec3 p = samplePosition(seg, j);
+  bvec3 up = greaterThan(seg.dirTex, vec3(0.0)), down = lessThan(seg.dirTex, vec3(0.0));
+  bvec3 aboveLo = greaterThanEqual(p, pieceLo), belowHi = lessThan(p, pieceHi);
+  bvec3 still = bvec3(!up.x && !down.x, !up.y && !down.y, !up.z && !down.z);
+  return all(bvec3((up.x && aboveLo.x) || (down.x && belowHi.x) ||
+                       (still.x && aboveLo.x && belowHi.x),
+                   (up.y && aboveLo.y) || (down.y && belowHi.y) ||
+                       (still.y && aboveLo.y && belowHi.y),
+                   (up.z && aboveLo.z) || (down.z && belowHi.z) ||
+                       (still.z && aboveLo.z && belowHi.z)));
+}
+// Whether sample j has not yet crossed a face through which the ray leaves the piece: true, then
+// false along the ray.
+bool beforePieceExit(RaySegment seg, int j) {
+  vec3 p = samplePosition(seg, j);
+  bvec3 up = greaterThan(seg.dirTex, vec3(0.0)), down = lessThan(seg.dirTex, vec3(0.0));
+  bvec3 aboveLo = greaterThanEqual(p, pieceLo), belowHi = lessThan(p, pieceHi);
+  return all(bvec3(!(up.x && !belowHi.x) && !(down.x && !aboveLo.x),
+                   !(up.y && !belowHi.y) && !(down.y && !aboveLo.y),
+                   !(up.z && !belowHi.z) && !(down.z && !aboveLo.z)));
+}
+// The samples of the piece are one run of indices; both ends by bisection (exact, at most
+// 2 log2(samples) tests).
+void restrictToPiece(inout RaySegment seg) {
+  int n = seg.samples;
+  int lo = 0, hi = n;
+  while (lo < hi) {
+    int mid = (lo + hi) >> 1;
+    if (enteredPiece(seg, mid)) hi = mid; else lo = mid + 1;
+  }
+  int first = lo;
+  hi = n;
+  while (lo < hi) {
+    int mid = (lo + hi) >> 1;
+    if (beforePieceExit(seg, mid)) lo = mid + 1; else hi = mid;
+  }
+  seg.first = first;
+  seg.samples = lo;
+  // The stretch to the exit goes with the last sample (with none, with the entry point).
+  seg.ownsExit = n > 0 ? (first < lo && lo == n) : inPiece(seg.start);
+}
+#endif
 
 // False where the pixel's ray misses the volume.
 bool raySegment(ivec2 px, out RaySegment seg) {
@@ -109,11 +171,12 @@ bool raySegment(ivec2 px, out RaySegment seg) {
   seg.s0 = firstSampleOffset(entry.w, stepSize);
   seg.samples = sampleCount(seg.s0, seg.len, seg.dt);
   seg.toEye = -normalize(textureToWorldLinear * seg.dirTex);
+  seg.first = 0;
+  seg.ownsExit = true;
+#ifdef VOLUME_PIECE
+  restrictToPiece(seg);
+#endif
   return true;
-}
-
-vec3 samplePosition(RaySegment seg, int j) {
-  return seg.start + (seg.s0 + float(j) * seg.dt) * seg.dirTex;
 }
 
 // What a ray carries: the premultiplied colour and opacity so far with their Kahan carry (a

@@ -25,6 +25,9 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   void process(EvaluationContext& ctx) override;
   // A brick pass loops over one brick's samples only.
   double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const override;
+  // Its samples are owned by bricks and composited through sub-buffers: not yet split over
+  // ranks (docs/distributed.md).
+  bool rendersInPieces() const override { return false; }
 
   FloatProperty subBufferGrowth;
   BoolProperty batchPasses;

@@ -1,5 +1,7 @@
 #include "output/image_export.hpp"
 
+#include "voxflow/distributed/distributed_render.hpp"
+
 #include <filesystem>
 
 #include "voxflow/lookingglass/calibration.hpp"
@@ -39,6 +41,11 @@ ImageExport::ImageExport()
 
 void ImageExport::process(EvaluationContext& ctx) {
   auto img = image.require();
+  // Over ranks only the root holds the picture, so only it writes (docs/distributed.md).
+  if (ctx.has<distributed::DistributedRender>() &&
+      !ctx.get<distributed::DistributedRender>().isRoot()) {
+    return;
+  }
   if (file.get().empty()) throw Error("no output file is set", file.errorContext());
   std::filesystem::path target = file.path();
   const auto& layout = img->viewLayout();

@@ -10,6 +10,7 @@
 
 #include "sampling_loop_cpu.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
 #include "voxflow/gl/brick_pool.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -62,7 +63,22 @@ struct RaycasterBase::GpuState {
   bool poolFromInfo = false;
   int poolBrickSize = 0;
   bool poolDilated = false;  // the pool holds the active bricks' neighbours too
+  // Rendering in pieces over ranks (docs/distributed.md): from prepareDispatch to publishOutput.
+  distributed::DistributedRender* ranks = nullptr;
+  std::unique_ptr<distributed::KdPartition> partition;
+  long long pieceBricks = 0, pieceActive = 0;
+  PixelFormat pictureFormat = PixelFormat::RGBA32F;
+  std::chrono::steady_clock::time_point pieceStart;
 };
+
+namespace {
+// The brick grid a piece is cut from where no ESS info gives one: whole bricks of the pool's
+// default size, so a piece could later be uploaded by itself.
+constexpr int kPieceBrickSize = 32;
+// What an inactive brick weighs against an active one when pieces are balanced: its traversal
+// and upload cost something, its samples nothing.
+constexpr double kInactiveBrickWeight = 1.0 / 64.0;
+}  // namespace
 
 RaycasterBase::RaycasterBase()
     : transferFunction("transferFunction", "Transfer function", defaultTransferFunction(),
@@ -544,7 +560,21 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     defines["FULL_PRECISION"] = "1";
     if (nearest) defines["NEAREST_VOXEL"] = "1";
   }
-  const bool rgba8 = outputFormat.value() == OutputFormat::RGBA8;
+  // Over ranks, each renders its piece into a float partial image without background; the
+  // picture takes the format asked for when the partials are composited.
+  GpuState& gs = *gpu_;
+  gs.ranks = ctx.has<distributed::DistributedRender>() ? &ctx.get<distributed::DistributedRender>()
+                                                       : nullptr;
+  if (gs.ranks) {
+    if (!rendersInPieces()) {
+      throw Error(std::string(this->info().classIdentifier) +
+                      " does not render in pieces over ranks yet (docs/distributed.md): run "
+                      "this workspace on one rank",
+                  ErrorContext{{}, 0, identifier(), {}});
+    }
+    definePiece(*vol, info.get(), defines);
+  }
+  const bool rgba8 = !gs.ranks && outputFormat.value() == OutputFormat::RGBA8;
   defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
 
   // The volume on the GPU: a brick pool, or one dense texture.
@@ -584,6 +614,14 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
                                            glm::ivec3(d.size, 1), GL_LINEAR);
   const auto lutData = prepareClassification(glctx, tf);
   setSamplingUniforms(*d.program, *vol, volTex.get(), lutData);
+  if (gs.ranks) {
+    const auto piece = distributed::pieceBounds(*gs.partition, gs.ranks->rank(),
+                                                vol->dimensions(), pieceBrickSize(info.get()));
+    d.program->set("pieceLo", piece.lo);
+    d.program->set("pieceHi", piece.hi);
+    d.program->set("background", glm::vec4(0.0f));  // behind the composited picture only
+    gs.pieceStart = std::chrono::steady_clock::now();
+  }
   if (defines.count("VALUE_BINS")) {
     const std::uint64_t bins = ess::contributesMask(tf, 64, transferFunctionResolution.get())[0];
     glProgramUniform2ui(d.program->id(), d.program->location("contributingBins"),
@@ -773,12 +811,67 @@ void RaycasterBase::finishDispatch(const Dispatch& d, bool counting,
   }
 }
 
+int RaycasterBase::pieceBrickSize(const ess::BrickInfo* info) {
+  return info ? info->stats->brickSize : kPieceBrickSize;
+}
+
+void RaycasterBase::definePiece(const Volume& vol, const ess::BrickInfo* info,
+                                gl::ShaderDefines& defines) {
+  GpuState& g = *gpu_;
+  const int brick = pieceBrickSize(info);
+  const glm::ivec3 grid = info ? info->stats->gridDims : (vol.dimensions() + brick - 1) / brick;
+  std::vector<double> weights;
+  if (info) {
+    weights.reserve(info->active.size());
+    for (std::uint8_t a : info->active) weights.push_back(a ? 1.0 : kInactiveBrickWeight);
+  }
+  g.partition = std::make_unique<distributed::KdPartition>(grid, g.ranks->ranks(), weights);
+  const distributed::BrickBox& box = g.partition->piece(g.ranks->rank());
+  g.pieceBricks = box.count();
+  g.pieceActive = g.pieceBricks;
+  if (info) {
+    g.pieceActive = 0;
+    for (int z = box.lo.z; z < box.hi.z; ++z) {
+      for (int y = box.lo.y; y < box.hi.y; ++y) {
+        for (int x = box.lo.x; x < box.hi.x; ++x) {
+          g.pieceActive += info->active[info->stats->index(glm::ivec3(x, y, z))] ? 1 : 0;
+        }
+      }
+    }
+  }
+  g.pictureFormat =
+      outputFormat.value() == OutputFormat::RGBA8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
+  defines["VOLUME_PIECE"] = "1";
+}
+
+std::shared_ptr<Image> RaycasterBase::compositePieces(std::shared_ptr<Image> partial) {
+  GpuState& g = *gpu_;
+  distributed::PartialImage p;
+  p.rgba = partial->color();  // reads back: the render is done
+  g.ranks->recordRender(
+      g.pieceBricks, g.pieceActive,
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g.pieceStart)
+          .count());
+  p.size = partial->size();
+  p.entry = entry.data();
+  p.exit = exit.data();
+  p.partition = g.partition.get();
+  const glm::dvec4 bg = background.get();
+  p.background = glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a));
+  p.format = g.pictureFormat;
+  p.ertThreshold = static_cast<float>(ertThreshold.get());
+  auto picture = g.ranks->composite(p);
+  // Only the root holds the picture; the others publish their partial (their exports are off).
+  return picture ? picture : partial;
+}
+
 void RaycasterBase::publishOutput(const Dispatch& d) {
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT |
                   GL_TEXTURE_UPDATE_BARRIER_BIT);
   gl::Sampler::unbind(gl::binding::TEX_VOLUME);
   gl::Sampler::unbind(gl::binding::TEX_COLOUR);
-  auto out = gl::imageFromTexture(d.output, d.format);
+  std::shared_ptr<Image> out = gl::imageFromTexture(d.output, d.format);
+  if (GpuState& g = *gpu_; g.ranks) out = compositePieces(std::move(out));
   // The rendering holds the views its entry points hold (a quilt stays a quilt downstream).
   if (auto e = entry.data()) out->setViewLayout(e->viewLayout());
   image.setData(std::move(out));

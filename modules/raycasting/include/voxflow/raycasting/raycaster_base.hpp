@@ -160,6 +160,9 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Loop iterations the driver's limit leaves a ray beyond its samples, from the last
   // prepareDispatch(): infinite where the driver has no limit.
   double loopBudgetLeft() const { return loopBudgetLeft_; }
+  // Whether this ray caster renders the samples of one piece of the volume where a run is spread
+  // over ranks (VOLUME_PIECE, docs/distributed.md); one that does not refuses such a run.
+  virtual bool rendersInPieces() const { return true; }
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
   void finishDispatch(const Dispatch& d);
   // finishDispatch for a ray caster with a counting shader variant: with `counting`, an RGBA32F
@@ -198,6 +201,12 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Uploads the LUT (and the prefix integrals when pre-integrated); returns the LUT's entries.
   std::vector<glm::vec4> prepareClassification(const gl::Context& glctx,
                                                const TransferFunction& tf);
+  // Over ranks: this rank's piece (the partition of the ESS bricks, or of bricks of 32) and the
+  // shader's VOLUME_PIECE; after the render, the partial images composited (the picture on the
+  // root rank, the partial elsewhere).
+  static int pieceBrickSize(const ess::BrickInfo* info);
+  void definePiece(const Volume& vol, const ess::BrickInfo* info, gl::ShaderDefines& defines);
+  std::shared_ptr<Image> compositePieces(std::shared_ptr<Image> partial);
   void setSamplingUniforms(const gl::Program& program, const Volume& vol,
                            const gl::VolumeTexture* volTex,
                            const std::vector<glm::vec4>& lutData) const;

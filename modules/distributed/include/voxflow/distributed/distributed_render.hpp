@@ -1,0 +1,65 @@
+#pragma once
+// The service a run over several ranks provides (EvaluationContext::get<DistributedRender>(),
+// docs/distributed.md). A ray caster that finds it renders only the samples of its rank's piece
+// of the volume into a partial image and hands that to composite(); the root rank receives the
+// picture, the others nothing, and only the root writes exports. Without the service nothing
+// changes: one process renders every sample.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "voxflow/core/image.hpp"
+#include "voxflow/distributed/partition.hpp"
+
+namespace voxflow::distributed {
+
+// A rank's partial image and what compositing it needs.
+struct PartialImage {
+  std::vector<float> rgba;  // premultiplied, no background, 4 floats a pixel
+  glm::ivec2 size{0};
+  std::shared_ptr<const Image> entry, exit;  // the ray caster's entry and exit points
+  const KdPartition* partition = nullptr;
+  glm::vec4 background{0.0f};  // premultiplied, behind the picture
+  float ertThreshold = 1.0f;   // the ray caster's early termination
+  PixelFormat format = PixelFormat::RGBA32F;
+};
+
+// What one rank did, for `run`'s table and `bench` (summed over its renders).
+struct RankStatistics {
+  int rank = 0;
+  long long bricks = 0;        // bricks of its pieces
+  long long activeBricks = 0;  // of those, active for the transfer function
+  int renders = 0;
+  double renderMs = 0.0;     // its partial images, dispatch to read-back
+  double compositeMs = 0.0;  // exchange, compositing and gathering
+  long long bytesSent = 0;   // to other ranks
+};
+
+class DistributedRender {
+ public:
+  virtual ~DistributedRender() = default;
+  virtual int rank() const = 0;
+  virtual int ranks() const = 0;
+  bool isRoot() const { return rank() == 0; }
+
+  // Collective (every rank calls it, in the same order): the composited picture in
+  // partial.format on the root, null elsewhere.
+  virtual std::shared_ptr<Image> composite(const PartialImage& partial) = 0;
+
+  // A ray caster's record of one partial render.
+  void recordRender(long long bricks, long long activeBricks, double ms);
+  const RankStatistics& statistics() const { return stats_; }
+
+ protected:
+  RankStatistics stats_;
+};
+
+// The picture from every rank's partial (`partials[r]` from rank r, all of partial's size), as
+// the root assembles it: what a transport-free test composites too.
+std::shared_ptr<Image> compositeAll(const std::vector<std::vector<float>>& partials,
+                                    const PartialImage& like);
+
+// A table of the ranks' statistics (one row each), for the CLI.
+std::string formatStatistics(const std::vector<RankStatistics>& ranks);
+
+}  // namespace voxflow::distributed

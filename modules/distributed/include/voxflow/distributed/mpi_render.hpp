@@ -1,0 +1,50 @@
+#pragma once
+// DistributedRender over MPI (docs/distributed.md), in the library voxflow::mpi, built where CMake
+// finds MPI. Compositing is direct send: the picture's rows are cut into one strip per rank,
+// every rank sends each strip owner the part of its non-empty rectangle inside that strip, the
+// owners composite their strips in visibility order, and the root gathers the strips.
+//
+// Failures end every rank, not one: each collective step begins with an agreement (one
+// MPI_Allreduce) in which a rank that failed says so, with its exit code and message, instead of
+// waiting for work it will never do. MPI matches collectives by their order on the communicator,
+// so a failed rank's closing agreement (finish()) meets the others' next composite() or finish().
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "voxflow/distributed/distributed_render.hpp"
+
+namespace voxflow::distributed {
+
+class MpiRender final : public DistributedRender {
+ public:
+  // MPI_Init must have been called; works on a duplicate of MPI_COMM_WORLD.
+  MpiRender();
+  ~MpiRender() override;
+
+  int rank() const override { return rank_; }
+  int ranks() const override { return ranks_; }
+  std::shared_ptr<Image> composite(const PartialImage& partial) override;
+
+  struct Failure {
+    int rank = 0;
+    int exitCode = 1;
+    std::string message;
+    bool raised = false;  // already thrown on every rank (by composite())
+  };
+  // Collective, once at the end: whether this rank succeeded. Returns the lowest failed rank's
+  // failure, or nothing when every rank succeeded.
+  std::optional<Failure> finish(bool ok, int exitCode, const std::string& message);
+  // Collective: every rank's statistics, on the root (empty elsewhere).
+  std::vector<RankStatistics> gatherStatistics();
+
+ private:
+  std::optional<Failure> agree(bool ok, int exitCode, const std::string& message);
+  struct Comm;
+  std::unique_ptr<Comm> comm_;
+  int rank_ = 0, ranks_ = 1;
+  std::optional<Failure> failure_;
+};
+
+}  // namespace voxflow::distributed

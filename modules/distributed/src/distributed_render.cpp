@@ -1,0 +1,44 @@
+#include "voxflow/distributed/distributed_render.hpp"
+
+#include <cstdio>
+
+#include "voxflow/core/error.hpp"
+#include "voxflow/distributed/compositing.hpp"
+
+namespace voxflow::distributed {
+
+void DistributedRender::recordRender(long long bricks, long long activeBricks, double ms) {
+  stats_.rank = rank();
+  stats_.bricks += bricks;
+  stats_.activeBricks += activeBricks;
+  stats_.renderMs += ms;
+  ++stats_.renders;
+}
+
+std::shared_ptr<Image> compositeAll(const std::vector<std::vector<float>>& partials,
+                                    const PartialImage& like) {
+  if (!like.partition || !like.entry || !like.exit) {
+    throw Error("compositing needs the partition and the entry and exit points");
+  }
+  const PixelRect whole{0, 0, like.size.x, like.size.y};
+  std::vector<PartialRect> rects;
+  for (const auto& p : partials) rects.push_back(PartialRect{whole, p});
+  auto img = std::make_shared<Image>(like.size, like.format);
+  img->setColor(compositeRows(rects, *like.partition, like.entry->color(), like.exit->color(),
+                              like.size, 0, like.size.y, like.background, like.ertThreshold));
+  return img;
+}
+
+std::string formatStatistics(const std::vector<RankStatistics>& ranks) {
+  std::string out = "rank  bricks  active  renders  render ms  composite ms  sent MiB\n";
+  char line[160];
+  for (const RankStatistics& s : ranks) {
+    std::snprintf(line, sizeof line, "%4d  %6lld  %6lld  %7d  %9.1f  %12.1f  %8.2f\n", s.rank,
+                  s.bricks, s.activeBricks, s.renders, s.renderMs, s.compositeMs,
+                  static_cast<double>(s.bytesSent) / (1024.0 * 1024.0));
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace voxflow::distributed

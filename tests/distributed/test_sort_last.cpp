@@ -1,0 +1,322 @@
+// Sort-last rendering in pieces, one process standing in for every rank in turn (no transport):
+// the ray casters render only their piece's samples, and the partial images composited in
+// visibility order must give the one-process picture, with every sample taken exactly once
+// (docs/distributed.md). tests/distributed/mpi_run.sh checks the same over MPI.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <functional>
+#include <optional>
+
+#include "bvh/bvh_raycaster.hpp"
+#include "ess/ess_info_generator.hpp"
+#include "lightfield/brick_light_field_raycaster.hpp"
+#include "octree/octree_raycaster.hpp"
+#include "processors/processor_test_util.hpp"
+#include "raycasting/entry_exit_points.hpp"
+#include "raycasting/volume_raycaster.hpp"
+#include "test_util.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
+#include "voxflow/io/volume_generators.hpp"
+
+namespace voxflow::test {
+namespace {
+
+// Plays rank `rank` of `ranks`: keeps what the ray caster hands over instead of sending it.
+class CollectingRender : public distributed::DistributedRender {
+ public:
+  int rank() const override { return rank_; }
+  int ranks() const override { return ranks_; }
+  std::shared_ptr<Image> composite(const distributed::PartialImage& p) override {
+    Kept k;
+    k.like = p;
+    k.partition.emplace(*p.partition);
+    kept.push_back(std::move(k));
+    return nullptr;
+  }
+  struct Kept {
+    distributed::PartialImage like;
+    std::optional<distributed::KdPartition> partition;
+  };
+  std::vector<Kept> kept;
+  int rank_ = 0, ranks_ = 1;
+};
+
+// source -> eep -> (ess) -> caster -> keep, with the caster's sample counts kept too.
+template <class Caster>
+struct PieceRig {
+  Network net;
+  EntryExitPoints* eep;
+  ESSInfoGenerator* ess;
+  Caster* caster;
+  KeepImage* image;
+  KeepImage* samples;
+  PieceRig(std::shared_ptr<Volume> v, const std::function<void(PieceRig&)>& setup) {
+    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
+    eep = &add<EntryExitPoints>("eep");
+    caster = &add<Caster>("raycaster");
+    image = &add<KeepImage>("keep");
+    samples = &add<KeepImage>("samples");
+    connectRayCastingChain(net);
+    ess = &addEssInfoFor(net, "raycaster", 8);
+    net.connect("raycaster.statistics", "samples.image");
+    caster->countingProperty().set(true);
+    if constexpr (requires { caster->marchAboveOccupancy; }) caster->marchAboveOccupancy.set(1.0);
+    caster->background.set(glm::dvec4(0.1, 0.2, 0.3, 1.0));
+    caster->ertThreshold.set(1.0);
+    Camera c;
+    c.lookFrom = {0.9, 0.6, 1.4};
+    eep->camera.set(c);
+    eep->imageSize.set({48, 40});
+    setup(*this);
+  }
+  template <class P>
+  P& add(const char* id) {
+    return static_cast<P&>(net.add(id, std::make_unique<P>()));
+  }
+};
+
+struct Outcome {
+  double maxAbs = 0.0;
+  bool anyNaN = false;
+  int contributingRanks = 0;    // ranks whose partial is not all transparent
+  double sampleMismatch = 0.0;  // the largest difference of a ray's sample count
+};
+
+template <class Caster>
+std::vector<Outcome> renderInPieces(std::shared_ptr<Volume> vol,
+                                    const std::function<void(PieceRig<Caster>&)>& setup,
+                                    std::vector<int> rankCounts = {1, 2, 3, 4}) {
+  // One context at a time: the one-process picture first, then the ranks.
+  std::vector<float> picture, samples;
+  int channel = 0;
+  {
+    auto single = glEvaluationContext(gl::Backend::Egl);
+    PieceRig<Caster> whole(vol, setup);
+    Evaluator(whole.net).evaluate(*single);
+    picture = whole.image->image->color();
+    samples = whole.samples->image->color();
+    channel = whole.caster->samplesChannel();
+  }
+  auto pieces = glEvaluationContext(gl::Backend::Egl);
+  auto ranks = std::make_shared<CollectingRender>();
+  pieces->provideInstance<distributed::DistributedRender>(ranks);
+  std::vector<Outcome> out;
+  for (int n : rankCounts) {
+    ranks->kept.clear();
+    ranks->ranks_ = n;
+    std::vector<float> sampleSum(samples.size(), 0.0f);
+    for (int r = 0; r < n; ++r) {
+      ranks->rank_ = r;
+      PieceRig<Caster> rig(vol, setup);
+      Evaluator(rig.net).evaluate(*pieces);
+      const auto& s = rig.samples->image->color();
+      for (std::size_t i = 0; i < s.size(); i += 4) {
+        sampleSum[i] += s[i + static_cast<std::size_t>(channel)];
+      }
+    }
+    Outcome o;
+    EXPECT_EQ(static_cast<int>(ranks->kept.size()), n);
+    std::vector<std::vector<float>> partials;
+    for (const auto& k : ranks->kept) {
+      partials.push_back(k.like.rgba);
+      bool any = false;
+      for (float x : k.like.rgba) any = any || x != 0.0f;
+      o.contributingRanks += any ? 1 : 0;
+    }
+    distributed::PartialImage like = ranks->kept.front().like;
+    like.partition = &*ranks->kept.front().partition;
+    const auto composited = distributed::compositeAll(partials, like)->color();
+    const ImageStats st = compare(composited, picture);
+    o.maxAbs = st.maxAbs;
+    o.anyNaN = st.anyNaN;
+    // A ray that became opaque (1 in float) stops at the total in one process and at each
+    // rank's own opacity in pieces: its samples are not compared.
+    like.background = glm::vec4(0.0f);
+    const auto opacity = distributed::compositeAll(partials, like)->color();
+    for (std::size_t i = 0; i < samples.size(); i += 4) {
+      if (opacity[i + 3] >= 0.999f) continue;
+      o.sampleMismatch = std::max(
+          o.sampleMismatch, static_cast<double>(std::abs(
+                                sampleSum[i] - samples[i + static_cast<std::size_t>(channel)])));
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
+// Equal to the one-process picture in float (compositing reorders a few roundings), every
+// sample taken by exactly one rank, and the work really split.
+void expectExact(const std::vector<Outcome>& outcomes, const std::string& what,
+                 double tolerance = 2.0e-5) {
+  for (std::size_t i = 0; i < outcomes.size(); ++i) {
+    const Outcome& o = outcomes[i];
+    const int n = static_cast<int>(i) + 1;
+    EXPECT_LE(o.maxAbs, tolerance) << what << ", " << n << " ranks";
+    EXPECT_FALSE(o.anyNaN) << what;
+    EXPECT_EQ(o.sampleMismatch, 0.0) << what << ", " << n << " ranks";
+    if (n > 1) {
+      EXPECT_GE(o.contributingRanks, 2) << what << ", " << n << " ranks";
+    }
+  }
+}
+
+std::shared_ptr<Volume> strands() {
+  return io::generateVolume(io::VolumeGenerator::Strands, {40, 36, 28}, VoxelFormat::U8, 7);
+}
+
+void orthographic(EntryExitPoints& eep) {
+  Camera c = eep.camera.get();
+  c.projection = Projection::Orthographic;
+  eep.camera.set(c);
+}
+void inside(EntryExitPoints& eep) {
+  Camera c;
+  c.lookFrom = {0.05, 0.02, 0.08};
+  c.lookTo = {-0.4, -0.3, -0.5};
+  c.fovY = 70.0;
+  eep.camera.set(c);
+}
+// Along -z through the voxel planes at one sample per voxel: samples fall on the pieces' faces.
+void axisAligned(EntryExitPoints& eep) {
+  Camera c;
+  c.projection = Projection::Orthographic;
+  c.lookFrom = {0.0, 0.0, 2.0};
+  eep.camera.set(c);
+}
+
+TEST(SortLast, BruteForcePiecesCompositeToTheWholePicture) {
+  using Rig = PieceRig<VolumeRaycaster>;
+  expectExact(renderInPieces<VolumeRaycaster>(strands(), [](Rig&) {}), "perspective");
+  expectExact(renderInPieces<VolumeRaycaster>(strands(),
+                                              [](Rig& r) {
+                                                r.caster->shading.set(true);
+                                                r.caster->transferFunction.set(sparseTf());
+                                                orthographic(*r.eep);
+                                              }),
+              "shaded, orthographic, sparse");
+  expectExact(renderInPieces<VolumeRaycaster>(strands(),
+                                              [](Rig& r) {
+                                                r.caster->classification.set("preintegrated");
+                                                inside(*r.eep);
+                                              }),
+              "pre-integrated, camera inside");
+  expectExact(renderInPieces<VolumeRaycaster>(strands(),
+                                              [](Rig& r) {
+                                                r.caster->samplingRate.set(1.0);
+                                                axisAligned(*r.eep);
+                                              }),
+              "samples on the faces");
+}
+
+TEST(SortLast, OctreePiecesCompositeToTheWholePicture) {
+  using Rig = PieceRig<OctreeRaycaster>;
+  expectExact(renderInPieces<OctreeRaycaster>(
+                  strands(), [](Rig& r) { r.caster->transferFunction.set(sparseTf()); }),
+              "sparse");
+  expectExact(renderInPieces<OctreeRaycaster>(strands(),
+                                              [](Rig& r) {
+                                                r.caster->transferFunction.set(sparseTf());
+                                                r.caster->shading.set(true);
+                                                inside(*r.eep);
+                                              }),
+              "shaded, camera inside");
+  expectExact(renderInPieces<OctreeRaycaster>(strands(),
+                                              [](Rig& r) {
+                                                r.caster->transferFunction.set(sparseTf());
+                                                r.caster->classification.set("preintegrated");
+                                                orthographic(*r.eep);
+                                              }),
+              "pre-integrated, orthographic");
+  expectExact(renderInPieces<OctreeRaycaster>(strands(),
+                                              [](Rig& r) {
+                                                r.caster->marchAboveOccupancy.set(0.0);
+                                                r.caster->samplingRate.set(1.0);
+                                                axisAligned(*r.eep);
+                                              }),
+              "clipped march, samples on the faces");
+}
+
+TEST(SortLast, BvhPiecesCompositeToTheWholePicture) {
+  using Rig = PieceRig<BvhRaycaster>;
+  expectExact(renderInPieces<BvhRaycaster>(
+                  strands(), [](Rig& r) { r.caster->transferFunction.set(sparseTf()); }),
+              "sparse");
+  expectExact(renderInPieces<BvhRaycaster>(strands(),
+                                           [](Rig& r) {
+                                             r.caster->transferFunction.set(sparseTf());
+                                             r.caster->classification.set("preintegrated");
+                                             r.caster->shading.set(true);
+                                             inside(*r.eep);
+                                           }),
+              "pre-integrated, shaded, camera inside");
+  // Few, small boxes: seams mostly in empty space, with boxes ending before a piece begins.
+  expectExact(renderInPieces<BvhRaycaster>(strands(),
+                                           [](Rig& r) {
+                                             r.caster->transferFunction.set(
+                                                 TransferFunction({{0.0, {0.2, 0.4, 1.0, 0.0}},
+                                                                   {0.8, {0.2, 0.4, 1.0, 0.0}},
+                                                                   {0.9, {1.0, 0.6, 0.2, 0.3}},
+                                                                   {1.0, {1.0, 1.0, 0.8, 0.3}}}));
+                                             r.caster->classification.set("preintegrated");
+                                           }),
+              "pre-integrated, sparse boxes");
+}
+
+TEST(SortLast, EarlyTerminationCostsAtMostTheLightLeftBehind) {
+  // Each rank stops its own rays; one process stops at the total. What one process leaves out
+  // behind the stopping sample weighs at most 1 - threshold.
+  const double threshold = 0.95;
+  const auto outcomes =
+      renderInPieces<VolumeRaycaster>(strands(), [&](PieceRig<VolumeRaycaster>& r) {
+        r.caster->ertThreshold.set(threshold);
+        r.caster->transferFunction.set(TransferFunction(
+            {{0.0, {0.2, 0.4, 1.0, 0.0}}, {0.3, {1.0, 0.5, 0.2, 0.8}}, {1.0, {1, 1, 1, 1.0}}}));
+      });
+  for (const Outcome& o : outcomes) {
+    EXPECT_LE(o.maxAbs, 1.0 - threshold + 1.0e-5);
+    EXPECT_FALSE(o.anyNaN);
+  }
+}
+
+TEST(SortLast, RanksWithNothingToRenderAddNothing) {
+  // Data in one corner brick only: three of four ranks' pieces hold no active brick.
+  const glm::ivec3 dims(48, 40, 32);
+  std::vector<float> f(static_cast<std::size_t>(dims.x) * dims.y * dims.z, 0.0f);
+  for (int z = 0; z < 6; ++z)
+    for (int y = 0; y < 6; ++y)
+      for (int x = 0; x < 6; ++x) f[static_cast<std::size_t>((z * 40 + y) * 48 + x)] = 0.8f;
+  std::vector<std::byte> bytes(f.size() * 4);
+  std::memcpy(bytes.data(), f.data(), bytes.size());
+  auto vol = std::make_shared<Volume>(dims, VoxelFormat::F32, std::move(bytes));
+  vol->setSpacing(glm::dvec3(1.0 / 48.0));
+  vol->setValueRange({0.0, 1.0});
+  expectExact(
+      renderInPieces<OctreeRaycaster>(
+          vol, [](PieceRig<OctreeRaycaster>& r) { r.caster->transferFunction.set(sparseTf()); },
+          {1}),
+      "one rank");
+  const auto four = renderInPieces<OctreeRaycaster>(
+      vol, [](PieceRig<OctreeRaycaster>& r) { r.caster->transferFunction.set(sparseTf()); }, {4});
+  EXPECT_LE(four[0].maxAbs, 2.0e-5);
+  EXPECT_EQ(four[0].sampleMismatch, 0.0);
+  EXPECT_EQ(four[0].contributingRanks, 1);  // the corner brick's rank alone
+}
+
+TEST(SortLast, ACasterThatCannotRenderInPiecesSaysSo) {
+  auto ctx = glEvaluationContext(gl::Backend::Egl);
+  ctx->provideInstance<distributed::DistributedRender>(std::make_shared<CollectingRender>());
+  Network net;
+  net.add("source", std::make_unique<FixedVolume>(strands()));
+  net.add("eep", std::make_unique<EntryExitPoints>());
+  net.add("raycaster", std::make_unique<BrickLightFieldRaycaster>());
+  net.add("keep", std::make_unique<KeepImage>());
+  connectRayCastingChain(net);
+  addEssInfoFor(net, "raycaster", 8);
+  const std::string msg = errorMessage([&] { Evaluator(net).evaluate(*ctx); });
+  EXPECT_NE(msg.find("BrickLightFieldRaycaster does not render in pieces"), std::string::npos)
+      << msg;
+}
+
+}  // namespace
+}  // namespace voxflow::test
