@@ -4,6 +4,7 @@
 // prints the first failed rank's message and every rank exits with its exit code.
 #include <mpi.h>
 
+#include <cstdio>
 #include <iostream>
 #include <sstream>
 
@@ -17,13 +18,19 @@ namespace {
 const char* kHelp =
     "usage: mpirun -n N voxflow-mpi run WORKSPACE [-o OUT] [--set proc.prop=value ...]\n"
     "                                   [--gl auto|egl|osmesa] [-q] [--frames A:B]\n"
+    "                                   [--parallel data|frames]\n"
     "\n"
     "Renders WORKSPACE as `voxflow run` does, spread over the MPI ranks: each ray caster renders\n"
     "the samples of its rank's piece of the volume (a k-d tree over its bricks) and the pieces "
     "are\n"
     "composited in visibility order on rank 0, which writes the exports and prints the times and "
     "a\n"
-    "table of the ranks (bricks, active bricks, render and compositing time, bytes sent).\n";
+    "table of the ranks (bricks, active bricks, render and compositing time, bytes sent).\n"
+    "\n"
+    "  --parallel data    sort-last over pieces of the volume (the default without --frames)\n"
+    "  --parallel frames  with --frames A:B, each rank renders whole frames f with\n"
+    "                     f % N == its rank and writes their exports itself (the default\n"
+    "                     with --frames)\n";
 
 // The message of a failed command from what it wrote on its error stream.
 std::string errorMessage(const std::string& err) {
@@ -47,9 +54,25 @@ int main(int argc, char** argv) {
     std::ostringstream rankOut, rankErr;
     std::ostream& out = root ? std::cout : rankOut;
     std::ostream& err = root ? std::cerr : rankErr;
-    bool quiet = false;
-    for (const auto& a : args) quiet = quiet || a == "-q" || a == "--quiet";
+    bool quiet = false, frames = false;
+    std::string parallel;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      quiet = quiet || args[i] == "-q" || args[i] == "--quiet";
+      frames = frames || args[i] == "--frames" || args[i].rfind("--frames=", 0) == 0;
+      if (args[i] == "--parallel" && i + 1 < args.size()) {
+        parallel = args[i + 1];
+        args.erase(args.begin() + static_cast<std::ptrdiff_t>(i),
+                   args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
+        --i;
+      } else if (args[i].rfind("--parallel=", 0) == 0) {
+        parallel = args[i].substr(11);
+        args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+        --i;
+      }
+    }
+    if (parallel.empty()) parallel = frames ? "frames" : "data";
     int rc;
+    int framesRendered = 0;
     if (args.empty() || args[0] == "-h" || args[0] == "--help") {
       out << kHelp;
       rc = args.empty() ? voxflow::cli::kUsageError : voxflow::cli::kOk;
@@ -57,10 +80,26 @@ int main(int argc, char** argv) {
       err << "voxflow: error: voxflow-mpi runs 'run' only, got '" << args[0]
           << "' (see 'voxflow-mpi --help')\n";
       rc = voxflow::cli::kUsageError;
+    } else if (parallel != "data" && parallel != "frames") {
+      err << "voxflow: error: --parallel must be data or frames, got '" << parallel << "'\n";
+      rc = voxflow::cli::kUsageError;
+    } else if (parallel == "frames" && !frames) {
+      err << "voxflow: error: --parallel frames needs --frames A:B\n";
+      rc = voxflow::cli::kUsageError;
     } else {
-      voxflow::cli::setContextHook([ranks](voxflow::EvaluationContext& ctx) {
-        ctx.provideInstance<voxflow::distributed::DistributedRender>(ranks);
-      });
+      if (parallel == "data") {
+        voxflow::cli::setContextHook([ranks](voxflow::EvaluationContext& ctx) {
+          ctx.provideInstance<voxflow::distributed::DistributedRender>(ranks);
+        });
+      } else {
+        // Whole frames, round robin; each rank writes its own exports (no service: one process's
+        // render of each frame).
+        voxflow::cli::setFrameFilter([&, n = ranks->ranks(), r = ranks->rank()](int f) {
+          const bool mine = f % n == r;
+          framesRendered += mine ? 1 : 0;
+          return mine;
+        });
+      }
       rc = voxflow::cli::run(args, out, err);
     }
     const auto failure = ranks->finish(rc == 0, rc, rc == 0 ? "" : errorMessage(rankErr.str()));
@@ -72,10 +111,16 @@ int main(int argc, char** argv) {
       }
       code = rc != 0 ? rc : failure->exitCode;
     } else {
+      ranks->recordFrames(framesRendered);
       const auto stats = ranks->gatherStatistics();
       if (root && !quiet && args.size() > 1 && args[1] != "-h" && args[1] != "--help") {
-        std::cout << "ranks: " << ranks->ranks() << "\n"
-                  << voxflow::distributed::formatStatistics(stats);
+        std::cout << "ranks: " << ranks->ranks() << " (parallel: " << parallel << ")\n";
+        if (parallel == "data") {
+          std::cout << voxflow::distributed::formatStatistics(stats);
+        } else {
+          std::cout << "rank  frames\n";
+          for (const auto& st : stats) std::printf("%4d  %6d\n", st.rank, st.frames);
+        }
       }
     }
   }

@@ -237,10 +237,18 @@ std::function<void(EvaluationContext&)>& contextHook() {
   static std::function<void(EvaluationContext&)> hook;
   return hook;
 }
+std::function<bool(int)>& frameFilter() {
+  static std::function<bool(int)> filter;
+  return filter;
+}
 }  // namespace
 
 void setContextHook(std::function<void(EvaluationContext&)> hook) {
   contextHook() = std::move(hook);
+}
+
+void setFrameFilter(std::function<bool(int frame)> filter) {
+  frameFilter() = std::move(filter);
 }
 
 std::unique_ptr<EvaluationContext> makeEvaluationContext(const std::string& backendName, bool quiet,
@@ -387,6 +395,7 @@ int cmdRun(const Options& o, std::ostream& out, std::ostream& err) {
   std::vector<std::pair<ImageExport*, fs::path>> outputs;
   for (ImageExport* e : exports(*net)) outputs.emplace_back(e, e->file.path());
   for (int f = first; f <= last; ++f) {
+    if (frameFilter() && !frameFilter()(f)) continue;  // another rank's frame (voxflow-mpi)
     for (VolumeSequenceSource* s : sources) s->frame.set(f);
     char number[32];
     std::snprintf(number, sizeof number, "_%04d", f);

@@ -31,6 +31,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
 // Called on every evaluation context the commands make, before they use it: voxflow-mpi
 // provides its DistributedRender service there (docs/distributed.md). Empty by default.
 void setContextHook(std::function<void(EvaluationContext&)> hook);
+// `run --frames A:B` renders only the frames this accepts (voxflow-mpi's frame split: each rank
+// renders and writes its own frames). Empty by default: every frame.
+void setFrameFilter(std::function<bool(int frame)> filter);
 
 // Markdown page of one processor type / index of all (used by `describe --markdown-dir`).
 std::string describeText(const std::string& type);

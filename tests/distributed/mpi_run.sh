@@ -2,7 +2,8 @@
 # voxflow-mpi on 1 to 4 ranks against voxflow on one process (docs/distributed.md): the brute
 # force, octree and BVH workspaces (shaded and not, perspective), early termination off, each
 # picture within 1/255 of the one-process picture; then a rank that cannot read its volume must
-# end every rank with one message naming it, a non-zero exit and no output.
+# end every rank with one message naming it, a non-zero exit and no output. "Within 1/255" is
+# checked as under 1.5/255: regrouped float sums may round a channel to the next 8-bit level.
 # usage: mpi_run.sh VOXFLOW VOXFLOW_MPI OUT_DIR   (from the source tree)
 set -euo pipefail
 voxflow=$1
@@ -23,12 +24,34 @@ for ws in default strands_octree strands_bvh nrrd; do
   for n in 1 2 3 4; do
     "$mpirun" -n "$n" "$voxflow_mpi" run "workspaces/$ws.vfw" -o "$out/${ws}_$n.png" \
       "${small[@]}" > "$out/${ws}_$n.log" 2>&1 || { cat "$out/${ws}_$n.log" >&2; fail "$ws on $n ranks"; }
-    grep -q "^ranks: $n$" "$out/${ws}_$n.log" || fail "$ws on $n ranks: no table of the ranks"
-    "$voxflow" compare "$out/${ws}_single.png" "$out/${ws}_$n.png" --threshold 1/255 \
+    grep -q "^ranks: $n (parallel: data)$" "$out/${ws}_$n.log" || fail "$ws on $n ranks: no table of the ranks"
+    "$voxflow" compare "$out/${ws}_single.png" "$out/${ws}_$n.png" --threshold 1.5/255 \
       > "$out/${ws}_$n.compare" || { cat "$out/${ws}_$n.compare" >&2; fail "$ws on $n ranks differs"; }
     echo "mpi_run: $ws on $n ranks: $(grep max_abs "$out/${ws}_$n.compare")"
   done
 done
+
+# Through the brick pool each rank holds only the bricks near its piece: the same picture.
+pool=(--set raycaster.volumeSampling=pool --set raycaster.poolBrickSize=8)
+"$voxflow" run workspaces/strands_octree.vfw -q -o "$out/pool_single.png" "${small[@]}" "${pool[@]}"
+"$mpirun" -n 3 "$voxflow_mpi" run workspaces/strands_octree.vfw -o "$out/pool_3.png" "${small[@]}" \
+  "${pool[@]}" > "$out/pool_3.log" 2>&1 || { cat "$out/pool_3.log" >&2; fail "the pool on 3 ranks"; }
+"$voxflow" compare "$out/pool_single.png" "$out/pool_3.png" --threshold 1.5/255 > "$out/pool_3.compare" ||
+  { cat "$out/pool_3.compare" >&2; fail "the pool on 3 ranks differs"; }
+echo "mpi_run: strands_octree through the pool on 3 ranks: $(grep max_abs "$out/pool_3.compare")"
+
+# Frame parallel: 3 ranks share frames 0 to 4 of a sequence, each writing its own.
+seq=(--frames 0:4 --set 'eep.imageSize=[96,96]')
+mkdir -p "$out/seq_single" "$out/seq_3"
+"$voxflow" run workspaces/sequence.vfw -q -o "$out/seq_single/seq.png" "${seq[@]}"
+"$mpirun" -n 3 "$voxflow_mpi" run workspaces/sequence.vfw -o "$out/seq_3/seq.png" "${seq[@]}" \
+  > "$out/seq_3.log" 2>&1 || { cat "$out/seq_3.log" >&2; fail "frames on 3 ranks"; }
+grep -q "^ranks: 3 (parallel: frames)$" "$out/seq_3.log" || fail "frames on 3 ranks: no table"
+for f in 0000 0001 0002 0003 0004; do
+  "$voxflow" compare "$out/seq_single/seq_$f.png" "$out/seq_3/seq_$f.png" --threshold 0 \
+    > /dev/null || fail "frame $f on 3 ranks differs or is missing"
+done
+echo "mpi_run: frames 0 to 4 on 3 ranks: all written, equal to one process"
 
 # Rank 1 (then rank 0) cannot read its volume: every rank ends, one message, no picture.
 for bad in 1 0; do

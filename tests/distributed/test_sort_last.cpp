@@ -40,6 +40,7 @@ class CollectingRender : public distributed::DistributedRender {
   };
   std::vector<Kept> kept;
   int rank_ = 0, ranks_ = 1;
+  void resetStatistics() { stats_ = {}; }
 };
 
 // source -> eep -> (ess) -> caster -> keep, with the caster's sample counts kept too.
@@ -79,8 +80,9 @@ struct PieceRig {
 struct Outcome {
   double maxAbs = 0.0;
   bool anyNaN = false;
-  int contributingRanks = 0;    // ranks whose partial is not all transparent
-  double sampleMismatch = 0.0;  // the largest difference of a ray's sample count
+  int contributingRanks = 0;         // ranks whose partial is not all transparent
+  double sampleMismatch = 0.0;       // the largest difference of a ray's sample count
+  long long largestVolumeBytes = 0;  // the most GPU volume storage of a rank
 };
 
 template <class Caster>
@@ -106,16 +108,20 @@ std::vector<Outcome> renderInPieces(std::shared_ptr<Volume> vol,
     ranks->kept.clear();
     ranks->ranks_ = n;
     std::vector<float> sampleSum(samples.size(), 0.0f);
+    long long largest = 0;
     for (int r = 0; r < n; ++r) {
       ranks->rank_ = r;
+      ranks->resetStatistics();
       PieceRig<Caster> rig(vol, setup);
       Evaluator(rig.net).evaluate(*pieces);
+      largest = std::max(largest, ranks->statistics().volumeBytes);
       const auto& s = rig.samples->image->color();
       for (std::size_t i = 0; i < s.size(); i += 4) {
         sampleSum[i] += s[i + static_cast<std::size_t>(channel)];
       }
     }
     Outcome o;
+    o.largestVolumeBytes = largest;
     EXPECT_EQ(static_cast<int>(ranks->kept.size()), n);
     std::vector<std::vector<float>> partials;
     for (const auto& k : ranks->kept) {
@@ -261,6 +267,33 @@ TEST(SortLast, BvhPiecesCompositeToTheWholePicture) {
                                              r.caster->classification.set("preintegrated");
                                            }),
               "pre-integrated, sparse boxes");
+}
+
+TEST(SortLast, ThroughTheBrickPoolEachRankHoldsOnlyTheBricksNearItsPiece) {
+  // Shaded and pre-integrated read a little beyond the piece: still the one-process picture,
+  // from a pool that shrinks as the ranks grow. Its bricks sit elsewhere in a smaller atlas, and
+  // texture filtering rounds its weights to 8 bits of the position in the atlas, so values move
+  // by a few 1e-5 (the samples are the same ones: their counts are compared exactly).
+  constexpr double kAtlasRounding = 2.0e-4;
+  using Rig = PieceRig<OctreeRaycaster>;
+  for (const char* classification : {"pointwise", "preintegrated"}) {
+    const auto outcomes = renderInPieces<OctreeRaycaster>(strands(), [&](Rig& r) {
+      r.caster->volumeSampling.set("pool");
+      r.caster->poolBrickSize.set(8);
+      r.caster->shading.set(true);
+      r.caster->classification.set(classification);
+    });
+    expectExact(outcomes, std::string("pool, shaded, ") + classification, kAtlasRounding);
+    EXPECT_LT(outcomes[3].largestVolumeBytes, outcomes[0].largestVolumeBytes * 3 / 4)
+        << classification;
+  }
+  const auto brute = renderInPieces<VolumeRaycaster>(strands(), [](PieceRig<VolumeRaycaster>& r) {
+    r.caster->volumeSampling.set("pool");
+    r.caster->poolBrickSize.set(8);
+    inside(*r.eep);
+  });
+  expectExact(brute, "brute force, pool, camera inside", kAtlasRounding);
+  EXPECT_LT(brute[3].largestVolumeBytes, brute[0].largestVolumeBytes * 3 / 4);
 }
 
 TEST(SortLast, EarlyTerminationCostsAtMostTheLightLeftBehind) {

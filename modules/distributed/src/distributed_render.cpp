@@ -1,5 +1,6 @@
 #include "voxflow/distributed/distributed_render.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "voxflow/core/error.hpp"
@@ -7,8 +8,10 @@
 
 namespace voxflow::distributed {
 
-void DistributedRender::recordRender(long long bricks, long long activeBricks, double ms) {
+void DistributedRender::recordRender(long long bricks, long long activeBricks,
+                                     std::size_t volumeBytes, double ms) {
   stats_.rank = rank();
+  stats_.volumeBytes = std::max(stats_.volumeBytes, static_cast<long long>(volumeBytes));
   stats_.bricks += bricks;
   stats_.activeBricks += activeBricks;
   stats_.renderMs += ms;
@@ -30,12 +33,14 @@ std::shared_ptr<Image> compositeAll(const std::vector<std::vector<float>>& parti
 }
 
 std::string formatStatistics(const std::vector<RankStatistics>& ranks) {
-  std::string out = "rank  bricks  active  renders  render ms  composite ms  sent MiB\n";
-  char line[160];
+  std::string out =
+      "rank  bricks  active  volume MiB  renders  render ms  composite ms  sent MiB\n";
+  char line[200];
+  const double mib = 1024.0 * 1024.0;
   for (const RankStatistics& s : ranks) {
-    std::snprintf(line, sizeof line, "%4d  %6lld  %6lld  %7d  %9.1f  %12.1f  %8.2f\n", s.rank,
-                  s.bricks, s.activeBricks, s.renders, s.renderMs, s.compositeMs,
-                  static_cast<double>(s.bytesSent) / (1024.0 * 1024.0));
+    std::snprintf(line, sizeof line, "%4d  %6lld  %6lld  %10.2f  %7d  %9.1f  %12.1f  %8.2f\n",
+                  s.rank, s.bricks, s.activeBricks, static_cast<double>(s.volumeBytes) / mib,
+                  s.renders, s.renderMs, s.compositeMs, static_cast<double>(s.bytesSent) / mib);
     out += line;
   }
   return out;

@@ -11,6 +11,7 @@
 #include "sampling_loop_cpu.hpp"
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/distributed/distributed_render.hpp"
+#include "voxflow/distributed/partition.hpp"
 #include "voxflow/gl/brick_pool.hpp"
 #include "voxflow/gl/image_texture.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -67,6 +68,9 @@ struct RaycasterBase::GpuState {
   distributed::DistributedRender* ranks = nullptr;
   std::unique_ptr<distributed::KdPartition> partition;
   long long pieceBricks = 0, pieceActive = 0;
+  int pieceBrickSize = 0;
+  std::size_t pieceVolumeBytes = 0;  // the volume's GPU storage on this rank
+  distributed::BrickBox poolPiece;   // the piece the pool holds bricks for
   PixelFormat pictureFormat = PixelFormat::RGBA32F;
   std::chrono::steady_clock::time_point pieceStart;
 };
@@ -375,9 +379,12 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
   // a segment's front sample (and the sample after an active run) lies up to a step beyond it.
   // Either way the neighbours of active bricks are resident too.
   const bool dilate = shading.get() || classification.value() == Classification::PreIntegrated;
+  const distributed::BrickBox piece =
+      g.ranks ? g.partition->piece(g.ranks->rank()) : distributed::BrickBox{};
   const bool sameSetup = g.pool && g.poolKey.context == glctx.identity() &&
                          size == g.poolBrickSize && dilate == g.poolDilated &&
-                         g.poolFromInfo == (info != nullptr);
+                         g.poolFromInfo == (info != nullptr) && piece.lo == g.poolPiece.lo &&
+                         piece.hi == g.poolPiece.hi;
   const bool current = sameSetup && g.poolKey.volume == vol.identity() &&
                        (info ? g.poolKey.info == info->identity : true);
   poolUpload_ = {};
@@ -439,6 +446,9 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
       }
     }
   }
+  // Over ranks, only the bricks near this rank's piece: its samples, their trilinear and gradient
+  // neighbours and pre-integrated fronts up to a step outside it (docs/distributed.md).
+  if (g.ranks) keepPieceBricks(vol, *stats, resident);
   // A new frame or transfer function whose ESS info says which bricks changed since the volume
   // the pool holds: stream only those (and the newly resident ones).
   const auto t0 = std::chrono::steady_clock::now();
@@ -464,6 +474,34 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
   g.poolFromInfo = info != nullptr;
   g.poolBrickSize = size;
   g.poolDilated = dilate;
+  g.poolPiece = piece;
+}
+
+void RaycasterBase::keepPieceBricks(const Volume& vol, const ess::BrickStatistics& grid,
+                                    std::vector<std::uint8_t>& resident) const {
+  const GpuState& g = *gpu_;
+  const distributed::BrickBox& piece = g.partition->piece(g.ranks->rank());
+  if (piece.empty()) {
+    std::fill(resident.begin(), resident.end(), std::uint8_t{0});
+    return;
+  }
+  // Voxels a sample inside the piece may read: one beyond it for trilinear filtering, one more
+  // for a gradient, and a step more for a pre-integrated stretch's front.
+  int apron = 2;
+  if (classification.value() == Classification::PreIntegrated) {
+    apron += static_cast<int>(std::ceil(1.0 / samplingRate.get())) + 1;
+  }
+  const int brick = g.pieceBrickSize;
+  const glm::ivec3 lo = piece.lo * brick - apron;
+  const glm::ivec3 hi = glm::min(piece.hi * brick, vol.dimensions()) + apron;  // exclusive
+  for (std::size_t b = 0; b < resident.size(); ++b) {
+    if (!resident[b]) continue;
+    const glm::ivec3 c = grid.coord(b);
+    const glm::ivec3 first = grid.firstVoxel(c), last = grid.lastVoxel(c);
+    if (glm::any(glm::lessThan(last, lo)) || glm::any(glm::greaterThanEqual(first, hi))) {
+      resident[b] = 0;
+    }
+  }
 }
 
 TransferFunction RaycasterBase::classificationFor(const Volume& vol) const {
@@ -599,6 +637,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     volTex = gl::volumeTexture(*vol, glctx, exactFiltering);
     if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
   }
+  if (gs.ranks) gs.pieceVolumeBytes = usePool ? g.pool->poolBytes() : volTex->texture->byteSize();
   // Gradients from the voxels' differences where they equal the samples' (texture filtering of
   // the dense texture, every voxel valid).
   const bool precomputedGradients = shading.get() && gradients.value() == Gradients::Precomputed &&
@@ -615,8 +654,8 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   const auto lutData = prepareClassification(glctx, tf);
   setSamplingUniforms(*d.program, *vol, volTex.get(), lutData);
   if (gs.ranks) {
-    const auto piece = distributed::pieceBounds(*gs.partition, gs.ranks->rank(),
-                                                vol->dimensions(), pieceBrickSize(info.get()));
+    const auto piece = distributed::pieceBounds(*gs.partition, gs.ranks->rank(), vol->dimensions(),
+                                                pieceBrickSize(info.get()));
     d.program->set("pieceLo", piece.lo);
     d.program->set("pieceHi", piece.hi);
     d.program->set("background", glm::vec4(0.0f));  // behind the composited picture only
@@ -819,6 +858,7 @@ void RaycasterBase::definePiece(const Volume& vol, const ess::BrickInfo* info,
                                 gl::ShaderDefines& defines) {
   GpuState& g = *gpu_;
   const int brick = pieceBrickSize(info);
+  g.pieceBrickSize = brick;
   const glm::ivec3 grid = info ? info->stats->gridDims : (vol.dimensions() + brick - 1) / brick;
   std::vector<double> weights;
   if (info) {
@@ -849,7 +889,7 @@ std::shared_ptr<Image> RaycasterBase::compositePieces(std::shared_ptr<Image> par
   distributed::PartialImage p;
   p.rgba = partial->color();  // reads back: the render is done
   g.ranks->recordRender(
-      g.pieceBricks, g.pieceActive,
+      g.pieceBricks, g.pieceActive, g.pieceVolumeBytes,
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g.pieceStart)
           .count());
   p.size = partial->size();

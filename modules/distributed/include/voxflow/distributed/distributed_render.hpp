@@ -30,6 +30,8 @@ struct RankStatistics {
   long long bricks = 0;        // bricks of its pieces
   long long activeBricks = 0;  // of those, active for the transfer function
   int renders = 0;
+  int frames = 0;  // whole frames rendered alone (frame-parallel runs)
+  long long volumeBytes = 0;  // the most GPU volume storage of one render (texture or pool)
   double renderMs = 0.0;     // its partial images, dispatch to read-back
   double compositeMs = 0.0;  // exchange, compositing and gathering
   long long bytesSent = 0;   // to other ranks
@@ -46,8 +48,11 @@ class DistributedRender {
   // partial.format on the root, null elsewhere.
   virtual std::shared_ptr<Image> composite(const PartialImage& partial) = 0;
 
-  // A ray caster's record of one partial render.
-  void recordRender(long long bricks, long long activeBricks, double ms);
+  // A ray caster's record of one partial render: its piece's bricks, how many are active, the
+  // bytes of the volume it holds on the GPU, and the time from dispatch to read-back.
+  void recordRender(long long bricks, long long activeBricks, std::size_t volumeBytes, double ms);
+  // Whole frames a rank rendered by itself (voxflow-mpi --parallel frames).
+  void recordFrames(int frames) { stats_.frames += frames; }
   const RankStatistics& statistics() const { return stats_; }
 
  protected:

@@ -207,6 +207,9 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   static int pieceBrickSize(const ess::BrickInfo* info);
   void definePiece(const Volume& vol, const ess::BrickInfo* info, gl::ShaderDefines& defines);
   std::shared_ptr<Image> compositePieces(std::shared_ptr<Image> partial);
+  // Clears the residency of the pool bricks (of `grid`) too far from this rank's piece to be read.
+  void keepPieceBricks(const Volume& vol, const ess::BrickStatistics& grid,
+                       std::vector<std::uint8_t>& resident) const;
   void setSamplingUniforms(const gl::Program& program, const Volume& vol,
                            const gl::VolumeTexture* volTex,
                            const std::vector<glm::vec4>& lutData) const;
