@@ -19,6 +19,7 @@ const char* kHelp =
     "usage: mpirun -n N voxflow-mpi run WORKSPACE [-o OUT] [--set proc.prop=value ...]\n"
     "                                   [--gl auto|egl|osmesa] [-q] [--frames A:B]\n"
     "                                   [--parallel data|frames]\n"
+    "                                   [--compositing auto|direct|binary-swap]\n"
     "\n"
     "Renders WORKSPACE as `voxflow run` does, spread over the MPI ranks: each ray caster renders\n"
     "the samples of its rank's piece of the volume (a k-d tree over its bricks) and the pieces "
@@ -30,7 +31,10 @@ const char* kHelp =
     "  --parallel data    sort-last over pieces of the volume (the default without --frames)\n"
     "  --parallel frames  with --frames A:B, each rank renders whole frames f with\n"
     "                     f % N == its rank and writes their exports itself (the default\n"
-    "                     with --frames)\n";
+    "                     with --frames)\n"
+    "  --compositing M    direct (any rank count), binary-swap (a power of two of ranks:\n"
+    "                     log2 N rounds instead of N - 1 messages a rank), or auto (the\n"
+    "                     default: binary swap where it can)\n";
 
 // The message of a failed command from what it wrote on its error stream.
 std::string errorMessage(const std::string& err) {
@@ -55,20 +59,27 @@ int main(int argc, char** argv) {
     std::ostream& out = root ? std::cout : rankOut;
     std::ostream& err = root ? std::cerr : rankErr;
     bool quiet = false, frames = false;
-    std::string parallel;
+    std::string parallel, compositing = "auto";
+    // voxflow-mpi's own options, taken out before the arguments go to `run`.
+    auto takeOption = [&](std::size_t& i, const std::string& name, std::string& value) {
+      const auto at = args.begin() + static_cast<std::ptrdiff_t>(i);
+      if (args[i] == name && i + 1 < args.size()) {
+        value = args[i + 1];
+        args.erase(at, at + 2);
+      } else if (args[i].rfind(name + "=", 0) == 0) {
+        value = args[i].substr(name.size() + 1);
+        args.erase(at);
+      } else {
+        return false;
+      }
+      --i;
+      return true;
+    };
     for (std::size_t i = 0; i < args.size(); ++i) {
       quiet = quiet || args[i] == "-q" || args[i] == "--quiet";
       frames = frames || args[i] == "--frames" || args[i].rfind("--frames=", 0) == 0;
-      if (args[i] == "--parallel" && i + 1 < args.size()) {
-        parallel = args[i + 1];
-        args.erase(args.begin() + static_cast<std::ptrdiff_t>(i),
-                   args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
-        --i;
-      } else if (args[i].rfind("--parallel=", 0) == 0) {
-        parallel = args[i].substr(11);
-        args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
-        --i;
-      }
+      if (takeOption(i, "--parallel", parallel)) continue;
+      takeOption(i, "--compositing", compositing);
     }
     if (parallel.empty()) parallel = frames ? "frames" : "data";
     int rc;
@@ -86,7 +97,20 @@ int main(int argc, char** argv) {
     } else if (parallel == "frames" && !frames) {
       err << "voxflow: error: --parallel frames needs --frames A:B\n";
       rc = voxflow::cli::kUsageError;
+    } else if (compositing != "auto" && compositing != "direct" && compositing != "binary-swap") {
+      err << "voxflow: error: --compositing must be auto, direct or binary-swap, got '"
+          << compositing << "'\n";
+      rc = voxflow::cli::kUsageError;
+    } else if (compositing == "binary-swap" && ranks->ranks() > 1 &&
+               (ranks->ranks() & (ranks->ranks() - 1)) != 0) {
+      err << "voxflow: error: --compositing binary-swap needs a power of two of ranks, not "
+          << ranks->ranks() << "\n";
+      rc = voxflow::cli::kUsageError;
     } else {
+      using Compositing = voxflow::distributed::MpiRender::Compositing;
+      ranks->setCompositing(compositing == "direct"        ? Compositing::DirectSend
+                            : compositing == "binary-swap" ? Compositing::BinarySwap
+                                                           : Compositing::Auto);
       if (parallel == "data") {
         voxflow::cli::setContextHook([ranks](voxflow::EvaluationContext& ctx) {
           ctx.provideInstance<voxflow::distributed::DistributedRender>(ranks);
@@ -114,7 +138,9 @@ int main(int argc, char** argv) {
       ranks->recordFrames(framesRendered);
       const auto stats = ranks->gatherStatistics();
       if (root && !quiet && args.size() > 1 && args[1] != "-h" && args[1] != "--help") {
-        std::cout << "ranks: " << ranks->ranks() << " (parallel: " << parallel << ")\n";
+        std::cout << "ranks: " << ranks->ranks() << " (parallel: " << parallel;
+        if (parallel == "data") std::cout << ", " << ranks->compositingName();
+        std::cout << ")\n";
         if (parallel == "data") {
           std::cout << voxflow::distributed::formatStatistics(stats);
         } else {

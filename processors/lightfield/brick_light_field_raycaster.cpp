@@ -234,7 +234,21 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   // CPU: render order, per-view lists, sub-buffers, and the jobs laid out from them.
   const auto t0 = Clock::now();
   bool madeAhead = false;
-  const auto schedule = scheduleFor(*info, *vol, *layout, madeAhead);
+  std::shared_ptr<const lightfield::BrickSchedule> schedule;
+  if (const distributed::BrickBox* piece = pieceOfThisRank()) {
+    // Over ranks, the passes of this rank's bricks only (docs/distributed.md).
+    std::vector<std::uint8_t> mine = info->active;
+    for (std::size_t b = 0; b < mine.size(); ++b) {
+      const glm::ivec3 c = info->stats->coord(b);
+      if (glm::any(glm::lessThan(c, piece->lo)) || glm::any(glm::greaterThanEqual(c, piece->hi))) {
+        mine[b] = 0;
+      }
+    }
+    schedule = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
+        *info->stats, mine, vol->textureToWorld(), *layout, subBufferGrowth.get()));
+  } else {
+    schedule = scheduleFor(*info, *vol, *layout, madeAhead);
+  }
   lightfield::PassPlan plan;
   if (batchPasses.get()) {
     plan = lightfield::planPasses(*schedule, kCell);
@@ -344,7 +358,10 @@ void BrickLightFieldRaycaster::composite(EvaluationContext& ctx, const Dispatch&
   program->set("tiles", layout.tiles);
   program->set("tileSize", layout.tileSize);
   const glm::dvec4 bg = background.get();
-  program->set("background", glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
+  // Over ranks the background goes behind the composited picture, not behind each part.
+  program->set("background", pieceOfThisRank()
+                                 ? glm::vec4(0.0f)
+                                 : glm::vec4(glm::dvec4(glm::dvec3(bg) * bg.a, bg.a)));
   d.output->bindImage(gl::binding::IMG_OUTPUT, GL_WRITE_ONLY);
   program->dispatchCovering(glm::ivec3(d.size, 1), glm::ivec3(8, 8, 1));
   publishOutput(d);

@@ -25,9 +25,13 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   void process(EvaluationContext& ctx) override;
   // A brick pass loops over one brick's samples only.
   double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const override;
-  // Its samples are owned by bricks and composited through sub-buffers: not yet split over
-  // ranks (docs/distributed.md).
-  bool rendersInPieces() const override { return false; }
+  // Over ranks it renders the passes of its piece's bricks alone: its samples are owned by
+  // bricks. Pre-integrated, a pass also takes stretches owned by other bricks, which is not yet
+  // split over ranks (docs/distributed.md).
+  bool rendersInPieces() const override {
+    return classification.value() != Classification::PreIntegrated;
+  }
+  bool ownsSamplesByBrick() const override { return true; }
 
   FloatProperty subBufferGrowth;
   BoolProperty batchPasses;

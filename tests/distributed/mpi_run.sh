@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # voxflow-mpi on 1 to 4 ranks against voxflow on one process (docs/distributed.md): the brute
-# force, octree and BVH workspaces (shaded and not, perspective), early termination off, each
+# force, octree and BVH workspaces (shaded and not, perspective), the light-field caster's
+# Looking Glass quilt and panel, a frame-parallel sequence, early termination off, each
 # picture within 1/255 of the one-process picture; then a rank that cannot read its volume must
 # end every rank with one message naming it, a non-zero exit and no output. "Within 1/255" is
 # checked as under 1.5/255: regrouped float sums may round a channel to the next 8-bit level.
@@ -24,12 +25,22 @@ for ws in default strands_octree strands_bvh nrrd; do
   for n in 1 2 3 4; do
     "$mpirun" -n "$n" "$voxflow_mpi" run "workspaces/$ws.vfw" -o "$out/${ws}_$n.png" \
       "${small[@]}" > "$out/${ws}_$n.log" 2>&1 || { cat "$out/${ws}_$n.log" >&2; fail "$ws on $n ranks"; }
-    grep -q "^ranks: $n (parallel: data)$" "$out/${ws}_$n.log" || fail "$ws on $n ranks: no table of the ranks"
+    grep -q "^ranks: $n (parallel: data, " "$out/${ws}_$n.log" || fail "$ws on $n ranks: no table of the ranks"
     "$voxflow" compare "$out/${ws}_single.png" "$out/${ws}_$n.png" --threshold 1.5/255 \
       > "$out/${ws}_$n.compare" || { cat "$out/${ws}_$n.compare" >&2; fail "$ws on $n ranks differs"; }
     echo "mpi_run: $ws on $n ranks: $(grep max_abs "$out/${ws}_$n.compare")"
   done
 done
+
+# Both compositing methods on 4 ranks (auto above took binary swap there, direct send on 3).
+grep -q "binary swap" "$out/default_4.log" || fail "4 ranks did not composite by binary swap"
+grep -q "direct send" "$out/default_3.log" || fail "3 ranks did not composite by direct send"
+"$mpirun" -n 4 "$voxflow_mpi" run workspaces/strands_octree.vfw -o "$out/direct_4.png" \
+  "${small[@]}" --compositing direct > "$out/direct_4.log" 2>&1 ||
+  { cat "$out/direct_4.log" >&2; fail "direct send on 4 ranks"; }
+"$voxflow" compare "$out/strands_octree_single.png" "$out/direct_4.png" --threshold 1.5/255 \
+  > "$out/direct_4.compare" || { cat "$out/direct_4.compare" >&2; fail "direct send on 4 ranks differs"; }
+echo "mpi_run: strands_octree, direct send on 4 ranks: $(grep max_abs "$out/direct_4.compare")"
 
 # Through the brick pool each rank holds only the bricks near its piece: the same picture.
 pool=(--set raycaster.volumeSampling=pool --set raycaster.poolBrickSize=8)
@@ -39,6 +50,18 @@ pool=(--set raycaster.volumeSampling=pool --set raycaster.poolBrickSize=8)
 "$voxflow" compare "$out/pool_single.png" "$out/pool_3.png" --threshold 1.5/255 > "$out/pool_3.compare" ||
   { cat "$out/pool_3.compare" >&2; fail "the pool on 3 ranks differs"; }
 echo "mpi_run: strands_octree through the pool on 3 ranks: $(grep max_abs "$out/pool_3.compare")"
+
+# The light-field caster over a Looking Glass quilt, then swizzled: both exports on 3 ranks.
+lg=(--set eep.quiltScale=0.25 --set raycaster.ertThreshold=1)
+mkdir -p "$out/lg_single" "$out/lg_3"
+"$voxflow" run workspaces/lookingglass_portrait.vfw -q -o "$out/lg_single" "${lg[@]}"
+"$mpirun" -n 3 "$voxflow_mpi" run workspaces/lookingglass_portrait.vfw -o "$out/lg_3" "${lg[@]}" \
+  > "$out/lg_3.log" 2>&1 || { cat "$out/lg_3.log" >&2; fail "the light field on 3 ranks"; }
+for f in "$out"/lg_single/*.png; do
+  "$voxflow" compare "$f" "$out/lg_3/$(basename "$f")" --threshold 1.5/255 > "$out/lg_3.compare" ||
+    { cat "$out/lg_3.compare" >&2; fail "$(basename "$f") on 3 ranks differs"; }
+  echo "mpi_run: $(basename "$f") on 3 ranks: $(grep max_abs "$out/lg_3.compare")"
+done
 
 # Frame parallel: 3 ranks share frames 0 to 4 of a sequence, each writing its own.
 seq=(--frames 0:4 --set 'eep.imageSize=[96,96]')

@@ -99,6 +99,34 @@ TEST(KdPartition, OrderFollowsEveryRayThroughThePieces) {
   }
 }
 
+TEST(KdPartition, SplitAxisSeparatesBinarySwapPartners) {
+  // For a power of two of ranks, round i pairs r with r ^ 2^i: the two halves of one subtree,
+  // split on the axis splitAxis names (the lower ranks on its low side).
+  const KdPartition p({6, 5, 4}, 8);
+  for (int r = 0; r < 8; ++r) {
+    for (int bit = 1; bit < 8; bit <<= 1) {
+      const int partner = r ^ bit;
+      const int axis = p.splitAxis(r, partner);
+      ASSERT_GE(axis, 0);
+      const int lowRank = std::min(r, partner), highRank = std::max(r, partner);
+      EXPECT_LE(p.piece(lowRank).hi[axis], p.piece(highRank).lo[axis]) << r << " " << partner;
+    }
+  }
+  // The rows each rank holds after the rounds tile the picture once.
+  std::vector<int> owner(37, -1);
+  for (int r = 0; r < 8; ++r) {
+    const auto [a, b] = rowsAfterSwap(r, 8, 37);
+    for (int y = a; y < b; ++y) {
+      EXPECT_EQ(owner[static_cast<std::size_t>(y)], -1);
+      owner[static_cast<std::size_t>(y)] = r;
+    }
+  }
+  for (int o : owner) EXPECT_GE(o, 0);
+  // Ranks that share one brick: nothing separates them.
+  const KdPartition tiny({1, 1, 1}, 2);
+  EXPECT_EQ(tiny.splitAxis(0, 1), -1);
+}
+
 TEST(Compositing, FrontToBackInEachPixelsOrderThenTheBackground) {
   // Two ranks split along x; pixel 0 looks along +x (rank 0 in front), pixel 1 along -x.
   const KdPartition p({2, 1, 1}, 2);

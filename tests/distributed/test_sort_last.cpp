@@ -14,6 +14,7 @@
 #include "octree/octree_raycaster.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/entry_exit_points.hpp"
+#include "raycasting/multi_view_entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
 #include "test_util.hpp"
 #include "voxflow/distributed/distributed_render.hpp"
@@ -71,6 +72,7 @@ struct PieceRig {
     eep->imageSize.set({48, 40});
     setup(*this);
   }
+  int samplesChannel() const { return caster->samplesChannel(); }
   template <class P>
   P& add(const char* id) {
     return static_cast<P&>(net.add(id, std::make_unique<P>()));
@@ -85,20 +87,60 @@ struct Outcome {
   long long largestVolumeBytes = 0;  // the most GPU volume storage of a rank
 };
 
-template <class Caster>
+// The light-field caster over a quilt of views (no sample counts: it has none).
+struct LightFieldRig {
+  Network net;
+  MultiViewEntryExitPoints* eep;
+  ESSInfoGenerator* ess;
+  BrickLightFieldRaycaster* caster;
+  KeepImage* image;
+  KeepImage* samples = nullptr;
+  LightFieldRig(std::shared_ptr<Volume> v, const std::function<void(LightFieldRig&)>& setup) {
+    net.add("source", std::make_unique<FixedVolume>(std::move(v)));
+    eep = &add<MultiViewEntryExitPoints>("eep");
+    caster = &add<BrickLightFieldRaycaster>("raycaster");
+    image = &add<KeepImage>("keep");
+    net.connect("source.volume", "eep.volume");
+    net.connect("source.volume", "raycaster.volume");
+    net.connect("eep.entry", "raycaster.entry");
+    net.connect("eep.exit", "raycaster.exit");
+    net.connect("raycaster.image", "keep.image");
+    ess = &addEssInfoFor(net, "raycaster", 8);
+    caster->background.set(glm::dvec4(0.1, 0.2, 0.3, 1.0));
+    caster->ertThreshold.set(1.0);
+    caster->transferFunction.set(sparseTf());
+    LightFieldCamera lf;
+    lf.centre.lookFrom = {0.6, 0.4, 2.0};
+    lf.centre.fovY = 32.0;
+    lf.cols = 3;
+    lf.rows = 2;
+    lf.parallax = Parallax::Horizontal;
+    lf.viewCone = 30.0;
+    eep->lightFieldCamera.set(lf);
+    eep->tileSize.set({20, 18});
+    setup(*this);
+  }
+  int samplesChannel() const { return 0; }
+  template <class P>
+  P& add(const char* id) {
+    return static_cast<P&>(net.add(id, std::make_unique<P>()));
+  }
+};
+
+template <class Rig>
 std::vector<Outcome> renderInPieces(std::shared_ptr<Volume> vol,
-                                    const std::function<void(PieceRig<Caster>&)>& setup,
+                                    const std::function<void(Rig&)>& setup,
                                     std::vector<int> rankCounts = {1, 2, 3, 4}) {
   // One context at a time: the one-process picture first, then the ranks.
   std::vector<float> picture, samples;
   int channel = 0;
   {
     auto single = glEvaluationContext(gl::Backend::Egl);
-    PieceRig<Caster> whole(vol, setup);
+    Rig whole(vol, setup);
     Evaluator(whole.net).evaluate(*single);
     picture = whole.image->image->color();
-    samples = whole.samples->image->color();
-    channel = whole.caster->samplesChannel();
+    if (whole.samples) samples = whole.samples->image->color();
+    channel = whole.samplesChannel();
   }
   auto pieces = glEvaluationContext(gl::Backend::Egl);
   auto ranks = std::make_shared<CollectingRender>();
@@ -112,9 +154,10 @@ std::vector<Outcome> renderInPieces(std::shared_ptr<Volume> vol,
     for (int r = 0; r < n; ++r) {
       ranks->rank_ = r;
       ranks->resetStatistics();
-      PieceRig<Caster> rig(vol, setup);
+      Rig rig(vol, setup);
       Evaluator(rig.net).evaluate(*pieces);
       largest = std::max(largest, ranks->statistics().volumeBytes);
+      if (!rig.samples) continue;
       const auto& s = rig.samples->image->color();
       for (std::size_t i = 0; i < s.size(); i += 4) {
         sampleSum[i] += s[i + static_cast<std::size_t>(channel)];
@@ -193,79 +236,84 @@ void axisAligned(EntryExitPoints& eep) {
 
 TEST(SortLast, BruteForcePiecesCompositeToTheWholePicture) {
   using Rig = PieceRig<VolumeRaycaster>;
-  expectExact(renderInPieces<VolumeRaycaster>(strands(), [](Rig&) {}), "perspective");
-  expectExact(renderInPieces<VolumeRaycaster>(strands(),
-                                              [](Rig& r) {
-                                                r.caster->shading.set(true);
-                                                r.caster->transferFunction.set(sparseTf());
-                                                orthographic(*r.eep);
-                                              }),
-              "shaded, orthographic, sparse");
-  expectExact(renderInPieces<VolumeRaycaster>(strands(),
-                                              [](Rig& r) {
-                                                r.caster->classification.set("preintegrated");
-                                                inside(*r.eep);
-                                              }),
-              "pre-integrated, camera inside");
-  expectExact(renderInPieces<VolumeRaycaster>(strands(),
-                                              [](Rig& r) {
-                                                r.caster->samplingRate.set(1.0);
-                                                axisAligned(*r.eep);
-                                              }),
+  expectExact(renderInPieces<PieceRig<VolumeRaycaster>>(strands(), [](Rig&) {}), "perspective");
+  expectExact(
+      renderInPieces<PieceRig<VolumeRaycaster>>(strands(),
+                                                [](Rig& r) {
+                                                  r.caster->shading.set(true);
+                                                  r.caster->transferFunction.set(sparseTf());
+                                                  orthographic(*r.eep);
+                                                }),
+      "shaded, orthographic, sparse");
+  expectExact(
+      renderInPieces<PieceRig<VolumeRaycaster>>(strands(),
+                                                [](Rig& r) {
+                                                  r.caster->classification.set("preintegrated");
+                                                  inside(*r.eep);
+                                                }),
+      "pre-integrated, camera inside");
+  expectExact(renderInPieces<PieceRig<VolumeRaycaster>>(strands(),
+                                                        [](Rig& r) {
+                                                          r.caster->samplingRate.set(1.0);
+                                                          axisAligned(*r.eep);
+                                                        }),
               "samples on the faces");
 }
 
 TEST(SortLast, OctreePiecesCompositeToTheWholePicture) {
   using Rig = PieceRig<OctreeRaycaster>;
-  expectExact(renderInPieces<OctreeRaycaster>(
+  expectExact(renderInPieces<PieceRig<OctreeRaycaster>>(
                   strands(), [](Rig& r) { r.caster->transferFunction.set(sparseTf()); }),
               "sparse");
-  expectExact(renderInPieces<OctreeRaycaster>(strands(),
-                                              [](Rig& r) {
-                                                r.caster->transferFunction.set(sparseTf());
-                                                r.caster->shading.set(true);
-                                                inside(*r.eep);
-                                              }),
-              "shaded, camera inside");
-  expectExact(renderInPieces<OctreeRaycaster>(strands(),
-                                              [](Rig& r) {
-                                                r.caster->transferFunction.set(sparseTf());
-                                                r.caster->classification.set("preintegrated");
-                                                orthographic(*r.eep);
-                                              }),
-              "pre-integrated, orthographic");
-  expectExact(renderInPieces<OctreeRaycaster>(strands(),
-                                              [](Rig& r) {
-                                                r.caster->marchAboveOccupancy.set(0.0);
-                                                r.caster->samplingRate.set(1.0);
-                                                axisAligned(*r.eep);
-                                              }),
+  expectExact(
+      renderInPieces<PieceRig<OctreeRaycaster>>(strands(),
+                                                [](Rig& r) {
+                                                  r.caster->transferFunction.set(sparseTf());
+                                                  r.caster->shading.set(true);
+                                                  inside(*r.eep);
+                                                }),
+      "shaded, camera inside");
+  expectExact(
+      renderInPieces<PieceRig<OctreeRaycaster>>(strands(),
+                                                [](Rig& r) {
+                                                  r.caster->transferFunction.set(sparseTf());
+                                                  r.caster->classification.set("preintegrated");
+                                                  orthographic(*r.eep);
+                                                }),
+      "pre-integrated, orthographic");
+  expectExact(renderInPieces<PieceRig<OctreeRaycaster>>(strands(),
+                                                        [](Rig& r) {
+                                                          r.caster->marchAboveOccupancy.set(0.0);
+                                                          r.caster->samplingRate.set(1.0);
+                                                          axisAligned(*r.eep);
+                                                        }),
               "clipped march, samples on the faces");
 }
 
 TEST(SortLast, BvhPiecesCompositeToTheWholePicture) {
   using Rig = PieceRig<BvhRaycaster>;
-  expectExact(renderInPieces<BvhRaycaster>(
+  expectExact(renderInPieces<PieceRig<BvhRaycaster>>(
                   strands(), [](Rig& r) { r.caster->transferFunction.set(sparseTf()); }),
               "sparse");
-  expectExact(renderInPieces<BvhRaycaster>(strands(),
-                                           [](Rig& r) {
-                                             r.caster->transferFunction.set(sparseTf());
-                                             r.caster->classification.set("preintegrated");
-                                             r.caster->shading.set(true);
-                                             inside(*r.eep);
-                                           }),
-              "pre-integrated, shaded, camera inside");
+  expectExact(
+      renderInPieces<PieceRig<BvhRaycaster>>(strands(),
+                                             [](Rig& r) {
+                                               r.caster->transferFunction.set(sparseTf());
+                                               r.caster->classification.set("preintegrated");
+                                               r.caster->shading.set(true);
+                                               inside(*r.eep);
+                                             }),
+      "pre-integrated, shaded, camera inside");
   // Few, small boxes: seams mostly in empty space, with boxes ending before a piece begins.
-  expectExact(renderInPieces<BvhRaycaster>(strands(),
-                                           [](Rig& r) {
-                                             r.caster->transferFunction.set(
-                                                 TransferFunction({{0.0, {0.2, 0.4, 1.0, 0.0}},
-                                                                   {0.8, {0.2, 0.4, 1.0, 0.0}},
-                                                                   {0.9, {1.0, 0.6, 0.2, 0.3}},
-                                                                   {1.0, {1.0, 1.0, 0.8, 0.3}}}));
-                                             r.caster->classification.set("preintegrated");
-                                           }),
+  expectExact(renderInPieces<PieceRig<BvhRaycaster>>(
+                  strands(),
+                  [](Rig& r) {
+                    r.caster->transferFunction.set(TransferFunction({{0.0, {0.2, 0.4, 1.0, 0.0}},
+                                                                     {0.8, {0.2, 0.4, 1.0, 0.0}},
+                                                                     {0.9, {1.0, 0.6, 0.2, 0.3}},
+                                                                     {1.0, {1.0, 1.0, 0.8, 0.3}}}));
+                    r.caster->classification.set("preintegrated");
+                  }),
               "pre-integrated, sparse boxes");
 }
 
@@ -277,7 +325,7 @@ TEST(SortLast, ThroughTheBrickPoolEachRankHoldsOnlyTheBricksNearItsPiece) {
   constexpr double kAtlasRounding = 2.0e-4;
   using Rig = PieceRig<OctreeRaycaster>;
   for (const char* classification : {"pointwise", "preintegrated"}) {
-    const auto outcomes = renderInPieces<OctreeRaycaster>(strands(), [&](Rig& r) {
+    const auto outcomes = renderInPieces<PieceRig<OctreeRaycaster>>(strands(), [&](Rig& r) {
       r.caster->volumeSampling.set("pool");
       r.caster->poolBrickSize.set(8);
       r.caster->shading.set(true);
@@ -287,11 +335,12 @@ TEST(SortLast, ThroughTheBrickPoolEachRankHoldsOnlyTheBricksNearItsPiece) {
     EXPECT_LT(outcomes[3].largestVolumeBytes, outcomes[0].largestVolumeBytes * 3 / 4)
         << classification;
   }
-  const auto brute = renderInPieces<VolumeRaycaster>(strands(), [](PieceRig<VolumeRaycaster>& r) {
-    r.caster->volumeSampling.set("pool");
-    r.caster->poolBrickSize.set(8);
-    inside(*r.eep);
-  });
+  const auto brute =
+      renderInPieces<PieceRig<VolumeRaycaster>>(strands(), [](PieceRig<VolumeRaycaster>& r) {
+        r.caster->volumeSampling.set("pool");
+        r.caster->poolBrickSize.set(8);
+        inside(*r.eep);
+      });
   expectExact(brute, "brute force, pool, camera inside", kAtlasRounding);
   EXPECT_LT(brute[3].largestVolumeBytes, brute[0].largestVolumeBytes * 3 / 4);
 }
@@ -301,7 +350,7 @@ TEST(SortLast, EarlyTerminationCostsAtMostTheLightLeftBehind) {
   // behind the stopping sample weighs at most 1 - threshold.
   const double threshold = 0.95;
   const auto outcomes =
-      renderInPieces<VolumeRaycaster>(strands(), [&](PieceRig<VolumeRaycaster>& r) {
+      renderInPieces<PieceRig<VolumeRaycaster>>(strands(), [&](PieceRig<VolumeRaycaster>& r) {
         r.caster->ertThreshold.set(threshold);
         r.caster->transferFunction.set(TransferFunction(
             {{0.0, {0.2, 0.4, 1.0, 0.0}}, {0.3, {1.0, 0.5, 0.2, 0.8}}, {1.0, {1, 1, 1, 1.0}}}));
@@ -325,15 +374,28 @@ TEST(SortLast, RanksWithNothingToRenderAddNothing) {
   vol->setSpacing(glm::dvec3(1.0 / 48.0));
   vol->setValueRange({0.0, 1.0});
   expectExact(
-      renderInPieces<OctreeRaycaster>(
+      renderInPieces<PieceRig<OctreeRaycaster>>(
           vol, [](PieceRig<OctreeRaycaster>& r) { r.caster->transferFunction.set(sparseTf()); },
           {1}),
       "one rank");
-  const auto four = renderInPieces<OctreeRaycaster>(
+  const auto four = renderInPieces<PieceRig<OctreeRaycaster>>(
       vol, [](PieceRig<OctreeRaycaster>& r) { r.caster->transferFunction.set(sparseTf()); }, {4});
   EXPECT_LE(four[0].maxAbs, 2.0e-5);
   EXPECT_EQ(four[0].sampleMismatch, 0.0);
   EXPECT_EQ(four[0].contributingRanks, 1);  // the corner brick's rank alone
+}
+
+TEST(SortLast, LightFieldBricksCompositeToTheWholeQuilt) {
+  // Each rank runs the passes of its own bricks, every view at once; the quilt's views each
+  // take their own order of the pieces.
+  expectExact(renderInPieces<LightFieldRig>(strands(), [](LightFieldRig&) {}), "6 views");
+  expectExact(renderInPieces<LightFieldRig>(strands(),
+                                            [](LightFieldRig& r) {
+                                              r.caster->shading.set(true);
+                                              r.caster->volumeSampling.set("pool");
+                                              r.caster->poolBrickSize.set(8);
+                                            }),
+              "6 views, shaded, pool", 2.0e-4);
 }
 
 TEST(SortLast, ACasterThatCannotRenderInPiecesSaysSo) {
@@ -342,7 +404,9 @@ TEST(SortLast, ACasterThatCannotRenderInPiecesSaysSo) {
   Network net;
   net.add("source", std::make_unique<FixedVolume>(strands()));
   net.add("eep", std::make_unique<EntryExitPoints>());
-  net.add("raycaster", std::make_unique<BrickLightFieldRaycaster>());
+  auto& lf = static_cast<BrickLightFieldRaycaster&>(
+      net.add("raycaster", std::make_unique<BrickLightFieldRaycaster>()));
+  lf.classification.set("preintegrated");  // its passes take other bricks' stretches
   net.add("keep", std::make_unique<KeepImage>());
   connectRayCastingChain(net);
   addEssInfoFor(net, "raycaster", 8);

@@ -12,8 +12,25 @@ PixelRect PixelRect::intersect(const PixelRect& o) const {
 }
 
 PixelRect nonEmptyRect(const std::vector<float>& rgba, glm::ivec2 size) {
+  return nonEmptyRectInRows(rgba, size, 0, size.y);
+}
+
+std::pair<int, int> rowsAfterSwap(int rank, int ranks, int height) {
+  int y0 = 0, y1 = height;
+  for (int bit = 1; bit < ranks; bit <<= 1) {
+    const int mid = y0 + (y1 - y0) / 2;
+    if ((rank & bit) == 0) {
+      y1 = mid;
+    } else {
+      y0 = mid;
+    }
+  }
+  return {y0, y1};
+}
+
+PixelRect nonEmptyRectInRows(const std::vector<float>& rgba, glm::ivec2 size, int y0, int y1) {
   PixelRect r{size.x, size.y, 0, 0};
-  for (int y = 0; y < size.y; ++y) {
+  for (int y = y0; y < y1; ++y) {
     const float* row = rgba.data() + static_cast<std::size_t>(y) * size.x * 4;
     for (int x = 0; x < size.x; ++x) {
       const float* p = row + static_cast<std::size_t>(x) * 4;

@@ -71,6 +71,157 @@ std::optional<MpiRender::Failure> MpiRender::agree(bool ok, int exitCode,
   return f;
 }
 
+namespace {
+
+// Rect header (4 ints) and its pixels, rows of the rect's width: what one rank sends another.
+void appendRect(std::vector<char>& out, const std::vector<float>& rgba, int width,
+                const PixelRect& r) {
+  const std::size_t start = out.size();
+  const int header[4] = {r.x0, r.y0, r.x1, r.y1};
+  out.resize(start + sizeof header + static_cast<std::size_t>(r.area()) * 4 * sizeof(float));
+  std::memcpy(out.data() + start, header, sizeof header);
+  char* at = out.data() + start + sizeof header;
+  for (int y = r.y0; y < r.y1; ++y) {
+    const std::size_t n = static_cast<std::size_t>(r.x1 - r.x0) * 4 * sizeof(float);
+    std::memcpy(at, rgba.data() + (static_cast<std::size_t>(y) * width + r.x0) * 4, n);
+    at += n;
+  }
+}
+
+PartialRect readRect(const char* at) {
+  int header[4];
+  std::memcpy(header, at, sizeof header);
+  PartialRect p;
+  p.rect = PixelRect{header[0], header[1], header[2], header[3]};
+  p.rgba.resize(static_cast<std::size_t>(p.rect.area()) * 4);
+  std::memcpy(p.rgba.data(), at + sizeof header, p.rgba.size() * sizeof(float));
+  return p;
+}
+
+bool powerOfTwo(int n) {
+  return n > 1 && (n & (n - 1)) == 0;
+}
+
+}  // namespace
+
+bool MpiRender::swapping() const {
+  return compositing_ == Compositing::BinarySwap ||
+         (compositing_ == Compositing::Auto && powerOfTwo(ranks_));
+}
+
+const char* MpiRender::compositingName() const {
+  return swapping() ? "binary swap" : "direct send";
+}
+
+void MpiRender::setCompositing(Compositing c) {
+  if (c == Compositing::BinarySwap && ranks_ > 1 && !powerOfTwo(ranks_)) {
+    throw Error("binary swap needs a power of two of ranks, not " + std::to_string(ranks_) +
+                    ": use direct send (or auto)",
+                {}, ErrorKind::Usage);
+  }
+  compositing_ = c;
+}
+
+// Direct send: rank d composites the strip of rows stripOf(d); every rank sends each strip owner
+// the part of its non-empty rectangle in that strip, in one all-to-all.
+std::vector<float> MpiRender::directSend(const PartialImage& partial, long long& sent) {
+  const glm::ivec2 size = partial.size;
+  const PixelRect mine = nonEmptyRect(partial.rgba, size);
+  std::vector<int> sendCounts(static_cast<std::size_t>(ranks_)), sendOffsets(sendCounts.size());
+  std::vector<char> send;
+  for (int d = 0; d < ranks_; ++d) {
+    const auto [y0, y1] = stripOf(d, ranks_, size.y);
+    const std::size_t start = send.size();
+    appendRect(send, partial.rgba, size.x, mine.intersect(PixelRect{0, y0, size.x, y1}));
+    sendOffsets[static_cast<std::size_t>(d)] = checkedCount(start, "a partial image");
+    sendCounts[static_cast<std::size_t>(d)] = checkedCount(send.size() - start, "a strip");
+    if (d != rank_) sent += static_cast<long long>(send.size() - start);
+  }
+  std::vector<int> recvCounts(sendCounts.size()), recvOffsets(sendCounts.size());
+  MPI_Alltoall(sendCounts.data(), 1, MPI_INT, recvCounts.data(), 1, MPI_INT, comm_->comm);
+  std::size_t total = 0;
+  for (int s = 0; s < ranks_; ++s) {
+    recvOffsets[static_cast<std::size_t>(s)] = checkedCount(total, "the strips received");
+    total += static_cast<std::size_t>(recvCounts[static_cast<std::size_t>(s)]);
+  }
+  std::vector<char> recv(total);
+  MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), MPI_BYTE, recv.data(),
+                recvCounts.data(), recvOffsets.data(), MPI_BYTE, comm_->comm);
+  std::vector<PartialRect> parts;
+  for (int s = 0; s < ranks_; ++s) {
+    parts.push_back(readRect(recv.data() + recvOffsets[static_cast<std::size_t>(s)]));
+  }
+  const auto [y0, y1] = stripOf(rank_, ranks_, size.y);
+  return compositeRows(parts, *partial.partition, partial.entry->color(), partial.exit->color(),
+                       size, y0, y1, partial.background, partial.ertThreshold);
+}
+
+// Binary swap along the k-d tree: in round i, rank r and r ^ 2^i hold the two halves of one
+// subtree; each keeps half of its rows, sends the other half's non-empty rectangle to its
+// partner, and composites what it receives in the order of the split between them, per pixel.
+std::vector<float> MpiRender::binarySwap(const PartialImage& partial, long long& sent) {
+  const glm::ivec2 size = partial.size;
+  const std::vector<float>& entry = partial.entry->color();
+  const std::vector<float>& exit = partial.exit->color();
+  std::vector<float> img = partial.rgba;
+  int y0 = 0, y1 = size.y;
+  for (int bit = 1; bit < ranks_; bit <<= 1) {
+    const int partner = rank_ ^ bit;
+    const bool low = (rank_ & bit) == 0;
+    const int mid = y0 + (y1 - y0) / 2;
+    const int keep0 = low ? y0 : mid, keep1 = low ? mid : y1;
+    const int give0 = low ? mid : y0, give1 = low ? y1 : mid;
+    std::vector<char> out;
+    appendRect(out, img, size.x, nonEmptyRectInRows(img, size, give0, give1));
+    int outBytes = checkedCount(out.size(), "a half image"), inBytes = 0;
+    MPI_Sendrecv(&outBytes, 1, MPI_INT, partner, 0, &inBytes, 1, MPI_INT, partner, 0, comm_->comm,
+                 MPI_STATUS_IGNORE);
+    std::vector<char> in(static_cast<std::size_t>(inBytes));
+    MPI_Sendrecv(out.data(), outBytes, MPI_BYTE, partner, 1, in.data(), inBytes, MPI_BYTE, partner,
+                 1, comm_->comm, MPI_STATUS_IGNORE);
+    sent += outBytes;
+    const PartialRect theirs = readRect(in.data());
+    // The low side of the split holds the lower ranks: it is in front along rays that run up
+    // its axis. Where no split separates the two, one of them is empty.
+    const int axis = partial.partition->splitAxis(rank_, partner);
+    const PixelRect r = theirs.rect.intersect(PixelRect{0, keep0, size.x, keep1});
+    for (int y = r.y0; y < r.y1; ++y) {
+      for (int x = r.x0; x < r.x1; ++x) {
+        const std::size_t at = (static_cast<std::size_t>(y) * size.x + x) * 4;
+        const std::size_t from =
+            (static_cast<std::size_t>(y - theirs.rect.y0) * (theirs.rect.x1 - theirs.rect.x0) +
+             (x - theirs.rect.x0)) *
+            4;
+        bool lowFirst = true;
+        if (axis >= 0) {
+          const glm::vec4 en(entry[at], entry[at + 1], entry[at + 2], entry[at + 3]);
+          const glm::vec4 ex(exit[at], exit[at + 1], exit[at + 2], exit[at + 3]);
+          lowFirst = ((negativeAxes(en, ex) >> axis) & 1u) == 0u;
+        }
+        const bool theirsFirst = lowFirst != low;
+        const glm::vec4 m(img[at], img[at + 1], img[at + 2], img[at + 3]);
+        const glm::vec4 t(theirs.rgba[from], theirs.rgba[from + 1], theirs.rgba[from + 2],
+                          theirs.rgba[from + 3]);
+        const glm::vec4 front = theirsFirst ? t : m, back = theirsFirst ? m : t;
+        // A pixel whose front reached the threshold takes nothing from behind (as in one process).
+        const glm::vec4 c =
+            front.a >= partial.ertThreshold ? front : front + (1.0f - front.a) * back;
+        for (int k = 0; k < 4; ++k) img[at + static_cast<std::size_t>(k)] = c[k];
+      }
+    }
+    y0 = keep0;
+    y1 = keep1;
+  }
+  std::vector<float> rows(img.begin() + static_cast<std::ptrdiff_t>(y0) * size.x * 4,
+                          img.begin() + static_cast<std::ptrdiff_t>(y1) * size.x * 4);
+  for (std::size_t i = 0; i < rows.size(); i += 4) {
+    const float a = rows[i + 3];
+    for (int k = 0; k < 4; ++k)
+      rows[i + static_cast<std::size_t>(k)] += (1.0f - a) * partial.background[k];
+  }
+  return rows;
+}
+
 std::shared_ptr<Image> MpiRender::composite(const PartialImage& partial) {
   if (auto f = agree(true, 0, {})) {
     failure_->raised = true;
@@ -81,72 +232,28 @@ std::shared_ptr<Image> MpiRender::composite(const PartialImage& partial) {
   std::shared_ptr<Image> picture;
   try {
     const glm::ivec2 size = partial.size;
-    const PixelRect mine = nonEmptyRect(partial.rgba, size);
-    // One block per strip owner: its rectangle (4 ints), then its pixels row by row.
-    std::vector<int> sendCounts(static_cast<std::size_t>(ranks_)), sendOffsets(sendCounts.size());
-    std::vector<char> send;
-    long long toOthers = 0;
-    for (int d = 0; d < ranks_; ++d) {
-      const auto [y0, y1] = stripOf(d, ranks_, size.y);
-      const PixelRect r = mine.intersect(PixelRect{0, y0, size.x, y1});
-      const std::size_t start = send.size();
-      const int header[4] = {r.x0, r.y0, r.x1, r.y1};
-      send.resize(start + sizeof header + static_cast<std::size_t>(r.area()) * 4 * sizeof(float));
-      std::memcpy(send.data() + start, header, sizeof header);
-      char* at = send.data() + start + sizeof header;
-      for (int y = r.y0; y < r.y1; ++y) {
-        const std::size_t n = static_cast<std::size_t>(r.x1 - r.x0) * 4 * sizeof(float);
-        std::memcpy(at, partial.rgba.data() + (static_cast<std::size_t>(y) * size.x + r.x0) * 4, n);
-        at += n;
-      }
-      sendOffsets[static_cast<std::size_t>(d)] = checkedCount(start, "a partial image");
-      sendCounts[static_cast<std::size_t>(d)] = checkedCount(send.size() - start, "a strip");
-      if (d != rank_) toOthers += static_cast<long long>(send.size() - start);
-    }
-    std::vector<int> recvCounts(sendCounts.size()), recvOffsets(sendCounts.size());
-    MPI_Alltoall(sendCounts.data(), 1, MPI_INT, recvCounts.data(), 1, MPI_INT, comm_->comm);
-    std::size_t total = 0;
+    long long sent = 0;
+    const bool swap = swapping();
+    const std::vector<float> rows = swap ? binarySwap(partial, sent) : directSend(partial, sent);
+    // Every rank's composited rows to the root, placed by the same rule that gave them out.
+    std::vector<int> counts(static_cast<std::size_t>(ranks_)), offsets(counts.size());
     for (int s = 0; s < ranks_; ++s) {
-      recvOffsets[static_cast<std::size_t>(s)] = checkedCount(total, "the strips received");
-      total += static_cast<std::size_t>(recvCounts[static_cast<std::size_t>(s)]);
-    }
-    std::vector<char> recv(total);
-    MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), MPI_BYTE, recv.data(),
-                  recvCounts.data(), recvOffsets.data(), MPI_BYTE, comm_->comm);
-    std::vector<PartialRect> parts(static_cast<std::size_t>(ranks_));
-    for (int s = 0; s < ranks_; ++s) {
-      const char* at = recv.data() + recvOffsets[static_cast<std::size_t>(s)];
-      int header[4];
-      std::memcpy(header, at, sizeof header);
-      PartialRect& p = parts[static_cast<std::size_t>(s)];
-      p.rect = PixelRect{header[0], header[1], header[2], header[3]};
-      p.rgba.resize(static_cast<std::size_t>(p.rect.area()) * 4);
-      std::memcpy(p.rgba.data(), at + sizeof header, p.rgba.size() * sizeof(float));
-    }
-    const auto [y0, y1] = stripOf(rank_, ranks_, size.y);
-    const std::vector<float> strip =
-        compositeRows(parts, *partial.partition, partial.entry->color(), partial.exit->color(),
-                      size, y0, y1, partial.background, partial.ertThreshold);
-    // The strips to the root, in rank order (the strips are in row order).
-    std::vector<int> stripCounts(static_cast<std::size_t>(ranks_)),
-        stripOffsets(stripCounts.size());
-    for (int s = 0; s < ranks_; ++s) {
-      const auto [a, b] = stripOf(s, ranks_, size.y);
-      stripCounts[static_cast<std::size_t>(s)] =
+      const auto [a, b] = swap ? rowsAfterSwap(s, ranks_, size.y) : stripOf(s, ranks_, size.y);
+      counts[static_cast<std::size_t>(s)] =
           checkedCount(static_cast<std::size_t>(b - a) * size.x * 4, "a strip");
-      stripOffsets[static_cast<std::size_t>(s)] =
+      offsets[static_cast<std::size_t>(s)] =
           checkedCount(static_cast<std::size_t>(a) * size.x * 4, "the picture");
     }
     std::vector<float> whole;
     if (rank_ == 0) whole.resize(static_cast<std::size_t>(size.x) * size.y * 4);
-    MPI_Gatherv(strip.data(), static_cast<int>(strip.size()), MPI_FLOAT, whole.data(),
-                stripCounts.data(), stripOffsets.data(), MPI_FLOAT, 0, comm_->comm);
-    if (rank_ != 0) toOthers += static_cast<long long>(strip.size() * sizeof(float));
+    MPI_Gatherv(rows.data(), static_cast<int>(rows.size()), MPI_FLOAT, whole.data(), counts.data(),
+                offsets.data(), MPI_FLOAT, 0, comm_->comm);
+    if (rank_ != 0) sent += static_cast<long long>(rows.size() * sizeof(float));
     if (rank_ == 0) {
       picture = std::make_shared<Image>(size, partial.format);
       picture->setColor(std::move(whole));
     }
-    stats_.bytesSent += toOthers;
+    stats_.bytesSent += sent;
   } catch (const std::exception& e) {
     abortAll(comm_->comm, rank_, std::string("compositing failed: ") + e.what());
   }

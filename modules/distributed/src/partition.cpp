@@ -46,6 +46,8 @@ int KdPartition::build(const BrickBox& box, int firstRank, int count,
                        const std::vector<double>& weights) {
   const int index = static_cast<int>(nodes_.size());
   nodes_.emplace_back();
+  nodes_.back().firstRank = firstRank;
+  nodes_.back().rankCount = count;
   const glm::ivec3 extent = box.hi - box.lo;
   int axis = 0;
   for (int a = 1; a < 3; ++a) {
@@ -117,6 +119,18 @@ std::vector<int> KdPartition::order(unsigned negativeAxes) const {
   }
   out.insert(out.end(), emptyRanks_.begin(), emptyRanks_.end());
   return out;
+}
+
+int KdPartition::splitAxis(int a, int b) const {
+  int node = 0;
+  while (true) {
+    const Node& n = nodes_[static_cast<std::size_t>(node)];
+    if (n.axis < 0) return -1;
+    const Node& low = nodes_[static_cast<std::size_t>(n.low)];
+    const bool aLow = a < low.firstRank + low.rankCount, bLow = b < low.firstRank + low.rankCount;
+    if (aLow != bLow) return n.axis;
+    node = aLow ? n.low : n.high;
+  }
 }
 
 PieceBounds pieceBounds(const KdPartition& partition, int rank, glm::ivec3 volumeDims,

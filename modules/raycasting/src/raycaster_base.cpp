@@ -654,10 +654,12 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   const auto lutData = prepareClassification(glctx, tf);
   setSamplingUniforms(*d.program, *vol, volTex.get(), lutData);
   if (gs.ranks) {
-    const auto piece = distributed::pieceBounds(*gs.partition, gs.ranks->rank(), vol->dimensions(),
-                                                pieceBrickSize(info.get()));
-    d.program->set("pieceLo", piece.lo);
-    d.program->set("pieceHi", piece.hi);
+    if (!ownsSamplesByBrick()) {
+      const auto piece = distributed::pieceBounds(*gs.partition, gs.ranks->rank(),
+                                                  vol->dimensions(), pieceBrickSize(info.get()));
+      d.program->set("pieceLo", piece.lo);
+      d.program->set("pieceHi", piece.hi);
+    }
     d.program->set("background", glm::vec4(0.0f));  // behind the composited picture only
     gs.pieceStart = std::chrono::steady_clock::now();
   }
@@ -881,7 +883,12 @@ void RaycasterBase::definePiece(const Volume& vol, const ess::BrickInfo* info,
   }
   g.pictureFormat =
       outputFormat.value() == OutputFormat::RGBA8 ? PixelFormat::RGBA8 : PixelFormat::RGBA32F;
-  defines["VOLUME_PIECE"] = "1";
+  if (!ownsSamplesByBrick()) defines["VOLUME_PIECE"] = "1";
+}
+
+const distributed::BrickBox* RaycasterBase::pieceOfThisRank() const {
+  const GpuState& g = *gpu_;
+  return g.ranks && g.partition ? &g.partition->piece(g.ranks->rank()) : nullptr;
 }
 
 std::shared_ptr<Image> RaycasterBase::compositePieces(std::shared_ptr<Image> partial) {

@@ -22,6 +22,13 @@ struct PixelRect {
 // The smallest rectangle holding every pixel of `rgba` (4 floats a pixel, rows of size.x) that
 // is not all zero: what a rank sends (empty for a rank whose samples are all transparent).
 PixelRect nonEmptyRect(const std::vector<float>& rgba, glm::ivec2 size);
+// The same within rows [y0, y1).
+PixelRect nonEmptyRectInRows(const std::vector<float>& rgba, glm::ivec2 size, int y0, int y1);
+
+// Binary swap over the k-d tree (ranks a power of two): in round i each rank keeps half of its
+// rows and sends the other half to rank ^ 2^i. The rows [first, second) rank `rank` holds at the
+// end, composited.
+std::pair<int, int> rowsAfterSwap(int rank, int ranks, int height);
 
 // The axes along which a pixel's ray runs towards negative coordinates (bit 1 << axis), from its
 // entry and exit points (texture space, as the ray casters read them); 0 for a ray that misses.

@@ -30,11 +30,11 @@ struct RankStatistics {
   long long bricks = 0;        // bricks of its pieces
   long long activeBricks = 0;  // of those, active for the transfer function
   int renders = 0;
-  int frames = 0;  // whole frames rendered alone (frame-parallel runs)
+  int frames = 0;             // whole frames rendered alone (frame-parallel runs)
   long long volumeBytes = 0;  // the most GPU volume storage of one render (texture or pool)
-  double renderMs = 0.0;     // its partial images, dispatch to read-back
-  double compositeMs = 0.0;  // exchange, compositing and gathering
-  long long bytesSent = 0;   // to other ranks
+  double renderMs = 0.0;      // its partial images, dispatch to read-back
+  double compositeMs = 0.0;   // exchange, compositing and gathering
+  long long bytesSent = 0;    // to other ranks
 };
 
 class DistributedRender {

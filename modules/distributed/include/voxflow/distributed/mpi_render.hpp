@@ -1,8 +1,9 @@
 #pragma once
 // DistributedRender over MPI (docs/distributed.md), in the library voxflow::mpi, built where CMake
-// finds MPI. Compositing is direct send: the picture's rows are cut into one strip per rank,
-// every rank sends each strip owner the part of its non-empty rectangle inside that strip, the
-// owners composite their strips in visibility order, and the root gathers the strips.
+// finds MPI. Compositing is binary swap along the k-d tree where the rank count is a power of
+// two, else direct send: the picture's rows are cut into one strip per rank, every rank sends
+// each strip owner the part of its non-empty rectangle inside that strip, and the owners
+// composite their strips in visibility order. The root gathers the composited rows.
 //
 // Failures end every rank, not one: each collective step begins with an agreement (one
 // MPI_Allreduce) in which a rank that failed says so, with its exit code and message, instead of
@@ -39,12 +40,23 @@ class MpiRender final : public DistributedRender {
   // Collective: every rank's statistics, on the root (empty elsewhere).
   std::vector<RankStatistics> gatherStatistics();
 
+  // Direct send (any rank count), or binary swap along the k-d tree (a power of two of ranks:
+  // log2 N rounds of one message instead of N - 1 messages). Auto: binary swap where it can.
+  enum class Compositing { Auto, DirectSend, BinarySwap };
+  void setCompositing(Compositing c);  // throws for binary swap on other rank counts
+  const char* compositingName() const;
+
  private:
+  bool swapping() const;
+  // This rank's composited rows (background included) and the bytes it sent doing so.
+  std::vector<float> directSend(const PartialImage& partial, long long& sent);
+  std::vector<float> binarySwap(const PartialImage& partial, long long& sent);
   std::optional<Failure> agree(bool ok, int exitCode, const std::string& message);
   struct Comm;
   std::unique_ptr<Comm> comm_;
   int rank_ = 0, ranks_ = 1;
   std::optional<Failure> failure_;
+  Compositing compositing_ = Compositing::Auto;
 };
 
 }  // namespace voxflow::distributed

@@ -31,13 +31,18 @@ class KdPartition {
   // bit (1 << axis) is set in `negativeAxes`: along such a ray each coordinate is monotone, so
   // at every split the ray meets the near side first. Ranks with empty pieces come last.
   std::vector<int> order(unsigned negativeAxes) const;
+  // The axis of the split that separates ranks a and b: the lowest node whose subtree holds
+  // both (its low side holds the lower ranks). -1 where no split does: one of them holds an empty
+  // piece, so their order does not matter.
+  int splitAxis(int a, int b) const;
 
  private:
   struct Node {
     int axis = -1;  // -1: a leaf
     int plane = 0;  // bricks below `plane` on `axis` are in `low`
     int low = -1, high = -1;
-    int rank = -1;  // a leaf's rank
+    int rank = -1;                     // a leaf's rank
+    int firstRank = 0, rankCount = 0;  // the ranks of the subtree
   };
   int build(const BrickBox& box, int firstRank, int count, const std::vector<double>& weights);
   double boxWeight(const BrickBox& box, const std::vector<double>& weights) const;

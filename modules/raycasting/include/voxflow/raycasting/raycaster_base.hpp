@@ -14,6 +14,7 @@
 #include "voxflow/core/processor.hpp"
 #include "voxflow/core/render_description.hpp"
 #include "voxflow/core/volume.hpp"
+#include "voxflow/distributed/partition.hpp"
 #include "voxflow/ess/brick_info.hpp"
 #include "voxflow/gl/shader.hpp"
 
@@ -161,8 +162,15 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // prepareDispatch(): infinite where the driver has no limit.
   double loopBudgetLeft() const { return loopBudgetLeft_; }
   // Whether this ray caster renders the samples of one piece of the volume where a run is spread
-  // over ranks (VOLUME_PIECE, docs/distributed.md); one that does not refuses such a run.
+  // over ranks (docs/distributed.md); one that does not refuses such a run.
   virtual bool rendersInPieces() const { return true; }
+  // How it does: by each sample's position in the piece's box (VOLUME_PIECE, the default), or
+  // by the brick that owns each sample, rendering the piece's bricks alone (the piece's box is
+  // made of whole bricks of the ESS grid, so the two split the same way).
+  virtual bool ownsSamplesByBrick() const { return false; }
+  // Over ranks, after prepareDispatch(): this rank's piece (bricks of the ESS grid); null in a
+  // run on one process.
+  const distributed::BrickBox* pieceOfThisRank() const;
   // Runs `d` over the image (8x8 work groups) and publishes the result on `image`.
   void finishDispatch(const Dispatch& d);
   // finishDispatch for a ray caster with a counting shader variant: with `counting`, an RGBA32F
