@@ -26,11 +26,7 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   // A brick pass loops over one brick's samples only.
   double longestSampleRun(const Volume& vol, const ess::BrickInfo* info) const override;
   // Over ranks it renders the passes of its piece's bricks alone: its samples are owned by
-  // bricks. Pre-integrated, a pass also takes stretches owned by other bricks, which is not yet
-  // split over ranks (docs/distributed.md).
-  bool rendersInPieces() const override {
-    return classification.value() != Classification::PreIntegrated;
-  }
+  // bricks (docs/distributed.md).
   bool ownsSamplesByBrick() const override { return true; }
 
   FloatProperty subBufferGrowth;

@@ -396,23 +396,24 @@ TEST(SortLast, LightFieldBricksCompositeToTheWholeQuilt) {
                                               r.caster->poolBrickSize.set(8);
                                             }),
               "6 views, shaded, pool", 2.0e-4);
-}
-
-TEST(SortLast, ACasterThatCannotRenderInPiecesSaysSo) {
-  auto ctx = glEvaluationContext(gl::Backend::Egl);
-  ctx->provideInstance<distributed::DistributedRender>(std::make_shared<CollectingRender>());
-  Network net;
-  net.add("source", std::make_unique<FixedVolume>(strands()));
-  net.add("eep", std::make_unique<EntryExitPoints>());
-  auto& lf = static_cast<BrickLightFieldRaycaster&>(
-      net.add("raycaster", std::make_unique<BrickLightFieldRaycaster>()));
-  lf.classification.set("preintegrated");  // its passes take other bricks' stretches
-  net.add("keep", std::make_unique<KeepImage>());
-  connectRayCastingChain(net);
-  addEssInfoFor(net, "raycaster", 8);
-  const std::string msg = errorMessage([&] { Evaluator(net).evaluate(*ctx); });
-  EXPECT_NE(msg.find("BrickLightFieldRaycaster does not render in pieces"), std::string::npos)
-      << msg;
+  // Pre-integrated, a pass also takes the stretches into the inactive bricks after its own,
+  // which one process gives the same brick (the active flags are the whole volume's).
+  expectExact(renderInPieces<LightFieldRig>(strands(),
+                                            [](LightFieldRig& r) {
+                                              r.caster->classification.set("preintegrated");
+                                              r.caster->shading.set(true);
+                                            }),
+              "6 views, pre-integrated, shaded");
+  expectExact(renderInPieces<LightFieldRig>(strands(),
+                                            [](LightFieldRig& r) {
+                                              r.caster->transferFunction.set(
+                                                  TransferFunction({{0.0, {0.2, 0.4, 1.0, 0.0}},
+                                                                    {0.8, {0.2, 0.4, 1.0, 0.0}},
+                                                                    {0.9, {1.0, 0.6, 0.2, 0.3}},
+                                                                    {1.0, {1.0, 1.0, 0.8, 0.3}}}));
+                                              r.caster->classification.set("preintegrated");
+                                            }),
+              "6 views, pre-integrated, sparse");
 }
 
 }  // namespace

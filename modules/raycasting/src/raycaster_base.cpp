@@ -603,15 +603,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   GpuState& gs = *gpu_;
   gs.ranks = ctx.has<distributed::DistributedRender>() ? &ctx.get<distributed::DistributedRender>()
                                                        : nullptr;
-  if (gs.ranks) {
-    if (!rendersInPieces()) {
-      throw Error(std::string(this->info().classIdentifier) +
-                      " does not render in pieces over ranks yet (docs/distributed.md): run "
-                      "this workspace on one rank",
-                  ErrorContext{{}, 0, identifier(), {}});
-    }
-    definePiece(*vol, info.get(), defines);
-  }
+  if (gs.ranks) definePiece(*vol, info.get(), defines);
   const bool rgba8 = !gs.ranks && outputFormat.value() == OutputFormat::RGBA8;
   defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
 

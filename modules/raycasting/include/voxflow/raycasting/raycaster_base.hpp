@@ -161,10 +161,8 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Loop iterations the driver's limit leaves a ray beyond its samples, from the last
   // prepareDispatch(): infinite where the driver has no limit.
   double loopBudgetLeft() const { return loopBudgetLeft_; }
-  // Whether this ray caster renders the samples of one piece of the volume where a run is spread
-  // over ranks (docs/distributed.md); one that does not refuses such a run.
-  virtual bool rendersInPieces() const { return true; }
-  // How it does: by each sample's position in the piece's box (VOLUME_PIECE, the default), or
+  // Over ranks (docs/distributed.md), a ray caster renders the samples of its rank's piece.
+  // It owns them by each sample's position in the piece's box (VOLUME_PIECE, the default), or
   // by the brick that owns each sample, rendering the piece's bricks alone (the piece's box is
   // made of whole bricks of the ESS grid, so the two split the same way).
   virtual bool ownsSamplesByBrick() const { return false; }
