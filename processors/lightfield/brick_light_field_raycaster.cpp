@@ -239,10 +239,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
     // Over ranks, the passes of this rank's bricks only (docs/distributed.md).
     std::vector<std::uint8_t> mine = info->active;
     for (std::size_t b = 0; b < mine.size(); ++b) {
-      const glm::ivec3 c = info->stats->coord(b);
-      if (glm::any(glm::lessThan(c, piece->lo)) || glm::any(glm::greaterThanEqual(c, piece->hi))) {
-        mine[b] = 0;
-      }
+      if (!piece->contains(info->stats->coord(b))) mine[b] = 0;
     }
     schedule = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
         *info->stats, mine, vol->textureToWorld(), *layout, subBufferGrowth.get()));

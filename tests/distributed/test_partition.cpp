@@ -13,8 +13,7 @@ namespace {
 int ownerOf(const KdPartition& p, glm::ivec3 b) {
   int owner = -1;
   for (int r = 0; r < p.ranks(); ++r) {
-    const BrickBox& box = p.piece(r);
-    if (glm::all(glm::greaterThanEqual(b, box.lo)) && glm::all(glm::lessThan(b, box.hi))) {
+    if (p.piece(r).contains(b)) {
       EXPECT_EQ(owner, -1) << "brick in two pieces";
       owner = r;
     }

@@ -14,6 +14,9 @@ struct BrickBox {
   glm::ivec3 lo{0};
   glm::ivec3 hi{0};
   bool empty() const { return glm::any(glm::lessThanEqual(hi, lo)); }
+  bool contains(glm::ivec3 b) const {
+    return glm::all(glm::greaterThanEqual(b, lo)) && glm::all(glm::lessThan(b, hi));
+  }
   long long count() const;
 };
 
