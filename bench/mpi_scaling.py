@@ -18,7 +18,8 @@ import subprocess
 import sys
 import time
 
-ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$")
+# rank, bricks, active, read MiB (or "whole"), volume MiB, renders, render ms, composite ms, sent MiB
+ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+|whole)\s+([\d.]+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$")
 TIME = re.compile(r"^raycaster\s+\S+\s+yes\s+([\d.]+)")
 
 
@@ -60,16 +61,16 @@ def main():
                 for m in ranks:
                     rows.append(dict(workspace=ws, size=size, ranks=n, rank=int(m.group(1)),
                                      bricks=int(m.group(2)), active=int(m.group(3)),
-                                     volume_mib=float(m.group(4)),
-                                     render_ms=float(m.group(6)), composite_ms=float(m.group(7)),
-                                     sent_mib=float(m.group(8)), one_process_ms=one,
+                                     read_mib=m.group(4), volume_mib=float(m.group(5)),
+                                     render_ms=float(m.group(7)), composite_ms=float(m.group(8)),
+                                     sent_mib=float(m.group(9)), one_process_ms=one,
                                      oversubscribed=n > cores, launch_s=time.time() - t0))
                 if not ranks:
                     sys.exit(f"mpi_scaling: {ws} {size} on {n} ranks printed no table:\n{run.stdout}")
-                slowest = max(float(m.group(6)) for m in ranks)
-                comp = max(float(m.group(7)) for m in ranks)
-                sent = sum(float(m.group(8)) for m in ranks)
-                held = max(float(m.group(4)) for m in ranks)
+                slowest = max(float(m.group(7)) for m in ranks)
+                comp = max(float(m.group(8)) for m in ranks)
+                sent = sum(float(m.group(9)) for m in ranks)
+                held = max(float(m.group(5)) for m in ranks)
                 print(f"{ws:15s} {size:5d}^2 {n} ranks: one process {one:8.1f} ms, slowest rank "
                       f"render {slowest:8.1f} ms, composite {comp:6.1f} ms, sent {sent:6.2f} MiB, "
                       f"largest volume on a GPU {held:7.2f} MiB"

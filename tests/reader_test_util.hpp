@@ -55,6 +55,13 @@ inline void expectReadErrorNamingTheFile(
   }
 }
 
+// Reads `file` whole and on demand (io::ReadOptions::onDemand). A file that stores plain voxels
+// must come on demand with the same geometry and format, every box of it equal to the whole
+// read's (infinite f32 voxels as NaN), only the boxes asked for read (bytesReadOnDemand), and
+// its ranges from block layers merged in two halves equal to what computeRanges finds, every
+// voxel inside its block's range; any other file comes whole.
+void expectOnDemandEqualsWhole(const std::filesystem::path& file, bool plain = true);
+
 // Checks a densified level-set sphere: every voxel within two voxels of the surface holds its
 // signed distance (to half a voxel); returns how many were checked.
 inline int expectSignedDistanceSphere(const Volume& v, const glm::dvec3& centre, double radius,

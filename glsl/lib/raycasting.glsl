@@ -19,6 +19,24 @@ uniform float stepRatio;    // dt / reference length
 uniform float ertThreshold;
 uniform vec4 background;    // premultiplied
 
+#ifdef VOLUME_SUBBOX
+// Rendering in pieces (docs/distributed.md): the dense texture holds only the voxels
+// [subBoxLo, subBoxLo + its size) of the volume's volumeDims, those the piece's samples read.
+// Positions stay in the whole volume's texture space; subTexture maps them to the texture's.
+uniform vec3 subBoxScale;
+uniform vec3 subBoxOffset;
+uniform ivec3 subBoxLo;
+uniform ivec3 volumeDims;
+vec3 subTexture(vec3 p) { return p * subBoxScale + subBoxOffset; }
+#define VOLUME_TEXTURE_AT(p) subTexture(p)
+#define VOLUME_DIMS volumeDims
+#define VOXEL_OFFSET subBoxLo
+#else
+#define VOLUME_TEXTURE_AT(p) (p)
+#define VOLUME_DIMS textureSize(volumeData, 0)
+#define VOXEL_OFFSET ivec3(0)
+#endif
+
 #if defined(VOLUME_POOL)
 // Through the brick pool: only resident bricks; others are transparent (NaN).
 #include "lib/brick_pool.glsl"
@@ -35,10 +53,10 @@ float denseValue(vec2 s) { return mappedValue(s, valueMap, false); }
 // sample's value by up to 1/256 of a voxel's difference - enough to miss a narrow transfer
 // function. Positions clamp to the border voxels as CLAMP_TO_EDGE does.
 float sampleNormalised(vec3 p) {
-  ivec3 dims = textureSize(volumeData, 0);
+  ivec3 dims = VOLUME_DIMS;
 #ifdef NEAREST_VOXEL
   return denseValue(texelFetch(volumeData, clamp(ivec3(floor(p * vec3(dims))), ivec3(0),
-                                                 dims - 1), 0).rg);
+                                                 dims - 1) - VOXEL_OFFSET, 0).rg);
 #else
   vec3 u = clamp(p * vec3(dims) - 0.5, vec3(0.0), vec3(dims - 1));
   ivec3 i0 = min(ivec3(floor(u)), dims - 1);
@@ -49,13 +67,13 @@ float sampleNormalised(vec3 p) {
     bvec3 upper = bvec3((c & 1) != 0, (c & 2) != 0, (c & 4) != 0);
     vec3 w3 = mix(1.0 - f, f, vec3(upper));
     float w = w3.x * w3.y * w3.z;
-    if (w > 0.0) s += w * texelFetch(volumeData, mix(i0, i1, upper), 0).rg;
+    if (w > 0.0) s += w * texelFetch(volumeData, mix(i0, i1, upper) - VOXEL_OFFSET, 0).rg;
   }
   return denseValue(s);
 #endif
 }
 #else
-float sampleNormalised(vec3 p) { return denseValue(texture(volumeData, p).rg); }
+float sampleNormalised(vec3 p) { return denseValue(texture(volumeData, VOLUME_TEXTURE_AT(p)).rg); }
 #endif
 #endif
 

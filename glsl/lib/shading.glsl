@@ -14,10 +14,10 @@ float sampleNormalised(vec3 p);  // provided by the ray caster
 // by what is left of its voxel's step, 1 - (distance beyond the border voxel's centre).
 layout(binding = TEX_GRADIENT) uniform sampler3D gradientData;
 vec3 gradientAt(vec3 p) {
-  vec3 dims = vec3(textureSize(gradientData, 0));
+  vec3 dims = vec3(VOLUME_DIMS);  // the whole volume's, also where the texture holds a piece
   vec3 u = p * dims - 0.5;
   vec3 inside = 1.0 - abs(u - clamp(u, vec3(0.0), dims - 1.0));
-  vec3 g = texture(gradientData, p).xyz * max(inside, vec3(0.0));
+  vec3 g = texture(gradientData, VOLUME_TEXTURE_AT(p)).xyz * max(inside, vec3(0.0));
   return gradientToWorld * (g * (0.5 * dims));  // dims = 1 / voxelStep
 }
 #else

@@ -1,5 +1,5 @@
 add_library(voxflow_io
-  src/byte_source.cpp src/gzip.cpp src/volume_formats.cpp src/volume_readers.cpp src/nifti_ccp4_readers.cpp src/tiff_stack_reader.cpp src/nrrd_reader.cpp src/header_fields.cpp src/stored_voxels.cpp src/world_frame.cpp src/sparse_volume.cpp src/volume_generators.cpp src/image_io.cpp)
+  src/byte_source.cpp src/gzip.cpp src/volume_formats.cpp src/volume_readers.cpp src/nifti_ccp4_readers.cpp src/tiff_stack_reader.cpp src/nrrd_reader.cpp src/header_fields.cpp src/stored_voxels.cpp src/world_frame.cpp src/sparse_volume.cpp src/volume_generators.cpp src/image_io.cpp src/region_reading.cpp)
 add_library(voxflow::io ALIAS voxflow_io)
 target_include_directories(voxflow_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include>)

@@ -4,6 +4,8 @@
 #include <limits>
 
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
+#include "voxflow/io/region_reading.hpp"
 #include "voxflow/io/volume_formats.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -123,6 +125,21 @@ void VolumeSource::checkStatically() const {
   }
 }
 
+void VolumeSource::summariseOverRanks(Volume& v, distributed::DistributedRender& ranks) {
+  // Each rank reads its share of the layers of 8-voxel blocks once, for the ranges; the ranks
+  // merge them, so every rank holds the whole volume's ranges and block ranges (from which ESS
+  // and the partition follow alike on every rank) without holding its voxels.
+  constexpr int kBlock = 8;
+  const int layers = (v.dimensions().z + kBlock - 1) / kBlock;
+  const auto share = [&](int r) {
+    return static_cast<int>(static_cast<long long>(layers) * r / ranks.ranks());
+  };
+  io::RangeSummary s =
+      io::summariseBlockLayers(v, kBlock, share(ranks.rank()), share(ranks.rank() + 1));
+  ranks.combineRanges(s.blocks.minValue, s.blocks.maxValue, s.min, s.max, s.nonFinite);
+  io::applySummary(v, std::move(s));
+}
+
 void VolumeSource::process(EvaluationContext& ctx) {
   checkStatically();
   std::shared_ptr<Volume> v;
@@ -148,7 +165,21 @@ void VolumeSource::process(EvaluationContext& ctx) {
       io::ReadOptions options;
       options.component = io::ComponentChoice::parse(component.get());
       options.series = series.get();
+      // Over ranks, each reads only what its piece needs (docs/distributed.md).
+      auto* ranks = ctx.has<distributed::DistributedRender>()
+                        ? &ctx.get<distributed::DistributedRender>()
+                        : nullptr;
+      options.onDemand = ranks && ranks->combinesRanges();
       v = io::readVolume(file.path(), options);
+      if (v->readsOnDemand()) {
+        summariseOverRanks(*v, *ranks);
+        if (ctx.log && ranks->isRoot()) {
+          ctx.log("reading " + v->regionReader()->describe() + " in parts: each rank its piece");
+        }
+      } else if (options.onDemand && ctx.log && ranks->isRoot()) {
+        ctx.log(file.get() + " cannot be read in parts (" + v->source().format +
+                " that is compressed, or of several components): every rank reads it whole");
+      }
     } catch (const Error& e) {
       throw e.nestedIn(file.errorContext());
     }
@@ -175,7 +206,8 @@ void VolumeSource::process(EvaluationContext& ctx) {
     }
     // Infinite voxels become NaN so the ray casters skip them like NaN (into a copy of the
     // voxels when they are borrowed, as a volume given in code is).
-    if (v->format() == VoxelFormat::F32 && v->borrowsData()) {
+    // A volume read on demand turns them to NaN as it reads (io::plainVoxelRegions).
+    if (v->format() == VoxelFormat::F32 && v->borrowsData() && !v->regionReader()) {
       const auto* src = v->data();
       Volume owned(v->dimensions(), v->format(), std::vector<std::byte>(src, src + v->byteSize()));
       owned.setSpacing(v->spacing());
@@ -187,7 +219,7 @@ void VolumeSource::process(EvaluationContext& ctx) {
       }
       *v = std::move(owned);
     }
-    if (v->format() == VoxelFormat::F32) {
+    if (v->format() == VoxelFormat::F32 && !v->regionReader()) {
       auto* f = reinterpret_cast<float*>(v->mutableData());
       for (std::size_t i = 0; i < v->voxelCount(); ++i) {
         if (std::isinf(f[i])) f[i] = std::numeric_limits<float>::quiet_NaN();

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <limits>
 
+#include "reader_test_util.hpp"
 #include "test_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -619,4 +620,40 @@ TEST(ColourFiles, RgbAndRgbaNiftiAndTiffKeepTheirColour) {
   EXPECT_EQ(t->dimensions(), glm::ivec3(4, 3, 2));
   EXPECT_EQ(t->colour()[0], 200);
   EXPECT_EQ(t->colour()[4 * 12 + 1], 20);  // slice 1's green
+}
+
+TEST(NiftiReader, UncompressedFilesReadByBoxCompressedOnesWhole) {
+  const fs::path dir = tmpDir();
+  NiftiSpec s;
+  s.dims[1] = 11;
+  s.dims[2] = 9;
+  s.dims[3] = 13;
+  s.type = 4;  // int16, scaled: f32 voxels
+  s.bitpix = 16;
+  s.slope = 0.5f;
+  s.inter = -3.0f;
+  const std::size_t n = 11 * 9 * 13;
+  writeFile(dir / "scaled_parts.nii", nifti(s, values<std::int16_t>(n)));
+  voxflow::test::expectOnDemandEqualsWhole(dir / "scaled_parts.nii");
+  writeFile(dir / "scaled_parts.nii.gz", nifti(s, values<std::int16_t>(n)), true);
+  voxflow::test::expectOnDemandEqualsWhole(dir / "scaled_parts.nii.gz", false);
+  // NIfTI-2, big-endian, the second of two frames.
+  s = NiftiSpec{};
+  s.version = 2;
+  s.swap = true;
+  s.dims[0] = 4;
+  s.dims[1] = 11;
+  s.dims[2] = 9;
+  s.dims[3] = 13;
+  s.dims[4] = 2;
+  s.type = 512;  // uint16
+  s.bitpix = 16;
+  writeFile(dir / "frames_parts.nii", nifti(s, values<std::uint16_t>(2 * n, true, 7.0)));
+  io::ReadOptions options;
+  options.onDemand = true;
+  const auto whole = io::readNiftiVolume(dir / "frames_parts.nii", 1);
+  const auto part = io::readNiftiVolume(dir / "frames_parts.nii", 1, options);
+  ASSERT_TRUE(part->readsOnDemand());
+  EXPECT_EQ(part->voxelsOf(glm::ivec3(2, 3, 4), glm::ivec3(9, 8, 12)),
+            whole->voxelsOf(glm::ivec3(2, 3, 4), glm::ivec3(9, 8, 12)));
 }

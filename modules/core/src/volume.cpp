@@ -2,10 +2,14 @@
 
 #include "voxflow/core/identity.hpp"
 
+#include <sys/mman.h>
+
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -114,6 +118,121 @@ std::uint64_t Volume::nextIdentity() {
   return voxflow::nextIdentity();
 }
 
+// The voxels of a volume read on demand: the whole array in anonymous memory, committed only
+// where a box was read, and the boxes read so far.
+struct Volume::OnDemand {
+  std::shared_ptr<const VoxelRegionReader> reader;
+  std::byte* memory = nullptr;
+  std::size_t bytes = 0;
+  glm::ivec3 dims{0};
+  std::size_t voxelBytes = 1;
+  std::mutex mutex;
+  std::vector<std::pair<glm::ivec3, glm::ivec3>> resident;
+  std::atomic<bool> complete{false};
+  std::atomic<std::uint64_t> bytesRead{0};
+
+  ~OnDemand() {
+    if (memory) munmap(memory, bytes);
+  }
+  bool holds(glm::ivec3 lo, glm::ivec3 hi) const {
+    if (complete.load(std::memory_order_acquire)) return true;
+    for (const auto& [a, b] : resident) {
+      if (glm::all(glm::lessThanEqual(a, lo)) && glm::all(glm::lessThanEqual(hi, b))) return true;
+    }
+    return false;
+  }
+  void ensure(glm::ivec3 lo, glm::ivec3 hi) {
+    if (glm::any(glm::lessThanEqual(hi, lo)) || complete.load(std::memory_order_acquire)) return;
+    std::lock_guard lock(mutex);
+    if (holds(lo, hi)) return;
+    const std::size_t row = static_cast<std::size_t>(dims.x);
+    const std::size_t slice = row * static_cast<std::size_t>(dims.y);
+    reader->read(lo, hi,
+                 memory + (static_cast<std::size_t>(lo.z) * slice +
+                           static_cast<std::size_t>(lo.y) * row + static_cast<std::size_t>(lo.x)) *
+                              voxelBytes,
+                 row, slice);
+    const glm::u64vec3 n(hi - lo);
+    bytesRead += n.x * n.y * n.z * voxelBytes;
+    resident.emplace_back(lo, hi);
+    if (lo == glm::ivec3(0) && hi == dims) complete.store(true, std::memory_order_release);
+  }
+};
+
+std::shared_ptr<Volume> Volume::readOnDemand(glm::ivec3 dims, VoxelFormat format,
+                                             std::shared_ptr<const VoxelRegionReader> reader) {
+  if (!reader) throw Error("a volume read on demand needs its region reader");
+  const std::size_t bytes =
+      checkedVoxelCount(glm::i64vec3(dims), format, "volume") * bytesPerVoxel(format);
+  auto state = std::make_shared<OnDemand>();
+  void* memory = mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
+                      MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  if (memory == MAP_FAILED) {
+    throw Error("cannot reserve " + std::to_string(bytes >> 20) + " MiB of address space for " +
+                    reader->describe(),
+                {}, ErrorKind::Resource);
+  }
+  state->memory = static_cast<std::byte*>(memory);
+  state->bytes = bytes;
+  state->dims = dims;
+  state->voxelBytes = bytesPerVoxel(format);
+  state->reader = std::move(reader);
+  auto volume = std::make_shared<Volume>(dims, format, state->memory, state);
+  volume->onDemand_ = std::move(state);
+  return volume;
+}
+
+const std::byte* Volume::wholeOnDemand() const {
+  onDemand_->ensure(glm::ivec3(0), dims_);
+  return data_;
+}
+
+bool Volume::readsOnDemand() const {
+  return onDemand_ && !onDemand_->complete.load(std::memory_order_acquire);
+}
+
+void Volume::makeResident(glm::ivec3 lo, glm::ivec3 hi) const {
+  if (onDemand_) onDemand_->ensure(glm::max(lo, glm::ivec3(0)), glm::min(hi, dims_));
+}
+
+std::uint64_t Volume::bytesReadOnDemand() const {
+  return onDemand_ ? onDemand_->bytesRead.load() : 0;
+}
+
+const VoxelRegionReader* Volume::regionReader() const {
+  return onDemand_ ? onDemand_->reader.get() : nullptr;
+}
+
+std::vector<std::byte> Volume::voxelsOf(glm::ivec3 lo, glm::ivec3 hi) const {
+  lo = glm::max(lo, glm::ivec3(0));
+  hi = glm::max(glm::min(hi, dims_), lo);
+  const glm::u64vec3 n(hi - lo);
+  const std::size_t vb = bytesPerVoxel(format_);
+  std::vector<std::byte> out(n.x * n.y * n.z * vb);
+  if (out.empty()) return out;
+  bool inMemory = !onDemand_;
+  if (onDemand_) {
+    std::lock_guard lock(onDemand_->mutex);
+    inMemory = onDemand_->holds(lo, hi);
+  }
+  if (!inMemory) {
+    onDemand_->reader->read(lo, hi, out.data(), n.x, n.x * n.y);
+    onDemand_->bytesRead += out.size();
+    return out;
+  }
+  for (std::size_t z = 0; z < n.z; ++z) {
+    for (std::size_t y = 0; y < n.y; ++y) {
+      const std::size_t from =
+          ((static_cast<std::size_t>(lo.z) + z) * static_cast<std::size_t>(dims_.y) +
+           static_cast<std::size_t>(lo.y) + y) *
+              static_cast<std::size_t>(dims_.x) +
+          static_cast<std::size_t>(lo.x);
+      std::memcpy(out.data() + (z * n.y + y) * n.x * vb, data_ + from * vb, n.x * vb);
+    }
+  }
+  return out;
+}
+
 Volume::Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data)
     : dims_(dims), format_(format), owned_(std::move(data)) {
   const std::size_t count = checkedVoxelCount(glm::i64vec3(dims), format, "volume");
@@ -137,7 +256,8 @@ Volume::Volume(glm::ivec3 dims, VoxelFormat format, const std::byte* data,
 }
 
 Volume::Volume(const Volume& other)
-    : dims_(other.dims_),
+    : onDemand_(other.onDemand_),
+      dims_(other.dims_),
       format_(other.format_),
       owned_(other.owned_),
       keeper_(other.keeper_),
@@ -157,7 +277,8 @@ Volume& Volume::operator=(const Volume& other) {
 }
 
 Volume::Volume(Volume&& other) noexcept
-    : dims_(other.dims_),
+    : onDemand_(std::move(other.onDemand_)),
+      dims_(other.dims_),
       format_(other.format_),
       owned_(std::move(other.owned_)),
       keeper_(std::move(other.keeper_)),
@@ -177,6 +298,7 @@ Volume::Volume(Volume&& other) noexcept
 
 Volume& Volume::operator=(Volume&& other) noexcept {
   if (this == &other) return *this;
+  onDemand_ = std::move(other.onDemand_);
   dims_ = other.dims_;
   format_ = other.format_;
   owned_ = std::move(other.owned_);
@@ -264,7 +386,7 @@ double Volume::referenceLength() const {
 }
 
 double Volume::voxelAsDouble(std::size_t i) const {
-  const std::byte* p = data_;
+  const std::byte* p = data();
   switch (format_) {
     case VoxelFormat::U8:
       return static_cast<double>(std::to_integer<std::uint8_t>(p[i]));

@@ -18,6 +18,14 @@ void DistributedRender::recordRender(long long bricks, long long activeBricks,
   ++stats_.renders;
 }
 
+void DistributedRender::combineRanges(std::vector<float>&, std::vector<float>&, double&, double&,
+                                      std::uint64_t&) {
+  if (ranks() > 1) {
+    throw Error("this run has no transport to combine the ranks' volume ranges", {},
+                ErrorKind::Backend);
+  }
+}
+
 std::shared_ptr<Image> compositeAll(const std::vector<std::vector<float>>& partials,
                                     const PartialImage& like) {
   if (!like.partition || !like.entry || !like.exit) {
@@ -34,12 +42,19 @@ std::shared_ptr<Image> compositeAll(const std::vector<std::vector<float>>& parti
 
 std::string formatStatistics(const std::vector<RankStatistics>& ranks) {
   std::string out =
-      "rank  bricks  active  volume MiB  renders  render ms  composite ms  sent MiB\n";
-  char line[200];
+      "rank  bricks  active  read MiB  volume MiB  renders  render ms  composite ms  sent MiB\n";
+  char line[200], read[32];
   const double mib = 1024.0 * 1024.0;
   for (const RankStatistics& s : ranks) {
-    std::snprintf(line, sizeof line, "%4d  %6lld  %6lld  %10.2f  %7d  %9.1f  %12.1f  %8.2f\n",
-                  s.rank, s.bricks, s.activeBricks, static_cast<double>(s.volumeBytes) / mib,
+    // "whole": the volume was not read on demand (a generated volume, or a format that cannot
+    // be read in parts).
+    if (s.fileBytes < 0) {
+      std::snprintf(read, sizeof read, "%8s", "whole");
+    } else {
+      std::snprintf(read, sizeof read, "%8.2f", static_cast<double>(s.fileBytes) / mib);
+    }
+    std::snprintf(line, sizeof line, "%4d  %6lld  %6lld  %s  %10.2f  %7d  %9.1f  %12.1f  %8.2f\n",
+                  s.rank, s.bricks, s.activeBricks, read, static_cast<double>(s.volumeBytes) / mib,
                   s.renders, s.renderMs, s.compositeMs, static_cast<double>(s.bytesSent) / mib);
     out += line;
   }

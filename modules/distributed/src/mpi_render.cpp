@@ -222,12 +222,42 @@ std::vector<float> MpiRender::binarySwap(const PartialImage& partial, long long&
   return rows;
 }
 
-std::shared_ptr<Image> MpiRender::composite(const PartialImage& partial) {
+void MpiRender::agreeToGoOn() {
   if (auto f = agree(true, 0, {})) {
     failure_->raised = true;
     throw Error("rank " + std::to_string(f->rank) + " of " + std::to_string(ranks_) +
                 " failed: " + f->message);
   }
+}
+
+void MpiRender::combineRanges(std::vector<float>& blockMin, std::vector<float>& blockMax,
+                              double& min, double& max, std::uint64_t& nonFinite) {
+  agreeToGoOn();
+  // Every rank holds the same block grid (the same file's header); the counts are checked all
+  // the same, since a mismatch would hang or corrupt the reduction.
+  long long sizes[2] = {static_cast<long long>(blockMin.size()),
+                        -static_cast<long long>(blockMin.size())};
+  long long agreed[2] = {0, 0};
+  MPI_Allreduce(sizes, agreed, 2, MPI_LONG_LONG, MPI_MIN, comm_->comm);
+  if (agreed[0] != -agreed[1] || blockMax.size() != blockMin.size() ||
+      blockMin.size() > static_cast<std::size_t>(INT_MAX)) {
+    throw Error("the ranks read volumes of different sizes (" + std::to_string(agreed[0]) + " to " +
+                std::to_string(-agreed[1]) + " blocks): every rank must read the same file");
+  }
+  const int n = static_cast<int>(blockMin.size());
+  MPI_Allreduce(MPI_IN_PLACE, blockMin.data(), n, MPI_FLOAT, MPI_MIN, comm_->comm);
+  MPI_Allreduce(MPI_IN_PLACE, blockMax.data(), n, MPI_FLOAT, MPI_MAX, comm_->comm);
+  double range[2] = {min, -max};
+  MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_DOUBLE, MPI_MIN, comm_->comm);
+  min = range[0];
+  max = -range[1];
+  unsigned long long count = nonFinite;
+  MPI_Allreduce(MPI_IN_PLACE, &count, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm_->comm);
+  nonFinite = count;
+}
+
+std::shared_ptr<Image> MpiRender::composite(const PartialImage& partial) {
+  agreeToGoOn();
   const auto t0 = std::chrono::steady_clock::now();
   std::shared_ptr<Image> picture;
   try {

@@ -194,6 +194,10 @@ void BrickPool::uploadBrick(const Volume& volume, std::size_t brick, std::int32_
       static_cast<int>(brick / (static_cast<std::size_t>(gridDims_.x) * gridDims_.y)));
   const glm::ivec3 origin = b * brickSize_ - 1;
   const glm::ivec3 d = volumeDims_;
+  // A volume read on demand reads this brick's box now unless a box holding it was read
+  // (a rank's piece, docs/distributed.md); the pool never reads other voxels.
+  volume.makeResident(origin, origin + slotSide);
+  const std::byte* voxels = volume.residentData();
   std::byte* dst = staging_->at(offset);
   for (int z = 0; z < slotSide; ++z) {
     const int vz = std::clamp(origin.z + z, 0, d.z - 1);
@@ -202,7 +206,7 @@ void BrickPool::uploadBrick(const Volume& volume, std::size_t brick, std::int32_
       for (int x = 0; x < slotSide; ++x) {
         const int vx = std::clamp(origin.x + x, 0, d.x - 1);
         const std::size_t v = (static_cast<std::size_t>(vz) * d.y + vy) * d.x + vx;
-        writeTexel(volume, layout_, v, dst);
+        writeTexel(volume, voxels, layout_, v, dst);
         dst += layout_.texelBytes;
       }
     }

@@ -54,22 +54,21 @@ TexelLayout texelLayout(const Volume& volume, bool widenU8) {
   return {GL_R32F, GL_RED, GL_FLOAT, 4, false, normalisesOnUpload(volume)};
 }
 
-void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t index,
-                std::byte* dst) {
+void writeTexel(const Volume& volume, const std::byte* voxels, const TexelLayout& layout,
+                std::size_t index, std::byte* dst) {
   const std::size_t raw = bytesPerVoxel(volume.format());
   if (layout.widened) {
     // k * 257 / 65535 == k / 255: the same normalised value as the 8-bit texel.
-    const auto w =
-        static_cast<std::uint16_t>(std::to_integer<unsigned>(volume.data()[index]) * 257u);
+    const auto w = static_cast<std::uint16_t>(std::to_integer<unsigned>(voxels[index]) * 257u);
     std::memcpy(dst, &w, 2);
     return;
   }
   if (!layout.normalised) {
-    std::memcpy(dst, volume.data() + index * raw, raw);
+    std::memcpy(dst, voxels + index * raw, raw);
     return;
   }
   float f;
-  std::memcpy(&f, volume.data() + index * 4, 4);
+  std::memcpy(&f, voxels + index * 4, 4);
   const bool valid = std::isfinite(f);
   const ValueRange r = volume.valueRange();
   const float value =
@@ -180,10 +179,12 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
   rep->texture = std::make_shared<Texture>(GL_TEXTURE_3D, layout.internalFormat, d, GL_LINEAR);
   if (layout.normalised) {
     std::vector<std::byte> texels(volume.voxelCount() * layout.texelBytes);
+    const std::byte* voxels = volume.data();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, volume.voxelCount(), 1 << 16),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                          writeTexel(volume, layout, i, texels.data() + i * layout.texelBytes);
+                          writeTexel(volume, voxels, layout, i,
+                                     texels.data() + i * layout.texelBytes);
                         }
                       });
     rep->texture->upload(layout.format, layout.type, texels.data());

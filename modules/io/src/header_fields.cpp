@@ -42,11 +42,11 @@ std::string dimsText(const glm::i64vec3& d) {
   return std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z);
 }
 
-std::vector<std::byte> readVoxelBytes(const fs::path& dataFile, const fs::path& header,
-                                      ByteSource::Encoding encoding, std::uint64_t offset,
-                                      std::int64_t byteSkip, std::uint64_t expected,
-                                      const std::string& says) {
-  ByteSource source(dataFile, header, encoding, offset);
+namespace {
+// The data bytes to skip before the voxels, with the file's length checked against the header
+// where it is known.
+std::uint64_t checkedSkip(ByteSource& source, const fs::path& dataFile, const fs::path& header,
+                          std::int64_t byteSkip, std::uint64_t expected, const std::string& says) {
   const std::string name = "'" + dataFile.filename().string() + "'";
   auto mismatch = [&](std::uint64_t holds) {
     return Error(name + " holds " + std::to_string(holds) + " bytes but the header says " + says,
@@ -68,6 +68,30 @@ std::vector<std::byte> readVoxelBytes(const fs::path& dataFile, const fs::path& 
   if (source.knownSize() && *source.knownSize() != need) {
     throw mismatch(*source.knownSize() - std::min(skip, *source.knownSize()));
   }
+  return skip;
+}
+}  // namespace
+
+std::optional<std::uint64_t> locateVoxelBytes(const fs::path& dataFile, const fs::path& header,
+                                              ByteSource::Encoding encoding, std::uint64_t offset,
+                                              std::int64_t byteSkip, std::uint64_t expected,
+                                              const std::string& says) {
+  ByteSource source(dataFile, header, encoding, offset);
+  if (source.compressed() || !source.knownSize()) return std::nullopt;
+  return offset + checkedSkip(source, dataFile, header, byteSkip, expected, says);
+}
+
+std::vector<std::byte> readVoxelBytes(const fs::path& dataFile, const fs::path& header,
+                                      ByteSource::Encoding encoding, std::uint64_t offset,
+                                      std::int64_t byteSkip, std::uint64_t expected,
+                                      const std::string& says) {
+  ByteSource source(dataFile, header, encoding, offset);
+  const std::string name = "'" + dataFile.filename().string() + "'";
+  auto mismatch = [&](std::uint64_t holds) {
+    return Error(name + " holds " + std::to_string(holds) + " bytes but the header says " + says,
+                 fileAt(header));
+  };
+  const std::uint64_t skip = checkedSkip(source, dataFile, header, byteSkip, expected, says);
   requireMemory(expected, name + " (" + says + ")");
   if (source.skip(skip) < skip) throw mismatch(0);
   std::vector<std::byte> bytes;

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,15 @@ std::vector<std::byte> readVoxelBytes(const std::filesystem::path& dataFile,
                                       ByteSource::Encoding encoding, std::uint64_t offset,
                                       std::int64_t byteSkip, std::uint64_t expected,
                                       const std::string& says);
+
+// Where readVoxelBytes would read, checked as it checks (the file's length against the
+// header): the file offset of the first voxel byte of plain data in a regular file, or nullopt
+// for gzip data, FIFOs and devices, which cannot be read in parts.
+std::optional<std::uint64_t> locateVoxelBytes(const std::filesystem::path& dataFile,
+                                              const std::filesystem::path& header,
+                                              ByteSource::Encoding encoding, std::uint64_t offset,
+                                              std::int64_t byteSkip, std::uint64_t expected,
+                                              const std::string& says);
 
 // A volume of `bytes`, which must hold dims voxels of `format` (an error naming both files
 // otherwise).

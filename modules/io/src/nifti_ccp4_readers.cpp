@@ -14,6 +14,7 @@
 #include "reader_util.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
+#include "voxflow/io/region_reading.hpp"
 #include "voxflow/io/stored_voxels.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/io/world_frame.hpp"
@@ -235,6 +236,7 @@ struct NiftiFile {
   NiftiHeader header;
   std::vector<std::byte> bytes;  // the (decompressed) data file, up to the end of the voxels
   fs::path dataFile;             // the file itself, or the .img of a .hdr/.img pair
+  bool located = false;  // plain data left in dataFile (loadNifti's locateOnly): no bytes read
 };
 
 // The header and image files of a NIfTI-1 pair given by either name (.hdr/.img, gzipped or not).
@@ -288,7 +290,21 @@ void readDescribedBytes(ByteSource& source, std::vector<std::byte>& bytes, std::
   source.expectEnd(need);
 }
 
-NiftiFile loadNifti(const fs::path& file) {
+// `locateOnly`: where the data is plain in a regular file, check its size and leave it there.
+// Whether the data of `source` is plain in a regular file of at least `need` bytes (an error
+// when it is plain but too short).
+bool locate(const ByteSource& source, std::uint64_t need, const NiftiHeader& h,
+            const fs::path& file) {
+  if (source.compressed() || !source.knownSize()) return false;
+  if (*source.knownSize() < need) {
+    throw Error("holds " + std::to_string(*source.knownSize()) + " bytes, the header needs " +
+                    std::to_string(need) + " (" + voxelsText(h) + ")",
+                fileAt(file));
+  }
+  return true;
+}
+
+NiftiFile loadNifti(const fs::path& file, bool locateOnly = false) {
   // Header first (540 bytes covers NIfTI-2; a small NIfTI-1 file may hold fewer), then exactly
   // the bytes it says.
   const bool pairName = isPairName(file);
@@ -320,8 +336,16 @@ NiftiFile loadNifti(const fs::path& file) {
     }
     n.bytes.clear();
     ByteSource imageSource(pair.image);
+    if (locateOnly && locate(imageSource, need, h, pair.image)) {
+      n.located = true;
+      return n;
+    }
     readDescribedBytes(imageSource, n.bytes, need, h, pair.image);
   } else {
+    if (locateOnly && locate(headerSource, need, h, file)) {
+      n.located = true;
+      return n;
+    }
     readDescribedBytes(headerSource, n.bytes, need, h, file);
   }
   return n;
@@ -372,17 +396,27 @@ std::shared_ptr<Volume> niftiFrame(const NiftiFile& n, int frame, const fs::path
   const std::size_t voxelStride = static_cast<std::size_t>(h.interleaved);
   const std::size_t componentStride =
       h.interleaved > 1 ? 1 : count * static_cast<std::size_t>(h.dims[4]);
-  const std::byte* src =
-      n.bytes.data() + h.voxOffset +
-      static_cast<std::size_t>(frame) * count * voxelStride * storedBytes(h.type);
   const Scaling scaling = niftiScaling(h, file, source.notes);
   if (components > 1) source.notes.push_back(choice.describe(components));
-  ConvertedVoxels c = convertComponent(src, count, components, voxelStride, componentStride, h.type,
-                                       h.swap, scaling, choice, file);
-  auto volume = makeVolume(glm::ivec3(dims), std::move(c));
+  std::shared_ptr<Volume> volume;
+  if (n.located) {
+    const std::uint64_t at =
+        static_cast<std::uint64_t>(h.voxOffset) +
+        static_cast<std::uint64_t>(frame) * count * voxelStride * storedBytes(h.type);
+    volume = Volume::readOnDemand(
+        glm::ivec3(dims), convertedFormat(h.type, scaling),
+        plainVoxelRegions(n.dataFile, file, at, glm::ivec3(dims), h.type, h.swap, scaling));
+  } else {
+    const std::byte* src =
+        n.bytes.data() + h.voxOffset +
+        static_cast<std::size_t>(frame) * count * voxelStride * storedBytes(h.type);
+    ConvertedVoxels c = convertComponent(src, count, components, voxelStride, componentStride,
+                                         h.type, h.swap, scaling, choice, file);
+    volume = makeVolume(glm::ivec3(dims), std::move(c));
+  }
   placeVoxelCentres(*volume, niftiIndexToWorld(h), fileAt(file));
   volume->mutableSource() = std::move(source);
-  volume->computeRanges();
+  if (!n.located) volume->computeRanges();
   return volume;
 }
 
@@ -394,6 +428,12 @@ bool isNiftiFile(const fs::path& file) {
 
 std::shared_ptr<Volume> readNiftiVolume(const fs::path& file, int frame,
                                         const ReadOptions& options) {
+  if (options.onDemand) {
+    NiftiFile located = loadNifti(file, true);
+    const NiftiHeader& h = located.header;
+    const bool oneComponent = h.interleaved <= 1 && h.dims[5] <= 1;
+    if (located.located && oneComponent) return niftiFrame(located, frame, file, options.component);
+  }
   return niftiFrame(loadNifti(file), frame, file, options.component);
 }
 

@@ -16,6 +16,7 @@
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/io/gzip.hpp"
+#include "voxflow/io/region_reading.hpp"
 #include "voxflow/io/stored_voxels.hpp"
 #include "voxflow/io/volume_readers.hpp"
 #include "voxflow/io/world_frame.hpp"
@@ -259,7 +260,17 @@ NrrdLayout nrrdLayout(const NrrdHeader& h) {
   return l;
 }
 
-std::vector<std::byte> readNrrdData(const NrrdHeader& h, const NrrdLayout& l) {
+// Where a NRRD's voxel bytes are and how many the header says.
+struct NrrdData {
+  fs::path file;
+  detail::ByteSource::Encoding encoding;
+  std::uint64_t offset = 0;
+  std::int64_t byteSkip = 0;
+  std::uint64_t expected = 0;
+  std::string says;
+};
+
+NrrdData nrrdData(const NrrdHeader& h, const NrrdLayout& l) {
   std::string encoding = "raw";
   if (const NrrdField* e = h.find("encoding")) encoding = lower(e->value);
   if (encoding == "gz") encoding = "gzip";
@@ -296,12 +307,20 @@ std::vector<std::byte> readNrrdData(const NrrdHeader& h, const NrrdLayout& l) {
       checkedProduct({static_cast<std::int64_t>(count), static_cast<std::int64_t>(l.components),
                       static_cast<std::int64_t>(storedBytes(l.type))},
                      h.file.string());
-  return detail::readVoxelBytes(
-      dataFile, h.file,
+  return {
+      dataFile,
       encoding == "raw" ? detail::ByteSource::Encoding::Plain : detail::ByteSource::Encoding::Gzip,
-      offset, byteSkip, expected,
+      offset,
+      byteSkip,
+      expected,
       detail::dimsText(l.dims) + " voxels of " + toString(l.type) + " = " +
-          std::to_string(expected) + " bytes");
+          std::to_string(expected) + " bytes"};
+}
+
+std::vector<std::byte> readNrrdData(const NrrdHeader& h, const NrrdLayout& l) {
+  const NrrdData d = nrrdData(h, l);
+  return detail::readVoxelBytes(d.file, h.file, d.encoding, d.offset, d.byteSkip, d.expected,
+                                d.says);
 }
 
 bool nrrdBigEndian(const NrrdHeader& h, const NrrdLayout& l) {
@@ -407,15 +426,31 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file, const ReadOptions& 
   if (layout.components > 1 && options.component.kind == ComponentChoice::Kind::Scalar) {
     throw options.component.needsChoice(layout.components, file.string());
   }
-  std::vector<std::byte> bytes = readNrrdData(header, layout);
-  const std::size_t count = checkedVoxelCount(layout.dims, VoxelFormat::F32, file.string());
-  const std::size_t n = static_cast<std::size_t>(layout.components);
-  ConvertedVoxels voxels =
-      convertComponent(bytes.data(), count, layout.components, layout.componentsInterleaved ? n : 1,
-                       layout.componentsInterleaved ? 1 : count, layout.type,
-                       nrrdBigEndian(header, layout), {}, options.component, file);
-  std::vector<std::byte>().swap(bytes);
-  auto volume = makeVolume(glm::ivec3(layout.dims), std::move(voxels));
+  std::shared_ptr<Volume> volume;
+  if (options.onDemand && layout.components == 1) {
+    const NrrdData d = nrrdData(header, layout);
+    if (const auto at = detail::locateVoxelBytes(d.file, header.file, d.encoding, d.offset,
+                                                 d.byteSkip, d.expected, d.says)) {
+      const StoredType t = layout.type;
+      const bool swap = nrrdBigEndian(header, layout);
+      const Scaling none;
+      const VoxelFormat format = convertedFormat(t, none);
+      volume = Volume::readOnDemand(
+          glm::ivec3(layout.dims), format,
+          plainVoxelRegions(d.file, file, *at, glm::ivec3(layout.dims), t, swap, none));
+    }
+  }
+  if (!volume) {
+    std::vector<std::byte> bytes = readNrrdData(header, layout);
+    const std::size_t count = checkedVoxelCount(layout.dims, VoxelFormat::F32, file.string());
+    const std::size_t n = static_cast<std::size_t>(layout.components);
+    ConvertedVoxels voxels = convertComponent(
+        bytes.data(), count, layout.components, layout.componentsInterleaved ? n : 1,
+        layout.componentsInterleaved ? 1 : count, layout.type, nrrdBigEndian(header, layout), {},
+        options.component, file);
+    std::vector<std::byte>().swap(bytes);
+    volume = makeVolume(glm::ivec3(layout.dims), std::move(voxels));
+  }
   placeNrrdVolume(header, layout, *volume);
   SourceDescription& d = volume->mutableSource();
   d.format = "NRRD";
@@ -425,7 +460,7 @@ std::shared_ptr<Volume> readNrrdVolume(const fs::path& file, const ReadOptions& 
   d.components = layout.components;
   if (layout.components > 1) d.notes.push_back(options.component.describe(layout.components));
   if (layout.spatialAxes.size() == 2) d.notes.push_back("a 2D image, read as one slice");
-  volume->computeRanges();
+  if (!volume->readsOnDemand()) volume->computeRanges();
   return volume;
 }
 

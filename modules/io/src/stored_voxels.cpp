@@ -96,6 +96,20 @@ double valueAt(const std::byte* p, StoredType t, bool swap) {
 
 }  // namespace
 
+VoxelFormat convertedFormat(StoredType type, const Scaling& scaling) {
+  if (!scaling.identity()) return VoxelFormat::F32;
+  switch (type) {
+    case StoredType::U8:
+      return VoxelFormat::U8;
+    case StoredType::I16:
+      return VoxelFormat::I16;
+    case StoredType::U16:
+      return VoxelFormat::U16;
+    default:
+      return VoxelFormat::F32;
+  }
+}
+
 ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredType type, bool swap,
                               Scaling scaling, const std::filesystem::path& file) {
   const std::size_t w = storedBytes(type);
@@ -105,10 +119,7 @@ ConvertedVoxels convertVoxels(const std::byte* src, std::size_t count, StoredTyp
   const bool keep = scaling.identity() && (type == StoredType::U8 || type == StoredType::I16 ||
                                            type == StoredType::U16 || type == StoredType::F32);
   if (keep) {
-    c.format = type == StoredType::U8    ? VoxelFormat::U8
-               : type == StoredType::I16 ? VoxelFormat::I16
-               : type == StoredType::U16 ? VoxelFormat::U16
-                                         : VoxelFormat::F32;
+    c.format = convertedFormat(type, scaling);
     c.bytes.assign(src, src + count * w);
     if (swap && w > 1) {
       for (std::size_t i = 0; i < count; ++i) {

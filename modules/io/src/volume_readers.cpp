@@ -1,4 +1,5 @@
 #include "voxflow/io/volume_readers.hpp"
+#include "voxflow/io/region_reading.hpp"
 
 #include "voxflow/io/gzip.hpp"
 #include "voxflow/io/volume_formats.hpp"
@@ -89,7 +90,8 @@ std::shared_ptr<Volume> readInFileFrame(const fs::path& file, const ReadOptions&
   // The built-in readers, by the format table (volume_formats.hpp); the readers of one
   // component ignore the options (readVolume checks a choice against the components).
   static const std::map<std::string, Reader> builtIn = {
-      {"Inviwo .dat + raw", [](const fs::path& f, const ReadOptions&) { return readDatVolume(f); }},
+      {"Inviwo .dat + raw",
+       [](const fs::path& f, const ReadOptions& o) { return readDatVolume(f, o); }},
       {"NRRD", readNrrdVolume},
       {"NIfTI-1/2",
        [](const fs::path& f, const ReadOptions& o) { return readNiftiVolume(f, 0, o); }},
@@ -215,7 +217,7 @@ std::shared_ptr<Volume> readVolume(const fs::path& file, const ReadOptions& opti
 
 // ---- Inviwo .dat ----------------------------------------------------------------------------
 
-std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
+std::shared_ptr<Volume> readDatVolume(const fs::path& file, const ReadOptions& options) {
   std::ifstream in(file);
   if (!in) {
     throw Error(fs::exists(file) ? "cannot be read" : "volume file not found", fileAt(file));
@@ -277,19 +279,36 @@ std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
   const fs::path raw = file.parent_path() / rawName;
   const std::uint64_t expected =
       checkedVoxelCount(dims, format, file.string()) * bytesPerVoxel(format);
-  std::vector<std::byte> bytes =
-      readVoxelBytes(raw, file, detail::ByteSource::Encoding::Plain, 0, 0, expected,
-                     dimsText(dims) + " voxels of " + toString(format) + " = " +
-                         std::to_string(expected) + " bytes");
+  const std::string says = dimsText(dims) + " voxels of " + toString(format) + " = " +
+                           std::to_string(expected) + " bytes";
+  bool bigEndian = false;
   if (auto it = fields.find("byteorder"); it != fields.end()) {
     const std::string order = lower(it->second.first);
     if (order == "bigendian") {
-      swapBytes(bytes, bytesPerVoxel(format));
+      bigEndian = true;
     } else if (order != "littleendian") {
       throw Error("'ByteOrder' must be LittleEndian or BigEndian", fileAt(file, it->second.second));
     }
   }
-  auto volume = makeVolume(dims, format, std::move(bytes), raw, file);
+  std::shared_ptr<Volume> volume;
+  if (options.onDemand) {
+    if (const auto at = detail::locateVoxelBytes(raw, file, detail::ByteSource::Encoding::Plain, 0,
+                                                 0, expected, says)) {
+      const StoredType type = format == VoxelFormat::U8    ? StoredType::U8
+                              : format == VoxelFormat::U16 ? StoredType::U16
+                              : format == VoxelFormat::I16 ? StoredType::I16
+                                                           : StoredType::F32;
+      volume = Volume::readOnDemand(
+          glm::ivec3(dims), format,
+          plainVoxelRegions(raw, file, *at, glm::ivec3(dims), type, bigEndian, {}));
+    }
+  }
+  if (!volume) {
+    std::vector<std::byte> bytes =
+        readVoxelBytes(raw, file, detail::ByteSource::Encoding::Plain, 0, 0, expected, says);
+    if (bigEndian) swapBytes(bytes, bytesPerVoxel(format));
+    volume = makeVolume(dims, format, std::move(bytes), raw, file);
+  }
 
   std::string spacingKey = fields.count("spacing") ? "spacing" : "slicethickness";
   if (auto it = fields.find(spacingKey); it != fields.end()) {
@@ -300,7 +319,7 @@ std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
       volume->setSpacing({s[0], s[1], s[2]});
     });
   }
-  volume->computeRanges();
+  SourceDescription& source = volume->mutableSource();
   for (const char* key : {"datarange", "valuerange"}) {
     if (auto it = fields.find(key); it != fields.end()) {
       const auto r = parseNumbers(it->second.first, file, it->second.second, key);
@@ -308,13 +327,13 @@ std::shared_ptr<Volume> readDatVolume(const fs::path& file) {
         throw Error(std::string("'") + key + "' needs two numbers, min < max",
                     fileAt(file, it->second.second));
       }
-      if (std::string(key) == "datarange") {
-        volume->setDataRange({r[0], r[1]});
-        volume->setValueRange({r[0], r[1]});
-      } else {
-        volume->setValueRange({r[0], r[1]});
-      }
+      (std::string(key) == "datarange" ? source.statedDataRange : source.statedValueRange) =
+          ValueRange{r[0], r[1]};
     }
+  }
+  if (!volume->readsOnDemand()) {
+    volume->computeRanges();
+    applyStatedRanges(*volume);
   }
   return volume;
 }

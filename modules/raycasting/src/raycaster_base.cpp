@@ -73,6 +73,11 @@ struct RaycasterBase::GpuState {
   distributed::BrickBox poolPiece;   // the piece the pool holds bricks for
   PixelFormat pictureFormat = PixelFormat::RGBA32F;
   std::chrono::steady_clock::time_point pieceStart;
+  // Dense sampling in pieces: the voxels the piece's samples read, [pieceBoxLo, pieceBoxHi), as
+  // a volume of their own whose textures the GPU holds instead of the whole volume's.
+  std::shared_ptr<Volume> pieceVolume;
+  std::uint64_t pieceVolumeOf = 0;
+  glm::ivec3 pieceBoxLo{0}, pieceBoxHi{0};
 };
 
 namespace {
@@ -485,6 +490,28 @@ void RaycasterBase::keepPieceBricks(const Volume& vol, const ess::BrickStatistic
     std::fill(resident.begin(), resident.end(), std::uint8_t{0});
     return;
   }
+  const auto [lo, hi] = pieceVoxelBox(vol);
+  // The kept bricks with the pool's one-voxel apron: read at once where the volume is read on
+  // demand, rather than brick by brick.
+  glm::ivec3 readLo = vol.dimensions(), readHi(0);
+  for (std::size_t b = 0; b < resident.size(); ++b) {
+    if (!resident[b]) continue;
+    const glm::ivec3 c = grid.coord(b);
+    const glm::ivec3 first = grid.firstVoxel(c), last = grid.lastVoxel(c);
+    if (glm::any(glm::lessThan(last, lo)) || glm::any(glm::greaterThanEqual(first, hi))) {
+      resident[b] = 0;
+      continue;
+    }
+    readLo = glm::min(readLo, first - 1);
+    readHi = glm::max(readHi, last + 2);
+  }
+  vol.makeResident(readLo, readHi);
+}
+
+std::pair<glm::ivec3, glm::ivec3> RaycasterBase::pieceVoxelBox(const Volume& vol) const {
+  const GpuState& g = *gpu_;
+  const distributed::BrickBox& piece = g.partition->piece(g.ranks->rank());
+  if (piece.empty()) return {glm::ivec3(0), glm::ivec3(0)};
   // Voxels a sample inside the piece may read: one beyond it for trilinear filtering, one more
   // for a gradient, and a step more for a pre-integrated stretch's front.
   int apron = 2;
@@ -492,16 +519,28 @@ void RaycasterBase::keepPieceBricks(const Volume& vol, const ess::BrickStatistic
     apron += static_cast<int>(std::ceil(1.0 / samplingRate.get())) + 1;
   }
   const int brick = g.pieceBrickSize;
-  const glm::ivec3 lo = piece.lo * brick - apron;
-  const glm::ivec3 hi = glm::min(piece.hi * brick, vol.dimensions()) + apron;  // exclusive
-  for (std::size_t b = 0; b < resident.size(); ++b) {
-    if (!resident[b]) continue;
-    const glm::ivec3 c = grid.coord(b);
-    const glm::ivec3 first = grid.firstVoxel(c), last = grid.lastVoxel(c);
-    if (glm::any(glm::lessThan(last, lo)) || glm::any(glm::greaterThanEqual(first, hi))) {
-      resident[b] = 0;
-    }
+  return {glm::max(piece.lo * brick - apron, glm::ivec3(0)),
+          glm::min(piece.hi * brick + apron, vol.dimensions())};
+}
+
+std::shared_ptr<const gl::VolumeTexture> RaycasterBase::pieceTexture(const gl::Context& glctx,
+                                                                     const Volume& vol,
+                                                                     bool widenU8) {
+  GpuState& g = *gpu_;
+  auto [lo, hi] = pieceVoxelBox(vol);
+  if (glm::any(glm::lessThanEqual(hi, lo))) hi = lo + 1;  // nothing to sample: one voxel
+  if (!g.pieceVolume || g.pieceVolumeOf != vol.identity() || g.pieceBoxLo != lo ||
+      g.pieceBoxHi != hi) {
+    auto piece = std::make_shared<Volume>(hi - lo, vol.format(), vol.voxelsOf(lo, hi));
+    // The whole volume's ranges: the same texel layout and value map as one process's.
+    piece->setRanges(vol.dataRange(), vol.nonFiniteCount());
+    piece->setValueRange(vol.valueRange());
+    g.pieceVolume = std::move(piece);
+    g.pieceVolumeOf = vol.identity();
+    g.pieceBoxLo = lo;
+    g.pieceBoxHi = hi;
   }
+  return gl::volumeTexture(*g.pieceVolume, glctx, widenU8);
 }
 
 TransferFunction RaycasterBase::classificationFor(const Volume& vol) const {
@@ -626,10 +665,19 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     if (g.pool->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";
   } else {
     g.pool.reset();
-    volTex = gl::volumeTexture(*vol, glctx, exactFiltering);
+    // In pieces, the GPU holds only the voxels the piece's samples read.
+    volTex = gs.ranks ? pieceTexture(glctx, *vol, exactFiltering)
+                      : gl::volumeTexture(*vol, glctx, exactFiltering);
+    if (gs.ranks) defines["VOLUME_SUBBOX"] = "1";
     if (volTex->hasInvalidVoxels) defines["INVALID_VOXELS"] = "1";
   }
-  if (gs.ranks) gs.pieceVolumeBytes = usePool ? g.pool->poolBytes() : volTex->texture->byteSize();
+  if (gs.ranks) {
+    gs.pieceVolumeBytes = usePool ? g.pool->poolBytes() : volTex->texture->byteSize();
+    gs.ranks->recordFileBytes(vol->regionReader() ? static_cast<long long>(vol->bytesReadOnDemand())
+                                                  : -1);
+  }
+  // The volume the dense textures are made of: the piece's voxels in pieces.
+  const Volume& textured = gs.ranks && !usePool ? *g.pieceVolume : *vol;
   // Gradients from the voxels' differences where they equal the samples' (texture filtering of
   // the dense texture, every voxel valid).
   const bool precomputedGradients = shading.get() && gradients.value() == Gradients::Precomputed &&
@@ -652,6 +700,14 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
       d.program->set("pieceLo", piece.lo);
       d.program->set("pieceHi", piece.hi);
     }
+    if (!usePool) {
+      // Texture space of the whole volume to that of the piece's voxels.
+      const glm::vec3 sub(g.pieceBoxHi - g.pieceBoxLo);
+      d.program->set("subBoxScale", glm::vec3(vol->dimensions()) / sub);
+      d.program->set("subBoxOffset", -glm::vec3(g.pieceBoxLo) / sub);
+      d.program->set("subBoxLo", g.pieceBoxLo);
+      d.program->set("volumeDims", vol->dimensions());
+    }
     d.program->set("background", glm::vec4(0.0f));  // behind the composited picture only
     gs.pieceStart = std::chrono::steady_clock::now();
   }
@@ -671,7 +727,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   if (vol->hasColour()) gl::colourTexture(*vol, glctx)->texture->bind(gl::binding::TEX_COLOUR);
   if (precomputedGradients) {
-    gl::gradientTexture(*vol, glctx)->texture->bind(gl::binding::TEX_GRADIENT);
+    gl::gradientTexture(textured, glctx)->texture->bind(gl::binding::TEX_GRADIENT);
   }
   g.lut->bind(gl::binding::TEX_TRANSFER_FUNCTION);
   if (g.prefix) g.prefix->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_TF_PREFIX);

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,10 +51,34 @@ struct SourceDescription {
   bool convertedToVoxflowWorld = false;           // set by io::toVoxflowWorld
   int frames = 1;                                 // frames the file holds (4D)
   std::vector<std::string> notes;                 // "scl_slope is NaN: read unscaled"
+  // Ranges the header states (an Inviwo .dat's DataRange and ValueRange), which override the
+  // ranges found in the voxels; kept for a volume read on demand, whose ranges come later.
+  std::optional<ValueRange> statedDataRange, statedValueRange;
+};
+
+// A reader that fetches any box of a volume's voxels straight from its file (a raw, NRRD or
+// uncompressed NIfTI layout): what lets a rank of a distributed run read only its piece
+// (docs/distributed.md, "Each rank reads its piece").
+class VoxelRegionReader {
+ public:
+  virtual ~VoxelRegionReader() = default;
+  // Writes the voxels of [lo, hi) to `dst` in the volume's format, x fastest, the rows
+  // `rowStride` voxels apart and the slices `sliceStride` voxels apart.
+  virtual void read(glm::ivec3 lo, glm::ivec3 hi, std::byte* dst, std::size_t rowStride,
+                    std::size_t sliceStride) const = 0;
+  // The file and layout, for messages: "piece.nrrd (raw uint16, from byte 212)".
+  virtual std::string describe() const = 0;
 };
 
 class Volume {
  public:
+  // A volume whose voxels stay in the file until they are asked for: voxelsOf() and
+  // makeResident() read only the boxes asked for; data() (and everything that reads every
+  // voxel) reads the rest first, so no consumer sees a voxel that was not read. Its ranges are
+  // the producer's to set (setRanges). Its memory is committed only where voxels were read.
+  static std::shared_ptr<Volume> readOnDemand(glm::ivec3 dims, VoxelFormat format,
+                                              std::shared_ptr<const VoxelRegionReader> reader);
+
   // Takes ownership of `data`, which must hold exactly dims.x*dims.y*dims.z voxels of `format`.
   Volume(glm::ivec3 dims, VoxelFormat format, std::vector<std::byte> data);
   // Borrows `data` (dims.x*dims.y*dims.z voxels of `format`) without copying; `keeper` keeps it
@@ -71,11 +96,27 @@ class Volume {
   glm::ivec3 dimensions() const { return dims_; }
   VoxelFormat format() const { return format_; }
   std::size_t voxelCount() const;
-  const std::byte* data() const { return data_; }
+  const std::byte* data() const { return onDemand_ ? wholeOnDemand() : data_; }
   // For the producer only, before the volume is published; throws for borrowed data.
   std::byte* mutableData();
   std::size_t byteSize() const { return bytes_; }
   bool borrowsData() const { return keeper_ != nullptr; }
+
+  // For a volume read on demand: whether some voxels are still only in the file.
+  bool readsOnDemand() const;
+  // The voxels of [lo, hi) (clamped to the volume), x fastest: copied from memory, or read
+  // from the file for a volume read on demand (and not kept).
+  std::vector<std::byte> voxelsOf(glm::ivec3 lo, glm::ivec3 hi) const;
+  // Reads the voxels of [lo, hi) (clamped) into the array residentData() points to, where they
+  // stay; a no-op for other volumes. Thread-safe.
+  void makeResident(glm::ivec3 lo, glm::ivec3 hi) const;
+  // The voxel array (x fastest) without reading the rest: valid only inside the boxes made
+  // resident (all of it for a volume in memory).
+  const std::byte* residentData() const { return data_; }
+  // Voxel bytes read from the file on demand so far (0 for other volumes).
+  std::uint64_t bytesReadOnDemand() const;
+  // The region reader of a volume read on demand, else null.
+  const VoxelRegionReader* regionReader() const;
 
   // World units per voxel along each axis (before `modelMatrix`).
   glm::dvec3 spacing() const { return spacing_; }
@@ -140,6 +181,9 @@ class Volume {
   std::uint64_t identity() const { return identity_; }
 
  private:
+  struct OnDemand;
+  const std::byte* wholeOnDemand() const;
+  std::shared_ptr<OnDemand> onDemand_;  // shared by copies, like borrowed voxels
   glm::ivec3 dims_;
   VoxelFormat format_;
   std::vector<std::byte> owned_;

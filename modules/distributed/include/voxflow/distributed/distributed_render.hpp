@@ -4,6 +4,8 @@
 // of the volume into a partial image and hands that to composite(); the root rank receives the
 // picture, the others nothing, and only the root writes exports. Without the service nothing
 // changes: one process renders every sample.
+#include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -35,6 +37,7 @@ struct RankStatistics {
   double renderMs = 0.0;      // its partial images, dispatch to read-back
   double compositeMs = 0.0;   // exchange, compositing and gathering
   long long bytesSent = 0;    // to other ranks
+  long long fileBytes = -1;   // voxel bytes read from the volume's file; -1: read whole
 };
 
 class DistributedRender {
@@ -48,11 +51,21 @@ class DistributedRender {
   // partial.format on the root, null elsewhere.
   virtual std::shared_ptr<Image> composite(const PartialImage& partial) = 0;
 
+  // Whether combineRanges() can merge what the ranks found: then VolumeSource reads a volume
+  // whose format allows it on demand, each rank only the parts it needs (docs/distributed.md).
+  virtual bool combinesRanges() const { return false; }
+  // Collective: every rank's block ranges (per block, empty as +inf, -inf), data range and
+  // count of non-finite voxels merged, by min, max and sum, on every rank.
+  virtual void combineRanges(std::vector<float>& blockMin, std::vector<float>& blockMax,
+                             double& min, double& max, std::uint64_t& nonFinite);
+
   // A ray caster's record of one partial render: its piece's bricks, how many are active, the
   // bytes of the volume it holds on the GPU, and the time from dispatch to read-back.
   void recordRender(long long bricks, long long activeBricks, std::size_t volumeBytes, double ms);
   // Whole frames a rank rendered by itself (voxflow-mpi --parallel frames).
   void recordFrames(int frames) { stats_.frames += frames; }
+  // The voxel bytes this rank read from its volume's file on demand (the most of its renders).
+  void recordFileBytes(long long bytes) { stats_.fileBytes = std::max(stats_.fileBytes, bytes); }
   const RankStatistics& statistics() const { return stats_; }
 
  protected:

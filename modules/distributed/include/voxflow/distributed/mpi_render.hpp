@@ -27,6 +27,9 @@ class MpiRender final : public DistributedRender {
   int rank() const override { return rank_; }
   int ranks() const override { return ranks_; }
   std::shared_ptr<Image> composite(const PartialImage& partial) override;
+  bool combinesRanges() const override { return true; }
+  void combineRanges(std::vector<float>& blockMin, std::vector<float>& blockMax, double& min,
+                     double& max, std::uint64_t& nonFinite) override;
 
   struct Failure {
     int rank = 0;
@@ -52,6 +55,8 @@ class MpiRender final : public DistributedRender {
   std::vector<float> directSend(const PartialImage& partial, long long& sent);
   std::vector<float> binarySwap(const PartialImage& partial, long long& sent);
   std::optional<Failure> agree(bool ok, int exitCode, const std::string& message);
+  // Every collective step's start: throws the lowest failed rank's failure, if any.
+  void agreeToGoOn();
   struct Comm;
   std::unique_ptr<Comm> comm_;
   int rank_ = 0, ranks_ = 1;

@@ -48,8 +48,10 @@ bool filtersExactly(const Context& ctx);
 // invocation, not per entry into the loop), which cuts rays of more samples short silently.
 // Probed once per context.
 int loopIterationLimit(const Context& ctx);
-// Writes voxel `index` of `volume` as one texel of `layout` to `dst`.
-void writeTexel(const Volume& volume, const TexelLayout& layout, std::size_t index, std::byte* dst);
+// Writes voxel `index` of `volume`, whose voxel array is `voxels` (its data(), or its
+// residentData() where that voxel is resident), as one texel of `layout` to `dst`.
+void writeTexel(const Volume& volume, const std::byte* voxels, const TexelLayout& layout,
+                std::size_t index, std::byte* dst);
 
 // Throws a Backend-kind voxflow::Error when the volume exceeds the 3D texture limit.
 // `widenU8` as for texelLayout; a cached texture of the other layout is replaced.

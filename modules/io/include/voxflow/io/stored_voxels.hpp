@@ -42,6 +42,10 @@ inline double luminance(double r, double g, double b) {
   return 0.2126 * r + 0.7152 * g + 0.0722 * b;
 }
 
+// The format convertVoxels gives `type` scaled by `scaling`: u8, u16, i16 and f32 kept when
+// unscaled, f32 otherwise.
+VoxelFormat convertedFormat(StoredType type, const Scaling& scaling);
+
 // The volume of `dims` holding `voxels` (and their colour, if any).
 std::shared_ptr<Volume> makeVolume(glm::ivec3 dims, ConvertedVoxels&& voxels);
 

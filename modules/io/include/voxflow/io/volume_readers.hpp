@@ -40,6 +40,11 @@ struct ReadOptions {
   // SeriesDescription of the one to read; empty: the folder must hold one. Set for a file of
   // another format, it is an error.
   std::string series;
+  // Where the file stores plain voxels of one component (Inviwo .dat + raw, NRRD raw,
+  // uncompressed NIfTI), leave them there: the volume is read on demand, box by box
+  // (Volume::readOnDemand, voxflow/io/region_reading.hpp), and its ranges are the caller's to
+  // set. Other files are read whole, as without it.
+  bool onDemand = false;
 };
 
 // Chooses the reader by the format table (voxflow/io/volume_formats.hpp; a folder: TIFF slices
@@ -62,7 +67,8 @@ void registerVolumeReader(VolumeReader reader);
 // folder holding any.
 bool isDicomFile(const std::filesystem::path& file);
 bool isDicomSeriesFolder(const std::filesystem::path& path);
-std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file);
+std::shared_ptr<Volume> readDatVolume(const std::filesystem::path& file,
+                                      const ReadOptions& options = {});
 std::shared_ptr<Volume> readNrrdVolume(const std::filesystem::path& file,
                                        const ReadOptions& options = {});
 

@@ -202,6 +202,12 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // Throws where the longest ray would pass the driver's loop limit; true where point samples
   // may go in filtering windows (sets loopBudgetLeft_).
   bool checkLoopLimit(const gl::Context& glctx, const Volume& vol, const ess::BrickInfo* info);
+  // Rendering in pieces: the voxels [lo, hi) that the samples of this rank's piece may read
+  // (the piece's bricks with the apron filtering, gradients and pre-integration reach; empty
+  // for an empty piece), and the dense texture of just those.
+  std::pair<glm::ivec3, glm::ivec3> pieceVoxelBox(const Volume& vol) const;
+  std::shared_ptr<const gl::VolumeTexture> pieceTexture(const gl::Context& glctx, const Volume& vol,
+                                                        bool widenU8);
   void prepareBrickPool(gl::Context& glctx, const Volume& vol,
                         const std::shared_ptr<const ess::BrickInfo>& info);
   // Uploads the LUT (and the prefix integrals when pre-integrated); returns the LUT's entries.
