@@ -141,15 +141,16 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   activeMs_ = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
   if (ctx.log) {
     char buf[200];
-    std::snprintf(buf, sizeof buf,
-                  "ESS: %zu bricks of %d^3, %zu active (%.1f%%), %zu changed; %s %.1f ms, TF test "
-                  "%.2f ms",
-                  stats_->brickCount(), stats_->brickSize, info->activeCount,
-                  100.0 * static_cast<double>(info->activeCount) /
-                      static_cast<double>(std::max<std::size_t>(stats_->brickCount(), 1)),
-                  changedBricks_,
-                  fromBlockRanges_ ? "ranges from the file's sparse topology" : "voxel pass",
-                  voxelPassMs_, activeMs_);
+    std::snprintf(
+        buf, sizeof buf,
+        "ESS: %zu bricks of %d^3, %zu active (%.1f%%), %zu changed; %s %.1f ms, TF test "
+        "%.2f ms",
+        stats_->brickCount(), stats_->brickSize, info->activeCount,
+        100.0 * static_cast<double>(info->activeCount) /
+            static_cast<double>(std::max<std::size_t>(stats_->brickCount(), 1)),
+        changedBricks_,
+        fromBlockRanges_ ? "block ranges (sparse topology, or merged over ranks)" : "voxel pass",
+        voxelPassMs_, activeMs_);
     ctx.log(buf);
   }
   startLookahead(vol, mask, *info);

@@ -29,7 +29,8 @@ class ESSInfoGenerator : public Processor {
 
   // How often the voxels were read (a transfer-function change must not read them).
   int voxelPasses() const { return voxelPasses_; }
-  // Whether the last statistics came from the file's sparse topology (BlockRanges), not voxels.
+  // Whether the last statistics came from the volume's BlockRanges (a sparse file's topology,
+  // or the ranges the ranks of a distributed run merged), not from its voxels.
   bool statisticsFromFileTopology() const { return fromBlockRanges_; }
   double lastVoxelPassMs() const { return voxelPassMs_; }
   double lastActiveFlagsMs() const { return activeMs_; }

@@ -51,6 +51,49 @@ pool=(--set raycaster.volumeSampling=pool --set raycaster.poolBrickSize=8)
   { cat "$out/pool_3.compare" >&2; fail "the pool on 3 ranks differs"; }
 echo "mpi_run: strands_octree through the pool on 3 ranks: $(grep max_abs "$out/pool_3.compare")"
 
+# Each rank reads only what its piece needs from a raw NRRD (the shipped torus, decompressed):
+# its share of the block layers for the ranges, then its piece's voxels with their apron; its
+# GPU holds only those (dense) or the bricks near its piece (pool). The same picture; on 4 ranks
+# each rank reads less than the whole file and its GPU holds less than one rank's.
+raw_file="$(cd "$out" && pwd)/torus_raw.nrrd"
+python3 - "$raw_file" <<'EOF'
+import gzip, sys
+data = open("data/torus.nrrd", "rb").read()
+end = data.index(b"\n\n") + 2
+header = data[:end].replace(b"encoding: gzip", b"encoding: raw")
+open(sys.argv[1], "wb").write(header + gzip.decompress(data[end:]))
+EOF
+raw=(--set "source.file=\"$raw_file\"")
+whole_mib=$(python3 -c "print(64 * 64 * 40 / 2**20)")  # the torus's u8 voxels
+"$voxflow" run workspaces/nrrd.vfw -q -o "$out/raw_single.png" "${small[@]}" "${raw[@]}"
+for case in dense_1 dense_2 dense_4 pool_3; do
+  n=${case#*_}
+  extra=()
+  [[ $case == pool_* ]] && extra=(--set raycaster.volumeSampling=pool --set raycaster.poolBrickSize=8)
+  "$mpirun" -n "$n" "$voxflow_mpi" run workspaces/nrrd.vfw -o "$out/raw_$case.png" "${small[@]}" \
+    "${raw[@]}" "${extra[@]}" > "$out/raw_$case.log" 2>&1 ||
+    { cat "$out/raw_$case.log" >&2; fail "reading in parts, $case"; }
+  "$voxflow" compare "$out/raw_single.png" "$out/raw_$case.png" --threshold 1.5/255 \
+    > "$out/raw_$case.compare" || { cat "$out/raw_$case.compare" >&2; fail "reading in parts, $case differs"; }
+  # The rank rows: rank, bricks, active, read MiB, volume MiB, ...
+  awk '/^ *[0-9]+ +[0-9]+ +[0-9]+ +/ {print $4, $5}' "$out/raw_$case.log" > "$out/raw_$case.read"
+  [[ $(wc -l < "$out/raw_$case.read") -eq $n ]] || { cat "$out/raw_$case.log" >&2; fail "$case: no row per rank"; }
+  while read -r read_mib volume_mib; do
+    [[ $read_mib != whole ]] || fail "$case: a rank read the raw NRRD whole"
+    if [[ $n -eq 4 ]]; then
+      python3 -c "import sys; sys.exit(not ($read_mib < 0.9 * $whole_mib))" ||
+        fail "$case: a rank read $read_mib MiB of a $whole_mib MiB volume"
+    fi
+  done < "$out/raw_$case.read"
+  echo "mpi_run: reading in parts, $case: $(grep max_abs "$out/raw_$case.compare"); read and GPU MiB per rank: $(tr '\n' ' ' < "$out/raw_$case.read")"
+done
+one_rank_gpu=$(awk '{print $2}' "$out/raw_dense_1.read")
+while read -r read_mib volume_mib; do
+  python3 -c "import sys; sys.exit(not ($volume_mib < 0.75 * $one_rank_gpu))" ||
+    fail "dense on 4 ranks: a rank's GPU holds $volume_mib MiB against $one_rank_gpu on one rank"
+done < "$out/raw_dense_4.read"
+grep -q "cannot be read in parts" "$out/nrrd_2.log" || fail "the gzip NRRD's ranks did not say they read it whole"
+
 # The light-field caster over a Looking Glass quilt, then swizzled: both exports on 3 ranks.
 lg=(--set eep.quiltScale=0.25 --set raycaster.ertThreshold=1)
 mkdir -p "$out/lg_single" "$out/lg_3"

@@ -18,7 +18,9 @@
 #include "raycasting/volume_raycaster.hpp"
 #include "test_util.hpp"
 #include "voxflow/distributed/distributed_render.hpp"
+#include "voxflow/io/region_reading.hpp"
 #include "voxflow/io/volume_generators.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::test {
 namespace {
@@ -85,6 +87,7 @@ struct Outcome {
   int contributingRanks = 0;         // ranks whose partial is not all transparent
   double sampleMismatch = 0.0;       // the largest difference of a ray's sample count
   long long largestVolumeBytes = 0;  // the most GPU volume storage of a rank
+  long long largestFileBytes = 0;    // the most voxel bytes a rank read on demand
 };
 
 // The light-field caster over a quilt of views (no sample counts: it has none).
@@ -127,16 +130,20 @@ struct LightFieldRig {
   }
 };
 
+// Every rig (the one process's and each rank's) gets its own volume from `volumeFor` where it
+// is given (a volume read on demand, whose reads are each rank's own), else `vol`.
 template <class Rig>
-std::vector<Outcome> renderInPieces(std::shared_ptr<Volume> vol,
-                                    const std::function<void(Rig&)>& setup,
-                                    std::vector<int> rankCounts = {1, 2, 3, 4}) {
+std::vector<Outcome> renderInPieces(
+    std::shared_ptr<Volume> vol, const std::function<void(Rig&)>& setup,
+    std::vector<int> rankCounts = {1, 2, 3, 4},
+    const std::function<std::shared_ptr<Volume>()>& volumeFor = {}) {
+  const auto volumeOfRig = [&] { return volumeFor ? volumeFor() : vol; };
   // One context at a time: the one-process picture first, then the ranks.
   std::vector<float> picture, samples;
   int channel = 0;
   {
     auto single = glEvaluationContext(gl::Backend::Egl);
-    Rig whole(vol, setup);
+    Rig whole(volumeOfRig(), setup);
     Evaluator(whole.net).evaluate(*single);
     picture = whole.image->image->color();
     if (whole.samples) samples = whole.samples->image->color();
@@ -150,13 +157,15 @@ std::vector<Outcome> renderInPieces(std::shared_ptr<Volume> vol,
     ranks->kept.clear();
     ranks->ranks_ = n;
     std::vector<float> sampleSum(samples.size(), 0.0f);
-    long long largest = 0;
+    long long largest = 0, largestRead = 0;
     for (int r = 0; r < n; ++r) {
       ranks->rank_ = r;
       ranks->resetStatistics();
-      Rig rig(vol, setup);
+      const auto rankVolume = volumeOfRig();
+      Rig rig(rankVolume, setup);
       Evaluator(rig.net).evaluate(*pieces);
       largest = std::max(largest, ranks->statistics().volumeBytes);
+      largestRead = std::max(largestRead, static_cast<long long>(rankVolume->bytesReadOnDemand()));
       if (!rig.samples) continue;
       const auto& s = rig.samples->image->color();
       for (std::size_t i = 0; i < s.size(); i += 4) {
@@ -165,6 +174,7 @@ std::vector<Outcome> renderInPieces(std::shared_ptr<Volume> vol,
     }
     Outcome o;
     o.largestVolumeBytes = largest;
+    o.largestFileBytes = largestRead;
     EXPECT_EQ(static_cast<int>(ranks->kept.size()), n);
     std::vector<std::vector<float>> partials;
     for (const auto& k : ranks->kept) {
@@ -343,6 +353,64 @@ TEST(SortLast, ThroughTheBrickPoolEachRankHoldsOnlyTheBricksNearItsPiece) {
       });
   expectExact(brute, "brute force, pool, camera inside", kAtlasRounding);
   EXPECT_LT(brute[3].largestVolumeBytes, brute[0].largestVolumeBytes * 3 / 4);
+}
+
+TEST(SortLast, DenseTexturesHoldOnlyThePiecesVoxels) {
+  // The dense texture of a rank holds its piece's voxels and their apron, in the whole volume's
+  // texel layout: the picture stays, the storage shrinks with the ranks.
+  const auto outcomes = renderInPieces<PieceRig<VolumeRaycaster>>(
+      strands(), [](PieceRig<VolumeRaycaster>& r) { r.caster->shading.set(true); });
+  expectExact(outcomes, "dense, shaded");
+  EXPECT_LT(outcomes[3].largestVolumeBytes, outcomes[0].largestVolumeBytes * 3 / 4);
+}
+
+TEST(SortLast, RanksReadOnlyTheirPiecesOfAFileReadOnDemand) {
+  // A raw NRRD read on demand, with the block ranges every rank would hold after merging: the
+  // ESS casters, dense and through the pool, render the one-process picture, and each rank
+  // reads from the file only the voxels its piece needs.
+  const auto dir = std::filesystem::temp_directory_path() / "voxflow_sort_last";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "strands_raw.nrrd";
+  // Larger than strands(): a piece's apron and the pool's whole bricks stay small beside it.
+  const auto volume =
+      io::generateVolume(io::VolumeGenerator::Strands, {96, 80, 64}, VoxelFormat::U8, 7);
+  io::writeNrrdVolume(*volume, file, false);
+  const auto onDemand = [&] {
+    io::ReadOptions options;
+    options.onDemand = true;
+    auto v = io::readVolume(file, options);
+    EXPECT_TRUE(v->readsOnDemand());
+    io::applySummary(*v, io::summariseBlockLayers(*v, 8, 0, 1 << 20));
+    return v;
+  };
+  const long long wholeBytes = static_cast<long long>(volume->byteSize());
+  const auto summaryBytes = static_cast<long long>(onDemand()->bytesReadOnDemand());
+  for (const char* sampling : {"dense", "pool"}) {
+    const auto octree = renderInPieces<PieceRig<OctreeRaycaster>>(
+        nullptr,
+        [&](PieceRig<OctreeRaycaster>& r) {
+          r.caster->volumeSampling.set(sampling);
+          r.caster->poolBrickSize.set(8);
+          r.caster->shading.set(true);
+          r.caster->transferFunction.set(sparseTf());
+        },
+        {1, 2, 4}, onDemand);
+    // The pool's atlas moves texture filtering's 8-bit weights (as above; shaded, its larger
+    // atlas here moves them up to 4e-4, a tenth of an 8-bit level). A voxel not read would
+    // cost a whole sample's colour.
+    const double tolerance = std::string(sampling) == "pool" ? 1.0e-3 : 2.0e-5;
+    expectExact({octree[0], octree[1]}, std::string("octree on demand, ") + sampling, tolerance);
+    EXPECT_LE(octree[2].maxAbs, tolerance) << sampling;
+    EXPECT_EQ(octree[2].sampleMismatch, 0.0) << sampling;
+    EXPECT_LT(octree[2].largestFileBytes - summaryBytes, wholeBytes / 2)
+        << sampling << ": a rank of 4 read its piece and more ("
+        << octree[1].largestFileBytes - summaryBytes << " on 2 ranks)";
+  }
+  const auto bvh = renderInPieces<PieceRig<BvhRaycaster>>(
+      nullptr, [](PieceRig<BvhRaycaster>& r) { r.caster->classification.set("preintegrated"); },
+      {1, 3}, onDemand);
+  EXPECT_LE(bvh[1].maxAbs, 2.0e-5);
+  EXPECT_EQ(bvh[1].sampleMismatch, 0.0);
 }
 
 TEST(SortLast, EarlyTerminationCostsAtMostTheLightLeftBehind) {
