@@ -16,6 +16,7 @@
 #include "raycasting/entry_exit_points.hpp"
 #include "raycasting/multi_view_entry_exit_points.hpp"
 #include "raycasting/volume_raycaster.hpp"
+#include "reader_test_util.hpp"
 #include "test_util.hpp"
 #include "voxflow/distributed/distributed_render.hpp"
 #include "voxflow/io/region_reading.hpp"
@@ -411,6 +412,45 @@ TEST(SortLast, RanksReadOnlyTheirPiecesOfAFileReadOnDemand) {
       {1, 3}, onDemand);
   EXPECT_LE(bvh[1].maxAbs, 2.0e-5);
   EXPECT_EQ(bvh[1].sampleMismatch, 0.0);
+}
+
+TEST(SortLast, APieceBeyondTheMemoryBudgetIsAnErrorNamingTheRank) {
+  // A budget between a quarter's piece and the whole volume: one rank's piece (the whole) is
+  // refused with a message naming the rank and the remedy, four ranks' pieces fit.
+  const auto dir = std::filesystem::temp_directory_path() / "voxflow_sort_last";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "strands_budget.nrrd";
+  io::writeNrrdVolume(
+      *io::generateVolume(io::VolumeGenerator::Strands, {96, 80, 64}, VoxelFormat::U8, 7), file,
+      false);
+  const auto onDemand = [&] {
+    io::ReadOptions options;
+    options.onDemand = true;
+    auto v = io::readVolume(file, options);
+    io::applySummary(*v, io::summariseBlockLayers(*v, 8, 0, 1 << 20));
+    return v;
+  };
+  // The volume holds 480 KiB, and as 16-bit texels 960 KiB more; a quarter with its apron
+  // about a third of that.
+  BudgetScope budget(700 * 1024);
+  auto ctx = glEvaluationContext(gl::Backend::Egl);
+  auto ranks = std::make_shared<CollectingRender>();
+  ctx->provideInstance<distributed::DistributedRender>(ranks);
+  const auto setup = [](PieceRig<OctreeRaycaster>&) {};
+  {
+    PieceRig<OctreeRaycaster> rig(onDemand(), setup);
+    const std::string message = errorMessage([&] { Evaluator(rig.net).evaluate(*ctx); });
+    EXPECT_NE(message.find("rank 0 of 1: its piece's 96 x 80 x 64 voxels"), std::string::npos)
+        << message;
+    EXPECT_NE(message.find("more ranks make smaller pieces"), std::string::npos) << message;
+    EXPECT_NE(message.find("memory budget"), std::string::npos) << message;
+  }
+  ranks->ranks_ = 4;
+  for (int r = 0; r < 4; ++r) {
+    ranks->rank_ = r;
+    PieceRig<OctreeRaycaster> rig(onDemand(), setup);
+    EXPECT_NO_THROW(Evaluator(rig.net).evaluate(*ctx)) << "rank " << r << " of 4";
+  }
 }
 
 TEST(SortLast, EarlyTerminationCostsAtMostTheLightLeftBehind) {

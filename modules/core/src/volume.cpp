@@ -16,6 +16,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "voxflow/core/error.hpp"
+#include "voxflow/core/sizes.hpp"
 
 namespace voxflow {
 
@@ -130,7 +131,11 @@ struct Volume::OnDemand {
   std::vector<std::pair<glm::ivec3, glm::ivec3>> resident;
   std::atomic<bool> complete{false};
   std::atomic<std::uint64_t> bytesRead{0};
+  std::uint64_t heldBytes = 0;
 
+  static std::string boxText(glm::ivec3 v) {
+    return std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.z);
+  }
   ~OnDemand() {
     if (memory) munmap(memory, bytes);
   }
@@ -145,6 +150,15 @@ struct Volume::OnDemand {
     if (glm::any(glm::lessThanEqual(hi, lo)) || complete.load(std::memory_order_acquire)) return;
     std::lock_guard lock(mutex);
     if (holds(lo, hi)) return;
+    // What this process holds: every box read so far and this one (overlaps counted twice, so
+    // never less than the truth).
+    const glm::u64vec3 n(hi - lo);
+    const std::uint64_t boxBytes = n.x * n.y * n.z * voxelBytes;
+    requireMemory(heldBytes + boxBytes, lo == glm::ivec3(0) && hi == dims
+                                            ? "the voxels of " + reader->describe()
+                                            : "the voxels of " + reader->describe() +
+                                                  " read so far and [" + boxText(lo) + ", " +
+                                                  boxText(hi) + ")");
     const std::size_t row = static_cast<std::size_t>(dims.x);
     const std::size_t slice = row * static_cast<std::size_t>(dims.y);
     reader->read(lo, hi,
@@ -152,8 +166,8 @@ struct Volume::OnDemand {
                            static_cast<std::size_t>(lo.y) * row + static_cast<std::size_t>(lo.x)) *
                               voxelBytes,
                  row, slice);
-    const glm::u64vec3 n(hi - lo);
-    bytesRead += n.x * n.y * n.z * voxelBytes;
+    bytesRead += boxBytes;
+    heldBytes += boxBytes;
     resident.emplace_back(lo, hi);
     if (lo == glm::ivec3(0) && hi == dims) complete.store(true, std::memory_order_release);
   }

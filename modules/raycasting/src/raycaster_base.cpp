@@ -10,6 +10,7 @@
 
 #include "sampling_loop_cpu.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/core/sizes.hpp"
 #include "voxflow/distributed/distributed_render.hpp"
 #include "voxflow/distributed/partition.hpp"
 #include "voxflow/gl/brick_pool.hpp"
@@ -505,7 +506,24 @@ void RaycasterBase::keepPieceBricks(const Volume& vol, const ess::BrickStatistic
     readLo = glm::min(readLo, first - 1);
     readHi = glm::max(readHi, last + 2);
   }
-  vol.makeResident(readLo, readHi);
+  if (glm::all(glm::lessThan(readLo, readHi))) {
+    requirePieceMemory(vol, readLo, readHi, bytesPerVoxel(vol.format()));
+    vol.makeResident(readLo, readHi);
+  }
+}
+
+void RaycasterBase::requirePieceMemory(const Volume& vol, glm::ivec3 lo, glm::ivec3 hi,
+                                       std::size_t bytesPerPieceVoxel) const {
+  const GpuState& g = *gpu_;
+  const glm::u64vec3 n(glm::max(hi - lo, glm::ivec3(0)));
+  const auto text = [](glm::ivec3 v) {
+    return std::to_string(v.x) + " x " + std::to_string(v.y) + " x " + std::to_string(v.z);
+  };
+  requireMemory(n.x * n.y * n.z * bytesPerPieceVoxel,
+                "rank " + std::to_string(g.ranks->rank()) + " of " +
+                    std::to_string(g.ranks->ranks()) + ": its piece's " + text(hi - lo) +
+                    " voxels (of the volume's " + text(vol.dimensions()) +
+                    "; more ranks make smaller pieces)");
 }
 
 std::pair<glm::ivec3, glm::ivec3> RaycasterBase::pieceVoxelBox(const Volume& vol) const {
@@ -531,6 +549,11 @@ std::shared_ptr<const gl::VolumeTexture> RaycasterBase::pieceTexture(const gl::C
   if (glm::any(glm::lessThanEqual(hi, lo))) hi = lo + 1;  // nothing to sample: one voxel
   if (!g.pieceVolume || g.pieceVolumeOf != vol.identity() || g.pieceBoxLo != lo ||
       g.pieceBoxHi != hi) {
+    // Its voxels on the host and, as texels, on the GPU.
+    requirePieceMemory(
+        vol, lo, hi,
+        bytesPerVoxel(vol.format()) +
+            gl::texelLayout(vol, widenU8 && vol.format() == VoxelFormat::U8).texelBytes);
     auto piece = std::make_shared<Volume>(hi - lo, vol.format(), vol.voxelsOf(lo, hi));
     // The whole volume's ranges: the same texel layout and value map as one process's.
     piece->setRanges(vol.dataRange(), vol.nonFiniteCount());

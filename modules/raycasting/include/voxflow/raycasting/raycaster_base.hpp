@@ -208,6 +208,11 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   std::pair<glm::ivec3, glm::ivec3> pieceVoxelBox(const Volume& vol) const;
   std::shared_ptr<const gl::VolumeTexture> pieceTexture(const gl::Context& glctx, const Volume& vol,
                                                         bool widenU8);
+  // Throws ErrorKind::Resource, naming the rank and the piece, when the voxels [lo, hi), at
+  // `bytesPerPieceVoxel` each (host voxels, and texels where they go to a texture), exceed the
+  // memory budget.
+  void requirePieceMemory(const Volume& vol, glm::ivec3 lo, glm::ivec3 hi,
+                          std::size_t bytesPerPieceVoxel) const;
   void prepareBrickPool(gl::Context& glctx, const Volume& vol,
                         const std::shared_ptr<const ess::BrickInfo>& info);
   // Uploads the LUT (and the prefix integrals when pre-integrated); returns the LUT's entries.
