@@ -130,6 +130,8 @@ void VolumeSource::summariseOverRanks(Volume& v, distributed::DistributedRender&
   // merge them, so every rank holds the whole volume's ranges and block ranges (from which ESS
   // and the partition follow alike on every rank) without holding its voxels.
   constexpr int kBlock = 8;
+  // Alone, a rank's piece is the whole volume: read it once, and find the ranges in memory.
+  if (ranks.ranks() == 1) v.makeResident(glm::ivec3(0), v.dimensions());
   const int layers = (v.dimensions().z + kBlock - 1) / kBlock;
   const auto share = [&](int r) {
     return static_cast<int>(static_cast<long long>(layers) * r / ranks.ranks());
