@@ -27,6 +27,13 @@ uniform ivec2 tiles;
 uniform ivec2 tileSize;
 #endif
 
+#ifdef VIEW_SUBSET
+// A view-parallel run (docs/distributed.md): this rank's rays are those of views v with
+// v % viewRanks == viewRank; the others miss, so no ray caster samples them here.
+uniform int viewRank;
+uniform int viewRanks;
+#endif
+
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   ivec2 size = imageSize(entryImage);
@@ -34,6 +41,17 @@ void main() {
 #ifdef MULTI_VIEW
   ivec2 tile = px / tileSize;
   int v = tile.y * tiles.x + tile.x;
+#else
+  int v = 0;
+#endif
+#ifdef VIEW_SUBSET
+  if (v % viewRanks != viewRank) {
+    imageStore(entryImage, px, vec4(0.0, 0.0, 0.0, -1.0));
+    imageStore(exitImage, px, vec4(0.0, 0.0, 0.0, -1.0));
+    return;
+  }
+#endif
+#ifdef MULTI_VIEW
   dvec2 ndc = (dvec2(px - tile * tileSize) + 0.5) / dvec2(tileSize) * 2.0 - 1.0;
   dvec4 eye = viewCameras[5 * v], fwd = viewCameras[5 * v + 1];
   dvec4 right = viewCameras[5 * v + 2], up = viewCameras[5 * v + 3];

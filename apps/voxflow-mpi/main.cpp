@@ -18,7 +18,7 @@ namespace {
 const char* kHelp =
     "usage: mpirun -n N voxflow-mpi run WORKSPACE [-o OUT] [--set proc.prop=value ...]\n"
     "                                   [--gl auto|egl|osmesa] [-q] [--frames A:B]\n"
-    "                                   [--parallel data|frames]\n"
+    "                                   [--parallel data|views|frames]\n"
     "                                   [--compositing auto|direct|binary-swap]\n"
     "\n"
     "Renders WORKSPACE as `voxflow run` does, spread over the MPI ranks: each ray caster renders\n"
@@ -29,6 +29,9 @@ const char* kHelp =
     "table of the ranks (bricks, active bricks, render and compositing time, bytes sent).\n"
     "\n"
     "  --parallel data    sort-last over pieces of the volume (the default without --frames)\n"
+    "  --parallel views   each rank renders the whole volume for the views v of a multi-view\n"
+    "                     image (a light field, a quilt) with v % N == its rank; rank 0\n"
+    "                     gathers them (a one-view workspace is rank 0's alone)\n"
     "  --parallel frames  with --frames A:B, each rank renders whole frames f with\n"
     "                     f % N == its rank and writes their exports itself (the default\n"
     "                     with --frames)\n"
@@ -91,8 +94,8 @@ int main(int argc, char** argv) {
       err << "voxflow: error: voxflow-mpi runs 'run' only, got '" << args[0]
           << "' (see 'voxflow-mpi --help')\n";
       rc = voxflow::cli::kUsageError;
-    } else if (parallel != "data" && parallel != "frames") {
-      err << "voxflow: error: --parallel must be data or frames, got '" << parallel << "'\n";
+    } else if (parallel != "data" && parallel != "views" && parallel != "frames") {
+      err << "voxflow: error: --parallel must be data, views or frames, got '" << parallel << "'\n";
       rc = voxflow::cli::kUsageError;
     } else if (parallel == "frames" && !frames) {
       err << "voxflow: error: --parallel frames needs --frames A:B\n";
@@ -111,7 +114,8 @@ int main(int argc, char** argv) {
       ranks->setCompositing(compositing == "direct"        ? Compositing::DirectSend
                             : compositing == "binary-swap" ? Compositing::BinarySwap
                                                            : Compositing::Auto);
-      if (parallel == "data") {
+      ranks->setSplitsViews(parallel == "views");
+      if (parallel == "data" || parallel == "views") {
         voxflow::cli::setContextHook([ranks](voxflow::EvaluationContext& ctx) {
           ctx.provideInstance<voxflow::distributed::DistributedRender>(ranks);
         });
@@ -141,8 +145,8 @@ int main(int argc, char** argv) {
         std::cout << "ranks: " << ranks->ranks() << " (parallel: " << parallel;
         if (parallel == "data") std::cout << ", " << ranks->compositingName();
         std::cout << ")\n";
-        if (parallel == "data") {
-          std::cout << voxflow::distributed::formatStatistics(stats);
+        if (parallel == "data" || parallel == "views") {
+          std::cout << voxflow::distributed::formatStatistics(stats, parallel == "views");
         } else {
           std::cout << "rank  frames\n";
           for (const auto& st : stats) std::printf("%4d  %6d\n", st.rank, st.frames);

@@ -2,6 +2,7 @@
 
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
 #include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/camera_uniforms.hpp"
 #include "voxflow/gl/context.hpp"
@@ -83,9 +84,13 @@ void EntryExitPoints::process(EvaluationContext& ctx) {
     depthTexture_->upload(GL_RED, GL_FLOAT, depth->depth().data());
     depthTexture_->bind(gl::binding::TEX_GEOMETRY_DEPTH);
   }
+  // A view-parallel run: the one view is rank 0's (docs/distributed.md).
+  const auto share = distributed::viewShareOf(ctx);
+  if (share.ranks > 1) defines["VIEW_SUBSET"] = "1";
   auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", defines);
   gl::setCameraUniforms(*program, view, aspect);
-  auto images = gl::dispatchEntryExitPoints(*program, *vol, size, layout);
+  auto images =
+      gl::dispatchEntryExitPoints(*program, *vol, size, layout, {share.rank, share.ranks});
   if (depth) {
     glBindTextureUnit(0, 0);
   } else {

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
 #include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/entry_exit.hpp"
 #include "voxflow/gl/objects.hpp"
@@ -127,13 +128,17 @@ void MultiViewEntryExitPoints::process(EvaluationContext& ctx) {
     exit.setData(same->exit);
     return;
   }
-  auto program =
-      ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", {{"MULTI_VIEW", "1"}});
+  // A view-parallel run: only this rank's views (docs/distributed.md).
+  const auto share = distributed::viewShareOf(ctx);
+  gl::ShaderDefines defines{{"MULTI_VIEW", "1"}};
+  if (share.ranks > 1) defines["VIEW_SUBSET"] = "1";
+  auto program = ctx.get<gl::ShaderCache>().compute("entry_exit_points.comp", defines);
   gl::Buffer cameras(params.size() * sizeof(double), params.data());
   cameras.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_VIEW_CAMERAS);
   program->set("tiles", layout->tiles);
   program->set("tileSize", tile);
-  auto images = gl::dispatchEntryExitPoints(*program, *vol, size, layout);
+  auto images =
+      gl::dispatchEntryExitPoints(*program, *vol, size, layout, {share.rank, share.ranks});
   cache_.store(*vol, *layout, glctx, images);
   entry.setData(images.entry);
   exit.setData(images.exit);

@@ -171,7 +171,8 @@ void VolumeSource::process(EvaluationContext& ctx) {
       auto* ranks = ctx.has<distributed::DistributedRender>()
                         ? &ctx.get<distributed::DistributedRender>()
                         : nullptr;
-      options.onDemand = ranks && ranks->combinesRanges();
+      // (A view-parallel run renders the whole volume on every rank.)
+      options.onDemand = ranks && ranks->combinesRanges() && !ranks->splitsViews();
       v = io::readVolume(file.path(), options);
       if (v->readsOnDemand()) {
         summariseOverRanks(*v, *ranks);

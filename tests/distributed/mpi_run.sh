@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # voxflow-mpi on 1 to 4 ranks against voxflow on one process (docs/distributed.md): the brute
 # force, octree and BVH workspaces (shaded and not, perspective), the light-field caster's
-# Looking Glass quilt and panel, a frame-parallel sequence, early termination off, each
+# Looking Glass quilt and panel (also view-parallel), a raw NRRD read in parts, a frame-parallel
+# sequence, early termination off, each
 # picture within 1/255 of the one-process picture; then a rank that cannot read its volume must
 # end every rank with one message naming it, a non-zero exit and no output. "Within 1/255" is
 # checked as under 1.5/255: regrouped float sums may round a channel to the next 8-bit level.
@@ -105,6 +106,28 @@ for f in "$out"/lg_single/*.png; do
     { cat "$out/lg_3.compare" >&2; fail "$(basename "$f") on 3 ranks differs"; }
   echo "mpi_run: $(basename "$f") on 3 ranks: $(grep max_abs "$out/lg_3.compare")"
 done
+
+# View parallel: 3 ranks share the Looking Glass quilt's views (the whole volume each), rank 0
+# gathers them and swizzles the panel: both exports equal to one process's, 0/255 (each view is
+# one process's render). A one-view workspace is rank 0's alone: the same picture.
+mkdir -p "$out/lg_views_3"
+"$mpirun" -n 3 "$voxflow_mpi" run workspaces/lookingglass_portrait.vfw -o "$out/lg_views_3" \
+  --parallel views "${lg[@]}" > "$out/lg_views_3.log" 2>&1 ||
+  { cat "$out/lg_views_3.log" >&2; fail "views on 3 ranks"; }
+grep -q "^ranks: 3 (parallel: views)$" "$out/lg_views_3.log" || fail "views on 3 ranks: no table"
+views=$(awk '/^ *[0-9]+ +[0-9]+ +[0-9]+ +[0-9.]+ +[0-9.]+ +[0-9.]+$/ {s += $2} END {print s}' "$out/lg_views_3.log")
+[[ $views -eq 48 ]] || { cat "$out/lg_views_3.log" >&2; fail "views on 3 ranks rendered $views views, not the quilt's 48"; }
+for f in "$out"/lg_single/*.png; do
+  [[ $f == *.diff.png ]] && continue  # compare's difference images from above
+  "$voxflow" compare "$f" "$out/lg_views_3/$(basename "$f")" --threshold 0 > "$out/lg_views_3.compare" ||
+    { cat "$out/lg_views_3.compare" >&2; fail "$(basename "$f"), views on 3 ranks, differs"; }
+done
+"$mpirun" -n 2 "$voxflow_mpi" run workspaces/default.vfw -o "$out/views_default_2.png" \
+  --parallel views "${small[@]}" > "$out/views_default_2.log" 2>&1 ||
+  { cat "$out/views_default_2.log" >&2; fail "one view, views on 2 ranks"; }
+"$voxflow" compare "$out/default_single.png" "$out/views_default_2.png" --threshold 0 > /dev/null ||
+  fail "one view, views on 2 ranks, differs"
+echo "mpi_run: views over 3 ranks (the quilt, the panel) and one view over 2: equal to one process"
 
 # Frame parallel: 3 ranks share frames 0 to 4 of a sequence, each writing its own.
 seq=(--frames 0:4 --set 'eep.imageSize=[96,96]')

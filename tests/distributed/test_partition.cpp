@@ -5,6 +5,7 @@
 #include <random>
 
 #include "voxflow/distributed/compositing.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
 #include "voxflow/distributed/partition.hpp"
 
 namespace voxflow::distributed {
@@ -174,4 +175,44 @@ TEST(Compositing, NonEmptyRectAndStrips) {
 }
 
 }  // namespace
+}  // namespace voxflow::distributed
+
+namespace voxflow::distributed {
+
+TEST(ViewParallel, EachViewsPixelsBelongToExactlyOneRank) {
+  // A quilt of 8 x 6 tiles and a single view, over 1 to 7 ranks: every pixel is sent by one
+  // rank, each rank's views differ by at most one from another's, and one view is rank 0's.
+  ViewLayout quilt;
+  quilt.tiles = {8, 6};
+  quilt.tileSize = {5, 3};
+  ViewLayout single;
+  single.tileSize = {9, 4};
+  for (const ViewLayout* layout : {&quilt, &single}) {
+    for (int n = 1; n <= 7; ++n) {
+      const glm::ivec2 size = layout->imageSize();
+      std::vector<int> owners(static_cast<std::size_t>(size.x) * size.y, 0);
+      std::size_t most = 0, fewest = SIZE_MAX;
+      for (int r = 0; r < n; ++r) {
+        const auto rects = distributed::ownedViewRects(*layout, r, n);
+        most = std::max(most, rects.size());
+        fewest = std::min(fewest, rects.size());
+        for (const auto& rect : rects) {
+          for (int y = rect.y0; y < rect.y1; ++y) {
+            for (int x = rect.x0; x < rect.x1; ++x) {
+              ++owners[static_cast<std::size_t>(y) * size.x + x];
+            }
+          }
+        }
+      }
+      EXPECT_TRUE(std::all_of(owners.begin(), owners.end(), [](int o) { return o == 1; }))
+          << n << " ranks";
+      if (layout == &quilt) {
+        EXPECT_LE(most - fewest, 1u) << n << " ranks";
+      }
+    }
+    EXPECT_EQ(distributed::ownedViewRects(single, 0, 3).size(), 1u);
+    EXPECT_TRUE(distributed::ownedViewRects(single, 1, 3).empty());
+  }
+}
+
 }  // namespace voxflow::distributed

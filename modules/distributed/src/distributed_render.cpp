@@ -18,6 +18,38 @@ void DistributedRender::recordRender(long long bricks, long long activeBricks,
   ++stats_.renders;
 }
 
+void DistributedRender::recordViews(int views, double ms) {
+  stats_.rank = rank();
+  stats_.views += views;
+  stats_.renderMs += ms;
+  ++stats_.renders;
+}
+
+std::shared_ptr<Image> DistributedRender::gatherViews(const Image& rendered) {
+  if (ranks() > 1) {
+    throw Error("this run has no transport to gather the ranks' views", {}, ErrorKind::Backend);
+  }
+  auto copy = std::make_shared<Image>(rendered);
+  return copy;
+}
+
+ViewShareOfRank viewShareOf(EvaluationContext& ctx) {
+  if (!ctx.has<DistributedRender>()) return {};
+  const auto& ranks = ctx.get<DistributedRender>();
+  if (!ranks.splitsViews()) return {};
+  return {ranks.rank(), ranks.ranks()};
+}
+
+std::vector<PixelRect> ownedViewRects(const ViewLayout& layout, int rank, int ranks) {
+  std::vector<PixelRect> out;
+  for (int v = 0; v < layout.viewCount(); ++v) {
+    if (v % ranks != rank) continue;
+    const glm::ivec2 o = layout.tileOrigin(v);
+    out.push_back({o.x, o.y, o.x + layout.tileSize.x, o.y + layout.tileSize.y});
+  }
+  return out;
+}
+
 void DistributedRender::combineRanges(std::vector<float>&, std::vector<float>&, double&, double&,
                                       std::uint64_t&) {
   if (ranks() > 1) {
@@ -40,7 +72,18 @@ std::shared_ptr<Image> compositeAll(const std::vector<std::vector<float>>& parti
   return img;
 }
 
-std::string formatStatistics(const std::vector<RankStatistics>& ranks) {
+std::string formatStatistics(const std::vector<RankStatistics>& ranks, bool views) {
+  if (views) {
+    std::string out = "rank  views  renders  render ms  gather ms  sent MiB\n";
+    char line[160];
+    for (const RankStatistics& s : ranks) {
+      std::snprintf(line, sizeof line, "%4d  %5d  %7d  %9.1f  %9.1f  %8.2f\n", s.rank, s.views,
+                    s.renders, s.renderMs, s.compositeMs,
+                    static_cast<double>(s.bytesSent) / (1024.0 * 1024.0));
+      out += line;
+    }
+    return out;
+  }
   std::string out =
       "rank  bricks  active  read MiB  volume MiB  renders  render ms  composite ms  sent MiB\n";
   char line[200], read[32];

@@ -256,6 +256,64 @@ void MpiRender::combineRanges(std::vector<float>& blockMin, std::vector<float>& 
   nonFinite = count;
 }
 
+std::shared_ptr<Image> MpiRender::gatherViews(const Image& rendered) {
+  agreeToGoOn();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::shared_ptr<Image> picture;
+  try {
+    ViewLayout single;
+    single.tileSize = rendered.size();
+    const ViewLayout& layout = rendered.viewLayout() ? *rendered.viewLayout() : single;
+    const glm::ivec2 size = rendered.size();
+    const std::vector<float>& rgba = rendered.color();
+    // This rank's views, tile by tile, row by row.
+    std::vector<float> mine;
+    for (const PixelRect& r : ownedViewRects(layout, rank_, ranks_)) {
+      for (int y = r.y0; y < r.y1; ++y) {
+        const auto row = rgba.begin() + (static_cast<std::ptrdiff_t>(y) * size.x + r.x0) * 4;
+        mine.insert(mine.end(), row, row + static_cast<std::ptrdiff_t>(r.x1 - r.x0) * 4);
+      }
+    }
+    std::vector<int> counts(static_cast<std::size_t>(ranks_)), offsets(counts.size());
+    std::size_t total = 0;
+    for (int s = 0; s < ranks_; ++s) {
+      std::size_t n = 0;
+      for (const PixelRect& r : ownedViewRects(layout, s, ranks_)) n += 4 * r.area();
+      counts[static_cast<std::size_t>(s)] =
+          checkedCount(n * sizeof(float), "a rank's views") / static_cast<int>(sizeof(float));
+      offsets[static_cast<std::size_t>(s)] =
+          checkedCount(total * sizeof(float), "the picture") / static_cast<int>(sizeof(float));
+      total += n;
+    }
+    std::vector<float> all(rank_ == 0 ? total : 0);
+    MPI_Gatherv(mine.data(), static_cast<int>(mine.size()), MPI_FLOAT, all.data(), counts.data(),
+                offsets.data(), MPI_FLOAT, 0, comm_->comm);
+    if (rank_ != 0) stats_.bytesSent += static_cast<long long>(mine.size() * sizeof(float));
+    if (rank_ == 0) {
+      std::vector<float> whole = rgba;
+      for (int s = 0; s < ranks_; ++s) {
+        const float* from = all.data() + offsets[static_cast<std::size_t>(s)];
+        for (const PixelRect& r : ownedViewRects(layout, s, ranks_)) {
+          for (int y = r.y0; y < r.y1; ++y) {
+            const std::size_t n = static_cast<std::size_t>(r.x1 - r.x0) * 4;
+            std::copy(from, from + n,
+                      whole.begin() + (static_cast<std::ptrdiff_t>(y) * size.x + r.x0) * 4);
+            from += n;
+          }
+        }
+      }
+      picture = std::make_shared<Image>(size, rendered.format());
+      picture->setColor(std::move(whole));
+      picture->setViewLayout(rendered.viewLayout());
+    }
+  } catch (const std::exception& e) {
+    abortAll(comm_->comm, rank_, std::string("gathering the views failed: ") + e.what());
+  }
+  stats_.compositeMs +=
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return picture;
+}
+
 std::shared_ptr<Image> MpiRender::composite(const PartialImage& partial) {
   agreeToGoOn();
   const auto t0 = std::chrono::steady_clock::now();

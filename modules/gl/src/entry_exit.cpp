@@ -25,7 +25,12 @@ void EntryExitCache::store(const Volume& volume, const ViewLayout& layout, const
 }
 
 EntryExitImages dispatchEntryExitPoints(const Program& program, const Volume& volume,
-                                        glm::ivec2 size, std::shared_ptr<const ViewLayout> layout) {
+                                        glm::ivec2 size, std::shared_ptr<const ViewLayout> layout,
+                                        ViewShare share) {
+  if (!share.all()) {
+    program.set("viewRank", share.rank);
+    program.set("viewRanks", share.ranks);
+  }
   const glm::dmat4 worldToTexture = glm::inverse(volume.textureToWorld());
   glProgramUniformMatrix4dv(program.id(), program.location("worldToTexture"), 1, GL_FALSE,
                             &worldToTexture[0][0]);

@@ -67,6 +67,7 @@ struct RaycasterBase::GpuState {
   bool poolDilated = false;  // the pool holds the active bricks' neighbours too
   // Rendering in pieces over ranks (docs/distributed.md): from prepareDispatch to publishOutput.
   distributed::DistributedRender* ranks = nullptr;
+  distributed::DistributedRender* viewRanks = nullptr;  // a view-parallel run's service
   std::unique_ptr<distributed::KdPartition> partition;
   long long pieceBricks = 0, pieceActive = 0;
   int pieceBrickSize = 0;
@@ -663,8 +664,14 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   // Over ranks, each renders its piece into a float partial image without background; the
   // picture takes the format asked for when the partials are composited.
   GpuState& gs = *gpu_;
-  gs.ranks = ctx.has<distributed::DistributedRender>() ? &ctx.get<distributed::DistributedRender>()
-                                                       : nullptr;
+  // A view-parallel run renders whole views (the entry points of other ranks' views miss);
+  // only a data-parallel one renders in pieces.
+  auto* service = ctx.has<distributed::DistributedRender>()
+                      ? &ctx.get<distributed::DistributedRender>()
+                      : nullptr;
+  gs.ranks = service && !service->splitsViews() ? service : nullptr;
+  gs.viewRanks = service && service->splitsViews() ? service : nullptr;
+  if (gs.viewRanks) gs.pieceStart = std::chrono::steady_clock::now();
   if (gs.ranks) definePiece(*vol, info.get(), defines);
   const bool rgba8 = !gs.ranks && outputFormat.value() == OutputFormat::RGBA8;
   defines["OUTPUT_FORMAT"] = rgba8 ? "rgba8" : "rgba32f";
@@ -989,7 +996,19 @@ void RaycasterBase::publishOutput(const Dispatch& d) {
   gl::Sampler::unbind(gl::binding::TEX_VOLUME);
   gl::Sampler::unbind(gl::binding::TEX_COLOUR);
   std::shared_ptr<Image> out = gl::imageFromTexture(d.output, d.format);
-  if (GpuState& g = *gpu_; g.ranks) out = compositePieces(std::move(out));
+  if (GpuState& g = *gpu_; g.ranks) {
+    out = compositePieces(std::move(out));
+  } else if (g.viewRanks) {
+    out->setViewLayout(entry.data() ? entry.data()->viewLayout() : nullptr);
+    int views = 0;
+    const int count = out->viewLayout() ? out->viewLayout()->viewCount() : 1;
+    for (int v = 0; v < count; ++v) views += g.viewRanks->ownsView(v) ? 1 : 0;
+    g.viewRanks->recordViews(views, std::chrono::duration<double, std::milli>(
+                                        std::chrono::steady_clock::now() - g.pieceStart)
+                                        .count());
+    // Only the root holds the picture; the others publish their own views (exports are off).
+    if (auto picture = g.viewRanks->gatherViews(*out)) out = std::move(picture);
+  }
   // The rendering holds the views its entry points hold (a quilt stays a quilt downstream).
   if (auto e = entry.data()) out->setViewLayout(e->viewLayout());
   image.setData(std::move(out));

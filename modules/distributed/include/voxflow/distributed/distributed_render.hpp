@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "voxflow/core/evaluator.hpp"
 #include "voxflow/core/image.hpp"
+#include "voxflow/distributed/compositing.hpp"
 #include "voxflow/distributed/partition.hpp"
 
 namespace voxflow::distributed {
@@ -38,6 +40,7 @@ struct RankStatistics {
   double compositeMs = 0.0;   // exchange, compositing and gathering
   long long bytesSent = 0;    // to other ranks
   long long fileBytes = -1;   // voxel bytes read from the volume's file; -1: read whole
+  int views = 0;              // views rendered (view-parallel runs), summed over its renders
 };
 
 class DistributedRender {
@@ -50,6 +53,18 @@ class DistributedRender {
   // Collective (every rank calls it, in the same order): the composited picture in
   // partial.format on the root, null elsewhere.
   virtual std::shared_ptr<Image> composite(const PartialImage& partial) = 0;
+
+  // View-parallel runs (voxflow-mpi --parallel views): every rank renders the whole volume,
+  // but only the views v of a multi-view image with ownsView(v); the entry/exit points of other
+  // views miss the volume. gatherViews() then assembles each view from its rank on the root.
+  bool splitsViews() const { return splitsViews_; }
+  void setSplitsViews(bool on) { splitsViews_ = on; }
+  bool ownsView(int view) const { return view % ranks() == rank(); }
+  // Collective: the picture on the root, each view's pixels from the rank that owns it (by the
+  // image's ViewLayout; one view is rank 0's); null elsewhere.
+  virtual std::shared_ptr<Image> gatherViews(const Image& rendered);
+  // A ray caster's record of one view-parallel render: its views and the render's time.
+  void recordViews(int views, double ms);
 
   // Whether combineRanges() can merge what the ranks found: then VolumeSource reads a volume
   // whose format allows it on demand, each rank only the parts it needs (docs/distributed.md).
@@ -70,14 +85,29 @@ class DistributedRender {
 
  protected:
   RankStatistics stats_;
+  bool splitsViews_ = false;
 };
+
+// Of a view-parallel run's service in `ctx`: this rank and the rank count; else {0, 1} (every
+// view). What the entry/exit-point processors pass to gl::dispatchEntryExitPoints.
+struct ViewShareOfRank {
+  int rank = 0;
+  int ranks = 1;
+};
+ViewShareOfRank viewShareOf(EvaluationContext& ctx);
 
 // The picture from every rank's partial (`partials[r]` from rank r, all of partial's size), as
 // the root assembles it: what a transport-free test composites too.
 std::shared_ptr<Image> compositeAll(const std::vector<std::vector<float>>& partials,
                                     const PartialImage& like);
 
-// A table of the ranks' statistics (one row each), for the CLI.
-std::string formatStatistics(const std::vector<RankStatistics>& ranks);
+// A table of the ranks' statistics (one row each), for the CLI; `views`: of a view-parallel
+// run (views, render, gathering and bytes sent).
+std::string formatStatistics(const std::vector<RankStatistics>& ranks, bool views = false);
+
+// The pixels of the views `rank` of `ranks` owns in an image of `layout` (all of a 1x1 layout
+// for rank 0), tile by tile in view order, each tile's rows bottom up: what a rank sends and the
+// root unpacks.
+std::vector<PixelRect> ownedViewRects(const ViewLayout& layout, int rank, int ranks);
 
 }  // namespace voxflow::distributed

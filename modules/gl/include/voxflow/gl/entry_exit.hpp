@@ -34,7 +34,17 @@ class EntryExitCache {
   EntryExitImages images_;
 };
 
+// The views of an image this process computes rays for: view v where v % ranks == rank (a
+// view-parallel run, docs/distributed.md); the others miss the volume. The program must then be
+// compiled with VIEW_SUBSET.
+struct ViewShare {
+  int rank = 0;
+  int ranks = 1;
+  bool all() const { return ranks <= 1; }
+};
+
 EntryExitImages dispatchEntryExitPoints(const Program& program, const Volume& volume,
-                                        glm::ivec2 size, std::shared_ptr<const ViewLayout> layout);
+                                        glm::ivec2 size, std::shared_ptr<const ViewLayout> layout,
+                                        ViewShare share = {});
 
 }  // namespace voxflow::gl
