@@ -179,9 +179,15 @@ void VolumeSource::process(EvaluationContext& ctx) {
         if (ctx.log && ranks->isRoot()) {
           ctx.log("reading " + v->regionReader()->describe() + " in parts: each rank its piece");
         }
-      } else if (options.onDemand && ctx.log && ranks->isRoot()) {
-        ctx.log(file.get() + " cannot be read in parts (" + v->source().format +
-                " that is compressed, or of several components): every rank reads it whole");
+      } else if (options.onDemand) {
+        // Read and discard: every rank reads it whole now and again for its piece, keeping
+        // only the piece (docs/distributed.md).
+        if (ctx.log && ranks->isRoot()) {
+          ctx.log(file.get() + " cannot be read in parts (" + v->source().format +
+                  " that is compressed, or of several components): every rank reads it whole" +
+                  (v->hasColour() ? " and keeps it (a colour volume)" : " and keeps its piece"));
+        }
+        v = io::readAndDiscard(file.path(), options, std::move(v));
       }
     } catch (const Error& e) {
       throw e.nestedIn(file.errorContext());

@@ -191,6 +191,34 @@ TEST(RegionReading, DatRawBigEndianKeepsItsStatedRanges) {
   EXPECT_EQ(part->valueRange(), (ValueRange{100, 60000})) << "the header's range wins";
 }
 
+TEST(RegionReading, ReadAndDiscardKeepsOnlyTheBoxesOfAFileReadWhole) {
+  // A gzip NRRD cannot be read in parts: read whole, then each box decodes it again and keeps
+  // only the box. Same voxels, ranges and geometry as the whole read, block ranges attached.
+  const fs::path dir = scratchDir("region_reading");
+  auto blob = io::generateVolume(io::VolumeGenerator::Blob, {21, 14, 17}, VoxelFormat::U16, 9);
+  blob->setSpacing({0.5, 1.0, 2.0});
+  io::writeNrrdVolume(*blob, dir / "discard.nrrd", true);
+  const auto whole = io::readVolume(dir / "discard.nrrd");
+  io::ReadOptions options;
+  options.onDemand = true;
+  auto read = io::readVolume(dir / "discard.nrrd", options);
+  ASSERT_FALSE(read->readsOnDemand());
+  const auto part = io::readAndDiscard(dir / "discard.nrrd", options, std::move(read));
+  ASSERT_TRUE(part->readsOnDemand());
+  ASSERT_TRUE(part->regionReader()->readsWholeFile());
+  EXPECT_EQ(part->dataRange(), whole->dataRange());
+  EXPECT_EQ(part->valueRange(), whole->valueRange());
+  EXPECT_EQ(part->modelMatrix(), whole->modelMatrix());
+  EXPECT_EQ(part->source().format, "NRRD");
+  ASSERT_TRUE(part->representations().get<BlockRanges>());
+  const glm::ivec3 lo(3, 2, 5), hi(19, 9, 16);
+  part->makeResident(lo, hi);
+  expectSameVoxels(part->voxelsOf(lo, hi), whole->voxelsOf(lo, hi), VoxelFormat::U16, "box");
+  EXPECT_EQ(part->bytesReadOnDemand(), part->voxelsOf(lo, hi).size());
+  expectSameVoxels(part->voxelsOf(glm::ivec3(0), whole->dimensions()),
+                   whole->voxelsOf(glm::ivec3(0), whole->dimensions()), VoxelFormat::U16, "all");
+}
+
 TEST(RegionReading, ShortFilesFailWhenOpenedNotWhenABoxIsRead) {
   const fs::path dir = scratchDir("region_reading");
   const auto blob =

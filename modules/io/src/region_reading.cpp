@@ -114,6 +114,61 @@ class PlainVoxelRegions final : public VoxelRegionReader {
   Scaling scaling_;
 };
 
+// Each read decodes the whole file (readVolume) and keeps the box.
+class WholeFileRegions final : public VoxelRegionReader {
+ public:
+  WholeFileRegions(fs::path file, ReadOptions options, glm::ivec3 dims, VoxelFormat format)
+      : file_(std::move(file)), options_(std::move(options)), dims_(dims), format_(format) {
+    options_.onDemand = false;
+  }
+  void read(glm::ivec3 lo, glm::ivec3 hi, std::byte* dst, std::size_t rowStride,
+            std::size_t sliceStride) const override {
+    const auto whole = readVolume(file_, options_);
+    if (whole->dimensions() != dims_ || whole->format() != format_) {
+      throw Error("changed while it was being read (now " + std::to_string(whole->dimensions().x) +
+                      " x " + std::to_string(whole->dimensions().y) + " x " +
+                      std::to_string(whole->dimensions().z) + " voxels of " +
+                      toString(whole->format()) + ")",
+                  detail::fileAt(file_));
+    }
+    const std::size_t vb = bytesPerVoxel(format_);
+    const auto nx = static_cast<std::size_t>(hi.x - lo.x);
+    for (int z = lo.z; z < hi.z; ++z) {
+      for (int y = lo.y; y < hi.y; ++y) {
+        const std::size_t from =
+            ((static_cast<std::size_t>(z) * dims_.y + static_cast<std::size_t>(y)) * dims_.x +
+             static_cast<std::size_t>(lo.x)) *
+            vb;
+        std::byte* to = dst + (static_cast<std::size_t>(z - lo.z) * sliceStride +
+                               static_cast<std::size_t>(y - lo.y) * rowStride) *
+                                  vb;
+        std::memcpy(to, whole->data() + from, nx * vb);
+        if (format_ == VoxelFormat::F32) {
+          // As plainVoxelRegions: infinity as NaN, what VolumeSource renders.
+          for (std::size_t i = 0; i < nx; ++i) {
+            float f;
+            std::memcpy(&f, to + 4 * i, 4);
+            if (std::isinf(f)) {
+              f = std::numeric_limits<float>::quiet_NaN();
+              std::memcpy(to + 4 * i, &f, 4);
+            }
+          }
+        }
+      }
+    }
+  }
+  std::string describe() const override {
+    return "'" + file_.filename().string() + "' (read whole for each part, the rest discarded)";
+  }
+  bool readsWholeFile() const override { return true; }
+
+ private:
+  fs::path file_;
+  ReadOptions options_;
+  glm::ivec3 dims_;
+  VoxelFormat format_;
+};
+
 double valueOf(const std::byte* p, VoxelFormat f) {
   switch (f) {
     case VoxelFormat::U8:
@@ -146,6 +201,23 @@ std::shared_ptr<const VoxelRegionReader> plainVoxelRegions(const fs::path& dataF
                                                            Scaling scaling) {
   return std::make_shared<PlainVoxelRegions>(dataFile, reportAs.empty() ? dataFile : reportAs,
                                              offset, dims, type, swap, scaling);
+}
+
+std::shared_ptr<Volume> readAndDiscard(const fs::path& file, const ReadOptions& options,
+                                       std::shared_ptr<Volume> whole) {
+  if (whole->hasColour() || whole->readsOnDemand()) return whole;
+  auto v = Volume::readOnDemand(
+      whole->dimensions(), whole->format(),
+      std::make_shared<WholeFileRegions>(file, options, whole->dimensions(), whole->format()));
+  v->setSpacing(whole->spacing());
+  v->setModelMatrix(whole->modelMatrix());
+  v->mutableSource() = whole->source();
+  v->setRanges(whole->dataRange(), whole->nonFiniteCount());
+  v->setValueRange(whole->valueRange());
+  // The block ranges from the voxels in hand, so ESS never asks for them again.
+  RangeSummary s = summariseBlockLayers(*whole, 8, 0, (whole->dimensions().z + 7) / 8);
+  v->representations().set(std::make_shared<BlockRanges>(std::move(s.blocks)));
+  return v;
 }
 
 RangeSummary summariseBlockLayers(const Volume& volume, int blockSize, int layerFrom, int layerTo) {

@@ -703,8 +703,11 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   if (gs.ranks) {
     gs.pieceVolumeBytes = usePool ? g.pool->poolBytes() : volTex->texture->byteSize();
-    gs.ranks->recordFileBytes(vol->regionReader() ? static_cast<long long>(vol->bytesReadOnDemand())
-                                                  : -1);
+    // Read and discard decodes the whole file: "whole" in the table.
+    const VoxelRegionReader* reader = vol->regionReader();
+    gs.ranks->recordFileBytes(reader && !reader->readsWholeFile()
+                                  ? static_cast<long long>(vol->bytesReadOnDemand())
+                                  : -1);
   }
   // The volume the dense textures are made of: the piece's voxels in pieces.
   const Volume& textured = gs.ranks && !usePool ? *g.pieceVolume : *vol;

@@ -68,6 +68,9 @@ class VoxelRegionReader {
                     std::size_t sliceStride) const = 0;
   // The file and layout, for messages: "piece.nrrd (raw uint16, from byte 212)".
   virtual std::string describe() const = 0;
+  // Whether each read decodes the whole file and keeps only the box (a format that cannot be
+  // read in parts: read and discard).
+  virtual bool readsWholeFile() const { return false; }
 };
 
 class Volume {

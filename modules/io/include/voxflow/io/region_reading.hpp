@@ -11,6 +11,7 @@
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/volume.hpp"
 #include "voxflow/io/stored_voxels.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::io {
 
@@ -23,6 +24,15 @@ std::shared_ptr<const VoxelRegionReader> plainVoxelRegions(const std::filesystem
                                                            std::uint64_t offset, glm::ivec3 dims,
                                                            StoredType type, bool swap,
                                                            Scaling scaling);
+
+// Read and discard, for a file that cannot be read in parts (gzip, several components, the
+// formats libraries read): from `whole`, read from `file` with `options` (onDemand off), a volume
+// read on demand with the same geometry, ranges, source description and block ranges, whose
+// every box read decodes the file again and keeps only the box. `whole` can then be freed: a
+// rank holds only what its piece needs, at the price of a decode per read. A colour volume
+// comes back as it is (its colour is not re-read).
+std::shared_ptr<Volume> readAndDiscard(const std::filesystem::path& file,
+                                       const ReadOptions& options, std::shared_ptr<Volume> whole);
 
 // The value ranges of the volume's blocks in the layers of blocks [layerFrom, layerTo) along z,
 // and the range and non-finite count of their voxels. Blocks outside those layers are empty
