@@ -9,14 +9,14 @@ matplotlib is installed) under out/bench/mpi_reading/.
   bench/mpi_reading.py [--size 256] [--ranks 1,2,4] [--workspaces default,strands_octree] [--sampling dense,pool]
 """
 import argparse
-import csv
-import json
 import os
 import re
 import subprocess
 import sys
 
 import numpy as np
+
+from mpi_common import MPI_ENV, write_rows
 
 # rank, bricks, active, read MiB, volume MiB, renders, render ms, composite ms, sent MiB
 ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+|whole)\s+([\d.]+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$")
@@ -54,8 +54,7 @@ def main():
     ap.add_argument("--out", default="out/bench/mpi_reading")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
-    env = dict(os.environ, LP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1",
-               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
+    env = dict(os.environ, **MPI_ENV)
     volume = os.path.abspath(os.path.join(a.out, f"blobs_{a.size}.nrrd"))
     whole = write_volume(volume, a.size)
     whole_mib = whole / 2**20
@@ -96,18 +95,8 @@ def main():
                       f"{max(r['read_mib'] for r in mine):7.2f} (whole {whole_mib:.2f}), GPU MiB "
                       f"{max(r['gpu_mib'] for r in mine):7.2f}, slowest render "
                       f"{max(r['render_ms'] for r in mine):8.1f} ms, vs one process {diff:g}/255")
-    with open(os.path.join(a.out, "mpi_reading.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
-    with open(os.path.join(a.out, "mpi_reading.json"), "w") as f:
-        json.dump(dict(size=a.size, whole_mib=whole_mib, image=a.image, rows=rows), f, indent=1)
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("mpi_reading: no matplotlib, no plot")
+    plt = write_rows(a.out, "mpi_reading", rows, size=a.size, whole_mib=whole_mib, image=a.image)
+    if plt is None:
         return
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     for (ws, sampling) in sorted({(r["workspace"], r["sampling"]) for r in rows}):

@@ -10,13 +10,13 @@ One llvmpipe thread a rank (LP_NUM_THREADS=1) and one for the one-process run, s
 compare with a single thread's work; more ranks than cores are oversubscribed and say so.
 """
 import argparse
-import csv
-import json
 import os
 import re
 import subprocess
 import sys
 import time
+
+from mpi_common import MPI_ENV, write_rows
 
 # rank, bricks, active, read MiB (or "whole"), volume MiB, renders, render ms, composite ms, sent MiB
 ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+|whole)\s+([\d.]+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$")
@@ -34,8 +34,7 @@ def main():
     ap.add_argument("--out", default="out/bench/mpi")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
-    env = dict(os.environ, LP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1",
-               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
+    env = dict(os.environ, **MPI_ENV)
     cores = os.cpu_count()
     print(f"mpi_scaling: {cores} cores, LP_NUM_THREADS=1, ranks {a.ranks}, sizes {a.sizes}, "
           f"workspaces {a.workspaces}, early termination off", flush=True)
@@ -75,18 +74,8 @@ def main():
                       f"render {slowest:8.1f} ms, composite {comp:6.1f} ms, sent {sent:6.2f} MiB, "
                       f"largest volume on a GPU {held:7.2f} MiB"
                       + (" (oversubscribed)" if n > cores else ""), flush=True)
-    with open(os.path.join(a.out, "mpi_scaling.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
-    with open(os.path.join(a.out, "mpi_scaling.json"), "w") as f:
-        json.dump(dict(cores=cores, lp_num_threads=1, rows=rows), f, indent=1)
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("mpi_scaling: matplotlib not found, no plot")
+    plt = write_rows(a.out, "mpi_scaling", rows, cores=cores, lp_num_threads=1)
+    if plt is None:
         return
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ws in sorted({r["workspace"] for r in rows}):
