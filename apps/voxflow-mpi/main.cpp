@@ -5,6 +5,7 @@
 #include <mpi.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -17,6 +18,7 @@ namespace {
 
 const char* kHelp =
     "usage: mpirun -n N voxflow-mpi run WORKSPACE [-o OUT] [--set proc.prop=value ...]\n"
+    "       mpirun -n N voxflow-mpi bench WORKSPACE [bench's options] [--parallel data|views]\n"
     "                                   [--gl auto|egl|osmesa] [-q] [--frames A:B]\n"
     "                                   [--parallel data|views|frames]\n"
     "                                   [--compositing auto|direct|binary-swap]\n"
@@ -27,6 +29,8 @@ const char* kHelp =
     "composited in visibility order on rank 0, which writes the exports and prints the times and "
     "a\n"
     "table of the ranks (bricks, active bricks, render and compositing time, bytes sent).\n"
+    "`bench` runs voxflow's bench the same way (every render over the ranks): rank 0 writes its\n"
+    "results, and ranks.csv and ranks.json (one row per rank) beside them.\n"
     "\n"
     "  --parallel data    sort-last over pieces of the volume (the default without --frames)\n"
     "  --parallel views   each rank renders the whole volume for the views v of a multi-view\n"
@@ -46,6 +50,33 @@ std::string errorMessage(const std::string& err) {
   std::string m = at == std::string::npos ? err : err.substr(at + prefix.size());
   while (!m.empty() && (m.back() == '\n' || m.back() == ' ')) m.pop_back();
   return m.empty() ? "failed (no message)" : m;
+}
+
+// ranks.csv and ranks.json next to bench's results: one row per rank (docs/distributed.md).
+void writeRankStatistics(const std::string& dir,
+                         const std::vector<voxflow::distributed::RankStatistics>& stats,
+                         bool views) {
+  std::ostringstream csv, json;
+  csv << "rank,bricks,active_bricks,file_bytes,gpu_volume_bytes,views,renders,render_ms,"
+         "composite_ms,bytes_sent\n";
+  json << "{\n  \"parallel\": \"" << (views ? "views" : "data") << "\",\n  \"ranks\": [\n";
+  for (std::size_t i = 0; i < stats.size(); ++i) {
+    const auto& s = stats[i];
+    csv << s.rank << "," << s.bricks << "," << s.activeBricks << "," << s.fileBytes << ","
+        << s.volumeBytes << "," << s.views << "," << s.renders << "," << s.renderMs << ","
+        << s.compositeMs << "," << s.bytesSent << "\n";
+    json << "    {\"rank\": " << s.rank << ", \"bricks\": " << s.bricks
+         << ", \"active_bricks\": " << s.activeBricks << ", \"file_bytes\": " << s.fileBytes
+         << ", \"gpu_volume_bytes\": " << s.volumeBytes << ", \"views\": " << s.views
+         << ", \"renders\": " << s.renders << ", \"render_ms\": " << s.renderMs
+         << ", \"composite_ms\": " << s.compositeMs << ", \"bytes_sent\": " << s.bytesSent << "}"
+         << (i + 1 < stats.size() ? "," : "") << "\n";
+  }
+  json << "  ]\n}\n";
+  const std::filesystem::path d(dir);
+  std::filesystem::create_directories(d);
+  voxflow::writeFileAtomically(d / "ranks.csv", csv.str());
+  voxflow::writeFileAtomically(d / "ranks.json", json.str());
 }
 
 }  // namespace
@@ -84,15 +115,21 @@ int main(int argc, char** argv) {
       if (takeOption(i, "--parallel", parallel)) continue;
       takeOption(i, "--compositing", compositing);
     }
+    // bench's --frames N is a count of renders, not run's range of a sequence's frames.
+    const bool bench = !args.empty() && args[0] == "bench";
+    frames = frames && !bench;
     if (parallel.empty()) parallel = frames ? "frames" : "data";
     int rc;
     int framesRendered = 0;
     if (args.empty() || args[0] == "-h" || args[0] == "--help") {
       out << kHelp;
       rc = args.empty() ? voxflow::cli::kUsageError : voxflow::cli::kOk;
-    } else if (args[0] != "run") {
-      err << "voxflow: error: voxflow-mpi runs 'run' only, got '" << args[0]
+    } else if (args[0] != "run" && !bench) {
+      err << "voxflow: error: voxflow-mpi runs 'run' and 'bench' only, got '" << args[0]
           << "' (see 'voxflow-mpi --help')\n";
+      rc = voxflow::cli::kUsageError;
+    } else if (bench && parallel == "frames") {
+      err << "voxflow: error: bench splits data or views over the ranks, not frames\n";
       rc = voxflow::cli::kUsageError;
     } else if (parallel != "data" && parallel != "views" && parallel != "frames") {
       err << "voxflow: error: --parallel must be data, views or frames, got '" << parallel << "'\n";
@@ -115,6 +152,13 @@ int main(int argc, char** argv) {
                             : compositing == "binary-swap" ? Compositing::BinarySwap
                                                            : Compositing::Auto);
       ranks->setSplitsViews(parallel == "views");
+      // Only rank 0 writes bench's results; every rank adds its row to ranks.csv/ranks.json.
+      voxflow::cli::setWritesResults(root);
+      voxflow::cli::setBenchResultsHook(
+          [ranks, root, views = parallel == "views"](const std::string& dir) {
+            const auto stats = ranks->gatherStatistics();
+            if (root) writeRankStatistics(dir, stats, views);
+          });
       if (parallel == "data" || parallel == "views") {
         voxflow::cli::setContextHook([ranks](voxflow::EvaluationContext& ctx) {
           ctx.provideInstance<voxflow::distributed::DistributedRender>(ranks);

@@ -19,6 +19,7 @@
 #include "cli_internal.hpp"
 #include "voxflow/core/render_description.hpp"
 #include "voxflow/core/workspace.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
 #include "voxflow/gl/objects.hpp"
 #include "voxflow/io/image_io.hpp"
 #include "voxflow/raycasting/raycaster_base.hpp"
@@ -555,6 +556,10 @@ void countSamples(const std::vector<Processor*>& casters, Evaluator& evaluator,
         sum += static_cast<double>(px[i]);
       }
     }
+    // Over ranks each counted its own piece's (or views') samples.
+    if (ctx.has<distributed::DistributedRender>()) {
+      sum = ctx.get<distributed::DistributedRender>().sumOverRanks(sum);
+    }
     samples[p] += sum;
     c->countingProperty().set(false);
   }
@@ -691,7 +696,7 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
               progress(what.str());
             };
             CachedReference c{reference::renderConvergedReference(scene, co), {}};
-            if (writeReference) {
+            if (writeReference && writesResults()) {
               const fs::path file =
                   dir / "reference" / ("reference_" + std::to_string(references.size()) + ".exr");
               fs::create_directories(file.parent_path());
@@ -720,11 +725,18 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   }
   if (!o.quiet) err << "\n";
 
-  writeResults(rows, b, o,
-               ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "");
+  // Over MPI ranks only rank 0 writes; every rank then hands the folder to the hook, which
+  // gathers the ranks' statistics there.
+  if (writesResults()) {
+    writeResults(rows, b, o,
+                 ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "");
+  }
   printTable(out, rows, b, baseline != nullptr);
-  out << "wrote " << (dir / "bench.csv").string() << " and bench.json\n";
-  plotResults(dir, out, err);
+  if (benchResultsHook()) benchResultsHook()(dir.string());
+  if (writesResults()) {
+    out << "wrote " << (dir / "bench.csv").string() << " and bench.json\n";
+    plotResults(dir, out, err);
+  }
   return kOk;
 }
 

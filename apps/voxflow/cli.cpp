@@ -243,6 +243,30 @@ std::function<bool(int)>& frameFilter() {
 }
 }  // namespace
 
+namespace {
+bool& writesResultsFlag() {
+  static bool writes = true;
+  return writes;
+}
+std::function<void(const std::string&)>& benchHook() {
+  static std::function<void(const std::string&)> hook;
+  return hook;
+}
+}  // namespace
+
+void setWritesResults(bool writes) {
+  writesResultsFlag() = writes;
+}
+bool writesResults() {
+  return writesResultsFlag();
+}
+void setBenchResultsHook(std::function<void(const std::string& dir)> hook) {
+  benchHook() = std::move(hook);
+}
+const std::function<void(const std::string& dir)>& benchResultsHook() {
+  return benchHook();
+}
+
 void setContextHook(std::function<void(EvaluationContext&)> hook) {
   contextHook() = std::move(hook);
 }

@@ -35,6 +35,13 @@ void setContextHook(std::function<void(EvaluationContext&)> hook);
 // renders and writes its own frames). Empty by default: every frame.
 void setFrameFilter(std::function<bool(int frame)> filter);
 
+// Whether this process writes the commands' result files (bench's CSV, JSON, plot and
+// reference images). voxflow-mpi's ranks other than 0 do not. Default: true.
+void setWritesResults(bool writes);
+// Called by `bench` on every process once its renders are done, with its results' folder:
+// voxflow-mpi gathers the ranks' statistics there (a collective step). Empty by default.
+void setBenchResultsHook(std::function<void(const std::string& dir)> hook);
+
 // Markdown page of one processor type / index of all (used by `describe --markdown-dir`).
 std::string describeText(const std::string& type);
 std::string describeMarkdown(const std::string& type);

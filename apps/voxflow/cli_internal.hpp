@@ -1,5 +1,6 @@
 #pragma once
 // Pieces the command implementations share (cli.cpp, quality.cpp).
+#include <functional>
 #include <iosfwd>
 #include <map>
 #include <memory>
@@ -13,6 +14,10 @@
 #include "voxflow/core/network.hpp"
 
 namespace voxflow::cli {
+
+// setWritesResults / setBenchResultsHook (cli.hpp).
+bool writesResults();
+const std::function<void(const std::string& dir)>& benchResultsHook();
 
 inline Error usage(const std::string& msg) {
   return Error(msg, {}, ErrorKind::Usage);

@@ -129,6 +129,20 @@ done
   fail "one view, views on 2 ranks, differs"
 echo "mpi_run: views over 3 ranks (the quilt, the panel) and one view over 2: equal to one process"
 
+# bench over ranks: every render in pieces, rank 0 writes bench.csv/json and ranks.csv/json
+# (one row per rank), the samples per frame summed over the ranks (early termination off: equal
+# to one process's count).
+bench=(--no-reference --frames 1 --rounds 1 --set 'eep.imageSize=[64,64]' --set raycaster.ertThreshold=1 -q)
+"$voxflow" bench workspaces/strands_octree.vfw -o "$out/bench_single" "${bench[@]}" > /dev/null
+"$mpirun" -n 2 "$voxflow_mpi" bench workspaces/strands_octree.vfw -o "$out/bench_2" "${bench[@]}" \
+  > "$out/bench_2.log" 2>&1 || { cat "$out/bench_2.log" >&2; fail "bench on 2 ranks"; }
+[[ -f $out/bench_2/bench.csv && -f $out/bench_2/ranks.json ]] || fail "bench on 2 ranks wrote no results"
+[[ $(wc -l < "$out/bench_2/ranks.csv") -eq 3 ]] || { cat "$out/bench_2/ranks.csv" >&2; fail "bench on 2 ranks: not one row per rank"; }
+samples() { grep -o '"samples_per_frame": [0-9.e+]*' "$1" | head -1 | awk '{print $2}'; }
+[[ $(samples "$out/bench_2/bench.json") == $(samples "$out/bench_single/bench.json") ]] ||
+  fail "bench on 2 ranks: $(samples "$out/bench_2/bench.json") samples a frame against one process's $(samples "$out/bench_single/bench.json")"
+echo "mpi_run: bench on 2 ranks: results and a row per rank written, $(samples "$out/bench_2/bench.json") samples a frame as in one process"
+
 # Frame parallel: 3 ranks share frames 0 to 4 of a sequence, each writing its own.
 seq=(--frames 0:4 --set 'eep.imageSize=[96,96]')
 mkdir -p "$out/seq_single" "$out/seq_3"

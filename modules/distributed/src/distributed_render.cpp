@@ -50,6 +50,13 @@ std::vector<PixelRect> ownedViewRects(const ViewLayout& layout, int rank, int ra
   return out;
 }
 
+double DistributedRender::sumOverRanks(double value) {
+  if (ranks() > 1) {
+    throw Error("this run has no transport to sum over the ranks", {}, ErrorKind::Backend);
+  }
+  return value;
+}
+
 void DistributedRender::combineRanges(std::vector<float>&, std::vector<float>&, double&, double&,
                                       std::uint64_t&) {
   if (ranks() > 1) {

@@ -256,6 +256,13 @@ void MpiRender::combineRanges(std::vector<float>& blockMin, std::vector<float>& 
   nonFinite = count;
 }
 
+double MpiRender::sumOverRanks(double value) {
+  agreeToGoOn();
+  double sum = 0.0;
+  MPI_Allreduce(&value, &sum, 1, MPI_DOUBLE, MPI_SUM, comm_->comm);
+  return sum;
+}
+
 std::shared_ptr<Image> MpiRender::gatherViews(const Image& rendered) {
   agreeToGoOn();
   const auto t0 = std::chrono::steady_clock::now();

@@ -66,6 +66,10 @@ class DistributedRender {
   // A ray caster's record of one view-parallel render: its views and the render's time.
   void recordViews(int views, double ms);
 
+  // Collective: the sum of `value` over the ranks, on every rank (bench's sample counts, each
+  // rank's of its own piece or views).
+  virtual double sumOverRanks(double value);
+
   // Whether combineRanges() can merge what the ranks found: then VolumeSource reads a volume
   // whose format allows it on demand, each rank only the parts it needs (docs/distributed.md).
   virtual bool combinesRanges() const { return false; }

@@ -28,6 +28,7 @@ class MpiRender final : public DistributedRender {
   int ranks() const override { return ranks_; }
   std::shared_ptr<Image> composite(const PartialImage& partial) override;
   std::shared_ptr<Image> gatherViews(const Image& rendered) override;
+  double sumOverRanks(double value) override;
   bool combinesRanges() const override { return true; }
   void combineRanges(std::vector<float>& blockMin, std::vector<float>& blockMax, double& min,
                      double& max, std::uint64_t& nonFinite) override;
