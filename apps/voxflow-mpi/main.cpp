@@ -18,9 +18,10 @@ namespace {
 
 const char* kHelp =
     "usage: mpirun -n N voxflow-mpi run WORKSPACE [-o OUT] [--set proc.prop=value ...]\n"
-    "       mpirun -n N voxflow-mpi bench WORKSPACE [bench's options] [--parallel data|views]\n"
     "                                   [--gl auto|egl|osmesa] [-q] [--frames A:B]\n"
     "                                   [--parallel data|views|frames]\n"
+    "                                   [--compositing auto|direct|binary-swap]\n"
+    "       mpirun -n N voxflow-mpi bench WORKSPACE [bench's options] [--parallel data|views]\n"
     "                                   [--compositing auto|direct|binary-swap]\n"
     "\n"
     "Renders WORKSPACE as `voxflow run` does, spread over the MPI ranks: each ray caster renders\n"
