@@ -439,6 +439,10 @@ TEST(NiftiReader, HeaderAndImagePairsReadAsTheSingleFile) {
     EXPECT_EQ(0, std::memcmp(v->data(), reference->data(), v->byteSize())) << name;
     EXPECT_EQ(v->modelMatrix(), reference->modelMatrix()) << name;
   }
+  // On demand: the uncompressed pair by box from its .img (by either name), the gzip one whole.
+  voxflow::test::expectOnDemandEqualsWhole(dir / "two.hdr");
+  voxflow::test::expectOnDemandEqualsWhole(dir / "two.img");
+  voxflow::test::expectOnDemandEqualsWhole(dir / "three.hdr.gz", false);
   // A folder of frames counts a pair once.
   EXPECT_EQ(io::sequenceFramePaths(dir).size(), 3u);
   writeFile(dir / "lonely.hdr", header);
