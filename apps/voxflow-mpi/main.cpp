@@ -20,9 +20,9 @@ const char* kHelp =
     "usage: mpirun -n N voxflow-mpi run WORKSPACE [-o OUT] [--set proc.prop=value ...]\n"
     "                                   [--gl auto|egl|osmesa] [-q] [--frames A:B]\n"
     "                                   [--parallel data|views|frames]\n"
-    "                                   [--compositing auto|direct|binary-swap]\n"
+    "                                   [--compositing auto|direct|binary-swap|tree-swap]\n"
     "       mpirun -n N voxflow-mpi bench WORKSPACE [bench's options] [--parallel data|views]\n"
-    "                                   [--compositing auto|direct|binary-swap]\n"
+    "                                   [--compositing auto|direct|binary-swap|tree-swap]\n"
     "\n"
     "Renders WORKSPACE as `voxflow run` does, spread over the MPI ranks: each ray caster renders\n"
     "the samples of its rank's piece of the volume (a k-d tree over its bricks) and the pieces "
@@ -40,9 +40,11 @@ const char* kHelp =
     "  --parallel frames  with --frames A:B, each rank renders whole frames f with\n"
     "                     f % N == its rank and writes their exports itself (the default\n"
     "                     with --frames)\n"
-    "  --compositing M    direct (any rank count), binary-swap (a power of two of ranks:\n"
-    "                     log2 N rounds instead of N - 1 messages a rank), or auto (the\n"
-    "                     default: binary swap where it can)\n";
+    "  --compositing M    direct (any rank count: N - 1 messages a rank), binary-swap (a\n"
+    "                     power of two of ranks: log2 N rounds of one message), tree-swap\n"
+    "                     (binary swap along the k-d tree for any rank count: log2 N rounds,\n"
+    "                     rounded up, of a few messages), or auto (the default: binary swap\n"
+    "                     for powers of two, else tree swap)\n";
 
 // The message of a failed command from what it wrote on its error stream.
 std::string errorMessage(const std::string& err) {
@@ -138,8 +140,9 @@ int main(int argc, char** argv) {
     } else if (parallel == "frames" && !frames) {
       err << "voxflow: error: --parallel frames needs --frames A:B\n";
       rc = voxflow::cli::kUsageError;
-    } else if (compositing != "auto" && compositing != "direct" && compositing != "binary-swap") {
-      err << "voxflow: error: --compositing must be auto, direct or binary-swap, got '"
+    } else if (compositing != "auto" && compositing != "direct" && compositing != "binary-swap" &&
+               compositing != "tree-swap") {
+      err << "voxflow: error: --compositing must be auto, direct, binary-swap or tree-swap, got '"
           << compositing << "'\n";
       rc = voxflow::cli::kUsageError;
     } else if (compositing == "binary-swap" && ranks->ranks() > 1 &&
@@ -151,6 +154,7 @@ int main(int argc, char** argv) {
       using Compositing = voxflow::distributed::MpiRender::Compositing;
       ranks->setCompositing(compositing == "direct"        ? Compositing::DirectSend
                             : compositing == "binary-swap" ? Compositing::BinarySwap
+                            : compositing == "tree-swap"   ? Compositing::TreeSwap
                                                            : Compositing::Auto);
       ranks->setSplitsViews(parallel == "views");
       // Only rank 0 writes bench's results; every rank adds its row to ranks.csv/ranks.json.

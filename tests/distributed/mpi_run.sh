@@ -33,15 +33,21 @@ for ws in default strands_octree strands_bvh nrrd; do
   done
 done
 
-# Both compositing methods on 4 ranks (auto above took binary swap there, direct send on 3).
+# Every compositing method on 4 ranks (auto above took binary swap there, tree swap on 3).
 grep -q "binary swap" "$out/default_4.log" || fail "4 ranks did not composite by binary swap"
-grep -q "direct send" "$out/default_3.log" || fail "3 ranks did not composite by direct send"
+grep -q "tree swap" "$out/default_3.log" || fail "3 ranks did not composite by tree swap"
 "$mpirun" -n 4 "$voxflow_mpi" run workspaces/strands_octree.vfw -o "$out/direct_4.png" \
   "${small[@]}" --compositing direct > "$out/direct_4.log" 2>&1 ||
   { cat "$out/direct_4.log" >&2; fail "direct send on 4 ranks"; }
 "$voxflow" compare "$out/strands_octree_single.png" "$out/direct_4.png" --threshold 1.5/255 \
   > "$out/direct_4.compare" || { cat "$out/direct_4.compare" >&2; fail "direct send on 4 ranks differs"; }
 echo "mpi_run: strands_octree, direct send on 4 ranks: $(grep max_abs "$out/direct_4.compare")"
+"$mpirun" -n 4 "$voxflow_mpi" run workspaces/strands_octree.vfw -o "$out/tree_4.png" \
+  "${small[@]}" --compositing tree-swap > "$out/tree_4.log" 2>&1 ||
+  { cat "$out/tree_4.log" >&2; fail "tree swap on 4 ranks"; }
+"$voxflow" compare "$out/strands_octree_single.png" "$out/tree_4.png" --threshold 1.5/255 \
+  > "$out/tree_4.compare" || { cat "$out/tree_4.compare" >&2; fail "tree swap on 4 ranks differs"; }
+echo "mpi_run: strands_octree, tree swap forced on 4 ranks: $(grep max_abs "$out/tree_4.compare")"
 
 # Through the brick pool each rank holds only the bricks near its piece: the same picture.
 pool=(--set raycaster.volumeSampling=pool --set raycaster.poolBrickSize=8)

@@ -104,13 +104,24 @@ bool powerOfTwo(int n) {
 
 }  // namespace
 
+MpiRender::Compositing MpiRender::method() const {
+  if (compositing_ != Compositing::Auto) return compositing_;
+  return powerOfTwo(ranks_) ? Compositing::BinarySwap : Compositing::TreeSwap;
+}
+
 bool MpiRender::swapping() const {
-  return compositing_ == Compositing::BinarySwap ||
-         (compositing_ == Compositing::Auto && powerOfTwo(ranks_));
+  return method() == Compositing::BinarySwap;
 }
 
 const char* MpiRender::compositingName() const {
-  return swapping() ? "binary swap" : "direct send";
+  switch (method()) {
+    case Compositing::BinarySwap:
+      return "binary swap";
+    case Compositing::TreeSwap:
+      return "tree swap";
+    default:
+      return "direct send";
+  }
 }
 
 void MpiRender::setCompositing(Compositing c) {
@@ -222,6 +233,143 @@ std::vector<float> MpiRender::binarySwap(const PartialImage& partial, long long&
   return rows;
 }
 
+// Binary swap generalised to any rank count, along the k-d tree's rank ranges: the tree splits
+// ranks [a, b) into [a, m) and [m, b) with m = a + (b - a) / 2. Once each half has composited
+// its own pieces, rank a + i of the range holds rows stripOf(i, b - a) of the range's picture.
+// To get there, each rank sends every rank of the range whose new strip meets its current rows
+// the non-empty rectangle of those rows, and composites the low half's rows with the high
+// half's in the order of the split between them, per pixel. log2 N rounds (rounded up), each
+// rank sending to and receiving from a few ranks a round; after the last, rank r holds
+// stripOf(r, N), as direct send leaves it.
+std::vector<float> MpiRender::treeSwap(const PartialImage& partial, long long& sent) {
+  const glm::ivec2 size = partial.size;
+  const std::vector<float>& entry = partial.entry->color();
+  const std::vector<float>& exit = partial.exit->color();
+  std::vector<float> img = partial.rgba;
+  // The ranges from the root down to this rank's leaf; merged from the leaf up.
+  std::vector<std::pair<int, int>> path;
+  for (int a = 0, b = ranks_; b - a > 1;) {
+    path.emplace_back(a, b);
+    const int m = a + (b - a) / 2;
+    (rank_ < m ? b : a) = m;
+  }
+  // The rows rank r holds after merging range [a, b): its strip of the range's ranks.
+  const auto rowsOf = [&](int r, int a, int b) { return stripOf(r - a, b - a, size.y); };
+  const auto meet = [](std::pair<int, int> p, std::pair<int, int> q) {
+    return std::pair<int, int>{std::max(p.first, q.first), std::min(p.second, q.second)};
+  };
+  // Before any merge, every rank holds all rows of its own partial.
+  const auto heldBefore = [&](int r, int a, int m, int b) {
+    const bool low = r < m;
+    const int ca = low ? a : m, cb = low ? m : b;
+    return cb - ca == 1 ? std::pair<int, int>{0, size.y} : rowsOf(r, ca, cb);
+  };
+  for (auto node = path.rbegin(); node != path.rend(); ++node) {
+    const auto [a, b] = *node;
+    const int m = a + (b - a) / 2;
+    const auto target = rowsOf(rank_, a, b);
+    const auto held = heldBefore(rank_, a, m, b);
+    // Sizes first (a rectangle is as large as its non-empty part), then the rectangles.
+    std::vector<std::vector<char>> out;
+    std::vector<int> outTo, outBytes;
+    std::vector<int> inFrom;
+    for (int t = a; t < b; ++t) {
+      if (t == rank_) continue;
+      const auto rows = meet(held, rowsOf(t, a, b));
+      if (rows.first < rows.second) {
+        out.emplace_back();
+        appendRect(out.back(), img, size.x, nonEmptyRectInRows(img, size, rows.first, rows.second));
+        outTo.push_back(t);
+        outBytes.push_back(checkedCount(out.back().size(), "a strip"));
+        sent += static_cast<long long>(out.back().size());
+      }
+      const auto theirs = meet(heldBefore(t, a, m, b), target);
+      if (theirs.first < theirs.second) inFrom.push_back(t);
+    }
+    std::vector<int> inBytes(inFrom.size(), 0);
+    std::vector<MPI_Request> requests;
+    requests.reserve(2 * (out.size() + inFrom.size()));
+    for (std::size_t i = 0; i < inFrom.size(); ++i) {
+      requests.emplace_back();
+      MPI_Irecv(&inBytes[i], 1, MPI_INT, inFrom[i], 2, comm_->comm, &requests.back());
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      requests.emplace_back();
+      MPI_Isend(&outBytes[i], 1, MPI_INT, outTo[i], 2, comm_->comm, &requests.back());
+    }
+    MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+    requests.clear();
+    std::vector<std::vector<char>> in(inFrom.size());
+    for (std::size_t i = 0; i < inFrom.size(); ++i) {
+      in[i].resize(static_cast<std::size_t>(inBytes[i]));
+      requests.emplace_back();
+      MPI_Irecv(in[i].data(), inBytes[i], MPI_BYTE, inFrom[i], 3, comm_->comm, &requests.back());
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      requests.emplace_back();
+      MPI_Isend(out[i].data(), outBytes[i], MPI_BYTE, outTo[i], 3, comm_->comm, &requests.back());
+    }
+    MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+    // The low half's and the high half's rows of the target, transparent where nothing came.
+    const int t0 = target.first, t1 = target.second;
+    const std::size_t rowFloats = static_cast<std::size_t>(size.x) * 4;
+    std::vector<float> lowRows(static_cast<std::size_t>(t1 - t0) * rowFloats, 0.0f);
+    std::vector<float> highRows(lowRows.size(), 0.0f);
+    const auto mineRows = meet(held, target);
+    for (int y = mineRows.first; y < mineRows.second; ++y) {
+      std::copy_n(img.begin() + static_cast<std::ptrdiff_t>(y * rowFloats), rowFloats,
+                  (rank_ < m ? lowRows : highRows).begin() +
+                      static_cast<std::ptrdiff_t>((y - t0) * rowFloats));
+    }
+    for (std::size_t i = 0; i < in.size(); ++i) {
+      const PartialRect part = readRect(in[i].data());
+      std::vector<float>& into = inFrom[i] < m ? lowRows : highRows;
+      const PixelRect r = part.rect.intersect(PixelRect{0, t0, size.x, t1});
+      for (int y = r.y0; y < r.y1; ++y) {
+        const std::size_t from = (static_cast<std::size_t>(y - part.rect.y0) *
+                                      static_cast<std::size_t>(part.rect.x1 - part.rect.x0) +
+                                  static_cast<std::size_t>(r.x0 - part.rect.x0)) *
+                                 4;
+        std::copy_n(part.rgba.begin() + static_cast<std::ptrdiff_t>(from),
+                    static_cast<std::size_t>(r.x1 - r.x0) * 4,
+                    into.begin() + static_cast<std::ptrdiff_t>((y - t0) * rowFloats +
+                                                               static_cast<std::size_t>(r.x0) * 4));
+      }
+    }
+    // The split between the halves orders them per pixel (none where one half is all empty).
+    const int axis = partial.partition->splitAxis(a, m);
+    for (int y = t0; y < t1; ++y) {
+      for (int x = 0; x < size.x; ++x) {
+        const std::size_t at = (static_cast<std::size_t>(y) * size.x + x) * 4;
+        const std::size_t local = (static_cast<std::size_t>(y - t0) * size.x + x) * 4;
+        bool lowFirst = true;
+        if (axis >= 0) {
+          const glm::vec4 en(entry[at], entry[at + 1], entry[at + 2], entry[at + 3]);
+          const glm::vec4 ex(exit[at], exit[at + 1], exit[at + 2], exit[at + 3]);
+          lowFirst = ((negativeAxes(en, ex) >> axis) & 1u) == 0u;
+        }
+        const glm::vec4 lo(lowRows[local], lowRows[local + 1], lowRows[local + 2],
+                           lowRows[local + 3]);
+        const glm::vec4 hi(highRows[local], highRows[local + 1], highRows[local + 2],
+                           highRows[local + 3]);
+        const glm::vec4 front = lowFirst ? lo : hi, back = lowFirst ? hi : lo;
+        const glm::vec4 c =
+            front.a >= partial.ertThreshold ? front : front + (1.0f - front.a) * back;
+        for (int k = 0; k < 4; ++k) img[at + static_cast<std::size_t>(k)] = c[k];
+      }
+    }
+  }
+  const auto [y0, y1] = ranks_ == 1 ? std::pair<int, int>{0, size.y} : rowsOf(rank_, 0, ranks_);
+  std::vector<float> rows(img.begin() + static_cast<std::ptrdiff_t>(y0) * size.x * 4,
+                          img.begin() + static_cast<std::ptrdiff_t>(y1) * size.x * 4);
+  for (std::size_t i = 0; i < rows.size(); i += 4) {
+    const float alpha = rows[i + 3];
+    for (int k = 0; k < 4; ++k)
+      rows[i + static_cast<std::size_t>(k)] += (1.0f - alpha) * partial.background[k];
+  }
+  return rows;
+}
+
 void MpiRender::agreeToGoOn() {
   if (auto f = agree(true, 0, {})) {
     failure_->raised = true;
@@ -329,7 +477,9 @@ std::shared_ptr<Image> MpiRender::composite(const PartialImage& partial) {
     const glm::ivec2 size = partial.size;
     long long sent = 0;
     const bool swap = swapping();
-    const std::vector<float> rows = swap ? binarySwap(partial, sent) : directSend(partial, sent);
+    const std::vector<float> rows = swap                                ? binarySwap(partial, sent)
+                                    : method() == Compositing::TreeSwap ? treeSwap(partial, sent)
+                                                                        : directSend(partial, sent);
     // Every rank's composited rows to the root, placed by the same rule that gave them out.
     std::vector<int> counts(static_cast<std::size_t>(ranks_)), offsets(counts.size());
     for (int s = 0; s < ranks_; ++s) {

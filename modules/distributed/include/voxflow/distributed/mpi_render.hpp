@@ -1,9 +1,10 @@
 #pragma once
 // DistributedRender over MPI (docs/distributed.md), in the library voxflow::mpi, built where CMake
 // finds MPI. Compositing is binary swap along the k-d tree where the rank count is a power of
-// two, else direct send: the picture's rows are cut into one strip per rank, every rank sends
-// each strip owner the part of its non-empty rectangle inside that strip, and the owners
-// composite their strips in visibility order. The root gathers the composited rows.
+// two, else tree swap (binary swap along the k-d tree's uneven splits); or direct send: the
+// picture's rows are cut into one strip per rank, every rank sends each strip owner the part of
+// its non-empty rectangle inside that strip, and the owners composite their strips in
+// visibility order. The root gathers the composited rows.
 //
 // Failures end every rank, not one: each collective step begins with an agreement (one
 // MPI_Allreduce) in which a rank that failed says so, with its exit code and message, instead of
@@ -47,12 +48,16 @@ class MpiRender final : public DistributedRender {
 
   // Direct send (any rank count), or binary swap along the k-d tree (a power of two of ranks:
   // log2 N rounds of one message instead of N - 1 messages). Auto: binary swap where it can.
-  enum class Compositing { Auto, DirectSend, BinarySwap };
+  // Tree swap: binary swap generalised to any rank count along the k-d tree (auto's choice
+  // for other rank counts than powers of two).
+  enum class Compositing { Auto, DirectSend, BinarySwap, TreeSwap };
   void setCompositing(Compositing c);  // throws for binary swap on other rank counts
   const char* compositingName() const;
 
  private:
-  bool swapping() const;
+  Compositing method() const;  // auto resolved
+  bool swapping() const;       // binary swap
+  std::vector<float> treeSwap(const PartialImage& partial, long long& sent);
   // This rank's composited rows (background included) and the bytes it sent doing so.
   std::vector<float> directSend(const PartialImage& partial, long long& sent);
   std::vector<float> binarySwap(const PartialImage& partial, long long& sent);
