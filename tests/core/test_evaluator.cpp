@@ -95,3 +95,19 @@ TEST(Evaluator, ServicesAreCreatedOnFirstUse) {
   EXPECT_EQ(made, 1);
   EXPECT_THROW(ctx.get<double>(), Error);
 }
+
+TEST(Errors, AnErrorFromElsewhereKeepsItsOwnWords) {
+  // Another rank's failure passes through this rank's processors and properties, which must not
+  // be named as its place; an ordinary error gets them.
+  ErrorContext here;
+  here.processor = "raycaster";
+  here.property = "file";
+  const Error remote = Error::fromElsewhere("rank 1 of 2 failed: missing.nrrd: not found");
+  EXPECT_TRUE(remote.fromElsewhere());
+  EXPECT_EQ(std::string(remote.withContext(here).what()), remote.what());
+  EXPECT_EQ(std::string(remote.nestedIn(here).what()), remote.what());
+  EXPECT_EQ(std::string(remote.nestedIn(here).withContext(here).what()),
+            "rank 1 of 2 failed: missing.nrrd: not found");
+  const Error local("not found");
+  EXPECT_NE(std::string(local.withContext(here).what()).find("raycaster"), std::string::npos);
+}

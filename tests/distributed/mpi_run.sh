@@ -162,31 +162,36 @@ for f in 0000 0001 0002 0003 0004; do
 done
 echo "mpi_run: frames 0 to 4 on 3 ranks: all written, equal to one process"
 
-# Rank 1 (then rank 0) cannot read its volume: every rank ends, one message, no picture.
-for bad in 1 0; do
-  args=(run workspaces/nrrd.vfw -q -o "$out/failed_$bad.png")
+# Rank 1 (then rank 0) cannot read its volume: every rank ends, one message, no picture. Then
+# rank 1 again while rank 0 reads the raw NRRD in parts, so rank 0 waits to merge the ranges.
+for case in 1 0 raw; do
+  bad=${case/raw/1}
+  args=(run workspaces/nrrd.vfw -q -o "$out/failed_$case.png")
+  [[ $case == raw ]] && args+=("${raw[@]}")
   missing=(--set 'source.file="missing-piece.nrrd"')
   if [[ $bad == 1 ]]; then
     set +e
     "$mpirun" -n 1 "$voxflow_mpi" "${args[@]}" : -n 1 "$voxflow_mpi" "${args[@]}" "${missing[@]}" \
-      > "$out/failed_$bad.log" 2>&1
+      > "$out/failed_$case.log" 2>&1
     rc=$?
     set -e
   else
     set +e
     "$mpirun" -n 1 "$voxflow_mpi" "${args[@]}" "${missing[@]}" : -n 2 "$voxflow_mpi" "${args[@]}" \
-      > "$out/failed_$bad.log" 2>&1
+      > "$out/failed_$case.log" 2>&1
     rc=$?
     set -e
   fi
-  [[ $rc -ne 0 ]] || fail "a failed rank $bad: exit status 0"
-  [[ ! -e "$out/failed_$bad.png" ]] || fail "a failed rank $bad: the picture was written"
-  messages=$(grep -c "voxflow: error:" "$out/failed_$bad.log" || true)
-  [[ $messages == 1 ]] || { cat "$out/failed_$bad.log" >&2; fail "a failed rank $bad: $messages messages"; }
-  grep -q "missing-piece.nrrd" "$out/failed_$bad.log" || fail "a failed rank $bad: the message does not name the file"
+  [[ $rc -ne 0 ]] || fail "a failed rank $bad ($case): exit status 0"
+  [[ ! -e "$out/failed_$case.png" ]] || fail "a failed rank $bad ($case): the picture was written"
+  messages=$(grep -c "voxflow: error:" "$out/failed_$case.log" || true)
+  [[ $messages == 1 ]] || { cat "$out/failed_$case.log" >&2; fail "a failed rank $bad ($case): $messages messages"; }
+  grep -q "missing-piece.nrrd" "$out/failed_$case.log" || fail "a failed rank $bad ($case): the message does not name the file"
   if [[ $bad == 1 ]]; then
-    grep -q "rank 1 of 2 failed" "$out/failed_$bad.log" || fail "the message does not name rank 1"
+    # The other rank's failure in its own words: no local processor or property before it.
+    grep -q "^voxflow: error: rank 1 of 2 failed: " "$out/failed_$case.log" ||
+      fail "the message does not start by naming rank 1"
   fi
-  echo "mpi_run: a failed rank $bad: exit $rc, $(grep 'voxflow: error:' "$out/failed_$bad.log")"
+  echo "mpi_run: a failed rank $bad ($case): exit $rc, $(grep 'voxflow: error:' "$out/failed_$case.log")"
 done
 echo "mpi_run: ok"

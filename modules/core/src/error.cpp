@@ -19,13 +19,21 @@ Error::Error(std::string message, ErrorContext context, ErrorKind kind)
       context_(std::move(context)),
       kind_(kind) {}
 
+Error Error::fromElsewhere(std::string message, ErrorKind kind) {
+  Error e(std::move(message), {}, kind);
+  e.elsewhere_ = true;
+  return e;
+}
+
 Error Error::withContext(const ErrorContext& outer) const {
+  if (elsewhere_) return *this;
   ErrorContext merged = context_;
   merged.fillFrom(outer);
   return Error(message_, merged, kind_);
 }
 
 Error Error::nestedIn(const ErrorContext& outer) const {
+  if (elsewhere_) return *this;
   ErrorContext merged = outer;
   merged.fillFrom(context_);
   // Keep the inner file in the message when it differs from the outer one.

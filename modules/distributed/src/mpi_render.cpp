@@ -373,8 +373,9 @@ std::vector<float> MpiRender::treeSwap(const PartialImage& partial, long long& s
 void MpiRender::agreeToGoOn() {
   if (auto f = agree(true, 0, {})) {
     failure_->raised = true;
-    throw Error("rank " + std::to_string(f->rank) + " of " + std::to_string(ranks_) +
-                " failed: " + f->message);
+    // The failure is the other rank's, in its own words: no local context is added.
+    throw Error::fromElsewhere("rank " + std::to_string(f->rank) + " of " + std::to_string(ranks_) +
+                               " failed: " + f->message);
   }
 }
 

@@ -26,11 +26,11 @@ inline ErrorContext fileContext(const std::string& file, int line = 0) {
 }
 
 enum class ErrorKind {
-  Input,    // bad workspace, bad data, bad value: exit code 1
-  Usage,    // bad command line: exit code 2
-  Backend,  // no GL backend, GL failure: exit code 3
-  Output,   // output cannot be written: exit code 4
-  Resource, // more memory than the budget (--max-memory): exit code 6
+  Input,     // bad workspace, bad data, bad value: exit code 1
+  Usage,     // bad command line: exit code 2
+  Backend,   // no GL backend, GL failure: exit code 3
+  Output,    // output cannot be written: exit code 4
+  Resource,  // more memory than the budget (--max-memory): exit code 6
 };
 
 class Error : public std::runtime_error {
@@ -40,6 +40,12 @@ class Error : public std::runtime_error {
   const std::string& message() const { return message_; }
   const ErrorContext& context() const { return context_; }
   ErrorKind kind() const { return kind_; }
+
+  // An error that already says where it happened, elsewhere (another rank's failure in a
+  // distributed run): withContext and nestedIn leave it as it is, so the local processor or
+  // property it passes through is not named as its place.
+  static Error fromElsewhere(std::string message, ErrorKind kind = ErrorKind::Input);
+  bool fromElsewhere() const { return elsewhere_; }
 
   // A copy with missing context fields filled from `outer`.
   Error withContext(const ErrorContext& outer) const;
@@ -52,6 +58,7 @@ class Error : public std::runtime_error {
   std::string message_;
   ErrorContext context_;
   ErrorKind kind_;
+  bool elsewhere_ = false;
 };
 
 // `text` for an error message: quoted, non-printable bytes escaped (\xNN), at most `maxChars`
