@@ -365,23 +365,37 @@ TEST(SortLast, DenseTexturesHoldOnlyThePiecesVoxels) {
   EXPECT_LT(outcomes[3].largestVolumeBytes, outcomes[0].largestVolumeBytes * 3 / 4);
 }
 
+std::shared_ptr<Volume> largeStrands() {
+  return io::generateVolume(io::VolumeGenerator::Strands, {96, 80, 64}, VoxelFormat::U8, 7);
+}
+
+// `volume` as a raw NRRD `name` in a scratch folder.
+std::filesystem::path writeRaw(const Volume& volume, const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / "voxflow_sort_last";
+  std::filesystem::create_directories(dir);
+  io::writeNrrdVolume(volume, dir / name, false);
+  return dir / name;
+}
+
+// `file` read on demand, with the block ranges every rank holds once the ranks merged theirs.
+std::shared_ptr<Volume> readOnDemandWithRanges(const std::filesystem::path& file) {
+  io::ReadOptions options;
+  options.onDemand = true;
+  auto v = io::readVolume(file, options);
+  io::applySummary(*v, io::summariseBlockLayers(*v, 8, 0, 1 << 20));
+  return v;
+}
+
 TEST(SortLast, RanksReadOnlyTheirPiecesOfAFileReadOnDemand) {
   // A raw NRRD read on demand, with the block ranges every rank would hold after merging: the
   // ESS casters, dense and through the pool, render the one-process picture, and each rank
   // reads from the file only the voxels its piece needs.
-  const auto dir = std::filesystem::temp_directory_path() / "voxflow_sort_last";
-  std::filesystem::create_directories(dir);
-  const auto file = dir / "strands_raw.nrrd";
   // Larger than strands(): a piece's apron and the pool's whole bricks stay small beside it.
-  const auto volume =
-      io::generateVolume(io::VolumeGenerator::Strands, {96, 80, 64}, VoxelFormat::U8, 7);
-  io::writeNrrdVolume(*volume, file, false);
+  const auto volume = largeStrands();
+  const auto file = writeRaw(*volume, "strands_raw.nrrd");
   const auto onDemand = [&] {
-    io::ReadOptions options;
-    options.onDemand = true;
-    auto v = io::readVolume(file, options);
+    auto v = readOnDemandWithRanges(file);
     EXPECT_TRUE(v->readsOnDemand());
-    io::applySummary(*v, io::summariseBlockLayers(*v, 8, 0, 1 << 20));
     return v;
   };
   const long long wholeBytes = static_cast<long long>(volume->byteSize());
@@ -417,19 +431,8 @@ TEST(SortLast, RanksReadOnlyTheirPiecesOfAFileReadOnDemand) {
 TEST(SortLast, APieceBeyondTheMemoryBudgetIsAnErrorNamingTheRank) {
   // A budget between a quarter's piece and the whole volume: one rank's piece (the whole) is
   // refused with a message naming the rank and the remedy, four ranks' pieces fit.
-  const auto dir = std::filesystem::temp_directory_path() / "voxflow_sort_last";
-  std::filesystem::create_directories(dir);
-  const auto file = dir / "strands_budget.nrrd";
-  io::writeNrrdVolume(
-      *io::generateVolume(io::VolumeGenerator::Strands, {96, 80, 64}, VoxelFormat::U8, 7), file,
-      false);
-  const auto onDemand = [&] {
-    io::ReadOptions options;
-    options.onDemand = true;
-    auto v = io::readVolume(file, options);
-    io::applySummary(*v, io::summariseBlockLayers(*v, 8, 0, 1 << 20));
-    return v;
-  };
+  const auto file = writeRaw(*largeStrands(), "strands_budget.nrrd");
+  const auto onDemand = [&] { return readOnDemandWithRanges(file); };
   // The volume holds 480 KiB, and as 16-bit texels 960 KiB more; a quarter with its apron
   // about a third of that.
   BudgetScope budget(700 * 1024);

@@ -98,6 +98,29 @@ PartialRect readRect(const char* at) {
   return p;
 }
 
+// Whether the low side of a split on `axis` is in front along pixel `at`'s ray (the low side
+// holds the lower ranks; -1: no split separates the two, one of them is empty).
+bool lowSideFirst(const std::vector<float>& entry, const std::vector<float>& exit, std::size_t at,
+                  int axis) {
+  if (axis < 0) return true;
+  const glm::vec4 en(entry[at], entry[at + 1], entry[at + 2], entry[at + 3]);
+  const glm::vec4 ex(exit[at], exit[at + 1], exit[at + 2], exit[at + 3]);
+  return ((negativeAxes(en, ex) >> axis) & 1u) == 0u;
+}
+
+// Rows [y0, y1) of `img` with `background` behind them: a swap's composited strip.
+std::vector<float> stripWithBackground(const std::vector<float>& img, int width, int y0, int y1,
+                                       const glm::vec4& background) {
+  std::vector<float> rows(img.begin() + static_cast<std::ptrdiff_t>(y0) * width * 4,
+                          img.begin() + static_cast<std::ptrdiff_t>(y1) * width * 4);
+  for (std::size_t i = 0; i < rows.size(); i += 4) {
+    const float alpha = rows[i + 3];
+    for (int k = 0; k < 4; ++k)
+      rows[i + static_cast<std::size_t>(k)] += (1.0f - alpha) * background[k];
+  }
+  return rows;
+}
+
 bool powerOfTwo(int n) {
   return n > 1 && (n & (n - 1)) == 0;
 }
@@ -203,12 +226,7 @@ std::vector<float> MpiRender::binarySwap(const PartialImage& partial, long long&
             (static_cast<std::size_t>(y - theirs.rect.y0) * (theirs.rect.x1 - theirs.rect.x0) +
              (x - theirs.rect.x0)) *
             4;
-        bool lowFirst = true;
-        if (axis >= 0) {
-          const glm::vec4 en(entry[at], entry[at + 1], entry[at + 2], entry[at + 3]);
-          const glm::vec4 ex(exit[at], exit[at + 1], exit[at + 2], exit[at + 3]);
-          lowFirst = ((negativeAxes(en, ex) >> axis) & 1u) == 0u;
-        }
+        const bool lowFirst = lowSideFirst(entry, exit, at, axis);
         const bool theirsFirst = lowFirst != low;
         const glm::vec4 m(img[at], img[at + 1], img[at + 2], img[at + 3]);
         const glm::vec4 t(theirs.rgba[from], theirs.rgba[from + 1], theirs.rgba[from + 2],
@@ -223,14 +241,7 @@ std::vector<float> MpiRender::binarySwap(const PartialImage& partial, long long&
     y0 = keep0;
     y1 = keep1;
   }
-  std::vector<float> rows(img.begin() + static_cast<std::ptrdiff_t>(y0) * size.x * 4,
-                          img.begin() + static_cast<std::ptrdiff_t>(y1) * size.x * 4);
-  for (std::size_t i = 0; i < rows.size(); i += 4) {
-    const float a = rows[i + 3];
-    for (int k = 0; k < 4; ++k)
-      rows[i + static_cast<std::size_t>(k)] += (1.0f - a) * partial.background[k];
-  }
-  return rows;
+  return stripWithBackground(img, size.x, y0, y1, partial.background);
 }
 
 // Binary swap generalised to any rank count, along the k-d tree's rank ranges: the tree splits
@@ -342,12 +353,7 @@ std::vector<float> MpiRender::treeSwap(const PartialImage& partial, long long& s
       for (int x = 0; x < size.x; ++x) {
         const std::size_t at = (static_cast<std::size_t>(y) * size.x + x) * 4;
         const std::size_t local = (static_cast<std::size_t>(y - t0) * size.x + x) * 4;
-        bool lowFirst = true;
-        if (axis >= 0) {
-          const glm::vec4 en(entry[at], entry[at + 1], entry[at + 2], entry[at + 3]);
-          const glm::vec4 ex(exit[at], exit[at + 1], exit[at + 2], exit[at + 3]);
-          lowFirst = ((negativeAxes(en, ex) >> axis) & 1u) == 0u;
-        }
+        const bool lowFirst = lowSideFirst(entry, exit, at, axis);
         const glm::vec4 lo(lowRows[local], lowRows[local + 1], lowRows[local + 2],
                            lowRows[local + 3]);
         const glm::vec4 hi(highRows[local], highRows[local + 1], highRows[local + 2],
@@ -360,14 +366,7 @@ std::vector<float> MpiRender::treeSwap(const PartialImage& partial, long long& s
     }
   }
   const auto [y0, y1] = ranks_ == 1 ? std::pair<int, int>{0, size.y} : rowsOf(rank_, 0, ranks_);
-  std::vector<float> rows(img.begin() + static_cast<std::ptrdiff_t>(y0) * size.x * 4,
-                          img.begin() + static_cast<std::ptrdiff_t>(y1) * size.x * 4);
-  for (std::size_t i = 0; i < rows.size(); i += 4) {
-    const float alpha = rows[i + 3];
-    for (int k = 0; k < 4; ++k)
-      rows[i + static_cast<std::size_t>(k)] += (1.0f - alpha) * partial.background[k];
-  }
-  return rows;
+  return stripWithBackground(img, size.x, y0, y1, partial.background);
 }
 
 void MpiRender::agreeToGoOn() {
