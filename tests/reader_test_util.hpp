@@ -2,6 +2,7 @@
 // Helpers the reader tests share (io, vtk and vdb suites; header-only, no CLI).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/sizes.hpp"
 #include "voxflow/core/volume.hpp"
+#include "voxflow/io/region_reading.hpp"
 
 namespace voxflow::test {
 
@@ -61,6 +63,22 @@ inline void expectReadErrorNamingTheFile(
 // its ranges from block layers merged in two halves equal to what computeRanges finds, every
 // voxel inside its block's range; any other file comes whole.
 void expectOnDemandEqualsWhole(const std::filesystem::path& file, bool plain = true);
+
+// The ranges of `volume` from the two halves of its layers of 8-voxel blocks, each summarised on
+// its own and merged as the ranks merge them (DistributedRender::combineRanges).
+inline io::RangeSummary summaryInTwoHalves(const Volume& volume) {
+  const int layers = (volume.dimensions().z + 7) / 8;
+  io::RangeSummary s = io::summariseBlockLayers(volume, 8, 0, layers / 2);
+  const io::RangeSummary back = io::summariseBlockLayers(volume, 8, layers / 2, layers);
+  for (std::size_t i = 0; i < s.blocks.minValue.size(); ++i) {
+    s.blocks.minValue[i] = std::min(s.blocks.minValue[i], back.blocks.minValue[i]);
+    s.blocks.maxValue[i] = std::max(s.blocks.maxValue[i], back.blocks.maxValue[i]);
+  }
+  s.min = std::min(s.min, back.min);
+  s.max = std::max(s.max, back.max);
+  s.nonFinite += back.nonFinite;
+  return s;
+}
 
 // Checks a densified level-set sphere: every voxel within two voxels of the surface holds its
 // signed distance (to half a voxel); returns how many were checked.

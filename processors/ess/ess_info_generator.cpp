@@ -102,8 +102,11 @@ void ESSInfoGenerator::process(EvaluationContext& ctx) {
   if (!stats_ || !keepVolume_ || keepVolume_->identity() != vol->identity() ||
       stats_->brickSize != brickSize.get() || stats_->bins != bins.get()) {
     const auto t0 = Clock::now();
+    // (A volume whose voxels stay in its file, read in parts over ranks, is never compared voxel
+    // by voxel: that would read all of it. Its block ranges give its statistics.)
     const bool sameLayout = stats_ && keepVolume_ && stats_->brickSize == brickSize.get() &&
-                            stats_->bins == bins.get() && sameVoxelLayout(*keepVolume_, *vol);
+                            stats_->bins == bins.get() && sameVoxelLayout(*keepVolume_, *vol) &&
+                            !vol->readsOnDemand() && !keepVolume_->readsOnDemand();
     if (sameLayout) {
       // A new frame of a sequence (or any new volume of the same layout): only the bricks
       // whose voxels changed are re-read, and consumers learn which they are.

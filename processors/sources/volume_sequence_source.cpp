@@ -6,6 +6,9 @@
 
 #include "voxflow/core/background.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/distributed/distributed_render.hpp"
+#include "voxflow/distributed/ranges_over_ranks.hpp"
+#include "voxflow/io/region_reading.hpp"
 #include "voxflow/io/volume_generators.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
@@ -66,7 +69,9 @@ VolumeSequenceSource::VolumeSequenceSource()
                "After publishing a frame, read or generate the next one on a background thread "
                "while the rest of the network renders this one (the streaming pipeline's first "
                "stage). Starts once frames are asked for in order (frame f right after f-1), so "
-               "a single render never produces a frame it does not show."),
+               "a single render never produces a frame it does not show. Not in a "
+               "data-parallel run over ranks (voxflow-mpi), where each rank reads only its "
+               "piece of each frame file (docs/distributed.md)."),
       component("component", "Component", "",
                 "For frames with several values per voxel (vectors, RGB): the component index "
                 "(0, 1, ...), magnitude, or colour (RGB or RGBA kept as colour, as VolumeSource "
@@ -130,24 +135,27 @@ VolumeSequenceSource::~VolumeSequenceSource() {
   if (next_.valid()) next_.wait();
 }
 
-std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, int count) const {
+std::function<std::shared_ptr<Volume>()> VolumeSequenceSource::producer(int f, int count,
+                                                                        bool inParts) const {
   // Copies of the settings only: the function may run on another thread.
   const io::ComponentChoice choice = withErrorContext(
       component.errorContext(), [&] { return io::ComponentChoice::parse(component.get()); });
   if (effectiveMode() == Mode::Files && nifti_) {
-    return [sequence = nifti_, f, choice, context = files.errorContext()] {
+    return [sequence = nifti_, f, choice, inParts, context = files.errorContext()] {
       try {
-        return sequence->frame(f, choice);
+        return sequence->frame(f, choice, inParts);
       } catch (const Error& e) {
         throw e.nestedIn(context);
       }
     };
   }
   if (effectiveMode() == Mode::Files) {
-    return [path = paths_[static_cast<std::size_t>(f)], choice, context = files.errorContext()] {
+    return [path = paths_[static_cast<std::size_t>(f)], choice, inParts,
+            context = files.errorContext()] {
       try {
         io::ReadOptions options;
         options.component = choice;
+        options.onDemand = inParts;
         return io::readVolume(path, options);
       } catch (const Error& e) {
         throw e.nestedIn(context);
@@ -174,6 +182,38 @@ std::string VolumeSequenceSource::settingsKey() const {
   return key;
 }
 
+std::shared_ptr<Volume> VolumeSequenceSource::readInParts(std::shared_ptr<Volume> v, int f,
+                                                          distributed::DistributedRender& ranks,
+                                                          EvaluationContext& ctx) const {
+  const bool say = ctx.log && ranks.isRoot() && !saidHowFramesAreRead_;
+  saidHowFramesAreRead_ = true;
+  try {
+    if (v->readsOnDemand()) {
+      distributed::summariseOverRanks(*v, ranks);
+      if (say) ctx.log("reading the frames in parts: each rank its piece of each frame");
+      return v;
+    }
+    if (nifti_) {
+      // A compressed 4D NIfTI file (or one of several components): decoded once, kept whole.
+      if (say) {
+        ctx.log(files.get() +
+                " cannot be read in parts (compressed, or of several components): every rank "
+                "holds it whole");
+      }
+      return v;
+    }
+    if (say) {
+      ctx.log("frame " + std::to_string(f) + " (" + v->source().format +
+              ") cannot be read in parts: every rank reads each frame whole and keeps its piece");
+    }
+    io::ReadOptions options;
+    options.component = io::ComponentChoice::parse(component.get());
+    return io::readAndDiscard(paths_[static_cast<std::size_t>(f)], options, std::move(v));
+  } catch (const Error& e) {
+    throw e.nestedIn(files.errorContext());
+  }
+}
+
 void VolumeSequenceSource::process(EvaluationContext& ctx) {
   const int count = frames();
   const int f = frame.get();
@@ -183,6 +223,12 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
                 frame.errorContext());
   }
   const std::string key = settingsKey();
+  // Over ranks (data parallel), each reads only its piece of each frame file, as VolumeSource
+  // reads its file (docs/distributed.md), a 4D NIfTI file's frames included.
+  auto* ranks = ctx.has<distributed::DistributedRender>()
+                    ? &ctx.get<distributed::DistributedRender>()
+                    : nullptr;
+  const bool inParts = distributed::readsInParts(ranks) && effectiveMode() == Mode::Files;
   std::shared_ptr<Volume> v;
   if (next_.valid()) {
     const bool usable = nextFrame_ == f && nextKey_ == key;
@@ -206,19 +252,22 @@ void VolumeSequenceSource::process(EvaluationContext& ctx) {
       ctx.log("frame " + std::to_string(f) + ": reading " +
               paths_[static_cast<std::size_t>(f)].string());
     }
-    v = producer(f, count)();
+    v = producer(f, count, inParts)();
   }
+  if (inParts) v = readInParts(std::move(v), f, *ranks, ctx);
   // Only once frames are being stepped in order: a single render must not pay for a frame it
   // never shows.
   const bool stepping = lastFrame_ == f - 1 && lastKey_ == key;
   lastFrame_ = f;
   lastKey_ = key;
-  if (prefetch.get() && stepping && f + 1 < count) {
+  // (Not frames read in parts: reading one is opening its file, and its ranges are a collective
+  // step of the ranks, on this thread.)
+  if (prefetch.get() && stepping && f + 1 < count && !inParts) {
     nextFrame_ = f + 1;
     nextKey_ = key;
     // In the background, on cores the renderer leaves idle. Downstream processors learn of it
     // through the published frame and may start on frame f + 1 themselves.
-    next_ = runInBackground<std::shared_ptr<Volume>>(producer(f + 1, count));
+    next_ = runInBackground<std::shared_ptr<Volume>>(producer(f + 1, count, false));
     auto promised = std::make_shared<NextFrame>();
     promised->frame = f + 1;
     promised->volume = next_;

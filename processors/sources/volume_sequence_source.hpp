@@ -9,6 +9,10 @@
 #include "voxflow/core/volume.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
+namespace voxflow::distributed {
+class DistributedRender;
+}
+
 namespace voxflow {
 
 // One frame of a time-varying volume: read from a numbered file pattern or a folder, or
@@ -52,7 +56,14 @@ class VolumeSequenceSource : public Processor {
   std::vector<std::filesystem::path> paths_;
   std::string pathsFor_;  // the `files` value paths_ (or nifti_) were made for
   std::shared_ptr<const io::NiftiSequence> nifti_;  // files: one 4D NIfTI file
-  std::function<std::shared_ptr<Volume>()> producer(int frame, int count) const;
+  // Reads frame `frame`, on demand where `inParts` (each rank its piece).
+  std::function<std::shared_ptr<Volume>()> producer(int frame, int count, bool inParts) const;
+  // A frame read on demand: the ranks find its ranges together; a frame that cannot be read in
+  // parts is read whole and then again for the piece (io::readAndDiscard).
+  std::shared_ptr<Volume> readInParts(std::shared_ptr<Volume> v, int frame,
+                                      distributed::DistributedRender& ranks,
+                                      EvaluationContext& ctx) const;
+  mutable bool saidHowFramesAreRead_ = false;
   std::string settingsKey() const;  // every setting but `frame` and `prefetch`
   std::shared_future<std::shared_ptr<Volume>> next_;
   int nextFrame_ = -1;

@@ -5,6 +5,7 @@
 
 #include "voxflow/core/evaluator.hpp"
 #include "voxflow/distributed/distributed_render.hpp"
+#include "voxflow/distributed/ranges_over_ranks.hpp"
 #include "voxflow/io/region_reading.hpp"
 #include "voxflow/io/volume_formats.hpp"
 #include "voxflow/io/volume_generators.hpp"
@@ -125,23 +126,6 @@ void VolumeSource::checkStatically() const {
   }
 }
 
-void VolumeSource::summariseOverRanks(Volume& v, distributed::DistributedRender& ranks) {
-  // Each rank reads its share of the layers of 8-voxel blocks once, for the ranges; the ranks
-  // merge them, so every rank holds the whole volume's ranges and block ranges (from which ESS
-  // and the partition follow alike on every rank) without holding its voxels.
-  constexpr int kBlock = 8;
-  // Alone, a rank's piece is the whole volume: read it once, and find the ranges in memory.
-  if (ranks.ranks() == 1) v.makeResident(glm::ivec3(0), v.dimensions());
-  const int layers = (v.dimensions().z + kBlock - 1) / kBlock;
-  const auto share = [&](int r) {
-    return static_cast<int>(static_cast<long long>(layers) * r / ranks.ranks());
-  };
-  io::RangeSummary s =
-      io::summariseBlockLayers(v, kBlock, share(ranks.rank()), share(ranks.rank() + 1));
-  ranks.combineRanges(s.blocks.minValue, s.blocks.maxValue, s.min, s.max, s.nonFinite);
-  io::applySummary(v, std::move(s));
-}
-
 void VolumeSource::process(EvaluationContext& ctx) {
   checkStatically();
   std::shared_ptr<Volume> v;
@@ -171,11 +155,10 @@ void VolumeSource::process(EvaluationContext& ctx) {
       auto* ranks = ctx.has<distributed::DistributedRender>()
                         ? &ctx.get<distributed::DistributedRender>()
                         : nullptr;
-      // (A view-parallel run renders the whole volume on every rank.)
-      options.onDemand = ranks && ranks->combinesRanges() && !ranks->splitsViews();
+      options.onDemand = distributed::readsInParts(ranks);
       v = io::readVolume(file.path(), options);
       if (v->readsOnDemand()) {
-        summariseOverRanks(*v, *ranks);
+        distributed::summariseOverRanks(*v, *ranks);
         if (ctx.log && ranks->isRoot()) {
           ctx.log("reading " + v->regionReader()->describe() + " in parts: each rank its piece");
         }

@@ -2,10 +2,6 @@
 #include "voxflow/core/processor.hpp"
 #include "voxflow/core/volume.hpp"
 
-namespace voxflow::distributed {
-class DistributedRender;
-}
-
 namespace voxflow {
 
 // Reads a volume file (.dat + .raw, .nrrd, .nhdr) or generates a deterministic synthetic volume.
@@ -44,7 +40,6 @@ class VolumeSource : public Processor {
   StringProperty series;
 
  private:
-  static void summariseOverRanks(Volume& v, distributed::DistributedRender& ranks);
   std::shared_ptr<const Volume> provided_;
 };
 

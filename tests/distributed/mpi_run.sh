@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # voxflow-mpi on 1 to 4 ranks against voxflow on one process (docs/distributed.md): the brute
 # force, octree and BVH workspaces (shaded and not, perspective), the light-field caster's
-# Looking Glass quilt and panel (also view-parallel), a raw NRRD read in parts, a frame-parallel
-# sequence, early termination off, each
+# Looking Glass quilt and panel (also view-parallel), a raw NRRD read in parts, a sequence of raw
+# NRRD frames read in parts, a frame-parallel sequence, early termination off, each
 # picture within 1/255 of the one-process picture; then a rank that cannot read its volume must
 # end every rank with one message naming it, a non-zero exit and no output. "Within 1/255" is
 # checked as under 1.5/255: regrouped float sums may round a channel to the next 8-bit level.
@@ -100,6 +100,33 @@ while read -r read_mib volume_mib; do
     fail "dense on 4 ranks: a rank's GPU holds $volume_mib MiB against $one_rank_gpu on one rank"
 done < "$out/raw_dense_4.read"
 grep -q "cannot be read in parts" "$out/nrrd_2.log" || fail "the gzip NRRD's ranks did not say they read it whole"
+
+# Data parallel over a sequence of raw NRRD frames (the torus, then shifted by 5 voxels): each
+# rank reads only its piece of each frame, and each frame equals one process's.
+mkdir -p "$out/seq_frames" "$out/seqd_single" "$out/seqd_3"
+python3 - "$raw_file" "$out/seq_frames" <<'EOF'
+import sys
+data = open(sys.argv[1], "rb").read()
+end = data.index(b"\n\n") + 2
+header, voxels = data[:end], data[end:]
+rows = [voxels[i:i + 64] for i in range(0, len(voxels), 64)]
+open(f"{sys.argv[2]}/torus_0.nrrd", "wb").write(header + voxels)
+open(f"{sys.argv[2]}/torus_1.nrrd", "wb").write(header + b"".join(r[-5:] + r[:-5] for r in rows))
+EOF
+seqd=(--frames 0:1 --set 'eep.imageSize=[96,96]' --set raycaster.ertThreshold=1
+  --set "source.files=\"$(cd "$out" && pwd)/seq_frames/torus_%d.nrrd\"")
+"$voxflow" run workspaces/sequence.vfw -q -o "$out/seqd_single/seq.png" "${seqd[@]}"
+"$mpirun" -n 3 "$voxflow_mpi" run workspaces/sequence.vfw --parallel data -o "$out/seqd_3/seq.png" \
+  "${seqd[@]}" > "$out/seqd_3.log" 2>&1 || { cat "$out/seqd_3.log" >&2; fail "a sequence's frames in pieces on 3 ranks"; }
+grep -q "reading the frames in parts" "$out/seqd_3.log" || { cat "$out/seqd_3.log" >&2; fail "the frames were not read in parts"; }
+awk '/^ *[0-9]+ +[0-9]+ +[0-9]+ +/ {print $4}' "$out/seqd_3.log" > "$out/seqd_3.read"
+[[ $(wc -l < "$out/seqd_3.read") -ge 3 ]] || { cat "$out/seqd_3.log" >&2; fail "a sequence in pieces: no row per rank"; }
+! grep -q whole "$out/seqd_3.read" || fail "a sequence in pieces: a rank read a frame whole"
+for f in 0000 0001; do
+  "$voxflow" compare "$out/seqd_single/seq_$f.png" "$out/seqd_3/seq_$f.png" --threshold 1.5/255 \
+    > "$out/seqd_$f.compare" || { cat "$out/seqd_$f.compare" >&2; fail "frame $f in pieces on 3 ranks differs"; }
+done
+echo "mpi_run: a sequence's frames 0 and 1 in pieces on 3 ranks, each read in parts: $(grep max_abs "$out/seqd_0001.compare"); read MiB per rank: $(tr '\n' ' ' < "$out/seqd_3.read")"
 
 # The light-field caster over a Looking Glass quilt, then swizzled: both exports on 3 ranks.
 lg=(--set eep.quiltScale=0.25 --set raycaster.ertThreshold=1)

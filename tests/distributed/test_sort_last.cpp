@@ -3,6 +3,10 @@
 // visibility order must give the one-process picture, with every sample taken exactly once
 // (docs/distributed.md). tests/distributed/mpi_run.sh checks the same over MPI.
 #include <gtest/gtest.h>
+#if __has_include(<nanovdb/NanoVDB.h>)
+#include <nanovdb/util/IO.h>
+#include <nanovdb/util/Primitives.h>
+#endif
 
 #include <cstring>
 #include <functional>
@@ -427,6 +431,38 @@ TEST(SortLast, RanksReadOnlyTheirPiecesOfAFileReadOnDemand) {
   EXPECT_LE(bvh[1].maxAbs, 2.0e-5);
   EXPECT_EQ(bvh[1].sampleMismatch, 0.0);
 }
+
+#if __has_include(<nanovdb/NanoVDB.h>)
+TEST(SortLast, RanksReadOnlyTheLeavesOfTheirPiecesOfANanoVdbGrid) {
+  // A sparse grid read on demand: each rank reads the nodes and, of the leaves, only those its
+  // share of the ranges and its piece meet; the octree, shaded, renders the one-process picture.
+  auto handle = nanovdb::createFogVolumeSphere<float>(26.0f, nanovdb::Vec3f(0.0f), 1.0, 3.0);
+  const auto dir = std::filesystem::temp_directory_path() / "voxflow_sort_last";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "fog_sphere.nvdb";
+  nanovdb::io::writeGrid(file.string(), handle, nanovdb::io::Codec::NONE);
+  const auto onDemand = [&] {
+    auto v = readOnDemandWithRanges(file);
+    EXPECT_TRUE(v->readsOnDemand());
+    return v;
+  };
+  const auto summaryBytes = static_cast<long long>(onDemand()->bytesReadOnDemand());
+  const auto octree = renderInPieces<PieceRig<OctreeRaycaster>>(
+      nullptr,
+      [&](PieceRig<OctreeRaycaster>& r) {
+        r.caster->shading.set(true);
+        r.caster->transferFunction.set(sparseTf());
+      },
+      {1, 2, 4}, onDemand);
+  expectExact({octree[0], octree[1]}, "octree on a NanoVDB grid read by leaves", 2.0e-5);
+  EXPECT_LE(octree[2].maxAbs, 2.0e-5);
+  EXPECT_EQ(octree[2].sampleMismatch, 0.0);
+  EXPECT_GT(octree[2].largestFileBytes, summaryBytes) << "the piece's leaves were not read";
+  EXPECT_LT(octree[2].largestFileBytes - summaryBytes, summaryBytes / 2)
+      << "a rank of 4 read its piece's leaves and more ("
+      << octree[1].largestFileBytes - summaryBytes << " on 2 ranks)";
+}
+#endif
 
 TEST(SortLast, APieceBeyondTheMemoryBudgetIsAnErrorNamingTheRank) {
   // A budget between a quarter's piece and the whole volume: one rank's piece (the whole) is

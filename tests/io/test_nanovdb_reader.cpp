@@ -10,10 +10,12 @@
 #include <fstream>
 
 #include "reader_test_util.hpp"
+#include "sparse_on_demand_check.hpp"
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/transfer_function.hpp"
 #include "voxflow/ess/brick_info.hpp"
+#include "voxflow/io/region_reading.hpp"
 #include "voxflow/io/volume_readers.hpp"
 
 using namespace voxflow;
@@ -154,5 +156,89 @@ TEST(NanoVdbReader, MalformedAndUnsupportedFilesGiveOneClearError) {
   for (const char* name : {"short.nvdb", "text.nvdb", "missing.nvdb"}) {
     test::expectReadErrorNamingTheFile(read, dir / name);
   }
+}
+
+namespace {
+int floorTo8(int v) {
+  return v >= 0 ? v / 8 * 8 : -((-v + 7) / 8 * 8);
+}
+
+// Overwrites `bytes` bytes of `file` at `at`.
+void patch(const fs::path& file, std::uint64_t at, const void* bytes, std::size_t n) {
+  std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(static_cast<std::streamoff>(at));
+  f.write(static_cast<const char*>(bytes), static_cast<std::streamsize>(n));
+}
+}  // namespace
+
+TEST(NanoVdbReader, AnUncompressedGridIsReadLeafByLeafOnDemand) {
+  // A fog sphere: leaves in its shell, tiles of 1 inside, background 0 outside, off the origin.
+  auto handle =
+      nanovdb::createFogVolumeSphere<float>(20.0f, nanovdb::Vec3f(3.0f, -21.0f, 5.0f), 1.0, 3.0);
+  const auto* grid = handle.grid<float>();
+  ASSERT_NE(grid, nullptr);
+  const fs::path raw = tempDir() / "fog_raw.nvdb", zip = tempDir() / "fog_zip.nvdb";
+  nanovdb::io::writeGrid(raw.string(), handle, nanovdb::io::Codec::NONE);
+  nanovdb::io::writeGrid(zip.string(), handle, nanovdb::io::Codec::ZIP);
+  io::ReadOptions options;
+  options.onDemand = true;
+  const auto min = grid->indexBBox().min();
+  const nanovdb::Coord lo(floorTo8(min[0]), floorTo8(min[1]), floorTo8(min[2]));
+  const auto& root = grid->tree().root();
+  // The nodes: everything of the grid before its first leaf.
+  test::SparseReading reading;
+  reading.nodeBytes =
+      static_cast<std::uint64_t>(reinterpret_cast<const char*>(grid->tree().getFirstNode<0>()) -
+                                 reinterpret_cast<const char*>(grid));
+  reading.leafBytes = sizeof(nanovdb::NanoLeaf<float>);
+  test::expectSparseOnDemandEqualsWhole(
+      *io::readVolume(raw), *io::readVolume(raw, options), reading,
+      [&](glm::ivec3 o) { return root.probeLeaf(lo.offsetBy(o.x, o.y, o.z)) != nullptr; });
+  EXPECT_EQ(io::readVolume(raw, options)->regionReader()->describe().find("fog_raw.nvdb"), 1u);
+  // A ZIP-coded grid cannot be read in parts: it comes whole.
+  EXPECT_FALSE(io::readVolume(zip, options)->readsOnDemand());
+}
+
+TEST(NanoVdbReader, DamagedNodesAndLeavesReadOnDemandGiveOneClearError) {
+  // The header's checksum covers the grid, tree and root only: the reader checks every node's
+  // child offsets when it opens the file, and, reading by leaves, each leaf's origin.
+  auto handle = nanovdb::createFogVolumeSphere<float>(12.0f);
+  const auto* grid = handle.grid<float>();
+  const fs::path good = tempDir() / "good.nvdb";
+  nanovdb::io::writeGrid(good.string(), handle, nanovdb::io::Codec::NONE);
+  const std::uint64_t gridAt = fs::file_size(good) - grid->gridSize();
+  auto offsetOf = [&](const void* p) {
+    return gridAt + static_cast<std::uint64_t>(static_cast<const char*>(p) -
+                                               reinterpret_cast<const char*>(grid));
+  };
+  io::ReadOptions options;
+  options.onDemand = true;
+  auto readAll = [&](const fs::path& f) {
+    auto v = io::readVolume(f, options);
+    v->voxelsOf(glm::ivec3(0), v->dimensions());
+  };
+  // A leaf that says it lies elsewhere.
+  const fs::path movedLeaf = tempDir() / "moved_leaf.nvdb";
+  fs::copy_file(good, movedLeaf, fs::copy_options::overwrite_existing);
+  // (A leaf on the sphere's shell: the first in memory may lie outside the active box.)
+  const auto* leaf = grid->tree().root().probeLeaf(nanovdb::Coord(12, 0, 0));
+  ASSERT_NE(leaf, nullptr);
+  const std::int32_t x = leaf->origin()[0] + 800;
+  patch(movedLeaf, offsetOf(leaf), &x, sizeof x);
+  test::expectReadErrorNamingTheFile(readAll, movedLeaf, "says it starts at voxel");
+  // A lower node whose child offset points past the grid.
+  const fs::path wildChild = tempDir() / "wild_child.nvdb";
+  fs::copy_file(good, wildChild, fs::copy_options::overwrite_existing);
+  const auto* lower = grid->tree().getFirstNode<1>();
+  std::uint32_t n = 0;
+  while (!lower->data()->mChildMask.isOn(n)) ++n;
+  const std::int64_t wild = std::int64_t{1} << 40;
+  patch(wildChild, offsetOf(&lower->data()->mTable[n]), &wild, sizeof wild);
+  test::expectReadErrorNamingTheFile(readAll, wildChild, "child offset points outside");
+  // Read whole too: NanoVDB's default checksum covers the header and root only, and its
+  // validator does not look at a lower node's child offsets, so that offset was followed out of
+  // the grid (a crash) until the reader walked the offsets itself.
+  test::expectReadErrorNamingTheFile([](const fs::path& p) { io::readVolume(p); }, wildChild,
+                                     "child offset points outside");
 }
 #endif

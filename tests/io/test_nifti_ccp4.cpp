@@ -171,6 +171,17 @@ TEST(NiftiReader, Nifti2BigEndian4DFramesAndScaling) {
   EXPECT_EQ(f1->format(), VoxelFormat::I16);
   EXPECT_EQ(f1->voxelAsDouble(0, 0, 0), 24.0);  // the second frame's first voxel
   EXPECT_THROW(seq.frame(2), Error);
+  // The file stays in its file: a frame read whole reads its own bytes; read on demand (a rank of
+  // a distributed run), a box reads only its voxels, equal to the whole frame's.
+  EXPECT_FALSE(f1->readsOnDemand());
+  EXPECT_EQ(f1->dataRange(), io::readNiftiVolume(file, 1)->dataRange());
+  auto lazy = seq.frame(1, {}, true);
+  EXPECT_TRUE(lazy->readsOnDemand());
+  EXPECT_EQ(lazy->voxelsOf(glm::ivec3(0), glm::ivec3(2, 1, 1)),
+            f1->voxelsOf(glm::ivec3(0), glm::ivec3(2, 1, 1)));
+  EXPECT_EQ(lazy->bytesReadOnDemand(), 2u * 2u);
+  EXPECT_EQ(lazy->voxelsOf(glm::ivec3(0), lazy->dimensions()),
+            f1->voxelsOf(glm::ivec3(0), f1->dimensions()));
   // scl_slope 2, scl_inter 1: real values, stored as f32.
   s = NiftiSpec{};
   s.type = 4;

@@ -86,16 +86,7 @@ void expectOnDemandEqualsWhole(const fs::path& file, bool plain) {
   EXPECT_EQ(part->bytesReadOnDemand(), asked) << "only the boxes asked for are read";
   EXPECT_TRUE(part->readsOnDemand()) << "voxelsOf keeps nothing";
   // Ranges from two halves of the block layers, merged as the ranks merge them.
-  const int layers = (d.z + 7) / 8;
-  io::RangeSummary s = io::summariseBlockLayers(*part, 8, 0, layers / 2);
-  const io::RangeSummary back = io::summariseBlockLayers(*part, 8, layers / 2, layers);
-  for (std::size_t i = 0; i < s.blocks.minValue.size(); ++i) {
-    s.blocks.minValue[i] = std::min(s.blocks.minValue[i], back.blocks.minValue[i]);
-    s.blocks.maxValue[i] = std::max(s.blocks.maxValue[i], back.blocks.maxValue[i]);
-  }
-  s.min = std::min(s.min, back.min);
-  s.max = std::max(s.max, back.max);
-  s.nonFinite += back.nonFinite;
+  io::RangeSummary s = summaryInTwoHalves(*part);
   const BlockRanges blocks = s.blocks;
   io::applySummary(*part, std::move(s));
   EXPECT_EQ(part->dataRange(), whole->dataRange());

@@ -4,12 +4,14 @@
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/LevelSetUtil.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
 #include "reader_test_util.hpp"
+#include "sparse_on_demand_check.hpp"
 #include "voxflow/core/block_ranges.hpp"
 #include "voxflow/core/error.hpp"
 #include "voxflow/io/volume_readers.hpp"
@@ -106,4 +108,30 @@ TEST(OpenVdbReader, ADamagedFilesClaimIsBoundedByTheMemoryBudget) {
   test::BudgetScope budget(std::uint64_t{512} << 20);
   test::expectReadErrorNamingTheFile([](const fs::path& f) { vdb::readOpenVdbVolume(f); }, file,
                                      "memory budget");
+}
+
+TEST(OpenVdbReader, OnDemandTheTopologyIsReadNowAndEachLeafWhenABoxMeetsIt) {
+  // A fog sphere (leaves in its shell, tiles of 1 inside), written with OpenVDB's default
+  // compression: read on demand (OpenVDB's delayed loading), a box loads only its leaves.
+  openvdb::initialize();
+  auto fog = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(kRadius, kCentre, kVoxel);
+  openvdb::tools::sdfToFogVolume(*fog);
+  fog->setName("fog");
+  const fs::path file = tempDir() / "fog.vdb";
+  openvdb::io::File(file.string()).write({fog});
+  io::ReadOptions options;
+  options.onDemand = true;
+  const auto whole = vdb::readOpenVdbVolume(file);
+  const auto part = vdb::readOpenVdbVolume(file, "", options);
+  const openvdb::CoordBBox box = fog->evalActiveVoxelBoundingBox();
+  auto floorTo8 = [](int v) { return v >= 0 ? v / 8 * 8 : -((-v + 7) / 8 * 8); };
+  const openvdb::Coord lo(floorTo8(box.min().x()), floorTo8(box.min().y()),
+                          floorTo8(box.min().z()));
+  test::SparseReading reading;
+  reading.leafBytes = 512 * sizeof(float);
+  reading.leavesStayLoaded = true;
+  test::expectSparseOnDemandEqualsWhole(*whole, *part, reading, [&](glm::ivec3 o) {
+    return fog->tree().probeConstLeaf(lo.offsetBy(o.x, o.y, o.z)) != nullptr;
+  });
+  EXPECT_NE(part->regionReader()->describe().find("grid 'fog'"), std::string::npos);
 }

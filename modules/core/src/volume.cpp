@@ -210,7 +210,9 @@ void Volume::makeResident(glm::ivec3 lo, glm::ivec3 hi) const {
 }
 
 std::uint64_t Volume::bytesReadOnDemand() const {
-  return onDemand_ ? onDemand_->bytesRead.load() : 0;
+  if (!onDemand_) return 0;
+  if (const auto fromFile = onDemand_->reader->fileBytesRead()) return *fromFile;
+  return onDemand_->bytesRead.load();
 }
 
 const VoxelRegionReader* Volume::regionReader() const {

@@ -9,7 +9,7 @@ bool isNanoVdbFile(const std::filesystem::path& file) {
   return detail::hasSuffix(file, ".nvdb");
 }
 
-std::shared_ptr<Volume> readNanoVdbVolume(const std::filesystem::path& file) {
+std::shared_ptr<Volume> readNanoVdbVolume(const std::filesystem::path& file, const ReadOptions&) {
   throw Error("this voxflow was built without NanoVDB (install libnanovdb-dev and rebuild)",
               detail::fileAt(file));
 }

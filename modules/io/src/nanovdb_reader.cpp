@@ -7,7 +7,13 @@
 
 #include <tbb/parallel_for.h>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
 #include <cstring>
 #include <limits>
 
@@ -33,7 +39,13 @@ namespace {
 // lengths as given and walks the tree by the offsets stored in it. So the first segment's
 // header and grid records are checked here against the file's length and the memory budget,
 // and the grid read is validated (checksum and structure) before any of it is used.
-void checkNanoVdbHeader(const fs::path& file) {
+struct NanoVdbLayout {
+  nanovdb::io::Codec codec = nanovdb::io::Codec::NONE;
+  std::uint64_t gridOffset = 0;  // where the first grid's data begins in the file
+  std::uint64_t gridSize = 0;    // its bytes in memory (and in the file, uncompressed)
+};
+
+NanoVdbLayout checkNanoVdbHeader(const fs::path& file) {
   detail::ByteSource source(file, {}, detail::ByteSource::Encoding::Plain);
   if (!source.knownSize()) throw Error("a NanoVDB file must be a regular file", fileAt(file));
   const std::uint64_t size = *source.knownSize();
@@ -75,6 +87,7 @@ void checkNanoVdbHeader(const fs::path& file) {
       throw Error("a grid name is not terminated within its stated size", fileAt(file));
     }
   }
+  NanoVdbLayout layout{header.codec, source.consumed(), first.gridSize};
   if (first.fileSize > size - source.consumed()) {
     throw Error("the first grid's " + std::to_string(first.fileSize) +
                     " bytes run past the end of the file",
@@ -110,15 +123,272 @@ void checkNanoVdbHeader(const fs::path& file) {
                     " bytes is smaller than a NanoVDB grid header",
                 fileAt(file));
   }
-  requireMemory(first.gridSize, "the NanoVDB grid of '" + file.string() + "'");
+  return layout;
+}
+
+// The grid's active box and index-to-world map (voxel centres at integer coordinates): what the
+// whole read and the read on demand share. Only the grid's header and root are looked at.
+detail::SparseGrid gridGeometry(const nanovdb::FloatGrid& grid, const fs::path& file) {
+  detail::SparseGrid sparse;
+  sparse.source = "NanoVDB leaves";
+  sparse.background = grid.tree().background();
+  const auto bbox = grid.indexBBox();
+  if (bbox.empty()) throw Error("the grid has no active voxels", fileAt(file));
+  sparse.indexMin = {bbox.min()[0], bbox.min()[1], bbox.min()[2]};
+  sparse.indexMax = {bbox.max()[0], bbox.max()[1], bbox.max()[2]};
+  for (int c = 0; c < 3; ++c) {
+    nanovdb::Vec3d e(0.0);
+    e[c] = 1.0;
+    const nanovdb::Vec3d w = grid.indexToWorldDir(e);
+    sparse.axis[c] = {w[0], w[1], w[2]};
+  }
+  const nanovdb::Vec3d o = grid.indexToWorld(nanovdb::Vec3d(0.0));
+  sparse.worldOfIndexZero = {o[0], o[1], o[2]};
+  return sparse;
+}
+
+using FloatLeaf = nanovdb::NanoLeaf<float>;
+using FloatTree = nanovdb::NanoTree<float>;
+using FloatRoot = nanovdb::NanoRoot<float>;
+using FloatUpper = nanovdb::NanoUpper<float>;
+using FloatLower = nanovdb::NanoLower<float>;
+constexpr std::uint64_t kGridHeader = sizeof(nanovdb::GridData) + sizeof(FloatTree);
+
+[[noreturn]] void damaged(const fs::path& file, const std::string& what) {
+  throw Error("the NanoVDB grid is damaged: " + what, fileAt(file));
+}
+
+// Where a float grid's nodes and leaves lie, from its header and tree (its first kGridHeader
+// bytes), checked against the grid's size.
+struct GridLayout {
+  std::uint64_t rootAt = 0;       // byte offsets from the grid's start
+  std::uint64_t leavesBegin = 0;  // everything before it is the nodes
+  std::uint64_t leafCount = 0;
+};
+
+GridLayout gridLayout(const std::byte* grid, std::uint64_t size, const fs::path& file) {
+  const auto* data = reinterpret_cast<const nanovdb::GridData*>(grid);
+  if (data->mMagic != NANOVDB_MAGIC_NUMBER) damaged(file, "its grid has no magic number");
+  if (data->mGridSize != size) {
+    damaged(file, "the grid says it is " + std::to_string(data->mGridSize) +
+                      " bytes, the file's grid record " + std::to_string(size));
+  }
+  const auto* tree =
+      reinterpret_cast<const nanovdb::TreeData<3>*>(grid + sizeof(nanovdb::GridData));
+  GridLayout layout;
+  layout.leafCount = tree->mNodeCount[0];
+  layout.leavesBegin =
+      layout.leafCount == 0 ? size : sizeof(nanovdb::GridData) + tree->mNodeOffset[0];
+  layout.rootAt = sizeof(nanovdb::GridData) + tree->mNodeOffset[3];
+  if (tree->mNodeOffset[0] > size || layout.leavesBegin < kGridHeader ||
+      layout.leavesBegin > size || layout.leavesBegin % NANOVDB_DATA_ALIGNMENT != 0 ||
+      layout.leafCount > (size - layout.leavesBegin) / sizeof(FloatLeaf)) {
+    damaged(file, "its " + std::to_string(layout.leafCount) + " leaves from byte " +
+                      std::to_string(layout.leavesBegin) + " do not fit its " +
+                      std::to_string(size) + " bytes");
+  }
+  if (tree->mNodeOffset[3] > size || layout.rootAt < kGridHeader ||
+      layout.rootAt % NANOVDB_DATA_ALIGNMENT != 0 || layout.leavesBegin < sizeof(FloatRoot) ||
+      layout.rootAt > layout.leavesBegin - sizeof(FloatRoot)) {
+    damaged(file, "its root node lies outside its nodes");
+  }
+  return layout;
+}
+
+// With the nodes in memory (the grid's bytes before its leaves): every root tile and every child
+// offset of the root, upper and lower nodes, which any lookup follows, must land in the nodes or
+// on a leaf's place. NanoVDB's own validator checks a grid's checksum first, which reads as many
+// root tiles as the root claims, and NanoVDB's default checksum covers the header and root only;
+// its node check does not look at the leaves' offsets. So a damaged offset would be followed
+// out of the grid, whole read or read by leaves: this walk comes before either is looked at.
+void checkNodeOffsets(const std::byte* grid, const GridLayout& layout, const fs::path& file) {
+  const auto* root = reinterpret_cast<const FloatRoot*>(grid + layout.rootAt);
+  const std::uint64_t tiles = root->data()->mTableSize;
+  if (tiles >
+      (layout.leavesBegin - layout.rootAt - sizeof(FloatRoot)) / sizeof(typename FloatRoot::Tile)) {
+    damaged(file, "its root's " + std::to_string(tiles) + " tiles run past its nodes");
+  }
+  const std::uint64_t nodesFrom =
+      layout.rootAt + sizeof(FloatRoot) + tiles * sizeof(typename FloatRoot::Tile);
+  const std::uint64_t leavesEnd = layout.leavesBegin + layout.leafCount * sizeof(FloatLeaf);
+  // A child `offset` bytes from `node` (where `node` was checked), of `childSize` bytes, must
+  // lie in [from, to) on the 32-byte alignment.
+  auto child = [&](const void* node, std::int64_t offset, std::uint64_t childSize,
+                   std::uint64_t from, std::uint64_t to) {
+    const auto nodeAt = static_cast<std::uint64_t>(static_cast<const std::byte*>(node) - grid);
+    const std::int64_t at = static_cast<std::int64_t>(nodeAt) + offset;
+    if (offset < -static_cast<std::int64_t>(nodeAt) || offset > std::int64_t{1} << 62 ||
+        at < static_cast<std::int64_t>(from) || to < childSize ||
+        static_cast<std::uint64_t>(at) > to - childSize || at % NANOVDB_DATA_ALIGNMENT != 0) {
+      damaged(file, "a node's child offset points outside the grid's nodes");
+    }
+    return grid + at;
+  };
+  for (std::uint32_t t = 0; t < tiles; ++t) {
+    const auto* tile = root->data()->tile(t);
+    if (!tile->isChild()) continue;
+    const auto* upper = reinterpret_cast<const FloatUpper*>(
+        child(root, tile->child, sizeof(FloatUpper), nodesFrom, layout.leavesBegin));
+    for (std::uint32_t n = 0; n < FloatUpper::SIZE; ++n) {
+      if (!upper->data()->mChildMask.isOn(n)) continue;
+      const auto* lower = reinterpret_cast<const FloatLower*>(
+          child(upper, upper->data()->mTable[n].child, sizeof(FloatLower), nodesFrom,
+                layout.leavesBegin));
+      for (std::uint32_t m = 0; m < FloatLower::SIZE; ++m) {
+        if (!lower->data()->mChildMask.isOn(m)) continue;
+        const std::byte* leaf = child(lower, lower->data()->mTable[m].child, sizeof(FloatLeaf),
+                                      layout.leavesBegin, leavesEnd);
+        if (static_cast<std::uint64_t>(leaf - grid - layout.leavesBegin) % sizeof(FloatLeaf) != 0) {
+          damaged(file, "a lower node's child offset falls between two leaves");
+        }
+      }
+    }
+  }
+}
+
+// An uncompressed grid read leaf by leaf. A NanoVDB grid is one block of memory: the header, the
+// tree's nodes (root, upper, lower), then the leaves, all placed by offsets. The grid's whole size
+// is reserved as anonymous memory; the part before the leaves (the nodes) is read when opened,
+// so every lookup walks them in memory; a leaf is read from the file (one pread) only when a box
+// needs its block, into a buffer of its own. Nothing of the leaf area is ever touched in the
+// reserved memory (its pages stay uncommitted).
+class NanoVdbLeaves final : public detail::SparseBlocks {
+ public:
+  NanoVdbLeaves(fs::path file, const NanoVdbLayout& layout)
+      : file_(std::move(file)), offset_(layout.gridOffset), size_(layout.gridSize) {
+    fd_ = ::open(file_.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) throw Error("cannot open the file", fileAt(file_));
+    void* memory = mmap(nullptr, size_, PROT_READ | PROT_WRITE,
+                        MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (memory == MAP_FAILED) {
+      ::close(fd_);
+      throw Error("cannot reserve " + std::to_string(size_ >> 20) +
+                      " MiB of address space for the NanoVDB grid",
+                  fileAt(file_), ErrorKind::Resource);
+    }
+    memory_ = static_cast<std::byte*>(memory);
+    try {
+      readNodes();
+    } catch (...) {
+      munmap(memory_, size_);
+      ::close(fd_);
+      throw;
+    }
+  }
+  ~NanoVdbLeaves() override {
+    munmap(memory_, size_);
+    ::close(fd_);
+  }
+  NanoVdbLeaves(const NanoVdbLeaves&) = delete;
+  NanoVdbLeaves& operator=(const NanoVdbLeaves&) = delete;
+
+  const nanovdb::FloatGrid& grid() const {
+    return *reinterpret_cast<const nanovdb::FloatGrid*>(memory_);
+  }
+
+  void block(glm::ivec3 origin, float* values) const override {
+    const auto& tree = grid().tree();
+    const nanovdb::Coord ijk(origin.x, origin.y, origin.z);
+    const FloatLeaf* placed = tree.root().probeLeaf(ijk);  // a pointer only: not read here
+    if (!placed) {
+      // A tile or the background: the nodes in memory hold it.
+      std::fill(values, values + 512, tree.getValue(ijk));
+      return;
+    }
+    const auto at = static_cast<std::uint64_t>(reinterpret_cast<const std::byte*>(placed) -
+                                               memory_);  // checked in readNodes()
+    alignas(NANOVDB_DATA_ALIGNMENT) std::byte bytes[sizeof(FloatLeaf)];
+    readAt(at, bytes, sizeof bytes, "a leaf");
+    bytesRead_ += sizeof bytes;
+    const auto* leaf = reinterpret_cast<const FloatLeaf*>(bytes);
+    if (leaf->origin() != ijk) {
+      throw Error("the NanoVDB grid is damaged: the leaf at byte " + std::to_string(offset_ + at) +
+                      " says it starts at voxel (" + std::to_string(leaf->origin()[0]) + ", " +
+                      std::to_string(leaf->origin()[1]) + ", " + std::to_string(leaf->origin()[2]) +
+                      "), where its node places it at (" + std::to_string(origin.x) + ", " +
+                      std::to_string(origin.y) + ", " + std::to_string(origin.z) + ")",
+                  fileAt(file_));
+    }
+    for (int z = 0; z < 8; ++z) {
+      for (int y = 0; y < 8; ++y) {
+        for (int x = 0; x < 8; ++x)
+          values[(z * 8 + y) * 8 + x] = leaf->getValue(ijk.offsetBy(x, y, z));
+      }
+    }
+  }
+  std::uint64_t bytesRead() const override { return bytesRead_.load(); }
+  std::string describe() const override {
+    return "'" + file_.filename().string() + "' (NanoVDB leaves, grid from byte " +
+           std::to_string(offset_) + ")";
+  }
+
+ private:
+  void readAt(std::uint64_t at, std::byte* dst, std::uint64_t bytes, const char* what) const {
+    std::uint64_t done = 0;
+    while (done < bytes) {
+      const ssize_t n =
+          ::pread(fd_, dst + done, bytes - done, static_cast<off_t>(offset_ + at + done));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        throw Error(std::string("the file ends (or cannot be read) inside ") + what + " at byte " +
+                        std::to_string(offset_ + at + done) + "; was it changed while being read?",
+                    fileAt(file_));
+      }
+      done += static_cast<std::uint64_t>(n);
+    }
+  }
+
+  // Reads the header and the nodes, and checks everything a lookup will follow: the offsets of
+  // the nodes and leaves, then the header's checksum.
+  void readNodes() {
+    readAt(0, memory_, kGridHeader, "the grid's header");
+    const auto* data = reinterpret_cast<const nanovdb::GridData*>(memory_);
+    if (data->mMagic == NANOVDB_MAGIC_NUMBER && data->mGridType != nanovdb::GridType::Float) {
+      std::string name(data->mGridName, strnlen(data->mGridName, sizeof data->mGridName));
+      throw Error("the first grid ('" + name + "') is of type " + nanovdb::toStr(data->mGridType) +
+                      "; voxflow reads float grids",
+                  fileAt(file_));
+    }
+    const GridLayout layout = gridLayout(memory_, size_, file_);
+    requireMemory(layout.leavesBegin, "the nodes of the NanoVDB grid of '" + file_.string() + "'");
+    readAt(kGridHeader, memory_ + kGridHeader, layout.leavesBegin - kGridHeader,
+           "the grid's nodes");
+    bytesRead_ = layout.leavesBegin;
+    checkNodeOffsets(memory_, layout, file_);
+    if (!nanovdb::isValid(grid(), false, false)) {
+      damaged(file_, "the checksum or structure of its header does not hold");
+    }
+  }
+
+  fs::path file_;
+  std::uint64_t offset_, size_;
+  int fd_ = -1;
+  std::byte* memory_ = nullptr;
+  mutable std::atomic<std::uint64_t> bytesRead_{0};
+};
+
+// A rank of a distributed run reads the nodes and only the leaves its boxes meet
+// (ReadOptions::onDemand, docs/distributed.md); the ranges come from the boxes read.
+std::shared_ptr<Volume> readNanoVdbLeavesOnDemand(const fs::path& file,
+                                                  const NanoVdbLayout& layout) {
+  auto leaves = std::make_shared<NanoVdbLeaves>(file, layout);
+  try {
+    return detail::sparseOnDemand(gridGeometry(leaves->grid(), file), leaves);
+  } catch (const Error& e) {
+    throw e.nestedIn(fileAt(file));
+  }
 }
 
 }  // namespace
 
-std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file) {
+std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file, const ReadOptions& options) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
-  checkNanoVdbHeader(file);
+  const NanoVdbLayout layout = checkNanoVdbHeader(file);
+  if (options.onDemand && layout.codec == nanovdb::io::Codec::NONE) {
+    return readNanoVdbLeavesOnDemand(file, layout);
+  }
+  requireMemory(layout.gridSize, "the NanoVDB grid of '" + file.string() + "'");
   nanovdb::GridHandle<nanovdb::HostBuffer> handle;
   try {
     handle = nanovdb::io::readGrid(file.string());  // the first grid
@@ -132,6 +402,10 @@ std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file) {
   const nanovdb::GridMetaData* meta = handle.gridMetaData();
   if (!meta) throw Error("the NanoVDB file holds no grid", fileAt(file));
   const nanovdb::FloatGrid* grid = handle.grid<float>();
+  if (grid) {
+    const auto* bytes = reinterpret_cast<const std::byte*>(grid);
+    checkNodeOffsets(bytes, gridLayout(bytes, handle.size(), file), file);
+  }
   if (grid && !nanovdb::isValid(*grid, true, false)) {
     throw Error("the NanoVDB grid is damaged (its checksum or structure does not hold)",
                 fileAt(file));
@@ -142,27 +416,12 @@ std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file) {
                 fileAt(file));
   }
   const auto& tree = grid->tree();
-  detail::SparseGrid sparse;
-  sparse.source = "NanoVDB leaves";
-  sparse.background = tree.background();
-  const auto bbox = grid->indexBBox();
-  if (bbox.empty()) throw Error("the grid has no active voxels", fileAt(file));
-  sparse.indexMin = {bbox.min()[0], bbox.min()[1], bbox.min()[2]};
-  sparse.indexMax = {bbox.max()[0], bbox.max()[1], bbox.max()[2]};
+  detail::SparseGrid sparse = gridGeometry(*grid, file);
   sparse.makeLookup = [grid]() -> std::function<float(const glm::ivec3&)> {
     auto acc = std::make_shared<nanovdb::DefaultReadAccessor<float>>(grid->getAccessor());
     return
         [acc](const glm::ivec3& ijk) { return acc->getValue(nanovdb::Coord(ijk.x, ijk.y, ijk.z)); };
   };
-  // Index space to world: the grid's affine map (voxel centres at integer coordinates).
-  for (int c = 0; c < 3; ++c) {
-    nanovdb::Vec3d e(0.0);
-    e[c] = 1.0;
-    const nanovdb::Vec3d w = grid->indexToWorldDir(e);
-    sparse.axis[c] = {w[0], w[1], w[2]};
-  }
-  const nanovdb::Vec3d o = grid->indexToWorld(nanovdb::Vec3d(0.0));
-  sparse.worldOfIndexZero = {o[0], o[1], o[2]};
   // The leaves: where the file stores voxels; each one's full range (inactive voxels too).
   const auto* leaves = tree.getFirstNode<0>();
   const std::size_t leafCount = tree.nodeCount(0);

@@ -442,13 +442,22 @@ int niftiFrameCount(const fs::path& file) {
 }
 
 NiftiSequence::NiftiSequence(const fs::path& file) : file_(file) {
-  auto n = std::make_shared<NiftiFile>(loadNifti(file));
+  auto n = std::make_shared<NiftiFile>(loadNifti(file, true));
+  const bool oneComponent = n->header.interleaved <= 1 && n->header.dims[5] <= 1;
+  if (!n->located || !oneComponent) n = std::make_shared<NiftiFile>(loadNifti(file));
   frames_ = static_cast<int>(n->header.dims[4]);
   data_ = std::move(n);
 }
 
-std::shared_ptr<Volume> NiftiSequence::frame(int f, const ComponentChoice& component) const {
-  auto volume = niftiFrame(*std::static_pointer_cast<const NiftiFile>(data_), f, file_, component);
+std::shared_ptr<Volume> NiftiSequence::frame(int f, const ComponentChoice& component,
+                                             bool onDemand) const {
+  const auto& n = *std::static_pointer_cast<const NiftiFile>(data_);
+  auto volume = niftiFrame(n, f, file_, component);
+  if (n.located && !onDemand) {
+    // The frame's own bytes, read now, and its ranges, as a whole read finds them.
+    volume->makeResident(glm::ivec3(0), volume->dimensions());
+    volume->computeRanges();
+  }
   toVoxflowWorld(*volume);
   return volume;
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "voxflow/core/block_ranges.hpp"
@@ -34,14 +35,94 @@ SparseLeaf leafSummary(glm::ivec3 origin, const std::function<float(std::uint32_
   return leaf;
 }
 
-std::shared_ptr<Volume> densify(const SparseGrid& grid) {
-  constexpr int kLeaf = 8;
+namespace {
+constexpr int kLeaf = 8;
+
+// The leaf-aligned box of the active voxels: its first index and its dimensions.
+std::pair<glm::ivec3, glm::ivec3> leafAlignedBox(const SparseGrid& grid) {
   glm::ivec3 lo, hi;
   for (int c = 0; c < 3; ++c) {
     lo[c] = floorDiv(grid.indexMin[c], kLeaf) * kLeaf;
     hi[c] = floorDiv(grid.indexMax[c], kLeaf) * kLeaf + kLeaf - 1;
   }
-  const glm::ivec3 dims = hi - lo + 1;
+  return {lo, hi - lo + 1};
+}
+
+// The grid's index-to-world map as the volume's spacing and model matrix (voxel centres at
+// integer indices, the box starting at `lo`).
+void placeInWorld(Volume& volume, const SparseGrid& grid, glm::ivec3 lo) {
+  glm::dvec3 spacing;
+  glm::dmat4 model(1.0);
+  for (int c = 0; c < 3; ++c) {
+    spacing[c] = glm::length(grid.axis[c]);
+    if (!(spacing[c] > 0.0)) throw Error("the grid's index-to-world map is singular");
+    model[c] = glm::dvec4(grid.axis[c] / spacing[c], 0.0);
+  }
+  volume.setSpacing(spacing);
+  glm::dvec3 corner = grid.worldOfIndexZero;
+  for (int c = 0; c < 3; ++c) corner += grid.axis[c] * (lo[c] - 0.5);
+  model[3] = glm::dvec4(corner, 1.0);
+  volume.setModelMatrix(model);
+}
+
+// Boxes of the active box, block by block from a SparseBlocks (infinity read as NaN, as the
+// plain layouts read it: what VolumeSource renders).
+class SparseRegions final : public VoxelRegionReader {
+ public:
+  SparseRegions(std::shared_ptr<const SparseBlocks> blocks, glm::ivec3 lo)
+      : blocks_(std::move(blocks)), lo_(lo) {}
+  void read(glm::ivec3 lo, glm::ivec3 hi, std::byte* dst, std::size_t rowStride,
+            std::size_t sliceStride) const override {
+    const glm::ivec3 first = lo / kLeaf, last = (hi - 1) / kLeaf;
+    const glm::ivec3 n = last - first + 1;
+    const std::size_t count = static_cast<std::size_t>(n.x) * n.y * n.z;
+    auto* out = reinterpret_cast<float*>(dst);
+    tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {
+      const glm::ivec3 b =
+          first + glm::ivec3(static_cast<int>(i % n.x), static_cast<int>(i / n.x % n.y),
+                             static_cast<int>(i / n.x / n.y));
+      const glm::ivec3 b0 = b * kLeaf;
+      float values[kLeaf * kLeaf * kLeaf];
+      blocks_->block(lo_ + b0, values);
+      const glm::ivec3 from = glm::max(b0, lo), to = glm::min(b0 + kLeaf, hi);
+      for (int z = from.z; z < to.z; ++z) {
+        for (int y = from.y; y < to.y; ++y) {
+          float* row = out + static_cast<std::size_t>(z - lo.z) * sliceStride +
+                       static_cast<std::size_t>(y - lo.y) * rowStride;
+          const float* in = values + ((z - b0.z) * kLeaf + (y - b0.y)) * kLeaf;
+          for (int x = from.x; x < to.x; ++x) {
+            float v = in[x - b0.x];
+            if (std::isinf(v)) v = std::numeric_limits<float>::quiet_NaN();
+            std::uint32_t bits;
+            std::memcpy(&bits, &v, 4);
+            if (bits != 0)
+              row[x - lo.x] = v;  // zeros stay untouched pages (VoxelRegionReader::read)
+          }
+        }
+      }
+    });
+  }
+  std::string describe() const override { return blocks_->describe(); }
+  std::optional<std::uint64_t> fileBytesRead() const override { return blocks_->bytesRead(); }
+
+ private:
+  std::shared_ptr<const SparseBlocks> blocks_;
+  glm::ivec3 lo_;
+};
+}  // namespace
+
+std::shared_ptr<Volume> sparseOnDemand(const SparseGrid& grid,
+                                       std::shared_ptr<const SparseBlocks> blocks) {
+  const auto [lo, dims] = leafAlignedBox(grid);
+  checkedVoxelCount(glm::i64vec3(dims), VoxelFormat::F32, "the grid's active box");
+  auto volume = Volume::readOnDemand(dims, VoxelFormat::F32,
+                                     std::make_shared<SparseRegions>(std::move(blocks), lo));
+  placeInWorld(*volume, grid, lo);
+  return volume;
+}
+
+std::shared_ptr<Volume> densify(const SparseGrid& grid) {
+  const auto [lo, dims] = leafAlignedBox(grid);
   const std::size_t count =
       checkedVoxelCount(glm::i64vec3(dims), VoxelFormat::F32, "the grid's active box");
   const std::size_t bytes = count * sizeof(float);
@@ -118,18 +199,7 @@ std::shared_ptr<Volume> densify(const SparseGrid& grid) {
   });
   auto volume = std::make_shared<Volume>(dims, VoxelFormat::F32,
                                          static_cast<const std::byte*>(memory), std::move(keeper));
-  glm::dvec3 spacing;
-  glm::dmat4 model(1.0);
-  for (int c = 0; c < 3; ++c) {
-    spacing[c] = glm::length(grid.axis[c]);
-    if (!(spacing[c] > 0.0)) throw Error("the grid's index-to-world map is singular");
-    model[c] = glm::dvec4(grid.axis[c] / spacing[c], 0.0);
-  }
-  volume->setSpacing(spacing);
-  glm::dvec3 corner = grid.worldOfIndexZero;
-  for (int c = 0; c < 3; ++c) corner += grid.axis[c] * (lo[c] - 0.5);
-  model[3] = glm::dvec4(corner, 1.0);
-  volume->setModelMatrix(model);
+  placeInWorld(*volume, grid, lo);
   ValueRange range{std::numeric_limits<double>::infinity(),
                    -std::numeric_limits<double>::infinity()};
   for (std::size_t i = 0; i < n; ++i) {

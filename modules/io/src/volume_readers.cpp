@@ -97,7 +97,7 @@ std::shared_ptr<Volume> readInFileFrame(const fs::path& file, const ReadOptions&
        [](const fs::path& f, const ReadOptions& o) { return readNiftiVolume(f, 0, o); }},
       {"CCP4/MRC", [](const fs::path& f, const ReadOptions&) { return readCcp4Volume(f); }},
       {"TIFF stack", readTiffStack},
-      {"NanoVDB", [](const fs::path& f, const ReadOptions&) { return readNanoVdbVolume(f); }}};
+      {"NanoVDB", [](const fs::path& f, const ReadOptions& o) { return readNanoVdbVolume(f, o); }}};
   if (const VolumeFormat* f = volumeFormatOf(file); f && f->module.empty()) {
     const auto reader = builtIn.find(f->name);
     if (reader == builtIn.end()) throw Error("no reader for " + f->name, fileAt(file));

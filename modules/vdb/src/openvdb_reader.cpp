@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <limits>
 #include <mutex>
@@ -24,13 +25,17 @@ ErrorContext fileAt(const fs::path& file) {
   return fileContext(file.string());
 }
 
-// The grid `gridName` (empty: the first float grid) of `file`, read whole by OpenVDB.
-openvdb::GridBase::Ptr parseOpenVdb(const fs::path& file, const std::string& gridName) {
+// The grid `gridName` (empty: the first float grid) of `file`, read whole by OpenVDB, or, with
+// `delayLoad`, its topology only (the leaves' values read when first used).
+openvdb::GridBase::Ptr parseOpenVdb(const fs::path& file, const std::string& gridName,
+                                    bool delayLoad) {
   openvdb::GridBase::Ptr base;
   std::string names;
   try {
     openvdb::io::File vdb(file.string());
-    vdb.open(false);  // no delayed loading: the whole grid is read now
+    // A delayed load maps the file; no private copy of it (that would read it all).
+    if (delayLoad) vdb.setCopyMaxBytes(0);
+    vdb.open(delayLoad);
     for (auto it = vdb.beginName(); it != vdb.endName(); ++it) {
       names += (names.empty() ? "" : ", ") + it.gridName();
     }
@@ -60,9 +65,60 @@ openvdb::GridBase::Ptr parseOpenVdb(const fs::path& file, const std::string& gri
   }
   return base;
 }
+// A grid read with OpenVDB's delayed loading: its topology (nodes and leaves' masks) is read
+// when opened, and each leaf's values are read from the memory-mapped file only when a box
+// meets the leaf. OpenVDB keeps a leaf's values once loaded, so a rank holds the leaves of the
+// boxes it read (its share of the ranges and its piece), not the rest.
+class OpenVdbLeaves final : public io::detail::SparseBlocks {
+ public:
+  OpenVdbLeaves(fs::path file, openvdb::FloatGrid::ConstPtr grid)
+      : file_(std::move(file)), grid_(std::move(grid)) {}
+  void block(glm::ivec3 origin, float* values) const override {
+    const openvdb::Coord ijk(origin.x, origin.y, origin.z);
+    const openvdb::FloatTree& tree = grid_->tree();
+    const auto* leaf = tree.probeConstLeaf(ijk);
+    if (!leaf) {
+      std::fill(values, values + 512, tree.getValue(ijk));  // a tile or the background
+      return;
+    }
+    if (leaf->buffer().isOutOfCore()) bytesRead_ += 512 * sizeof(float);
+    const float* stored = nullptr;
+    try {
+      stored = leaf->buffer().data();  // loads the leaf's values
+    } catch (const std::exception& e) {
+      throw Error("the leaf at voxel (" + std::to_string(origin.x) + ", " +
+                      std::to_string(origin.y) + ", " + std::to_string(origin.z) +
+                      ") cannot be read: " + e.what(),
+                  fileAt(file_));
+    }
+    if (!stored) {
+      throw Error("the leaf at voxel (" + std::to_string(origin.x) + ", " +
+                      std::to_string(origin.y) + ", " + std::to_string(origin.z) +
+                      ") has no values",
+                  fileAt(file_));
+    }
+    // OpenVDB orders a leaf's values z fastest.
+    for (int z = 0; z < 8; ++z) {
+      for (int y = 0; y < 8; ++y) {
+        for (int x = 0; x < 8; ++x) values[(z * 8 + y) * 8 + x] = stored[(x << 6) | (y << 3) | z];
+      }
+    }
+  }
+  std::uint64_t bytesRead() const override { return bytesRead_.load(); }
+  std::string describe() const override {
+    return "'" + file_.filename().string() + "' (OpenVDB grid '" + grid_->getName() +
+           "', leaves loaded as needed)";
+  }
+
+ private:
+  fs::path file_;
+  openvdb::FloatGrid::ConstPtr grid_;
+  mutable std::atomic<std::uint64_t> bytesRead_{0};
+};
 }  // namespace
 
-std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::string& gridName) {
+std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::string& gridName,
+                                          const io::ReadOptions& options) {
   static std::once_flag init;
   std::call_once(init, [] { openvdb::initialize(); });
   std::error_code ec;
@@ -73,11 +129,13 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
   IsolatedOptions isolated;
   isolated.library = "OpenVDB";
   isolated.dataGrowth = checkedSum(memoryBudget(), std::uint64_t{1} << 30, file.string());
+  // (Read on demand, the child parses the topology only: the leaves are read later, each one
+  // when a box needs it.)
   runIsolated(file.string(), isolated, [&] {
-    parseOpenVdb(file, gridName);
+    parseOpenVdb(file, gridName, options.onDemand);
     return std::string();
   });
-  const openvdb::GridBase::Ptr base = parseOpenVdb(file, gridName);
+  const openvdb::GridBase::Ptr base = parseOpenVdb(file, gridName, options.onDemand);
   if (!base) throw Error("the OpenVDB file holds no grid", fileAt(file));
   auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
   if (!grid) {
@@ -107,6 +165,13 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
     const openvdb::Vec3d w = xform.indexToWorld(e) - o;
     sparse.axis[c] = {w.x(), w.y(), w.z()};
   }
+  if (options.onDemand) {
+    try {
+      return io::detail::sparseOnDemand(sparse, std::make_shared<OpenVdbLeaves>(file, grid));
+    } catch (const Error& e) {
+      throw e.nestedIn(fileAt(file));
+    }
+  }
   const openvdb::FloatTree& tree = grid->tree();
   for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
     const openvdb::Coord origin = leaf->origin();
@@ -134,7 +199,7 @@ void registerReaders() {
          for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
          return e == ".vdb";
        },
-       [](const fs::path& f, const io::ReadOptions&) { return readOpenVdbVolume(f); }});
+       [](const fs::path& f, const io::ReadOptions& o) { return readOpenVdbVolume(f, "", o); }});
 }
 
 }  // namespace voxflow::vdb

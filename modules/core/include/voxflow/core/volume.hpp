@@ -57,13 +57,15 @@ struct SourceDescription {
 };
 
 // A reader that fetches any box of a volume's voxels straight from its file (a raw, NRRD or
-// uncompressed NIfTI layout): what lets a rank of a distributed run read only its piece
-// (docs/distributed.md, "Each rank reads its piece").
+// uncompressed NIfTI layout, a NanoVDB or OpenVDB grid's leaves): what lets a rank of a
+// distributed run read only its piece (docs/distributed.md, "Each rank reads its piece").
 class VoxelRegionReader {
  public:
   virtual ~VoxelRegionReader() = default;
   // Writes the voxels of [lo, hi) to `dst` in the volume's format, x fastest, the rows
-  // `rowStride` voxels apart and the slices `sliceStride` voxels apart.
+  // `rowStride` voxels apart and the slices `sliceStride` voxels apart. `dst` holds zeros, or
+  // the same voxels read before, so a reader may leave voxels whose bits are all zero unwritten
+  // (a sparse grid's empty space then stays uncommitted memory).
   virtual void read(glm::ivec3 lo, glm::ivec3 hi, std::byte* dst, std::size_t rowStride,
                     std::size_t sliceStride) const = 0;
   // The file and layout, for messages: "piece.nrrd (raw uint16, from byte 212)".
@@ -71,6 +73,9 @@ class VoxelRegionReader {
   // Whether each read decodes the whole file and keeps only the box (a format that cannot be
   // read in parts: read and discard).
   virtual bool readsWholeFile() const { return false; }
+  // Bytes taken from the file so far, where they differ from the voxel bytes written (a sparse
+  // grid's leaves and nodes); nullopt where each voxel written is a voxel read.
+  virtual std::optional<std::uint64_t> fileBytesRead() const { return std::nullopt; }
 };
 
 class Volume {
@@ -116,7 +121,8 @@ class Volume {
   // The voxel array (x fastest) without reading the rest: valid only inside the boxes made
   // resident (all of it for a volume in memory).
   const std::byte* residentData() const { return data_; }
-  // Voxel bytes read from the file on demand so far (0 for other volumes).
+  // Bytes read from the file on demand so far: the voxel bytes, or what the region reader says
+  // it read (VoxelRegionReader::fileBytesRead); 0 for other volumes.
   std::uint64_t bytesReadOnDemand() const;
   // The region reader of a volume read on demand, else null.
   const VoxelRegionReader* regionReader() const;

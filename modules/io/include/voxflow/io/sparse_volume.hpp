@@ -41,6 +41,27 @@ struct SparseGrid {
 // non-finite count come from the leaves and tiles, not from a pass over the voxels.
 std::shared_ptr<Volume> densify(const SparseGrid& grid);
 
+// Where a volume read on demand from a sparse grid takes each leaf-sized block's values: a
+// leaf's, read from the file only now, or a tile's or the background's, from the nodes in
+// memory. Called from several threads at once.
+class SparseBlocks {
+ public:
+  virtual ~SparseBlocks() = default;
+  // The 512 values of the block at index `origin` (a multiple of 8) into `values`, x fastest.
+  virtual void block(glm::ivec3 origin, float* values) const = 0;
+  // File bytes read so far (the nodes read when opened, and each leaf read).
+  virtual std::uint64_t bytesRead() const = 0;
+  // For messages: "'rocks.nvdb' (NanoVDB leaves, from byte 1234)".
+  virtual std::string describe() const = 0;
+};
+
+// The volume over the same leaf-aligned active box as densify()'s, read on demand
+// (Volume::readOnDemand): each box read takes only the leaves it meets from the file. Its
+// ranges and block ranges are left to the caller (io::summariseBlockLayers), since a leaf's
+// range needs its values. `grid.leaves` and `grid.makeLookup` are not used.
+std::shared_ptr<Volume> sparseOnDemand(const SparseGrid& grid,
+                                       std::shared_ptr<const SparseBlocks> blocks);
+
 // A leaf's range and non-finite count from its 512 values.
 SparseLeaf leafSummary(glm::ivec3 origin, const std::function<float(std::uint32_t)>& value);
 

@@ -80,12 +80,17 @@ bool isNiftiFile(const std::filesystem::path& file);
 std::shared_ptr<Volume> readNiftiVolume(const std::filesystem::path& file, int frame = 0,
                                         const ReadOptions& options = {});
 int niftiFrameCount(const std::filesystem::path& file);
-// A 4D NIfTI file read (and decompressed) once, its frames handed out on demand.
+// A 4D NIfTI file, its frames handed out one at a time. An uncompressed file of one component
+// stays in its file (only the header is read; a frame reads its own bytes when asked for); any
+// other is read (and decompressed) once.
 class NiftiSequence {
  public:
   explicit NiftiSequence(const std::filesystem::path& file);
   int frames() const { return frames_; }
-  std::shared_ptr<Volume> frame(int f, const ComponentChoice& component = {}) const;
+  // Frame `f`, read whole. With `onDemand`, a frame that stays in the file comes read on demand
+  // (ReadOptions::onDemand: its ranges are the caller's), as a rank of a distributed run reads it.
+  std::shared_ptr<Volume> frame(int f, const ComponentChoice& component = {},
+                                bool onDemand = false) const;
 
  private:
   std::filesystem::path file_;
@@ -105,9 +110,13 @@ std::shared_ptr<Volume> readCcp4Volume(const std::filesystem::path& file);
 // for leaves and non-zero tiles, voxflow/io/sparse_volume.hpp), in the
 // grid's world space (its affine index-to-world map); the leaves' and tiles' value ranges are
 // attached as BlockRanges, from which ESSInfoGenerator builds its statistics without a voxel
-// pass. Throws voxflow::Error when this build has no NanoVDB (libnanovdb-dev).
+// pass. With `options.onDemand`, an uncompressed grid is read leaf by leaf as boxes are asked
+// for (the nodes when opened, each leaf only when a box meets it; ranges are the caller's); a
+// ZIP-coded one is read whole. Throws voxflow::Error when this build has no NanoVDB
+// (libnanovdb-dev).
 bool isNanoVdbFile(const std::filesystem::path& file);
-std::shared_ptr<Volume> readNanoVdbVolume(const std::filesystem::path& file);
+std::shared_ptr<Volume> readNanoVdbVolume(const std::filesystem::path& file,
+                                          const ReadOptions& options = {});
 
 // TIFF stacks (OpenImageIO): a multi-page .tif/.tiff (one page per slice, the first page at
 // z = 0) or a folder of single-page slices sorted by name; the first channel; u8, u16 and i16

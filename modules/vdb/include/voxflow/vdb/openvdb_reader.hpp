@@ -8,11 +8,15 @@
 #include <string>
 
 #include "voxflow/core/volume.hpp"
+#include "voxflow/io/volume_readers.hpp"
 
 namespace voxflow::vdb {
 
+// With `options.onDemand`, the grid's topology is read now and each leaf's values only when a
+// box meets it (OpenVDB's delayed loading; the ranges are then the caller's).
 std::shared_ptr<Volume> readOpenVdbVolume(const std::filesystem::path& file,
-                                          const std::string& gridName = "");
+                                          const std::string& gridName = "",
+                                          const io::ReadOptions& options = {});
 
 // Adds the reader to voxflow::io::readVolume (.vdb).
 void registerReaders();
