@@ -113,7 +113,8 @@ class SparseRegions final : public VoxelRegionReader {
 
 std::shared_ptr<Volume> sparseOnDemand(const SparseGrid& grid,
                                        std::shared_ptr<const SparseBlocks> blocks) {
-  const auto [lo, dims] = leafAlignedBox(grid);
+  const auto box = leafAlignedBox(grid);
+  const glm::ivec3 lo = box.first, dims = box.second;
   checkedVoxelCount(glm::i64vec3(dims), VoxelFormat::F32, "the grid's active box");
   auto volume = Volume::readOnDemand(dims, VoxelFormat::F32,
                                      std::make_shared<SparseRegions>(std::move(blocks), lo));
@@ -122,7 +123,8 @@ std::shared_ptr<Volume> sparseOnDemand(const SparseGrid& grid,
 }
 
 std::shared_ptr<Volume> densify(const SparseGrid& grid) {
-  const auto [lo, dims] = leafAlignedBox(grid);
+  const auto box = leafAlignedBox(grid);
+  const glm::ivec3 lo = box.first, dims = box.second;
   const std::size_t count =
       checkedVoxelCount(glm::i64vec3(dims), VoxelFormat::F32, "the grid's active box");
   const std::size_t bytes = count * sizeof(float);
