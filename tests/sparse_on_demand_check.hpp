@@ -25,6 +25,10 @@ struct SparseReading {
   std::uint64_t nodeBytes = 0;    // read when opened
   std::uint64_t leafBytes = 0;    // read for each leaf a box meets
   bool leavesStayLoaded = false;  // a leaf is read once (OpenVDB's delayed loading), not per box
+  // Nodes read once, the first time a box meets a block under one (NanoVDB's lower nodes): the
+  // node over a block (an identity; null where none), and its bytes.
+  std::function<const void*(glm::ivec3)> nodeOf;
+  std::uint64_t bytesPerNode = 0;
 };
 
 // `whole` and `part` are the file read whole and on demand. Checks the geometry; that every box
@@ -45,7 +49,10 @@ inline void expectSparseOnDemandEqualsWhole(const Volume& whole, const Volume& p
   const glm::ivec3 d = whole.dimensions();
   EXPECT_EQ(part.bytesReadOnDemand(), reading.nodeBytes) << "opening read more than the nodes";
   std::set<std::tuple<int, int, int>> loaded;
-  // The leaves a box reads (those not loaded before, where leaves stay loaded).
+  std::set<const void*> nodesRead;
+  std::uint64_t nodesMet = 0;
+  // The leaves a box reads (those not loaded before, where leaves stay loaded), and the nodes
+  // it reads first (counted in nodesMet).
   auto leavesMet = [&](glm::ivec3 lo, glm::ivec3 hi) {
     lo = glm::max(lo, glm::ivec3(0));
     hi = glm::min(hi, d);
@@ -53,6 +60,10 @@ inline void expectSparseOnDemandEqualsWhole(const Volume& whole, const Volume& p
     for (int z = lo.z / 8 * 8; z < hi.z; z += 8) {
       for (int y = lo.y / 8 * 8; y < hi.y; y += 8) {
         for (int x = lo.x / 8 * 8; x < hi.x; x += 8) {
+          if (reading.nodeOf) {
+            const void* node = reading.nodeOf({x, y, z});
+            nodesMet += node && nodesRead.insert(node).second ? 1 : 0;
+          }
           if (!storesLeaf({x, y, z})) continue;
           n += !reading.leavesStayLoaded || loaded.insert({x, y, z}).second ? 1 : 0;
         }
@@ -83,10 +94,12 @@ inline void expectSparseOnDemandEqualsWhole(const Volume& whole, const Volume& p
     SCOPED_TRACE(::testing::Message() << "box [" << lo.x << " " << lo.y << " " << lo.z << ", "
                                       << hi.x << " " << hi.y << " " << hi.z << ")");
     EXPECT_TRUE(same(part.voxelsOf(lo, hi), whole.voxelsOf(lo, hi)));
+    const std::uint64_t nodesBefore = nodesMet;
     const std::uint64_t met = leavesMet(lo, hi);
-    expected += met * reading.leafBytes;
+    expected += met * reading.leafBytes + (nodesMet - nodesBefore) * reading.bytesPerNode;
     leaves += met;
-    EXPECT_EQ(part.bytesReadOnDemand(), expected) << "the leaves the box meets, and no more";
+    EXPECT_EQ(part.bytesReadOnDemand(), expected)
+        << "the leaves (and nodes) the box meets, and no more";
   }
   EXPECT_GT(leaves, 0u) << "the boxes met no leaf: a test that cannot fail";
   // Ranges from two halves of the block layers.

@@ -1,5 +1,10 @@
 #include "fuzz_inputs.hpp"
 
+#if __has_include(<nanovdb/NanoVDB.h>)
+#include <nanovdb/util/GridBuilder.h>
+#include <nanovdb/util/IO.h>
+#endif
+
 #include <unistd.h>
 #include <zlib.h>
 
@@ -288,6 +293,22 @@ int writeSeedCorpus(const fs::path& root, const fs::path& sourceDir) {
     io::writeTiffStack(*small, tif);
     fs::copy_file(tif, seed("tiff", 0), fs::copy_options::overwrite_existing);
   }
+#if __has_include(<nanovdb/NanoVDB.h>)
+  // NanoVDB: a small uncompressed grid (two leaves and a constant lower-node tile). Most of its
+  // 300 KB is the upper node's fixed table; the fuzzer's mutations reach the nodes and leaves,
+  // read whole and by leaves.
+  {
+    nanovdb::GridBuilder<float> builder(0.0f);
+    auto acc = builder.getAccessor();
+    for (int i = 0; i < 12; ++i) acc.setValue(nanovdb::Coord(i % 5, i % 3, 9 + i), 0.1f * i);
+    for (int z = 0; z < 8; ++z) {
+      for (int y = 0; y < 8; ++y) {
+        for (int x = 0; x < 8; ++x) acc.setValue(nanovdb::Coord(16 + x, y, z), 2.0f);
+      }
+    }
+    nanovdb::io::writeGrid(seed("nanovdb", 0).string(), builder.getHandle<>(0.5));
+  }
+#endif
   // .dat names its raw file: the seed names itself (the header is then part of its own data,
   // which the size check rejects) - and a second seed uses a fixed raw file next to it.
   save(seed("dat", 0), std::string("ObjectFileName: in.raw\nRawFile: in.dat\nResolution: 2 2 2\n"

@@ -185,12 +185,19 @@ TEST(NanoVdbReader, AnUncompressedGridIsReadLeafByLeafOnDemand) {
   const auto min = grid->indexBBox().min();
   const nanovdb::Coord lo(floorTo8(min[0]), floorTo8(min[1]), floorTo8(min[2]));
   const auto& root = grid->tree().root();
-  // The nodes: everything of the grid before its first leaf.
+  // Opening reads everything of the grid before its first lower node; a lower node is read the
+  // first time a box meets a block under it.
   test::SparseReading reading;
   reading.nodeBytes =
-      static_cast<std::uint64_t>(reinterpret_cast<const char*>(grid->tree().getFirstNode<0>()) -
+      static_cast<std::uint64_t>(reinterpret_cast<const char*>(grid->tree().getFirstNode<1>()) -
                                  reinterpret_cast<const char*>(grid));
   reading.leafBytes = sizeof(nanovdb::NanoLeaf<float>);
+  reading.bytesPerNode = sizeof(nanovdb::NanoLower<float>);
+  reading.nodeOf = [&](glm::ivec3 o) -> const void* {
+    const nanovdb::Coord ijk = lo.offsetBy(o.x, o.y, o.z);
+    const auto* upper = grid->tree().root().probeChild(ijk);
+    return upper ? upper->probeChild(ijk) : nullptr;
+  };
   test::expectSparseOnDemandEqualsWhole(
       *io::readVolume(raw), *io::readVolume(raw, options), reading,
       [&](glm::ivec3 o) { return root.probeLeaf(lo.offsetBy(o.x, o.y, o.z)) != nullptr; });
@@ -235,6 +242,24 @@ TEST(NanoVdbReader, DamagedNodesAndLeavesReadOnDemandGiveOneClearError) {
   const std::int64_t wild = std::int64_t{1} << 40;
   patch(wildChild, offsetOf(&lower->data()->mTable[n]), &wild, sizeof wild);
   test::expectReadErrorNamingTheFile(readAll, wildChild, "child offset points outside");
+  // A first grid that says it is another grid of its buffer (found by fuzzing): NanoVDB stepped
+  // over grids by their sizes past the buffer to find grid 0.
+  const fs::path otherIndex = tempDir() / "other_index.nvdb";
+  fs::copy_file(good, otherIndex, fs::copy_options::overwrite_existing);
+  const std::uint32_t index = 3;
+  patch(otherIndex, gridAt + offsetof(nanovdb::GridData, mGridIndex), &index, sizeof index);
+  test::expectReadErrorNamingTheFile(readAll, otherIndex, "says it is grid 3");
+  test::expectReadErrorNamingTheFile([](const fs::path& p) { io::readVolume(p); }, otherIndex,
+                                     "says it is grid 3");
+  // A grid type past NanoVDB's table of type names (found by fuzzing): its name was read from
+  // beyond the table.
+  const fs::path wildType = tempDir() / "wild_type.nvdb";
+  fs::copy_file(good, wildType, fs::copy_options::overwrite_existing);
+  const std::uint32_t type = 36;
+  patch(wildType, gridAt + offsetof(nanovdb::GridData, mGridType), &type, sizeof type);
+  test::expectReadErrorNamingTheFile(readAll, wildType, "unknown (36)");
+  test::expectReadErrorNamingTheFile([](const fs::path& p) { io::readVolume(p); }, wildType,
+                                     "unknown (36)");
   // Read whole too: NanoVDB's default checksum covers the header and root only, and its
   // validator does not look at a lower node's child offsets, so that offset was followed out of
   // the grid (a crash) until the reader walked the offsets itself.

@@ -16,6 +16,8 @@
 #include <cerrno>
 #include <cstring>
 #include <limits>
+#include <memory>
+#include <mutex>
 
 #include "byte_source.hpp"
 #include "reader_util.hpp"
@@ -154,104 +156,161 @@ using FloatUpper = nanovdb::NanoUpper<float>;
 using FloatLower = nanovdb::NanoLower<float>;
 constexpr std::uint64_t kGridHeader = sizeof(nanovdb::GridData) + sizeof(FloatTree);
 
+// NanoVDB's name of a grid type; nanovdb::toStr indexes its table by the type unchecked.
+std::string gridTypeName(nanovdb::GridType type) {
+  if (type < nanovdb::GridType::End) return nanovdb::toStr(type);
+  return "unknown (" + std::to_string(static_cast<std::uint32_t>(type)) + ")";
+}
+
 [[noreturn]] void damaged(const fs::path& file, const std::string& what) {
   throw Error("the NanoVDB grid is damaged: " + what, fileAt(file));
 }
 
 // Where a float grid's nodes and leaves lie, from its header and tree (its first kGridHeader
-// bytes), checked against the grid's size.
+// bytes), checked against the grid's size: the header, the root and its tiles, the upper nodes,
+// the lower nodes, then the leaves, each kind in one run.
 struct GridLayout {
   std::uint64_t rootAt = 0;       // byte offsets from the grid's start
+  std::uint64_t uppersBegin = 0;  // after the root's tiles
+  std::uint64_t lowersBegin = 0;  // everything before it is the root and the upper nodes
+  std::uint64_t lowerCount = 0;
   std::uint64_t leavesBegin = 0;  // everything before it is the nodes
   std::uint64_t leafCount = 0;
 };
 
-GridLayout gridLayout(const std::byte* grid, std::uint64_t size, const fs::path& file) {
-  const auto* data = reinterpret_cast<const nanovdb::GridData*>(grid);
+// The grid header of the buffer's first grid (`size` bytes, at least a GridData): its magic,
+// its size, and that it is grid 0 of its buffer.
+void checkFirstGrid(const void* grid, std::uint64_t size, const fs::path& file) {
+  const auto* data = static_cast<const nanovdb::GridData*>(grid);
   if (data->mMagic != NANOVDB_MAGIC_NUMBER) damaged(file, "its grid has no magic number");
   if (data->mGridSize != size) {
     damaged(file, "the grid says it is " + std::to_string(data->mGridSize) +
                       " bytes, the file's grid record " + std::to_string(size));
   }
+  if (data->mGridIndex != 0 || data->mGridCount == 0) {
+    damaged(file, "its first grid says it is grid " + std::to_string(data->mGridIndex) + " of " +
+                      std::to_string(data->mGridCount));
+  }
+}
+
+GridLayout gridLayout(const std::byte* grid, std::uint64_t size, const fs::path& file) {
+  checkFirstGrid(grid, size, file);
   const auto* tree =
       reinterpret_cast<const nanovdb::TreeData<3>*>(grid + sizeof(nanovdb::GridData));
   GridLayout layout;
+  // An offset from the tree to its first node of a kind, as one from the grid, within the grid.
+  auto from = [&](int level, std::uint64_t count) {
+    const std::uint64_t offset = tree->mNodeOffset[level];
+    if (count == 0) return std::uint64_t{0};
+    if (offset > size || offset + sizeof(nanovdb::GridData) > size ||
+        (offset + sizeof(nanovdb::GridData)) % NANOVDB_DATA_ALIGNMENT != 0 ||
+        offset + sizeof(nanovdb::GridData) < kGridHeader) {
+      damaged(file, "its tree places its nodes outside its " + std::to_string(size) + " bytes");
+    }
+    return offset + sizeof(nanovdb::GridData);
+  };
   layout.leafCount = tree->mNodeCount[0];
-  layout.leavesBegin =
-      layout.leafCount == 0 ? size : sizeof(nanovdb::GridData) + tree->mNodeOffset[0];
-  layout.rootAt = sizeof(nanovdb::GridData) + tree->mNodeOffset[3];
-  if (tree->mNodeOffset[0] > size || layout.leavesBegin < kGridHeader ||
-      layout.leavesBegin > size || layout.leavesBegin % NANOVDB_DATA_ALIGNMENT != 0 ||
-      layout.leafCount > (size - layout.leavesBegin) / sizeof(FloatLeaf)) {
+  layout.lowerCount = tree->mNodeCount[1];
+  layout.leavesBegin = layout.leafCount == 0 ? size : from(0, layout.leafCount);
+  layout.lowersBegin = layout.lowerCount == 0 ? layout.leavesBegin : from(1, layout.lowerCount);
+  layout.uppersBegin = tree->mNodeCount[2] == 0 ? layout.lowersBegin : from(2, tree->mNodeCount[2]);
+  layout.rootAt = from(3, 1);
+  if (layout.uppersBegin > layout.lowersBegin ||
+      tree->mNodeCount[2] > (layout.lowersBegin - layout.uppersBegin) / sizeof(FloatUpper)) {
+    damaged(file, "its upper nodes run into its lower nodes");
+  }
+  if (layout.leafCount > (size - layout.leavesBegin) / sizeof(FloatLeaf)) {
     damaged(file, "its " + std::to_string(layout.leafCount) + " leaves from byte " +
                       std::to_string(layout.leavesBegin) + " do not fit its " +
                       std::to_string(size) + " bytes");
   }
-  if (tree->mNodeOffset[3] > size || layout.rootAt < kGridHeader ||
-      layout.rootAt % NANOVDB_DATA_ALIGNMENT != 0 || layout.leavesBegin < sizeof(FloatRoot) ||
-      layout.rootAt > layout.leavesBegin - sizeof(FloatRoot)) {
+  if (layout.lowersBegin > layout.leavesBegin ||
+      layout.lowerCount > (layout.leavesBegin - layout.lowersBegin) / sizeof(FloatLower)) {
+    damaged(file, "its " + std::to_string(layout.lowerCount) + " lower nodes from byte " +
+                      std::to_string(layout.lowersBegin) + " run into its leaves");
+  }
+  if (layout.uppersBegin < sizeof(FloatRoot) ||
+      layout.rootAt > layout.uppersBegin - sizeof(FloatRoot)) {
     damaged(file, "its root node lies outside its nodes");
   }
   return layout;
 }
 
-// With the nodes in memory (the grid's bytes before its leaves): every root tile and every child
-// offset of the root, upper and lower nodes, which any lookup follows, must land in the nodes or
-// on a leaf's place. NanoVDB's own validator checks a grid's checksum first, which reads as many
-// root tiles as the root claims, and NanoVDB's default checksum covers the header and root only;
-// its node check does not look at the leaves' offsets. So a damaged offset would be followed
-// out of the grid, whole read or read by leaves: this walk comes before either is looked at.
-void checkNodeOffsets(const std::byte* grid, const GridLayout& layout, const fs::path& file) {
+// A child `offset` bytes from `node` (itself checked before), of `childSize` bytes, must lie in
+// [from, to) of the grid on the 32-byte alignment, and `stride` bytes apart from `from`.
+const std::byte* childAt(const std::byte* grid, const void* node, std::int64_t offset,
+                         std::uint64_t childSize, std::uint64_t from, std::uint64_t to,
+                         const fs::path& file) {
+  const auto nodeAt = static_cast<std::uint64_t>(static_cast<const std::byte*>(node) - grid);
+  const std::int64_t at = static_cast<std::int64_t>(nodeAt) + offset;
+  if (offset < -static_cast<std::int64_t>(nodeAt) || offset > std::int64_t{1} << 62 ||
+      at < static_cast<std::int64_t>(from) || to < childSize ||
+      static_cast<std::uint64_t>(at) > to - childSize || at % NANOVDB_DATA_ALIGNMENT != 0) {
+    damaged(file, "a node's child offset points outside the grid's nodes");
+  }
+  if ((static_cast<std::uint64_t>(at) - from) % childSize != 0) {
+    damaged(file, "a node's child offset falls between two of its kind");
+  }
+  return grid + at;
+}
+
+// Every root tile, and every child offset of the root and the upper nodes (in memory: the grid's
+// bytes before its lower nodes), which any lookup follows, must land on an upper or a lower
+// node's place. NanoVDB's own validator checks a grid's checksum first, which reads as many root
+// tiles as the root claims; NanoVDB's default checksum covers the header and root only, and its
+// node check does not look at the leaves' offsets. So a damaged offset would be followed out of
+// the grid, whole read or read by leaves: these walks come before either is looked at.
+void checkUpperOffsets(const std::byte* grid, const GridLayout& layout, const fs::path& file) {
   const auto* root = reinterpret_cast<const FloatRoot*>(grid + layout.rootAt);
   const std::uint64_t tiles = root->data()->mTableSize;
   if (tiles >
-      (layout.leavesBegin - layout.rootAt - sizeof(FloatRoot)) / sizeof(typename FloatRoot::Tile)) {
+      (layout.uppersBegin - layout.rootAt - sizeof(FloatRoot)) / sizeof(typename FloatRoot::Tile)) {
     damaged(file, "its root's " + std::to_string(tiles) + " tiles run past its nodes");
   }
-  const std::uint64_t nodesFrom =
-      layout.rootAt + sizeof(FloatRoot) + tiles * sizeof(typename FloatRoot::Tile);
-  const std::uint64_t leavesEnd = layout.leavesBegin + layout.leafCount * sizeof(FloatLeaf);
-  // A child `offset` bytes from `node` (where `node` was checked), of `childSize` bytes, must
-  // lie in [from, to) on the 32-byte alignment.
-  auto child = [&](const void* node, std::int64_t offset, std::uint64_t childSize,
-                   std::uint64_t from, std::uint64_t to) {
-    const auto nodeAt = static_cast<std::uint64_t>(static_cast<const std::byte*>(node) - grid);
-    const std::int64_t at = static_cast<std::int64_t>(nodeAt) + offset;
-    if (offset < -static_cast<std::int64_t>(nodeAt) || offset > std::int64_t{1} << 62 ||
-        at < static_cast<std::int64_t>(from) || to < childSize ||
-        static_cast<std::uint64_t>(at) > to - childSize || at % NANOVDB_DATA_ALIGNMENT != 0) {
-      damaged(file, "a node's child offset points outside the grid's nodes");
-    }
-    return grid + at;
-  };
+  const std::uint64_t lowersEnd = layout.lowersBegin + layout.lowerCount * sizeof(FloatLower);
   for (std::uint32_t t = 0; t < tiles; ++t) {
     const auto* tile = root->data()->tile(t);
     if (!tile->isChild()) continue;
-    const auto* upper = reinterpret_cast<const FloatUpper*>(
-        child(root, tile->child, sizeof(FloatUpper), nodesFrom, layout.leavesBegin));
+    const auto* upper = reinterpret_cast<const FloatUpper*>(childAt(
+        grid, root, tile->child, sizeof(FloatUpper), layout.uppersBegin, layout.lowersBegin, file));
     for (std::uint32_t n = 0; n < FloatUpper::SIZE; ++n) {
       if (!upper->data()->mChildMask.isOn(n)) continue;
-      const auto* lower = reinterpret_cast<const FloatLower*>(
-          child(upper, upper->data()->mTable[n].child, sizeof(FloatLower), nodesFrom,
-                layout.leavesBegin));
-      for (std::uint32_t m = 0; m < FloatLower::SIZE; ++m) {
-        if (!lower->data()->mChildMask.isOn(m)) continue;
-        const std::byte* leaf = child(lower, lower->data()->mTable[m].child, sizeof(FloatLeaf),
-                                      layout.leavesBegin, leavesEnd);
-        if (static_cast<std::uint64_t>(leaf - grid - layout.leavesBegin) % sizeof(FloatLeaf) != 0) {
-          damaged(file, "a lower node's child offset falls between two leaves");
-        }
-      }
+      childAt(grid, upper, upper->data()->mTable[n].child, sizeof(FloatLower), layout.lowersBegin,
+              lowersEnd, file);
     }
+  }
+}
+
+// Every child offset of the lower node `lower` (in memory) must land on a leaf's place.
+void checkLeafOffsets(const std::byte* grid, const FloatLower& lower, const GridLayout& layout,
+                      const fs::path& file) {
+  const std::uint64_t leavesEnd = layout.leavesBegin + layout.leafCount * sizeof(FloatLeaf);
+  for (std::uint32_t m = 0; m < FloatLower::SIZE; ++m) {
+    if (!lower.data()->mChildMask.isOn(m)) continue;
+    childAt(grid, &lower, lower.data()->mTable[m].child, sizeof(FloatLeaf), layout.leavesBegin,
+            leavesEnd, file);
+  }
+}
+
+// The whole grid in memory: every offset a lookup follows.
+void checkNodeOffsets(const std::byte* grid, const GridLayout& layout, const fs::path& file) {
+  checkUpperOffsets(grid, layout, file);
+  for (std::uint64_t i = 0; i < layout.lowerCount; ++i) {
+    checkLeafOffsets(
+        grid,
+        *reinterpret_cast<const FloatLower*>(grid + layout.lowersBegin + i * sizeof(FloatLower)),
+        layout, file);
   }
 }
 
 // An uncompressed grid read leaf by leaf. A NanoVDB grid is one block of memory: the header, the
 // tree's nodes (root, upper, lower), then the leaves, all placed by offsets. The grid's whole size
-// is reserved as anonymous memory; the part before the leaves (the nodes) is read when opened,
-// so every lookup walks them in memory; a leaf is read from the file (one pread) only when a box
-// needs its block, into a buffer of its own. Nothing of the leaf area is ever touched in the
-// reserved memory (its pages stay uncommitted).
+// is reserved as anonymous memory. The header, root and upper nodes are read when opened; a lower
+// node is read into its place when a box first needs a block under it (so a rank reads the lower
+// nodes of its share and its piece, not all of them: 33 KB each, about 1 GB over a dense 4096^3
+// grid); a leaf is read from the file (one pread) only when a box needs its block, into a buffer
+// of its own. The leaf area of the reserved memory is never touched (its pages stay
+// uncommitted), nor are the lower nodes no box needed.
 class NanoVdbLeaves final : public detail::SparseBlocks {
  public:
   NanoVdbLeaves(fs::path file, const NanoVdbLayout& layout)
@@ -289,7 +348,11 @@ class NanoVdbLeaves final : public detail::SparseBlocks {
   void block(glm::ivec3 origin, float* values) const override {
     const auto& tree = grid().tree();
     const nanovdb::Coord ijk(origin.x, origin.y, origin.z);
-    const FloatLeaf* placed = tree.root().probeLeaf(ijk);  // a pointer only: not read here
+    // The lower node over the block (a pointer from the upper node in memory), read first.
+    const FloatUpper* upper = tree.root().probeChild(ijk);
+    const FloatLower* lower = upper ? upper->probeChild(ijk) : nullptr;
+    if (lower) ensureRead(*lower);
+    const FloatLeaf* placed = lower ? lower->probeChild(ijk) : nullptr;  // not read here
     if (!placed) {
       // A tile or the background: the nodes in memory hold it.
       std::fill(values, values + 512, tree.getValue(ijk));
@@ -338,23 +401,40 @@ class NanoVdbLeaves final : public detail::SparseBlocks {
     }
   }
 
-  // Reads the header and the nodes, and checks everything a lookup will follow: the offsets of
-  // the nodes and leaves, then the header's checksum.
+  // A lower node is read into its place the first time a block needs it, and its children's
+  // offsets checked; it stays (33 KB over 128^3 voxels).
+  void ensureRead(const FloatLower& lower) const {
+    const auto at = static_cast<std::uint64_t>(reinterpret_cast<const std::byte*>(&lower) -
+                                               memory_);  // checked in readNodes()
+    const std::uint64_t i = (at - layout_.lowersBegin) / sizeof(FloatLower);
+    if (lowerRead_[i].load(std::memory_order_acquire)) return;
+    std::lock_guard lock(lowerMutex_);
+    if (lowerRead_[i].load(std::memory_order_relaxed)) return;
+    readAt(at, memory_ + at, sizeof(FloatLower), "a lower node");
+    checkLeafOffsets(memory_, lower, layout_, file_);
+    bytesRead_ += sizeof(FloatLower);
+    lowerRead_[i].store(1, std::memory_order_release);
+  }
+
+  // Reads the header, the root and the upper nodes, and checks everything a lookup will follow
+  // to a lower node, then the header's checksum.
   void readNodes() {
     readAt(0, memory_, kGridHeader, "the grid's header");
     const auto* data = reinterpret_cast<const nanovdb::GridData*>(memory_);
     if (data->mMagic == NANOVDB_MAGIC_NUMBER && data->mGridType != nanovdb::GridType::Float) {
       std::string name(data->mGridName, strnlen(data->mGridName, sizeof data->mGridName));
-      throw Error("the first grid ('" + name + "') is of type " + nanovdb::toStr(data->mGridType) +
+      throw Error("the first grid ('" + name + "') is of type " + gridTypeName(data->mGridType) +
                       "; voxflow reads float grids",
                   fileAt(file_));
     }
-    const GridLayout layout = gridLayout(memory_, size_, file_);
-    requireMemory(layout.leavesBegin, "the nodes of the NanoVDB grid of '" + file_.string() + "'");
-    readAt(kGridHeader, memory_ + kGridHeader, layout.leavesBegin - kGridHeader,
-           "the grid's nodes");
-    bytesRead_ = layout.leavesBegin;
-    checkNodeOffsets(memory_, layout, file_);
+    layout_ = gridLayout(memory_, size_, file_);
+    // What this rank may come to hold: the root, the upper nodes and every lower node.
+    requireMemory(layout_.leavesBegin, "the nodes of the NanoVDB grid of '" + file_.string() + "'");
+    readAt(kGridHeader, memory_ + kGridHeader, layout_.lowersBegin - kGridHeader,
+           "the grid's root and upper nodes");
+    bytesRead_ = layout_.lowersBegin;
+    lowerRead_ = std::make_unique<std::atomic<std::uint8_t>[]>(layout_.lowerCount);
+    checkUpperOffsets(memory_, layout_, file_);
     if (!nanovdb::isValid(grid(), false, false)) {
       damaged(file_, "the checksum or structure of its header does not hold");
     }
@@ -364,6 +444,9 @@ class NanoVdbLeaves final : public detail::SparseBlocks {
   std::uint64_t offset_, size_;
   int fd_ = -1;
   std::byte* memory_ = nullptr;
+  GridLayout layout_;
+  std::unique_ptr<std::atomic<std::uint8_t>[]> lowerRead_;  // per lower node: read yet
+  mutable std::mutex lowerMutex_;
   mutable std::atomic<std::uint64_t> bytesRead_{0};
 };
 
@@ -401,6 +484,9 @@ std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file, const ReadOption
   }
   const nanovdb::GridMetaData* meta = handle.gridMetaData();
   if (!meta) throw Error("the NanoVDB file holds no grid", fileAt(file));
+  // NanoVDB finds grid 0 of a buffer by stepping over grids by their stated sizes until a grid
+  // says it is grid 0: a first grid that says otherwise was followed past the buffer.
+  checkFirstGrid(handle.data(), handle.size(), file);
   const nanovdb::FloatGrid* grid = handle.grid<float>();
   if (grid) {
     const auto* bytes = reinterpret_cast<const std::byte*>(grid);
@@ -412,7 +498,7 @@ std::shared_ptr<Volume> readNanoVdbVolume(const fs::path& file, const ReadOption
   }
   if (!grid) {
     throw Error(std::string("the first grid ('") + meta->shortGridName() + "') is of type " +
-                    nanovdb::toStr(meta->gridType()) + "; voxflow reads float grids",
+                    gridTypeName(meta->gridType()) + "; voxflow reads float grids",
                 fileAt(file));
   }
   const auto& tree = grid->tree();
