@@ -224,46 +224,46 @@ TEST(NanoVdbReader, DamagedNodesAndLeavesReadOnDemandGiveOneClearError) {
     auto v = io::readVolume(f, options);
     v->voxelsOf(glm::ivec3(0), v->dimensions());
   };
-  // A leaf that says it lies elsewhere.
-  const fs::path movedLeaf = tempDir() / "moved_leaf.nvdb";
-  fs::copy_file(good, movedLeaf, fs::copy_options::overwrite_existing);
+  auto readWhole = [](const fs::path& f) { io::readVolume(f); };
+  // A copy of the good file with `value` written at byte `at`.
+  auto damagedCopy = [&](const char* name, std::uint64_t at, auto value) {
+    const fs::path f = tempDir() / name;
+    fs::copy_file(good, f, fs::copy_options::overwrite_existing);
+    patch(f, at, &value, sizeof value);
+    return f;
+  };
+  // A leaf that says it lies elsewhere (read by leaves: whole, it is only wrong values).
   // (A leaf on the sphere's shell: the first in memory may lie outside the active box.)
   const auto* leaf = grid->tree().root().probeLeaf(nanovdb::Coord(12, 0, 0));
   ASSERT_NE(leaf, nullptr);
-  const std::int32_t x = leaf->origin()[0] + 800;
-  patch(movedLeaf, offsetOf(leaf), &x, sizeof x);
-  test::expectReadErrorNamingTheFile(readAll, movedLeaf, "says it starts at voxel");
-  // A lower node whose child offset points past the grid.
-  const fs::path wildChild = tempDir() / "wild_child.nvdb";
-  fs::copy_file(good, wildChild, fs::copy_options::overwrite_existing);
+  test::expectReadErrorNamingTheFile(
+      readAll,
+      damagedCopy("moved_leaf.nvdb", offsetOf(leaf), std::int32_t{leaf->origin()[0] + 800}),
+      "says it starts at voxel");
+  // Read by leaves and whole, each one error naming the file:
   const auto* lower = grid->tree().getFirstNode<1>();
   std::uint32_t n = 0;
   while (!lower->data()->mChildMask.isOn(n)) ++n;
-  const std::int64_t wild = std::int64_t{1} << 40;
-  patch(wildChild, offsetOf(&lower->data()->mTable[n]), &wild, sizeof wild);
-  test::expectReadErrorNamingTheFile(readAll, wildChild, "child offset points outside");
-  // A first grid that says it is another grid of its buffer (found by fuzzing): NanoVDB stepped
-  // over grids by their sizes past the buffer to find grid 0.
-  const fs::path otherIndex = tempDir() / "other_index.nvdb";
-  fs::copy_file(good, otherIndex, fs::copy_options::overwrite_existing);
-  const std::uint32_t index = 3;
-  patch(otherIndex, gridAt + offsetof(nanovdb::GridData, mGridIndex), &index, sizeof index);
-  test::expectReadErrorNamingTheFile(readAll, otherIndex, "says it is grid 3");
-  test::expectReadErrorNamingTheFile([](const fs::path& p) { io::readVolume(p); }, otherIndex,
-                                     "says it is grid 3");
-  // A grid type past NanoVDB's table of type names (found by fuzzing): its name was read from
-  // beyond the table.
-  const fs::path wildType = tempDir() / "wild_type.nvdb";
-  fs::copy_file(good, wildType, fs::copy_options::overwrite_existing);
-  const std::uint32_t type = 36;
-  patch(wildType, gridAt + offsetof(nanovdb::GridData, mGridType), &type, sizeof type);
-  test::expectReadErrorNamingTheFile(readAll, wildType, "unknown (36)");
-  test::expectReadErrorNamingTheFile([](const fs::path& p) { io::readVolume(p); }, wildType,
-                                     "unknown (36)");
-  // Read whole too: NanoVDB's default checksum covers the header and root only, and its
-  // validator does not look at a lower node's child offsets, so that offset was followed out of
-  // the grid (a crash) until the reader walked the offsets itself.
-  test::expectReadErrorNamingTheFile([](const fs::path& p) { io::readVolume(p); }, wildChild,
-                                     "child offset points outside");
+  const std::vector<std::pair<fs::path, std::string>> damages = {
+      // A lower node whose child offset points past the grid. NanoVDB's default checksum covers
+      // the header and root only, and its validator does not look at a lower node's child
+      // offsets: the whole read followed it out of the grid (a crash) until the reader walked
+      // the offsets itself.
+      {damagedCopy("wild_child.nvdb", offsetOf(&lower->data()->mTable[n]), std::int64_t{1} << 40),
+       "child offset points outside"},
+      // A first grid that says it is another grid of its buffer (found by fuzzing): NanoVDB
+      // stepped over grids by their sizes past the buffer to find grid 0.
+      {damagedCopy("other_index.nvdb", gridAt + offsetof(nanovdb::GridData, mGridIndex),
+                   std::uint32_t{3}),
+       "says it is grid 3"},
+      // A grid type past NanoVDB's table of type names (found by fuzzing): its name was read
+      // from beyond the table.
+      {damagedCopy("wild_type.nvdb", gridAt + offsetof(nanovdb::GridData, mGridType),
+                   std::uint32_t{36}),
+       "unknown (36)"}};
+  for (const auto& [file, says] : damages) {
+    test::expectReadErrorNamingTheFile(readAll, file, says);
+    test::expectReadErrorNamingTheFile(readWhole, file, says);
+  }
 }
 #endif
