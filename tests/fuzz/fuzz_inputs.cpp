@@ -85,9 +85,9 @@ Outcome runOne(const std::string& name, const std::uint8_t* data, std::size_t si
     } else {
       const fs::path p = writeScratch("in" + t.extension, data, size);
       // Read in parts too, as a rank of a distributed run reads (docs/distributed.md), then all
-      // of it: the built-in readers' own region readers (plain layouts, NanoVDB's leaves) meet
-      // the same files. Whether the file is accepted is the whole read's answer.
-      if (t.module.empty()) {
+      // of it: the region readers (plain layouts, NanoVDB's leaves, OpenVDB's delayed loading)
+      // meet the same files. Whether the file is accepted is the whole read's answer.
+      if (t.module.empty() || t.name == "openvdb") {
         try {
           io::ReadOptions inParts;
           inParts.onDemand = true;

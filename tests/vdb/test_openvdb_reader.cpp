@@ -135,3 +135,21 @@ TEST(OpenVdbReader, OnDemandTheTopologyIsReadNowAndEachLeafWhenABoxMeetsIt) {
   });
   EXPECT_NE(part->regionReader()->describe().find("grid 'fog'"), std::string::npos);
 }
+
+// A file whose topology reads but one of whose leaves fails to load (found by fuzzing): OpenVDB's
+// delayed load is not exception-safe, and freeing the grid afterwards crashed. Read on demand
+// (twice), it is one error naming the file each time. (Read whole, OpenVDB's in-core read takes
+// another path through the same bytes and accepts them.)
+TEST(OpenVdbReader, ALeafThatFailsItsDelayedLoadIsOneErrorNotACrash) {
+  const fs::path file =
+      fs::path(VOXFLOW_SOURCE_DIR) / "tests/vdb/damaged/leaf-fails-its-delayed-load.vdb";
+  io::ReadOptions options;
+  options.onDemand = true;
+  auto readAll = [&](const fs::path& f) {
+    auto v = vdb::readOpenVdbVolume(f, "", options);
+    v->voxelsOf(glm::ivec3(0), v->dimensions());
+  };
+  test::expectReadErrorNamingTheFile(readAll, file, "cannot be read");
+  test::expectReadErrorNamingTheFile(readAll, file, "cannot be read");
+  EXPECT_EQ(vdb::readOpenVdbVolume(file)->dimensions(), glm::ivec3(16));
+}

@@ -10,6 +10,7 @@
 #include <cctype>
 #include <limits>
 #include <mutex>
+#include <vector>
 
 #include "voxflow/core/error.hpp"
 #include "voxflow/core/isolated.hpp"
@@ -69,11 +70,31 @@ openvdb::GridBase::Ptr parseOpenVdb(const fs::path& file, const std::string& gri
 // when opened, and each leaf's values are read from the memory-mapped file only when a box
 // meets the leaf. OpenVDB keeps a leaf's values once loaded, so a rank holds the leaves of the
 // boxes it read (its share of the ranges and its piece), not the rest.
+//
+// OpenVDB's delayed load of a leaf (LeafBuffer::doLoad) is not exception-safe: when a damaged
+// leaf fails to load, the leaf keeps its out-of-core flag over a record already freed, and the
+// next look at that leaf, or freeing the tree, frees it again (a crash, found by fuzzing). So
+// after a failed load no leaf of the grid is looked at again, and the grid is never freed: it is
+// kept, out of every lookup's reach, until the process ends.
 class OpenVdbLeaves final : public io::detail::SparseBlocks {
  public:
   OpenVdbLeaves(fs::path file, openvdb::FloatGrid::ConstPtr grid)
       : file_(std::move(file)), grid_(std::move(grid)) {}
+  ~OpenVdbLeaves() override {
+    if (!failed_.load()) return;
+    static std::mutex mutex;
+    static auto* kept = new std::vector<openvdb::FloatGrid::ConstPtr>();  // never freed
+    std::lock_guard lock(mutex);
+    kept->push_back(std::move(grid_));
+  }
+  OpenVdbLeaves(const OpenVdbLeaves&) = delete;
+  OpenVdbLeaves& operator=(const OpenVdbLeaves&) = delete;
+
   void block(glm::ivec3 origin, float* values) const override {
+    if (failed_.load()) {
+      throw Error("a leaf of this grid could not be read before; the grid is not read again",
+                  fileAt(file_));
+    }
     const openvdb::Coord ijk(origin.x, origin.y, origin.z);
     const openvdb::FloatTree& tree = grid_->tree();
     const auto* leaf = tree.probeConstLeaf(ijk);
@@ -86,6 +107,7 @@ class OpenVdbLeaves final : public io::detail::SparseBlocks {
     try {
       stored = leaf->buffer().data();  // loads the leaf's values
     } catch (const std::exception& e) {
+      failed_ = true;
       throw Error("the leaf at voxel (" + std::to_string(origin.x) + ", " +
                       std::to_string(origin.y) + ", " + std::to_string(origin.z) +
                       ") cannot be read: " + e.what(),
@@ -113,6 +135,7 @@ class OpenVdbLeaves final : public io::detail::SparseBlocks {
  private:
   fs::path file_;
   openvdb::FloatGrid::ConstPtr grid_;
+  mutable std::atomic<bool> failed_{false};
   mutable std::atomic<std::uint64_t> bytesRead_{0};
 };
 }  // namespace
