@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -330,8 +331,13 @@ Row summarise(Processor* p, const Measurements& m, const BenchSettings& b, Proce
 }
 
 // bench.csv and bench.json in b.dir.
-void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Options& o,
-                  const std::string& glDescription) {
+// A configuration whose render failed: its assignments and the error, in words.
+struct FailedConfiguration {
+  std::string config, error;
+};
+
+void writeResults(const std::vector<Row>& rows, const std::vector<FailedConfiguration>& failed,
+                  const BenchSettings& b, const Options& o, const std::string& glDescription) {
   const reference::ConvergenceOptions& refOpt = b.refOpt;
   const bool withReference = b.withReference;
   const int orbit = b.orbit, frames = b.frames;
@@ -403,7 +409,12 @@ void writeResults(const std::vector<Row>& rows, const BenchSettings& b, const Op
     }
     json << "]}" << (i + 1 < rows.size() ? "," : "") << "\n";
   }
-  json << "  ]\n}\n";
+  json << "  ],\n  \"failed\": [";
+  for (std::size_t i = 0; i < failed.size(); ++i) {
+    json << (i ? ", " : "") << "{\"config\": \"" << jsonEscape(failed[i].config)
+         << "\", \"error\": \"" << jsonEscape(failed[i].error) << "\"}";
+  }
+  json << "]\n}\n";
   fs::create_directories(dir);  // only now: a failed run leaves no empty folder behind
   writeFileAtomically(dir / "bench.csv", csv.str());
   writeFileAtomically(dir / "bench.json", json.str());
@@ -634,90 +645,113 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
     for (const auto& a : config) text += (text.empty() ? "" : " ") + a;
     return text;
   };
+  // A configuration that fails (a value out of range, a brick size beyond the memory budget) is
+  // reported and left out of the later rounds; the others still run. Over ranks, a failure ends
+  // every rank at once instead (the ranks agree on it; docs/distributed.md).
+  const bool overRanks = ctx->has<distributed::DistributedRender>();
+  std::vector<std::optional<Error>> failure(configs.size());
   for (int round = 0; round < b.rounds; ++round) {
     for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+      if (failure[ci]) {
+        step += static_cast<std::size_t>(orbit);
+        continue;
+      }
       const auto& config = configs[ci];
-      for (const std::string& a : config) applyPropertyAssignment(*net, a);
       const std::string configText = configTextOf(config);
-      Measurements& m = measured[ci];
-      auto& wall = m.wall;
-      auto& gpu = m.gpu;
-      auto& errors = m.errors;
-      auto& usedReferences = m.usedReferences;
-      auto& maxVsBaseline = m.maxVsBaseline;
-      std::size_t& gpuBytes = m.gpuBytes;
-      gl::resetGpuBytesPeak();
-      for (int view = 0; view < orbit; ++view) {
-        const Camera cam = orbitCamera(baseCamera, view, orbit);
-        for (CameraProperty* c : cameras) c->set(cam);
-        progress((configText.empty() ? std::string("render") : configText) +
-                 (b.rounds > 1 ? " (round " + std::to_string(round + 1) + ")" : ""));
-        // Warm-up: uploads, shader compiles (again in each round: the other configurations ran in
-        // between). After the first view only a camera moved, and the ray casters' own times do
-        // not include the entry/exit points that follow it.
-        if (view == 0 || !warmUpOnce) evaluator.evaluate(*ctx);
-        for (int f = 0; f < frames; ++f) {
-          for (Processor* p : casters) p->invalidate(InvalidationLevel::Output);
-          const EvaluationRecord rec = evaluator.evaluate(*ctx);
+      const std::size_t stepBefore = step;
+      try {
+        for (const std::string& a : config) applyPropertyAssignment(*net, a);
+        Measurements& m = measured[ci];
+        auto& wall = m.wall;
+        auto& gpu = m.gpu;
+        auto& errors = m.errors;
+        auto& usedReferences = m.usedReferences;
+        auto& maxVsBaseline = m.maxVsBaseline;
+        std::size_t& gpuBytes = m.gpuBytes;
+        gl::resetGpuBytesPeak();
+        for (int view = 0; view < orbit; ++view) {
+          const Camera cam = orbitCamera(baseCamera, view, orbit);
+          for (CameraProperty* c : cameras) c->set(cam);
+          progress((configText.empty() ? std::string("render") : configText) +
+                   (b.rounds > 1 ? " (round " + std::to_string(round + 1) + ")" : ""));
+          // Warm-up: uploads, shader compiles (again in each round: the other configurations ran in
+          // between). After the first view only a camera moved, and the ray casters' own times do
+          // not include the entry/exit points that follow it.
+          if (view == 0 || !warmUpOnce) evaluator.evaluate(*ctx);
+          for (int f = 0; f < frames; ++f) {
+            for (Processor* p : casters) p->invalidate(InvalidationLevel::Output);
+            const EvaluationRecord rec = evaluator.evaluate(*ctx);
+            for (Processor* p : casters) {
+              if (const ProcessorRecord* r = rec.find(p->identifier()); r && r->ran) {
+                wall[p].push_back(r->wallMs);
+                if (r->gpuMs >= 0) gpu[p].push_back(r->gpuMs);
+              }
+            }
+          }
+          gpuBytes = std::max(gpuBytes, gl::gpuBytesPeak());
+          // The images are the same in every round: compared once.
+          if (round > 0) {
+            ++step;
+            continue;
+          }
+          auto imageOf = [](Processor* p) {
+            auto* port = dynamic_cast<DataOutport<Image>*>(p->outport("image"));
+            if (!port || !port->data())
+              throw Error("ray caster '" + p->identifier() + "' has no image output");
+            return port->data();
+          };
           for (Processor* p : casters) {
-            if (const ProcessorRecord* r = rec.find(p->identifier()); r && r->ran) {
-              wall[p].push_back(r->wallMs);
-              if (r->gpuMs >= 0) gpu[p].push_back(r->gpuMs);
+            if (baseline) {
+              const double d = reference::compareImages(*imageOf(p), *imageOf(baseline)).maxAbs;
+              maxVsBaseline[p] = std::max(maxVsBaseline[p], d);
             }
+            if (!withReference) continue;
+            const RenderDescription scene =
+                dynamic_cast<ReferenceComparable*>(p)->renderDescription();
+            const std::string key = reference::referenceKey(scene, refOpt);
+            auto it = references.find(key);
+            if (it == references.end()) {
+              reference::ConvergenceOptions co = refOpt;
+              co.onRate = [&](double rate) {
+                std::ostringstream what;
+                what << "reference at " << rate << " samples/voxel";
+                progress(what.str());
+              };
+              CachedReference c{reference::renderConvergedReference(scene, co), {}};
+              if (writeReference && writesResults()) {
+                const fs::path file =
+                    dir / "reference" / ("reference_" + std::to_string(references.size()) + ".exr");
+                fs::create_directories(file.parent_path());
+                io::writeImage(*c.ref.image, file);
+                c.file = file.string();
+              }
+              it = references.emplace(key, std::move(c)).first;
+            }
+            usedReferences[p].push_back(&it->second);
+            errors[p].push_back(reference::compareImages(*imageOf(p), *it->second.ref.image));
           }
-        }
-        gpuBytes = std::max(gpuBytes, gl::gpuBytesPeak());
-        // The images are the same in every round: compared once.
-        if (round > 0) {
+          countSamples(casters, evaluator, *ctx, m.samples);
+          if (b.peak && view == 0) {
+            progress("sampling loop");
+            measureLoops(casters, *ctx, m.loops);
+          }
           ++step;
-          continue;
         }
-        auto imageOf = [](Processor* p) {
-          auto* port = dynamic_cast<DataOutport<Image>*>(p->outport("image"));
-          if (!port || !port->data())
-            throw Error("ray caster '" + p->identifier() + "' has no image output");
-          return port->data();
-        };
-        for (Processor* p : casters) {
-          if (baseline) {
-            const double d = reference::compareImages(*imageOf(p), *imageOf(baseline)).maxAbs;
-            maxVsBaseline[p] = std::max(maxVsBaseline[p], d);
-          }
-          if (!withReference) continue;
-          const RenderDescription scene =
-              dynamic_cast<ReferenceComparable*>(p)->renderDescription();
-          const std::string key = reference::referenceKey(scene, refOpt);
-          auto it = references.find(key);
-          if (it == references.end()) {
-            reference::ConvergenceOptions co = refOpt;
-            co.onRate = [&](double rate) {
-              std::ostringstream what;
-              what << "reference at " << rate << " samples/voxel";
-              progress(what.str());
-            };
-            CachedReference c{reference::renderConvergedReference(scene, co), {}};
-            if (writeReference && writesResults()) {
-              const fs::path file =
-                  dir / "reference" / ("reference_" + std::to_string(references.size()) + ".exr");
-              fs::create_directories(file.parent_path());
-              io::writeImage(*c.ref.image, file);
-              c.file = file.string();
-            }
-            it = references.emplace(key, std::move(c)).first;
-          }
-          usedReferences[p].push_back(&it->second);
-          errors[p].push_back(reference::compareImages(*imageOf(p), *it->second.ref.image));
-        }
-        countSamples(casters, evaluator, *ctx, m.samples);
-        if (b.peak && view == 0) {
-          progress("sampling loop");
-          measureLoops(casters, *ctx, m.loops);
-        }
-        ++step;
+      } catch (const Error& e) {
+        if (overRanks) throw;
+        failure[ci] = e;
+        step = stepBefore + static_cast<std::size_t>(orbit);
+        if (!o.quiet) err << "\n";
+        err << "voxflow: configuration '" << configText << "' failed: " << e.what() << "\n";
       }
     }
   }
+  std::vector<FailedConfiguration> failed;
   for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+    if (failure[ci]) {
+      failed.push_back({configTextOf(configs[ci]), failure[ci]->what()});
+      continue;
+    }
     for (Processor* p : casters) {
       rows.push_back(
           summarise(p, measured[ci], b, baseline, configs[ci], configTextOf(configs[ci])));
@@ -728,14 +762,26 @@ int cmdBench(const Options& o, std::ostream& out, std::ostream& err) {
   // Over MPI ranks only rank 0 writes; every rank then hands the folder to the hook, which
   // gathers the ranks' statistics there.
   if (writesResults()) {
-    writeResults(rows, b, o,
+    writeResults(rows, failed, b, o,
                  ctx->isCreated<gl::Context>() ? ctx->get<gl::Context>().description() : "");
   }
   printTable(out, rows, b, baseline != nullptr);
   if (benchResultsHook()) benchResultsHook()(dir.string());
+  for (const FailedConfiguration& f : failed)
+    out << "failed: " << f.config << ": " << f.error << "\n";
   if (writesResults()) {
     out << "wrote " << (dir / "bench.csv").string() << " and bench.json\n";
-    plotResults(dir, out, err);
+    if (!rows.empty()) plotResults(dir, out, err);
+  }
+  if (!failed.empty()) {
+    // The exit code of the first failure's kind; the results of the others are written.
+    const Error& first = *failure[static_cast<std::size_t>(
+        std::find_if(failure.begin(), failure.end(), [](const auto& f) { return f.has_value(); }) -
+        failure.begin())];
+    throw Error(std::to_string(failed.size()) + " of " + std::to_string(configs.size()) +
+                    " configurations failed (the results of the others are written); the first, '" +
+                    failed.front().config + "': " + first.message(),
+                {}, first.kind());
   }
   return kOk;
 }

@@ -121,6 +121,30 @@ TEST(CliBench, WritesCsvJsonForEverySweepPointAndView) {
   EXPECT_EQ(runCli({"bench", (dir / "w.vfw").string(), "--frames", "0"}).code, 2);
 }
 
+// A configuration that fails is reported and left out; the others run and are written, and the
+// run ends with the failure's exit code.
+TEST(CliBench, AFailingConfigurationIsReportedAndTheOthersRun) {
+  TempDir dir;
+  writeFile(dir / "w.vfw", smallWorkspace("never-written.png", 12));
+  const auto r = runCli({"bench", (dir / "w.vfw").string(), "--sweep",
+                         "raycaster.samplingRate=0.5,-1,2", "--frames", "1", "--rounds", "2",
+                         "--no-reference", "-o", (dir / "b").string(), "-q"});
+  EXPECT_EQ(r.code, 1) << r.err << r.out;
+  EXPECT_NE(r.err.find("configuration 'raycaster.samplingRate=-1' failed"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("1 of 3 configurations failed"), std::string::npos) << r.err;
+  const std::string csv = readFile(dir / "b" / "bench.csv");
+  std::size_t lines = 0;
+  for (char c : csv) lines += c == '\n';
+  EXPECT_EQ(lines, 1u + 2u) << csv;  // header + the two that ran
+  EXPECT_EQ(csv.find("samplingRate=-1"), std::string::npos) << csv;
+  const YAML::Node json = YAML::LoadFile((dir / "b" / "bench.json").string());
+  ASSERT_EQ(json["results"].size(), 2u);
+  ASSERT_EQ(json["failed"].size(), 1u);
+  EXPECT_EQ(json["failed"][0]["config"].as<std::string>(), "raycaster.samplingRate=-1");
+  EXPECT_GT(json["results"][1]["wall_ms"]["median"].as<double>(), 0.0);
+}
+
 // --rounds runs the configurations in turn, round after round: every configuration's times come
 // from all rounds, its errors are those of a single round.
 TEST(CliBench, RoundsRunTheConfigurationsInTurn) {
