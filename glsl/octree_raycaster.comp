@@ -1,6 +1,7 @@
 #version 450 core
 // Octree empty-space-skipping ray caster (thesis §5.3): a hierarchical DDA over the active
-// flags of an octree whose leaves are the ESS bricks. Inactive nodes are stepped over whole;
+// flags of an octree whose leaves are the ESS bricks, each step read from its leaf's code
+// (the largest node there that is not descended into). Inactive nodes are stepped over whole;
 // active leaves, and inner nodes that active bricks mostly fill (marchAboveOccupancy), are
 // marched with the global sample phase, so the samples taken are the
 // brute-force ray caster's own (same index j, same position formula) minus those in inactive
@@ -9,12 +10,13 @@ layout(local_size_x = 16, local_size_y = 16) in;
 
 #include "lib/raycasting.glsl"
 
-// Node n's flag: texel n (voxflow::ess::OctreeNode, one byte a node): skip, descend or march.
-layout(binding = TEX_OCTREE_NODES) uniform usamplerBuffer octreeFlags;
-const uint kSkip = 0u, kDescend = 1u;
-uniform ivec3 octreeLevelDims[16];  // level 0: the brick grid
-uniform int octreeLevelOffset[16];
-uniform int octreeLevels;
+// Leaf b's code: texel b of the brick grid in x-fastest order (voxflow::ess::octreeLeafCodes,
+// one byte a leaf): the level of the largest node above b that the walk does not descend
+// into, and whether that node is marched (kMarched) or skipped. One fetch a step: the walk
+// never descends level by level.
+layout(binding = TEX_OCTREE_NODES) uniform usamplerBuffer octreeLeafCodes;
+const uint kMarched = 0x80u;
+uniform ivec3 leafGridDims;  // the brick grid
 uniform int octreeMaxVisits;
 uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volume dims / brick)
 
@@ -22,10 +24,9 @@ uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volum
 layout(binding = IMG_STATISTICS, rgba32f) uniform writeonly image2D statisticsImage;
 #endif
 
-uint nodeFlag(int level, ivec3 cell) {
-  ivec3 d = octreeLevelDims[level];
-  int n = octreeLevelOffset[level] + (cell.z * d.y + cell.y) * d.x + cell.x;
-  return texelFetch(octreeFlags, n).r;
+uint leafCode(ivec3 leaf) {
+  return texelFetch(octreeLeafCodes, (leaf.z * leafGridDims.y + leaf.y) * leafGridDims.x + leaf.x)
+      .r;
 }
 
 // Where along the segment the ray leaves the box [lo, hi) of brick-grid space, from the ray's
@@ -45,24 +46,19 @@ float firstOccupied(vec3 o, vec3 d, float len, inout int visits) {
   vec3 ahead = sign(d) * 1.0e-3;
   bvec3 moving = notEqual(d, vec3(0.0)), positive = greaterThan(d, vec3(0.0));
   vec3 invD = 1.0 / mix(vec3(1.0), d, moving);
-  ivec3 leafMax = octreeLevelDims[0] - 1;
-  int top = octreeLevels - 1;
-  int level = top;
+  ivec3 leafMax = leafGridDims - 1;
   float s = 0.0;
   while (s < len) {
     if (visits >= octreeMaxVisits) return s;
     ++visits;
-    ivec3 cell = clamp(ivec3(floor(o + s * d + ahead)), ivec3(0), leafMax) >> level;
-    uint flag = nodeFlag(level, cell);
-    if (flag == kDescend) {
-      --level;
-      continue;
-    }
-    if (flag != kSkip) return s;
+    ivec3 leaf = clamp(ivec3(floor(o + s * d + ahead)), ivec3(0), leafMax);
+    uint code = leafCode(leaf);
+    if (code >= kMarched) return s;
+    int level = int(code);
+    ivec3 cell = leaf >> level;
     float sx = boxExit(o, invD, moving, positive, vec3(cell << level), vec3((cell + 1) << level));
     if (!(sx > s)) return s;
     s = sx;
-    level = min(level + 1, top);
   }
   return len;
 }
@@ -99,9 +95,7 @@ void main() {
     vec3 ahead = sign(gd) * 1.0e-3;
     bvec3 moving = notEqual(gd, vec3(0.0)), positive = greaterThan(gd, vec3(0.0));
     vec3 invGd = 1.0 / mix(vec3(1.0), gd, moving);
-    ivec3 leafMax = octreeLevelDims[0] - 1;
-    int top = octreeLevels - 1;
-    int level = top;
+    ivec3 leafMax = leafGridDims - 1;
     float s = 0.0;
     int jNext = seg.first;  // the first sample index not yet in a window: each taken at most once
     // An active stretch of sample indices [from, to) that did not fit the last window.
@@ -125,13 +119,10 @@ void main() {
         }
         ++visits;
         ivec3 leaf = clamp(ivec3(floor(g0 + s * gd + ahead)), ivec3(0), leafMax);
+        uint code = leafCode(leaf);
+        bool occupied = code >= kMarched;
+        int level = int(code & ~kMarched);
         ivec3 cell = leaf >> level;
-        uint flag = nodeFlag(level, cell);
-        bool occupied = flag != kSkip;
-        if (flag == kDescend) {  // never a leaf: an active leaf is marched
-          --level;
-          continue;
-        }
         float sx = boxExit(g0, invGd, moving, positive, vec3(cell << level),
                            vec3((cell + 1) << level));
         // No progress (rounding at a corner, or the clamp at the far side), or a ray that has
@@ -162,8 +153,6 @@ void main() {
             addStretch(from, to, w, mask, pendingFrom, pendingTo, full);
             jNext = to;
           }
-        } else {
-          level = min(level + 1, top);
         }
         s = sx;
       }

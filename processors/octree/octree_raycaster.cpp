@@ -14,10 +14,7 @@
 namespace voxflow {
 
 namespace {
-// Matches the uniform arrays of glsl/octree_raycaster.comp; 16 levels cover 32768 bricks a side.
-constexpr int kMaxOctreeLevels = 16;
-
-// Enough visits for any ray: each leaf crossing costs at most a climb and a descent per level.
+// Enough visits for any ray: each step crosses at least one leaf face (a generous bound).
 int maxVisits(const ess::OctreeLayout& layout) {
   const glm::ivec3 g = layout.levelDims.front();
   return (g.x + g.y + g.z + 3) * (2 * layout.levels() + 2);
@@ -40,10 +37,11 @@ const ProcessorInfo& OctreeRaycaster::processorInfo() {
       "raycasting",
       "Empty-space-skipping ray caster (thesis §5.3). An octree over the ESS brick grid holds "
       "one active flag per node (a leaf is a brick; an inner node is active when a child is). "
-      "Each ray walks it front to back as a hierarchical DDA: it descends into active nodes, "
-      "steps over inactive ones whole and climbs one level after each, and marches every active "
-      "leaf, and every node whose active bricks hold more than marchAboveOccupancy of its "
-      "voxels, with the global sample phase t_k = k * dt, so its samples are exactly those of "
+      "Each ray walks it front to back as a hierarchical DDA: at each step one byte per leaf "
+      "names the largest node there that is not descended into; the ray steps over it whole "
+      "if it is inactive and marches it if it is an active leaf or a node whose active bricks "
+      "hold more than marchAboveOccupancy of its voxels, with the global sample phase t_k = k * "
+      "dt, so its samples are exactly those of "
       "VolumeRaycaster minus samples that cannot contribute, and the images agree. The walk "
       "gathers a window of 32 samples at a time before the ray takes them, so SIMD lanes sample "
       "together. Samples the "
@@ -99,11 +97,6 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
   const std::array<std::uint64_t, 2> key = {info->identity, glctx.identity()};
   if (!nodes_ || key != nodesKey_ || marchShare != nodesMarchShare_) {
     layout_ = ess::octreeLayout(info->stats->gridDims);
-    if (layout_.levels() > kMaxOctreeLevels) {
-      throw Error("the brick grid needs " + std::to_string(layout_.levels()) +
-                  " octree levels, more than the " + std::to_string(kMaxOctreeLevels) +
-                  " supported; use larger bricks");
-    }
     const ess::BrickStatistics& s = *info->stats;
     std::vector<std::uint32_t> brickVoxels(s.brickCount());
     for (std::size_t i = 0; i < brickVoxels.size(); ++i) {
@@ -112,27 +105,17 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
       brickVoxels[i] = static_cast<std::uint32_t>(n.x) * static_cast<std::uint32_t>(n.y) *
                        static_cast<std::uint32_t>(n.z);
     }
-    // One byte per node, read with texelFetch: llvmpipe gathers texels faster than it loads
+    // One byte per leaf, read with texelFetch: llvmpipe gathers texels faster than it loads
     // storage words lane by lane (docs/performance.md).
-    const auto flags = ess::octreeNodeFlags(layout_, info->active, brickVoxels, marchShare);
-    nodes_ = std::make_shared<gl::Buffer>(flags.size(), flags.data());
+    const auto codes = ess::octreeLeafCodes(
+        layout_, ess::octreeNodeFlags(layout_, info->active, brickVoxels, marchShare));
+    nodes_ = std::make_shared<gl::Buffer>(codes.size(), codes.data());
     nodeTexels_ = std::make_shared<gl::BufferTexture>(nodes_, GL_R8UI);
     nodesKey_ = key;
     nodesMarchShare_ = marchShare;
   }
   const gl::Program& program = *d.program;
-  std::vector<glm::ivec3> dims(kMaxOctreeLevels, glm::ivec3(1));
-  std::vector<GLint> offsets(kMaxOctreeLevels, 0);
-  for (int l = 0; l < layout_.levels(); ++l) {
-    dims[static_cast<std::size_t>(l)] = layout_.levelDims[static_cast<std::size_t>(l)];
-    offsets[static_cast<std::size_t>(l)] =
-        static_cast<GLint>(layout_.levelOffset[static_cast<std::size_t>(l)]);
-  }
-  glProgramUniform3iv(program.id(), program.location("octreeLevelDims"), kMaxOctreeLevels,
-                      &dims[0].x);
-  glProgramUniform1iv(program.id(), program.location("octreeLevelOffset"), kMaxOctreeLevels,
-                      offsets.data());
-  program.set("octreeLevels", layout_.levels());
+  program.set("leafGridDims", layout_.levelDims.front());
   // Under a driver's loop limit the walk gets what the samples leave (each visit may also end
   // a window); a ray that runs out marches the rest, which is never wrong, only slower.
   const double budget = std::floor(loopBudgetLeft() / 2.0);

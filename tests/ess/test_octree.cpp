@@ -80,3 +80,51 @@ TEST(Octree, RejectsFlagsOfAnotherGrid) {
   EXPECT_THROW(octreeNodeFlags(l, std::vector<std::uint8_t>(64), std::vector<std::uint32_t>(63), 1),
                Error);
 }
+
+TEST(Octree, EachLeafCodeNamesTheLargestNodeAboveItThatIsNotDescendedInto) {
+  // Random flags on odd grids: every leaf's code against its ancestors, checked from the leaf
+  // upwards: the named node is skipped or marched as the code says, and every node above it
+  // is descended into.
+  std::mt19937 rng(11);
+  for (const glm::ivec3 g :
+       {glm::ivec3(7, 5, 3), glm::ivec3(1, 9, 2), glm::ivec3(16, 16, 16), glm::ivec3(33, 2, 17)}) {
+    for (double p : {0.0, 0.05, 0.5, 1.0}) {
+      for (double share : {0.3, 1.0}) {
+        const OctreeLayout l = octreeLayout(g);
+        const std::size_t count = static_cast<std::size_t>(g.x) * g.y * g.z;
+        std::vector<std::uint8_t> bricks(count);
+        std::bernoulli_distribution on(p);
+        for (auto& b : bricks) b = on(rng);
+        const auto flags =
+            octreeNodeFlags(l, bricks, std::vector<std::uint32_t>(count, 512), share);
+        const auto codes = octreeLeafCodes(l, flags);
+        ASSERT_EQ(codes.size(), count);
+        for (int z = 0; z < g.z; ++z)
+          for (int y = 0; y < g.y; ++y)
+            for (int x = 0; x < g.x; ++x) {
+              const glm::ivec3 leaf(x, y, z);
+              const std::uint8_t code = codes[l.index(0, leaf)];
+              const int level = code & ~kLeafMarched;
+              ASSERT_LT(level, l.levels());
+              const OctreeNode named = flags[l.index(level, leaf >> level)];
+              EXPECT_EQ(named, (code & kLeafMarched) ? OctreeNode::March : OctreeNode::Skip)
+                  << "leaf " << x << "," << y << "," << z;
+              for (int above = level + 1; above < l.levels(); ++above) {
+                EXPECT_EQ(flags[l.index(above, leaf >> above)], OctreeNode::Descend)
+                    << "leaf " << x << "," << y << "," << z << " level " << above;
+              }
+              // A skipped leaf has no active brick under its node.
+              if (!(code & kLeafMarched)) {
+                const glm::ivec3 lo = (leaf >> level) << level;
+                const glm::ivec3 hi = glm::min(lo + (1 << level), g);
+                for (int bz = lo.z; bz < hi.z; ++bz)
+                  for (int by = lo.y; by < hi.y; ++by)
+                    for (int bx = lo.x; bx < hi.x; ++bx)
+                      ASSERT_FALSE(bricks[l.index(0, {bx, by, bz})]);
+              }
+            }
+      }
+    }
+  }
+  EXPECT_THROW(octreeLeafCodes(octreeLayout({4, 4, 4}), std::vector<OctreeNode>(3)), Error);
+}

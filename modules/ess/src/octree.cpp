@@ -74,4 +74,36 @@ std::vector<OctreeNode> octreeNodeFlags(const OctreeLayout& layout,
   return flags;
 }
 
+std::vector<std::uint8_t> octreeLeafCodes(const OctreeLayout& layout,
+                                          const std::vector<OctreeNode>& flags) {
+  if (flags.size() != layout.nodeCount) {
+    throw Error("octree: " + std::to_string(flags.size()) + " node flags for a layout of " +
+                std::to_string(layout.nodeCount) + " nodes");
+  }
+  if (layout.levels() > 0x7f) {
+    throw Error("octree: " + std::to_string(layout.levels()) + " levels do not fit a leaf code");
+  }
+  const glm::ivec3 g = layout.levelDims.front();
+  std::vector<std::uint8_t> codes(static_cast<std::size_t>(g.x) * g.y * g.z);
+  const int top = layout.levels() - 1;
+  tbb::parallel_for(0, g.z, [&](int z) {
+    for (int y = 0; y < g.y; ++y) {
+      for (int x = 0; x < g.x; ++x) {
+        const glm::ivec3 leaf(x, y, z);
+        int level = top;
+        OctreeNode flag = flags[layout.index(level, leaf >> level)];
+        while (flag == OctreeNode::Descend && level > 0) {
+          --level;
+          flag = flags[layout.index(level, leaf >> level)];
+        }
+        // A leaf is never descended into: an active one is marched.
+        const bool marched = flag != OctreeNode::Skip;
+        codes[layout.index(0, leaf)] =
+            static_cast<std::uint8_t>(level | (marched ? kLeafMarched : 0));
+      }
+    }
+  });
+  return codes;
+}
+
 }  // namespace voxflow::ess

@@ -51,4 +51,14 @@ std::vector<OctreeNode> octreeNodeFlags(const OctreeLayout& layout,
                                         const std::vector<std::uint32_t>& brickVoxels,
                                         double marchShare);
 
+// What a ray at leaf b does, one byte per leaf in the brick grid's x-fastest order: the walk
+// from the root down to b stops at the first node that is not descended into; the byte holds
+// that node's level (bits 0-6) and whether it is marched (bit 7, kLeafMarched) or skipped. The
+// octree ray caster reads one byte per step instead of descending level by level from where
+// its last step left it, so each step crosses the largest node it can (docs/performance.md).
+// Throws voxflow::Error when `flags` is not the layout's.
+constexpr std::uint8_t kLeafMarched = 0x80;
+std::vector<std::uint8_t> octreeLeafCodes(const OctreeLayout& layout,
+                                          const std::vector<OctreeNode>& flags);
+
 }  // namespace voxflow::ess
