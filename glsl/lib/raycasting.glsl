@@ -197,9 +197,9 @@ bool raySegment(ivec2 px, out RaySegment seg) {
   return true;
 }
 
-// What a ray carries: the premultiplied colour and opacity so far with their Kahan carry (a
-// long ray of faint samples adds increments far below the sum's last bit), and, pre-integrated,
-// the last sample's index and value (the front of the next segment).
+// What a ray carries: the premultiplied colour and opacity so far with their Kahan carry
+// (COMPENSATED), and, pre-integrated, the last sample's index and value (the front of the next
+// segment).
 struct RayState {
   vec4 acc;
   vec4 carry;
@@ -209,12 +209,20 @@ struct RayState {
 
 RayState startRay() { return RayState(vec4(0.0), vec4(0.0), -2147483647, 0.0); }
 
-void compositeCompensated(inout RayState st, vec3 color, float alpha) {
+// Front to back, premultiplied. With COMPENSATED (RaycasterBase::prepareDispatch: rays that may
+// take more than kPlainCompositingSamples samples) the sum keeps a Kahan carry, since a long ray
+// of faint samples adds increments far below the sum's last bit. Shorter rays sum plainly: n
+// float additions of terms at most 1 are off by at most about 2n 2^-24 (docs/accuracy.md).
+void composite(inout RayState st, vec3 color, float alpha) {
   float w = (1.0 - st.acc.a) * alpha;
+#ifdef COMPENSATED
   precise vec4 y = vec4(w * color, w) - st.carry;
   precise vec4 t = st.acc + y;
   st.carry = (t - st.acc) - y;
   st.acc = t;
+#else
+  st.acc += vec4(w * color, w);
+#endif
 }
 
 #ifdef PREINTEGRATED
@@ -297,7 +305,7 @@ bool integrateStretch(inout RayState st, RaySegment seg, vec3 shadeAt, float fro
 #ifdef SHADING
   color = shade(color, gradientAt(shadeAt), seg.toEye);
 #endif
-  compositeCompensated(st, color, alpha);
+  composite(st, color, alpha);
   return st.acc.a >= ertThreshold;
 }
 
@@ -382,7 +390,7 @@ bool refinedSpan(inout RayState st, RaySegment seg, vec3 frontAt, vec3 backAt, f
       }
       color = shade(color, gradient, seg.toEye);
 #endif
-      compositeCompensated(st, color, sampleAlpha(tf.a, stepRatio * share));
+      composite(st, color, sampleAlpha(tf.a, stepRatio * share));
       if (st.acc.a >= ertThreshold) return true;
     }
     sFrom = sTo;

@@ -552,3 +552,22 @@ TEST(StiffStepSweep, ErrorFallsAsTheStepShrinks) {
     EXPECT_LT(errors.back() * 4.0, errors.front());
   }
 }
+
+TEST(StiffStepSweep, LongRaysKeepTheirCompensatedSum) {
+  // A ray that may take more than 2048 samples composites with a Kahan carry (COMPENSATED,
+  // RaycasterBase): pre-integrated, 1000 samples per voxel through the blob, its float image is
+  // within 4e-7 of the reference (1.3e-7 measured), where a plain sum of its ~10,000 stretches
+  // was off by 8e-7. The bound on short rays, 2n 2^-24, is what every other case checks.
+  auto ctx = glEvaluationContext(gl::Backend::Auto);
+  StiffCase c;
+  c.volume = [] { return generated(io::VolumeGenerator::Blob, {8, 8, 8}); };
+  c.size = {8, 8};
+  c.samplingRate = 1000.0;
+  const RayCasterEntry& rc = kRayCasters[5];
+  ASSERT_STREQ(rc.name, "VolumeRaycasterPreIntegrated");
+  Rig rig(c, rc);
+  Evaluator(rig.net).evaluate(*ctx);
+  const RenderDescription scene = rig.scene();
+  const auto ref = reference::renderReferenceImage(scene, reference::optionsMatching(scene));
+  EXPECT_LT(reference::compareImages(*rig.keep->image, *ref).maxAbs, 4.0e-7);
+}

@@ -89,6 +89,11 @@ constexpr int kPieceBrickSize = 32;
 // What an inactive brick weighs against an active one when pieces are balanced: its traversal
 // and upload cost something, its samples nothing.
 constexpr double kInactiveBrickWeight = 1.0 / 64.0;
+// The most composites a ray may make before its sum keeps a Kahan carry (COMPENSATED in
+// glsl/lib/raycasting.glsl): n plain float additions of terms at most 1 are off by at most
+// about 2n 2^-24, here 2.4e-4 (0.06/255; docs/accuracy.md). Below it the carry costs a tenth
+// of a visible sample and buys nothing an image can show.
+constexpr double kPlainCompositingSamples = 2048.0;
 }  // namespace
 
 RaycasterBase::RaycasterBase()
@@ -646,7 +651,16 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     defines["PREINTEGRATED"] = "1";
     if (refinement.get() > 1) defines["ADAPTIVE_REFINEMENT"] = "1";
     if (tf.hasOpaqueInterval()) defines["TF_OPAQUE"] = "1";
-  } else {
+  }
+  // Refined, a step may composite many chords: always compensated.
+  const double raySamples =
+      std::ceil(longestSampleRun(*vol, info.get()) * samplingRate.get() / vol->referenceLength()) +
+      2.0;
+  if ((classification.value() == Classification::PreIntegrated && refinement.get() > 1) ||
+      raySamples > kPlainCompositingSamples) {
+    defines["COMPENSATED"] = "1";
+  }
+  if (classification.value() != Classification::PreIntegrated) {
     // Point samples in value bins the transfer function leaves transparent skip the LUT fetch
     // (glsl/lib/transfer_function.glsl): the same test as the ESS bricks', per sample.
     defines["VALUE_BINS"] = "1";
