@@ -12,24 +12,11 @@ every renderer a curve over the rates) to --out.
 """
 import argparse
 import json
-import re
 import statistics
 import subprocess
 from pathlib import Path
 
 import peer_bench as pb  # noqa: E402  (same folder; sets up VTK for EGL)
-
-
-def compare(voxflow, image, reference):
-    """RGB error of `image` (a PNG) against the reference (EXR), through `voxflow compare`.
-    Both are opaque (alpha 1), so the RGBA metrics it prints convert exactly to RGB ones."""
-    out = subprocess.run([voxflow, "compare", str(image), str(reference), "--max-fail-fraction",
-                          "1", "--diff", str(image.with_suffix(".diff.png"))],
-                         check=True, capture_output=True, text=True).stdout
-    value = {k: float(re.search(rf"^{k} ([0-9.e+-]+|inf)", out, re.M).group(1))
-             for k in ("rmse", "max_abs", "mean_abs")}
-    return dict(rmse=value["rmse"] * (4 / 3) ** 0.5, max_abs_255=value["max_abs"] * 255,
-                mean_abs_255=value["mean_abs"] * 4 / 3 * 255)
 
 
 def main():
@@ -39,9 +26,7 @@ def main():
     p.add_argument("--frames", type=int, default=3)
     p.add_argument("--rounds", type=int, default=2)
     p.add_argument("--brick-size", type=int, default=8, help="ESS brick size of octree and BVH")
-    p.add_argument("--tolerance", type=float, default=0.5 / 255)
-    p.add_argument("--reference-rate", type=float, default=4)
-    p.add_argument("--reference-max-rate", type=float, default=32)
+    pb.add_reference_arguments(p)
     p.add_argument("--out", default="out/bench/peers_error")
     args = p.parse_args()
     rates = [float(r) for r in args.rates.split(",")]
@@ -60,20 +45,9 @@ def main():
         data_range = image.GetScalarRange()
         cam = pb.camera_for(image)
         # The converged reference, once per volume.
-        ref_ws = work / f"{name}_reference.vfw"
-        pb.voxflow_workspace(vti.resolve(), tf, data_range, cam, args.size, background, ref_ws,
-                             reference=(args.reference_rate, args.reference_max_rate,
-                                        args.tolerance))
-        ref_png = work / f"{name}_reference"
-        run = subprocess.run([args.voxflow, "run", str(ref_ws), "-o",
-                              str(ref_png.with_suffix(".exr"))], check=True, capture_output=True,
-                             text=True)
-        m = re.search(r"reference: ([0-9.]+) samples per voxel, error estimate ([0-9.e+-]+)/255 "
-                      r"\((within|NOT within)", run.stdout + run.stderr)
-        references[name] = dict(rate=float(m.group(1)), error_estimate_255=float(m.group(2)),
-                                converged=m.group(3) == "within")
-        pb.log(f"{name}: reference at {m.group(1)} samples per voxel, estimate {m.group(2)}/255")
-        ref = ref_png.with_suffix(".exr")
+        ref, references[name] = pb.converged_reference(
+            args.voxflow, name, vti.resolve(), tf, data_range, cam, args.size, background, work,
+            (args.reference_rate, args.reference_max_rate, args.tolerance), args.fresh_reference)
         for rate in rates:
             ws = work / f"{name}_rate{rate}.vfw"
             pb.voxflow_workspace(vti.resolve(), tf, data_range, cam, args.size, background, ws,
@@ -103,7 +77,7 @@ def main():
                 w.Write()
             del vtk_renderers
             for ident, t in times.items():
-                err = compare(args.voxflow, imgdir / f"{ident}.png", ref)
+                err = pb.compare(args.voxflow, imgdir / f"{ident}.png", ref)
                 rows.append(dict(volume=name, renderer=ident, rate=rate,
                                  median_ms=statistics.median(t), **err))
                 pb.log(f"{name} rate {rate}: {ident} {statistics.median(t):.0f} ms, mean "

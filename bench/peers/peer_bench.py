@@ -11,6 +11,7 @@ by side) to --out, and prints the table.
 Needs the PyPI `vtk` wheel (bench/peers/requirements.txt; `make bench-peers` sets it up).
 """
 import argparse
+import hashlib
 import json
 import os
 import re
@@ -213,6 +214,13 @@ class VtkRenderer:
         self.grab.Update()
         return rgb_of(self.grab.GetOutput())
 
+    def write_png(self, path):
+        self.grab.Modified()
+        w = vtk.vtkPNGWriter()
+        w.SetFileName(str(path))
+        w.SetInputConnection(self.grab.GetOutputPort())
+        w.Write()
+
 
 # ---- voxflow ------------------------------------------------------------------------------
 
@@ -347,6 +355,56 @@ def differences(a, b):
                 psnr_db=float(10 * np.log10(1.0 / mse)) if mse > 0 else float("inf"))
 
 
+def compare(voxflow, image, reference):
+    """RGB error of `image` (a PNG) against the reference (EXR), through `voxflow compare`.
+    Both are opaque (alpha 1), so the RGBA metrics it prints convert exactly to RGB ones."""
+    out = subprocess.run([voxflow, "compare", str(image), str(reference), "--max-fail-fraction",
+                          "1", "--diff", str(image.with_suffix(".diff.png"))],
+                         check=True, capture_output=True, text=True).stdout
+    value = {k: float(re.search(rf"^{k} ([0-9.e+-]+|inf)", out, re.M).group(1))
+             for k in ("rmse", "max_abs", "mean_abs")}
+    return dict(rmse=value["rmse"] * (4 / 3) ** 0.5, max_abs_255=value["max_abs"] * 255,
+                mean_abs_255=value["mean_abs"] * 4 / 3 * 255)
+
+
+def converged_reference(voxflow, name, vti, tf, data_range, cam, size, background, work,
+                        settings, fresh=False):
+    """voxflow's converged CPU reference of the scene (ReferenceRaycaster, pre-integrated,
+    refined from settings[0] samples per voxel until two successive rates differ by at most
+    settings[2], capped at settings[1]) as an EXR, with its rate and error estimate. Rendered
+    once: kept beside its workspace and reused while the workspace is the same (fresh: again)."""
+    ws = work / f"{name}_reference.vfw"
+    voxflow_workspace(vti, tf, data_range, cam, size, background, ws, reference=settings)
+    exr = work / f"{name}_reference.exr"
+    meta = work / f"{name}_reference.json"
+    key = hashlib.sha256(ws.read_bytes()).hexdigest()
+    if not fresh and exr.exists() and meta.exists():
+        info = json.loads(meta.read_text())
+        if info.get("workspace_sha256") == key:
+            log(f"{name}: reference from {exr} ({info['rate']:g} samples per voxel)")
+            return exr, info
+    log(f"{name}: rendering the converged reference at {size}^2 (once; minutes on 2 cores)")
+    run = subprocess.run([voxflow, "run", str(ws), "-o", str(exr)], check=True,
+                         capture_output=True, text=True)
+    m = re.search(r"reference: ([0-9.]+) samples per voxel, error estimate ([0-9.e+-]+)/255 "
+                  r"\((within|NOT within)", run.stdout + run.stderr)
+    info = dict(rate=float(m.group(1)), error_estimate_255=float(m.group(2)),
+                converged=m.group(3) == "within", workspace_sha256=key)
+    meta.write_text(json.dumps(info))
+    log(f"{name}: reference at {info['rate']:g} samples per voxel, estimate "
+        f"{info['error_estimate_255']:.3g}/255" + ("" if info["converged"] else " (NOT converged)"))
+    return exr, info
+
+
+def add_reference_arguments(p):
+    """The converged reference's settings: shared with error_time.py."""
+    p.add_argument("--tolerance", type=float, default=0.5 / 255)
+    p.add_argument("--reference-rate", type=float, default=4)
+    p.add_argument("--reference-max-rate", type=float, default=32)
+    p.add_argument("--fresh-reference", action="store_true",
+                   help="render the reference again even if its workspace has not changed")
+
+
 # ---- main ---------------------------------------------------------------------------------
 
 def add_scene_arguments(p):
@@ -368,6 +426,9 @@ def main():
                    help="ESS brick sizes tried for the octree and BVH casters; each is reported "
                         "at its best")
     p.add_argument("--out", default="out/bench/peers")
+    p.add_argument("--no-reference", action="store_true",
+                   help="leave out each renderer's error against the converged reference")
+    add_reference_arguments(p)
     args = p.parse_args()
     args.volumes = args.volumes.split(",")
     args.brick_sizes = [int(b) for b in args.brick_sizes.split(",")]
@@ -385,6 +446,7 @@ def main():
 
     rows = []
     images = {}
+    references = {}
     for name, vti, tf in prepare_volumes(args, work):
         image = read_vti(vti)
         spacing = image.GetSpacing()
@@ -435,6 +497,19 @@ def main():
             imgs[ident] = png_pixels(work / f"{name}_images" / f"{ident}.png")
         imgs["voxflow_default"] = imgs[DEFAULT_CASTER]
         images[name] = imgs
+        # Every renderer's 8-bit image against the converged float reference.
+        vs_reference = {}
+        if not args.no_reference:
+            ref, references[name] = converged_reference(
+                args.voxflow, name, vti.resolve(), tf, data_range, cam, args.size, background,
+                work, (args.reference_rate, args.reference_max_rate, args.tolerance),
+                args.fresh_reference)
+            for _, ident in VTK_MAPPERS:
+                vtk_renderers[ident].write_png(work / f"{name}_images" / f"{ident}.png")
+            for ident in imgs:
+                png = DEFAULT_CASTER if ident == "voxflow_default" else ident
+                vs_reference[ident] = compare(args.voxflow, work / f"{name}_images" / f"{png}.png",
+                                              ref)
         fastest_vtk = min(statistics.median(times[i]) for _, i in VTK_MAPPERS)
         for ident, t in times.items():
             median = statistics.median(t)
@@ -444,6 +519,7 @@ def main():
                              speedup_vs_fastest_vtk=fastest_vtk / median,
                              vs_voxflow_brute=differences(imgs[ident], imgs["brute"]),
                              vs_vtk_gpu=differences(imgs[ident], imgs["vtk_gpu"]),
+                             vs_reference=vs_reference.get(ident),
                              **peak.get((DEFAULT_CASTER if ident == "voxflow_default" else ident,
                                          best_brick.get(ident) or args.brick_sizes[0]), {})))
         del vtk_renderers
@@ -451,14 +527,15 @@ def main():
     (out / "peers.json").write_text(json.dumps(dict(
         config=dict(size=args.size, frames=args.frames, rounds=args.rounds,
                     ess_brick_sizes=args.brick_sizes, default_caster=DEFAULT_CASTER,
-                    ess_default_brick_size=default_brick,
+                    ess_default_brick_size=default_brick, references=references,
                     vtk=vtk.vtkVersion.GetVTKVersion(), sampling="one sample per voxel",
                     shading=False), results=rows), indent=1))
     with open(out / "peers.csv", "w") as f:
         f.write("volume,renderer,ess_brick_size,median_ms,min_ms,max_ms,speedup_vs_fastest_vtk,"
                 "mean_abs_vs_brute_255,max_abs_vs_brute_255,mean_abs_vs_vtk_gpu_255,"
                 "max_abs_vs_vtk_gpu_255,samples_per_second,loop_peak_samples_per_second,"
-                "cpu_loop_samples_per_second,share_of_peak\n")
+                "cpu_loop_samples_per_second,share_of_peak,mean_abs_vs_reference_255,"
+                "max_abs_vs_reference_255\n")
         for r in rows:
             f.write(f"{r['volume']},{r['renderer']},{r['ess_brick_size'] or ''},"
                     f"{r['median_ms']:.2f},{r['min_ms']:.2f},"
@@ -468,17 +545,27 @@ def main():
                     f"{r['vs_vtk_gpu']['mean_abs_255']:.3f},{r['vs_vtk_gpu']['max_abs_255']:.1f},"
                     + ",".join("" if r.get(k) is None else f"{r[k]:.6g}" for k in (
                         "samples_per_second", "loop_peak_samples_per_second",
-                        "cpu_loop_samples_per_second", "share_of_peak")) + "\n")
+                        "cpu_loop_samples_per_second", "share_of_peak")) + "," +
+                    ("," if not r["vs_reference"] else
+                     f"{r['vs_reference']['mean_abs_255']:.3f},"
+                     f"{r['vs_reference']['max_abs_255']:.1f}") + "\n")
     print(f"{'volume':<14}{'renderer':<18}{'median ms':>10}{'vs fastest VTK':>16}"
-          f"{'mean|d| brute':>15}{'mean|d| vtk_gpu':>17}{'Msample/s':>11}{'% peak':>8}")
+          f"{'mean|d| brute':>15}{'mean|d| vtk_gpu':>17}{'ref mean/max':>14}{'Msample/s':>11}"
+          f"{'% peak':>8}")
     for r in rows:
         rate = r.get("samples_per_second")
         share = r.get("share_of_peak")
+        ref = r["vs_reference"]
+        ref_text = f"{ref['mean_abs_255']:.2f}/{ref['max_abs_255']:.0f}" if ref else "-"
         print(f"{r['volume']:<14}{r['renderer']:<18}{r['median_ms']:>10.1f}"
               f"{r['speedup_vs_fastest_vtk']:>15.2f}x{r['vs_voxflow_brute']['mean_abs_255']:>15.2f}"
-              f"{r['vs_vtk_gpu']['mean_abs_255']:>17.2f}"
+              f"{r['vs_vtk_gpu']['mean_abs_255']:>17.2f}{ref_text:>14}"
               f"{rate / 1e6 if rate else float('nan'):>11.1f}"
               f"{100 * share if share else float('nan'):>8.0f}")
+    for name, info in references.items():
+        print(f"reference of {name}: {info['rate']:g} samples per voxel, estimate "
+              f"{info['error_estimate_255']:.3g}/255" +
+              ("" if info["converged"] else " (NOT converged: its maxima mean little)"))
     print(f"\n{'volume':<14}{'renderer':<18} sampling loop alone, Msample/s: fetch, +classify, "
           "sample, C++ SIMD")
     for r in rows:
@@ -490,11 +577,20 @@ def main():
         print(f"{r['volume']:<14}{r['renderer']:<18} " +
               ", ".join(f"{v / 1e6:.1f}" if v else "-" for v in vals))
     print(f"\nvoxflow's default ({DEFAULT_CASTER}, ESS bricks of {default_brick}, every property at "
-          "its default) against the fastest VTK mapper; issue 21's target is at least 2x:")
+          "its default) against the fastest VTK mapper; issue 21's target is at least 2x, at "
+          "equal or lower mean error against the reference than VTK's fixed-point mapper:")
     for r in rows:
         if r["renderer"] == "voxflow_default":
-            verdict = "met" if r["speedup_vs_fastest_vtk"] >= 2.0 else "not met"
-            print(f"  {r['volume']:<14}{r['speedup_vs_fastest_vtk']:.2f}x  ({verdict})")
+            fixed = next(x for x in rows
+                         if x["volume"] == r["volume"] and x["renderer"] == "vtk_fixed_point")
+            error_text, lower = "", True
+            if r["vs_reference"] and fixed["vs_reference"]:
+                ours, theirs = (r["vs_reference"]["mean_abs_255"],
+                                fixed["vs_reference"]["mean_abs_255"])
+                lower = ours <= theirs
+                error_text = f", mean error {ours:.2f} against {theirs:.2f}/255"
+            verdict = "met" if r["speedup_vs_fastest_vtk"] >= 2.0 and lower else "not met"
+            print(f"  {r['volume']:<14}{r['speedup_vs_fastest_vtk']:.2f}x{error_text}  ({verdict})")
     plot(rows, images, out)
     log(f"wrote {out}/peers.csv, peers.json, peers.png, peers_images.png")
 
