@@ -38,8 +38,10 @@ run_one() {
     -exec cp -n {} "$corpus"/ \; || true
   local dict=()
   [[ -f "tests/fuzz/dict/$t.dict" ]] && dict=(-dict="tests/fuzz/dict/$t.dict")
-  # -rss_limit_mb above the 256 MiB budget the targets set; -timeout per input.
+  # -rss_limit_mb above the 256 MiB budget the targets set; -timeout per input, and the CPU
+  # bound of the isolated parsers (OpenVDB, GDCM) below it, so a parser's loop is their error.
   local rc=0
+  VOXFLOW_ISOLATED_CPU_SECONDS=5 \
   ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 \
   LSAN_OPTIONS=suppressions=tests/lsan.supp:print_suppressions=0 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

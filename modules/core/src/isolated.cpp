@@ -4,10 +4,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <new>
 #include <string>
@@ -74,6 +77,12 @@ std::uint64_t dataInUse() {
     const rlimit r{limit, limit};
     ::setrlimit(RLIMIT_DATA, &r);
   }
+  if (options.cpuSeconds > 0) {
+    // SIGXCPU at the soft limit; the hard limit a second later kills a child that ignores it.
+    const rlimit r{static_cast<rlim_t>(options.cpuSeconds),
+                   static_cast<rlim_t>(options.cpuSeconds) + 1};
+    ::setrlimit(RLIMIT_CPU, &r);
+  }
   std::string out;
   try {
     if (options.inChild) options.inChild();
@@ -93,6 +102,30 @@ std::uint64_t dataInUse() {
 }
 
 }  // namespace
+
+unsigned isolatedCpuSeconds(const std::string& path) {
+  if (const char* env = std::getenv("VOXFLOW_ISOLATED_CPU_SECONDS"); env && *env) {
+    char* end = nullptr;
+    const unsigned long v = std::strtoul(env, &end, 10);
+    if (end && *end == '\0' && v > 0 && v < 1000000) return static_cast<unsigned>(v);
+    throw Error("VOXFLOW_ISOLATED_CPU_SECONDS is '" + std::string(env) +
+                "': give a whole number of seconds from 1 to 999999");
+  }
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  std::uintmax_t bytes = 0;
+  if (fs::is_directory(path, ec)) {
+    for (const auto& entry : fs::directory_iterator(path, ec)) {
+      if (entry.is_regular_file(ec)) bytes += entry.file_size(ec);
+    }
+  } else {
+    bytes = fs::file_size(path, ec);
+    if (ec) bytes = 0;
+  }
+  constexpr std::uintmax_t kBytesPerSecond = std::uintmax_t{4} << 20;
+  constexpr std::uintmax_t kMost = 1000000;
+  return static_cast<unsigned>(std::min<std::uintmax_t>(30 + bytes / kBytesPerSecond, kMost));
+}
 
 std::string runIsolated(const std::string& file, const IsolatedOptions& options,
                         const std::function<std::string()>& work) {
@@ -122,10 +155,26 @@ std::string runIsolated(const std::string& file, const IsolatedOptions& options,
   std::string why = readAll(messages[0]);
   ::close(messages[0]);
   int status = 0;
-  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  rusage usage{};
+  while (::wait4(child, &status, 0, &usage) < 0 && errno == EINTR) {
   }
   std::uint64_t n = 0;
   if (sent.size() >= 8) std::memcpy(&n, sent.data(), 8);
+  // Ended by its CPU bound: SIGXCPU, or SIGKILL at the hard limit, after that much CPU time.
+  const double cpuUsed =
+      static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+      1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  const bool outOfTime = WIFSIGNALED(status) && options.cpuSeconds > 0 &&
+                         (WTERMSIG(status) == SIGXCPU || WTERMSIG(status) == SIGKILL) &&
+                         cpuUsed >= static_cast<double>(options.cpuSeconds) - 0.5;
+  if (outOfTime) {
+    throw Error(options.library + " was still reading it after " +
+                    std::to_string(options.cpuSeconds) +
+                    " s of CPU time, the bound for a file of its size: the file is damaged or "
+                    "of a kind " +
+                    options.library + " does not handle",
+                where);
+  }
   if (!WIFEXITED(status) || sent.size() < 9 || sent.size() != 8 + n) {
     while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
     why = why.substr(why.find_last_of('\n') == std::string::npos ? 0 : why.find_last_of('\n') + 1);

@@ -318,6 +318,7 @@ std::string runIsolated(const fs::path& file, const std::function<std::string()>
   std::unique_lock gdcmLock(gdcmMutex());
   IsolatedOptions options;
   options.library = "GDCM";
+  options.cpuSeconds = isolatedCpuSeconds(file.string());
   options.inChild = [] { childHoldsLock() = true; };
   return voxflow::runIsolated(file.string(), options, work);
 }

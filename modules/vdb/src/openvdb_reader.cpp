@@ -151,6 +151,7 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
   // memory budget bounds (voxflow/core/isolated.hpp); only a file that parses there is read here.
   IsolatedOptions isolated;
   isolated.library = "OpenVDB";
+  isolated.cpuSeconds = isolatedCpuSeconds(file.string());
   isolated.dataGrowth = checkedSum(memoryBudget(), std::uint64_t{1} << 30, file.string());
   // (Read on demand, the child parses the topology only: the leaves are read later, each one
   // when a box needs it.)
