@@ -10,6 +10,7 @@
 #include <cctype>
 #include <limits>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "voxflow/core/error.hpp"
@@ -92,8 +93,10 @@ class OpenVdbLeaves final : public io::detail::SparseBlocks {
 
   void block(glm::ivec3 origin, float* values) const override {
     if (failed_.load()) {
-      throw Error("a leaf of this grid could not be read before; the grid is not read again",
-                  fileAt(file_));
+      // The first failure's reason, whichever thread meets the grid next (boxes are read in
+      // parallel, so which error reaches the caller is a race).
+      std::lock_guard lock(failureMutex_);
+      throw Error(failure_ + " (the grid is not read again)", fileAt(file_));
     }
     const openvdb::Coord ijk(origin.x, origin.y, origin.z);
     const openvdb::FloatTree& tree = grid_->tree();
@@ -107,11 +110,15 @@ class OpenVdbLeaves final : public io::detail::SparseBlocks {
     try {
       stored = leaf->buffer().data();  // loads the leaf's values
     } catch (const std::exception& e) {
-      failed_ = true;
-      throw Error("the leaf at voxel (" + std::to_string(origin.x) + ", " +
-                      std::to_string(origin.y) + ", " + std::to_string(origin.z) +
-                      ") cannot be read: " + e.what(),
-                  fileAt(file_));
+      std::string why = "the leaf at voxel (" + std::to_string(origin.x) + ", " +
+                        std::to_string(origin.y) + ", " + std::to_string(origin.z) +
+                        ") cannot be read: " + e.what();
+      {
+        std::lock_guard lock(failureMutex_);
+        if (!failed_.load()) failure_ = why;
+        failed_ = true;
+      }
+      throw Error(why, fileAt(file_));
     }
     if (!stored) {
       throw Error("the leaf at voxel (" + std::to_string(origin.x) + ", " +
@@ -136,6 +143,8 @@ class OpenVdbLeaves final : public io::detail::SparseBlocks {
   fs::path file_;
   openvdb::FloatGrid::ConstPtr grid_;
   mutable std::atomic<bool> failed_{false};
+  mutable std::mutex failureMutex_;
+  mutable std::string failure_;  // the first failed leaf's message
   mutable std::atomic<std::uint64_t> bytesRead_{0};
 };
 }  // namespace
