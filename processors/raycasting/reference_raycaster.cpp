@@ -14,9 +14,10 @@ const ProcessorInfo& ReferenceRaycaster::processorInfo() {
       "ReferenceRaycaster",
       "Reference Raycaster",
       "raycasting",
-      "The CPU reference renderer (docs/accuracy.md) in a workspace: the same ports and "
-      "properties as the GL ray casters, the same scene (cameras and views from the entry "
-      "points), rendered in double precision with the transfer function evaluated or "
+      "The CPU reference renderer (docs/accuracy.md) in a workspace: the GL ray casters' ports "
+      "and scene properties (not their GPU storage and lookup settings, which would change "
+      "nothing here), the same scene (cameras and views from the entry points), rendered in double "
+      "precision with the transfer function evaluated or "
       "integrated exactly (classification; pre-integrated by default). With tolerance > 0 it "
       "starts at samplingRate and doubles it until two successive images differ by at most the "
       "tolerance in every channel or maxSamplingRate is reached, and logs the rate and the "
@@ -37,6 +38,14 @@ ReferenceRaycaster::ReferenceRaycaster()
                       "The refinement stops at this many samples per voxel.") {
   addProperty(tolerance);
   addProperty(maxSamplingRate);
+  // The GL casters' storage and lookup settings: the reference reads the voxels and evaluates
+  // the transfer function exactly in double on the CPU and always gives a float image, so none
+  // of them would change its picture. Off its list, setting one is an error, not ignored.
+  for (Property* p : std::initializer_list<Property*>{
+           &outputFormat, &volumeSampling, &poolBrickSize, &poolStreaming, &volumePrecision,
+           &gradients, &transferFunctionResolution}) {
+    removeProperty(*p);
+  }
   samplingRate.setDefault(8.0);
   samplingRate.resetToDefault();
   ertThreshold.setDefault(1.0);

@@ -57,3 +57,31 @@ TEST_P(ReferenceRaycasterTest, RendersWhatTheReferenceRendererRendersForItsScene
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(ReferenceRaycasterTest);
+
+TEST(ReferenceRaycasterProperties, TheGlCastersStorageSettingsAreNotItsOwn) {
+  // The reference reads voxels and evaluates the transfer function exactly on the CPU, into a
+  // float image: how a GL caster stores the volume, filters it, looks the transfer function up
+  // or stores its picture would change nothing. So they are not its properties, and a workspace
+  // that sets one is told so instead of being ignored.
+  ReferenceRaycaster rc;
+  for (const char* gpuOnly : {"outputFormat", "volumeSampling", "poolBrickSize", "poolStreaming",
+                              "volumePrecision", "gradients", "transferFunctionResolution"}) {
+    EXPECT_EQ(rc.property(gpuOnly), nullptr) << gpuOnly;
+  }
+  for (const char* scene :
+       {"transferFunction", "samplingRate", "ertThreshold", "shading", "background", "camera",
+        "volumeFilter", "classification", "refinement", "tolerance", "maxSamplingRate"}) {
+    EXPECT_NE(rc.property(scene), nullptr) << scene;
+  }
+  try {
+    parseWorkspace(
+        "voxflow: 1\nprocessors:\n  reference:\n    type: ReferenceRaycaster\n    properties:\n"
+        "      volumeSampling: pool\n",
+        "reference.vfw");
+    FAIL() << "a GL storage setting on the reference was accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("unknown property"), std::string::npos) << what;
+    EXPECT_NE(what.find("volumeSampling"), std::string::npos) << what;
+  }
+}

@@ -74,6 +74,11 @@ void Processor::addProperty(Property& property) {
   properties_.push_back(&property);
 }
 
+void Processor::removeProperty(Property& property) {
+  properties_.erase(std::remove(properties_.begin(), properties_.end(), &property),
+                    properties_.end());
+}
+
 bool Processor::takeResourcesInvalid() {
   const bool r = resourcesInvalid_;
   resourcesInvalid_ = false;

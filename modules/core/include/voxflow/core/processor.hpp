@@ -1,7 +1,7 @@
 #pragma once
-// The processor base class (docs/conventions.md §3): ports and properties are declared in the constructor,
-// work is done in process(). Constructing a processor never needs OpenGL, so `describe` and
-// `validate` work without a context.
+// The processor base class (docs/conventions.md §3): ports and properties are declared in the
+// constructor, work is done in process(). Constructing a processor never needs OpenGL, so
+// `describe` and `validate` work without a context.
 #include <string>
 #include <vector>
 
@@ -53,6 +53,9 @@ class Processor : public PropertyOwner {
   void addPort(Inport& port);
   void addPort(Outport& port);
   void addProperty(Property& property);
+  // Takes a property a base class added off this processor's list: one it does not use, so
+  // that a workspace setting it is an error ("unknown property") rather than ignored.
+  void removeProperty(Property& property);
   // True once after construction and after each Resources-level change: rebuild then.
   bool takeResourcesInvalid();
 
