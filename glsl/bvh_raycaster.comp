@@ -26,6 +26,17 @@ struct BvhNode {
 layout(std430, binding = SSBO_BVH_NODES) readonly buffer BvhNodes { BvhNode bvhNodes[]; };
 layout(std430, binding = SSBO_BVH_BOXES) readonly buffer BvhBoxes { vec4 bvhBoxes[]; };  // lo, hi per box
 uniform int bvhBoxCount;
+// Traversal steps a ray may take (BvhRaycaster: what the driver's loop limit leaves after the
+// samples): a ray that runs out marches the rest of its segment as brute force does, never
+// wrong, only slower. Each step's loop iterations are bounded (BvhRaycaster::iterationsPerStep).
+uniform int bvhMaxSteps;
+int traversalSteps = 0;
+bool outOfSteps = false;
+// Counts one step; false (and outOfSteps) once the ray has used them all.
+bool takeStep() {
+  if (++traversalSteps > bvhMaxSteps) outOfSteps = true;
+  return !outOfSteps;
+}
 uniform vec3 gridScale;  // texture coordinates to brick-grid coordinates (volume dims / brick)
 uniform vec3 gridLimit;  // just inside the grid's far faces
 
@@ -156,6 +167,7 @@ bool nearestBoxFrom(float from, float len, out vec2 box, inout int visits) {
   float best = len;
   bool found = false;
   while (sp > 0) {
+    if (!takeStep()) return false;
     int code = stack[--sp];
     ++visits;
     int base = code * kWidth;
@@ -182,6 +194,7 @@ bool nearestBoxFrom(float from, float len, out vec2 box, inout int visits) {
 bool nextBox(float s, float len, out vec2 box, inout int visits) {
   float from = s;
   while (true) {
+    if (!takeStep()) return false;
     if (qEnter[0].x == kFar || qEnter[0].x > droppedFrom) {
       if (droppedFrom == kFar) return false;
       // What is left may lie behind a dropped entry. Every box entered before droppedFrom had
@@ -232,6 +245,7 @@ int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inou
     return 0;
   }
   while (true) {
+    if (!takeStep()) return 0;
     ++visits;
     BvhNode n = bvhNodes[node];
     int first = floatBitsToInt(n.loFirst.w);
@@ -367,6 +381,12 @@ void main() {
       if (count < kBatch) break;
     }
 #endif
+    // Out of steps: the rest of the segment as one box (its inactive bricks are transparent).
+    if (!done && outOfSteps) {
+      ++boxesEntered;
+      activeEnd = seg.len;
+      done = marchBox(st, seg, vec2(s, seg.len), j, samplesTaken);
+    }
 #ifdef PREINTEGRATED
     // The stretch after the last sample, as in the octree caster.
     float sLast = lastSampleOffset(seg);

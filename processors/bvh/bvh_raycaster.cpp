@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 #include "voxflow/core/evaluator.hpp"
@@ -78,6 +79,24 @@ BvhRaycaster::BvhRaycaster()
   addProperty(maxLeafBoxes);
   addProperty(traversalStatistics);
   addProperty(marchAboveOccupancy);
+}
+
+int BvhRaycaster::iterationsPerStep() const {
+  // Frontier: the queue's pop and reset (kQueue vectors each), and one push (kQueue) for each of
+  // up to nodeWidth children. Restart: up to maxLeafBoxes leaf boxes, each inserted into the
+  // batch of 4, and one stack pop. Either way, the box a step leads to adjusts its first and
+  // last sample index (a few iterations) and one pass of the loop that marches boxes.
+  constexpr int kPerBox = 6;
+  if (traversal.value() == Traversal::Frontier) {
+    const int queue = std::max(queueEntries.get() / 4, 1);
+    return 1 + 2 * queue + nodeWidth.get() * (1 + queue) + kPerBox;
+  }
+  constexpr int kBatch = 4;  // BVH_BATCH
+  return 2 + std::min(maxLeafBoxes.get(), 16) * (1 + kBatch) + kPerBox;
+}
+
+double BvhRaycaster::traversalLoopIterations(const Volume&, const ess::BrickInfo*) const {
+  return static_cast<double>(kLeastSteps) * iterationsPerStep();
 }
 
 void BvhRaycaster::process(EvaluationContext& ctx) {
@@ -184,6 +203,12 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
   }
   const gl::Program& program = *d.program;
   program.set("bvhBoxCount", static_cast<int>(stats_.boxes));
+  // Under a driver's loop limit the traversal gets what the samples leave; a ray that runs out
+  // marches the rest of its segment (never wrong, only slower).
+  const double steps = std::floor(loopBudgetLeft() / iterationsPerStep());
+  program.set("bvhMaxSteps", steps >= static_cast<double>(1 << 30)
+                                 ? (1 << 30)
+                                 : std::max(static_cast<int>(steps), kLeastSteps));
   const auto vol = volume.require();
   program.set("gridScale", glm::vec3(glm::dvec3(vol->dimensions()) /
                                      static_cast<double>(info->stats->brickSize)));

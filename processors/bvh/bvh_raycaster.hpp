@@ -54,6 +54,15 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
   };
   const Statistics& bvhStatistics() const { return stats_; }
 
+  // The most loop iterations one traversal step may run (glsl/bvh_raycaster.comp: a step is one
+  // pass of a traversal loop, with its inner loops and the box it may lead to), and the steps a
+  // ray is always given: the loop-limit budget reserves that many (docs/design-decisions.md).
+  int iterationsPerStep() const;
+  static constexpr int kLeastSteps = 16;
+
+ protected:
+  double traversalLoopIterations(const Volume& vol, const ess::BrickInfo* info) const override;
+
  private:
   Statistics stats_;
   std::shared_ptr<gl::Buffer> nodes_, boxes_;

@@ -2,6 +2,9 @@
 // settings: the boxes cover exactly the active bricks, so the only samples it skips are
 // transparent ones.
 #include "bvh/bvh_raycaster.hpp"
+
+#include <cmath>
+
 #include "gl/gl_test_util.hpp"
 #include "processors/processor_test_util.hpp"
 #include "raycasting/multi_view_entry_exit_points.hpp"
@@ -193,6 +196,54 @@ TEST_P(BvhRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
 
 TEST_P(BvhRaycasterTest, RaysJustInsideTheLoopLimitAreWhole) {
   expectWholeRaysAtTheLoopLimitsRate<BvhRaycaster>(*ctx_);
+}
+
+// Under a driver's loop limit the traversal gets only what the samples leave: a ray that uses
+// up its steps marches the rest of its segment, so it is never cut short. A stand-in limit
+// (the driver's own is far above) leaves the BVH its least steps: the image still equals brute
+// force's, rays take more samples and visit fewer nodes than with no limit.
+TEST_P(BvhRaycasterTest, ARayOutOfTraversalStepsMarchesTheRest) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Strands, {64, 64, 64}, VoxelFormat::U8, 5);
+  Rig rig(vol);
+  rig.brute->transferFunction.set(sparseTf());
+  rig.brute->samplingRate.set(1.0);
+  rig.ess->brickSize.set(4);
+  rig.eep->imageSize.set({32, 32});
+  rig.caster->clustering.set("off");  // one box per brick: the most steps along a ray
+  rig.caster->queueEntries.set(4);     // a short queue: re-descents, more steps still
+  auto& stats = rig.add<KeepImage>("stats");
+  rig.net.connect("caster.statistics", "stats.image");
+  rig.caster->traversalStatistics.set(true);
+  auto totals = [&] {
+    glm::dvec3 sum(0.0);  // boxes entered, nodes visited, samples
+    const Image& img = *stats.image;
+    for (int y = 0; y < img.size().y; ++y) {
+      for (int x = 0; x < img.size().x; ++x) sum += glm::dvec3(glm::vec3(img.pixel(x, y)));
+    }
+    return sum;
+  };
+  for (const char* traversal : {"frontier", "restart"}) {
+    rig.caster->traversal.set(traversal);
+    auto& glctx = ctx_->get<gl::Context>();
+    glctx.loopLimitProbe = 0;  // no limit
+    rig.caster->invalidate(InvalidationLevel::Output);
+    EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0) << traversal;
+    const glm::dvec3 free = totals();
+    // RaycasterBase::checkLoopLimit's budget: samples in windows, then the traversal's reserve.
+    const double samples = std::ceil(std::sqrt(3.0) * 64.0) + 2.0;
+    glctx.loopLimitProbe =
+        static_cast<int>(std::ceil(samples * (2.0 + 1.0 / 32.0) + 4.0 +
+                                   BvhRaycaster::kLeastSteps * rig.caster->iterationsPerStep()) +
+                         1);
+    rig.caster->invalidate(InvalidationLevel::Output);  // only the limit changed
+    EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0) << traversal;
+    const glm::dvec3 limited = totals();
+    glctx.loopLimitProbe = -1;
+    EXPECT_LT(limited.y, free.y) << traversal << ": the steps were not cut";
+    EXPECT_GT(limited.z, free.z) << traversal << ": no ray marched the rest";
+    std::cout << traversal << ": node visits " << free.y << " -> " << limited.y << ", samples "
+              << free.z << " -> " << limited.z << "\n";
+  }
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(BvhRaycasterTest);
