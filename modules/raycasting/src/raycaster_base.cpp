@@ -94,6 +94,11 @@ constexpr double kInactiveBrickWeight = 1.0 / 64.0;
 // about 2n 2^-24, here 2.4e-4 (0.06/255; docs/accuracy.md). Below it the carry costs a tenth
 // of a visible sample and buys nothing an image can show.
 constexpr double kPlainCompositingSamples = 2048.0;
+// The most samples a ray takes along a run of `run` world units at `rate` samples per voxel
+// length, with the two that rounding may add at its ends.
+double samplesAlong(double run, const Volume& vol, double rate) {
+  return std::ceil(run / (vol.referenceLength() / rate)) + 2.0;
+}
 }  // namespace
 
 RaycasterBase::RaycasterBase()
@@ -340,7 +345,6 @@ bool RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
   const bool windowsPossible = !preIntegrated && takesSampleWindows();
   const int limit = gl::loopIterationLimit(glctx);
   if (limit <= 0) return windowsPossible;
-  const double dt = vol.referenceLength() / samplingRate.get();
   // llvmpipe's limit counts every loop's iterations together. Refined, each step runs inner
   // loops too: at most 5 cell pieces per step at rates >= 1 (8 below), each with one iteration
   // and up to `refinement` chords. Point samples in windows (takeWindow in
@@ -353,7 +357,7 @@ bool RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
       (refined ? 1.0 + (samplingRate.get() >= 1.0 ? 5.0 : 8.0) * (1.0 + refinement.get()) : 1.0) +
       kPerWindow;
   constexpr double kPerWindowedSample = 2.0 + kPerWindow;
-  const double samples = std::ceil(longestSampleRun(vol, info) / dt) + 2.0;
+  const double samples = samplesAlong(longestSampleRun(vol, info), vol, samplingRate.get());
   // A few iterations for the loops around the samples, and what a traversal needs at least
   // (it gets whatever is left: loopBudgetLeft()).
   const double overhead = 4.0 + traversalLoopIterations(vol, info);
@@ -654,8 +658,7 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   // Refined, a step may composite many chords: always compensated.
   const double raySamples =
-      std::ceil(longestSampleRun(*vol, info.get()) * samplingRate.get() / vol->referenceLength()) +
-      2.0;
+      samplesAlong(longestSampleRun(*vol, info.get()), *vol, samplingRate.get());
   if ((classification.value() == Classification::PreIntegrated && refinement.get() > 1) ||
       raySamples > kPlainCompositingSamples) {
     defines["COMPENSATED"] = "1";
