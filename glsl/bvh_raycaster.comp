@@ -73,7 +73,10 @@ bool worthVisiting(vec2 iv, float s, float best) {
   return iv.y > s && iv.y > iv.x && max(iv.x, s) < best;
 }
 
-#ifndef BVH_RESTART
+#if defined(BVH_GRID)
+#include "lib/walk_and_sample.glsl"
+#include "lib/bvh_cells.glsl"
+#elif !defined(BVH_RESTART)
 #ifndef BVH_WIDTH
 #define BVH_WIDTH 4
 #endif
@@ -296,6 +299,16 @@ int nextBoxes(vec3 g0, vec3 gd, float s, float len, out vec2 found[kBatch], inou
 }
 #endif
 
+// The sample indices [j, to) whose positions lie in [box.x, box.y) (j advanced to the first),
+// plus, pre-integrated, the one after (see marchBox).
+void boxSamples(RaySegment seg, vec2 box, inout int j, out int to) {
+  j = max(j, int(ceil((box.x - seg.s0) / seg.dt)));
+  to = max(min(int(ceil((box.y - seg.s0) / seg.dt)), seg.samples), j);
+#ifdef PREINTEGRATED
+  to = min(to + 1, seg.samples);
+#endif
+}
+
 // Marches the samples whose position lies in [box.x, box.y), by the same expression at both
 // ends, so that boxes sharing a face split the samples between them exactly (those of this
 // rank's piece, from seg.first on). True when the ray terminated.
@@ -354,17 +367,54 @@ void main() {
     int j = 0;
     bool done = false;
     float activeEnd = -1.0;  // where the last box entered ends
-#ifndef BVH_RESTART
+#if defined(BVH_GRID)
+    // Walk and sample in one loop, a step per iteration (so lanes that find their box early do
+    // not wait in a search loop for the others); the exit stretch is integrated there too.
+    WalkCounts counts = WalkCounts(0, 0, 0, -1.0);
+#ifdef CLIPPED_MARCH
+    done = clippedMarch(st, seg, g0, gd, cellGridDims, bvhMaxSteps, counts);
+#else
+    done = walkAndSample(st, seg, g0, gd, cellGridDims, bvhMaxSteps, counts);
+#endif
+    visits = counts.steps;
+    boxesEntered = counts.marched;
+    samplesTaken = counts.samplesTaken;
+#elif !defined(BVH_RESTART)
     rayInvDir = 1.0 / mix(gd, vec3(1e-30), equal(gd, vec3(0.0)));
     rayOriginScaled = g0 * rayInvDir;
     queueReset(0.0, 0);
     vec2 box;
-    while (!done && (j < seg.samples || kToTheExit) && boxesEntered < bvhBoxCount &&
-           nextBox(s, seg.len, box, visits)) {
-      ++boxesEntered;
-      activeEnd = max(activeEnd, box.y);
-      done = marchBox(st, seg, box, j, samplesTaken);
-      s = box.y;
+    int pendingFrom = 0, pendingTo = 0;
+    bool traversed = false;
+    while (!done && (pendingFrom < pendingTo || !traversed)) {
+      int w = -1;
+      uint mask = 0u;
+      bool full = false;
+      if (pendingFrom < pendingTo) {
+        w = pendingFrom;
+        addStretch(pendingFrom, pendingTo, w, mask, pendingFrom, pendingTo, full);
+      }
+      // The walk gathers the boxes' samples into a window of 32 (lib/raycasting.glsl), then the
+      // ray takes them, in turns: boxes of a few samples each share windows.
+      while (!full && !traversed) {
+        if (!((j < seg.samples || kToTheExit) && boxesEntered < bvhBoxCount &&
+              nextBox(s, seg.len, box, visits))) {
+          traversed = true;
+          break;
+        }
+        ++boxesEntered;
+        activeEnd = max(activeEnd, box.y);
+        int to;
+        boxSamples(seg, box, j, to);
+        int from = max(j, seg.first);
+        j = to;
+        if (from < to) {
+          if (w < 0) w = from;
+          addStretch(from, to, w, mask, pendingFrom, pendingTo, full);
+        }
+        s = box.y;
+      }
+      done = takeWindow(st, seg, w, mask, samplesTaken);
     }
 #else
     vec2 batch[kBatch];
@@ -381,6 +431,7 @@ void main() {
       if (count < kBatch) break;
     }
 #endif
+#ifndef BVH_GRID
     // Out of steps: the rest of the segment as one box (its inactive bricks are transparent).
     if (!done && outOfSteps) {
       ++boxesEntered;
@@ -393,6 +444,7 @@ void main() {
     bool lastTaken = seg.samples > 0 && st.lastIndex == seg.samples - 1;
     if (!done && seg.ownsExit && (lastTaken || activeEnd > sLast)) integrateExit(st, seg);
 #endif
+#endif  // !BVH_GRID
   }
 #ifdef TRAVERSAL_STATISTICS
   imageStore(statisticsImage, px,

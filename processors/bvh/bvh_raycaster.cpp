@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include "voxflow/bvh/cell_codes.hpp"
 #include "voxflow/core/evaluator.hpp"
+#include "voxflow/ess/octree.hpp"
 #include "voxflow/gl/bindings.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/gl/image_texture.hpp"
@@ -21,14 +23,18 @@ const ProcessorInfo& BvhRaycaster::processorInfo() {
       "raycasting",
       "Empty-space skipping with a clustered bounding-volume hierarchy (thesis chapter 6). The "
       "active bricks of brickInfo are clustered into disjoint boxes (run merging by default, or "
-      "the thesis's greedy cubes, or one box per brick), a binned-SAH BVH is built over them on "
-      "the CPU and collapsed into nodes of up to nodeWidth children, and each ray takes the boxes "
-      "it crosses nearest first from a queue of the nodes and boxes it has met (no restarts "
-      "from the root; the thesis's next-box-after-s descent remains as traversal: restart), "
-      "marches each box with the global sample phase and continues from its exit; so it takes "
-      "brute force's own samples minus those in inactive bricks. The BVH is rebuilt whenever the "
-      "brick info "
-      "changes (a new transfer function or volume). Samples the dense texture by default, as the "
+      "the thesis's greedy cubes, or one box per brick), and each ray takes the boxes it crosses "
+      "in order, marches each with the global sample phase and continues from its exit. By "
+      "default (traversal: grid) the ray finds them by walking the brick grid, whose cells name "
+      "their box or the largest empty node around them; traversal: frontier builds a binned-SAH "
+      "BVH over the boxes on the CPU, collapsed into nodes of up to nodeWidth children, and "
+      "takes the boxes nearest first from a queue of the nodes and boxes met (the thesis's "
+      "next-box-after-s descent remains as traversal: restart). Either way it takes "
+      "brute force's own samples minus those in inactive bricks. The boxes (and the BVH or the "
+      "cell codes) are rebuilt whenever the brick info changes (a new transfer function or "
+      "volume). Dense volumes (marchAboveOccupancy) march from the first to the last box of each "
+      "ray with the grid walk, and every sample with the tree traversals. Samples the dense "
+      "texture by default, as the "
       "other casters do (faster on a CPU, and colour volumes work); volumeSampling: pool keeps "
       "only active bricks on the GPU, as the thesis does.",
       false,
@@ -45,13 +51,19 @@ BvhRaycaster::BvhRaycaster()
                   {Clustering::Off, "off", "one box per active brick"}},
                  Clustering::Runs, "How the active bricks become the BVH's boxes."),
       traversal("traversal", "Traversal",
-                {{Traversal::Frontier, "frontier",
-                  "nodes of nodeWidth children, the nodes and boxes met queued nearest first: "
-                  "each node is read once per ray"},
+                {{Traversal::Grid, "grid",
+                  "the ray walks the brick grid, whose cells name the box they lie in or the "
+                  "largest empty octree node around them: one fetch per box or empty node "
+                  "crossed, and no tree (fastest on llvmpipe, docs/performance.md)"},
+                 {Traversal::Frontier, "frontier",
+                  "the BVH: nodes of nodeWidth children, the nodes and boxes met queued nearest "
+                  "first, each node read once per ray"},
                  {Traversal::Restart, "restart",
                   "the thesis's next box after s over the binary tree, from the root for every "
                   "few boxes (for comparison)"}},
-                Traversal::Frontier, "How a ray finds the boxes it crosses, in order.",
+                Traversal::Grid,
+                "How a ray finds the boxes it crosses, in order: the same boxes, the same "
+                "samples and the same image whichever it is.",
                 InvalidationLevel::Resources),
       nodeWidth("nodeWidth", "Node width", 4, 2, 8,
                 "Children per node of the frontier traversal's tree (boxes are children too)."),
@@ -87,6 +99,8 @@ int BvhRaycaster::iterationsPerStep() const {
   // batch of 4, and one stack pop. Either way, the box a step leads to adjusts its first and
   // last sample index (a few iterations) and one pass of the loop that marches boxes.
   constexpr int kPerBox = 6;
+  // Grid: one pass of the walk's loop, which may also end a window (as the octree's walk).
+  if (traversal.value() == Traversal::Grid) return 2;
   if (traversal.value() == Traversal::Frontier) {
     const int queue = std::max(queueEntries.get() / 4, 1);
     return 1 + 2 * queue + nodeWidth.get() * (1 + queue) + kPerBox;
@@ -102,12 +116,21 @@ double BvhRaycaster::traversalLoopIterations(const Volume&, const ess::BrickInfo
 void BvhRaycaster::process(EvaluationContext& ctx) {
   auto info = brickInfo.require();
   const bool counting = traversalStatistics.get();
-  if (marchIfDense(ctx, info, marchAboveOccupancy.get(), counting, samplesChannel(), statistics)) {
+  const bool frontier = traversal.value() == Traversal::Frontier;
+  const bool grid = traversal.value() == Traversal::Grid;
+  // Dense, the grid traversal's point samples march from the first to the last box along each
+  // ray (CLIPPED_MARCH, as the octree caster does); the tree traversals, and pre-integrated
+  // segments, march through brute force's shader.
+  bool clipped = false;
+  if (grid && classification.value() != Classification::PreIntegrated) {
+    clipped = chooseMarch(ctx, *info, marchAboveOccupancy.get(),
+                          "every sample from the first to the last box of each ray");
+  } else if (marchIfDense(ctx, info, marchAboveOccupancy.get(), counting, samplesChannel(),
+                          statistics)) {
     return;
   }
-  const bool frontier = traversal.value() == Traversal::Frontier;
   const int width = frontier ? nodeWidth.get() : 2;
-  if (frontier && queueEntries.get() % 4 != 0) {
+  if (queueEntries.get() % 4 != 0) {
     throw Error("queueEntries must be a multiple of 4 (the queue is kept in 4-vectors), not " +
                     std::to_string(queueEntries.get()),
                 queueEntries.errorContext());
@@ -122,30 +145,47 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
       !nodes_ || builtFor_ != info->identity || builtOn_ != glctx.identity() || with != builtWith_;
   std::vector<bvh::BvhNode> binaryNodes;
   std::vector<bvh::WideChild> wideChildren;
+  std::vector<std::uint32_t> cellCodes;
   std::vector<glm::vec4> boxData;
   if (rebuild) {
-    const ess::BrickStatistics& grid = *info->stats;
+    const ess::BrickStatistics& bricks = *info->stats;
     bvh::ClusterStatistics cs;
     std::vector<bvh::CellBox> boxes;
     if (clustering.value() == Clustering::Runs) {
-      boxes = bvh::clusterRuns(grid.gridDims, info->active, &cs);
+      boxes = bvh::clusterRuns(bricks.gridDims, info->active, &cs);
     } else if (clustering.value() == Clustering::GreedyCubes) {
-      boxes = bvh::clusterGreedyCubes(grid.gridDims, info->active, &cs);
+      boxes = bvh::clusterGreedyCubes(bricks.gridDims, info->active, &cs);
     } else {
-      boxes = bvh::boxPerCell(grid.gridDims, info->active, &cs);
+      boxes = bvh::boxPerCell(bricks.gridDims, info->active, &cs);
     }
-    bvh::BvhBuildOptions options;
-    options.maxLeafBoxes = std::min(maxLeafBoxes.get(), frontier ? width : 16);
-    bvh::Bvh tree = bvh::buildBvh(boxes, options);
+    bvh::Bvh tree;
+    int depth = 0;
+    std::size_t nodeCount = 0;
+    double buildMs = 0.0;
+    if (grid) {
+      // No tree: the boxes in clustering order, named by the cells they cover.
+      const auto t0 = std::chrono::steady_clock::now();
+      cellCodes = bvh::boxCellCodes(bricks.gridDims, boxes);
+      buildMs =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      depth = ess::octreeLayout(bricks.gridDims).levels();
+      nodeCount = cellCodes.size();
+      tree.boxes = std::move(boxes);
+    } else {
+      bvh::BvhBuildOptions options;
+      options.maxLeafBoxes = std::min(maxLeafBoxes.get(), frontier ? width : 16);
+      tree = bvh::buildBvh(boxes, options);
+      depth = tree.depth;
+      nodeCount = tree.nodes.size();
+      buildMs = tree.buildMs;
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    int depth = tree.depth;
-    std::size_t nodeCount = tree.nodes.size();
     if (frontier) {
       bvh::WideBvh wide = bvh::collapseBvh(tree, width);
       depth = wide.depth;
       nodeCount = wide.nodeCount();
       wideChildren = std::move(wide.children);
-    } else {
+    } else if (!grid) {
       binaryNodes = std::move(tree.nodes);
     }
     const double collapseMs =
@@ -155,13 +195,15 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
       boxData.emplace_back(glm::vec3(b.lo), 0.0f);
       boxData.emplace_back(glm::vec3(b.hi), 0.0f);
     }
-    stats_ = {cs.activeCells, tree.boxes.size(),        nodeCount, depth,
-              cs.ms,          tree.buildMs + collapseMs};
+    stats_ = {cs.activeCells, tree.boxes.size(), nodeCount, depth, cs.ms, buildMs + collapseMs};
   }
 
   gl::ShaderDefines defines;
   if (counting) defines["TRAVERSAL_STATISTICS"] = "1";
-  if (frontier) {
+  if (grid) {
+    defines["BVH_GRID"] = "1";
+    if (clipped) defines["CLIPPED_MARCH"] = "1";
+  } else if (frontier) {
     defines["BVH_WIDTH"] = std::to_string(width);
     defines["BVH_QUEUE"] = std::to_string(queueEntries.get() / 4);
   } else {
@@ -177,27 +219,39 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
     // An empty tree still binds valid (unused) buffers.
     static_assert(sizeof(bvh::WideChild) == sizeof(bvh::BvhNode));
     const bvh::BvhNode empty{};
-    const void* nodeData = frontier ? static_cast<const void*>(wideChildren.data())
-                                    : static_cast<const void*>(binaryNodes.data());
-    const std::size_t nodeBytes = frontier ? wideChildren.size() * sizeof(bvh::WideChild)
-                                           : binaryNodes.size() * sizeof(bvh::BvhNode);
+    const void* nodeData = grid       ? static_cast<const void*>(cellCodes.data())
+                           : frontier ? static_cast<const void*>(wideChildren.data())
+                                      : static_cast<const void*>(binaryNodes.data());
+    const std::size_t nodeBytes = grid       ? cellCodes.size() * sizeof(std::uint32_t)
+                                  : frontier ? wideChildren.size() * sizeof(bvh::WideChild)
+                                             : binaryNodes.size() * sizeof(bvh::BvhNode);
     nodes_ = std::make_shared<gl::Buffer>(std::max(nodeBytes, sizeof empty),
                                           nodeBytes > 0 ? nodeData : &empty);
-    nodeTexels_ = std::make_shared<gl::BufferTexture>(nodes_, GL_RGBA32F);
+    // One code per cell, or two texels per node, read with texelFetch.
+    nodeTexels_ = std::make_shared<gl::BufferTexture>(nodes_, grid ? GL_R32UI : GL_RGBA32F);
     const glm::vec4 none(0.0f);
     boxes_ = std::make_shared<gl::Buffer>(
         std::max<std::size_t>(boxData.size(), 1) * sizeof(glm::vec4),
         boxData.empty() ? static_cast<const void*>(&none) : boxData.data());
+    boxTexels_ = std::make_shared<gl::BufferTexture>(boxes_, GL_RGBA32F);
     builtFor_ = info->identity;
     builtOn_ = glctx.identity();
     builtWith_ = with;
     if (ctx.log) {
       char buf[240];
-      std::snprintf(buf, sizeof buf,
-                    "BVH: %zu active bricks -> %zu boxes (%s, %.2f ms), %zu nodes of %d, depth "
-                    "%d (%.2f ms)",
-                    stats_.activeBricks, stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
-                    stats_.nodes, width, stats_.depth, stats_.buildMs);
+      if (grid) {
+        std::snprintf(buf, sizeof buf,
+                      "BVH: %zu active bricks -> %zu boxes (%s, %.2f ms), a grid of %zu cell "
+                      "codes, %d levels (%.2f ms)",
+                      stats_.activeBricks, stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
+                      stats_.nodes, stats_.depth, stats_.buildMs);
+      } else {
+        std::snprintf(buf, sizeof buf,
+                      "BVH: %zu active bricks -> %zu boxes (%s, %.2f ms), %zu nodes of %d, "
+                      "depth %d (%.2f ms)",
+                      stats_.activeBricks, stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
+                      stats_.nodes, width, stats_.depth, stats_.buildMs);
+      }
       ctx.log(buf);
     }
   }
@@ -213,9 +267,11 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
   program.set("gridScale", glm::vec3(glm::dvec3(vol->dimensions()) /
                                      static_cast<double>(info->stats->brickSize)));
   program.set("gridLimit", glm::vec3(info->stats->gridDims) - 1e-3f);
+  if (grid) program.set("cellGridDims", info->stats->gridDims);
   nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_NODES);
   boxes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_BOXES);
   nodeTexels_->bind(gl::binding::TEX_BVH_NODES);
+  boxTexels_->bind(gl::binding::TEX_BVH_BOXES);
 
   finishDispatch(d, counting, statistics);
 }

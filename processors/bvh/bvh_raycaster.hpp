@@ -10,9 +10,10 @@ class Buffer;
 class BufferTexture;
 }  // namespace gl
 
-// Empty-space skipping with a clustered BVH (thesis chapter 6): the active bricks of the ESS
-// info are clustered into disjoint boxes, a binned-SAH BVH is built over them, and each ray
-// marches only inside the boxes it crosses, front to back, sampling through the brick pool.
+// Empty-space skipping with clustered boxes (thesis chapter 6): the active bricks of the ESS
+// info are clustered into disjoint boxes, and each ray marches only inside the boxes it crosses,
+// front to back. It finds them by walking the brick grid's cell codes (traversal: grid, the
+// default) or through a binned-SAH BVH over the boxes (frontier, restart).
 class BvhRaycaster : public RaycasterBase, public SampleCounting {
  public:
   BvhRaycaster();
@@ -26,12 +27,13 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
       "the BVH's leaves."};
   DataOutport<Image> statistics{
       "statistics",
-      "With traversalStatistics on: per pixel, R = boxes entered, G = BVH nodes visited, B = "
-      "samples taken, A = 1 (RGBA32F; export as EXR to keep the counts)."};
+      "With traversalStatistics on: per pixel, R = boxes entered, G = traversal steps (BVH "
+      "nodes visited, or with traversal: grid the boxes and empty nodes crossed), B = samples "
+      "taken, A = 1 (RGBA32F; export as EXR to keep the counts)."};
 
   enum class Clustering { Runs, GreedyCubes, Off };
   EnumProperty<Clustering> clustering;
-  enum class Traversal { Frontier, Restart };
+  enum class Traversal { Frontier, Restart, Grid };
   EnumProperty<Traversal> traversal;
   IntProperty nodeWidth;
   IntProperty queueEntries;
@@ -47,8 +49,9 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
   struct Statistics {
     std::size_t activeBricks = 0;
     std::size_t boxes = 0;
-    std::size_t nodes = 0;  // of the tree traversed (wide nodes with the frontier traversal)
-    int depth = 0;
+    std::size_t nodes = 0;  // of the tree traversed (wide nodes with the frontier traversal;
+                            // the grid traversal's cells)
+    int depth = 0;          // of the tree (the grid traversal: its octree's levels)
     double clusterMs = 0;
     double buildMs = 0;
   };
@@ -66,7 +69,8 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
  private:
   Statistics stats_;
   std::shared_ptr<gl::Buffer> nodes_, boxes_;
-  std::shared_ptr<gl::BufferTexture> nodeTexels_;  // nodes_ for texelFetch (frontier)
+  std::shared_ptr<gl::BufferTexture> nodeTexels_;  // nodes_ for texelFetch (frontier, grid)
+  std::shared_ptr<gl::BufferTexture> boxTexels_;   // boxes_ for texelFetch (grid)
   std::uint64_t builtFor_ = 0;                     // identities: brick info, context
   std::uint64_t builtOn_ = 0;
   std::string builtWith_;  // clustering, traversal, width and leaf size

@@ -121,15 +121,26 @@ TEST(Cli, SnakeCaseNamesMatchTheFiles) {
 }
 
 TEST(Cli, ProcessorDocsAreUpToDateWithTheRegistry) {
-  // docs/processors/ is generated (make docs); a stale page fails here.
+  // docs/processors/ is generated (make docs): the program (whose registry holds the shipped
+  // processors only, not this binary's test processors) writes every page and the index afresh,
+  // and each must equal the committed one, with no committed page left over. A stale page fails.
+  TempDir dir;
+  const std::string command = "'" + std::string(VOXFLOW_PROGRAM) + "' describe --markdown-dir '" +
+                              dir.path().string() + "' > /dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const auto committed = sourceDir() / "docs" / "processors";
   int pages = 0;
-  for (const char* type :
-       {"VolumeSource", "EntryExitPoints", "VolumeRaycaster", "ImageExport", "ESSInfoGenerator"}) {
-    const auto page = sourceDir() / "docs" / "processors" / (cli::snakeCase(type) + ".md");
-    EXPECT_EQ(readFile(page), cli::describeMarkdown(type)) << page << " is stale: run make docs";
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+    const auto name = entry.path().filename();
+    EXPECT_EQ(readFile(committed / name), readFile(entry.path()))
+        << (committed / name) << " is stale: run make docs";
     ++pages;
   }
-  EXPECT_EQ(pages, 5);
+  for (const auto& entry : std::filesystem::directory_iterator(committed)) {
+    EXPECT_TRUE(std::filesystem::exists(dir.path() / entry.path().filename()))
+        << entry.path() << " documents no registered processor";
+  }
+  EXPECT_GE(pages, 14);  // 13 processors and the index
 }
 
 class CliBadInput : public ::testing::TestWithParam<int> {};

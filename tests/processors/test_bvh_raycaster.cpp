@@ -50,9 +50,9 @@ TEST_P(BvhRaycasterTest, MatchesBruteForceOnEveryGenerator) {
   std::cout << "max |BVH - brute force| over all generators: " << worst * 255.0 << " / 255\n";
 }
 
-// Every traversal, node width and queue length takes the same boxes in the same order: a queue
-// of 4 overflows on these trees (the heat map's node visits show the re-descents), and the image
-// still equals brute force's.
+// Every traversal (the grid's walk too), node width and queue length takes the same boxes in the
+// same order: a queue of 4 overflows on these trees (the heat map's node visits show the
+// re-descents), and the image still equals brute force's.
 TEST_P(BvhRaycasterTest, EveryTraversalWidthAndQueueMatchesBruteForce) {
   double worst = 0.0;
   double visitsShortQueue = 0.0, visitsLongQueue = 0.0;
@@ -74,10 +74,13 @@ TEST_P(BvhRaycasterTest, EveryTraversalWidthAndQueueMatchesBruteForce) {
       }
       return sum;
     };
-    rig.caster->traversal.set("restart");
-    double d = rig.render(*ctx_);
-    EXPECT_LE(d, 1.0 / 255.0) << gen << ", restart";
-    worst = std::max(worst, d);
+    double d = 0.0;
+    for (const char* traversal : {"restart", "grid"}) {
+      rig.caster->traversal.set(traversal);
+      d = rig.render(*ctx_);
+      EXPECT_LE(d, 1.0 / 255.0) << gen << ", " << traversal;
+      worst = std::max(worst, d);
+    }
     rig.caster->traversal.set("frontier");
     for (int width : {2, 4, 8}) {
       for (int queue : {4, 32}) {
@@ -191,7 +194,8 @@ TEST_P(BvhRaycasterTest, RendersAQuiltOfViewsLikeBruteForce) {
 }
 
 TEST_P(BvhRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
-  expectOccupancyDrivenMarch<BvhRaycaster>(*ctx_);
+  // The grid walk (the default) marches from the first to the last box of each ray.
+  expectOccupancyDrivenMarch<BvhRaycaster>(*ctx_, true);
 }
 
 TEST_P(BvhRaycasterTest, RaysJustInsideTheLoopLimitAreWhole) {
@@ -210,7 +214,7 @@ TEST_P(BvhRaycasterTest, ARayOutOfTraversalStepsMarchesTheRest) {
   rig.ess->brickSize.set(4);
   rig.eep->imageSize.set({32, 32});
   rig.caster->clustering.set("off");  // one box per brick: the most steps along a ray
-  rig.caster->queueEntries.set(4);     // a short queue: re-descents, more steps still
+  rig.caster->queueEntries.set(4);    // a short queue: re-descents, more steps still
   auto& stats = rig.add<KeepImage>("stats");
   rig.net.connect("caster.statistics", "stats.image");
   rig.caster->traversalStatistics.set(true);
@@ -222,7 +226,7 @@ TEST_P(BvhRaycasterTest, ARayOutOfTraversalStepsMarchesTheRest) {
     }
     return sum;
   };
-  for (const char* traversal : {"frontier", "restart"}) {
+  for (const char* traversal : {"frontier", "restart", "grid"}) {
     rig.caster->traversal.set(traversal);
     auto& glctx = ctx_->get<gl::Context>();
     glctx.loopLimitProbe = 0;  // no limit
