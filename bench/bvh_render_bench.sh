@@ -7,14 +7,14 @@
 # Images are compared with brute force's (max |caster - brute|).
 #   bench/bvh_render_bench.sh            # results in out/bench/bvh_render/{opaque,faint}/
 # Environment: VIEWS (default 6), BRICKS (default 8,16), SAMPLING (default dense,pool),
-# TRAVERSAL (the BVH's, default frontier,restart), GL, BVH_OUT (default out/bench/bvh_render).
+# TRAVERSAL (the BVH's, default grid,frontier,restart), GL, BVH_OUT (default out/bench/bvh_render).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VOXFLOW=${VOXFLOW:-build/release/apps/voxflow/voxflow}
 VIEWS=${VIEWS:-6}
 BRICKS=${BRICKS:-8,16}
 SAMPLING=${SAMPLING:-dense,pool}
-TRAVERSAL=${TRAVERSAL:-frontier,restart}
+TRAVERSAL=${TRAVERSAL:-grid,frontier,restart}
 GL=${GL:-auto}
 OUT_DIR=${BVH_OUT:-out/bench/bvh_render}
 # Opacity from 0.2 up in both; "opaque" saturates within a few samples, "faint" never does.

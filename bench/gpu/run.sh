@@ -80,12 +80,12 @@ fi
 # 3. Sizes: the GPU's, or small ones that show the script works on llvmpipe.
 if [[ "$MODE" == gpu ]]; then
   LF_QUILTS="1024 2048"; LF_VIEWS="8x6 16x16 32x32"; LF_BRICKS=16,32,64
-  BVH_VIEWS=6; BVH_BRICKS=8,16; BVH_SAMPLING=dense,pool; BVH_TRAVERSAL=frontier,restart
+  BVH_VIEWS=6; BVH_BRICKS=8,16; BVH_SAMPLING=dense,pool; BVH_TRAVERSAL=grid,frontier,restart
   PEER_SIZE=512; PEER_FRAMES=5
   PEER_ROUNDS=3
 else
   LF_QUILTS="256"; LF_VIEWS="4x4"; LF_BRICKS=32
-  BVH_VIEWS=1; BVH_BRICKS=16; BVH_SAMPLING=dense; BVH_TRAVERSAL=frontier
+  BVH_VIEWS=1; BVH_BRICKS=16; BVH_SAMPLING=dense; BVH_TRAVERSAL=grid,frontier
   PEER_SIZE=128; PEER_FRAMES=1; PEER_ROUNDS=1
 fi
 
