@@ -21,7 +21,7 @@ import numpy as np
 
 # The statistics image's channels per caster type (docs/processors/*.md).
 CHANNELS = {
-    "BvhRaycaster": ["boxes entered", "nodes visited", "samples taken"],
+    "BvhRaycaster": ["boxes entered", "traversal steps", "samples taken"],
     "OctreeRaycaster": ["nodes visited", "samples taken", "active leaves"],
 }
 
