@@ -30,24 +30,22 @@ uniform int essBrickSize;
 // Active flag per brick, bit b % 32 of word b / 32: pre-integrated, a brick's pass also takes the
 // sample after its last one when that sample's brick is inactive (no pass of its own takes it).
 layout(std430, binding = SSBO_LF_ACTIVE_BRICKS) readonly buffer ActiveBricks { uint activeBits[]; };
+#include "lib/grid_walk.glsl"
 bool brickActive(ivec3 b) {
   int n = (b.z * gridDims.y + b.y) * gridDims.x + b.x;
   return ((activeBits[n >> 5] >> uint(n & 31)) & 1u) != 0u;
 }
 
 // True when this pass's brick is the first active brick the ray passes through on (a, b) of s.
-// Every pass for a pixel walks the same cells with the same arithmetic, so exactly one of them
-// takes a stretch that no sample's own pass covers (one that ends in an inactive brick, or the
-// stretch to the exit).
+// Every pass for a pixel walks the same cells with the same arithmetic (lib/grid_walk.glsl:
+// cell to cell through exit faces), so exactly one of them takes a stretch that no sample's own
+// pass covers (one that ends in an inactive brick, or the stretch to the exit).
 bool firstActiveAlong(vec3 g0, vec3 gd, float a, float b) {
-  vec3 ahead = sign(gd) * 1.0e-4;
+  walkStart(g0, gd, gridDims, a);
   float t = a;
-  for (int step = 0; step < 24 && t < b; ++step) {
-    ivec3 cell = clamp(ivec3(floor(g0 + t * gd + ahead)), ivec3(0), gridDims - 1);
-    if (brickActive(cell)) return cell == brick;
-    vec3 bound = mix(vec3(cell), vec3(cell + 1), greaterThan(gd, vec3(0.0)));
-    vec3 cross = mix(vec3(3.0e38), (bound - g0) / gd, notEqual(gd, vec3(0.0)));
-    t = max(min(min(cross.x, cross.y), cross.z), t + 1.0e-6);
+  for (int step = 0; step < 24 && t < b && walkInGrid(); ++step) {
+    if (brickActive(walkCell)) return walkCell == brick;
+    t = walkLeave(walkCell, walkCell + 1, t);
   }
   return false;
 }

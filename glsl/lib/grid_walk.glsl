@@ -18,8 +18,9 @@ bvec3 walkMoving, walkPositive;
 ivec3 walkCell;   // the cell the ray is in
 ivec3 walkDims;   // the grid's size in cells
 
-// Starts the walk at g(s) (clamped into the grid: an entry point on the far face belongs to the
-// last cells).
+// Starts the walk at g(s), in the cell the ray enters there: a point on a plane belongs to the
+// cell beyond it along the ray's direction (ceil - 1 on the axes the ray moves down), and the
+// cell is clamped into the grid (an entry point on the far face belongs to the last cells).
 void walkStart(vec3 origin, vec3 dir, ivec3 dims, float s) {
   walkOrigin = origin;
   walkDir = dir;
@@ -27,7 +28,9 @@ void walkStart(vec3 origin, vec3 dir, ivec3 dims, float s) {
   walkPositive = greaterThan(dir, vec3(0.0));
   walkInvDir = 1.0 / mix(vec3(1.0), dir, walkMoving);
   walkDims = dims;
-  walkCell = clamp(ivec3(floor(origin + s * dir)), ivec3(0), dims - 1);
+  vec3 g = origin + s * dir;
+  ivec3 cell = mix(ivec3(ceil(g)) - 1, ivec3(floor(g)), bvec3(greaterThanEqual(dir, vec3(0.0))));
+  walkCell = clamp(cell, ivec3(0), dims - 1);
 }
 
 // Whether the walk's cell is still in the grid.
