@@ -5,8 +5,11 @@
 // continues from the box's exit. Samples are brute force's own (same index j, same position
 // formula) minus those outside every box, which lie in inactive bricks and are transparent.
 //
-// Two traversals (docs/design-decisions.md, "The BVH's traversal"):
-// - frontier (default): nodes of up to BVH_WIDTH children with the children's bounds, and a
+// Three traversals (docs/design-decisions.md, "The BVH's traversal", "The BVH's grid
+// traversal"):
+// - BVH_GRID (default): no tree; the ray walks the brick grid's cell codes (lib/bvh_cells.glsl)
+//   with the octree caster's walk, a box or an empty node per step (lib/walk_and_sample.glsl).
+// - frontier: nodes of up to BVH_WIDTH children with the children's bounds, and a
 //   queue of the nodes and boxes the ray has met, nearest entry first. Popping the nearest
 //   gives the next box exactly, since a node's descendants are entered no earlier than the
 //   node; nothing restarts unless the queue overflows (then the farthest entries are dropped
