@@ -40,7 +40,8 @@ const ProcessorInfo& OctreeRaycaster::processorInfo() {
       "Each ray walks it front to back as a hierarchical DDA: at each step one byte per leaf "
       "names the largest node there that is not descended into; the ray steps over it whole "
       "if it is inactive and marches it if it is an active leaf or a node whose active bricks "
-      "hold more than marchAboveOccupancy of its voxels, with the global sample phase t_k = k * "
+      "hold more than marchNodesAboveOccupancy of its voxels, with the global sample phase t_k = "
+      "k * "
       "dt, so its samples are exactly those of "
       "VolumeRaycaster minus samples that cannot contribute, and the images agree. The walk "
       "gathers a window of 32 samples at a time before the ray takes them, so SIMD lanes sample "
@@ -61,14 +62,21 @@ OctreeRaycaster::OctreeRaycaster()
                           std::string(kMarchAboveOccupancyHelp) +
                               " Point-sampled, the octree marches from the first to the last "
                               "active brick along each ray (a short walk in from either end), "
-                              "not through the whole volume. The same rule holds for each "
-                              "octree node: a node whose active bricks hold more than this "
-                              "share of its voxels is marched every sample, not descended into.",
-                          InvalidationLevel::Output) {
+                              "not through the whole volume.",
+                          InvalidationLevel::Output),
+      marchNodesAboveOccupancy(
+          "marchNodesAboveOccupancy", "March nodes above occupancy", 0.8, 0.0, 1.0,
+          "While skipping: an octree node whose active bricks hold more than this share of its "
+          "voxels is marched every sample, not descended into (fewer steps, more samples). 1: "
+          "only active bricks are marched. The walk costs one fetch a step, so on llvmpipe "
+          "0.8 was 10-20% faster than 0.5 on the peer frog and generated volume, the strands and "
+          "the blob (docs/performance.md).",
+          InvalidationLevel::Output) {
   addPort(brickInfo);
   addPort(statistics);
   addProperty(traversalStatistics);
   addProperty(marchAboveOccupancy);
+  addProperty(marchNodesAboveOccupancy);
 }
 
 void OctreeRaycaster::process(EvaluationContext& ctx) {
@@ -93,7 +101,7 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
 
   auto& glctx = ctx.get<gl::Context>();
   // Clipped, the walk looks for active bricks only: no node is marched whole.
-  const double marchShare = clipped ? 1.0 : marchAboveOccupancy.get();
+  const double marchShare = clipped ? 1.0 : marchNodesAboveOccupancy.get();
   const std::array<std::uint64_t, 2> key = {info->identity, glctx.identity()};
   if (!nodes_ || key != nodesKey_ || marchShare != nodesMarchShare_) {
     layout_ = ess::octreeLayout(info->stats->gridDims);

@@ -34,6 +34,7 @@ class OctreeRaycaster : public RaycasterBase, public SampleCounting {
 
   BoolProperty traversalStatistics;
   FloatProperty marchAboveOccupancy;
+  FloatProperty marchNodesAboveOccupancy;
 
   BoolProperty& countingProperty() override { return traversalStatistics; }
   DataOutport<Image>& statisticsPort() override { return statistics; }
@@ -49,7 +50,7 @@ class OctreeRaycaster : public RaycasterBase, public SampleCounting {
   std::shared_ptr<gl::Buffer> nodes_;
   std::shared_ptr<gl::BufferTexture> nodeTexels_;   // nodes_ for texelFetch, one byte a node
   std::array<std::uint64_t, 2> nodesKey_ = {0, 0};  // identities: brick info, context
-  double nodesMarchShare_ = -1.0;                   // marchAboveOccupancy of the flags
+  double nodesMarchShare_ = -1.0;                   // marchNodesAboveOccupancy of the flags
 };
 
 }  // namespace voxflow

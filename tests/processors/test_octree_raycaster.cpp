@@ -180,8 +180,8 @@ TEST_P(OctreeRaycasterTest, MarchesEverySampleWhereTheBricksAreDense) {
   expectOccupancyDrivenMarch<OctreeRaycaster>(*ctx_, true);
 }
 
-// marchAboveOccupancy per node: below the whole volume's share (so no global march), nodes that
-// active bricks mostly fill are marched whole. The image stays brute force's on every generator;
+// marchNodesAboveOccupancy (with the whole volume's march off): nodes that active bricks mostly
+// fill are marched whole. The image stays brute force's on every generator;
 // ray by ray the samples lie between the pure traversal's and brute force's, and marching
 // whole nodes visits fewer nodes than descending into them.
 TEST_P(OctreeRaycasterTest, MarchesDenseNodesWholeAndSkipsTheRest) {
@@ -196,7 +196,8 @@ TEST_P(OctreeRaycasterTest, MarchesDenseNodesWholeAndSkipsTheRest) {
     rig.ess->brickSize.set(4);
     for (const char* sampling : {"dense", "pool"}) {
       rig.brute->volumeSampling.set(sampling);
-      rig.caster->marchAboveOccupancy.set(1.0);
+      rig.caster->marchAboveOccupancy.set(1.0);  // never the whole volume's march
+      rig.caster->marchNodesAboveOccupancy.set(1.0);
       ASSERT_LE(rig.render(*ctx_), 1.0 / 255.0) << gen << ", " << sampling;
       const std::vector<float> traversed = stats.image->color();
       const double share = RaycasterBase::activeShare(*rig.ess->brickInfo.data());
@@ -204,7 +205,7 @@ TEST_P(OctreeRaycasterTest, MarchesDenseNodesWholeAndSkipsTheRest) {
       double visitsTraversed = 0.0, visitsMarched = 0.0, samplesTraversed = 0.0,
              samplesMarched = 0.0;
       for (double threshold : {share, 0.5 * (1.0 + share)}) {
-        rig.caster->marchAboveOccupancy.set(threshold);
+        rig.caster->marchNodesAboveOccupancy.set(threshold);
         EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0) << gen << ", " << sampling << ", " << threshold;
         EXPECT_EQ(rig.caster->marching(), 0) << gen;
         const auto& marched = stats.image->color();
@@ -279,13 +280,16 @@ TEST_P(OctreeRaycasterTest, ClippedMarchLeavesOutTheEmptyMarginsOnly) {
       bruteSamples += brute[i];
     }
     EXPECT_LT(ownSamples, 0.95 * bruteSamples);
+    // The full traversal, every inactive brick skipped (no node marched whole).
     rig.caster->marchAboveOccupancy.set(1.0);
+    rig.caster->marchNodesAboveOccupancy.set(1.0);
     EXPECT_EQ(rig.render(*ctx_), 0.0) << "shading " << shading;
     EXPECT_EQ(rig.caster->marching(), 0);
     double traversedSamples = 0.0;
     for (std::size_t i = 0; i < own.size(); i += 4) traversedSamples += stats.image->color()[i + 1];
     EXPECT_LT(traversedSamples, ownSamples) << "shading " << shading;
     rig.caster->marchAboveOccupancy.set(0.5);
+    rig.caster->marchNodesAboveOccupancy.set(0.8);
   }
 }
 
