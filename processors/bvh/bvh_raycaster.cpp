@@ -22,11 +22,14 @@ const ProcessorInfo& BvhRaycaster::processorInfo() {
       "BVH Raycaster",
       "raycasting",
       "Empty-space skipping with a clustered bounding-volume hierarchy (thesis chapter 6). The "
-      "active bricks of brickInfo are clustered into disjoint boxes (run merging by default, or "
-      "the thesis's greedy cubes, or one box per brick), and each ray takes the boxes it crosses "
-      "in order, marches each with the global sample phase and continues from its exit. By "
-      "default (traversal: grid) the ray finds them by walking the brick grid, whose cells name "
-      "their box or the largest empty node around them; traversal: frontier builds a binned-SAH "
+      "active bricks of brickInfo, with every brick of the octree nodes they mostly fill "
+      "(marchNodesAboveOccupancy, as the octree caster marches them), are clustered into "
+      "disjoint boxes (run merging by default, or the thesis's greedy cubes, or one box per "
+      "brick), and each ray takes the boxes it crosses in order, marches each with the global "
+      "sample phase and continues from its exit. By default (traversal: grid) the ray finds them "
+      "by walking the brick grid, whose cells hold their box's bounds, or the largest empty "
+      "octree node and the largest empty cube around them (one fetch a step); traversal: frontier "
+      "builds a binned-SAH "
       "BVH over the boxes on the CPU, collapsed into nodes of up to nodeWidth children, and "
       "takes the boxes nearest first from a queue of the nodes and boxes met (the thesis's "
       "next-box-after-s descent remains as traversal: restart). Either way it takes "
@@ -52,9 +55,10 @@ BvhRaycaster::BvhRaycaster()
                  Clustering::Runs, "How the active bricks become the BVH's boxes."),
       traversal("traversal", "Traversal",
                 {{Traversal::Grid, "grid",
-                  "the ray walks the brick grid, whose cells name the box they lie in or the "
-                  "largest empty octree node around them: one fetch per box or empty node "
-                  "crossed, and no tree (fastest on llvmpipe, docs/performance.md)"},
+                  "the ray walks the brick grid, whose cells hold the bounds of the box they lie "
+                  "in, or the largest empty octree node and empty cube around them: one fetch "
+                  "per box or empty region crossed, and no tree (fastest on llvmpipe, "
+                  "docs/performance.md)"},
                  {Traversal::Frontier, "frontier",
                   "the BVH: nodes of nodeWidth children, the nodes and boxes met queued nearest "
                   "first, each node read once per ray"},
@@ -81,7 +85,15 @@ BvhRaycaster::BvhRaycaster()
                           "(compiles a shader variant that counts).",
                           InvalidationLevel::Resources),
       marchAboveOccupancy("marchAboveOccupancy", "March above occupancy", 0.5, 0.0, 1.0,
-                          kMarchAboveOccupancyHelp, InvalidationLevel::Output) {
+                          kMarchAboveOccupancyHelp, InvalidationLevel::Output),
+      marchNodesAboveOccupancy(
+          "marchNodesAboveOccupancy", "March nodes above occupancy", 0.8, 0.0, 1.0,
+          "While skipping: the bricks of an octree node over the brick grid whose active bricks "
+          "hold more than this share of its voxels are clustered whole, inactive ones too, as "
+          "the octree caster marches that node. Fewer, larger boxes take fewer steps; the "
+          "samples added are transparent, so the image is unchanged. 1: the boxes cover the "
+          "active bricks exactly (docs/performance.md).",
+          InvalidationLevel::Output) {
   addPort(brickInfo);
   addPort(statistics);
   addProperty(clustering);
@@ -91,6 +103,7 @@ BvhRaycaster::BvhRaycaster()
   addProperty(maxLeafBoxes);
   addProperty(traversalStatistics);
   addProperty(marchAboveOccupancy);
+  addProperty(marchNodesAboveOccupancy);
 }
 
 int BvhRaycaster::iterationsPerStep() const {
@@ -138,9 +151,12 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
 
   // The tree on the CPU first: its depth sizes the shader's stacks.
   auto& glctx = ctx.get<gl::Context>();
+  // Clipped, the march runs from the first to the last box: boxes hold active bricks only, or
+  // the march would start earlier than it needs to.
+  const double nodeShare = clipped ? 1.0 : marchNodesAboveOccupancy.get();
   const std::string with = clustering.get() + "/" + traversal.get() + "/" +
                            std::to_string(nodeWidth.get()) + "/" +
-                           std::to_string(maxLeafBoxes.get());
+                           std::to_string(maxLeafBoxes.get()) + "/" + std::to_string(nodeShare);
   const bool rebuild =
       !nodes_ || builtFor_ != info->identity || builtOn_ != glctx.identity() || with != builtWith_;
   std::vector<bvh::BvhNode> binaryNodes;
@@ -151,20 +167,29 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
     const ess::BrickStatistics& bricks = *info->stats;
     bvh::ClusterStatistics cs;
     std::vector<bvh::CellBox> boxes;
+    const auto fillStart = std::chrono::steady_clock::now();
+    const std::vector<std::uint8_t> clustered =
+        nodeShare < 1.0 ? ess::octreeMarchedLeaves(bricks, info->active, nodeShare) : info->active;
+    const double fillMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - fillStart)
+            .count();
     if (clustering.value() == Clustering::Runs) {
-      boxes = bvh::clusterRuns(bricks.gridDims, info->active, &cs);
+      boxes = bvh::clusterRuns(bricks.gridDims, clustered, &cs);
     } else if (clustering.value() == Clustering::GreedyCubes) {
-      boxes = bvh::clusterGreedyCubes(bricks.gridDims, info->active, &cs);
+      boxes = bvh::clusterGreedyCubes(bricks.gridDims, clustered, &cs);
     } else {
-      boxes = bvh::boxPerCell(bricks.gridDims, info->active, &cs);
+      boxes = bvh::boxPerCell(bricks.gridDims, clustered, &cs);
     }
+    const auto activeBricks = static_cast<std::size_t>(std::count_if(
+        info->active.begin(), info->active.end(), [](std::uint8_t a) { return a != 0; }));
     bvh::Bvh tree;
     int depth = 0;
     std::size_t nodeCount = 0;
     double buildMs = 0.0;
     if (grid) {
-      // No tree: the boxes in clustering order, named by the cells they cover.
+      // No tree: the cells name their boxes' bounds, which a code holds up to kMaxBoxSide.
       const auto t0 = std::chrono::steady_clock::now();
+      boxes = bvh::splitBoxes(boxes);
       cellCodes = bvh::boxCellCodes(bricks.gridDims, boxes);
       buildMs =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -190,12 +215,14 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
     }
     const double collapseMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    boxData.reserve(tree.boxes.size() * 2);
-    for (const bvh::CellBox& b : tree.boxes) {
+    // The tree traversals read the boxes' bounds; the grid's cell codes hold them.
+    if (!grid) boxData.reserve(tree.boxes.size() * 2);
+    for (const bvh::CellBox& b : grid ? std::vector<bvh::CellBox>{} : tree.boxes) {
       boxData.emplace_back(glm::vec3(b.lo), 0.0f);
       boxData.emplace_back(glm::vec3(b.hi), 0.0f);
     }
-    stats_ = {cs.activeCells, tree.boxes.size(), nodeCount, depth, cs.ms, buildMs + collapseMs};
+    stats_ = {activeBricks, cs.activeCells, tree.boxes.size(),   nodeCount,
+              depth,        fillMs + cs.ms, buildMs + collapseMs};
   }
 
   gl::ShaderDefines defines;
@@ -233,7 +260,6 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
     boxes_ = std::make_shared<gl::Buffer>(
         std::max<std::size_t>(boxData.size(), 1) * sizeof(glm::vec4),
         boxData.empty() ? static_cast<const void*>(&none) : boxData.data());
-    boxTexels_ = std::make_shared<gl::BufferTexture>(boxes_, GL_RGBA32F);
     builtFor_ = info->identity;
     builtOn_ = glctx.identity();
     builtWith_ = with;
@@ -241,16 +267,18 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
       char buf[240];
       if (grid) {
         std::snprintf(buf, sizeof buf,
-                      "BVH: %zu active bricks -> %zu boxes (%s, %.2f ms), a grid of %zu cell "
-                      "codes, %d levels (%.2f ms)",
-                      stats_.activeBricks, stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
-                      stats_.nodes, stats_.depth, stats_.buildMs);
+                      "BVH: %zu active bricks (%zu with dense nodes) -> %zu boxes (%s, %.2f ms), "
+                      "a grid of %zu cell codes, %d levels (%.2f ms)",
+                      stats_.activeBricks, stats_.clusteredBricks, stats_.boxes,
+                      clustering.get().c_str(), stats_.clusterMs, stats_.nodes, stats_.depth,
+                      stats_.buildMs);
       } else {
         std::snprintf(buf, sizeof buf,
-                      "BVH: %zu active bricks -> %zu boxes (%s, %.2f ms), %zu nodes of %d, "
-                      "depth %d (%.2f ms)",
-                      stats_.activeBricks, stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
-                      stats_.nodes, width, stats_.depth, stats_.buildMs);
+                      "BVH: %zu active bricks (%zu with dense nodes) -> %zu boxes (%s, %.2f ms), "
+                      "%zu nodes of %d, depth %d (%.2f ms)",
+                      stats_.activeBricks, stats_.clusteredBricks, stats_.boxes,
+                      clustering.get().c_str(), stats_.clusterMs, stats_.nodes, width, stats_.depth,
+                      stats_.buildMs);
       }
       ctx.log(buf);
     }
@@ -271,7 +299,6 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
   nodes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_NODES);
   boxes_->bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_BVH_BOXES);
   nodeTexels_->bind(gl::binding::TEX_BVH_NODES);
-  boxTexels_->bind(gl::binding::TEX_BVH_BOXES);
 
   finishDispatch(d, counting, statistics);
 }

@@ -40,6 +40,7 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
   IntProperty maxLeafBoxes;
   BoolProperty traversalStatistics;
   FloatProperty marchAboveOccupancy;
+  FloatProperty marchNodesAboveOccupancy;
 
   BoolProperty& countingProperty() override { return traversalStatistics; }
   DataOutport<Image>& statisticsPort() override { return statistics; }
@@ -48,6 +49,7 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
   // Of the last rebuild (a new brick info or clustering setting).
   struct Statistics {
     std::size_t activeBricks = 0;
+    std::size_t clusteredBricks = 0;  // active bricks and the bricks of nodes marched whole
     std::size_t boxes = 0;
     std::size_t nodes = 0;  // of the tree traversed (wide nodes with the frontier traversal;
                             // the grid traversal's cells)
@@ -70,10 +72,9 @@ class BvhRaycaster : public RaycasterBase, public SampleCounting {
   Statistics stats_;
   std::shared_ptr<gl::Buffer> nodes_, boxes_;
   std::shared_ptr<gl::BufferTexture> nodeTexels_;  // nodes_ for texelFetch (frontier, grid)
-  std::shared_ptr<gl::BufferTexture> boxTexels_;   // boxes_ for texelFetch (grid)
   std::uint64_t builtFor_ = 0;                     // identities: brick info, context
   std::uint64_t builtOn_ = 0;
-  std::string builtWith_;  // clustering, traversal, width and leaf size
+  std::string builtWith_;  // clustering, traversal, width, leaf size and node share
 };
 
 }  // namespace voxflow

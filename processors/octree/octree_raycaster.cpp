@@ -106,17 +106,10 @@ void OctreeRaycaster::process(EvaluationContext& ctx) {
   if (!nodes_ || key != nodesKey_ || marchShare != nodesMarchShare_) {
     layout_ = ess::octreeLayout(info->stats->gridDims);
     const ess::BrickStatistics& s = *info->stats;
-    std::vector<std::uint32_t> brickVoxels(s.brickCount());
-    for (std::size_t i = 0; i < brickVoxels.size(); ++i) {
-      const glm::ivec3 b = s.coord(i);
-      const glm::ivec3 n = s.lastVoxel(b) - s.firstVoxel(b) + 1;
-      brickVoxels[i] = static_cast<std::uint32_t>(n.x) * static_cast<std::uint32_t>(n.y) *
-                       static_cast<std::uint32_t>(n.z);
-    }
     // One byte per leaf, read with texelFetch: llvmpipe gathers texels faster than it loads
     // storage words lane by lane (docs/performance.md).
     const auto codes = ess::octreeLeafCodes(
-        layout_, ess::octreeNodeFlags(layout_, info->active, brickVoxels, marchShare));
+        layout_, ess::octreeNodeFlags(layout_, info->active, ess::brickVoxelCounts(s), marchShare));
     nodes_ = std::make_shared<gl::Buffer>(codes.size(), codes.data());
     nodeTexels_ = std::make_shared<gl::BufferTexture>(nodes_, GL_R8UI);
     nodesKey_ = key;

@@ -42,22 +42,13 @@ struct Walk {
 };
 
 std::vector<Walk> probe(glm::ivec3 dims, const std::vector<std::uint32_t>& codes,
-                        const std::vector<bvh::CellBox>& boxes, const std::vector<Ray>& rays) {
+                        const std::vector<Ray>& rays) {
   gl::ShaderCache cache;
   auto program = cache.compute("tests/grid_walk_probe.comp");
   auto codeBuffer =
       std::make_shared<gl::Buffer>(codes.size() * sizeof(std::uint32_t), codes.data());
   gl::BufferTexture codeTexels(codeBuffer, GL_R32UI);
-  std::vector<glm::vec4> boxData;
-  for (const bvh::CellBox& b : boxes) {
-    boxData.emplace_back(glm::vec3(b.lo), 0.0f);
-    boxData.emplace_back(glm::vec3(b.hi), 0.0f);
-  }
-  if (boxData.empty()) boxData.emplace_back(0.0f);
-  auto boxBuffer = std::make_shared<gl::Buffer>(boxData.size() * sizeof(glm::vec4), boxData.data());
-  gl::BufferTexture boxTexels(boxBuffer, GL_RGBA32F);
   codeTexels.bind(gl::binding::TEX_BVH_NODES);
-  boxTexels.bind(gl::binding::TEX_BVH_BOXES);
   std::vector<glm::vec4> in;
   for (const Ray& r : rays) {
     in.emplace_back(r.origin, r.len);
@@ -190,12 +181,24 @@ TEST_P(GridWalkTest, CrossesOnlyRegionsTheRayIsInAndEveryBoxItPassesThrough) {
   // Far below the old lookup's thousandth of a cell ahead, far above float rounding here.
   constexpr double kTolerance = 5e-5;
   std::size_t checkedRays = 0, boxesCrossed = 0, nearPlanes = 0;
-  for (const glm::ivec3 d : {glm::ivec3(13, 9, 11), glm::ivec3(16, 16, 16), glm::ivec3(7, 20, 5)}) {
-    const auto active = blobCells(d, rng);
-    const auto boxes = bvh::clusterRuns(d, active);
+  std::size_t piecesCut = 0;
+  for (const glm::ivec3 d : {glm::ivec3(13, 9, 11), glm::ivec3(16, 16, 16), glm::ivec3(7, 20, 5),
+                             glm::ivec3(75, 7, 5)}) {
+    auto active = blobCells(d, rng);
+    if (d.x > bvh::kMaxBoxSide) {
+      // A slab along the whole long axis: its boxes are longer than a cell code holds, so they
+      // are cut, and the walk crosses from piece to piece.
+      for (int z = 1; z < 3; ++z)
+        for (int y = 2; y < 5; ++y)
+          for (int x = 0; x < d.x; ++x)
+            active[(static_cast<std::size_t>(z) * d.y + y) * d.x + x] = 1;
+    }
+    const auto runs = bvh::clusterRuns(d, active);
+    const auto boxes = bvh::splitBoxes(runs);
+    piecesCut += boxes.size() - runs.size();
     const auto codes = bvh::boxCellCodes(d, boxes);
     const auto rays = hardRays(d, rng);
-    const auto walks = probe(d, codes, boxes, rays);
+    const auto walks = probe(d, codes, rays);
     for (std::size_t i = 0; i < rays.size(); ++i) {
       const Ray& r = rays[i];
       const Walk& w = walks[i];
@@ -210,7 +213,8 @@ TEST_P(GridWalkTest, CrossesOnlyRegionsTheRayIsInAndEveryBoxItPassesThrough) {
         ASSERT_EQ(s.start, expectStart) << "a gap or overlap between steps";
         ASSERT_GE(s.end, s.start);
         expectStart = s.end;
-        // The region is the codes' own: a box, or an aligned empty node.
+        // A marched region is one of the boxes (an empty one is an aligned node or a cube:
+        // that it skips no box is checked below).
         if (s.marched) {
           const auto it = std::find(boxes.begin(), boxes.end(), bvh::CellBox{s.lo, s.hi});
           ASSERT_NE(it, boxes.end()) << "a marched region that is no box";
@@ -252,6 +256,7 @@ TEST_P(GridWalkTest, CrossesOnlyRegionsTheRayIsInAndEveryBoxItPassesThrough) {
   // The test means something only with many boxes crossed and many rays along planes.
   EXPECT_GT(boxesCrossed, checkedRays);
   EXPECT_GT(nearPlanes, checkedRays / 4);
+  EXPECT_GE(piecesCut, 2u);
   std::cout << checkedRays << " rays, " << boxesCrossed << " box crossings, " << nearPlanes
             << " rays along or near a plane\n";
 }

@@ -1,7 +1,8 @@
 // BvhRaycaster against the brute-force VolumeRaycaster on the same entry/exit points and linked
-// settings: the boxes cover exactly the active bricks, so the only samples it skips are
-// transparent ones.
+// settings: the boxes cover the active bricks (and, below marchNodesAboveOccupancy 1, the
+// octree's dense nodes whole), so the only samples it skips are transparent ones.
 #include "bvh/bvh_raycaster.hpp"
+#include "octree/octree_raycaster.hpp"
 
 #include <cmath>
 
@@ -139,7 +140,9 @@ TEST_P(BvhRaycasterTest, ClusteringCutsTheBoxesAndTheHeatMapCountsThem) {
     }
     EXPECT_GT(hits, 0) << modes[m];
   }
-  EXPECT_EQ(boxes[0], rig.caster->bvhStatistics().activeBricks);  // off: one box per brick
+  // Off: one box per brick clustered (the active ones and those of dense octree nodes).
+  EXPECT_EQ(boxes[0], rig.caster->bvhStatistics().clusteredBricks);
+  EXPECT_GE(rig.caster->bvhStatistics().clusteredBricks, rig.caster->bvhStatistics().activeBricks);
   EXPECT_LT(boxes[1], boxes[0] / 2);
   EXPECT_LT(entered[1], entered[0]);  // rays enter fewer, larger boxes
   std::cout << "boxes: " << boxes[0] << " unclustered, " << boxes[1] << " clustered; boxes "
@@ -149,6 +152,79 @@ TEST_P(BvhRaycasterTest, ClusteringCutsTheBoxesAndTheHeatMapCountsThem) {
   rig.net.remove("stats");
   rig.render(*ctx_);
   EXPECT_FALSE(rig.caster->statistics.hasData());
+}
+
+// Below marchNodesAboveOccupancy 1 the boxes cluster what the octree caster marches at the same
+// share (its active bricks and every brick of its dense nodes), so the BVH takes the octree's
+// own samples ray by ray, in fewer steps where boxes join nodes; at 1 the boxes hold the active
+// bricks only, and fewer samples are taken. Every image equals brute force's.
+TEST_P(BvhRaycasterTest, ClustersDenseNodesWholeAsTheOctreeMarchesThem) {
+  for (const auto gen : {io::VolumeGenerator::Strands, io::VolumeGenerator::Blob}) {
+    auto vol = io::generateVolume(gen, {64, 60, 56}, VoxelFormat::U8, 4);
+    Rig rig(vol);
+    rig.brute->transferFunction.set(sparseTf());
+    rig.ess->brickSize.set(4);
+    auto& octree = rig.add<OctreeRaycaster>("octree");
+    for (const char* port : {"volume", "entry", "exit"}) {
+      rig.net.connect(std::string(port == std::string("volume") ? "source." : "eep.") + port,
+                      std::string("octree.") + port);
+    }
+    rig.net.connect("ess.brickInfo", "octree.brickInfo");
+    rig.net.link("eep.camera", "octree.camera");
+    for (const char* p : {"transferFunction", "samplingRate", "ertThreshold", "shading",
+                          "transferFunctionResolution", "volumeSampling"}) {
+      rig.net.link(std::string("brute.") + p, std::string("octree.") + p);
+    }
+    octree.marchAboveOccupancy.set(1.0);
+    auto& octreeStats = rig.add<KeepImage>("octreeStats");
+    rig.net.connect("octree.statistics", "octreeStats.image");
+    octree.traversalStatistics.set(true);
+    auto& stats = rig.add<KeepImage>("stats");
+    rig.net.connect("caster.statistics", "stats.image");
+    rig.caster->traversalStatistics.set(true);
+    auto channelSum = [](const Image& img, int c) {
+      double sum = 0.0;
+      for (int y = 0; y < img.size().y; ++y)
+        for (int x = 0; x < img.size().x; ++x) sum += img.pixel(x, y)[c];
+      return sum;
+    };
+    double exactSamples = 0.0;
+    std::size_t exactBoxes = 0;
+    for (double share : {1.0, 0.8, 0.5}) {
+      rig.caster->marchNodesAboveOccupancy.set(share);
+      octree.marchNodesAboveOccupancy.set(share);
+      EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0) << "share " << share;
+      const auto& st = rig.caster->bvhStatistics();
+      const double samples = channelSum(*stats.image, 2);
+      if (share == 1.0) {
+        EXPECT_EQ(st.clusteredBricks, st.activeBricks);
+        exactSamples = samples;
+        exactBoxes = st.boxes;
+        continue;
+      }
+      // The octree's samples, ray by ray (its channel G, the BVH's B).
+      int differ = 0;
+      for (int y = 0; y < stats.image->size().y; ++y)
+        for (int x = 0; x < stats.image->size().x; ++x)
+          differ += stats.image->pixel(x, y).b != octreeStats.image->pixel(x, y).g;
+      EXPECT_EQ(differ, 0) << "share " << share << ": rays whose samples are not the octree's";
+      EXPECT_GE(samples, exactSamples);
+      // Boxes join marched nodes, and an empty cell's cube may reach past its node: over the
+      // image, never more steps than the octree's.
+      EXPECT_LE(channelSum(*stats.image, 1), channelSum(*octreeStats.image, 0))
+          << "share " << share;
+      if (share == 0.5) {
+        EXPECT_GT(st.clusteredBricks, st.activeBricks) << "no node was dense: the test is void";
+        EXPECT_LT(st.boxes, exactBoxes);
+        EXPECT_GT(samples, exactSamples);
+      }
+      std::cout << "share " << share << ": " << st.activeBricks << " active bricks, "
+                << st.clusteredBricks << " clustered, " << st.boxes << " boxes (" << exactBoxes
+                << " exact); samples " << samples << " (" << exactSamples << " exact), steps "
+                << channelSum(*stats.image, 1) << " (octree " << channelSum(*octreeStats.image, 0)
+                << ")\n";
+    }
+  }
 }
 
 TEST_P(BvhRaycasterTest, FollowsTransferFunctionChangesAndEmptySelections) {

@@ -106,4 +106,26 @@ std::vector<std::uint8_t> octreeLeafCodes(const OctreeLayout& layout,
   return codes;
 }
 
+std::vector<std::uint32_t> brickVoxelCounts(const BrickStatistics& stats) {
+  std::vector<std::uint32_t> voxels(stats.brickCount());
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const glm::ivec3 b = stats.coord(i);
+    const glm::ivec3 n = stats.lastVoxel(b) - stats.firstVoxel(b) + 1;
+    voxels[i] = static_cast<std::uint32_t>(n.x) * static_cast<std::uint32_t>(n.y) *
+                static_cast<std::uint32_t>(n.z);
+  }
+  return voxels;
+}
+
+std::vector<std::uint8_t> octreeMarchedLeaves(const BrickStatistics& stats,
+                                              const std::vector<std::uint8_t>& brickActive,
+                                              double marchShare) {
+  const OctreeLayout layout = octreeLayout(stats.gridDims);
+  const std::vector<std::uint8_t> codes = octreeLeafCodes(
+      layout, octreeNodeFlags(layout, brickActive, brickVoxelCounts(stats), marchShare));
+  std::vector<std::uint8_t> marched(codes.size());
+  for (std::size_t i = 0; i < codes.size(); ++i) marched[i] = (codes[i] & kLeafMarched) != 0;
+  return marched;
+}
+
 }  // namespace voxflow::ess

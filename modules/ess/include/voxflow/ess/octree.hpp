@@ -15,6 +15,8 @@
 
 #include <glm/glm.hpp>
 
+#include "voxflow/ess/brick_info.hpp"
+
 namespace voxflow::ess {
 
 struct OctreeLayout {
@@ -60,5 +62,16 @@ std::vector<OctreeNode> octreeNodeFlags(const OctreeLayout& layout,
 constexpr std::uint8_t kLeafMarched = 0x80;
 std::vector<std::uint8_t> octreeLeafCodes(const OctreeLayout& layout,
                                           const std::vector<OctreeNode>& flags);
+
+// Each brick's voxel count in the brick grid's x-fastest order (bricks at the volume's far faces
+// are smaller): octreeNodeFlags' weights.
+std::vector<std::uint32_t> brickVoxelCounts(const BrickStatistics& stats);
+
+// The leaves a ray marches, one flag per leaf in x-fastest order: the active leaves and every
+// leaf of a node marched whole at `marchShare` (octreeNodeFlags). The BVH clusters these, so
+// that its boxes march what the octree marches, in fewer steps (docs/performance.md).
+std::vector<std::uint8_t> octreeMarchedLeaves(const BrickStatistics& stats,
+                                              const std::vector<std::uint8_t>& brickActive,
+                                              double marchShare);
 
 }  // namespace voxflow::ess

@@ -16,7 +16,6 @@
   X(TEX_BVH_NODES, 6)                                                                       \
   X(TEX_GRADIENT, 7)                                                                        \
   X(TEX_OCTREE_NODES, 8)                                                                    \
-  X(TEX_BVH_BOXES, 9)                                                                       \
   X(IMG_OUTPUT, 0)                                                                          \
   X(IMG_STATISTICS, 1)                                                                      \
   X(SSBO_BVH_NODES, 0)                                                                      \
