@@ -22,8 +22,8 @@ const ProcessorInfo& BvhRaycaster::processorInfo() {
       "BVH Raycaster",
       "raycasting",
       "Empty-space skipping with a clustered bounding-volume hierarchy (thesis chapter 6). The "
-      "active bricks of brickInfo, with every brick of the octree nodes they mostly fill "
-      "(marchNodesAboveOccupancy, as the octree caster marches them), are clustered into "
+      "active bricks of brickInfo (below marchNodesAboveOccupancy 1, with every brick of the "
+      "octree nodes they mostly fill, as the octree caster marches them) are clustered into "
       "disjoint boxes (run merging by default, or the thesis's greedy cubes, or one box per "
       "brick), and each ray takes the boxes it crosses in order, marches each with the global "
       "sample phase and continues from its exit. By default (traversal: grid) the ray finds them "
@@ -87,12 +87,14 @@ BvhRaycaster::BvhRaycaster()
       marchAboveOccupancy("marchAboveOccupancy", "March above occupancy", 0.5, 0.0, 1.0,
                           kMarchAboveOccupancyHelp, InvalidationLevel::Output),
       marchNodesAboveOccupancy(
-          "marchNodesAboveOccupancy", "March nodes above occupancy", 0.8, 0.0, 1.0,
-          "While skipping: the bricks of an octree node over the brick grid whose active bricks "
-          "hold more than this share of its voxels are clustered whole, inactive ones too, as "
-          "the octree caster marches that node. Fewer, larger boxes take fewer steps; the "
-          "samples added are transparent, so the image is unchanged. 1: the boxes cover the "
-          "active bricks exactly (docs/performance.md).",
+          "marchNodesAboveOccupancy", "March nodes above occupancy", 1.0, 0.0, 1.0,
+          "Below 1: the bricks of an octree node over the brick grid whose active bricks hold "
+          "more than this share of its voxels are clustered whole, inactive ones too, as the "
+          "octree caster marches that node at the same share: the BVH then takes the octree's "
+          "samples in fewer steps (the samples added are transparent, so the image is "
+          "unchanged). 1 (the default): the boxes cover the active bricks exactly, fewer samples "
+          "than the octree's; with the grid walk's empty cubes that took no more steps on the "
+          "peer volumes and was as fast or faster (docs/performance.md).",
           InvalidationLevel::Output) {
   addPort(brickInfo);
   addPort(statistics);
