@@ -6,6 +6,8 @@
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/LevelSetUtil.h>
 
+#include <malloc.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -152,4 +154,56 @@ TEST(OpenVdbReader, ALeafThatFailsItsDelayedLoadIsOneErrorNotACrash) {
   test::expectReadErrorNamingTheFile(readAll, file, "cannot be read");
   test::expectReadErrorNamingTheFile(readAll, file, "cannot be read");
   EXPECT_EQ(vdb::readOpenVdbVolume(file)->dimensions(), glm::ivec3(16));
+}
+
+// A root table that names one origin twice (the class of damaged file that seeded fuzzing found
+// leaking 69 MB a read): OpenVDB 10 stores the second node over the first and loses it, and the
+// tree it returns looks sound. The file here is a sound one with its second root child's origin
+// overwritten by the first's. Whole or on demand, reading it is one error naming the file, and
+// reading it again and again leaves the heap where it was (the parent never parses it).
+TEST(OpenVdbReader, ARootTableThatNamesANodeTwiceIsRefusedAndLeaksNothing) {
+  openvdb::initialize();
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->setName("density");
+  grid->tree().setValue(openvdb::Coord(1, 2, 3), 1.0f);
+  grid->tree().setValue(openvdb::Coord(4100, 5, 7), 2.0f);  // in the root child at (4096, 0, 0)
+  ASSERT_EQ(grid->tree().root().childCount(), 2u);
+  grid->setSaveFloatAsHalf(false);
+  const fs::path sound = tempDir() / "two-root-children.vdb";
+  {
+    openvdb::io::File f(sound.string());
+    f.setCompression(openvdb::io::COMPRESS_NONE);
+    f.write({grid});
+  }
+  EXPECT_GT(vdb::readOpenVdbVolume(sound)->dimensions().x, 4096);
+  std::string bytes;
+  {
+    std::ifstream in(sound, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::int32_t second[3] = {4096, 0, 0}, first[3] = {0, 0, 0};
+  const std::string pattern(reinterpret_cast<const char*>(second), sizeof second);
+  const std::size_t at = bytes.find(pattern);
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_EQ(bytes.find(pattern, at + 1), std::string::npos) << "the origin is not unique";
+  bytes.replace(at, sizeof first, reinterpret_cast<const char*>(first), sizeof first);
+  const fs::path damaged = tempDir() / "root-origin-twice.vdb";
+  std::ofstream(damaged, std::ios::binary) << bytes;
+
+  io::ReadOptions onDemand;
+  onDemand.onDemand = true;
+  auto whole = [](const fs::path& f) { vdb::readOpenVdbVolume(f); };
+  auto partly = [&](const fs::path& f) { vdb::readOpenVdbVolume(f, "", onDemand); };
+  test::expectReadErrorNamingTheFile(whole, damaged, "names twice");
+  test::expectReadErrorNamingTheFile(partly, damaged, "names twice");
+  const auto inUse = [] {
+    const struct mallinfo2 m = mallinfo2();
+    return static_cast<std::uint64_t>(m.uordblks) + static_cast<std::uint64_t>(m.hblkhd);
+  };
+  const std::uint64_t before = inUse();
+  for (int i = 0; i < 20; ++i) {
+    EXPECT_THROW(vdb::readOpenVdbVolume(damaged), Error);
+  }
+  // One lost node is over 100 KB: twenty reads that leaked would hold megabytes.
+  EXPECT_LT(inUse(), before + (std::uint64_t{1} << 20));
 }

@@ -3,6 +3,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 
+#include <malloc.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -67,6 +68,36 @@ openvdb::GridBase::Ptr parseOpenVdb(const fs::path& file, const std::string& gri
   }
   return base;
 }
+// Heap bytes in use (glibc: all arenas, and chunks mapped on their own).
+std::uint64_t heapInUse() {
+  const struct mallinfo2 m = mallinfo2();
+  return static_cast<std::uint64_t>(m.uordblks) + static_cast<std::uint64_t>(m.hblkhd);
+}
+
+// What a parse may leave on the heap after its grid is freed: first uses of OpenVDB's
+// registries and caches (the test files left 0.1 to 61 KB). A node lost from the root table is
+// at least the root's child, an internal node of 32^3 entries and two masks (over 270 KB; one
+// lost with its leaf left 297 KB), so no loss hides below this.
+constexpr std::uint64_t kParseResidue = 192 * 1024;
+
+// Parses the file as the reader will (run in the isolated child), then frees the grid and
+// checks that the heap is back where it was. OpenVDB 10's RootNode::readTopology stores each
+// node it reads at its origin without looking for one there: a damaged root table that names an
+// origin twice leaks the earlier node and everything below it (found by fuzzing: a 10 KB file
+// leaked 69 MB a read), and the tree that results looks sound. Such a file is refused here, so
+// that the parent, which reads the file again, never leaks.
+void parseAndCheckForLeaks(const fs::path& file, const std::string& gridName, bool delayLoad) {
+  const std::uint64_t before = heapInUse();
+  parseOpenVdb(file, gridName, delayLoad).reset();
+  const std::uint64_t after = heapInUse();
+  if (after > before + kParseResidue) {
+    throw Error("damaged: reading it leaves " + std::to_string((after - before) / 1024) +
+                    " KB that freeing its grid does not return (a node the file names twice, "
+                    "which OpenVDB loses); not read",
+                fileAt(file));
+  }
+}
+
 // A grid read with OpenVDB's delayed loading: its topology (nodes and leaves' masks) is read
 // when opened, and each leaf's values are read from the memory-mapped file only when a box
 // meets the leaf. OpenVDB keeps a leaf's values once loaded, so a rank holds the leaves of the
@@ -157,7 +188,8 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
   if (!fs::exists(file, ec)) throw Error("volume file not found", fileAt(file));
   // OpenVDB allocates what a damaged file's lengths claim (a 10 KB file asked for 8 GB of
   // metadata strings): the file is parsed first in a child process whose address space the
-  // memory budget bounds (voxflow/core/isolated.hpp); only a file that parses there is read here.
+  // memory budget bounds (voxflow/core/isolated.hpp); only a file that parses there, and gives
+  // back all it took (parseAndCheckForLeaks), is read here.
   IsolatedOptions isolated;
   isolated.library = "OpenVDB";
   isolated.cpuSeconds = isolatedCpuSeconds(file.string());
@@ -165,7 +197,7 @@ std::shared_ptr<Volume> readOpenVdbVolume(const fs::path& file, const std::strin
   // (Read on demand, the child parses the topology only: the leaves are read later, each one
   // when a box needs it.)
   runIsolated(file.string(), isolated, [&] {
-    parseOpenVdb(file, gridName, options.onDemand);
+    parseAndCheckForLeaks(file, gridName, options.onDemand);
     return std::string();
   });
   const openvdb::GridBase::Ptr base = parseOpenVdb(file, gridName, options.onDemand);
