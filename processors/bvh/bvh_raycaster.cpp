@@ -266,21 +266,24 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
     builtOn_ = glctx.identity();
     builtWith_ = with;
     if (ctx.log) {
+      // The bricks clustered: the active ones, and those that dense nodes add.
+      std::string bricksText = std::to_string(stats_.activeBricks) + " active bricks";
+      if (stats_.clusteredBricks > stats_.activeBricks) {
+        bricksText += " and " + std::to_string(stats_.clusteredBricks - stats_.activeBricks) +
+                      " of dense nodes";
+      }
       char buf[240];
       if (grid) {
         std::snprintf(buf, sizeof buf,
-                      "BVH: %zu active bricks (%zu with dense nodes) -> %zu boxes (%s, %.2f ms), "
-                      "a grid of %zu cell codes, %d levels (%.2f ms)",
-                      stats_.activeBricks, stats_.clusteredBricks, stats_.boxes,
-                      clustering.get().c_str(), stats_.clusterMs, stats_.nodes, stats_.depth,
-                      stats_.buildMs);
+                      "BVH: %s -> %zu boxes (%s, %.2f ms), a grid of %zu cell codes, %d levels "
+                      "(%.2f ms)",
+                      bricksText.c_str(), stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
+                      stats_.nodes, stats_.depth, stats_.buildMs);
       } else {
         std::snprintf(buf, sizeof buf,
-                      "BVH: %zu active bricks (%zu with dense nodes) -> %zu boxes (%s, %.2f ms), "
-                      "%zu nodes of %d, depth %d (%.2f ms)",
-                      stats_.activeBricks, stats_.clusteredBricks, stats_.boxes,
-                      clustering.get().c_str(), stats_.clusterMs, stats_.nodes, width, stats_.depth,
-                      stats_.buildMs);
+                      "BVH: %s -> %zu boxes (%s, %.2f ms), %zu nodes of %d, depth %d (%.2f ms)",
+                      bricksText.c_str(), stats_.boxes, clustering.get().c_str(), stats_.clusterMs,
+                      stats_.nodes, width, stats_.depth, stats_.buildMs);
       }
       ctx.log(buf);
     }
