@@ -28,7 +28,7 @@ class Processor:
 
 class VolumeSourceMethods:
     def set_volume(self, volume: Any, spacing: Any = None, origin: Any = None,
-                   affine: Any = None) -> None: ...
+                   affine: Any = None, component: Any = None) -> None: ...
     volume: Any
 
 class QuiltSourceMethods:

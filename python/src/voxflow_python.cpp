@@ -27,6 +27,7 @@
 #include "voxflow/core/workspace.hpp"
 #include "voxflow/gl/context.hpp"
 #include "voxflow/io/image_io.hpp"
+#include "voxflow/io/stored_voxels.hpp"
 #include "voxflow/io/world_frame.hpp"
 #include "voxflow/lookingglass/calibration.hpp"
 #include "voxflow/runtime/session.hpp"
@@ -349,11 +350,31 @@ VoxelFormat voxelFormatOf(const nb::dlpack::dtype& t) {
       "example volume.astype(numpy.float32)");
 }
 
+// The stored type of an array of several components, which is converted as a file's would be.
+std::optional<io::StoredType> storedTypeOf(const nb::dlpack::dtype& t) {
+  if (t == nb::dtype<std::uint8_t>()) return io::StoredType::U8;
+  if (t == nb::dtype<std::int8_t>()) return io::StoredType::I8;
+  if (t == nb::dtype<std::uint16_t>()) return io::StoredType::U16;
+  if (t == nb::dtype<std::int16_t>()) return io::StoredType::I16;
+  if (t == nb::dtype<std::uint32_t>()) return io::StoredType::U32;
+  if (t == nb::dtype<std::int32_t>()) return io::StoredType::I32;
+  if (t == nb::dtype<std::uint64_t>()) return io::StoredType::U64;
+  if (t == nb::dtype<std::int64_t>()) return io::StoredType::I64;
+  if (t == nb::dtype<float>()) return io::StoredType::F32;
+  if (t == nb::dtype<double>()) return io::StoredType::F64;
+  return std::nullopt;
+}
+
 // A volume over the voxels of `array`, indexed [x, y, z] and stored x fastest (Fortran order,
-// as nibabel and VTK keep them): no copy. `affine` (4 x 4, row-major; empty: the volume centred
-// on the origin with `spacing`) maps voxel indices to the world positions of voxel centres.
+// as nibabel and VTK keep them): no copy. An array indexed [x, y, z, c] holds c components per
+// voxel, in any order of the voxel and component axes as long as x is fastest of the three
+// voxel axes (numpy.asfortranarray, or an [z, y, x, c] stack transposed to (2, 1, 0, 3)):
+// `component` chooses one as VolumeSource's property does for a file (an index, "magnitude"
+// or "colour"), converted the same way (a copy). `affine` (4 x 4, row-major; empty: the volume
+// centred on the origin with `spacing`) maps voxel indices to the world positions of voxel
+// centres.
 std::shared_ptr<Volume> arrayToVolume(nb::handle array, std::vector<double> spacing,
-                                      std::vector<double> affine) {
+                                      std::vector<double> affine, const std::string& component) {
   nb::ndarray<nb::ro, nb::device::cpu> a;
   try {
     a = nb::cast<nb::ndarray<nb::ro, nb::device::cpu>>(array);
@@ -362,13 +383,16 @@ std::shared_ptr<Volume> arrayToVolume(nb::handle array, std::vector<double> spac
         "a volume must be a numpy array (or anything with the buffer protocol "
         "or DLPack on the CPU)");
   }
-  if (a.ndim() != 3) {
-    throw nb::value_error(("a volume must be a 3D array indexed [x, y, z]; this one has " +
+  if (a.ndim() != 3 && a.ndim() != 4) {
+    throw nb::value_error(("a volume must be a 3D array indexed [x, y, z] (or 4D, [x, y, z, c] "
+                           "for c components a voxel); this one has " +
                            std::to_string(a.ndim()) + " dimension(s)" +
                            (a.ndim() == 2 ? " (one slice: pass slice[:, :, None])" : ""))
                               .c_str());
   }
-  const VoxelFormat format = voxelFormatOf(a.dtype());
+  const io::ComponentChoice choice = io::ComponentChoice::parse(component);
+  const int components = a.ndim() == 4 ? static_cast<int>(a.shape(3)) : 1;
+  if (a.ndim() == 4 && components < 1) throw nb::value_error("a volume of 0 components");
   const glm::ivec3 dims(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)),
                         static_cast<int>(a.shape(2)));
   for (int i = 0; i < 3; ++i) {
@@ -376,27 +400,54 @@ std::shared_ptr<Volume> arrayToVolume(nb::handle array, std::vector<double> spac
       throw nb::value_error("each of a volume's dimensions must be 1 to 65536 voxels");
     }
   }
-  // x fastest: strides 1, nx, nx*ny elements (a dimension of one voxel may have any stride).
-  const std::int64_t expected[3] = {1, dims.x, static_cast<std::int64_t>(dims.x) * dims.y};
-  for (int i = 0; i < 3; ++i) {
-    if (a.shape(i) > 1 && a.stride(i) != expected[i]) {
-      throw nb::value_error(
-          "a volume's voxels must be contiguous with x fastest (Fortran order, as nibabel and "
-          "VTK keep them), indexed [x, y, z]; this array is strided or C-ordered. Pass "
-          "numpy.asfortranarray(volume) (a copy), or volume.T if it is indexed [z, y, x] (as "
-          "tifffile and imageio read stacks)");
-    }
+  // x fastest: strides s, s*nx, s*nx*ny elements (a dimension of one voxel may have any
+  // stride); s is 1 for one component, and any step for several (interleaved or planar).
+  const std::int64_t step = a.ndim() == 4 && dims.x > 1 ? a.stride(0) : 1;
+  const std::int64_t expected[3] = {step, step * dims.x,
+                                    step * static_cast<std::int64_t>(dims.x) * dims.y};
+  bool contiguous = step >= 1;
+  for (int i = 0; i < 3; ++i)
+    contiguous = contiguous && (a.shape(i) == 1 || a.stride(i) == expected[i]);
+  if (!contiguous) {
+    throw nb::value_error(
+        "a volume's voxels must be contiguous with x fastest (Fortran order, as nibabel and "
+        "VTK keep them), indexed [x, y, z]; this array is strided or C-ordered. Pass "
+        "numpy.asfortranarray(volume) (a copy), or volume.T if it is indexed [z, y, x] (as "
+        "tifffile and imageio read stacks; an RGB stack [z, y, x, c]: "
+        "volume.transpose(2, 1, 0, 3))");
   }
   if (spacing.size() != 3 || std::any_of(spacing.begin(), spacing.end(),
                                          [](double s) { return !(std::isfinite(s) && s > 0.0); })) {
     throw nb::value_error("spacing must be three finite positive numbers");
   }
-  auto keeper = std::make_shared<ArrayKeeper>(array);
   std::shared_ptr<Volume> v;
-  {
+  if (a.ndim() == 3 && choice.kind == io::ComponentChoice::Kind::Scalar) {
+    const VoxelFormat format = voxelFormatOf(a.dtype());
+    auto keeper = std::make_shared<ArrayKeeper>(array);
     nb::gil_scoped_release release;
     v = std::make_shared<Volume>(dims, format, static_cast<const std::byte*>(a.data()),
                                  std::shared_ptr<const void>(keeper, keeper.get()));
+  } else {
+    // Several components (or a choice made for one, which convertComponent refuses): converted
+    // as VolumeSource converts a file's, so an array and a file of the same voxels read alike.
+    const auto type = storedTypeOf(a.dtype());
+    if (!type) {
+      throw nb::type_error(
+          "a volume of several components must hold integers (8 to 64 bits) or float32/64");
+    }
+    const std::int64_t componentStride = a.ndim() == 4 ? a.stride(3) : 1;
+    if (componentStride < 0 || (components > 1 && componentStride == 0)) {
+      throw nb::value_error("a volume's components must not overlap or run backwards");
+    }
+    const std::size_t count = static_cast<std::size_t>(dims.x) * dims.y * dims.z;
+    nb::gil_scoped_release release;
+    v = io::makeVolume(dims, io::convertComponent(static_cast<const std::byte*>(a.data()), count,
+                                                  components, static_cast<std::size_t>(step),
+                                                  static_cast<std::size_t>(componentStride), *type,
+                                                  false, io::Scaling{}, choice, "the array"));
+  }
+  {
+    nb::gil_scoped_release release;
     v->setSpacing({spacing[0], spacing[1], spacing[2]});
     v->computeRanges();
   }
@@ -629,18 +680,18 @@ NB_MODULE(_voxflow, m) {
       .def(
           "set_volume",
           [](Workspace& ws, const std::string& id, nb::handle array, std::vector<double> spacing,
-             std::vector<double> affine) {
+             std::vector<double> affine, const std::string& component) {
             auto* source = dynamic_cast<VolumeSource*>(&processorOf(ws, id));
             if (!source) {
               throw Error("processor '" + id + "' is a " +
                           processorOf(ws, id).info().classIdentifier +
                           ", not a VolumeSource: only a VolumeSource takes a volume");
             }
-            auto volume = arrayToVolume(array, std::move(spacing), std::move(affine));
+            auto volume = arrayToVolume(array, std::move(spacing), std::move(affine), component);
             // The volume it replaces may hold GL objects: let go of it under the engine.
             withEngine([&](Session&) { source->provide(std::move(volume)); });
           },
-          "processor"_a, "array"_a, "spacing"_a, "affine"_a)
+          "processor"_a, "array"_a, "spacing"_a, "affine"_a, "component"_a = "")
       .def(
           "set_quilt",
           [](Workspace& ws, const std::string& id, nb::ndarray<nb::ro, nb::device::cpu> array) {

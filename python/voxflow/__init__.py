@@ -200,7 +200,7 @@ def _caster_settings(transfer_function: Any, sampling_rate: Optional[float],
 
 
 def volume_workspace(volume: Any, *, spacing: Any = None, origin: Any = None, affine: Any = None,
-                     value_range: Optional[Sequence[float]] = None,
+                     component: Any = None, value_range: Optional[Sequence[float]] = None,
                      transfer_function: Any = None, camera: Optional[Dict[str, Any]] = None,
                      raycaster: str = "octree", size: Sequence[int] = (512, 512),
                      sampling_rate: Optional[float] = None, shading: Optional[bool] = None,
@@ -216,15 +216,16 @@ def volume_workspace(volume: Any, *, spacing: Any = None, origin: Any = None, af
         eep["camera"] = camera
     ws = Workspace.from_text(_network_text(RAYCASTERS[raycaster], "EntryExitPoints", eep,
                                            brick_size), name="voxflow.render")
-    _give_volume(ws, volume, spacing, origin, affine, value_range)
+    _give_volume(ws, volume, spacing, origin, affine, component, value_range)
     ws["raycaster"].update(_caster_settings(transfer_function, sampling_rate, shading, background,
                                             properties))
     return ws
 
 
 def _give_volume(ws: Workspace, volume: Any, spacing: Any, origin: Any, affine: Any,
-                 value_range: Optional[Sequence[float]]) -> None:
-    ws["source"].set_volume(volume, spacing=spacing, origin=origin, affine=affine)
+                 component: Any, value_range: Optional[Sequence[float]]) -> None:
+    ws["source"].set_volume(volume, spacing=spacing, origin=origin, affine=affine,
+                            component=component)
     if value_range is not None:
         ws["source"].update(overrideValueRange=True, valueRange=list(value_range))
 
@@ -235,8 +236,10 @@ def render(volume: Any, *, dtype: Any = np.uint8, **options: Any) -> Image:
 
     `volume`: a numpy array indexed [x, y, z] (uint8, uint16, int16 or float32; x fastest in
     memory, as nibabel and VTK keep voxels, so no copy is made), a nibabel image, a
-    ``pyvista.ImageData`` or a ``vtkImageData``. Options (all keywords): `spacing`, `origin` (the
-    centre of voxel [0, 0, 0]) or `affine` (voxel index -> world, as nibabel's), `value_range`
+    ``pyvista.ImageData`` or a ``vtkImageData``; an array indexed [x, y, z, c] holds c values a
+    voxel, and `component` chooses (an index, "magnitude", or "colour" for RGB(A) kept as each
+    sample's colour; as VolumeSource's property). Options (all keywords): `spacing`, `origin`
+    (the centre of voxel [0, 0, 0]) or `affine` (voxel index -> world, as nibabel's), `value_range`
     (the data values mapped to the transfer function's 0 and 1; default: the data's range),
     `transfer_function` (a list of ``{"value": v, "color": [r, g, b, a]}``), `camera` (a workspace
     camera dict; default: framing the volume), `raycaster` ("octree", "bvh", "brute-force",
@@ -249,7 +252,8 @@ def render(volume: Any, *, dtype: Any = np.uint8, **options: Any) -> Image:
 def render_quilt(volume: Any, *, device: str = "portrait", views: Optional[Sequence[int]] = None,
                  tile_size: Optional[Sequence[int]] = None, quilt_scale: Optional[float] = None,
                  camera: Optional[Dict[str, Any]] = None, spacing: Any = None, origin: Any = None,
-                 affine: Any = None, value_range: Optional[Sequence[float]] = None,
+                 affine: Any = None, component: Any = None,
+                 value_range: Optional[Sequence[float]] = None,
                  transfer_function: Any = None, sampling_rate: Optional[float] = None,
                  shading: Optional[bool] = None, background: Any = None,
                  brick_size: Optional[int] = None, dtype: Any = np.uint8,
@@ -274,7 +278,7 @@ def render_quilt(volume: Any, *, device: str = "portrait", views: Optional[Seque
         brick_size = LIGHT_FIELD_BRICK_SIZE
     ws = Workspace.from_text(_network_text("BrickLightFieldRaycaster", "MultiViewEntryExitPoints",
                                            eep, brick_size), name="voxflow.render_quilt")
-    _give_volume(ws, volume, spacing, origin, affine, value_range)
+    _give_volume(ws, volume, spacing, origin, affine, component, value_range)
     ws["raycaster"].update(_caster_settings(transfer_function, sampling_rate, shading, background,
                                             properties))
     return ws.image("raycaster.image", dtype)

@@ -84,7 +84,7 @@ class VolumeSourceMethods:
     """What a VolumeSource adds in Python: a volume given as an array instead of a file."""
 
     def set_volume(self, volume: Any, spacing: Any = None, origin: Any = None,
-                   affine: Any = None) -> None:
+                   affine: Any = None, component: Any = None) -> None:
         """Makes this source render `volume` (mode: memory) instead of its file or generator.
 
         `volume` is a numpy array indexed [x, y, z] (uint8, uint16, int16 or float32, x fastest
@@ -93,12 +93,20 @@ class VolumeSourceMethods:
         positions of voxel centres (nibabel's ``img.affine``); `spacing` and `origin` (the centre
         of voxel [0, 0, 0]) are the simpler form. Without either, the volume has spacing 1 and
         is centred on the origin.
+
+        An array indexed [x, y, z, c] (or VTK scalars of c components) holds several values a
+        voxel; `component` chooses, as the source's property does for a file: an index,
+        ``"magnitude"``, or ``"colour"`` for RGB or RGBA kept as each sample's colour (the alpha,
+        or the luminance of RGB, gives opacity through the transfer function). x must be the
+        fastest of the voxel axes: an RGB stack read as [z, y, x, c] is
+        ``stack.transpose(2, 1, 0, 3)``. Such a volume is converted (a copy).
         """
-        from ._volumes import as_volume
+        from ._volumes import as_volume, component_text
 
         array, spacing3, affine16 = as_volume(volume, spacing=spacing, origin=origin,
                                               affine=affine)
-        self._net.set_volume(self.identifier, array, spacing3, affine16)
+        self._net.set_volume(self.identifier, array, spacing3, affine16,
+                             component_text(component))
         self._workspace._given[self.identifier] = array  # keeps the voxels alive
 
     volume = property(fset=lambda self, v: self.set_volume(v),

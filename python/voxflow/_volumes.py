@@ -21,11 +21,13 @@ def _from_vtk(image: Any) -> Tuple[np.ndarray, np.ndarray]:
     scalars = image.GetPointData().GetScalars()
     if scalars is None:
         raise ValueError("the vtkImageData has no point scalars to render")
-    if scalars.GetNumberOfComponents() != 1:
-        raise ValueError(f"the vtkImageData's scalars have {scalars.GetNumberOfComponents()} "
-                         "components; render one: pass a numpy array of the component")
     dims = image.GetDimensions()
-    array = vtk_to_numpy(scalars).reshape(dims, order="F")  # a view: x fastest, as VTK keeps it
+    components = scalars.GetNumberOfComponents()
+    flat = vtk_to_numpy(scalars)  # a view: x fastest, as VTK keeps it (components interleaved)
+    if components == 1:
+        array = flat.reshape(dims, order="F")
+    else:  # [x, y, z, c], components interleaved: the `component` argument chooses
+        array = flat.reshape(dims[2], dims[1], dims[0], components).transpose(2, 1, 0, 3)
     extent = image.GetExtent()
     spacing = np.asarray(image.GetSpacing(), dtype=float)
     direction = np.array([image.GetDirectionMatrix().GetElement(r, c)
@@ -35,10 +37,25 @@ def _from_vtk(image: Any) -> Tuple[np.ndarray, np.ndarray]:
     return array, _affine(spacing, origin, direction)
 
 
+def component_text(component: Any) -> str:
+    """VolumeSource's `component` as the extension takes it: "" (one component), an index,
+    "magnitude" or "colour"."""
+    if component is None:
+        return ""
+    if isinstance(component, (int, np.integer)) and not isinstance(component, bool):
+        if component < 0:
+            raise ValueError(f"component must be 0 or more, not {component}")
+        return str(int(component))
+    if isinstance(component, str):
+        return component
+    raise TypeError("component must be an index, 'magnitude', 'colour' or None, "
+                    f"not {type(component).__name__}")
+
+
 def as_volume(volume: Any, spacing: Any = None, origin: Any = None, affine: Any = None
               ) -> Tuple[Any, List[float], List[float]]:
-    """(array indexed [x, y, z], spacing, affine as 16 row-major numbers or []) for the extension,
-    which checks the array's type, dimensions and memory order."""
+    """(array indexed [x, y, z] or [x, y, z, c], spacing, affine as 16 row-major numbers or [])
+    for the extension, which checks the array's type, dimensions and memory order."""
     given_affine: Optional[np.ndarray] = None
     if hasattr(volume, "GetPointData") and hasattr(volume, "GetDimensions"):
         volume, given_affine = _from_vtk(volume)  # vtkImageData, pyvista.ImageData

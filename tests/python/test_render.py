@@ -27,6 +27,32 @@ def write_nrrd(path, volume, spacing):
         f.write(np.asfortranarray(volume).tobytes(order="F"))
 
 
+def write_nrrd_components(path, volume):
+    """A raw NRRD of `volume` indexed [x, y, z, c]: the components interleaved, as the file's
+    first axis (NRRD's "vector" axis), then x, y, z."""
+    kinds = {np.dtype(np.uint8): "uint8", np.dtype(np.uint16): "uint16",
+             np.dtype(np.float32): "float"}
+    nx, ny, nz, nc = volume.shape
+    header = (f"NRRD0004\ntype: {kinds[volume.dtype]}\ndimension: 4\n"
+              f"sizes: {nc} {nx} {ny} {nz}\nencoding: raw\nendian: little\n\n")
+    with open(path, "wb") as f:
+        f.write(header.encode())
+        f.write(np.ascontiguousarray(volume.transpose(2, 1, 0, 3)).tobytes())  # c fastest, then x
+
+
+def rgba_blob(dtype=np.uint8) -> np.ndarray:
+    """An RGBA volume indexed [x, y, z, c] in C order of [z, y, x, c] (interleaved, as imageio
+    reads a colour stack, transposed): red along x, green along y, the blob as alpha."""
+    a = blob(32, np.float32)
+    nx, ny, nz = a.shape
+    x, y, _ = np.meshgrid(np.linspace(0, 1, nx), np.linspace(0, 1, ny), np.linspace(0, 1, nz),
+                          indexing="ij")
+    rgba = np.stack([x, y, np.full_like(x, 0.5), a / a.max()], axis=-1)
+    full = np.iinfo(dtype).max if np.issubdtype(dtype, np.integer) else 1.0
+    zyxc = np.ascontiguousarray((rgba * full).astype(dtype).transpose(2, 1, 0, 3))
+    return zyxc.transpose(2, 1, 0, 3)
+
+
 def cli_render(cli, tmp_path, source_properties, raycaster="OctreeRaycaster", size=(96, 72),
                extra=""):
     """The CLI's render of a workspace with the network voxflow.render builds."""
@@ -65,6 +91,48 @@ def test_render_of_an_array_matches_the_cli_render_of_the_same_voxels(tmp_path, 
     caster = {"octree": "OctreeRaycaster", "brute-force": "VolumeRaycaster"}[raycaster]
     expected = cli_render(cli, tmp_path, {"file": str(tmp_path / "v.nrrd")}, caster)
     assert max_difference(image, expected) <= 1
+
+
+@pytest.mark.parametrize("layout", ["interleaved", "planar"])
+@pytest.mark.parametrize("component, dtype", [("colour", np.uint8), ("colour", np.float32),
+                                              (1, np.uint16), ("magnitude", np.uint8)])
+def test_an_array_of_several_components_renders_as_the_cli_renders_the_file(tmp_path, cli,
+                                                                           layout, component,
+                                                                           dtype):
+    volume = rgba_blob(dtype)
+    given = volume if layout == "interleaved" else np.asfortranarray(volume)
+    assert given.strides[3] == (volume.itemsize if layout == "interleaved"
+                                else volume.itemsize * volume[..., 0].size)
+    image = voxflow.render(given, component=component, transfer_function=TRANSFER_FUNCTION,
+                           camera=CAMERA, size=(96, 72), raycaster="brute-force")
+    assert image[..., 3].max() > 0  # something is drawn
+    write_nrrd_components(tmp_path / "v.nrrd", volume)
+    expected = cli_render(cli, tmp_path, {"file": str(tmp_path / "v.nrrd"),
+                                          "component": str(component)}, "VolumeRaycaster")
+    assert max_difference(image, expected) <= 1
+    if component == "colour":
+        # The colour is the volume's: red grows along x, so the image's red channel varies
+        # across the drawn pixels far more than the white-ish transfer function would make it.
+        drawn = image[..., 3] > 64
+        assert np.ptp(image[..., 0][drawn]) > 100
+
+
+def test_colour_from_vtk_image_data_with_four_components():
+    vtk = pytest.importorskip("vtkmodules.util.numpy_support")
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+    volume = rgba_blob(np.uint8)
+    nx, ny, nz, _ = volume.shape
+    image_data = vtkImageData()
+    image_data.SetDimensions(nx, ny, nz)
+    flat = np.ascontiguousarray(volume.transpose(2, 1, 0, 3)).reshape(-1, 4)
+    scalars = vtk.numpy_to_vtk(flat, deep=True)
+    image_data.GetPointData().SetScalars(scalars)
+    options = dict(component="colour", transfer_function=TRANSFER_FUNCTION, camera=CAMERA,
+                   size=(64, 48), raycaster="brute-force")
+    assert max_difference(voxflow.render(image_data, **options),
+                          voxflow.render(volume, **options)) == 0
+    with pytest.raises(voxflow.InputError, match="4 components"):
+        voxflow.render(image_data, size=(16, 16))
 
 
 def test_a_nibabel_image_is_placed_by_its_affine_as_the_nifti_reader_places_the_file(tmp_path,
@@ -126,7 +194,9 @@ def test_a_volume_workspace_renders_again_after_a_change():
 @pytest.mark.parametrize("bad, error, message", [
     (np.zeros((8, 8, 8), np.float64, order="F"), TypeError, "float32"),
     (np.zeros((8, 8), np.float32, order="F"), ValueError, "3D"),
-    (np.zeros((8, 8, 8, 2), np.float32, order="F"), ValueError, "3D"),
+    (np.zeros((8, 8, 8, 2), np.float32, order="F"), voxflow.InputError, "2 components"),
+    (np.zeros((8, 8, 8, 2, 2), np.float32, order="F"), ValueError, "3D"),
+    (np.zeros((8, 8, 8, 3), np.complex64, order="F"), TypeError, "several components"),
     (np.zeros((8, 9, 10), np.float32), ValueError, "Fortran order"),           # C order
     (np.zeros((16, 16, 16), np.float32, order="F")[::2], ValueError, "strided"),
     (np.full((8, 8, 8), np.nan, np.float32, order="F"), voxflow.InputError, "NaN"),
@@ -136,6 +206,22 @@ def test_a_volume_workspace_renders_again_after_a_change():
 def test_bad_volumes_raise_a_clear_error(bad, error, message):
     with pytest.raises(error, match=message):
         voxflow.render(bad, size=(16, 16))
+
+
+def test_bad_component_choices_raise_a_clear_error():
+    rgba = rgba_blob(np.uint8)
+    with pytest.raises(voxflow.InputError, match="one"):
+        voxflow.render(blob(16), component="colour", size=(16, 16))  # one component
+    with pytest.raises(voxflow.InputError, match="component"):
+        voxflow.render(rgba, component=4, size=(16, 16))  # beyond the four
+    with pytest.raises(voxflow.InputError, match="colour"):
+        voxflow.render(np.asfortranarray(rgba[..., :2]), component="colour", size=(16, 16))
+    with pytest.raises(ValueError, match="0 or more"):
+        voxflow.render(rgba, component=-1, size=(16, 16))
+    with pytest.raises(TypeError, match="component must be"):
+        voxflow.render(rgba, component=1.5, size=(16, 16))
+    with pytest.raises(ValueError, match="contiguous"):
+        voxflow.render(rgba[:, ::2], component="colour", size=(16, 16))  # strided along y
 
 
 def test_bad_options_raise_a_clear_error():

@@ -181,14 +181,14 @@ void ComponentChoice::requireFits(int components, const ErrorContext& where) con
     if (components == 3 || components == 4) return;
     throw Error(
         "'component' is colour, which needs RGB or RGBA data (3 or 4 components per "
-        "voxel), but the file holds " +
+        "voxel), but it holds " +
             (components == 1 ? std::string("one") : std::to_string(components)),
         where);
   }
   const bool fits = kind == Kind::Magnitude ? components > 1 : index < components;
   if (fits) return;
   const std::string chosen = kind == Kind::Magnitude ? "magnitude" : std::to_string(index);
-  throw Error("'component' is " + chosen + " but the file holds " +
+  throw Error("'component' is " + chosen + " but it holds " +
                   (components == 1 ? std::string("one component per voxel")
                                    : std::to_string(components) + " components per voxel (0 to " +
                                          std::to_string(components - 1) + ")"),
