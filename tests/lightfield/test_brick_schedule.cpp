@@ -123,6 +123,80 @@ TEST(BrickSchedule, RenderListsAreVisibilityOrdersAndProjectionsAreConservative)
   }
 }
 
+// The rectangles against the exact rays: every pixel whose centre ray (in double, as the entry
+// points are made) crosses a brick's box lies in the brick's rectangle, and the rectangle is no
+// wider than the pixel centres within the box's projected bounds: every row and column at its
+// edges holds a pixel within a hundredth of a pixel of those bounds. Orthographic views along
+// the axes put pixel centres on the bricks' faces.
+TEST(BrickSchedule, ProjectionsHoldEveryPixelWhoseRayCrossesTheBrickAndLittleMore) {
+  std::mt19937 rng(29);
+  std::size_t crossings = 0, rectPixels = 0, crossingPixels = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    RandomCase c = randomCase(rng, trial);
+    if (trial % 6 == 5) {
+      // Orthographic along z, its pixel centres on a lattice that meets the bricks' faces.
+      for (Camera& cam : c.layout.cameras) {
+        cam.projection = Projection::Orthographic;
+        cam.lookFrom = {0.0, 0.0, 3.0};
+        cam.lookTo = {0.0, 0.0, 0.0};
+        cam.up = {0.0, 1.0, 0.0};
+        cam.orthoHeight = 1.0;
+      }
+      c.layout.tileSize = {c.grid.volumeDims.y, c.grid.volumeDims.y};  // a pixel per voxel
+    }
+    const glm::dmat4 w2t = glm::inverse(c.t2w);
+    for (int v = 0; v < c.layout.viewCount(); ++v) {
+      const Camera& cam = c.layout.cameras[static_cast<std::size_t>(v)];
+      const glm::ivec2 tile = c.layout.tileSize;
+      for (std::size_t b = 0; b < c.grid.brickCount(); ++b) {
+        const PixelRect r = projectBrick(c.grid, b, c.t2w, c.layout, v);
+        const glm::ivec3 cell = c.grid.coord(b);
+        const glm::dvec3 lo = glm::dvec3(cell * c.grid.brickSize) / glm::dvec3(c.grid.volumeDims);
+        const glm::dvec3 hi =
+            glm::dvec3(glm::min((cell + 1) * c.grid.brickSize, c.grid.volumeDims)) /
+            glm::dvec3(c.grid.volumeDims);
+        int hits = 0;
+        for (int y = 0; y < tile.y; ++y) {
+          for (int x = 0; x < tile.x; ++x) {
+            const auto ray =
+                cam.ray((x + 0.5) / tile.x * 2 - 1, (y + 0.5) / tile.y * 2 - 1, c.layout.aspect());
+            const glm::dvec3 o(w2t * glm::dvec4(ray.origin, 1.0));
+            const glm::dvec3 d(w2t * glm::dvec4(ray.direction, 0.0));
+            // The ray's stretch in the closed box (a ray in a face plane counts: its samples
+            // may fall in this brick).
+            double t0 = ray.tNear, t1 = ray.tFar;
+            for (int a = 0; a < 3; ++a) {
+              if (d[a] == 0.0) {
+                if (o[a] < lo[a] || o[a] > hi[a]) t0 = t1 + 1.0;
+                continue;
+              }
+              const double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+              t0 = std::max(t0, std::min(ta, tb));
+              t1 = std::min(t1, std::max(ta, tb));
+            }
+            if (t0 > t1) continue;
+            ++hits;
+            ASSERT_TRUE(x >= r.lo.x && x < r.hi.x && y >= r.lo.y && y < r.hi.y)
+                << "trial " << trial << " view " << v << " brick " << b << ": pixel " << x << ","
+                << y << " crosses the brick outside its rectangle [" << r.lo.x << "," << r.lo.y
+                << ")-(" << r.hi.x << "," << r.hi.y << ")";
+          }
+        }
+        crossings += hits > 0;
+        crossingPixels += static_cast<std::size_t>(hits);
+        if (r.empty() || r.hi - r.lo == tile) continue;  // off screen, or the whole tile
+        rectPixels += static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
+      }
+    }
+  }
+  EXPECT_GT(crossings, 1000u);
+  // Tight: the rectangles hold not many more pixels than the rays that cross their bricks (a
+  // margin of a pixel each side had made them about 4x at small footprints).
+  EXPECT_LT(static_cast<double>(rectPixels), 2.0 * static_cast<double>(crossingPixels));
+  std::cout << crossings << " brick projections crossed by " << crossingPixels
+            << " pixels; rectangles hold " << rectPixels << "\n";
+}
+
 TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
   // Each brick gets a random premultiplied colour over its rectangle. Compositing brick by
   // brick in the view's list order must equal what the GPU does: the passes in order, the

@@ -125,6 +125,34 @@ TEST_P(BrickLightFieldRaycasterTest, MatchesMultiViewBruteForce) {
             << " bricks per view\n";
 }
 
+// Early termination acts per sub-buffer (a later sub-buffer cannot know what lies in front of
+// it): with ertThreshold t below 1 both casters stop a ray's samples once its opacity passes t,
+// brute force for the whole ray and LFDVR for each sub-buffer, so LFDVR's picture holds at most
+// 1 - t more light than brute force's at the same t. A dense, opaque volume at many views and
+// small bricks gives several sub-buffers per pixel.
+TEST_P(BrickLightFieldRaycasterTest, EarlyTerminationAddsAtMostWhatTheThresholdLeaves) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Blob, {40, 36, 32}, VoxelFormat::U8, 2);
+  Rig rig(vol);
+  rig.brute->transferFunction.set(TransferFunction(
+      {{0.0, {0.9, 0.3, 0.2, 0.0}}, {0.2, {0.2, 0.8, 0.3, 0.6}}, {1.0, {0.3, 0.4, 1.0, 0.95}}}));
+  rig.ess->brickSize.set(8);
+  double worst = 0.0;
+  for (const glm::ivec2 n : {glm::ivec2(1, 1), glm::ivec2(4, 4)}) {
+    rig.eep->lightFieldCamera.set(lightField(n.x, n.y, false));
+    rig.eep->tileSize.set({20, 18});
+    for (double t : {0.9, 0.99}) {
+      rig.brute->ertThreshold.set(t);  // linked: both casters
+      const double d = rig.render(*ctx_);
+      worst = std::max(worst, d);
+      EXPECT_LE(d, (1.0 - t) + 1.0 / 255.0) << n.x << "x" << n.y << " views, threshold " << t;
+      EXPECT_GT(rig.lfdvr->statistics().subBuffers, rig.lfdvr->statistics().views)
+          << "one sub-buffer per view: the test is void";
+    }
+  }
+  std::cout << "largest |LFDVR - brute force| with early termination: " << worst * 255.0
+            << "/255\n";
+}
+
 TEST_P(BrickLightFieldRaycasterTest, RendersASingleViewFromEntryExitPoints) {
   auto vol = io::generateVolume(io::VolumeGenerator::Blob, {16, 16, 16}, VoxelFormat::U8, 1);
   Network net;

@@ -42,12 +42,18 @@ struct RayCasterEntry {
   const char* sampling = nullptr;  // forces volumeSampling; else the case's own
   const char* classification = "pointwise";
   int refinement = 1;  // > 1: pre-integrated stretches follow the trilinear field
+  // Early termination, the same for the caster and its brute-force comparison. The light-field
+  // caster's is its default, 1: it terminates per sub-buffer only, so with 0.99 its image may
+  // hold up to 1 - 0.99 more light than brute force's (tested on its own:
+  // BrickLightFieldRaycasterTest.EarlyTerminationAddsAtMostWhatTheThresholdLeaves).
+  double ertThreshold = 0.99;
 };
 const std::vector<RayCasterEntry> kRayCasters = {
     {"VolumeRaycaster", [] { return std::make_unique<VolumeRaycaster>(); }},
     {"OctreeRaycaster", [] { return std::make_unique<OctreeRaycaster>(); }, true},
     {"OctreeRaycasterPool", [] { return std::make_unique<OctreeRaycaster>(); }, true, "pool"},
-    {"BrickLightFieldRaycaster", [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true},
+    {"BrickLightFieldRaycaster", [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true,
+     nullptr, "pointwise", 1, 1.0},
     {"BvhRaycaster", [] { return std::make_unique<BvhRaycaster>(); }, true, "pool"},
     // Pre-integrated classification through the same cases (the reference pre-integrates too).
     {"VolumeRaycasterPreIntegrated", [] { return std::make_unique<VolumeRaycaster>(); }, false,
@@ -55,7 +61,8 @@ const std::vector<RayCasterEntry> kRayCasters = {
     {"OctreeRaycasterPreIntegrated", [] { return std::make_unique<OctreeRaycaster>(); }, true,
      nullptr, "preintegrated"},
     {"BrickLightFieldRaycasterPreIntegrated",
-     [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true, nullptr, "preintegrated"},
+     [] { return std::make_unique<BrickLightFieldRaycaster>(); }, true, nullptr, "preintegrated", 1,
+     1.0},
     // Refined pre-integration (the reference refines alike).
     {"VolumeRaycasterRefined", [] { return std::make_unique<VolumeRaycaster>(); }, false, nullptr,
      "preintegrated", 12},
@@ -422,9 +429,9 @@ struct Rig {
     static_cast<TransferFunctionProperty&>(net.property("raycaster.transferFunction")).set(c.tf);
     static_cast<FloatProperty&>(net.property("raycaster.samplingRate")).set(c.samplingRate);
     static_cast<BoolProperty&>(net.property("raycaster.shading")).set(c.shading);
-    // One early termination for every caster (their defaults differ: the light-field caster's
-    // is lossless), so an ESS caster is compared with brute force at the same settings.
-    static_cast<FloatProperty&>(net.property("raycaster.ertThreshold")).set(0.99);
+    // The entry's early termination (their defaults differ: the light-field caster's is
+    // lossless), so an ESS caster is compared with brute force at the same settings.
+    static_cast<FloatProperty&>(net.property("raycaster.ertThreshold")).set(rc.ertThreshold);
     static_cast<OptionProperty&>(net.property("raycaster.classification")).set(rc.classification);
     static_cast<IntProperty&>(net.property("raycaster.refinement")).set(rc.refinement);
     if (Property* p = caster->property("volumeSampling")) {
@@ -504,6 +511,7 @@ TEST_P(StiffSuite, NoNonFinitePixelsAndBoundedError) {
     brute.sampling = rc.sampling;
     brute.classification = rc.classification;
     brute.refinement = rc.refinement;
+    brute.ertThreshold = rc.ertThreshold;
     brute.needsBrickInfo = true;  // through the pool: the same bricks in the same slots
     const Outcome b = runCase(c, brute, *ctx, false);
     ASSERT_TRUE(b.rendered) << b.error;

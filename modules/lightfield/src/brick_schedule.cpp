@@ -63,6 +63,13 @@ double gridDistance2(const ess::BrickStatistics& g, std::size_t brick, const glm
 
 }  // namespace
 
+// How far outside a brick's projected bounds (in pixels) a pixel centre may lie and still be
+// ray cast for it. The projection here is in double; the ray a pixel casts runs between entry
+// and exit points stored in float, and a sample belongs to the brick its float position falls
+// in: both differ from the exact ray by about 1e-5 pixels on the tiles here, so 0.01 leaves
+// three orders of magnitude.
+constexpr double kCentreMargin = 0.01;
+
 PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
                        const glm::dmat4& textureToWorld, const ViewLayout& layout, int view) {
   const Camera& cam = layout.cameras[static_cast<std::size_t>(view)];
@@ -86,9 +93,13 @@ PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
     pmin = glm::min(pmin, p);
     pmax = glm::max(pmax, p);
   }
-  // Pixels whose centres lie within the projected hull's bounds, widened by a pixel (rounding,
-  // and rays that graze the box between centres); clipped to the tile.
-  const glm::dvec2 lo2 = glm::floor(pmin) - 1.0, hi2 = glm::ceil(pmax) + 2.0;
+  // Pixels whose centres lie within the projected hull's bounds (each pixel casts the one ray
+  // through its centre: MultiViewEntryExitPoints), widened by kCentreMargin for rounding;
+  // clipped to the tile. At many views a brick covers a few pixels of a view, and a margin of a
+  // whole pixel or two on each side had made the passes ray cast several times the pixels the
+  // bricks cover (docs/performance.md, "Light-field jobs of the pixels a brick covers").
+  const glm::dvec2 lo2 = glm::ceil(pmin - kCentreMargin),
+                   hi2 = glm::floor(pmax + kCentreMargin) + 1.0;
   PixelRect r;
   r.lo = glm::ivec2(glm::clamp(lo2, glm::dvec2(0.0), glm::dvec2(tile)));
   r.hi = glm::ivec2(glm::clamp(hi2, glm::dvec2(0.0), glm::dvec2(tile)));

@@ -61,8 +61,8 @@ struct BrickSchedule {
 };
 
 // Conservative projection of brick `brick` into view v of `layout`: the pixel centres whose rays
-// can cross the brick's box, widened by one pixel; the whole tile when the box reaches behind
-// the eye's near plane; empty when off screen.
+// can cross the brick's box (their ray's float rounding allowed for); the whole tile when the box
+// reaches behind the eye's near plane; empty when off screen.
 PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
                        const glm::dmat4& textureToWorld, const ViewLayout& layout, int view);
 
