@@ -1,28 +1,22 @@
 #version 450 core
 // Final compositing of the brick-based light-field ray caster (thesis §5.3 step 6): per quilt
-// pixel, its view's sub-buffers front to back, then the background. As in the thesis, each
-// work group (an 8x8 screen tile) first lists the sub-buffers that touch it, in order, so its
-// pixels do not each test every sub-buffer of the view.
+// pixel, its view's sub-buffers front to back, then the background. As in the thesis, a pixel
+// does not test every sub-buffer of its view: the CPU lists, per compositeTile x compositeTile
+// tile of each view, the sub-buffers that touch it in order (BrickLightFieldRaycaster,
+// compositeTileLists), made once per schedule.
 layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(binding = IMG_OUTPUT, OUTPUT_FORMAT) uniform writeonly image2D outputImage;
 // Per sub-buffer, two ivec4: (lo x, lo y, width, height), (offset, -, -, -).
 layout(std430, binding = SSBO_LF_SUB_BUFFER_TABLE) readonly buffer SubBufferTable { ivec4 subBuffers[]; };
 layout(std430, binding = SSBO_LF_SUB_BUFFERS) readonly buffer SubBuffers { vec4 subBufferPixels[]; };
-// Per view: its first sub-buffer and their count.
-layout(std430, binding = SSBO_LF_VIEW_RANGES) readonly buffer ViewRanges { ivec2 viewRanges[]; };
+// Per tile of each view (views in order, tiles row by row): its first entry and count.
+layout(std430, binding = SSBO_LF_TILE_RANGES) readonly buffer TileRanges { ivec2 tileRanges[]; };
+layout(std430, binding = SSBO_LF_TILE_ENTRIES) readonly buffer TileEntries { int tileEntries[]; };
 uniform ivec2 tiles;
 uniform ivec2 tileSize;
+uniform int compositeTile;
 uniform vec4 background;  // premultiplied
-
-const int kListCapacity = 1024;
-shared int tileList[kListCapacity];
-shared int tileListLength;  // -1: the tile is not within one view, or the list overflowed
-
-int viewOf(ivec2 px) {
-  ivec2 t = px / tileSize;
-  return t.y * tiles.x + t.x;
-}
 
 void composite(inout vec4 acc, int k, ivec2 local) {
   ivec4 r = subBuffers[2 * k];
@@ -34,41 +28,15 @@ void composite(inout vec4 acc, int k, ivec2 local) {
 void main() {
   ivec2 size = imageSize(outputImage);
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-  ivec2 groupLo = ivec2(gl_WorkGroupID.xy) * 8;
-  ivec2 groupHi = min(groupLo + 7, size - 1);
-  int view = viewOf(groupLo);
-  ivec2 range = viewRanges[view];
-  if (gl_LocalInvocationIndex == 0u) {
-    int n = -1;
-    if (viewOf(groupHi) == view) {
-      // The group's pixels in view-tile coordinates: [lo, hi].
-      ivec2 origin = (groupLo / tileSize) * tileSize;
-      ivec2 lo = groupLo - origin, hi = groupHi - origin;
-      n = 0;
-      for (int k = range.x; k < range.x + range.y; ++k) {
-        ivec4 r = subBuffers[2 * k];
-        if (r.x > hi.x || r.y > hi.y || r.x + r.z <= lo.x || r.y + r.w <= lo.y) continue;
-        if (n == kListCapacity) {
-          n = -1;
-          break;
-        }
-        tileList[n++] = k;
-      }
-    }
-    tileListLength = n;
-  }
-  barrier();
   if (any(greaterThanEqual(px, size))) return;
-  int v = viewOf(px);
-  ivec2 local = px - (px / tileSize) * tileSize;
+  ivec2 t = px / tileSize;
+  int v = t.y * tiles.x + t.x;
+  ivec2 local = px - t * tileSize;
+  ivec2 perView = (tileSize + compositeTile - 1) / compositeTile;
+  ivec2 ct = local / compositeTile;
+  ivec2 range = tileRanges[(v * perView.y + ct.y) * perView.x + ct.x];
   vec4 acc = vec4(0.0);
-  int n = tileListLength;
-  if (n >= 0) {
-    for (int i = 0; i < n; ++i) composite(acc, tileList[i], local);
-  } else {
-    ivec2 own = viewRanges[v];
-    for (int k = own.x; k < own.x + own.y; ++k) composite(acc, k, local);
-  }
+  for (int i = range.x; i < range.x + range.y; ++i) composite(acc, tileEntries[i], local);
   acc += (1.0 - acc.a) * background;
   imageStore(outputImage, px, acc);
 }

@@ -134,11 +134,56 @@ struct JobLists {
   std::vector<glm::ivec4> jobs;    // 3 per job; jobs[3 j].x: the job's first pixel number
   std::vector<glm::ivec2> chunks;  // per chunk: (its first pixel's job, the pass's job end)
   std::vector<glm::ivec4> passes;  // per pass: (first chunk, chunks, first pixel, pixel end)
+  // The composite's lists: per kCompositeTile x kCompositeTile tile of each view (views in
+  // order, tiles row by row), (first entry, count) of the sub-buffers that touch it, in order.
+  std::vector<glm::ivec2> tileRanges;
+  std::vector<std::int32_t> tileEntries;
   std::size_t pixels = 0, perBrickPixels = 0;
 };
 
 constexpr int kChunk = 64;  // the brick shader's work-group size
 constexpr int kCell = 8;    // planPasses's overlap cells
+// The composite's tiles (glsl/light_field_composite.comp): a pixel tests the sub-buffers that
+// touch its tile. At many views a view has hundreds of sub-buffers of a few pixels each; lists
+// per 4 x 4 tile, made here once per schedule, replaced lists per 8 x 8 work group that one
+// invocation built on the GPU for every frame.
+constexpr int kCompositeTile = 4;
+
+// Per tile of each view, the sub-buffers of `table` (view v's are viewRanges[v]) that touch it.
+void compositeTileLists(const std::vector<glm::ivec4>& table,
+                        const std::vector<glm::ivec2>& viewRanges, glm::ivec2 tileSize,
+                        std::vector<glm::ivec2>& ranges, std::vector<std::int32_t>& entries) {
+  const glm::ivec2 tiles = (tileSize + kCompositeTile - 1) / kCompositeTile;
+  const std::size_t perView = static_cast<std::size_t>(tiles.x) * tiles.y;
+  ranges.assign(viewRanges.size() * perView, glm::ivec2(0));
+  // Count, then fill in order (each view's sub-buffers in compositing order).
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      std::int32_t at = 0;
+      for (glm::ivec2& r : ranges) {
+        r.x = at;
+        at += r.y;
+        r.y = 0;
+      }
+      entries.assign(static_cast<std::size_t>(at), 0);
+    }
+    for (std::size_t v = 0; v < viewRanges.size(); ++v) {
+      for (int k = viewRanges[v].x; k < viewRanges[v].x + viewRanges[v].y; ++k) {
+        const glm::ivec4 r = table[2 * static_cast<std::size_t>(k)];  // (lo, size)
+        if (r.z <= 0 || r.w <= 0) continue;
+        const glm::ivec2 lo = glm::ivec2(r.x, r.y) / kCompositeTile;
+        const glm::ivec2 hi = (glm::ivec2(r.x + r.z, r.y + r.w) - 1) / kCompositeTile;
+        for (int ty = lo.y; ty <= hi.y; ++ty) {
+          for (int tx = lo.x; tx <= hi.x; ++tx) {
+            glm::ivec2& range = ranges[v * perView + static_cast<std::size_t>(ty) * tiles.x + tx];
+            if (pass == 1) entries[static_cast<std::size_t>(range.x + range.y)] = k;
+            ++range.y;
+          }
+        }
+      }
+    }
+  }
+}
 
 JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout& layout,
                      const lightfield::PassPlan& plan, std::size_t maxPixels) {
@@ -204,9 +249,20 @@ JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout
     l.passes.emplace_back(firstChunk, static_cast<int>(l.chunks.size()) - firstChunk,
                           static_cast<int>(passStart), static_cast<int>(pixel));
   }
+  compositeTileLists(l.table, l.viewRanges, layout.tileSize, l.tileRanges, l.tileEntries);
   return l;
 }
 }  // namespace
+
+struct BrickLightFieldRaycaster::FrameLists {
+  std::uint64_t info = 0;
+  glm::dmat4 textureToWorld{1.0};
+  ViewLayout layout;
+  double growth = 0.0;
+  bool batchPasses = true;
+  std::shared_ptr<const lightfield::BrickSchedule> schedule;
+  JobLists lists;
+};
 
 void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   auto info = brickInfo.require();
@@ -231,30 +287,51 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   }
   Dispatch d = prepareDispatch(ctx, "light_field_brick.comp", defines, info);
 
-  // CPU: render order, per-view lists, sub-buffers, and the jobs laid out from them.
+  // CPU: render order, per-view lists, sub-buffers, and the jobs laid out from them; the last
+  // frame's when nothing they depend on changed (a light field shown again, or rendered for
+  // several outputs), as the octree caster keeps its codes while its brick info stays.
   const auto t0 = Clock::now();
   bool madeAhead = false;
-  std::shared_ptr<const lightfield::BrickSchedule> schedule;
-  if (const distributed::BrickBox* piece = pieceOfThisRank()) {
-    // Over ranks, the passes of this rank's bricks only (docs/distributed.md).
-    std::vector<std::uint8_t> mine = info->active;
-    for (std::size_t b = 0; b < mine.size(); ++b) {
-      if (!piece->contains(info->stats->coord(b))) mine[b] = 0;
+  const distributed::BrickBox* piece = pieceOfThisRank();
+  const bool reuse = lastLists_ && !piece && lastLists_->info == info->identity &&
+                     lastLists_->textureToWorld == vol->textureToWorld() &&
+                     lastLists_->layout == *layout && lastLists_->growth == subBufferGrowth.get() &&
+                     lastLists_->batchPasses == batchPasses.get();
+  std::shared_ptr<const FrameLists> frameLists;
+  if (!reuse) {
+    auto made = std::make_shared<FrameLists>();
+    made->info = info->identity;
+    made->textureToWorld = vol->textureToWorld();
+    made->layout = *layout;
+    made->growth = subBufferGrowth.get();
+    made->batchPasses = batchPasses.get();
+    if (piece) {
+      // Over ranks, the passes of this rank's bricks only (docs/distributed.md).
+      std::vector<std::uint8_t> mine = info->active;
+      for (std::size_t b = 0; b < mine.size(); ++b) {
+        if (!piece->contains(info->stats->coord(b))) mine[b] = 0;
+      }
+      made->schedule = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
+          *info->stats, mine, vol->textureToWorld(), *layout, subBufferGrowth.get()));
+    } else {
+      made->schedule = scheduleFor(*info, *vol, *layout, madeAhead);
     }
-    schedule = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
-        *info->stats, mine, vol->textureToWorld(), *layout, subBufferGrowth.get()));
+    lightfield::PassPlan plan;
+    if (batchPasses.get()) {
+      plan = lightfield::planPasses(*made->schedule, kCell);
+    } else {  // the thesis's loop: one pass (and GPU synchronisation) per brick
+      plan.passes = static_cast<std::uint32_t>(made->schedule->renderOrder.size());
+      plan.passOf.resize(plan.passes);
+      std::iota(plan.passOf.begin(), plan.passOf.end(), 0u);
+    }
+    made->lists = jobListsFor(*made->schedule, *layout, plan, kMaxSubBufferPixels);
+    lastLists_ = piece ? nullptr : made;
+    frameLists = made;
   } else {
-    schedule = scheduleFor(*info, *vol, *layout, madeAhead);
+    frameLists = lastLists_;
   }
-  lightfield::PassPlan plan;
-  if (batchPasses.get()) {
-    plan = lightfield::planPasses(*schedule, kCell);
-  } else {  // the thesis's loop: one pass (and GPU synchronisation) per brick
-    plan.passes = static_cast<std::uint32_t>(schedule->renderOrder.size());
-    plan.passOf.resize(plan.passes);
-    std::iota(plan.passOf.begin(), plan.passOf.end(), 0u);
-  }
-  const JobLists lists = jobListsFor(*schedule, *layout, plan, kMaxSubBufferPixels);
+  const lightfield::BrickSchedule* schedule = frameLists->schedule.get();
+  const JobLists& lists = frameLists->lists;
   stats_ = {};
   stats_.residentBricks = poolUpload().resident;
   stats_.uploadedBricks = poolUpload().bricks;
@@ -270,13 +347,14 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   stats_.oneBufferPerBrickBytes = lists.perBrickPixels * 16;
   stats_.scheduleMs = msSince(t0);
   stats_.scheduledAhead = madeAhead;
+  stats_.scheduleReused = reuse;
 
   const auto t1 = Clock::now();
   gl::Buffer atlas(std::max<std::size_t>(lists.pixels, 1) * 16);
   renderBricks(d, *info, lists.jobs, lists.chunks, lists.passes, atlas, ctx.progress);
   stats_.bricksMs = msSince(t1);
   const auto t2 = Clock::now();
-  composite(ctx, d, *layout, lists.table, lists.viewRanges, atlas);
+  composite(ctx, d, *layout, lists.table, lists.tileRanges, lists.tileEntries, atlas);
   stats_.compositeMs = msSince(t2);
   if (ctx.log) logStatistics(ctx);
 }
@@ -342,16 +420,23 @@ void BrickLightFieldRaycaster::renderBricks(
 void BrickLightFieldRaycaster::composite(EvaluationContext& ctx, const Dispatch& d,
                                          const ViewLayout& layout,
                                          const std::vector<glm::ivec4>& table,
-                                         const std::vector<glm::ivec2>& viewRanges,
+                                         const std::vector<glm::ivec2>& tileRanges,
+                                         const std::vector<std::int32_t>& tileEntries,
                                          const gl::Buffer& atlas) {
   gl::ShaderDefines defines;
   defines["OUTPUT_FORMAT"] = d.format == PixelFormat::RGBA8 ? "rgba8" : "rgba32f";
   auto program = ctx.get<gl::ShaderCache>().compute("light_field_composite.comp", defines);
   gl::Buffer tableBuffer(std::max<std::size_t>(table.size(), 1) * sizeof(glm::ivec4), table.data());
-  gl::Buffer rangeBuffer(viewRanges.size() * sizeof(glm::ivec2), viewRanges.data());
+  gl::Buffer rangeBuffer(std::max<std::size_t>(tileRanges.size(), 1) * sizeof(glm::ivec2),
+                         tileRanges.data());
+  const std::int32_t none = 0;
+  gl::Buffer entryBuffer(std::max<std::size_t>(tileEntries.size(), 1) * sizeof(std::int32_t),
+                         tileEntries.empty() ? &none : tileEntries.data());
   tableBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFER_TABLE);
   atlas.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_SUB_BUFFERS);
-  rangeBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_VIEW_RANGES);
+  rangeBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_TILE_RANGES);
+  entryBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_TILE_ENTRIES);
+  program->set("compositeTile", kCompositeTile);
   program->set("tiles", layout.tiles);
   program->set("tileSize", layout.tileSize);
   const glm::dvec4 bg = background.get();
@@ -382,8 +467,10 @@ void BrickLightFieldRaycaster::logStatistics(EvaluationContext& ctx) const {
                 static_cast<double>(stats_.subBuffers) / stats_.views,
                 static_cast<double>(stats_.subBufferBytes) / 1e6,
                 static_cast<double>(stats_.oneBufferPerBrickBytes) / 1e6, upload, stats_.scheduleMs,
-                stats_.scheduledAhead ? " (made ahead)" : "", stats_.bricksMs, stats_.passes,
-                stats_.compositeMs);
+                stats_.scheduleReused   ? " (the last frame's)"
+                : stats_.scheduledAhead ? " (made ahead)"
+                                        : "",
+                stats_.bricksMs, stats_.passes, stats_.compositeMs);
   ctx.log(buf);
 }
 

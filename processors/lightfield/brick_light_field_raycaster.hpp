@@ -53,6 +53,7 @@ class BrickLightFieldRaycaster : public RaycasterBase {
     double uploadMs = 0;          // CPU: filling and issuing the brick uploads
     double scheduleMs = 0;        // CPU: render lists and sub-buffers
     bool scheduledAhead = false;  // made while the previous frame rendered
+    bool scheduleReused = false;  // the last frame's: the same bricks, volume, views and settings
     double bricksMs = 0;          // GPU (waited for): the per-brick passes
     double compositeMs = 0;
   };
@@ -68,9 +69,11 @@ class BrickLightFieldRaycaster : public RaycasterBase {
                     const std::vector<glm::ivec4>& jobs, const std::vector<glm::ivec2>& chunks,
                     const std::vector<glm::ivec4>& passes, const gl::Buffer& atlas,
                     const std::function<void(const std::string&)>& progress) const;
+  // The composite pass over each view's sub-buffers; tileRanges/tileEntries list, per 4 x 4
+  // pixel tile of each view, the sub-buffers that touch it in compositing order.
   void composite(EvaluationContext& ctx, const Dispatch& d, const ViewLayout& layout,
-                 const std::vector<glm::ivec4>& table, const std::vector<glm::ivec2>& viewRanges,
-                 const gl::Buffer& atlas);
+                 const std::vector<glm::ivec4>& table, const std::vector<glm::ivec2>& tileRanges,
+                 const std::vector<std::int32_t>& tileEntries, const gl::Buffer& atlas);
   void logStatistics(EvaluationContext& ctx) const;
 
   Statistics stats_;
@@ -82,6 +85,10 @@ class BrickLightFieldRaycaster : public RaycasterBase {
     std::shared_ptr<const lightfield::BrickSchedule> schedule;
   };
   FrameLookahead<Lookahead> lookahead_;
+  // The last frame's schedule, pass plan and job lists, and what they were made for: a frame
+  // with the same brick info, volume placement, views and settings reuses them.
+  struct FrameLists;
+  std::shared_ptr<const FrameLists> lastLists_;
 };
 
 }  // namespace voxflow

@@ -153,6 +153,36 @@ TEST_P(BrickLightFieldRaycasterTest, EarlyTerminationAddsAtMostWhatTheThresholdL
             << "/255\n";
 }
 
+// A frame whose bricks, volume, views and settings are the last frame's reuses its schedule and
+// job lists; any of them changed, the frame schedules anew, and every image equals brute force's.
+TEST_P(BrickLightFieldRaycasterTest, AFrameLikeTheLastReusesItsScheduleAndOnlyThen) {
+  auto vol = io::generateVolume(io::VolumeGenerator::Strands, {40, 36, 32}, VoxelFormat::U8, 3);
+  Rig rig(vol);
+  rig.ess->brickSize.set(8);
+  rig.eep->lightFieldCamera.set(lightField(4, 4, false));
+  rig.eep->tileSize.set({18, 16});
+  auto renderAndCheck = [&](bool reused, const char* what) {
+    rig.lfdvr->invalidate(InvalidationLevel::Output);
+    EXPECT_LE(rig.render(*ctx_), 1.0 / 255.0) << what;
+    EXPECT_EQ(rig.lfdvr->statistics().scheduleReused, reused) << what;
+  };
+  renderAndCheck(false, "the first frame");
+  const std::vector<float> first = rig.lfdvrImage->image->color();
+  renderAndCheck(true, "the same frame again");
+  EXPECT_EQ(rig.lfdvrImage->image->color(), first);
+  LightFieldCamera moved = lightField(4, 4, false);
+  moved.centre.lookFrom.x += 0.05;
+  rig.eep->lightFieldCamera.set(moved);
+  renderAndCheck(false, "a moved camera");
+  renderAndCheck(true, "the moved camera again");
+  rig.lfdvr->subBufferGrowth.set(4.0);
+  renderAndCheck(false, "another sub-buffer growth");
+  std::vector<TFPoint> points = rig.brute->transferFunction.get().points();
+  points[2].color.a = 0.8;
+  rig.brute->transferFunction.set(TransferFunction(points));  // new brick info (linked to ESS)
+  renderAndCheck(false, "another transfer function");
+}
+
 TEST_P(BrickLightFieldRaycasterTest, RendersASingleViewFromEntryExitPoints) {
   auto vol = io::generateVolume(io::VolumeGenerator::Blob, {16, 16, 16}, VoxelFormat::U8, 1);
   Network net;

@@ -27,7 +27,8 @@
   X(SSBO_LF_ACTIVE_BRICKS, 2)                                                               \
   X(SSBO_LF_CHUNKS, 4)                                                                      \
   X(SSBO_LF_SUB_BUFFER_TABLE, 0)                                                            \
-  X(SSBO_LF_VIEW_RANGES, 2)                                                                 \
+  X(SSBO_LF_TILE_RANGES, 2)                                                                 \
+  X(SSBO_LF_TILE_ENTRIES, 3)                                                                \
   /* entry and exit points */                                                               \
   X(IMG_ENTRY_POINTS, 0)                                                                    \
   X(IMG_EXIT_POINTS, 1)                                                                     \
