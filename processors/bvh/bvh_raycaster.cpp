@@ -218,10 +218,12 @@ void BvhRaycaster::process(EvaluationContext& ctx) {
     const double collapseMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     // The tree traversals read the boxes' bounds; the grid's cell codes hold them.
-    if (!grid) boxData.reserve(tree.boxes.size() * 2);
-    for (const bvh::CellBox& b : grid ? std::vector<bvh::CellBox>{} : tree.boxes) {
-      boxData.emplace_back(glm::vec3(b.lo), 0.0f);
-      boxData.emplace_back(glm::vec3(b.hi), 0.0f);
+    if (!grid) {
+      boxData.reserve(tree.boxes.size() * 2);
+      for (const bvh::CellBox& b : tree.boxes) {
+        boxData.emplace_back(glm::vec3(b.lo), 0.0f);
+        boxData.emplace_back(glm::vec3(b.hi), 0.0f);
+      }
     }
     stats_ = {activeBricks, cs.activeCells, tree.boxes.size(),   nodeCount,
               depth,        fillMs + cs.ms, buildMs + collapseMs};
