@@ -62,8 +62,13 @@ void main() {
   int pixel = pixelStart + chunk * 64 + int(gl_LocalInvocationIndex);
   if (pixel >= pixelEnd) return;
   ivec2 ch = chunks[chunkOffset + chunk];
-  int job = ch.x;
-  while (job + 1 < ch.y && jobs[3 * (job + 1)].x <= pixel) ++job;
+  // The last job starting at or before this pixel: binary search over the chunk's jobs (each
+  // job holds at least one pixel, so a chunk of 64 pixels spans at most 64 of them).
+  int job = ch.x, hiJob = min(ch.y, ch.x + 65);
+  while (hiJob - job > 1) {
+    int mid = (job + hiJob) >> 1;
+    if (jobs[3 * mid].x <= pixel) job = mid; else hiJob = mid;
+  }
   ivec4 a = jobs[3 * job], b = jobs[3 * job + 1], c = jobs[3 * job + 2];
   brick = ivec3(a.w % gridDims.x, (a.w / gridDims.x) % gridDims.y, a.w / (gridDims.x * gridDims.y));
 #ifdef POOL_FIXED_BRICK

@@ -74,3 +74,24 @@ float samplePoolNormalised(vec3 p) {
 #endif
 #endif
 }
+
+#if defined(GRADIENT_TEXTURE) && !defined(FULL_PRECISION)
+// The pool's gradient slots (gl::BrickPool with gradients: the dense gradient texture's texels
+// in the value slots' layout), filtered at p as samplePoolNormalised filters the values; zero
+// (unlit) where p's brick is not resident.
+layout(binding = TEX_GRADIENT) uniform sampler3D gradientPool;
+vec3 samplePoolGradient(vec3 p) {
+  vec3 u = clamp(p * vec3(poolVolumeDims) - 0.5, vec3(0.0), vec3(poolVolumeDims - 1));
+#ifdef POOL_FIXED_BRICK
+  ivec3 first = poolFixedFirst;
+  ivec4 entry = poolFixedEntry;
+#else
+  ivec3 brick = min(ivec3(floor(u)), poolVolumeDims - 1) / poolBrickSize;
+  ivec3 first = brick * poolBrickSize - 1;
+  ivec4 entry = texelFetch(pageTable, brick, 0);
+#endif
+  if (entry.w <= 0) return vec3(0.0);
+  vec3 q = (vec3(entry.xyz * (poolBrickSize + 2)) + u - vec3(first) + 0.5) * poolInvSize;
+  return texture(gradientPool, q).xyz;
+}
+#endif

@@ -12,12 +12,20 @@ float sampleNormalised(vec3 p);  // provided by the ray caster
 // differences below, in one fetch. In the outer half voxel the texture's clamp reaches the
 // border difference sooner than the clamped samples either side do: each axis there is scaled
 // by what is left of its voxel's step, 1 - (distance beyond the border voxel's centre).
+#ifdef VOLUME_POOL
+// Through the brick pool: its gradient slots (lib/brick_pool.glsl).
+#define VOLUME_GRADIENT_AT(p) samplePoolGradient(p)
+#define GRADIENT_DIMS poolVolumeDims
+#else
 layout(binding = TEX_GRADIENT) uniform sampler3D gradientData;
+#define VOLUME_GRADIENT_AT(p) texture(gradientData, VOLUME_TEXTURE_AT(p)).xyz
+#define GRADIENT_DIMS VOLUME_DIMS
+#endif
 vec3 gradientAt(vec3 p) {
-  vec3 dims = vec3(VOLUME_DIMS);  // the whole volume's, also where the texture holds a piece
+  vec3 dims = vec3(GRADIENT_DIMS);  // the whole volume's, also where the texture holds a piece
   vec3 u = p * dims - 0.5;
   vec3 inside = 1.0 - abs(u - clamp(u, vec3(0.0), dims - 1.0));
-  vec3 g = texture(gradientData, VOLUME_TEXTURE_AT(p)).xyz * max(inside, vec3(0.0));
+  vec3 g = VOLUME_GRADIENT_AT(p) * max(inside, vec3(0.0));
   return gradientToWorld * (g * (0.5 * dims));  // dims = 1 / voxelStep
 }
 #else

@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cstdio>
 #include <limits>
-#include <numeric>
 
 #include "voxflow/core/background.hpp"
 #include "voxflow/core/evaluator.hpp"
@@ -31,12 +30,12 @@ const ProcessorInfo& BrickLightFieldRaycaster::processorInfo() {
       "The brick-based light-field ray caster (thesis §5.3). The CPU orders the active bricks "
       "once (by distance from the camera plane's centre), makes per view a front-to-back "
       "render list with screen rectangles, and groups each list into sub-buffers that keep the "
-      "compositing order (modules/lightfield). The GPU then ray casts each brick into all views "
-      "it shows in at once, each sample going to the brick its position falls in, so a brick is "
-      "read once for all views and the samples are exactly brute force's; bricks that never "
-      "write the same sub-buffer pixel share a dispatch (a pass), so a frame takes about as many "
-      "dispatches as the most bricks one pixel sees, not one per brick. A last pass composites "
-      "each view's sub-buffers front to back. Early ray termination acts "
+      "compositing order (modules/lightfield). The GPU then ray casts each brick into the views "
+      "it shows in, a brick's views side by side, each sample going to the brick its position "
+      "falls in, so the samples are exactly brute force's; jobs (a brick in one view) that never "
+      "write the same sub-buffer pixel share a dispatch (a pass, passPlan), so a frame takes "
+      "about as many dispatches as the most bricks one pixel sees, not one per brick. A last "
+      "pass composites each view's sub-buffers front to back. Early ray termination acts "
       "within a sub-buffer only (a later sub-buffer cannot know what lies in front of it), so "
       "it may composite up to 1 - ertThreshold more light than brute force; so ertThreshold "
       "defaults to 1 here (lossless: brute force's image), and 0.99 is a speed option. Needs "
@@ -53,14 +52,25 @@ BrickLightFieldRaycaster::BrickLightFieldRaycaster()
                       "many times the area its bricks' projections would take one buffer each. "
                       "1: the atlas never exceeds one buffer per brick projection; large: fewest "
                       "sub-buffers (less compositing, more memory)."),
-      batchPasses("batchPasses", "Batch passes", true,
-                  "Render bricks that never write the same sub-buffer pixel in one dispatch "
-                  "(a pass), a brick's views together; each pixel still receives its bricks in "
-                  "render order, so the image is the same. Off: one pass per brick, the "
-                  "thesis's loop (for comparison: a GPU synchronisation per brick).") {
+      passPlan("passPlan", "Pass plan",
+               {{PassPlan::ByView, "byView",
+                 "Each job (a brick in one view) in the first pass after the jobs before it in "
+                 "its view's front-to-back list that write the same pixels; a view's bricks "
+                 "share one sub-buffer wherever that takes no more memory than one buffer per "
+                 "brick (no sub-buffers to composite, early termination as brute force's)."},
+                {PassPlan::ByBrick, "byBrick",
+                 "A brick's views in one pass (the thesis's brick-major order: a brick read once "
+                 "for all views); sub-buffers then also follow the overall brick order, so there "
+                 "are more of them to composite."},
+                {PassPlan::OneBrickEach, "oneBrickEach",
+                 "One pass per brick, the thesis's loop (for comparison: a GPU synchronisation "
+                 "per brick)."}},
+               PassPlan::ByView,
+               "How the brick passes are grouped into dispatches; every plan gives each pixel "
+               "its bricks front to back, so the samples and their order are the same.") {
   addPort(brickInfo);
   addProperty(subBufferGrowth);
-  addProperty(batchPasses);
+  addProperty(passPlan);
   // Lossless by default: early termination acts per sub-buffer here, so at 0.99 it composites up
   // to 1% more light than brute force (2.5/255 on a few per cent of pixels); 0.99 is the speed
   // option.
@@ -89,18 +99,20 @@ std::shared_ptr<const lightfield::BrickSchedule> BrickLightFieldRaycaster::sched
   std::shared_ptr<const lightfield::BrickSchedule> schedule;
   if (const auto l = lookahead_.take([&](const Lookahead& a) {
         return a.info == info.identity && a.textureToWorld == vol.textureToWorld() &&
-               a.layout == layout && a.growth == subBufferGrowth.get();
+               a.layout == layout && a.growth == subBufferGrowth.get() && a.order == passOrder();
       })) {
     schedule = l->schedule;
   }
   madeAhead = schedule != nullptr;
   if (!schedule) {
-    schedule = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
-        *info.stats, info.active, vol.textureToWorld(), layout, subBufferGrowth.get()));
+    schedule = std::make_shared<const lightfield::BrickSchedule>(
+        lightfield::scheduleBricks(*info.stats, info.active, vol.textureToWorld(), layout,
+                                   subBufferGrowth.get(), passOrder()));
   }
   if (info.next.valid()) {
     lookahead_.start([next = info.next, t2w = vol.textureToWorld(), lay = layout,
-                      growth = subBufferGrowth.get()]() -> std::shared_ptr<Lookahead> {
+                      growth = subBufferGrowth.get(),
+                      order = passOrder()]() -> std::shared_ptr<Lookahead> {
       std::shared_ptr<ess::BrickInfo> n;
       try {
         n = next.get();
@@ -113,12 +125,18 @@ std::shared_ptr<const lightfield::BrickSchedule> BrickLightFieldRaycaster::sched
       l->textureToWorld = t2w;
       l->layout = lay;
       l->growth = growth;
+      l->order = order;
       l->schedule = std::make_shared<const lightfield::BrickSchedule>(
-          lightfield::scheduleBricks(*n->stats, n->active, t2w, lay, growth));
+          lightfield::scheduleBricks(*n->stats, n->active, t2w, lay, growth, order));
       return l;
     });
   }
   return schedule;
+}
+
+lightfield::PassOrder BrickLightFieldRaycaster::passOrder() const {
+  return passPlan.value() == PassPlan::ByView ? lightfield::PassOrder::View
+                                              : lightfield::PassOrder::Brick;
 }
 
 namespace {
@@ -188,24 +206,30 @@ void compositeTileLists(const std::vector<glm::ivec4>& table,
 JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout& layout,
                      const lightfield::PassPlan& plan, std::size_t maxPixels) {
   JobLists l;
-  std::vector<std::vector<glm::ivec4>> jobsOf(schedule.renderOrder.size());
+  // Per view and list entry, its job's three ivec4 (the first pixel number filled in below).
+  std::vector<std::vector<glm::ivec4>> jobOf(schedule.views.size());
+  struct Listing {
+    std::uint32_t view, index;
+  };
+  std::vector<std::vector<Listing>> listings(schedule.renderOrder.size());
   for (int v = 0; v < layout.viewCount(); ++v) {
     const lightfield::ViewSchedule& vs = schedule.views[static_cast<std::size_t>(v)];
     l.viewRanges.emplace_back(static_cast<int>(l.table.size() / 2),
                               static_cast<int>(vs.subBuffers.size()));
     const glm::ivec2 origin = layout.tileOrigin(v);
+    std::vector<glm::ivec4>& jobs = jobOf[static_cast<std::size_t>(v)];
+    jobs.resize(3 * vs.bricks.size());
     for (const lightfield::SubBuffer& sb : vs.subBuffers) {
       const glm::ivec2 size = sb.rect.hi - sb.rect.lo;
       l.table.emplace_back(sb.rect.lo, size);
       l.table.emplace_back(static_cast<int>(l.pixels), 0, 0, 0);
       for (std::uint32_t i = sb.first; i < sb.first + sb.count; ++i) {
         const lightfield::PixelRect& r = vs.rects[i];
-        const std::uint32_t order = schedule.renderIndex[vs.bricks[i]];
-        auto& jobs = jobsOf[order];
-        jobs.emplace_back(v, r.lo, static_cast<int>(vs.bricks[i]));
-        jobs.emplace_back(r.hi - r.lo, static_cast<int>(l.pixels), size.x);
-        jobs.emplace_back(sb.rect.lo, origin);
+        jobs[3 * i] = glm::ivec4(v, r.lo, static_cast<int>(vs.bricks[i]));
+        jobs[3 * i + 1] = glm::ivec4(r.hi - r.lo, static_cast<int>(l.pixels), size.x);
+        jobs[3 * i + 2] = glm::ivec4(sb.rect.lo, origin);
         l.perBrickPixels += static_cast<std::size_t>(r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
+        listings[schedule.renderIndex[vs.bricks[i]]].push_back({static_cast<std::uint32_t>(v), i});
       }
       l.pixels += static_cast<std::size_t>(size.x) * size.y;
       if (l.pixels > maxPixels) {
@@ -214,29 +238,27 @@ JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout
       }
     }
   }
-  // Bricks by pass (render order within a pass: a brick's views follow one another).
-  std::vector<std::vector<std::uint32_t>> bricksOf(plan.passes);
-  for (std::size_t o = 0; o < jobsOf.size(); ++o) {
-    if (!jobsOf[o].empty()) bricksOf[plan.passOf[o]].push_back(static_cast<std::uint32_t>(o));
+  // Jobs by pass; within a pass in render order, a brick's views one after another (on a GPU,
+  // neighbouring work groups then read the same brick).
+  std::vector<std::vector<Listing>> passJobs(plan.passes);
+  for (const auto& brickListings : listings) {
+    for (const Listing& li : brickListings) passJobs[plan.passOf[li.view][li.index]].push_back(li);
   }
   std::int64_t pixel = 0;  // job pixels numbered over all passes
-  for (const auto& bricks : bricksOf) {
+  for (const auto& pass : passJobs) {
     const int firstChunk = static_cast<int>(l.chunks.size());
     const std::int64_t passStart = pixel;
     const int firstJob = static_cast<int>(l.jobs.size() / 3);
-    for (const std::uint32_t o : bricks) {
-      for (std::size_t j = 0; j < jobsOf[o].size(); j += 3) {
-        glm::ivec4 head = jobsOf[o][j];
-        head.x = static_cast<int>(pixel);
-        l.jobs.push_back(head);
-        l.jobs.push_back(jobsOf[o][j + 1]);
-        l.jobs.push_back(jobsOf[o][j + 2]);
-        pixel += static_cast<std::int64_t>(jobsOf[o][j + 1].x) * jobsOf[o][j + 1].y;
-        if (pixel > std::numeric_limits<int>::max()) {
-          throw Error(
-              "the brick passes would ray cast more than 2^31 pixels; use larger bricks, "
-              "smaller tiles or fewer views");
-        }
+    for (const Listing& li : pass) {
+      const glm::ivec4* job = &jobOf[li.view][3 * static_cast<std::size_t>(li.index)];
+      l.jobs.emplace_back(static_cast<int>(pixel), job[0].y, job[0].z, job[0].w);
+      l.jobs.push_back(job[1]);
+      l.jobs.push_back(job[2]);
+      pixel += static_cast<std::int64_t>(job[1].x) * job[1].y;
+      if (pixel > std::numeric_limits<int>::max()) {
+        throw Error(
+            "the brick passes would ray cast more than 2^31 pixels; use larger bricks, "
+            "smaller tiles or fewer views");
       }
     }
     const int jobEnd = static_cast<int>(l.jobs.size() / 3);
@@ -259,7 +281,7 @@ struct BrickLightFieldRaycaster::FrameLists {
   glm::dmat4 textureToWorld{1.0};
   ViewLayout layout;
   double growth = 0.0;
-  bool batchPasses = true;
+  BrickLightFieldRaycaster::PassPlan passPlan = BrickLightFieldRaycaster::PassPlan::ByView;
   std::shared_ptr<const lightfield::BrickSchedule> schedule;
   JobLists lists;
 };
@@ -275,11 +297,14 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
         "the entry points do not say which views they hold; feed this ray caster from "
         "MultiViewEntryExitPoints or EntryExitPoints");
   }
-  // Through the pool, unshaded and pointwise, every sample of a brick pass lies in the pass's ESS
-  // brick (gradients and pre-integration's front samples reach beyond it): with pool bricks a
-  // multiple of the ESS bricks, the pass's pool brick is looked up once, not per sample.
+  // Through the pool and pointwise, every sample of a brick pass lies in the pass's ESS brick, and
+  // so does each shaded sample's precomputed gradient (on-the-fly gradients and pre-integration's
+  // front samples reach beyond it; prepareDispatch drops the define where gradients are made on
+  // the fly): with pool bricks a multiple of the ESS bricks, the pass's pool brick is looked up
+  // once, not per sample.
   gl::ShaderDefines defines;
-  if (volumeSampling.value() == VolumeSampling::Pool && !shading.get() &&
+  if (volumeSampling.value() == VolumeSampling::Pool &&
+      (!shading.get() || gradients.value() == Gradients::Precomputed) &&
       classification.value() == Classification::Pointwise &&
       volumeFilter.value() == VolumeFilter::Linear &&
       poolBrickSize.get() % info->stats->brickSize == 0) {
@@ -296,7 +321,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
   const bool reuse = lastLists_ && !piece && lastLists_->info == info->identity &&
                      lastLists_->textureToWorld == vol->textureToWorld() &&
                      lastLists_->layout == *layout && lastLists_->growth == subBufferGrowth.get() &&
-                     lastLists_->batchPasses == batchPasses.get();
+                     lastLists_->passPlan == passPlan.value();
   std::shared_ptr<const FrameLists> frameLists;
   if (!reuse) {
     auto made = std::make_shared<FrameLists>();
@@ -304,7 +329,7 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
     made->textureToWorld = vol->textureToWorld();
     made->layout = *layout;
     made->growth = subBufferGrowth.get();
-    made->batchPasses = batchPasses.get();
+    made->passPlan = passPlan.value();
     if (piece) {
       // Over ranks, the passes of this rank's bricks only (docs/distributed.md).
       std::vector<std::uint8_t> mine = info->active;
@@ -312,18 +337,17 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
         if (!piece->contains(info->stats->coord(b))) mine[b] = 0;
       }
       made->schedule = std::make_shared<const lightfield::BrickSchedule>(lightfield::scheduleBricks(
-          *info->stats, mine, vol->textureToWorld(), *layout, subBufferGrowth.get()));
+          *info->stats, mine, vol->textureToWorld(), *layout, subBufferGrowth.get(), passOrder()));
     } else {
       made->schedule = scheduleFor(*info, *vol, *layout, madeAhead);
     }
-    lightfield::PassPlan plan;
-    if (batchPasses.get()) {
-      plan = lightfield::planPasses(*made->schedule, kCell);
-    } else {  // the thesis's loop: one pass (and GPU synchronisation) per brick
-      plan.passes = static_cast<std::uint32_t>(made->schedule->renderOrder.size());
-      plan.passOf.resize(plan.passes);
-      std::iota(plan.passOf.begin(), plan.passOf.end(), 0u);
-    }
+    // Overlap cells: a pixel by view (a sub-buffer may be the whole view, and coarser cells
+    // would chain unrelated bricks into extra passes); 8 by brick (small sub-buffers).
+    const lightfield::PassPlan plan =
+        passPlan.value() == PassPlan::OneBrickEach
+            ? lightfield::onePassPerBrick(*made->schedule)
+            : lightfield::planPasses(*made->schedule,
+                                     passPlan.value() == PassPlan::ByView ? 1 : kCell);
     made->lists = jobListsFor(*made->schedule, *layout, plan, kMaxSubBufferPixels);
     lastLists_ = piece ? nullptr : made;
     frameLists = made;

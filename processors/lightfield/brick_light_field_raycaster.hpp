@@ -30,7 +30,9 @@ class BrickLightFieldRaycaster : public RaycasterBase {
   bool ownsSamplesByBrick() const override { return true; }
 
   FloatProperty subBufferGrowth;
-  BoolProperty batchPasses;
+  // How jobs (one brick in one view) are grouped into GPU dispatches.
+  enum class PassPlan { ByView, ByBrick, OneBrickEach };
+  EnumProperty<PassPlan> passPlan;
 
   DataInport<ess::BrickInfo> brickInfo{
       "brickInfo",
@@ -82,8 +84,10 @@ class BrickLightFieldRaycaster : public RaycasterBase {
     glm::dmat4 textureToWorld{1.0};
     ViewLayout layout;
     double growth = 0.0;
+    lightfield::PassOrder order = lightfield::PassOrder::View;
     std::shared_ptr<const lightfield::BrickSchedule> schedule;
   };
+  lightfield::PassOrder passOrder() const;
   FrameLookahead<Lookahead> lookahead_;
   // The last frame's schedule, pass plan and job lists, and what they were made for: a frame
   // with the same brick info, volume placement, views and settings reuses them.

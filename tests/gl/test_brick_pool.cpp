@@ -29,7 +29,7 @@ Probe probe(const Volume& vol, const gl::BrickPool& pool, const std::vector<glm:
   in.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_PROBE_POSITIONS);
   out.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_PROBE_VALUES);
   dense->texture->bind(gl::binding::TEX_VOLUME);
-  pool.bind(*program, 3, 4);
+  pool.bind(*program, 3, 4, 5);
   program->set("denseVolume", 2);
   program->set("denseValueMap", dense->valueMap);
   program->set("count", static_cast<int>(positions.size()));
@@ -41,6 +41,36 @@ Probe probe(const Volume& vol, const gl::BrickPool& pool, const std::vector<glm:
   for (std::size_t i = 0; i < positions.size(); ++i) {
     p.dense.push_back(v[2 * i]);
     p.pool.push_back(v[2 * i + 1]);
+  }
+  return p;
+}
+
+// Per position, the dense gradient texture's gradient and the pool's gradient slots'.
+struct GradientProbe {
+  std::vector<glm::vec3> dense, pool;
+};
+
+GradientProbe probeGradients(const Volume& vol, const gl::BrickPool& pool,
+                             const std::vector<glm::vec4>& positions, gl::Context& ctx) {
+  gl::ShaderCache cache;
+  auto program = cache.compute("tests/brick_pool_gradient_probe.comp");
+  auto dense = gl::gradientTexture(vol, ctx);
+  gl::Buffer in(positions.size() * sizeof(glm::vec4), positions.data());
+  gl::Buffer out(positions.size() * 2 * sizeof(glm::vec4));
+  in.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_PROBE_POSITIONS);
+  out.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_PROBE_VALUES);
+  dense->texture->bind(2);
+  pool.bind(*program, 3, 4, gl::binding::TEX_GRADIENT);
+  program->set("denseGradient", 2);
+  program->set("count", static_cast<int>(positions.size()));
+  program->dispatchCovering({static_cast<int>(positions.size()), 1, 1}, {64, 1, 1});
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  std::vector<glm::vec4> v(positions.size() * 2);
+  out.download(0, v.size() * sizeof(glm::vec4), v.data());
+  GradientProbe p;
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    p.dense.emplace_back(v[2 * i]);
+    p.pool.emplace_back(v[2 * i + 1]);
   }
   return p;
 }
@@ -91,6 +121,21 @@ TEST_P(BrickPoolTest, SamplesMatchTheDenseTexture) {
     // Both filter the same texels with the same weights: equal up to float rounding of the
     // coordinate transform (weights have 8 fractional bits on llvmpipe).
     EXPECT_LE(worst, 1.0 / 255.0 * 0.02 + 1e-5) << toString(f);
+    // The gradient slots hold the dense gradient texture's texels, aprons and the volume's
+    // faces included: the same gradients, up to the same rounding.
+    gl::BrickPool withGradients(*vol, *stats, all, *ctx, 0, true);
+    ASSERT_TRUE(withGradients.hasGradients());
+    const GradientProbe g = probeGradients(*vol, withGradients, positions, *ctx);
+    double worstGradient = 0.0, largest = 0.0;
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+      worstGradient =
+          std::max(worstGradient, static_cast<double>(glm::length(g.pool[i] - g.dense[i])));
+      largest = std::max(largest, static_cast<double>(glm::length(g.dense[i])));
+    }
+    EXPECT_GT(largest, 0.1) << toString(f);
+    EXPECT_LE(worstGradient, 0.01 * largest) << toString(f);
+    std::cout << toString(f) << ": largest |pool - dense| value " << worst << ", gradient "
+              << worstGradient << " (largest gradient " << largest << ")\n";
   }
 }
 
@@ -114,6 +159,10 @@ TEST_P(BrickPoolTest, OnlyActiveBricksAreResident) {
             << pool.poolBytes() << " bytes, dense " << vol->byteSize() << " bytes\n";
   const auto positions = positionsFor(vol->dimensions(), 8);
   const Probe p = probe(*vol, pool, positions, *ctx);
+  // With gradients: 8 more bytes per slot texel; zero (unlit) where not resident.
+  gl::BrickPool withGradients(*vol, *stats, active, *ctx, 0, true);
+  EXPECT_EQ(withGradients.poolBytes(), pool.poolBytes() + count * 10 * 10 * 10 * 8);
+  const GradientProbe g = probeGradients(*vol, withGradients, positions, *ctx);
   for (std::size_t i = 0; i < positions.size(); ++i) {
     const glm::ivec3 lower =
         glm::min(glm::ivec3(glm::floor(glm::clamp(glm::vec3(positions[i]) * 48.0f - 0.5f,
@@ -122,8 +171,10 @@ TEST_P(BrickPoolTest, OnlyActiveBricksAreResident) {
     const bool resident = active[stats->index(lower / 8)] != 0;
     if (resident) {
       EXPECT_NEAR(p.pool[i], p.dense[i], 1e-4) << i;
+      EXPECT_NEAR(glm::length(g.pool[i] - g.dense[i]), 0.0, 1e-2) << i;
     } else {
       EXPECT_TRUE(std::isnan(p.pool[i])) << i;  // not resident: transparent
+      EXPECT_EQ(g.pool[i], glm::vec3(0.0f)) << i;
     }
   }
 }
@@ -147,46 +198,64 @@ TEST_P(BrickPoolTest, StreamedUpdatesEqualFreshPools) {
     for (auto& x : r) x = next() % 100 < percent;
     return r;
   };
-  auto resident = randomResident(50);
-  gl::BrickPool pool(*prev, *stats, resident, *ctx, stats->brickCount());
-  const auto positions = positionsFor(dims, 8);
-  for (int step = 0; step < 6; ++step) {
-    // A new frame: a few random voxels change (and so the bricks whose footprint holds them).
-    auto vol = std::make_shared<Volume>(*prev);
-    auto* voxels = reinterpret_cast<std::uint16_t*>(vol->mutableData());
-    for (int k = 0; k < 30; ++k)
-      voxels[next() % vol->voxelCount()] = static_cast<std::uint16_t>(next());
-    vol->setValueRange(prev->valueRange());
-    std::vector<std::uint32_t> changed;
-    auto newStats = ess::updateBrickStatistics(*prev, *stats, *vol, changed);
-    const auto newResident = randomResident(step % 2 ? 30u : 70u);
-    std::size_t expected = 0;
-    std::vector<std::uint8_t> isChanged(stats->brickCount(), 0);
-    for (auto b : changed) isChanged[b] = 1;
-    for (std::size_t i = 0; i < newResident.size(); ++i)
-      expected += newResident[i] && (isChanged[i] || !resident[i]);
-    ASSERT_TRUE(pool.update(*vol, *newStats, newResident, changed));
-    EXPECT_EQ(pool.uploadedBricks(), expected) << step;
-    gl::BrickPool fresh(*vol, *newStats, newResident, *ctx);
-    const Probe a = probe(*vol, pool, positions, *ctx);
-    const Probe b = probe(*vol, fresh, positions, *ctx);
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-      ASSERT_EQ(std::isnan(a.pool[i]), std::isnan(b.pool[i])) << step << " " << i;
-      // The same texels; the slots differ, so the filter weights may round differently.
-      if (!std::isnan(a.pool[i])) {
-        ASSERT_NEAR(a.pool[i], b.pool[i], 1.0 / 255.0 * 0.02 + 1e-5) << step << " " << i;
+  const auto first = prev;
+  const auto firstStats = stats;
+  for (bool gradients : {false, true}) {
+    SCOPED_TRACE(gradients ? "with gradients" : "values only");
+    prev = first;
+    stats = firstStats;
+    auto resident = randomResident(50);
+    gl::BrickPool pool(*prev, *stats, resident, *ctx, stats->brickCount(), gradients);
+    const auto positions = positionsFor(dims, 8);
+    for (int step = 0; step < 6; ++step) {
+      // A new frame: a few random voxels change (and so the bricks whose footprint holds them).
+      auto vol = std::make_shared<Volume>(*prev);
+      auto* voxels = reinterpret_cast<std::uint16_t*>(vol->mutableData());
+      for (int k = 0; k < 30; ++k)
+        voxels[next() % vol->voxelCount()] = static_cast<std::uint16_t>(next());
+      vol->setValueRange(prev->valueRange());
+      std::vector<std::uint32_t> changed;
+      auto newStats = ess::updateBrickStatistics(*prev, *stats, *vol, changed);
+      const auto newResident = randomResident(step % 2 ? 30u : 70u);
+      std::size_t expected = 0;
+      std::vector<std::uint8_t> isChanged(stats->brickCount(), 0);
+      for (auto b : changed) isChanged[b] = 1;
+      // Gradient slots read a voxel beyond the apron: the neighbours of changed bricks go too.
+      if (gradients) isChanged = ess::dilateBricks(stats->gridDims, isChanged);
+      for (std::size_t i = 0; i < newResident.size(); ++i)
+        expected += newResident[i] && (isChanged[i] || !resident[i]);
+      ASSERT_TRUE(pool.update(*vol, *newStats, newResident, changed));
+      EXPECT_EQ(pool.uploadedBricks(), expected) << step;
+      gl::BrickPool fresh(*vol, *newStats, newResident, *ctx, 0, gradients);
+      const Probe a = probe(*vol, pool, positions, *ctx);
+      const Probe b = probe(*vol, fresh, positions, *ctx);
+      for (std::size_t i = 0; i < positions.size(); ++i) {
+        ASSERT_EQ(std::isnan(a.pool[i]), std::isnan(b.pool[i])) << step << " " << i;
+        // The same texels; the slots differ, so the filter weights may round differently.
+        if (!std::isnan(a.pool[i])) {
+          ASSERT_NEAR(a.pool[i], b.pool[i], 1.0 / 255.0 * 0.02 + 1e-5) << step << " " << i;
+        }
       }
+      if (gradients) {
+        const GradientProbe ga = probeGradients(*vol, pool, positions, *ctx);
+        const GradientProbe gb = probeGradients(*vol, fresh, positions, *ctx);
+        for (std::size_t i = 0; i < positions.size(); ++i) {
+          ASSERT_LE(glm::length(ga.pool[i] - gb.pool[i]), 1e-2f * (1.0f + glm::length(gb.pool[i])))
+              << step << " " << i;
+        }
+      }
+      prev = vol;
+      stats = newStats;
+      resident = newResident;
     }
-    prev = vol;
-    stats = newStats;
-    resident = newResident;
+    // More resident bricks than slots, or another value map: the pool says it cannot stream.
+    gl::BrickPool tight(*prev, *stats, randomResident(20), *ctx, 0, gradients);
+    EXPECT_FALSE(
+        tight.update(*prev, *stats, std::vector<std::uint8_t>(stats->brickCount(), 1), {}));
+    auto rescaled = std::make_shared<Volume>(*prev);
+    rescaled->setValueRange({0.0, 1000.0});
+    EXPECT_FALSE(pool.update(*rescaled, *stats, resident, {}));
   }
-  // More resident bricks than slots, or another value map: the pool says it cannot stream.
-  gl::BrickPool tight(*prev, *stats, randomResident(20), *ctx);
-  EXPECT_FALSE(tight.update(*prev, *stats, std::vector<std::uint8_t>(stats->brickCount(), 1), {}));
-  auto rescaled = std::make_shared<Volume>(*prev);
-  rescaled->setValueRange({0.0, 1000.0});
-  EXPECT_FALSE(pool.update(*rescaled, *stats, resident, {}));
 }
 
 VOXFLOW_INSTANTIATE_BACKENDS(BrickPoolTest);

@@ -86,7 +86,7 @@ TEST(BrickSchedule, RenderListsAreVisibilityOrdersAndProjectionsAreConservative)
   std::mt19937 rng(11);
   for (int trial = 0; trial < 40; ++trial) {
     const RandomCase c = randomCase(rng, trial);
-    const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout);
+    const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout, 1.0, PassOrder::View);
     const glm::dmat4 w2t = glm::inverse(c.t2w);
     for (int v = 0; v < c.layout.viewCount(); ++v) {
       const ViewSchedule& vs = s.views[static_cast<std::size_t>(v)];
@@ -199,26 +199,46 @@ TEST(BrickSchedule, ProjectionsHoldEveryPixelWhoseRayCrossesTheBrickAndLittleMor
 
 TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
   // Each brick gets a random premultiplied colour over its rectangle. Compositing brick by
-  // brick in the view's list order must equal what the GPU does: the passes in order, the
-  // bricks of one pass in any order (they run at once: here shuffled), each behind what its
-  // sub-buffer holds, then the sub-buffers in order.
+  // brick in the view's list order must equal what the GPU does: the passes in order, the jobs
+  // of one pass in any order (they run at once: here shuffled), each behind what its
+  // sub-buffer holds, then the sub-buffers in order. For every pass order and plan.
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
-  std::size_t listed = 0, subBuffers = 0, passes = 0, activeBricks = 0;
-  for (int trial = 0; trial < 60; ++trial) {
+  std::size_t listed[2] = {0, 0}, subBuffers[2] = {0, 0}, passes[2] = {0, 0};
+  std::size_t activeBricks = 0;
+  for (int trial = 0; trial < 90; ++trial) {
     const RandomCase c = randomCase(rng, trial);
     // Every growth limit keeps the order (it only forbids joins).
     const double growth[] = {1.0, 2.0, 1e30};
-    const BrickSchedule s = scheduleBricks(c.grid, c.active, c.t2w, c.layout, growth[trial % 3]);
-    const PassPlan plan = planPasses(s, 1 + trial % 9);  // any cell size keeps the order
-    ASSERT_EQ(plan.passOf.size(), s.renderOrder.size());
-    std::vector<std::vector<std::uint32_t>> passBricks(plan.passes);
-    for (std::size_t o = 0; o < s.renderOrder.size(); ++o) {
-      ASSERT_LT(plan.passOf[o], plan.passes);
-      passBricks[plan.passOf[o]].push_back(s.renderOrder[o]);
+    const PassOrder order = trial % 2 ? PassOrder::Brick : PassOrder::View;
+    const int o = order == PassOrder::View ? 0 : 1;
+    const BrickSchedule s =
+        scheduleBricks(c.grid, c.active, c.t2w, c.layout, growth[trial / 2 % 3], order);
+    ASSERT_EQ(s.order, order);
+    // Any cell size keeps the order; by brick, also one pass per brick.
+    const PassPlan plan = order == PassOrder::Brick && trial % 6 == 5
+                              ? onePassPerBrick(s)
+                              : planPasses(s, 1 + trial % 9);
+    ASSERT_EQ(plan.passOf.size(), s.views.size());
+    // The jobs of each pass: (view, list entry).
+    std::vector<std::vector<std::pair<int, std::size_t>>> passJobs(plan.passes);
+    std::vector<std::uint32_t> brickPass(c.grid.brickCount(), ~0u);
+    for (std::size_t v = 0; v < s.views.size(); ++v) {
+      ASSERT_EQ(plan.passOf[v].size(), s.views[v].bricks.size());
+      for (std::size_t i = 0; i < s.views[v].bricks.size(); ++i) {
+        const std::uint32_t p = plan.passOf[v][i];
+        ASSERT_LT(p, plan.passes);
+        passJobs[p].emplace_back(static_cast<int>(v), i);
+        if (order == PassOrder::Brick) {
+          // By brick, a brick's views share its pass.
+          std::uint32_t& bp = brickPass[s.views[v].bricks[i]];
+          ASSERT_TRUE(bp == ~0u || bp == p) << "trial " << trial << ": a brick in two passes";
+          bp = p;
+        }
+      }
     }
-    for (auto& bricks : passBricks) std::shuffle(bricks.begin(), bricks.end(), rng);
-    passes += plan.passes;
+    for (auto& jobs : passJobs) std::shuffle(jobs.begin(), jobs.end(), rng);
+    passes[o] += plan.passes;
     activeBricks += s.renderOrder.size();
     std::vector<glm::vec4> colour(c.grid.brickCount());
     for (auto& col : colour) {
@@ -229,8 +249,8 @@ TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
     const glm::ivec2 tile = c.layout.tileSize;
     for (int v = 0; v < c.layout.viewCount(); ++v) {
       const ViewSchedule& vs = s.views[static_cast<std::size_t>(v)];
-      listed += vs.bricks.size();
-      subBuffers += vs.subBuffers.size();
+      listed[o] += vs.bricks.size();
+      subBuffers[o] += vs.subBuffers.size();
       std::vector<glm::vec4> expected(static_cast<std::size_t>(tile.x * tile.y), glm::vec4(0.0f));
       for (std::size_t i = 0; i < vs.bricks.size(); ++i) {
         const PixelRect& r = vs.rects[i];
@@ -252,22 +272,19 @@ TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
       std::vector<std::vector<glm::vec4>> buffers(
           vs.subBuffers.size(),
           std::vector<glm::vec4>(static_cast<std::size_t>(tile.x * tile.y), glm::vec4(0.0f)));
-      std::vector<std::size_t> listIndex(c.grid.brickCount(), ~std::size_t{0});
-      for (std::size_t i = 0; i < vs.bricks.size(); ++i) listIndex[vs.bricks[i]] = i;
-      for (const auto& bricks : passBricks) {
+      for (const auto& jobs : passJobs) {
         // A pass writes each sub-buffer pixel at most once.
         std::vector<std::uint8_t> written(buffers.size() * expected.size(), 0);
-        for (std::uint32_t b : bricks) {
-          const std::size_t i = listIndex[b];
-          if (i == ~std::size_t{0}) continue;  // off screen in this view
+        for (const auto& [view, i] : jobs) {
+          if (view != v) continue;
           const PixelRect& r = vs.rects[i];
           for (int y = r.lo.y; y < r.hi.y; ++y) {
             for (int x = r.lo.x; x < r.hi.x; ++x) {
               const std::size_t p = static_cast<std::size_t>(y * tile.x + x);
               ASSERT_EQ(written[runOf[i] * expected.size() + p]++, 0)
-                  << "trial " << trial << ": two bricks of one pass write view " << v << " pixel "
+                  << "trial " << trial << ": two jobs of one pass write view " << v << " pixel "
                   << p;
-              under(buffers[runOf[i]][p], colour[b]);
+              under(buffers[runOf[i]][p], colour[vs.bricks[i]]);
             }
           }
         }
@@ -280,10 +297,14 @@ TEST(BrickSchedule, SubBuffersNeverBreakFrontToBackOrder) {
       }
     }
   }
-  EXPECT_LT(subBuffers, listed);
-  EXPECT_LT(passes, activeBricks);
-  std::cout << "sub-buffers: " << subBuffers << " for " << listed << " listed bricks; " << passes
-            << " passes for " << activeBricks << " active bricks\n";
+  // By view, memory alone limits sharing: fewer sub-buffers than by brick.
+  EXPECT_LT(subBuffers[1], listed[1]);
+  EXPECT_LT(subBuffers[0], subBuffers[1]);
+  EXPECT_LT(passes[0] + passes[1], activeBricks);
+  std::cout << "by view / by brick: " << subBuffers[0] << " / " << subBuffers[1]
+            << " sub-buffers for " << listed[0] << " / " << listed[1] << " listed bricks; "
+            << passes[0] << " / " << passes[1] << " passes; " << activeBricks
+            << " active bricks in all\n";
 }
 
 TEST(BrickSchedule, APlanarCameraArraySharesSubBuffers) {
@@ -299,7 +320,7 @@ TEST(BrickSchedule, APlanarCameraArraySharesSubBuffers) {
   lf.rows = 1;
   const auto schedule = [&](double growth) {
     return scheduleBricks(grid, std::vector<std::uint8_t>(64, 1), textureToWorld(dims),
-                          layoutOf(lf, {64, 80}), growth);
+                          layoutOf(lf, {64, 80}), growth, PassOrder::Brick);
   };
   const BrickSchedule s = schedule(1e30);  // joins whenever the order allows
   // Growth limits trade sub-buffers for memory: 1 keeps the atlas within one buffer per brick.
@@ -325,10 +346,22 @@ TEST(BrickSchedule, APlanarCameraArraySharesSubBuffers) {
   EXPECT_EQ(s.views[4].subBuffers.size(), 1u);
   EXPECT_LT(s.subBufferCount(), s.listedBricks() / 2);
   // One pass per brick along the deepest chain of overlapping projections, not one per brick.
-  const PassPlan plan = planPasses(s);
+  const PassPlan plan = planPasses(s, 8);
   EXPECT_LT(plan.passes, 64u / 2);
   std::cout << "passes: " << plan.passes << " for 64 bricks\n";
   std::cout << "9x1 views, 64 bricks: " << s.subBufferCount() << " sub-buffers in all ("
             << static_cast<double>(s.subBufferCount()) / 9.0 << " per view, at most " << worst
             << "), against " << s.listedBricks() << " brick projections\n";
+  // By view, at growth 1, every view's 64 overlapping projections take more pixels than their
+  // bounding rectangle: one buffer per view, within one buffer per brick, and the passes follow
+  // the deepest pile of bricks under one pixel.
+  const BrickSchedule byView =
+      scheduleBricks(grid, std::vector<std::uint8_t>(64, 1), textureToWorld(dims),
+                     layoutOf(lf, {64, 80}), 1.0, PassOrder::View);
+  EXPECT_EQ(byView.subBufferCount(), 9u);
+  EXPECT_LE(byView.subBufferPixels(), perBrick);
+  const PassPlan viewPlan = planPasses(byView, 1);
+  EXPECT_LT(viewPlan.passes, 64u / 2);
+  std::cout << "by view: " << byView.subBufferCount() << " sub-buffers, "
+            << byView.subBufferPixels() << " pixels, " << viewPlan.passes << " passes\n";
 }

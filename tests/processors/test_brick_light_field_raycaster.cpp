@@ -115,6 +115,23 @@ TEST_P(BrickLightFieldRaycasterTest, MatchesMultiViewBruteForce) {
       worst = std::max(worst, d);
     }
   }
+  // Every pass plan gives each pixel its bricks front to back: by view (the default; one
+  // sub-buffer per view here), by brick (more sub-buffers) and one brick per pass.
+  rig.brute->volumeSampling.set("dense");
+  rig.brute->shading.set(false);
+  for (const char* plan : {"byBrick", "oneBrickEach", "byView"}) {
+    rig.lfdvr->passPlan.set(plan);
+    for (const glm::ivec2 n : {glm::ivec2(4, 4), glm::ivec2(16, 16)}) {
+      rig.eep->lightFieldCamera.set(lightField(n.x, n.y, false));
+      rig.eep->tileSize.set({n.x >= 8 ? 6 : 14, n.x >= 8 ? 8 : 16});
+      const double d = rig.render(*ctx_);
+      worst = std::max(worst, d);
+      EXPECT_LE(d, 1.0 / 255.0) << "pass plan " << plan << ", " << n.x << "x" << n.y << " views";
+    }
+  }
+  rig.eep->lightFieldCamera.set(lightField(4, 4, false));
+  rig.eep->tileSize.set({14, 16});
+  rig.render(*ctx_);
   const auto& st = rig.lfdvr->statistics();
   EXPECT_EQ(st.views, 16);
   EXPECT_GT(st.activeBricks, 0u);
@@ -128,29 +145,40 @@ TEST_P(BrickLightFieldRaycasterTest, MatchesMultiViewBruteForce) {
 // Early termination acts per sub-buffer (a later sub-buffer cannot know what lies in front of
 // it): with ertThreshold t below 1 both casters stop a ray's samples once its opacity passes t,
 // brute force for the whole ray and LFDVR for each sub-buffer, so LFDVR's picture holds at most
-// 1 - t more light than brute force's at the same t. A dense, opaque volume at many views and
-// small bricks gives several sub-buffers per pixel.
+// 1 - t more light than brute force's at the same t. Passes by brick at many views and small
+// bricks give several sub-buffers per pixel; passes by view with one sub-buffer per view stop
+// where brute force stops.
 TEST_P(BrickLightFieldRaycasterTest, EarlyTerminationAddsAtMostWhatTheThresholdLeaves) {
   auto vol = io::generateVolume(io::VolumeGenerator::Blob, {40, 36, 32}, VoxelFormat::U8, 2);
   Rig rig(vol);
   rig.brute->transferFunction.set(TransferFunction(
       {{0.0, {0.9, 0.3, 0.2, 0.0}}, {0.2, {0.2, 0.8, 0.3, 0.6}}, {1.0, {0.3, 0.4, 1.0, 0.95}}}));
   rig.ess->brickSize.set(8);
-  double worst = 0.0;
-  for (const glm::ivec2 n : {glm::ivec2(1, 1), glm::ivec2(4, 4)}) {
-    rig.eep->lightFieldCamera.set(lightField(n.x, n.y, false));
-    rig.eep->tileSize.set({20, 18});
-    for (double t : {0.9, 0.99}) {
-      rig.brute->ertThreshold.set(t);  // linked: both casters
-      const double d = rig.render(*ctx_);
-      worst = std::max(worst, d);
-      EXPECT_LE(d, (1.0 - t) + 1.0 / 255.0) << n.x << "x" << n.y << " views, threshold " << t;
-      EXPECT_GT(rig.lfdvr->statistics().subBuffers, rig.lfdvr->statistics().views)
-          << "one sub-buffer per view: the test is void";
+  double worst = 0.0, worstOneBuffer = 0.0;
+  for (const char* plan : {"byBrick", "byView"}) {
+    rig.lfdvr->passPlan.set(plan);
+    for (const glm::ivec2 n : {glm::ivec2(1, 1), glm::ivec2(4, 4)}) {
+      rig.eep->lightFieldCamera.set(lightField(n.x, n.y, false));
+      rig.eep->tileSize.set({20, 18});
+      for (double t : {0.9, 0.99}) {
+        rig.brute->ertThreshold.set(t);  // linked: both casters
+        const double d = rig.render(*ctx_);
+        const auto& st = rig.lfdvr->statistics();
+        if (std::string(plan) == "byBrick") {
+          worst = std::max(worst, d);
+          EXPECT_LE(d, (1.0 - t) + 1.0 / 255.0) << n.x << "x" << n.y << " views, threshold " << t;
+          EXPECT_GT(st.subBuffers, static_cast<std::size_t>(st.views))
+              << "one sub-buffer per view: the test is void";
+        } else {
+          worstOneBuffer = std::max(worstOneBuffer, d);
+          EXPECT_EQ(st.subBuffers, static_cast<std::size_t>(st.views));
+          EXPECT_LE(d, 1e-5) << n.x << "x" << n.y << " views, threshold " << t;
+        }
+      }
     }
   }
   std::cout << "largest |LFDVR - brute force| with early termination: " << worst * 255.0
-            << "/255\n";
+            << "/255 by brick, " << worstOneBuffer * 255.0 << "/255 by view\n";
 }
 
 // A frame whose bricks, volume, views and settings are the last frame's reuses its schedule and
@@ -221,7 +249,9 @@ struct SequenceRig {
   VolumeSequenceSource* source;
   BrickLightFieldRaycaster* lfdvr;
   KeepImage* keep;
-  explicit SequenceRig(bool shaded) {
+  // `gradients`: where shaded samples take their gradients from (the pool's gradient slots, or
+  // differences on the fly).
+  explicit SequenceRig(bool shaded, const char* gradients = "precomputed") {
     source = &add<VolumeSequenceSource>("source");
     auto& eep = add<MultiViewEntryExitPoints>("eep");
     lfdvr = &add<BrickLightFieldRaycaster>("raycaster");
@@ -239,6 +269,7 @@ struct SequenceRig {
     lfdvr->volumeSampling.set("pool");
     lfdvr->poolBrickSize.set(8);  // the ESS bricks: streaming at their granularity
     lfdvr->shading.set(shaded);
+    lfdvr->gradients.set(gradients);
     lfdvr->transferFunction.set(TransferFunction({{0.0, {0.1, 0.2, 0.9, 0.0}},
                                                   {0.3, {0.2, 0.6, 1.0, 0.0}},
                                                   {0.6, {1.0, 0.6, 0.2, 0.4}},
@@ -260,8 +291,10 @@ struct SequenceRig {
 // background thread, only changed and newly resident bricks streamed into the pool) gives the
 // same frames as rendering each frame from scratch.
 TEST_P(BrickLightFieldRaycasterTest, StreamedSequenceEqualsFramesRenderedFromScratch) {
-  for (bool shaded : {false, true}) {
-    SequenceRig streamed(shaded);
+  for (const char* mode : {"unshaded", "precomputed", "onTheFly"}) {
+    const bool shaded = mode[0] != 'u';
+    const char* gradients = shaded ? mode : "precomputed";
+    SequenceRig streamed(shaded, gradients);
     std::size_t uploaded = 0, resident = 0;
     int streamedFrames = 0;
     std::vector<float> previous;
@@ -281,13 +314,13 @@ TEST_P(BrickLightFieldRaycasterTest, StreamedSequenceEqualsFramesRenderedFromScr
         EXPECT_TRUE(streamed.source->lastFrameWasPrefetched()) << f;
         EXPECT_TRUE(st.scheduledAhead) << f;
       }
-      SequenceRig fresh(shaded);
+      SequenceRig fresh(shaded, gradients);
       fresh.source->prefetch.set(false);
       const std::vector<float> b = fresh.render(*ctx_, f);
       EXPECT_FALSE(fresh.lfdvr->statistics().streamed);
       // Equal up to the pool's filter-weight rounding (bricks sit in other slots); a stale
       // brick would show as a frame-to-frame difference, which is far larger.
-      EXPECT_LE(compare(a, b).maxAbs, 1.0 / 255.0) << "frame " << f << (shaded ? ", shaded" : "");
+      EXPECT_LE(compare(a, b).maxAbs, 1.0 / 255.0) << "frame " << f << ", " << mode;
       if (!previous.empty()) {
         EXPECT_GT(compare(previous, b).maxAbs, 8.0 / 255.0) << f;
       }
@@ -296,11 +329,12 @@ TEST_P(BrickLightFieldRaycasterTest, StreamedSequenceEqualsFramesRenderedFromScr
     EXPECT_EQ(static_cast<ESSInfoGenerator&>(streamed.net.get("ess")).lookaheadHits(), 4);
     // Streaming stops only when the growing blob outgrows the pool's slots (then it is rebuilt
     // with room to spare).
-    EXPECT_GE(streamedFrames, 3) << (shaded ? "shaded" : "");
-    std::cout << (shaded ? "shaded: " : "unshaded: ") << uploaded << " bricks streamed for "
-              << resident << " resident brick-frames (frames 1-5)\n";
-    // Shaded, the pool also holds the active bricks' empty neighbours, which never change.
-    if (shaded) {
+    EXPECT_GE(streamedFrames, 3) << mode;
+    std::cout << mode << ": " << uploaded << " bricks streamed for " << resident
+              << " resident brick-frames (frames 1-5)\n";
+    // Shaded with gradients on the fly, the pool also holds the active bricks' empty
+    // neighbours, which never change; the gradient slots need no neighbours.
+    if (std::string(mode) == "onTheFly") {
       EXPECT_LT(uploaded, resident / 2);
     }
     EXPECT_LE(uploaded, resident);
@@ -318,7 +352,7 @@ TEST_P(BrickLightFieldRaycasterTest, StreamedSequenceEqualsFramesRenderedFromScr
     ASSERT_TRUE(st.streamed);
     EXPECT_GT(st.residentBricks, before);
     EXPECT_EQ(st.uploadedBricks, st.residentBricks - before);
-    SequenceRig fresh(shaded);
+    SequenceRig fresh(shaded, gradients);
     fresh.lfdvr->transferFunction.set(wider);
     EXPECT_LE(compare(a, fresh.render(*ctx_, 5)).maxAbs, 1.0 / 255.0);
   }

@@ -48,7 +48,8 @@ TEST(CacheIdentity, NewDataOfTheSameSizeIsNeverTakenForTheOld) {
            {"BvhRaycaster", ""},
            {"BrickLightFieldRaycaster", ""},
            {"OctreeRaycaster", "      volumeSampling: pool\n"},
-           {"OctreeRaycaster", "      classification: preintegrated\n      volumeFilter: nearest\n"}}) {
+           {"OctreeRaycaster",
+            "      classification: preintegrated\n      volumeFilter: nearest\n"}}) {
     SCOPED_TRACE(caster + " " + extra);
     const std::string ws = essWorkspace(caster, extra);
     auto net = load(dir, ws);
@@ -64,8 +65,15 @@ TEST(CacheIdentity, NewDataOfTheSameSizeIsNeverTakenForTheOld) {
       const std::vector<float> expected = render(*fresh, freshEv, *ctx);
       ASSERT_EQ(reused.size(), expected.size());
       float worst = 0.0f;
-      for (std::size_t i = 0; i < reused.size(); ++i) worst = std::max(worst, std::abs(reused[i] - expected[i]));
-      EXPECT_EQ(worst, 0.0f) << "seed " << seed;
+      for (std::size_t i = 0; i < reused.size(); ++i)
+        worst = std::max(worst, std::abs(reused[i] - expected[i]));
+      // Through the brick pool (LFDVR's default, and the pool row), a pool rebuilt with room to
+      // grow or streamed puts bricks in other slots than a fresh one, and its float gradient
+      // slots are filtered in float: the coordinate's rounding moves a pixel by up to about 3e-5.
+      // Stale data would move it by tenths.
+      const bool pooled = caster == "BrickLightFieldRaycaster" ||
+                          extra.find("volumeSampling: pool") != std::string::npos;
+      EXPECT_LE(worst, pooled ? 1e-4f : 0.0f) << "seed " << seed;
     }
   }
 }

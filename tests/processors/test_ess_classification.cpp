@@ -82,7 +82,8 @@ TEST(EssClassification, AWiderGeneratorTransferFunctionGivesTheLinkedImage) {
 }
 
 TEST(EssClassification, CoverageIsBinWise) {
-  const auto volume = io::generateVolume(io::VolumeGenerator::Noise, {16, 16, 16}, VoxelFormat::U8, 3);
+  const auto volume =
+      io::generateVolume(io::VolumeGenerator::Noise, {16, 16, 16}, VoxelFormat::U8, 3);
   ess::BrickInfo info;
   info.stats = ess::computeBrickStatistics(*volume, 8, 64);
   TransferFunction narrow({{0.0, {0, 0, 0, 0}}, {0.5, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 1}}});
@@ -90,7 +91,8 @@ TEST(EssClassification, CoverageIsBinWise) {
   info.visibleBins = ess::contributesMask(narrow, 64, 256);
   info.madeBy = "gen";
   EXPECT_NO_THROW(ess::requireClassificationCovered(info, narrow, 256, "caster"));
-  const std::string m = errorMessage([&] { ess::requireClassificationCovered(info, wide, 256, "caster"); });
+  const std::string m =
+      errorMessage([&] { ess::requireClassificationCovered(info, wide, 256, "caster"); });
   EXPECT_NE(m.find("'caster' can see values in [0.188"), std::string::npos) << m;
   info.visibleBins = ess::contributesMask(wide, 64, 256);
   EXPECT_NO_THROW(ess::requireClassificationCovered(info, narrow, 256, "caster"));

@@ -197,7 +197,7 @@ TEST_P(VolumeRaycasterTest, PrecomputedGradientsShadeAsTheSamplesDo) {
   // and both against the CPU reference: every generator, 8-bit, 16-bit and float voxels,
   // anisotropic spacing, an eye close enough that rays cross the outer half voxel at grazing
   // angles. The cached texture shows which path ran.
-  double worst = 0.0;
+  double worst = 0.0, worstPool = 0.0;
   for (const std::string& gen : io::volumeGeneratorNames()) {
     for (VoxelFormat format : {VoxelFormat::U8, VoxelFormat::U16, VoxelFormat::F32}) {
       auto vol = io::generateVolume(io::volumeGeneratorFromString(gen), {22, 19, 15}, format, 4);
@@ -222,9 +222,31 @@ TEST_P(VolumeRaycasterTest, PrecomputedGradientsShadeAsTheSamplesDo) {
       EXPECT_FALSE(st.anyNaN);
       // Half floats hold each difference to 2^-11 of itself.
       EXPECT_LE(st.maxAbs, 0.5 / 255.0) << gen << " " << toString(format);
+      // Through the brick pool: its gradient slots hold the dense texture's texels (8 more bytes
+      // per slot texel than on the fly), so the image is the dense precomputed one.
+      std::size_t poolBytes[2] = {0, 0};
+      for (const char* g : {"precomputed", "onTheFly"}) {
+        Rig rig(vol);
+        rig.eep->camera.set(orbitCamera());
+        rig.eep->imageSize.set({40, 32});
+        rig.rc->shading.set(true);
+        rig.rc->volumeSampling.set("pool");
+        rig.rc->poolBrickSize.set(8);
+        rig.rc->gradients.set(g);
+        const std::size_t before = gl::gpuBytesLive();
+        const std::vector<float> pooled = rig.render(*ctx_);
+        poolBytes[g[0] == 'o'] = gl::gpuBytesLive() - before;
+        EXPECT_EQ(vol->representations().get<gl::GradientTexture>(), nullptr) << gen << " " << g;
+        const ImageStats ps = compare(pooled, images[g[0] == 'o']);
+        worstPool = std::max(worstPool, ps.maxAbs);
+        EXPECT_LE(ps.maxAbs, 0.05 / 255.0) << gen << " " << toString(format) << " pool " << g;
+        vol->representations().clear();
+      }
+      EXPECT_GT(poolBytes[0], poolBytes[1] + 8 * 15 * 19 * 22) << gen << " " << toString(format);
     }
   }
-  std::cout << "max |precomputed - on the fly|: " << worst * 255.0 << " / 255\n";
+  std::cout << "max |precomputed - on the fly|: " << worst * 255.0
+            << " / 255; |pool - dense|: " << worstPool * 255.0 << " / 255\n";
   // NaN voxels keep the on-the-fly gradients (no texture is made).
   auto vol = constantVolume({6, 6, 6}, 0.5f);
   reinterpret_cast<float*>(vol->mutableData())[7] = std::numeric_limits<float>::quiet_NaN();

@@ -100,8 +100,7 @@ TEST(VolumeSource, AVolumeGivenInCodeIsSharedAndFollowsTheSourcesRules) {
                             4.0f, 5.0f, 6.0f, 7.0f};
   auto keeper = std::make_shared<int>(0);
   auto given = std::make_shared<Volume>(glm::ivec3(2, 2, 2), VoxelFormat::F32,
-                                        reinterpret_cast<const std::byte*>(voxels.data()),
-                                        keeper);
+                                        reinterpret_cast<const std::byte*>(voxels.data()), keeper);
   given->computeRanges();
   VolumeSource s;
   s.mode.setValue(VolumeSource::Mode::Memory);

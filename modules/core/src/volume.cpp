@@ -401,9 +401,9 @@ double Volume::referenceLength() const {
   return len;
 }
 
-double Volume::voxelAsDouble(std::size_t i) const {
-  const std::byte* p = data();
-  switch (format_) {
+namespace {
+double decodeVoxel(const std::byte* p, VoxelFormat format, std::size_t i) {
+  switch (format) {
     case VoxelFormat::U8:
       return static_cast<double>(std::to_integer<std::uint8_t>(p[i]));
     case VoxelFormat::U16: {
@@ -423,6 +423,15 @@ double Volume::voxelAsDouble(std::size_t i) const {
     }
   }
   return 0.0;
+}
+}  // namespace
+
+double Volume::voxelAsDouble(std::size_t i) const {
+  return decodeVoxel(data(), format_, i);
+}
+
+double Volume::residentVoxelAsDouble(std::size_t i) const {
+  return decodeVoxel(data_, format_, i);
 }
 
 void Volume::computeRanges() {

@@ -71,7 +71,7 @@ constexpr int kStagingSegments = 3;
 
 BrickPool::BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
                      const std::vector<std::uint8_t>& resident, const Context& ctx,
-                     std::size_t minSlots)
+                     std::size_t minSlots, bool gradients)
     : volumeDims_(volume.dimensions()), gridDims_(stats.gridDims), brickSize_(stats.brickSize) {
   if (stats.volumeDims != volume.dimensions() || resident.size() != stats.brickCount()) {
     throw Error("brick pool: the brick statistics do not belong to this volume");
@@ -100,8 +100,16 @@ BrickPool::BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
   pool_ = std::make_shared<Texture>(GL_TEXTURE_3D, layout_.internalFormat, slots_ * slotSide,
                                     GL_LINEAR);
   pageTable_ = std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA16I, stats.gridDims, GL_NEAREST);
-  staging_ =
-      std::make_unique<StagingRing>(std::max(kStagingSegmentBytes, slotBytes()), kStagingSegments);
+  if (gradients) {
+    if (volume.nonFiniteCount() > 0) {
+      throw Error("brick pool: precomputed gradients need finite voxels: this volume has " +
+                  std::to_string(volume.nonFiniteCount()) + " NaN or infinite ones");
+    }
+    gradientPool_ =
+        std::make_shared<Texture>(GL_TEXTURE_3D, GL_RGBA16F, slots_ * slotSide, GL_LINEAR);
+  }
+  staging_ = std::make_unique<StagingRing>(
+      std::max({kStagingSegmentBytes, slotBytes(), gradientSlotBytes()}), kStagingSegments);
 
   slotOf_.assign(stats.brickCount(), -1);
   for (std::int32_t s = static_cast<std::int32_t>(slotCount()); s-- > 0;) freeSlots_.push_back(s);
@@ -129,7 +137,8 @@ bool BrickPool::update(const Volume& volume, const ess::BrickStatistics& stats,
   if (volume.dimensions() != volumeDims_ || stats.gridDims != gridDims_ ||
       stats.brickSize != brickSize_ || layout.internalFormat != layout_.internalFormat ||
       layout.invalidVoxels != layout_.invalidVoxels || layout.normalised != layout_.normalised ||
-      (layout.normalised && !(volume.valueRange() == valueRange_)) ||
+      ((layout.normalised || gradientPool_) && !(volume.valueRange() == valueRange_)) ||
+      (gradientPool_ && volume.nonFiniteCount() > 0) ||
       glm::vec2(normalisedValueMap(volume)) != valueMap_) {
     return false;
   }
@@ -149,6 +158,9 @@ bool BrickPool::update(const Volume& volume, const ess::BrickStatistics& stats,
     if (b >= isChanged.size()) throw Error("brick pool: a changed brick index is out of range");
     isChanged[b] = 1;
   }
+  // A gradient slot reads one voxel beyond its apron: a voxel that changed in a neighbour's
+  // brick or apron may change it, so the neighbours of changed bricks go up again too.
+  if (gradientPool_) isChanged = ess::dilateBricks(gridDims_, isChanged);
   uploadedBricks_ = 0;
   bool tableChanged = false;
   for (std::size_t i = 0; i < slotOf_.size(); ++i) {
@@ -175,6 +187,11 @@ std::size_t BrickPool::slotBytes() const {
   return side * side * side * layout_.texelBytes;
 }
 
+std::size_t BrickPool::gradientSlotBytes() const {
+  const std::size_t side = static_cast<std::size_t>(brickSize_) + 2;
+  return side * side * side * 4 * sizeof(std::uint16_t);
+}
+
 glm::ivec3 BrickPool::slotCoord(std::int32_t slot) const {
   const auto s = static_cast<std::size_t>(slot);
   const auto sx = static_cast<std::size_t>(slots_.x);
@@ -195,8 +212,10 @@ void BrickPool::uploadBrick(const Volume& volume, std::size_t brick, std::int32_
   const glm::ivec3 origin = b * brickSize_ - 1;
   const glm::ivec3 d = volumeDims_;
   // A volume read on demand reads this brick's box now unless a box holding it was read
-  // (a rank's piece, docs/distributed.md); the pool never reads other voxels.
-  volume.makeResident(origin, origin + slotSide);
+  // (a rank's piece, docs/distributed.md); the pool never reads other voxels (the gradients,
+  // one voxel more on each side).
+  const int reach = gradientPool_ ? 1 : 0;
+  volume.makeResident(origin - reach, origin + slotSide + reach);
   const std::byte* voxels = volume.residentData();
   std::byte* dst = staging_->at(offset);
   for (int z = 0; z < slotSide; ++z) {
@@ -216,6 +235,21 @@ void BrickPool::uploadBrick(const Volume& volume, std::size_t brick, std::int32_
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, staging_->id());
   glTextureSubImage3D(pool_->id(), 0, s.x, s.y, s.z, slotSide, slotSide, slotSide, layout_.format,
                       layout_.type, reinterpret_cast<const void*>(offset));
+  if (gradientPool_) {
+    const std::size_t gradientOffset = staging_->allocate(gradientSlotBytes());
+    auto* texel = reinterpret_cast<std::uint16_t*>(staging_->at(gradientOffset));
+    for (int z = 0; z < slotSide; ++z) {
+      for (int y = 0; y < slotSide; ++y) {
+        for (int x = 0; x < slotSide; ++x, texel += 4) {
+          // Apron voxels outside the volume hold the border voxel's texel (CLAMP_TO_EDGE).
+          writeGradientTexel(volume, glm::clamp(origin + glm::ivec3(x, y, z), glm::ivec3(0), d - 1),
+                             texel);
+        }
+      }
+    }
+    glTextureSubImage3D(gradientPool_->id(), 0, s.x, s.y, s.z, slotSide, slotSide, slotSide,
+                        GL_RGBA, GL_HALF_FLOAT, reinterpret_cast<const void*>(gradientOffset));
+  }
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
 }
 
@@ -235,9 +269,11 @@ void BrickPool::uploadPageTable() {
   checkError("uploading the page table");
 }
 
-void BrickPool::bind(const Program& program, GLuint poolUnit, GLuint tableUnit) const {
+void BrickPool::bind(const Program& program, GLuint poolUnit, GLuint tableUnit,
+                     GLuint gradientUnit) const {
   pool_->bind(poolUnit);
   pageTable_->bind(tableUnit);
+  if (gradientPool_) gradientPool_->bind(gradientUnit);
   program.set("brickPool", static_cast<int>(poolUnit));
   program.set("pageTable", static_cast<int>(tableUnit));
   program.set("poolVolumeDims", volumeDims_);

@@ -199,6 +199,21 @@ std::shared_ptr<const VolumeTexture> volumeTexture(const Volume& volume, const C
   return rep;
 }
 
+void writeGradientTexel(const Volume& volume, glm::ivec3 voxel, std::uint16_t* dst) {
+  const glm::ivec3 d = volume.dimensions();
+  const double scale = 1.0 / valueWidth(volume.valueRange());
+  const auto v = [&](glm::ivec3 p) {
+    p = glm::clamp(p, glm::ivec3(0), d - 1);
+    return volume.residentVoxelAsDouble((static_cast<std::size_t>(p.z) * d.y + p.y) * d.x + p.x);
+  };
+  for (int k = 0; k < 3; ++k) {
+    glm::ivec3 e(0);
+    e[k] = 1;
+    dst[k] = glm::packHalf1x16(static_cast<float>((v(voxel + e) - v(voxel - e)) * scale));
+  }
+  dst[3] = glm::packHalf1x16(0.0f);
+}
+
 std::shared_ptr<const GradientTexture> gradientTexture(const Volume& volume, const Context& ctx) {
   if (auto rep = volume.representations().get<GradientTexture>();
       rep && rep->context == ctx.identity()) {
@@ -209,24 +224,16 @@ std::shared_ptr<const GradientTexture> gradientTexture(const Volume& volume, con
                 std::to_string(volume.nonFiniteCount()) + " NaN or infinite ones");
   }
   const glm::ivec3 d = volume.dimensions();
-  const ValueRange r = volume.valueRange();
-  const double scale = 1.0 / valueWidth(r);
+  volume.data();  // a volume read on demand: every voxel resident
   // Four halves per voxel (A unused: RGB16F is no faster to sample and pads anyway).
   std::vector<std::uint16_t> texels(volume.voxelCount() * 4);
   tbb::parallel_for(tbb::blocked_range<int>(0, d.z), [&](const tbb::blocked_range<int>& zs) {
     for (int z = zs.begin(); z < zs.end(); ++z) {
       for (int y = 0; y < d.y; ++y) {
         for (int x = 0; x < d.x; ++x) {
-          const auto v = [&](int i, int j, int k) {
-            return volume.voxelAsDouble(std::clamp(i, 0, d.x - 1), std::clamp(j, 0, d.y - 1),
-                                        std::clamp(k, 0, d.z - 1));
-          };
-          const glm::vec4 g(static_cast<float>((v(x + 1, y, z) - v(x - 1, y, z)) * scale),
-                            static_cast<float>((v(x, y + 1, z) - v(x, y - 1, z)) * scale),
-                            static_cast<float>((v(x, y, z + 1) - v(x, y, z - 1)) * scale), 0.0f);
-          std::uint16_t* t =
-              texels.data() + 4 * ((static_cast<std::size_t>(z) * d.y + y) * d.x + x);
-          for (int c = 0; c < 4; ++c) t[c] = glm::packHalf1x16(g[c]);
+          writeGradientTexel(
+              volume, {x, y, z},
+              texels.data() + 4 * ((static_cast<std::size_t>(z) * d.y + y) * d.x + x));
         }
       }
     }

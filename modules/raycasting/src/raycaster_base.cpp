@@ -187,8 +187,9 @@ RaycasterBase::RaycasterBase()
           "gradients", "Gradients",
           {{Gradients::Precomputed, "precomputed",
             "the voxels' central differences in a half-float RGBA texture (8 bytes per voxel), "
-            "interpolated: one fetch per shaded sample; where the volume is sampled dense "
-            "through texture filtering and has no NaN voxels, else on the fly"},
+            "interpolated: one fetch per shaded sample (through the brick pool, gradient slots "
+            "beside its value slots); where the volume is sampled through texture filtering "
+            "and has no NaN voxels, else on the fly"},
            {Gradients::OnTheFly, "onTheFly",
             "central differences of six samples one voxel either side of each shaded sample: "
             "no extra memory, full float precision"}},
@@ -386,19 +387,23 @@ bool RaycasterBase::checkLoopLimit(const gl::Context& glctx, const Volume& vol,
 }
 
 void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
-                                     const std::shared_ptr<const ess::BrickInfo>& info) {
+                                     const std::shared_ptr<const ess::BrickInfo>& info,
+                                     bool withGradients) {
   GpuState& g = *gpu_;
   // The pool's bricks are its own size, not the ESS bricks': small ESS bricks skip space
   // finely, larger pool bricks keep the page table and the per-brick apron overhead small.
   const int size = poolBrickSize.get();
-  // Shaded, a gradient reads one voxel into the neighbours of an active brick; pre-integrated,
-  // a segment's front sample (and the sample after an active run) lies up to a step beyond it.
-  // Either way the neighbours of active bricks are resident too.
-  const bool dilate = shading.get() || classification.value() == Classification::PreIntegrated;
+  // Shaded with gradients made on the fly, a gradient reads one voxel into the neighbours of an
+  // active brick (the pool's gradient slots hold what a sample in the brick needs); pre-
+  // integrated, a segment's front sample (and the sample after an active run) lies up to a step
+  // beyond it. Either way the neighbours of active bricks are resident too.
+  const bool dilate =
+      (shading.get() && !withGradients) || classification.value() == Classification::PreIntegrated;
   const distributed::BrickBox piece =
       g.ranks ? g.partition->piece(g.ranks->rank()) : distributed::BrickBox{};
   const bool sameSetup = g.pool && g.poolKey.context == glctx.identity() &&
                          size == g.poolBrickSize && dilate == g.poolDilated &&
+                         withGradients == g.pool->hasGradients() &&
                          g.poolFromInfo == (info != nullptr) && piece.lo == g.poolPiece.lo &&
                          piece.hi == g.poolPiece.hi;
   const bool current = sameSetup && g.poolKey.volume == vol.identity() &&
@@ -464,7 +469,7 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
   }
   // Over ranks, only the bricks near this rank's piece: its samples, their trilinear and gradient
   // neighbours and pre-integrated fronts up to a step outside it (docs/distributed.md).
-  if (g.ranks) keepPieceBricks(vol, *stats, resident);
+  if (g.ranks) keepPieceBricks(vol, *stats, resident, withGradients ? 2 : 1);
   // A new frame or transfer function whose ESS info says which bricks changed since the volume
   // the pool holds: stream only those (and the newly resident ones).
   const auto t0 = std::chrono::steady_clock::now();
@@ -481,7 +486,7 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
       for (std::uint8_t r : resident) count += r;
       minSlots = count + count / 2;
     }
-    g.pool = std::make_shared<gl::BrickPool>(vol, *stats, resident, glctx, minSlots);
+    g.pool = std::make_shared<gl::BrickPool>(vol, *stats, resident, glctx, minSlots, withGradients);
   }
   poolUpload_ = {
       g.pool->uploadedBricks(), g.pool->uploadedBytes(), g.pool->residentBricks(), streamed,
@@ -494,7 +499,7 @@ void RaycasterBase::prepareBrickPool(gl::Context& glctx, const Volume& vol,
 }
 
 void RaycasterBase::keepPieceBricks(const Volume& vol, const ess::BrickStatistics& grid,
-                                    std::vector<std::uint8_t>& resident) const {
+                                    std::vector<std::uint8_t>& resident, int apron) const {
   const GpuState& g = *gpu_;
   const distributed::BrickBox& piece = g.partition->piece(g.ranks->rank());
   if (piece.empty()) {
@@ -502,8 +507,9 @@ void RaycasterBase::keepPieceBricks(const Volume& vol, const ess::BrickStatistic
     return;
   }
   const auto [lo, hi] = pieceVoxelBox(vol);
-  // The kept bricks with the pool's one-voxel apron: read at once where the volume is read on
-  // demand, rather than brick by brick.
+  // The kept bricks with what the pool reads around them (`apron`: its one-voxel apron, and
+  // gradient slots one voxel more): read at once where the volume is read on demand, rather
+  // than brick by brick.
   glm::ivec3 readLo = vol.dimensions(), readHi(0);
   for (std::size_t b = 0; b < resident.size(); ++b) {
     if (!resident[b]) continue;
@@ -513,8 +519,8 @@ void RaycasterBase::keepPieceBricks(const Volume& vol, const ess::BrickStatistic
       resident[b] = 0;
       continue;
     }
-    readLo = glm::min(readLo, first - 1);
-    readHi = glm::max(readHi, last + 2);
+    readLo = glm::min(readLo, first - apron);
+    readHi = glm::max(readHi, last + 1 + apron);
   }
   if (glm::all(glm::lessThan(readLo, readHi))) {
     requirePieceMemory(vol, readLo, readHi, bytesPerVoxel(vol.format()));
@@ -706,8 +712,12 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
     }
     defines["COLOUR_VOLUME"] = "1";
   }
+  // Precomputed gradients where the voxels' differences equal the samples' (texture
+  // filtering, every voxel finite): a dense texture of them, or the pool's gradient slots.
+  const bool wantGradients =
+      shading.get() && gradients.value() == Gradients::Precomputed && !manualFiltering && !nearest;
   if (usePool) {
-    prepareBrickPool(glctx, *vol, info);
+    prepareBrickPool(glctx, *vol, info, wantGradients && vol->nonFiniteCount() == 0);
     defines["VOLUME_POOL"] = "1";
     if (g.pool->hasInvalidVoxels()) defines["POOL_INVALID_VOXELS"] = "1";
   } else {
@@ -728,12 +738,13 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   }
   // The volume the dense textures are made of: the piece's voxels in pieces.
   const Volume& textured = gs.ranks && !usePool ? *g.pieceVolume : *vol;
-  // Gradients from the voxels' differences where they equal the samples' (texture filtering of
-  // the dense texture, every voxel valid).
-  const bool precomputedGradients = shading.get() && gradients.value() == Gradients::Precomputed &&
-                                    !usePool && !manualFiltering && !nearest &&
-                                    !volTex->hasInvalidVoxels;
+  const bool precomputedGradients =
+      wantGradients && (usePool ? g.pool->hasGradients() : !volTex->hasInvalidVoxels);
   if (precomputedGradients) defines["GRADIENT_TEXTURE"] = "1";
+  // A caster that fixes each invocation's pool brick (POOL_FIXED_BRICK) may do so when shaded
+  // only where the gradients are fetched at the sample itself, from the pool's gradient slots:
+  // differences on the fly read a voxel beyond the brick.
+  if (shading.get() && !precomputedGradients) defines.erase("POOL_FIXED_BRICK");
   Dispatch d;
   d.program = ctx.get<gl::ShaderCache>().compute(shader, defines);
   takeResourcesInvalid();
@@ -771,12 +782,13 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   gl::imageTexture(*entryImg)->bind(gl::binding::TEX_ENTRY_POINTS);
   gl::imageTexture(*exitImg)->bind(gl::binding::TEX_EXIT_POINTS);
   if (usePool) {
-    g.pool->bind(*d.program, gl::binding::TEX_VOLUME, gl::binding::TEX_PAGE_TABLE);
+    g.pool->bind(*d.program, gl::binding::TEX_VOLUME, gl::binding::TEX_PAGE_TABLE,
+                 gl::binding::TEX_GRADIENT);
   } else {
     volTex->texture->bind(gl::binding::TEX_VOLUME);
   }
   if (vol->hasColour()) gl::colourTexture(*vol, glctx)->texture->bind(gl::binding::TEX_COLOUR);
-  if (precomputedGradients) {
+  if (precomputedGradients && !usePool) {
     gl::gradientTexture(textured, glctx)->texture->bind(gl::binding::TEX_GRADIENT);
   }
   g.lut->bind(gl::binding::TEX_TRANSFER_FUNCTION);

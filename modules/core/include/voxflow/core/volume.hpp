@@ -163,6 +163,9 @@ class Volume {
   void setRanges(ValueRange data, std::size_t nonFinite);
 
   double voxelAsDouble(std::size_t index) const;
+  // The same from residentData(), without reading the rest of a volume read on demand: valid
+  // only inside the boxes made resident.
+  double residentVoxelAsDouble(std::size_t index) const;
   double voxelAsDouble(int x, int y, int z) const {
     return voxelAsDouble((static_cast<std::size_t>(z) * dims_.y + y) * dims_.x + x);
   }

@@ -29,47 +29,61 @@ class BrickPool {
   // Uploads the bricks flagged in `resident` (size: stats.brickCount()), with slots for at
   // least `minSlots` bricks (room to grow when streaming). Throws a Backend-kind voxflow::Error
   // when the pool would exceed the GL 3D-texture limit.
+  // With `gradients`, a second pool of the same slots holds each slot voxel's gradient texel
+  // (writeGradientTexel: what the dense gradient texture holds there), so shading through the
+  // pool takes one fetch per gradient too; the volume must have finite voxels.
   BrickPool(const Volume& volume, const ess::BrickStatistics& stats,
-            const std::vector<std::uint8_t>& resident, const Context& ctx,
-            std::size_t minSlots = 0);
+            const std::vector<std::uint8_t>& resident, const Context& ctx, std::size_t minSlots = 0,
+            bool gradients = false);
   ~BrickPool();
   BrickPool(const BrickPool&) = delete;
   BrickPool& operator=(const BrickPool&) = delete;
 
   // Moves the pool to `volume` with `resident` bricks, where `changed` lists the bricks whose
   // voxels (apron included) differ from the volume the pool holds now. Uploads the changed
-  // resident bricks and the newly resident ones, frees the slots of bricks no longer resident.
-  // Returns false, leaving the pool as it was, when the new state cannot be streamed (another
-  // brick grid, texel layout or value map, or more resident bricks than slots): build a new
-  // pool then.
+  // resident bricks and the newly resident ones (with gradients, the changed bricks' neighbours
+  // too: their gradient slots read a voxel further), frees the slots of bricks no longer
+  // resident. Returns false, leaving the pool as it was, when the new state cannot be streamed
+  // (another brick grid, texel layout or value map, or more resident bricks than slots): build a
+  // new pool then.
   bool update(const Volume& volume, const ess::BrickStatistics& stats,
               const std::vector<std::uint8_t>& resident, const std::vector<std::uint32_t>& changed);
 
   const Texture& pool() const { return *pool_; }
   const Texture& pageTable() const { return *pageTable_; }
+  bool hasGradients() const { return gradientPool_ != nullptr; }
+  const Texture& gradientPool() const { return *gradientPool_; }
   std::size_t residentBricks() const { return resident_; }
   std::size_t slotCount() const { return static_cast<std::size_t>(slots_.x) * slots_.y * slots_.z; }
   glm::ivec3 slotGrid() const { return slots_; }
-  std::size_t poolBytes() const { return pool_->byteSize() + pageTable_->byteSize(); }
+  std::size_t poolBytes() const {
+    return pool_->byteSize() + pageTable_->byteSize() +
+           (gradientPool_ ? gradientPool_->byteSize() : 0);
+  }
   bool hasInvalidVoxels() const { return layout_.invalidVoxels; }
   // normalised value = texel * valueMap.x + valueMap.y (as for the dense texture)
   glm::vec2 valueMap() const { return valueMap_; }
   // Bricks and bytes the constructor or the last update() sent to the GPU.
   std::size_t uploadedBricks() const { return uploadedBricks_; }
-  std::size_t uploadedBytes() const { return uploadedBricks_ * slotBytes(); }
+  std::size_t uploadedBytes() const {
+    return uploadedBricks_ * (slotBytes() + (gradientPool_ ? gradientSlotBytes() : 0));
+  }
 
   // Binds the pool to texture unit `poolUnit`, the page table to `tableUnit`, and sets the
-  // uniforms of lib/brick_pool.glsl on `program`.
-  void bind(const Program& program, GLuint poolUnit, GLuint tableUnit) const;
+  // uniforms of lib/brick_pool.glsl on `program`; binds the gradient pool (if any) to
+  // `gradientUnit`.
+  void bind(const Program& program, GLuint poolUnit, GLuint tableUnit, GLuint gradientUnit) const;
 
  private:
   std::size_t slotBytes() const;
+  std::size_t gradientSlotBytes() const;
   glm::ivec3 slotCoord(std::int32_t slot) const;
   void uploadBrick(const Volume& volume, std::size_t brick, std::int32_t slot);
   void uploadPageTable();
 
   std::shared_ptr<Texture> pool_;
   std::shared_ptr<Texture> pageTable_;
+  std::shared_ptr<Texture> gradientPool_;  // RGBA16F, the same slots; null without gradients
   std::unique_ptr<StagingRing> staging_;
   glm::ivec3 volumeDims_;
   glm::ivec3 gridDims_;

@@ -79,6 +79,11 @@ struct GradientTexture {
   std::uint64_t context = 0;
 };
 std::shared_ptr<const GradientTexture> gradientTexture(const Volume& volume, const Context& ctx);
+// One texel of the gradient texture (RGBA16F: the central differences of `voxel`, its
+// neighbours clamped to the volume, over the value range's width; A zero), read from the
+// volume's resident voxels: voxel and its six neighbours must be resident. The brick pool's
+// gradient slots hold the same texels.
+void writeGradientTexel(const Volume& volume, glm::ivec3 voxel, std::uint16_t* dst);
 
 // Texture-value to normalised-value map for `volume` (exposed for tests and other renderers).
 glm::dvec2 normalisedValueMap(const Volume& volume);

@@ -43,6 +43,18 @@ struct SubBuffer {
   std::uint32_t count = 0;
 };
 
+// How the GPU passes order a frame's jobs (a job: one brick in one view it shows in).
+enum class PassOrder {
+  // Each job follows the jobs before it in its own view's front-to-back list that write the same
+  // sub-buffer pixels: a brick's views may fall in different passes, and any run of a view's
+  // list may share a sub-buffer, so memory alone limits sharing (one buffer per view wherever
+  // its bricks' bounding rectangle takes no more pixels than their projections).
+  View,
+  // A brick's views share one pass (the thesis's brick-major order: a brick is read once for all
+  // views): then a sub-buffer's bricks must also follow the overall render order.
+  Brick,
+};
+
 struct ViewSchedule {
   std::vector<std::uint32_t> bricks;  // brick indices, front to back for this view
   std::vector<PixelRect> rects;       // each brick's projection (conservative), same order
@@ -50,6 +62,7 @@ struct ViewSchedule {
 };
 
 struct BrickSchedule {
+  PassOrder order = PassOrder::Brick;  // what the sub-buffers were made for
   // Active bricks in the order the GPU renders them: by distance from the camera plane's
   // centre (the mean eye), nearest first.
   std::vector<std::uint32_t> renderOrder;
@@ -66,27 +79,31 @@ struct BrickSchedule {
 PixelRect projectBrick(const ess::BrickStatistics& grid, std::size_t brick,
                        const glm::dmat4& textureToWorld, const ViewLayout& layout, int view);
 
-// Scheduling for all views of `layout` (parallel over views). Only bricks flagged in `active`
-// are listed; bricks off screen in a view are left out of its list. A brick joins a sub-buffer
-// only while the grown buffer stays within `maxGrowth` times the sum of its members' projection
-// areas (what they would take one buffer per brick): 1 keeps the atlas within one buffer per
-// brick projection, infinity joins whenever the order allows (fewest sub-buffers).
+// Scheduling for all views of `layout` (parallel over views), for passes in `order`. Only bricks
+// flagged in `active` are listed; bricks off screen in a view are left out of its list. A brick
+// joins a sub-buffer only while the grown buffer stays within `maxGrowth` times the sum of its
+// members' projection areas (what they would take one buffer per brick): 1 keeps the atlas
+// within one buffer per brick projection, infinity joins whenever the order allows (fewest
+// sub-buffers). For PassOrder::View a view's whole list shares one buffer when that stays within
+// the limit.
 BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
                              const std::vector<std::uint8_t>& active,
                              const glm::dmat4& textureToWorld, const ViewLayout& layout,
-                             double maxGrowth = 1.0);
+                             double maxGrowth, PassOrder order);
 
-// The GPU passes of a schedule: each active brick gets a pass, and one dispatch per pass renders
-// all of that pass's bricks into all the views they show in. A brick's pass comes after the pass
-// of every brick before it in render order whose projection overlaps its own in a sub-buffer they
-// share (overlap tested on cells of `cell` x `cell` pixels of the sub-buffer: conservative). So
-// the bricks of one pass never write the same sub-buffer pixel, every pixel still receives its
-// bricks in render order, and the image is the brick-by-brick one; only the number of dispatches
-// (and GPU synchronisations) falls, from one per brick to about the most bricks one pixel sees.
+// The GPU passes of a schedule: one dispatch per pass renders all of that pass's jobs. A job's
+// pass comes after the pass of every job it must follow (PassOrder) whose projection overlaps its
+// own in a sub-buffer they share (overlap tested on cells of `cell` x `cell` pixels of the
+// sub-buffer: conservative). So the jobs of one pass never write the same sub-buffer pixel, every
+// pixel still receives its bricks front to back, and the image is the brick-by-brick one; only
+// the number of dispatches (and GPU synchronisations) falls, from one per brick to about the
+// most bricks one pixel sees. For PassOrder::Brick a brick's jobs share its pass.
 struct PassPlan {
-  std::vector<std::uint32_t> passOf;  // per render index (BrickSchedule::renderOrder)
+  std::vector<std::vector<std::uint32_t>> passOf;  // per view, per list entry (ViewSchedule)
   std::uint32_t passes = 0;
 };
-PassPlan planPasses(const BrickSchedule& schedule, int cell = 8);
+PassPlan planPasses(const BrickSchedule& schedule, int cell);
+// The thesis's loop: one pass per brick, in render order (PassOrder::Brick schedules only).
+PassPlan onePassPerBrick(const BrickSchedule& schedule);
 
 }  // namespace voxflow::lightfield

@@ -213,8 +213,9 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   // memory budget.
   void requirePieceMemory(const Volume& vol, glm::ivec3 lo, glm::ivec3 hi,
                           std::size_t bytesPerPieceVoxel) const;
+  // With `gradients`, the pool also holds the voxels' gradients (gl::BrickPool).
   void prepareBrickPool(gl::Context& glctx, const Volume& vol,
-                        const std::shared_ptr<const ess::BrickInfo>& info);
+                        const std::shared_ptr<const ess::BrickInfo>& info, bool withGradients);
   // Uploads the LUT (and the prefix integrals when pre-integrated); returns the LUT's entries.
   std::vector<glm::vec4> prepareClassification(const gl::Context& glctx,
                                                const TransferFunction& tf);
@@ -226,7 +227,7 @@ class RaycasterBase : public Processor, public ReferenceComparable {
   std::shared_ptr<Image> compositePieces(std::shared_ptr<Image> partial);
   // Clears the residency of the pool bricks (of `grid`) too far from this rank's piece to be read.
   void keepPieceBricks(const Volume& vol, const ess::BrickStatistics& grid,
-                       std::vector<std::uint8_t>& resident) const;
+                       std::vector<std::uint8_t>& resident, int apron) const;
   void setSamplingUniforms(const gl::Program& program, const Volume& vol,
                            const gl::VolumeTexture* volTex,
                            const std::vector<glm::vec4>& lutData) const;
