@@ -15,9 +15,13 @@ layout(local_size_x = 64) in;
 // (sub-buffer lo x, sub-buffer lo y, tile origin x, tile origin y).
 layout(std430, binding = SSBO_LF_JOBS) readonly buffer Jobs { ivec4 jobs[]; };
 layout(std430, binding = SSBO_LF_SUB_BUFFERS) buffer SubBuffers { vec4 subBufferPixels[]; };
-// Per work group (chunk): (the job of its first pixel, the pass's job end). This pass: chunks
+// Per work group (chunk): the job of its first pixel. This pass: chunks
 // [chunkOffset, + chunkCount), pixel numbers [pixelStart, pixelEnd).
-layout(std430, binding = SSBO_LF_CHUNKS) readonly buffer Chunks { ivec2 chunks[]; };
+layout(std430, binding = SSBO_LF_CHUNKS) readonly buffer Chunks { int chunks[]; };
+// Per job pixel (numbered over all passes), a byte packed four to a word: its job's place after
+// its chunk's first job (a chunk's 64 pixels span at most 64 jobs). One load finds a pixel's
+// job; a search over the chunk's jobs had cost a fifth of a pass at many views.
+layout(std430, binding = SSBO_LF_JOB_OFFSETS) readonly buffer JobOffsets { uint jobOffsets[]; };
 uniform int chunkOffset;
 uniform int chunkCount;
 uniform int pixelStart;
@@ -61,14 +65,8 @@ void main() {
   if (chunk >= chunkCount) return;
   int pixel = pixelStart + chunk * 64 + int(gl_LocalInvocationIndex);
   if (pixel >= pixelEnd) return;
-  ivec2 ch = chunks[chunkOffset + chunk];
-  // The last job starting at or before this pixel: binary search over the chunk's jobs (each
-  // job holds at least one pixel, so a chunk of 64 pixels spans at most 64 of them).
-  int job = ch.x, hiJob = min(ch.y, ch.x + 65);
-  while (hiJob - job > 1) {
-    int mid = (job + hiJob) >> 1;
-    if (jobs[3 * mid].x <= pixel) job = mid; else hiJob = mid;
-  }
+  int job = chunks[chunkOffset + chunk] +
+            int((jobOffsets[pixel >> 2] >> (8u * uint(pixel & 3))) & 0xffu);
   ivec4 a = jobs[3 * job], b = jobs[3 * job + 1], c = jobs[3 * job + 2];
   brick = ivec3(a.w % gridDims.x, (a.w / gridDims.x) % gridDims.y, a.w / (gridDims.x * gridDims.y));
 #ifdef POOL_FIXED_BRICK

@@ -149,8 +149,11 @@ namespace {
 struct JobLists {
   std::vector<glm::ivec4> table;
   std::vector<glm::ivec2> viewRanges;
-  std::vector<glm::ivec4> jobs;    // 3 per job; jobs[3 j].x: the job's first pixel number
-  std::vector<glm::ivec2> chunks;  // per chunk: (its first pixel's job, the pass's job end)
+  std::vector<glm::ivec4> jobs;      // 3 per job; jobs[3 j].x: the job's first pixel number
+  std::vector<std::int32_t> chunks;  // per chunk: its first pixel's job
+  // Per job pixel, a byte (four to a word, the first in the low bits): its job minus its
+  // chunk's first job.
+  std::vector<std::uint32_t> jobOffsets;
   std::vector<glm::ivec4> passes;  // per pass: (first chunk, chunks, first pixel, pixel end)
   // The composite's lists: per kCompositeTile x kCompositeTile tile of each view (views in
   // order, tiles row by row), (first entry, count) of the sub-buffers that touch it, in order.
@@ -266,10 +269,21 @@ JobLists jobListsFor(const lightfield::BrickSchedule& schedule, const ViewLayout
     int job = firstJob;
     for (std::int64_t c = passStart; c < pixel; c += kChunk) {
       while (job + 1 < jobEnd && l.jobs[3 * static_cast<std::size_t>(job + 1)].x <= c) ++job;
-      l.chunks.emplace_back(job, jobEnd);
+      l.chunks.push_back(job);
     }
     l.passes.emplace_back(firstChunk, static_cast<int>(l.chunks.size()) - firstChunk,
                           static_cast<int>(passStart), static_cast<int>(pixel));
+    l.jobOffsets.resize(static_cast<std::size_t>((pixel + 3) / 4), 0u);
+    for (int j = firstJob; j < jobEnd; ++j) {
+      const glm::ivec4 head = l.jobs[3 * static_cast<std::size_t>(j)];
+      const glm::ivec4 size = l.jobs[3 * static_cast<std::size_t>(j) + 1];
+      for (std::int64_t p = head.x; p < head.x + static_cast<std::int64_t>(size.x) * size.y; ++p) {
+        const int chunkFirstJob =
+            l.chunks[static_cast<std::size_t>(firstChunk + (p - passStart) / kChunk)];
+        const auto offset = static_cast<std::uint32_t>(j - chunkFirstJob);  // 0 to kChunk - 1
+        l.jobOffsets[static_cast<std::size_t>(p / 4)] |= offset << (8 * (p % 4));
+      }
+    }
   }
   compositeTileLists(l.table, l.viewRanges, layout.tileSize, l.tileRanges, l.tileEntries);
   return l;
@@ -375,7 +389,8 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 
   const auto t1 = Clock::now();
   gl::Buffer atlas(std::max<std::size_t>(lists.pixels, 1) * 16);
-  renderBricks(d, *info, lists.jobs, lists.chunks, lists.passes, atlas, ctx.progress);
+  renderBricks(d, *info, lists.jobs, lists.chunks, lists.jobOffsets, lists.passes, atlas,
+               ctx.progress);
   stats_.bricksMs = msSince(t1);
   const auto t2 = Clock::now();
   composite(ctx, d, *layout, lists.table, lists.tileRanges, lists.tileEntries, atlas);
@@ -387,13 +402,19 @@ void BrickLightFieldRaycaster::process(EvaluationContext& ctx) {
 // per chunk of 64 of the pass's job pixels.
 void BrickLightFieldRaycaster::renderBricks(
     const Dispatch& d, const ess::BrickInfo& info, const std::vector<glm::ivec4>& jobs,
-    const std::vector<glm::ivec2>& chunks, const std::vector<glm::ivec4>& passes,
-    const gl::Buffer& atlas, const std::function<void(const std::string&)>& progress) const {
+    const std::vector<std::int32_t>& chunks, const std::vector<std::uint32_t>& jobOffsets,
+    const std::vector<glm::ivec4>& passes, const gl::Buffer& atlas,
+    const std::function<void(const std::string&)>& progress) const {
   const ess::BrickStatistics& grid = *info.stats;
   const gl::Program& program = *d.program;
   gl::Buffer jobBuffer(std::max<std::size_t>(jobs.size(), 1) * sizeof(glm::ivec4), jobs.data());
-  gl::Buffer chunkBuffer(std::max<std::size_t>(chunks.size(), 1) * sizeof(glm::ivec2),
-                         chunks.data());
+  const std::int32_t noChunk = 0;
+  const std::uint32_t none = 0;
+  gl::Buffer chunkBuffer(std::max<std::size_t>(chunks.size(), 1) * sizeof(std::int32_t),
+                         chunks.empty() ? &noChunk : chunks.data());
+  gl::Buffer offsetBuffer(std::max<std::size_t>(jobOffsets.size(), 1) * sizeof(std::uint32_t),
+                          jobOffsets.empty() ? &none : jobOffsets.data());
+  offsetBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_JOB_OFFSETS);
   glClearNamedBufferData(atlas.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, nullptr);
   jobBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_JOBS);
   chunkBuffer.bindBase(GL_SHADER_STORAGE_BUFFER, gl::binding::SSBO_LF_CHUNKS);

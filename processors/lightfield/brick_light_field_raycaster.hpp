@@ -68,7 +68,8 @@ class BrickLightFieldRaycaster : public RaycasterBase {
                                                                const ViewLayout& layout,
                                                                bool& madeAhead);
   void renderBricks(const Dispatch& d, const ess::BrickInfo& info,
-                    const std::vector<glm::ivec4>& jobs, const std::vector<glm::ivec2>& chunks,
+                    const std::vector<glm::ivec4>& jobs, const std::vector<std::int32_t>& chunks,
+                    const std::vector<std::uint32_t>& jobOffsets,
                     const std::vector<glm::ivec4>& passes, const gl::Buffer& atlas,
                     const std::function<void(const std::string&)>& progress) const;
   // The composite pass over each view's sub-buffers; tileRanges/tileEntries list, per 4 x 4

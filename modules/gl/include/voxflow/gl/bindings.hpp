@@ -26,6 +26,7 @@
   X(SSBO_LF_SUB_BUFFERS, 1)                                                                 \
   X(SSBO_LF_ACTIVE_BRICKS, 2)                                                               \
   X(SSBO_LF_CHUNKS, 4)                                                                      \
+  X(SSBO_LF_JOB_OFFSETS, 5)                                                                 \
   X(SSBO_LF_SUB_BUFFER_TABLE, 0)                                                            \
   X(SSBO_LF_TILE_RANGES, 2)                                                                 \
   X(SSBO_LF_TILE_ENTRIES, 3)                                                                \
