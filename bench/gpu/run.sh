@@ -79,12 +79,14 @@ fi
 
 # 3. Sizes: the GPU's, or small ones that show the script works on llvmpipe.
 if [[ "$MODE" == gpu ]]; then
-  LF_QUILTS="1024 2048"; LF_VIEWS="8x6 16x16 32x32"; LF_BRICKS=16,32,64
+  LF_QUILTS="1024 2048"; LF_VIEWS="8x6 16x16 32x32"; LF_BRICKS=8,16,32,64
+  FROG_QUILTS="1024"; FROG_VIEWS="16x16 32x32"; FROG_BRICKS=8,16,32
   BVH_VIEWS=6; BVH_BRICKS=8,16; BVH_SAMPLING=dense,pool; BVH_TRAVERSAL=grid,frontier,restart
   PEER_SIZE=512; PEER_FRAMES=5
   PEER_ROUNDS=3
 else
   LF_QUILTS="256"; LF_VIEWS="4x4"; LF_BRICKS=32
+  FROG_QUILTS="256"; FROG_VIEWS="4x4"; FROG_BRICKS=16
   BVH_VIEWS=1; BVH_BRICKS=16; BVH_SAMPLING=dense; BVH_TRAVERSAL=grid,frontier
   PEER_SIZE=128; PEER_FRAMES=1; PEER_ROUNDS=1
 fi
@@ -108,6 +110,15 @@ stage regress "$VOXFLOW" regress --gl "$GL" -o "$OUT/regress"
 # 5. The benchmarks (each writes its CSV/JSON and plots under $OUT).
 stage lightfield env GL="$GL" VIEWS="$LF_VIEWS" BRICKS="$LF_BRICKS" SHADING="false true" \
   LIGHTFIELD_OUT="$OUT/lightfield" bench/lightfield_bench.sh $LF_QUILTS
+FROG_FILE="${VOXFLOW_DATA:-$HOME/.cache/voxflow/data}/frog_tissues.vti"
+if [[ -f "$FROG_FILE" ]]; then
+  stage lightfield_frog env GL="$GL" VIEWS="$FROG_VIEWS" BRICKS="$FROG_BRICKS" \
+    SHADING="false true" WORKSPACE=bench/workspaces/lightfield_casters_frog.vfw CAMERA= \
+    LIGHTFIELD_OUT="$OUT/lightfield_frog" bench/lightfield_bench.sh $FROG_QUILTS
+else
+  note "lightfield_frog: skipped (no $FROG_FILE: make data)"
+  printf 'lightfield_frog\tskipped\t0\tno frog_tissues.vti (make data)\n' >> "$OUT/stages.tsv"
+fi
 stage bvh_render env GL="$GL" VIEWS="$BVH_VIEWS" BRICKS="$BVH_BRICKS" SAMPLING="$BVH_SAMPLING" \
   TRAVERSAL="$BVH_TRAVERSAL" \
   BVH_OUT="$OUT/bvh_render" bench/bvh_render_bench.sh

@@ -2,7 +2,7 @@
 // normalised value the dense texture would give at texture coordinate p, or NaN (transparent)
 // when p's brick is not resident. Define POOL_INVALID_VOXELS for RG32F pools (value, validity),
 // FULL_PRECISION for trilinear weights in float from texelFetch (as the dense path does), and
-// NEAREST_VOXEL (with FULL_PRECISION) for the voxel p falls in.
+// NEAREST_VOXEL for the voxel p falls in (by texelFetch, at either precision).
 #include "lib/compositing.glsl"
 
 uniform sampler3D brickPool;
@@ -32,7 +32,11 @@ float poolValue(vec2 s) { return mappedValue(s, poolValueMap, false); }
 #endif
 
 float samplePoolNormalised(vec3 p) {
-#if defined(FULL_PRECISION) && defined(NEAREST_VOXEL)
+#if defined(NEAREST_VOXEL)
+  // The voxel p falls in, fetched from its brick's slot, whatever the precision: through a
+  // nearest sampler the slot's texel coordinate (the slot's place plus p's offset, rounded in
+  // float) could round across a voxel face where the dense texture's does not, and a label
+  // volume's neighbouring voxel is another colour.
   ivec3 voxel = clamp(ivec3(floor(p * vec3(poolVolumeDims))), ivec3(0), poolVolumeDims - 1);
   ivec3 brick = voxel / poolBrickSize;
   ivec4 entry = texelFetch(pageTable, brick, 0);

@@ -680,10 +680,10 @@ RaycasterBase::Dispatch RaycasterBase::prepareDispatch(
   // (u8 volumes then go up widened), else from eight texelFetch per sample.
   const bool exactFiltering = gl::filtersExactly(glctx);
   const bool manualFiltering = volumePrecision.value() == VolumePrecision::Full && !exactFiltering;
-  if (manualFiltering) {
-    defines["FULL_PRECISION"] = "1";
-    if (nearest) defines["NEAREST_VOXEL"] = "1";
-  }
+  if (manualFiltering) defines["FULL_PRECISION"] = "1";
+  // The voxel a sample falls in: by texelFetch at full precision, else through a nearest
+  // sampler (the brick pool then takes that voxel's brick's slot).
+  if (nearest) defines["NEAREST_VOXEL"] = "1";
   // Over ranks, each renders its piece into a float partial image without background; the
   // picture takes the format asked for when the partials are composited.
   GpuState& gs = *gpu_;
