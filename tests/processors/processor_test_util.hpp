@@ -124,14 +124,19 @@ inline std::shared_ptr<Volume> constantVolume(glm::ivec3 dims, float value) {
   return v;
 }
 
-// Connects processors named source, eep, raycaster and keep into the usual chain, with the
-// camera linked between entry/exit points and ray caster.
-inline void connectRayCastingChain(Network& net) {
+// Connects processors named source, eep, raycaster and keep into the usual chain (entry/exit
+// points of one view or many).
+inline void connectRayCastingPorts(Network& net) {
   net.connect("source.volume", "eep.volume");
   net.connect("source.volume", "raycaster.volume");
   net.connect("eep.entry", "raycaster.entry");
   net.connect("eep.exit", "raycaster.exit");
   net.connect("raycaster.image", "keep.image");
+}
+
+// The same chain with the camera linked between (single-view) entry/exit points and ray caster.
+inline void connectRayCastingChain(Network& net) {
+  connectRayCastingPorts(net);
   net.link("eep.camera", "raycaster.camera");
 }
 

@@ -256,11 +256,7 @@ struct SequenceRig {
     auto& eep = add<MultiViewEntryExitPoints>("eep");
     lfdvr = &add<BrickLightFieldRaycaster>("raycaster");
     keep = &add<KeepImage>("keep");
-    net.connect("source.volume", "eep.volume");
-    net.connect("source.volume", "raycaster.volume");
-    net.connect("eep.entry", "raycaster.entry");
-    net.connect("eep.exit", "raycaster.exit");
-    net.connect("raycaster.image", "keep.image");
+    connectRayCastingPorts(net);
     addEssInfoFor(net, "raycaster", 8);
     source->dimensions.set(glm::ivec3(64));
     source->frameCount.set(24);

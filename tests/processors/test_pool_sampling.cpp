@@ -99,11 +99,7 @@ TEST_P(PoolSampling, NearestVoxelsAreTheDenseTexturesOnTheirFaces) {
     auto& rc =
         static_cast<OctreeRaycaster&>(net.add("raycaster", std::make_unique<OctreeRaycaster>()));
     auto& keep = static_cast<KeepImage&>(net.add("keep", std::make_unique<KeepImage>()));
-    net.connect("source.volume", "eep.volume");
-    net.connect("source.volume", "raycaster.volume");
-    net.connect("eep.entry", "raycaster.entry");
-    net.connect("eep.exit", "raycaster.exit");
-    net.connect("raycaster.image", "keep.image");
+    connectRayCastingPorts(net);
     addEssInfoFor(net, "raycaster", 8);
     LightFieldCamera lf;
     lf.centre.lookFrom = {0.9, 0.5, 4.4};

@@ -189,27 +189,25 @@ BrickSchedule scheduleBricks(const ess::BrickStatistics& grid,
       const glm::dvec3 dir =
           toGrid(grid, worldToTexture, cam.lookFrom + glm::normalize(cam.lookTo - cam.lookFrom)) -
           eye;
-      std::vector<std::pair<double, std::uint32_t>> keyed;
+      struct Listed {
+        double key;
+        std::uint32_t brick;
+        PixelRect rect;
+      };
+      std::vector<Listed> listed;
       for (std::uint32_t b : s.renderOrder) {
         const PixelRect r = project(b);
         if (r.empty()) continue;
         const glm::dvec3 c = glm::dvec3(grid.coord(b)) + 0.5;
-        keyed.emplace_back(ortho ? glm::dot(c, dir) : glm::dot(c - eye, c - eye), b);
-        vs.rects.push_back(r);
+        listed.push_back({ortho ? glm::dot(c, dir) : glm::dot(c - eye, c - eye), b, r});
       }
-      std::vector<std::uint32_t> place(keyed.size());
-      std::iota(place.begin(), place.end(), 0u);
-      std::sort(place.begin(), place.end(), [&](std::uint32_t a, std::uint32_t b) {
-        return keyed[a].first < keyed[b].first ||
-               (keyed[a].first == keyed[b].first && keyed[a].second < keyed[b].second);
+      std::sort(listed.begin(), listed.end(), [](const Listed& a, const Listed& b) {
+        return a.key < b.key || (a.key == b.key && a.brick < b.brick);
       });
-      std::vector<PixelRect> rects;
-      rects.reserve(place.size());
-      for (std::uint32_t i : place) {
-        vs.bricks.push_back(keyed[i].second);
-        rects.push_back(vs.rects[i]);
+      for (const Listed& l : listed) {
+        vs.bricks.push_back(l.brick);
+        vs.rects.push_back(l.rect);
       }
-      vs.rects = std::move(rects);
     } else {
       const glm::ivec3 gd = grid.gridDims;
       const std::size_t n = grid.brickCount();
